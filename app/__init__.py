@@ -1,0 +1,1 @@
+"""SignRetarget desktop application (PySide6 + pyvistaqt)."""

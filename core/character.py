@@ -1,0 +1,285 @@
+"""Characters: rest offsets, joint limits, sensitive points and body shape.
+
+A character file is JSON (``*.character.json``), format
+``signretarget-character`` version 1, documented in ``docs/formats.md``.
+All lengths in metres, limits in degrees.  See :mod:`core.skeleton` for the
+joint tree and DOF conventions.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_json_atomic
+from .errors import FormatError
+from .skeleton import DIGITS, DOF_INDEX, DOF_NAMES, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF
+
+FORMAT = "signretarget-character"
+VERSION = 1
+
+#: Head sensitive points: name -> (label, region)
+HEAD_POINTS = {
+    "skull_vertex_pt": ("top of the head", "top"),
+    "glabella_pt": ("forehead", "forehead"),
+    "l_eye_pt": ("left eye", "eye"),
+    "r_eye_pt": ("right eye", "eye"),
+    "l_tragion_pt": ("left ear", "ear"),
+    "r_tragion_pt": ("right ear", "ear"),
+    "pronasale_pt": ("nose tip", "nose"),
+    "stomion_pt": ("mouth", "mouth"),
+    "menton_pt": ("chin", "chin"),
+    "l_cheek_pt": ("left cheek", "cheek"),
+    "r_cheek_pt": ("right cheek", "cheek"),
+}
+
+
+def _hand_point_labels():
+    out = {}
+    for k, d in enumerate(DIGITS, start=1):
+        out[f"carpal_distal_phalanx_{k}_tip"] = (f"{d} fingertip", "fingertip")
+    for k, d in enumerate(DIGITS, start=1):
+        out[f"distal_phalanx_{k}_pad_pt"] = (f"{d} finger pad", "pad")
+    for k, d in enumerate(DIGITS, start=1):
+        out[f"metacarpal_phalanx_{k}_pt"] = (f"{d} knuckle", "knuckle")
+    out.update({
+        "palm_centre_pt": ("palm centre", "palm"),
+        "back_of_hand_pt": ("back of the hand", "back"),
+        "thenar_pt": ("thenar (thumb ball)", "palm"),
+        "hypothenar_pt": ("hypothenar (little-finger edge)", "palm"),
+        "palmar_wrist_pt": ("palmar wrist", "wrist"),
+        "radial_styloid_pt": ("radial styloid (thumb side of the wrist)", "wrist"),
+        "ulnar_styloid_pt": ("ulnar styloid (little-finger side of the wrist)", "wrist"),
+    })
+    return out
+
+
+#: Hand sensitive points without the side prefix: name -> (label, region)
+HAND_POINTS = _hand_point_labels()
+assert len(HAND_POINTS) == 22 and len(HEAD_POINTS) == 11
+
+#: Canonical order of all 55 sensitive points: head, left hand, right hand
+POINT_NAMES = (tuple(HEAD_POINTS)
+               + tuple("l_" + n for n in HAND_POINTS)
+               + tuple("r_" + n for n in HAND_POINTS))
+POINT_INDEX = {n: i for i, n in enumerate(POINT_NAMES)}
+HEAD_SET = np.arange(0, 11)
+HAND_SET = {"l": np.arange(11, 33), "r": np.arange(33, 55)}
+
+
+def point_label(name: str) -> str:
+    """Human-readable label of a sensitive point, e.g. 'right index fingertip'."""
+    if name in HEAD_POINTS:
+        return HEAD_POINTS[name][0]
+    side, rest = name.split("_", 1)
+    return ("left " if side == "l" else "right ") + HAND_POINTS[rest][0]
+
+
+def point_region(name: str) -> str:
+    if name in HEAD_POINTS:
+        return HEAD_POINTS[name][1]
+    return HAND_POINTS[name.split("_", 1)[1]][1]
+
+
+@dataclass
+class Character:
+    """A character on the project skeleton.
+
+    Attributes
+    ----------
+    offsets : (n_joints, 3) rest offset of each joint from its parent (root: world position), m
+    limits : (n_dof, 2) joint limits in radians
+    point_joint : (55,) joint index each sensitive point is fixed to
+    point_offset : (55, 3) point position in that joint's frame, m
+    body : dict of shape parameters for drawing (see docs/formats.md)
+    """
+
+    name: str
+    offsets: np.ndarray
+    limits: np.ndarray
+    point_joint: np.ndarray
+    point_offset: np.ndarray
+    body: dict = field(default_factory=dict)
+    description: str = ""
+    measures: dict = field(default_factory=dict)
+    source: str = ""  # path or "bundled"
+
+    # ---- derived measures -------------------------------------------------
+    def segment_length(self, joint: str) -> float:
+        """Length of the offset of ``joint`` from its parent."""
+        return float(np.linalg.norm(self.offsets[JOINT_INDEX[joint]]))
+
+    def upper_arm(self, side="l") -> float:
+        return self.segment_length(f"{side}_elbow")
+
+    def forearm(self, side="l") -> float:
+        return self.segment_length(f"{side}_wrist")
+
+    def hand_length(self, side="l") -> float:
+        """Wrist to middle fingertip at rest."""
+        from .kinematics import rest_points
+        pts = rest_points(self)
+        w = self.rest_joint_positions()[JOINT_INDEX[f"{side}_wrist"]]
+        return float(np.linalg.norm(pts[POINT_INDEX[f"{side}_carpal_distal_phalanx_3_tip"]] - w))
+
+    def rest_joint_positions(self) -> np.ndarray:
+        """World joint positions in the rest pose (frames are world-aligned at rest)."""
+        from .skeleton import PARENT
+        pos = np.zeros_like(self.offsets)
+        for j, p in enumerate(PARENT):
+            pos[j] = self.offsets[j] + (pos[p] if p >= 0 else 0.0)
+        return pos
+
+    def key_measures(self) -> dict:
+        """The measures that tell characters apart (metres), for listings."""
+        from .kinematics import rest_points
+        pts = rest_points(self)
+        pos = self.rest_joint_positions()
+        top = pts[POINT_INDEX["skull_vertex_pt"]][1]
+        sh = pos[JOINT_INDEX["l_shoulder"]] - pos[JOINT_INDEX["r_shoulder"]]
+        chin = pts[POINT_INDEX["menton_pt"]][1]
+        return {
+            "stature": round(float(top), 4),
+            "head_height": round(float(top - chin), 4),
+            "shoulder_width": round(float(np.linalg.norm(sh)), 4),
+            "upper_arm": round(self.upper_arm(), 4),
+            "forearm": round(self.forearm(), 4),
+            "hand": round(self.hand_length(), 4),
+            "arm_span_ratio": round(float((self.upper_arm() + self.forearm() + self.hand_length()) / top), 4),
+        }
+
+    # ---- serialisation ----------------------------------------------------
+    def to_dict(self) -> dict:
+        pts = {}
+        for i, n in enumerate(POINT_NAMES):
+            pts[n] = {"joint": JOINT_NAMES[int(self.point_joint[i])],
+                      "offset": [round(float(v), 6) for v in self.point_offset[i]],
+                      "label": point_label(n)}
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "name": self.name,
+            "description": self.description,
+            "units": {"length": "metre", "angle": "degree"},
+            "measures": self.measures or self.key_measures(),
+            "joints": {j: {"offset": [round(float(v), 6) for v in self.offsets[i]]}
+                       for i, j in enumerate(JOINT_NAMES)},
+            "limits": {d: [round(math.degrees(float(self.limits[i, 0])), 6),
+                           round(math.degrees(float(self.limits[i, 1])), 6)]
+                       for i, d in enumerate(DOF_NAMES)},
+            "sensitive_points": pts,
+            "body": self.body,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict, path=None) -> "Character":
+        def need(obj, key, where):
+            if not isinstance(obj, dict) or key not in obj:
+                raise FormatError(f"character file is missing the field {where}{key!r}", path)
+            return obj[key]
+
+        if not isinstance(d, dict):
+            raise FormatError("character file must hold a JSON object", path)
+        if d.get("format") != FORMAT:
+            raise FormatError(f"not a character file (format is {d.get('format')!r}, "
+                              f"expected {FORMAT!r})", path)
+        if not isinstance(d.get("version"), int) or d["version"] > VERSION:
+            raise FormatError(f"unsupported character file version {d.get('version')!r}", path)
+        name = need(d, "name", "")
+        joints = need(d, "joints", "")
+        offsets = np.zeros((len(JOINT_NAMES), 3))
+        for i, j in enumerate(JOINT_NAMES):
+            off = need(need(joints, j, "joints."), "offset", f"joints.{j}.")
+            offsets[i] = _vec3(off, f"joints.{j}.offset", path)
+        extra = set(joints) - set(JOINT_NAMES)
+        if extra:
+            raise FormatError(f"unknown joint {sorted(extra)[0]!r} in character file", path)
+        limits = np.array([np.radians(x.default_limits) for x in DOFS])
+        for dname, lim in (d.get("limits") or {}).items():
+            if dname not in DOF_INDEX:
+                raise FormatError(f"unknown DOF {dname!r} in limits", path)
+            if (not isinstance(lim, (list, tuple)) or len(lim) != 2
+                    or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lim)
+                    or lim[0] > lim[1]):
+                raise FormatError(f"limits of {dname!r} must be [min, max] degrees, got {lim!r}", path)
+            limits[DOF_INDEX[dname]] = np.radians(lim)
+        pts = need(d, "sensitive_points", "")
+        pj = np.zeros(len(POINT_NAMES), dtype=np.int64)
+        po = np.zeros((len(POINT_NAMES), 3))
+        for i, n in enumerate(POINT_NAMES):
+            p = need(pts, n, "sensitive_points.")
+            jn = need(p, "joint", f"sensitive_points.{n}.")
+            if jn not in JOINT_INDEX:
+                raise FormatError(f"sensitive point {n!r} is fixed to unknown joint {jn!r}", path)
+            pj[i] = JOINT_INDEX[jn]
+            po[i] = _vec3(need(p, "offset", f"sensitive_points.{n}."), f"sensitive_points.{n}.offset", path)
+        extra = set(pts) - set(POINT_NAMES)
+        if extra:
+            raise FormatError(f"unknown sensitive point {sorted(extra)[0]!r}", path)
+        body = need(d, "body", "")
+        if not isinstance(body, dict):
+            raise FormatError("'body' must be an object", path)
+        ch = cls(name=str(name), offsets=offsets, limits=limits, point_joint=pj,
+                 point_offset=po, body=body, description=str(d.get("description", "")),
+                 measures=dict(d.get("measures") or {}), source=str(path or ""))
+        ch.validate(path)
+        return ch
+
+    def validate(self, path=None) -> None:
+        """Raise FormatError when the character cannot be animated sensibly."""
+        if not np.all(np.isfinite(self.offsets)) or not np.all(np.isfinite(self.point_offset)):
+            raise FormatError("character has non-finite offsets", path)
+        for side in ("l", "r"):
+            for seg in ("elbow", "wrist"):
+                if self.segment_length(f"{side}_{seg}") < 1e-3:
+                    raise FormatError(f"character has a zero-length {side}_{seg} segment", path)
+        for k in ("head", "palm"):
+            if k not in self.body:
+                raise FormatError(f"character file is missing the field body.{k!r}", path)
+
+    def save(self, path) -> None:
+        write_json_atomic(path, self.to_dict())
+
+    def copy(self, **changes) -> "Character":
+        import copy as _copy
+        c = _copy.deepcopy(self)
+        for k, v in changes.items():
+            setattr(c, k, v)
+        return c
+
+
+def _vec3(v, where, path):
+    if (not isinstance(v, (list, tuple)) or len(v) != 3
+            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
+        raise FormatError(f"{where} must be a list of three numbers, got {v!r}", path)
+    a = np.array(v, dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise FormatError(f"{where} holds a non-finite number", path)
+    return a
+
+
+def load_character(path) -> Character:
+    """Load a character file; raises FormatError with a one-line message."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise FormatError(f"cannot read character file: {e.strerror or e}", path) from None
+    except UnicodeDecodeError:
+        raise FormatError("character file is not UTF-8 text", path) from None
+    try:
+        d = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise FormatError(f"invalid JSON: {e.msg}", path, e.lineno) from None
+    return Character.from_dict(d, path)
+
+
+def default_limits() -> np.ndarray:
+    return np.array([np.radians(x.default_limits) for x in DOFS])
+
+
+assert N_DOF == len(DOFS)

@@ -1,0 +1,57 @@
+"""signretarget info: say what a clip, library, character or BVH file holds."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ..errors import FormatError
+
+
+def register(sub):
+    p = sub.add_parser("info", help="describe a clip, library, character or BVH file",
+                       description="Say what a clip (.sgclip), library folder or library.json, "
+                                   "character file (.character.json) or BVH file holds.")
+    p.add_argument("file", metavar="FILE")
+    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
+                   help="length unit of a BVH file (default: inferred from the skeleton size)")
+    p.set_defaults(func=run)
+
+
+def describe(path, units="auto") -> dict:
+    from ..clip import read_json, Clip
+    from ..character import Character
+    from ..library import load_library
+    p = Path(path)
+    if not p.exists():
+        raise FormatError("no such file or folder", p)
+    if p.is_dir() or p.name == "library.json":
+        lib = load_library(p)
+        return {"kind": "library", "path": str(lib.folder), "name": lib.name,
+                "character": lib.character, "words": len(lib.entries),
+                "contact_classes": sorted({e.contact_class for e in lib.entries}),
+                "provenance": lib.provenance}
+    if p.suffix.lower() == ".bvh":
+        from ..bvh import read_bvh
+        b = read_bvh(p)
+        return b.describe(units=None if units == "auto" else units)
+    d = read_json(p, "file")
+    fmt = d.get("format") if isinstance(d, dict) else None
+    if fmt == "signretarget-clip":
+        c = Clip.from_dict(d, p)
+        return {"kind": "clip", "path": str(p), "gloss": c.gloss, "meaning": c.meaning,
+                "contact_class": c.contact_class, "character": c.character,
+                "frames": c.n_frames, "fps": c.fps, "duration_s": round(c.duration, 3),
+                "provenance": c.provenance}
+    if fmt == "signretarget-character":
+        c = Character.from_dict(d, p)
+        return {"kind": "character", "path": str(p), "name": c.name,
+                "description": c.description, "measures": c.key_measures(),
+                "sensitive_points": len(c.point_offset)}
+    raise FormatError(f"unknown file format {fmt!r}", p)
+
+
+def run(args):
+    info = describe(args.file, args.units)
+    print(json.dumps(info, indent=1, ensure_ascii=False))
+    return 0

@@ -1,0 +1,162 @@
+"""Sign libraries: a folder of clips plus an index (``library.json``).
+
+Index format ``signretarget-library`` version 1::
+
+    {"format": "signretarget-library", "version": 1, "name": "...",
+     "character": "Joe", "provenance": {...},
+     "entries": [{"gloss": "EYE", "meaning": "...", "contact_class": "hand-head",
+                  "file": "eye.sgclip", "frames": 45, "fps": 30.0}, ...]}
+
+Writing a whole library goes to a temporary sibling folder that is renamed into
+place at the end, so a cancelled or failed batch never leaves a half-written
+library behind.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .atomic import write_json_atomic
+from .clip import EXTENSION, Clip, load_clip, read_json
+from .errors import FormatError
+
+FORMAT = "signretarget-library"
+VERSION = 1
+INDEX = "library.json"
+
+
+@dataclass
+class Entry:
+    gloss: str
+    meaning: str
+    contact_class: str
+    file: str
+    frames: int
+    fps: float
+
+    def to_dict(self):
+        return dict(gloss=self.gloss, meaning=self.meaning, contact_class=self.contact_class,
+                    file=self.file, frames=self.frames, fps=self.fps)
+
+
+@dataclass
+class Library:
+    folder: Path
+    name: str = ""
+    character: str = "Joe"
+    entries: list = field(default_factory=list)
+    provenance: dict = field(default_factory=dict)
+
+    def __len__(self):
+        return len(self.entries)
+
+    def glosses(self):
+        return [e.gloss for e in self.entries]
+
+    def entry(self, gloss: str) -> Entry:
+        for e in self.entries:
+            if e.gloss.lower() == gloss.lower():
+                return e
+        raise KeyError(f"no word {gloss!r} in library {self.folder}")
+
+    def clip_path(self, entry: Entry) -> Path:
+        return self.folder / entry.file
+
+    def load(self, gloss_or_entry) -> Clip:
+        e = gloss_or_entry if isinstance(gloss_or_entry, Entry) else self.entry(gloss_or_entry)
+        return load_clip(self.clip_path(e))
+
+    def clips(self):
+        for e in self.entries:
+            yield e, self.load(e)
+
+    def index_dict(self):
+        return {"format": FORMAT, "version": VERSION, "name": self.name,
+                "character": self.character, "provenance": self.provenance,
+                "entries": [e.to_dict() for e in self.entries]}
+
+
+def slug(gloss: str) -> str:
+    s = re.sub(r"[^a-z0-9]+", "-", gloss.lower()).strip("-")
+    return s or "clip"
+
+
+def load_library(folder) -> Library:
+    """Load a library folder (or its ``library.json``); raises FormatError."""
+    folder = Path(folder)
+    if folder.is_file():
+        folder = folder.parent
+    index = folder / INDEX
+    if not index.exists():
+        raise FormatError(f"not a library folder (no {INDEX})", folder)
+    d = read_json(index, "library index")
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise FormatError(f"not a library index (expected format {FORMAT!r})", index)
+    if not isinstance(d.get("version"), int) or d["version"] > VERSION:
+        raise FormatError(f"unsupported library version {d.get('version')!r}", index)
+    entries = []
+    for k, e in enumerate(d.get("entries") or []):
+        try:
+            entries.append(Entry(gloss=str(e["gloss"]), meaning=str(e.get("meaning", "")),
+                                 contact_class=str(e.get("contact_class", "none")),
+                                 file=str(e["file"]), frames=int(e.get("frames", 0)),
+                                 fps=float(e.get("fps", 30.0))))
+        except (KeyError, TypeError, ValueError):
+            raise FormatError(f"library entry {k} needs 'gloss' and 'file'", index) from None
+        if os.path.isabs(entries[-1].file) or ".." in Path(entries[-1].file).parts:
+            raise FormatError(f"library entry {k} points outside the library folder", index)
+    return Library(folder=folder, name=str(d.get("name", folder.name)),
+                   character=str(d.get("character", "Joe")), entries=entries,
+                   provenance=dict(d.get("provenance") or {}))
+
+
+def write_library(folder, clips, name="", character="Joe", provenance=None,
+                  should_stop=None) -> Library:
+    """Write ``clips`` (iterable of Clip) as a library at ``folder``, atomically.
+
+    ``should_stop()`` is polled between clips; when it returns True the partial
+    output is removed and ``None`` is returned, leaving any previous library at
+    ``folder`` untouched.
+    """
+    folder = Path(folder)
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    tmp = Path(tempfile.mkdtemp(prefix="." + folder.name + ".", dir=folder.parent))
+    try:
+        entries, used = [], set()
+        for clip in clips:
+            if should_stop is not None and should_stop():
+                shutil.rmtree(tmp, ignore_errors=True)
+                return None
+            base = slug(clip.gloss)
+            fn, k = base + EXTENSION, 2
+            while fn in used:
+                fn, k = f"{base}-{k}{EXTENSION}", k + 1
+            used.add(fn)
+            clip.save(tmp / fn)
+            entries.append(Entry(clip.gloss, clip.meaning, clip.contact_class, fn,
+                                 clip.n_frames, clip.fps))
+        lib = Library(folder=folder, name=name or folder.name, character=character,
+                      entries=entries, provenance=provenance or {})
+        write_json_atomic(tmp / INDEX, lib.index_dict())
+        if folder.exists():
+            old = folder.with_name("." + folder.name + ".old")
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(folder, old)
+            os.replace(tmp, folder)
+            shutil.rmtree(old, ignore_errors=True)
+        else:
+            os.replace(tmp, folder)
+        return lib
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+
+
+def bundled_library() -> Library:
+    from .resources import library_dir
+    return load_library(library_dir())

@@ -1,0 +1,13 @@
+"""Retargeting (Ge et al. 2005): sensitive-point analysis, mapping, arm IK, finger IK.
+
+Public API::
+
+    direct(clip, target) -> Clip                      # joint angles copied ("before")
+    retarget(clip, source, target, settings) -> RetargetResult
+    retarget_steps(clip, source, target, settings)    # generator: yields (done, total),
+                                                      # returns RetargetResult (StopIteration.value)
+"""
+
+from .api import RetargetResult, RetargetSettings, direct, retarget, retarget_steps
+
+__all__ = ["RetargetResult", "RetargetSettings", "direct", "retarget", "retarget_steps"]

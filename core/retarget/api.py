@@ -1,0 +1,91 @@
+"""Whole-clip retargeting API."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ..clip import Clip
+
+
+@dataclass
+class RetargetSettings:
+    """Parameters of the method; defaults are the paper's where it gives them.
+
+    Lengths in metres.  ``secondary_threshold`` is the paper's "d2 <= 3" read as
+    3 cm.  A relation (hands, hand-head) becomes a constraint when its key
+    distance d1 is within ``influence`` hand lengths of the source hand; its
+    weight ramps smoothly from 1 (at ``full`` hand lengths) to 0.
+    """
+
+    method: str = "paper"          # "paper" or "direct"
+    alpha: float = 0.8
+    beta: float = 0.15
+    gamma: float = 0.05
+    secondary_threshold: float = 0.03
+    influence: float = 0.6         # x source hand length
+    full: float = 0.3              # x source hand length
+    smooth: bool = True            # temporal coherence (prefer previous solution, no swivel flips)
+    finger_ik: bool = True
+
+    def __post_init__(self):
+        if self.method not in ("paper", "direct"):
+            raise ValueError(f"method must be 'paper' or 'direct', got {self.method!r}")
+        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full"):
+            v = getattr(self, k)
+            if not np.isfinite(v) or v < 0:
+                raise ValueError(f"{k} must be a non-negative number, got {v!r}")
+        if self.full > self.influence:
+            raise ValueError("full must not exceed influence")
+
+    def to_dict(self):
+        return asdict(self)
+
+
+@dataclass
+class RetargetResult:
+    """The retargeted clip and per-frame diagnostics.
+
+    ``diagnostics`` holds arrays over frames (see ``frame_info`` for one frame):
+    ``relations`` (list per frame of dicts: relation, key pair names, d1, secondary
+    pair names, d2, weight), and per arm side ``"l"``/``"r"``: ``G``, ``G_terms``
+    (N, 3), ``key_error`` (N,) metres, ``unreachable`` (N,) bool, ``clamped`` (N,) bool.
+    """
+
+    clip: Clip
+    direct: Clip
+    diagnostics: dict = field(default_factory=dict)
+
+    def frame_info(self, i: int) -> dict:
+        d = self.diagnostics
+        out = {"frame": i, "relations": d.get("relations", [[]] * (i + 1))[i] if d.get("relations") else []}
+        for side in ("l", "r"):
+            a = d.get(side)
+            if not a:
+                continue
+            out[side] = {k: (v[i].tolist() if hasattr(v[i], "tolist") else v[i]) for k, v in a.items()}
+        return out
+
+
+def direct(clip: Clip, target) -> Clip:
+    """The paper's "before retargeting" baseline: the same joint angles on ``target``."""
+    name = getattr(target, "name", str(target))
+    return clip.copy(character=name, provenance={
+        "kind": "retargeted", "method": "direct", "from": clip.gloss or clip.path,
+        "source": clip.character, "target": name, "parent": clip.provenance})
+
+
+def retarget_steps(clip, source, target, settings: RetargetSettings | None = None):
+    """Generator form of :func:`retarget` for GUIs: yields ``(done, total)``."""
+    from .pipeline import retarget_steps as _steps
+    return (yield from _steps(clip, source, target, settings or RetargetSettings()))
+
+
+def retarget(clip, source, target, settings: RetargetSettings | None = None) -> RetargetResult:
+    gen = retarget_steps(clip, source, target, settings)
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
