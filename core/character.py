@@ -235,8 +235,13 @@ class Character:
             raise FormatError("character has non-finite offsets", path)
         for side in ("l", "r"):
             for seg in ("elbow", "wrist"):
-                if self.segment_length(f"{side}_{seg}") < 1e-3:
+                off = self.offsets[JOINT_INDEX[f"{side}_{seg}"]]
+                L = float(np.linalg.norm(off))
+                if L < 1e-3:
                     raise FormatError(f"character has a zero-length {side}_{seg} segment", path)
+                if abs(off[0]) > 1e-6 * L or abs(off[2]) > 1e-6 * L or off[1] >= 0:
+                    raise FormatError(f"joints.{side}_{seg}.offset must point straight down "
+                                      "(0, -length, 0) in the rest pose", path)
         for k in ("head", "palm"):
             if k not in self.body:
                 raise FormatError(f"character file is missing the field body.{k!r}", path)

@@ -1,0 +1,94 @@
+"""Sensitive-point analysis (Ge et al. 2005, section 4), vectorised over frames.
+
+For every frame and each of the three relations -- ``hands`` (right hand x
+left hand, 22 x 22 distances), ``r-head`` and ``l-head`` (22 x 11) -- the key
+pair is the pair of points with the smallest distance d1 and the secondary
+pair the one with the second smallest distance d2, kept only when
+``d2 <= secondary_threshold`` (the paper's "d2 <= 3", read as 3 cm).
+
+Which relations become constraints: a relation is *active* in a frame when
+its d1 is below ``influence`` source hand lengths; its weight is 1 below
+``full`` hand lengths and falls smoothly (smoothstep) to 0 at ``influence``.
+Scaling by the hand length makes the rule the same for a child and an adult.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..character import HAND_SET, HEAD_SET, POINT_NAMES
+
+RELATIONS = ("hands", "r-head", "l-head")
+_SETS = {"hands": (HAND_SET["r"], HAND_SET["l"]),
+         "r-head": (HAND_SET["r"], HEAD_SET),
+         "l-head": (HAND_SET["l"], HEAD_SET)}
+
+
+@dataclass
+class RelationTrack:
+    """One relation over N frames.  Point indices are into POINT_NAMES."""
+
+    name: str
+    key_a: np.ndarray       # (N,) first point (a hand point; right hand for "hands")
+    key_b: np.ndarray       # (N,) second point (head point, or left-hand point)
+    d1: np.ndarray          # (N,)
+    sec_a: np.ndarray       # (N,) -1 where no secondary pair
+    sec_b: np.ndarray
+    d2: np.ndarray          # (N,) inf where no secondary pair
+    weight: np.ndarray      # (N,) 0..1
+
+    def key_vector(self, points):
+        """s_a - s_b for points (N, 55, 3)."""
+        i = np.arange(points.shape[0])
+        return points[i, self.key_a] - points[i, self.key_b]
+
+
+def smoothstep(x):
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0.3):
+    """Key and secondary pairs of every relation for points (N, 55, 3).
+
+    Returns ``{relation: RelationTrack}``.  NaN points never become pairs.
+    """
+    points = np.asarray(points, dtype=np.float64)
+    N = points.shape[0]
+    out = {}
+    lo, hi = full * hand_length, influence * hand_length
+    for rel, (A, B) in _SETS.items():
+        D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
+        D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)
+        two = np.argpartition(D, 1, axis=1)[:, :2]
+        dd = np.take_along_axis(D, two, 1)
+        order = np.argsort(dd, axis=1)
+        two = np.take_along_axis(two, order, 1)
+        dd = np.take_along_axis(dd, order, 1)
+        ia, ib = np.divmod(two, len(B))
+        d1, d2 = dd[:, 0], dd[:, 1]
+        has2 = d2 <= secondary_threshold
+        w = np.where(np.isfinite(d1), 1.0 - smoothstep((d1 - lo) / max(hi - lo, 1e-12)), 0.0)
+        out[rel] = RelationTrack(
+            name=rel, key_a=A[ia[:, 0]], key_b=B[ib[:, 0]], d1=d1,
+            sec_a=np.where(has2, A[ia[:, 1]], -1), sec_b=np.where(has2, B[ib[:, 1]], -1),
+            d2=np.where(has2, d2, np.inf), weight=w)
+    return out
+
+
+def frame_relations(tracks, i) -> list:
+    """Plain-dict description of the active relations of frame i (for diagnostics)."""
+    out = []
+    for rel in RELATIONS:
+        t = tracks[rel]
+        if t.weight[i] <= 0:
+            continue
+        d = {"relation": rel, "key": [POINT_NAMES[t.key_a[i]], POINT_NAMES[t.key_b[i]]],
+             "d1": float(t.d1[i]), "weight": float(t.weight[i]), "secondary": None, "d2": None}
+        if t.sec_a[i] >= 0:
+            d["secondary"] = [POINT_NAMES[t.sec_a[i]], POINT_NAMES[t.sec_b[i]]]
+            d["d2"] = float(t.d2[i])
+        out.append(d)
+    return out

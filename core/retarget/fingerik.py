@@ -1,0 +1,83 @@
+"""Finger-chain IK for secondary sensitive points (Ge et al. 2005, section 6).
+
+With shoulder, elbow and wrist already solved, a secondary point that lies on
+a finger is moved to its mapped target by the five DOF of that digit
+(joint 1: flexion, abduction, roll; joints 2 and 3: flexion), within the
+finger's limits, keeping every other hand DOF.  Damped least squares with a
+fading pull towards the original angles (so the hand shape changes as
+little as possible), projected onto the limits; vectorised over frames.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
+from ..transforms import matrix_from_axis_index
+
+
+def point_digit(character, k):
+    """(side, digit, joint level 1..3) of the finger joint point k hangs on, or None."""
+    j = JOINT_NAMES[int(character.point_joint[k])]
+    for d in DIGITS:
+        for lvl in (1, 2, 3):
+            if j.endswith(f"_{d}{lvl}") and j[1] == "_":
+                return j[0], d, lvl
+    return None
+
+
+def _chain_point(character, side, digit, lvl, k, Rw, W, qd):
+    """World position of point k for digit DOF qd (M, 5) with wrist frame (Rw, W)."""
+    idx = digit_dofs(side, digit)
+    R = Rw
+    pos = W
+    for level in (1, 2, 3):
+        j = JOINT_INDEX[f"{side}_{digit}{level}"]
+        pos = pos + np.einsum("mij,j->mi", R, character.offsets[j])
+        for c, i in enumerate(idx):
+            if DOFS[i].joint == JOINT_NAMES[j]:
+                ax = np.array(DOFS[i].axis)
+                a = int(np.argmax(np.abs(ax)))
+                R = R @ matrix_from_axis_index(a, np.sign(ax[a]) * qd[:, c])
+        if level == lvl:
+            return pos + np.einsum("mij,j->mi", R, character.point_offset[k])
+    raise AssertionError
+
+
+def solve_finger(character, q, pose, k, target, iters=12, damping=1e-4, pull=0.02):
+    """Move point ``k`` (on a finger) of frames ``q`` (M, 70) towards ``target`` (M, 3).
+
+    ``pose`` is the forward-kinematics Pose of ``q``.  Returns (q_new, error (M,)).
+    Frames whose point is not on a finger are returned unchanged with error NaN.
+    """
+    info = point_digit(character, k)
+    q = np.array(q, dtype=np.float64)
+    if info is None:
+        return q, np.full(q.shape[0], np.nan)
+    side, digit, lvl = info
+    idx = np.array(digit_dofs(side, digit))
+    lo, hi = character.limits[idx, 0], character.limits[idx, 1]
+    w = JOINT_INDEX[f"{side}_wrist"]
+    Rw, W = pose.rotations[:, w], pose.positions[:, w]
+    x0 = q[:, idx].copy()
+    x = x0.copy()
+    eps = 1e-6
+    n = idx.size
+    for it in range(iters):
+        mu = pull * 0.5 ** it  # the pull fades so the target is reached when it can be
+        P = _chain_point(character, side, digit, lvl, k, Rw, W, x)
+        r = P - target                                   # (M, 3)
+        Jc = np.empty(x.shape + (3,))
+        for c in range(n):
+            xp = x.copy()
+            xp[:, c] += eps
+            Jc[:, c] = (_chain_point(character, side, digit, lvl, k, Rw, W, xp) - P) / eps
+        Jm = np.swapaxes(Jc, 1, 2)                          # (M, 3, n)
+        A = np.swapaxes(Jm, 1, 2) @ Jm + (damping + mu) * np.eye(n)
+        b = -(np.einsum("mji,mj->mi", Jm, r) + mu * (x - x0))
+        dx = np.linalg.solve(A, b[..., None])[..., 0]
+        x = np.clip(x + dx, lo, hi)
+    q[:, idx] = x
+    err = np.linalg.norm(_chain_point(character, side, digit, lvl, k, Rw, W, x) - target, axis=1)
+    return q, err
+

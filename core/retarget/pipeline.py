@@ -1,0 +1,313 @@
+"""Whole-clip and streamed retargeting: analysis -> mapping -> arm IK -> finger IK.
+
+Per frame, on the source (the clip on its own character):
+
+1. sensitive-point analysis gives, for the relations ``r-head``, ``l-head`` and
+   ``hands``, the key pair, the secondary pair and a weight (0..1);
+2. each hand takes the relation it is closest in (head or the other hand);
+   hand-head pairs are mapped with one end fixed, hand-hand pairs with both
+   ends moving -- or with one end fixed when the other hand is held by the head;
+3. the goal of the key point is blended from where direct copying would put it
+   to the mapped position by the relation's weight, so constraints fade in and
+   out without pops; frames whose goal equals the direct position keep the
+   source angles exactly (so Joe -> Joe returns the input);
+4. the arm IK (:mod:`.armik`) places the key point, maximising G; with
+   ``settings.smooth`` the elbow is kept coherent from frame to frame;
+5. the finger IK (:mod:`.fingerik`) moves a secondary point on a finger to its
+   mapped position.
+
+NaN or infinite input frames are flagged ``invalid_input`` and replaced by the
+previous valid frame (or the rest pose), so the output never holds NaN.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..character import POINT_INDEX, POINT_NAMES
+from ..characters import get_character
+from ..kinematics import forward
+from .analysis import analyse, frame_relations
+from .api import RetargetResult, RetargetSettings, direct
+from .armik import ArmChain, reference_normals, solve
+from .fingerik import point_digit, solve_finger
+from .mapping import map_fixed, map_moving
+
+CHUNK = 256
+
+
+def _sanitize(q):
+    q = np.array(q, dtype=np.float64)
+    bad = ~np.all(np.isfinite(q), axis=1)
+    if bad.any():
+        last = np.zeros(q.shape[1])
+        for i in range(q.shape[0]):
+            if bad[i]:
+                q[i] = last
+            else:
+                last = q[i]
+    return q, bad
+
+
+def _hand_goals(tracks, P_src, P_dir):
+    """Per side: key point index (N,), goal (N, 3), weight (N,), relation name (N,) and
+    the pending one-end-fixed hand-hand constraints, resolved after the head ones."""
+    N = P_src.shape[0]
+    i = np.arange(N)
+    hands, rh, lh = tracks["hands"], tracks["r-head"], tracks["l-head"]
+    goals = {}
+    use_head = {"r": (rh.weight > 0) & ((rh.d1 <= hands.d1) | (hands.weight <= 0)),
+                "l": (lh.weight > 0) & ((lh.d1 <= hands.d1) | (hands.weight <= 0))}
+    use_hands = {s: (~use_head[s]) & (hands.weight > 0) for s in "rl"}
+    for s, tr in (("r", rh), ("l", lh)):
+        k = np.where(use_head[s], tr.key_a, -1)
+        # hand-hand: right is key_a, left is key_b
+        kh = hands.key_a if s == "r" else hands.key_b
+        k = np.where(use_hands[s], kh, k)
+        goal = np.full((N, 3), np.nan)
+        w = np.zeros(N)
+        rel = np.full(N, "", dtype=object)
+        m = use_head[s]
+        if m.any():
+            t1, _ = map_fixed(P_src[i, tr.key_a], P_src[i, tr.key_b], P_dir[i, tr.key_b])
+            goal[m] = t1[m]
+            w[m] = tr.weight[m]
+            rel[m] = tr.name
+        goals[s] = {"k": k, "goal": goal, "w": w, "rel": rel,
+                    "fixed_to_other": np.zeros(N, bool)}
+    both = use_hands["r"] & use_hands["l"]
+    if both.any():
+        tr_, tl_ = map_moving(P_src[i, hands.key_a], P_src[i, hands.key_b],
+                              P_dir[i, hands.key_a], P_dir[i, hands.key_b])
+        for s, t in (("r", tr_), ("l", tl_)):
+            g = goals[s]
+            g["goal"][both] = t[both]
+            g["w"][both] = hands.weight[both]
+            g["rel"][both] = "hands"
+    for s, o in (("r", "l"), ("l", "r")):
+        m = use_hands[s] & ~use_hands[o]
+        g = goals[s]
+        g["fixed_to_other"][m] = True
+        g["w"][m] = hands.weight[m]
+        g["rel"][m] = "hands"
+    return goals
+
+
+def _solve_arm(source, target, chain_s, chain_t, q_out, q_src, Ps, k, goal, frames, settings,
+               prev_elbow=None):
+    """Arm IK for the given frames (sorted indices); writes into q_out."""
+    if frames.size == 0:
+        return None
+    Pt = forward(target, q_out[frames])
+    kk = k[frames]
+    n = frames.size
+    ii = np.arange(n)
+    S = Pt.positions[:, chain_t.shoulder]
+    Rpar = Pt.rotations[:, chain_t.parent]
+    # source reference normals and hand orientation
+    Psf = _subpose(Ps, frames)
+    Fs = Psf.points[ii, kk]
+    ref = reference_normals(chain_s, Psf, Fs)
+    Rh_src = Psf.rotations[:, chain_s.wrist]
+    sol = None
+    for _ in range(3):  # fixed point for points on the forearm (styloids); exact otherwise
+        Rw = Pt.rotations[:, chain_t.wrist]
+        W = Pt.positions[:, chain_t.wrist]
+        f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
+        sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref,
+                    (settings.alpha, settings.beta, settings.gamma),
+                    sequential=settings.smooth, prev_elbow=prev_elbow)
+        q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
+        Pt = forward(target, q_out[frames])
+        on_hand = np.isin(target.point_joint[kk], [chain_t.wrist]) | _on_fingers(target, kk, chain_t.side)
+        if on_hand.all():
+            break
+    return sol
+
+
+def _on_fingers(character, kk, side):
+    return np.array([point_digit(character, int(x)) is not None for x in kk])
+
+
+class _Sub:
+    def __init__(self, rotations, positions, points):
+        self.rotations, self.positions, self.points = rotations, positions, points
+
+
+def _subpose(P, frames):
+    return _Sub(P.rotations[frames], P.positions[frames], P.points[frames])
+
+
+def retarget_steps(clip, source, target, settings: RetargetSettings):
+    """Generator: yields (done, total); returns a RetargetResult."""
+    source = get_character(source)
+    target = get_character(target)
+    base = direct(clip, target)
+    q_src, invalid = _sanitize(clip.dof)
+    N = q_src.shape[0]
+    total = 4 + 2 * ((N + CHUNK - 1) // CHUNK)
+    done = 0
+    yield done, total
+    if settings.method == "direct":
+        out = base.copy(dof=q_src)
+        return RetargetResult(clip=out, direct=base, diagnostics={"invalid_input": invalid})
+    Ps = forward(source, q_src)
+    P_dir = forward(target, q_src)
+    tracks = analyse(Ps.points, source.hand_length(), settings.secondary_threshold,
+                     settings.influence, settings.full)
+    goals = _hand_goals(tracks, Ps.points, P_dir.points)
+    done += 1
+    yield done, total
+    q_out = q_src.copy()
+    chains_s = {s: ArmChain.build(source, s) for s in "rl"}
+    chains_t = {s: ArmChain.build(target, s) for s in "rl"}
+    diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
+                "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
+                "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
+                "solved": np.zeros(N, bool)} for s in "rl"}
+    i_all = np.arange(N)
+
+    def run_side(s, frames):
+        nonlocal done
+        g = goals[s]
+        prev = None
+        for a in range(0, frames.size, CHUNK):
+            fr = frames[a:a + CHUNK]
+            if settings.smooth and prev is not None and fr[0] != prev[0] + 1:
+                prev = None
+            sol = _solve_arm(source, target, chains_s[s], chains_t[s], q_out, q_src, Ps,
+                             g["k"], g["goal"], fr, settings,
+                             prev_elbow=None if prev is None else prev[1])
+            if sol is not None:
+                d = diag[s]
+                d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
+                d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
+                d["solved"][fr] = True
+                prev = (fr[-1], sol.E[-1])
+            done += 1
+            yield done, total
+
+    # goals that depend only on the direct pose
+    for s in "rl":
+        g = goals[s]
+        k = g["k"]
+        pd = np.where(k[:, None] >= 0, P_dir.points[i_all, np.maximum(k, 0)], np.nan)
+        ready = (g["w"] > 0) & ~g["fixed_to_other"]
+        g["goal"] = np.where(ready[:, None], pd + g["w"][:, None] * (g["goal"] - pd), g["goal"])
+        # frames whose goal is where direct copying puts the point keep the source angles
+        moved = ready & (np.linalg.norm(g["goal"] - pd, axis=1) > 1e-9)
+        yield from run_side(s, np.nonzero(moved)[0])
+    # hand-hand constraints with the other hand held by the head: one end fixed
+    hands = tracks["hands"]
+    P_now = forward(target, q_out)
+    for s, o in (("r", "l"), ("l", "r")):
+        g = goals[s]
+        m = g["fixed_to_other"]
+        if not m.any():
+            continue
+        mine, other = (hands.key_a, hands.key_b) if s == "r" else (hands.key_b, hands.key_a)
+        t1, _ = map_fixed(Ps.points[i_all, mine], Ps.points[i_all, other], P_now.points[i_all, other])
+        pd = P_now.points[i_all, mine]
+        goal = pd + g["w"][:, None] * (t1 - pd)
+        g["goal"] = np.where(m[:, None], goal, g["goal"])
+        moved = m & (np.linalg.norm(goal - pd, axis=1) > 1e-9)
+        yield from run_side(s, np.nonzero(moved)[0])
+    done += 1
+    yield done, total
+    # secondary pairs: finger IK
+    if settings.finger_ik:
+        _secondary(source, target, tracks, goals, Ps, q_out, diag)
+    done += 1
+    yield done, total
+    # diagnostics
+    Pt = forward(target, q_out)
+    for s in "rl":
+        g, d = goals[s], diag[s]
+        k = np.maximum(g["k"], 0)
+        has = (g["k"] >= 0) & (g["w"] > 0)
+        err = np.linalg.norm(Pt.points[i_all, k] - g["goal"], axis=1)
+        d["key_error"] = np.where(has, err, np.nan)
+    for rel in ("hands", "r-head", "l-head"):
+        t = tracks[rel]
+        e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(Ps.points), axis=1)
+        diag[f"{rel}_key_vector_error"] = np.where(t.weight > 0, e, np.nan)
+    relations = [frame_relations(tracks, i) for i in range(N)]
+    for i in range(N):
+        for r in relations[i]:
+            t = tracks[r["relation"]]
+            r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
+    diag["relations"] = relations
+    diag["invalid_input"] = invalid
+    diag["tracks"] = tracks
+    out = base.copy(dof=q_out, provenance={
+        "kind": "retargeted", "method": "paper", "from": clip.gloss or clip.path,
+        "source": source.name, "target": target.name, "settings": settings.to_dict(),
+        "parent": clip.provenance})
+    done = total
+    yield done, total
+    return RetargetResult(clip=out, direct=base, diagnostics=diag)
+
+
+def _secondary(source, target, tracks, goals, Ps, q_out, diag):
+    """Finger IK for secondary pairs whose moving point is on a finger."""
+    N = q_out.shape[0]
+    i_all = np.arange(N)
+    for s in "rl":
+        g = goals[s]
+        rel = g["rel"]
+        for relname in ("r-head", "l-head", "hands"):
+            t = tracks[relname]
+            m = (rel == relname) & (t.sec_a >= 0) & (g["w"] >= 1.0)
+            if relname == "hands":
+                mine, other = (t.sec_a, t.sec_b) if s == "r" else (t.sec_b, t.sec_a)
+                keymine = t.key_a if s == "r" else t.key_b
+            else:
+                mine, other, keymine = t.sec_a, t.sec_b, t.key_a
+            if not m.any():
+                continue
+            for k in np.unique(mine[m]):
+                fr = np.nonzero(m & (mine == k))[0]
+                info = point_digit(target, int(k))
+                if info is None or info[0] != s:
+                    continue
+                # do not move the finger that carries the key point
+                kinfo = [point_digit(target, int(x)) for x in keymine[fr]]
+                keep = np.array([ki is None or ki[1] != info[1] for ki in kinfo])
+                fr = fr[keep]
+                if fr.size == 0:
+                    continue
+                Pt = forward(target, q_out[fr])
+                ii = np.arange(fr.size)
+                goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
+                                    Pt.points[ii, other[fr]])
+                q_new, err = solve_finger(target, q_out[fr], Pt, int(k), goal)
+                q_out[fr] = q_new
+    return q_out
+
+
+class StreamRetargeter:
+    """Frame-at-a-time retargeting for live capture (keeps the elbow coherent)."""
+
+    def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0):
+        from ..clip import Clip
+        self.source = get_character(source)
+        self.target = get_character(target)
+        self.settings = settings or RetargetSettings()
+        self._Clip = Clip
+        self.fps = fps
+        self._prev = None
+
+    def step(self, q):
+        """Retarget one frame (70,) radians; returns (q_out (70,), frame_info dict)."""
+        clip = self._Clip(dof=np.asarray(q, dtype=np.float64)[None], fps=self.fps)
+        gen = retarget_steps(clip, self.source, self.target, self.settings)
+        while True:
+            try:
+                next(gen)
+            except StopIteration as st:
+                res = st.value
+                break
+        return res.clip.dof[0], res.frame_info(0)
+
+
+__all__ = ["retarget_steps", "StreamRetargeter"]
