@@ -1,0 +1,553 @@
+"""BVH reading, writing and forward kinematics (raw, file-shaped layer).
+
+Two layers, as in bvhio: this module holds :class:`Bvh`, a container shaped
+like the file (joints with names, parents, offsets, channel lists and end
+sites; a frames array of raw channel values; the frame time) and the functions
+on it (parse, format, world forward kinematics, unit inference, description).
+What the joints *mean* -- the joint-name mappings, building a character,
+converting motion to the project's 70 DOF -- lives in :mod:`core.bvh_mapping`
+and :mod:`core.bvh_character`.
+
+Conventions (see ``docs/bvh.md``):
+
+* lengths stay in the file's unit inside :class:`Bvh`; :func:`resolve_units`
+  says which unit that is (given, declared by our header, or inferred from
+  the rest-pose height) and the metre scale;
+* angles are degrees in the file and in ``Bvh.frames``;
+* local transform of a joint = ``T(offset) T(position channels) R``, where
+  ``R`` is the product of the rotation channels in the order listed
+  (intrinsic), ``R = R_c1(a1) R_c2(a2) R_c3(a3)``; column vectors, the rest
+  pose (all channels zero) has every joint frame aligned with the world;
+* joint names may contain ``:`` and spaces; channel order can differ per joint.
+
+Parse errors raise :class:`core.errors.FormatError` naming the file and line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .atomic import write_text_atomic
+from .errors import FormatError
+from .transforms import matrix_from_axis_index
+
+ROTATION_CHANNELS = {"Xrotation": 0, "Yrotation": 1, "Zrotation": 2}
+POSITION_CHANNELS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
+
+#: metres per file unit
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
+UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches"}
+
+#: Unit inference from the rest-pose height H (vertical extent of all joints
+#: and end sites with every channel zero, in file units): the first row with
+#: ``H < upper`` wins.  Humans are 0.4-2.5 m tall; an upper-body skeleton
+#: spans about half of that.
+UNIT_RULE = ((3.0, "m"), (85.0, "inch"), (400.0, "cm"), (math.inf, "mm"))
+
+#: Our one-line header rides on the HIERARCHY line as a comment:
+#: ``HIERARCHY # signretarget {json}``
+HEADER_TAG = "signretarget"
+
+
+@dataclass
+class BvhJoint:
+    """One ROOT/JOINT block as written in the file.
+
+    Attributes
+    ----------
+    name : joint name (may contain ``:``)
+    parent : index of the parent joint, -1 for the root
+    offset : (3,) OFFSET in file units
+    channels : channel names in file order
+    end_site : (3,) OFFSET of the End Site in file units, or None
+    line : line number of the ROOT/JOINT keyword (1-based, 0 if built in memory)
+    """
+
+    name: str
+    parent: int
+    offset: np.ndarray
+    channels: tuple = ()
+    end_site: np.ndarray | None = None
+    line: int = 0
+
+
+@dataclass
+class BvhPose:
+    """World-space result of :meth:`Bvh.world` for N frames (file units unless scaled).
+
+    ``end_positions[:, e]`` is the End Site of joint ``end_joint[e]``.
+    """
+
+    rotations: np.ndarray      # (N, J, 3, 3)
+    positions: np.ndarray      # (N, J, 3)
+    end_positions: np.ndarray  # (N, E, 3)
+    end_joint: np.ndarray      # (E,)
+
+
+@dataclass
+class Bvh:
+    """A BVH file as read: hierarchy, raw frames (file units, degrees) and frame time."""
+
+    joints: list
+    frames: np.ndarray
+    frame_time: float
+    header: dict | None = None
+    path: str = ""
+    motion_line: int = 0   # line number of the first frame
+    _columns: list = field(default=None, repr=False)
+
+    # ---- structure ---------------------------------------------------------
+    @property
+    def names(self) -> list:
+        return [j.name for j in self.joints]
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.frames.shape[0])
+
+    @property
+    def n_channels(self) -> int:
+        return sum(len(j.channels) for j in self.joints)
+
+    @property
+    def fps(self) -> float:
+        return 1.0 / self.frame_time
+
+    def index(self, name: str) -> int:
+        for i, j in enumerate(self.joints):
+            if j.name == name:
+                return i
+        raise KeyError(f"no joint named {name!r}")
+
+    def columns(self) -> list:
+        """First column of each joint's channels in ``frames``."""
+        if self._columns is None or len(self._columns) != len(self.joints):
+            cols, c = [], 0
+            for j in self.joints:
+                cols.append(c)
+                c += len(j.channels)
+            self._columns = cols
+        return self._columns
+
+    def channel(self, joint: int, name: str) -> np.ndarray:
+        """Values of one channel of one joint for all frames (zeros if absent)."""
+        j = self.joints[joint]
+        if name not in j.channels:
+            return np.zeros(self.n_frames)
+        return self.frames[:, self.columns()[joint] + j.channels.index(name)]
+
+    def children(self, joint: int) -> list:
+        return [i for i, j in enumerate(self.joints) if j.parent == joint]
+
+    # ---- kinematics --------------------------------------------------------
+    def rest_positions(self) -> np.ndarray:
+        """World joint positions with every channel zero, (J, 3), file units."""
+        pos = np.zeros((len(self.joints), 3))
+        for i, j in enumerate(self.joints):
+            pos[i] = j.offset + (pos[j.parent] if j.parent >= 0 else 0.0)
+        return pos
+
+    def rest_end_sites(self) -> tuple:
+        """(end joint indices (E,), world End Site positions at rest (E, 3))."""
+        pos = self.rest_positions()
+        idx = [i for i, j in enumerate(self.joints) if j.end_site is not None]
+        pts = np.array([pos[i] + self.joints[i].end_site for i in idx]).reshape(-1, 3)
+        return np.array(idx, dtype=np.int64), pts
+
+    def local_rotations(self) -> np.ndarray:
+        """Local rotation of every joint for every frame, (N, J, 3, 3)."""
+        n = self.n_frames
+        out = np.empty((n, len(self.joints), 3, 3))
+        cols = self.columns()
+        for i, j in enumerate(self.joints):
+            R = np.broadcast_to(np.eye(3), (n, 3, 3))
+            for k, ch in enumerate(j.channels):
+                ax = ROTATION_CHANNELS.get(ch)
+                if ax is not None:
+                    R = R @ matrix_from_axis_index(ax, np.radians(self.frames[:, cols[i] + k]))
+            out[:, i] = R
+        return out
+
+    def local_translations(self) -> np.ndarray:
+        """Local translation ``offset + position channels`` of every joint, (N, J, 3)."""
+        n = self.n_frames
+        out = np.empty((n, len(self.joints), 3))
+        cols = self.columns()
+        for i, j in enumerate(self.joints):
+            out[:, i] = j.offset
+            for k, ch in enumerate(j.channels):
+                ax = POSITION_CHANNELS.get(ch)
+                if ax is not None:
+                    out[:, i, ax] += self.frames[:, cols[i] + k]
+        return out
+
+    def world(self, scale: float = 1.0) -> BvhPose:
+        """Vectorised world FK of the raw skeleton for all frames.
+
+        Positions (joints and end sites) are multiplied by ``scale`` (use
+        :func:`resolve_units` to get metres).
+        """
+        local = self.local_rotations()
+        trans = self.local_translations() * scale
+        n, J = local.shape[:2]
+        rot = np.empty_like(local)
+        pos = np.empty((n, J, 3))
+        for i, j in enumerate(self.joints):
+            p = j.parent
+            if p < 0:
+                rot[:, i] = local[:, i]
+                pos[:, i] = trans[:, i]
+            else:
+                rot[:, i] = rot[:, p] @ local[:, i]
+                pos[:, i] = pos[:, p] + np.einsum("nab,nb->na", rot[:, p], trans[:, i])
+        idx = np.array([i for i, j in enumerate(self.joints) if j.end_site is not None],
+                       dtype=np.int64)
+        if idx.size:
+            ends = np.stack([self.joints[i].end_site for i in idx]) * scale
+            end_pos = pos[:, idx] + np.einsum("neab,eb->nea", rot[:, idx], ends)
+        else:
+            end_pos = np.empty((n, 0, 3))
+        return BvhPose(rot, pos, end_pos, idx)
+
+    # ---- description -------------------------------------------------------
+    def rest_height(self) -> float:
+        """Vertical extent of the rest pose (joints and end sites), file units."""
+        pos = self.rest_positions()
+        _, ends = self.rest_end_sites()
+        y = np.concatenate([pos[:, 1], ends[:, 1]])
+        return float(y.max() - y.min())
+
+    def describe(self, units: str | None = None) -> dict:
+        """What ``signretarget info`` prints for a BVH file."""
+        from .bvh_mapping import skeleton_kind
+        unit, scale, source, why = resolve_units(self, units)
+        kind = skeleton_kind(self.names)
+        out = {
+            "kind": "bvh",
+            "path": self.path,
+            "skeleton": kind,
+            "joints": len(self.joints),
+            "end_sites": int(sum(1 for j in self.joints if j.end_site is not None)),
+            "channels": self.n_channels,
+            "frames": self.n_frames,
+            "fps": round(self.fps, 6),
+            "duration_s": round(self.n_frames * self.frame_time, 3),
+            "units": unit,
+            "units_source": source,
+            "units_reason": why,
+            "height_m": round(self.rest_height() * scale, 4),
+            "root": self.joints[0].name if self.joints else None,
+        }
+        if self.header:
+            out["header"] = self.header
+        return out
+
+
+# ---- units ------------------------------------------------------------------
+def infer_units(bvh: Bvh) -> tuple:
+    """(unit, reason) from the rest-pose height, following :data:`UNIT_RULE`."""
+    h = bvh.rest_height()
+    lo = 0.0
+    for upper, unit in UNIT_RULE:
+        if h < upper:
+            rng = f"[{lo:g}, {upper:g})"
+            return unit, (f"rest-pose height {h:.4g} lies in {rng}, read as {UNIT_WORDS[unit]} "
+                          f"({h * UNITS[unit]:.3g} m)")
+        lo = upper
+    raise AssertionError("unreachable")
+
+
+def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
+    """(unit, metres per unit, source, reason).
+
+    ``source`` is ``"given"`` (the caller's ``units``), ``"header"`` (our own
+    header declares it) or ``"inferred"`` (:func:`infer_units`).
+    """
+    if units not in (None, "auto"):
+        if units not in UNITS:
+            raise FormatError(f"unknown unit {units!r} (choose from {', '.join(UNITS)})")
+        return units, UNITS[units], "given", f"set by the user to {UNIT_WORDS[units]}"
+    hu = (bvh.header or {}).get("units")
+    if hu in UNITS:
+        return hu, UNITS[hu], "header", f"declared as {UNIT_WORDS[hu]} in the signretarget header"
+    unit, why = infer_units(bvh)
+    return unit, UNITS[unit], "inferred", why
+
+
+# ---- parsing ----------------------------------------------------------------
+class _Lines:
+    """Tokenised lines with 1-based numbers; '#' starts a comment."""
+
+    def __init__(self, text: str, path):
+        self.path = path
+        self.lines = text.splitlines()
+        self.i = 0          # index of the next line
+        self.comment = {}   # line number -> comment text
+
+    def error(self, msg, line=None):
+        return FormatError(msg, self.path, line if line is not None else max(self.i, 1))
+
+    def next(self, what: str):
+        """(line number, tokens) of the next non-blank line, or raise 'truncated'."""
+        while self.i < len(self.lines):
+            raw = self.lines[self.i]
+            self.i += 1
+            toks = raw.split()
+            for k, t in enumerate(toks):
+                if t.startswith("#"):
+                    self.comment[self.i] = " ".join(toks[k:])[1:].strip()
+                    toks = toks[:k]
+                    break
+            if toks:
+                return self.i, toks
+        raise FormatError(f"file ends early (truncated?): expected {what}", self.path,
+                          len(self.lines) + 1 if self.lines else 1)
+
+
+def _numbers(lines: _Lines, toks, n, what, ln):
+    if len(toks) != n:
+        raise lines.error(f"{what} needs {n} numbers, got {len(toks)}", ln)
+    try:
+        v = np.array([float(t) for t in toks])
+    except ValueError:
+        bad = next(t for t in toks if not _is_float(t))
+        raise lines.error(f"{what} holds {bad!r}, not a number", ln) from None
+    if not np.all(np.isfinite(v)):
+        raise lines.error(f"{what} holds a non-finite value", ln)
+    return v
+
+
+def _is_float(t) -> bool:
+    try:
+        float(t)
+        return True
+    except ValueError:
+        return False
+
+
+def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list) -> None:
+    ln, toks = lines.next(f"'{{' opening joint {name!r}")
+    if toks != ["{"]:
+        raise lines.error(f"expected '{{' after joint {name!r}, got {' '.join(toks)!r}", ln)
+    ln, toks = lines.next(f"OFFSET of joint {name!r}")
+    if toks[0] != "OFFSET":
+        raise lines.error(f"expected OFFSET in joint {name!r}, got {toks[0]!r}", ln)
+    offset = _numbers(lines, toks[1:], 3, f"OFFSET of joint {name!r}", ln)
+    ln, toks = lines.next(f"CHANNELS of joint {name!r}")
+    if toks[0] != "CHANNELS":
+        raise lines.error(f"expected CHANNELS in joint {name!r}, got {toks[0]!r}", ln)
+    try:
+        count = int(toks[1]) if len(toks) > 1 else None
+    except ValueError:
+        count = None
+    if count is None or count < 0:
+        raise lines.error(f"CHANNELS of joint {name!r} must start with a channel count", ln)
+    chans = tuple(toks[2:])
+    if len(chans) != count:
+        raise lines.error(f"wrong channel count: joint {name!r} declares {count} CHANNELS "
+                          f"but lists {len(chans)}", ln)
+    for c in chans:
+        if c not in ROTATION_CHANNELS and c not in POSITION_CHANNELS:
+            raise lines.error(f"unknown channel {c!r} in joint {name!r} (expected "
+                              f"X/Y/Zposition or X/Y/Zrotation)", ln)
+    if len(set(chans)) != len(chans):
+        raise lines.error(f"joint {name!r} lists a channel twice", ln)
+    me = len(joints)
+    joints.append(BvhJoint(name, parent, offset, chans, None, line))
+    while True:
+        ln, toks = lines.next(f"'}}' closing joint {name!r} (opened at line {line})")
+        key = toks[0]
+        if key == "JOINT":
+            child = " ".join(toks[1:])
+            if not child:
+                raise lines.error("JOINT without a name", ln)
+            if child.endswith(" {") or child == "{":
+                raise lines.error(f"put '{{' on its own line after JOINT {child[:-2]!r}", ln)
+            _parse_joint(lines, child, me, ln, joints)
+        elif key == "End":
+            if joints[me].end_site is not None:
+                raise lines.error(f"joint {name!r} has two End Sites", ln)
+            l2, t2 = lines.next("'{' opening End Site")
+            if t2 != ["{"]:
+                raise lines.error(f"expected '{{' after End Site, got {' '.join(t2)!r}", l2)
+            l2, t2 = lines.next("OFFSET of End Site")
+            if t2[0] != "OFFSET":
+                raise lines.error(f"expected OFFSET in End Site, got {t2[0]!r}", l2)
+            joints[me].end_site = _numbers(lines, t2[1:], 3, f"End Site OFFSET of {name!r}", l2)
+            l2, t2 = lines.next("'}' closing End Site")
+            if t2 != ["}"]:
+                raise lines.error(f"missing '}}' closing the End Site of {name!r}, "
+                                  f"got {' '.join(t2)!r}", l2)
+        elif key == "}":
+            if len(toks) > 1:
+                raise lines.error(f"unexpected {' '.join(toks[1:])!r} after '}}'", ln)
+            return
+        elif key == "MOTION":
+            raise lines.error(f"missing '}}': joint {name!r} (line {line}) is not closed "
+                              f"before MOTION", ln)
+        else:
+            raise lines.error(f"unexpected {key!r} in joint {name!r} (expected JOINT, "
+                              f"End Site or '}}')", ln)
+
+
+def parse_bvh(text: str, path=None) -> Bvh:
+    """Parse BVH text; raises FormatError with the file and line on any defect."""
+    lines = _Lines(text, path)
+    ln, toks = lines.next("HIERARCHY")
+    if toks[0] != "HIERARCHY":
+        raise lines.error(f"not a BVH file: expected HIERARCHY, got {toks[0]!r}", ln)
+    header = None
+    c = lines.comment.get(ln, "")
+    if c.startswith(HEADER_TAG + " "):
+        try:
+            header = json.loads(c[len(HEADER_TAG) + 1:])
+        except json.JSONDecodeError:
+            raise lines.error("unreadable signretarget header (not JSON)", ln) from None
+        if not isinstance(header, dict):
+            raise lines.error("signretarget header must be a JSON object", ln)
+    ln, toks = lines.next("ROOT")
+    if toks[0] != "ROOT" or len(toks) < 2:
+        raise lines.error(f"expected ROOT and a joint name, got {' '.join(toks)!r}", ln)
+    joints: list = []
+    _parse_joint(lines, " ".join(toks[1:]), -1, ln, joints)
+    seen = {}
+    for j in joints:
+        if j.name in seen:
+            raise lines.error(f"joint name {j.name!r} used twice (lines {seen[j.name]} "
+                              f"and {j.line})", j.line)
+        seen[j.name] = j.line
+    ln, toks = lines.next("MOTION")
+    if toks == ["}"]:
+        raise lines.error("unexpected '}' after the root joint was closed (extra brace)", ln)
+    if toks != ["MOTION"]:
+        raise lines.error(f"expected MOTION, got {' '.join(toks)!r}", ln)
+    ln, toks = lines.next("Frames:")
+    if toks[0] != "Frames:" or len(toks) != 2 or not toks[1].isdigit():
+        raise lines.error(f"expected 'Frames: N', got {' '.join(toks)!r}", ln)
+    n_frames = int(toks[1])
+    ln, toks = lines.next("Frame Time:")
+    if toks[:2] != ["Frame", "Time:"] or len(toks) != 3:
+        raise lines.error(f"expected 'Frame Time: seconds', got {' '.join(toks)!r}", ln)
+    try:
+        ft = float(toks[2])
+    except ValueError:
+        ft = math.nan
+    if not (math.isfinite(ft) and ft > 0):
+        raise lines.error(f"Frame Time must be a positive number of seconds, got {toks[2]!r}", ln)
+    n_ch = sum(len(j.channels) for j in joints)
+    frames = np.empty((n_frames, n_ch))
+    first = 0
+    for f in range(n_frames):
+        try:
+            ln, toks = lines.next(f"frame {f + 1} of {n_frames}")
+        except FormatError as e:
+            raise FormatError(f"Frames mismatch: the file says Frames: {n_frames} but ends "
+                              f"after {f} motion lines (truncated?)", path, e.line) from None
+        first = first or ln
+        if len(toks) != n_ch:
+            raise lines.error(f"wrong number of values on frame {f + 1}: got {len(toks)}, "
+                              f"expected {n_ch} (the CHANNELS of all joints)", ln)
+        try:
+            frames[f] = np.array(toks, dtype=np.float64)
+        except ValueError:
+            bad = next(t for t in toks if not _is_float(t))
+            raise lines.error(f"frame {f + 1} holds {bad!r}, not a number", ln) from None
+        if not np.all(np.isfinite(frames[f])):
+            k = int(np.argmax(~np.isfinite(frames[f])))
+            jn, cn = _column_name(joints, k)
+            raise lines.error(f"non-finite value {toks[k]!r} on frame {f + 1} "
+                              f"(joint {jn!r}, {cn})", ln)
+    try:
+        ln, toks = lines.next("end of file")
+    except FormatError:
+        pass
+    else:
+        raise lines.error(f"Frames mismatch: more motion lines than 'Frames: {n_frames}'", ln)
+    return Bvh(joints=joints, frames=frames, frame_time=ft, header=header,
+               path=str(path or ""), motion_line=first)
+
+
+def _column_name(joints, k):
+    for j in joints:
+        if k < len(j.channels):
+            return j.name, j.channels[k]
+        k -= len(j.channels)
+    return "?", "?"
+
+
+def read_bvh(path) -> Bvh:
+    """Read a BVH file; raises FormatError (one line, file and line number)."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise FormatError(f"cannot read BVH file: {e.strerror or e}", path) from None
+    if b"\x00" in data:
+        raise FormatError("not a BVH text file (binary data)", path, 1)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError:
+        text = data.decode("latin-1")
+    return parse_bvh(text, path)
+
+
+# ---- writing ----------------------------------------------------------------
+def _fmt(v: float, digits: int) -> str:
+    s = f"{v:.{digits}f}".rstrip("0").rstrip(".")
+    return "0" if s in ("", "-0", "-") else s
+
+
+def format_bvh(bvh: Bvh, digits: int = 8) -> str:
+    """BVH text for ``bvh`` (tabs, LF newlines, ``digits`` decimals, trailing zeros cut)."""
+    if not bvh.joints or bvh.joints[0].parent != -1:
+        raise ValueError("a BVH needs a root joint first")
+    out = []
+    head = "HIERARCHY"
+    if bvh.header:
+        head += f" # {HEADER_TAG} " + json.dumps(bvh.header, ensure_ascii=True,
+                                                 separators=(", ", ": "))
+    out.append(head)
+    kids = {i: bvh.children(i) for i in range(len(bvh.joints))}
+
+    def emit(i, depth):
+        j = bvh.joints[i]
+        t = "\t" * depth
+        out.append(f"{t}{'ROOT' if j.parent < 0 else 'JOINT'} {j.name}")
+        out.append(t + "{")
+        out.append(f"{t}\tOFFSET " + " ".join(_fmt(v, digits) for v in j.offset))
+        out.append(f"{t}\tCHANNELS {len(j.channels)}" + "".join(" " + c for c in j.channels))
+        for k in kids[i]:
+            emit(k, depth + 1)
+        if j.end_site is not None:
+            out.extend([f"{t}\tEnd Site", f"{t}\t{{",
+                        f"{t}\t\tOFFSET " + " ".join(_fmt(v, digits) for v in j.end_site),
+                        f"{t}\t}}"])
+        out.append(t + "}")
+
+    emit(0, 0)
+    order = []
+
+    def dfs(i):
+        order.append(i)
+        for k in kids[i]:
+            dfs(k)
+
+    dfs(0)
+    if order != list(range(len(bvh.joints))):
+        raise ValueError("joints must be listed depth-first (parents before their children)")
+    out += ["MOTION", f"Frames: {bvh.n_frames}", f"Frame Time: {bvh.frame_time:.10g}"]
+    for row in bvh.frames:
+        out.append(" ".join(_fmt(v, digits) for v in row))
+    return "\n".join(out) + "\n"
+
+
+def write_bvh(path, bvh: Bvh, digits: int = 8) -> None:
+    """Write ``bvh`` atomically (temporary file, fsync, rename)."""
+    if not np.all(np.isfinite(bvh.frames)):
+        raise ValueError("BVH frames hold non-finite values")
+    write_text_atomic(path, format_bvh(bvh, digits))
