@@ -20,7 +20,7 @@ and therefore d2) and the swivel ``psi`` of the elbow about S-W (Tolani's
 circle).  Given (R_h, psi) every joint angle is closed form: the upper arm
 frame from S, E, W (hinge axis normal to the arm plane), elbow flexion from
 the triangle, and pronation + wrist angles as a Y-Z-X Euler decomposition of
-``R_forearm^T R_h``.  The search is coarse to fine: psi on a 5 degree grid
+``R_forearm^T R_h``.  The search is coarse to fine: psi on a 10 degree grid
 with ``R_h`` equal to the source hand orientation (n1 . n1' = 1), widening to
 rotated hand orientations only where limits leave no feasible psi, then a
 local pattern search on all four parameters.  :func:`brute_force` is the
@@ -193,9 +193,22 @@ def _sphere_dirs(n):
     return np.stack([np.cos(th) * np.sin(phi), np.sin(th) * np.sin(phi), np.cos(phi)], -1)
 
 
-PSI_GRID = np.radians(np.arange(-180.0, 180.0, 5.0))
-_DELTA_RINGS = [np.zeros((1, 3))] + [_sphere_dirs(14) * np.radians(a) for a in (10.0, 25.0, 45.0, 70.0)]
-DELTAS = np.concatenate(_DELTA_RINGS, 0)          # (57, 3) hand-rotation perturbations
+PSI_GRID = np.radians(np.arange(-180.0, 180.0, 10.0))
+PSI_COARSE = PSI_GRID                            # 10 degree steps
+#: hand-rotation perturbations (rotation vectors), rings of growing angle
+DELTAS = np.concatenate([np.zeros((1, 3))] + [
+    _sphere_dirs(n) * np.radians(a)
+    for a, n in ((12.0, 12), (28.0, 20), (50.0, 26), (80.0, 32), (115.0, 32), (150.0, 32), (180.0, 16))], 0)
+G_GOOD = 0.985      # stage 1 result good enough to refine the swivel only
+G_FAIR = 0.9        # good enough for a local search without the wide search
+N_STARTS = 6
+HOPS = 2
+
+
+def _compose_rotvec(base, delta):
+    """Rotation vector of R(base) @ R(delta), broadcasting."""
+    from ..transforms import rotvec_from_matrix
+    return rotvec_from_matrix(matrix_from_rotvec(base) @ matrix_from_rotvec(delta))
 
 
 @dataclass
@@ -216,9 +229,85 @@ def _score(G, viol, gap):
     return np.where(viol > 1e-9, -10.0 - viol, G) - 100.0 * gap
 
 
+class _Problem:
+    """N arm problems; evaluates candidate (rotvec, psi) arrays of shape (N, ..., 4)."""
+
+    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, weights):
+        self.chain, self.S, self.Rpar, self.f, self.p = chain, S, Rpar, f, p
+        self.Rh_src, self.ref, self.weights = Rh_src, ref, weights
+
+    def take(self, rows):
+        return _Problem(self.chain, self.S[rows], self.Rpar[rows], self.f[rows], self.p[rows],
+                        self.Rh_src[rows], tuple(r[rows] for r in self.ref), self.weights)
+
+    def evaluate(self, X, Rd=None):
+        shp = X.shape[:-1]
+        extra = len(shp) - 1
+
+        def Bx(a):
+            return np.broadcast_to(a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:]), shp + a.shape[1:])
+
+        if Rd is None:
+            Rd = matrix_from_rotvec(X[..., :3])
+        Rh = np.einsum("...ij,...jk->...ik", Bx(self.Rh_src), Rd)
+        c = solve_given(self.chain, Bx(self.S), Bx(self.Rpar), Bx(self.f), Bx(self.p), Rh, X[..., 3])
+        G, terms = objective(self.chain, c, Bx(self.S), Rh, Bx(self.p),
+                             tuple(Bx(r) for r in self.ref), self.weights)
+        return _score(G, c.violation, c.reach_gap), G, terms, c
+
+
+def _grid(rv, psi):
+    """All (rotvec, psi) combinations, (len(rv) * len(psi), 4)."""
+    R, P = np.broadcast_arrays(rv[:, None, :], psi[None, :, None])
+    return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
+
+
+def _refine(prob: _Problem, x, iters, fix_rot=None, penalty=4.0):
+    """Compass pattern search on (rotvec, psi) from starts x (n, 4).
+
+    The search walks on G minus ``penalty`` x limit excess so it can slide
+    along joint-limit boundaries; it returns the best *feasible* point it
+    visited (or the least infeasible one when it found none).
+    """
+    n = x.shape[0]
+    x = x.copy()
+    step = np.tile(np.radians([8.0, 8.0, 8.0, 4.0]), (n, 1))
+    moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
+    if fix_rot is not None and np.all(fix_rot):
+        moves = np.array([[0.0, 0, 0, 1], [0, 0, 0, -1]])  # swivel only
+        fix_rot = None
+    hard, G, _, c = prob.evaluate(x)
+    soft = G - penalty * c.violation - 100.0 * c.reach_gap
+    bx, bs = x.copy(), hard.copy()
+    for _ in range(iters):
+        X = x[:, None, :] + moves[None] * step[:, None, :]
+        if fix_rot is not None:
+            X[fix_rot, :, :3] = x[fix_rot, None, :3]
+        h, G, _, c = prob.evaluate(X)
+        sft = G - penalty * c.violation - 100.0 * c.reach_gap
+        k = np.argmax(sft, 1)
+        r = np.arange(n)
+        imp = sft[r, k] > soft + 1e-12
+        x[imp] = X[imp, k[imp]]
+        soft = np.where(imp, sft[r, k], soft)
+        step = np.where(imp[:, None], step, step * 0.5)
+        kh = np.argmax(h, 1)
+        better = h[r, kh] > bs
+        bx[better] = X[better, kh[better]]
+        bs = np.where(better, h[r, kh], bs)
+    return bx, bs
+
+
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
           sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
+
+    Stage 1: hand orientation of the source, swivel on a 10 degree grid; frames
+    with G >= ``G_GOOD`` then refine the swivel only, frames with G >= ``G_FAIR``
+    run a local pattern search on all four parameters.  Stage 2 (frames that
+    are infeasible or still below ``G_FAIR``): hand rotations on rings up to 180
+    degrees x swivel every 10 degrees, the best ``N_STARTS`` diverse starts
+    refined, then ``HOPS`` rounds of basin hopping around the best point.
 
     ``sequential=False`` solves every frame independently (the paper).  With
     ``sequential=True`` the frames are consecutive and the elbow is made
@@ -227,99 +316,93 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     previous frame (``prev_elbow`` (3,) for the frame before the first, if known).
     """
     N = S.shape[0]
-    K = PSI_GRID.size
-    # --- stage 1: hand orientation kept, swivel on a grid ---------------
-    B = lambda a: np.broadcast_to(a[:, None], (N, K) + a.shape[1:])  # noqa: E731
-    psi = np.broadcast_to(PSI_GRID, (N, K))
-    c1 = solve_given(chain, B(S), B(Rpar), B(f), B(p), B(Rh_src), psi)
-    F = B(p)
-    G1, _ = objective(chain, c1, B(S), B(Rh_src), F, tuple(B(r) for r in ref), weights)
-    sc1 = _score(G1, c1.violation, c1.reach_gap)
-    best_rv = np.zeros((N, 3))
-    best_psi = PSI_GRID[np.argmax(sc1, 1)]
-    best_sc = sc1.max(1)
-    # --- stage 2: rotate the hand where no feasible swivel exists -------
-    bad = best_sc < -1.0
-    if np.any(bad):
-        ib = np.nonzero(bad)[0]
-        nb, D = ib.size, DELTAS.shape[0]
-        psi_c = PSI_GRID[::3]  # 15 degree steps
-        Kc = psi_c.size
-        Rd = matrix_from_rotvec(DELTAS)                   # (D,3,3)
-        Rh = np.einsum("nij,djk->ndik", Rh_src[ib], Rd)   # (nb,D,3,3)
-        shp = (nb, D, Kc)
-        E_ = lambda a: np.broadcast_to(a[:, None, None], shp + a.shape[1:])  # noqa: E731
-        Rh_b = np.broadcast_to(Rh[:, :, None], shp + (3, 3))
-        psi_b = np.broadcast_to(psi_c, shp)
-        c2 = solve_given(chain, E_(S[ib]), E_(Rpar[ib]), E_(f[ib]), E_(p[ib]), Rh_b, psi_b)
-        G2, _ = objective(chain, c2, E_(S[ib]), Rh_b, E_(p[ib]), tuple(E_(r[ib]) for r in ref), weights)
-        sc2 = _score(G2, c2.violation, c2.reach_gap).reshape(nb, -1)
-        k = np.argmax(sc2, 1)
-        better = sc2[np.arange(nb), k] > best_sc[ib]
-        di, pi = np.unravel_index(k, (D, Kc))
-        best_rv[ib[better]] = DELTAS[di[better]]
-        best_psi[ib[better]] = psi_c[pi[better]]
-        best_sc[ib[better]] = sc2[np.arange(nb), k][better]
-    # --- temporal coherence: choose among near-equal swivels ------------
+    prob = _Problem(chain, S, Rpar, f, p, Rh_src, ref, weights)
+    # --- stage 1 ----------------------------------------------------------
+    X1 = np.broadcast_to(_grid(np.zeros((1, 3)), PSI_GRID), (N, PSI_GRID.size, 4))
+    sc1, G1, _, c1 = prob.evaluate(X1, Rd=np.eye(3))
+    k1 = np.argmax(sc1, 1)
     if sequential and (N > 1 or prev_elbow is not None):
-        best_psi = _coherent_swivel(chain, S, Rpar, f, p, Rh_src, ref, weights, best_rv,
-                                    best_psi, smooth, prev_elbow)
-    # --- stage 3: local pattern search on (rotvec, psi) -----------------
-    x = np.concatenate([best_rv, best_psi[:, None]], 1)   # (N, 4)
-    step = np.tile(np.radians([4.0, 4.0, 4.0, 2.5]), (N, 1))
-    moves = np.concatenate([np.eye(4), -np.eye(4)], 0)     # (8, 4)
-
-    def evaluate(X):
-        shp = X.shape[:-1]
-        Bx = lambda a: np.broadcast_to(a.reshape((N,) + (1,) * (len(shp) - 1) + a.shape[1:]), shp + a.shape[1:])  # noqa: E731
-        Rh = np.einsum("...ij,...jk->...ik", Bx(Rh_src), matrix_from_rotvec(X[..., :3]))
-        c = solve_given(chain, Bx(S), Bx(Rpar), Bx(f), Bx(p), Rh, X[..., 3])
-        G, terms = objective(chain, c, Bx(S), Rh, Bx(p), tuple(Bx(r) for r in ref), weights)
-        return _score(G, c.violation, c.reach_gap), G, terms, c
-
-    cur_sc, *_ = evaluate(x)
-    only_psi = np.all(best_rv == 0, axis=1) & (cur_sc > -1.0)
-    for _ in range(refine_iters):
-        X = x[:, None, :] + moves[None] * step[:, None, :]
-        # keep the hand orientation exact where the source orientation is feasible
-        X[only_psi, :, :3] = 0.0
-        sc, *_ = evaluate(X)
-        k = np.argmax(sc, 1)
-        scb = sc[np.arange(N), k]
-        imp = scb > cur_sc + 1e-12
-        x[imp] = X[imp, k[imp]]
-        cur_sc = np.where(imp, scb, cur_sc)
-        step = np.where(imp[:, None], step, step * 0.5)
-    sc, G, terms, c = evaluate(x)
+        k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth)
+    x = np.concatenate([np.zeros((N, 3)), PSI_GRID[k1][:, None]], 1)
+    best = sc1[np.arange(N), k1]
+    # --- stage 3 for the good frames: swivel only, hand orientation exact --
+    good = best >= G_GOOD
+    if good.any():
+        ig = np.nonzero(good)[0]
+        xg, sg = _refine(prob.take(ig), x[ig], refine_iters, fix_rot=np.ones(ig.size, bool))
+        x[ig], best[ig] = xg, sg
+        good[ig[sg < G_GOOD]] = False
+    # --- fair frames: local search on all four parameters -----------------
+    fair = ~good & (best >= G_FAIR)
+    if fair.any():
+        i_f = np.nonzero(fair)[0]
+        xf, sf = _refine(prob.take(i_f), x[i_f], refine_iters)
+        x[i_f], best[i_f] = xf, sf
+        good[i_f[sf >= G_FAIR]] = True
+    # --- stage 2 + 3 for the others ----------------------------------------
+    bad = ~good
+    if bad.any():
+        ib = np.nonzero(bad)[0]
+        sub = prob.take(ib)
+        X2 = _grid(DELTAS, PSI_COARSE)                                   # (C, 4)
+        Rd = np.broadcast_to(matrix_from_rotvec(X2[:, :3]), (ib.size,) + X2.shape[:1] + (3, 3))
+        sc2, *_ = sub.evaluate(np.broadcast_to(X2, (ib.size,) + X2.shape), Rd=Rd)
+        # diverse starts: the best swivel of each hand rotation, then the best rotations
+        nd, npsi = DELTAS.shape[0], PSI_COARSE.size
+        per = sc2.reshape(ib.size, nd, npsi)
+        kp = np.argmax(per, 2)                                           # (nb, nd)
+        top_d = np.argsort(-np.take_along_axis(per, kp[..., None], 2)[..., 0], 1)[:, :N_STARTS]
+        top = top_d * npsi + np.take_along_axis(kp, top_d, 1)            # (nb, M)
+        starts = np.concatenate([X2[top], x[ib][:, None]], 1)            # + the stage 1 choice
+        M = starts.shape[1]
+        rep = np.repeat(np.arange(ib.size), M)
+        xs, ss = _refine(sub.take(rep), starts.reshape(-1, 4), refine_iters)
+        ss = ss.reshape(ib.size, M)
+        j = np.argmax(ss, 1)
+        xb = xs.reshape(ib.size, M, 4)[np.arange(ib.size), j]
+        imp = ss[np.arange(ib.size), j] > best[ib]
+        x[ib[imp]] = xb[imp]
+        best[ib[imp]] = ss[np.arange(ib.size), j][imp]
+        # basin hopping: resample around the best point, refine the best few again
+        for hop in range(HOPS):
+            ring = _sphere_dirs(24) * np.radians(15.0 / (hop + 1))
+            cand = np.concatenate([
+                _grid(ring, PSI_COARSE)[None] + np.concatenate([x[ib][:, None, :3] * 1.0, np.zeros((ib.size, 1, 1))], 2),
+                np.concatenate([np.broadcast_to(x[ib][:, None, :3], (ib.size, PSI_GRID.size, 3)),
+                                np.broadcast_to(PSI_GRID[None, :, None], (ib.size, PSI_GRID.size, 1))], 2)], 1)
+            cand[:, :ring.shape[0] * PSI_COARSE.size, :3] = _compose_rotvec(
+                x[ib][:, None, :3], cand[:, :ring.shape[0] * PSI_COARSE.size, :3] - x[ib][:, None, :3])
+            sc3, *_ = sub.evaluate(cand)
+            top = np.argsort(-sc3, 1)[:, :2]
+            st = np.take_along_axis(cand, top[..., None], 1)
+            rep = np.repeat(np.arange(ib.size), st.shape[1])
+            xs, ss = _refine(sub.take(rep), st.reshape(-1, 4), refine_iters)
+            ss = ss.reshape(ib.size, -1)
+            j = np.argmax(ss, 1)
+            xb = xs.reshape(ib.size, -1, 4)[np.arange(ib.size), j]
+            imp = ss[np.arange(ib.size), j] > best[ib]
+            x[ib[imp]] = xb[imp]
+            best[ib[imp]] = ss[np.arange(ib.size), j][imp]
+    sc, G, terms, c = prob.evaluate(x)
     clamped = c.violation > 1e-9
     angles = np.clip(c.angles, chain.lo, chain.hi)
     return ArmSolution(angles=angles, G=G, terms=terms, E=c.E, violation=c.violation,
                        unreachable=c.reach_gap > 1e-7, clamped=clamped, rotvec=x[:, :3], psi=x[:, 3])
 
 
-def _coherent_swivel(chain, S, Rpar, f, p, Rh_src, ref, weights, rv, psi0, smooth, prev_elbow):
-    """Per frame, among swivels on the grid pick the best G minus an elbow-step penalty."""
-    N = S.shape[0]
-    K = PSI_GRID.size
-    B = lambda a: np.broadcast_to(a[:, None], (N, K) + a.shape[1:])  # noqa: E731
-    Rh = Rh_src @ matrix_from_rotvec(rv)
-    c = solve_given(chain, B(S), B(Rpar), B(f), B(p), B(Rh), np.broadcast_to(PSI_GRID, (N, K)))
-    G, _ = objective(chain, c, B(S), B(Rh), B(p), tuple(B(r) for r in ref), weights)
-    sc = _score(G, c.violation, c.reach_gap)
-    out = psi0.copy()
+def _coherent_choice(chain, sc, E, prev_elbow, smooth):
+    """Per frame, the grid swivel maximising score minus the squared elbow step."""
+    N = sc.shape[0]
+    k = np.argmax(sc, 1)
     if prev_elbow is None:
-        k0 = int(np.argmax(sc[0]))
-        out[0] = PSI_GRID[k0]
-        prevE, start = c.E[0, k0], 1
+        prevE, start = E[0, k[0]], 1
     else:
         prevE, start = np.asarray(prev_elbow, dtype=np.float64), 0
     for t in range(start, N):
-        step2 = np.sum((c.E[t] - prevE) ** 2, -1) / (chain.l1 ** 2)
-        k = int(np.argmax(sc[t] - smooth * step2))
-        out[t] = PSI_GRID[k]
-        prevE = c.E[t, k]
-    return out
-
+        step2 = np.sum((E[t] - prevE) ** 2, -1) / (chain.l1 ** 2)
+        k[t] = int(np.argmax(sc[t] - smooth * step2))
+        prevE = E[t, k[t]]
+    return k
 
 # --------------------------------------------------------------------------
 # convenience: whole-DOF interface
@@ -378,3 +461,94 @@ def _hand_joints(side):
         for i in (1, 2, 3):
             js.add(JOINT_INDEX[f"{side}_{d}{i}"])
     return js
+
+
+# --------------------------------------------------------------------------
+# the paper's brute-force search (baseline)
+# --------------------------------------------------------------------------
+def _rotation_a_to_b(a, b):
+    """Smallest rotation taking unit a to unit b (..., 3) -> (..., 3, 3)."""
+    axis = np.cross(a, b)
+    s = np.linalg.norm(axis, axis=-1)
+    c = np.sum(a * b, -1)
+    ang = np.arctan2(s, c)
+    fallback = np.cross(a, np.array([1.0, 0.0, 0.0]))
+    fallback = np.where(np.linalg.norm(fallback, axis=-1, keepdims=True) < 1e-6,
+                        np.cross(a, np.array([0.0, 1.0, 0.0])), fallback)
+    axis = np.where((s > 1e-12)[..., None], axis, fallback)
+    return matrix_from_rotvec(normalize(axis) * ang[..., None])
+
+
+def brute_force(chain: ArmChain, S, Rpar, f, p, ref, weights=(0.8, 0.15, 0.05),
+                n_d2=20, n_psi=36, n_phi=36, n_tau=12):
+    """The paper's exhaustive search over d2 = |EF|, psi (circle o1), phi (circle o2).
+
+    One problem at a time (S (3,), Rpar (3,3), f (3,), p (3,), ref normals (3,) each).
+    For every (d2, psi, phi) the hand twist about W-F is taken from a grid of
+    ``n_tau`` values plus the value that best aligns n1.  Returns
+    ``(best_G, angles (7,), feasible)``.
+    """
+    l1, l2 = chain.l1, chain.l2
+    h = float(np.linalg.norm(f))
+    SF = p - S
+    d1 = float(np.linalg.norm(SF))
+    lo = max(abs(d1 - l1), abs(h - l2))
+    hi = min(d1 + l1, l2 + h)
+    if hi <= lo or d1 < 1e-9:
+        return -np.inf, None, False
+    d2 = np.linspace(lo, hi, n_d2 + 2)[1:-1]
+    psi = np.linspace(-np.pi, np.pi, n_psi, endpoint=False)
+    phi = np.linspace(-np.pi, np.pi, n_phi, endpoint=False)
+    D2, PSI, PHI = np.meshgrid(d2, psi, phi, indexing="ij")
+    D2, PSI, PHI = D2.ravel(), PSI.ravel(), PHI.ravel()
+
+    def circle(A, B, r_from_a, r_from_b, ang, ref_dir):
+        """Points X with |AX| = r_from_a, |BX| = r_from_b at swivel ang about A-B."""
+        AB = B - A
+        dab = np.linalg.norm(AB, axis=-1, keepdims=True)
+        n = AB / dab
+        ca = np.clip((dab[..., 0] ** 2 + r_from_a ** 2 - r_from_b ** 2) / (2 * dab[..., 0] * r_from_a), -1, 1)
+        u = normalize(ref_dir - np.sum(ref_dir * n, -1, keepdims=True) * n)
+        v = np.cross(n, u)
+        return A + (r_from_a * ca)[..., None] * n + (r_from_a * np.sqrt(1 - ca * ca))[..., None] * (
+            np.cos(ang)[..., None] * u + np.sin(ang)[..., None] * v)
+
+    down = Rpar @ np.array([0.0, -0.7, -0.714])
+    Sb = np.broadcast_to(S, D2.shape + (3,))
+    Fb = np.broadcast_to(p, D2.shape + (3,))
+    E = circle(Sb, Fb, l1, D2, PSI, np.broadcast_to(down, D2.shape + (3,)))
+    W = circle(E, Fb, l2, np.full_like(D2, h), PHI, np.broadcast_to(down, D2.shape + (3,)))
+    # hand rotations taking f to W->F, twisted about W->F
+    b = normalize(Fb - W)
+    a = np.broadcast_to(normalize(f), b.shape)
+    R0 = _rotation_a_to_b(a, b)
+    v = np.einsum("...ij,j->...i", R0, chain.n1_local)
+    vperp = v - np.sum(v * b, -1, keepdims=True) * b
+    A = np.sum(vperp * ref[0], -1)
+    B = np.sum(np.cross(b, vperp) * ref[0], -1)
+    taus = np.concatenate([np.linspace(-np.pi, np.pi, n_tau, endpoint=False)[None].repeat(D2.size, 0),
+                           np.arctan2(B, A)[:, None]], 1)                      # (M, T)
+    T = taus.shape[1]
+    Rt = matrix_from_rotvec(b[:, None, :] * taus[..., None])                   # (M, T, 3, 3)
+    Rh = Rt @ R0[:, None]
+    # closed-form angles for these (E, W, Rh): reuse solve_given with the swivel of E about S-W
+    Wb = np.broadcast_to(W[:, None], Rh.shape[:2] + (3,))
+    SWn = normalize(Wb - S)
+    ref_s = np.einsum("ij,j->i", Rpar, np.array([0.0, -0.7, -0.714]))
+    u = ref_s - np.sum(ref_s * SWn, -1, keepdims=True) * SWn
+    u = normalize(u)
+    vv = np.cross(SWn, u)
+    e = np.broadcast_to(E[:, None], Wb.shape) - S
+    psi_sw = np.arctan2(np.sum(e * vv, -1), np.sum(e * u, -1))
+    fb = np.broadcast_to(f, Wb.shape)
+    pb = np.broadcast_to(p, Wb.shape)
+    c = solve_given(chain, np.broadcast_to(S, Wb.shape), np.broadcast_to(Rpar, Wb.shape[:-1] + (3, 3)),
+                    fb, pb, Rh, psi_sw)
+    G, _ = objective(chain, c, np.broadcast_to(S, Wb.shape), Rh, pb,
+                     tuple(np.broadcast_to(r, Wb.shape) for r in ref), weights)
+    feas = (c.violation <= 1e-9) & (c.reach_gap <= 1e-9)
+    if not feas.any():
+        return -np.inf, None, False
+    Gf = np.where(feas, G, -np.inf)
+    k = np.unravel_index(np.argmax(Gf), Gf.shape)
+    return float(Gf[k]), c.angles[k], True

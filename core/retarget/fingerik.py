@@ -44,7 +44,7 @@ def _chain_point(character, side, digit, lvl, k, Rw, W, qd):
     raise AssertionError
 
 
-def solve_finger(character, q, pose, k, target, iters=12, damping=1e-4, pull=0.02):
+def solve_finger(character, q, pose, k, target, iters=30, damping=1e-6, pull=0.01):
     """Move point ``k`` (on a finger) of frames ``q`` (M, 70) towards ``target`` (M, 3).
 
     ``pose`` is the forward-kinematics Pose of ``q``.  Returns (q_new, error (M,)).

@@ -1,0 +1,132 @@
+"""signretarget retarget: retarget a clip (or BVH) onto another character."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import FormatError
+
+
+def register(sub):
+    p = sub.add_parser(
+        "retarget", help="retarget a clip or BVH file onto a target character",
+        description="Retarget IN (a .sgclip clip or a .bvh file) from the source character to "
+                    "the target, preserving the key sensitive-point relations (Ge et al. 2005), "
+                    "and write OUT (.sgclip or .bvh).")
+    p.add_argument("input", metavar="IN")
+    p.add_argument("--target", required=True, metavar="NAME|FILE",
+                   help="bundled character name, character file or BVH skeleton")
+    p.add_argument("--source", metavar="NAME|FILE",
+                   help="source character (default: the clip's own character, else Joe)")
+    p.add_argument("--method", choices=["paper", "direct"], default="paper",
+                   help="paper: sensitive-point mapping + IK (default); direct: copy joint angles")
+    p.add_argument("-o", "--output", required=True, metavar="OUT")
+    p.add_argument("--report", metavar="FILE.json", help="write per-frame diagnostics as JSON")
+    p.add_argument("--independent", action="store_true",
+                   help="solve every frame independently, as the paper (no temporal coherence)")
+    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
+                   help="length unit of BVH input (default: inferred)")
+    p.set_defaults(func=run)
+
+
+def load_motion(path, units="auto"):
+    """A clip from .sgclip or .bvh, and the character it was recorded on (or None)."""
+    p = Path(path)
+    if p.suffix.lower() == ".bvh":
+        from ..bvh_character import clip_from_bvh
+        clip, character, report = clip_from_bvh(p, units=None if units == "auto" else units)
+        return clip, character
+    from ..clip import load_clip
+    return load_clip(p), None
+
+
+def save_motion(clip, character, path):
+    p = Path(path)
+    if p.suffix.lower() == ".bvh":
+        from ..bvh import write_clip_bvh
+        write_clip_bvh(clip, character, p)
+    elif p.suffix.lower() == ".sgclip" or p.name.endswith(".json"):
+        clip.save(p)
+    else:
+        raise FormatError("output must end in .sgclip or .bvh", p)
+
+
+def _json_safe(x):
+    if isinstance(x, dict):
+        return {k: _json_safe(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_json_safe(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _json_safe(x.tolist())
+    if isinstance(x, (np.floating, float)):
+        return None if not math.isfinite(float(x)) else round(float(x), 9)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, np.bool_):
+        return bool(x)
+    return x
+
+
+def report_dict(result) -> dict:
+    d = result.diagnostics
+    out = {"source": result.clip.provenance.get("source"), "target": result.clip.character,
+           "frames": result.clip.n_frames, "settings": result.clip.provenance.get("settings"),
+           "summary": summary(result), "frames_detail": []}
+    for i in range(result.clip.n_frames):
+        out["frames_detail"].append(_json_safe(result.frame_info(i)))
+    return out
+
+
+def summary(result) -> dict:
+    d = result.diagnostics
+    s = {}
+    for side in ("l", "r"):
+        a = d.get(side)
+        if not a:
+            continue
+        ke = a["key_error"][np.isfinite(a["key_error"])]
+        G = a["G"][np.isfinite(a["G"])]
+        s[side] = {"solved_frames": int(a["solved"].sum()),
+                   "max_key_error_mm": float(ke.max() * 1000) if ke.size else 0.0,
+                   "min_G": float(G.min()) if G.size else None,
+                   "mean_G": float(G.mean()) if G.size else None,
+                   "unreachable_frames": int(a["unreachable"].sum()),
+                   "clamped_frames": int(a["clamped"].sum())}
+    s["invalid_input_frames"] = int(np.sum(d.get("invalid_input", [])))
+    return _json_safe(s)
+
+
+def run(args):
+    from ..characters import get_character
+    from ..retarget import RetargetSettings, retarget
+    from ..atomic import write_json_atomic
+    clip, own = load_motion(args.input, args.units)
+    units = None if args.units == "auto" else args.units
+    source = get_character(args.source, units) if args.source else (own or get_character(clip.character or "Joe"))
+    target = get_character(args.target, units)
+    out = Path(args.output)
+    if out.suffix.lower() not in (".sgclip", ".bvh"):
+        raise FormatError("output must end in .sgclip or .bvh", out)
+    settings = RetargetSettings(method=args.method, smooth=not args.independent)
+    res = retarget(clip, source, target, settings)
+    save_motion(res.clip, target, out)
+    if args.report:
+        write_json_atomic(args.report, report_dict(res), indent=None)
+    s = summary(res)
+    parts = [f"retargeted {clip.gloss or Path(args.input).name!r} ({clip.n_frames} frames) "
+             f"{source.name} -> {target.name} [{args.method}] -> {out}"]
+    for side, name in (("r", "right"), ("l", "left")):
+        if side in s and s[side]["solved_frames"]:
+            v = s[side]
+            parts.append(f"  {name} arm: {v['solved_frames']} frames solved, max key error "
+                         f"{v['max_key_error_mm']:.4f} mm, min G {v['min_G']:.3f}, "
+                         f"{v['unreachable_frames']} unreachable, {v['clamped_frames']} clamped")
+    if s.get("invalid_input_frames"):
+        parts.append(f"  {s['invalid_input_frames']} input frames held NaN/inf and were replaced")
+    print("\n".join(parts), file=sys.stdout)
+    return 0
