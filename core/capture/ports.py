@@ -1,0 +1,88 @@
+"""Opening serial ports by path or pyserial URL, and device errors.
+
+A port is a path (``/dev/ttyUSB0``, ``/dev/pts/7``, a symlink made by an
+emulator) or any pyserial URL (``socket://host:4000``, ``spy:///dev/ttyUSB0``,
+``loop://``).  ``serial.tools.list_ports`` does not list pseudo terminals, so a
+typed path must always be accepted; :func:`list_ports` only offers suggestions.
+"""
+
+from __future__ import annotations
+
+import errno
+import os
+
+import serial
+
+from ..errors import SignRetargetError
+
+
+class DeviceError(SignRetargetError):
+    """A device that cannot be opened, does not answer or answers nonsense (one line)."""
+
+
+def open_port(port: str, baud: int, timeout: float = 0.05) -> serial.SerialBase:
+    """Open ``port`` (path or URL) at ``baud`` 8N1 without flow control.
+
+    Parameters
+    ----------
+    port : str
+        Path or pyserial URL.
+    baud : int
+        Bits per second.
+    timeout : float
+        Read timeout in seconds (short, so reader threads can stop quickly).
+
+    Raises
+    ------
+    DeviceError
+        The port does not exist or cannot be opened; the message names it.
+    """
+    if not port:
+        raise DeviceError("no serial port given")
+    try:
+        if "://" in port:
+            s = serial.serial_for_url(port, baudrate=baud, timeout=timeout,
+                                      write_timeout=1.0, do_not_open=True)
+        else:
+            s = serial.Serial(baudrate=baud, timeout=timeout, write_timeout=1.0)
+            s.port = port
+        s.bytesize, s.parity, s.stopbits = 8, serial.PARITY_NONE, serial.STOPBITS_ONE
+        s.xonxoff = s.rtscts = s.dsrdtr = False
+        s.open()
+        return s
+    except (serial.SerialException, OSError, ValueError) as e:
+        msg = str(e).splitlines()[0] if str(e) else type(e).__name__
+        raise DeviceError(f"cannot open serial port {port}: {msg}") from None
+
+
+def pulse_rts(s: serial.SerialBase, seconds: float = 0.05) -> bool:
+    """Pulse RTS (the Flock of Birds reset line); False where the port has no RTS (a pty)."""
+    import time
+    try:
+        s.rts = True
+        time.sleep(seconds)
+        s.rts = False
+        return True
+    except (OSError, serial.SerialException) as e:
+        if getattr(e, "errno", None) in (errno.ENOTTY, errno.EINVAL, None):
+            return False
+        raise
+
+
+def list_ports() -> list[str]:
+    """Serial ports the system lists (pseudo terminals are never among them)."""
+    try:
+        from serial.tools import list_ports as lp
+        return [p.device for p in lp.comports()]
+    except Exception:  # noqa: BLE001 - a port listing must never break the caller
+        return []
+
+
+def describe_port(port: str) -> str:
+    """The port and, for a symlink (an emulator's stable name), what it points to."""
+    try:
+        if os.path.islink(port):
+            return f"{port} -> {os.readlink(port)}"
+    except OSError:
+        pass
+    return port
