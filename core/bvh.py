@@ -43,11 +43,15 @@ POSITION_CHANNELS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
 UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches"}
 
-#: Unit inference from the rest-pose height H (vertical extent of all joints
-#: and end sites with every channel zero, in file units): the first row with
-#: ``H < upper`` wins.  Humans are 0.4-2.5 m tall; an upper-body skeleton
-#: spans about half of that.
+#: Unit inference from the estimated stature H in file units (see
+#: :meth:`Bvh.stature`): the first row with ``H < upper`` wins.  People are
+#: about 0.85-2.2 m tall, so a metre reading below 3 is metres, 3-85 inches,
+#: 85-400 centimetres, above that millimetres.
 UNIT_RULE = ((3.0, "m"), (85.0, "inch"), (400.0, "cm"), (math.inf, "mm"))
+
+#: head top above the hip joint centre as a fraction of stature (Winter: the
+#: hip is at 0.530 of stature); used for skeletons without legs
+VERTEX_ABOVE_HIP = 0.47
 
 #: Our one-line header rides on the HIERARCHY line as a comment:
 #: ``HIERARCHY # signretarget {json}``
@@ -215,12 +219,23 @@ class Bvh:
         return BvhPose(rot, pos, end_pos, idx)
 
     # ---- description -------------------------------------------------------
-    def rest_height(self) -> float:
-        """Vertical extent of the rest pose (joints and end sites), file units."""
+    def stature(self) -> tuple:
+        """(estimated standing height in file units, how it was estimated).
+
+        From the rest pose (every channel zero), joints and end sites: with
+        legs (the lowest point is below the root by more than half the
+        root-to-top distance) the vertical extent; without legs (an upper
+        body, arms hanging or not) the top's height above the root divided
+        by :data:`VERTEX_ABOVE_HIP`, the root being taken as the hip.
+        """
         pos = self.rest_positions()
         _, ends = self.rest_end_sites()
         y = np.concatenate([pos[:, 1], ends[:, 1]])
-        return float(y.max() - y.min())
+        top, low, root = float(y.max()), float(y.min()), float(pos[0, 1])
+        if root - low > 0.5 * (top - root):
+            return top - low, "vertical extent of the rest pose"
+        return ((top - root) / VERTEX_ABOVE_HIP,
+                f"no legs: top above the root / {VERTEX_ABOVE_HIP}")
 
     def describe(self, units: str | None = None) -> dict:
         """What ``signretarget info`` prints for a BVH file."""
@@ -240,7 +255,8 @@ class Bvh:
             "units": unit,
             "units_source": source,
             "units_reason": why,
-            "height_m": round(self.rest_height() * scale, 4),
+            "height_m": round(self.stature()[0] * scale, 4),
+            "height_rule": self.stature()[1],
             "root": self.joints[0].name if self.joints else None,
         }
         if self.header:
@@ -250,14 +266,14 @@ class Bvh:
 
 # ---- units ------------------------------------------------------------------
 def infer_units(bvh: Bvh) -> tuple:
-    """(unit, reason) from the rest-pose height, following :data:`UNIT_RULE`."""
-    h = bvh.rest_height()
+    """(unit, reason) from the estimated stature, following :data:`UNIT_RULE`."""
+    h, how = bvh.stature()
     lo = 0.0
     for upper, unit in UNIT_RULE:
         if h < upper:
             rng = f"[{lo:g}, {upper:g})"
-            return unit, (f"rest-pose height {h:.4g} lies in {rng}, read as {UNIT_WORDS[unit]} "
-                          f"({h * UNITS[unit]:.3g} m)")
+            return unit, (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
+                          f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
         lo = upper
     raise AssertionError("unreachable")
 
@@ -397,6 +413,8 @@ def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list)
 
 def parse_bvh(text: str, path=None) -> Bvh:
     """Parse BVH text; raises FormatError with the file and line on any defect."""
+    if not text.strip():
+        raise FormatError("empty file, not a BVH file", path, 1)
     lines = _Lines(text, path)
     ln, toks = lines.next("HIERARCHY")
     if toks[0] != "HIERARCHY":

@@ -44,8 +44,7 @@ JOINT_AXES = {j: [(i, int(np.argmax(np.abs(d.axis))), float(np.sign(d.axis[int(n
 
 #: build_character places the skull base 1.62/1.86 of the head height below the vertex
 SKULL_TO_VERTEX = 1.62 / 1.86
-#: vertex above the hip joint centre as a fraction of stature (Winter: hip at 0.530 H)
-VERTEX_ABOVE_HIP = 0.47
+VERTEX_ABOVE_HIP = B.VERTEX_ABOVE_HIP
 
 
 def joint_channels(joint: str) -> tuple:
@@ -712,9 +711,22 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
                 gloss=str(gloss if gloss is not None else hdr.get("gloss", Path(bvh.path).stem)),
                 meaning=str(hdr.get("meaning", "")),
                 contact_class=str(hdr.get("contact_class", "none")),
-                character=str(hdr.get("character") or ch.name),
+                character=_clip_character(hdr, ch, bvh),
                 provenance=prov)
     return clip, ch, report
+
+
+def _clip_character(hdr: dict, ch: Character, bvh: B.Bvh) -> str:
+    """What the imported clip names as its character: the header's, a bundled name, or the BVH.
+
+    A BVH path works as a character name: :func:`core.characters.get_character`
+    rebuilds the character from it.
+    """
+    if isinstance(hdr.get("character"), str) and hdr["character"]:
+        return hdr["character"]
+    if ch.source == "bundled" or not bvh.path:
+        return ch.name
+    return str(Path(bvh.path).resolve())
 
 
 def _snap_fps(fps: float) -> float:

@@ -1,0 +1,98 @@
+"""signretarget convert: clip (.sgclip) <-> BVH, either direction (see docs/bvh.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import FormatError
+
+KINDS = {".sgclip": "clip", ".bvh": "bvh"}
+
+
+def register(sub):
+    p = sub.add_parser(
+        "convert", help="convert between the clip format (.sgclip) and BVH",
+        description="Convert a clip to BVH on the project skeleton, or import a BVH file "
+                    "(project skeleton, Mixamo-style or MocapBank-style joint names) as a clip. "
+                    "The output is written atomically; on any error nothing is written.")
+    p.add_argument("input", metavar="IN", help="input file (.sgclip or .bvh)")
+    p.add_argument("output", metavar="OUT", help="output file (.sgclip or .bvh)")
+    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
+                   help="length unit of the BVH side: for a BVH input it overrides the unit "
+                        "inferred from the skeleton size; for a BVH output it is the unit "
+                        "written (default m)")
+    p.add_argument("--character", metavar="NAME|FILE",
+                   help="clip -> BVH: the character whose skeleton is written (default: the "
+                        "clip's character); BVH -> clip: the character recorded in the clip "
+                        "(default: the BVH file itself, whose skeleton the motion is solved on)")
+    p.add_argument("--save-character", metavar="FILE",
+                   help="BVH -> clip: also save the character built from the BVH skeleton "
+                        "(*.character.json), e.g. to edit its sensitive points")
+    p.add_argument("--no-header", action="store_true",
+                   help="clip -> BVH: omit the one-line signretarget comment on the "
+                        "HIERARCHY line (gloss, meaning, character, fps, unit)")
+    p.set_defaults(func=run)
+
+
+def _kind(path: Path) -> str:
+    k = KINDS.get(path.suffix.lower())
+    if k is None:
+        raise FormatError(f"unknown file type {path.suffix or '(none)'!r}; expected "
+                          f"{' or '.join(KINDS)}", path)
+    return k
+
+
+def _reference(spec: str, ch) -> str:
+    """How a clip names a character given on the command line: bundled name or absolute path."""
+    return ch.name if ch.source == "bundled" else str(Path(spec).resolve())
+
+
+def _write(path: Path, fn) -> None:
+    try:
+        fn()
+    except OSError as e:
+        raise FormatError(f"cannot write: {e.strerror or e}", path) from None
+
+
+def run(args):
+    from ..bvh_character import clip_from_bvh, write_clip_bvh
+    from ..characters import get_character
+    from ..clip import load_clip
+    src, dst = Path(args.input), Path(args.output)
+    kin, kout = _kind(src), _kind(dst)
+    if kin == kout == "clip":
+        raise FormatError("nothing to convert: both files are clips (one side must be .bvh)", dst)
+    if not src.exists():
+        raise FormatError("no such file", src)
+    units = None if args.units == "auto" else args.units
+    if kin == "clip":
+        clip = load_clip(src)
+        ch = get_character(args.character or clip.character)
+        out_units = units or "m"
+        if args.character:
+            clip = clip.copy(character=_reference(args.character, ch))
+        _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=out_units,
+                                           header=not args.no_header))
+        print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
+              f"lengths in {out_units} ({'--units' if units else 'default'})")
+        return 0
+    clip, ch, rep = clip_from_bvh(src, units=units)
+    if args.character:
+        clip.character = _reference(args.character, get_character(args.character))
+    print(f"read {src}: {rep['skeleton']} skeleton, {rep['frames']} frames at {rep['fps']:g} fps; "
+          f"units {rep['units']} ({rep['units_source']}: {rep['units_reason']})")
+    if rep["skeleton"] != "project":
+        err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
+        print(f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
+              f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
+    if kout == "clip":
+        _write(dst, lambda: clip.save(dst))
+    else:
+        _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
+                                           header=not args.no_header))
+    if args.save_character:
+        cp = Path(args.save_character)
+        _write(cp, lambda: ch.save(cp))
+        print(f"wrote {cp}")
+    print(f"wrote {dst}")
+    return 0
