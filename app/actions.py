@@ -1,0 +1,106 @@
+"""Menus, toolbar and keyboard shortcuts of the main window.
+
+Every action is created here and stored in ``window.actions_by_name`` so tests
+and docs refer to actions by name; the handlers live on the window.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QLabel, QStyle
+
+#: name -> (menu, text, shortcut, handler attribute on the window, checkable)
+ACTIONS = [
+    ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, "open_file_dialog", False),
+    ("open_library", "&File", "Open &library...", "Ctrl+L", "open_library_dialog", False),
+    ("recent", "&File", None, None, None, False),
+    ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", "export_png_dialog", False),
+    ("batch", "&File", "&Batch retarget library...", "Ctrl+B", "open_batch_dialog", False),
+    ("quit", "&File", "&Quit", QKeySequence.Quit, "close", False),
+    ("play", "&Playback", "&Play / pause", "Space", "toggle_play", False),
+    ("next", "&Playback", "&Next frame", "Right", "next_frame", False),
+    ("prev", "&Playback", "P&revious frame", "Left", "prev_frame", False),
+    ("first", "&Playback", "&First frame", "Home", "first_frame", False),
+    ("last", "&Playback", "&Last frame", "End", "last_frame", False),
+    ("faster", "&Playback", "&Faster", "]", "faster", False),
+    ("slower", "&Playback", "&Slower", "[", "slower", False),
+    ("loop", "&Playback", "L&oop", "L", "set_loop", True),
+    ("cam_front", "&View", "&Front view", "1", "camera_front", False),
+    ("cam_side", "&View", "&Side view", "2", "camera_side", False),
+    ("cam_signer", "&View", "Si&gner's view", "3", "camera_signer", False),
+    ("cam_reset", "&View", "&Reset camera", "R", "camera_reset", False),
+    ("two_panes", "&View", "&Two panes (hide direct copy)", "T", "set_two_panes", True),
+    ("markers", "&View", "Sensitive-point &markers", "M", "set_markers", True),
+    ("retarget", "&Retarget", "&Retarget current clip", "F5", "start_retarget", False),
+    ("cancel", "&Retarget", "&Cancel retargeting", "Escape", "cancel_retarget", False),
+    ("shortcuts", "&Help", "&Keyboard shortcuts", "F1", "show_shortcuts", False),
+    ("about", "&Help", "&About SignRetarget", None, "show_about", False),
+]
+
+TOOLBAR = ["open", "open_library", None, "TARGET", "retarget", "cancel", None, "play", None,
+           "cam_front", "cam_side", "cam_signer", "cam_reset", "two_panes", "markers", None,
+           "export_png", "batch"]
+
+ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIcon,
+         "export_png": QStyle.SP_DialogSaveButton, "play": QStyle.SP_MediaPlay,
+         "next": QStyle.SP_MediaSeekForward, "prev": QStyle.SP_MediaSeekBackward,
+         "first": QStyle.SP_MediaSkipBackward, "last": QStyle.SP_MediaSkipForward,
+         "retarget": QStyle.SP_BrowserReload, "cancel": QStyle.SP_BrowserStop,
+         "about": QStyle.SP_MessageBoxInformation, "batch": QStyle.SP_FileDialogDetailedView,
+         "quit": QStyle.SP_DialogCloseButton}
+
+TOOL_TEXT = {"cam_front": "Front", "cam_side": "Side", "cam_signer": "Signer's view",
+             "cam_reset": "Reset", "two_panes": "2 panes", "markers": "Markers",
+             "open_library": "Library", "export_png": "PNG", "batch": "Batch",
+             "open": "Open", "retarget": "Retarget", "cancel": "Cancel", "play": "Play"}
+
+
+def build(window) -> dict[str, QAction]:
+    """Create menus, toolbar and shortcuts on ``window``; returns actions by name."""
+    menus, acts = {}, {}
+    style = window.style()
+    for name, menu, text, key, handler, checkable in ACTIONS:
+        m = menus.get(menu) or window.menuBar().addMenu(menu)
+        menus[menu] = m
+        if name == "recent":
+            window.recent_menu = m.addMenu("Open &recent")
+            window.recent_menu.aboutToShow.connect(window.fill_recent_menu)
+            continue
+        a = QAction(text, window)
+        a.setObjectName(f"action_{name}")
+        if key is not None:
+            a.setShortcut(QKeySequence(key))
+            a.setShortcutContext(Qt.WindowShortcut)
+        if name in ICONS:
+            a.setIcon(style.standardIcon(ICONS[name]))
+        a.setCheckable(checkable)
+        a.setIconText(TOOL_TEXT.get(name, text.replace("&", "")))
+        a.setToolTip(f"{text.replace('&', '')} ({a.shortcut().toString()})" if key else text.replace("&", ""))
+        slot = getattr(window, handler)
+        (a.toggled if checkable else a.triggered).connect(slot if checkable else (lambda _=False, s=slot: s()))
+        m.addAction(a)
+        window.addAction(a)
+        acts[name] = a
+    tb = window.addToolBar("Main")
+    tb.setObjectName("mainToolbar")
+    tb.setToolButtonStyle(Qt.ToolButtonTextBesideIcon)
+    for name in TOOLBAR:
+        if name is None:
+            tb.addSeparator()
+        elif name == "TARGET":
+            tb.addWidget(QLabel(" Target: ", tb))
+            tb.addWidget(window.target_picker)
+        else:
+            tb.addAction(acts[name])
+    window.toolbar = tb
+    return acts
+
+
+def shortcut_table() -> list[tuple[str, str]]:
+    """(shortcut, action text) for the Help > Keyboard shortcuts dialog and docs."""
+    out = []
+    for name, _menu, text, key, _h, _c in ACTIONS:
+        if key is not None and text:
+            out.append((QKeySequence(key).toString(QKeySequence.NativeText), text.replace("&", "")))
+    return out

@@ -1,0 +1,184 @@
+"""Shaded body meshes of a character, one mesh per joint, in joint-local frames.
+
+Every joint frame is world-aligned in the rest pose (:mod:`core.skeleton`), so a
+part built at its rest world position and shifted by minus the joint's rest
+position is expressed in that joint's frame.  The viewport then only has to set
+one 4x4 user matrix per joint and frame (``[R_j | p_j]`` from forward
+kinematics); the geometry is built once per character.
+
+Units: metres; Y up, the character faces +Z, its left is +X.  Colours are RGB
+bytes in the point array ``"rgb"``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+
+from core.character import POINT_INDEX
+from core.kinematics import rest_points
+from core.skeleton import DIGITS, JOINT_INDEX, JOINT_NAMES, SIDES
+
+SKIN = (0.87, 0.72, 0.60)
+TROUSERS = (0.22, 0.24, 0.30)
+EYE = (0.10, 0.08, 0.08)
+LIPS = (0.70, 0.30, 0.30)
+HAIR = (0.25, 0.17, 0.10)
+
+
+def capsule(p0, p1, r0, r1, n_theta=16, n_cap=5) -> pv.PolyData:
+    """A tapered capsule from ``p0`` (radius ``r0``) to ``p1`` (radius ``r1``), metres."""
+    p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
+    axis = p1 - p0
+    length = float(np.linalg.norm(axis))
+    a = axis / length if length > 1e-9 else np.array([0.0, 1.0, 0.0])
+    # profile (distance along the axis, radius): cap at p0, straight part, cap at p1
+    t0 = np.linspace(-np.pi / 2, 0.0, n_cap)
+    t1 = np.linspace(0.0, np.pi / 2, n_cap)
+    along = np.concatenate([r0 * np.sin(t0), length + r1 * np.sin(t1)])
+    rad = np.concatenate([r0 * np.cos(t0), r1 * np.cos(t1)])
+    rad[0] = rad[-1] = 0.0
+    ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
+    u = np.cross(a, ref)
+    u /= np.linalg.norm(u)
+    v = np.cross(a, u)
+    th = np.linspace(0.0, 2 * np.pi, n_theta + 1)
+    ring = np.cos(th)[None, :, None] * u + np.sin(th)[None, :, None] * v
+    pts = p0 + along[:, None, None] * a + rad[:, None, None] * ring
+    grid = pv.StructuredGrid(pts[..., 0], pts[..., 1], pts[..., 2])
+    return grid.extract_surface(algorithm='dataset_surface').clean().compute_normals(auto_orient_normals=True)
+
+
+def ellipsoid(centre, radii, res=20) -> pv.PolyData:
+    """An ellipsoid at ``centre`` with semi-axes ``radii`` (x, y, z), metres."""
+    s = pv.Sphere(radius=1.0, theta_resolution=res, phi_resolution=max(8, res * 2 // 3))
+    s = s.scale(np.asarray(radii, float), inplace=False).translate(np.asarray(centre, float))
+    return s.compute_normals()
+
+
+def rounded_box(centre, half, roundness=0.35, res=20) -> pv.PolyData:
+    """A box with rounded edges (superellipsoid), half sizes ``half`` (x, y, z), metres."""
+    b = pv.ParametricSuperEllipsoid(xradius=half[0], yradius=half[2], zradius=half[1],
+                                    n1=roundness, n2=roundness, u_res=res, v_res=res)
+    b = b.rotate_x(-90.0, inplace=False)  # the superellipsoid's z axis becomes y
+    return b.translate(np.asarray(centre, float)).compute_normals()
+
+
+def paint(mesh: pv.PolyData, colour) -> pv.PolyData:
+    """Set the ``"rgb"`` point array of ``mesh`` to one colour (floats 0..1)."""
+    rgb = (np.clip(np.asarray(colour, float), 0, 1) * 255).astype(np.uint8)
+    mesh.point_data["rgb"] = np.tile(rgb, (mesh.n_points, 1))
+    return mesh
+
+
+def _num(d, key, default):
+    v = d.get(key, default) if isinstance(d, dict) else default
+    return float(v) if isinstance(v, (int, float)) and np.isfinite(v) and v > 0 else float(default)
+
+
+def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
+    """Meshes of ``character`` keyed by joint index, each in that joint's local frame.
+
+    Parameters
+    ----------
+    character : core.character.Character
+        Shape from ``character.body`` (missing fields fall back to proportions of
+        the rest skeleton, e.g. for characters imported from BVH).
+    shirt : RGB floats
+        Colour of the torso and upper arms (the viewport gives each pane its own).
+    """
+    body = character.body if isinstance(character.body, dict) else {}
+    P = character.rest_joint_positions()
+    pts = rest_points(character)
+    J = JOINT_INDEX
+    stature = float(pts[POINT_INDEX["skull_vertex_pt"]][1])
+    scale = stature / 1.75 if stature > 0.3 else 1.0
+    skin = body.get("skin_colour", SKIN)
+    torso = body.get("torso", {})
+    parts: dict[int, list] = {j: [] for j in range(len(JOINT_NAMES))}
+
+    def add(joint, mesh, colour):
+        parts[J[joint]].append(paint(mesh.translate(-P[J[joint]], inplace=False), colour))
+
+    def pt(name):
+        return pts[POINT_INDEX[name]]
+
+    sh_l, sh_r = P[J["l_shoulder"]], P[J["r_shoulder"]]
+    sh_y = 0.5 * (sh_l[1] + sh_r[1])
+    sw = float(np.linalg.norm(sh_l - sh_r))
+    width = _num(torso, "width", 1.05 * sw)
+    waist = _num(torso, "waist_width", 0.8 * sw)
+    depth = _num(torso, "depth", 0.125 * stature)
+    root, chest = P[J["HumanoidRoot"]], P[J["vl1"]]
+
+    # pelvis, abdomen and thighs ride on the (fixed) root
+    add("HumanoidRoot", rounded_box(root + [0, -0.03 * scale, 0], (0.56 * waist, 0.07 * scale, 0.45 * depth), 0.5),
+        TROUSERS)
+    belly_h = max(chest[1] - root[1], 0.05)
+    add("HumanoidRoot", rounded_box(0.5 * (root + chest), (0.5 * waist, 0.5 * belly_h + 0.02 * scale, 0.44 * depth),
+                                     0.6), shirt)
+    for sx in (1, -1):
+        hip = root + [sx * 0.22 * waist, -0.05 * scale, 0]
+        add("HumanoidRoot", capsule(hip, hip + [0.02 * sx * scale, -0.40 * scale, 0.02 * scale],
+                                    0.075 * scale, 0.055 * scale), TROUSERS)
+    # chest up to the shoulders
+    top = sh_y + 0.025 * scale
+    bottom = chest[1] - 0.45 * belly_h
+    add("vl1", rounded_box([0.0, 0.5 * (bottom + top), 0.5 * (sh_l[2] + sh_r[2])],
+                           (0.5 * width, 0.5 * (top - bottom), 0.5 * depth), 0.55), shirt)
+    # neck and head
+    head = body.get("head", {})
+    skull = P[J["skullbase"]]
+    hc = skull + np.asarray(head.get("centre", [0.0, 0.07 * scale, 0.02 * scale]), float)
+    radii = np.asarray(head.get("radii", [0.083 * scale, 0.118 * scale, 0.099 * scale]), float)
+    neck_r = _num(body, "neck_radius", 0.05 * scale)
+    add("vc7", capsule(P[J["vc7"]] + [0, -0.02 * scale, 0], skull + [0, 0.3 * radii[1], 0],
+                       neck_r, 0.85 * neck_r), skin)
+    add("skullbase", ellipsoid(hc, radii, 28), skin)
+    add("skullbase", ellipsoid(hc + [0, 0.12 * radii[1], -0.10 * radii[2]], radii * [1.04, 0.92, 0.95], 24), HAIR)
+    for s in SIDES:
+        eye = pt(f"{s}_eye_pt")
+        add("skullbase", ellipsoid(eye, radii * [0.14, 0.07, 0.06], 12), EYE)
+        ear = pt(f"{s}_tragion_pt")
+        add("skullbase", ellipsoid(ear, radii * [0.10, 0.26, 0.16], 12), skin)
+    nose = pt("pronasale_pt")
+    add("skullbase", pv.Cone(center=nose - [0, 0, 0.1 * radii[2]], direction=(0, -0.25, 1), height=0.2 * radii[2],
+                             radius=0.14 * radii[0], resolution=14).compute_normals(), skin)
+    add("skullbase", ellipsoid(pt("stomion_pt"), radii * [0.28, 0.05, 0.05], 14), LIPS)
+
+    for s in SIDES:
+        _arm(add, P, pts, body, s, skin, shirt, scale)
+    out = {}
+    for j, lst in parts.items():
+        if lst:
+            m = pv.merge(lst) if len(lst) > 1 else lst[0]
+            out[j] = m
+    return out
+
+
+def _arm(add, P, pts, body, s, skin, shirt, scale):
+    J = JOINT_INDEX
+    ua_r = _num(body, "upper_arm_radius", 0.045 * scale)
+    fa_r = _num(body, "forearm_radius", 0.038 * scale)
+    wr_r = _num(body, "wrist_radius", 0.028 * scale)
+    sh, el, wr = P[J[f"{s}_shoulder"]], P[J[f"{s}_elbow"]], P[J[f"{s}_wrist"]]
+    add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 16), shirt)
+    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.85 * ua_r, 18), shirt)
+    add(f"{s}_elbow", capsule(el, wr, fa_r, wr_r, 18), skin)
+    palm = body.get("palm", {})
+    mid1 = P[J[f"{s}_middle1"]]
+    plen = _num(palm, "length", float(np.linalg.norm(mid1 - wr)))
+    pw = _num(palm, "width", 0.045 * scale)
+    th = _num(palm, "thickness", 0.028 * scale)
+    centre = wr + 0.5 * (mid1 - wr) * (plen / max(float(np.linalg.norm(mid1 - wr)), 1e-6))
+    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.004 * scale, 0.5 * pw), 0.3, 16), skin)
+    radius = body.get("finger_radius", {})
+    for k, d in enumerate(DIGITS, start=1):
+        r = _num(radius, d, 0.0045 * scale)
+        chain = [P[J[f"{s}_{d}{i}"]] for i in (1, 2, 3)] + [pts[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]]
+        for i in range(3):
+            r0 = r * (1.9 if d == "thumb" and i == 0 else 1.0)
+            r1 = r * (1.3 if d == "thumb" and i == 0 else 0.92)
+            tip = chain[i + 1] - (chain[i + 1] - chain[i]) * (r1 / max(np.linalg.norm(chain[i + 1] - chain[i]), 1e-6)
+                                                               if i == 2 else 0.0)
+            add(f"{s}_{d}{i + 1}", capsule(chain[i], tip, r0, r1, 10, 4), skin)

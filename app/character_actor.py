@@ -1,0 +1,157 @@
+"""One character drawn in one subplot: body actors, sensitive-point markers, pair lines.
+
+The adapter owns its VTK actors (napari's layer-adapter pattern).  Geometry is
+built once (:func:`app.body_mesh.body_parts`); a frame only updates one 4x4 user
+matrix per joint, the marker points and the pair lines.  Every character is
+drawn with its rest shoulder midpoint at the origin, so linked cameras frame
+characters of different size alike.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pyvista as pv
+from vtkmodules.vtkCommonCore import vtkStringArray
+from vtkmodules.vtkRenderingCore import vtkActor2D
+from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
+
+from core.character import POINT_INDEX
+from core.skeleton import JOINT_INDEX
+
+from .body_mesh import body_parts
+
+MARKER_COLOUR = "crimson"
+PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
+
+
+def anchor(character) -> np.ndarray:
+    """Rest shoulder midpoint of ``character`` (world, metres): drawn at the origin."""
+    P = character.rest_joint_positions()
+    return 0.5 * (P[JOINT_INDEX["l_shoulder"]] + P[JOINT_INDEX["r_shoulder"]])
+
+
+class CharacterActor:
+    """Actors of ``character`` in subplot ``(0, column)`` of ``plotter``.
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter or pyvistaqt.QtInteractor
+    character : core.character.Character
+    column : int
+        Subplot column.
+    shirt : RGB floats
+        Torso colour, to tell the panes apart.
+    """
+
+    def __init__(self, plotter, character, column: int, shirt=(0.35, 0.45, 0.65)):
+        self.plotter = plotter
+        self.character = character
+        self.column = column
+        self.offset = anchor(character)
+        plotter.subplot(0, column)
+        self.renderer = plotter.renderer
+        self.joints, self.actors, self._matrices = [], [], []
+        for j, mesh in body_parts(character, shirt).items():
+            a = plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True, render=False,
+                                 reset_camera=False, specular=0.15)
+            self.joints.append(j)
+            self.actors.append(a)
+        self._pts = pv.PolyData(np.zeros((55, 3)))
+        self.markers = plotter.add_mesh(self._pts, color=MARKER_COLOUR, point_size=5,
+                                        render_points_as_spheres=True, render=False,
+                                        reset_camera=False)
+        self._lines = pv.PolyData(np.zeros((2, 3)), lines=np.array([2, 0, 1]))
+        self._lines.cell_data["rgb"] = np.zeros((1, 3), np.uint8)
+        self.pair_actor = plotter.add_mesh(self._lines, scalars="rgb", rgb=True, line_width=4,
+                                           render=False, reset_camera=False,
+                                           render_lines_as_tubes=True)
+        self.pair_actor.SetVisibility(False)
+        self._labels = pv.PolyData(np.zeros((1, 3)))
+        self._label_mapper = vtkLabeledDataMapper()
+        self._label_mapper.SetInputData(self._labels)
+        self._label_mapper.SetLabelModeToLabelFieldData()
+        self._label_mapper.SetFieldDataName("labels")
+        tp = self._label_mapper.GetLabelTextProperty()
+        tp.SetFontSize(14)
+        tp.SetColor(0.05, 0.05, 0.05)
+        tp.SetBold(True)
+        tp.SetShadow(False)
+        self.label_actor = vtkActor2D()
+        self.label_actor.SetMapper(self._label_mapper)
+        self.label_actor.SetVisibility(False)
+        self.renderer.AddViewProp(self.label_actor)
+        self.points = np.zeros((55, 3))
+        self.pairs: list = []
+
+    # ---- per frame ----------------------------------------------------------
+    def set_pose(self, rotations: np.ndarray, positions: np.ndarray, points: np.ndarray) -> None:
+        """Place the body for one frame.
+
+        ``rotations`` (J, 3, 3), ``positions`` (J, 3) and ``points`` (55, 3) are one
+        frame of :func:`core.kinematics.forward`, world metres.
+        """
+        M = np.zeros((len(self.joints), 4, 4))
+        M[:, :3, :3] = rotations[self.joints]
+        M[:, :3, 3] = positions[self.joints] - self.offset
+        M[:, 3, 3] = 1.0
+        for a, m in zip(self.actors, M):
+            a.user_matrix = m
+        self.points = points - self.offset
+        if self.markers.GetVisibility():
+            self._pts.points = self.points
+        if self.pairs:
+            self._update_pairs()
+
+    def set_markers_visible(self, visible: bool) -> None:
+        self.markers.SetVisibility(bool(visible))
+        if visible:
+            self._pts.points = self.points
+
+    def set_pairs(self, pairs) -> None:
+        """Highlight point pairs: list of ``(kind, point_a, point_b, label)``.
+
+        ``kind`` is ``"key"`` or ``"secondary"``; names from
+        :data:`core.character.POINT_NAMES`; ``label`` is drawn at the midpoint
+        (``None``: the current distance on this character in cm).
+        """
+        self.pairs = [p for p in pairs if p[1] in POINT_INDEX and p[2] in POINT_INDEX]
+        self._update_pairs()
+
+    def pair_distance(self, a: str, b: str) -> float:
+        """Current distance between two sensitive points of this character, metres."""
+        return float(np.linalg.norm(self.points[POINT_INDEX[a]] - self.points[POINT_INDEX[b]]))
+
+    def _update_pairs(self) -> None:
+        if not self.pairs:
+            self.pair_actor.SetVisibility(False)
+            self.label_actor.SetVisibility(False)
+            return
+        n = len(self.pairs)
+        ends = np.array([[self.points[POINT_INDEX[a]], self.points[POINT_INDEX[b]]]
+                         for _, a, b, _ in self.pairs]).reshape(-1, 3)
+        lines = np.column_stack([np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel()
+        self._lines.points = ends
+        self._lines.lines = lines
+        self._lines.cell_data["rgb"] = (np.array([PAIR_COLOURS.get(k, (1, 1, 1)) for k, *_ in self.pairs])
+                                        * 255).astype(np.uint8)
+        mids = 0.5 * (ends[0::2] + ends[1::2])
+        self._labels.points = mids
+        texts = vtkStringArray()
+        texts.SetName("labels")
+        for k, a, b, label in self.pairs:
+            texts.InsertNextValue(label if label is not None else f"{100 * self.pair_distance(a, b):.1f} cm")
+        self._labels.GetPointData().AddArray(texts)
+        self._labels.Modified()
+        self.pair_actor.SetVisibility(True)
+        self.label_actor.SetVisibility(True)
+
+    def bounds(self) -> np.ndarray:
+        """Current (min, max) corners of the drawn sensitive points, metres (2, 3)."""
+        return np.array([self.points.min(axis=0), self.points.max(axis=0)])
+
+    def remove(self) -> None:
+        """Remove every actor of this character from its renderer."""
+        for a in self.actors + [self.markers, self.pair_actor]:
+            self.renderer.remove_actor(a, render=False)
+        self.renderer.RemoveViewProp(self.label_actor)
+        self.actors = []

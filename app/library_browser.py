@@ -1,0 +1,96 @@
+"""Library browser: the words of a sign library with search and contact-class filter."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import Qt, Signal
+from PySide6.QtWidgets import (QComboBox, QLabel, QLineEdit, QTreeWidget, QTreeWidgetItem,
+                               QVBoxLayout, QWidget)
+
+from core.clip import CONTACT_CLASSES
+
+COLUMNS = ("Gloss", "Meaning", "Contact", "Frames")
+
+
+class LibraryBrowser(QWidget):
+    """Lists a :class:`core.library.Library`; emits ``entryActivated(Entry)`` on open."""
+
+    entryActivated = Signal(object)
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.library = None
+        self.title = QLabel("No library", self)
+        self.title.setWordWrap(True)
+        self.search = QLineEdit(self, objectName="librarySearch")
+        self.search.setPlaceholderText("Search gloss or meaning")
+        self.search.setClearButtonEnabled(True)
+        self.search.textChanged.connect(self._filter)
+        self.contact = QComboBox(self, objectName="contactFilter")
+        self.contact.addItem("All contact classes", "")
+        for c in CONTACT_CLASSES:
+            self.contact.addItem(c, c)
+        self.contact.currentIndexChanged.connect(self._filter)
+        self.tree = QTreeWidget(self, objectName="libraryTree")
+        self.tree.setHeaderLabels(COLUMNS)
+        self.tree.setRootIsDecorated(False)
+        self.tree.setAlternatingRowColors(True)
+        self.tree.setSortingEnabled(True)
+        self.tree.sortByColumn(0, Qt.AscendingOrder)
+        self.tree.itemActivated.connect(self._activated)
+        self.tree.itemDoubleClicked.connect(self._activated)
+        self.empty_hint = QLabel(self)
+        self.empty_hint.setWordWrap(True)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(4, 4, 4, 4)
+        for w in (self.title, self.search, self.contact, self.tree, self.empty_hint):
+            lay.addWidget(w)
+
+    def set_library(self, library, hint: str = "") -> None:
+        """Show ``library`` (``None``: empty, with ``hint`` explaining why)."""
+        self.library = library
+        self.tree.clear()
+        if library is None or not len(library):
+            self.title.setText(f"<b>{library.name}</b>" if library is not None else "No library")
+            self.empty_hint.setText(hint or "This library has no words. Open a clip or a BVH file "
+                                    "with File > Open, or another library with File > Open Library.")
+            self.empty_hint.show()
+            return
+        self.empty_hint.hide()
+        self.title.setText(f"<b>{library.name}</b> &mdash; {len(library)} words on {library.character}")
+        self.tree.setSortingEnabled(False)
+        for e in library.entries:
+            it = QTreeWidgetItem([e.gloss, e.meaning, e.contact_class, str(e.frames)])
+            it.setData(0, Qt.UserRole, e)
+            it.setToolTip(1, e.meaning)
+            self.tree.addTopLevelItem(it)
+        self.tree.setSortingEnabled(True)
+        for c in range(len(COLUMNS)):
+            self.tree.resizeColumnToContents(c)
+        self._filter()
+
+    def visible_glosses(self) -> list[str]:
+        return [self.tree.topLevelItem(i).text(0) for i in range(self.tree.topLevelItemCount())
+                if not self.tree.topLevelItem(i).isHidden()]
+
+    def select(self, gloss: str) -> None:
+        """Select and open the word ``gloss``."""
+        for i in range(self.tree.topLevelItemCount()):
+            it = self.tree.topLevelItem(i)
+            if it.text(0).lower() == gloss.lower():
+                self.tree.setCurrentItem(it)
+                self._activated(it)
+                return
+        raise KeyError(f"no word {gloss!r} in the library")
+
+    def _filter(self, *_):
+        text = self.search.text().strip().lower()
+        cls = self.contact.currentData()
+        for i in range(self.tree.topLevelItemCount()):
+            it = self.tree.topLevelItem(i)
+            e = it.data(0, Qt.UserRole)
+            ok = (not text or text in e.gloss.lower() or text in e.meaning.lower()) and \
+                 (not cls or e.contact_class == cls)
+            it.setHidden(not ok)
+
+    def _activated(self, item, _col=0):
+        self.entryActivated.emit(item.data(0, Qt.UserRole))

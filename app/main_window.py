@@ -1,0 +1,464 @@
+"""The main window: viewport, timeline, library browser, diagnostics, menus.
+
+Opened by ``signretarget`` with no arguments on the bundled library and
+characters.  Retargeting runs in a superqt worker around
+``core.retarget.retarget_steps``; until the engine is installed the window shows
+the direct copy only and says so in the status bar.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtGui import QIcon
+from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow, QMessageBox,
+                               QProgressBar, QStyle, QVBoxLayout, QWidget)
+from superqt.utils import WorkerBase, create_worker
+
+from core.characters import STANDARD, bundled_names, get_character
+from core.clip import load_clip
+from core.errors import FormatError
+from core.library import bundled_library, load_library
+from core.resources import icons_dir
+from core.retarget import direct, retarget_steps
+
+from . import actions, settings
+from .batch_dialog import BatchDialog
+from .batch_job import engine_available
+from .diagnostics_model import highlight_pairs
+from .diagnostics_panel import DiagnosticsPanel
+from .error_dialog import install_excepthook, one_line, show_error
+from .library_browser import LibraryBrowser
+from .target_picker import TargetPicker
+from .timeline import SPEEDS, Timeline
+from .viewport import Viewport
+
+ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
+
+
+class MainWindow(QMainWindow):
+    """The SignRetarget window.
+
+    Parameters
+    ----------
+    load_bundled : bool
+        Open the bundled sign library at start (tests pass False and call
+        :meth:`set_library`).
+    """
+
+    def __init__(self, load_bundled: bool = True, parent=None):
+        super().__init__(parent)
+        self.setWindowTitle("SignRetarget")
+        icon = icons_dir() / "signretarget.svg"
+        if icon.exists():
+            self.setWindowIcon(QIcon(str(icon)))
+        self.library = None
+        self.clip = None
+        self.source = get_character(STANDARD)
+        self.target = None
+        self.result = None
+        self.worker = None
+        self._batch = None
+        s = settings.settings()
+
+        self.viewport = Viewport(self)
+        self.timeline = Timeline(self)
+        central = QWidget(self)
+        lay = QVBoxLayout(central)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.setSpacing(0)
+        lay.addWidget(self.viewport, 1)
+        lay.addWidget(self.timeline)
+        self.setCentralWidget(central)
+        self.browser = LibraryBrowser(self)
+        self.diagnostics = DiagnosticsPanel(self)
+        self.library_dock = self._dock("Library", self.browser, Qt.LeftDockWidgetArea)
+        self.diagnostics_dock = self._dock("Diagnostics", self.diagnostics, Qt.BottomDockWidgetArea)
+        self.diagnostics_dock.dockLocationChanged.connect(
+            lambda area: self.diagnostics.set_vertical(area in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea)))
+        self.setCorner(Qt.BottomLeftCorner, Qt.LeftDockWidgetArea)
+        self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
+        self.target_picker = TargetPicker(self)
+        self.actions_by_name = actions.build(self)
+        view_menu = self.menuBar().actions()[2].menu()
+        view_menu.addSeparator()
+        view_menu.addAction(self.library_dock.toggleViewAction())
+        view_menu.addAction(self.diagnostics_dock.toggleViewAction())
+        self.progress = QProgressBar(self, objectName="retargetProgress")
+        self.progress.setMaximumWidth(200)
+        self.progress.setRange(0, 1000)
+        self.progress.hide()
+        self.statusBar().addPermanentWidget(self.progress)
+        self.actions_by_name["cancel"].setEnabled(False)
+
+        self.viewport.set_character("source", self.source)
+        self.viewport.set_title("source", f"Standard: {self.source.name}")
+        self.timeline.frameChanged.connect(self.show_frame)
+        self.timeline.playingChanged.connect(self._on_playing)
+        self.browser.entryActivated.connect(self.open_entry)
+        self.target_picker.targetChosen.connect(self.set_target)
+
+        self._restore(s)
+        if load_bundled:
+            QTimer.singleShot(0, self.open_bundled_library)
+
+    # ---- setup helpers ---------------------------------------------------------
+    def _dock(self, title, widget, area):
+        d = QDockWidget(title, self)
+        d.setObjectName(title.lower() + "Dock")
+        d.setWidget(widget)
+        d.setFeatures(QDockWidget.DockWidgetMovable | QDockWidget.DockWidgetClosable
+                      | QDockWidget.DockWidgetFloatable)
+        self.addDockWidget(area, d)
+        return d
+
+    def _restore(self, s):
+        geo = s.value("window/geometry")
+        if isinstance(geo, QByteArray):
+            self.restoreGeometry(geo)
+        else:
+            self.resize(1500, 900)
+        state = s.value("window/state")
+        if isinstance(state, QByteArray):
+            self.restoreState(state)
+        else:
+            self.resizeDocks([self.library_dock], [310], Qt.Horizontal)
+            self.resizeDocks([self.diagnostics_dock], [230], Qt.Vertical)
+        self.diagnostics.set_vertical(self.dockWidgetArea(self.diagnostics_dock)
+                                      in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea))
+        names = bundled_names()
+        target = settings.value("target", names[1] if len(names) > 1 else STANDARD, str, s)
+        try:
+            self.set_target(target, quiet=True)
+        except Exception:  # a target file that has gone: fall back to the first bundled one
+            self.set_target(names[1] if len(names) > 1 else STANDARD)
+        self.actions_by_name["two_panes"].setChecked(settings.value("two_panes", False, bool, s))
+        self.actions_by_name["markers"].setChecked(settings.value("markers", False, bool, s))
+        self.actions_by_name["loop"].setChecked(settings.value("loop", True, bool, s))
+        self.timeline.set_speed(settings.value("speed", 1.0, float, s))
+
+    def _save(self):
+        s = settings.settings()
+        s.setValue("window/geometry", self.saveGeometry())
+        s.setValue("window/state", self.saveState())
+        s.setValue("target", self.target_picker.current_spec())
+        s.setValue("two_panes", self.viewport.two_panes)
+        s.setValue("markers", self.viewport.markers_visible)
+        s.setValue("loop", self.timeline.loop)
+        s.setValue("speed", self.timeline.speed)
+        if self.library is not None:
+            s.setValue("library", str(self.library.folder))
+        s.sync()
+
+    # ---- library and clips ------------------------------------------------------
+    def open_bundled_library(self) -> None:
+        """Open the last library used, else the bundled one (an empty one is fine)."""
+        last = settings.value("library", "", str)
+        try:
+            self.set_library(load_library(last) if last and Path(last).exists() else bundled_library())
+        except FormatError:
+            self.set_library(None, "The bundled sign library is not installed yet. "
+                                   "Open a clip or BVH file with File > Open.")
+        if not engine_available():
+            self.statusBar().showMessage(ENGINE_MISSING, 10000)
+
+    def set_library(self, library, hint: str = "") -> None:
+        self.library = library
+        self.browser.set_library(library, hint)
+        if library is not None:
+            self.statusBar().showMessage(f"Library {library.name}: {len(library)} words", 5000)
+
+    def open_entry(self, entry) -> None:
+        """Open a word of the current library."""
+        try:
+            clip = self.library.load(entry)
+        except Exception as e:
+            self.error(e)
+            return
+        self.set_clip(clip)
+
+    def open_path(self, path) -> bool:
+        """Open a clip (``.sgclip``), a BVH file or a library folder; False on failure."""
+        p = Path(path)
+        try:
+            if p.is_dir() or p.name == "library.json":
+                self.set_library(load_library(p))
+            elif p.suffix.lower() == ".bvh":
+                from core.bvh_character import clip_from_bvh
+                clip, character, report = clip_from_bvh(p, units=None)
+                self.set_clip(clip, character)
+                unit = report.get("units") if isinstance(report, dict) else None
+                self.statusBar().showMessage(f"Imported {p.name}" + (f" (units: {unit})" if unit else ""), 8000)
+            else:
+                self.set_clip(load_clip(p))
+        except ImportError:
+            self.error_message("BVH import is not available in this version (core.bvh_character is missing).")
+            return False
+        except Exception as e:
+            self.error(e)
+            return False
+        settings.add_recent(str(p))
+        return True
+
+    def set_clip(self, clip, source=None) -> None:
+        """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file)."""
+        self.cancel_retarget()
+        if source is None:
+            try:
+                source = get_character(clip.character or STANDARD)
+            except Exception:
+                source = get_character(STANDARD)
+                self.statusBar().showMessage(f"Unknown character {clip.character!r}; playing on {STANDARD}", 8000)
+        if source is not self.source:
+            self.source = source
+            self.viewport.set_character("source", source)
+        self.clip = clip
+        self.viewport.set_title("source", f"Standard: {source.name}")
+        self.viewport.set_motion("source", clip.dof)
+        self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
+        self.timeline.set_clip(clip.n_frames, clip.fps)
+        self.start_retarget()
+
+    # ---- target and retargeting ---------------------------------------------
+    def set_target(self, spec: str, quiet: bool = False) -> None:
+        """Use the target character ``spec`` (bundled name, character file or BVH file)."""
+        try:
+            target = get_character(spec)
+        except Exception as e:
+            if quiet:
+                raise
+            self.error(e)
+            return
+        self.target_picker.set_spec(str(spec))
+        self.target = target
+        self.viewport.set_character("direct", target)
+        self.viewport.set_character("retargeted", target)
+        self.viewport.set_title("direct", f"{target.name}: direct copy")
+        self.viewport.set_title("retargeted", f"{target.name}: retargeted")
+        if self.clip is not None:
+            self.start_retarget()
+
+    def start_retarget(self) -> None:
+        """Show the direct copy now and retarget in the background."""
+        if self.clip is None or self.target is None:
+            return
+        self.cancel_retarget()
+        d = direct(self.clip, self.target)
+        self.viewport.set_motion("direct", d.dof)
+        self.viewport.set_motion("retargeted", d.dof)
+        self.result = None
+        self.diagnostics.set_result(None, "Retargeting...")
+        self.viewport.set_pairs("source", [])
+        self.viewport.set_pairs("retargeted", [])
+        if not engine_available():
+            self._engine_missing()
+            return
+        self.viewport.set_title("retargeted", f"{self.target.name}: retargeting...")
+        self.worker = create_worker(retarget_steps, self.clip, self.source, self.target,
+                                    _ignore_errors=True, _start_thread=False)
+        self.worker.yielded.connect(self._on_retarget_progress)
+        self.worker.returned.connect(self._on_retarget_done)
+        self.worker.errored.connect(self._on_retarget_error)
+        self.worker.finished.connect(self._on_retarget_finished)
+        self.progress.setValue(0)
+        self.progress.show()
+        self.actions_by_name["cancel"].setEnabled(True)
+        self.worker.start()
+
+    def cancel_retarget(self) -> None:
+        if self.worker is not None:
+            w, self.worker = self.worker, None
+            for sig, slot in ((w.yielded, self._on_retarget_progress), (w.returned, self._on_retarget_done),
+                              (w.errored, self._on_retarget_error), (w.finished, self._on_retarget_finished)):
+                sig.disconnect(slot)
+            w.quit()
+            self._on_retarget_finished()
+            if self.target is not None:
+                self.viewport.set_title("retargeted", f"{self.target.name}: retargeting cancelled")
+
+    def _engine_missing(self):
+        self.viewport.set_title("retargeted", f"{self.target.name}: engine not available (direct copy)")
+        self.diagnostics.set_result(None, ENGINE_MISSING)
+        self.statusBar().showMessage(ENGINE_MISSING, 10000)
+
+    def _on_retarget_progress(self, item):
+        done, total = item
+        self.progress.setValue(int(1000 * done / total) if total else 0)
+
+    def _on_retarget_done(self, result):
+        self.result = result
+        self.viewport.set_motion("retargeted", result.clip.dof)
+        self.viewport.set_title("retargeted", f"{self.target.name}: retargeted")
+        self.diagnostics.set_result(result)
+        self.statusBar().showMessage("Retargeting finished", 4000)
+        self.show_frame(self.timeline.frame)
+
+    def _on_retarget_error(self, exc):
+        if isinstance(exc, ImportError):
+            self._engine_missing()
+            return
+        self.viewport.set_title("retargeted", f"{self.target.name}: retargeting failed (direct copy)")
+        self.diagnostics.set_result(None, "Retargeting failed: " + one_line(exc))
+        self.error(exc)
+
+    def _on_retarget_finished(self):
+        self.worker = None
+        self.progress.hide()
+        self.actions_by_name["cancel"].setEnabled(False)
+
+    # ---- frames ---------------------------------------------------------------
+    def show_frame(self, i: int) -> None:
+        self.viewport.set_frame(i)
+        if self.result is not None:
+            self.diagnostics.set_frame(i)
+            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
+            self.viewport.set_pairs("source", pairs)
+            self.viewport.set_pairs("retargeted", pairs)
+
+    def _on_playing(self, playing):
+        a = self.actions_by_name["play"]
+        a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
+        a.setIconText("Pause" if playing else "Play")
+
+    def toggle_play(self):
+        self.timeline.toggle()
+
+    def next_frame(self):
+        self.timeline.step(1)
+
+    def prev_frame(self):
+        self.timeline.step(-1)
+
+    def first_frame(self):
+        self.timeline.first()
+
+    def last_frame(self):
+        self.timeline.last()
+
+    def faster(self):
+        k = min(SPEEDS.index(min(SPEEDS, key=lambda s: abs(s - self.timeline.speed))) + 1, len(SPEEDS) - 1)
+        self.timeline.set_speed(SPEEDS[k])
+
+    def slower(self):
+        k = max(SPEEDS.index(min(SPEEDS, key=lambda s: abs(s - self.timeline.speed))) - 1, 0)
+        self.timeline.set_speed(SPEEDS[k])
+
+    def set_loop(self, on):
+        self.timeline.loop_box.setChecked(bool(on))
+
+    # ---- view ---------------------------------------------------------------
+    def camera_front(self):
+        self.viewport.set_camera("front")
+
+    def camera_side(self):
+        self.viewport.set_camera("side")
+
+    def camera_signer(self):
+        self.viewport.set_camera("signer")
+
+    def camera_reset(self):
+        self.viewport.reset_camera()
+
+    def set_two_panes(self, on):
+        self.viewport.set_two_panes(on)
+
+    def set_markers(self, on):
+        self.viewport.set_markers_visible(on)
+
+    # ---- dialogs ------------------------------------------------------------
+    def open_file_dialog(self):
+        path, _ = QFileDialog.getOpenFileName(self, "Open clip or BVH file", "",
+                                              "Clips and BVH (*.sgclip *.bvh);;All files (*)")
+        if path:
+            self.open_path(path)
+
+    def open_library_dialog(self):
+        d = QFileDialog.getExistingDirectory(self, "Open sign library folder")
+        if d:
+            self.open_path(d)
+
+    def fill_recent_menu(self):
+        m = self.recent_menu
+        m.clear()
+        files = settings.recent_files()
+        for p in files:
+            a = m.addAction(p)
+            a.triggered.connect(lambda _=False, p=p: self.open_path(p))
+        if not files:
+            m.addAction("(none)").setEnabled(False)
+
+    def export_png_dialog(self):
+        path, _ = QFileDialog.getSaveFileName(self, "Export viewport", "viewport.png", "PNG images (*.png)")
+        if path:
+            self.export_png(path)
+
+    def export_png(self, path) -> None:
+        path = str(path) if str(path).lower().endswith(".png") else str(path) + ".png"
+        try:
+            self.viewport.export_png(path)
+        except Exception as e:
+            self.error(e)
+            return
+        self.statusBar().showMessage(f"Saved {path}", 5000)
+
+    def open_batch_dialog(self):
+        if self.library is None or not len(self.library):
+            self.error_message("Open a library with words first (File > Open library).")
+            return
+        out = settings.value("batch_out", str(Path.home() / "signretarget-batch"), str)
+        self._batch = BatchDialog(self.library, get_character(self.library.character or STANDARD), out, self)
+        self._batch.batchFinished.connect(
+            lambda state: settings.settings().setValue("batch_out", self._batch.out_edit.text()))
+        self._batch.open()
+
+    def show_about(self):
+        QMessageBox.about(self, "About SignRetarget",
+                          "<b>SignRetarget</b> 0.1<br>Retargets sign-language motion from the standard "
+                          "character to other characters while preserving hand-head and hand-hand "
+                          "contacts, after Ge et al., <i>Motion Retargeting for the Hand Gesture</i>, "
+                          "WSCG 2005.<br>PySide6, pyvista, numpy. MIT licence.")
+
+    def show_shortcuts(self):
+        rows = "".join(f"<tr><td><b>{k}</b></td><td>{t}</td></tr>" for k, t in actions.shortcut_table())
+        box = QMessageBox(QMessageBox.Information, "Keyboard shortcuts", f"<table>{rows}</table>",
+                          QMessageBox.Ok, self)
+        box.open()
+        self._shortcut_box = box
+
+    # ---- errors and closing ---------------------------------------------------
+    def error(self, exc: BaseException) -> None:
+        self.error_message(one_line(exc))
+
+    def error_message(self, message: str) -> None:
+        self.statusBar().showMessage(message, 10000)
+        show_error(self, message)
+
+    def closeEvent(self, event):
+        self._save()
+        self.timeline.pause()
+        self.cancel_retarget()
+        if self._batch is not None:
+            self._batch.done(0)
+        WorkerBase.await_workers(5000)
+        self.viewport.close_plotter()
+        super().closeEvent(event)
+
+
+def run(argv=None) -> int:
+    """Create the application, show the main window (opening ``argv[0]`` if given), run."""
+    argv = list(argv or [])
+    app = QApplication.instance() or QApplication(["signretarget"] + argv)
+    app.setOrganizationName(settings.ORGANISATION)
+    app.setApplicationName(settings.APPLICATION)
+    install_excepthook()
+    w = MainWindow()
+    w.show()
+    if argv:
+        QTimer.singleShot(50, lambda: w.open_path(argv[0]))
+    return int(app.exec())
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(run(sys.argv[1:]))

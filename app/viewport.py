@@ -1,0 +1,209 @@
+"""The 3D viewport: one QtInteractor, three linked subplots (the paper's Figure 9).
+
+Pane 0 shows the standard (source) character playing the clip, pane 1 the
+target with the joint angles copied (``core.retarget.direct``) and pane 2 the
+target after retargeting.  Two-pane mode hides the direct copy.  Motion is
+computed once per clip with vectorised forward kinematics; a frame change only
+moves actors.  The interactor is created with ``auto_update=False`` and renders
+are coalesced (at most one per ``MIN_RENDER_MS``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from PySide6.QtCore import QTimer, Signal
+from PySide6.QtWidgets import QVBoxLayout, QWidget
+from pyvistaqt import QtInteractor
+
+from core.kinematics import forward
+from core.skeleton import N_DOF
+
+from .character_actor import CharacterActor
+
+ROLES = ("source", "direct", "retargeted")
+SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
+BACKGROUND = (0.93, 0.94, 0.96)
+MIN_RENDER_MS = 15.0
+
+#: camera presets relative to the shoulder midpoint (metres): view direction (from the
+#: focal point towards the camera), focal point, and the half width and half height of
+#: the region that must fit in a pane (the distance follows from the pane's aspect)
+CAMERAS = {
+    "front": ((0.0, 0.0, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
+    "side": ((1.0, 0.0, 0.0), (0.0, -0.2, 0.1), 0.45, 0.58),
+    "signer": ((0.0, 0.2, 1.0), (0.0, -0.08, 0.15), 0.40, 0.42),
+}
+VIEW_ANGLE = 30.0  # degrees, vertical
+
+
+class Viewport(QWidget):
+    """Three (or two) linked panes of characters; ``set_frame`` moves them all."""
+
+    rendered = Signal()
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.plotter = QtInteractor(self, shape=(1, 3), auto_update=False, border=True,
+                                    border_color="white", border_width=3)
+        lay = QVBoxLayout(self)
+        lay.setContentsMargins(0, 0, 0, 0)
+        lay.addWidget(self.plotter)
+        self.titles = []
+        for col in range(3):
+            self.plotter.subplot(0, col)
+            self.plotter.set_background(BACKGROUND)
+            self.titles.append(self.plotter.add_text(" ", position="upper_edge", font_size=10,
+                                                     color=(0.1, 0.1, 0.15)))
+        self.plotter.link_views()
+        self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
+        self.poses: dict = dict.fromkeys(ROLES)
+        self.frame = 0
+        self.two_panes = False
+        self.markers_visible = False
+        self._last_render = 0.0
+        self._timer = QTimer(self)
+        self._timer.setSingleShot(True)
+        self._timer.timeout.connect(self.render_now)
+        self.camera_preset = "front"
+        self.set_camera("front")
+
+    # ---- content --------------------------------------------------------------
+    def set_character(self, role: str, character) -> None:
+        """Draw ``character`` in the pane of ``role`` (replacing what was there)."""
+        col = ROLES.index(role)
+        old = self.actors[role]
+        if old is not None:
+            old.remove()
+        self.actors[role] = CharacterActor(self.plotter, character, col, SHIRTS[role])
+        self.actors[role].set_markers_visible(self.markers_visible)
+        self.set_motion(role, None)
+
+    def set_motion(self, role: str, dof: np.ndarray | None) -> None:
+        """Motion of the pane: DOF (N, 70) radians, or ``None`` for the rest pose."""
+        actor = self.actors[role]
+        if actor is None:
+            return
+        dof = np.zeros((1, N_DOF)) if dof is None else dof
+        self.poses[role] = forward(actor.character, dof)
+        self._place(role)
+        self.request_render()
+
+    def set_title(self, role: str, text: str) -> None:
+        self.titles[ROLES.index(role)].SetText(7, text)  # vtkCornerAnnotation.UpperEdge
+        self.request_render()
+
+    def set_pairs(self, role: str, pairs) -> None:
+        """Highlighted pairs of a pane; see :meth:`CharacterActor.set_pairs`."""
+        if self.actors[role] is not None:
+            self.actors[role].set_pairs(pairs)
+            self.request_render()
+
+    def n_frames(self) -> int:
+        return max((p.points.shape[0] for p in self.poses.values() if p is not None), default=1)
+
+    def set_frame(self, i: int) -> None:
+        """Show frame ``i`` in every pane (a shorter motion holds its last frame)."""
+        self.frame = int(i)
+        for role in ROLES:
+            self._place(role)
+        self.request_render()
+
+    def _place(self, role):
+        actor, pose = self.actors[role], self.poses[role]
+        if actor is None or pose is None:
+            return
+        k = min(max(self.frame, 0), pose.points.shape[0] - 1)
+        actor.set_pose(pose.rotations[k], pose.positions[k], pose.points[k])
+
+    # ---- view options -------------------------------------------------------
+    def set_markers_visible(self, visible: bool) -> None:
+        self.markers_visible = bool(visible)
+        for a in self.actors.values():
+            if a is not None:
+                a.set_markers_visible(visible)
+        self.request_render()
+
+    def set_two_panes(self, two: bool) -> None:
+        """Two panes (standard | retargeted) or three (standard | direct | retargeted)."""
+        self.two_panes = bool(two)
+        r = self.plotter.renderers
+        if two:
+            r[0].SetViewport(0.0, 0.0, 0.5, 1.0)
+            r[1].SetViewport(0.0, 0.0, 0.0, 0.0)
+            r[2].SetViewport(0.5, 0.0, 1.0, 1.0)
+        else:
+            for k in range(3):
+                r[k].SetViewport(k / 3, 0.0, (k + 1) / 3, 1.0)
+        r[1].SetDraw(not two)
+        self._fit()
+        self.request_render()
+
+    def set_camera(self, preset: str) -> None:
+        """Apply a camera preset: ``front``, ``side`` or ``signer`` (signer's view)."""
+        view, focal, _, _ = CAMERAS[preset]
+        self.camera_preset = preset
+        cam = self.plotter.renderers[0].camera
+        v = np.asarray(view, float) / np.linalg.norm(view)
+        cam.focal_point = focal
+        cam.position = tuple(np.asarray(focal) + v)
+        cam.up = (0.0, 1.0, 0.0)
+        cam.view_angle = VIEW_ANGLE
+        self._fit()
+        self.request_render()
+
+    def _fit(self):
+        """Set the camera distance so the preset's region fits one pane."""
+        _, _, hw, hh = CAMERAS[self.camera_preset]
+        cols = 2 if self.two_panes else 3
+        w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)
+        half_h = max(hh, hw * h / w)
+        cam = self.plotter.renderers[0].camera
+        focal = np.asarray(cam.focal_point)
+        v = np.asarray(cam.position) - focal
+        v /= max(np.linalg.norm(v), 1e-9)
+        cam.position = tuple(focal + v * half_h / np.tan(np.radians(VIEW_ANGLE / 2)))
+
+    def resizeEvent(self, event):
+        super().resizeEvent(event)
+        self._fit()
+        self.request_render()
+
+    def reset_camera(self) -> None:
+        self.set_camera("front")
+
+    # ---- rendering ----------------------------------------------------------
+    def request_render(self) -> None:
+        """Schedule one render; calls within ``MIN_RENDER_MS`` are coalesced."""
+        if self._timer.isActive():
+            return
+        wait = MIN_RENDER_MS - 1000.0 * (time.perf_counter() - self._last_render)
+        self._timer.start(max(0, int(wait)))
+
+    def render_now(self) -> None:
+        self._timer.stop()
+        for r in self.plotter.renderers:
+            r.ResetCameraClippingRange()
+        self.plotter.render()
+        self._last_render = time.perf_counter()
+        self.rendered.emit()
+
+    def grab_image(self) -> np.ndarray:
+        """The viewport as an RGB image (H, W, 3) uint8, rendered now."""
+        self.render_now()
+        return self.plotter.screenshot(None, return_img=True)
+
+    def export_png(self, path) -> None:
+        """Save the viewport as a PNG file."""
+        self.render_now()
+        self.plotter.screenshot(str(path))
+
+    def close_plotter(self) -> None:
+        """Release the interactor and its render window (call before closing)."""
+        self._timer.stop()
+        for a in self.actors.values():
+            if a is not None:
+                a.remove()
+        self.actors = dict.fromkeys(ROLES)
+        self.plotter.close()

@@ -1,0 +1,78 @@
+"""Shared fixtures: Qt binding choice, isolated settings, a plotter-leak check, test clips."""
+
+import gc
+import os
+
+os.environ.setdefault("QT_API", "pyside6")
+
+import numpy as np
+import pytest
+
+from core.clip import Clip
+from core.skeleton import N_DOF, dof
+
+
+def _live_interactors():
+    try:
+        from pyvistaqt import QtInteractor
+    except ImportError:
+        return []
+    return [o for o in gc.get_objects() if isinstance(o, QtInteractor)]
+
+
+@pytest.fixture(autouse=True)
+def _isolated_settings(tmp_path_factory):
+    """Point QSettings at a temporary folder so tests never touch the user's settings."""
+    try:
+        from PySide6.QtCore import QSettings
+    except ImportError:
+        yield
+        return
+    folder = tmp_path_factory.mktemp("settings")
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, str(folder))
+    yield folder
+
+
+@pytest.fixture(autouse=True)
+def _plotter_leak_check(request):
+    """Fail a test that leaves an interactor open or registered (pyvistaqt's model)."""
+    if "qtbot" not in request.fixturenames:
+        yield
+        return
+    import pyvista
+    gc.collect()
+    before = {id(o) for o in _live_interactors()}
+    registered = set(pyvista.plotting.plotter._ALL_PLOTTERS)
+    yield
+    gc.collect()
+    open_ = [o for o in _live_interactors() if id(o) not in before and not getattr(o, "_closed", True)]
+    new = set(pyvista.plotting.plotter._ALL_PLOTTERS) - registered
+    assert not open_, f"{len(open_)} QtInteractor(s) left open by the test"
+    assert not new, f"plotters left registered: {sorted(new)}"
+
+
+def sweep_clip(n_frames=40, fps=30.0, gloss="SWEEP", contact_class="none") -> Clip:
+    """Right arm raised forward and bent, sweeping over the frames; fingers curl."""
+    t = np.linspace(0.0, 1.0, n_frames)
+    q = np.zeros((n_frames, N_DOF))
+    q[:, dof("r_shoulder_flexion")] = np.radians(100.0) * t
+    q[:, dof("r_shoulder_abduction")] = np.radians(25.0) * t
+    q[:, dof("r_elbow_flexion")] = np.radians(90.0) * t
+    q[:, dof("r_index1_flexion")] = np.radians(60.0) * t
+    return Clip(dof=q, fps=fps, gloss=gloss, meaning=f"test motion {gloss.lower()}",
+                contact_class=contact_class, provenance={"kind": "authored", "note": "test fixture"})
+
+
+@pytest.fixture
+def sweep():
+    return sweep_clip()
+
+
+@pytest.fixture
+def small_library(tmp_path):
+    """A library folder with four short clips of different contact classes."""
+    from core.library import write_library
+    clips = [sweep_clip(12, gloss=g, contact_class=c) for g, c in
+             (("EYE", "hand-head"), ("FIGHT", "hand-hand"), ("HESITATE", "near-miss"), ("HUMAN", "none"))]
+    return write_library(tmp_path / "lib", clips, name="Test signs", character="Joe",
+                         provenance={"kind": "authored"})
