@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FormatError
-from ..kinematics import forward
-from ..skeleton import DOFS, JOINT_DOFS, JOINT_INDEX, JOINT_NAMES, PARENT
-from ..transforms import euler_from_matrix, euler_two_from_matrix, matrix_from_axis_angle
+from ..skeleton import DOFS, JOINT_DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
+from ..transforms import (euler_from_matrix, euler_two_from_matrix, matrix_from_axis_angle,
+                          matrix_from_axis_index)
 
 SEGMENTS = {"chest": "vl1", "upper_arm": "shoulder", "forearm": "elbow", "hand": "wrist"}
 #: transmitter x forward (+Z), y to the performer's right (-X), z down (-Y)
@@ -210,13 +210,44 @@ class TrackerRig:
 
     def sensor_poses(self, character, dof) -> dict:
         """{station: (positions (N, 3) m, rotations (N, 3, 3))} in the transmitter frame."""
-        pose = forward(character, dof, joints_only=True)
+        rot, pos = chain_forward(character, dof, list(self.assignment.values()))
         A = self.transmitter
         out = {}
         for st, j in self.assignment.items():
-            k = JOINT_INDEX[j]
-            W = pose.rotations[:, k]
+            W = rot[j]
             Q = A.T @ W @ self.mounting[st].T
-            p = pose.positions[:, k] + W @ self.offsets[st]
+            p = pos[j] + W @ self.offsets[st]
             out[st] = ((p - self.origin) @ A, Q)
         return out
+
+
+def chain_forward(character, dof, joints) -> tuple[dict, dict]:
+    """World rotations (N, 3, 3) and positions (N, 3) of ``joints`` and their ancestors only.
+
+    The same result as :func:`core.kinematics.forward` for those joints, at a
+    fraction of the cost (an emulator computes one frame per record).
+    """
+    dof = np.asarray(dof, dtype=np.float64).reshape(-1, N_DOF)
+    need = []
+    for j in joints:
+        k = JOINT_INDEX[j]
+        while k >= 0 and k not in need:
+            need.append(k)
+            k = PARENT[k]
+    rot, pos = {}, {}
+    n = dof.shape[0]
+    for k in sorted(need):
+        R = None
+        for i, ax, sign in _joint_axes(JOINT_NAMES[k]):
+            Ri = matrix_from_axis_index(ax, sign * dof[:, i])
+            R = Ri if R is None else R @ Ri
+        if R is None:
+            R = np.tile(np.eye(3), (n, 1, 1))
+        p = PARENT[k]
+        if p < 0:
+            rot[k], pos[k] = R, np.tile(character.offsets[k], (n, 1))
+        else:
+            rot[k] = rot[p] @ R
+            pos[k] = pos[p] + rot[p] @ character.offsets[k]
+    return ({JOINT_NAMES[k]: v for k, v in rot.items()},
+            {JOINT_NAMES[k]: v for k, v in pos.items()})

@@ -53,11 +53,13 @@ class FastrakEmulator(Emulator):
         return out
 
     def frame(self, t: float) -> bytes:
+        poses = sorted(self.poses_at(t).items())
+        R = np.array([R for _, (_, R) in poses])
+        q = quaternion_from_matrix(R)
+        e = np.degrees(euler_from_matrix(R, "ZYX"))
         out = bytearray()
-        for st, (p, R) in sorted(self.poses_at(t).items()):
-            q = quaternion_from_matrix(R)
-            e = np.degrees(euler_from_matrix(R, "ZYX"))
-            out += encode_record(self.fmt, st, p, quaternion=q, euler=e)
+        for k, (st, (p, _)) in enumerate(poses):
+            out += encode_record(self.fmt, st, p, quaternion=q[k], euler=e[k])
         return bytes(out)
 
     def handle(self, data: bytes) -> None:

@@ -51,21 +51,21 @@ class FlockEmulator(Emulator):
     def frame(self, t: float) -> bytes:
         poses = self.rig.sensor_poses(self.character, self.motion.dof_at(t))
         birds = self.birds[:self.configured] if self.group else self.birds[:1]
+        R = np.array([poses[b][1][0] for b in birds])
+        if self.faults.noise_deg > 0:
+            R = R @ matrix_from_rotvec(self.rng.normal(0, np.radians(self.faults.noise_deg), (len(birds), 3)))
+        q = quaternion_from_matrix(R)
+        if self.conjugate:
+            q = q * np.array([1.0, -1.0, -1.0, -1.0])
+        e = np.degrees(euler_from_matrix(R, "ZYX"))
         out = bytearray()
-        for b in birds:
-            p, R = poses[b]
-            p = self.noisy(p[0], self.faults.position_noise_mm / 1000.0) / INCH
-            R = R[0]
-            if self.faults.noise_deg > 0:
-                R = R @ matrix_from_rotvec(self.rng.normal(0, np.radians(self.faults.noise_deg), 3))
+        for k, b in enumerate(birds):
+            p = self.noisy(poses[b][0][0], self.faults.position_noise_mm / 1000.0) / INCH
             words = [to_word(v, POSITION_SCALE) for v in p]
             if self.formats[b] == "quaternion":
-                q = quaternion_from_matrix(R)
-                if self.conjugate:
-                    q = q * np.array([1.0, -1.0, -1.0, -1.0])
-                words += [to_word(v, QUAT_SCALE) for v in q]
+                words += [to_word(v, QUAT_SCALE) for v in q[k]]
             else:
-                words += [to_word(v, ANGLE_SCALE) for v in np.degrees(euler_from_matrix(R, "ZYX"))]
+                words += [to_word(v, ANGLE_SCALE) for v in e[k]]
             out += encode_words(words, b if self.group else None)
         return bytes(out)
 

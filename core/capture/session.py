@@ -344,7 +344,8 @@ class CaptureSession:
             edges = np.concatenate([ts, [float(t1)]])
             dt = np.diff(edges)
             g = np.nonzero(dt > max(0.1, 5.0 / self.fps) * 1e9)[0]
-            gaps[role] = [[round((edges[k] - t0) / 1e9, 4), round((edges[k + 1] - t0) / 1e9, 4)] for k in g]
+            gaps[role] = [[round(float(edges[k] - t0) / 1e9, 4), round(float(edges[k + 1] - t0) / 1e9, 4)]
+                          for k in g]
         measured = sorted(set(getattr(self, "_glove_idx", [])) | set(getattr(self, "_tracker_idx", [])))
         prov = {
             "kind": "captured", "started": rec["started"], "fps": self.fps,
