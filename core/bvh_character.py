@@ -691,6 +691,9 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
         report["unused_bvh_joints"] = [nm for i, nm in enumerate(bvh.names) if i not in used]
         report["unsourced_joints"] = [j for j in JOINT_NAMES if j not in idx and JOINT_AXES[j]]
     dof = sol.dof
+    if not np.all(np.isfinite(dof)):
+        raise FormatError("motion import gave non-finite angles (degenerate skeleton or "
+                          "absurdly large values)", bvh.path, bvh.motion_line or None)
     clamp = np.degrees(np.abs(sol.raw - dof))
     report["clamped_deg"] = {DOFS[i].name: round(float(clamp[:, i].max()), 3)
                              for i in range(N_DOF) if clamp[:, i].max() > 1e-6}

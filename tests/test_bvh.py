@@ -363,3 +363,16 @@ def test_cli_subprocess(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "lengths in cm" in r.stdout
     assert B.read_bvh(tmp_path / "a.bvh").header["units"] == "cm"
+
+
+def test_cli_unwritable_output_leaves_nothing(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    a = tmp_path / "a.bvh"
+    write_clip_bvh(a, sweep_clip(), get_character("Joe"))
+    cf = tmp_path / "c.character.json"
+    rc = main(["convert", str(a), str(blocker / "x.sgclip"), "--save-character", str(cf)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "cannot write" in err and str(blocker) in err
+    assert not cf.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bvh", "file"]

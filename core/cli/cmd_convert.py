@@ -65,6 +65,8 @@ def run(args):
     if not src.exists():
         raise FormatError("no such file", src)
     units = None if args.units == "auto" else args.units
+    if kin == "clip" and args.save_character:
+        raise FormatError("--save-character needs a BVH input", src)
     if kin == "clip":
         clip = load_clip(src)
         ch = get_character(args.character or clip.character)
@@ -85,14 +87,21 @@ def run(args):
         err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
         print(f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
               f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
-    if kout == "clip":
-        _write(dst, lambda: clip.save(dst))
-    else:
-        _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
-                                           header=not args.no_header))
-    if args.save_character:
-        cp = Path(args.save_character)
+    cp = Path(args.save_character) if args.save_character else None
+    new_cp = cp is not None and not cp.exists()
+    if cp is not None:
         _write(cp, lambda: ch.save(cp))
+    try:
+        if kout == "clip":
+            _write(dst, lambda: clip.save(dst))
+        else:
+            _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
+                                               header=not args.no_header))
+    except FormatError:
+        if new_cp:  # leave nothing behind
+            cp.unlink(missing_ok=True)
+        raise
+    if cp is not None:
         print(f"wrote {cp}")
     print(f"wrote {dst}")
     return 0
