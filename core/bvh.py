@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -103,7 +103,6 @@ class Bvh:
     header: dict | None = None
     path: str = ""
     motion_line: int = 0   # line number of the first frame
-    _columns: list = field(default=None, repr=False)
 
     # ---- structure ---------------------------------------------------------
     @property
@@ -130,13 +129,11 @@ class Bvh:
 
     def columns(self) -> list:
         """First column of each joint's channels in ``frames``."""
-        if self._columns is None or len(self._columns) != len(self.joints):
-            cols, c = [], 0
-            for j in self.joints:
-                cols.append(c)
-                c += len(j.channels)
-            self._columns = cols
-        return self._columns
+        cols, c = [], 0
+        for j in self.joints:
+            cols.append(c)
+            c += len(j.channels)
+        return cols
 
     def channel(self, joint: int, name: str) -> np.ndarray:
         """Values of one channel of one joint for all frames (zeros if absent)."""

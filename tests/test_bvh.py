@@ -222,7 +222,6 @@ def test_channel_order_rewritten_by_another_tool_still_imports(tmp_path):
     cols = [b.frames[:, :6]] + [np.degrees(euler_from_matrix(local[:, i], "ZXY"))
                                 for i in range(1, len(b.joints))]
     b.frames = np.concatenate(cols, axis=1)
-    b._columns = None
     p = tmp_path / "zxy.bvh"
     B.write_bvh(p, b, digits=12)
     back, _, rep = clip_from_bvh(p)
@@ -376,3 +375,17 @@ def test_cli_unwritable_output_leaves_nothing(tmp_path, capsys):
     assert rc == 2 and err.count("\n") == 1 and "cannot write" in err and str(blocker) in err
     assert not cf.exists()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bvh", "file"]
+
+
+def test_header_keeps_unusual_glosses(tmp_path):
+    clip = sweep_clip(5)
+    clip.gloss, clip.meaning = 'ÇA VA #1 "x"', "line one\nline two"
+    p = tmp_path / "g.bvh"
+    write_clip_bvh(p, clip, get_character("Joe"))
+    assert p.read_text().splitlines()[0].startswith("HIERARCHY # signretarget {")
+    back, _, _ = clip_from_bvh(p)
+    assert (back.gloss, back.meaning) == (clip.gloss, clip.meaning)
+    p.write_text(p.read_text().replace('{"format"', '{format', 1))
+    with pytest.raises(FormatError, match="header") as e:
+        B.read_bvh(p)
+    assert e.value.line == 1
