@@ -234,6 +234,8 @@ def _measures(pos, idx, tip, top_y, hips_y, floor_y, legs) -> Measures:
 
 
 def _head_top(bvh, m, idx, scale):
+    """Rest height (m) of the head top: the mapping's head-top joint, else the head's
+    End Site, else 0.15 m above the head joint."""
     pos = bvh.rest_positions() * scale
     if m.head_top is not None:
         t = find(bvh.names, m.head_top)
