@@ -26,42 +26,80 @@ LIPS = (0.70, 0.30, 0.30)
 HAIR = (0.25, 0.17, 0.10)
 
 
+def _polydata(points, tris, normals) -> pv.PolyData:
+    """Triangle mesh with point normals; triangles are wound to agree with the normals
+    (VTK's two-sided lighting darkens faces whose winding disagrees)."""
+    points, tris = np.asarray(points, float), np.asarray(tris)
+    a, b, c = points[tris[:, 0]], points[tris[:, 1]], points[tris[:, 2]]
+    flip = np.einsum("ij,ij->i", np.cross(b - a, c - a), normals[tris].sum(axis=1)) < 0
+    tris = np.where(flip[:, None], tris[:, ::-1], tris)
+    mesh = pv.PolyData(points, faces=np.column_stack([np.full(len(tris), 3), tris]).ravel())
+    mesh.point_data["Normals"] = normals
+    mesh.point_data.active_normals_name = "Normals"
+    return mesh
+
+
+def _grid_tris(n_rows, n_cols):
+    """Triangles of a (n_rows, n_cols) point grid that wraps around in the columns."""
+    r, c = np.meshgrid(np.arange(n_rows - 1), np.arange(n_cols), indexing="ij")
+    a = r * n_cols + c
+    b = r * n_cols + (c + 1) % n_cols
+    return np.concatenate([np.stack([a, b, b + n_cols], -1).reshape(-1, 3),
+                           np.stack([a, b + n_cols, a + n_cols], -1).reshape(-1, 3)])
+
+
 def capsule(p0, p1, r0, r1, n_theta=16, n_cap=5) -> pv.PolyData:
     """A tapered capsule from ``p0`` (radius ``r0``) to ``p1`` (radius ``r1``), metres."""
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     axis = p1 - p0
     length = float(np.linalg.norm(axis))
     a = axis / length if length > 1e-9 else np.array([0.0, 1.0, 0.0])
-    # profile (distance along the axis, radius): cap at p0, straight part, cap at p1
+    # profile: angle of the surface normal from the equator, -90 deg (p0 pole) to +90 (p1 pole)
     t0 = np.linspace(-np.pi / 2, 0.0, n_cap)
     t1 = np.linspace(0.0, np.pi / 2, n_cap)
     along = np.concatenate([r0 * np.sin(t0), length + r1 * np.sin(t1)])
     rad = np.concatenate([r0 * np.cos(t0), r1 * np.cos(t1)])
-    rad[0] = rad[-1] = 0.0
+    ang = np.concatenate([t0, t1])
     ref = np.array([1.0, 0.0, 0.0]) if abs(a[0]) < 0.9 else np.array([0.0, 0.0, 1.0])
     u = np.cross(a, ref)
     u /= np.linalg.norm(u)
     v = np.cross(a, u)
-    th = np.linspace(0.0, 2 * np.pi, n_theta + 1)
+    th = np.linspace(0.0, 2 * np.pi, n_theta, endpoint=False)
     ring = np.cos(th)[None, :, None] * u + np.sin(th)[None, :, None] * v
     pts = p0 + along[:, None, None] * a + rad[:, None, None] * ring
-    grid = pv.StructuredGrid(pts[..., 0], pts[..., 1], pts[..., 2])
-    return grid.extract_surface(algorithm='dataset_surface').clean().compute_normals(auto_orient_normals=True)
+    nrm = np.cos(ang)[:, None, None] * ring + np.sin(ang)[:, None, None] * a
+    return _polydata(pts.reshape(-1, 3), _grid_tris(len(along), n_theta), nrm.reshape(-1, 3))
 
 
 def ellipsoid(centre, radii, res=20) -> pv.PolyData:
     """An ellipsoid at ``centre`` with semi-axes ``radii`` (x, y, z), metres."""
-    s = pv.Sphere(radius=1.0, theta_resolution=res, phi_resolution=max(8, res * 2 // 3))
-    s = s.scale(np.asarray(radii, float), inplace=False).translate(np.asarray(centre, float))
-    return s.compute_normals()
+    radii = np.asarray(radii, float)
+    n_lat, n_lon = max(6, res * 2 // 3), res
+    lat = np.linspace(-np.pi / 2, np.pi / 2, n_lat)
+    lon = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+    unit = np.stack([np.cos(lat)[:, None] * np.cos(lon), np.sin(lat)[:, None] * np.ones_like(lon),
+                     np.cos(lat)[:, None] * np.sin(lon)], -1).reshape(-1, 3)
+    nrm = unit / radii
+    nrm /= np.linalg.norm(nrm, axis=1, keepdims=True)
+    return _polydata(unit * radii + np.asarray(centre, float), _grid_tris(n_lat, n_lon), nrm)
 
 
 def rounded_box(centre, half, roundness=0.35, res=20) -> pv.PolyData:
-    """A box with rounded edges (superellipsoid), half sizes ``half`` (x, y, z), metres."""
-    b = pv.ParametricSuperEllipsoid(xradius=half[0], yradius=half[2], zradius=half[1],
-                                    n1=roundness, n2=roundness, u_res=res, v_res=res)
-    b = b.rotate_x(-90.0, inplace=False)  # the superellipsoid's z axis becomes y
-    return b.translate(np.asarray(centre, float)).compute_normals()
+    """A box with rounded edges (superellipsoid), half sizes ``half`` (x, y, z), metres.
+
+    Built as an ellipsoid whose unit-sphere directions are pushed towards the
+    box corners (signed power ``roundness``); normals follow the implicit surface.
+    """
+    half = np.asarray(half, float)
+    e = ellipsoid((0.0, 0.0, 0.0), (1.0, 1.0, 1.0), res)
+    d = np.asarray(e.points)
+    p = np.sign(d) * np.abs(d) ** roundness
+    # implicit |x|^(2/r) + ... = 1: gradient ~ sign(x)|x|^(2/r - 1) / half
+    g = np.sign(p) * np.abs(p) ** (2.0 / roundness - 1.0) / half
+    g /= np.maximum(np.linalg.norm(g, axis=1, keepdims=True), 1e-12)
+    e.points = p * half + np.asarray(centre, float)
+    e.point_data["Normals"] = g
+    return e
 
 
 def paint(mesh: pv.PolyData, colour) -> pv.PolyData:
@@ -98,7 +136,8 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
     parts: dict[int, list] = {j: [] for j in range(len(JOINT_NAMES))}
 
     def add(joint, mesh, colour):
-        parts[J[joint]].append(paint(mesh.translate(-P[J[joint]], inplace=False), colour))
+        mesh.points = np.asarray(mesh.points) - P[J[joint]]
+        parts[J[joint]].append(paint(mesh, colour))
 
     def pt(name):
         return pts[POINT_INDEX[name]]
@@ -142,17 +181,27 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
         ear = pt(f"{s}_tragion_pt")
         add("skullbase", ellipsoid(ear, radii * [0.10, 0.26, 0.16], 12), skin)
     nose = pt("pronasale_pt")
-    add("skullbase", pv.Cone(center=nose - [0, 0, 0.1 * radii[2]], direction=(0, -0.25, 1), height=0.2 * radii[2],
-                             radius=0.14 * radii[0], resolution=14).compute_normals(), skin)
+    base = nose - np.array([0.0, -0.05, 0.2]) * radii[2]
+    add("skullbase", capsule(base, nose, 0.14 * radii[0], 0.2 * 0.14 * radii[0], 12, 3), skin)
     add("skullbase", ellipsoid(pt("stomion_pt"), radii * [0.28, 0.05, 0.05], 14), LIPS)
 
     for s in SIDES:
         _arm(add, P, pts, body, s, skin, shirt, scale)
-    out = {}
-    for j, lst in parts.items():
-        if lst:
-            m = pv.merge(lst) if len(lst) > 1 else lst[0]
-            out[j] = m
+    return {j: merge(lst) for j, lst in parts.items() if lst}
+
+
+def merge(meshes) -> pv.PolyData:
+    """Concatenate triangle meshes keeping their ``rgb`` and ``Normals`` point arrays."""
+    if len(meshes) == 1:
+        return meshes[0]
+    pts, tris, off = [], [], 0
+    for m in meshes:
+        pts.append(np.asarray(m.points))
+        tris.append(np.asarray(m.faces).reshape(-1, 4)[:, 1:] + off)
+        off += m.n_points
+    out = _polydata(np.concatenate(pts), np.concatenate(tris),
+                    np.concatenate([np.asarray(m.point_data["Normals"]) for m in meshes]))
+    out.point_data["rgb"] = np.concatenate([np.asarray(m.point_data["rgb"]) for m in meshes])
     return out
 
 
@@ -163,8 +212,8 @@ def _arm(add, P, pts, body, s, skin, shirt, scale):
     wr_r = _num(body, "wrist_radius", 0.028 * scale)
     sh, el, wr = P[J[f"{s}_shoulder"]], P[J[f"{s}_elbow"]], P[J[f"{s}_wrist"]]
     add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 16), shirt)
-    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.85 * ua_r, 18), shirt)
-    add(f"{s}_elbow", capsule(el, wr, fa_r, wr_r, 18), skin)
+    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, 18), shirt)
+    add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, 18), skin)
     palm = body.get("palm", {})
     mid1 = P[J[f"{s}_middle1"]]
     plen = _num(palm, "length", float(np.linalg.norm(mid1 - wr)))

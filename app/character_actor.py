@@ -9,10 +9,15 @@ characters of different size alike.
 
 from __future__ import annotations
 
+import hashlib
+import json
+from collections import OrderedDict
+
 import numpy as np
 import pyvista as pv
 from vtkmodules.vtkCommonCore import vtkStringArray
-from vtkmodules.vtkRenderingCore import vtkActor2D
+from vtkmodules.vtkCommonMath import vtkMatrix4x4
+from vtkmodules.vtkRenderingCore import vtkActor, vtkActor2D, vtkPolyDataMapper
 from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
 
 from core.character import POINT_INDEX
@@ -22,6 +27,41 @@ from .body_mesh import body_parts
 
 MARKER_COLOUR = "crimson"
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
+_CACHE: OrderedDict = OrderedDict()
+_CACHE_SIZE = 12
+
+
+def cached_parts(character, shirt) -> dict:
+    """:func:`body_parts` memoised on the character's content and the shirt colour."""
+    h = hashlib.sha1()
+    for a in (character.offsets, character.point_offset, character.point_joint):
+        h.update(np.ascontiguousarray(a).tobytes())
+    h.update(json.dumps([character.name, character.body, list(shirt)], sort_keys=True, default=str).encode())
+    key = h.hexdigest()
+    if key not in _CACHE:
+        _CACHE[key] = body_parts(character, shirt)
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    _CACHE.move_to_end(key)
+    return _CACHE[key]
+
+
+def _body_actor(mesh) -> vtkActor:
+    """A smooth-shaded actor coloured by the mesh's ``rgb`` point array."""
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputData(mesh)
+    mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectColorArray("rgb")
+    mapper.SetColorModeToDirectScalars()
+    mapper.ScalarVisibilityOn()
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    prop.SetInterpolationToPhong()
+    prop.SetSpecular(0.15)
+    prop.SetSpecularPower(20.0)
+    actor.SetUserMatrix(vtkMatrix4x4())
+    return actor
 
 
 def anchor(character) -> np.ndarray:
@@ -51,9 +91,9 @@ class CharacterActor:
         plotter.subplot(0, column)
         self.renderer = plotter.renderer
         self.joints, self.actors, self._matrices = [], [], []
-        for j, mesh in body_parts(character, shirt).items():
-            a = plotter.add_mesh(mesh, scalars="rgb", rgb=True, smooth_shading=True, render=False,
-                                 reset_camera=False, specular=0.15)
+        for j, mesh in cached_parts(character, shirt).items():
+            a = _body_actor(mesh)
+            self.renderer.AddActor(a)
             self.joints.append(j)
             self.actors.append(a)
         self._pts = pv.PolyData(np.zeros((55, 3)))
@@ -76,6 +116,8 @@ class CharacterActor:
         tp.SetColor(0.05, 0.05, 0.05)
         tp.SetBold(True)
         tp.SetShadow(False)
+        tp.SetBackgroundColor(1.0, 1.0, 0.85)
+        tp.SetBackgroundOpacity(0.8)
         self.label_actor = vtkActor2D()
         self.label_actor.SetMapper(self._label_mapper)
         self.label_actor.SetVisibility(False)
@@ -95,7 +137,8 @@ class CharacterActor:
         M[:, :3, 3] = positions[self.joints] - self.offset
         M[:, 3, 3] = 1.0
         for a, m in zip(self.actors, M):
-            a.user_matrix = m
+            a.GetUserMatrix().DeepCopy(m.ravel())
+            a.Modified()
         self.points = points - self.offset
         if self.markers.GetVisibility():
             self._pts.points = self.points
@@ -151,7 +194,9 @@ class CharacterActor:
 
     def remove(self) -> None:
         """Remove every actor of this character from its renderer."""
-        for a in self.actors + [self.markers, self.pair_actor]:
+        for a in self.actors:
+            self.renderer.RemoveActor(a)
+        for a in (self.markers, self.pair_actor):
             self.renderer.remove_actor(a, render=False)
         self.renderer.RemoveViewProp(self.label_actor)
         self.actors = []

@@ -414,11 +414,14 @@ class MainWindow(QMainWindow):
         self._batch.open()
 
     def show_about(self):
-        QMessageBox.about(self, "About SignRetarget",
+        box = QMessageBox(QMessageBox.Information, "About SignRetarget",
                           "<b>SignRetarget</b> 0.1<br>Retargets sign-language motion from the standard "
                           "character to other characters while preserving hand-head and hand-hand "
                           "contacts, after Ge et al., <i>Motion Retargeting for the Hand Gesture</i>, "
-                          "WSCG 2005.<br>PySide6, pyvista, numpy. MIT licence.")
+                          "WSCG 2005.<br>PySide6, pyvista, numpy. MIT licence.", QMessageBox.Ok, self)
+        box.setObjectName("aboutBox")
+        box.open()
+        self._about_box = box
 
     def show_shortcuts(self):
         rows = "".join(f"<tr><td><b>{k}</b></td><td>{t}</td></tr>" for k, t in actions.shortcut_table())

@@ -2,6 +2,7 @@
 
 import gc
 import os
+import weakref
 
 os.environ.setdefault("QT_API", "pyside6")
 
@@ -17,7 +18,8 @@ def _live_interactors():
         from pyvistaqt import QtInteractor
     except ImportError:
         return []
-    return [o for o in gc.get_objects() if isinstance(o, QtInteractor)]
+    return [o for o in gc.get_objects()
+            if isinstance(o, QtInteractor) and not isinstance(o, weakref.ProxyType)]
 
 
 @pytest.fixture(autouse=True)

@@ -1,0 +1,158 @@
+"""The main window: files, errors as dialogs, settings kept between runs, retargeting."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from app import settings
+from app.error_dialog import open_error_boxes
+from app.main_window import ENGINE_MISSING, MainWindow
+from core.characters import get_character
+
+from conftest import sweep_clip
+
+BVH = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def make_window(qtbot):
+    made = []
+
+    def make(load_bundled=False):
+        w = MainWindow(load_bundled=load_bundled)
+        qtbot.addWidget(w)
+        w.show()
+        qtbot.waitExposed(w)
+        made.append(w)
+        return w
+    yield make
+    for w in made:
+        w.close()
+    for b in open_error_boxes():
+        b.done(0)
+
+
+def test_starts_on_the_bundled_library_even_when_empty(make_window, qtbot):
+    w = make_window(load_bundled=True)
+    qtbot.waitUntil(lambda: w.browser.title.text() != "No library" or w.browser.empty_hint.isVisible(),
+                    timeout=3000)
+    assert open_error_boxes() == []
+    assert w.viewport.actors["source"].character.name == "Joe"
+    assert w.viewport.actors["retargeted"] is not None
+
+
+def test_malformed_clip_gives_a_one_line_dialog(make_window, tmp_path):
+    w = make_window()
+    bad = tmp_path / "bad.sgclip"
+    bad.write_bytes(b"\x00\xffnot json")
+    assert not w.open_path(bad)
+    (box,) = open_error_boxes()
+    assert "bad.sgclip" in box.text() and "\n" not in box.text() and "Traceback" not in box.text()
+    box.done(0)
+    garbage = tmp_path / "nan.sgclip"
+    garbage.write_text('{"format": "signretarget-clip", "version": 1, "fps": 30, '
+                       '"dof_names": ["r_elbow_flexion"], "frames": [[NaN]]}')
+    assert not w.open_path(garbage)
+    assert "non-finite" in open_error_boxes()[-1].text()
+    assert w.clip is None
+
+
+def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_path):
+    w = make_window()
+    path = tmp_path / "wave.sgclip"
+    sweep_clip(20, gloss="WAVE").save(path)
+    assert w.open_path(path)
+    assert w.clip.gloss == "WAVE" and settings.recent_files()[0] == str(path)
+    qtbot.waitUntil(lambda: w.worker is None, timeout=20000)
+    assert w.result is not None and w.result.clip.n_frames == 20
+    assert w.diagnostics.status.text() == "Retargeted."
+    w.fill_recent_menu()
+    assert [a.text() for a in w.recent_menu.actions()] == [str(path)]
+
+
+def test_open_bvh_plays_on_its_own_skeleton(make_window, qtbot):
+    if not BVH.exists():
+        pytest.skip("third-party BVH not available")
+    w = make_window()
+    assert w.open_path(BVH)
+    assert w.source.name == "test_freebvh" and w.clip.n_frames > 1
+    assert w.viewport.actors["source"].character is w.source
+    qtbot.waitUntil(lambda: w.worker is None, timeout=30000)
+
+
+def test_target_from_character_file_and_bad_target(make_window, tmp_path):
+    w = make_window()
+    f = tmp_path / "Tall.character.json"
+    get_character("Jali").copy(name="Tall").save(f)
+    w.set_target(str(f))
+    assert w.target.name == "Tall" and w.target_picker.current_spec() == str(f)
+    w.set_target(str(tmp_path / "missing.character.json"))
+    assert w.target.name == "Tall"
+    assert "no such file" in open_error_boxes()[-1].text()
+
+
+def test_settings_are_kept_between_runs(make_window, qtbot):
+    w = make_window()
+    w.set_target("YuXin")
+    w.actions_by_name["two_panes"].setChecked(True)
+    w.actions_by_name["markers"].setChecked(True)
+    w.timeline.set_speed(0.5)
+    w.close()
+    w2 = make_window()
+    assert w2.target.name == "YuXin" and w2.target_picker.current_spec() == "YuXin"
+    assert w2.viewport.two_panes and w2.viewport.markers_visible
+    assert w2.timeline.speed == 0.5
+
+
+def test_engine_failure_falls_back_to_the_direct_copy(make_window, qtbot):
+    w = make_window()
+    w.set_clip(sweep_clip(10))
+    qtbot.waitUntil(lambda: w.worker is None, timeout=20000)
+    w._on_retarget_error(ImportError("No module named 'core.retarget.pipeline'"))
+    assert w.diagnostics.status.text() == ENGINE_MISSING
+    assert open_error_boxes() == []
+    w._on_retarget_error(RuntimeError("solver exploded"))
+    assert open_error_boxes()[-1].text() == "RuntimeError: solver exploded"
+
+
+def test_pairs_are_highlighted_when_the_hand_meets_the_head(make_window, qtbot):
+    from app.demo_clip import demo_clip
+    w = make_window()
+    w.set_clip(demo_clip(60))
+    qtbot.waitUntil(lambda: w.result is not None, timeout=20000)
+    frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
+    w.timeline.set_frame(frames[len(frames) // 2])
+    a = w.viewport.actors["retargeted"]
+    assert a.pairs and a.pair_actor.GetVisibility()
+    kind, p, q, _ = a.pairs[0]
+    assert kind == "key"
+    assert "Key pair" in w.diagnostics.frame_text()
+    w.timeline.set_frame(0)
+    assert not w.viewport.actors["retargeted"].pairs
+
+
+def test_about_and_shortcuts_boxes_do_not_block(make_window):
+    w = make_window()
+    w.show_about()
+    assert "Ge et al." in w._about_box.text()
+    w._about_box.done(0)
+    w.show_shortcuts()
+    assert "Space" in w._shortcut_box.text() and "Home" in w._shortcut_box.text()
+    w._shortcut_box.done(0)
+
+
+def test_batch_needs_a_library(make_window):
+    w = make_window()
+    w.open_batch_dialog()
+    assert "library" in open_error_boxes()[-1].text()
+
+
+def test_retarget_can_be_cancelled(make_window, qtbot):
+    w = make_window()
+    w.set_clip(sweep_clip(300))
+    if w.worker is not None:
+        w.cancel_retarget()
+        assert w.worker is None and "cancelled" in w.viewport.titles[2].GetText(7)
+    assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
