@@ -89,7 +89,7 @@ class Sign:
 
 
 #: neutral arm DOF (degrees): elbows bent, hands relaxed in front of the thighs
-NEUTRAL = {"shoulder_flexion": 12.0, "shoulder_abduction": 6.0, "shoulder_rotation": 25.0,
+NEUTRAL = {"shoulder_flexion": 12.0, "shoulder_abduction": 10.0, "shoulder_rotation": 10.0,
            "elbow_flexion": 55.0, "elbow_pronation": 10.0, "wrist_flexion": 5.0}
 
 

@@ -1,0 +1,102 @@
+"""signretarget evaluate: recognition before / after retargeting per target (the paper's Table 2).
+
+Frame rendering (``--render-frames``) needs pyvista, which core must not
+import.  The launcher registers a renderer instead by setting
+:data:`RENDERER` to a callable ``renderer(panels, size=(w, h)) -> PNG bytes``
+where ``panels`` is a list of ``(title, Character, dof (70,) radians)``;
+``app.report_render.render_panels`` is that callable.
+"""
+
+from __future__ import annotations
+
+import sys
+
+#: set by the launcher (app side) to a panel renderer; None = frames cannot be rendered
+RENDERER = None
+
+
+def register(sub):
+    p = sub.add_parser(
+        "evaluate", help="recognition rate before and after retargeting, contact errors",
+        description="Retarget every word of a library to each target, judge the direct copies "
+                    "(before) and the retargeted clips (after) with the automatic recognizer and "
+                    "measure the contact errors; prints the paper's Table 2 layout.")
+    p.add_argument("--library", metavar="DIR", help="library folder (default: the bundled library)")
+    p.add_argument("--targets", metavar="A,B,...",
+                   help="target characters: bundled names or character files (default: Lisa,Jali,YuXin,Susan,Lili)")
+    p.add_argument("--json", metavar="FILE", help="write the full result as JSON")
+    p.add_argument("--html", metavar="FILE", help="write an HTML report with plots")
+    p.add_argument("--render-frames", metavar="WORDS",
+                   help="comma-separated words whose key frame is rendered into the HTML report "
+                        "(standard / without retargeting / retargeted; needs the GUI packages)")
+    p.add_argument("--quiet", action="store_true", help="no progress messages")
+    p.set_defaults(func=run)
+
+
+def key_frame(clip) -> int:
+    """The frame shown for a word: the middle of its first intended contact, else the middle frame."""
+    contacts = (clip.extra or {}).get("contacts") or []
+    try:
+        a, b = contacts[0]["frames"]
+        f = (int(a) + int(b)) // 2
+    except (IndexError, KeyError, TypeError, ValueError):
+        f = clip.n_frames // 2
+    return min(max(f, 0), clip.n_frames - 1)
+
+
+def _render(library, words, targets):
+    from ..characters import get_character
+    from ..errors import SignRetargetError
+    from ..retarget import direct, retarget
+    source = get_character(library.character)
+    out = []
+    for g in words:
+        try:
+            clip = library.load(g)
+        except KeyError as e:
+            raise SignRetargetError(str(e).strip("'\"")) from None
+        f = key_frame(clip)
+        for spec in targets:
+            t = get_character(spec)
+            panels = [(f"{clip.gloss}: standard ({source.name})", source, clip.dof[f]),
+                      (f"{t.name}: without retargeting", t, direct(clip, t).dof[f])]
+            try:
+                panels.append((f"{t.name}: retargeted", t, retarget(clip, source, t).clip.dof[f]))
+            except ImportError:
+                pass
+            out.append((f"{clip.gloss} on {t.name}", f, RENDERER(panels)))
+    return out
+
+
+def run(args):
+    from ..atomic import write_json_atomic, write_text_atomic
+    from ..evaluation.evaluate import DEFAULT_TARGETS, evaluate_library, table
+    from ..evaluation.report import html_report
+    from ..library import bundled_library, load_library
+
+    lib = load_library(args.library) if args.library else bundled_library()
+    targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else list(DEFAULT_TARGETS)
+    if not targets:
+        from ..errors import SignRetargetError
+        raise SignRetargetError("--targets names no character")
+
+    def progress(msg):
+        if not args.quiet:
+            print(f"evaluate: {msg}", file=sys.stderr, flush=True)
+
+    result = evaluate_library(lib, targets, progress=progress)
+    print(table(result))
+    frames = None
+    if args.render_frames:
+        words = [w.strip() for w in args.render_frames.split(",") if w.strip()]
+        if RENDERER is None:
+            print("evaluate: key frames not rendered: the renderer needs the GUI packages "
+                  "(pyvista); run through the signretarget launcher", file=sys.stderr)
+        else:
+            progress(f"rendering key frames of {', '.join(words)}")
+            frames = _render(lib, words, targets)
+    if args.json:
+        write_json_atomic(args.json, result)
+    if args.html:
+        write_text_atomic(args.html, html_report(result, frames))
+    return 0

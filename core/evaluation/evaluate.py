@@ -1,0 +1,150 @@
+"""The paper's Table 2, measured: recognition before and after retargeting, per target.
+
+For every target character and every word of a library (standard clips on
+the library's character, Joe): the direct copy of the joint angles
+(:func:`core.retarget.direct`, "before") and the retargeted clip
+(:func:`core.retarget.retarget`, "after") are judged by the
+:class:`~core.evaluation.recognizer.Recognizer` and measured with
+:func:`~core.evaluation.metrics.clip_metrics`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..characters import get_character
+from ..clip import CONTACT_CLASSES
+from ..retarget import direct, retarget
+from .metrics import DEFAULT_INFLUENCE, clip_metrics
+from .recognizer import REJECT, STEP, Recognizer
+
+FORMAT = "signretarget-evaluation"
+VERSION = 1
+DEFAULT_TARGETS = ("Lisa", "Jali", "YuXin", "Susan", "Lili")
+#: histogram bin edges of key-vector errors, mm (the last bin is open)
+ERROR_BINS = (0.0, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
+
+
+def _stats(metrics, recs, clips) -> dict:
+    e = np.concatenate([m.errors for m in metrics]) if metrics else np.zeros(0)
+    ok = [r.word == c.gloss for r, c in zip(recs, clips)]
+    per_class = {}
+    for cc in CONTACT_CLASSES:
+        sel = [o for o, c in zip(ok, clips) if c.contact_class == cc]
+        if sel:
+            per_class[cc] = {"words": len(sel), "recognized": int(sum(sel)), "rate": sum(sel) / len(sel)}
+    counts, _ = np.histogram(np.minimum(e, ERROR_BINS[-1]), bins=list(ERROR_BINS) + [np.inf])
+    same = np.concatenate([m.same_pair[m.active] for m in metrics]) if metrics else np.zeros(0, bool)
+    return {
+        "recognized": int(sum(ok)), "words": len(ok), "recognition_rate": sum(ok) / max(len(ok), 1),
+        "rejected": int(sum(r.word is None for r in recs)),
+        "by_contact_class": per_class,
+        "contact_frames": int(sum(int(m.active.any(axis=1).sum()) for m in metrics)),
+        "key_error_median_mm": float(np.median(e)) if e.size else None,
+        "key_error_p95_mm": float(np.percentile(e, 95)) if e.size else None,
+        "key_error_max_mm": float(e.max()) if e.size else None,
+        "same_pair_share": float(same.mean()) if same.size else None,
+        "limit_violations": int(sum(m.limit_violations for m in metrics)),
+        "clips_with_limit_violations": int(sum(m.limit_violations > 0 for m in metrics)),
+        "head_penetration_excess_max_mm": float(max(
+            (np.maximum(m.head_penetration_mm - m.source_head_penetration_mm, 0).max() for m in metrics),
+            default=0.0)),
+        "hand_penetration_excess_max_mm": float(max(
+            (np.maximum(m.hand_penetration_mm - m.source_hand_penetration_mm, 0).max() for m in metrics),
+            default=0.0)),
+        "hand_shape_max_deg": float(max((m.hand_shape_deg.max() for m in metrics), default=0.0)),
+        "jitter_max_rad_s2": float(max((m.jitter for m in metrics), default=0.0)),
+        "error_histogram": {"edges_mm": list(ERROR_BINS), "counts": counts.tolist()},
+    }
+
+
+def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAULT_INFLUENCE,
+                     progress=None) -> dict:
+    """Evaluate ``library`` on ``targets`` (names, files or Characters); returns a JSON-ready dict.
+
+    ``progress(message)`` is called before each stage when given.  When the
+    engine's :func:`retarget` cannot be imported, "after" is ``None`` for every
+    target and ``engine.error`` says why.
+    """
+    t0 = time.perf_counter()
+    say = progress or (lambda m: None)
+    source = get_character(library.character)
+    clips = [c for _, c in library.clips()]
+    if not clips:
+        from ..errors import SignRetargetError
+        raise SignRetargetError(f"library {library.folder} has no words")
+    say(f"recognizer: {len(clips)} words on {source.name}")
+    rec = Recognizer(clips, source)
+    joe = rec.recognize_many(clips, source)
+    engine_error = None
+    out_targets, per_word = [], {c.gloss: {} for c in clips}
+    for spec in targets:
+        target = get_character(spec)
+        say(f"{target.name}: direct copy")
+        d = [direct(c, target) for c in clips]
+        rb = rec.recognize_many(d, target)
+        mb = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, d)]
+        entry = {"name": target.name, "before": _stats(mb, rb, clips), "after": None, "seconds": None}
+        ra = None
+        if engine_error is None:
+            say(f"{target.name}: retargeting")
+            t1 = time.perf_counter()
+            try:
+                a = [retarget(c, source, target).clip for c in clips]
+            except ImportError as e:
+                engine_error = f"the retargeting engine is not available ({e})"
+            else:
+                entry["seconds"] = time.perf_counter() - t1
+                ra = rec.recognize_many(a, target)
+                ma = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, a)]
+                entry["after"] = _stats(ma, ra, clips)
+        for k, c in enumerate(clips):
+            per_word[c.gloss][target.name] = {
+                "before": rb[k].to_dict(), "before_key_error_max_mm": mb[k].summary()["key_error_max_mm"],
+                "after": ra[k].to_dict() if ra else None,
+                "after_key_error_max_mm": ma[k].summary()["key_error_max_mm"] if ra else None}
+        out_targets.append(entry)
+    return {
+        "format": FORMAT, "version": VERSION,
+        "library": str(library.folder), "source": source.name, "n_words": len(clips),
+        "settings": {"influence_hand_lengths": influence, "recognizer_reject": REJECT,
+                     "recognizer_step": STEP},
+        "engine": {"available": engine_error is None, "error": engine_error},
+        "standard_recognition_rate": sum(r.word == c.gloss for r, c in zip(joe, clips)) / len(clips),
+        "targets": out_targets,
+        "words": [{"gloss": c.gloss, "meaning": c.meaning, "contact_class": c.contact_class,
+                   "file": c.path, "results": per_word[c.gloss]} for c in clips],
+        "seconds": time.perf_counter() - t0,
+    }
+
+
+def table(result: dict) -> str:
+    """The paper's Table 2 layout plus contact-error rows, as text."""
+    names = [t["name"] for t in result["targets"]]
+    w = max([8] + [len(n) for n in names]) + 2
+
+    def row(label, f):
+        return f"{label:28s}" + "".join(f"{f(t):>{w}s}" for t in result["targets"])
+
+    def pct(v):
+        return "-" if v is None else f"{100 * v:.1f}%"
+
+    def mm(v):
+        return "-" if v is None else f"{v:.2f}"
+
+    lines = [row("model", lambda t: t["name"]),
+             row("B.R.R (before retargeting)", lambda t: pct(t["before"]["recognition_rate"])),
+             row("A.R.R (after retargeting)", lambda t: pct(t["after"]["recognition_rate"]) if t["after"] else "n/a"),
+             row("median key error before, mm", lambda t: mm(t["before"]["key_error_median_mm"])),
+             row("median key error after, mm", lambda t: mm(t["after"]["key_error_median_mm"]) if t["after"] else "n/a"),
+             row("p95 key error before, mm", lambda t: mm(t["before"]["key_error_p95_mm"])),
+             row("p95 key error after, mm", lambda t: mm(t["after"]["key_error_p95_mm"]) if t["after"] else "n/a"),
+             row("limit violations after", lambda t: str(t["after"]["limit_violations"]) if t["after"] else "n/a")]
+    lines.append(f"{result['n_words']} words, standard clips on {result['source']} recognized: "
+                 f"{pct(result['standard_recognition_rate'])}; contact frames: key pair within "
+                 f"{result['settings']['influence_hand_lengths']} hand lengths; {result['seconds']:.1f} s")
+    if not result["engine"]["available"]:
+        lines.append(f"after retargeting: not measured -- {result['engine']['error']}")
+    return "\n".join(lines)

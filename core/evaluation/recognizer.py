@@ -1,0 +1,199 @@
+"""An automatic recognizer standing in for a viewer: which word does a clip show?
+
+It knows the standard clip of every word (on the standard character) and
+compares a clip with each by dynamic time warping (DTW) over the per-frame
+features of :mod:`core.evaluation.features`.  The cost of matching frame i of
+the clip with frame j of a template is
+
+    sum over relations of  |g_i - g_j|                         (how close)
+                         + W_PAIR * c * mismatch(pair_i, pair_j)  (where)
+    + W_SHAPE * mean |finger DOF_i - finger DOF_j|  (rad)         (hand shape)
+    + W_ORIENT * mean (1 - cos) of finger and palm directions     (orientation)
+
+where ``c = min(1 - g_i, 1 - g_j)`` weights the place of contact by how close
+both hands are (the point of a far hand carries no meaning), and
+``mismatch`` is the mean over the pair's two ends of how far apart the two
+places are: their rest distance on Joe divided by :data:`PLACE_SCALE` (0.25)
+hand lengths, capped at 1 -- eye and nose tip (5.6 cm apart) or chin and
+mouth (4.5 cm) are entirely different places, neighbouring knuckles (2 cm)
+half different, fingertip and finger pad (5 mm) nearly the same.  The DTW cost is the
+accumulated cost of the best monotone alignment divided by the sum of the two
+lengths.
+
+Decision: the nearest word, accepted only if its cost is at most
+:data:`REJECT` (otherwise the clip is rejected, ``word = None``), as a viewer
+names the word a sign looks most like and gives up when it looks like none.
+``REJECT`` = 0.1 is the cost of a clip whose closeness is off by 0.3 in one
+relation (touching instead of about 7 mm apart on Joe, or the reverse) on a
+third of its frames: a contact broken for its whole hold is rejected.  It is
+a property of the feature scale, fixed before looking at any result.
+
+What it measures: whether the contacts, hand shapes and orientations that
+distinguish the words of this library survive.  What it cannot: a Deaf
+viewer's judgement (naturalness, facial expression, movement quality,
+whether a near-enough contact would still be read correctly).  See
+``docs/evaluation.md``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .features import Features, clip_features
+
+W_PAIR = 2.0
+W_SHAPE = 1.0
+W_ORIENT = 0.5
+#: largest accepted DTW cost (see the module docstring)
+REJECT = 0.1
+#: frames are sampled every STEP-th frame (15 fps for 30 fps clips)
+STEP = 2
+
+#: distance between two places (hand lengths) at which a mismatch counts fully
+PLACE_SCALE = 0.25
+
+
+def _place_mismatch() -> np.ndarray:
+    """(55, 55) how different two sensitive points are as places: rest distance on Joe / PLACE_SCALE hand lengths, capped at 1."""
+    from ..characters import get_character
+    from ..kinematics import rest_points
+    joe = get_character("Joe")
+    p = rest_points(joe)
+    d = np.linalg.norm(p[:, None] - p[None], axis=-1) / (PLACE_SCALE * joe.hand_length())
+    return np.minimum(d, 1.0)
+
+
+_PLACE = _place_mismatch()
+
+
+@dataclass
+class Recognition:
+    """The decision for one clip: ``word`` (None = rejected), the nearest word, costs, the runner-up."""
+
+    word: str | None
+    nearest: str
+    cost: float
+    second: str | None
+    second_cost: float
+
+    def to_dict(self):
+        return {"word": self.word, "nearest": self.nearest, "cost": round(self.cost, 6),
+                "second": self.second,
+                "second_cost": round(self.second_cost, 6)}
+
+
+def _mismatch(a1, a2):
+    return _PLACE[a1, a2]
+
+
+def frame_costs(x: Features, t: Features) -> np.ndarray:
+    """(n_x, [T,] n_t) matching costs between the frames of ``x`` and those of ``t``.
+
+    ``t`` may be a stack of T padded templates (arrays with a leading T axis).
+    """
+    lead = t.closeness.ndim - 2          # 1 for a template stack
+    ex = (slice(None),) + (None,) * (lead + 1)
+
+    def X(a):
+        return a[ex]
+
+    gi, gj = X(x.closeness), t.closeness[None]
+    c = np.minimum(1.0 - gi, 1.0 - gj)
+    mis = 0.5 * (_mismatch(X(x.key_a), t.key_a[None]) + _mismatch(X(x.key_b), t.key_b[None]))
+    cost = (np.abs(gi - gj) + W_PAIR * c * mis).sum(axis=-1)
+    cost += W_SHAPE * np.abs(X(x.shape) - t.shape[None]).mean(axis=-1)
+    o = (X(x.orient) * t.orient[None])
+    o = o.reshape(o.shape[:-1] + (4, 3)).sum(-1)
+    cost += W_ORIENT * (1.0 - o).mean(axis=-1)
+    return cost
+
+
+def _stack(feats) -> tuple:
+    """Templates padded to a common length (repeating their last frame) as one Features, and lengths."""
+    M = max(f.n for f in feats)
+
+    def pad(a):
+        return np.concatenate([a, np.repeat(a[-1:], M - a.shape[0], axis=0)], axis=0)
+
+    st = Features(*(np.stack([pad(getattr(f, k)) for f in feats])
+                    for k in ("closeness", "key_a", "key_b", "shape", "orient")))
+    return st, np.array([f.n for f in feats])
+
+
+def dtw(C: np.ndarray, n: np.ndarray, m: np.ndarray) -> np.ndarray:
+    """Normalised DTW costs of a batch: ``C`` (N, M, B) padded cost matrices, true sizes ``n``, ``m`` (B,).
+
+    Returns (B,) = accumulated cost of the best path from (0, 0) to
+    (n-1, m-1) divided by n + m.  Vectorised over the batch.
+    """
+    N, M, B = C.shape
+    D = np.full((N + 1, M + 1, B), np.inf)
+    D[0, 0] = 0.0
+    for i in range(1, N + 1):
+        up = D[i - 1]
+        for j in range(1, M + 1):
+            D[i, j] = C[i - 1, j - 1] + np.minimum(np.minimum(up[j - 1], up[j]), D[i, j - 1])
+    b = np.arange(B)
+    return D[n, m, b] / (n + m)
+
+
+class Recognizer:
+    """Nearest-word recognizer over standard clips (see the module docstring)."""
+
+    def __init__(self, templates, character, step: int = STEP):
+        self.glosses = [c.gloss for c in templates]
+        if not self.glosses:
+            raise ValueError("a recognizer needs at least one word")
+        self.step = step
+        self.features = [clip_features(c, character, step) for c in templates]
+        self._stack, self._lengths = _stack(self.features)
+        self.reject = REJECT
+
+    @classmethod
+    def from_library(cls, library, character):
+        return cls([c for _, c in library.clips()], character)
+
+    def _costs_many(self, feats) -> np.ndarray:
+        """(len(feats), T) DTW costs of several clips against every template, one batch."""
+        T = len(self.features)
+        N = max(f.n for f in feats)
+        M = self._stack.closeness.shape[1]
+        C = np.full((N, M, len(feats), T), 1e6)
+        for a, x in enumerate(feats):
+            C[:x.n, :, a, :] = frame_costs(x, self._stack).transpose(0, 2, 1)
+        n = np.repeat([f.n for f in feats], T)
+        m = np.tile(self._lengths, len(feats))
+        return dtw(C.reshape(N, M, -1), n, m).reshape(len(feats), T)
+
+    def _costs(self, feat) -> np.ndarray:
+        return self._costs_many([feat])[0]
+
+    def costs(self, clip, character) -> np.ndarray:
+        """(T,) DTW cost of ``clip`` on ``character`` against every word, in ``glosses`` order."""
+        return self._costs(clip_features(clip, character, self.step))
+
+    def recognize_many(self, clips, characters) -> list:
+        """Decisions for several clips (``characters``: one per clip, or a single character)."""
+        if not isinstance(characters, (list, tuple)):
+            characters = [characters] * len(clips)
+        feats = [clip_features(c, ch, self.step) for c, ch in zip(clips, characters)]
+        out = []
+        for chunk in range(0, len(feats), 50):
+            for row in self._costs_many(feats[chunk:chunk + 50]):
+                out.append(self._decide(row))
+        return out
+
+    def recognize(self, clip, character) -> Recognition:
+        return self._decide(self.costs(clip, character))
+
+    def _decide(self, costs) -> Recognition:
+        order = np.argsort(costs, kind="stable")
+        k = int(order[0])
+        k2 = int(order[1]) if len(order) > 1 else None
+        ok = costs[k] <= self.reject
+        return Recognition(word=self.glosses[k] if ok else None, nearest=self.glosses[k],
+                           cost=float(costs[k]),
+                           second=self.glosses[k2] if k2 is not None else None,
+                           second_cost=float(costs[k2]) if k2 is not None else float("inf"))

@@ -1,0 +1,86 @@
+"""The recognizer knows every standard clip on Joe and is not fooled by a contact moved from eye to nose."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from core.authoring.keyframes import At, build_clip
+from core.authoring.signs import SIGNS
+from core.characters import get_character
+from core.evaluation.recognizer import REJECT, Recognizer, dtw
+from core.library import bundled_library
+from core.retarget import direct
+
+
+@pytest.fixture(scope="module")
+def joe():
+    return get_character("Joe")
+
+
+@pytest.fixture(scope="module")
+def lib():
+    return bundled_library()
+
+
+@pytest.fixture(scope="module")
+def rec(lib, joe):
+    return Recognizer.from_library(lib, joe)
+
+
+def _moved(sign, old, new):
+    """The sign with every head target ``old`` replaced by ``new`` (same hand shape, orientation, timing)."""
+    keys = []
+    for k in sign.keys:
+        r = k.r
+        if r.at is not None and r.at.kind == "head" and r.at.name == old:
+            r = dataclasses.replace(r, at=At("head", new, r.at.out, r.at.offset))
+        keys.append(dataclasses.replace(k, r=r))
+    return dataclasses.replace(sign, keys=keys, gloss=sign.gloss + "-moved")
+
+
+def test_every_standard_clip_on_joe_is_recognized(rec, lib, joe):
+    clips = [c for _, c in lib.clips()]
+    got = rec.recognize_many(clips, joe)
+    assert [r.word for r in got] == [c.gloss for c in clips]
+    assert all(r.cost < 1e-12 for r in got)
+
+
+def test_contact_moved_from_eye_to_nose_is_not_eye(rec, lib, joe):
+    eye = next(s for s in SIGNS if s.gloss == "EYE")
+    moved = build_clip(joe, _moved(eye, "r_eye_pt", "pronasale_pt"))
+    r = rec.recognize(moved, joe)
+    assert r.word != "EYE" and r.word in ("NOSE", None)
+    # without NOSE among the words it is rejected, not taken for EYE
+    others = Recognizer([c for _, c in lib.clips() if c.gloss != "NOSE"], joe)
+    r2 = others.recognize(moved, joe)
+    assert r2.word is None and r2.cost > REJECT
+
+
+def test_direct_copy_that_misses_the_eye_is_not_eye(rec, lib):
+    yuxin = get_character("YuXin")
+    r = rec.recognize(direct(lib.load("EYE"), yuxin), yuxin)
+    assert r.word != "EYE"
+
+
+def test_controls_survive_a_direct_copy(rec, lib):
+    """No-contact signs carry their meaning in shape and orientation, which a direct copy keeps."""
+    for name in ("Lisa", "Lili"):
+        t = get_character(name)
+        clips = [c for _, c in lib.clips() if c.contact_class == "none"]
+        got = rec.recognize_many([direct(c, t) for c in clips], t)
+        assert [r.word for r in got] == [c.gloss for c in clips]
+
+
+def test_dtw_known_values():
+    # identical sequences: zero; a constant offset of 1 on every frame: (n + m - 1) / (n + m) ... path sum
+    C = np.zeros((3, 3, 2))
+    C[:, :, 1] = 1.0
+    C[0, 0, 0] = C[1, 1, 0] = C[2, 2, 0] = 0.0
+    C[:, :, 0] += 1.0 - np.eye(3)
+    out = dtw(C, np.array([3, 3]), np.array([3, 3]))
+    assert out[0] == 0.0
+    assert out[1] == pytest.approx(3.0 / 6.0)      # diagonal path of three unit costs
+    # padded batch entry: only the true sizes count
+    out = dtw(np.ones((4, 4, 1)), np.array([2]), np.array([2]))
+    assert out[0] == pytest.approx(2.0 / 4.0)
