@@ -80,7 +80,10 @@ class CyberGloveParser:
     after the next ``00`` and expects a record letter there.  A candidate is
     accepted only with the terminator at its fixed position, every sensor byte
     in 1..254 and no undefined status bit; everything else is counted in
-    :attr:`stats`.
+    :attr:`stats`.  The record has no checksum: restarting only after a
+    ``00`` (never at a letter found among sensor bytes) is what keeps one
+    inserted or dropped byte from turning into a shifted, wrong record; the
+    price is that junk without a ``00`` also costs the record after it.
     """
 
     def __init__(self, n_sensors: int = 22, status: bool = True, timestamp: bool = False):
