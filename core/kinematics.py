@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .skeleton import DOFS, JOINT_NAMES, N_DOF, PARENT
-from .transforms import matrix_from_axis_angle, matrix_from_axis_index
+from .transforms import matrix_from_axis_angle
 
 # Precompute per-joint DOF lists with principal-axis indices and signs.
 _JOINT_DOF_AXES = []
@@ -47,19 +47,56 @@ def check_dof(dof) -> np.ndarray:
     return a
 
 
+_DOF_AXIS = np.array([int(np.argmax(np.abs(d.axis))) for d in DOFS])
+_DOF_SIGN = np.array([float(np.sign(d.axis[k])) for d, k in zip(DOFS, _DOF_AXIS)])
+
+
+def dof_rotations(dof: np.ndarray) -> np.ndarray:
+    """Rotation matrix of every single DOF, (N, n_dof, 3, 3), built in one pass."""
+    a = dof * _DOF_SIGN
+    c, s = np.cos(a), np.sin(a)
+    n = dof.shape[0]
+    out = np.zeros((n, N_DOF, 3, 3))
+    d = np.arange(N_DOF)
+    k = _DOF_AXIS
+    i, j = (k + 1) % 3, (k + 2) % 3
+    out[:, d, k, k] = 1.0
+    out[:, d, i, i] = c
+    out[:, d, j, j] = c
+    out[:, d, i, j] = -s
+    out[:, d, j, i] = s
+    return out
+
+
+def _groups():
+    """Joints grouped by DOF count (for batched local rotations) and by tree depth."""
+    by_count = {}
+    for j, lst in enumerate(_JOINT_DOF_AXES):
+        if lst:
+            by_count.setdefault(len(lst), []).append((j, [i for i, _k, _s in lst]))
+    count_groups = [(np.array([j for j, _ in g]), np.array([d for _, d in g]))
+                    for _, g in sorted(by_count.items())]
+    depth = np.zeros(len(JOINT_NAMES), dtype=int)
+    for j, p in enumerate(PARENT):
+        depth[j] = 0 if p < 0 else depth[p] + 1
+    levels = [np.nonzero(depth == d)[0] for d in range(1, depth.max() + 1)]
+    return count_groups, levels
+
+
+_COUNT_GROUPS, _LEVELS = _groups()
+
+
 def local_rotations(dof: np.ndarray) -> np.ndarray:
     """Local joint rotations (N, J, 3, 3) from DOF values (N, n_dof) in radians."""
     dof = check_dof(dof)
     n = dof.shape[0]
+    Rd = dof_rotations(dof)
     out = np.broadcast_to(np.eye(3), (n, len(JOINT_NAMES), 3, 3)).copy()
-    for j, lst in enumerate(_JOINT_DOF_AXES):
-        if not lst:
-            continue
-        R = None
-        for i, k, s in lst:
-            Ri = matrix_from_axis_index(k, s * dof[:, i])
-            R = Ri if R is None else R @ Ri
-        out[:, j] = R
+    for joints, dofs in _COUNT_GROUPS:
+        R = Rd[:, dofs[:, 0]]
+        for c in range(1, dofs.shape[1]):
+            R = R @ Rd[:, dofs[:, c]]
+        out[:, joints] = R
     return out
 
 
@@ -72,18 +109,17 @@ def forward(character, dof, joints_only: bool = False) -> Pose:
     rot = np.empty((n, J, 3, 3))
     pos = np.empty((n, J, 3))
     off = character.offsets
-    for j in range(J):
-        p = PARENT[j]
-        if p < 0:
-            rot[:, j] = local[:, j]
-            pos[:, j] = off[j]
-        else:
-            rot[:, j] = rot[:, p] @ local[:, j]
-            pos[:, j] = pos[:, p] + rot[:, p] @ off[j]
+    rot[:, 0] = local[:, 0]
+    pos[:, 0] = off[0]
+    for js in _LEVELS:          # joints of one tree depth at a time
+        ps = PARENT[js]
+        Rp = rot[:, ps]
+        rot[:, js] = Rp @ local[:, js]
+        pos[:, js] = pos[:, ps] + (Rp @ off[js][..., None])[..., 0]
     if joints_only:
         return Pose(rot, pos, np.empty((n, 0, 3)))
     pj = character.point_joint
-    pts = pos[:, pj] + np.einsum("njab,jb->nja", rot[:, pj], character.point_offset)
+    pts = pos[:, pj] + (rot[:, pj] @ character.point_offset[..., None])[..., 0]
     return Pose(rot, pos, pts)
 
 

@@ -123,51 +123,130 @@ class Candidates:
     reach_gap: np.ndarray   # (...,) metres by which |SW| was clamped into reach
 
 
-def solve_given(chain: ArmChain, S, Rpar, f, p, Rh, psi) -> Candidates:
-    """Joint angles for hand rotation ``Rh`` and elbow swivel ``psi``.
+@dataclass
+class Circle:
+    """The elbow circle about S-W for given hand rotations; arrays of shape (..., k)."""
 
-    S (..., 3) shoulder, Rpar (..., 3, 3) world rotation of the shoulder's parent,
-    f (..., 3) end effector in the wrist frame, p (..., 3) goal of the end
-    effector, Rh (..., 3, 3) world hand rotation, psi (...) swivel.  When
-    |SW| is out of reach W is moved along S-W into reach (``reach_gap`` > 0).
+    S: np.ndarray
+    W: np.ndarray
+    n: np.ndarray
+    u: np.ndarray
+    v: np.ndarray
+    Ln: np.ndarray      # n, u, v in the parent (chest) frame
+    Lu: np.ndarray
+    Lv: np.ndarray
+    Rh: np.ndarray      # (..., 3, 3)
+    ca: np.ndarray      # cos / sin of the angle at S between S-W and S-E
+    sa: np.ndarray
+    flex: np.ndarray    # elbow flexion (fixed by |SW|)
+    reach_gap: np.ndarray
+    n1: np.ndarray      # hand plane normal (world)
+
+    def take(self, rows):
+        return Circle(**{k: getattr(self, k)[rows] for k in self.__dataclass_fields__})
+
+
+_SWIVEL_REF = np.array([0.0, -0.7, -0.714])   # "down and back" in the chest frame
+_SWIVEL_REF2 = np.array([1.0, 0.0, 0.0])
+
+
+def _mv(R, x):
+    """Batched matrix @ vector, R (..., 3, 3), x (..., 3)."""
+    return (R @ x[..., None])[..., 0]
+
+
+def wrist_circle(chain: ArmChain, S, Rpar, f, p, Rh) -> Circle:
+    """Wrist position and elbow circle for hand rotation ``Rh`` (all (..., 3[, 3])).
+
+    When |SW| is out of the reach allowed by the elbow limits, W is moved along
+    S-W into reach and ``reach_gap`` records by how much.
     """
-    W = p - np.einsum("...ij,...j->...i", Rh, f)
+    W = p - _mv(Rh, f)
     SW = W - S
     d = np.linalg.norm(SW, axis=-1)
     dc = np.clip(d, chain.d_min, chain.d_max)
     n = SW / np.maximum(d, 1e-12)[..., None]
     W = S + n * dc[..., None]
     l1, l2 = chain.l1, chain.l2
-    cos_a = np.clip((dc * dc + l1 * l1 - l2 * l2) / (2 * dc * l1), -1.0, 1.0)
-    sin_a = np.sqrt(1.0 - cos_a * cos_a)
-    # swivel reference: the parent's "down and back" direction, projected
-    ref = np.einsum("...ij,j->...i", Rpar, np.array([0.0, -0.7, -0.714]))
-    ref2 = np.einsum("...ij,j->...i", Rpar, np.array([1.0, 0.0, 0.0]))
-    u = ref - np.sum(ref * n, -1, keepdims=True) * n
-    un = np.linalg.norm(u, axis=-1, keepdims=True)
-    u2 = ref2 - np.sum(ref2 * n, -1, keepdims=True) * n
-    u = np.where(un > 1e-6, u, u2)
-    u = normalize(u)
-    v = np.cross(n, u)
+    ca = np.clip((dc * dc + l1 * l1 - l2 * l2) / (2 * dc * l1), -1.0, 1.0)
+    sa = np.sqrt(1.0 - ca * ca)
+    # elbow flexion from the triangle: pi minus the interior angle at E
+    cos_e = np.clip((l1 * l1 + l2 * l2 - dc * dc) / (2 * l1 * l2), -1.0, 1.0)
+    flex = np.pi - np.arccos(cos_e)
+    Ln = np.einsum("...ji,...j->...i", Rpar, n)           # Rpar^T n
+    Lu = _SWIVEL_REF - np.sum(_SWIVEL_REF * Ln, -1, keepdims=True) * Ln
+    Lu2 = _SWIVEL_REF2 - np.sum(_SWIVEL_REF2 * Ln, -1, keepdims=True) * Ln
+    Lu = normalize(np.where(np.linalg.norm(Lu, axis=-1, keepdims=True) > 1e-6, Lu, Lu2))
+    Lv = np.cross(Ln, Lu)
+    u, v = _mv(Rpar, Lu), _mv(Rpar, Lv)
+    n1 = _mv(Rh, np.broadcast_to(chain.n1_local, n.shape))
+    return Circle(S=S, W=W, n=n, u=u, v=v, Ln=Ln, Lu=Lu, Lv=Lv, Rh=Rh, ca=ca, sa=sa,
+                  flex=flex, reach_gap=np.abs(d - dc), n1=n1)
+
+
+def on_circle(chain: ArmChain, C: Circle, psi, F, ref, weights):
+    """Joint angles, G and its terms at swivels ``psi`` (..., K) on circles C (...).
+
+    Everything is closed form: the upper arm frame has columns x = n x dir (the
+    elbow hinge), y = -(E - S)/l1, z = x x y; shoulder angles are the X-Z-Y
+    Euler angles of R_parent^T R_ua, pronation and wrist the Y-Z-X angles of
+    R_x(flex) R_ua^T R_h.  Returns (Candidates, G, terms).
+    """
+    e = lambda a: a[..., None, :]  # noqa: E731  circle arrays against the K axis
     c, s = np.cos(psi)[..., None], np.sin(psi)[..., None]
-    dirv = c * u + s * v
-    E = S + (l1 * cos_a)[..., None] * n + (l1 * sin_a)[..., None] * dirv
-    ua = (E - S) / l1
-    fd = (W - E) / l2
-    x = normalize(np.cross(n, dirv))
+    ca, sa = C.ca[..., None, None], C.sa[..., None, None]
+    # in the parent frame (shoulder angles)
+    Ldir = c * e(C.Lu) + s * e(C.Lv)
+    Lx = c * e(C.Lv) - s * e(C.Lu)
+    Ly = -(ca * e(C.Ln) + sa * Ldir)
+    Lz = np.cross(Lx, Ly)
+    # Euler X-Z-Y of M = [Lx Ly Lz]: M = Rx(a) Rz(b) Ry(c)
+    sh0 = np.arctan2(Ly[..., 2], Ly[..., 1])
+    sh1 = np.arcsin(np.clip(-Ly[..., 0], -1.0, 1.0))
+    sh2 = np.arctan2(Lz[..., 0], Lx[..., 0])
+    # world frame
+    dirv = c * e(C.u) + s * e(C.v)
+    x = c * e(C.v) - s * e(C.u)
+    ua = ca * e(C.n) + sa * dirv
+    E = e(C.S) + chain.l1 * ua
     y = -ua
     z = np.cross(x, y)
-    Rua = np.stack([x, y, z], axis=-1)
-    flex = np.arctan2(np.sum(fd * z, -1), np.sum(fd * ua, -1))
-    RparT = np.swapaxes(Rpar, -1, -2)
-    sh = euler_from_matrix(RparT @ Rua, "XZY") / chain.sh_signs
-    # forearm frame with zero pronation: R_ua @ R(-X, flex)
-    Rfa0 = Rua @ matrix_from_axis_index(0, -flex)
-    wr = euler_from_matrix(np.swapaxes(Rfa0, -1, -2) @ Rh, "YZX") / chain.wr_signs
-    angles = np.concatenate([sh, flex[..., None], wr], axis=-1)
+    h = [C.Rh[..., None, :, k] for k in range(3)]              # columns of Rh
+    T = [[np.sum(r * hk, -1) for hk in h] for r in (x, y, z)]   # T = R_ua^T R_h
+    cf, sf = np.cos(C.flex)[..., None], np.sin(C.flex)[..., None]
+    # M2 = R_x(flex) T; Euler Y-Z-X: M2 = Ry(a) Rz(b) Rx(c)
+    m10 = cf * T[1][0] - sf * T[2][0]
+    m20 = sf * T[1][0] + cf * T[2][0]
+    m11 = cf * T[1][1] - sf * T[2][1]
+    m12 = cf * T[1][2] - sf * T[2][2]
+    w0 = np.arctan2(-m20, T[0][0])
+    w1 = np.arcsin(np.clip(m10, -1.0, 1.0))
+    w2 = np.arctan2(-m12, m11)
+    flex = np.broadcast_to(C.flex[..., None], w0.shape)
+    angles = np.stack([sh0 / chain.sh_signs[0], sh1 / chain.sh_signs[1], sh2 / chain.sh_signs[2],
+                       flex, w0 / chain.wr_signs[0], w1 / chain.wr_signs[1],
+                       w2 / chain.wr_signs[2]], -1)
     excess = np.maximum(chain.lo - angles, 0) + np.maximum(angles - chain.hi, 0)
-    return Candidates(angles=angles, E=E, W=W, violation=excess.sum(-1),
-                      reach_gap=np.abs(d - dc))
+    cand = Candidates(angles=angles, E=E, W=np.broadcast_to(e(C.W), E.shape),
+                      violation=excess.sum(-1),
+                      reach_gap=np.broadcast_to(C.reach_gap[..., None], w0.shape))
+    a, b, g = weights
+    t1 = np.broadcast_to(np.sum(C.n1 * ref[0], -1)[..., None], w0.shape)
+    n2 = plane_normal(E, e(F), cand.W)
+    t2 = np.sum(n2 * e(ref[1]), -1)
+    n3 = s * e(C.u) - c * e(C.v)            # normal of S E W = dir x n
+    t3 = np.sum(n3 * e(ref[2]), -1)
+    return cand, a * t1 + b * t2 + g * t3, np.stack([t1, t2, t3], -1)
+
+
+def solve_given(chain: ArmChain, S, Rpar, f, p, Rh, psi) -> Candidates:
+    """Joint angles for hand rotation ``Rh`` (..., 3, 3) and elbow swivel ``psi`` (...)."""
+    C = wrist_circle(chain, S, Rpar, f, p, Rh)
+    ref = (np.zeros_like(S),) * 3
+    cand, _, _ = on_circle(chain, C, np.asarray(psi)[..., None], p, ref, (0.0, 0.0, 0.0))
+    return Candidates(*(getattr(cand, k)[..., 0, :] if getattr(cand, k).ndim > np.ndim(psi) + 1
+                        else getattr(cand, k)[..., 0] for k in ("angles", "E", "W", "violation",
+                                                                 "reach_gap")))
 
 
 def objective(chain: ArmChain, cand: Candidates, S, Rh, F, ref, weights):
@@ -199,10 +278,11 @@ PSI_COARSE = PSI_GRID                            # 10 degree steps
 DELTAS = np.concatenate([np.zeros((1, 3))] + [
     _sphere_dirs(n) * np.radians(a)
     for a, n in ((12.0, 12), (28.0, 20), (50.0, 26), (80.0, 32), (115.0, 32), (150.0, 32), (180.0, 16))], 0)
-G_GOOD = 0.985      # stage 1 result good enough to refine the swivel only
+G_GOOD = 0.95       # stage 1 result good enough to refine the swivel only
 G_FAIR = 0.9        # good enough for a local search without the wide search
 N_STARTS = 6
 HOPS = 2
+STATS = {"frames": 0, "wide": 0}   # how often the wide search ran (for the benchmark)
 
 
 def _compose_rotvec(base, delta):
@@ -240,19 +320,32 @@ class _Problem:
         return _Problem(self.chain, self.S[rows], self.Rpar[rows], self.f[rows], self.p[rows],
                         self.Rh_src[rows], tuple(r[rows] for r in self.ref), self.weights)
 
-    def evaluate(self, X, Rd=None):
-        shp = X.shape[:-1]
+    def _bx(self, a, shp):
         extra = len(shp) - 1
+        return np.broadcast_to(a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:]), shp + a.shape[1:])
 
-        def Bx(a):
-            return np.broadcast_to(a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:]), shp + a.shape[1:])
-
+    def evaluate(self, X, Rd=None):
+        """Score, G, terms, candidates for (rotvec, psi) candidates X (N, ..., 4)."""
+        shp = X.shape[:-1]
         if Rd is None:
             Rd = matrix_from_rotvec(X[..., :3])
-        Rh = np.einsum("...ij,...jk->...ik", Bx(self.Rh_src), Rd)
-        c = solve_given(self.chain, Bx(self.S), Bx(self.Rpar), Bx(self.f), Bx(self.p), Rh, X[..., 3])
-        G, terms = objective(self.chain, c, Bx(self.S), Rh, Bx(self.p),
-                             tuple(Bx(r) for r in self.ref), self.weights)
+        Bx = lambda a: self._bx(a, shp)  # noqa: E731
+        Rh = Bx(self.Rh_src) @ Rd
+        C = wrist_circle(self.chain, Bx(self.S), Bx(self.Rpar), Bx(self.f), Bx(self.p), Rh)
+        c, G, terms = on_circle(self.chain, C, X[..., 3:4], Bx(self.p),
+                                tuple(Bx(r) for r in self.ref), self.weights)
+        c = Candidates(*(getattr(c, k)[..., 0, :] if k in ("angles", "E", "W") else getattr(c, k)[..., 0]
+                         for k in ("angles", "E", "W", "violation", "reach_gap")))
+        G, terms = G[..., 0], terms[..., 0, :]
+        return _score(G, c.violation, c.reach_gap), G, terms, c
+
+    def circle(self):
+        """Elbow circles with the source hand orientation, one per problem."""
+        return wrist_circle(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src)
+
+    def evaluate_swivels(self, C, psi):
+        """Score, G, candidates at swivels psi (N, K) on the circles C (N)."""
+        c, G, terms = on_circle(self.chain, C, psi, self.p, self.ref, self.weights)
         return _score(G, c.violation, c.reach_gap), G, terms, c
 
 
@@ -262,7 +355,7 @@ def _grid(rv, psi):
     return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
 
 
-def _refine(prob: _Problem, x, iters, fix_rot=None, penalty=4.0):
+def _refine(prob: _Problem, x, iters, penalty=4.0):
     """Compass pattern search on (rotvec, psi) from starts x (n, 4).
 
     The search walks on G minus ``penalty`` x limit excess so it can slide
@@ -273,16 +366,11 @@ def _refine(prob: _Problem, x, iters, fix_rot=None, penalty=4.0):
     x = x.copy()
     step = np.tile(np.radians([8.0, 8.0, 8.0, 4.0]), (n, 1))
     moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
-    if fix_rot is not None and np.all(fix_rot):
-        moves = np.array([[0.0, 0, 0, 1], [0, 0, 0, -1]])  # swivel only
-        fix_rot = None
     hard, G, _, c = prob.evaluate(x)
     soft = G - penalty * c.violation - 100.0 * c.reach_gap
     bx, bs = x.copy(), hard.copy()
     for _ in range(iters):
         X = x[:, None, :] + moves[None] * step[:, None, :]
-        if fix_rot is not None:
-            X[fix_rot, :, :3] = x[fix_rot, None, :3]
         h, G, _, c = prob.evaluate(X)
         sft = G - penalty * c.violation - 100.0 * c.reach_gap
         k = np.argmax(sft, 1)
@@ -296,6 +384,25 @@ def _refine(prob: _Problem, x, iters, fix_rot=None, penalty=4.0):
         bx[better] = X[better, kh[better]]
         bs = np.where(better, h[r, kh], bs)
     return bx, bs
+
+
+def _refine_swivel(prob: _Problem, C: Circle, psi, iters, step=np.radians(4.0)):
+    """Pattern search on the swivel alone (hand rotation fixed), on precomputed circles."""
+    n = psi.shape[0]
+    psi = psi.copy()
+    step = np.full(n, step)
+    cur, *_ = prob.evaluate_swivels(C, psi[:, None])
+    cur = cur[:, 0]
+    for _ in range(iters):
+        P = psi[:, None] + np.stack([step, -step], 1)
+        sc, *_ = prob.evaluate_swivels(C, P)
+        k = np.argmax(sc, 1)
+        scb = sc[np.arange(n), k]
+        imp = scb > cur + 1e-12
+        psi[imp] = P[imp, k[imp]]
+        cur = np.where(imp, scb, cur)
+        step = np.where(imp, step, step * 0.5)
+    return psi, cur
 
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
@@ -318,8 +425,8 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     N = S.shape[0]
     prob = _Problem(chain, S, Rpar, f, p, Rh_src, ref, weights)
     # --- stage 1 ----------------------------------------------------------
-    X1 = np.broadcast_to(_grid(np.zeros((1, 3)), PSI_GRID), (N, PSI_GRID.size, 4))
-    sc1, G1, _, c1 = prob.evaluate(X1, Rd=np.eye(3))
+    C1 = prob.circle()
+    sc1, G1, _, c1 = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
     k1 = np.argmax(sc1, 1)
     if sequential and (N > 1 or prev_elbow is not None):
         k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth)
@@ -329,65 +436,90 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     good = best >= G_GOOD
     if good.any():
         ig = np.nonzero(good)[0]
-        xg, sg = _refine(prob.take(ig), x[ig], refine_iters, fix_rot=np.ones(ig.size, bool))
-        x[ig], best[ig] = xg, sg
+        pg, sg = _refine_swivel(prob.take(ig), C1.take(ig), x[ig, 3], refine_iters)
+        x[ig, 3], best[ig] = pg, sg
         good[ig[sg < G_GOOD]] = False
-    # --- fair frames: local search on all four parameters -----------------
-    fair = ~good & (best >= G_FAIR)
+    # --- other frames: local search on all four parameters, sliding into the
+    # feasible set from the least-violating swivel where stage 1 found none
+    fair = ~good
+    STATS["fair"] = STATS.get("fair", 0) + int(fair.sum())
     if fair.any():
         i_f = np.nonzero(fair)[0]
         xf, sf = _refine(prob.take(i_f), x[i_f], refine_iters)
         x[i_f], best[i_f] = xf, sf
         good[i_f[sf >= G_FAIR]] = True
     # --- stage 2 + 3 for the others ----------------------------------------
-    bad = ~good
-    if bad.any():
-        ib = np.nonzero(bad)[0]
-        sub = prob.take(ib)
-        X2 = _grid(DELTAS, PSI_COARSE)                                   # (C, 4)
-        Rd = np.broadcast_to(matrix_from_rotvec(X2[:, :3]), (ib.size,) + X2.shape[:1] + (3, 3))
-        sc2, *_ = sub.evaluate(np.broadcast_to(X2, (ib.size,) + X2.shape), Rd=Rd)
-        # diverse starts: the best swivel of each hand rotation, then the best rotations
-        nd, npsi = DELTAS.shape[0], PSI_COARSE.size
-        per = sc2.reshape(ib.size, nd, npsi)
-        kp = np.argmax(per, 2)                                           # (nb, nd)
-        top_d = np.argsort(-np.take_along_axis(per, kp[..., None], 2)[..., 0], 1)[:, :N_STARTS]
-        top = top_d * npsi + np.take_along_axis(kp, top_d, 1)            # (nb, M)
-        starts = np.concatenate([X2[top], x[ib][:, None]], 1)            # + the stage 1 choice
-        M = starts.shape[1]
-        rep = np.repeat(np.arange(ib.size), M)
-        xs, ss = _refine(sub.take(rep), starts.reshape(-1, 4), refine_iters)
-        ss = ss.reshape(ib.size, M)
-        j = np.argmax(ss, 1)
-        xb = xs.reshape(ib.size, M, 4)[np.arange(ib.size), j]
-        imp = ss[np.arange(ib.size), j] > best[ib]
-        x[ib[imp]] = xb[imp]
-        best[ib[imp]] = ss[np.arange(ib.size), j][imp]
-        # basin hopping: resample around the best point, refine the best few again
-        for hop in range(HOPS):
-            ring = _sphere_dirs(24) * np.radians(15.0 / (hop + 1))
-            cand = np.concatenate([
-                _grid(ring, PSI_COARSE)[None] + np.concatenate([x[ib][:, None, :3] * 1.0, np.zeros((ib.size, 1, 1))], 2),
-                np.concatenate([np.broadcast_to(x[ib][:, None, :3], (ib.size, PSI_GRID.size, 3)),
-                                np.broadcast_to(PSI_GRID[None, :, None], (ib.size, PSI_GRID.size, 1))], 2)], 1)
-            cand[:, :ring.shape[0] * PSI_COARSE.size, :3] = _compose_rotvec(
-                x[ib][:, None, :3], cand[:, :ring.shape[0] * PSI_COARSE.size, :3] - x[ib][:, None, :3])
-            sc3, *_ = sub.evaluate(cand)
-            top = np.argsort(-sc3, 1)[:, :2]
-            st = np.take_along_axis(cand, top[..., None], 1)
-            rep = np.repeat(np.arange(ib.size), st.shape[1])
-            xs, ss = _refine(sub.take(rep), st.reshape(-1, 4), refine_iters)
-            ss = ss.reshape(ib.size, -1)
-            j = np.argmax(ss, 1)
-            xb = xs.reshape(ib.size, -1, 4)[np.arange(ib.size), j]
-            imp = ss[np.arange(ib.size), j] > best[ib]
-            x[ib[imp]] = xb[imp]
-            best[ib[imp]] = ss[np.arange(ib.size), j][imp]
+    bad = np.nonzero(~good)[0]
+    STATS["frames"] += N
+    STATS["wide"] += int(bad.size)
+    if bad.size and sequential:
+        # consecutive hard frames: warm start from the previous frame's solution,
+        # the wide search only where that fails
+        warm = bad[1:][np.diff(bad) == 1]
+        cold = np.setdiff1d(bad, warm)
+        for run_start in cold:
+            xi, bi = _wide_search(prob.take([run_start]), x[[run_start]], best[[run_start]], refine_iters)
+            x[run_start], best[run_start] = xi[0], bi[0]
+            j = run_start + 1
+            while j in set(warm.tolist()):
+                xs, ss = _refine(prob.take([j, j]), np.stack([x[j - 1], x[j]]), refine_iters)
+                k = int(np.argmax(ss))
+                if ss[k] >= G_FAIR or ss[k] > best[j]:
+                    x[j], best[j] = xs[k], ss[k]
+                if best[j] < G_FAIR:
+                    xi, bi = _wide_search(prob.take([j]), x[[j]], best[[j]], refine_iters)
+                    x[j], best[j] = xi[0], bi[0]
+                j += 1
+    elif bad.size:
+        xb, bb = _wide_search(prob.take(bad), x[bad], best[bad], refine_iters)
+        x[bad], best[bad] = xb, bb
     sc, G, terms, c = prob.evaluate(x)
     clamped = c.violation > 1e-9
     angles = np.clip(c.angles, chain.lo, chain.hi)
     return ArmSolution(angles=angles, G=G, terms=terms, E=c.E, violation=c.violation,
                        unreachable=c.reach_gap > 1e-7, clamped=clamped, rotvec=x[:, :3], psi=x[:, 3])
+
+
+def _best_of_starts(sub: _Problem, starts, iters):
+    """Refine M starts per problem (n, M, 4); the best refined point per problem."""
+    n, M = starts.shape[:2]
+    xs, ss = _refine(sub.take(np.repeat(np.arange(n), M)), starts.reshape(-1, 4), iters)
+    ss = ss.reshape(n, M)
+    j = np.argmax(ss, 1)
+    return xs.reshape(n, M, 4)[np.arange(n), j], ss[np.arange(n), j]
+
+
+def _wide_search(sub: _Problem, x, best, iters):
+    """Hand rotations on rings up to 180 degrees x swivels, diverse multi-start refinement,
+    then basin hopping around the best point.  x (n, 4), best (n,)."""
+    n = x.shape[0]
+    x, best = x.copy(), best.copy()
+    X2 = _grid(DELTAS, PSI_COARSE)                                       # (C, 4)
+    Rd = np.broadcast_to(matrix_from_rotvec(X2[:, :3]), (n,) + X2.shape[:1] + (3, 3))
+    sc2, *_ = sub.evaluate(np.broadcast_to(X2, (n,) + X2.shape), Rd=Rd)
+    # diverse starts: the best swivel of each hand rotation, then the best rotations
+    nd, npsi = DELTAS.shape[0], PSI_COARSE.size
+    per = sc2.reshape(n, nd, npsi)
+    kp = np.argmax(per, 2)                                               # (n, nd)
+    top_d = np.argsort(-np.take_along_axis(per, kp[..., None], 2)[..., 0], 1)[:, :N_STARTS]
+    top = top_d * npsi + np.take_along_axis(kp, top_d, 1)                # (n, M)
+    starts = np.concatenate([X2[top], x[:, None]], 1)                    # + the earlier choice
+    xb, sb = _best_of_starts(sub, starts, iters)
+    imp = sb > best
+    x[imp], best[imp] = xb[imp], sb[imp]
+    for hop in range(HOPS):
+        ring = _sphere_dirs(24) * np.radians(15.0 / (hop + 1))          # (R, 3)
+        rot = _compose_rotvec(np.broadcast_to(x[:, None, :3], (n, ring.shape[0], 3)),
+                              np.broadcast_to(ring, (n, ring.shape[0], 3)))
+        cand = np.concatenate([
+            np.broadcast_to(rot[:, :, None, :], (n, ring.shape[0], npsi, 3)).reshape(n, -1, 3),
+            np.broadcast_to(PSI_COARSE[None, None, :, None], (n, ring.shape[0], npsi, 1)).reshape(n, -1, 1)], 2)
+        sc3, *_ = sub.evaluate(cand)
+        top = np.argsort(-sc3, 1)[:, :2]
+        xb, sb = _best_of_starts(sub, np.take_along_axis(cand, top[..., None], 1), iters)
+        imp = sb > best
+        x[imp], best[imp] = xb[imp], sb[imp]
+    return x, best
 
 
 def _coherent_choice(chain, sc, E, prev_elbow, smooth):

@@ -26,25 +26,48 @@ def point_digit(character, k):
     return None
 
 
-def _chain_point(character, side, digit, lvl, k, Rw, W, qd):
-    """World position of point k for digit DOF qd (M, 5) with wrist frame (Rw, W)."""
+def _chain(character, side, digit):
+    """Static description of one digit: per level the joint offset and its DOF (column, axis, sign)."""
     idx = digit_dofs(side, digit)
-    R = Rw
-    pos = W
+    levels = []
     for level in (1, 2, 3):
         j = JOINT_INDEX[f"{side}_{digit}{level}"]
-        pos = pos + np.einsum("mij,j->mi", R, character.offsets[j])
+        dofs = []
         for c, i in enumerate(idx):
             if DOFS[i].joint == JOINT_NAMES[j]:
                 ax = np.array(DOFS[i].axis)
                 a = int(np.argmax(np.abs(ax)))
-                R = R @ matrix_from_axis_index(a, np.sign(ax[a]) * qd[:, c])
+                dofs.append((c, a, float(np.sign(ax[a]))))
+        levels.append((character.offsets[j], dofs))
+    return levels
+
+
+def _chain_point(levels, lvl, p_local, Rw, W, qd, jacobian=False):
+    """World position of a point on a digit for digit DOF qd (M, 5), wrist frame (Rw, W).
+
+    With ``jacobian`` also returns dP/dqd (M, 3, 5): for a revolute DOF the
+    column is (world axis) x (P - joint position).
+    """
+    R, pos = Rw, W
+    axes, origins = [], []
+    for level, (off, dofs) in enumerate(levels, start=1):
+        pos = pos + (R @ off[:, None])[..., 0]
+        for c, a, sg in dofs:
+            axes.append((c, sg * R[:, :, a]))
+            origins.append(pos)
+            R = R @ matrix_from_axis_index(a, sg * qd[:, c])
         if level == lvl:
-            return pos + np.einsum("mij,j->mi", R, character.point_offset[k])
+            P = pos + (R @ p_local[:, None])[..., 0]
+            if not jacobian:
+                return P
+            J = np.zeros(P.shape + (qd.shape[1],))
+            for (c, ax), o in zip(axes, origins):
+                J[:, :, c] = np.cross(ax, P - o)
+            return P, J
     raise AssertionError
 
 
-def solve_finger(character, q, pose, k, target, iters=30, damping=1e-6, pull=0.01):
+def solve_finger(character, q, pose, k, target, iters=20, damping=1e-6, pull=0.01):
     """Move point ``k`` (on a finger) of frames ``q`` (M, 70) towards ``target`` (M, 3).
 
     ``pose`` is the forward-kinematics Pose of ``q``.  Returns (q_new, error (M,)).
@@ -61,23 +84,18 @@ def solve_finger(character, q, pose, k, target, iters=30, damping=1e-6, pull=0.0
     Rw, W = pose.rotations[:, w], pose.positions[:, w]
     x0 = q[:, idx].copy()
     x = x0.copy()
-    eps = 1e-6
     n = idx.size
+    levels = _chain(character, side, digit)
+    pl = character.point_offset[k]
     for it in range(iters):
         mu = pull * 0.5 ** it  # the pull fades so the target is reached when it can be
-        P = _chain_point(character, side, digit, lvl, k, Rw, W, x)
-        r = P - target                                   # (M, 3)
-        Jc = np.empty(x.shape + (3,))
-        for c in range(n):
-            xp = x.copy()
-            xp[:, c] += eps
-            Jc[:, c] = (_chain_point(character, side, digit, lvl, k, Rw, W, xp) - P) / eps
-        Jm = np.swapaxes(Jc, 1, 2)                          # (M, 3, n)
+        P, Jm = _chain_point(levels, lvl, pl, Rw, W, x, jacobian=True)   # (M, 3), (M, 3, n)
+        r = P - target
         A = np.swapaxes(Jm, 1, 2) @ Jm + (damping + mu) * np.eye(n)
         b = -(np.einsum("mji,mj->mi", Jm, r) + mu * (x - x0))
         dx = np.linalg.solve(A, b[..., None])[..., 0]
         x = np.clip(x + dx, lo, hi)
     q[:, idx] = x
-    err = np.linalg.norm(_chain_point(character, side, digit, lvl, k, Rw, W, x) - target, axis=1)
+    err = np.linalg.norm(_chain_point(levels, lvl, pl, Rw, W, x) - target, axis=1)
     return q, err
 
