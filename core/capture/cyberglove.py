@@ -185,12 +185,13 @@ class CyberGlove:
     name = "cyberglove"
 
     def __init__(self, port: str, baud: int = BAUD, status: bool = True,
-                 timestamp: bool = False, stop: str = "ctrl-c", reply_timeout: float = 0.5):
+                 timestamp: bool = False, stop: str = "ctrl-c", reply_timeout: float = 0.5, attempts: int = 3):
         if stop not in STOP_FORMS:
             raise ValueError(f"stop must be one of {sorted(STOP_FORMS)}")
         self.port, self.baud = port, baud
         self.status, self.timestamp, self.stop_form = status, timestamp, stop
         self.reply_timeout = reply_timeout
+        self.attempts = max(1, int(attempts))
         self.serial = None
         self.parser: CyberGloveParser | None = None
         self.info: dict = {}
@@ -205,24 +206,34 @@ class CyberGlove:
         """
         self.close()
         self.serial = open_port(self.port, self.baud)
-        try:
-            self._write(STOP_FORMS[self.stop_form])
-            time.sleep(0.02)
-            self.serial.reset_input_buffer()
-            n = self._query(b"S")
-            if len(n) != 1 or n[0] not in (18, 22):
-                raise DeviceError(f"cyberglove on {self.port}: unexpected sensor count {n!r}")
-            ready = self._query(b"G")
-            if not ready or ready[0] & 3 != 3:
-                raise DeviceError(f"cyberglove on {self.port}: glove not ready "
-                                  f"(status {ready[0] if ready else None}; plugged in?)")
-            right = self._query(b"R")
-            version = self._query(b"V")
-            self._set(b"U", 1 if self.status else 0)
-            self._set(b"D", 1 if self.timestamp else 0)
-        except BaseException:
-            self.close()
-            raise
+        for attempt in range(self.attempts):
+            try:
+                return self._handshake()
+            except DeviceError:
+                if attempt == self.attempts - 1:
+                    self.close()
+                    raise
+            except BaseException:
+                self.close()
+                raise
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _handshake(self) -> dict:
+        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        self._write(STOP_FORMS[self.stop_form])
+        time.sleep(0.02)
+        self.serial.reset_input_buffer()
+        n = self._query(b"S")
+        if len(n) != 1 or n[0] not in (18, 22):
+            raise DeviceError(f"cyberglove on {self.port}: unexpected sensor count {n!r}")
+        ready = self._query(b"G")
+        if not ready or ready[0] & 3 != 3:
+            raise DeviceError(f"cyberglove on {self.port}: glove not ready "
+                              f"(status {ready[0] if ready else None}; plugged in?)")
+        right = self._query(b"R")
+        version = self._query(b"V")
+        self._set(b"U", 1 if self.status else 0)
+        self._set(b"D", 1 if self.timestamp else 0)
         self.info = {"device": self.name, "port": self.port, "baud": self.baud,
                      "sensors": n[0], "right_hand": bool(right and right[0] == 1),
                      "version": version.decode("ascii", "replace").strip(),

@@ -197,11 +197,12 @@ class Fastrak:
     name = "fastrak"
 
     def __init__(self, port: str, baud: int = BAUD, binary: bool = True, units: str = "cm",
-                 orientation: str = "quaternion", crlf: bool = True, reply_timeout: float = 0.5):
+                 orientation: str = "quaternion", crlf: bool = True, reply_timeout: float = 0.5, attempts: int = 3):
         if orientation not in ("quaternion", "euler"):
             raise ValueError("orientation is 'quaternion' or 'euler'")
         self.port, self.baud, self.binary, self.units = port, baud, binary, units
         self.orientation, self.crlf, self.reply_timeout = orientation, crlf, reply_timeout
+        self.attempts = max(1, int(attempts))
         self.serial = None
         self.parser: FastrakParser | None = None
         self.info: dict = {}
@@ -217,33 +218,43 @@ class Fastrak:
         """Stop output, read the status and the active stations, set the output format."""
         self.close()
         self.serial = open_port(self.port, self.baud)
-        try:
-            self._write(b"c")
-            time.sleep(0.02)
-            self.serial.reset_input_buffer()
-            self._write(b"S")
-            status = self._read_line(STATUS_LENGTH, "S")
-            if len(status) != STATUS_LENGTH or status[:1] != b"2" or status[2:3] != b"S":
-                raise DeviceError(f"fastrak on {self.port}: garbled status record {status[:12]!r} "
-                                  f"(wrong baud rate?)")
-            bit = status[6:9].strip()
-            if bit not in (b"", b"0"):
-                raise DeviceError(f"fastrak on {self.port}: built-in test error {bit.decode('ascii', 'replace')}")
-            self._write(b"l1\r")
-            line = self._read_line(64, "l1").replace(b" ", b"")
-            m = re.match(rb"^2\dl([01]{4})\r\n$", line)
-            if not m:
-                raise DeviceError(f"fastrak on {self.port}: garbled station list {line!r}")
-            stations = [i + 1 for i, f in enumerate(m.group(1).decode()) if f == "1"]
-            if not stations:
-                raise DeviceError(f"fastrak on {self.port}: no active station")
-            for st in stations:
-                self._write(b"O%d,%s\r" % (st, b",".join(b"%d" % i for i in self.items())))
-            self._write(b"f" if self.binary else b"F")
-            self._write(b"u" if self.units == "cm" else b"U")
-        except BaseException:
-            self.close()
-            raise
+        for attempt in range(self.attempts):
+            try:
+                return self._handshake()
+            except DeviceError:
+                if attempt == self.attempts - 1:
+                    self.close()
+                    raise
+            except BaseException:
+                self.close()
+                raise
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _handshake(self) -> dict:
+        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        self._write(b"c")
+        time.sleep(0.02)
+        self.serial.reset_input_buffer()
+        self._write(b"S")
+        status = self._read_line(STATUS_LENGTH, "S")
+        if len(status) != STATUS_LENGTH or status[:1] != b"2" or status[2:3] != b"S":
+            raise DeviceError(f"fastrak on {self.port}: garbled status record {status[:12]!r} "
+                              f"(wrong baud rate?)")
+        bit = status[6:9].strip()
+        if bit not in (b"", b"0"):
+            raise DeviceError(f"fastrak on {self.port}: built-in test error {bit.decode('ascii', 'replace')}")
+        self._write(b"l1\r")
+        line = self._read_line(64, "l1").replace(b" ", b"")
+        m = re.match(rb"^2\dl([01]{4})\r\n$", line)
+        if not m:
+            raise DeviceError(f"fastrak on {self.port}: garbled station list {line!r}")
+        stations = [i + 1 for i, f in enumerate(m.group(1).decode()) if f == "1"]
+        if not stations:
+            raise DeviceError(f"fastrak on {self.port}: no active station")
+        for st in stations:
+            self._write(b"O%d,%s\r" % (st, b",".join(b"%d" % i for i in self.items())))
+        self._write(b"f" if self.binary else b"F")
+        self._write(b"u" if self.units == "cm" else b"U")
         fmt = FastrakFormat(self.binary, self.units, {st: self.items() for st in stations})
         self.parser = FastrakParser(fmt)
         self.info = {"device": self.name, "port": self.port, "baud": self.baud,

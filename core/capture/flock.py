@@ -180,13 +180,14 @@ class Flock:
     name = "flock"
 
     def __init__(self, port: str, baud: int = BAUD, birds: int = 1, record: str = "quaternion",
-                 conjugate: bool = False, reply_timeout: float = 0.5):
+                 conjugate: bool = False, reply_timeout: float = 0.5, attempts: int = 3):
         if record not in FORMATS:
             raise ValueError(f"record is one of {sorted(FORMATS)}")
         if not 1 <= birds <= 14:
             raise ValueError("a flock has 1..14 birds")
         self.port, self.baud, self.birds, self.record = port, baud, birds, record
         self.conjugate, self.reply_timeout = conjugate, reply_timeout
+        self.attempts = max(1, int(attempts))
         self.serial = None
         self.parser: FlockParser | None = None
         self.info: dict = {}
@@ -196,32 +197,42 @@ class Flock:
         """Reset (RTS, where the port has it), check the model, configure the flock."""
         self.close()
         self.serial = open_port(self.port, self.baud)
-        try:
-            rts = pulse_rts(self.serial)
-            self._write(b"B")   # point mode: stops a stream
-            time.sleep(0.03)
-            self.serial.reset_input_buffer()
-            model = self._examine(EXAMINE_MODEL, MODEL_ID_LENGTH)
-            if not model.isascii() or not model.strip():
-                raise DeviceError(f"flock on {self.port}: garbled model id {model!r} (wrong baud rate?)")
-            group = self.birds > 1
-            if group:
-                self._write(b"P" + bytes([CHANGE_AUTOCONFIG, self.birds]))
-                time.sleep(0.02)
-                self._write(b"P" + bytes([CHANGE_GROUP, 1]))
-                status = self._examine(EXAMINE_STATUS, self.birds)
-                missing = [i + 1 for i, s in enumerate(status) if not s & 0x80]
-                if missing:
-                    raise DeviceError(f"flock on {self.port}: bird(s) {missing} not running")
-            letter = FORMATS[self.record][0]
-            for a in range(1, self.birds + 1):
-                self._write((bytes([0xF0 + a]) if group else b"") + letter)
-            err = self._examine(EXAMINE_ERROR, 1)
-            if err[0] != 0:
-                raise DeviceError(f"flock on {self.port}: error code {err[0]}")
-        except BaseException:
-            self.close()
-            raise
+        for attempt in range(self.attempts):
+            try:
+                return self._handshake()
+            except DeviceError:
+                if attempt == self.attempts - 1:
+                    self.close()
+                    raise
+            except BaseException:
+                self.close()
+                raise
+        raise AssertionError("unreachable")  # pragma: no cover
+
+    def _handshake(self) -> dict:
+        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        rts = pulse_rts(self.serial)
+        self._write(b"B")   # point mode: stops a stream
+        time.sleep(0.03)
+        self.serial.reset_input_buffer()
+        model = self._examine(EXAMINE_MODEL, MODEL_ID_LENGTH)
+        if not model.isascii() or not model.strip():
+            raise DeviceError(f"flock on {self.port}: garbled model id {model!r} (wrong baud rate?)")
+        group = self.birds > 1
+        if group:
+            self._write(b"P" + bytes([CHANGE_AUTOCONFIG, self.birds]))
+            time.sleep(0.02)
+            self._write(b"P" + bytes([CHANGE_GROUP, 1]))
+            status = self._examine(EXAMINE_STATUS, self.birds)
+            missing = [i + 1 for i, s in enumerate(status) if not s & 0x80]
+            if missing:
+                raise DeviceError(f"flock on {self.port}: bird(s) {missing} not running")
+        letter = FORMATS[self.record][0]
+        for a in range(1, self.birds + 1):
+            self._write((bytes([0xF0 + a]) if group else b"") + letter)
+        err = self._examine(EXAMINE_ERROR, 1)
+        if err[0] != 0:
+            raise DeviceError(f"flock on {self.port}: error code {err[0]}")
         fmt = FlockFormat(self.record, group, tuple(range(1, self.birds + 1)))
         self.parser = FlockParser(fmt, self.conjugate)
         self.info = {"device": self.name, "port": self.port, "baud": self.baud,
