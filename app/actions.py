@@ -29,6 +29,7 @@ ACTIONS = [
     ("cam_front", "&View", "&Front view", "1", "camera_front", False),
     ("cam_side", "&View", "&Side view", "2", "camera_side", False),
     ("cam_signer", "&View", "Si&gner's view", "3", "camera_signer", False),
+    ("cam_quarter", "&View", "&Three-quarter view", "4", "camera_quarter", False),
     ("cam_reset", "&View", "&Reset camera", "R", "camera_reset", False),
     ("two_panes", "&View", "&Two panes (hide direct copy)", "T", "set_two_panes", True),
     ("markers", "&View", "Sensitive-point &markers", "M", "set_markers", True),
@@ -39,7 +40,7 @@ ACTIONS = [
 ]
 
 TOOLBAR = ["open", "open_library", None, "TARGET", "retarget", "cancel", None, "play", None,
-           "cam_front", "cam_side", "cam_signer", "cam_reset", "two_panes", "markers", None,
+           "cam_front", "cam_side", "cam_signer", "cam_quarter", "cam_reset", "two_panes", "markers", None,
            "export_png", "batch"]
 
 ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIcon,
@@ -50,7 +51,7 @@ ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIc
          "about": QStyle.SP_MessageBoxInformation, "batch": QStyle.SP_FileDialogDetailedView,
          "quit": QStyle.SP_DialogCloseButton}
 
-TOOL_TEXT = {"cam_front": "Front", "cam_side": "Side", "cam_signer": "Signer's view",
+TOOL_TEXT = {"cam_front": "Front", "cam_side": "Side", "cam_signer": "Signer's view", "cam_quarter": "3/4",
              "cam_reset": "Reset", "two_panes": "2 panes", "markers": "Markers",
              "open_library": "Library", "export_png": "PNG", "batch": "Batch",
              "open": "Open", "retarget": "Retarget", "cancel": "Cancel", "play": "Play"}

@@ -27,6 +27,7 @@ from .body_mesh import body_parts
 
 MARKER_COLOUR = "crimson"
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
+LABEL_DROP = np.array([0.0, -0.035, 0.0])  # secondary-pair labels sit below the key label, m
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 12
 
@@ -178,11 +179,13 @@ class CharacterActor:
         self._lines.cell_data["rgb"] = (np.array([PAIR_COLOURS.get(k, (1, 1, 1)) for k, *_ in self.pairs])
                                         * 255).astype(np.uint8)
         mids = 0.5 * (ends[0::2] + ends[1::2])
+        mids[[k == "secondary" for k, *_ in self.pairs]] += LABEL_DROP
         self._labels.points = mids
         texts = vtkStringArray()
         texts.SetName("labels")
         for k, a, b, label in self.pairs:
-            texts.InsertNextValue(label if label is not None else f"{100 * self.pair_distance(a, b):.1f} cm")
+            text = label if label is not None else f"{100 * self.pair_distance(a, b):.1f} cm"
+            texts.InsertNextValue(("" if k == "key" else "2nd ") + text)
         self._labels.GetPointData().AddArray(texts)
         self._labels.Modified()
         self.pair_actor.SetVisibility(True)

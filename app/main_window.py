@@ -358,6 +358,9 @@ class MainWindow(QMainWindow):
     def camera_signer(self):
         self.viewport.set_camera("signer")
 
+    def camera_quarter(self):
+        self.viewport.set_camera("three_quarter")
+
     def camera_reset(self):
         self.viewport.reset_camera()
 

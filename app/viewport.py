@@ -34,7 +34,9 @@ CAMERAS = {
     "front": ((0.0, 0.0, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
     "side": ((1.0, 0.0, 0.0), (0.0, -0.2, 0.1), 0.45, 0.58),
     "signer": ((0.0, 0.2, 1.0), (0.0, -0.08, 0.15), 0.40, 0.42),
+    "three_quarter": ((-0.5, 0.15, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
 }
+DEFAULT_CAMERA = "three_quarter"  # from the signer's right front: depth of hand-head contacts shows
 VIEW_ANGLE = 30.0  # degrees, vertical
 
 
@@ -46,7 +48,7 @@ class Viewport(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.plotter = QtInteractor(self, shape=(1, 3), auto_update=False, border=True,
-                                    border_color="white", border_width=3)
+                                    border_color="white", border_width=3, multi_samples=1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plotter)
@@ -66,8 +68,8 @@ class Viewport(QWidget):
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self.render_now)
-        self.camera_preset = "front"
-        self.set_camera("front")
+        self.camera_preset = DEFAULT_CAMERA
+        self.set_camera(DEFAULT_CAMERA)
 
     # ---- content --------------------------------------------------------------
     def set_character(self, role: str, character) -> None:
@@ -141,7 +143,8 @@ class Viewport(QWidget):
         self.request_render()
 
     def set_camera(self, preset: str) -> None:
-        """Apply a camera preset: ``front``, ``side`` or ``signer`` (signer's view)."""
+        """Apply a camera preset: ``front``, ``side``, ``signer`` (signer's view, head height)
+        or ``three_quarter`` (the default)."""
         view, focal, _, _ = CAMERAS[preset]
         self.camera_preset = preset
         cam = self.plotter.renderers[0].camera
@@ -171,7 +174,7 @@ class Viewport(QWidget):
         self.request_render()
 
     def reset_camera(self) -> None:
-        self.set_camera("front")
+        self.set_camera(DEFAULT_CAMERA)
 
     # ---- rendering ----------------------------------------------------------
     def request_render(self) -> None:

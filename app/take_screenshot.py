@@ -1,0 +1,59 @@
+"""Save a screenshot of the main window for the docs: ``python -m app.take_screenshot [PNG] [WORD]``.
+
+Opens the bundled library (or the synthetic demo clip when none is installed),
+plays ``WORD`` (default EYE) up to the frame of closest hand-head contact and
+grabs the whole window.  Needs a display: ``xvfb-run -a -s "-screen 0 1600x1000x24"``.
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+
+import app  # noqa: F401  (selects PySide6 for qtpy)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    out = argv[0] if argv else "docs/screenshot.png"
+    word = argv[1] if len(argv) > 1 else "EYE"
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QApplication
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
+    qapp = QApplication.instance() or QApplication(["screenshot"])
+    from .demo_clip import demo_clip
+    from .main_window import MainWindow
+    w = MainWindow(load_bundled=True)
+    w.resize(1600, 1000)
+    w.show()
+    for _ in range(20):
+        qapp.processEvents()
+        time.sleep(0.02)
+    try:
+        w.browser.select(word)
+    except KeyError:
+        w.set_clip(demo_clip())
+    t_end = time.perf_counter() + 30
+    while w.worker is not None and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+    frame = 0
+    if w.result is not None:
+        rel = w.result.diagnostics.get("relations") or []
+        d1 = [min((r["d1"] for r in f), default=9.0) for f in rel]
+        frame = int(min(range(len(d1)), key=d1.__getitem__)) if d1 else 0
+    w.timeline.set_frame(frame)
+    for _ in range(10):
+        qapp.processEvents()
+        time.sleep(0.02)
+    w.viewport.render_now()
+    qapp.processEvents()
+    ok = w.grab().save(out)
+    print(("saved " if ok else "could not save ") + out)
+    w.close()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
