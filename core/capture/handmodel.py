@@ -293,3 +293,25 @@ class GuidedCalibration:
         return GloveCalibration(self.n_sensors, gain, offset, performer=self.performer,
                                 side=self.side, method="guided: " + ", ".join(self.samples),
                                 residual_deg=residual)
+
+
+class GloveReconstructor:
+    """Raw glove records -> hand DOF (radians) of one side, through a calibration.
+
+    ``indices`` are the DOF set (measured or derived); ``wrist=False`` leaves
+    the wrist to a tracker with a hand sensor.
+    """
+
+    def __init__(self, calibration: GloveCalibration, side: str, wrist: bool = True):
+        G = reconstruction_matrix(calibration.n_sensors, side, wrist)
+        self.calibration, self.side = calibration, side
+        self.indices = [i for i in range(N_DOF) if np.any(G[i])]
+        self._G = np.radians(G[self.indices])
+
+    def __call__(self, raw) -> np.ndarray:
+        """Values for :attr:`indices` from raw bytes (n_sensors,)."""
+        return self._G @ self.calibration.angles(raw)
+
+    def tolerance(self) -> np.ndarray:
+        """Worst-case quantisation error (radians) per DOF in :attr:`indices`."""
+        return np.abs(self._G) @ (self.calibration.resolution_deg / 2.0)

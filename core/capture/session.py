@@ -25,7 +25,7 @@ import serial
 from ..clip import Clip, now_iso
 from ..skeleton import DOF_NAMES, N_DOF
 from .armmodel import TrackerCalibration, default_assignment
-from .handmodel import GloveCalibration, reconstruction_matrix
+from .handmodel import GloveCalibration, GloveReconstructor
 from .ports import DeviceError
 from .stats import combine
 
@@ -167,6 +167,7 @@ class CaptureSession:
         self._rest: dict | None = None
         self._cycle: dict[int, np.ndarray] = {}
         self.started_iso = ""
+        self.last_take_t0_ns = 0
 
     # -- lifecycle ------------------------------------------------------------------------
     def start(self) -> None:
@@ -222,9 +223,8 @@ class CaptureSession:
                                   f"the glove has {n}")
             wrist_by_tracker = tr is not None and any(
                 j.endswith("_wrist") for j in self.tracker_calibration.assignment.values())
-            G = reconstruction_matrix(n, self.side, wrist=not wrist_by_tracker)
-            self._glove_idx = [i for i in range(N_DOF) if np.any(G[i])]
-            self._G = np.radians(1.0) * G[self._glove_idx]
+            self.glove_model = GloveReconstructor(cal, self.side, wrist=not wrist_by_tracker)
+            self._glove_idx = self.glove_model.indices
         if tr is not None:
             self._tracker_idx = self.tracker_calibration.dof_indices()
             self._stations = set(self.tracker_calibration.assignment)
@@ -242,8 +242,7 @@ class CaptureSession:
     # -- samples ----------------------------------------------------------------------------
     def _on_glove(self, recs) -> None:
         for r in recs:
-            vals = self._G @ self.glove_calibration.angles(r.raw)
-            self._sample("glove", self._glove_idx, vals, r.t_ns)
+            self._sample("glove", self._glove_idx, self.glove_model(r.raw), r.t_ns)
 
     def _on_tracker(self, recs) -> None:
         for r in recs:
@@ -326,6 +325,7 @@ class CaptureSession:
         if rec is None:
             raise DeviceError("not recording")
         t0, t1 = rec["t0"], time.monotonic_ns()
+        self.last_take_t0_ns = t0
         n = int(np.floor((t1 - t0) / 1e9 * self.fps)) + 1
         grid = t0 + np.arange(n) * (1e9 / self.fps)
         dof = np.zeros((n, N_DOF))

@@ -1,0 +1,237 @@
+"""Capture sessions against the emulators: round trip of a library clip, disconnects, the CLI."""
+
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.capture.armmodel import TrackerCalibration, default_assignment
+from core.capture.cyberglove import CyberGlove
+from core.capture.emu_cyberglove import CyberGloveEmulator
+from core.capture.emu_fastrak import FastrakEmulator
+from core.capture.emu_flock import FlockEmulator
+from core.capture.emulator import Faults
+from core.capture.fastrak import Fastrak
+from core.capture.flock import Flock
+from core.capture.handmodel import GloveCalibration, GloveReconstructor
+from core.capture.motion import ClipMotion, HeldPose, SyntheticMotion
+from core.capture.session import CaptureSession
+from core.cli import main
+from core.clip import Clip, load_clip
+from core.kinematics import local_rotations
+from core.resources import library_dir
+from core.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF
+from core.transforms import rotvec_from_matrix
+
+ROOT = Path(__file__).resolve().parents[1]
+ARM_JOINTS = ("r_shoulder", "r_elbow", "r_wrist")
+
+
+def library_clip(name="father"):
+    return load_clip(library_dir() / f"{name}.sgclip")
+
+
+def joint_errors(q_a, q_b):
+    """Rotation angle (rad) between the local rotations of the arm joints, per joint."""
+    La, Lb = local_rotations(q_a[None])[0], local_rotations(q_b[None])[0]
+    return {j: float(np.linalg.norm(rotvec_from_matrix(La[JOINT_INDEX[j]].T @ Lb[JOINT_INDEX[j]])))
+            for j in ARM_JOINTS}
+
+
+@pytest.fixture
+def rig(request, tmp_path):
+    """A glove and a tracker emulator sharing one performance clock."""
+    tracker = getattr(request, "param", "fastrak")
+    motion = HeldPose(np.zeros(N_DOF))
+    epoch = time.monotonic()
+    g = CyberGloveEmulator(motion=motion, epoch=epoch, link=str(tmp_path / "glove"), log_writes=True)
+    E = FastrakEmulator if tracker == "fastrak" else FlockEmulator
+    t = E(motion=motion, epoch=epoch, link=str(tmp_path / "tracker"), log_writes=True)
+    g.start()
+    t.start()
+    yield g, t, tracker
+    g.stop()
+    t.stop()
+
+
+def tracker_driver(kind, port, **kw):
+    return Fastrak(port, **kw) if kind == "fastrak" else Flock(port, birds=3, **kw)
+
+
+@pytest.mark.parametrize("rig", ["fastrak", "flock"], indirect=True)
+def test_every_frame_of_a_library_clip_comes_back_within_device_resolution(rig):
+    """Emulator -> pty -> driver -> reconstruction, frame by frame (poll mode)."""
+    g_emu, t_emu, kind = rig
+    clip = library_clip()
+    glove, tracker = CyberGlove(g_emu.port), tracker_driver(kind, t_emu.port)
+    glove.open()
+    info = tracker.open()
+    cal = TrackerCalibration(default_assignment(info["stations"], "r"))
+    hand = GloveReconstructor(GloveCalibration(22, side="r"), "r", wrist=False)
+
+    def tracker_sample():
+        if kind == "fastrak":
+            return {r.station: r.rotation for r in tracker.poll()}
+        tracker.start_stream()
+        got = {}
+        while len(got) < 3:
+            got.update({r.station: r.rotation for r in tracker.read()})
+        tracker.stop_stream()
+        return got
+
+    cal.align_rest(tracker_sample())                       # performer at rest
+    tol_hand = hand.tolerance() + 1e-9
+    tol_arm = {"fastrak": 1e-5, "flock": 1e-3}[kind]         # float32 / 14-bit quaternion
+    worst = 0.0
+    for q in clip.dof:
+        g_emu.motion = t_emu.motion = HeldPose(q)
+        got = np.zeros(N_DOF)
+        got[hand.indices] = hand(glove.poll().raw)
+        for i, v in cal.reconstruct(tracker_sample()).items():
+            got[i] = v
+        np.testing.assert_array_less(np.abs(got[hand.indices] - q[hand.indices]), tol_hand)
+        errs = joint_errors(got, q)
+        worst = max(worst, *errs.values())
+        assert max(errs.values()) < tol_arm, errs
+    glove.close()
+    tracker.close()
+    assert glove.parser.stats.problems == 0 and tracker.parser.stats.problems == 0
+
+
+def test_streamed_take_of_a_library_clip_matches_it(rig):
+    """The session's synchronised, resampled take shows each clip frame while it is held."""
+    g_emu, t_emu, _ = rig
+    lib = library_clip()
+    hold = 0.15
+    frames = lib.dof[:: max(1, lib.n_frames // 12)][:12]
+    clip = Clip(dof=frames, fps=1.0 / hold)
+    lead = 0.6
+    motion = ClipMotion(clip, lead=lead, loop=False)
+    session = CaptureSession(CyberGlove(g_emu.port), Fastrak(t_emu.port), fps=100.0)
+    session.start()
+    epoch = g_emu.epoch
+    g_emu.motion = t_emu.motion = motion
+    try:
+        time.sleep(max(0.0, epoch + 0.15 - time.monotonic()))
+        session.calibrate_rest(0.3)
+        time.sleep(max(0.0, epoch + lead - time.monotonic()))
+        session.start_recording()
+        time.sleep(lead + hold * len(frames) + epoch - time.monotonic())
+        take = session.stop_recording(gloss="FATHER")
+    finally:
+        session.stop()
+    assert take.provenance["kind"] == "captured" and take.provenance["gaps_s"] == {"glove": [], "tracker": []}
+    hand = session.glove_model
+    tol_hand = hand.tolerance() + 1e-9
+    t = (session.last_take_t0_ns / 1e9 - epoch) + np.arange(take.n_frames) / take.fps - lead
+    checked = matched = 0
+    for k, tk in enumerate(t):
+        i, phase = int(tk // hold), tk % hold
+        if not (0 <= i < len(frames)) or not (0.04 <= phase <= 0.13):
+            continue
+        checked += 1
+        q, got = frames[i], take.dof[k]
+        ok_hand = np.all(np.abs(got[hand.indices] - q[hand.indices]) < tol_hand)
+        ok_arm = max(joint_errors(got, q).values()) < 1e-5
+        matched += ok_hand and ok_arm
+    assert checked > 60
+    assert matched >= 0.9 * checked, f"{matched} of {checked} held frames matched"
+
+
+def test_disconnects_mid_take_keep_every_frame_and_reconnect(rig):
+    g_emu, t_emu, _ = rig
+    g_emu.motion = t_emu.motion = SyntheticMotion(lead=0.0, speed=0.5)
+    events = []
+    session = CaptureSession(CyberGlove(g_emu.port), Fastrak(t_emu.port), stall_timeout=0.25,
+                             on_event=events.append)
+    session.start()
+    try:
+        session.calibrate_rest(0.2)   # the rest alignment is off here: only continuity matters
+        session.start_recording()
+        time.sleep(0.4)
+        g_emu.disconnect(0.4, "reopen")          # hang up; a new pty behind the same link
+        time.sleep(0.2)
+        t_emu.disconnect(0.4, "silent")          # stops answering, comes back reset
+        time.sleep(1.4)
+        take = session.stop_recording()
+    finally:
+        session.stop()
+    kinds = [(e["device"], e["kind"]) for e in events]
+    for dev in ("glove", "tracker"):
+        assert (dev, "disconnected") in kinds and (dev, "reconnected") in kinds, kinds
+    prov = take.provenance
+    assert take.n_frames == int(prov["duration_s"] * 100) + 1      # a continuous frame grid
+    assert len(prov["gaps_s"]["glove"]) == 1 and len(prov["gaps_s"]["tracker"]) == 1
+    assert [e["kind"] for e in prov["events"]].count("reconnected") == 2
+    t0, t1 = session.last_take_t0_ns, t0_plus(session.last_take_t0_ns, prov["duration_s"])
+    for role, emu in (("glove", g_emu), ("tracker", t_emu)):
+        written = sum(1 for w in emu.write_log if t0 <= w <= t1 - 20_000_000)
+        # everything written reached the take, but for records in flight when the line dropped
+        assert prov["samples"][role] >= written - 2, (role, prov["samples"][role], written)
+        gap = prov["gaps_s"][role][0]
+        assert 0.3 <= gap[1] - gap[0] <= 1.5
+    assert np.all(np.isfinite(take.dof))
+
+
+def t0_plus(t0_ns, seconds):
+    return t0_ns + int(seconds * 1e9)
+
+
+def test_live_pose_callback_gets_both_devices(rig):
+    g_emu, t_emu, _ = rig
+    poses = []
+    with CaptureSession(CyberGlove(g_emu.port), Fastrak(t_emu.port), on_pose=poses.append) as s:
+        s.calibrate_rest(0.15)
+        time.sleep(0.2)
+    devices = {p.device for p in poses}
+    assert devices == {"glove", "tracker"}
+    assert all(p.t_done_ns >= p.t_ns and p.dof.shape == (N_DOF,) for p in poses)
+
+
+@pytest.mark.parametrize("rig", ["flock"], indirect=True)
+def test_cli_capture_against_emulators_in_process(rig, tmp_path, capsys):
+    g_emu, t_emu, _ = rig
+    g_emu.motion = t_emu.motion = SyntheticMotion(lead=0.5)
+    out = tmp_path / "take.sgclip"
+    rc = main(["capture", "--glove", f"cyberglove:{g_emu.pty.slave_path}",
+               "--tracker", f"flock:{t_emu.port}", "--duration", "0.5", "--rest", "0.3",
+               "--gloss", "TEST", "-o", str(out)])
+    assert rc == 0
+    take = load_clip(out)
+    assert take.gloss == "TEST" and 45 <= take.n_frames <= 70
+    prov = take.provenance
+    assert prov["devices"]["tracker"]["device"] == "flock"
+    assert prov["calibration"]["tracker"]["mounting"] and prov["calibration"]["glove"]["n_sensors"] == 22
+    assert "r_index2_flexion" in prov["measured_dof"]
+    # the saved alignment is reused: no rest pose needed
+    rc = main(["capture", "--glove", f"cyberglove:{g_emu.port}", "--tracker", f"flock:{t_emu.port}",
+               "--tracker-calibration", str(out), "--duration", "0.2", "--quiet",
+               "-o", str(tmp_path / "again.sgclip")])
+    assert rc == 0 and load_clip(tmp_path / "again.sgclip").n_frames >= 15
+    capsys.readouterr()
+    rc = main(["capture", "--glove", f"cyberglove:{tmp_path / 'nothing'}", "-o", str(tmp_path / "x.sgclip")])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and err.count("\n") == 0 and "cannot open serial port" in err
+    assert not (tmp_path / "x.sgclip").exists()
+    assert main(["capture", "--glove", "dataglove:/dev/null", "-o", str(tmp_path / "y")]) == 2
+
+
+def test_cli_emulate_prints_a_port_that_a_driver_can_open(tmp_path):
+    link = tmp_path / "fastrak"
+    proc = subprocess.Popen([sys.executable, "-m", "core", "emulate", "fastrak", "--stations", "2",
+                             "--duration", "5", "--link", str(link)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        port = proc.stdout.readline().strip()
+        assert port == str(link)
+        d = Fastrak(port)
+        assert d.open()["stations"] == [1, 2]
+        assert len(d.poll()) == 2
+        d.close()
+    finally:
+        proc.terminate()
+        proc.wait(10)
+    assert not link.exists()
