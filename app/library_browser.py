@@ -37,7 +37,6 @@ class LibraryBrowser(QWidget):
         self.tree.setSortingEnabled(True)
         self.tree.sortByColumn(0, Qt.AscendingOrder)
         self.tree.itemActivated.connect(self._activated)
-        self.tree.itemDoubleClicked.connect(self._activated)
         self.empty_hint = QLabel(self)
         self.empty_hint.setWordWrap(True)
         lay = QVBoxLayout(self)

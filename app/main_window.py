@@ -99,6 +99,7 @@ class MainWindow(QMainWindow):
         self.timeline.playingChanged.connect(self._on_playing)
         self.browser.entryActivated.connect(self.open_entry)
         self.target_picker.targetChosen.connect(self.set_target)
+        self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
 
         self._restore(s)
         if load_bundled:

@@ -156,3 +156,25 @@ def test_retarget_can_be_cancelled(make_window, qtbot):
         w.cancel_retarget()
         assert w.worker is None and "cancelled" in w.viewport.titles[2].GetText(7)
     assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
+
+
+def test_run_shows_the_window_and_returns_an_int(qtbot, monkeypatch, tmp_path):
+    """``signretarget`` with no arguments: app.main_window.run creates, shows and execs."""
+    import sys
+
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication
+
+    from app.main_window import run
+    seen = []
+
+    def close_all():
+        for w in QApplication.topLevelWidgets():
+            if isinstance(w, MainWindow):
+                seen.append((w.isVisible(), w.viewport.actors["retargeted"] is not None))
+                w.close()
+        QApplication.instance().quit()
+    monkeypatch.setattr(sys, "excepthook", sys.excepthook)  # run() installs its own; restore it
+    QTimer.singleShot(1500, close_all)
+    assert run([]) == 0
+    assert seen == [(True, True)]

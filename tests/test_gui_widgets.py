@@ -84,6 +84,23 @@ def test_browser_search_and_filter(qtbot, small_library):
         b.select("NOPE")
 
 
+def test_browser_double_click_opens_once(qtbot, small_library):
+    from PySide6.QtCore import Qt
+    b = LibraryBrowser()
+    qtbot.addWidget(b)
+    b.show()
+    b.set_library(small_library)
+    opened = []
+    b.entryActivated.connect(lambda e: opened.append(e.gloss))
+    item = b.tree.topLevelItem(1)
+    rect = b.tree.visualItemRect(item)
+    qtbot.mousePress(b.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    qtbot.mouseRelease(b.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    qtbot.mouseDClick(b.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    qtbot.mouseRelease(b.tree.viewport(), Qt.LeftButton, pos=rect.center())
+    assert opened == [item.text(0)]
+
+
 def test_browser_empty_library_explains(qtbot):
     b = LibraryBrowser()
     qtbot.addWidget(b)
