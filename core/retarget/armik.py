@@ -98,7 +98,7 @@ class ArmChain:
                    shoulder=JOINT_INDEX[f"{side}_shoulder"],
                    parent=int(PARENT[JOINT_INDEX[f"{side}_shoulder"]]),
                    elbow=JOINT_INDEX[f"{side}_elbow"], wrist=w, n1_local=n1,
-                   d_min=float(dmin) * (1 + 1e-9), d_max=float(dmax) * (1 - 1e-6))
+                   d_min=float(dmin) * (1 + 1e-12), d_max=float(dmax) * (1 - 1e-12))
 
 
 def hand_plane_normal(W, M, N):
@@ -278,7 +278,7 @@ PSI_COARSE = PSI_GRID                            # 10 degree steps
 DELTAS = np.concatenate([np.zeros((1, 3))] + [
     _sphere_dirs(n) * np.radians(a)
     for a, n in ((12.0, 12), (28.0, 20), (50.0, 26), (80.0, 32), (115.0, 32), (150.0, 32), (180.0, 16))], 0)
-G_GOOD = 0.95       # stage 1 result good enough to refine the swivel only
+G_GOOD = 0.99       # stage 1 result good enough to refine the swivel only
 G_FAIR = 0.9        # good enough for a local search without the wide search
 N_STARTS = 6
 HOPS = 2
@@ -305,8 +305,8 @@ class ArmSolution:
 
 
 def _score(G, viol, gap):
-    """Lexicographic: reachable first, then feasible, then G."""
-    return np.where(viol > 1e-9, -10.0 - viol, G) - 100.0 * gap
+    """Lexicographic: reachable first (then by gap), then within limits (then by excess), then G."""
+    return np.where(gap > 1e-9, -20.0 - 100.0 * gap, np.where(viol > 1e-9, -10.0 - viol, G))
 
 
 class _Problem:
@@ -445,7 +445,18 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     STATS["fair"] = STATS.get("fair", 0) + int(fair.sum())
     if fair.any():
         i_f = np.nonzero(fair)[0]
-        xf, sf = _refine(prob.take(i_f), x[i_f], refine_iters)
+        sub = prob.take(i_f)
+        nf = i_f.size
+        # starts: the stage 1 choice and, from a ring of small hand rotations x all
+        # swivels, the best candidate of each of three swivel sectors
+        ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
+        Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
+        Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
+        scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd)
+        sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
+        picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
+        starts = np.concatenate([x[i_f, None]] + [Xr[k_][:, None] for k_ in picks], 1)
+        xf, sf = _best_of_starts(sub, starts, refine_iters)
         x[i_f], best[i_f] = xf, sf
         good[i_f[sf >= G_FAIR]] = True
     # --- stage 2 + 3 for the others ----------------------------------------
@@ -489,6 +500,18 @@ def _best_of_starts(sub: _Problem, starts, iters):
     return xs.reshape(n, M, 4)[np.arange(n), j], ss[np.arange(n), j]
 
 
+def _aligned_rotvecs(sub: _Problem, n_twist=12):
+    """Hand rotations (relative to the source) pointing f along S->goal, twisted."""
+    a = normalize(sub.f)
+    b = normalize(sub.p - sub.S)
+    R0 = _rotation_a_to_b(a, b)                                           # (n, 3, 3)
+    tw = np.linspace(-np.pi, np.pi, n_twist, endpoint=False)
+    Rt = matrix_from_rotvec(b[:, None, :] * tw[None, :, None])            # (n, T, 3, 3)
+    from ..transforms import rotvec_from_matrix
+    Rrel = np.swapaxes(sub.Rh_src, -1, -2)[:, None] @ Rt @ R0[:, None]
+    return rotvec_from_matrix(Rrel)
+
+
 def _wide_search(sub: _Problem, x, best, iters):
     """Hand rotations on rings up to 180 degrees x swivels, diverse multi-start refinement,
     then basin hopping around the best point.  x (n, 4), best (n,)."""
@@ -504,6 +527,14 @@ def _wide_search(sub: _Problem, x, best, iters):
     top_d = np.argsort(-np.take_along_axis(per, kp[..., None], 2)[..., 0], 1)[:, :N_STARTS]
     top = top_d * npsi + np.take_along_axis(kp, top_d, 1)                # (n, M)
     starts = np.concatenate([X2[top], x[:, None]], 1)                    # + the earlier choice
+    # near the edge of the workspace only a hand pointing along S->goal reaches:
+    # add those orientations (twisted about that line) as starts too
+    al = _aligned_rotvecs(sub)                                           # (n, T, 3)
+    Xa = np.concatenate([np.repeat(al, npsi, 1),
+                         np.tile(PSI_COARSE, al.shape[1])[None, :, None].repeat(n, 0)], 2)
+    sca, *_ = sub.evaluate(Xa)
+    ka = np.argsort(-sca, 1)[:, :2]
+    starts = np.concatenate([starts, np.take_along_axis(Xa, ka[..., None], 1)], 1)
     xb, sb = _best_of_starts(sub, starts, iters)
     imp = sb > best
     x[imp], best[imp] = xb[imp], sb[imp]
