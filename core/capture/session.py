@@ -278,13 +278,21 @@ class CaptureSession:
     # -- calibration --------------------------------------------------------------------------
     def calibrate_rest(self, seconds: float = 0.5) -> TrackerCalibration:
         """Align the tracker from ``seconds`` of samples with the performer in the rest pose."""
+        self.begin_rest()
+        self._halt.wait(seconds)
+        return self.finish_rest()
+
+    def begin_rest(self) -> None:
+        """Start collecting rest-pose tracker samples (non-blocking form, for GUIs)."""
         if "tracker" not in self.readers:
             raise DeviceError("no tracker to align")
         with self._lock:
             self._rest = {}
-        self._halt.wait(seconds)
+
+    def finish_rest(self) -> TrackerCalibration:
+        """Align from the samples collected since :meth:`begin_rest` (DeviceError if none)."""
         with self._lock:
-            samples, self._rest = self._rest, None
+            samples, self._rest = self._rest or {}, None
         try:
             self.tracker_calibration.align_rest(samples)
         except ValueError as e:

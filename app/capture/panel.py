@@ -1,0 +1,308 @@
+"""The capture panel: devices, demo mode, rest alignment, record / stop / save, statistics."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QGroupBox,
+                               QHBoxLayout, QLabel, QPlainTextEdit, QPushButton, QVBoxLayout,
+                               QWidget)
+
+from core.capture.devices import GLOVES, TRACKERS, make_driver
+from core.capture.ports import list_ports
+from core.capture.session import CaptureSession
+from core.errors import SignRetargetError
+
+from .demo import REST_LEAD_S, DemoDevices
+from .threads import DeviceThread
+
+POSE_INTERVAL_MS = 16   # live poses to the GUI at ~60 Hz (the devices run at 100 Hz)
+STATS_INTERVAL_MS = 250
+REST_SAMPLE_MS = 400
+
+
+class _Bridge(QObject):
+    """Carries connection events from the reader threads to the GUI thread (queued)."""
+
+    event = Signal(dict)
+
+
+class CapturePanel(QWidget):
+    """Capture from a glove and a tracker (or the demo emulators) into takes.
+
+    Parameters
+    ----------
+    on_pose : callable(np.ndarray), optional
+        Connected to :attr:`pose`: the live pose, DOF (70,) radians on Joe,
+        delivered in the GUI thread at most every 16 ms.
+
+    Signals
+    -------
+    pose(object)
+        The newest live pose (np.ndarray (70,)).
+    take_recorded(object)
+        A :class:`core.clip.Clip` when recording stops.
+    status(str)
+        One-line status changes (connected, aligned, disconnected, errors).
+    """
+
+    pose = Signal(object)
+    take_recorded = Signal(object)
+    status = Signal(str)
+
+    def __init__(self, parent=None, on_pose=None):
+        super().__init__(parent)
+        self.session: CaptureSession | None = None
+        self.demo_devices: DemoDevices | None = None
+        self.demo_clip = None
+        self.take = None
+        self._latest = None
+        self._sent = None
+        self._lock = threading.Lock()
+        self._bridge = _Bridge(self)
+        self._bridge.event.connect(self._on_event, Qt.QueuedConnection)
+        if on_pose is not None:
+            self.pose.connect(on_pose)
+        self._build()
+        self._pose_timer = QTimer(self, interval=POSE_INTERVAL_MS, timeout=self._emit_pose)
+        self._stats_timer = QTimer(self, interval=STATS_INTERVAL_MS, timeout=self._update_stats)
+        self._update_buttons()
+
+    # -- layout ------------------------------------------------------------------------------
+    def _build(self):
+        lay = QVBoxLayout(self)
+        box = QGroupBox("Devices", self)
+        form = QFormLayout(box)
+        self.glove_kind = QComboBox(box)
+        self.glove_kind.addItems(["none", *GLOVES])
+        self.glove_kind.setCurrentText("cyberglove")
+        self.glove_port = self._port_box(box)
+        self.tracker_kind = QComboBox(box)
+        self.tracker_kind.addItems(["none", *TRACKERS])
+        self.tracker_kind.setCurrentText("fastrak")
+        self.tracker_port = self._port_box(box)
+        form.addRow("Glove", self._row(self.glove_kind, self.glove_port))
+        form.addRow("Tracker", self._row(self.tracker_kind, self.tracker_port))
+        self.demo = QCheckBox("Demo: emulated CyberGlove and FASTRAK (no hardware)", box)
+        self.demo.toggled.connect(self._demo_toggled)
+        form.addRow(self.demo)
+        lay.addWidget(box)
+
+        buttons = QHBoxLayout()
+        self.connect_button = QPushButton("Connect", self, clicked=self.toggle_connection)
+        self.align_button = QPushButton("Align rest pose", self, clicked=self.align_rest)
+        self.align_button.setToolTip("Stand with the arms hanging, palms to the thighs, then click.")
+        self.record_button = QPushButton("Record", self, clicked=self.toggle_recording)
+        self.save_button = QPushButton("Save take...", self, clicked=lambda: self.save_take())
+        for b in (self.connect_button, self.align_button, self.record_button, self.save_button):
+            buttons.addWidget(b)
+        lay.addLayout(buttons)
+
+        self.state_label = QLabel("Not connected.", self)
+        self.state_label.setWordWrap(True)
+        self.glove_stats = QLabel("", self)
+        self.tracker_stats = QLabel("", self)
+        for w in (self.state_label, self.glove_stats, self.tracker_stats):
+            w.setTextInteractionFlags(Qt.TextSelectableByMouse)
+            lay.addWidget(w)
+        self.log = QPlainTextEdit(self)
+        self.log.setReadOnly(True)
+        self.log.setMaximumBlockCount(500)
+        self.log.setPlaceholderText("Connection events appear here.")
+        lay.addWidget(self.log, 1)
+
+    def _port_box(self, parent):
+        box = QComboBox(parent)
+        box.setEditable(True)          # ptys and URLs are never listed: a typed port must work
+        box.addItems(list_ports())
+        box.setCurrentText("")
+        box.lineEdit().setPlaceholderText("/dev/ttyUSB0, /dev/pts/N or socket://host:port")
+        box.setMinimumContentsLength(24)
+        return box
+
+    @staticmethod
+    def _row(*widgets):
+        w = QWidget()
+        h = QHBoxLayout(w)
+        h.setContentsMargins(0, 0, 0, 0)
+        for x in widgets:
+            h.addWidget(x, 1 if isinstance(x, QComboBox) and x.isEditable() else 0)
+        return w
+
+    # -- connection --------------------------------------------------------------------------
+    def _demo_toggled(self, on: bool):
+        for w in (self.glove_kind, self.glove_port, self.tracker_kind, self.tracker_port):
+            w.setEnabled(not on)
+        if on:
+            self.glove_kind.setCurrentText("cyberglove")
+            self.tracker_kind.setCurrentText("fastrak")
+
+    def set_demo_clip(self, clip) -> None:
+        """Play this clip in demo mode (next connection) instead of the synthetic motion."""
+        self.demo_clip = clip
+
+    def toggle_connection(self):
+        if self.session is None:
+            self.connect_devices()
+        else:
+            self.disconnect_devices()
+
+    def connect_devices(self) -> bool:
+        """Open the chosen devices (or start the demo); False with a message on failure."""
+        if self.session is not None:
+            return True
+        try:
+            if self.demo.isChecked():
+                self.demo_devices = DemoDevices(self.demo_clip)
+                self.glove_port.setCurrentText(self.demo_devices.glove_port)
+                self.tracker_port.setCurrentText(self.demo_devices.tracker_port)
+            glove = tracker = None
+            if self.glove_kind.currentText() != "none":
+                glove = make_driver(self.glove_kind.currentText(), self.glove_port.currentText().strip())
+            if self.tracker_kind.currentText() != "none":
+                tracker = make_driver(self.tracker_kind.currentText(), self.tracker_port.currentText().strip())
+            session = CaptureSession(glove, tracker, on_pose=self._on_pose,
+                                     on_event=self._bridge.event.emit,
+                                     thread_factory=lambda target, name: DeviceThread(target, name))
+            session.start()
+        except (SignRetargetError, ValueError) as e:
+            self._stop_demo()
+            self._say(f"Cannot connect: {e}")
+            return False
+        self.session = session
+        self._pose_timer.start()
+        self._stats_timer.start()
+        self._say("Connected. " + ("Aligning the tracker from the rest pose..." if self.demo_devices
+                                   else "Stand in the rest pose and click 'Align rest pose'."))
+        if self.demo_devices is not None and tracker is not None:
+            QTimer.singleShot(int(REST_LEAD_S * 300), self.align_rest)
+        self._update_buttons()
+        return True
+
+    def disconnect_devices(self):
+        if self.session is None:
+            return
+        if self.session.recording:
+            self.stop_recording()
+        self._pose_timer.stop()
+        self._stats_timer.stop()
+        self.session.stop()
+        self.session = None
+        self._stop_demo()
+        self._say("Disconnected.")
+        self._update_buttons()
+
+    def _stop_demo(self):
+        if self.demo_devices is not None:
+            self.demo_devices.stop()
+            self.demo_devices = None
+
+    def shutdown(self):
+        """Stop everything (call before the application quits)."""
+        self.disconnect_devices()
+
+    def closeEvent(self, event):
+        self.shutdown()
+        super().closeEvent(event)
+
+    # -- alignment and recording ----------------------------------------------------------------
+    def align_rest(self):
+        """Collect rest-pose tracker samples for a moment, then align."""
+        s = self.session
+        if s is None or "tracker" not in s.readers:
+            return
+        s.begin_rest()
+        self.align_button.setEnabled(False)
+        QTimer.singleShot(REST_SAMPLE_MS, self._finish_rest)
+
+    def _finish_rest(self):
+        if self.session is None:
+            return
+        try:
+            self.session.finish_rest()
+            self._say("Tracker aligned to the body.")
+        except SignRetargetError as e:
+            self._say(str(e))
+        self._update_buttons()
+
+    def toggle_recording(self):
+        if self.session is None:
+            return
+        if self.session.recording:
+            self.stop_recording()
+        else:
+            self.start_recording()
+
+    def start_recording(self):
+        if self.session is None or self.session.recording:
+            return
+        self.session.start_recording()
+        self._say("Recording...")
+        self._update_buttons()
+
+    def stop_recording(self):
+        """End the take; emits ``take_recorded`` and keeps it for :meth:`save_take`."""
+        if self.session is None or not self.session.recording:
+            return None
+        self.take = self.session.stop_recording(gloss="TAKE")
+        self._say(f"Recorded {self.take.n_frames} frames ({self.take.duration:.2f} s).")
+        self._update_buttons()
+        self.take_recorded.emit(self.take)
+        return self.take
+
+    def save_take(self, path=None) -> bool:
+        """Save the last take (atomically); asks for a file when ``path`` is None."""
+        if self.take is None:
+            return False
+        if path is None:
+            path, _ = QFileDialog.getSaveFileName(self, "Save take", "take.sgclip",
+                                                  "SignRetarget clips (*.sgclip)")
+            if not path:
+                return False
+        try:
+            self.take.save(path)
+        except OSError as e:
+            self._say(f"Cannot save {path}: {e.strerror or e}")
+            return False
+        self._say(f"Saved {path}.")
+        return True
+
+    # -- live data --------------------------------------------------------------------------------
+    def _on_pose(self, pose):
+        """Reader threads: keep only the newest pose (the GUI timer sends it on)."""
+        self._latest = pose
+
+    def _emit_pose(self):
+        p = self._latest
+        if p is not None and p is not self._sent:
+            self._sent = p
+            self.pose.emit(np.array(p.dof))
+
+    def _on_event(self, ev: dict):
+        self.log.appendPlainText(f"[{ev['t_s']:8.3f}] {ev['device']}: {ev['kind']}: {ev['message']}")
+        if ev["kind"] in ("disconnected", "reconnected"):
+            self._say(f"{ev['device'].capitalize()} {ev['kind']}: {ev['message']}")
+
+    def _update_stats(self):
+        if self.session is None:
+            return
+        stats = self.session.stats()
+        for role, label in (("glove", self.glove_stats), ("tracker", self.tracker_stats)):
+            st = stats.get(role)
+            label.setText(f"{role.capitalize()}: {st.summary()}" if st else "")
+
+    def _update_buttons(self):
+        on = self.session is not None
+        rec = on and self.session.recording
+        self.connect_button.setText("Disconnect" if on else "Connect")
+        self.align_button.setEnabled(on and "tracker" in self.session.readers and not rec)
+        self.record_button.setEnabled(on)
+        self.record_button.setText("Stop" if rec else "Record")
+        self.save_button.setEnabled(self.take is not None and not rec)
+        self.demo.setEnabled(not on)
+
+    def _say(self, text: str):
+        self.state_label.setText(text)
+        self.status.emit(text)

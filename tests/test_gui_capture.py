@@ -1,0 +1,55 @@
+"""The capture panel under Xvfb: demo capture with the emulators, a 2 s take saved as a clip."""
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+
+from app.capture import CapturePanel, DeviceThread
+from core.clip import load_clip
+from core.skeleton import N_DOF
+
+pytestmark = pytest.mark.gui
+
+
+def test_demo_capture_records_two_seconds_and_saves_a_clip(qtbot, tmp_path):
+    poses = []
+    panel = CapturePanel(on_pose=poses.append)
+    qtbot.addWidget(panel)
+    panel.show()
+    panel.demo.setChecked(True)
+    assert not panel.glove_port.isEnabled()
+    try:
+        qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
+        assert panel.session is not None, panel.state_label.text()
+        assert all(isinstance(t, DeviceThread) for t in panel.session._threads)
+        qtbot.waitUntil(lambda: panel.session.tracker_calibration.aligned, timeout=5000)
+        qtbot.waitUntil(lambda: len(poses) > 5, timeout=3000)
+        assert poses[-1].shape == (N_DOF,)
+        with qtbot.waitSignal(panel.take_recorded, timeout=6000) as sig:
+            qtbot.mouseClick(panel.record_button, Qt.LeftButton)
+            assert panel.record_button.text() == "Stop"
+            qtbot.wait(2000)
+            qtbot.mouseClick(panel.record_button, Qt.LeftButton)
+        take = sig.args[0]
+        assert 1.9 <= take.duration <= 2.6
+        path = tmp_path / "demo.sgclip"
+        assert panel.save_take(path)
+        clip = load_clip(path)
+        assert clip.n_frames == take.n_frames and clip.provenance["kind"] == "captured"
+        assert clip.provenance["devices"]["glove"]["device"] == "cyberglove"
+        assert np.ptp(clip.dof, axis=0).max() > 0.1                 # the performer moved
+        qtbot.waitUntil(lambda: "records" in panel.glove_stats.text(), timeout=2000)
+        assert "records" in panel.tracker_stats.text()
+    finally:
+        panel.shutdown()
+    assert panel.session is None and panel.connect_button.text() == "Connect"
+
+
+def test_bad_port_is_a_message_not_a_crash(qtbot, tmp_path):
+    panel = CapturePanel()
+    qtbot.addWidget(panel)
+    panel.tracker_kind.setCurrentText("none")
+    panel.glove_port.setCurrentText(str(tmp_path / "no-such-port"))
+    assert panel.connect_devices() is False
+    assert "cannot open serial port" in panel.state_label.text()
+    assert panel.session is None
