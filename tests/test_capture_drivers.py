@@ -110,11 +110,12 @@ def test_fastrak_records_match_the_emulated_sensors(binary, units, orientation, 
         d = Fastrak(emu.port, binary=binary, units=units, orientation=orientation, crlf=crlf)
         info = d.open()
         assert info["stations"] == list(range(1, stations + 1))
+        polled = d.poll()             # answered after the format commands: they are in effect
         truth = emu.poses_at(0.0)     # in the device unit, as configured now
         scale = 0.01 if units == "cm" else 0.0254
         pos_tol = 1e-5 if binary else 0.0051 * scale
         rot_tol = 1e-6 if binary else (2e-4 if orientation == "euler" else 3e-4)
-        for recs in (d.poll(), stream(d, 3 * stations)):
+        for recs in (polled, stream(d, 3 * stations)):
             for r in recs:
                 p, R = truth[r.station]
                 np.testing.assert_allclose(r.position, p * scale, atol=pos_tol)
