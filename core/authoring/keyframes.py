@@ -42,12 +42,14 @@ class At:
     out : metres along the head surface's outward normal (head targets only).
     offset : metres; world axes for head and body targets, the other hand's
         wrist frame for hand targets.
+    world : metres, a further offset in world axes (any kind).
     """
 
     kind: str
     name: str
     out: float = 0.0
     offset: tuple = (0.0, 0.0, 0.0)
+    world: tuple = (0.0, 0.0, 0.0)
 
 
 @dataclass(frozen=True)
@@ -117,6 +119,10 @@ class AuthoringError(RuntimeError):
 
 
 def _target(character, q, side, at: At) -> np.ndarray:
+    return _base_target(character, q, side, at) + np.asarray(at.world, dtype=np.float64)
+
+
+def _base_target(character, q, side, at: At) -> np.ndarray:
     pose = forward(character, q)
     if at.kind == "head":
         p = pose.points[0, POINT_INDEX[at.name]]

@@ -13,7 +13,8 @@ an authored clip, seeded so that the output is reproducible:
   sensor over its range);
 * dropped samples: about ``drop_rate`` of the frames, singly and in short
   bursts, repeat the last good sample (sample-and-hold, as drivers do); their
-  indices are listed in ``extra["raw"]["dropped_frames"]``.
+  indices are listed in ``extra["raw"]["dropped_frames"]`` (at least one
+  dropout per clip).
 
 Raw clips may leave the joint limits; that is what cleanup tools are for.
 """
@@ -79,6 +80,9 @@ def raw_capture(clip: Clip, noise: RawNoise = RawNoise(), seed: int | None = Non
             dropped.update(range(f, min(n, f + length)))
             f += length
         f += 1
+    if not dropped and n > 2:          # every raw clip shows at least one dropout
+        f = int(rng.integers(1, n - 1))
+        dropped.update(range(f, min(n, f + 2)))
     for f in sorted(dropped):
         out[f] = out[f - 1]
     raw = clip.copy(dof=np.radians(out), provenance={

@@ -32,6 +32,13 @@ def v(*parts):
     return tuple(out)
 
 
+def away(length, *parts):
+    """A world offset of ``length`` metres along the unit direction v(*parts)."""
+    d = v(*parts)
+    n = sum(c * c for c in d) ** 0.5
+    return tuple(length * c / n for c in d)
+
+
 TIP = {"thumb": "carpal_distal_phalanx_1_tip", "index": "carpal_distal_phalanx_2_tip",
        "middle": "carpal_distal_phalanx_3_tip"}
 PAD = {"index": "distal_phalanx_2_pad_pt"}
@@ -79,12 +86,17 @@ def touch_head(gloss, meaning, shape, point, head_pt, fingers, palm, side="r", t
     return Sign(gloss, meaning, "hand-head", keys, contacts, how)
 
 
-def hover_head(gloss, meaning, shape, point, head_pt, fingers, palm, gap, moves=(), how=""):
-    """Near miss: the hand stops ``gap`` metres out from a head point, optional small moves (world offsets)."""
+def hover_head(gloss, meaning, shape, point, head_pt, fingers, palm, gap, moves=(), lead=False, how=""):
+    """Near miss: the hand stops ``gap`` metres out from a head point, optional small moves (world offsets).
+
+    ``lead``: an extra key 15 cm out at 0.2 s, for hands that would otherwise
+    brush the head on their way up.
+    """
     def arm(out, off=(0.0, 0.0, 0.0)):
         return Arm(shape, point, At("head", head_pt, out=out, offset=off), fingers, palm)
 
-    keys = [Key(0.0), Key(0.35, r=arm(gap + 0.06)), Key(0.55, r=arm(gap)), Key(0.75, r=arm(gap))]
+    keys = [Key(0.0)] + ([Key(0.2, r=arm(gap + 0.15))] if lead else [])
+    keys += [Key(0.35, r=arm(gap + 0.06)), Key(0.55, r=arm(gap)), Key(0.75, r=arm(gap))]
     t = 0.75
     for off in moves:
         t += 0.15
@@ -107,16 +119,16 @@ def two_hands(gloss, meaning, left: Arm, right_shape, right_point, left_point, f
     """Hand-hand: the left hand is posed first, then the right hand point reaches ``left_point``.
 
     ``gap`` (left wrist frame, m) is the offset of the right point's target from
-    the left point (zero for a contact); ``approach`` the extra offset of the
-    approach and release keys; ``moves``: world offsets of both hands after the
+    the left point (zero for a contact); ``approach`` the world offset (m) of the
+    approach and release keys, pointing away from the contact along the way
+    the right hand comes in; ``moves``: world offsets of both hands after the
     contact (shaking, lifting), the contact kept.
     """
     a = f"r_{right_point}"
     b = f"l_{left_point}"
 
     def right(off):
-        o = tuple(gap[k] + off[k] for k in range(3))
-        return Arm(right_shape, right_point, At("hand", left_point, offset=o), fingers, palm)
+        return Arm(right_shape, right_point, At("hand", left_point, offset=gap, world=off), fingers, palm)
 
     def left_at(off):
         at = left.at
@@ -198,7 +210,7 @@ def _signs():
     # ---------------- hand-hand contacts ----------------
     S.append(two_hands("HUMAN", "human, person (人)",
                        Arm("index", I, chest(0.03, 0.06, 0.32), v((1, UP), (0.6, RIGHT)), BACK),
-                       "index", I, I, v((1, UP), (0.6, LEFT)), BACK, approach=(0.0, 0.0, 0.05),
+                       "index", I, I, v((1, UP), (0.6, LEFT)), BACK, approach=away(0.05, (1, DOWN), (0.6, RIGHT)),
                        how="the index fingertips meet in an inverted V (paper, Fig. 1)"))
     rect_l = Arm("l", I, chest(0.02, 0.10, 0.32), v((1, UP), (0.3, RIGHT)), FWD)
     S.append(Sign("RECTANGLE", "rectangle", "hand-hand", [
@@ -217,32 +229,32 @@ def _signs():
         "L hands: index fingertips meet, trace the top and sides of a rectangle, the thumb tips meet at the bottom"))
     S.append(two_hands("HEART", "heart",
                        Arm("l", I, chest(0.02, 0.02, 0.30), v((1, DOWN), (0.8, RIGHT)), FWD),
-                       "l", I, I, v((1, DOWN), (0.8, LEFT)), FWD, approach=(0.0, 0.0, 0.05),
+                       "l", I, I, v((1, DOWN), (0.8, LEFT)), FWD, approach=away(0.05, (1, UP), (0.8, RIGHT)),
                        how="L hands bent into a heart: index fingertips touch, thumbs point down"))
     S.append(two_hands("BLESS", "to bless, to wish well (salute)",
                        Arm("flat", PALM, chest(0.0, 0.02, 0.30), v((1, UP), (0.5, RIGHT)), v((1, RIGHT), (0.3, BACK))),
                        "fist", KNUCKLE["middle"], PALM, v((1, LEFT), (0.3, FWD)), BACK,
-                       approach=(-0.05, 0.0, 0.0),
+                       approach=away(0.05, (1, RIGHT)),
                        moves=((0.0, 0.03, 0.0), (0.0, -0.01, 0.0), (0.0, 0.03, 0.0)),
                        how="the left palm covers the right fist's knuckles, both shaken (palm-fist salute)"))
     S.append(two_hands("FIGHT", "to fight",
-                       Arm("fist", KNUCKLE["index"], chest(0.05, 0.02, 0.32), FWD, RIGHT),
-                       "fist", KNUCKLE["index"], KNUCKLE["index"], FWD, LEFT, approach=(0.0, 0.0, 0.06),
-                       taps=2, how="the fists knock their index knuckles together twice"))
+                       Arm("fist", KNUCKLE["index"], chest(0.05, 0.02, 0.32), FWD, LEFT),
+                       "fist", KNUCKLE["index"], KNUCKLE["index"], FWD, RIGHT, approach=away(0.08, (1, RIGHT)),
+                       taps=2, how="the fists, backs facing, knock their index knuckles together twice"))
     S.append(two_hands("SUPPORT", "to support, to help",
                        Arm("flat", PALM, chest(0.02, -0.08, 0.32), v((1, FWD), (0.3, RIGHT)), UP),
-                       "thumb_up", "hypothenar_pt", PALM, FWD, LEFT, approach=(-0.05, 0.0, 0.0),
+                       "thumb_up", "hypothenar_pt", PALM, FWD, LEFT, approach=away(0.05, (1, UP)),
                        moves=((0.0, 0.06, 0.0), (0.0, 0.10, 0.0)),
                        how="the right fist rests on the left palm (hypothenar down), both lift"))
     S.append(two_hands("HIT", "to hit",
                        Arm("flat", PALM, chest(0.04, 0.02, 0.32), v((1, UP), (0.4, FWD)), RIGHT),
                        "fist", KNUCKLE["index"], PALM, v((1, LEFT), (0.3, FWD)), BACK,
-                       approach=(-0.08, 0.0, 0.0), taps=2,
+                       approach=away(0.08, (1, RIGHT)), taps=2,
                        how="the right fist strikes the left palm with its knuckles, twice"))
     S.append(two_hands("ARREST", "to arrest (crossed wrists)",
                        Arm("fist", "palmar_wrist_pt", chest(-0.02, 0.0, 0.30), v((1, FWD), (0.8, RIGHT)), DOWN),
                        "fist", "palmar_wrist_pt", "radial_styloid_pt", v((1, FWD), (0.8, LEFT)), DOWN,
-                       approach=(0.0, 0.0, 0.06),
+                       approach=away(0.06, (1, UP)),
                        how="both fists, the wrists cross: the right palmar wrist on the thumb side of the left wrist"))
     write_l = Arm("flat", PALM, chest(0.02, -0.06, 0.30), v((1, FWD), (0.3, RIGHT)), UP)
     wr = [Arm("index", I, At("hand", PALM, offset=(0.0, off, 0.0)), v((1, DOWN), (0.5, FWD)), BACK)
@@ -259,24 +271,24 @@ def _signs():
         "the right index fingertip writes a line along the left palm, through its centre"))
     S.append(two_hands("SKIN", "skin",
                        Arm("flat", BACKHAND, chest(0.03, -0.04, 0.30), v((1, FWD), (0.4, RIGHT)), DOWN),
-                       "index", I, BACKHAND, v((1, DOWN), (0.4, FWD)), BACK, approach=(0.05, 0.0, 0.0),
+                       "index", I, BACKHAND, v((1, DOWN), (0.4, FWD)), BACK, approach=away(0.05, (1, UP)),
                        taps=2, how="the right index fingertip taps the back of the left hand twice"))
     count_l = Arm("open", PALM, chest(0.08, 0.06, 0.30), v((1, UP), (0.3, RIGHT)), v((1, BACK), (0.5, RIGHT)))
     S.append(two_hands("FIRST", "first", count_l, "index", I, T, v((1, LEFT), (0.3, UP)), DOWN,
-                       approach=(0.0, 0.0, 0.05), how="the right index fingertip touches the left thumb tip"))
+                       approach=away(0.05, (1, RIGHT)), how="the right index fingertip touches the left thumb tip"))
     S.append(two_hands("SECOND", "second", count_l, "index", I, I, v((1, LEFT), (0.3, UP)), DOWN,
-                       approach=(0.0, 0.0, 0.05), how="the right index fingertip touches the left index fingertip"))
+                       approach=away(0.05, (1, RIGHT)), how="the right index fingertip touches the left index fingertip"))
     S.append(two_hands("FRIEND", "friend",
                        Arm("hook", PAD["index"], chest(0.03, 0.04, 0.32), RIGHT, UP),
-                       "hook", PAD["index"], PAD["index"], LEFT, DOWN, approach=(0.0, 0.0, 0.05),
+                       "hook", PAD["index"], PAD["index"], LEFT, DOWN, approach=away(0.05, (1, UP)),
                        how="the hooked index fingers link, pad to pad"))
     S.append(two_hands("CLAP", "to applaud",
                        Arm("flat", PALM, chest(0.04, 0.04, 0.30), v((1, UP), (0.6, FWD)), RIGHT),
                        "flat", PALM, PALM, v((1, UP), (0.6, FWD)), LEFT,
-                       approach=(-0.08, 0.0, 0.0), taps=2, how="the flat palms meet twice"))
+                       approach=away(0.08, (1, RIGHT)), taps=2, how="the flat palms meet twice"))
     S.append(two_hands("HOUSE", "house",
                        Arm("flat", M, chest(0.02, 0.12, 0.30), v((1, UP), (0.8, RIGHT)), v((1, RIGHT), (0.5, DOWN))),
-                       "flat", M, M, v((1, UP), (0.8, LEFT)), v((1, LEFT), (0.5, DOWN)), approach=(0.0, 0.0, 0.05),
+                       "flat", M, M, v((1, UP), (0.8, LEFT)), v((1, LEFT), (0.5, DOWN)), approach=away(0.05, (1, DOWN), (0.8, RIGHT)),
                        how="the middle fingertips of the flat hands meet as a roof"))
     # ---------------- near misses ----------------
     S.append(hover_head("LOOK", "to look", "index", I, "r_eye_pt", v((1, BACK), (0.3, UP), (0.2, LEFT)), DOWN, 0.045,
@@ -294,16 +306,17 @@ def _signs():
                         moves=((0.02, 0.0, 0.0), (-0.02, 0.0, 0.0), (0.02, 0.0, 0.0)),
                         how="right flat hand rocks 3 cm below the chin without touching (near miss of CHIN)"))
     S.append(hover_head("LISTEN", "to listen", "cupped", PALM, "r_tragion_pt", v((1, UP), (0.3, FWD)), LEFT, 0.03,
+                        lead=True,
                         how="right cupped hand held 3 cm beside the right ear (near miss of EAR)"))
     S.append(two_hands("NEAR", "near, close to",
                        Arm("flat", PALM, chest(0.05, 0.04, 0.30), v((1, UP), (0.6, FWD)), RIGHT),
-                       "flat", PALM, PALM, v((1, UP), (0.6, FWD)), LEFT, gap=(-0.03, 0.0, 0.0),
-                       approach=(-0.06, 0.0, 0.0), cls="near-miss",
-                       how="the flat palms face each other 3 cm apart without touching (near miss of CLAP)"))
+                       "flat", PALM, PALM, v((1, UP), (0.6, FWD)), LEFT, gap=(-0.06, 0.0, 0.0),
+                       approach=away(0.06, (1, RIGHT)), cls="near-miss",
+                       how="the flat palms face each other 6 cm apart, the thumbs not touching (near miss of CLAP)"))
     S.append(two_hands("ALMOST", "almost",
                        Arm("index", I, chest(0.06, 0.04, 0.32), v((1, RIGHT), (0.2, UP)), BACK),
                        "index", I, I, v((1, LEFT), (0.2, UP)), BACK, gap=(0.0, -0.02, 0.0),
-                       approach=(0.0, -0.05, 0.0), cls="near-miss",
+                       approach=away(0.05, (1, RIGHT)), cls="near-miss",
                        how="the index fingertips approach and stop 2 cm apart (near miss of SECOND)"))
     # ---------------- no contact (controls) ----------------
     sh = lambda dx, dy, dz: At("body", "shoulder", offset=(dx, dy, dz))  # noqa: E731

@@ -83,7 +83,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     for spec in targets:
         target = get_character(spec)
         say(f"{target.name}: direct copy")
-        d = [direct(c, target) for c in clips]
+        d = [direct(c, target.name) for c in clips]   # a name: direct() formats a Character eagerly
         rb = rec.recognize_many(d, target)
         mb = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, d)]
         entry = {"name": target.name, "before": _stats(mb, rb, clips), "after": None, "seconds": None}

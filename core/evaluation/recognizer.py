@@ -40,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.distance import cdist
 
 from .features import Features, clip_features
 
@@ -103,10 +104,11 @@ def frame_costs(x: Features, t: Features) -> np.ndarray:
     c = np.minimum(1.0 - gi, 1.0 - gj)
     mis = 0.5 * (_mismatch(X(x.key_a), t.key_a[None]) + _mismatch(X(x.key_b), t.key_b[None]))
     cost = (np.abs(gi - gj) + W_PAIR * c * mis).sum(axis=-1)
-    cost += W_SHAPE * np.abs(X(x.shape) - t.shape[None]).mean(axis=-1)
-    o = (X(x.orient) * t.orient[None])
-    o = o.reshape(o.shape[:-1] + (4, 3)).sum(-1)
-    cost += W_ORIENT * (1.0 - o).mean(axis=-1)
+    ts = t.shape.reshape(-1, t.shape.shape[-1])
+    shape = cdist(x.shape, ts, "cityblock") / x.shape.shape[-1]
+    # mean over the 4 unit directions of (1 - cos) = 1 - (full 12-vector dot product) / 4
+    orient = 1.0 - (x.orient @ t.orient.reshape(-1, 12).T) / 4.0
+    cost += (W_SHAPE * shape + W_ORIENT * orient).reshape(cost.shape)
     return cost
 
 

@@ -1,0 +1,112 @@
+"""signretarget evaluate on a small library writes valid JSON and HTML."""
+
+import json
+from html.parser import HTMLParser
+
+import pytest
+
+from core.cli import main
+from core.cli import cmd_evaluate
+from core.library import bundled_library, write_library
+
+WORDS = ("EYE", "HUMAN", "GOOD")
+
+
+@pytest.fixture(scope="module")
+def small(tmp_path_factory):
+    lib = bundled_library()
+    folder = tmp_path_factory.mktemp("lib") / "small"
+    write_library(folder, [lib.load(w) for w in WORDS], name="small")
+    return folder
+
+
+class _Check(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.stack, self.tags = [], []
+
+    def handle_starttag(self, tag, attrs):
+        self.tags.append(tag)
+        if tag not in ("meta", "br", "img", "rect", "line", "input"):
+            self.stack.append(tag)
+
+    def handle_endtag(self, tag):
+        if tag in ("rect", "line", "meta", "img"):
+            return
+        assert self.stack and self.stack[-1] == tag, (tag, self.stack[-3:])
+        self.stack.pop()
+
+
+def test_evaluate_writes_json_and_html(small, tmp_path, capsys):
+    js, ht = tmp_path / "e.json", tmp_path / "e.html"
+    rc = main(["evaluate", "--library", str(small), "--targets", "Lisa,YuXin", "--json", str(js),
+               "--html", str(ht), "--quiet"])
+    out = capsys.readouterr().out
+    assert rc == 0
+    assert "B.R.R" in out and "A.R.R" in out and "Lisa" in out and "YuXin" in out
+    r = json.loads(js.read_text(encoding="utf-8"))
+    assert r["format"] == "signretarget-evaluation" and r["n_words"] == 3
+    assert [t["name"] for t in r["targets"]] == ["Lisa", "YuXin"]
+    assert r["standard_recognition_rate"] == 1.0
+    for t in r["targets"]:
+        for when in ("before", "after"):
+            s = t[when]
+            assert 0.0 <= s["recognition_rate"] <= 1.0 and s["words"] == 3
+            assert sum(s["error_histogram"]["counts"]) > 0
+        assert t["before"]["key_error_median_mm"] > 5.0      # a direct copy breaks the contacts
+    assert {w["gloss"] for w in r["words"]} == set(WORDS)
+    text = ht.read_text(encoding="utf-8")
+    p = _Check()
+    p.feed(text)
+    p.close()
+    assert not p.stack and "svg" in p.tags and "table" in p.tags
+    assert "Table 2" in text and "HUMAN" in text
+
+
+def test_bad_library_is_a_one_line_error(tmp_path, capsys):
+    rc = main(["evaluate", "--library", str(tmp_path), "--targets", "Lisa"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "not a library folder" in err and "\n" not in err
+
+
+def test_unknown_target_is_a_one_line_error(small, capsys):
+    rc = main(["evaluate", "--library", str(small), "--targets", "Nobody", "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and "Nobody" in err and "\n" not in err
+
+
+def test_render_frames_without_renderer_says_so(small, tmp_path, capsys):
+    assert cmd_evaluate.RENDERER is None
+    rc = main(["evaluate", "--library", str(small), "--targets", "Lisa", "--quiet",
+               "--render-frames", "EYE", "--html", str(tmp_path / "e.html")])
+    assert rc == 0 and "not rendered" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_render_frames_with_the_app_renderer(small, tmp_path, monkeypatch):
+    pytest.importorskip("pyvista")
+    from app.report_render import render_panels
+    monkeypatch.setattr(cmd_evaluate, "RENDERER", lambda panels: render_panels(panels, size=(600, 240)))
+    ht = tmp_path / "e.html"
+    assert main(["evaluate", "--library", str(small), "--targets", "Lisa", "--quiet",
+                 "--render-frames", "EYE", "--html", str(ht)]) == 0
+    assert ht.read_text(encoding="utf-8").count("data:image/png;base64,") == 1
+
+
+@pytest.mark.slow
+def test_renderer_draws_something():
+    pytest.importorskip("pyvista")
+    import io
+
+    import numpy as np
+    from PIL import Image
+
+    from app.report_render import render_panels
+    from core.characters import get_character
+    lib = bundled_library()
+    c = lib.load("EYE")
+    png = render_panels([("Joe", get_character("Joe"), c.dof[25]),
+                         ("YuXin", get_character("YuXin"), c.dof[25])], size=(400, 200))
+    img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
+    assert img.shape == (200, 400, 3)
+    assert (img.min(axis=2) < 200).mean() > 0.05        # not a blank white image
