@@ -235,3 +235,25 @@ def test_cli_emulate_prints_a_port_that_a_driver_can_open(tmp_path):
         proc.terminate()
         proc.wait(10)
     assert not link.exists()
+
+
+def test_cli_guided_glove_calibration_recovers_the_emulated_performer(tmp_path):
+    from core.capture.handmodel import REFERENCE_POSES, load_glove_calibration, reference_pose_dof
+    rng = np.random.default_rng(11)
+    default = GloveCalibration(22, side="r")
+    truth = GloveCalibration(22, gain=default.gain * rng.uniform(1.0, 1.2, 22),
+                             offset=default.offset - rng.uniform(0, 6, 22), side="r")
+    seconds = 0.5
+    poses = Clip(dof=np.stack([reference_pose_dof(n, "r") for n, _, _ in REFERENCE_POSES]),
+                 fps=1.0 / seconds)
+    with CyberGloveEmulator(calibration=truth, motion=ClipMotion(poses, loop=False)) as emu:
+        out = tmp_path / "ana.r.glove.json"
+        rc = main(["capture", "--glove", f"cyberglove:{emu.port}", "--calibrate-glove", str(out),
+                   "--performer", "Ana", "--pose-seconds", str(seconds), "--no-prompt", "--quiet"])
+    assert rc == 0
+    fit = load_glove_calibration(out)
+    assert fit.performer == "Ana" and fit.side == "r"
+    raw = np.arange(1, 255, 11)[:, None].repeat(22, axis=1)
+    err = np.abs(fit.angles(raw) - truth.angles(raw))
+    err[:, 19] = 0                                   # the palm arch has no reference pose
+    assert err.max() < 1.5, err.max(axis=0)

@@ -9,7 +9,6 @@ typed path must always be accepted; :func:`list_ports` only offers suggestions.
 from __future__ import annotations
 
 import errno
-import os
 
 import serial
 
@@ -76,13 +75,3 @@ def list_ports() -> list[str]:
         return [p.device for p in lp.comports()]
     except Exception:  # noqa: BLE001 - a port listing must never break the caller
         return []
-
-
-def describe_port(port: str) -> str:
-    """The port and, for a symlink (an emulator's stable name), what it points to."""
-    try:
-        if os.path.islink(port):
-            return f"{port} -> {os.readlink(port)}"
-    except OSError:
-        pass
-    return port

@@ -301,7 +301,10 @@ class CaptureSession:
         return self.tracker_calibration
 
     def glove_samples(self, seconds: float) -> np.ndarray:
-        """Raw glove records over ``seconds`` (k, n_sensors), for the guided calibration."""
+        """Raw glove records over ``seconds`` (k, n_sensors), for the guided calibration.
+
+        Blocks for ``seconds``; the records still go to the live pose as well.
+        """
         got = []
         reader = self.readers["glove"]
         old = reader.on_records

@@ -15,7 +15,7 @@ def register(sub):
                                    "path (a typed /dev/pts/N works) or a pyserial URL.")
     p.add_argument("--glove", metavar="cyberglove:PORT")
     p.add_argument("--tracker", metavar="fastrak:PORT|flock:PORT")
-    p.add_argument("-o", "--output", required=True, metavar="TAKE.sgclip")
+    p.add_argument("-o", "--output", metavar="TAKE.sgclip", help="the take to write (atomically)")
     p.add_argument("--duration", type=float, default=10.0, metavar="S",
                    help="seconds to record (default 10; Ctrl-C stops early and keeps the take)")
     p.add_argument("--rest", type=float, default=1.0, metavar="S",
@@ -36,6 +36,14 @@ def register(sub):
     p.add_argument("--conjugate", action="store_true", help="Flock: conjugate the quaternion")
     p.add_argument("--gloss", default="", help="gloss of the take")
     p.add_argument("--quiet", action="store_true")
+    g = p.add_argument_group("guided glove calibration (instead of recording a take)")
+    g.add_argument("--calibrate-glove", metavar="FILE",
+                   help="walk through the reference hand poses and save the performer's calibration")
+    g.add_argument("--performer", default="", help="performer's name, stored in the calibration")
+    g.add_argument("--pose-seconds", type=float, default=3.0, metavar="S",
+                   help="time per pose: the first 40%% to settle, the next half sampled (default 3)")
+    g.add_argument("--no-prompt", action="store_true",
+                   help="do not wait for Enter before each pose (timed only)")
     p.set_defaults(func=run)
 
 
@@ -82,13 +90,50 @@ def build_session(args, on_event=None):
         raise SignRetargetError(str(e)) from None
 
 
+def calibrate_glove(args, session, say) -> int:
+    """The guided procedure: each reference pose held, sampled, then one fit per sensor."""
+    from ..capture.handmodel import GuidedCalibration
+    info = session.infos["glove"]
+    guided = GuidedCalibration(info["sensors"], session.side, performer=args.performer)
+    settle = 0.4 * args.pose_seconds
+    for k, (name, text) in enumerate(guided.steps, 1):
+        if args.no_prompt:
+            say(f"pose {k}/{len(guided.steps)} '{name}': {text}")
+        else:
+            say(f"pose {k}/{len(guided.steps)} '{name}': {text} Press Enter when holding it.")
+            sys.stdin.readline()
+        time.sleep(settle)
+        raw = session.glove_samples(0.5 * args.pose_seconds)
+        if not len(raw):
+            raise SignRetargetError(f"no glove records during pose {name!r}")
+        guided.add(name, raw)
+        time.sleep(max(0.0, args.pose_seconds - settle - 0.5 * args.pose_seconds))
+    try:
+        cal = guided.fit()
+    except ValueError as e:
+        raise SignRetargetError(f"glove calibration failed: {e}") from None
+    cal.save(args.calibrate_glove)
+    say(f"saved {args.calibrate_glove}; sensors kept at their default range: "
+        f"{', '.join(guided.unfitted) or 'none'}")
+    return 0
+
+
 def run(args):
-    if not (args.duration > 0):
-        raise SignRetargetError("--duration must be positive")
+    if not (args.duration > 0) or not (args.pose_seconds > 0):
+        raise SignRetargetError("--duration and --pose-seconds must be positive")
+    if not args.output and not args.calibrate_glove:
+        raise SignRetargetError("give -o TAKE.sgclip (or --calibrate-glove FILE)")
+    if args.calibrate_glove and not args.glove:
+        raise SignRetargetError("--calibrate-glove needs --glove")
     say = (lambda *a: None) if args.quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
     session = build_session(args, on_event=lambda e: say(f"[{e['t_s']:8.3f}] {e['device']}: "
                                                          f"{e['kind']}: {e['message']}"))
     session.start()
+    if args.calibrate_glove:
+        try:
+            return calibrate_glove(args, session, say)
+        finally:
+            session.stop()
     try:
         tcal = session.tracker_calibration
         if tcal is not None and not tcal.aligned:

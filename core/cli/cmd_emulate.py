@@ -103,7 +103,8 @@ def run(args):
         emu.stop()
         if args.write_log:
             from ..atomic import write_json_atomic
-            write_json_atomic(args.write_log, {"device": args.device, "frames_sent": emu.frames_sent,
+            write_json_atomic(args.write_log, {"emulator": emu.describe(),
+                                               "frames_sent": emu.frames_sent,
                                                "overflowed": emu.frames_overflowed,
                                                "write_ns": emu.write_log})
     return 0
@@ -112,6 +113,3 @@ def run(args):
 def threading_main() -> bool:
     import threading
     return threading.current_thread() is threading.main_thread()
-
-
-
