@@ -200,3 +200,16 @@ def frame_from_two_vectors(a, b) -> np.ndarray:
     y = normalize(b - np.sum(b * x, axis=-1, keepdims=True) * x)
     z = np.cross(x, y)
     return np.stack([x, y, z], axis=-1)
+
+
+def cross3(a, b) -> np.ndarray:
+    """Cross product along the last axis; much faster than ``np.cross`` for small batches."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    a0, a1, a2 = a[..., 0], a[..., 1], a[..., 2]
+    b0, b1, b2 = b[..., 0], b[..., 1], b[..., 2]
+    out = np.empty(np.broadcast_shapes(a.shape, b.shape))
+    out[..., 0] = a1 * b2 - a2 * b1
+    out[..., 1] = a2 * b0 - a0 * b2
+    out[..., 2] = a0 * b1 - a1 * b0
+    return out

@@ -70,7 +70,7 @@ class RetargetResult:
 
 def direct(clip: Clip, target) -> Clip:
     """The paper's "before retargeting" baseline: the same joint angles on ``target``."""
-    name = getattr(target, "name", str(target))
+    name = target.name if hasattr(target, "name") else str(target)
     return clip.copy(character=name, provenance={
         "kind": "retargeted", "method": "direct", "from": clip.gloss or clip.path,
         "source": clip.character, "target": name, "parent": clip.provenance})

@@ -39,7 +39,7 @@ import numpy as np
 from ..character import POINT_INDEX
 from ..kinematics import forward
 from ..skeleton import DOFS, JOINT_INDEX, PARENT, dof
-from ..transforms import euler_from_matrix, matrix_from_axis_index, matrix_from_rotvec, normalize
+from ..transforms import cross3, euler_from_matrix, matrix_from_axis_index, matrix_from_rotvec, normalize
 
 ARM_DOF_NAMES = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
                  "elbow_flexion", "elbow_pronation", "wrist_flexion", "wrist_deviation")
@@ -103,12 +103,12 @@ class ArmChain:
 
 def hand_plane_normal(W, M, N):
     """Normal of the plane M N W (paper's n1), unnormalised, consistent sign."""
-    return np.cross(M - W, N - W)
+    return cross3(M - W, N - W)
 
 
 def plane_normal(A, B, C):
     """Unit normal of the plane through A, B, C: (B - A) x (C - A)."""
-    return normalize(np.cross(B - A, C - A))
+    return normalize(cross3(B - A, C - A))
 
 
 # --------------------------------------------------------------------------
@@ -177,7 +177,7 @@ def wrist_circle(chain: ArmChain, S, Rpar, f, p, Rh) -> Circle:
     Lu = _SWIVEL_REF - np.sum(_SWIVEL_REF * Ln, -1, keepdims=True) * Ln
     Lu2 = _SWIVEL_REF2 - np.sum(_SWIVEL_REF2 * Ln, -1, keepdims=True) * Ln
     Lu = normalize(np.where(np.linalg.norm(Lu, axis=-1, keepdims=True) > 1e-6, Lu, Lu2))
-    Lv = np.cross(Ln, Lu)
+    Lv = cross3(Ln, Lu)
     u, v = _mv(Rpar, Lu), _mv(Rpar, Lv)
     n1 = _mv(Rh, np.broadcast_to(chain.n1_local, n.shape))
     return Circle(S=S, W=W, n=n, u=u, v=v, Ln=Ln, Lu=Lu, Lv=Lv, Rh=Rh, ca=ca, sa=sa,
@@ -199,7 +199,7 @@ def on_circle(chain: ArmChain, C: Circle, psi, F, ref, weights):
     Ldir = c * e(C.Lu) + s * e(C.Lv)
     Lx = c * e(C.Lv) - s * e(C.Lu)
     Ly = -(ca * e(C.Ln) + sa * Ldir)
-    Lz = np.cross(Lx, Ly)
+    Lz = cross3(Lx, Ly)
     # Euler X-Z-Y of M = [Lx Ly Lz]: M = Rx(a) Rz(b) Ry(c)
     sh0 = np.arctan2(Ly[..., 2], Ly[..., 1])
     sh1 = np.arcsin(np.clip(-Ly[..., 0], -1.0, 1.0))
@@ -210,7 +210,7 @@ def on_circle(chain: ArmChain, C: Circle, psi, F, ref, weights):
     ua = ca * e(C.n) + sa * dirv
     E = e(C.S) + chain.l1 * ua
     y = -ua
-    z = np.cross(x, y)
+    z = cross3(x, y)
     h = [C.Rh[..., None, :, k] for k in range(3)]              # columns of Rh
     T = [[np.sum(r * hk, -1) for hk in h] for r in (x, y, z)]   # T = R_ua^T R_h
     cf, sf = np.cos(C.flex)[..., None], np.sin(C.flex)[..., None]
@@ -631,13 +631,13 @@ def _hand_joints(side):
 # --------------------------------------------------------------------------
 def _rotation_a_to_b(a, b):
     """Smallest rotation taking unit a to unit b (..., 3) -> (..., 3, 3)."""
-    axis = np.cross(a, b)
+    axis = cross3(a, b)
     s = np.linalg.norm(axis, axis=-1)
     c = np.sum(a * b, -1)
     ang = np.arctan2(s, c)
-    fallback = np.cross(a, np.array([1.0, 0.0, 0.0]))
+    fallback = cross3(a, np.array([1.0, 0.0, 0.0]))
     fallback = np.where(np.linalg.norm(fallback, axis=-1, keepdims=True) < 1e-6,
-                        np.cross(a, np.array([0.0, 1.0, 0.0])), fallback)
+                        cross3(a, np.array([0.0, 1.0, 0.0])), fallback)
     axis = np.where((s > 1e-12)[..., None], axis, fallback)
     return matrix_from_rotvec(normalize(axis) * ang[..., None])
 
@@ -672,7 +672,7 @@ def brute_force(chain: ArmChain, S, Rpar, f, p, ref, weights=(0.8, 0.15, 0.05),
         n = AB / dab
         ca = np.clip((dab[..., 0] ** 2 + r_from_a ** 2 - r_from_b ** 2) / (2 * dab[..., 0] * r_from_a), -1, 1)
         u = normalize(ref_dir - np.sum(ref_dir * n, -1, keepdims=True) * n)
-        v = np.cross(n, u)
+        v = cross3(n, u)
         return A + (r_from_a * ca)[..., None] * n + (r_from_a * np.sqrt(1 - ca * ca))[..., None] * (
             np.cos(ang)[..., None] * u + np.sin(ang)[..., None] * v)
 
@@ -688,7 +688,7 @@ def brute_force(chain: ArmChain, S, Rpar, f, p, ref, weights=(0.8, 0.15, 0.05),
     v = np.einsum("...ij,j->...i", R0, chain.n1_local)
     vperp = v - np.sum(v * b, -1, keepdims=True) * b
     A = np.sum(vperp * ref[0], -1)
-    B = np.sum(np.cross(b, vperp) * ref[0], -1)
+    B = np.sum(cross3(b, vperp) * ref[0], -1)
     taus = np.concatenate([np.linspace(-np.pi, np.pi, n_tau, endpoint=False)[None].repeat(D2.size, 0),
                            np.arctan2(B, A)[:, None]], 1)                      # (M, T)
     T = taus.shape[1]
@@ -700,7 +700,7 @@ def brute_force(chain: ArmChain, S, Rpar, f, p, ref, weights=(0.8, 0.15, 0.05),
     ref_s = np.einsum("ij,j->i", Rpar, np.array([0.0, -0.7, -0.714]))
     u = ref_s - np.sum(ref_s * SWn, -1, keepdims=True) * SWn
     u = normalize(u)
-    vv = np.cross(SWn, u)
+    vv = cross3(SWn, u)
     e = np.broadcast_to(E[:, None], Wb.shape) - S
     psi_sw = np.arctan2(np.sum(e * vv, -1), np.sum(e * u, -1))
     fb = np.broadcast_to(f, Wb.shape)

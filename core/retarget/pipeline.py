@@ -93,40 +93,56 @@ def _hand_goals(tracks, P_src, P_dir):
     return goals
 
 
-def _solve_arm(source, target, chain_s, chain_t, q_out, q_src, Ps, k, goal, frames, settings,
-               prev_elbow=None):
-    """Arm IK for the given frames (sorted indices); writes into q_out."""
+class Context:
+    """Per (source, target, settings) data that does not change from frame to frame."""
+
+    def __init__(self, source, target, settings):
+        self.source, self.target, self.settings = source, target, settings
+        self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}
+        self.chains_t = {s: ArmChain.build(target, s) for s in "rl"}
+        self.hand_length = source.hand_length()
+        # points whose position in the wrist frame does not depend on the arm DOF
+        hand_joints = {s: {self.chains_t[s].wrist} | {
+            j for j in range(len(target.offsets)) if _is_finger_joint(j, s)} for s in "rl"}
+        self.on_hand = {s: np.array([int(target.point_joint[k]) in hand_joints[s]
+                                     for k in range(len(target.point_joint))]) for s in "rl"}
+
+
+def _is_finger_joint(j, side):
+    from ..skeleton import DIGITS, JOINT_NAMES
+    n = JOINT_NAMES[j]
+    return any(n == f"{side}_{d}{i}" for d in DIGITS for i in (1, 2, 3))
+
+
+def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None):
+    """Arm IK for the given frames (sorted indices) from the target pose Pt of those
+    frames (this arm still at its direct-copy angles); writes into q_out."""
     if frames.size == 0:
         return None
-    Pt = forward(target, q_out[frames])
+    chain_s, chain_t, settings = ctx.chains_s[side], ctx.chains_t[side], ctx.settings
     kk = k[frames]
-    n = frames.size
-    ii = np.arange(n)
+    ii = np.arange(frames.size)
     S = Pt.positions[:, chain_t.shoulder]
     Rpar = Pt.rotations[:, chain_t.parent]
     # source reference normals and hand orientation
     Psf = _subpose(Ps, frames)
-    Fs = Psf.points[ii, kk]
-    ref = reference_normals(chain_s, Psf, Fs)
+    ref = reference_normals(chain_s, Psf, Psf.points[ii, kk])
     Rh_src = Psf.rotations[:, chain_s.wrist]
+    Rw = Pt.rotations[:, chain_t.wrist]
+    W = Pt.positions[:, chain_t.wrist]
+    f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
     sol = None
     for _ in range(3):  # fixed point for points on the forearm (styloids); exact otherwise
-        Rw = Pt.rotations[:, chain_t.wrist]
-        W = Pt.positions[:, chain_t.wrist]
-        f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
         sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref,
                     (settings.alpha, settings.beta, settings.gamma),
                     sequential=settings.smooth, prev_elbow=prev_elbow)
         q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
-        Pt = forward(target, q_out[frames])
-        on_hand = np.isin(target.point_joint[kk], [chain_t.wrist]) | _on_fingers(target, kk, chain_t.side)
-        if on_hand.all():
+        if ctx.on_hand[side][kk].all():
             break
+        P2 = forward(ctx.target, q_out[frames])
+        Rw, W = P2.rotations[:, chain_t.wrist], P2.positions[:, chain_t.wrist]
+        f = np.einsum("nji,nj->ni", Rw, P2.points[ii, kk] - W)
     return sol
-
-
-def _on_fingers(character, kk, side):
-    return np.array([point_digit(character, int(x)) is not None for x in kk])
 
 
 class _Sub:
@@ -138,8 +154,12 @@ def _subpose(P, frames):
     return _Sub(P.rotations[frames], P.positions[frames], P.points[frames])
 
 
-def retarget_steps(clip, source, target, settings: RetargetSettings):
-    """Generator: yields (done, total); returns a RetargetResult."""
+def retarget_steps(clip, source, target, settings: RetargetSettings, state=None, context=None):
+    """Generator: yields (done, total); returns a RetargetResult.
+
+    ``state`` (a dict, optional) carries the last solved elbow of each arm from
+    one call to the next, so a stream retargeted frame by frame stays coherent.
+    """
     source = get_character(source)
     target = get_character(target)
     base = direct(clip, target)
@@ -151,32 +171,32 @@ def retarget_steps(clip, source, target, settings: RetargetSettings):
     if settings.method == "direct":
         out = base.copy(dof=q_src)
         return RetargetResult(clip=out, direct=base, diagnostics={"invalid_input": invalid})
+    ctx = context if context is not None else Context(source, target, settings)
     Ps = forward(source, q_src)
     P_dir = forward(target, q_src)
-    tracks = analyse(Ps.points, source.hand_length(), settings.secondary_threshold,
+    tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
                      settings.influence, settings.full)
     goals = _hand_goals(tracks, Ps.points, P_dir.points)
     done += 1
     yield done, total
     q_out = q_src.copy()
-    chains_s = {s: ArmChain.build(source, s) for s in "rl"}
-    chains_t = {s: ArmChain.build(target, s) for s in "rl"}
     diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                 "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                 "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
                 "solved": np.zeros(N, bool)} for s in "rl"}
     i_all = np.arange(N)
 
-    def run_side(s, frames):
+    def run_side(s, frames, P_before):
         nonlocal done
         g = goals[s]
         prev = None
+        if state is not None and state.get(s) is not None and frames.size and frames[0] == 0:
+            prev = (-1, state[s])
         for a in range(0, frames.size, CHUNK):
             fr = frames[a:a + CHUNK]
             if settings.smooth and prev is not None and fr[0] != prev[0] + 1:
                 prev = None
-            sol = _solve_arm(source, target, chains_s[s], chains_t[s], q_out, q_src, Ps,
-                             g["k"], g["goal"], fr, settings,
+            sol = _solve_arm(ctx, s, q_out, _subpose(P_before, fr), Ps, g["k"], g["goal"], fr,
                              prev_elbow=None if prev is None else prev[1])
             if sol is not None:
                 d = diag[s]
@@ -184,6 +204,8 @@ def retarget_steps(clip, source, target, settings: RetargetSettings):
                 d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
                 d["solved"][fr] = True
                 prev = (fr[-1], sol.E[-1])
+                if state is not None and fr[-1] == N - 1:
+                    state[s] = sol.E[-1].copy()
             done += 1
             yield done, total
 
@@ -196,10 +218,10 @@ def retarget_steps(clip, source, target, settings: RetargetSettings):
         g["goal"] = np.where(ready[:, None], pd + g["w"][:, None] * (g["goal"] - pd), g["goal"])
         # frames whose goal is where direct copying puts the point keep the source angles
         moved = ready & (np.linalg.norm(g["goal"] - pd, axis=1) > 1e-9)
-        yield from run_side(s, np.nonzero(moved)[0])
+        yield from run_side(s, np.nonzero(moved)[0], P_dir)
     # hand-hand constraints with the other hand held by the head: one end fixed
     hands = tracks["hands"]
-    P_now = forward(target, q_out)
+    P_now = forward(target, q_out) if any(goals[s]["fixed_to_other"].any() for s in "rl") else None
     for s, o in (("r", "l"), ("l", "r")):
         g = goals[s]
         m = g["fixed_to_other"]
@@ -211,7 +233,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings):
         goal = pd + g["w"][:, None] * (t1 - pd)
         g["goal"] = np.where(m[:, None], goal, g["goal"])
         moved = m & (np.linalg.norm(goal - pd, axis=1) > 1e-9)
-        yield from run_side(s, np.nonzero(moved)[0])
+        yield from run_side(s, np.nonzero(moved)[0], P_dir)
     done += 1
     yield done, total
     # secondary pairs: finger IK
@@ -227,6 +249,10 @@ def retarget_steps(clip, source, target, settings: RetargetSettings):
         has = (g["k"] >= 0) & (g["w"] > 0)
         err = np.linalg.norm(Pt.points[i_all, k] - g["goal"], axis=1)
         d["key_error"] = np.where(has, err, np.nan)
+        d["goal"] = np.where(has[:, None], g["goal"], np.nan)
+        d["key_point"] = np.where(has, g["k"], -1)
+        if state is not None and not d["solved"][-1]:
+            state[s] = None     # the arm was free on the last frame: no elbow to follow
     for rel in ("hands", "r-head", "l-head"):
         t = tracks[rel]
         e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(Ps.points), axis=1)
@@ -295,12 +321,16 @@ class StreamRetargeter:
         self.settings = settings or RetargetSettings()
         self._Clip = Clip
         self.fps = fps
-        self._prev = None
+        self.state = {}
+        self.context = Context(self.source, self.target, self.settings)
+
+    def reset(self):
+        self.state = {}
 
     def step(self, q):
         """Retarget one frame (70,) radians; returns (q_out (70,), frame_info dict)."""
         clip = self._Clip(dof=np.asarray(q, dtype=np.float64)[None], fps=self.fps)
-        gen = retarget_steps(clip, self.source, self.target, self.settings)
+        gen = retarget_steps(clip, self.source, self.target, self.settings, self.state, self.context)
         while True:
             try:
                 next(gen)

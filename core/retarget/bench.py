@@ -1,0 +1,198 @@
+"""Benchmark of the retargeting engine (``signretarget bench``); not a test.
+
+Measures, in one process on one core:
+
+* full-pipeline throughput (frames/s) over every clip of a library for every target;
+* per-frame latency (p50 / p99) when frames are streamed one at a time, as live
+  capture does (:class:`~core.retarget.pipeline.StreamRetargeter`);
+* a generic numerical IK peer on the *same* key-point goals: scipy
+  ``least_squares`` (trust-region reflective, bounds = the joint limits) over the
+  same seven arm DOF, started from the direct-copy angles: throughput ratio and
+  the share of goals each method reaches within 0.1 mm, plus G for both;
+* jitter: peak joint angular acceleration of the arm DOF with temporal
+  coherence on and with every frame solved independently (the paper);
+* joint-limit violations of every output.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..characters import bundled_names, get_character
+from ..kinematics import forward, limit_violations
+from .api import RetargetSettings, retarget
+from .armik import ArmChain, objective, reference_normals, solve_given, wrist_circle  # noqa: F401
+from .pipeline import StreamRetargeter
+
+TOL = 1e-4  # 0.1 mm
+
+
+def _peak_acc(q, fps, idx):
+    if q.shape[0] < 3:
+        return 0.0
+    a = np.diff(q[:, idx], 2, axis=0) * fps * fps
+    return float(np.degrees(np.abs(a).max()))
+
+
+def _peer_solve(character, q0, side, k, goal):
+    """scipy least_squares position IK for one frame; returns (q, seconds)."""
+    from scipy.optimize import least_squares
+    ch = ArmChain.build(character, side)
+    idx = ch.dof_idx
+    lo, hi = ch.lo, ch.hi
+    x0 = np.clip(q0[idx], lo + 1e-9, hi - 1e-9)
+
+    def res(x):
+        q = q0.copy()
+        q[idx] = x
+        return forward(character, q[None]).points[0, k] - goal
+
+    t = time.perf_counter()
+    r = least_squares(res, x0, bounds=(lo, hi), method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                      max_nfev=200)
+    dt = time.perf_counter() - t
+    q = q0.copy()
+    q[idx] = r.x
+    return q, dt
+
+
+def _G_of(character, source, q, qs, side, k):
+    """G of pose q on character against the source pose qs (single frame)."""
+    ch, chs = ArmChain.build(character, side), ArmChain.build(source, side)
+    P, Ps = forward(character, q[None]), forward(source, qs[None])
+    ref = reference_normals(chs, Ps, Ps.points[:, k])
+    n1 = P.rotations[0, ch.wrist] @ ch.n1_local
+    from .armik import plane_normal
+    S, E, W, F = (P.positions[0, ch.shoulder], P.positions[0, ch.elbow], P.positions[0, ch.wrist],
+                  P.points[0, k])
+    t = (n1 @ ref[0][0], plane_normal(E, F, W) @ ref[1][0], plane_normal(S, E, W) @ ref[2][0])
+    return 0.8 * t[0] + 0.15 * t[1] + 0.05 * t[2]
+
+
+def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, progress=None):
+    """Run the benchmark; returns a dict of results (see module docstring)."""
+    from ..library import bundled_library, load_library
+    lib = load_library(library) if library else bundled_library()
+    clips = [c for _, c in lib.clips()]
+    targets = targets or [n for n in bundled_names() if n != "Joe"]
+    source = get_character("Joe")
+    arm_idx = np.concatenate([ArmChain.build(source, s).dof_idx for s in "lr"])
+    out = {"library": str(lib.folder), "clips": len(clips),
+           "frames_per_target": int(sum(c.n_frames for c in clips)), "targets": {}}
+    total_frames, total_time = 0, 0.0
+    goals = []  # (target, clip index, frame, side, k, goal)
+    for name in targets:
+        tgt = get_character(name)
+        t0 = time.perf_counter()
+        results = [retarget(c, source, tgt) for c in clips]
+        dt = time.perf_counter() - t0
+        nf = sum(c.n_frames for c in clips)
+        total_frames += nf
+        total_time += dt
+        viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
+        ke, solved, within = [], 0, 0
+        for ci, r in enumerate(results):
+            for s in "lr":
+                d = r.diagnostics[s]
+                m = d["solved"] & np.isfinite(d["key_error"]) & ~d["unreachable"]
+                solved += int(m.sum())
+                within += int((d["key_error"][m] <= TOL).sum())
+                ke += list(d["key_error"][m])
+                for i in np.nonzero(m)[0]:
+                    goals.append((name, ci, int(i), s, int(d["key_point"][i]), d["goal"][i]))
+        # jitter: coherent vs independent
+        ind = [retarget(c, source, tgt, RetargetSettings(smooth=False)) for c in clips]
+        jit_s = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips))
+        jit_i = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips))
+        jit_s_med = float(np.median([_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips)]))
+        jit_i_med = float(np.median([_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips)]))
+        out["targets"][name] = {
+            "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
+            "solved_frames": solved, "within_0.1mm": within,
+            "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
+            "peak_acc_deg_s2_coherent": jit_s, "peak_acc_deg_s2_independent": jit_i,
+            "median_peak_acc_coherent": jit_s_med, "median_peak_acc_independent": jit_i_med}
+        if progress:
+            progress(f"{name}: {nf / dt:.0f} frames/s")
+    out["frames_per_s"] = total_frames / total_time
+    # streaming latency
+    lat = []
+    tgt = get_character(targets[0])
+    sr = StreamRetargeter(source, tgt)
+    frames = np.concatenate([c.dof for c in clips])[:stream_frames]
+    for q in frames:
+        t = time.perf_counter()
+        sr.step(q)
+        lat.append(time.perf_counter() - t)
+    lat = np.array(lat) * 1000
+    out["stream"] = {"target": targets[0], "frames": int(lat.size),
+                     "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
+                     "max_ms": float(lat.max())}
+    if progress:
+        progress(f"stream: p50 {out['stream']['p50_ms']:.2f} ms, p99 {out['stream']['p99_ms']:.2f} ms")
+    # peer on the same goals (a deterministic sample)
+    rng = np.random.default_rng(0)
+    sample = [goals[i] for i in rng.choice(len(goals), size=min(peer_goals, len(goals)), replace=False)]
+    ours_t, peer_t, ours_ok, peer_ok, Gs_o, Gs_p = 0.0, 0.0, 0, 0, [], []
+    for name, ci, i, s, k, goal in sample:
+        tgt = get_character(name)
+        c = clips[ci]
+        qs = c.dof[i]
+        # ours: the arm IK for this single goal (one frame, independent)
+        t = time.perf_counter()
+        from .armik import solve
+        P = forward(tgt, qs[None])
+        ch, chs = ArmChain.build(tgt, s), ArmChain.build(source, s)
+        Ps = forward(source, qs[None])
+        Rw, W = P.rotations[:, ch.wrist], P.positions[:, ch.wrist]
+        f = np.einsum("nji,nj->ni", Rw, P.points[:, k] - W)
+        sol = solve(ch, P.positions[:, ch.shoulder], P.rotations[:, ch.parent], f, goal[None],
+                    Ps.rotations[:, chs.wrist], reference_normals(chs, Ps, Ps.points[:, k]))
+        ours_t += time.perf_counter() - t
+        qo = qs.copy()
+        qo[ch.dof_idx] = sol.angles[0]
+        eo = np.linalg.norm(forward(tgt, qo[None]).points[0, k] - goal)
+        ours_ok += int(eo <= TOL and not limit_violations(tgt, qo).any())
+        Gs_o.append(_G_of(tgt, source, qo, qs, s, k))
+        qp, dt = _peer_solve(tgt, qs, s, k, goal)
+        peer_t += dt
+        ep = np.linalg.norm(forward(tgt, qp[None]).points[0, k] - goal)
+        peer_ok += int(ep <= TOL and not limit_violations(tgt, qp).any())
+        Gs_p.append(_G_of(tgt, source, qp, qs, s, k))
+    n = max(len(sample), 1)
+    out["peer"] = {"name": "scipy.optimize.least_squares (trf, joint-limit bounds), position only",
+                   "goals": len(sample),
+                   "ours_goals_per_s": n / ours_t if ours_t else None,
+                   "peer_goals_per_s": n / peer_t if peer_t else None,
+                   "throughput_ratio": (peer_t / ours_t) if ours_t else None,
+                   "ours_within_0.1mm": ours_ok / n, "peer_within_0.1mm": peer_ok / n,
+                   "ours_mean_G": float(np.mean(Gs_o)) if Gs_o else None,
+                   "peer_mean_G": float(np.mean(Gs_p)) if Gs_p else None}
+    return out
+
+
+def format_table(r) -> str:
+    lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
+             f"{'target':8s} {'frames/s':>9s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
+             f"{'limit viol':>10s} {'peak acc coh':>12s} {'peak acc ind':>12s} {'median coh/ind':>15s}"]
+    for n, t in r["targets"].items():
+        lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
+                     f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} "
+                     f"{t['peak_acc_deg_s2_coherent']:12.0f} {t['peak_acc_deg_s2_independent']:12.0f} "
+                     f"{t['median_peak_acc_coherent']:7.0f}/{t['median_peak_acc_independent']:<7.0f}")
+    lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process)")
+    s = r["stream"]
+    lines.append(f"streamed one frame at a time onto {s['target']}: p50 {s['p50_ms']:.2f} ms, "
+                 f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['frames']} frames")
+    p = r["peer"]
+    lines.append(f"peer {p['name']} on the same {p['goals']} key-point goals:")
+    lines.append(f"  ours {p['ours_goals_per_s']:.0f} goals/s, peer {p['peer_goals_per_s']:.0f} goals/s "
+                 f"(ours {p['throughput_ratio']:.1f}x faster per goal, ours solving one goal at a time)")
+    lines.append(f"  within 0.1 mm and limits: ours {100 * p['ours_within_0.1mm']:.1f}%, "
+                 f"peer {100 * p['peer_within_0.1mm']:.1f}%; mean G ours {p['ours_mean_G']:.4f}, "
+                 f"peer {p['peer_mean_G']:.4f}")
+    lines.append("peak acc = peak joint angular acceleration of the arm DOF, deg/s^2, max over clips "
+                 "(coh = temporally coherent, ind = every frame independent as in the paper)")
+    return "\n".join(lines)
