@@ -1,7 +1,6 @@
 """The bundled standard library: coverage, real contacts, limits, timing, raw versions, reproducibility."""
 
 import filecmp
-from pathlib import Path
 
 import numpy as np
 import pytest

@@ -94,7 +94,10 @@ def run(args):
                   "(pyvista); run through the signretarget launcher", file=sys.stderr)
         else:
             progress(f"rendering key frames of {', '.join(words)}")
-            frames = _render(lib, words, targets)
+            try:
+                frames = _render(lib, words, targets)
+            except ImportError as e:
+                print(f"evaluate: key frames not rendered: {e}", file=sys.stderr)
     if args.json:
         write_json_atomic(args.json, result)
     if args.html:
