@@ -30,10 +30,28 @@ TOL = 1e-4  # 0.1 mm
 
 
 def _peak_acc(q, fps, idx):
+    """Peak joint angular acceleration of the DOF ``idx``, deg/s^2."""
     if q.shape[0] < 3:
         return 0.0
     a = np.diff(q[:, idx], 2, axis=0) * fps * fps
     return float(np.degrees(np.abs(a).max()))
+
+
+_WORLD = None
+
+
+def _peak_world_acc(character, q, fps):
+    """Peak acceleration (m/s^2) of elbows, wrists and index fingertips in world space."""
+    global _WORLD
+    from ..character import POINT_INDEX
+    from ..skeleton import JOINT_INDEX
+    if q.shape[0] < 3:
+        return 0.0
+    P = forward(character, q)
+    pts = np.concatenate([P.positions[:, [JOINT_INDEX[f"{s}_{j}"] for s in "lr" for j in ("elbow", "wrist")]],
+                          P.points[:, [POINT_INDEX[f"{s}_carpal_distal_phalanx_2_tip"] for s in "lr"]]], 1)
+    a = np.diff(pts, 2, axis=0) * fps * fps
+    return float(np.linalg.norm(a, axis=-1).max())
 
 
 def _peer_solve(character, q0, side, k, goal):
@@ -106,14 +124,22 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         ind = [retarget(c, source, tgt, RetargetSettings(smooth=False)) for c in clips]
         jit_s = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips))
         jit_i = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips))
-        jit_s_med = float(np.median([_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips)]))
-        jit_i_med = float(np.median([_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips)]))
+        jit_src = max(_peak_acc(c.dof, c.fps, arm_idx) for c in clips)
+        w_s = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(results, clips)]
+        w_i = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(ind, clips)]
+        w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
             "solved_frames": solved, "within_0.1mm": within,
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
+            "peak_acc_deg_s2_source": jit_src,
             "peak_acc_deg_s2_coherent": jit_s, "peak_acc_deg_s2_independent": jit_i,
-            "median_peak_acc_coherent": jit_s_med, "median_peak_acc_independent": jit_i_med}
+            "world_peak_acc_m_s2_source": float(np.max(w_src)),
+            "world_peak_acc_m_s2_coherent": float(np.max(w_s)),
+            "world_peak_acc_m_s2_independent": float(np.max(w_i)),
+            "world_median_peak_acc_coherent": float(np.median(w_s)),
+            "world_median_peak_acc_independent": float(np.median(w_i)),
+            "world_median_peak_acc_source": float(np.median(w_src))}
         if progress:
             progress(f"{name}: {nf / dt:.0f} frames/s")
     out["frames_per_s"] = total_frames / total_time
@@ -176,12 +202,15 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
 def format_table(r) -> str:
     lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
              f"{'target':8s} {'frames/s':>9s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
-             f"{'limit viol':>10s} {'peak acc coh':>12s} {'peak acc ind':>12s} {'median coh/ind':>15s}"]
+             f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/ind (max; median) | joint peak acc deg/s^2 src/coh/ind"]
     for n, t in r["targets"].items():
         lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
-                     f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} "
-                     f"{t['peak_acc_deg_s2_coherent']:12.0f} {t['peak_acc_deg_s2_independent']:12.0f} "
-                     f"{t['median_peak_acc_coherent']:7.0f}/{t['median_peak_acc_independent']:<7.0f}")
+                     f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} | "
+                     f"{t['world_peak_acc_m_s2_source']:5.1f}/{t['world_peak_acc_m_s2_coherent']:5.1f}/"
+                     f"{t['world_peak_acc_m_s2_independent']:5.1f} ; {t['world_median_peak_acc_source']:4.1f}/"
+                     f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_independent']:4.1f} | "
+                     f"{t['peak_acc_deg_s2_source']:.0f}/{t['peak_acc_deg_s2_coherent']:.0f}/"
+                     f"{t['peak_acc_deg_s2_independent']:.0f}")
     lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process)")
     s = r["stream"]
     lines.append(f"streamed one frame at a time onto {s['target']}: p50 {s['p50_ms']:.2f} ms, "
@@ -193,6 +222,7 @@ def format_table(r) -> str:
     lines.append(f"  within 0.1 mm and limits: ours {100 * p['ours_within_0.1mm']:.1f}%, "
                  f"peer {100 * p['peer_within_0.1mm']:.1f}%; mean G ours {p['ours_mean_G']:.4f}, "
                  f"peer {p['peer_mean_G']:.4f}")
-    lines.append("peak acc = peak joint angular acceleration of the arm DOF, deg/s^2, max over clips "
-                 "(coh = temporally coherent, ind = every frame independent as in the paper)")
+    lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
+                 "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks "
+                 "near 90 deg shoulder abduction come from the Euler singularity, not from motion.")
     return "\n".join(lines)

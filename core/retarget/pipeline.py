@@ -131,17 +131,29 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None):
     Rw = Pt.rotations[:, chain_t.wrist]
     W = Pt.positions[:, chain_t.wrist]
     f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
-    sol = None
-    for _ in range(3):  # fixed point for points on the forearm (styloids); exact otherwise
-        sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref,
-                    (settings.alpha, settings.beta, settings.gamma),
-                    sequential=settings.smooth, prev_elbow=prev_elbow)
-        q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
-        if ctx.on_hand[side][kk].all():
+    w = (settings.alpha, settings.beta, settings.gamma)
+    sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
+                sequential=settings.smooth, prev_elbow=prev_elbow)
+    q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
+    # points on the forearm (the styloids) move with the wrist angles: fixed point
+    fa = np.nonzero(~ctx.on_hand[side][kk])[0]
+    for _ in range(12):
+        if fa.size == 0:
             break
-        P2 = forward(ctx.target, q_out[frames])
-        Rw, W = P2.rotations[:, chain_t.wrist], P2.positions[:, chain_t.wrist]
-        f = np.einsum("nji,nj->ni", Rw, P2.points[ii, kk] - W)
+        fr = frames[fa]
+        P2 = forward(ctx.target, q_out[fr])
+        i2 = np.arange(fa.size)
+        err = np.linalg.norm(P2.points[i2, kk[fa]] - goal[fr], axis=1)
+        keep = err > 1e-7
+        fa, fr, i2 = fa[keep], fr[keep], i2[keep]
+        if fa.size == 0:
+            break
+        Rw, W = P2.rotations[i2, chain_t.wrist], P2.positions[i2, chain_t.wrist]
+        f2 = np.einsum("nji,nj->ni", Rw, P2.points[i2, kk[fa]] - W)
+        s2 = solve(chain_t, S[fa], Rpar[fa], f2, goal[fr], Rh_src[fa], tuple(r[fa] for r in ref), w)
+        q_out[np.ix_(fr, chain_t.dof_idx)] = s2.angles
+        for name in ("angles", "G", "terms", "E", "violation", "unreachable", "clamped", "rotvec", "psi"):
+            getattr(sol, name)[fa] = getattr(s2, name)
     return sol
 
 
