@@ -60,6 +60,20 @@ def _stats(metrics, recs, clips) -> dict:
     }
 
 
+def _retarget(clip, source, target):
+    """The retargeted clip; an engine failure becomes a one-line SignRetargetError naming the word."""
+    from ..errors import SignRetargetError
+    try:
+        return retarget(clip, source, target).clip
+    except ImportError:
+        raise
+    except SignRetargetError:
+        raise
+    except Exception as e:  # noqa: BLE001 -- any engine bug must not end in a traceback
+        raise SignRetargetError(f"retargeting {clip.gloss} to {target.name} failed: "
+                                f"{type(e).__name__}: {e}") from e
+
+
 def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAULT_INFLUENCE,
                      progress=None) -> dict:
     """Evaluate ``library`` on ``targets`` (names, files or Characters); returns a JSON-ready dict.
@@ -92,7 +106,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
             say(f"{target.name}: retargeting")
             t1 = time.perf_counter()
             try:
-                a = [retarget(c, source, target).clip for c in clips]
+                a = [_retarget(c, source, target) for c in clips]
             except ImportError as e:
                 engine_error = f"the retargeting engine is not available ({e})"
             else:
