@@ -158,23 +158,36 @@ def test_retarget_can_be_cancelled(make_window, qtbot):
     assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
 
 
-def test_run_shows_the_window_and_returns_an_int(qtbot, monkeypatch, tmp_path):
-    """``signretarget`` with no arguments: app.main_window.run creates, shows and execs."""
+RUN_SCRIPT = """
+import sys
+from PySide6.QtCore import QSettings, QTimer
+from PySide6.QtWidgets import QApplication
+QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, sys.argv[1])
+app = QApplication(["signretarget"])
+from app.main_window import MainWindow, run
+seen = []
+def close_all():
+    for w in QApplication.topLevelWidgets():
+        if isinstance(w, MainWindow):
+            seen.append((w.isVisible(), w.viewport.actors["retargeted"] is not None))
+            w.close()
+    app.quit()
+QTimer.singleShot(2000, close_all)
+rc = run([])
+print("RESULT", type(rc).__name__, rc, seen)
+"""
+
+
+def test_run_shows_the_window_and_returns_an_int(tmp_path):
+    """``signretarget`` with no arguments: app.main_window.run creates, shows and execs.
+
+    In a child process: after ``exec`` returns Qt is closing down and timers stop,
+    which would break the tests that follow in this process.
+    """
+    import subprocess
     import sys
-
-    from PySide6.QtCore import QTimer
-    from PySide6.QtWidgets import QApplication
-
-    from app.main_window import run
-    seen = []
-
-    def close_all():
-        for w in QApplication.topLevelWidgets():
-            if isinstance(w, MainWindow):
-                seen.append((w.isVisible(), w.viewport.actors["retargeted"] is not None))
-                w.close()
-        QApplication.instance().quit()
-    monkeypatch.setattr(sys, "excepthook", sys.excepthook)  # run() installs its own; restore it
-    QTimer.singleShot(1500, close_all)
-    assert run([]) == 0
-    assert seen == [(True, True)]
+    root = Path(__file__).resolve().parents[1]
+    p = subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path)], cwd=root,
+                       capture_output=True, text=True, timeout=120)
+    assert "RESULT int 0 [(True, True)]" in p.stdout, p.stdout + p.stderr
+    assert p.returncode == 0 and "Traceback" not in p.stderr
