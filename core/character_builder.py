@@ -78,8 +78,8 @@ def build_character(name: str, m: Measures, description: str = "",
     w = r["palm_width"]
     thick = 0.15 * Lh
     J = {j: np.zeros(3) for j in JOINT_NAMES}
-    # head ellipsoid: vertex to chin (menton at -0.86 ry) is hh
-    ry = hh / 1.86
+    # head ellipsoid: radius ry from the head height hh (vertex to menton is 1.86 ry)
+    ry = hh / 1.93
     radii = np.array([0.70 * ry, ry, 0.84 * ry])
     top = H
     head_centre_y = top - ry

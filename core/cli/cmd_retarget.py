@@ -48,8 +48,8 @@ def load_motion(path, units="auto"):
 def save_motion(clip, character, path):
     p = Path(path)
     if p.suffix.lower() == ".bvh":
-        from ..bvh import write_clip_bvh
-        write_clip_bvh(clip, character, p)
+        from ..bvh_character import write_clip_bvh
+        write_clip_bvh(p, clip, character)
     elif p.suffix.lower() == ".sgclip" or p.name.endswith(".json"):
         clip.save(p)
     else:
