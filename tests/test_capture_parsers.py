@@ -227,8 +227,9 @@ def test_fastrak_fuzzed_stream_yields_only_true_records(ops, seed, binary):
 
 
 @FUZZ
-@given(ops=ops, seed=st.integers(0, 2**16), record=st.sampled_from(["quaternion", "angles"]))
-def test_flock_fuzzed_stream_never_yields_a_wrong_orientation(ops, seed, record):
+@given(ops=ops, seed=st.integers(0, 2**16), record=st.sampled_from(["quaternion", "angles"]),
+       phasing_junk=st.booleans())
+def test_flock_fuzzed_stream_resyncs_and_yields_only_true_records(ops, seed, record, phasing_junk):
     rng = np.random.default_rng(seed)
     fmt = FlockFormat(record, group=True, birds=(1, 2, 3))
     truth, recs = [], []
@@ -245,12 +246,23 @@ def test_flock_fuzzed_stream_never_yields_a_wrong_orientation(ops, seed, record)
         recs.append(rec)
         p0 = FlockParser(fmt)
         truth.append((p0.feed(rec) + p0.flush())[0])
+    if not phasing_junk:   # junk without the phasing bit can never pass as a record
+        ops = [(kind, pos, bytes(b & 0x7F for b in junk)) for kind, pos, junk in ops]
     data, intact = _damage(b"", recs, ops)
     p = FlockParser(fmt)
     out = p.feed(data) + p.flush()
-    for r in out:
-        # the orientation is always a true one; see docs/capture.md for the position caveat
-        assert any(r.station == t.station and np.array_equal(r.rotation, t.rotation) for t in truth)
-    kept = [t for t, ok in zip(truth, intact) if ok]
-    assert sum(any(np.array_equal(r.rotation, t.rotation) for r in out) for t in kept) >= len(kept) - sum(
-        1 for ok in intact if not ok)
+
+    def same(r, t):
+        return (r.station == t.station and np.array_equal(r.position, t.position)
+                and np.array_equal(r.rotation, t.rotation))
+    wrong = [r for r in out if not any(same(r, t) for t in truth)]
+    if phasing_junk:
+        # a junk byte with the phasing bit can complete a damaged record to the right
+        # length (the protocol has no checksum): at most one such record per glitch
+        assert len(wrong) <= sum(1 for ok in intact if not ok)
+    else:
+        assert wrong == []
+    # an undamaged record is found again unless the one before it ended in junk
+    for i, t in enumerate(truth):
+        if intact[i] and (i == 0 or intact[i - 1]):
+            assert any(same(r, t) for r in out)
