@@ -10,7 +10,9 @@ def main(argv=None) -> int:
     if not argv or argv[0] in ("gui",):
         from .main_window import run
         return run(argv[1:])
-    from core.cli import main as cli_main
+    from core.cli import cmd_evaluate, main as cli_main
+    from .report_render import render_panels  # imports pyvista only when it first draws
+    cmd_evaluate.RENDERER = render_panels
     return cli_main(argv)
 
 

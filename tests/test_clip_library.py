@@ -104,3 +104,12 @@ def test_library_index_outside_folder_rejected(tmp_path):
     idx.write_text(json.dumps(d))
     with pytest.raises(FormatError, match="outside the library"):
         load_library(tmp_path / "lib")
+
+
+def test_saved_files_get_normal_permissions(tmp_path):
+    import os
+    p = tmp_path / "m.sgclip"
+    make_clip().save(p)
+    umask = os.umask(0)
+    os.umask(umask)
+    assert os.stat(p).st_mode & 0o777 == 0o666 & ~umask
