@@ -174,7 +174,7 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
     add("vc7", capsule(P[J["vc7"]] + [0, -0.02 * scale, 0], skull + [0, 0.3 * radii[1], 0],
                        neck_r, 0.85 * neck_r), skin)
     add("skullbase", ellipsoid(hc, radii, 28), skin)
-    add("skullbase", ellipsoid(hc + [0, 0.12 * radii[1], -0.10 * radii[2]], radii * [1.04, 0.92, 0.95], 24), HAIR)
+    add("skullbase", ellipsoid(hc + [0, 0.14 * radii[1], -0.07 * radii[2]], radii * [1.05, 0.93, 0.99], 24), HAIR)
     for s in SIDES:
         eye = pt(f"{s}_eye_pt")
         add("skullbase", ellipsoid(eye, radii * [0.14, 0.07, 0.06], 12), EYE)

@@ -151,6 +151,8 @@ class MainWindow(QMainWindow):
         s.setValue("speed", self.timeline.speed)
         if self.library is not None:
             s.setValue("library", str(self.library.folder))
+        if self.clip is not None and self.clip.gloss:
+            s.setValue("word", self.clip.gloss)
         s.sync()
 
     # ---- library and clips ------------------------------------------------------
@@ -162,6 +164,12 @@ class MainWindow(QMainWindow):
         except FormatError:
             self.set_library(None, "The bundled sign library is not installed yet. "
                                    "Open a clip or BVH file with File > Open.")
+        if self.library is not None and len(self.library) and self.clip is None:
+            word = settings.value("word", "", str)
+            try:
+                self.browser.select(word or self.library.entries[0].gloss)
+            except KeyError:
+                self.browser.select(self.library.entries[0].gloss)
         if not engine_available():
             self.statusBar().showMessage(ENGINE_MISSING, 10000)
 

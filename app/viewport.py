@@ -33,7 +33,7 @@ MIN_RENDER_MS = 15.0
 CAMERAS = {
     "front": ((0.0, 0.0, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
     "side": ((1.0, 0.0, 0.0), (0.0, -0.2, 0.1), 0.45, 0.58),
-    "signer": ((0.0, 0.2, 1.0), (0.0, -0.08, 0.15), 0.40, 0.42),
+    "signer": ((0.0, 0.2, 1.0), (0.0, -0.04, 0.15), 0.40, 0.47),
     "three_quarter": ((-0.5, 0.15, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
 }
 DEFAULT_CAMERA = "three_quarter"  # from the signer's right front: depth of hand-head contacts shows
