@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from core.capture.cyberglove import CyberGlove
+from core.capture.dt5 import DataGlove5
 from core.capture.emu_cyberglove import CyberGloveEmulator
+from core.capture.emu_dt5 import DataGlove5Emulator
 from core.capture.emu_fastrak import FastrakEmulator
 from core.capture.emu_flock import FlockEmulator
 from core.capture.emulator import Faults
@@ -98,6 +100,39 @@ def test_cyberglove_damaged_stream_is_counted_never_wrong():
         assert all(np.array_equal(r.raw, truth) for r in recs)
         st = d.parser.stats
         assert st.problems > 0 and st.resyncs > 0
+        d.close()
+
+
+# -- 5DT Data Glove 5 ------------------------------------------------------------------------
+@pytest.mark.parametrize("side,trailer", [("r", None), ("l", 0x55), ("r", 0x40)])
+def test_dt5_poll_stream_and_info(side, trailer):
+    with DataGlove5Emulator(side=side, trailer=trailer, motion=POSE) as emu:
+        d = DataGlove5(emu.port, trailer=trailer is not None, checksum=True)
+        info = d.open()
+        assert info["right_hand"] == (side == "r") and info["name"] == "DG5 emulator"
+        truth = emu.raw_at(0.0)
+        assert truth.max() > 0                               # the fingers are curled
+        r = d.poll()
+        np.testing.assert_array_equal(r.raw, truth)
+        pitch, roll = emu.tilt_at(0.0)
+        assert r.tilt == pytest.approx((pitch * 180 / 255, roll * 180 / 255))
+        assert all(np.array_equal(x.raw, truth) for x in stream(d, 10))
+        np.testing.assert_array_equal(d.poll().raw, truth)   # the stream stopped
+        assert d.parser.stats.problems == 0
+        d.close()
+    with DataGlove5Emulator(faults=Faults(wrong_baud=True)) as emu:
+        with pytest.raises(DeviceError, match="baud"):
+            DataGlove5(emu.port, reply_timeout=0.2).open()
+
+
+def test_dt5_damaged_stream_with_checksum_is_never_wrong():
+    with DataGlove5Emulator(motion=POSE, faults=Faults(garbage=0.3, drop=0.003), seed=2) as emu:
+        d = DataGlove5(emu.port, checksum=True)
+        d.open()
+        recs = stream(d, 40)
+        truth = emu.raw_at(0.0)
+        assert all(np.array_equal(r.raw, truth) for r in recs)
+        assert d.parser.stats.problems > 0
         d.close()
 
 

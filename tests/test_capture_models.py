@@ -50,6 +50,22 @@ def test_18_sensor_glove_derives_dip_from_pip():
     assert out[dof("r_ring2_flexion")] == pytest.approx(60.0)
 
 
+def test_5dt_synergy_model():
+    F, G = forward_matrix(5, "r"), reconstruction_matrix(5, "r")
+    fist = np.degrees(reference_pose_dof("fist", "r"))
+    for k in (0.0, 0.3, 1.0):          # curls of a fist's shape come back unchanged
+        out = G @ (F @ (k * fist))
+        curled = [dof(f"r_{d}{j}_flexion") for d in ("index", "middle", "ring", "pinky") for j in (1, 2, 3)]
+        np.testing.assert_allclose(out[curled], k * fist[curled], atol=1e-4)
+        assert out[dof("r_thumb3_flexion")] == pytest.approx(k * fist[dof("r_thumb3_flexion")], abs=1e-4)
+    d = np.zeros(N_DOF)
+    d[dof("r_index1_flexion")] = 90.0                 # any curl keeps its total
+    assert (F @ (G @ (F @ d)))[1] == pytest.approx(90.0)
+    cal = GloveCalibration(5, side="r")
+    assert (cal.raw_min, cal.raw_max) == (0, 255)
+    assert cal.raw(cal.offset).tolist() == [0] * 5 and cal.raw(cal.offset + cal.gain).tolist() == [255] * 5
+
+
 def test_relative_abduction_sensors():
     F = forward_matrix(22, "l")
     d = np.zeros(N_DOF)

@@ -8,6 +8,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from core.capture.cyberglove import CyberGloveParser, encode_record as glove_record, record_length
+from core.capture.dt5 import DataGlove5Parser, encode_packet
+from core.capture.handmodel import GloveCalibration
 from core.capture.fastrak import FastrakFormat, FastrakParser, encode_record as fastrak_record
 from core.capture.flock import (FlockFormat, FlockParser, decode_word, encode_words, to_word,
                                 POSITION_SCALE, QUAT_SCALE)
@@ -23,7 +25,7 @@ def test_cyberglove_golden_record():
     p = CyberGloveParser(22, status=True)
     (r,) = p.feed(data)
     assert r.raw.tolist() == list(range(1, 23)) and r.status == 1
-    np.testing.assert_allclose(r.normalised[[0, -1]], [0.0, 21 / 254])
+    np.testing.assert_allclose(GloveCalibration(22).normalised(r.raw)[[0, -1]], [0.0, 21 / 254])
     assert p.stats.records == 1 and p.stats.problems == 0
 
 
@@ -170,7 +172,8 @@ def test_parsers_never_raise_on_garbage(noise, cuts):
                FastrakParser(FastrakFormat(True, "cm", {1: (2, 11, 1), 2: (2, 4, 0)})),
                FastrakParser(FastrakFormat(False, "inch", {1: (2, 0, 11, 1)})),
                FlockParser(FlockFormat("quaternion", True, (1, 2, 3))),
-               FlockParser(FlockFormat("angles"))]
+               FlockParser(FlockFormat("angles")), DataGlove5Parser(),
+               DataGlove5Parser(trailer=True, checksum=True)]
     for p in parsers:
         for c in _chunks(noise, cuts):
             for r in p.feed(c):
@@ -266,3 +269,42 @@ def test_flock_fuzzed_stream_resyncs_and_yields_only_true_records(ops, seed, rec
     for i, t in enumerate(truth):
         if intact[i] and (i == 0 or intact[i - 1]):
             assert any(same(r, t) for r in out)
+
+
+# -- 5DT Data Glove 5 ----------------------------------------------------------------------------
+def test_dt5_golden_packet_with_and_without_trailer():
+    pkt = bytes([0x80, 0, 64, 128, 192, 255, 51, 204]) + bytes([(64 + 128 + 192 + 255 + 51 + 204) & 0xFF])
+    assert encode_packet([0, 64, 128, 192, 255], 51, 204) == pkt and len(pkt) == 9
+    p = DataGlove5Parser(checksum=True)
+    assert p.feed(pkt) == [] and len(p.flush()) == 1          # the last one waits for the idle line
+    (r,) = DataGlove5Parser().feed(pkt + pkt)
+    assert r.raw.tolist() == [0, 64, 128, 192, 255] and r.tilt == pytest.approx((36.0, 144.0))
+    stream = pkt + b"\x55" + pkt + b"\x40" + pkt + b"\x33" + pkt + b"\x01"
+    p = DataGlove5Parser(trailer=True, checksum=True)
+    assert [r.raw.tolist() for r in p.feed(stream)] == [[0, 64, 128, 192, 255]] * 2
+    assert p.stats.reasons["bad trailer byte"] == 1
+    # without a checksum a sensor byte 0x80 can pass for a header after damage: the
+    # protocol's limit (docs/capture.md), which checksum=True closes for the emulator
+    fooled = DataGlove5Parser(trailer=True).feed(stream)
+    assert any(r.raw.tolist() != [0, 64, 128, 192, 255] for r in fooled)
+
+
+@FUZZ
+@given(ops=ops, seed=st.integers(0, 2**16), trailer=st.booleans())
+def test_dt5_fuzzed_stream_with_checksum_yields_only_true_records(ops, seed, trailer):
+    rng = np.random.default_rng(seed)
+    recs = [encode_packet(rng.integers(0, 256, 5), *rng.integers(0, 256, 2),
+                          trailer=0x55 if trailer else None) for _ in ops]
+    data, intact = _damage(b"", recs, ops)
+    p = DataGlove5Parser(trailer=trailer, checksum=True)
+    out = p.feed(data) + p.flush()
+    originals = {r[1:6] for r in recs}
+    assert all(bytes(r.raw) in originals for r in out)
+    got = [bytes(r.raw) for r in out]
+    # an undamaged packet between undamaged neighbours is always found
+    for i, rec in enumerate(recs):
+        if intact[i] and (i == len(recs) - 1 or intact[i + 1]) and (i == 0 or intact[i - 1]):
+            assert rec[1:6] in got
+    unchecked = DataGlove5Parser(trailer=trailer)           # VRPN's way: never raises either
+    unchecked.feed(data)
+    unchecked.flush()

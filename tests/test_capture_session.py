@@ -219,6 +219,20 @@ def test_cli_capture_against_emulators_in_process(rig, tmp_path, capsys):
     assert main(["capture", "--glove", "dataglove:/dev/null", "-o", str(tmp_path / "y")]) == 2
 
 
+def test_cli_capture_with_a_5dt_glove(tmp_path):
+    from core.capture.emu_dt5 import DataGlove5Emulator
+    from core.capture.handmodel import reference_pose_dof
+    fist = reference_pose_dof("fist", "r")
+    with DataGlove5Emulator(motion=HeldPose(fist)) as emu:
+        out = tmp_path / "dt5.sgclip"
+        assert main(["capture", "--glove", f"5dt:{emu.port}", "--duration", "0.3", "--quiet",
+                     "-o", str(out)]) == 0
+    take = load_clip(out)
+    assert take.provenance["devices"]["glove"]["device"] == "5dt"
+    i = DOF_NAMES.index("r_middle2_flexion")
+    assert np.degrees(take.dof[-1, i]) == pytest.approx(100.0, abs=1.0)
+
+
 def test_cli_emulate_prints_a_port_that_a_driver_can_open(tmp_path):
     link = tmp_path / "fastrak"
     proc = subprocess.Popen([sys.executable, "-m", "core", "emulate", "fastrak", "--stations", "2",

@@ -38,18 +38,15 @@ class GloveRecord:
     ``raw`` are the sensor bytes (1..254) in the device's sensor order;
     ``status`` the status byte or None; ``timestamp`` the 5 timestamp bytes
     (opaque, device clock) or None; ``t_ns`` the host's arrival time
-    (``time.monotonic_ns``), set by the driver.
+    (``time.monotonic_ns``), set by the driver.  The 5DT glove uses the same
+    record with ``tilt`` (pitch, roll in degrees).
     """
 
     raw: np.ndarray
     status: int | None = None
     timestamp: bytes | None = None
     t_ns: int = 0
-
-    @property
-    def normalised(self) -> np.ndarray:
-        """Sensor values scaled to [0, 1]: ``(raw - 1) / 254``."""
-        return (self.raw.astype(np.float64) - 1.0) / 254.0
+    tilt: tuple | None = None
 
 
 def record_length(n_sensors: int, status: bool, timestamp: bool) -> int:

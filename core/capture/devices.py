@@ -1,14 +1,15 @@
-"""Device names of the command line and the GUI: ``cyberglove:PORT``, ``fastrak:PORT``, ``flock:PORT``."""
+"""Device names of the command line and the GUI: ``cyberglove:PORT``, ``5dt:PORT``, ``fastrak:PORT``, ``flock:PORT``."""
 
 from __future__ import annotations
 
 from .cyberglove import CyberGlove
+from .dt5 import DataGlove5
 from .fastrak import Fastrak
 from .flock import Flock
 from .ports import DeviceError
 
-DRIVERS = {"cyberglove": CyberGlove, "fastrak": Fastrak, "flock": Flock}
-GLOVES = ("cyberglove",)
+DRIVERS = {"cyberglove": CyberGlove, "5dt": DataGlove5, "fastrak": Fastrak, "flock": Flock}
+GLOVES = ("cyberglove", "5dt")
 TRACKERS = ("fastrak", "flock")
 
 
@@ -33,6 +34,8 @@ def make_emulator(name: str, **options):
     """An emulator by device name (imported lazily: drivers need no emulator code)."""
     if name == "cyberglove":
         from .emu_cyberglove import CyberGloveEmulator as E
+    elif name == "5dt":
+        from .emu_dt5 import DataGlove5Emulator as E
     elif name == "fastrak":
         from .emu_fastrak import FastrakEmulator as E
     elif name == "flock":

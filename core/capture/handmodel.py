@@ -29,7 +29,15 @@ finger is the reference: reconstruction sets ``middle1_abduction = 0``,
 fingers.  An 18-sensor glove has no DIP sensors (idx 6, 9, 13, 17 above);
 each DIP is derived as 2/3 of its PIP.
 
-Calibration: ``angle = offset + gain * (raw - 1) / 254`` degrees, per sensor.
+A 5DT Data Glove 5 has one flexure sensor per digit (thumb, index, middle,
+ring, little) that sees the digit's whole curl.  Its calibrated angle is the
+sum of the digit's flexions (thumb: joints 2 and 3; fingers: 1, 2 and 3),
+split back in the proportions of a fist (thumb 40:60, fingers 90:100:66.7):
+a synergy, so only curls of that shape come back unchanged.
+
+Calibration: ``angle = offset + gain * (raw - zero) / scale`` degrees, per
+sensor; ``zero, scale = 1, 254`` on a CyberGlove (bytes 1..254), ``0, 255`` on
+a 5DT (bytes 0..255).
 """
 
 from __future__ import annotations
@@ -73,6 +81,16 @@ SENSORS_22 = (
 )
 DIP_SENSORS = ("index_dip", "middle_dip", "ring_dip", "little_dip")
 SENSORS_18 = tuple(s for s in SENSORS_22 if s[0] not in DIP_SENSORS)
+#: 5DT Data Glove 5: (digit prefix, [(joint, weight in a fist)])
+SYNERGY_5 = (("thumb", [("thumb2_flexion", 40.0), ("thumb3_flexion", 60.0)]),
+             ("index", [("index1_flexion", 90.0), ("index2_flexion", 100.0), ("index3_flexion", 66.666667)]),
+             ("middle", [("middle1_flexion", 90.0), ("middle2_flexion", 100.0), ("middle3_flexion", 66.666667)]),
+             ("ring", [("ring1_flexion", 90.0), ("ring2_flexion", 100.0), ("ring3_flexion", 66.666667)]),
+             ("little", [("pinky1_flexion", 90.0), ("pinky2_flexion", 100.0), ("pinky3_flexion", 66.666667)]))
+SENSORS_5 = tuple((f"{name}_curl", [(j, 1) for j, _ in joints], (0, sum(w for _, w in joints)))
+                  for name, joints in SYNERGY_5)
+#: raw byte conventions: (min, max, zero, scale)
+RAW_CODES = {22: (1, 254, 1, 254), 18: (1, 254, 1, 254), 5: (0, 255, 0, 255)}
 WRIST_DOFS = ("wrist_flexion", "wrist_deviation")
 DIP_FROM_PIP = 2.0 / 3.0
 
@@ -83,7 +101,9 @@ def sensor_table(n_sensors: int):
         return SENSORS_22
     if n_sensors == 18:
         return SENSORS_18
-    raise ValueError(f"a glove has 18 or 22 sensors, not {n_sensors}")
+    if n_sensors == 5:
+        return SENSORS_5
+    raise ValueError(f"a glove has 5, 18 or 22 sensors, not {n_sensors}")
 
 
 def sensor_names(n_sensors: int) -> list[str]:
@@ -104,6 +124,13 @@ def reconstruction_matrix(n_sensors: int, side: str, wrist: bool = True) -> np.n
 
     ``wrist=False`` leaves the wrist DOF to the tracker.
     """
+    if n_sensors == 5:
+        G = np.zeros((N_DOF, 5))
+        for r, (_, joints) in enumerate(SYNERGY_5):
+            total = sum(w for _, w in joints)
+            for j, w in joints:
+                G[DOF_INDEX[f"{side}_{j}"], r] = w / total
+        return G
     names = sensor_names(n_sensors)
     col = {n: i for i, n in enumerate(names)}
     G = np.zeros((N_DOF, n_sensors))
@@ -134,7 +161,8 @@ def glove_dofs(n_sensors: int, side: str, wrist: bool = True) -> list[int]:
 class GloveCalibration:
     """Per-sensor gain and offset (degrees) of one performer's glove.
 
-    ``angle = offset + gain * (raw - 1) / 254``.
+    ``angle = offset + gain * (raw - zero) / scale`` with the glove's raw byte
+    convention (:data:`RAW_CODES`: CyberGlove 1..254, 5DT 0..255).
     """
 
     n_sensors: int = 22
@@ -152,6 +180,7 @@ class GloveCalibration:
             self.gain = np.array([hi - lo for _, _, (lo, hi) in table], dtype=np.float64)
         if self.offset is None:
             self.offset = np.array([lo for _, _, (lo, _) in table], dtype=np.float64)
+        self.raw_min, self.raw_max, self.raw_zero, self.raw_scale = RAW_CODES[self.n_sensors]
         self.gain = np.asarray(self.gain, dtype=np.float64).reshape(self.n_sensors)
         self.offset = np.asarray(self.offset, dtype=np.float64).reshape(self.n_sensors)
         if self.side not in ("l", "r"):
@@ -164,16 +193,21 @@ class GloveCalibration:
     @property
     def resolution_deg(self) -> np.ndarray:
         """Degrees per raw step, per sensor."""
-        return np.abs(self.gain) / 254.0
+        return np.abs(self.gain) / self.raw_scale
+
+    def normalised(self, raw) -> np.ndarray:
+        """Raw bytes scaled to the calibration's unit range, ``(raw - zero) / scale``."""
+        return (np.asarray(raw, dtype=np.float64) - self.raw_zero) / self.raw_scale
 
     def angles(self, raw) -> np.ndarray:
         """Sensor angles (deg) from raw bytes (..., n_sensors)."""
-        return self.offset + self.gain * (np.asarray(raw, dtype=np.float64) - 1.0) / 254.0
+        return self.offset + self.gain * self.normalised(raw)
 
     def raw(self, angles) -> np.ndarray:
-        """Inverse: raw bytes (uint8, 1..254) for sensor angles (deg), quantised and clipped."""
+        """Inverse: raw bytes (uint8) for sensor angles (deg), quantised and clipped."""
         n = (np.asarray(angles, dtype=np.float64) - self.offset) / self.gain
-        return np.clip(np.rint(1.0 + 254.0 * n), 1, 254).astype(np.uint8)
+        return np.clip(np.rint(self.raw_zero + self.raw_scale * n), self.raw_min,
+                       self.raw_max).astype(np.uint8)
 
     def to_dict(self) -> dict:
         return {"format": "signretarget-glove-calibration", "version": 1,
@@ -281,9 +315,9 @@ class GuidedCalibration:
         residual = [None] * self.n_sensors
         self.unfitted = []
         for k in range(self.n_sensors):
-            x = np.array([(means[p][k] - 1.0) / 254.0 for p in self.samples])
+            x = np.array([default.normalised(means[p])[k] for p in self.samples])
             y = np.array([targets[p][k] for p in self.samples])
-            if np.ptp(y) < 1e-6 or np.ptp(x) * 254.0 < self.MIN_SPREAD:
+            if np.ptp(y) < 1e-6 or np.ptp(x) * default.raw_scale < self.MIN_SPREAD:
                 self.unfitted.append(names[k])
                 continue
             A = np.stack([np.ones_like(x), x], axis=1)

@@ -10,10 +10,10 @@ from ..errors import SignRetargetError
 
 def register(sub):
     p = sub.add_parser("capture", help="record a take from a data glove and a position tracker",
-                       description="Record a take from a CyberGlove and/or a FASTRAK or Flock of Birds "
+                       description="Record a take from a CyberGlove or 5DT Data Glove 5 and/or a FASTRAK or Flock of Birds "
                                    "(real devices or `signretarget emulate`) into a clip. PORT is a "
                                    "path (a typed /dev/pts/N works) or a pyserial URL.")
-    p.add_argument("--glove", metavar="cyberglove:PORT")
+    p.add_argument("--glove", metavar="cyberglove:PORT|5dt:PORT")
     p.add_argument("--tracker", metavar="fastrak:PORT|flock:PORT")
     p.add_argument("-o", "--output", metavar="TAKE.sgclip", help="the take to write (atomically)")
     p.add_argument("--duration", type=float, default=10.0, metavar="S",

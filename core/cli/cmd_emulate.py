@@ -14,12 +14,12 @@ import time
 
 from ..errors import SignRetargetError
 
-DEVICES = ("cyberglove", "fastrak", "flock")
+DEVICES = ("cyberglove", "5dt", "fastrak", "flock")
 
 
 def register(sub):
     p = sub.add_parser("emulate", help="emulate a data glove or tracker on a pseudo terminal",
-                       description="Start a CyberGlove, FASTRAK or Flock of Birds emulator that "
+                       description="Start a CyberGlove, 5DT Data Glove 5, FASTRAK or Flock of Birds emulator that "
                                    "speaks the device's serial protocol on a pty, driven by a clip "
                                    "or a synthetic motion, and print its port.")
     p.add_argument("device", choices=DEVICES)
@@ -30,6 +30,7 @@ def register(sub):
     p.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="stream rate (default 100)")
     p.add_argument("--hand", choices=["l", "r"], default="r", help="which arm and hand (default r)")
     p.add_argument("--sensors", type=int, choices=[18, 22], default=22, help="CyberGlove sensors")
+    p.add_argument("--trailer", action="store_true", help="5DT: append the tenth byte 0x55 to packets")
     p.add_argument("--stations", type=int, default=3, metavar="N",
                    help="tracker sensors: upper arm, forearm, hand, chest (default 3)")
     p.add_argument("--noise", type=float, default=0.0, metavar="DEG", help="angle noise (sd, degrees)")
@@ -71,6 +72,8 @@ def build(args):
                 log_writes=bool(args.write_log), side=args.hand)
     if args.device == "cyberglove":
         opts["n_sensors"] = args.sensors
+    elif args.device == "5dt":
+        opts["trailer"] = 0x55 if args.trailer else None
     elif args.device == "fastrak":
         opts["stations"] = args.stations
     else:
