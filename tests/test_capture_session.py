@@ -271,3 +271,17 @@ def test_cli_guided_glove_calibration_recovers_the_emulated_performer(tmp_path):
     err = np.abs(fit.angles(raw) - truth.angles(raw))
     err[:, 19] = 0                                   # the palm arch has no reference pose
     assert err.max() < 1.5, err.max(axis=0)
+
+
+def test_a_failing_pose_callback_is_reported_and_capture_goes_on(rig):
+    g_emu, t_emu, _ = rig
+    events, calls = [], []
+
+    def bad(pose):
+        calls.append(pose)
+        raise RuntimeError("viewer crashed")
+    with CaptureSession(CyberGlove(g_emu.port), on_pose=bad, on_event=events.append) as s:
+        time.sleep(0.3)
+    assert len(calls) > 10 and s.stats()["glove"].records > 10
+    errors = [e for e in events if e["kind"] == "error"]
+    assert errors and "viewer crashed" in errors[0]["message"]

@@ -58,6 +58,7 @@ class DeviceReader:
         self.stall_timeout, self.max_backoff = stall_timeout, max_backoff
         self.connected = False
         self.connections = 0
+        self.errors = 0
         self._past_stats = []
         self._parser = None
 
@@ -101,7 +102,13 @@ class DeviceReader:
             now = time.monotonic()
             if recs:
                 last = now
-                self.on_records(recs)
+                try:
+                    self.on_records(recs)
+                except Exception as e:  # noqa: BLE001 - a bad sample or callback must not end the reader
+                    self.errors += 1
+                    if self.errors == 1 or self.errors % 100 == 0:
+                        self.on_event(self.role, "error", f"sample dropped ({self.errors} so far): "
+                                                          f"{type(e).__name__}: {e}")
             elif now - last > self.stall_timeout:
                 self._lost(f"no data for {self.stall_timeout:g} s")
         self.driver.close()
