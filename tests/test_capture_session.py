@@ -13,7 +13,6 @@ from core.capture.cyberglove import CyberGlove
 from core.capture.emu_cyberglove import CyberGloveEmulator
 from core.capture.emu_fastrak import FastrakEmulator
 from core.capture.emu_flock import FlockEmulator
-from core.capture.emulator import Faults
 from core.capture.fastrak import Fastrak
 from core.capture.flock import Flock
 from core.capture.handmodel import GloveCalibration, GloveReconstructor
