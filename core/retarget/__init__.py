@@ -6,8 +6,11 @@ Public API::
     retarget(clip, source, target, settings) -> RetargetResult
     retarget_steps(clip, source, target, settings)    # generator: yields (done, total),
                                                       # returns RetargetResult (StopIteration.value)
+    retarget_batch(clips, source, target, settings) -> [RetargetResult]   # one vectorised pass
 """
 
-from .api import RetargetResult, RetargetSettings, direct, retarget, retarget_steps
+from .api import (RetargetResult, RetargetSettings, direct, retarget, retarget_batch,
+                  retarget_batch_steps, retarget_steps)
 
-__all__ = ["RetargetResult", "RetargetSettings", "direct", "retarget", "retarget_steps"]
+__all__ = ["RetargetResult", "RetargetSettings", "direct", "retarget", "retarget_batch",
+           "retarget_batch_steps", "retarget_steps"]

@@ -82,10 +82,28 @@ def retarget_steps(clip, source, target, settings: RetargetSettings | None = Non
     return (yield from _steps(clip, source, target, settings or RetargetSettings()))
 
 
-def retarget(clip, source, target, settings: RetargetSettings | None = None) -> RetargetResult:
-    gen = retarget_steps(clip, source, target, settings)
+def _run(gen):
     while True:
         try:
             next(gen)
         except StopIteration as stop:
             return stop.value
+
+
+def retarget(clip, source, target, settings: RetargetSettings | None = None) -> RetargetResult:
+    """Retarget one clip from ``source`` to ``target`` (names, files or Characters)."""
+    return _run(retarget_steps(clip, source, target, settings))
+
+
+def retarget_batch_steps(clips, source, target, settings: RetargetSettings | None = None):
+    """Generator form of :func:`retarget_batch`: yields ``(done, total)``."""
+    from .pipeline import retarget_batch_steps as _steps
+    return (yield from _steps(clips, source, target, settings or RetargetSettings()))
+
+
+def retarget_batch(clips, source, target, settings: RetargetSettings | None = None) -> list:
+    """Retarget many clips at once (one vectorised pass); one RetargetResult per clip.
+
+    Gives the same result as :func:`retarget` clip by clip, several times faster.
+    """
+    return _run(retarget_batch_steps(clips, source, target, settings))

@@ -406,7 +406,7 @@ def _refine_swivel(prob: _Problem, C: Circle, psi, iters, step=np.radians(4.0)):
 
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
-          sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12) -> ArmSolution:
+          sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12, breaks=None) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
 
     Stage 1: hand orientation of the source, swivel on a 10 degree grid; frames
@@ -421,15 +421,17 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     coherent over time: among the swivels each frame picks the best G minus
     ``smooth`` times the squared elbow step (in upper-arm lengths) from the
     previous frame (``prev_elbow`` (3,) for the frame before the first, if known).
+    ``breaks`` (N,) bool marks frames that start a new sequence (no predecessor).
     """
     N = S.shape[0]
+    breaks = np.zeros(N, bool) if breaks is None else np.asarray(breaks, bool)
     prob = _Problem(chain, S, Rpar, f, p, Rh_src, ref, weights)
     # --- stage 1 ----------------------------------------------------------
     C1 = prob.circle()
     sc1, G1, _, c1 = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
     k1 = np.argmax(sc1, 1)
     if sequential and (N > 1 or prev_elbow is not None):
-        k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth)
+        k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth, breaks)
     x = np.concatenate([np.zeros((N, 3)), PSI_GRID[k1][:, None]], 1)
     best = sc1[np.arange(N), k1]
     # --- stage 3 for the good frames: swivel only, hand orientation exact --
@@ -466,24 +468,20 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     if bad.size and sequential:
         # consecutive hard frames: warm start from the previous frame's solution,
         # the wide search only where that fails
-        warm = bad[1:][np.diff(bad) == 1]
+        warm = bad[1:][(np.diff(bad) == 1) & ~breaks[bad[1:]]]
         cold = np.setdiff1d(bad, warm)
-        for run_start in cold:
-            xi, bi = _wide_search(prob.take([run_start]), x[[run_start]], best[[run_start]], refine_iters)
-            x[run_start], best[run_start] = xi[0], bi[0]
-            j = run_start + 1
-            while j in set(warm.tolist()):
-                xs, ss = _refine(prob.take([j, j]), np.stack([x[j - 1], x[j]]), refine_iters)
-                k = int(np.argmax(ss))
-                if ss[k] >= G_FAIR or ss[k] > best[j]:
-                    x[j], best[j] = xs[k], ss[k]
-                if best[j] < G_FAIR:
-                    xi, bi = _wide_search(prob.take([j]), x[[j]], best[[j]], refine_iters)
-                    x[j], best[j] = xi[0], bi[0]
-                j += 1
+        if cold.size:
+            x[cold], best[cold] = _wide_chunked(prob, cold, x, best, refine_iters)
+        for j in warm:                      # in order: frame j - 1 is already solved
+            xs, ss = _refine(prob.take([j, j]), np.stack([x[j - 1], x[j]]), refine_iters)
+            k = int(np.argmax(ss))
+            if ss[k] > best[j]:
+                x[j], best[j] = xs[k], ss[k]
+            if best[j] < G_FAIR:
+                xi, bi = _wide_search(prob.take([j]), x[[j]], best[[j]], refine_iters)
+                x[j], best[j] = xi[0], bi[0]
     elif bad.size:
-        xb, bb = _wide_search(prob.take(bad), x[bad], best[bad], refine_iters)
-        x[bad], best[bad] = xb, bb
+        x[bad], best[bad] = _wide_chunked(prob, bad, x, best, refine_iters)
     sc, G, terms, c = prob.evaluate(x)
     clamped = c.violation > 1e-9
     angles = np.clip(c.angles, chain.lo, chain.hi)
@@ -510,6 +508,15 @@ def _aligned_rotvecs(sub: _Problem, n_twist=12):
     from ..transforms import rotvec_from_matrix
     Rrel = np.swapaxes(sub.Rh_src, -1, -2)[:, None] @ Rt @ R0[:, None]
     return rotvec_from_matrix(Rrel)
+
+
+def _wide_chunked(prob, rows, x, best, iters, chunk=48):
+    """:func:`_wide_search` on ``rows`` in chunks that bound the memory used."""
+    xs, bs = x[rows].copy(), best[rows].copy()
+    for a in range(0, rows.size, chunk):
+        r = rows[a:a + chunk]
+        xs[a:a + chunk], bs[a:a + chunk] = _wide_search(prob.take(r), x[r], best[r], iters)
+    return xs, bs
 
 
 def _wide_search(sub: _Problem, x, best, iters):
@@ -553,7 +560,7 @@ def _wide_search(sub: _Problem, x, best, iters):
     return x, best
 
 
-def _coherent_choice(chain, sc, E, prev_elbow, smooth):
+def _coherent_choice(chain, sc, E, prev_elbow, smooth, breaks):
     """Per frame, the grid swivel maximising score minus the squared elbow step."""
     N = sc.shape[0]
     k = np.argmax(sc, 1)
@@ -562,6 +569,9 @@ def _coherent_choice(chain, sc, E, prev_elbow, smooth):
     else:
         prevE, start = np.asarray(prev_elbow, dtype=np.float64), 0
     for t in range(start, N):
+        if breaks[t]:
+            prevE = E[t, k[t]]
+            continue
         step2 = np.sum((E[t] - prevE) ** 2, -1) / (chain.l1 ** 2)
         k[t] = int(np.argmax(sc[t] - smooth * step2))
         prevE = E[t, k[t]]

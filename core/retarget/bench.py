@@ -2,7 +2,8 @@
 
 Measures, in one process on one core:
 
-* full-pipeline throughput (frames/s) over every clip of a library for every target;
+* full-pipeline throughput (frames/s) over every clip of a library for every target,
+  with the whole library in one call (:func:`retarget_batch`) and clip by clip;
 * per-frame latency (p50 / p99) when frames are streamed one at a time, as live
   capture does (:class:`~core.retarget.pipeline.StreamRetargeter`);
 * a generic numerical IK peer on the *same* key-point goals: scipy
@@ -22,7 +23,7 @@ import numpy as np
 
 from ..characters import bundled_names, get_character
 from ..kinematics import forward, limit_violations
-from .api import RetargetSettings, retarget
+from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, objective, reference_normals, solve_given, wrist_circle  # noqa: F401
 from .pipeline import StreamRetargeter
 
@@ -104,9 +105,14 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
     for name in targets:
         tgt = get_character(name)
         t0 = time.perf_counter()
-        results = [retarget(c, source, tgt) for c in clips]
+        results = retarget_batch(clips, source, tgt)
         dt = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        for c in clips[:10]:
+            retarget(c, source, tgt)
+        dt1 = time.perf_counter() - t0
         nf = sum(c.n_frames for c in clips)
+        nf1 = sum(c.n_frames for c in clips[:10])
         total_frames += nf
         total_time += dt
         viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
@@ -121,7 +127,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
                 for i in np.nonzero(m)[0]:
                     goals.append((name, ci, int(i), s, int(d["key_point"][i]), d["goal"][i]))
         # jitter: coherent vs independent
-        ind = [retarget(c, source, tgt, RetargetSettings(smooth=False)) for c in clips]
+        ind = retarget_batch(clips, source, tgt, RetargetSettings(smooth=False))
         jit_s = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips))
         jit_i = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips))
         jit_src = max(_peak_acc(c.dof, c.fps, arm_idx) for c in clips)
@@ -130,6 +136,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
+            "frames_per_s_clip_by_clip": nf1 / dt1,
             "solved_frames": solved, "within_0.1mm": within,
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
             "peak_acc_deg_s2_source": jit_src,
@@ -201,17 +208,18 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
 
 def format_table(r) -> str:
     lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
-             f"{'target':8s} {'frames/s':>9s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
+             f"{'target':8s} {'frames/s':>9s} {'1 by 1':>7s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
              f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/ind (max; median) | joint peak acc deg/s^2 src/coh/ind"]
     for n, t in r["targets"].items():
-        lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
+        lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['frames_per_s_clip_by_clip']:7.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
                      f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} | "
                      f"{t['world_peak_acc_m_s2_source']:5.1f}/{t['world_peak_acc_m_s2_coherent']:5.1f}/"
                      f"{t['world_peak_acc_m_s2_independent']:5.1f} ; {t['world_median_peak_acc_source']:4.1f}/"
                      f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_independent']:4.1f} | "
                      f"{t['peak_acc_deg_s2_source']:.0f}/{t['peak_acc_deg_s2_coherent']:.0f}/"
                      f"{t['peak_acc_deg_s2_independent']:.0f}")
-    lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process)")
+    lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process, "
+                 "a library per call; '1 by 1' = one retarget() call per clip)")
     s = r["stream"]
     lines.append(f"streamed one frame at a time onto {s['target']}: p50 {s['p50_ms']:.2f} ms, "
                  f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['frames']} frames")

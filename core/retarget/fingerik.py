@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
-from ..transforms import matrix_from_axis_index
+from ..transforms import cross3, matrix_from_axis_index
 
 
 def point_digit(character, k):
@@ -62,7 +62,7 @@ def _chain_point(levels, lvl, p_local, Rw, W, qd, jacobian=False):
                 return P
             J = np.zeros(P.shape + (qd.shape[1],))
             for (c, ax), o in zip(axes, origins):
-                J[:, :, c] = np.cross(ax, P - o)
+                J[:, :, c] = cross3(ax, P - o)
             return P, J
     raise AssertionError
 

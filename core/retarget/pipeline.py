@@ -33,7 +33,7 @@ from .armik import ArmChain, reference_normals, solve
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed, map_moving
 
-CHUNK = 256
+CHUNK = 1024
 
 
 def _sanitize(q):
@@ -114,7 +114,7 @@ def _is_finger_joint(j, side):
     return any(n == f"{side}_{d}{i}" for d in DIGITS for i in (1, 2, 3))
 
 
-def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None):
+def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None):
     """Arm IK for the given frames (sorted indices) from the target pose Pt of those
     frames (this arm still at its direct-copy angles); writes into q_out."""
     if frames.size == 0:
@@ -133,7 +133,7 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None):
     f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
     w = (settings.alpha, settings.beta, settings.gamma)
     sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
-                sequential=settings.smooth, prev_elbow=prev_elbow)
+                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks)
     q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
     # points on the forearm (the styloids) move with the wrist angles: fixed point
     fa = np.nonzero(~ctx.on_hand[side][kk])[0]
@@ -166,11 +166,14 @@ def _subpose(P, frames):
     return _Sub(P.rotations[frames], P.positions[frames], P.points[frames])
 
 
-def retarget_steps(clip, source, target, settings: RetargetSettings, state=None, context=None):
+def retarget_steps(clip, source, target, settings: RetargetSettings, state=None, context=None,
+                   segments=None):
     """Generator: yields (done, total); returns a RetargetResult.
 
     ``state`` (a dict, optional) carries the last solved elbow of each arm from
     one call to the next, so a stream retargeted frame by frame stays coherent.
+    ``segments`` (N,) ints: the frames hold several sequences (clips) one after
+    the other; temporal coherence never crosses from one to the next.
     """
     source = get_character(source)
     target = get_character(target)
@@ -192,6 +195,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     done += 1
     yield done, total
     q_out = q_src.copy()
+    seg = np.zeros(N, np.int64) if segments is None else np.asarray(segments)
     diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                 "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                 "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
@@ -206,10 +210,11 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
             prev = (-1, state[s])
         for a in range(0, frames.size, CHUNK):
             fr = frames[a:a + CHUNK]
-            if settings.smooth and prev is not None and fr[0] != prev[0] + 1:
+            if prev is not None and prev[0] >= 0 and seg[fr[0]] != seg[prev[0]]:
                 prev = None
+            breaks = np.concatenate([[False], seg[fr[1:]] != seg[fr[:-1]]])
             sol = _solve_arm(ctx, s, q_out, _subpose(P_before, fr), Ps, g["k"], g["goal"], fr,
-                             prev_elbow=None if prev is None else prev[1])
+                             prev_elbow=None if prev is None else prev[1], breaks=breaks)
             if sol is not None:
                 d = diag[s]
                 d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
@@ -321,6 +326,52 @@ def _secondary(source, target, tracks, goals, Ps, q_out, diag):
                 q_new, err = solve_finger(target, q_out[fr], Pt, int(k), goal)
                 q_out[fr] = q_new
     return q_out
+
+
+def split_result(res: RetargetResult, clips, bounds) -> list:
+    """Cut a result over concatenated clips back into one result per clip."""
+    from .analysis import RelationTrack
+    out = []
+    d = res.diagnostics
+    for clip, (a, b) in zip(clips, bounds):
+        sl = slice(a, b)
+        dd = {}
+        for k, v in d.items():
+            if k in ("l", "r"):
+                dd[k] = {kk: vv[sl] for kk, vv in v.items()}
+            elif k == "tracks":
+                dd[k] = {rel: RelationTrack(**{f: (getattr(t, f)[sl] if f != "name" else t.name)
+                                              for f in t.__dataclass_fields__}) for rel, t in v.items()}
+            elif k == "relations":
+                dd[k] = v[sl]
+            else:
+                dd[k] = v[sl]
+        prov = dict(res.clip.provenance, **{"from": clip.gloss or clip.path, "parent": clip.provenance})
+        out.append(RetargetResult(
+            clip=clip.copy(dof=res.clip.dof[sl].copy(), character=res.clip.character, provenance=prov),
+            direct=direct(clip, res.clip.character), diagnostics=dd))
+    return out
+
+
+def retarget_batch_steps(clips, source, target, settings: RetargetSettings):
+    """Retarget many clips in one vectorised pass (much faster than one by one).
+
+    Generator: yields (done, total); returns a list of RetargetResult, one per clip.
+    Temporal coherence never crosses from one clip to the next.
+    """
+    from ..clip import Clip
+    clips = list(clips)
+    if not clips:
+        return []
+    bounds, a = [], 0
+    for c in clips:
+        bounds.append((a, a + c.n_frames))
+        a += c.n_frames
+    seg = np.concatenate([np.full(c.n_frames, i) for i, c in enumerate(clips)])
+    big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
+               character=clips[0].character)
+    res = yield from retarget_steps(big, source, target, settings, segments=seg)
+    return split_result(res, clips, bounds)
 
 
 class StreamRetargeter:
