@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, open_port
+from .ports import DeviceError, drain, open_port
 from .stats import StreamStats
 
 BAUD = 115200
@@ -261,8 +261,7 @@ class CyberGlove:
     def stop_stream(self) -> None:
         self._write(STOP_FORMS[self.stop_form])
         self.streaming = False
-        time.sleep(0.02)
-        self.serial.reset_input_buffer()
+        drain(self.serial)
         self.parser.reset()
 
     def poll(self) -> GloveRecord:

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from .cyberglove import GloveRecord
-from .ports import DeviceError, open_port
+from .ports import DeviceError, drain, open_port
 from .stats import StreamStats
 
 BAUD = 19200
@@ -197,8 +197,7 @@ class DataGlove5:
     def stop_stream(self) -> None:
         self._write(b"A")
         self.streaming = False
-        time.sleep(0.02)
-        self.serial.reset_input_buffer()
+        drain(self.serial)
         self.parser.reset()
 
     def poll(self) -> GloveRecord:

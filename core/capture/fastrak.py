@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ports import DeviceError, open_port
+from .ports import DeviceError, drain, open_port
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -285,8 +285,7 @@ class Fastrak:
     def stop_stream(self) -> None:
         self._write(b"c")
         self.streaming = False
-        time.sleep(0.02)
-        self.serial.reset_input_buffer()
+        drain(self.serial)
         self.parser.reset()
 
     def poll(self) -> list[TrackerRecord]:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, open_port, pulse_rts
+from .ports import DeviceError, drain, open_port, pulse_rts
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -263,8 +263,7 @@ class Flock:
     def stop_stream(self) -> None:
         self._write(b"B")
         self.streaming = False
-        time.sleep(0.03)
-        self.serial.reset_input_buffer()
+        drain(self.serial)
         self.parser.reset()
 
     def read(self) -> list[TrackerRecord]:

@@ -9,6 +9,7 @@ typed path must always be accepted; :func:`list_ports` only offers suggestions.
 from __future__ import annotations
 
 import errno
+import time
 
 import serial
 
@@ -56,7 +57,6 @@ def open_port(port: str, baud: int, timeout: float = 0.05) -> serial.SerialBase:
 
 def pulse_rts(s: serial.SerialBase, seconds: float = 0.05) -> bool:
     """Pulse RTS (the Flock of Birds reset line); False where the port has no RTS (a pty)."""
-    import time
     try:
         s.rts = True
         time.sleep(seconds)
@@ -75,3 +75,25 @@ def list_ports() -> list[str]:
         return [p.device for p in lp.comports()]
     except Exception:  # noqa: BLE001 - a port listing must never break the caller
         return []
+
+
+def drain(s: serial.SerialBase, quiet: float = 0.03, limit: float = 0.5) -> int:
+    """Discard input until the line has been quiet for ``quiet`` seconds (at most ``limit``).
+
+    Used after a stop command: records already on their way must not be cut
+    in half by a plain buffer reset.  Returns the bytes discarded.
+    """
+    end = time.monotonic() + limit
+    last = time.monotonic()
+    n = 0
+    old = s.timeout
+    s.timeout = quiet / 3
+    try:
+        while time.monotonic() < end and time.monotonic() - last < quiet:
+            got = s.read(max(1, s.in_waiting))
+            if got:
+                n += len(got)
+                last = time.monotonic()
+    finally:
+        s.timeout = old
+    return n
