@@ -91,6 +91,19 @@ def test_wrong_baud_rate_is_detected_and_the_right_one_works():
         d.close()
 
 
+def test_noise_moves_the_values_not_the_framing():
+    with CyberGloveEmulator(motion=POSE, faults=Faults(noise_deg=3.0), seed=1) as emu:
+        d = CyberGlove(emu.port)
+        d.open()
+        raw = np.array([r.raw for r in stream(d, 30)], dtype=float)
+        truth = emu.F @ np.degrees(POSE.dof)                        # sensor angles, no noise
+        angles = emu.calibration.angles(raw)
+        assert raw.std(axis=0).mean() > 1.0                         # the readings scatter
+        assert abs((angles - truth).mean()) < 1.0                   # around the true hand
+        assert d.parser.stats.problems == 0
+        d.close()
+
+
 def test_cyberglove_damaged_stream_is_counted_never_wrong():
     with CyberGloveEmulator(motion=POSE, faults=Faults(garbage=0.3, drop=0.003), seed=3) as emu:
         d = CyberGlove(emu.port)

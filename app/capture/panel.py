@@ -18,6 +18,8 @@ from core.errors import SignRetargetError
 from .demo import REST_LEAD_S, DemoDevices
 from .threads import DeviceThread
 
+#: driver options the panel does not ask for: three birds (upper arm, forearm, hand)
+DRIVER_OPTIONS = {"flock": {"birds": 3}}
 POSE_INTERVAL_MS = 16   # live poses to the GUI at ~60 Hz (the devices run at 100 Hz)
 STATS_INTERVAL_MS = 250
 REST_SAMPLE_MS = 400
@@ -159,10 +161,11 @@ class CapturePanel(QWidget):
                 self.glove_port.setCurrentText(self.demo_devices.glove_port)
                 self.tracker_port.setCurrentText(self.demo_devices.tracker_port)
             glove = tracker = None
-            if self.glove_kind.currentText() != "none":
-                glove = make_driver(self.glove_kind.currentText(), self.glove_port.currentText().strip())
-            if self.tracker_kind.currentText() != "none":
-                tracker = make_driver(self.tracker_kind.currentText(), self.tracker_port.currentText().strip())
+            g, t = self.glove_kind.currentText(), self.tracker_kind.currentText()
+            if g != "none":
+                glove = make_driver(g, self.glove_port.currentText().strip(), **DRIVER_OPTIONS.get(g, {}))
+            if t != "none":
+                tracker = make_driver(t, self.tracker_port.currentText().strip(), **DRIVER_OPTIONS.get(t, {}))
             session = CaptureSession(glove, tracker, on_pose=self._on_pose,
                                      on_event=self._bridge.event.emit,
                                      thread_factory=lambda target, name: DeviceThread(target, name))

@@ -121,8 +121,9 @@ def run(args):
                 poses.append((p.device, p.seq, p.t_ns, p.t_done_ns))
                 if live is not None:
                     live.offer(p)
+            opts = {"birds": 3} if args.tracker == "flock" else {}
             session = CaptureSession(make_driver("cyberglove", links["cyberglove"]),
-                                     make_driver(args.tracker, links[args.tracker]),
+                                     make_driver(args.tracker, links[args.tracker], **opts),
                                      on_pose=on_pose)
             session.start()
             session.calibrate_rest(0.3)
