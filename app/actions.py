@@ -1,42 +1,46 @@
 """Menus, toolbar and keyboard shortcuts of the main window.
 
 Every action is created here and stored in ``window.actions_by_name`` so tests
-and docs refer to actions by name; the handlers live on the window.
+and docs refer to actions by name; each is connected to a method of the window,
+its timeline or its viewport.
 """
 
 from __future__ import annotations
+
+from functools import partial
 
 from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QLabel, QStyle
 
-#: name -> (menu, text, shortcut, handler attribute on the window, checkable)
+#: name -> (menu, text, shortcut, slot (a function of the window), checkable)
 ACTIONS = [
-    ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, "open_file_dialog", False),
-    ("open_library", "&File", "Open &library...", "Ctrl+L", "open_library_dialog", False),
+    ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, lambda w: w.open_file_dialog, False),
+    ("open_library", "&File", "Open &library...", "Ctrl+L", lambda w: w.open_library_dialog, False),
     ("recent", "&File", None, None, None, False),
-    ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", "export_png_dialog", False),
-    ("batch", "&File", "&Batch retarget library...", "Ctrl+B", "open_batch_dialog", False),
-    ("quit", "&File", "&Quit", QKeySequence.Quit, "close", False),
-    ("play", "&Playback", "&Play / pause", "Space", "toggle_play", False),
-    ("next", "&Playback", "&Next frame", "Right", "next_frame", False),
-    ("prev", "&Playback", "P&revious frame", "Left", "prev_frame", False),
-    ("first", "&Playback", "&First frame", "Home", "first_frame", False),
-    ("last", "&Playback", "&Last frame", "End", "last_frame", False),
-    ("faster", "&Playback", "&Faster", "]", "faster", False),
-    ("slower", "&Playback", "&Slower", "[", "slower", False),
-    ("loop", "&Playback", "L&oop", "L", "set_loop", True),
-    ("cam_front", "&View", "&Front view", "1", "camera_front", False),
-    ("cam_side", "&View", "&Side view", "2", "camera_side", False),
-    ("cam_signer", "&View", "Si&gner's view", "3", "camera_signer", False),
-    ("cam_quarter", "&View", "&Three-quarter view", "4", "camera_quarter", False),
-    ("cam_reset", "&View", "&Reset camera", "R", "camera_reset", False),
-    ("two_panes", "&View", "&Two panes (hide direct copy)", "T", "set_two_panes", True),
-    ("markers", "&View", "Sensitive-point &markers", "M", "set_markers", True),
-    ("retarget", "&Retarget", "&Retarget current clip", "F5", "start_retarget", False),
-    ("cancel", "&Retarget", "&Cancel retargeting", "Escape", "cancel_retarget", False),
-    ("shortcuts", "&Help", "&Keyboard shortcuts", "F1", "show_shortcuts", False),
-    ("about", "&Help", "&About SignRetarget", None, "show_about", False),
+    ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", lambda w: w.export_png_dialog, False),
+    ("batch", "&File", "&Batch retarget library...", "Ctrl+B", lambda w: w.open_batch_dialog, False),
+    ("quit", "&File", "&Quit", QKeySequence.Quit, lambda w: w.close, False),
+    ("play", "&Playback", "&Play / pause", "Space", lambda w: w.timeline.toggle, False),
+    ("next", "&Playback", "&Next frame", "Right", lambda w: partial(w.timeline.step, 1), False),
+    ("prev", "&Playback", "P&revious frame", "Left", lambda w: partial(w.timeline.step, -1), False),
+    ("first", "&Playback", "&First frame", "Home", lambda w: w.timeline.first, False),
+    ("last", "&Playback", "&Last frame", "End", lambda w: w.timeline.last, False),
+    ("faster", "&Playback", "&Faster", "]", lambda w: partial(w.timeline.change_speed, 1), False),
+    ("slower", "&Playback", "&Slower", "[", lambda w: partial(w.timeline.change_speed, -1), False),
+    ("loop", "&Playback", "L&oop", "L", lambda w: w.timeline.loop_box.setChecked, True),
+    ("cam_front", "&View", "&Front view", "1", lambda w: partial(w.viewport.set_camera, "front"), False),
+    ("cam_side", "&View", "&Side view", "2", lambda w: partial(w.viewport.set_camera, "side"), False),
+    ("cam_signer", "&View", "Si&gner's view", "3", lambda w: partial(w.viewport.set_camera, "signer"), False),
+    ("cam_quarter", "&View", "&Three-quarter view", "4",
+     lambda w: partial(w.viewport.set_camera, "three_quarter"), False),
+    ("cam_reset", "&View", "&Reset camera", "R", lambda w: w.viewport.reset_camera, False),
+    ("two_panes", "&View", "&Two panes (hide direct copy)", "T", lambda w: w.viewport.set_two_panes, True),
+    ("markers", "&View", "Sensitive-point &markers", "M", lambda w: w.viewport.set_markers_visible, True),
+    ("retarget", "&Retarget", "&Retarget current clip", "F5", lambda w: w.start_retarget, False),
+    ("cancel", "&Retarget", "&Cancel retargeting", "Escape", lambda w: w.cancel_retarget, False),
+    ("shortcuts", "&Help", "&Keyboard shortcuts", "F1", lambda w: w.show_shortcuts, False),
+    ("about", "&Help", "&About SignRetarget", None, lambda w: w.show_about, False),
 ]
 
 TOOLBAR = ["open", "open_library", None, "TARGET", "retarget", "cancel", None, "play", None,
@@ -78,7 +82,7 @@ def build(window) -> dict[str, QAction]:
         a.setCheckable(checkable)
         a.setIconText(TOOL_TEXT.get(name, text.replace("&", "")))
         a.setToolTip(f"{text.replace('&', '')} ({a.shortcut().toString()})" if key else text.replace("&", ""))
-        slot = getattr(window, handler)
+        slot = handler(window)
         (a.toggled if checkable else a.triggered).connect(slot if checkable else (lambda _=False, s=slot: s()))
         m.addAction(a)
         window.addAction(a)

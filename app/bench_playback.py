@@ -98,7 +98,7 @@ def main(argv=None) -> int:
     w.set_library(lib)
     w.set_clip(lib.load(lib.entries[0]))
     t_end = time.perf_counter() + 10
-    while w.worker is not None and time.perf_counter() < t_end:
+    while w.runner.running and time.perf_counter() < t_end:
         qapp.processEvents()
     n = w.clip.n_frames
 

@@ -15,14 +15,14 @@ from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QIcon
 from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow, QMessageBox,
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
-from superqt.utils import WorkerBase, create_worker
+from superqt.utils import WorkerBase
 
 from core.characters import STANDARD, bundled_names, get_character
 from core.clip import load_clip
 from core.errors import FormatError
 from core.library import bundled_library, load_library
 from core.resources import icons_dir
-from core.retarget import direct, retarget_steps
+from core.retarget import direct
 
 from . import actions, settings
 from .batch_dialog import BatchDialog
@@ -31,8 +31,9 @@ from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
+from .retarget_runner import RetargetRunner
 from .target_picker import TargetPicker
-from .timeline import SPEEDS, Timeline
+from .timeline import Timeline
 from .viewport import Viewport
 
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
@@ -59,7 +60,11 @@ class MainWindow(QMainWindow):
         self.source = get_character(STANDARD)
         self.target = None
         self.result = None
-        self.worker = None
+        self.runner = RetargetRunner(self)
+        self.runner.progress.connect(lambda f: self.progress.setValue(int(1000 * f)))
+        self.runner.done.connect(self._on_retarget_done)
+        self.runner.failed.connect(self._on_retarget_error)
+        self.runner.stopped.connect(self._on_retarget_stopped)
         self._batch = None
         s = settings.settings()
 
@@ -253,7 +258,7 @@ class MainWindow(QMainWindow):
         """Show the direct copy now and retarget in the background."""
         if self.clip is None or self.target is None:
             return
-        self.cancel_retarget()
+        self.runner.cancel()
         d = direct(self.clip, self.target)
         self.viewport.set_motion("direct", d.dof)
         self.viewport.set_motion("retargeted", d.dof)
@@ -265,36 +270,19 @@ class MainWindow(QMainWindow):
             self._engine_missing()
             return
         self.viewport.set_title("retargeted", f"{self.target.name}: retargeting...")
-        self.worker = create_worker(retarget_steps, self.clip, self.source, self.target,
-                                    _ignore_errors=True, _start_thread=False)
-        self.worker.yielded.connect(self._on_retarget_progress)
-        self.worker.returned.connect(self._on_retarget_done)
-        self.worker.errored.connect(self._on_retarget_error)
-        self.worker.finished.connect(self._on_retarget_finished)
         self.progress.setValue(0)
         self.progress.show()
         self.actions_by_name["cancel"].setEnabled(True)
-        self.worker.start()
+        self.runner.start(self.clip, self.source, self.target)
 
     def cancel_retarget(self) -> None:
-        if self.worker is not None:
-            w, self.worker = self.worker, None
-            for sig, slot in ((w.yielded, self._on_retarget_progress), (w.returned, self._on_retarget_done),
-                              (w.errored, self._on_retarget_error), (w.finished, self._on_retarget_finished)):
-                sig.disconnect(slot)
-            w.quit()
-            self._on_retarget_finished()
-            if self.target is not None:
-                self.viewport.set_title("retargeted", f"{self.target.name}: retargeting cancelled")
+        if self.runner.cancel() and self.target is not None:
+            self.viewport.set_title("retargeted", f"{self.target.name}: retargeting cancelled")
 
     def _engine_missing(self):
         self.viewport.set_title("retargeted", f"{self.target.name}: engine not available (direct copy)")
         self.diagnostics.set_result(None, ENGINE_MISSING)
         self.statusBar().showMessage(ENGINE_MISSING, 10000)
-
-    def _on_retarget_progress(self, item):
-        done, total = item
-        self.progress.setValue(int(1000 * done / total) if total else 0)
 
     def _on_retarget_done(self, result):
         self.result = result
@@ -312,8 +300,7 @@ class MainWindow(QMainWindow):
         self.diagnostics.set_result(None, "Retargeting failed: " + one_line(exc))
         self.error(exc)
 
-    def _on_retarget_finished(self):
-        self.worker = None
+    def _on_retarget_stopped(self):
         self.progress.hide()
         self.actions_by_name["cancel"].setEnabled(False)
 
@@ -330,54 +317,6 @@ class MainWindow(QMainWindow):
         a = self.actions_by_name["play"]
         a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
         a.setIconText("Pause" if playing else "Play")
-
-    def toggle_play(self):
-        self.timeline.toggle()
-
-    def next_frame(self):
-        self.timeline.step(1)
-
-    def prev_frame(self):
-        self.timeline.step(-1)
-
-    def first_frame(self):
-        self.timeline.first()
-
-    def last_frame(self):
-        self.timeline.last()
-
-    def faster(self):
-        k = min(SPEEDS.index(min(SPEEDS, key=lambda s: abs(s - self.timeline.speed))) + 1, len(SPEEDS) - 1)
-        self.timeline.set_speed(SPEEDS[k])
-
-    def slower(self):
-        k = max(SPEEDS.index(min(SPEEDS, key=lambda s: abs(s - self.timeline.speed))) - 1, 0)
-        self.timeline.set_speed(SPEEDS[k])
-
-    def set_loop(self, on):
-        self.timeline.loop_box.setChecked(bool(on))
-
-    # ---- view ---------------------------------------------------------------
-    def camera_front(self):
-        self.viewport.set_camera("front")
-
-    def camera_side(self):
-        self.viewport.set_camera("side")
-
-    def camera_signer(self):
-        self.viewport.set_camera("signer")
-
-    def camera_quarter(self):
-        self.viewport.set_camera("three_quarter")
-
-    def camera_reset(self):
-        self.viewport.reset_camera()
-
-    def set_two_panes(self, on):
-        self.viewport.set_two_panes(on)
-
-    def set_markers(self, on):
-        self.viewport.set_markers_visible(on)
 
     # ---- dialogs ------------------------------------------------------------
     def open_file_dialog(self):

@@ -35,7 +35,7 @@ def main(argv=None) -> int:
     except KeyError:
         w.set_clip(demo_clip())
     t_end = time.perf_counter() + 30
-    while w.worker is not None and time.perf_counter() < t_end:
+    while w.runner.running and time.perf_counter() < t_end:
         qapp.processEvents()
         time.sleep(0.01)
     frame = 0

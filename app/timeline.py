@@ -88,6 +88,11 @@ class Timeline(QWidget):
         if self.playing:
             self._restart_clock()
 
+    def change_speed(self, steps: int) -> None:
+        """Move ``steps`` places along :data:`SPEEDS` (positive: faster)."""
+        k = min(range(len(SPEEDS)), key=lambda j: abs(SPEEDS[j] - self.speed))
+        self.set_speed(SPEEDS[min(max(k + steps, 0), len(SPEEDS) - 1)])
+
     @property
     def loop(self) -> bool:
         return self.loop_box.isChecked()

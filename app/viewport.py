@@ -13,6 +13,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pyvista as pv
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
@@ -47,8 +48,11 @@ class Viewport(QWidget):
 
     def __init__(self, parent=None):
         super().__init__(parent)
+        # 8x MSAA (pyvista's default) and the five-light kit triple the cost of a frame in
+        # software OpenGL; two camera lights look alike
         self.plotter = QtInteractor(self, shape=(1, 3), auto_update=False, border=True,
-                                    border_color="white", border_width=3, multi_samples=1)
+                                    border_color="white", border_width=3, multi_samples=1,
+                                    lighting="none")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plotter)
@@ -56,6 +60,9 @@ class Viewport(QWidget):
         for col in range(3):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
+            self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.55), only_active=True)
+            self.plotter.add_light(pv.Light(position=(-1.0, 1.5, 1.0), light_type="camera light",
+                                            intensity=0.5), only_active=True)
             self.titles.append(self.plotter.add_text(" ", position="upper_edge", font_size=10,
                                                      color=(0.1, 0.1, 0.15)))
         self.plotter.link_views()

@@ -65,7 +65,7 @@ def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_pa
     sweep_clip(20, gloss="WAVE").save(path)
     assert w.open_path(path)
     assert w.clip.gloss == "WAVE" and settings.recent_files()[0] == str(path)
-    qtbot.waitUntil(lambda: w.worker is None, timeout=20000)
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
     assert w.result is not None and w.result.clip.n_frames == 20
     assert w.diagnostics.status.text() == "Retargeted."
     w.fill_recent_menu()
@@ -79,7 +79,7 @@ def test_open_bvh_plays_on_its_own_skeleton(make_window, qtbot):
     assert w.open_path(BVH)
     assert w.source.name == "test_freebvh" and w.clip.n_frames > 1
     assert w.viewport.actors["source"].character is w.source
-    qtbot.waitUntil(lambda: w.worker is None, timeout=30000)
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)
 
 
 def test_target_from_character_file_and_bad_target(make_window, tmp_path):
@@ -109,7 +109,7 @@ def test_settings_are_kept_between_runs(make_window, qtbot):
 def test_engine_failure_falls_back_to_the_direct_copy(make_window, qtbot):
     w = make_window()
     w.set_clip(sweep_clip(10))
-    qtbot.waitUntil(lambda: w.worker is None, timeout=20000)
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
     w._on_retarget_error(ImportError("No module named 'core.retarget.pipeline'"))
     assert w.diagnostics.status.text() == ENGINE_MISSING
     assert open_error_boxes() == []
@@ -152,9 +152,9 @@ def test_batch_needs_a_library(make_window):
 def test_retarget_can_be_cancelled(make_window, qtbot):
     w = make_window()
     w.set_clip(sweep_clip(300))
-    if w.worker is not None:
+    if w.runner.running:
         w.cancel_retarget()
-        assert w.worker is None and "cancelled" in w.viewport.titles[2].GetText(7)
+        assert not w.runner.running and "cancelled" in w.viewport.titles[2].GetText(7)
     assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
 
 

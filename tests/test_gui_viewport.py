@@ -52,7 +52,7 @@ def test_word_plays_and_every_pane_shows_a_character(window, qtbot):
 
 def test_retargeted_hand_moves_between_frames(window, qtbot):
     window.browser.select("EYE")
-    qtbot.waitUntil(lambda: window.worker is None, timeout=20000)
+    qtbot.waitUntil(lambda: not window.runner.running, timeout=20000)
     window.timeline.first()
     first = pane_images(window)[2].astype(int)
     pts0 = window.viewport.actors["retargeted"].points.copy()

@@ -210,3 +210,22 @@ def test_sweep_fixture_moves_the_right_hand():
     pts = forward(get_character("Joe"), sweep_clip(10).dof).points
     tip = POINT_INDEX["r_carpal_distal_phalanx_3_tip"]
     assert np.linalg.norm(pts[-1, tip] - pts[0, tip]) > 0.3
+
+
+def test_runner_delivers_only_the_latest_clip(qtbot):
+    from superqt.utils import WorkerBase
+
+    from app.retarget_runner import RetargetRunner
+    runner = RetargetRunner()
+    results, progress = [], []
+    runner.done.connect(results.append)
+    runner.progress.connect(progress.append)
+    joe, lisa = get_character("Joe"), get_character("Lisa")
+    runner.start(sweep_clip(60, gloss="FIRST"), joe, lisa)
+    runner.start(sweep_clip(30, gloss="SECOND"), joe, lisa)
+    qtbot.waitUntil(lambda: not runner.running, timeout=20000)
+    WorkerBase.await_workers(10000)
+    qtbot.wait(50)
+    assert [r.clip.gloss for r in results] == ["SECOND"]
+    assert progress and progress[-1] == 1.0 and all(0.0 <= p <= 1.0 for p in progress)
+    assert not runner.cancel()

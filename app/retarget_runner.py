@@ -1,0 +1,61 @@
+"""Retargeting of one clip off the GUI thread (superqt worker around ``retarget_steps``)."""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QObject, Signal
+from superqt.utils import create_worker
+
+from core.retarget import retarget_steps
+
+
+class RetargetRunner(QObject):
+    """Runs :func:`core.retarget.retarget_steps` in a worker thread, one clip at a time.
+
+    Signals (delivered on the GUI thread): ``progress(float)`` in 0..1,
+    ``done(RetargetResult)``, ``failed(Exception)`` (an ``ImportError`` means the
+    engine is not installed) and ``stopped()`` after any of those or a cancel.
+    Starting a new clip cancels the one running; a cancelled worker's late
+    results are dropped.
+    """
+
+    progress = Signal(float)
+    done = Signal(object)
+    failed = Signal(object)
+    stopped = Signal()
+
+    def __init__(self, parent=None):
+        super().__init__(parent)
+        self.worker = None
+
+    @property
+    def running(self) -> bool:
+        return self.worker is not None
+
+    def start(self, clip, source, target, settings=None) -> None:
+        self.cancel()
+        w = create_worker(retarget_steps, clip, source, target, settings,
+                          _ignore_errors=True, _start_thread=False)
+        w.yielded.connect(lambda item, w=w: self._is(w) and self.progress.emit(
+            item[0] / item[1] if item[1] else 0.0))
+        w.returned.connect(lambda result, w=w: self._is(w) and self.done.emit(result))
+        w.errored.connect(lambda exc, w=w: self._is(w) and self.failed.emit(exc))
+        w.finished.connect(lambda w=w: self._finish(w))
+        self.worker = w
+        w.start()
+
+    def cancel(self) -> bool:
+        """Stop the running worker at its next progress step; True if one was running."""
+        w, self.worker = self.worker, None
+        if w is None:
+            return False
+        w.quit()
+        self.stopped.emit()
+        return True
+
+    def _is(self, w) -> bool:
+        return w is self.worker
+
+    def _finish(self, w):
+        if self._is(w):
+            self.worker = None
+            self.stopped.emit()
