@@ -5,7 +5,8 @@ target with the joint angles copied (``core.retarget.direct``) and pane 2 the
 target after retargeting.  Two-pane mode hides the direct copy.  Motion is
 computed once per clip with vectorised forward kinematics; a frame change only
 moves actors.  The interactor is created with ``auto_update=False`` and renders
-are coalesced (at most one per ``MIN_RENDER_MS``).
+are coalesced (at most one per ``MIN_RENDER_MS``, or per the last render's
+duration when that is longer).
 """
 
 from __future__ import annotations
@@ -72,6 +73,7 @@ class Viewport(QWidget):
         self.two_panes = False
         self.markers_visible = False
         self._last_render = 0.0
+        self._render_cost_ms = 0.0
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self.render_now)
@@ -185,18 +187,26 @@ class Viewport(QWidget):
 
     # ---- rendering ----------------------------------------------------------
     def request_render(self) -> None:
-        """Schedule one render; calls within ``MIN_RENDER_MS`` are coalesced."""
+        """Schedule one render; calls are coalesced.
+
+        Renders are at least ``MIN_RENDER_MS`` apart, and at least as far apart as
+        the last render took, so a slow (software) OpenGL leaves half the GUI
+        thread's time to events.
+        """
         if self._timer.isActive():
             return
-        wait = MIN_RENDER_MS - 1000.0 * (time.perf_counter() - self._last_render)
+        gap = max(MIN_RENDER_MS, self._render_cost_ms)
+        wait = gap - 1000.0 * (time.perf_counter() - self._last_render)
         self._timer.start(max(0, int(wait)))
 
     def render_now(self) -> None:
         self._timer.stop()
+        t0 = time.perf_counter()
         for r in self.plotter.renderers:
             r.ResetCameraClippingRange()
         self.plotter.render()
         self._last_render = time.perf_counter()
+        self._render_cost_ms = 1000.0 * (self._last_render - t0)
         self.rendered.emit()
 
     def grab_image(self) -> np.ndarray:

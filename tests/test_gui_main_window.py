@@ -80,6 +80,9 @@ def test_open_bvh_plays_on_its_own_skeleton(make_window, qtbot):
     assert w.source.name == "test_freebvh" and w.clip.n_frames > 1
     assert w.viewport.actors["source"].character is w.source
     qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)
+    w.set_target(str(BVH))  # a BVH skeleton as the target
+    assert w.target.name == "test_freebvh" and w.target_picker.current_spec() == str(BVH)
+    assert w.viewport.actors["retargeted"].character is w.target
 
 
 def test_target_from_character_file_and_bad_target(make_window, tmp_path):
