@@ -221,3 +221,54 @@ def test_settings_validate():
         RetargetSettings(method="magic")
     with pytest.raises(ValueError):
         RetargetSettings(alpha=float("nan"))
+
+
+def test_batch_equals_clip_by_clip(joe):
+    from core.library import bundled_library
+    from core.retarget import retarget_batch
+    lib = bundled_library()
+    clips = [lib.load(g) for g in ("EYE", "HUMAN", "HIT", "HELLO")]
+    batch = retarget_batch(clips, joe, "Susan")
+    for c, b in zip(clips, batch):
+        one = retarget(c, joe, "Susan")
+        assert np.array_equal(one.clip.dof, b.clip.dof)
+        assert b.clip.n_frames == c.n_frames and b.clip.gloss == c.gloss
+        assert b.frame_info(3)["frame"] == 3
+
+
+def test_hand_kept_out_of_a_larger_head(joe):
+    """MOTHER (thumb at the chin, fingers spread) on the big-headed Lili: without the
+    head guard the fingers sink into the face; with it, no deeper than the source + 2.5 mm."""
+    from core.evaluation.metrics import head_penetration
+    from core.library import bundled_library
+    clip = bundled_library().load("MOTHER")
+    lili = get_character("Lili")
+    src = head_penetration(joe, forward(joe, clip.dof)).max()
+    off = retarget(clip, joe, lili, RetargetSettings(avoid_head=False))
+    on = retarget(clip, joe, lili)
+    d_off = head_penetration(lili, forward(lili, off.clip.dof)).max()
+    d_on = head_penetration(lili, forward(lili, on.clip.dof)).max()
+    assert d_off > src + 0.01
+    assert d_on <= src + 0.0025
+    for side in "lr":
+        ke = on.diagnostics[side]["key_error"]
+        assert np.nanmax(np.r_[ke, 0]) <= 1e-4
+
+
+def test_streamed_frames_reach_their_goals(joe):
+    from core.retarget.pipeline import StreamRetargeter
+    clip = eye_clip(joe, gap=0.002)
+    sr = StreamRetargeter(joe, "YuXin")
+    out = []
+    for q in clip.dof:
+        qo, info = sr.step(q)
+        out.append(qo)
+        if "r" in info and info["r"]["key_error"] is not None and np.isfinite(info["r"]["key_error"]):
+            assert info["r"]["key_error"] <= 1e-4
+    out = np.array(out)
+    assert np.all(np.isfinite(out)) and not limit_violations(get_character("YuXin"), out).any()
+    whole = retarget(clip, joe, "YuXin").clip.dof
+    # frame by frame lands on the same contact as the whole clip (the elbow may differ)
+    P1, P2 = forward(get_character("YuXin"), out).points, forward(get_character("YuXin"), whole).points
+    k = POINT_INDEX[TIP]
+    assert np.max(np.linalg.norm(P1[-5:, k] - P2[-5:, k], axis=-1)) < 1e-4

@@ -16,7 +16,10 @@ class RetargetSettings:
     Lengths in metres.  ``secondary_threshold`` is the paper's "d2 <= 3" read as
     3 cm.  A relation (hands, hand-head) becomes a constraint when its key
     distance d1 is within ``influence`` hand lengths of the source hand; its
-    weight ramps smoothly from 1 (at ``full`` hand lengths) to 0.
+    weight ramps smoothly from 1 (at ``full`` hand lengths) to 0.  ``avoid_head``
+    subtracts from G, while searching, 20 per metre that a hand point goes deeper
+    into the target's head than it was in the source's (plus 2 mm), so a hand on
+    a larger head tilts to follow its surface instead of sinking into it.
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -28,6 +31,7 @@ class RetargetSettings:
     full: float = 0.3              # x source hand length
     smooth: bool = True            # temporal coherence (prefer previous solution, no swivel flips)
     finger_ik: bool = True
+    avoid_head: bool = True        # keep the hand out of the head (beyond the paper)
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):

@@ -309,16 +309,50 @@ def _score(G, viol, gap):
     return np.where(gap > 1e-9, -20.0 - 100.0 * gap, np.where(viol > 1e-9, -10.0 - viol, G))
 
 
+@dataclass
+class HeadGuard:
+    """Keeps the hand out of the head: hand points in the wrist frame and the head
+    ellipsoid, per problem.  A point deeper inside the head than ``allow`` costs
+    ``weight`` per metre of G."""
+
+    fh: np.ndarray       # (N, P, 3) hand points in the wrist frame
+    centre: np.ndarray   # (N, 3) head ellipsoid centre, world
+    R: np.ndarray        # (N, 3, 3) head rotation, world
+    radii: np.ndarray    # (3,)
+    allow: np.ndarray    # (N,) depth already present in the source, metres
+    weight: float = 20.0
+
+    def take(self, rows):
+        return HeadGuard(self.fh[rows], self.centre[rows], self.R[rows], self.radii,
+                         self.allow[rows], self.weight)
+
+    def cost(self, Rh, W, bx):
+        """Penalty for hand rotations Rh (N, ..., 3, 3) and wrists W (N, ..., 3)."""
+        pts = W[..., None, :] + np.einsum("...ij,...pj->...pi", Rh, bx(self.fh))
+        x = np.einsum("...ji,...pj->...pi", bx(self.R), pts - bx(self.centre)[..., None, :])
+        s = np.linalg.norm(x / self.radii, axis=-1)
+        depth = np.where(s < 1.0, np.linalg.norm(x, axis=-1) * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+        return self.weight * np.maximum(depth.max(-1) - bx(self.allow), 0.0)
+
+
+def head_depth(points, centre, R, radii):
+    """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres."""
+    x = np.einsum("nji,npj->npi", R, points - centre[:, None])
+    s = np.linalg.norm(x / radii, axis=-1)
+    return np.where(s < 1.0, np.linalg.norm(x, axis=-1) * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0).max(-1)
+
+
 class _Problem:
     """N arm problems; evaluates candidate (rotvec, psi) arrays of shape (N, ..., 4)."""
 
-    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, weights):
+    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, weights, guard=None):
         self.chain, self.S, self.Rpar, self.f, self.p = chain, S, Rpar, f, p
-        self.Rh_src, self.ref, self.weights = Rh_src, ref, weights
+        self.Rh_src, self.ref, self.weights, self.guard = Rh_src, ref, weights, guard
 
     def take(self, rows):
         return _Problem(self.chain, self.S[rows], self.Rpar[rows], self.f[rows], self.p[rows],
-                        self.Rh_src[rows], tuple(r[rows] for r in self.ref), self.weights)
+                        self.Rh_src[rows], tuple(r[rows] for r in self.ref), self.weights,
+                        None if self.guard is None else self.guard.take(rows))
 
     def _bx(self, a, shp):
         extra = len(shp) - 1
@@ -337,7 +371,8 @@ class _Problem:
         c = Candidates(*(getattr(c, k)[..., 0, :] if k in ("angles", "E", "W") else getattr(c, k)[..., 0]
                          for k in ("angles", "E", "W", "violation", "reach_gap")))
         G, terms = G[..., 0], terms[..., 0, :]
-        return _score(G, c.violation, c.reach_gap), G, terms, c
+        Gp = G if self.guard is None else G - self.guard.cost(Rh, C.W, Bx)
+        return _score(Gp, c.violation, c.reach_gap), G, terms, c
 
     def circle(self):
         """Elbow circles with the source hand orientation, one per problem."""
@@ -346,7 +381,10 @@ class _Problem:
     def evaluate_swivels(self, C, psi):
         """Score, G, candidates at swivels psi (N, K) on the circles C (N)."""
         c, G, terms = on_circle(self.chain, C, psi, self.p, self.ref, self.weights)
-        return _score(G, c.violation, c.reach_gap), G, terms, c
+        Gp = G
+        if self.guard is not None:   # the hand does not move with the swivel: one cost per circle
+            Gp = G - self.guard.cost(C.Rh, C.W, lambda a: a)[:, None]
+        return _score(Gp, c.violation, c.reach_gap), G, terms, c
 
 
 def _grid(rv, psi):
@@ -355,7 +393,7 @@ def _grid(rv, psi):
     return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
 
 
-def _refine(prob: _Problem, x, iters, penalty=4.0):
+def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0):
     """Compass pattern search on (rotvec, psi) from starts x (n, 4).
 
     The search walks on G minus ``penalty`` x limit excess so it can slide
@@ -364,7 +402,7 @@ def _refine(prob: _Problem, x, iters, penalty=4.0):
     """
     n = x.shape[0]
     x = x.copy()
-    step = np.tile(np.radians([8.0, 8.0, 8.0, 4.0]), (n, 1))
+    step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
     moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
     hard, G, _, c = prob.evaluate(x)
     soft = G - penalty * c.violation - 100.0 * c.reach_gap
@@ -406,7 +444,8 @@ def _refine_swivel(prob: _Problem, C: Circle, psi, iters, step=np.radians(4.0)):
 
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
-          sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12, breaks=None) -> ArmSolution:
+          sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12, breaks=None,
+          guard: HeadGuard | None = None, local_from=None) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
 
     Stage 1: hand orientation of the source, swivel on a 10 degree grid; frames
@@ -422,10 +461,17 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     ``smooth`` times the squared elbow step (in upper-arm lengths) from the
     previous frame (``prev_elbow`` (3,) for the frame before the first, if known).
     ``breaks`` (N,) bool marks frames that start a new sequence (no predecessor).
+    ``guard`` (optional) keeps the hand from going deeper into the head than in
+    the source: penetration is subtracted from G while searching.
+    ``local_from`` (N, 4) (rotvec, psi): only refine locally from there (used to
+    follow a solution while the end effector's offset changes a little).
     """
     N = S.shape[0]
     breaks = np.zeros(N, bool) if breaks is None else np.asarray(breaks, bool)
-    prob = _Problem(chain, S, Rpar, f, p, Rh_src, ref, weights)
+    prob = _Problem(chain, S, Rpar, f, p, Rh_src, ref, weights, guard)
+    if local_from is not None:
+        x, _ = _refine(prob, np.asarray(local_from, dtype=np.float64), refine_iters, step0=1.0)
+        return _finish(chain, prob, x)
     # --- stage 1 ----------------------------------------------------------
     C1 = prob.circle()
     sc1, G1, _, c1 = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
@@ -482,6 +528,10 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
                 x[j], best[j] = xi[0], bi[0]
     elif bad.size:
         x[bad], best[bad] = _wide_chunked(prob, bad, x, best, refine_iters)
+    return _finish(chain, prob, x)
+
+
+def _finish(chain, prob, x) -> ArmSolution:
     sc, G, terms, c = prob.evaluate(x)
     clamped = c.violation > 1e-9
     angles = np.clip(c.angles, chain.lo, chain.hi)

@@ -29,7 +29,9 @@ from ..characters import get_character
 from ..kinematics import forward
 from .analysis import analyse, frame_relations
 from .api import RetargetResult, RetargetSettings, direct
-from .armik import ArmChain, reference_normals, solve
+from ..character import HAND_SET
+from ..skeleton import JOINT_INDEX
+from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed, map_moving
 
@@ -49,15 +51,23 @@ def _sanitize(q):
     return q, bad
 
 
-def _hand_goals(tracks, P_src, P_dir):
+def _hand_goals(tracks, P_src, P_dir, head_w=None):
     """Per side: key point index (N,), goal (N, 3), weight (N,), relation name (N,) and
-    the pending one-end-fixed hand-hand constraints, resolved after the head ones."""
+    the pending one-end-fixed hand-hand constraints, resolved after the head ones.
+
+    ``head_w`` (per side, (N,)): extra weight for the hand-head relation where the
+    direct copy would push the hand into the target's head (see ``_intrusion``)."""
     N = P_src.shape[0]
     i = np.arange(N)
     hands, rh, lh = tracks["hands"], tracks["r-head"], tracks["l-head"]
+    if head_w is not None:
+        import copy
+        rh, lh = copy.copy(rh), copy.copy(lh)
+        rh.weight = np.maximum(rh.weight, head_w["r"])
+        lh.weight = np.maximum(lh.weight, head_w["l"])
     goals = {}
-    use_head = {"r": (rh.weight > 0) & ((rh.d1 <= hands.d1) | (hands.weight <= 0)),
-                "l": (lh.weight > 0) & ((lh.d1 <= hands.d1) | (hands.weight <= 0))}
+    use_head = {"r": (rh.weight > 0) & ((rh.d1 <= hands.d1) | (hands.weight <= 0) | (rh.weight > hands.weight)),
+                "l": (lh.weight > 0) & ((lh.d1 <= hands.d1) | (hands.weight <= 0) | (lh.weight > hands.weight))}
     use_hands = {s: (~use_head[s]) & (hands.weight > 0) for s in "rl"}
     for s, tr in (("r", rh), ("l", lh)):
         k = np.where(use_head[s], tr.key_a, -1)
@@ -132,12 +142,13 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, break
     W = Pt.positions[:, chain_t.wrist]
     f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
     w = (settings.alpha, settings.beta, settings.gamma)
+    guard = _head_guard(ctx, side, Pt, Psf, Rw, W) if settings.avoid_head else None
     sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
-                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks)
+                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard)
     q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
     # points on the forearm (the styloids) move with the wrist angles: fixed point
     fa = np.nonzero(~ctx.on_hand[side][kk])[0]
-    for _ in range(12):
+    for _ in range(40):
         if fa.size == 0:
             break
         fr = frames[fa]
@@ -150,11 +161,45 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, break
             break
         Rw, W = P2.rotations[i2, chain_t.wrist], P2.positions[i2, chain_t.wrist]
         f2 = np.einsum("nji,nj->ni", Rw, P2.points[i2, kk[fa]] - W)
-        s2 = solve(chain_t, S[fa], Rpar[fa], f2, goal[fr], Rh_src[fa], tuple(r[fa] for r in ref), w)
+        s2 = solve(chain_t, S[fa], Rpar[fa], f2, goal[fr], Rh_src[fa], tuple(r[fa] for r in ref), w,
+                   guard=None if guard is None else guard.take(fa),
+                   local_from=np.concatenate([sol.rotvec[fa], sol.psi[fa, None]], 1))
         q_out[np.ix_(fr, chain_t.dof_idx)] = s2.angles
         for name in ("angles", "G", "terms", "E", "violation", "unreachable", "clamped", "rotvec", "psi"):
             getattr(sol, name)[fa] = getattr(s2, name)
     return sol
+
+
+def _head_ellipsoid(character, P):
+    sk = JOINT_INDEX["skullbase"]
+    R = P.rotations[:, sk]
+    c = P.positions[:, sk] + R @ np.asarray(character.body["head"]["centre"], dtype=np.float64)
+    return c, R, np.asarray(character.body["head"]["radii"], dtype=np.float64)
+
+
+def _intrusion(ctx, Ps, Pt):
+    """Per side (N,): 0..1, how far the direct copy pushes that hand into the target's
+    head beyond what the source does (+ 2 mm); full weight at 1 cm beyond."""
+    from .analysis import smoothstep
+    c, R, radii = _head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = _head_ellipsoid(ctx.source, Ps)
+    out = {}
+    for side in "rl":
+        hand = HAND_SET[side]
+        excess = head_depth(Pt.points[:, hand], c, R, radii) - head_depth(Ps.points[:, hand], cs, Rs, rs) - 0.002
+        out[side] = smoothstep(excess / 0.01)
+    return out
+
+
+def _head_guard(ctx, side, Pt, Ps, Rw, W):
+    """HeadGuard for one arm: its hand points (except the forearm ones) in the wrist
+    frame, the target's head, and the depth the source already had (+ 2 mm)."""
+    hand = HAND_SET[side][ctx.on_hand[side][HAND_SET[side]]]
+    fh = np.einsum("nji,npj->npi", Rw, Pt.points[:, hand] - W[:, None])
+    c, R, radii = _head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = _head_ellipsoid(ctx.source, Ps)
+    allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + 0.002
+    return HeadGuard(fh=fh, centre=c, R=R, radii=radii, allow=allow)
 
 
 class _Sub:
@@ -191,7 +236,8 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     P_dir = forward(target, q_src)
     tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
                      settings.influence, settings.full)
-    goals = _hand_goals(tracks, Ps.points, P_dir.points)
+    head_w = _intrusion(ctx, Ps, P_dir) if settings.avoid_head else None
+    goals = _hand_goals(tracks, Ps.points, P_dir.points, head_w)
     done += 1
     yield done, total
     q_out = q_src.copy()
