@@ -65,7 +65,7 @@ class LibraryBrowser(QWidget):
         self.tree.setSortingEnabled(True)
         for c in range(len(COLUMNS)):
             self.tree.resizeColumnToContents(c)
-        self.tree.setColumnWidth(1, min(self.tree.columnWidth(1), 130))
+        self.tree.setColumnWidth(1, min(self.tree.columnWidth(1), 105))
         self._filter()
 
     def visible_glosses(self) -> list[str]:
