@@ -4,7 +4,8 @@
 
 1. Frames per second the viewport sustains with three characters: every frame
    is posed and rendered synchronously (``Viewport.set_frame`` + ``render_now``),
-   so this is the ceiling of playback, not the clip's frame rate.
+   so this is the ceiling of playback, not the clip's frame rate; and the time
+   to pose the three characters alone (no render).
 2. The longest stall of the GUI thread while a batch retarget runs in the
    background (while the timeline plays): a 5 ms ``QTimer`` heartbeat records
    the largest gap between ticks, minus the interval.
@@ -110,6 +111,12 @@ def main(argv=None) -> int:
         qapp.processEvents()
         frames += 1
     fps = frames / (time.perf_counter() - t0)
+    # the model side alone: posing three characters (user matrices, markers, pairs), no render
+    t0 = time.perf_counter()
+    for k in range(200):
+        w.viewport.set_frame(k % n)
+    pose_ms = (time.perf_counter() - t0) / 200 * 1000.0
+    w.viewport._timer.stop()
 
     # 2. longest GUI stall during a batch retarget: window idle, then while playing
     def batch_stall(play: bool):
@@ -142,6 +149,7 @@ def main(argv=None) -> int:
     out = {
         "viewport_fps_three_characters": round(fps, 1),
         "frames_rendered": frames,
+        "pose_update_ms_three_characters": round(pose_ms, 2),
         "batch_clips": len(lib) * args.targets,
         "longest_gui_stall_ms_batch_window_idle": idle["stall_ms"],
         "longest_gui_stall_ms_batch_while_playing": playing["stall_ms"],
