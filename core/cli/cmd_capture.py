@@ -95,19 +95,21 @@ def calibrate_glove(args, session, say) -> int:
     from ..capture.handmodel import GuidedCalibration
     info = session.infos["glove"]
     guided = GuidedCalibration(info["sensors"], session.side, performer=args.performer)
-    settle = 0.4 * args.pose_seconds
-    for k, (name, text) in enumerate(guided.steps, 1):
-        if args.no_prompt:
-            say(f"pose {k}/{len(guided.steps)} '{name}': {text}")
+    S = args.pose_seconds
+    start = time.monotonic()
+    for k, (name, text) in enumerate(guided.steps):
+        if args.no_prompt:   # a fixed schedule from the start: sleeps that run late do not add up
+            say(f"pose {k + 1}/{len(guided.steps)} '{name}': {text}")
+            t_pose = start + k * S
         else:
-            say(f"pose {k}/{len(guided.steps)} '{name}': {text} Press Enter when holding it.")
+            say(f"pose {k + 1}/{len(guided.steps)} '{name}': {text} Press Enter when holding it.")
             sys.stdin.readline()
-        time.sleep(settle)
-        raw = session.glove_samples(0.5 * args.pose_seconds)
+            t_pose = time.monotonic()
+        time.sleep(max(0.0, t_pose + 0.4 * S - time.monotonic()))
+        raw = session.glove_samples(max(0.05, t_pose + 0.9 * S - time.monotonic()))
         if not len(raw):
             raise SignRetargetError(f"no glove records during pose {name!r}")
         guided.add(name, raw)
-        time.sleep(max(0.0, args.pose_seconds - settle - 0.5 * args.pose_seconds))
     try:
         cal = guided.fit()
     except ValueError as e:
