@@ -20,7 +20,7 @@ def test_demo_capture_records_two_seconds_and_saves_a_clip(qtbot, tmp_path):
     assert not panel.glove_port.isEnabled()
     try:
         qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
-        assert panel.session is not None, panel.state_label.text()
+        qtbot.waitUntil(lambda: panel.session is not None, timeout=5000)
         assert all(isinstance(t, DeviceThread) for t in panel.session._threads)
         qtbot.waitUntil(lambda: panel.session.tracker_calibration.aligned, timeout=5000)
         qtbot.waitUntil(lambda: len(poses) > 5, timeout=3000)
@@ -50,6 +50,11 @@ def test_bad_port_is_a_message_not_a_crash(qtbot, tmp_path):
     qtbot.addWidget(panel)
     panel.tracker_kind.setCurrentText("none")
     panel.glove_port.setCurrentText(str(tmp_path / "no-such-port"))
-    assert panel.connect_devices() is False
+    with qtbot.waitSignal(panel.status, timeout=5000,
+                          check_params_cb=lambda text: text.startswith("Cannot connect")):
+        assert panel.connect_devices() is True               # opening runs in a worker thread
     assert "cannot open serial port" in panel.state_label.text()
-    assert panel.session is None
+    assert panel.session is None and panel.connect_button.isEnabled()
+    panel.glove_kind.setCurrentText("none")
+    assert panel.connect_devices() is False                  # nothing chosen: said at once
+    assert "needs a glove, a tracker or both" in panel.state_label.text()

@@ -6,7 +6,7 @@ import threading
 
 import numpy as np
 from PySide6.QtCore import QObject, Qt, QTimer, Signal
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QFileDialog, QFormLayout, QGroupBox,
+from PySide6.QtWidgets import (QApplication, QCheckBox, QComboBox, QFileDialog, QFormLayout, QGroupBox,
                                QHBoxLayout, QLabel, QPlainTextEdit, QPushButton, QVBoxLayout,
                                QWidget)
 
@@ -26,9 +26,10 @@ REST_SAMPLE_MS = 400
 
 
 class _Bridge(QObject):
-    """Carries connection events from the reader threads to the GUI thread (queued)."""
+    """Carries events from the reader and opening threads to the GUI thread (queued)."""
 
     event = Signal(dict)
+    opened = Signal(object, str)     # the session, an error message ("" on success)
 
 
 class CapturePanel(QWidget):
@@ -65,6 +66,8 @@ class CapturePanel(QWidget):
         self._lock = threading.Lock()
         self._bridge = _Bridge(self)
         self._bridge.event.connect(self._on_event, Qt.QueuedConnection)
+        self._bridge.opened.connect(self._on_opened, Qt.QueuedConnection)
+        self._opening: threading.Thread | None = None
         if on_pose is not None:
             self.pose.connect(on_pose)
         self._build()
@@ -152,8 +155,12 @@ class CapturePanel(QWidget):
             self.disconnect_devices()
 
     def connect_devices(self) -> bool:
-        """Open the chosen devices (or start the demo); False with a message on failure."""
-        if self.session is not None:
+        """Open the chosen devices (or start the demo) in a worker thread.
+
+        Returns False with a message when the choice is invalid; the outcome
+        of opening arrives later (``status``; :attr:`session` set on success).
+        """
+        if self.session is not None or self._opening is not None:
             return True
         try:
             if self.demo.isChecked():
@@ -169,20 +176,42 @@ class CapturePanel(QWidget):
             session = CaptureSession(glove, tracker, on_pose=self._on_pose,
                                      on_event=self._bridge.event.emit,
                                      thread_factory=lambda target, name: DeviceThread(target, name))
-            session.start()
-        except (SignRetargetError, ValueError) as e:
+        except (SignRetargetError, ValueError, OSError) as e:
             self._stop_demo()
             self._say(f"Cannot connect: {e}")
             return False
+        self._opening = threading.Thread(target=self._open, args=(session,), daemon=True,
+                                         name="capture-open")
+        self._opening.start()
+        self._say("Connecting...")
+        self._update_buttons()
+        return True
+
+    def _open(self, session):
+        """Worker thread: the blocking part of connecting."""
+        try:
+            session.open()
+        except Exception as e:  # noqa: BLE001 - any failure becomes a message
+            self._bridge.opened.emit(session, str(e) or type(e).__name__)
+            return
+        self._bridge.opened.emit(session, "")
+
+    def _on_opened(self, session, error: str):
+        self._opening = None
+        if error:
+            self._stop_demo()
+            self._say(f"Cannot connect: {error}")
+            self._update_buttons()
+            return
+        session.start_readers()
         self.session = session
         self._pose_timer.start()
         self._stats_timer.start()
         self._say("Connected. " + ("Aligning the tracker from the rest pose..." if self.demo_devices
                                    else "Stand in the rest pose and click 'Align rest pose'."))
-        if self.demo_devices is not None and tracker is not None:
+        if self.demo_devices is not None and "tracker" in session.readers:
             QTimer.singleShot(int(REST_LEAD_S * 300), self.align_rest)
         self._update_buttons()
-        return True
 
     def disconnect_devices(self):
         if self.session is None:
@@ -204,6 +233,9 @@ class CapturePanel(QWidget):
 
     def shutdown(self):
         """Stop everything (call before the application quits)."""
+        if self._opening is not None:          # let a pending open finish, then undo it
+            self._opening.join(5.0)
+            QApplication.sendPostedEvents(self._bridge)
         self.disconnect_devices()
 
     def closeEvent(self, event):
@@ -300,6 +332,7 @@ class CapturePanel(QWidget):
         on = self.session is not None
         rec = on and self.session.recording
         self.connect_button.setText("Disconnect" if on else "Connect")
+        self.connect_button.setEnabled(self._opening is None)
         self.align_button.setEnabled(on and "tracker" in self.session.readers and not rec)
         self.record_button.setEnabled(on)
         self.record_button.setText("Stop" if rec else "Record")

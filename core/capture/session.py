@@ -179,16 +179,29 @@ class CaptureSession:
     # -- lifecycle ------------------------------------------------------------------------
     def start(self) -> None:
         """Open every device (DeviceError if one cannot be opened), then start the readers."""
-        for role, r in self.readers.items():
-            try:
+        self.open()
+        self.start_readers()
+
+    def open(self) -> None:
+        """Open and configure every device; closes them all and raises DeviceError on failure.
+
+        May block for a few seconds on a silent device: a GUI calls it from a
+        worker thread and :meth:`start_readers` from its own.
+        """
+        try:
+            for role, r in self.readers.items():
                 self.infos[role] = r.connect()
-            except BaseException:
-                for other in self.readers.values():
-                    other.driver.close()
-                raise
-            self._event(role, "connected", f"{self.infos[role].get('device')} on {self.infos[role].get('port')}")
-        self._configure()
+                self._event(role, "connected",
+                            f"{self.infos[role].get('device')} on {self.infos[role].get('port')}")
+            self._configure()
+        except BaseException:
+            for r in self.readers.values():
+                r.driver.close()
+            raise
         self.started_iso = now_iso()
+
+    def start_readers(self) -> None:
+        """Start one reader thread per opened device (after :meth:`open`)."""
         for role, r in self.readers.items():
             t = self.thread_factory(lambda r=r: r.run(self._halt), f"capture-{role}")
             self._threads.append(t)
