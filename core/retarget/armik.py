@@ -280,6 +280,7 @@ DELTAS = np.concatenate([np.zeros((1, 3))] + [
     for a, n in ((12.0, 12), (28.0, 20), (50.0, 26), (80.0, 32), (115.0, 32), (150.0, 32), (180.0, 16))], 0)
 G_GOOD = 0.99       # stage 1 result good enough to refine the swivel only
 G_FAIR = 0.9        # good enough for a local search without the wide search
+FAIR_STARTS = 2     # starts of the local search: stage 1's choice + the best swivel sector
 N_STARTS = 6
 HOPS = 2
 STATS = {"frames": 0, "wide": 0}   # how often the wide search ran (for the benchmark)
@@ -313,26 +314,35 @@ def _score(G, viol, gap):
 class HeadGuard:
     """Keeps the hand out of the head: hand points in the wrist frame and the head
     ellipsoid, per problem.  A point deeper inside the head than ``allow`` costs
-    ``weight`` per metre of G."""
+    ``weight`` per metre of G.  Rows that are not ``active`` (hand far from the
+    head) cost nothing and are not computed."""
 
     fh: np.ndarray       # (N, P, 3) hand points in the wrist frame
     centre: np.ndarray   # (N, 3) head ellipsoid centre, world
     R: np.ndarray        # (N, 3, 3) head rotation, world
     radii: np.ndarray    # (3,)
     allow: np.ndarray    # (N,) depth already present in the source, metres
+    active: np.ndarray   # (N,) bool
     weight: float = 20.0
 
     def take(self, rows):
         return HeadGuard(self.fh[rows], self.centre[rows], self.R[rows], self.radii,
-                         self.allow[rows], self.weight)
+                         self.allow[rows], self.active[rows], self.weight)
 
     def cost(self, Rh, W, bx):
         """Penalty for hand rotations Rh (N, ..., 3, 3) and wrists W (N, ..., 3)."""
-        pts = W[..., None, :] + np.einsum("...ij,...pj->...pi", Rh, bx(self.fh))
-        x = np.einsum("...ji,...pj->...pi", bx(self.R), pts - bx(self.centre)[..., None, :])
-        s = np.linalg.norm(x / self.radii, axis=-1)
-        depth = np.where(s < 1.0, np.linalg.norm(x, axis=-1) * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
-        return self.weight * np.maximum(depth.max(-1) - bx(self.allow), 0.0)
+        out = np.zeros(W.shape[:-1])
+        a = np.nonzero(self.active)[0]
+        if a.size == 0:
+            return out
+        fh = bx(self.fh)[a]                                           # (n, ..., P, 3)
+        pts = W[a][..., None, :] + fh @ np.swapaxes(Rh[a], -1, -2)    # (n, ..., P, 3)
+        x = (pts - bx(self.centre)[a][..., None, :]) @ bx(self.R)[a]  # head frame
+        s = np.sqrt(np.sum((x / self.radii) ** 2, -1))
+        r = np.sqrt(np.sum(x * x, -1))
+        depth = np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+        out[a] = self.weight * np.maximum(depth.max(-1) - bx(self.allow)[a], 0.0)
+        return out
 
 
 def head_depth(points, centre, R, radii):
@@ -372,7 +382,7 @@ class _Problem:
                          for k in ("angles", "E", "W", "violation", "reach_gap")))
         G, terms = G[..., 0], terms[..., 0, :]
         Gp = G if self.guard is None else G - self.guard.cost(Rh, C.W, Bx)
-        return _score(Gp, c.violation, c.reach_gap), G, terms, c
+        return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
     def circle(self):
         """Elbow circles with the source hand orientation, one per problem."""
@@ -384,7 +394,7 @@ class _Problem:
         Gp = G
         if self.guard is not None:   # the hand does not move with the swivel: one cost per circle
             Gp = G - self.guard.cost(C.Rh, C.W, lambda a: a)[:, None]
-        return _score(Gp, c.violation, c.reach_gap), G, terms, c
+        return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
 
 def _grid(rv, psi):
@@ -393,54 +403,55 @@ def _grid(rv, psi):
     return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
 
 
-def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0):
+def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
     """Compass pattern search on (rotvec, psi) from starts x (n, 4).
 
-    The search walks on G minus ``penalty`` x limit excess so it can slide
-    along joint-limit boundaries; it returns the best *feasible* point it
-    visited (or the least infeasible one when it found none).
+    The search walks on G (less the head guard's cost) minus ``penalty`` x limit
+    excess, so it can slide along joint-limit boundaries; it returns the best
+    *feasible* point it visited (or the least infeasible one when it found
+    none).  A row stops once its steps fall below ``min_step`` degrees.
     """
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
     moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
-    hard, G, _, c = prob.evaluate(x)
-    soft = G - penalty * c.violation - 100.0 * c.reach_gap
+    hard, G, _, c, Gp = prob.evaluate(x)
+    soft = Gp - penalty * c.violation - 100.0 * c.reach_gap
     bx, bs = x.copy(), hard.copy()
+    act = np.arange(n)
     for _ in range(iters):
-        X = x[:, None, :] + moves[None] * step[:, None, :]
-        h, G, _, c = prob.evaluate(X)
-        sft = G - penalty * c.violation - 100.0 * c.reach_gap
+        act = act[step[act, 0] > np.radians(min_step)]
+        if act.size == 0:
+            break
+        sub = prob if act.size == n else prob.take(act)
+        X = x[act, None, :] + moves[None] * step[act, None, :]
+        h, G, _, c, Gp = sub.evaluate(X)
+        sft = Gp - penalty * c.violation - 100.0 * c.reach_gap
+        r = np.arange(act.size)
         k = np.argmax(sft, 1)
-        r = np.arange(n)
-        imp = sft[r, k] > soft + 1e-12
-        x[imp] = X[imp, k[imp]]
-        soft = np.where(imp, sft[r, k], soft)
-        step = np.where(imp[:, None], step, step * 0.5)
+        imp = sft[r, k] > soft[act] + 1e-12
+        x[act[imp]] = X[imp, k[imp]]
+        soft[act[imp]] = sft[r, k][imp]
+        step[act] = np.where(imp[:, None], step[act], step[act] * 0.5)
         kh = np.argmax(h, 1)
-        better = h[r, kh] > bs
-        bx[better] = X[better, kh[better]]
-        bs = np.where(better, h[r, kh], bs)
+        better = h[r, kh] > bs[act]
+        bx[act[better]] = X[better, kh[better]]
+        bs[act[better]] = h[r, kh][better]
     return bx, bs
 
 
-def _refine_swivel(prob: _Problem, C: Circle, psi, iters, step=np.radians(4.0)):
-    """Pattern search on the swivel alone (hand rotation fixed), on precomputed circles."""
-    n = psi.shape[0]
+def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
+    """Refine the swivel alone (hand rotation fixed) on precomputed circles: two
+    dense passes around the grid choice, +-10 deg at 0.5 deg, then +-0.5 deg at
+    0.025 deg (the objective is smooth in psi; two calls instead of a search loop)."""
     psi = psi.copy()
-    step = np.full(n, step)
-    cur, *_ = prob.evaluate_swivels(C, psi[:, None])
-    cur = cur[:, 0]
-    for _ in range(iters):
-        P = psi[:, None] + np.stack([step, -step], 1)
+    for half, n in ((np.radians(10.0), 41), (np.radians(0.5), 41)):
+        P = psi[:, None] + np.linspace(-half, half, n)[None]
         sc, *_ = prob.evaluate_swivels(C, P)
         k = np.argmax(sc, 1)
-        scb = sc[np.arange(n), k]
-        imp = scb > cur + 1e-12
-        psi[imp] = P[imp, k[imp]]
-        cur = np.where(imp, scb, cur)
-        step = np.where(imp, step, step * 0.5)
-    return psi, cur
+        psi = P[np.arange(psi.size), k]
+        best = sc[np.arange(psi.size), k]
+    return psi, best
 
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
@@ -474,19 +485,15 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         return _finish(chain, prob, x)
     # --- stage 1 ----------------------------------------------------------
     C1 = prob.circle()
-    sc1, G1, _, c1 = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
+    sc1, G1, _, c1, _ = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
     k1 = np.argmax(sc1, 1)
     if sequential and (N > 1 or prev_elbow is not None):
         k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth, breaks)
     x = np.concatenate([np.zeros((N, 3)), PSI_GRID[k1][:, None]], 1)
     best = sc1[np.arange(N), k1]
     # --- stage 3 for the good frames: swivel only, hand orientation exact --
+    x[:, 3], best = _refine_swivel(prob, C1, x[:, 3])
     good = best >= G_GOOD
-    if good.any():
-        ig = np.nonzero(good)[0]
-        pg, sg = _refine_swivel(prob.take(ig), C1.take(ig), x[ig, 3], refine_iters)
-        x[ig, 3], best[ig] = pg, sg
-        good[ig[sg < G_GOOD]] = False
     # --- other frames: local search on all four parameters, sliding into the
     # feasible set from the least-violating swivel where stage 1 found none
     fair = ~good
@@ -496,17 +503,27 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         sub = prob.take(i_f)
         nf = i_f.size
         # starts: the stage 1 choice and, from a ring of small hand rotations x all
-        # swivels, the best candidate of each of three swivel sectors
+        # swivels, the best candidates of the three swivel sectors
         ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
         Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
         Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
         scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd)
         sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
         picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
-        starts = np.concatenate([x[i_f, None]] + [Xr[k_][:, None] for k_ in picks], 1)
-        xf, sf = _best_of_starts(sub, starts, refine_iters)
-        x[i_f], best[i_f] = xf, sf
-        good[i_f[sf >= G_FAIR]] = True
+        pick_sc = np.stack([scr[np.arange(nf), k_] for k_ in picks], 1)
+        # where no rotated hand beats the swivel-refined stage 1, keep it
+        keep = (pick_sc.max(1) <= best[i_f] + 1e-3) & (best[i_f] >= G_FAIR)
+        good[i_f[keep]] = True
+        run = ~keep
+        if run.any():
+            i_r = i_f[run]
+            order = np.argsort(-pick_sc[run], 1)[:, :FAIR_STARTS - 1]
+            picks = np.stack(picks, 1)[run]
+            starts = np.concatenate([x[i_r, None], Xr[np.take_along_axis(picks, order, 1)]], 1)
+            xf, sf = _best_of_starts(sub.take(np.nonzero(run)[0]), starts, refine_iters)
+            imp = sf > best[i_r]
+            x[i_r[imp]], best[i_r[imp]] = xf[imp], sf[imp]
+            good[i_r[best[i_r] >= G_FAIR]] = True
     # --- stage 2 + 3 for the others ----------------------------------------
     bad = np.nonzero(~good)[0]
     STATS["frames"] += N
@@ -532,7 +549,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
 
 
 def _finish(chain, prob, x) -> ArmSolution:
-    sc, G, terms, c = prob.evaluate(x)
+    sc, G, terms, c, _ = prob.evaluate(x)
     clamped = c.violation > 1e-9
     angles = np.clip(c.angles, chain.lo, chain.hi)
     return ArmSolution(angles=angles, G=G, terms=terms, E=c.E, violation=c.violation,

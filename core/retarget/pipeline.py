@@ -111,6 +111,7 @@ class Context:
         self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}
         self.chains_t = {s: ArmChain.build(target, s) for s in "rl"}
         self.hand_length = source.hand_length()
+        self.target_hand_length = target.hand_length()
         # points whose position in the wrist frame does not depend on the arm DOF
         hand_joints = {s: {self.chains_t[s].wrist} | {
             j for j in range(len(target.offsets)) if _is_finger_joint(j, s)} for s in "rl"}
@@ -191,15 +192,24 @@ def _intrusion(ctx, Ps, Pt):
     return out
 
 
+_GUARD_POINTS = ([f"carpal_distal_phalanx_{k}_tip" for k in range(1, 6)]
+                 + [f"distal_phalanx_{k}_pad_pt" for k in range(1, 6)]
+                 + ["metacarpal_phalanx_2_pt", "metacarpal_phalanx_5_pt", "palm_centre_pt",
+                    "back_of_hand_pt"])
+
+
 def _head_guard(ctx, side, Pt, Ps, Rw, W):
-    """HeadGuard for one arm: its hand points (except the forearm ones) in the wrist
-    frame, the target's head, and the depth the source already had (+ 2 mm)."""
-    hand = HAND_SET[side][ctx.on_hand[side][HAND_SET[side]]]
-    fh = np.einsum("nji,npj->npi", Rw, Pt.points[:, hand] - W[:, None])
+    """HeadGuard for one arm: 14 of its hand points in the wrist frame, the target's
+    head, and the depth the source already had (+ 2 mm); active where the hand is
+    within half a hand length of the head."""
+    hand = np.array([POINT_INDEX[f"{side}_{n}"] for n in _GUARD_POINTS])
+    fh = (Pt.points[:, hand] - W[:, None]) @ Rw                       # R^T (p - W), row form
     c, R, radii = _head_ellipsoid(ctx.target, Pt)
     cs, Rs, rs = _head_ellipsoid(ctx.source, Ps)
     allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + 0.002
-    return HeadGuard(fh=fh, centre=c, R=R, radii=radii, allow=allow)
+    x = (Pt.points[:, hand] - c[:, None]) @ R
+    near = np.linalg.norm(x / radii, axis=-1).min(-1) < 1.0 + 0.5 * ctx.target_hand_length / radii.min()
+    return HeadGuard(fh=fh, centre=c, R=R, radii=radii, allow=allow, active=near)
 
 
 class _Sub:
