@@ -286,3 +286,29 @@ def test_a_failing_pose_callback_is_reported_and_capture_goes_on(rig):
     assert len(calls) > 10 and s.stats()["glove"].records > 10
     errors = [e for e in events if e["kind"] == "error"]
     assert errors and "viewer crashed" in errors[0]["message"]
+
+
+def test_live_retargeting_takes_the_newest_pose_for_every_target():
+    from core.capture.live import LiveRetarget
+    from core.capture.session import LivePose
+    results = []
+    live = LiveRetarget(["Joe", "Lisa"], lambda t, pose, q, t_done: results.append((t, pose.seq, q)))
+    live.start()
+    motion = SyntheticMotion()
+    try:
+        for k in range(1, 31):
+            live.offer(LivePose(motion.dof_at(0.05 * k), "glove", k, 0, 0))
+            time.sleep(0.002)
+        deadline = time.monotonic() + 10
+        while time.monotonic() < deadline and not any(s == 30 for _, s, _ in results):
+            time.sleep(0.02)
+    finally:
+        live.stop()
+    assert live.engine.startswith("core.retarget")
+    assert {t for t, _, _ in results} == {"Joe", "Lisa"}
+    assert any(s == 30 for _, s, _ in results)          # the newest pose is always reached
+    assert live.done <= live.offered == 30
+    for t, s, q in results:
+        assert q.shape == (N_DOF,) and np.all(np.isfinite(q))
+        if t == "Joe":                                     # onto the source: unchanged
+            np.testing.assert_allclose(q, motion.dof_at(0.05 * s), atol=1e-6)

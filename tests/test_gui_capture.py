@@ -17,6 +17,7 @@ def test_demo_capture_records_two_seconds_and_saves_a_clip(qtbot, tmp_path):
     qtbot.addWidget(panel)
     panel.show()
     panel.demo.setChecked(True)
+    panel.set_live_targets(["Lisa"])
     assert not panel.glove_port.isEnabled()
     try:
         qtbot.mouseClick(panel.connect_button, Qt.LeftButton)
@@ -25,6 +26,9 @@ def test_demo_capture_records_two_seconds_and_saves_a_clip(qtbot, tmp_path):
         qtbot.waitUntil(lambda: panel.session.tracker_calibration.aligned, timeout=5000)
         qtbot.waitUntil(lambda: len(poses) > 5, timeout=3000)
         assert poses[-1].shape == (N_DOF,)
+        with qtbot.waitSignal(panel.retargeted, timeout=5000) as live:
+            pass
+        assert live.args[0] == "Lisa" and live.args[1].shape == (N_DOF,)
         with qtbot.waitSignal(panel.take_recorded, timeout=6000) as sig:
             qtbot.mouseClick(panel.record_button, Qt.LeftButton)
             assert panel.record_button.text() == "Stop"

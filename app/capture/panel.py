@@ -11,6 +11,7 @@ from PySide6.QtWidgets import (QApplication, QCheckBox, QComboBox, QFileDialog, 
                                QWidget)
 
 from core.capture.devices import GLOVES, TRACKERS, make_driver
+from core.capture.live import LiveRetarget
 from core.capture.ports import list_ports
 from core.capture.session import CaptureSession
 from core.errors import SignRetargetError
@@ -45,6 +46,9 @@ class CapturePanel(QWidget):
     -------
     pose(object)
         The newest live pose (np.ndarray (70,)).
+    retargeted(str, object)
+        The newest live pose retargeted onto a target set with
+        :meth:`set_live_targets`: target name, DOF (70,) radians.
     take_recorded(object)
         A :class:`core.clip.Clip` when recording stops.
     status(str)
@@ -52,6 +56,7 @@ class CapturePanel(QWidget):
     """
 
     pose = Signal(object)
+    retargeted = Signal(str, object)
     take_recorded = Signal(object)
     status = Signal(str)
 
@@ -61,8 +66,12 @@ class CapturePanel(QWidget):
         self.demo_devices: DemoDevices | None = None
         self.demo_clip = None
         self.take = None
+        self.live_targets: list[str] = []
+        self.live: LiveRetarget | None = None
         self._latest = None
         self._sent = None
+        self._live_latest: dict = {}
+        self._live_sent: dict = {}
         self._lock = threading.Lock()
         self._bridge = _Bridge(self)
         self._bridge.event.connect(self._on_event, Qt.QueuedConnection)
@@ -144,6 +153,24 @@ class CapturePanel(QWidget):
             self.glove_kind.setCurrentText("cyberglove")
             self.tracker_kind.setCurrentText("fastrak")
 
+    def set_live_targets(self, names) -> None:
+        """Retarget the live pose onto these characters (``retargeted`` signal); [] stops."""
+        self.live_targets = list(names)
+        self._stop_live()
+        if self.session is not None:
+            self._start_live()
+
+    def _start_live(self):
+        if self.live_targets:
+            self.live = LiveRetarget(self.live_targets, self._on_retargeted)
+            self.live.start()
+
+    def _stop_live(self):
+        if self.live is not None:
+            self.live.stop()
+            self.live = None
+        self._live_latest, self._live_sent = {}, {}
+
     def set_demo_clip(self, clip) -> None:
         """Play this clip in demo mode (next connection) instead of the synthetic motion."""
         self.demo_clip = clip
@@ -205,6 +232,7 @@ class CapturePanel(QWidget):
             return
         session.start_readers()
         self.session = session
+        self._start_live()
         self._pose_timer.start()
         self._stats_timer.start()
         self._say("Connected. " + ("Aligning the tracker from the rest pose..." if self.demo_devices
@@ -220,6 +248,7 @@ class CapturePanel(QWidget):
             self.stop_recording()
         self._pose_timer.stop()
         self._stats_timer.stop()
+        self._stop_live()
         self.session.stop()
         self.session = None
         self._stop_demo()
@@ -308,12 +337,23 @@ class CapturePanel(QWidget):
     def _on_pose(self, pose):
         """Reader threads: keep only the newest pose (the GUI timer sends it on)."""
         self._latest = pose
+        live = self.live
+        if live is not None:
+            live.offer(pose)
+
+    def _on_retargeted(self, target, pose, dof, t_done_ns):
+        """Live retargeting thread: keep the newest result per target."""
+        self._live_latest[target] = dof
 
     def _emit_pose(self):
         p = self._latest
         if p is not None and p is not self._sent:
             self._sent = p
             self.pose.emit(np.array(p.dof))
+        for target, q in list(self._live_latest.items()):
+            if self._live_sent.get(target) is not q:
+                self._live_sent[target] = q
+                self.retargeted.emit(target, np.array(q))
 
     def _on_event(self, ev: dict):
         self.log.appendPlainText(f"[{ev['t_s']:8.3f}] {ev['device']}: {ev['kind']}: {ev['message']}")
@@ -327,6 +367,9 @@ class CapturePanel(QWidget):
         for role, label in (("glove", self.glove_stats), ("tracker", self.tracker_stats)):
             st = stats.get(role)
             label.setText(f"{role.capitalize()}: {st.summary()}" if st else "")
+        if self.live is not None and self.live.errors:
+            self.state_label.setText(f"Live retargeting: {self.live.errors} frame(s) failed: "
+                                     f"{self.live.last_error}")
 
     def _update_buttons(self):
         on = self.session is not None

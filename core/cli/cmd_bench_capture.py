@@ -5,8 +5,9 @@ not share the interpreter with the capture side), captures from them at
 ``--rate`` with a :class:`CaptureSession`, and matches every reconstructed
 sample with the time the emulator wrote that record's last byte (both on
 ``CLOCK_MONOTONIC``).  Live retargeting (``core.retarget.pipeline.
-StreamRetargeter`` onto ``--target``) runs in its own thread on the newest
-pose, as a GUI would; its latency is measured from the same last byte.
+StreamRetargeter`` onto ``--target``, :class:`core.capture.live.LiveRetarget`)
+runs in its own thread on the newest pose, as the GUI does; its latency is
+measured from the same last byte.
 """
 
 from __future__ import annotations
@@ -16,7 +17,6 @@ import os
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -61,56 +61,18 @@ def _percentiles(ms):
             "p99_ms": round(float(np.percentile(a, 99)), 3), "max_ms": round(float(a.max()), 3)}
 
 
-class _LiveRetarget(threading.Thread):
-    """Retarget the newest pose whenever the previous one is done (older ones are skipped)."""
-
-    def __init__(self, target):
-        super().__init__(daemon=True, name="bench-retarget")
-        from ..retarget.pipeline import StreamRetargeter
-        self.engine = StreamRetargeter("Joe", target)
-        self.pending = None
-        self.cond = threading.Condition()
-        self.done = []      # (device, seq, t_retargeted_ns)
-        self.offered = 0
-        self.halt = False
-
-    def offer(self, pose):
-        with self.cond:
-            self.pending = pose
-            self.offered += 1
-            self.cond.notify()
-
-    def run(self):
-        while True:
-            with self.cond:
-                while self.pending is None and not self.halt:
-                    self.cond.wait(0.1)
-                if self.halt:
-                    return
-                pose, self.pending = self.pending, None
-            self.engine.step(pose.dof)
-            self.done.append((pose.device, pose.seq, time.monotonic_ns()))
-
-    def stop(self):
-        with self.cond:
-            self.halt = True
-            self.cond.notify()
-        self.join(5.0)
-
-
 def run(args):
     from ..capture.devices import make_driver
+    from ..capture.live import LiveRetarget
     from ..capture.session import CaptureSession
     if not args.duration > 0:
         raise SignRetargetError("--duration must be positive")
-    live = None
+    live, done = None, []
     retarget_note = "not requested (--no-retarget)"
     if not args.no_retarget:
-        try:
-            live = _LiveRetarget(args.target)
-            retarget_note = f"core.retarget.pipeline.StreamRetargeter Joe -> {args.target}, newest pose"
-        except ImportError as e:
-            retarget_note = f"unavailable ({e}); reconstruction only"
+        live = LiveRetarget([args.target], lambda t, pose, q, t_done: done.append(
+            (pose.device, pose.seq, t_done)))
+        retarget_note = f"{live.engine} Joe -> {args.target}, newest pose"
     poses = []
     with tempfile.TemporaryDirectory(prefix="sr-bench-") as tmp:
         links = {d: os.path.join(tmp, d) for d in ("cyberglove", args.tracker)}
@@ -173,10 +135,11 @@ def run(args):
     if live is not None:
         for role in role_dev:
             w, offset = seq_write[role]
-            lat = [(t - w[s - 1 + offset]) / 1e6 for r, s, t in live.done
+            lat = [(t - w[s - 1 + offset]) / 1e6 for r, s, t in done
                    if r == role and 0 <= s - 1 + offset < len(w) and t_start <= t <= t_end]
             table[role]["retargeted"] = _percentiles(lat)
-        table["retarget_coverage"] = {"poses": live.offered, "retargeted": len(live.done)}
+        table["retarget_coverage"] = {"poses": live.offered, "retargeted": live.done,
+                                      "errors": live.errors}
     result = {"duration_s": args.duration, "rate_hz": args.rate, "retarget": retarget_note,
               "frames_in_take": clip.n_frames, "results": table,
               "goal": "p99 < 10 ms, 0 lost on a clean stream"}
