@@ -83,6 +83,7 @@ class MainWindow(QMainWindow):
         self.diagnostics_dock = self._dock("Diagnostics", self.diagnostics, Qt.BottomDockWidgetArea)
         self.diagnostics_dock.dockLocationChanged.connect(
             lambda area: self.diagnostics.set_vertical(area in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea)))
+        self.capture_panel, self.capture_dock = self._capture_dock()
         self.setCorner(Qt.BottomLeftCorner, Qt.LeftDockWidgetArea)
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
         self.target_picker = TargetPicker(self)
@@ -119,6 +120,33 @@ class MainWindow(QMainWindow):
                       | QDockWidget.DockWidgetFloatable)
         self.addDockWidget(area, d)
         return d
+
+    def _capture_dock(self):
+        """The capture panel (app.capture) as a dock tabbed with the library, if installed."""
+        try:
+            from .capture import CapturePanel
+        except ImportError:
+            return None, None
+        panel = CapturePanel(self)
+        panel.pose.connect(self.show_live_pose)
+        panel.take_recorded.connect(self.open_take)
+        panel.status.connect(lambda text: self.statusBar().showMessage(text, 5000))
+        dock = self._dock("Capture", panel, Qt.LeftDockWidgetArea)
+        self.tabifyDockWidget(self.library_dock, dock)
+        self.library_dock.raise_()
+        return panel, dock
+
+    def show_live_pose(self, dof) -> None:
+        """Show a live capture pose (DOF (70,) radians on the standard character) and its
+        direct copy; the clip comes back with the next frame change."""
+        self.timeline.pause()
+        self.viewport.show_pose("source", dof)
+        self.viewport.show_pose("direct", dof)
+
+    def open_take(self, clip) -> None:
+        """A take just recorded: review and retarget it like a word."""
+        self.set_clip(clip)
+        self.statusBar().showMessage(f"Recorded take: {clip.n_frames} frames", 5000)
 
     def _restore(self, s):
         geo = s.value("window/geometry")
@@ -395,6 +423,8 @@ class MainWindow(QMainWindow):
         self.cancel_retarget()
         if self._batch is not None:
             self._batch.done(0)
+        if self.capture_panel is not None:
+            self.capture_panel.shutdown()
         WorkerBase.await_workers(5000)
         self.viewport.close_plotter()
         super().closeEvent(event)

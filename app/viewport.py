@@ -101,6 +101,15 @@ class Viewport(QWidget):
         self._place(role)
         self.request_render()
 
+    def show_pose(self, role: str, dof) -> None:
+        """Show one pose (DOF (70,) radians) in a pane without replacing its motion."""
+        actor = self.actors[role]
+        if actor is None:
+            return
+        p = forward(actor.character, np.asarray(dof, float)[None])
+        actor.set_pose(p.rotations[0], p.positions[0], p.points[0])
+        self.request_render()
+
     def set_title(self, role: str, text: str) -> None:
         self.titles[ROLES.index(role)].SetText(7, text)  # vtkCornerAnnotation.UpperEdge
         self.request_render()

@@ -194,3 +194,19 @@ def test_run_shows_the_window_and_returns_an_int(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert "RESULT int 0 [(True, True)]" in p.stdout, p.stdout + p.stderr
     assert p.returncode == 0 and "Traceback" not in p.stderr
+
+
+def test_capture_dock_shows_live_poses_and_opens_takes(make_window):
+    w = make_window()
+    if w.capture_panel is None:
+        pytest.skip("app.capture is not installed")
+    assert w.capture_dock.windowTitle() == "Capture"
+    before = w.viewport.actors["source"].points.copy()
+    live = sweep_clip(5).dof[-1]
+    w.capture_panel.pose.emit(live)
+    after = w.viewport.actors["source"].points
+    assert np.abs(after - before).max() > 0.2
+    assert np.allclose(w.viewport.actors["direct"].points.shape, after.shape)
+    take = sweep_clip(15, gloss="TAKE")
+    w.capture_panel.take_recorded.emit(take)
+    assert w.clip is take and w.timeline.n_frames == 15
