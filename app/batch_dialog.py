@@ -159,5 +159,8 @@ class BatchDialog(QDialog):
         if self.state == "running" and self.worker is not None:
             self._stop = True
             self.worker.quit()
-            self.worker.await_workers(5000)
+            try:
+                self.worker.await_workers(5000)
+            except RuntimeError:  # still inside one clip; it stops at its next step
+                pass
         super().done(r)

@@ -8,6 +8,7 @@ the direct copy only and says so in the status bar.
 
 from __future__ import annotations
 
+import logging
 import sys
 from pathlib import Path
 
@@ -36,6 +37,7 @@ from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
 
+log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
 
 
@@ -425,7 +427,10 @@ class MainWindow(QMainWindow):
             self._batch.done(0)
         if self.capture_panel is not None:
             self.capture_panel.shutdown()
-        WorkerBase.await_workers(5000)
+        try:
+            WorkerBase.await_workers(5000)
+        except RuntimeError:  # a worker still inside one long step: do not block closing
+            log.warning("a background worker did not stop within 5 s")
         self.viewport.close_plotter()
         super().closeEvent(event)
 
