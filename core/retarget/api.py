@@ -20,6 +20,10 @@ class RetargetSettings:
     subtracts from G, while searching, 20 per metre that a hand point goes deeper
     into the target's head than it was in the source's (plus 2 mm), so a hand on
     a larger head tilts to follow its surface instead of sinking into it.
+    ``target_proximity`` also makes a relation a constraint where the direct copy
+    brings the target's points within the influence distance (in target hand
+    lengths) although the source's are farther: the approach to the forehead
+    then keeps its distance from a child's large nose instead of brushing it.
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -32,6 +36,7 @@ class RetargetSettings:
     smooth: bool = True            # temporal coherence (prefer previous solution, no swivel flips)
     finger_ik: bool = True
     avoid_head: bool = True        # keep the hand out of the head (beyond the paper)
+    target_proximity: bool = True  # also constrain where the direct copy comes close on the target
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):

@@ -51,20 +51,24 @@ def _sanitize(q):
     return q, bad
 
 
-def _hand_goals(tracks, P_src, P_dir, head_w=None):
-    """Per side: key point index (N,), goal (N, 3), weight (N,), relation name (N,) and
-    the pending one-end-fixed hand-hand constraints, resolved after the head ones.
+def _raise_weights(tracks, extra):
+    """Copies of the tracks whose weights are at least ``extra[relation]`` (N,)."""
+    import copy
+    out = {}
+    for rel, t in tracks.items():
+        t = copy.copy(t)
+        if rel in extra:
+            t.weight = np.maximum(t.weight, extra[rel])
+        out[rel] = t
+    return out
 
-    ``head_w`` (per side, (N,)): extra weight for the hand-head relation where the
-    direct copy would push the hand into the target's head (see ``_intrusion``)."""
+
+def _hand_goals(tracks, P_src, P_dir):
+    """Per side: key point index (N,), goal (N, 3), weight (N,), relation name (N,) and
+    the pending one-end-fixed hand-hand constraints, resolved after the head ones."""
     N = P_src.shape[0]
     i = np.arange(N)
     hands, rh, lh = tracks["hands"], tracks["r-head"], tracks["l-head"]
-    if head_w is not None:
-        import copy
-        rh, lh = copy.copy(rh), copy.copy(lh)
-        rh.weight = np.maximum(rh.weight, head_w["r"])
-        lh.weight = np.maximum(lh.weight, head_w["l"])
     goals = {}
     use_head = {"r": (rh.weight > 0) & ((rh.d1 <= hands.d1) | (hands.weight <= 0) | (rh.weight > hands.weight)),
                 "l": (lh.weight > 0) & ((lh.d1 <= hands.d1) | (hands.weight <= 0) | (lh.weight > hands.weight))}
@@ -246,8 +250,20 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     P_dir = forward(target, q_src)
     tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
                      settings.influence, settings.full)
-    head_w = _intrusion(ctx, Ps, P_dir) if settings.avoid_head else None
-    goals = _hand_goals(tracks, Ps.points, P_dir.points, head_w)
+    extra = {}
+    if settings.target_proximity:
+        # a relation is also a constraint where the direct copy brings the target's
+        # points close although the source's are not (a big head, narrow shoulders)
+        td = analyse(P_dir.points, ctx.target_hand_length, settings.secondary_threshold,
+                     settings.influence, settings.full)
+        extra = {rel: td[rel].weight for rel in td}
+    if settings.avoid_head:
+        intr = _intrusion(ctx, Ps, P_dir)
+        for side in "rl":
+            rel = f"{side}-head"
+            extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
+    tracks = _raise_weights(tracks, extra)
+    goals = _hand_goals(tracks, Ps.points, P_dir.points)
     done += 1
     yield done, total
     q_out = q_src.copy()
