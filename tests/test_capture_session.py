@@ -312,3 +312,12 @@ def test_live_retargeting_takes_the_newest_pose_for_every_target():
         assert q.shape == (N_DOF,) and np.all(np.isfinite(q))
         if t == "Joe":                                     # onto the source: unchanged
             np.testing.assert_allclose(q, motion.dof_at(0.05 * s), atol=1e-6)
+
+
+def test_a_calibration_for_the_other_hand_is_refused(rig):
+    from core.capture.ports import DeviceError
+    g_emu, _, _ = rig
+    s = CaptureSession(CyberGlove(g_emu.port), glove_calibration=GloveCalibration(22, side="l"))
+    with pytest.raises(DeviceError, match="left hand"):
+        s.start()
+    assert s.readers["glove"].driver.serial is None        # the port was closed again

@@ -213,6 +213,8 @@ class CaptureSession:
         for t in self._threads:
             t.join(2.0)
         self._threads = []
+        for r in self.readers.values():   # also when the readers never started
+            r.driver.close()
 
     def __enter__(self):
         self.start()
@@ -241,6 +243,10 @@ class CaptureSession:
             if cal.n_sensors != n:
                 raise DeviceError(f"the glove calibration is for {cal.n_sensors} sensors, "
                                   f"the glove has {n}")
+            if cal.side != self.side:
+                hands = {"l": "left", "r": "right"}
+                raise DeviceError(f"the glove calibration is for the {hands[cal.side]} hand, "
+                                  f"the capture is of the {hands[self.side]} hand")
             wrist_by_tracker = tr is not None and any(
                 j.endswith("_wrist") for j in self.tracker_calibration.assignment.values())
             self.glove_model = GloveReconstructor(cal, self.side, wrist=not wrist_by_tracker)
