@@ -321,3 +321,17 @@ def test_a_calibration_for_the_other_hand_is_refused(rig):
     with pytest.raises(DeviceError, match="left hand"):
         s.start()
     assert s.readers["glove"].driver.serial is None        # the port was closed again
+
+
+@pytest.mark.parametrize("argv,message", [
+    (["emulate", "cyberglove", "--drop", "2"], "probability"),
+    (["emulate", "fastrak", "--clip", "no-such.sgclip"], "no-such.sgclip"),
+    (["emulate", "fastrak", "--stations", "7"], "1..4 stations"),
+    (["capture", "--glove", "cyberglove:/dev/null", "--duration", "0", "-o", "x.sgclip"], "positive"),
+    (["capture", "--tracker", "fastrak:/dev/null"], "-o TAKE.sgclip"),
+    (["capture", "--tracker", "fastrak:/dev/null", "--stations", "1=knee", "-o", "x"], "segment"),
+])
+def test_command_line_mistakes_are_one_line_errors(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and message in err, err
