@@ -3,7 +3,7 @@
 For every target character and every word of a library (standard clips on
 the library's character, Joe): the direct copy of the joint angles
 (:func:`core.retarget.direct`, "before") and the retargeted clip
-(:func:`core.retarget.retarget`, "after") are judged by the
+(:func:`core.retarget.retarget_batch`, "after") are judged by the
 :class:`~core.evaluation.recognizer.Recognizer` and measured with
 :func:`~core.evaluation.metrics.clip_metrics`.
 """
@@ -16,7 +16,7 @@ import numpy as np
 
 from ..characters import get_character
 from ..clip import CONTACT_CLASSES
-from ..retarget import direct, retarget
+from ..retarget import direct
 from .metrics import DEFAULT_INFLUENCE, clip_metrics
 from .recognizer import REJECT, STEP, Recognizer
 
@@ -60,17 +60,19 @@ def _stats(metrics, recs, clips) -> dict:
     }
 
 
-def _retarget(clip, source, target):
-    """The retargeted clip; an engine failure becomes a one-line SignRetargetError naming the word."""
+def _retarget_all(clips, source, target):
+    """The retargeted clips, the library in one vectorised pass (``retarget_batch``); an
+    engine failure becomes a one-line SignRetargetError naming the target."""
     from ..errors import SignRetargetError
+    from ..retarget import retarget_batch
     try:
-        return retarget(clip, source, target).clip
+        return [r.clip for r in retarget_batch(clips, source, target)]
     except ImportError:
         raise
     except SignRetargetError:
         raise
     except Exception as e:  # noqa: BLE001 -- any engine bug must not end in a traceback
-        raise SignRetargetError(f"retargeting {clip.gloss} to {target.name} failed: "
+        raise SignRetargetError(f"retargeting the library to {target.name} failed: "
                                 f"{type(e).__name__}: {e}") from e
 
 
@@ -106,7 +108,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
             say(f"{target.name}: retargeting")
             t1 = time.perf_counter()
             try:
-                a = [_retarget(c, source, target) for c in clips]
+                a = _retarget_all(clips, source, target)
             except ImportError as e:
                 engine_error = f"the retargeting engine is not available ({e})"
             else:
