@@ -13,6 +13,7 @@ from core.capture.cyberglove import CyberGlove
 from core.capture.emu_cyberglove import CyberGloveEmulator
 from core.capture.emu_fastrak import FastrakEmulator
 from core.capture.emu_flock import FlockEmulator
+from core.capture.emulator import Faults
 from core.capture.fastrak import Fastrak
 from core.capture.flock import Flock
 from core.capture.handmodel import GloveCalibration, GloveReconstructor
@@ -335,3 +336,20 @@ def test_command_line_mistakes_are_one_line_errors(argv, message, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and message in err, err
+
+
+@pytest.mark.parametrize("mode", ["reopen", "silent"])
+def test_scheduled_disconnect_fault_is_survived(mode, tmp_path):
+    faults = Faults(disconnect_at=0.3, disconnect_for=0.3, disconnect_mode=mode)
+    events = []
+    with CyberGloveEmulator(faults=faults, link=str(tmp_path / "glove")) as emu:
+        with CaptureSession(CyberGlove(emu.port), stall_timeout=0.2, on_event=events.append) as s:
+            deadline = time.monotonic() + 5
+            while time.monotonic() < deadline and not any(e["kind"] == "reconnected" for e in events):
+                time.sleep(0.05)
+            n = s.seq["glove"]
+            time.sleep(0.2)
+            assert s.seq["glove"] > n                       # records flow again
+    assert emu.disconnects == 1
+    kinds = [e["kind"] for e in events]
+    assert kinds[:2] == ["connected", "disconnected"] and "reconnected" in kinds
