@@ -133,6 +133,8 @@ class MainWindow(QMainWindow):
         panel.pose.connect(self.show_live_pose)
         panel.take_recorded.connect(self.open_take)
         panel.status.connect(lambda text: self.statusBar().showMessage(text, 5000))
+        if hasattr(panel, "retargeted"):
+            panel.retargeted.connect(self.show_live_retargeted)
         dock = self._dock("Capture", panel, Qt.LeftDockWidgetArea)
         self.tabifyDockWidget(self.library_dock, dock)
         self.library_dock.raise_()
@@ -144,6 +146,20 @@ class MainWindow(QMainWindow):
         self.timeline.pause()
         self.viewport.show_pose("source", dof)
         self.viewport.show_pose("direct", dof)
+
+    def show_live_retargeted(self, spec: str, dof) -> None:
+        """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""
+        if spec == self.target_picker.current_spec():
+            self.viewport.show_pose("retargeted", dof)
+
+    def _live_target(self, spec: str) -> None:
+        """Tell the capture panel which target to retarget live poses onto."""
+        if self.capture_panel is None or not hasattr(self.capture_panel, "set_live_targets"):
+            return
+        try:
+            self.capture_panel.set_live_targets([spec])
+        except Exception as e:  # a target the live retargeter cannot use: say so, keep capturing
+            self.statusBar().showMessage("Live retargeting unavailable: " + one_line(e), 8000)
 
     def open_take(self, clip) -> None:
         """A take just recorded: review and retarget it like a word."""
@@ -277,6 +293,7 @@ class MainWindow(QMainWindow):
             return
         self.target_picker.set_spec(str(spec))
         self.target = target
+        self._live_target(str(spec))
         self.viewport.set_character("direct", target)
         self.viewport.set_character("retargeted", target)
         self.viewport.set_title("direct", f"{target.name}: direct copy")

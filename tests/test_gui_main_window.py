@@ -207,6 +207,15 @@ def test_capture_dock_shows_live_poses_and_opens_takes(make_window):
     after = w.viewport.actors["source"].points
     assert np.abs(after - before).max() > 0.2
     assert np.allclose(w.viewport.actors["direct"].points.shape, after.shape)
+    if hasattr(w.capture_panel, "set_live_targets"):
+        assert w.capture_panel.live_targets == ["Lisa"]
+        w.set_target("YuXin")
+        assert w.capture_panel.live_targets == ["YuXin"]
+        before = w.viewport.actors["retargeted"].points.copy()
+        w.capture_panel.retargeted.emit("Lisa", live)  # not the current target: ignored
+        assert np.array_equal(w.viewport.actors["retargeted"].points, before)
+        w.capture_panel.retargeted.emit("YuXin", live)
+        assert np.abs(w.viewport.actors["retargeted"].points - before).max() > 0.1
     take = sweep_clip(15, gloss="TAKE")
     w.capture_panel.take_recorded.emit(take)
     assert w.clip is take and w.timeline.n_frames == 15
