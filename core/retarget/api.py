@@ -24,6 +24,8 @@ class RetargetSettings:
     brings the target's points within the influence distance (in target hand
     lengths) although the source's are farther: the approach to the forehead
     then keeps its distance from a child's large nose instead of brushing it.
+    ``ramp`` (seconds): a constraint's weight never rises or falls within fewer
+    than 2 ramp x fps + 1 frames (frames at full weight keep it).
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -37,11 +39,12 @@ class RetargetSettings:
     finger_ik: bool = True
     avoid_head: bool = True        # keep the hand out of the head (beyond the paper)
     target_proximity: bool = True  # also constrain where the direct copy comes close on the target
+    ramp: float = 0.1              # seconds: constraints fade in/out over at least 2 x ramp
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):
             raise ValueError(f"method must be 'paper' or 'direct', got {self.method!r}")
-        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full"):
+        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp"):
             v = getattr(self, k)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{k} must be a non-negative number, got {v!r}")

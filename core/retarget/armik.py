@@ -455,8 +455,8 @@ def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
 
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
-          sequential=False, prev_elbow=None, smooth=0.5, refine_iters=12, breaks=None,
-          guard: HeadGuard | None = None, local_from=None) -> ArmSolution:
+          sequential=False, prev_elbow=None, refine_iters=12, breaks=None,
+          guard: HeadGuard | None = None, local_from=None, prev_elbows=None) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
 
     Stage 1: hand orientation of the source, swivel on a 10 degree grid; frames
@@ -468,14 +468,17 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
 
     ``sequential=False`` solves every frame independently (the paper).  With
     ``sequential=True`` the frames are consecutive and the elbow is made
-    coherent over time: among the swivels each frame picks the best G minus
-    ``smooth`` times the squared elbow step (in upper-arm lengths) from the
-    previous frame (``prev_elbow`` (3,) for the frame before the first, if known).
+    coherent over time: among near-equal swivels (G within ``NEAR_EQUAL``) each
+    frame takes the one nearest the previous frame's elbow (``prev_elbow`` (3,)
+    for the frame before the first, if known); hard frames warm start from the
+    previous frame's solution.
     ``breaks`` (N,) bool marks frames that start a new sequence (no predecessor).
     ``guard`` (optional) keeps the hand from going deeper into the head than in
     the source: penetration is subtracted from G while searching.
     ``local_from`` (N, 4) (rotvec, psi): only refine locally from there (used to
     follow a solution while the end effector's offset changes a little).
+    ``prev_elbows`` (N, 3): where finite, the elbow of the frame just before
+    (known from outside, e.g. a direct-copy frame between solved ones).
     """
     N = S.shape[0]
     breaks = np.zeros(N, bool) if breaks is None else np.asarray(breaks, bool)
@@ -487,8 +490,11 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     C1 = prob.circle()
     sc1, G1, _, c1, _ = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
     k1 = np.argmax(sc1, 1)
-    if sequential and (N > 1 or prev_elbow is not None):
-        k1 = _coherent_choice(chain, sc1, c1.E, prev_elbow, smooth, breaks)
+    if sequential:
+        ext = np.full((N, 3), np.nan) if prev_elbows is None else np.array(prev_elbows, dtype=np.float64)
+        if prev_elbow is not None and not np.isfinite(ext[0]).all():
+            ext[0] = prev_elbow
+        k1 = _coherent_choice(chain, sc1, c1.E, ext, breaks)
     x = np.concatenate([np.zeros((N, 3)), PSI_GRID[k1][:, None]], 1)
     best = sc1[np.arange(N), k1]
     # --- stage 3 for the good frames: swivel only, hand orientation exact --
@@ -627,20 +633,27 @@ def _wide_search(sub: _Problem, x, best, iters):
     return x, best
 
 
-def _coherent_choice(chain, sc, E, prev_elbow, smooth, breaks):
-    """Per frame, the grid swivel maximising score minus the squared elbow step."""
+NEAR_EQUAL = 0.002   # G difference below which two swivels count as equally good
+
+
+def _coherent_choice(chain, sc, E, ext, breaks):
+    """Per frame, among the grid swivels whose score is within ``NEAR_EQUAL`` of the
+    best, the one whose elbow is nearest the previous frame's: ``ext[t]`` when finite
+    (known from outside), else the elbow chosen for frame t - 1 unless ``breaks[t]``.
+    Never trades G for smoothness beyond that tolerance, so the arm does not lag."""
     N = sc.shape[0]
     k = np.argmax(sc, 1)
-    if prev_elbow is None:
-        prevE, start = E[0, k[0]], 1
-    else:
-        prevE, start = np.asarray(prev_elbow, dtype=np.float64), 0
-    for t in range(start, N):
-        if breaks[t]:
-            prevE = E[t, k[t]]
-            continue
-        step2 = np.sum((E[t] - prevE) ** 2, -1) / (chain.l1 ** 2)
-        k[t] = int(np.argmax(sc[t] - smooth * step2))
+    best = sc[np.arange(N), k]
+    prevE = None
+    for t in range(N):
+        if np.isfinite(ext[t]).all():
+            prevE = ext[t]
+        elif breaks[t] or t == 0:
+            prevE = None
+        if prevE is not None and best[t] > -1.0:
+            ok = sc[t] >= best[t] - NEAR_EQUAL
+            d2 = np.where(ok, np.sum((E[t] - prevE) ** 2, -1), np.inf)
+            k[t] = int(np.argmin(d2))
         prevE = E[t, k[t]]
     return k
 

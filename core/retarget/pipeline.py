@@ -51,6 +51,26 @@ def _sanitize(q):
     return q, bad
 
 
+def temporal_ramp(w, seg, r):
+    """Make constraint weights (N,) fade in and out over at least 2r + 1 frames.
+
+    A moving maximum over +-r frames, then a moving average over +-r frames,
+    within each segment: frames at full weight stay at full weight (the contact
+    is untouched), and a hand moving fast near contact no longer switches the
+    constraint on or off within a single frame.
+    """
+    out = np.empty_like(w)
+    for sid in np.unique(seg):
+        idx = np.nonzero(seg == sid)[0]
+        x = w[idx]
+        pad = np.pad(x, r, mode="edge")
+        win = np.lib.stride_tricks.sliding_window_view(pad, 2 * r + 1)
+        dil = win.max(1)
+        pad2 = np.pad(dil, r, mode="edge")
+        out[idx] = np.lib.stride_tricks.sliding_window_view(pad2, 2 * r + 1).mean(1)
+    return out
+
+
 def _raise_weights(tracks, extra):
     """Copies of the tracks whose weights are at least ``extra[relation]`` (N,)."""
     import copy
@@ -129,7 +149,8 @@ def _is_finger_joint(j, side):
     return any(n == f"{side}_{d}{i}" for d in DIGITS for i in (1, 2, 3))
 
 
-def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None):
+def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
+               prev_elbows=None):
     """Arm IK for the given frames (sorted indices) from the target pose Pt of those
     frames (this arm still at its direct-copy angles); writes into q_out."""
     if frames.size == 0:
@@ -149,7 +170,8 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, break
     w = (settings.alpha, settings.beta, settings.gamma)
     guard = _head_guard(ctx, side, Pt, Psf, Rw, W) if settings.avoid_head else None
     sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
-                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard)
+                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard,
+                prev_elbows=prev_elbows)
     q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
     # points on the forearm (the styloids) move with the wrist angles: fixed point
     fa = np.nonzero(~ctx.on_hand[side][kk])[0]
@@ -246,6 +268,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
         out = base.copy(dof=q_src)
         return RetargetResult(clip=out, direct=base, diagnostics={"invalid_input": invalid})
     ctx = context if context is not None else Context(source, target, settings)
+    seg = np.zeros(N, np.int64) if segments is None else np.asarray(segments)
     Ps = forward(source, q_src)
     P_dir = forward(target, q_src)
     tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
@@ -263,11 +286,14 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
             rel = f"{side}-head"
             extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
     tracks = _raise_weights(tracks, extra)
+    r = int(round(settings.ramp * clip.fps))
+    if r > 0 and N > 1:
+        for t in tracks.values():
+            t.weight = temporal_ramp(t.weight, seg, r)
     goals = _hand_goals(tracks, Ps.points, P_dir.points)
     done += 1
     yield done, total
     q_out = q_src.copy()
-    seg = np.zeros(N, np.int64) if segments is None else np.asarray(segments)
     diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                 "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                 "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
@@ -285,8 +311,16 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
             if prev is not None and prev[0] >= 0 and seg[fr[0]] != seg[prev[0]]:
                 prev = None
             breaks = np.concatenate([[False], seg[fr[1:]] != seg[fr[:-1]]])
+            # a solved frame after an unsolved one follows that frame's (direct) elbow
+            ext = np.full((fr.size, 3), np.nan)
+            gap = np.concatenate([[fr[0] > 0], fr[1:] != fr[:-1] + 1]) & (fr > 0)
+            gap &= seg[np.maximum(fr - 1, 0)] == seg[fr]
+            if prev is not None and prev[0] == fr[0] - 1:
+                gap[0] = False
+            ext[gap] = P_before.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
             sol = _solve_arm(ctx, s, q_out, _subpose(P_before, fr), Ps, g["k"], g["goal"], fr,
-                             prev_elbow=None if prev is None else prev[1], breaks=breaks)
+                             prev_elbow=None if prev is None else prev[1], breaks=breaks,
+                             prev_elbows=ext)
             if sol is not None:
                 d = diag[s]
                 d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
