@@ -26,6 +26,8 @@ class RetargetSettings:
     then keeps its distance from a child's large nose instead of brushing it.
     ``ramp`` (seconds): a constraint's weight never rises or falls within fewer
     than 2 ramp x fps + 1 frames (frames at full weight keep it).
+    ``g_good``: the arm IK keeps the source hand orientation (searching only the
+    swivel) where that already gives G >= g_good; the live stream uses 0.95.
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -40,11 +42,12 @@ class RetargetSettings:
     avoid_head: bool = True        # keep the hand out of the head (beyond the paper)
     target_proximity: bool = True  # also constrain where the direct copy comes close on the target
     ramp: float = 0.1              # seconds: constraints fade in/out over at least 2 x ramp
+    g_good: float = 0.99           # IK: keep the source hand orientation when G is at least this
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):
             raise ValueError(f"method must be 'paper' or 'direct', got {self.method!r}")
-        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp"):
+        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp", "g_good"):
             v = getattr(self, k)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{k} must be a non-negative number, got {v!r}")

@@ -283,6 +283,7 @@ G_FAIR = 0.9        # good enough for a local search without the wide search
 FAIR_STARTS = 2     # starts of the local search: stage 1's choice + the best swivel sector
 N_STARTS = 6
 HOPS = 2
+STREAM_ITERS = 5    # pattern-search iterations (from 2 degree steps) for a warm-started streamed frame
 STATS = {"frames": 0, "wide": 0}   # how often the wide search ran (for the benchmark)
 
 
@@ -456,7 +457,8 @@ def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
           sequential=False, prev_elbow=None, refine_iters=12, breaks=None,
-          guard: HeadGuard | None = None, local_from=None, prev_elbows=None) -> ArmSolution:
+          guard: HeadGuard | None = None, local_from=None, prev_elbows=None,
+          prev_x=None, g_good=G_GOOD) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
 
     Stage 1: hand orientation of the source, swivel on a 10 degree grid; frames
@@ -479,6 +481,10 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     follow a solution while the end effector's offset changes a little).
     ``prev_elbows`` (N, 3): where finite, the elbow of the frame just before
     (known from outside, e.g. a direct-copy frame between solved ones).
+    ``prev_x`` (4,): the (rotvec, psi) solution of the frame before the first,
+    a warm start for a hard first frame (streaming).
+    ``g_good``: stage 1 results at least this good are kept without searching
+    rotated hands (lower = faster, G a little lower).
     """
     N = S.shape[0]
     breaks = np.zeros(N, bool) if breaks is None else np.asarray(breaks, bool)
@@ -499,11 +505,19 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     best = sc1[np.arange(N), k1]
     # --- stage 3 for the good frames: swivel only, hand orientation exact --
     x[:, 3], best = _refine_swivel(prob, C1, x[:, 3])
-    good = best >= G_GOOD
+    good = best >= g_good
     # --- other frames: local search on all four parameters, sliding into the
     # feasible set from the least-violating swivel where stage 1 found none
     fair = ~good
     STATS["fair"] = STATS.get("fair", 0) + int(fair.sum())
+    if fair.any() and sequential and prev_x is not None and N == 1:
+        # streaming: the previous frame's solution is the natural second start
+        starts = np.stack([x[0], np.asarray(prev_x, dtype=np.float64)])[None]
+        xf, sf = _best_of_starts(prob, starts, STREAM_ITERS, step0=2.0)
+        if sf[0] > best[0]:
+            x[0], best[0] = xf[0], sf[0]
+        good[0] = best[0] >= G_FAIR
+        fair[:] = False
     if fair.any():
         i_f = np.nonzero(fair)[0]
         sub = prob.take(i_f)
@@ -538,6 +552,14 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         # consecutive hard frames: warm start from the previous frame's solution,
         # the wide search only where that fails
         warm = bad[1:][(np.diff(bad) == 1) & ~breaks[bad[1:]]]
+        if prev_x is not None and bad[0] == 0:
+            xs, ss = _refine(prob.take([0, 0]), np.stack([np.asarray(prev_x, dtype=np.float64), x[0]]),
+                             refine_iters)
+            k = int(np.argmax(ss))
+            if ss[k] > best[0]:
+                x[0], best[0] = xs[k], ss[k]
+            if best[0] >= G_FAIR:
+                bad = bad[1:]
         cold = np.setdiff1d(bad, warm)
         if cold.size:
             x[cold], best[cold] = _wide_chunked(prob, cold, x, best, refine_iters)
@@ -562,10 +584,10 @@ def _finish(chain, prob, x) -> ArmSolution:
                        unreachable=c.reach_gap > 1e-7, clamped=clamped, rotvec=x[:, :3], psi=x[:, 3])
 
 
-def _best_of_starts(sub: _Problem, starts, iters):
+def _best_of_starts(sub: _Problem, starts, iters, step0=8.0):
     """Refine M starts per problem (n, M, 4); the best refined point per problem."""
     n, M = starts.shape[:2]
-    xs, ss = _refine(sub.take(np.repeat(np.arange(n), M)), starts.reshape(-1, 4), iters)
+    xs, ss = _refine(sub.take(np.repeat(np.arange(n), M)), starts.reshape(-1, 4), iters, step0=step0)
     ss = ss.reshape(n, M)
     j = np.argmax(ss, 1)
     return xs.reshape(n, M, 4)[np.arange(n), j], ss[np.arange(n), j]

@@ -55,6 +55,15 @@ def _peak_world_acc(character, q, fps):
     return float(np.linalg.norm(a, axis=-1).max())
 
 
+def _hand_attached(character, side):
+    """(55,) bool: points fixed in the wrist or finger frames of ``side`` (not the forearm)."""
+    from .fingerik import point_digit
+    w = ArmChain.build(character, side).wrist
+    return np.array([int(character.point_joint[k]) == w or
+                     (point_digit(character, k) or ("",))[0] == side
+                     for k in range(len(character.point_joint))])
+
+
 def _peer_solve(character, q0, side, k, goal):
     """scipy least_squares position IK for one frame; returns (q, seconds)."""
     from scipy.optimize import least_squares
@@ -116,16 +125,20 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         total_frames += nf
         total_time += dt
         viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
-        ke, solved, within = [], 0, 0
+        ke, solved, within, flagged = [], 0, 0, 0
+        on_hand = {s: _hand_attached(tgt, s) for s in "lr"}
         for ci, r in enumerate(results):
             for s in "lr":
                 d = r.diagnostics[s]
-                m = d["solved"] & np.isfinite(d["key_error"]) & ~d["unreachable"]
+                m = d["solved"] & np.isfinite(d["key_error"])
+                flagged += int((m & (d["unreachable"] | d["clamped"])).sum())
+                m &= ~d["unreachable"] & ~d["clamped"]
                 solved += int(m.sum())
                 within += int((d["key_error"][m] <= TOL).sum())
                 ke += list(d["key_error"][m])
                 for i in np.nonzero(m)[0]:
-                    goals.append((name, ci, int(i), s, int(d["key_point"][i]), d["goal"][i]))
+                    if on_hand[s][int(d["key_point"][i])]:
+                        goals.append((name, ci, int(i), s, int(d["key_point"][i]), d["goal"][i]))
         # jitter: coherent vs independent
         ind = retarget_batch(clips, source, tgt, RetargetSettings(smooth=False))
         jit_s = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips))
@@ -136,6 +149,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
+            "flagged_frames": flagged,
             "frames_per_s_clip_by_clip": nf1 / dt1,
             "solved_frames": solved, "within_0.1mm": within,
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
@@ -218,13 +232,16 @@ def format_table(r) -> str:
                      f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_independent']:4.1f} | "
                      f"{t['peak_acc_deg_s2_source']:.0f}/{t['peak_acc_deg_s2_coherent']:.0f}/"
                      f"{t['peak_acc_deg_s2_independent']:.0f}")
+    lines.append("solved = frames with a key-point goal that is reachable within the limits; "
+                 "flagged (unreachable or limit-clamped): " +
+                 ", ".join(f"{n} {t['flagged_frames']}" for n, t in r["targets"].items()))
     lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process, "
                  "a library per call; '1 by 1' = one retarget() call per clip)")
     s = r["stream"]
     lines.append(f"streamed one frame at a time onto {s['target']}: p50 {s['p50_ms']:.2f} ms, "
                  f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['frames']} frames")
     p = r["peer"]
-    lines.append(f"peer {p['name']} on the same {p['goals']} key-point goals:")
+    lines.append(f"peer {p['name']} on the same {p['goals']} key-point goals (points on the hand):")
     lines.append(f"  ours {p['ours_goals_per_s']:.0f} goals/s, peer {p['peer_goals_per_s']:.0f} goals/s "
                  f"(ours {p['throughput_ratio']:.1f}x faster per goal, ours solving one goal at a time)")
     lines.append(f"  within 0.1 mm and limits: ours {100 * p['ours_within_0.1mm']:.1f}%, "

@@ -71,12 +71,35 @@ def temporal_ramp(w, seg, r):
     return out
 
 
+def _borrow_pairs(t, w0, seg):
+    """Frames that only the ramp made active take the key pair of the nearest frame
+    (same segment) that was active before the ramp: they fade towards the coming
+    (or from the past) contact, not towards whatever far pair happens to be closest."""
+    new = (w0 <= 0) & (t.weight > 0)
+    if not new.any():
+        return
+    act = np.nonzero(w0 > 0)[0]
+    if act.size == 0:
+        t.weight = np.where(new, 0.0, t.weight)
+        return
+    for i in np.nonzero(new)[0]:
+        cand = act[seg[act] == seg[i]]
+        if cand.size == 0:
+            t.weight[i] = 0.0
+            continue
+        j = cand[np.argmin(np.abs(cand - i))]
+        t.key_a[i], t.key_b[i], t.d1[i] = t.key_a[j], t.key_b[j], t.d1[j]
+        t.sec_a[i], t.sec_b[i], t.d2[i] = -1, -1, np.inf
+
+
 def _raise_weights(tracks, extra):
     """Copies of the tracks whose weights are at least ``extra[relation]`` (N,)."""
     import copy
     out = {}
     for rel, t in tracks.items():
         t = copy.copy(t)
+        for f in ("key_a", "key_b", "d1", "sec_a", "sec_b", "d2"):
+            setattr(t, f, getattr(t, f).copy())
         if rel in extra:
             t.weight = np.maximum(t.weight, extra[rel])
         out[rel] = t
@@ -150,7 +173,7 @@ def _is_finger_joint(j, side):
 
 
 def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
-               prev_elbows=None):
+               prev_elbows=None, prev_x=None):
     """Arm IK for the given frames (sorted indices) from the target pose Pt of those
     frames (this arm still at its direct-copy angles); writes into q_out."""
     if frames.size == 0:
@@ -171,7 +194,7 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, break
     guard = _head_guard(ctx, side, Pt, Psf, Rw, W) if settings.avoid_head else None
     sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
                 sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard,
-                prev_elbows=prev_elbows)
+                prev_elbows=prev_elbows, prev_x=prev_x, g_good=settings.g_good)
     q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
     # points on the forearm (the styloids) move with the wrist angles: fixed point
     fa = np.nonzero(~ctx.on_hand[side][kk])[0]
@@ -289,7 +312,9 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     r = int(round(settings.ramp * clip.fps))
     if r > 0 and N > 1:
         for t in tracks.values():
-            t.weight = temporal_ramp(t.weight, seg, r)
+            w0 = t.weight
+            t.weight = temporal_ramp(w0, seg, r)
+            _borrow_pairs(t, w0, seg)
     goals = _hand_goals(tracks, Ps.points, P_dir.points)
     done += 1
     yield done, total
@@ -305,7 +330,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
         g = goals[s]
         prev = None
         if state is not None and state.get(s) is not None and frames.size and frames[0] == 0:
-            prev = (-1, state[s])
+            prev = (-1,) + tuple(state[s])
         for a in range(0, frames.size, CHUNK):
             fr = frames[a:a + CHUNK]
             if prev is not None and prev[0] >= 0 and seg[fr[0]] != seg[prev[0]]:
@@ -319,16 +344,17 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
                 gap[0] = False
             ext[gap] = P_before.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
             sol = _solve_arm(ctx, s, q_out, _subpose(P_before, fr), Ps, g["k"], g["goal"], fr,
-                             prev_elbow=None if prev is None else prev[1], breaks=breaks,
+                             prev_elbow=None if prev is None else prev[1],
+                             prev_x=None if prev is None else prev[2], breaks=breaks,
                              prev_elbows=ext)
             if sol is not None:
                 d = diag[s]
                 d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
                 d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
                 d["solved"][fr] = True
-                prev = (fr[-1], sol.E[-1])
+                prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
                 if state is not None and fr[-1] == N - 1:
-                    state[s] = sol.E[-1].copy()
+                    state[s] = prev[1:]
             done += 1
             yield done, total
 
@@ -487,7 +513,8 @@ class StreamRetargeter:
         from ..clip import Clip
         self.source = get_character(source)
         self.target = get_character(target)
-        self.settings = settings or RetargetSettings()
+        # live preview: accept a slightly lower G for latency (see RetargetSettings.g_good)
+        self.settings = settings or RetargetSettings(g_good=0.95)
         self._Clip = Clip
         self.fps = fps
         self.state = {}
