@@ -511,11 +511,15 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     fair = ~good
     STATS["fair"] = STATS.get("fair", 0) + int(fair.sum())
     if fair.any() and sequential and prev_x is not None and N == 1:
-        # streaming: the previous frame's solution is the natural second start
-        starts = np.stack([x[0], np.asarray(prev_x, dtype=np.float64)])[None]
-        xf, sf = _best_of_starts(prob, starts, STREAM_ITERS, step0=2.0)
-        if sf[0] > best[0]:
-            x[0], best[0] = xf[0], sf[0]
+        # streaming: the previous frame's solution is the natural second start;
+        # refine only where it (or the frame's own result) leaves room to gain
+        px = np.asarray(prev_x, dtype=np.float64)
+        sp, *_ = prob.evaluate(px[None])
+        if sp[0] > best[0] + 1e-3 or best[0] < G_FAIR:
+            starts = np.stack([x[0], px])[None]
+            xf, sf = _best_of_starts(prob, starts, STREAM_ITERS, step0=2.0)
+            if sf[0] > best[0]:
+                x[0], best[0] = xf[0], sf[0]
         good[0] = best[0] >= G_FAIR
         fair[:] = False
     if fair.any():
