@@ -129,10 +129,7 @@ def euler_two_from_matrix(R, order: str) -> tuple[np.ndarray, np.ndarray]:
     rotation about the third axis is dropped.
     """
     R = np.asarray(R, dtype=np.float64)
-    i, j = AXES[order[0]], AXES[order[1]]
-    k = 3 - i - j
-    par = 1.0 if (j - i) % 3 == 1 else -1.0
-    # Using the third axis as the last Euler axis with angle ~0:
+    k = 3 - AXES[order[0]] - AXES[order[1]]
     abc = euler_from_matrix(R, order[0] + order[1] + "XYZ"[k])
     return abc[..., 0], abc[..., 1]
 

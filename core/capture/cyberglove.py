@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, drain, open_port
+from .ports import DeviceError, SerialDevice, open_port
 from .stats import StreamStats
 
 BAUD = 115200
@@ -165,7 +165,7 @@ class CyberGloveParser:
         return self.length
 
 
-class CyberGlove:
+class CyberGlove(SerialDevice):
     """Driver for a CyberGlove on a serial port (path or pyserial URL).
 
     Parameters
@@ -180,6 +180,11 @@ class CyberGlove:
 
     kind = "glove"
     name = "cyberglove"
+
+    STREAM_ON = STREAM
+
+    def stop_command(self) -> bytes:
+        return STOP_FORMS[self.stop_form]
 
     def __init__(self, port: str, baud: int = BAUD, status: bool = True,
                  timestamp: bool = False, stop: str = "ctrl-c", reply_timeout: float = 0.5, attempts: int = 3):
@@ -238,32 +243,7 @@ class CyberGlove:
         self.parser = CyberGloveParser(n[0], self.status, self.timestamp)
         return self.info
 
-    def close(self) -> None:
-        if self.serial is not None:
-            try:
-                if self.streaming:
-                    self.serial.write(STOP_FORMS[self.stop_form])
-            except Exception:  # noqa: BLE001 - the port may already be gone
-                pass
-            try:
-                self.serial.close()
-            except Exception:  # noqa: BLE001
-                pass
-        self.serial = None
-        self.streaming = False
-
     # -- data -------------------------------------------------------------------
-    def start_stream(self) -> None:
-        self.parser.reset()
-        self._write(STREAM)
-        self.streaming = True
-
-    def stop_stream(self) -> None:
-        self._write(STOP_FORMS[self.stop_form])
-        self.streaming = False
-        drain(self.serial)
-        self.parser.reset()
-
     def poll(self) -> GloveRecord:
         """One record in poll mode (``G``); raises DeviceError on an error reply or silence."""
         if self.streaming:
@@ -293,10 +273,6 @@ class CyberGlove:
         return recs
 
     # -- command helpers --------------------------------------------------------------
-    def _write(self, data: bytes) -> None:
-        self.serial.write(data)
-        self.serial.flush()
-
     def _read_until_zero(self, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout
         out = bytearray()

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from .cyberglove import GloveRecord
-from .ports import DeviceError, drain, open_port
+from .ports import DeviceError, SerialDevice, open_port
 from .stats import StreamStats
 
 BAUD = 19200
@@ -112,7 +112,7 @@ class DataGlove5Parser:
         return True
 
 
-class DataGlove5:
+class DataGlove5(SerialDevice):
     """Driver for a 5DT Data Glove 5 on a serial port (path or pyserial URL).
 
     Parameters
@@ -128,6 +128,9 @@ class DataGlove5:
 
     kind = "glove"
     name = "5dt"
+
+    STREAM_ON = b'D'
+    STREAM_OFF = b'A'
 
     def __init__(self, port: str, baud: int = BAUD, trailer: bool = False, checksum: bool = False,
                  reply_timeout: float = 0.5, attempts: int = 3):
@@ -175,31 +178,6 @@ class DataGlove5:
                      "trailer": self.trailer, "checksum_checked": self.checksum}
         return self.info
 
-    def close(self) -> None:
-        if self.serial is not None:
-            try:
-                if self.streaming:
-                    self.serial.write(b"A")
-            except Exception:  # noqa: BLE001 - the port may already be gone
-                pass
-            try:
-                self.serial.close()
-            except Exception:  # noqa: BLE001
-                pass
-        self.serial = None
-        self.streaming = False
-
-    def start_stream(self) -> None:
-        self.parser.reset()
-        self._write(b"D")
-        self.streaming = True
-
-    def stop_stream(self) -> None:
-        self._write(b"A")
-        self.streaming = False
-        drain(self.serial)
-        self.parser.reset()
-
     def poll(self) -> GloveRecord:
         """One packet (``C``)."""
         self.parser.reset()
@@ -223,10 +201,6 @@ class DataGlove5:
         for r in recs:
             r.t_ns = t
         return recs
-
-    def _write(self, data: bytes) -> None:
-        self.serial.write(data)
-        self.serial.flush()
 
     def _read(self, n: int, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout

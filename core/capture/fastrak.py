@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ports import DeviceError, drain, open_port
+from .ports import DeviceError, SerialDevice, open_port
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -176,7 +176,7 @@ class FastrakParser:
                              status=chr(rec[2])), ""
 
 
-class Fastrak:
+class Fastrak(SerialDevice):
     """Driver for a Polhemus FASTRAK on a serial port (path or pyserial URL).
 
     Parameters
@@ -195,6 +195,9 @@ class Fastrak:
 
     kind = "tracker"
     name = "fastrak"
+
+    STREAM_ON = b'C'
+    STREAM_OFF = b'c'
 
     def __init__(self, port: str, baud: int = BAUD, binary: bool = True, units: str = "cm",
                  orientation: str = "quaternion", crlf: bool = True, reply_timeout: float = 0.5, attempts: int = 3):
@@ -263,31 +266,6 @@ class Fastrak:
                      "system": status[21:53].decode("ascii", "replace").strip()}
         return self.info
 
-    def close(self) -> None:
-        if self.serial is not None:
-            try:
-                if self.streaming:
-                    self.serial.write(b"c")
-            except Exception:  # noqa: BLE001 - the port may already be gone
-                pass
-            try:
-                self.serial.close()
-            except Exception:  # noqa: BLE001
-                pass
-        self.serial = None
-        self.streaming = False
-
-    def start_stream(self) -> None:
-        self.parser.reset()
-        self._write(b"C")
-        self.streaming = True
-
-    def stop_stream(self) -> None:
-        self._write(b"c")
-        self.streaming = False
-        drain(self.serial)
-        self.parser.reset()
-
     def poll(self) -> list[TrackerRecord]:
         """One record for every active station (``P``)."""
         self.parser.reset()
@@ -311,10 +289,6 @@ class Fastrak:
         for r in recs:
             r.t_ns = t
         return recs
-
-    def _write(self, data: bytes) -> None:
-        self.serial.write(data)
-        self.serial.flush()
 
     def _read_line(self, limit: int, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout

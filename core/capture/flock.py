@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, drain, open_port, pulse_rts
+from .ports import DeviceError, SerialDevice, open_port, pulse_rts
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -162,7 +162,7 @@ class FlockParser:
         return TrackerRecord(station=address, position=pos, quaternion=q), ""
 
 
-class Flock:
+class Flock(SerialDevice):
     """Driver for an Ascension Flock of Birds (one or several birds) on a serial port.
 
     Parameters
@@ -178,6 +178,9 @@ class Flock:
 
     kind = "tracker"
     name = "flock"
+
+    STREAM_ON = b'@'
+    STREAM_OFF = b'B'
 
     def __init__(self, port: str, baud: int = BAUD, birds: int = 1, record: str = "quaternion",
                  conjugate: bool = False, reply_timeout: float = 0.5, attempts: int = 3):
@@ -241,31 +244,6 @@ class Flock:
                      "group": group, "rts_reset": rts, "conjugate": self.conjugate}
         return self.info
 
-    def close(self) -> None:
-        if self.serial is not None:
-            try:
-                if self.streaming:
-                    self.serial.write(b"B")
-            except Exception:  # noqa: BLE001 - the port may already be gone
-                pass
-            try:
-                self.serial.close()
-            except Exception:  # noqa: BLE001
-                pass
-        self.serial = None
-        self.streaming = False
-
-    def start_stream(self) -> None:
-        self.parser.reset()
-        self._write(b"@")
-        self.streaming = True
-
-    def stop_stream(self) -> None:
-        self._write(b"B")
-        self.streaming = False
-        drain(self.serial)
-        self.parser.reset()
-
     def read(self) -> list[TrackerRecord]:
         s = self.serial
         data = s.read(max(1, s.in_waiting))
@@ -278,10 +256,6 @@ class Flock:
         for r in recs:
             r.t_ns = t
         return recs
-
-    def _write(self, data: bytes) -> None:
-        self.serial.write(data)
-        self.serial.flush()
 
     def _examine(self, param: int, n: int) -> bytes:
         self._write(b"O" + bytes([param]))

@@ -97,3 +97,47 @@ def drain(s: serial.SerialBase, quiet: float = 0.03, limit: float = 0.5) -> int:
     finally:
         s.timeout = old
     return n
+
+
+class SerialDevice:
+    """What every driver shares: writing commands, starting and stopping the
+    stream, and closing the port without raising when it is already gone.
+
+    A driver sets ``serial``, ``streaming`` and ``parser`` and the class
+    attributes ``STREAM_ON`` / ``STREAM_OFF`` (or overrides :meth:`stop_command`).
+    """
+
+    STREAM_ON = b""
+    STREAM_OFF = b""
+
+    def stop_command(self) -> bytes:
+        return self.STREAM_OFF
+
+    def close(self) -> None:
+        if self.serial is not None:
+            try:
+                if self.streaming:
+                    self.serial.write(self.stop_command())
+            except Exception:  # noqa: BLE001 - the port may already be gone
+                pass
+            try:
+                self.serial.close()
+            except Exception:  # noqa: BLE001
+                pass
+        self.serial = None
+        self.streaming = False
+
+    def start_stream(self) -> None:
+        self.parser.reset()
+        self._write(self.STREAM_ON)
+        self.streaming = True
+
+    def stop_stream(self) -> None:
+        self._write(self.stop_command())
+        self.streaming = False
+        drain(self.serial)
+        self.parser.reset()
+
+    def _write(self, data: bytes) -> None:
+        self.serial.write(data)
+        self.serial.flush()

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -73,7 +72,6 @@ def _json_safe(x):
 
 
 def report_dict(result) -> dict:
-    d = result.diagnostics
     out = {"source": result.clip.provenance.get("source"), "target": result.clip.character,
            "frames": result.clip.n_frames, "settings": result.clip.provenance.get("settings"),
            "summary": summary(result), "frames_detail": []}

@@ -39,7 +39,7 @@ import numpy as np
 from ..character import POINT_INDEX
 from ..kinematics import forward
 from ..skeleton import DOFS, JOINT_INDEX, PARENT, dof
-from ..transforms import cross3, euler_from_matrix, matrix_from_axis_index, matrix_from_rotvec, normalize
+from ..transforms import cross3, matrix_from_rotvec, normalize
 
 ARM_DOF_NAMES = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
                  "elbow_flexion", "elbow_pronation", "wrist_flexion", "wrist_deviation")
@@ -284,7 +284,6 @@ FAIR_STARTS = 2     # starts of the local search: stage 1's choice + the best sw
 N_STARTS = 6
 HOPS = 2
 STREAM_ITERS = 5    # pattern-search iterations (from 2 degree steps) for a warm-started streamed frame
-STATS = {"frames": 0, "wide": 0}   # how often the wide search ran (for the benchmark)
 
 
 def _compose_rotvec(base, delta):
@@ -509,7 +508,6 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     # --- other frames: local search on all four parameters, sliding into the
     # feasible set from the least-violating swivel where stage 1 found none
     fair = ~good
-    STATS["fair"] = STATS.get("fair", 0) + int(fair.sum())
     if fair.any() and sequential and prev_x is not None and N == 1:
         # streaming: the previous frame's solution is the natural second start;
         # refine only where it (or the frame's own result) leaves room to gain
@@ -550,8 +548,6 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
             good[i_r[best[i_r] >= G_FAIR]] = True
     # --- stage 2 + 3 for the others ----------------------------------------
     bad = np.nonzero(~good)[0]
-    STATS["frames"] += N
-    STATS["wide"] += int(bad.size)
     if bad.size and sequential:
         # consecutive hard frames: warm start from the previous frame's solution,
         # the wide search only where that fails
@@ -807,7 +803,6 @@ def brute_force(chain: ArmChain, S, Rpar, f, p, ref, weights=(0.8, 0.15, 0.05),
     B = np.sum(cross3(b, vperp) * ref[0], -1)
     taus = np.concatenate([np.linspace(-np.pi, np.pi, n_tau, endpoint=False)[None].repeat(D2.size, 0),
                            np.arctan2(B, A)[:, None]], 1)                      # (M, T)
-    T = taus.shape[1]
     Rt = matrix_from_rotvec(b[:, None, :] * taus[..., None])                   # (M, T, 3, 3)
     Rh = Rt @ R0[:, None]
     # closed-form angles for these (E, W, Rh): reuse solve_given with the swivel of E about S-W

@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import POINT_INDEX, POINT_NAMES
+from ..character import POINT_INDEX
 from ..characters import get_character
 from ..kinematics import forward
 from .analysis import analyse, frame_relations
@@ -425,8 +425,6 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
 
 def _secondary(source, target, tracks, goals, Ps, q_out, diag):
     """Finger IK for secondary pairs whose moving point is on a finger."""
-    N = q_out.shape[0]
-    i_all = np.arange(N)
     for s in "rl":
         g = goals[s]
         rel = g["rel"]
