@@ -211,15 +211,14 @@ def on_circle(chain: ArmChain, C: Circle, psi, F, ref, weights):
     E = e(C.S) + chain.l1 * ua
     y = -ua
     z = cross3(x, y)
-    h = [C.Rh[..., None, :, k] for k in range(3)]              # columns of Rh
-    T = [[np.sum(r * hk, -1) for hk in h] for r in (x, y, z)]   # T = R_ua^T R_h
+    T = np.stack([x, y, z], axis=-2) @ C.Rh[..., None, :, :]    # R_ua^T R_h, (..., K, 3, 3)
     cf, sf = np.cos(C.flex)[..., None], np.sin(C.flex)[..., None]
     # M2 = R_x(flex) T; Euler Y-Z-X: M2 = Ry(a) Rz(b) Rx(c)
-    m10 = cf * T[1][0] - sf * T[2][0]
-    m20 = sf * T[1][0] + cf * T[2][0]
-    m11 = cf * T[1][1] - sf * T[2][1]
-    m12 = cf * T[1][2] - sf * T[2][2]
-    w0 = np.arctan2(-m20, T[0][0])
+    m10 = cf * T[..., 1, 0] - sf * T[..., 2, 0]
+    m20 = sf * T[..., 1, 0] + cf * T[..., 2, 0]
+    m11 = cf * T[..., 1, 1] - sf * T[..., 2, 1]
+    m12 = cf * T[..., 1, 2] - sf * T[..., 2, 2]
+    w0 = np.arctan2(-m20, T[..., 0, 0])
     w1 = np.arcsin(np.clip(m10, -1.0, 1.0))
     w2 = np.arctan2(-m12, m11)
     flex = np.broadcast_to(C.flex[..., None], w0.shape)
