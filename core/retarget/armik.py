@@ -567,7 +567,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
             k = int(np.argmax(ss))
             if ss[k] > best[j]:
                 x[j], best[j] = xs[k], ss[k]
-            if best[j] < G_FAIR:
+            if best[j] < -1.0:       # the warm start found nothing feasible: search wide
                 xi, bi = _wide_search(prob.take([j]), x[[j]], best[[j]], refine_iters)
                 x[j], best[j] = xi[0], bi[0]
     elif bad.size:
