@@ -367,8 +367,10 @@ class _Problem:
         extra = len(shp) - 1
         return np.broadcast_to(a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:]), shp + a.shape[1:])
 
-    def evaluate(self, X, Rd=None):
-        """Score, G, terms, candidates for (rotvec, psi) candidates X (N, ..., 4)."""
+    def evaluate(self, X, Rd=None, guarded=True):
+        """Score, G, terms, candidates for (rotvec, psi) candidates X (N, ..., 4).
+
+        ``guarded=False`` leaves the head guard out (cheap probes that only rank starts)."""
         shp = X.shape[:-1]
         if Rd is None:
             Rd = matrix_from_rotvec(X[..., :3])
@@ -380,7 +382,7 @@ class _Problem:
         c = Candidates(*(getattr(c, k)[..., 0, :] if k in ("angles", "E", "W") else getattr(c, k)[..., 0]
                          for k in ("angles", "E", "W", "violation", "reach_gap")))
         G, terms = G[..., 0], terms[..., 0, :]
-        Gp = G if self.guard is None else G - self.guard.cost(Rh, C.W, Bx)
+        Gp = G if self.guard is None or not guarded else G - self.guard.cost(Rh, C.W, Bx)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
     def circle(self):
@@ -528,7 +530,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
         Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
         Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
-        scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd)
+        scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd, guarded=False)
         sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
         picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
         pick_sc = np.stack([scr[np.arange(nf), k_] for k_ in picks], 1)
