@@ -282,7 +282,7 @@ G_FAIR = 0.9        # good enough for a local search without the wide search
 FAIR_STARTS = 2     # starts of the local search: stage 1's choice + the best swivel sector
 N_STARTS = 6
 HOPS = 2
-STREAM_ITERS = 5    # pattern-search iterations (from 2 degree steps) for a warm-started streamed frame
+STREAM_ITERS = 5    # pattern-search iterations (from 2 degree steps) from a warm start
 
 
 def _compose_rotvec(base, delta):
@@ -565,7 +565,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         if cold.size:
             x[cold], best[cold] = _wide_chunked(prob, cold, x, best, refine_iters)
         for j in warm:                      # in order: frame j - 1 is already solved
-            xs, ss = _refine(prob.take([j, j]), np.stack([x[j - 1], x[j]]), refine_iters)
+            xs, ss = _refine(prob.take([j, j]), np.stack([x[j - 1], x[j]]), STREAM_ITERS, step0=2.0)
             k = int(np.argmax(ss))
             if ss[k] > best[j]:
                 x[j], best[j] = xs[k], ss[k]
