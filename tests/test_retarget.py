@@ -272,3 +272,38 @@ def test_streamed_frames_reach_their_goals(joe):
     P1, P2 = forward(get_character("YuXin"), out).points, forward(get_character("YuXin"), whole).points
     k = POINT_INDEX[TIP]
     assert np.max(np.linalg.norm(P1[-5:, k] - P2[-5:, k], axis=-1)) < 1e-4
+
+
+def test_temporal_ramp_keeps_contacts_and_slows_switches():
+    from core.retarget.pipeline import temporal_ramp
+    w = np.zeros(30)
+    w[10:15] = 1.0                       # a contact switched on and off within one frame
+    seg = np.zeros(30, int)
+    seg[20:] = 1                         # a second clip starts at frame 20
+    w[20] = 1.0
+    r = temporal_ramp(w, seg, 3)
+    assert np.all(r[10:15] == 1.0)                       # full-weight frames untouched
+    assert 0 < r[8] < r[9] < 1 and 0 < r[16] < r[15]     # fades before and after
+    assert np.all(np.diff(r[:10]) >= 0) and r[3] == 0.0  # at least 2r+1 frames of fade
+    assert r[20] == 1.0 and 0 < r[23] < 1 and r[27] == 0.0
+    # nothing leaks across clips: the first clip alone gives the same weights
+    assert np.array_equal(r[:20], temporal_ramp(w[:20], seg[:20], 3))
+
+
+def test_target_proximity_keeps_the_approach_off_a_larger_nose(joe):
+    """DREAM goes to the forehead past the nose; on the child YuXin the direct copy's
+    path brushes the nose (a few cm) although Joe's stays ~10 cm away.  With
+    target_proximity the approach keeps Joe's relative distance."""
+    from core.library import bundled_library
+    from core.retarget.analysis import analyse
+    clip = bundled_library().load("DREAM")
+    yx = get_character("YuXin")
+    src = analyse(forward(joe, clip.dof).points, joe.hand_length())["r-head"].d1
+    dist = {}
+    for on in (False, True):
+        r = retarget(clip, joe, yx, RetargetSettings(target_proximity=on))
+        dist[on] = analyse(forward(yx, r.clip.dof).points, yx.hand_length())["r-head"].d1
+    approach = (src > 0.08) & (src < 0.13)
+    assert approach.any()
+    assert dist[False][approach].min() < 0.05
+    assert dist[True][approach].min() > 0.07
