@@ -300,10 +300,10 @@ def test_target_proximity_keeps_the_approach_off_a_larger_nose(joe):
     yx = get_character("YuXin")
     src = analyse(forward(joe, clip.dof).points, joe.hand_length())["r-head"].d1
     dist = {}
-    for on in (False, True):
-        r = retarget(clip, joe, yx, RetargetSettings(target_proximity=on))
+    for on in (False, True):   # ramp off: the weight ramp alone also widens the approach
+        r = retarget(clip, joe, yx, RetargetSettings(target_proximity=on, ramp=0.0))
         dist[on] = analyse(forward(yx, r.clip.dof).points, yx.hand_length())["r-head"].d1
     approach = (src > 0.08) & (src < 0.13)
     assert approach.any()
     assert dist[False][approach].min() < 0.05
-    assert dist[True][approach].min() > 0.07
+    assert dist[True][approach].min() > 0.08
