@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, SerialDevice, open_port
+from .ports import DeviceError, SerialDevice
 from .stats import StreamStats
 
 BAUD = 115200
@@ -200,28 +200,13 @@ class CyberGlove(SerialDevice):
         self.streaming = False
 
     # -- connection -----------------------------------------------------------------
-    def open(self) -> dict:
-        """Open the port, stop any stream, check the glove and configure the records.
-
-        Returns the device info (sensors, right hand, version).  Raises
-        DeviceError when the glove does not answer or is not ready.
-        """
-        self.close()
-        self.serial = open_port(self.port, self.baud)
-        for attempt in range(self.attempts):
-            try:
-                return self._handshake()
-            except DeviceError:
-                if attempt == self.attempts - 1:
-                    self.close()
-                    raise
-            except BaseException:
-                self.close()
-                raise
-        raise AssertionError("unreachable")  # pragma: no cover
-
     def _handshake(self) -> dict:
-        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        """Opening dialogue: stop any stream, check the glove and configure the records.
+
+        Returns the device info (sensors, right hand, version).  A damaged reply,
+        a silent glove or one that is not ready raise DeviceError
+        (:meth:`SerialDevice.open` retries).
+        """
         self._write(STOP_FORMS[self.stop_form])
         time.sleep(0.02)
         self.serial.reset_input_buffer()

@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 from .cyberglove import GloveRecord
-from .ports import DeviceError, SerialDevice, open_port
+from .ports import DeviceError, SerialDevice
 from .stats import StreamStats
 
 BAUD = 19200
@@ -142,24 +142,11 @@ class DataGlove5(SerialDevice):
         self.info: dict = {}
         self.streaming = False
 
-    def open(self) -> dict:
-        """Initialise (``A``), read the info block (``G``); DeviceError when the glove is silent."""
-        self.close()
-        self.serial = open_port(self.port, self.baud)
-        for attempt in range(self.attempts):
-            try:
-                return self._handshake()
-            except DeviceError:
-                if attempt == self.attempts - 1:
-                    self.close()
-                    raise
-            except BaseException:
-                self.close()
-                raise
-        raise AssertionError("unreachable")  # pragma: no cover
-
     def _handshake(self) -> dict:
-        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        """Opening dialogue: initialise (``A``), read the info block (``G``).
+
+        A damaged reply or a silent glove raise DeviceError (:meth:`SerialDevice.open` retries).
+        """
         self.serial.reset_input_buffer()
         self._write(b"A")
         ack = self._read(1, "A")

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .ports import DeviceError, SerialDevice, open_port
+from .ports import DeviceError, SerialDevice
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -217,24 +217,11 @@ class Fastrak(SerialDevice):
             return (2, o, 1) if self.crlf else (2, o, 0)
         return (2, 0, o, 1)
 
-    def open(self) -> dict:
-        """Stop output, read the status and the active stations, set the output format."""
-        self.close()
-        self.serial = open_port(self.port, self.baud)
-        for attempt in range(self.attempts):
-            try:
-                return self._handshake()
-            except DeviceError:
-                if attempt == self.attempts - 1:
-                    self.close()
-                    raise
-            except BaseException:
-                self.close()
-                raise
-        raise AssertionError("unreachable")  # pragma: no cover
-
     def _handshake(self) -> dict:
-        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        """Opening dialogue: stop output, read the status and the active stations, set
+        the output format.  A damaged reply raises DeviceError (:meth:`SerialDevice.open`
+        retries).
+        """
         self._write(b"c")
         time.sleep(0.02)
         self.serial.reset_input_buffer()

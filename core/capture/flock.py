@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .ports import DeviceError, SerialDevice, open_port, pulse_rts
+from .ports import DeviceError, SerialDevice, pulse_rts
 from .records import INCH, TrackerRecord
 from .stats import StreamStats
 
@@ -196,24 +196,11 @@ class Flock(SerialDevice):
         self.info: dict = {}
         self.streaming = False
 
-    def open(self) -> dict:
-        """Reset (RTS, where the port has it), check the model, configure the flock."""
-        self.close()
-        self.serial = open_port(self.port, self.baud)
-        for attempt in range(self.attempts):
-            try:
-                return self._handshake()
-            except DeviceError:
-                if attempt == self.attempts - 1:
-                    self.close()
-                    raise
-            except BaseException:
-                self.close()
-                raise
-        raise AssertionError("unreachable")  # pragma: no cover
-
     def _handshake(self) -> dict:
-        """One attempt at the opening dialogue (a damaged reply raises DeviceError)."""
+        """Opening dialogue: reset (RTS, where the port has it), check the model,
+        configure the flock.  A damaged reply raises DeviceError
+        (:meth:`SerialDevice.open` retries).
+        """
         rts = pulse_rts(self.serial)
         self._write(b"B")   # point mode: stops a stream
         time.sleep(0.03)

@@ -110,6 +110,24 @@ class SerialDevice:
     STREAM_ON = b""
     STREAM_OFF = b""
 
+    def open(self) -> dict:
+        """Open ``self.port`` at ``self.baud`` and run the device's opening dialogue
+        (``_handshake``), retrying ``self.attempts`` times; returns the device info.
+        Raises DeviceError when the device does not answer; the port is then closed."""
+        self.close()
+        self.serial = open_port(self.port, self.baud)
+        for attempt in range(self.attempts):
+            try:
+                return self._handshake()
+            except DeviceError:
+                if attempt == self.attempts - 1:
+                    self.close()
+                    raise
+            except BaseException:
+                self.close()
+                raise
+        raise AssertionError("unreachable")  # pragma: no cover
+
     def stop_command(self) -> bytes:
         return self.STREAM_OFF
 
