@@ -245,18 +245,6 @@ class CyberGlove(SerialDevice):
                 raise DeviceError(f"cyberglove on {self.port}: {self.parser.last_error}")
         raise DeviceError(f"cyberglove on {self.port}: no answer to a poll")
 
-    def read(self) -> list[GloveRecord]:
-        """Records completed by the bytes waiting now (blocks at most the read timeout)."""
-        s = self.serial
-        data = s.read(max(1, s.in_waiting))
-        if not data:
-            return []
-        t = time.monotonic_ns()
-        recs = self.parser.feed(data)
-        for r in recs:
-            r.t_ns = t
-        return recs
-
     # -- command helpers --------------------------------------------------------------
     def _read_until_zero(self, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout

@@ -131,6 +131,7 @@ class DataGlove5(SerialDevice):
 
     STREAM_ON = b'D'
     STREAM_OFF = b'A'
+    FLUSH_ON_SILENCE = True   # a record's end shows only when the line goes quiet
 
     def __init__(self, port: str, baud: int = BAUD, trailer: bool = False, checksum: bool = False,
                  reply_timeout: float = 0.5, attempts: int = 3):
@@ -175,19 +176,6 @@ class DataGlove5(SerialDevice):
             if recs:
                 return recs[0]
         raise DeviceError(f"5dt on {self.port}: no answer to a poll")
-
-    def read(self) -> list[GloveRecord]:
-        s = self.serial
-        data = s.read(max(1, s.in_waiting))
-        if not data:
-            return self.parser.flush()
-        t = time.monotonic_ns()
-        recs = self.parser.feed(data)
-        if not s.in_waiting:
-            recs += self.parser.flush()
-        for r in recs:
-            r.t_ns = t
-        return recs
 
     def _read(self, n: int, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout

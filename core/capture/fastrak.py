@@ -266,17 +266,6 @@ class Fastrak(SerialDevice):
             raise DeviceError(f"fastrak on {self.port}: no answer to P")
         return got
 
-    def read(self) -> list[TrackerRecord]:
-        s = self.serial
-        data = s.read(max(1, s.in_waiting))
-        if not data:
-            return []
-        t = time.monotonic_ns()
-        recs = self.parser.feed(data)
-        for r in recs:
-            r.t_ns = t
-        return recs
-
     def _read_line(self, limit: int, what: str) -> bytes:
         deadline = time.monotonic() + self.reply_timeout
         out = bytearray()

@@ -181,6 +181,7 @@ class Flock(SerialDevice):
 
     STREAM_ON = b'@'
     STREAM_OFF = b'B'
+    FLUSH_ON_SILENCE = True   # a record's end shows only when the line goes quiet
 
     def __init__(self, port: str, baud: int = BAUD, birds: int = 1, record: str = "quaternion",
                  conjugate: bool = False, reply_timeout: float = 0.5, attempts: int = 3):
@@ -230,19 +231,6 @@ class Flock(SerialDevice):
                      "stations": list(range(1, self.birds + 1)), "record": self.record,
                      "group": group, "rts_reset": rts, "conjugate": self.conjugate}
         return self.info
-
-    def read(self) -> list[TrackerRecord]:
-        s = self.serial
-        data = s.read(max(1, s.in_waiting))
-        if not data:
-            return self.parser.flush()
-        t = time.monotonic_ns()
-        recs = self.parser.feed(data)
-        if not s.in_waiting:
-            recs += self.parser.flush()
-        for r in recs:
-            r.t_ns = t
-        return recs
 
     def _examine(self, param: int, n: int) -> bytes:
         self._write(b"O" + bytes([param]))

@@ -109,6 +109,7 @@ class SerialDevice:
 
     STREAM_ON = b""
     STREAM_OFF = b""
+    FLUSH_ON_SILENCE = False   # the parser completes a record only when the line goes quiet
 
     def open(self) -> dict:
         """Open ``self.port`` at ``self.baud`` and run the device's opening dialogue
@@ -155,6 +156,21 @@ class SerialDevice:
         self.streaming = False
         drain(self.serial)
         self.parser.reset()
+
+    def read(self) -> list:
+        """Records completed by the bytes waiting now (blocks at most the read timeout),
+        stamped with the monotonic clock (``t_ns``) at their arrival."""
+        s = self.serial
+        data = s.read(max(1, s.in_waiting))
+        if not data:
+            return self.parser.flush() if self.FLUSH_ON_SILENCE else []
+        t = time.monotonic_ns()
+        recs = self.parser.feed(data)
+        if self.FLUSH_ON_SILENCE and not s.in_waiting:
+            recs += self.parser.flush()
+        for r in recs:
+            r.t_ns = t
+        return recs
 
     def _write(self, data: bytes) -> None:
         self.serial.write(data)
