@@ -443,10 +443,10 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
 
 def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
     """Refine the swivel alone (hand rotation fixed) on precomputed circles: two
-    dense passes around the grid choice, +-10 deg at 0.5 deg, then +-0.5 deg at
-    0.025 deg (the objective is smooth in psi; two calls instead of a search loop)."""
+    dense passes around the grid choice, +-10 deg at 1 deg, then +-1 deg at
+    0.1 deg (the objective is smooth in psi; two calls instead of a search loop)."""
     psi = psi.copy()
-    for half, n in ((np.radians(10.0), 41), (np.radians(0.5), 41)):
+    for half, n in ((np.radians(10.0), 21), (np.radians(1.0), 21)):
         P = psi[:, None] + np.linspace(-half, half, n)[None]
         sc, *_ = prob.evaluate_swivels(C, P)
         k = np.argmax(sc, 1)
