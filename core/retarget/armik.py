@@ -683,13 +683,6 @@ def _coherent_choice(chain, sc, E, ext, breaks):
 # --------------------------------------------------------------------------
 # convenience: whole-DOF interface
 # --------------------------------------------------------------------------
-def arm_state(character, q, side):
-    """World S, parent rotation, wrist rotation, joint positions for DOF q (N, 70)."""
-    pose = forward(character, q)
-    ch = ArmChain.build(character, side)
-    return ch, pose
-
-
 def reference_normals(chain: ArmChain, pose, F):
     """(n1', n2', n3') of a posed arm with end effector F (N, 3)."""
     Rw = pose.rotations[:, chain.wrist]

@@ -24,7 +24,7 @@ import numpy as np
 from ..characters import bundled_names, get_character
 from ..kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
-from .armik import ArmChain, objective, reference_normals, solve_given, wrist_circle  # noqa: F401
+from .armik import ArmChain, reference_normals
 from .pipeline import StreamRetargeter
 
 TOL = 1e-4  # 0.1 mm
