@@ -53,12 +53,15 @@ def smoothstep(x):
 def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0.3):
     """Key and secondary pairs of every relation for points (N, 55, 3).
 
-    Returns ``{relation: RelationTrack}``.  NaN points never become pairs.
+    ``hand_length`` is a number or one per frame (N,) (frames of different
+    characters analysed in one call).  Returns ``{relation: RelationTrack}``.
+    NaN points never become pairs.
     """
     points = np.asarray(points, dtype=np.float64)
     N = points.shape[0]
     out = {}
-    lo, hi = full * hand_length, influence * hand_length
+    hl = np.asarray(hand_length, dtype=np.float64)
+    lo, hi = full * hl, influence * hl
     for rel, (A, B) in _SETS.items():
         D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
         D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)
@@ -70,7 +73,7 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
         ia, ib = np.divmod(two, len(B))
         d1, d2 = dd[:, 0], dd[:, 1]
         has2 = d2 <= secondary_threshold
-        w = np.where(np.isfinite(d1), 1.0 - smoothstep((d1 - lo) / max(hi - lo, 1e-12)), 0.0)
+        w = np.where(np.isfinite(d1), 1.0 - smoothstep((d1 - lo) / np.maximum(hi - lo, 1e-12)), 0.0)
         out[rel] = RelationTrack(
             name=rel, key_a=A[ia[:, 0]], key_b=B[ib[:, 0]], d1=d1,
             sec_a=np.where(has2, A[ia[:, 1]], -1), sec_b=np.where(has2, B[ib[:, 1]], -1),

@@ -71,6 +71,12 @@ def temporal_ramp(w, seg, r):
     return out
 
 
+def _slice_track(t, sl):
+    from .analysis import RelationTrack
+    return RelationTrack(**{f: (getattr(t, f)[sl] if f != "name" else t.name)
+                            for f in t.__dataclass_fields__})
+
+
 def _borrow_pairs(t, w0, seg):
     """Frames that only the ramp made active take the key pair of the nearest frame
     (same segment) that was active before the ramp: they fade towards the coming
@@ -155,6 +161,7 @@ class Context:
 
     def __init__(self, source, target, settings):
         self.source, self.target, self.settings = source, target, settings
+        self.settings_dict = settings.to_dict()
         self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}
         self.chains_t = {s: ArmChain.build(target, s) for s in "rl"}
         self.hand_length = source.hand_length()
@@ -294,15 +301,19 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     seg = np.zeros(N, np.int64) if segments is None else np.asarray(segments)
     Ps = forward(source, q_src)
     P_dir = forward(target, q_src)
-    tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
-                     settings.influence, settings.full)
     extra = {}
     if settings.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
-        # points close although the source's are not (a big head, narrow shoulders)
-        td = analyse(P_dir.points, ctx.target_hand_length, settings.secondary_threshold,
-                     settings.influence, settings.full)
-        extra = {rel: td[rel].weight for rel in td}
+        # points close although the source's are not (a big head, narrow shoulders);
+        # source and direct copy are analysed in one call
+        hl = np.r_[np.full(N, ctx.hand_length), np.full(N, ctx.target_hand_length)]
+        both = analyse(np.concatenate([Ps.points, P_dir.points]), hl, settings.secondary_threshold,
+                       settings.influence, settings.full)
+        tracks = {rel: _slice_track(t, slice(0, N)) for rel, t in both.items()}
+        extra = {rel: t.weight[N:] for rel, t in both.items()}
+    else:
+        tracks = analyse(Ps.points, ctx.hand_length, settings.secondary_threshold,
+                         settings.influence, settings.full)
     if settings.avoid_head:
         intr = _intrusion(ctx, Ps, P_dir)
         for side in "rl":
@@ -416,7 +427,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     diag["tracks"] = tracks
     out = base.copy(dof=q_out, provenance={
         "kind": "retargeted", "method": "paper", "from": clip.gloss or clip.path,
-        "source": source.name, "target": target.name, "settings": settings.to_dict(),
+        "source": source.name, "target": target.name, "settings": dict(ctx.settings_dict),
         "parent": clip.provenance})
     done = total
     yield done, total
@@ -460,7 +471,6 @@ def _secondary(source, target, tracks, goals, Ps, q_out, diag):
 
 def split_result(res: RetargetResult, clips, bounds) -> list:
     """Cut a result over concatenated clips back into one result per clip."""
-    from .analysis import RelationTrack
     out = []
     d = res.diagnostics
     for clip, (a, b) in zip(clips, bounds):
@@ -470,8 +480,7 @@ def split_result(res: RetargetResult, clips, bounds) -> list:
             if k in ("l", "r"):
                 dd[k] = {kk: vv[sl] for kk, vv in v.items()}
             elif k == "tracks":
-                dd[k] = {rel: RelationTrack(**{f: (getattr(t, f)[sl] if f != "name" else t.name)
-                                              for f in t.__dataclass_fields__}) for rel, t in v.items()}
+                dd[k] = {rel: _slice_track(t, sl) for rel, t in v.items()}
             elif k == "relations":
                 dd[k] = v[sl]
             else:
