@@ -13,6 +13,20 @@ from core.clip import Clip
 from core.skeleton import N_DOF, dof
 
 
+@pytest.fixture(scope="session")
+def joe():
+    """The standard character (bundled characters are cached and never modified)."""
+    from core.characters import get_character
+    return get_character("Joe")
+
+
+@pytest.fixture(scope="session")
+def lib():
+    """The bundled standard sign library."""
+    from core.library import bundled_library
+    return bundled_library()
+
+
 def _live_interactors():
     try:
         from pyvistaqt import QtInteractor

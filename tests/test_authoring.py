@@ -9,14 +9,8 @@ from core.authoring.ik import FINGERS_LOCAL, PALM_LOCAL, hand_rotation
 from core.authoring.keyframes import Arm, At, AuthoringError, Contact, Key, Sign, build_clip, interpolate
 from core.authoring.raw import raw_capture
 from core.character import POINT_INDEX
-from core.characters import get_character
 from core.kinematics import forward, limit_violations
 from core.skeleton import hand_dofs
-
-
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
 
 
 @pytest.mark.parametrize("side", ["l", "r"])

@@ -4,24 +4,12 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from core.characters import get_character
 from core.evaluation.metrics import clip_metrics, hand_penetration, head_penetration, jitter
 from core.kinematics import forward
-from core.library import bundled_library
 from core.retarget import direct
 from core.skeleton import JOINT_INDEX, dof
 
 pytestmark = pytest.mark.filterwarnings("ignore")
-
-
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return bundled_library()
 
 
 def test_identity_has_no_error(joe, lib):

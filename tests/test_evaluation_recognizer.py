@@ -9,18 +9,7 @@ from core.authoring.keyframes import At, build_clip
 from core.authoring.signs import SIGNS
 from core.characters import get_character
 from core.evaluation.recognizer import REJECT, Recognizer, dtw
-from core.library import bundled_library
 from core.retarget import direct
-
-
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
-
-
-@pytest.fixture(scope="module")
-def lib():
-    return bundled_library()
 
 
 @pytest.fixture(scope="module")

@@ -1,18 +1,11 @@
 import numpy as np
-import pytest
 from numpy.testing import assert_allclose
 
-from core.characters import get_character
 from core.kinematics import forward, limit_violations, clamp_to_limits
 from core.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF, arm_dofs, dof, hand_dofs
 from core import transforms as T
 
 J = JOINT_INDEX
-
-
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
 
 
 def pose(**kw):

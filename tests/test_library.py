@@ -7,17 +7,11 @@ import pytest
 
 from core.authoring.build_library import RAW_WORDS, build
 from core.character import HEAD_POINTS, POINT_INDEX, point_region
-from core.characters import get_character
 from core.clip import CONTACT_CLASSES
 from core.kinematics import forward, limit_violations
 from core.library import bundled_library, load_library
 from core.resources import library_dir
 from core.retarget.analysis import analyse
-
-
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
 
 
 @pytest.fixture(scope="module")

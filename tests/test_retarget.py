@@ -20,11 +20,6 @@ TIP = "r_carpal_distal_phalanx_2_tip"
 TARGETS = [n for n in bundled_names() if n != "Joe"]
 
 
-@pytest.fixture(scope="module")
-def joe():
-    return get_character("Joe")
-
-
 def pointing_pose():
     q = np.zeros(N_DOF)
     for d in ("middle", "ring", "pinky"):
