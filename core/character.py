@@ -283,6 +283,30 @@ def load_character(path) -> Character:
     return Character.from_dict(d, path)
 
 
+def hand_points_mask(character, side: str) -> np.ndarray:
+    """(55,) bool: the sensitive points fixed in the wrist or finger frames of ``side``
+    (the hand proper: not the forearm-attached styloids)."""
+    from .skeleton import DIGITS
+    js = {JOINT_INDEX[f"{side}_wrist"]} | {JOINT_INDEX[f"{side}_{d}{k}"] for d in DIGITS for k in (1, 2, 3)}
+    return np.isin(character.point_joint, sorted(js))
+
+
+def head_ellipsoid(character, pose):
+    """The head ellipsoid of a posed character: centres (N, 3), rotations (N, 3, 3), radii (3,)."""
+    sk = JOINT_INDEX["skullbase"]
+    R = pose.rotations[:, sk]
+    c = pose.positions[:, sk] + R @ np.asarray(character.body["head"]["centre"], dtype=np.float64)
+    return c, R, np.asarray(character.body["head"]["radii"], dtype=np.float64)
+
+
+def ellipsoid_depth(x, radii) -> np.ndarray:
+    """How deep points ``x`` (..., 3), in the ellipsoid's own frame, lie inside it
+    (metres along the ray from the centre; 0 outside)."""
+    s = np.sqrt(np.sum((x / radii) ** 2, -1))
+    r = np.sqrt(np.sum(x * x, -1))
+    return np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+
+
 def default_limits() -> np.ndarray:
     return np.array([np.radians(x.default_limits) for x in DOFS])
 

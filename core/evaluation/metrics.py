@@ -35,7 +35,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import HAND_SET
+from ..character import HAND_SET, ellipsoid_depth, head_ellipsoid
 from ..kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
@@ -96,15 +96,10 @@ def _stat(a, q):
 
 def head_penetration(character, pose) -> np.ndarray:
     """(N,) deepest hand point inside the head ellipsoid, metres (0 when none is inside)."""
-    sk = JOINT_INDEX["skullbase"]
-    R = pose.rotations[:, sk]                                   # (N, 3, 3)
-    c = pose.positions[:, sk] + R @ np.asarray(character.body["head"]["centre"], dtype=np.float64)
-    radii = np.asarray(character.body["head"]["radii"], dtype=np.float64)
+    c, R, radii = head_ellipsoid(character, pose)
     hands = np.concatenate([HAND_SET["l"], HAND_SET["r"]])
     x = np.einsum("nji,npj->npi", R, pose.points[:, hands] - c[:, None])   # head frame
-    s = np.linalg.norm(x / radii, axis=-1)
-    depth = np.where(s < 1.0, np.linalg.norm(x, axis=-1) * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
-    return depth.max(axis=1)
+    return ellipsoid_depth(x, radii).max(axis=1)
 
 
 def hand_penetration(character, pose) -> np.ndarray:

@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import POINT_INDEX
+from ..character import POINT_INDEX, ellipsoid_depth, hand_points_mask
 from ..kinematics import forward
 from ..skeleton import DOFS, JOINT_INDEX, PARENT, dof
 from ..transforms import cross3, matrix_from_rotvec, normalize
@@ -337,18 +337,14 @@ class HeadGuard:
         fh = bx(self.fh)[a]                                           # (n, ..., P, 3)
         pts = W[a][..., None, :] + fh @ np.swapaxes(Rh[a], -1, -2)    # (n, ..., P, 3)
         x = (pts - bx(self.centre)[a][..., None, :]) @ bx(self.R)[a]  # head frame
-        s = np.sqrt(np.sum((x / self.radii) ** 2, -1))
-        r = np.sqrt(np.sum(x * x, -1))
-        depth = np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+        depth = ellipsoid_depth(x, self.radii)
         out[a] = self.weight * np.maximum(depth.max(-1) - bx(self.allow)[a], 0.0)
         return out
 
 
 def head_depth(points, centre, R, radii):
     """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres."""
-    x = np.einsum("nji,npj->npi", R, points - centre[:, None])
-    s = np.linalg.norm(x / radii, axis=-1)
-    return np.where(s < 1.0, np.linalg.norm(x, axis=-1) * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0).max(-1)
+    return ellipsoid_depth((points - centre[:, None]) @ R, radii).max(-1)
 
 
 class _Problem:
@@ -706,7 +702,7 @@ def reach(character, q, side, point, target, hand_rotation=None, weights=(0.8, 0
     chain = ArmChain.build(character, side)
     pose = forward(character, q[None])
     k = POINT_INDEX[point]
-    if character.point_joint[k] not in _hand_joints(side):
+    if not hand_points_mask(character, side)[k]:
         raise ValueError(f"{point!r} is not a point on the {side} hand")
     Rw = pose.rotations[:, chain.wrist]
     W = pose.positions[:, chain.wrist]
@@ -721,15 +717,6 @@ def reach(character, q, side, point, target, hand_rotation=None, weights=(0.8, 0
     got = forward(character, q[None]).points[0, k]
     ok = bool(np.linalg.norm(got - target) <= 1e-4 and not sol.clamped[0] and not sol.unreachable[0])
     return q, ok
-
-
-def _hand_joints(side):
-    from ..skeleton import DIGITS
-    js = {JOINT_INDEX[f"{side}_wrist"]}
-    for d in DIGITS:
-        for i in (1, 2, 3):
-            js.add(JOINT_INDEX[f"{side}_{d}{i}"])
-    return js
 
 
 # --------------------------------------------------------------------------

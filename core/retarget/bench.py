@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from ..character import hand_points_mask
 from ..characters import bundled_names, get_character
 from ..kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
@@ -53,15 +54,6 @@ def _peak_world_acc(character, q, fps):
                           P.points[:, [POINT_INDEX[f"{s}_carpal_distal_phalanx_2_tip"] for s in "lr"]]], 1)
     a = np.diff(pts, 2, axis=0) * fps * fps
     return float(np.linalg.norm(a, axis=-1).max())
-
-
-def _hand_attached(character, side):
-    """(55,) bool: points fixed in the wrist or finger frames of ``side`` (not the forearm)."""
-    from .fingerik import point_digit
-    w = ArmChain.build(character, side).wrist
-    return np.array([int(character.point_joint[k]) == w or
-                     (point_digit(character, k) or ("",))[0] == side
-                     for k in range(len(character.point_joint))])
 
 
 def _peer_solve(character, q0, side, k, goal):
@@ -126,7 +118,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         total_time += dt
         viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
         ke, solved, within, flagged = [], 0, 0, 0
-        on_hand = {s: _hand_attached(tgt, s) for s in "lr"}
+        on_hand = {s: hand_points_mask(tgt, s) for s in "lr"}
         for ci, r in enumerate(results):
             for s in "lr":
                 d = r.diagnostics[s]

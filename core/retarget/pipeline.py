@@ -24,13 +24,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import POINT_INDEX
+from ..character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
 from ..characters import get_character
 from ..kinematics import forward
 from .analysis import analyse, frame_relations
 from .api import RetargetResult, RetargetSettings, direct
-from ..character import HAND_SET
-from ..skeleton import JOINT_INDEX
 from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed, map_moving
@@ -167,16 +165,7 @@ class Context:
         self.hand_length = source.hand_length()
         self.target_hand_length = target.hand_length()
         # points whose position in the wrist frame does not depend on the arm DOF
-        hand_joints = {s: {self.chains_t[s].wrist} | {
-            j for j in range(len(target.offsets)) if _is_finger_joint(j, s)} for s in "rl"}
-        self.on_hand = {s: np.array([int(target.point_joint[k]) in hand_joints[s]
-                                     for k in range(len(target.point_joint))]) for s in "rl"}
-
-
-def _is_finger_joint(j, side):
-    from ..skeleton import DIGITS, JOINT_NAMES
-    n = JOINT_NAMES[j]
-    return any(n == f"{side}_{d}{i}" for d in DIGITS for i in (1, 2, 3))
+        self.on_hand = {s: hand_points_mask(target, s) for s in "rl"}
 
 
 def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
@@ -227,19 +216,12 @@ def _solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, break
     return sol
 
 
-def _head_ellipsoid(character, P):
-    sk = JOINT_INDEX["skullbase"]
-    R = P.rotations[:, sk]
-    c = P.positions[:, sk] + R @ np.asarray(character.body["head"]["centre"], dtype=np.float64)
-    return c, R, np.asarray(character.body["head"]["radii"], dtype=np.float64)
-
-
 def _intrusion(ctx, Ps, Pt):
     """Per side (N,): 0..1, how far the direct copy pushes that hand into the target's
     head beyond what the source does (+ 2 mm); full weight at 1 cm beyond."""
     from .analysis import smoothstep
-    c, R, radii = _head_ellipsoid(ctx.target, Pt)
-    cs, Rs, rs = _head_ellipsoid(ctx.source, Ps)
+    c, R, radii = head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = head_ellipsoid(ctx.source, Ps)
     out = {}
     for side in "rl":
         hand = HAND_SET[side]
@@ -260,8 +242,8 @@ def _head_guard(ctx, side, Pt, Ps, Rw, W):
     within half a hand length of the head."""
     hand = np.array([POINT_INDEX[f"{side}_{n}"] for n in _GUARD_POINTS])
     fh = (Pt.points[:, hand] - W[:, None]) @ Rw                       # R^T (p - W), row form
-    c, R, radii = _head_ellipsoid(ctx.target, Pt)
-    cs, Rs, rs = _head_ellipsoid(ctx.source, Ps)
+    c, R, radii = head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = head_ellipsoid(ctx.source, Ps)
     allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + 0.002
     x = (Pt.points[:, hand] - c[:, None]) @ R
     near = np.linalg.norm(x / radii, axis=-1).min(-1) < 1.0 + 0.5 * ctx.target_hand_length / radii.min()
@@ -398,7 +380,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     yield done, total
     # secondary pairs: finger IK
     if settings.finger_ik:
-        _secondary(source, target, tracks, goals, Ps, q_out, diag)
+        _secondary(target, tracks, goals, Ps, q_out)
     done += 1
     yield done, total
     # diagnostics
@@ -420,7 +402,6 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     relations = [frame_relations(tracks, i) for i in range(N)]
     for i in range(N):
         for r in relations[i]:
-            t = tracks[r["relation"]]
             r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
     diag["relations"] = relations
     diag["invalid_input"] = invalid
@@ -434,8 +415,8 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     return RetargetResult(clip=out, direct=base, diagnostics=diag)
 
 
-def _secondary(source, target, tracks, goals, Ps, q_out, diag):
-    """Finger IK for secondary pairs whose moving point is on a finger."""
+def _secondary(target, tracks, goals, Ps, q_out):
+    """Finger IK for secondary pairs whose moving point is on a finger; updates q_out."""
     for s in "rl":
         g = goals[s]
         rel = g["rel"]
@@ -464,9 +445,7 @@ def _secondary(source, target, tracks, goals, Ps, q_out, diag):
                 ii = np.arange(fr.size)
                 goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
                                     Pt.points[ii, other[fr]])
-                q_new, err = solve_finger(target, q_out[fr], Pt, int(k), goal)
-                q_out[fr] = q_new
-    return q_out
+                q_out[fr], _ = solve_finger(target, q_out[fr], Pt, int(k), goal)
 
 
 def split_result(res: RetargetResult, clips, bounds) -> list:
