@@ -8,10 +8,8 @@ joint tree and DOF conventions.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -269,18 +267,8 @@ def _vec3(v, where, path):
 
 def load_character(path) -> Character:
     """Load a character file; raises FormatError with a one-line message."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise FormatError(f"cannot read character file: {e.strerror or e}", path) from None
-    except UnicodeDecodeError:
-        raise FormatError("character file is not UTF-8 text", path) from None
-    try:
-        d = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(f"invalid JSON: {e.msg}", path, e.lineno) from None
-    return Character.from_dict(d, path)
+    from .clip import read_json
+    return Character.from_dict(read_json(path, "character file"), path)
 
 
 def hand_points_mask(character, side: str) -> np.ndarray:
