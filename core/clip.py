@@ -25,6 +25,34 @@ EXTENSION = ".sgclip"
 CONTACT_CLASSES = ("hand-head", "hand-hand", "near-miss", "none")
 
 
+@dataclass
+class ContactPin:
+    """A contact the user asks the retargeting to keep.
+
+    "Right index fingertip on chin, frames 12-30": sensitive points ``a`` and
+    ``b`` (names from :data:`core.character.POINT_NAMES`) are held at the
+    distance they have on the source character over frames ``start`` to
+    ``end`` (inclusive, 0-based), as a constraint of weight ``weight`` beside
+    the automatic key and secondary pairs.  ``name`` is free text for the user.
+    """
+
+    a: str
+    b: str
+    start: int
+    end: int
+    weight: float = 1.0
+    name: str = ""
+
+    def to_dict(self) -> dict:
+        return {"a": self.a, "b": self.b, "start": int(self.start), "end": int(self.end),
+                "weight": float(self.weight), "name": self.name}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ContactPin":
+        return cls(a=str(d["a"]), b=str(d["b"]), start=int(d["start"]), end=int(d["end"]),
+                   weight=float(d.get("weight", 1.0)), name=str(d.get("name", "")))
+
+
 def now_iso() -> str:
     return datetime.now(timezone.utc).replace(microsecond=0).isoformat()
 
@@ -47,12 +75,18 @@ class Clip:
     character: str = "Joe"
     provenance: dict = field(default_factory=lambda: {"kind": "authored"})
     extra: dict = field(default_factory=dict)
+    pins: list = field(default_factory=list)   # list of ContactPin
+    root: np.ndarray | None = None              # (N, 6) root motion, see below
     path: str = ""
 
     def __post_init__(self):
         self.dof = np.asarray(self.dof, dtype=np.float64)
         if self.dof.ndim != 2 or self.dof.shape[1] != N_DOF:
             raise ValueError(f"Expected DOF array of shape (N, {N_DOF}), got {self.dof.shape}")
+        if self.root is not None:
+            self.root = np.asarray(self.root, dtype=np.float64)
+            if self.root.shape != (self.dof.shape[0], 6):
+                raise ValueError(f"Expected root array of shape ({self.dof.shape[0]}, 6), got {self.root.shape}")
         if not (isinstance(self.fps, (int, float)) and math.isfinite(self.fps) and self.fps > 0):
             raise ValueError(f"fps must be a positive number, got {self.fps!r}")
 
@@ -66,7 +100,7 @@ class Clip:
 
     def to_dict(self) -> dict:
         frames = [[round(float(math.degrees(v)), 9) for v in row] for row in self.dof]
-        return {
+        d = {
             "format": FORMAT,
             "version": VERSION,
             "gloss": self.gloss,
@@ -81,6 +115,12 @@ class Clip:
             "dof_names": list(DOF_NAMES),
             "frames": frames,
         }
+        if self.pins:   # written only when present, so files without pins stay as they were
+            d["pins"] = [p.to_dict() for p in self.pins]
+        if self.root is not None:   # likewise root motion: metres, then degrees
+            d["root"] = [[round(float(v), 9) for v in row[:3]]
+                         + [round(float(math.degrees(v)), 9) for v in row[3:]] for row in self.root]
+        return d
 
     @classmethod
     def from_dict(cls, d: dict, path=None) -> "Clip":
@@ -122,7 +162,10 @@ class Clip:
                    meaning=str(d.get("meaning", "")), contact_class=str(cc),
                    character=str(d.get("character", "Joe")),
                    provenance=dict(d.get("provenance") or {"kind": "unknown"}),
-                   extra=dict(d.get("extra") or {}), path=str(path or ""))
+                   extra=dict(d.get("extra") or {}),
+                   pins=[ContactPin.from_dict(p) for p in (d.get("pins") or [])],
+                   root=_root_from_list(d.get("root"), arr.shape[0], path),
+                   path=str(path or ""))
 
     def save(self, path) -> None:
         write_json_atomic(path, self.to_dict(), indent=None)
@@ -134,6 +177,19 @@ class Clip:
         for k, v in changes.items():
             setattr(c, k, v)
         return c
+
+
+def _root_from_list(rows, n, path):
+    if rows is None:
+        return None
+    try:
+        r = np.array(rows, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise FormatError("'root' must be a list of [tx, ty, tz, rx, ry, rz] rows", path) from None
+    if r.shape != (n, 6) or not np.isfinite(r).all():
+        raise FormatError(f"'root' must hold {n} finite rows of 6 numbers", path)
+    r[:, 3:] = np.radians(r[:, 3:])
+    return r
 
 
 def read_json(path, what: str):
