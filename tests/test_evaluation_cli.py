@@ -110,3 +110,19 @@ def test_renderer_draws_something():
     img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
     assert img.shape == (200, 400, 3)
     assert (img.min(axis=2) < 200).mean() > 0.05        # not a blank white image
+
+
+def test_evaluate_scale_row(small, tmp_path, capsys):
+    js = tmp_path / "s.json"
+    rc = main(["evaluate", "--library", str(small), "--targets", "YuXin", "--scale", "3,12",
+               "--json", str(js), "--quiet"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "recognizer scale" in out
+    rows = json.loads(js.read_text(encoding="utf-8"))["recognizer_scale"]
+    assert [r["words"] for r in rows] == [3, 12]
+    assert all(r["ms_per_decision"] > 0 and 1 <= r["dtw_per_decision"] <= r["words"] for r in rows)
+
+
+def test_evaluate_scale_rejects_bad_sizes(small, capsys):
+    rc = main(["evaluate", "--library", str(small), "--targets", "YuXin", "--scale", "ten", "--quiet"])
+    assert rc == 2 and "--scale" in capsys.readouterr().err

@@ -73,3 +73,30 @@ def test_dtw_known_values():
     # padded batch entry: only the true sizes count
     out = dtw(np.ones((4, 4, 1)), np.array([2]), np.array([2]))
     assert out[0] == pytest.approx(2.0 / 4.0)
+
+
+def test_pruned_search_equals_brute_force_and_numpy_reference(rec, lib):
+    """The lower bounds prune templates but never change the decision, the cost or the runner-up."""
+    yuxin = get_character("YuXin")
+    clips = [direct(c, yuxin) for _, c in list(lib.clips())[::3]]
+    for clip in clips:
+        brute = rec.costs(clip, yuxin)
+        ref = rec.reference_costs(clip, yuxin)
+        np.testing.assert_allclose(brute, ref, rtol=1e-9, atol=1e-12)
+        got = rec.recognize(clip, yuxin)
+        order = np.argsort(brute, kind="stable")
+        assert got.nearest == rec.glosses[order[0]] and got.second == rec.glosses[order[1]]
+        assert got.cost == pytest.approx(brute[order[0]], abs=1e-12)
+        assert got.second_cost == pytest.approx(brute[order[1]], abs=1e-12)
+    assert rec.stats["dtw"] < rec.stats["queries"] * rec.stats["templates"]
+
+
+def test_a_near_miss_kept_in_metres_on_a_small_character_stays_itself(rec, lib, joe):
+    """DREAM (3 cm from the forehead) retargeted to YuXin, whose hands are two thirds of Joe's but
+    whose head is 94 % of his, is DREAM, not LOOK (4.5 cm from the eye): closeness to the head is
+    measured in head radii."""
+    from core.retarget import retarget
+    yuxin = get_character("YuXin")
+    for word in ("DREAM", "LOOK", "THINK", "EYE"):
+        r = rec.recognize(retarget(lib.load(word), joe, yuxin).clip, yuxin)
+        assert r.word == word, (word, r)

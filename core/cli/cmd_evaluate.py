@@ -29,6 +29,10 @@ def register(sub):
     p.add_argument("--render-frames", metavar="WORDS",
                    help="comma-separated words whose key frame is rendered into the HTML report "
                         "(standard / without retargeting / retargeted; needs the GUI packages)")
+    p.add_argument("--scale", metavar="N,N,...",
+                   help="also measure how the recognizer scales: synthetic libraries of these sizes "
+                        "(variants of the library's words), ms per decision and the estimated "
+                        "recognition time of N words on five targets; printed and added to --json")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -68,6 +72,32 @@ def _render(library, words, targets):
     return out
 
 
+def _sizes(text) -> list:
+    from ..errors import SignRetargetError
+    try:
+        ns = [int(x) for x in text.split(",") if x.strip()]
+    except ValueError:
+        raise SignRetargetError(f"--scale wants sizes like 50,200,1000, got {text!r}") from None
+    if not ns or min(ns) < 2:
+        raise SignRetargetError("--scale sizes must be at least 2 words")
+    return ns
+
+
+def _scale(library, ns, target, progress) -> list:
+    """Rows of :func:`core.evaluation.scale.recognizer_scale`, printed as a small table."""
+    from ..characters import get_character
+    from ..evaluation.scale import recognizer_scale
+    progress(f"recognizer scale on {', '.join(map(str, ns))} words")
+    rows = recognizer_scale([c for _, c in library.clips()], get_character(library.character),
+                            get_character(target), ns)
+    print(f"recognizer scale (queries: direct copies on {target}):")
+    print(f"{'words':>8s}{'ms/decision':>13s}{'DTWs/decision':>15s}{'est. s, 5 targets':>19s}")
+    for r in rows:
+        print(f"{r['words']:8d}{r['ms_per_decision']:13.2f}{r['dtw_per_decision']:15.1f}"
+              f"{r['estimated_recognition_s_five_targets']:19.1f}")
+    return rows
+
+
 def run(args):
     from ..atomic import write_json_atomic, write_text_atomic
     from ..evaluation.evaluate import DEFAULT_TARGETS, evaluate_library, table
@@ -84,8 +114,11 @@ def run(args):
         if not args.quiet:
             print(f"evaluate: {msg}", file=sys.stderr, flush=True)
 
+    sizes = _sizes(args.scale) if args.scale else None
     result = evaluate_library(lib, targets, progress=progress)
     print(table(result))
+    if sizes:
+        result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)
     frames = None
     if args.render_frames:
         words = [w.strip() for w in args.render_frames.split(",") if w.strip()]

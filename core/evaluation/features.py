@@ -1,13 +1,18 @@
-"""Scale-normalised per-frame features of a clip, for the recognizer.
+"""Per-frame features of a clip for the recognizer, each on the scale of the body part it concerns.
 
 For each relation of :data:`core.retarget.analysis.RELATIONS` (two hands,
 right hand-head, left hand-head), computed on the clip's own character:
 
-* ``closeness``: g = 1 - exp(-d / s) of the key distance d1 in hand lengths
-  of that character (``s`` = :data:`CLOSENESS_SCALE`): 0 when touching, 0.23
-  at 5 mm, 0.8 at 3 cm and practically 1 beyond 10 cm on Joe -- the scale of
-  "does the hand touch, and where" that carries meaning, independent of the
-  character's size; distances between far-apart hands do not count;
+* ``closeness``: g = 1 - exp(-d / s) of the key distance d1 in the unit of
+  the relation (:func:`relation_units`): hand lengths for the two hands,
+  *head radii* (the mean radius of the head ellipsoid) for a hand and the
+  head.  ``s`` = :data:`CLOSENESS_SCALE` hand lengths (1.9 cm on Joe) or
+  :data:`HEAD_CLOSENESS_SCALE` head radii (1.9 cm on Joe): 0 when touching,
+  0.23 at 5 mm, 0.8 at 3 cm and practically 1 beyond 10 cm on Joe.  How far
+  a finger stops from the forehead is judged against the size of the head,
+  not of the hand: a child's hand is two thirds of Joe's, her head 94 % of
+  his, and the engine keeps the key vector in metres; measured in hand
+  lengths a 3 cm near miss on her looked like a 4.5 cm one on Joe.
 * ``key_a`` / ``key_b``: the key pair's point indices (which hand point, which
   head point or which point of the other hand).
 
@@ -25,11 +30,14 @@ from ..kinematics import forward
 from ..retarget.analysis import RELATIONS, analyse
 from ..skeleton import JOINT_INDEX, hand_dofs
 
-#: decay length of closeness, hand lengths (1.9 cm on Joe)
+#: decay length of closeness between the hands, hand lengths (1.9 cm on Joe)
 CLOSENESS_SCALE = 0.1
+#: decay length of closeness of a hand to the head, mean head radii (1.9 cm on Joe)
+HEAD_CLOSENESS_SCALE = 0.19
 _HAND_DOF = np.array(hand_dofs("r") + hand_dofs("l"))
 _FINGERS = np.array([0.0, -1.0, 0.0])
 _PALM = {"l": np.array([-1.0, 0.0, 0.0]), "r": np.array([1.0, 0.0, 0.0])}
+FIELDS = ("closeness", "key_a", "key_b", "shape", "orient")
 
 
 @dataclass
@@ -47,15 +55,24 @@ class Features:
         return int(self.closeness.shape[0])
 
 
+def relation_units(character) -> np.ndarray:
+    """(3,) metres per unit of each relation, ``RELATIONS`` order, times its decay length.
+
+    Two hands: CLOSENESS_SCALE hand lengths; a hand and the head:
+    HEAD_CLOSENESS_SCALE mean head radii.
+    """
+    head = float(np.mean(character.body["head"]["radii"]))
+    h = character.hand_length()
+    return np.array([CLOSENESS_SCALE * h, HEAD_CLOSENESS_SCALE * head, HEAD_CLOSENESS_SCALE * head])
+
+
 def clip_features(clip, character, step: int = 1) -> Features:
     """Features of every ``step``-th frame of ``clip`` on ``character``."""
     dof = clip.dof[::step]
     pose = forward(character, dof)
-    h = character.hand_length()
-    tr = analyse(pose.points, h)
-    d = np.stack([tr[r].d1 for r in RELATIONS], axis=1) / h
-    d = np.where(np.isfinite(d), d, 1e3)
-    closeness = 1.0 - np.exp(-d / CLOSENESS_SCALE)
+    tr = analyse(pose.points, character.hand_length())
+    d = np.stack([tr[r].d1 for r in RELATIONS], axis=1) / relation_units(character)
+    d = np.where(np.isfinite(d), d, 1e4)
     ka = np.stack([tr[r].key_a for r in RELATIONS], axis=1)
     kb = np.stack([tr[r].key_b for r in RELATIONS], axis=1)
     Rh = pose.rotations[:, JOINT_INDEX["skullbase"]]
@@ -64,5 +81,5 @@ def clip_features(clip, character, step: int = 1) -> Features:
         Rw = pose.rotations[:, JOINT_INDEX[f"{side}_wrist"]]
         for loc in (_FINGERS, _PALM[side]):
             ori.append(np.einsum("nji,njk,k->ni", Rh, Rw, loc))
-    return Features(closeness=closeness, key_a=ka, key_b=kb, shape=dof[:, _HAND_DOF],
-                    orient=np.concatenate(ori, axis=1))
+    return Features(closeness=1.0 - np.exp(-d), key_a=ka, key_b=kb,
+                    shape=dof[:, _HAND_DOF], orient=np.concatenate(ori, axis=1))

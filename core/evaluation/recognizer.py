@@ -5,20 +5,24 @@ compares a clip with each by dynamic time warping (DTW) over the per-frame
 features of :mod:`core.evaluation.features`.  The cost of matching frame i of
 the clip with frame j of a template is
 
-    sum over relations of  |g_i - g_j|                         (how close)
+    sum over relations of  |g_i - g_j|                           (how close)
                          + W_PAIR * c * mismatch(pair_i, pair_j)  (where)
     + W_SHAPE * mean |finger DOF_i - finger DOF_j|  (rad)         (hand shape)
     + W_ORIENT * mean (1 - cos) of finger and palm directions     (orientation)
 
-where ``c = min(1 - g_i, 1 - g_j)`` weights the place of contact by how close
-both hands are (the point of a far hand carries no meaning), and
-``mismatch`` is the mean over the pair's two ends of how far apart the two
-places are: their rest distance on Joe divided by :data:`PLACE_SCALE` (0.25)
-hand lengths, capped at 1 -- eye and nose tip (5.6 cm apart) or chin and
-mouth (4.5 cm) are entirely different places, neighbouring knuckles (2 cm)
-half different, fingertip and finger pad (5 mm) nearly the same.  The DTW cost is the
-accumulated cost of the best monotone alignment divided by the sum of the two
-lengths.
+where ``c = min(1 - g_i, 1 - g_j)`` makes the place count only when the
+hands are close (the point of a far hand carries no meaning), and ``mismatch`` is the mean over the pair's two
+ends of how far apart the two places are: their rest distance on Joe divided
+by :data:`PLACE_SCALE` (0.25) hand lengths, capped at 1 -- eye and nose tip
+(5.6 cm apart) or chin and mouth (4.5 cm) are entirely different places,
+neighbouring knuckles (2 cm) half different, fingertip and finger pad (5 mm)
+nearly the same.  The DTW cost is the accumulated cost of the best monotone
+alignment divided by the sum of the two lengths.
+
+The search is exact and scales with the library: lower bounds prune most
+templates before the compiled DTW (:mod:`.dtw_kernel`); :func:`frame_costs`
+and :func:`dtw` are the numpy reference of the same cost, used by
+:meth:`Recognizer.reference_costs`.
 
 Decision: the nearest word, accepted only if its cost is at most
 :data:`REJECT` (otherwise the clip is rejected, ``word = None``), as a viewer
@@ -42,7 +46,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial.distance import cdist
 
-from .features import Features, clip_features
+from . import dtw_kernel as K
+from .features import FIELDS, Features, clip_features
 
 W_PAIR = 2.0
 W_SHAPE = 1.0
@@ -119,8 +124,7 @@ def _stack(feats) -> tuple:
     def pad(a):
         return np.concatenate([a, np.repeat(a[-1:], M - a.shape[0], axis=0)], axis=0)
 
-    st = Features(*(np.stack([pad(getattr(f, k)) for f in feats])
-                    for k in ("closeness", "key_a", "key_b", "shape", "orient")))
+    st = Features(*(np.stack([pad(getattr(f, k)) for f in feats]) for k in FIELDS))
     return st, np.array([f.n for f in feats])
 
 
@@ -141,8 +145,25 @@ def dtw(C: np.ndarray, n: np.ndarray, m: np.ndarray) -> np.ndarray:
     return D[n, m, b] / (n + m)
 
 
+def _flat(feats) -> tuple:
+    """The features of several clips as flat arrays (g, a, b, s, o), starts and lengths."""
+    arrays = tuple(np.ascontiguousarray(np.concatenate([getattr(f, k) for f in feats]))
+                   for k in FIELDS)
+    length = np.array([f.n for f in feats], dtype=np.int64)
+    start = np.concatenate([[0], np.cumsum(length)[:-1]]).astype(np.int64)
+    return arrays, start, length
+
+
+#: frames per clip sampled for the cheap lower bound
+BOUND_ROWS = 8
+
+
 class Recognizer:
-    """Nearest-word recognizer over standard clips (see the module docstring)."""
+    """Nearest-word recognizer over standard clips (see the module docstring).
+
+    ``stats`` counts the queries and the exact DTWs they needed (the rest of
+    the templates were pruned by lower bounds).
+    """
 
     def __init__(self, templates, character, step: int = STEP):
         self.glosses = [c.gloss for c in templates]
@@ -150,52 +171,51 @@ class Recognizer:
             raise ValueError("a recognizer needs at least one word")
         self.step = step
         self.features = [clip_features(c, character, step) for c in templates]
-        self._stack, self._lengths = _stack(self.features)
+        self._T, self._start, self._len = _flat(self.features)
+        g, _, _, sh, o = self._T
+        self._env = K.envelopes(g, sh, o, self._start, self._len)
+        self._rows = K.sample_rows(self._start, self._len, BOUND_ROWS)
+        self._w = np.array([W_PAIR, W_SHAPE, W_ORIENT])
         self.reject = REJECT
+        self.stats = {"queries": 0, "templates": len(self.glosses), "dtw": 0}
 
     @classmethod
     def from_library(cls, library, character):
         return cls([c for _, c in library.clips()], character)
 
-    def _costs_many(self, feats) -> np.ndarray:
-        """(len(feats), T) DTW costs of several clips against every template, one batch."""
-        T = len(self.features)
-        N = max(f.n for f in feats)
-        M = self._stack.closeness.shape[1]
-        C = np.full((N, M, len(feats), T), 1e6)
-        for a, x in enumerate(feats):
-            C[:x.n, :, a, :] = frame_costs(x, self._stack).transpose(0, 2, 1)
-        n = np.repeat([f.n for f in feats], T)
-        m = np.tile(self._lengths, len(feats))
-        return dtw(C.reshape(N, M, -1), n, m).reshape(len(feats), T)
-
-    def _costs(self, feat) -> np.ndarray:
-        return self._costs_many([feat])[0]
+    def reference_costs(self, clip, character) -> np.ndarray:
+        """(T,) DTW costs by the numpy reference (:func:`frame_costs`, :func:`dtw`), no pruning."""
+        x = clip_features(clip, character, self.step)
+        st, lengths = _stack(self.features)
+        C = frame_costs(x, st).transpose(0, 2, 1)
+        return dtw(C, np.full(len(lengths), x.n), lengths)
 
     def costs(self, clip, character) -> np.ndarray:
-        """(T,) DTW cost of ``clip`` on ``character`` against every word, in ``glosses`` order."""
-        return self._costs(clip_features(clip, character, self.step))
+        """(T,) exact DTW cost of ``clip`` on ``character`` against every word, in ``glosses`` order."""
+        X, s, n = _flat([clip_features(clip, character, self.step)])
+        return K.all_costs(X, s[0], n[0], self._T, self._start, self._len, _PLACE, self._w)
+
+    def _search(self, feat) -> Recognition:
+        X, s, n = _flat([feat])
+        env = K.envelopes(X[0], X[3], X[4], s, n)
+        rows = K.sample_rows(s, n, BOUND_ROWS)[0]
+        c1, k1, c2, k2, n_dtw = K.nearest_two(X, s[0], n[0], rows, env, self._T, self._start,
+                                              self._len, self._rows, self._env, _PLACE, self._w)
+        self.stats["queries"] += 1
+        self.stats["dtw"] += int(n_dtw)
+        return self._decide(float(c1), int(k1), float(c2), int(k2))
 
     def recognize_many(self, clips, characters) -> list:
         """Decisions for several clips (``characters``: one per clip, or a single character)."""
         if not isinstance(characters, (list, tuple)):
             characters = [characters] * len(clips)
-        feats = [clip_features(c, ch, self.step) for c, ch in zip(clips, characters)]
-        out = []
-        for chunk in range(0, len(feats), 50):
-            for row in self._costs_many(feats[chunk:chunk + 50]):
-                out.append(self._decide(row))
-        return out
+        return [self._search(clip_features(c, ch, self.step)) for c, ch in zip(clips, characters)]
 
     def recognize(self, clip, character) -> Recognition:
-        return self._decide(self.costs(clip, character))
+        return self._search(clip_features(clip, character, self.step))
 
-    def _decide(self, costs) -> Recognition:
-        order = np.argsort(costs, kind="stable")
-        k = int(order[0])
-        k2 = int(order[1]) if len(order) > 1 else None
-        ok = costs[k] <= self.reject
-        return Recognition(word=self.glosses[k] if ok else None, nearest=self.glosses[k],
-                           cost=float(costs[k]),
-                           second=self.glosses[k2] if k2 is not None else None,
-                           second_cost=float(costs[k2]) if k2 is not None else float("inf"))
+    def _decide(self, c1, k1, c2, k2) -> Recognition:
+        ok = c1 <= self.reject
+        return Recognition(word=self.glosses[k1] if ok else None, nearest=self.glosses[k1], cost=c1,
+                           second=self.glosses[k2] if k2 >= 0 else None,
+                           second_cost=c2 if k2 >= 0 else float("inf"))

@@ -1,0 +1,197 @@
+"""Compiled kernels of the recognizer (numba): frame cost, DTW with early abandoning, lower bounds.
+
+The frame cost is the one of :func:`core.evaluation.recognizer.frame_costs`
+(the numpy reference); clips are stored as rows of flat feature arrays
+(``g`` closeness (F, 3), ``a``/``b`` key points (F, 3)
+int, ``s`` finger DOF (F, 50), ``o`` directions (F, 12)) with ``start`` and
+``length`` per clip, so a library of any size is a few flat arrays.
+
+Search of the two nearest templates for one query (:func:`nearest_two`),
+exact, in the spirit of the UCR suite (Rakthanmanon et al. 2012):
+
+1. a cheap lower bound for every template: the envelope bound (every
+   frame of one clip costs at least its distance to the other clip's
+   per-dimension [min, max] range, the place term dropped) on a few sampled
+   frames of the query against the template's envelope and of the template
+   against the query's; the accumulated DTW cost visits every row and every
+   column, so a sum over any subset of rows (or columns) of row minima is a
+   lower bound;
+2. templates in increasing order of that bound; stop as soon as the bound
+   exceeds the second-best exact cost found;
+3. the same envelope bound over all frames, then the exact DTW, abandoned as
+   soon as every cell of a row plus the bound of the rows still to come
+   exceeds the second-best cost (costs are non-negative, so the final cost
+   cannot be lower).
+
+Nothing is approximated: the result is the brute-force minimum.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+INF = np.inf
+
+
+@njit(cache=True)
+def frame_cost(g1, a1, b1, s1, o1, i, g2, a2, b2, s2, o2, j, place, w):
+    """Cost of frame i of clip 1 against frame j of clip 2; ``w`` = (W_PAIR, W_SHAPE, W_ORIENT)."""
+    c = 0.0
+    for k in range(3):
+        c += abs(g1[i, k] - g2[j, k])
+        near = min(1.0 - g1[i, k], 1.0 - g2[j, k])
+        c += w[0] * near * 0.5 * (place[a1[i, k], a2[j, k]] + place[b1[i, k], b2[j, k]])
+    s = 0.0
+    ns = s1.shape[1]
+    for d in range(ns):
+        s += abs(s1[i, d] - s2[j, d])
+    dot = 0.0
+    for d in range(12):
+        dot += o1[i, d] * o2[j, d]
+    return c + w[1] * s / ns + w[2] * (1.0 - dot / 4.0)
+
+
+@njit(cache=True)
+def dtw_pair(g1, a1, b1, s1, o1, i0, n, g2, a2, b2, s2, o2, j0, m, place, w, limit, rest):
+    """DTW cost / (n + m) of rows i0..i0+n of clip 1 against rows j0..j0+m of clip 2; inf once above ``limit``.
+
+    ``rest[i]`` (n + 1,): a lower bound of what rows i.. still add to any
+    path (zeros when unknown); the DTW is abandoned as soon as the cheapest
+    cell of row i plus ``rest[i + 1]`` exceeds the limit.
+    """
+    prev = np.full(m + 1, INF)
+    cur = np.full(m + 1, INF)
+    prev[0] = 0.0
+    bound = limit * (n + m)
+    for i in range(1, n + 1):
+        cur[0] = INF
+        low = INF
+        for j in range(1, m + 1):
+            best = min(prev[j - 1], prev[j], cur[j - 1])
+            v = best + frame_cost(g1, a1, b1, s1, o1, i0 + i - 1, g2, a2, b2, s2, o2, j0 + j - 1,
+                                  place, w)
+            cur[j] = v
+            low = min(low, v)
+        if low + rest[i] > bound:
+            return INF
+        prev, cur = cur, prev
+    return prev[m] / (n + m)
+
+
+@njit(cache=True)
+def envelope_bound(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
+    """Sum over ``rows`` of each frame's cost lower bound against an envelope (place term dropped)."""
+    return row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w).sum()
+
+
+@njit(cache=True)
+def row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
+    """Per row of ``rows``: the frame's cost lower bound against an envelope (place term dropped)."""
+    out = np.empty(rows.shape[0])
+    ns = s.shape[1]
+    for r in range(rows.shape[0]):
+        i = rows[r]
+        c = 0.0
+        for k in range(3):
+            x = g[i, k]
+            c += max(lo_g[k] - x, 0.0) + max(x - hi_g[k], 0.0)
+        t = 0.0
+        for d in range(ns):
+            x = s[i, d]
+            t += max(lo_s[d] - x, 0.0) + max(x - hi_s[d], 0.0)
+        c += w[1] * t / ns
+        q = 0.0
+        for d in range(12):
+            x = o[i, d]
+            e = max(lo_o[d] - x, 0.0) + max(x - hi_o[d], 0.0)
+            q += e * e
+        out[r] = c + w[2] * q / 8.0      # 1 - x.y/4 = |x - y|^2 / 8 for four unit vectors
+    return out
+
+
+@njit(cache=True)
+def envelopes(g, s, o, start, length):
+    """Per-clip [min, max] of closeness, finger DOF and directions over its frames."""
+    T = start.shape[0]
+    lg, hg = np.empty((T, 3)), np.empty((T, 3))
+    ls, hs = np.empty((T, s.shape[1])), np.empty((T, s.shape[1]))
+    lo, ho = np.empty((T, 12)), np.empty((T, 12))
+    for t in range(T):
+        a, b = start[t], start[t] + length[t]
+        for k in range(3):
+            lg[t, k], hg[t, k] = g[a:b, k].min(), g[a:b, k].max()
+        for d in range(s.shape[1]):
+            ls[t, d], hs[t, d] = s[a:b, d].min(), s[a:b, d].max()
+        for d in range(12):
+            lo[t, d], ho[t, d] = o[a:b, d].min(), o[a:b, d].max()
+    return lg, hg, ls, hs, lo, ho
+
+
+@njit(cache=True)
+def sample_rows(start, length, k):
+    """(len, k) k frames per clip, evenly spaced over its middle 80 % (repeats allowed)."""
+    out = np.empty((start.shape[0], k), dtype=np.int64)
+    for t in range(start.shape[0]):
+        L = length[t]
+        for q in range(k):
+            f = int(0.1 * L + (0.8 * L - 1) * q / max(k - 1, 1))
+            out[t, q] = start[t] + min(max(f, 0), L - 1)
+    return out
+
+
+@njit(cache=True)
+def nearest_two(X, xs, xn, xrows, xenv, T, tstart, tlen, trows, tenv, place, w):
+    """Exact (best, best index, second, second index, number of DTWs) of query rows xs..xs+xn against all templates.
+
+    ``X`` / ``T``: tuples (g, a, b, s, o) of flat arrays; ``xrows`` /
+    ``trows``: sampled rows for the cheap bound; ``xenv`` / ``tenv``: the
+    query's envelope and the templates' (see :func:`envelopes`).
+    """
+    g1, a1, b1, s1, o1 = X
+    g2, a2, b2, s2, o2 = T
+    lg, hg, ls, hs, lo, ho = tenv
+    qlg, qhg, qls, qhs, qlo, qho = xenv
+    nT = tstart.shape[0]
+    cheap = np.empty(nT)
+    for t in range(nT):
+        row = envelope_bound(g1, s1, o1, xrows, lg[t], hg[t], ls[t], hs[t], lo[t], ho[t], w)
+        col = envelope_bound(g2, s2, o2, trows[t], qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)
+        cheap[t] = max(row, col) / (xn + tlen[t])
+    order = np.argsort(cheap, kind="mergesort")
+    c1, k1, c2, k2 = INF, -1, INF, -1
+    all_rows = np.arange(xs, xs + xn)
+    rest = np.zeros(xn + 1)
+    n_dtw = 0
+    for t in order:
+        if cheap[t] > c2:
+            break
+        m = tlen[t]
+        rb = row_bounds(g1, s1, o1, all_rows, lg[t], hg[t], ls[t], hs[t], lo[t], ho[t], w)
+        full = max(rb.sum(), envelope_bound(g2, s2, o2, np.arange(tstart[t], tstart[t] + m),
+                                            qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)) / (xn + m)
+        if full > c2:
+            continue
+        n_dtw += 1
+        rest[xn] = 0.0
+        for i in range(xn - 1, -1, -1):
+            rest[i] = rest[i + 1] + rb[i]
+        c = dtw_pair(g1, a1, b1, s1, o1, xs, xn, g2, a2, b2, s2, o2, tstart[t], m, place, w, c2, rest)
+        if c < c1 or (c == c1 and t < k1):
+            c2, k2 = c1, k1
+            c1, k1 = c, t
+        elif c < c2 or (c == c2 and t < k2):
+            c2, k2 = c, t
+    return c1, k1, c2, k2, n_dtw
+
+
+@njit(cache=True)
+def all_costs(X, xs, xn, T, tstart, tlen, place, w):
+    """(len(tstart),) exact DTW cost of the query against every template (no pruning)."""
+    g1, a1, b1, s1, o1 = X
+    g2, a2, b2, s2, o2 = T
+    out = np.empty(tstart.shape[0])
+    for t in range(tstart.shape[0]):
+        out[t] = dtw_pair(g1, a1, b1, s1, o1, xs, xn, g2, a2, b2, s2, o2, tstart[t], tlen[t],
+                          place, w, INF, np.zeros(xn + 1))
+    return out
