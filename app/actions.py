@@ -13,12 +13,13 @@ from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QLabel, QStyle
 
-#: name -> (menu, text, shortcut, slot (a function of the window), checkable)
+#: name -> (menu, text, shortcut, slot (a function of the window, or None), checkable)
 ACTIONS = [
     ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, lambda w: w.open_file_dialog, False),
     ("open_library", "&File", "Open &library...", "Ctrl+L", lambda w: w.open_library_dialog, False),
     ("recent", "&File", None, None, None, False),
     ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", lambda w: w.export_png_dialog, False),
+    ("png_caption", "&File", "&Caption on exported images", None, None, True),
     ("batch", "&File", "&Batch retarget library...", "Ctrl+B", lambda w: w.open_batch_dialog, False),
     ("quit", "&File", "&Quit", QKeySequence.Quit, lambda w: w.close, False),
     ("play", "&Playback", "&Play / pause", "Space", lambda w: w.timeline.toggle, False),
@@ -82,8 +83,9 @@ def build(window) -> dict[str, QAction]:
         a.setCheckable(checkable)
         a.setIconText(TOOL_TEXT.get(name, text.replace("&", "")))
         a.setToolTip(f"{text.replace('&', '')} ({a.shortcut().toString()})" if key else text.replace("&", ""))
-        slot = handler(window)
-        (a.toggled if checkable else a.triggered).connect(slot if checkable else (lambda _=False, s=slot: s()))
+        if handler is not None:  # else a setting the window reads when needed
+            slot = handler(window)
+            (a.toggled if checkable else a.triggered).connect(slot if checkable else (lambda _=False, s=slot: s()))
         m.addAction(a)
         window.addAction(a)
         acts[name] = a

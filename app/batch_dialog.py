@@ -7,12 +7,12 @@ from pathlib import Path
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
                                QHBoxLayout, QLabel, QLineEdit, QListWidget, QListWidgetItem,
-                               QProgressBar, QPushButton, QVBoxLayout, QWidget)
+                               QMenu, QMessageBox, QProgressBar, QPushButton, QVBoxLayout, QWidget)
 from superqt.utils import create_worker
 
 from core.characters import bundled_names, get_character
 
-from .batch_job import batch_steps, engine_available
+from .batch_job import batch_steps, engine_available, output_folder
 from .error_dialog import one_line
 
 
@@ -24,6 +24,7 @@ class BatchDialog(QDialog):
     """
 
     batchFinished = Signal(str)
+    openResult = Signal(object)     # a written library folder (Path) to open
 
     def __init__(self, library, source, out_dir="", parent=None):
         super().__init__(parent)
@@ -63,7 +64,13 @@ class BatchDialog(QDialog):
         self.buttons = QDialogButtonBox(self)
         self.start_button = self.buttons.addButton("Start", QDialogButtonBox.AcceptRole)
         self.cancel_button = self.buttons.addButton(QDialogButtonBox.Cancel)
-        self.start_button.clicked.connect(self.start)
+        self.open_button = self.buttons.addButton("Open result", QDialogButtonBox.ActionRole)
+        self.open_button.setObjectName("batchOpenResult")
+        self.open_button.setEnabled(False)
+        self.open_button.setToolTip("Open the retargeted library in the window")
+        self.open_button.clicked.connect(lambda: self._open_result())
+        self.overwrite_box = None
+        self.start_button.clicked.connect(lambda: self.start())
         self.cancel_button.clicked.connect(self.cancel)
         form = QFormLayout()
         form.addRow("Targets", self.targets)
@@ -80,8 +87,14 @@ class BatchDialog(QDialog):
         return [self.targets.item(i).text() for i in range(self.targets.count())
                 if self.targets.item(i).checkState() == Qt.Checked]
 
-    def start(self) -> None:
-        """Start the batch in a worker thread (no-op while one runs)."""
+    def start(self, existing: str = "ask") -> None:
+        """Start the batch in a worker thread (no-op while one runs).
+
+        ``existing``: what to do when a library it would write already exists --
+        ``"ask"`` (a question box, :attr:`overwrite_box`; nothing starts until it is
+        answered), ``"replace"`` or ``"new"`` (write into a new output folder,
+        ``<folder>-2``, ``-3``, ...).
+        """
         if self.state == "running":
             return
         names, out = self.chosen_targets(), self.out_edit.text().strip()
@@ -93,10 +106,54 @@ class BatchDialog(QDialog):
         except Exception as e:  # a broken character file: say which
             self.status.setText(one_line(e))
             return
+        clash = self._existing(out, targets)
+        if clash and existing == "ask":
+            self._ask_existing(clash)
+            return
+        if clash and existing == "new":
+            out = self._free_folder(out, targets)
+            self.out_edit.setText(out)
+        self._run(targets, out)
+
+    def _existing(self, out, targets) -> list[Path]:
+        return [f for f in (output_folder(out, self.library, t) for t in targets) if f.exists()]
+
+    def _free_folder(self, out, targets) -> str:
+        """The first ``<out>-k`` (k = 2, 3, ...) where none of the libraries exists yet."""
+        k = 2
+        while self._existing(f"{out}-{k}", targets):
+            k += 1
+        return f"{out}-{k}"
+
+    def _ask_existing(self, clash) -> None:
+        box = QMessageBox(QMessageBox.Question, "Library exists",
+                          f"{len(clash)} of the libraries already exist ({', '.join(p.name for p in clash)} "
+                          f"in {clash[0].parent}). Replace them or write a new version into a new folder?",
+                          QMessageBox.NoButton, self)
+        box.setObjectName("batchExistsBox")
+        replace = box.addButton("Replace", QMessageBox.DestructiveRole)
+        new = box.addButton("New version", QMessageBox.AcceptRole)
+        box.addButton(QMessageBox.Cancel)
+        box.setDefaultButton(new)
+
+        def answered(button):
+            self.overwrite_box = None
+            if button is replace:
+                self.start("replace")
+            elif button is new:
+                self.start("new")
+            else:
+                self.status.setText("Not started: the existing libraries are kept.")
+        box.buttonClicked.connect(answered)
+        self.overwrite_box = box
+        box.open()
+
+    def _run(self, targets, out) -> None:
         self._stop = False
         self.written = []
         self.state = "running"
         self.start_button.setEnabled(False)
+        self.open_button.setEnabled(False)
         self.cancel_button.setText("Cancel")
         self.worker = create_worker(batch_steps, self.library, self.source, targets, out,
                                     method=self.method.currentData(), should_stop=lambda: self._stop,
@@ -107,6 +164,17 @@ class BatchDialog(QDialog):
         self.worker.aborted.connect(self._on_aborted)
         self.worker.finished.connect(self._on_finished)
         self.worker.start()
+
+    def _open_result(self, folder=None) -> None:
+        """Emit ``openResult`` for a written library (the first, unless one is chosen)."""
+        if self.written:
+            self.openResult.emit(Path(folder or self.written[0]))
+
+    def _fill_open_menu(self) -> None:
+        menu = QMenu(self.open_button)
+        for p in self.written:
+            menu.addAction(Path(p).name).triggered.connect(lambda _=False, p=p: self._open_result(p))
+        self.open_button.setMenu(menu if len(self.written) > 1 else None)
 
     def cancel(self) -> None:
         """Cancel a running batch (nothing half-written remains); else close."""
@@ -150,6 +218,8 @@ class BatchDialog(QDialog):
 
     def _on_finished(self):
         self.start_button.setEnabled(True)
+        self.open_button.setEnabled(bool(self.written))
+        self._fill_open_menu()
         self.cancel_button.setText("Close")
         self.worker = None
         self.batchFinished.emit(self.state)

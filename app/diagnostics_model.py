@@ -3,7 +3,10 @@
 The engine reports per frame a list of relations (dicts with the relation
 name, the key pair and its distance ``d1``, the secondary pair(s) and ``d2``,
 and a weight) and per arm side ``"l"``/``"r"``: ``G``, ``G_terms`` (three
-terms), ``key_error`` (metres), ``unreachable`` and ``clamped`` flags.  These
+terms), ``key_error`` (metres), ``unreachable`` and ``clamped`` flags.  The
+engine's d1 belongs to the frame a pair was taken from, which the temporal
+ramp may borrow from a nearby frame (``held_from``); the panel therefore shows
+each frame's own distances, computed here from forward kinematics.  These
 helpers accept the few spellings a pair can take (``key``/``key_pair``, a pair
 or a list of pairs) so the panel does not break on small format changes.
 """
@@ -11,6 +14,8 @@ or a list of pairs) so the panel does not break on small format changes.
 from __future__ import annotations
 
 import numpy as np
+
+from core.character import POINT_INDEX
 
 SIDES = {"l": "left arm", "r": "right arm"}
 TERMS = ("alpha", "beta", "gamma")
@@ -55,7 +60,65 @@ def relations(info: dict) -> list[dict]:
             "secondary": _pairs(_first(r, "secondary", "secondary_pair", "secondary_pairs", default=[])),
             "d2": _num(_first(r, "d2", "secondary_distance")),
             "weight": _num(r.get("weight")),
+            "held_from": _held(r.get("held_from")),
         })
+    return out
+
+
+def _held(v):
+    """The engine's ``held_from`` (frame index, 0-based) or ``None``."""
+    try:
+        return None if v is None else int(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def pair_distance(points: np.ndarray, a: str, b: str) -> float | None:
+    """Distance between sensitive points ``a`` and ``b`` of one frame's points (55, 3), metres."""
+    if points is None or a not in POINT_INDEX or b not in POINT_INDEX:
+        return None
+    return _num(np.linalg.norm(points[POINT_INDEX[a]] - points[POINT_INDEX[b]]))
+
+
+def infer_held_from(rel: dict, i: int, source_points: np.ndarray, tol: float = 1e-6) -> int | None:
+    """The frame a relation's key pair and d1 were taken from, when it is not frame ``i``.
+
+    Uses the engine's ``held_from`` when it reports one.  Otherwise compares the
+    reported d1 with the key pair's distance on the source character
+    (``source_points`` (N, 55, 3), metres, forward kinematics of the clip): when
+    they differ at frame ``i`` the pair was held (the temporal ramp borrows the
+    pair of the nearest frame with the contact), and the nearest frame whose
+    distance equals d1 is returned (``-1`` when none matches).
+    """
+    if rel.get("held_from") is not None:
+        return rel["held_from"] if rel["held_from"] != i else None
+    if not rel["key"] or rel["d1"] is None or source_points is None:
+        return None
+    a, b = rel["key"][0]
+    if a not in POINT_INDEX or b not in POINT_INDEX:
+        return None
+    d = np.linalg.norm(source_points[:, POINT_INDEX[a]] - source_points[:, POINT_INDEX[b]], axis=-1)
+    if i < len(d) and abs(d[i] - rel["d1"]) <= tol:
+        return None
+    match = np.flatnonzero(np.abs(d - rel["d1"]) <= tol)
+    return int(match[np.argmin(np.abs(match - i))]) if match.size else -1
+
+
+def frame_distances(rel: dict, points_by_role: dict) -> dict:
+    """The relation's key and secondary distances in this frame on each pane's character.
+
+    ``points_by_role``: role (``source``, ``direct``, ``retargeted``) -> points
+    (55, 3) of the frame, metres.  Returns ``{"key": {role: m}, "secondary": {role: m}}``.
+    """
+    out = {"key": {}, "secondary": {}}
+    for kind in out:
+        if not rel[kind]:
+            continue
+        a, b = rel[kind][0]
+        for role, pts in points_by_role.items():
+            d = pair_distance(pts, a, b)
+            if d is not None:
+                out[kind][role] = d
     return out
 
 

@@ -28,6 +28,9 @@ class DiagnosticsPanel(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.result = None
+        self.points: dict = {}
+        self.names: dict = {}
+        self.frame_relations: list = []
         self.status = QLabel("No clip loaded.", self, objectName="diagStatus")
         self.status.setWordWrap(True)
         self.splitter = QSplitter(Qt.Horizontal, self)
@@ -70,9 +73,22 @@ class DiagnosticsPanel(QWidget):
         self.summary_tree.expandAll()
         self.summary_tree.resizeColumnToContents(0)
 
+    def set_poses(self, points_by_role: dict, names: dict | None = None) -> None:
+        """The sensitive points of each pane over the clip, for the frame's own distances.
+
+        ``points_by_role``: role -> (N, 55, 3) metres (forward kinematics of the
+        pane's motion); ``names``: role -> how the panel names that pane.
+        """
+        self.points = {r: p for r, p in points_by_role.items() if p is not None}
+        self.names = dict(names or {})
+
+    def _frame_points(self, i):
+        return {r: p[min(i, p.shape[0] - 1)] for r, p in self.points.items()}
+
     def set_frame(self, i: int) -> None:
-        """Show the diagnostics of frame ``i``."""
+        """Show the diagnostics of frame ``i`` (0-based)."""
         self.frame_tree.clear()
+        self.frame_relations = []
         if self.result is None:
             return
         i = min(max(int(i), 0), self.result.clip.n_frames - 1)
@@ -81,12 +97,9 @@ class DiagnosticsPanel(QWidget):
         add(None, "Frame", str(i + 1))
         rels = dm.relations(info)
         top = add(None, "Relations", str(len(rels)) if rels else "none (no contact nearby)")
+        pts = self._frame_points(i)
         for r in rels:
-            it = add(top, r["relation"] or "relation", f"weight {_f(r['weight'], '{:.2f}')}")
-            add(it, "Key pair", _pair_text(r["key"]))
-            add(it, "d1", _cm(r["d1"]))
-            add(it, "Secondary pair", _pair_text(r["secondary"]))
-            add(it, "d2", _cm(r["d2"]))
+            self._add_relation(add, top, r, i, pts)
         for row in dm.side_rows(info):
             it = add(None, row["side"].capitalize(), "")
             add(it, "G", _f(row["G"]))
@@ -97,6 +110,29 @@ class DiagnosticsPanel(QWidget):
             add(it, "Flags", ", ".join(flags) or "none")
         self.frame_tree.expandAll()
         self.frame_tree.resizeColumnToContents(0)
+
+    def _add_relation(self, add, top, r, i, pts):
+        """One relation: its weight, pairs, this frame's distances and where a held pair came from."""
+        held = dm.infer_held_from(r, i, self.points.get("source"))
+        dist = dm.frame_distances(r, pts)
+        self.frame_relations.append({**r, "held": held, "distances": dist})
+        weight = f"weight {_f(r['weight'], '{:.2f}')}"
+        if held is not None:
+            weight += ", " + (f"held from frame {held + 1}" if held >= 0 else "held from another frame")
+        it = add(top, r["relation"] or "relation", weight)
+        add(it, "Key pair", _pair_text(r["key"]))
+        for role, d in dist["key"].items():
+            add(it, self._distance_row("d1", role), _cm(d))
+        if held is not None:
+            add(it, "Pair held from", (f"frame {held + 1}" if held >= 0 else "another frame")
+                + f" (d1 there {_cm(r['d1'])})")
+        if r["secondary"]:
+            add(it, "Secondary pair", _pair_text(r["secondary"]))
+            for role, d in dist["secondary"].items():
+                add(it, self._distance_row("d2", role), _cm(d))
+
+    def _distance_row(self, d: str, role: str) -> str:
+        return f"{d} on {self.names.get(role, role)}, this frame"
 
     def frame_text(self) -> str:
         """All rows of the current-frame tree as text (tests read it)."""

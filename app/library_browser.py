@@ -2,13 +2,24 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import Qt, Signal
+from PySide6.QtCore import QEvent, Qt, Signal
 from PySide6.QtWidgets import (QComboBox, QLabel, QLineEdit, QTreeWidget, QTreeWidgetItem,
                                QVBoxLayout, QWidget)
 
 from core.clip import CONTACT_CLASSES
 
 COLUMNS = ("Gloss", "Meaning", "Contact", "Frames")
+
+
+def describe(library) -> str:
+    """What the library holds: how many words, on which character, retargeted or recorded."""
+    text = f"{len(library)} words on {library.character}"
+    prov = library.provenance if isinstance(library.provenance, dict) else {}
+    if prov.get("kind") == "retargeted":
+        method = {"paper": "contacts kept", "direct": "joint angles copied"}.get(prov.get("method"), "")
+        text += f", retargeted from {prov.get('source') or 'the standard character'}"
+        text += f" ({method})" if method else ""
+    return text
 
 
 class LibraryBrowser(QWidget):
@@ -19,12 +30,15 @@ class LibraryBrowser(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.library = None
+        self.open_gloss = ""
         self.title = QLabel("No library", self)
         self.title.setWordWrap(True)
         self.search = QLineEdit(self, objectName="librarySearch")
         self.search.setPlaceholderText("Search gloss or meaning")
         self.search.setClearButtonEnabled(True)
         self.search.textChanged.connect(self._filter)
+        self.search.returnPressed.connect(self.open_first_match)
+        self.search.installEventFilter(self)
         self.contact = QComboBox(self, objectName="contactFilter")
         self.contact.addItem("All contact classes", "")
         for c in CONTACT_CLASSES:
@@ -55,7 +69,7 @@ class LibraryBrowser(QWidget):
             self.empty_hint.show()
             return
         self.empty_hint.hide()
-        self.title.setText(f"<b>{library.name}</b> &mdash; {len(library)} words on {library.character}")
+        self.title.setText(f"<b>{library.name}</b> &mdash; {describe(library)}")
         self.tree.setSortingEnabled(False)
         for e in library.entries:
             it = QTreeWidgetItem([e.gloss, e.meaning, e.contact_class, str(e.frames)])
@@ -81,6 +95,45 @@ class LibraryBrowser(QWidget):
                 self._activated(it)
                 return
         raise KeyError(f"no word {gloss!r} in the library")
+
+    def open_first_match(self) -> None:
+        """Enter in the search box: open the selected visible word, else the first match."""
+        it = self.tree.currentItem()
+        if it is None or it.isHidden():
+            it = self._first_visible()
+        if it is not None:
+            self.tree.setCurrentItem(it)
+            self._activated(it)
+
+    def _first_visible(self):
+        for i in range(self.tree.topLevelItemCount()):
+            it = self.tree.topLevelItem(i)
+            if not it.isHidden():
+                return it
+        return None
+
+    def eventFilter(self, obj, event):
+        """Down in the search box moves to the first match in the list."""
+        if obj is self.search and event.type() == QEvent.KeyPress and event.key() == Qt.Key_Down:
+            it = self._first_visible()
+            if it is not None:
+                self.tree.setFocus()
+                self.tree.setCurrentItem(it)
+            return True
+        return super().eventFilter(obj, event)
+
+    def mark_open(self, gloss: str) -> None:
+        """Select the word ``gloss`` (the open clip) without opening it; "" clears the selection."""
+        self.open_gloss = gloss
+        self.tree.blockSignals(True)
+        self.tree.clearSelection()
+        for i in range(self.tree.topLevelItemCount()):
+            it = self.tree.topLevelItem(i)
+            if gloss and it.text(0).lower() == gloss.lower():
+                self.tree.setCurrentItem(it)
+                self.tree.scrollToItem(it)
+                break
+        self.tree.blockSignals(False)
 
     def _filter(self, *_):
         text = self.search.text().strip().lower()

@@ -25,7 +25,7 @@ from core.library import bundled_library, load_library
 from core.resources import icons_dir
 from core.retarget import direct
 
-from . import actions, settings
+from . import actions, export_png, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .diagnostics_model import highlight_pairs
@@ -39,6 +39,14 @@ from .viewport import Viewport
 
 log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
+
+
+def source_title(clip, source) -> str:
+    """Title of the left pane: the standard character, or a clip that is itself retargeted."""
+    prov = clip.provenance if isinstance(clip.provenance, dict) else {}
+    if prov.get("kind") == "retargeted":
+        return f"{source.name}: retargeted from {prov.get('source') or 'another character'}"
+    return f"Standard: {source.name}"
 
 
 class MainWindow(QMainWindow):
@@ -68,6 +76,7 @@ class MainWindow(QMainWindow):
         self.runner.failed.connect(self._on_retarget_error)
         self.runner.stopped.connect(self._on_retarget_stopped)
         self._batch = None
+        self._live = False
         s = settings.settings()
 
         self.viewport = Viewport(self)
@@ -90,10 +99,7 @@ class MainWindow(QMainWindow):
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
-        view_menu = self.menuBar().actions()[2].menu()
-        view_menu.addSeparator()
-        view_menu.addAction(self.library_dock.toggleViewAction())
-        view_menu.addAction(self.diagnostics_dock.toggleViewAction())
+        layout.install_view_menu(self, self.menuBar().actions()[2].menu())
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -143,9 +149,37 @@ class MainWindow(QMainWindow):
     def show_live_pose(self, dof) -> None:
         """Show a live capture pose (DOF (70,) radians on the standard character) and its
         direct copy; the clip comes back with the next frame change."""
-        self.timeline.pause()
+        if not self._live:
+            self._begin_live()
         self.viewport.show_pose("source", dof)
         self.viewport.show_pose("direct", dof)
+
+    def _begin_live(self) -> None:
+        """Live mode: the standard character in the left pane, no pair lines of the clip."""
+        self._live = True
+        self.timeline.pause()
+        standard = get_character(STANDARD)
+        if self.viewport.actors["source"].character is not standard:
+            self.viewport.set_character("source", standard)
+        for role in ("source", "direct", "retargeted"):
+            self.viewport.set_pairs(role, [])
+        t = self.target.name if self.target is not None else "target"
+        self.viewport.set_title("source", f"Live: {standard.name}")
+        self.viewport.set_title("direct", f"Live: {t}, direct copy")
+        self.viewport.set_title("retargeted", f"Live: {t}, retargeted")
+
+    def _end_live(self) -> None:
+        """Back from live mode to the open clip (its character, motion, titles)."""
+        self._live = False
+        if self.viewport.actors["source"].character is not self.source:
+            self.viewport.set_character("source", self.source)
+        if self.clip is not None:
+            self.viewport.set_title("source", source_title(self.clip, self.source))
+            self.viewport.set_motion("source", self.clip.dof)
+        if self.target is not None:
+            self.viewport.set_title("direct", f"{self.target.name}: direct copy")
+            self.viewport.set_title("retargeted", f"{self.target.name}: " +
+                                    ("retargeted" if self.result is not None else "direct copy"))
 
     def show_live_retargeted(self, spec: str, dof) -> None:
         """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""
@@ -168,16 +202,11 @@ class MainWindow(QMainWindow):
 
     def _restore(self, s):
         geo = s.value("window/geometry")
-        if isinstance(geo, QByteArray):
-            self.restoreGeometry(geo)
-        else:
-            self.resize(1500, 900)
+        restored = isinstance(geo, QByteArray) and self.restoreGeometry(geo)
+        layout.fit_to_screen(self, keep_size=restored)
         state = s.value("window/state")
         if isinstance(state, QByteArray):
             self.restoreState(state)
-        else:
-            self.resizeDocks([self.library_dock], [310], Qt.Horizontal)
-            self.resizeDocks([self.diagnostics_dock], [230], Qt.Vertical)
         self.diagnostics.set_vertical(self.dockWidgetArea(self.diagnostics_dock)
                                       in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea))
         names = bundled_names()
@@ -188,6 +217,7 @@ class MainWindow(QMainWindow):
             self.set_target(names[1] if len(names) > 1 else STANDARD)
         self.actions_by_name["two_panes"].setChecked(settings.value("two_panes", False, bool, s))
         self.actions_by_name["markers"].setChecked(settings.value("markers", False, bool, s))
+        self.actions_by_name["png_caption"].setChecked(settings.value("png_caption", True, bool, s))
         self.actions_by_name["loop"].setChecked(settings.value("loop", True, bool, s))
         self.timeline.set_speed(settings.value("speed", 1.0, float, s))
 
@@ -198,6 +228,7 @@ class MainWindow(QMainWindow):
         s.setValue("target", self.target_picker.current_spec())
         s.setValue("two_panes", self.viewport.two_panes)
         s.setValue("markers", self.viewport.markers_visible)
+        s.setValue("png_caption", self.actions_by_name["png_caption"].isChecked())
         s.setValue("loop", self.timeline.loop)
         s.setValue("speed", self.timeline.speed)
         if self.library is not None:
@@ -237,7 +268,7 @@ class MainWindow(QMainWindow):
         except Exception as e:
             self.error(e)
             return
-        self.set_clip(clip)
+        self.set_clip(clip, gloss=entry.gloss)
 
     def open_path(self, path) -> bool:
         """Open a clip (``.sgclip``), a BVH file or a library folder; False on failure."""
@@ -262,8 +293,11 @@ class MainWindow(QMainWindow):
         settings.add_recent(str(p))
         return True
 
-    def set_clip(self, clip, source=None) -> None:
-        """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file)."""
+    def set_clip(self, clip, source=None, gloss: str = "") -> None:
+        """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file).
+
+        ``gloss``: the library word it was opened from (selected in the library), if any.
+        """
         self.cancel_retarget()
         if source is None:
             try:
@@ -271,13 +305,15 @@ class MainWindow(QMainWindow):
             except Exception:
                 source = get_character(STANDARD)
                 self.statusBar().showMessage(f"Unknown character {clip.character!r}; playing on {STANDARD}", 8000)
-        if source is not self.source:
-            self.source = source
+        self._live = False
+        if source is not self.viewport.actors["source"].character:
             self.viewport.set_character("source", source)
+        self.source = source
         self.clip = clip
-        self.viewport.set_title("source", f"Standard: {source.name}")
+        self.viewport.set_title("source", source_title(clip, source))
         self.viewport.set_motion("source", clip.dof)
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
+        self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
         self.start_retarget()
 
@@ -313,6 +349,7 @@ class MainWindow(QMainWindow):
         self.diagnostics.set_result(None, "Retargeting...")
         self.viewport.set_pairs("source", [])
         self.viewport.set_pairs("retargeted", [])
+        self._diagnostics_poses()
         if not engine_available():
             self._engine_missing()
             return
@@ -321,6 +358,14 @@ class MainWindow(QMainWindow):
         self.progress.show()
         self.actions_by_name["cancel"].setEnabled(True)
         self.runner.start(self.clip, self.source, self.target)
+
+    def _diagnostics_poses(self) -> None:
+        """Give the diagnostics panel each pane's points, for the frame's own distances."""
+        poses = self.viewport.poses
+        t = self.target.name if self.target is not None else "target"
+        self.diagnostics.set_poses({r: p.points for r, p in poses.items() if p is not None},
+                                   {"source": self.source.name, "direct": f"{t} (direct copy)",
+                                    "retargeted": f"{t} (retargeted)"})
 
     def cancel_retarget(self) -> None:
         if self.runner.cancel() and self.target is not None:
@@ -336,6 +381,7 @@ class MainWindow(QMainWindow):
         self.viewport.set_motion("retargeted", result.clip.dof)
         self.viewport.set_title("retargeted", f"{self.target.name}: retargeted")
         self.diagnostics.set_result(result)
+        self._diagnostics_poses()
         self.statusBar().showMessage("Retargeting finished", 4000)
         self.show_frame(self.timeline.frame)
 
@@ -353,6 +399,8 @@ class MainWindow(QMainWindow):
 
     # ---- frames ---------------------------------------------------------------
     def show_frame(self, i: int) -> None:
+        if self._live:
+            self._end_live()
         self.viewport.set_frame(i)
         if self.result is not None:
             self.diagnostics.set_frame(i)
@@ -388,14 +436,34 @@ class MainWindow(QMainWindow):
             m.addAction("(none)").setEnabled(False)
 
     def export_png_dialog(self):
-        path, _ = QFileDialog.getSaveFileName(self, "Export viewport", "viewport.png", "PNG images (*.png)")
+        """Ask for a file (default ``word-target-frame.png``) and save the viewport there."""
+        gloss = self.clip.gloss if self.clip is not None else ""
+        name = export_png.default_name(gloss, self.target.name if self.target else "", self.timeline.frame)
+        folder = settings.value("png_folder", str(Path.home()), str)
+        path, _ = QFileDialog.getSaveFileName(self, "Export viewport", str(Path(folder) / name),
+                                              "PNG images (*.png)")
         if path:
+            settings.settings().setValue("png_folder", str(Path(path).parent))
             self.export_png(path)
 
-    def export_png(self, path) -> None:
+    def caption(self) -> str:
+        """The caption of an exported image: word, characters, frame, key-pair distances."""
+        c = self.clip
+        if c is None:
+            return ""
+        return export_png.caption_text(c.gloss, c.meaning, self.source.name,
+                                       self.target.name if self.target else "-", self.timeline.frame,
+                                       c.n_frames, c.fps, self.diagnostics.frame_relations,
+                                       self.diagnostics.names)
+
+    def export_png(self, path, caption: bool | None = None) -> None:
+        """Save the viewport as PNG (``caption``: add the caption strip; default: the
+        *Caption on exported images* setting)."""
         path = str(path) if str(path).lower().endswith(".png") else str(path) + ".png"
+        if caption is None:
+            caption = self.actions_by_name["png_caption"].isChecked()
         try:
-            self.viewport.export_png(path)
+            export_png.save_png(self.viewport.grab_image(), path, self.caption() if caption else "")
         except Exception as e:
             self.error(e)
             return
@@ -409,7 +477,13 @@ class MainWindow(QMainWindow):
         self._batch = BatchDialog(self.library, get_character(self.library.character or STANDARD), out, self)
         self._batch.batchFinished.connect(
             lambda state: settings.settings().setValue("batch_out", self._batch.out_edit.text()))
+        self._batch.openResult.connect(self.open_batch_result)
         self._batch.open()
+
+    def open_batch_result(self, folder) -> None:
+        """Open a library the batch wrote, on its first word."""
+        if self.open_path(folder) and self.library is not None and len(self.library):
+            self.browser.select(self.library.entries[0].gloss)
 
     def show_about(self):
         box = QMessageBox(QMessageBox.Information, "About SignRetarget",

@@ -223,11 +223,6 @@ class Viewport(QWidget):
         self.render_now()
         return self.plotter.screenshot(None, return_img=True)
 
-    def export_png(self, path) -> None:
-        """Save the viewport as a PNG file."""
-        self.render_now()
-        self.plotter.screenshot(str(path))
-
     def close_plotter(self) -> None:
         """Release the interactor and its render window (call before closing)."""
         self._timer.stop()

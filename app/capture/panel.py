@@ -5,9 +5,9 @@ from __future__ import annotations
 import threading
 
 import numpy as np
-from PySide6.QtCore import QObject, Qt, QTimer, Signal
+from PySide6.QtCore import QElapsedTimer, QObject, Qt, QTimer, Signal
 from PySide6.QtWidgets import (QApplication, QCheckBox, QComboBox, QFileDialog, QFormLayout, QGroupBox,
-                               QHBoxLayout, QLabel, QPlainTextEdit, QPushButton, QVBoxLayout,
+                               QHBoxLayout, QLabel, QLineEdit, QPlainTextEdit, QPushButton, QVBoxLayout,
                                QWidget)
 
 from core.capture.devices import GLOVES, TRACKERS, make_driver
@@ -15,6 +15,7 @@ from core.capture.live import LiveRetarget
 from core.capture.ports import list_ports
 from core.capture.session import CaptureSession
 from core.errors import SignRetargetError
+from core.library import slug
 
 from .demo import REST_LEAD_S, DemoDevices
 from .threads import DeviceThread
@@ -24,6 +25,25 @@ DRIVER_OPTIONS = {"flock": {"birds": 3}}
 POSE_INTERVAL_MS = 16   # live poses to the GUI at ~60 Hz (the devices run at 100 Hz)
 STATS_INTERVAL_MS = 250
 REST_SAMPLE_MS = 400
+CLOCK_INTERVAL_MS = 100
+
+
+DEFAULT_GLOSS = "TAKE"
+BUTTON_TIPS = {
+    "Connect": "Open the glove and tracker ports (or start the emulators in demo mode); "
+               "live poses then play on the standard character.",
+    "Align rest pose": "Stand with the arms hanging, palms to the thighs, then click: the tracker's "
+                       "frame is aligned to the body from half a second of samples.",
+    "Record": "Start a take; press again (Stop) to end it. The take opens in the window "
+              "like a word and is retargeted at once.",
+    "Save take...": "Save the last take as a .sgclip file (the extension is added if missing).",
+}
+
+
+def with_extension(path) -> str:
+    """``path`` with the ``.sgclip`` extension (added when it has another or none)."""
+    path = str(path)
+    return path if path.lower().endswith(".sgclip") else path + ".sgclip"
 
 
 class _Bridge(QObject):
@@ -82,6 +102,9 @@ class CapturePanel(QWidget):
         self._build()
         self._pose_timer = QTimer(self, interval=POSE_INTERVAL_MS, timeout=self._emit_pose)
         self._stats_timer = QTimer(self, interval=STATS_INTERVAL_MS, timeout=self._update_stats)
+        self._clock_timer = QTimer(self, interval=CLOCK_INTERVAL_MS, timeout=self._update_clock)
+        self._rec_clock = QElapsedTimer()
+        self._takes = 0
         self._update_buttons()
 
     # -- layout ------------------------------------------------------------------------------
@@ -107,12 +130,13 @@ class CapturePanel(QWidget):
         buttons = QHBoxLayout()
         self.connect_button = QPushButton("Connect", self, clicked=self.toggle_connection)
         self.align_button = QPushButton("Align rest pose", self, clicked=self.align_rest)
-        self.align_button.setToolTip("Stand with the arms hanging, palms to the thighs, then click.")
         self.record_button = QPushButton("Record", self, clicked=self.toggle_recording)
         self.save_button = QPushButton("Save take...", self, clicked=lambda: self.save_take())
         for b in (self.connect_button, self.align_button, self.record_button, self.save_button):
             buttons.addWidget(b)
+            b.setToolTip(BUTTON_TIPS[b.text()])
         lay.addLayout(buttons)
+        lay.addWidget(self._take_box())
 
         self.state_label = QLabel("Not connected.", self)
         self.state_label.setWordWrap(True)
@@ -127,13 +151,48 @@ class CapturePanel(QWidget):
         self.log.setPlaceholderText("Connection events appear here.")
         lay.addWidget(self.log, 1)
 
+    def _take_box(self):
+        """Gloss and meaning of the next take, and the recording clock."""
+        box = QGroupBox("Take", self)
+        form = QFormLayout(box)
+        self.gloss_edit = QLineEdit(box, objectName="takeGloss")
+        self.gloss_edit.setPlaceholderText(f"gloss, e.g. HELLO (default {DEFAULT_GLOSS}1, {DEFAULT_GLOSS}2, ...)")
+        self.gloss_edit.setToolTip("The gloss of the sign you record: its name in the library "
+                                   "(upper case by convention).")
+        self.meaning_edit = QLineEdit(box, objectName="takeMeaning")
+        self.meaning_edit.setPlaceholderText("meaning, e.g. a greeting")
+        self.meaning_edit.setToolTip("What the sign means, shown beside the gloss in the library.")
+        self.clock_label = QLabel("Not recording.", box, objectName="recordClock")
+        self.clock_label.setToolTip("Time since Record was pressed and the frames recorded "
+                                    "(on the session's frame grid).")
+        form.addRow("Gloss", self.gloss_edit)
+        form.addRow("Meaning", self.meaning_edit)
+        form.addRow("Recording", self.clock_label)
+        return box
+
+    def _update_clock(self):
+        """The elapsed time and frame count of the running take."""
+        if self.session is None or not self.session.recording:
+            return
+        t = self._rec_clock.elapsed() / 1000.0
+        n = int(t * self.session.fps) + 1
+        self.clock_label.setText(f"\u25cf {int(t // 60):02d}:{t % 60:04.1f}, {n} frames")
+
+    def take_gloss(self) -> str:
+        """The gloss typed for the take, or TAKE1, TAKE2, ... when none is typed."""
+        g = self.gloss_edit.text().strip()
+        if g:
+            return g
+        self._takes += 1
+        return f"{DEFAULT_GLOSS}{self._takes}"
+
     def _port_box(self, parent):
         box = QComboBox(parent)
         box.setEditable(True)          # ptys and URLs are never listed: a typed port must work
         box.addItems(list_ports())
         box.setCurrentText("")
         box.lineEdit().setPlaceholderText("/dev/ttyUSB0, /dev/pts/N or socket://host:port")
-        box.setMinimumContentsLength(24)
+        box.setMinimumContentsLength(12)
         return box
 
     @staticmethod
@@ -303,6 +362,9 @@ class CapturePanel(QWidget):
         if self.session is None or self.session.recording:
             return
         self.session.start_recording()
+        self._rec_clock.start()
+        self._clock_timer.start()
+        self._update_clock()
         self._say("Recording...")
         self._update_buttons()
 
@@ -310,8 +372,11 @@ class CapturePanel(QWidget):
         """End the take; emits ``take_recorded`` and keeps it for :meth:`save_take`."""
         if self.session is None or not self.session.recording:
             return None
-        self.take = self.session.stop_recording(gloss="TAKE")
-        self._say(f"Recorded {self.take.n_frames} frames ({self.take.duration:.2f} s).")
+        self._clock_timer.stop()
+        self.take = self.session.stop_recording(gloss=self.take_gloss(), meaning=self.meaning_edit.text().strip())
+        self.clock_label.setText(f"Last take: {self.take.gloss}, {self.take.duration:.1f} s, "
+                                 f"{self.take.n_frames} frames")
+        self._say(f"Recorded {self.take.gloss}: {self.take.n_frames} frames ({self.take.duration:.2f} s).")
         self._update_buttons()
         self.take_recorded.emit(self.take)
         return self.take
@@ -321,10 +386,11 @@ class CapturePanel(QWidget):
         if self.take is None:
             return False
         if path is None:
-            path, _ = QFileDialog.getSaveFileName(self, "Save take", "take.sgclip",
+            path, _ = QFileDialog.getSaveFileName(self, "Save take", f"{slug(self.take.gloss) or 'take'}.sgclip",
                                                   "SignRetarget clips (*.sgclip)")
             if not path:
                 return False
+        path = with_extension(path)
         try:
             self.take.save(path)
         except OSError as e:

@@ -1,0 +1,106 @@
+"""Window layout: fit the screen, the default dock arrangement, the View menu's panels.
+
+The window opens within the available geometry of its screen (never larger
+than it, at most :data:`DEFAULT_SIZE`), and a saved geometry that no longer
+fits (another monitor, another scale) is shrunk back onto the screen.  Every
+dock -- also those other modules add later -- is listed in *View > Panels*,
+and *View > Reset layout* brings all docks back to their default places.
+"""
+
+from __future__ import annotations
+
+from PySide6.QtCore import QRect, Qt
+from PySide6.QtWidgets import QDockWidget
+
+DEFAULT_SIZE = (1500, 900)   # logical pixels, when the screen is larger
+SCREEN_SHARE = 0.95          # of the available geometry, when the screen is smaller
+LEFT_DOCK_SHARE = 0.22       # of the window width
+BOTTOM_DOCK_SHARE = 0.26     # of the window height
+
+
+def available_geometry(window) -> QRect:
+    """The available geometry (logical pixels, without panels and taskbars) of the window's screen."""
+    screen = window.screen() if window.screen() is not None else None
+    if screen is None:
+        from PySide6.QtGui import QGuiApplication
+        screen = QGuiApplication.primaryScreen()
+    return screen.availableGeometry()
+
+
+def fit_to_screen(window, avail: QRect | None = None, keep_size: bool = False) -> None:
+    """Size and place ``window`` inside ``avail`` (default: its screen's available geometry).
+
+    ``keep_size``: keep the current size where it fits (a restored geometry);
+    else use :data:`DEFAULT_SIZE`, shrunk to :data:`SCREEN_SHARE` of a smaller screen.
+    """
+    avail = avail or available_geometry(window)
+    frame_w = max(window.frameGeometry().width() - window.width(), 0)
+    frame_h = max(window.frameGeometry().height() - window.height(), 0)
+    max_w, max_h = avail.width() - frame_w, avail.height() - frame_h
+    if keep_size:
+        w, h = window.width(), window.height()
+    else:
+        w, h = DEFAULT_SIZE
+        if w > max_w or h > max_h:
+            w, h = int(avail.width() * SCREEN_SHARE), int(avail.height() * SCREEN_SHARE)
+    w, h = min(w, max_w), min(h, max_h)
+    window.resize(w, h)
+    x = min(max(window.x(), avail.left()), avail.right() - w - frame_w)
+    y = min(max(window.y(), avail.top()), avail.bottom() - h - frame_h)
+    if not keep_size:
+        x = avail.left() + (avail.width() - w - frame_w) // 2
+        y = avail.top() + (avail.height() - h - frame_h) // 2
+    window.move(max(x, avail.left()), max(y, avail.top()))
+    size_docks(window)
+
+
+def size_docks(window) -> None:
+    """Give the side and bottom docks their default share of the window."""
+    left = [d for d in docks(window) if window.dockWidgetArea(d) == Qt.LeftDockWidgetArea and d.isVisible()]
+    bottom = [d for d in docks(window) if window.dockWidgetArea(d) == Qt.BottomDockWidgetArea and d.isVisible()]
+    if left:
+        window.resizeDocks(left[:1], [max(220, int(window.width() * LEFT_DOCK_SHARE))], Qt.Horizontal)
+    if bottom:
+        window.resizeDocks(bottom[:1], [max(150, int(window.height() * BOTTOM_DOCK_SHARE))], Qt.Vertical)
+
+
+def docks(window) -> list[QDockWidget]:
+    """Every dock of the window, in creation order."""
+    return [d for d in window.findChildren(QDockWidget) if d.parent() is window]
+
+
+def reset_layout(window) -> None:
+    """Every dock docked and shown at its default place: library and capture tabbed on
+    the left, diagnostics at the bottom; docks added by other modules keep their area."""
+    for d in docks(window):
+        d.setFloating(False)
+        d.show()
+    window.addDockWidget(Qt.LeftDockWidgetArea, window.library_dock)
+    window.addDockWidget(Qt.BottomDockWidgetArea, window.diagnostics_dock)
+    if window.capture_dock is not None:
+        window.addDockWidget(Qt.LeftDockWidgetArea, window.capture_dock)
+        window.tabifyDockWidget(window.library_dock, window.capture_dock)
+    window.library_dock.raise_()
+    window.toolbar.show()
+    size_docks(window)
+
+
+def install_view_menu(window, view_menu) -> None:
+    """Add *Panels* (every dock, checkable, rebuilt each time it opens) and *Reset layout*."""
+    view_menu.addSeparator()
+    panels = view_menu.addMenu("&Panels")
+    panels.setObjectName("panelsMenu")
+
+    def fill():
+        panels.clear()
+        for d in docks(window):
+            panels.addAction(d.toggleViewAction())
+        panels.addAction(window.toolbar.toggleViewAction())
+    panels.aboutToShow.connect(fill)
+    fill()
+    window.panels_menu = panels
+    a = view_menu.addAction("Reset &layout")
+    a.setObjectName("action_reset_layout")
+    a.setToolTip("Bring every panel back, docked at its default place")
+    a.triggered.connect(lambda: reset_layout(window))
+    window.actions_by_name["reset_layout"] = a

@@ -1,0 +1,220 @@
+"""Issue 14, the window as a signer uses it: truthful diagnostics, layout, library, batch,
+PNG export and capture (pytest-qt under Xvfb, the real engine and real files)."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QRect, Qt
+from PySide6.QtGui import QImage
+from PySide6.QtWidgets import QApplication
+
+from app.batch_dialog import BatchDialog
+from app.capture.panel import with_extension
+from app.error_dialog import open_error_boxes
+from app.main_window import MainWindow
+from core.character import POINT_INDEX
+from core.characters import get_character
+from core.clip import load_clip
+from core.kinematics import forward
+from core.library import write_library
+
+from conftest import sweep_clip
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def make_window(qtbot):
+    made = []
+
+    def make():
+        w = MainWindow(load_bundled=False)
+        qtbot.addWidget(w)
+        w.show()
+        qtbot.waitExposed(w)
+        made.append(w)
+        return w
+    yield make
+    for w in made:
+        w.close()
+    for b in open_error_boxes():
+        b.done(0)
+
+
+def open_word(w, qtbot, lib, gloss):
+    w.set_library(lib)
+    w.browser.select(gloss)
+    qtbot.waitUntil(lambda: w.result is not None, timeout=30000)
+
+
+# ---- 1. truthful diagnostics --------------------------------------------------------
+def test_clap_frame_1_diagnostics_are_the_distances_of_that_frame(make_window, qtbot, lib, joe):
+    w = make_window()
+    w.set_target("Lisa")
+    open_word(w, qtbot, lib, "CLAP")
+    w.timeline.set_frame(0)
+    rels = w.diagnostics.frame_relations
+    assert rels, "CLAP frame 1 has the hand-hand relation"
+    r = rels[0]
+    a, b = r["key"][0]
+    P = forward(joe, w.clip.dof[:1]).points[0]
+    d_joe = float(np.linalg.norm(P[POINT_INDEX[a]] - P[POINT_INDEX[b]]))
+    assert r["distances"]["key"]["source"] == pytest.approx(d_joe, abs=1e-9)
+    Q = forward(get_character("Lisa"), w.result.clip.dof[:1]).points[0]
+    d_ret = float(np.linalg.norm(Q[POINT_INDEX[a]] - Q[POINT_INDEX[b]]))
+    assert r["distances"]["key"]["retargeted"] == pytest.approx(d_ret, abs=1e-9)
+    text = w.diagnostics.frame_text()
+    assert f"d1 on Joe, this frame: {100 * d_joe:.1f} cm" in text
+    if abs(r["d1"] - d_joe) > 1e-6:       # the ramp borrowed the pair of a later frame: say so
+        assert r["held"] is not None and "held from" in text
+
+
+def test_library_selection_follows_the_open_word(make_window, qtbot, small_library):
+    w = make_window()
+    w.set_library(small_library)
+    w.open_entry(small_library.entries[2])
+    assert w.browser.tree.currentItem().text(0) == small_library.entries[2].gloss
+    w.set_clip(sweep_clip(5, gloss="ELSEWHERE"))
+    assert w.browser.tree.selectedItems() == []
+
+
+# ---- 3. layout --------------------------------------------------------------------
+def test_window_fits_a_1280x720_screen_and_stays_usable(make_window, qtbot):
+    from app import layout
+    w = make_window()
+    screen = QRect(0, 0, 1280, 720)
+    layout.fit_to_screen(w, screen)
+    qtbot.wait(50)
+    QApplication.processEvents()
+    assert screen.contains(w.frameGeometry().adjusted(1, 1, -1, -1)) or \
+        (w.width() <= 1280 and w.height() <= 720)
+    status = w.statusBar().geometry()
+    assert status.bottom() <= w.height() and status.height() > 0
+    vp = w.viewport.geometry()
+    assert vp.width() >= 600 and vp.height() >= 250          # three panes still readable
+    assert w.diagnostics_dock.height() >= 120 and w.library_dock.width() >= 200
+
+
+def test_closed_dock_comes_back_from_the_view_menu_and_reset_layout(make_window, qtbot):
+    w = make_window()
+    if w.capture_dock is None:
+        pytest.skip("capture panel not installed")
+    w.capture_dock.close()
+    w.diagnostics_dock.setFloating(True)
+    assert not w.capture_dock.isVisible()
+    w.panels_menu.aboutToShow.emit()
+    toggles = {a.text(): a for a in w.panels_menu.actions()}
+    assert {"Library", "Capture", "Diagnostics"} <= set(toggles)
+    toggles["Capture"].trigger()
+    assert w.capture_dock.isVisible() or not w.capture_dock.isHidden()
+    w.capture_dock.close()
+    w.actions_by_name["reset_layout"].trigger()
+    assert not w.capture_dock.isHidden() and not w.diagnostics_dock.isFloating()
+    assert w.dockWidgetArea(w.diagnostics_dock) == Qt.BottomDockWidgetArea
+    assert w.dockWidgetArea(w.capture_dock) == Qt.LeftDockWidgetArea
+
+
+# ---- 4. library and batch -------------------------------------------------------
+def test_enter_and_down_in_the_search_reach_the_only_match(make_window, qtbot, small_library):
+    w = make_window()
+    w.set_library(small_library)
+    qtbot.keyClicks(w.browser.search, "fig")
+    assert w.browser.visible_glosses() == ["FIGHT"]
+    qtbot.keyClick(w.browser.search, Qt.Key_Down)
+    assert w.browser.tree.currentItem().text(0) == "FIGHT"
+    with qtbot.waitSignal(w.browser.entryActivated, timeout=2000) as sig:
+        qtbot.keyClick(w.browser.search, Qt.Key_Return)
+    assert sig.args[0].gloss == "FIGHT" and w.clip.gloss == "FIGHT"
+
+
+def test_batch_over_an_existing_library_asks_then_writes_a_new_version(qtbot, small_library, tmp_path):
+    out = tmp_path / "out"
+    old = write_library(out / "test-signs-susan", [sweep_clip(5, gloss="OLD")], name="old")
+    dlg = BatchDialog(small_library, get_character("Joe"), str(out))
+    qtbot.addWidget(dlg)
+    for i in range(dlg.targets.count()):
+        it = dlg.targets.item(i)
+        it.setCheckState(Qt.Checked if it.text() == "Susan" else Qt.Unchecked)
+    dlg.method.setCurrentIndex(dlg.method.findData("direct"))
+    dlg.start()
+    box = dlg.overwrite_box
+    assert box is not None and dlg.state == "idle" and "already exist" in box.text()
+    new = next(b for b in box.buttons() if b.text() == "New version")
+    with qtbot.waitSignal(dlg.batchFinished, timeout=30000) as sig:
+        new.click()
+    assert sig.args == ["done"]
+    assert dlg.written == [Path(f"{out}-2") / "test-signs-susan"]
+    from core.library import load_library
+    assert load_library(old.folder).glosses() == ["OLD"]          # the old one is untouched
+    assert dlg.open_button.isEnabled()
+    with qtbot.waitSignal(dlg.openResult, timeout=1000) as opened:
+        dlg.open_button.click()
+    assert opened.args == [dlg.written[0]]
+
+
+def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_window, qtbot, small_library,
+                                                                      tmp_path):
+    from app.batch_job import batch_steps
+    gen = batch_steps(small_library, get_character("Joe"), [get_character("Susan")], tmp_path, "direct")
+    written = None
+    while written is None:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            written = stop.value
+    w = make_window()
+    w.open_batch_result(written[0])
+    assert "on Susan, retargeted from Joe" in w.browser.title.text()
+    assert w.clip is not None and w.source.name == "Susan"
+    assert w.viewport.titles[0].GetText(7) == "Susan: retargeted from Joe"
+
+
+# ---- 5. PNG export ------------------------------------------------------------------
+def test_png_export_is_named_word_target_frame_with_a_caption(make_window, qtbot, small_library, tmp_path):
+    from app.export_png import default_name
+    w = make_window()
+    w.set_target("Lisa")
+    open_word(w, qtbot, small_library, "EYE")
+    w.timeline.set_frame(6)
+    assert default_name(w.clip.gloss, w.target.name, w.timeline.frame) == "eye-lisa-007.png"
+    caption = w.caption()
+    assert "EYE" in caption and "Joe -> Lisa" in caption and "frame 7/12" in caption
+    plain, captioned = tmp_path / "plain.png", tmp_path / "captioned"
+    w.export_png(plain, caption=False)
+    w.export_png(captioned, caption=True)
+    a, b = QImage(str(plain)), QImage(str(captioned) + ".png")
+    assert a.width() == b.width() and b.height() > a.height() + 10
+
+
+# ---- 6. capture -----------------------------------------------------------------------
+def test_named_take_saves_with_its_extension_on_the_standard_character(make_window, qtbot, tmp_path):
+    w = make_window()
+    panel = w.capture_panel
+    if panel is None:
+        pytest.skip("capture panel not installed")
+    w.set_target("Lisa")
+    from app.demo_clip import demo_clip
+    w.set_clip(demo_clip(40), get_character("Susan"))          # the last clip is on another character
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
+    panel.demo.setChecked(True)
+    try:
+        panel.connect_devices()
+        qtbot.waitUntil(lambda: panel.session is not None, timeout=5000)
+        qtbot.waitUntil(lambda: w._live, timeout=3000)
+        assert w.viewport.actors["source"].character.name == "Joe"
+        assert not any(w.viewport.actors[r].pairs for r in ("source", "direct", "retargeted"))
+        panel.gloss_edit.setText("MYSIGN")
+        panel.meaning_edit.setText("my sign")
+        panel.start_recording()
+        qtbot.waitUntil(lambda: "frames" in panel.clock_label.text(), timeout=2000)
+        qtbot.wait(600)
+        assert panel.clock_label.text().startswith("\u25cf 00:0")
+        take = panel.stop_recording()
+        assert take.gloss == "MYSIGN" and take.meaning == "my sign" and take.character == "Joe"
+        assert panel.save_take(tmp_path / "mytake")
+    finally:
+        panel.shutdown()
+    saved = load_clip(tmp_path / "mytake.sgclip")
+    assert saved.gloss == "MYSIGN" and saved.character == "Joe"
+    assert with_extension("x.SGCLIP") == "x.SGCLIP" and with_extension("a.txt") == "a.txt.sgclip"
