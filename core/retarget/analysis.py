@@ -38,6 +38,23 @@ class RelationTrack:
     sec_b: np.ndarray
     d2: np.ndarray          # (N,) inf where no secondary pair
     weight: np.ndarray      # (N,) 0..1
+    held_from: np.ndarray = None   # (N,) frame whose pair the temporal ramp borrowed, -1: own
+    d1_own: np.ndarray = None      # (N,) source distance of the pair (key_a, key_b) in the frame itself
+    pin: np.ndarray = None         # (N,) index into the clip's pins holding the pair, -1: none
+
+    def __post_init__(self):
+        n = self.d1.shape[0]
+        if self.held_from is None:
+            self.held_from = np.full(n, -1, np.int64)
+        if self.d1_own is None:
+            self.d1_own = self.d1.copy()
+        if self.pin is None:
+            self.pin = np.full(n, -1, np.int64)
+
+    @property
+    def pinned(self):
+        """(N,) bool: frames whose pair is a user contact pin."""
+        return self.pin >= 0
 
     def key_vector(self, points):
         """s_a - s_b for points (N, 55, 3)."""
@@ -81,15 +98,28 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
     return out
 
 
-def frame_relations(tracks, i) -> list:
-    """Plain-dict description of the active relations of frame i (for diagnostics)."""
+def frame_relations(tracks, i, pins=()) -> list:
+    """Plain-dict description of the active relations of frame i (for diagnostics).
+
+    Each dict: ``relation``, ``kind`` (``"key"``, or ``"pin"`` for a user contact
+    pin, then ``pin`` its name or number), ``key`` (point names), ``d1`` (m),
+    ``d1_own`` (m, the source distance of that pair in this frame itself), ``held_from`` (the frame whose
+    pair the temporal ramp borrowed, or None for the frame's own pair),
+    ``weight``, ``secondary``, ``d2``.
+    """
     out = []
     for rel in RELATIONS:
         t = tracks[rel]
         if t.weight[i] <= 0:
             continue
-        d = {"relation": rel, "key": [POINT_NAMES[t.key_a[i]], POINT_NAMES[t.key_b[i]]],
-             "d1": float(t.d1[i]), "weight": float(t.weight[i]), "secondary": None, "d2": None}
+        held = int(t.held_from[i])
+        d = {"relation": rel, "kind": "key", "key": [POINT_NAMES[t.key_a[i]], POINT_NAMES[t.key_b[i]]],
+             "d1": float(t.d1[i]), "d1_own": float(t.d1_own[i]), "held_from": held if held >= 0 else None,
+             "weight": float(t.weight[i]), "secondary": None, "d2": None}
+        if t.pin[i] >= 0:
+            k = int(t.pin[i])
+            d["kind"] = "pin"
+            d["pin"] = (pins[k].name or str(k)) if k < len(pins) else str(k)
         if t.sec_a[i] >= 0:
             d["secondary"] = [POINT_NAMES[t.sec_a[i]], POINT_NAMES[t.sec_b[i]]]
             d["d2"] = float(t.d2[i])

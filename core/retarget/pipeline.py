@@ -32,6 +32,7 @@ from .api import RetargetResult, RetargetSettings, direct
 from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed, map_moving
+from .pins import apply_pins, check_pins, offset_pins
 
 CHUNK = 1024
 
@@ -94,6 +95,7 @@ def _borrow_pairs(t, w0, seg):
         j = cand[np.argmin(np.abs(cand - i))]
         t.key_a[i], t.key_b[i], t.d1[i] = t.key_a[j], t.key_b[j], t.d1[j]
         t.sec_a[i], t.sec_b[i], t.d2[i] = -1, -1, np.inf
+        t.held_from[i] = j
 
 
 def _raise_weights(tracks, extra):
@@ -102,12 +104,34 @@ def _raise_weights(tracks, extra):
     out = {}
     for rel, t in tracks.items():
         t = copy.copy(t)
-        for f in ("key_a", "key_b", "d1", "sec_a", "sec_b", "d2"):
+        for f in ("key_a", "key_b", "d1", "sec_a", "sec_b", "d2", "held_from", "d1_own", "pin"):
             setattr(t, f, getattr(t, f).copy())
         if rel in extra:
             t.weight = np.maximum(t.weight, extra[rel])
         out[rel] = t
     return out
+
+
+def _use_head(tracks):
+    """Per side (N,) bool: the hand takes its head relation (else the hands one).
+
+    A hand closer to the head than to the other hand takes the head relation; a
+    head pin always does.  Where a hands pin is active and both hands would take
+    the head, the hand not pinned to the head (the right one first) takes the
+    hands pin instead, its other end held by the head; with one hand on the head
+    the other takes the pin with that end fixed, so both contacts are kept.
+    """
+    hands = tracks["hands"]
+    use = {}
+    for s in "rl":
+        t = tracks[f"{s}-head"]
+        auto = (t.weight > 0) & ((t.d1 <= hands.d1) | (hands.weight <= 0) | (t.weight > hands.weight))
+        use[s] = auto | t.pinned
+    both = use["r"] & use["l"] & hands.pinned
+    pin_r, pin_l = tracks["r-head"].pinned, tracks["l-head"].pinned
+    use["r"] &= ~(both & ~pin_r)
+    use["l"] &= ~(both & pin_r & ~pin_l)
+    return use
 
 
 def _hand_goals(tracks, P_src, P_dir):
@@ -117,8 +141,7 @@ def _hand_goals(tracks, P_src, P_dir):
     i = np.arange(N)
     hands, rh, lh = tracks["hands"], tracks["r-head"], tracks["l-head"]
     goals = {}
-    use_head = {"r": (rh.weight > 0) & ((rh.d1 <= hands.d1) | (hands.weight <= 0) | (rh.weight > hands.weight)),
-                "l": (lh.weight > 0) & ((lh.d1 <= hands.d1) | (hands.weight <= 0) | (lh.weight > hands.weight))}
+    use_head = _use_head(tracks)
     use_hands = {s: (~use_head[s]) & (hands.weight > 0) for s in "rl"}
     for s, tr in (("r", rh), ("l", lh)):
         k = np.where(use_head[s], tr.key_a, -1)
@@ -302,12 +325,17 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
             rel = f"{side}-head"
             extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
     tracks = _raise_weights(tracks, extra)
+    i_all = np.arange(N)
     r = int(round(settings.ramp * clip.fps))
     if r > 0 and N > 1:
         for t in tracks.values():
             w0 = t.weight
             t.weight = temporal_ramp(w0, seg, r)
             _borrow_pairs(t, w0, seg)
+    pins, _, pin_warnings = check_pins(clip.pins, N)
+    apply_pins(tracks, pins, Ps.points, seg, r, settings.secondary_threshold)
+    for t in tracks.values():
+        t.d1_own = np.linalg.norm(Ps.points[i_all, t.key_a] - Ps.points[i_all, t.key_b], axis=1)
     goals = _hand_goals(tracks, Ps.points, P_dir.points)
     done += 1
     yield done, total
@@ -316,7 +344,6 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
                 "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                 "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
                 "solved": np.zeros(N, bool)} for s in "rl"}
-    i_all = np.arange(N)
 
     def run_side(s, frames, P_before):
         nonlocal done
@@ -399,13 +426,14 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
         t = tracks[rel]
         e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(Ps.points), axis=1)
         diag[f"{rel}_key_vector_error"] = np.where(t.weight > 0, e, np.nan)
-    relations = [frame_relations(tracks, i) for i in range(N)]
+    relations = [frame_relations(tracks, i, pins) for i in range(N)]
     for i in range(N):
         for r in relations[i]:
             r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
     diag["relations"] = relations
     diag["invalid_input"] = invalid
     diag["tracks"] = tracks
+    diag["pin_warnings"] = pin_warnings
     out = base.copy(dof=q_out, provenance={
         "kind": "retargeted", "method": "paper", "from": clip.gloss or clip.path,
         "source": source.name, "target": target.name, "settings": dict(ctx.settings_dict),
@@ -448,20 +476,42 @@ def _secondary(target, tracks, goals, Ps, q_out):
                 q_out[fr], _ = solve_finger(target, q_out[fr], Pt, int(k), goal)
 
 
-def split_result(res: RetargetResult, clips, bounds) -> list:
-    """Cut a result over concatenated clips back into one result per clip."""
+def _local_track(t, sl, pin_local):
+    """A track over concatenated clips cut to one clip: frame and pin numbers local."""
+    t = _slice_track(t, sl)
+    t.held_from = np.where(t.held_from >= 0, t.held_from - sl.start, -1)
+    t.pin = np.where(t.pin >= 0, np.asarray(pin_local, np.int64)[np.maximum(t.pin, 0)], -1)
+    return t
+
+
+def _local_relations(rels, a):
+    out = []
+    for frame in rels:
+        out.append([dict(r, held_from=None if r["held_from"] is None else r["held_from"] - a)
+                    for r in frame])
+    return out
+
+
+def split_result(res: RetargetResult, clips, bounds, pin_local=(), pin_warnings=None) -> list:
+    """Cut a result over concatenated clips back into one result per clip.
+
+    ``pin_local`` and ``pin_warnings`` as returned by :func:`.pins.offset_pins`.
+    """
     out = []
     d = res.diagnostics
-    for clip, (a, b) in zip(clips, bounds):
+    pin_local = list(pin_local) or [-1]
+    for ci, (clip, (a, b)) in enumerate(zip(clips, bounds)):
         sl = slice(a, b)
         dd = {}
         for k, v in d.items():
             if k in ("l", "r"):
                 dd[k] = {kk: vv[sl] for kk, vv in v.items()}
             elif k == "tracks":
-                dd[k] = {rel: _slice_track(t, sl) for rel, t in v.items()}
+                dd[k] = {rel: _local_track(t, sl, pin_local) for rel, t in v.items()}
             elif k == "relations":
-                dd[k] = v[sl]
+                dd[k] = _local_relations(v[sl], a)
+            elif k == "pin_warnings":
+                dd[k] = list(pin_warnings[ci]) if pin_warnings else []
             else:
                 dd[k] = v[sl]
         prov = dict(res.clip.provenance, **{"from": clip.gloss or clip.path, "parent": clip.provenance})
@@ -486,10 +536,11 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings):
         bounds.append((a, a + c.n_frames))
         a += c.n_frames
     seg = np.concatenate([np.full(c.n_frames, i) for i, c in enumerate(clips)])
+    pins, pin_local, pin_warnings = offset_pins(clips, bounds)
     big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
-               character=clips[0].character)
+               character=clips[0].character, pins=pins)
     res = yield from retarget_steps(big, source, target, settings, segments=seg)
-    return split_result(res, clips, bounds)
+    return split_result(res, clips, bounds, pin_local, pin_warnings)
 
 
 class StreamRetargeter:

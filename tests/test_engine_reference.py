@@ -1,0 +1,35 @@
+"""Engine: refactors keep results identical.
+
+``tests/data/engine_reference.npz`` holds every third clip of the bundled library
+(source angles) and the engine's output on the five bundled targets, written by
+the engine as of commit db64a3c (before the pipeline was split into stages):
+per target the flat indices and values of ``retargeted - source`` where non-zero.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.clip import Clip
+from core.retarget import retarget_batch
+
+REF = Path(__file__).parent / "data" / "engine_reference.npz"
+
+
+@pytest.fixture(scope="module")
+def ref():
+    d = np.load(REF)
+    cuts = np.cumsum(d["lengths"])[:-1]
+    clips = [Clip(dof=q, fps=float(f), gloss=str(g))
+             for q, f, g in zip(np.split(d["source"], cuts), d["fps"], d["glosses"])]
+    return d, clips
+
+
+@pytest.mark.parametrize("target", ["Lisa", "Jali", "YuXin", "Susan", "Lili"])
+def test_output_equals_the_reference(ref, target):
+    d, clips = ref
+    want = d["source"].copy().ravel()
+    want[d[f"{target}_idx"]] += d[f"{target}_val"]
+    got = np.concatenate([r.clip.dof for r in retarget_batch(clips, "Joe", target)]).ravel()
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
