@@ -1,0 +1,95 @@
+"""signretarget clean: cleanup filters on a clip or a whole library (core.editing.filters)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import FormatError
+
+STEPS = ("lowpass", "savgol", "despike", "fill_gaps", "resample", "trim")
+
+
+def register(sub):
+    p = sub.add_parser(
+        "clean", help="clean captured motion: low-pass, smoothing, despike, gap filling, resample, trim",
+        description="Clean a clip (.sgclip) or every word of a library folder. Steps run in this "
+                    "order: trim, fill gaps, despike, low-pass, Savitzky-Golay, resample; the result "
+                    "is clamped to the character's joint limits and written atomically (a library "
+                    "as a new library folder). With no step named, runs --fill-gaps --despike "
+                    "--lowpass 6.")
+    p.add_argument("input", metavar="IN", help="clip file (.sgclip) or library folder")
+    p.add_argument("-o", "--output", metavar="OUT", required=True,
+                   help="output clip file (.sgclip added when missing) or library folder")
+    p.add_argument("--lowpass", metavar="HZ", type=float,
+                   help="zero-phase Butterworth low-pass (order 4, run forward and back) at HZ")
+    p.add_argument("--savgol", metavar="W,ORDER",
+                   help="Savitzky-Golay smoothing over W frames (odd) with a polynomial of ORDER")
+    p.add_argument("--despike", action="store_true",
+                   help="remove spikes (Hampel filter: 7 frames, 3 robust sigmas)")
+    p.add_argument("--fill-gaps", action="store_true",
+                   help="re-interpolate dropped samples (non-finite values, frames listed as dropped, "
+                        "runs of up to 4 repeated frames) on joint rotations")
+    p.add_argument("--resample", metavar="FPS", type=float,
+                   help="resample to FPS frames per second (joint rotations slerped)")
+    p.add_argument("--trim", metavar="A:B",
+                   help="keep frames A to B (inclusive, 0-based; negative counts from the end)")
+    p.add_argument("--character", metavar="NAME|FILE",
+                   help="character whose joint limits clamp the result (default: the clip's)")
+    p.set_defaults(func=run)
+
+
+def _pair(text, what, kind, sep):
+    try:
+        a, b = text.split(sep)
+        return kind(a), kind(b)
+    except ValueError:
+        raise FormatError(f"{what} must be two numbers separated by {sep!r}, got {text!r}") from None
+
+
+def recipe_from_args(args):
+    from ..editing.filters import DEFAULT_RECIPE, Recipe
+    r = Recipe(trim=_pair(args.trim, "--trim", int, ":") if args.trim else None,
+               fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
+               savgol=_pair(args.savgol, "--savgol", int, ",") if args.savgol else None,
+               resample_fps=args.resample)
+    return r if r.steps() else DEFAULT_RECIPE
+
+
+def _limits(spec, clip):
+    from ..characters import STANDARD, get_character
+    return get_character(spec or clip.character or STANDARD).limits
+
+
+def _clean(clip, character, recipe, path):
+    from ..editing.filters import FilterError, clean
+    try:
+        return clean(clip, _limits(character, clip), recipe)
+    except FilterError as e:
+        raise FormatError(str(e), path) from None
+
+
+def run(args):
+    from ..clip import EXTENSION, load_clip
+    from ..library import load_library, write_library
+    recipe = recipe_from_args(args)
+    src, dst = Path(args.input), Path(args.output)
+    if not src.exists():
+        raise FormatError("no such file or folder", src)
+    print("steps: " + ", ".join(recipe.steps()))
+    if src.is_dir():
+        lib = load_library(src)
+        out = [_clean(c, args.character, recipe, lib.clip_path(e)) for e, c in lib.clips()]
+        prov = {"kind": "edited", "from": lib.name, "cleanup": recipe.steps()}
+        write_library(dst, out, name=lib.name + "-clean", character=lib.character, provenance=prov)
+        print(f"wrote {dst}: {len(out)} words")
+        return 0
+    clip = load_clip(src)
+    out = _clean(clip, args.character, recipe, src)
+    if dst.suffix.lower() != EXTENSION:
+        dst = dst.with_name(dst.name + EXTENSION)
+    try:
+        out.save(dst)
+    except OSError as e:
+        raise FormatError(f"cannot write: {e.strerror or e}", dst) from None
+    print(f"wrote {dst}: {out.n_frames} frames at {out.fps:g} fps")
+    return 0
