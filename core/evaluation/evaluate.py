@@ -17,11 +17,14 @@ import numpy as np
 from ..characters import get_character
 from ..clip import CONTACT_CLASSES
 from ..retarget import direct
+from .contacts import KINDS, prf
 from .metrics import DEFAULT_INFLUENCE, clip_metrics
 from .recognizer import REJECT, STEP, Recognizer
 
 FORMAT = "signretarget-evaluation"
-VERSION = 1
+VERSION = 2
+#: penetration deeper than this counts (mm)
+PENETRATION_MM = 5.0
 DEFAULT_TARGETS = ("Lisa", "Jali", "YuXin", "Susan", "Lili")
 #: histogram bin edges of key-vector errors, mm (the last bin is open)
 ERROR_BINS = (0.0, 0.1, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0)
@@ -57,7 +60,72 @@ def _stats(metrics, recs, clips) -> dict:
         "hand_shape_max_deg": float(max((m.hand_shape_deg.max() for m in metrics), default=0.0)),
         "jitter_max_rad_s2": float(max((m.jitter for m in metrics), default=0.0)),
         "error_histogram": {"edges_mm": list(ERROR_BINS), "counts": counts.tolist()},
+        "confusions": confusions(recs, clips),
     }
+
+
+def _q(a, q):
+    return float(np.percentile(a, q)) if a.size else None
+
+
+def _cat(metrics, key):
+    parts = [m.contacts[key] for m in metrics]
+    return np.concatenate(parts) if parts else np.zeros(0)
+
+
+def _penetration(metrics) -> dict:
+    out = {}
+    frames = max(sum(m.active.shape[0] for m in metrics), 1)
+    for vol in ("head", "torso"):
+        t = np.concatenate([m.probe_penetration_mm[vol] for m in metrics])
+        src = np.concatenate([m.source_probe_penetration_mm[vol] for m in metrics])
+        out[vol] = {"frames_over": int((t > PENETRATION_MM).sum()),
+                    "share_over": float((t > PENETRATION_MM).sum() / frames),
+                    "max_mm": float(t.max()) if t.size else 0.0,
+                    "frames_over_source": int((t - src > PENETRATION_MM).sum()),
+                    "source_frames_over": int((src > PENETRATION_MM).sum()),
+                    "source_max_mm": float(src.max()) if src.size else 0.0}
+    return out
+
+
+def contact_stats(metrics, reference=None) -> dict:
+    """Every-contact statistics of a target's clips (``reference``: the direct copies' metrics, same order)."""
+    counts = {k: np.sum([m.contacts["counts"][k] for m in metrics], axis=0).astype(int).tolist()
+              if metrics else [0, 0, 0] for k in KINDS}
+    total = np.sum([counts[k] for k in KINDS], axis=0).astype(int).tolist()
+    err, hl = _cat(metrics, "distance_error_m") * 1000.0, _cat(metrics, "distance_error_hl")
+    palm, fing, shape = (_cat(metrics, k) for k in ("palm_normal_deg", "finger_direction_deg",
+                                                      "hand_shape_free_deg"))
+    acc = [m.contacts["peak_acceleration"] for m in metrics]
+    src = [m.contacts["source_peak_acceleration"] for m in metrics]
+    drift = [m.contacts["body_drift_m"] for m in metrics if m.contacts["body_drift_m"] is not None]
+    out = {"contact": {"all": prf(*total), **{k: prf(*counts[k]) for k in KINDS}},
+           "contact_distance_error": {"median_mm": _q(err, 50), "p95_mm": _q(err, 95),
+                                      "max_mm": float(err.max()) if err.size else None,
+                                      "median_hl": _q(hl, 50), "p95_hl": _q(hl, 95),
+                                      "max_hl": float(hl.max()) if hl.size else None},
+           "penetration": _penetration(metrics) if metrics else {},
+           "palm_normal_error_deg": {"p95": _q(palm, 95), "max": float(palm.max()) if palm.size else None},
+           "finger_direction_error_deg": {"p95": _q(fing, 95), "max": float(fing.max()) if fing.size else None},
+           "hand_shape_error_free_deg": {"p95": _q(shape, 95), "max": float(shape.max()) if shape.size else None},
+           "peak_acceleration_m_s2": {"max": max(acc, default=0.0), "source_max": max(src, default=0.0),
+                                      "ratio_to_source_max": max((a / max(b, 1e-9) for a, b in zip(acc, src)),
+                                                                 default=None)},
+           "body_drift_max_mm": 1000.0 * max(drift) if drift else None}
+    if reference is not None:
+        ref = [m.contacts["peak_acceleration"] for m in reference]
+        out["peak_acceleration_m_s2"]["ratio_to_direct_max"] = max(
+            (a / max(b, 1e-9) for a, b in zip(acc, ref)), default=None)
+    return out
+
+
+def confusions(recs, clips) -> dict:
+    """Per contact class: the words not recognized as themselves, ``{class: {gloss: read as or None}}``."""
+    out = {}
+    for r, c in zip(recs, clips):
+        if r.word != c.gloss:
+            out.setdefault(c.contact_class, {})[c.gloss] = r.word
+    return out
 
 
 def _retarget_all(clips, source, target):
@@ -103,6 +171,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
         rb = rec.recognize_many(d, target)
         mb = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, d)]
         entry = {"name": target.name, "before": _stats(mb, rb, clips), "after": None, "seconds": None}
+        entry["before"]["contacts"] = contact_stats(mb)
         ra = None
         if engine_error is None:
             say(f"{target.name}: retargeting")
@@ -116,6 +185,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
                 ra = rec.recognize_many(a, target)
                 ma = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, a)]
                 entry["after"] = _stats(ma, ra, clips)
+                entry["after"]["contacts"] = contact_stats(ma, reference=mb)
         for k, c in enumerate(clips):
             per_word[c.gloss][target.name] = {
                 "before": rb[k].to_dict(), "before_key_error_max_mm": mb[k].summary()["key_error_max_mm"],
@@ -150,6 +220,26 @@ def table(result: dict) -> str:
     def mm(v):
         return "-" if v is None else f"{v:.2f}"
 
+    def c(when, *path, fmt=mm):
+        def f(t):
+            d = t[when]
+            if d is None:
+                return "n/a"
+            d = d["contacts"]
+            for k in path:
+                d = d.get(k) if isinstance(d, dict) else None
+            return fmt(d) if d is not None else "-"
+        return f
+
+    def num(v):
+        return f"{v:.0f}"
+
+    def f3(v):
+        return f"{v:.3f}"
+
+    def deg(v):
+        return f"{v:.1f}"
+
     lines = [row("model", lambda t: t["name"]),
              row("B.R.R (before retargeting)", lambda t: pct(t["before"]["recognition_rate"])),
              row("A.R.R (after retargeting)", lambda t: pct(t["after"]["recognition_rate"]) if t["after"] else "n/a"),
@@ -157,10 +247,32 @@ def table(result: dict) -> str:
              row("median key error after, mm", lambda t: mm(t["after"]["key_error_median_mm"]) if t["after"] else "n/a"),
              row("p95 key error before, mm", lambda t: mm(t["before"]["key_error_p95_mm"])),
              row("p95 key error after, mm", lambda t: mm(t["after"]["key_error_p95_mm"]) if t["after"] else "n/a"),
-             row("limit violations after", lambda t: str(t["after"]["limit_violations"]) if t["after"] else "n/a")]
+             row("limit violations after", lambda t: str(t["after"]["limit_violations"]) if t["after"] else "n/a"),
+             row("contact F1 before, all", c("before", "contact", "all", "f1", fmt=f3)),
+             row("contact F1 after, all", c("after", "contact", "all", "f1", fmt=f3))]
+    lines += [row(f"  after, {k}", c("after", "contact", k, "f1", fmt=f3)) for k in KINDS]
+    lines += [row("contact dist. error p95, mm", c("after", "contact_distance_error", "p95_mm")),
+              row("contact dist. error max, mm", c("after", "contact_distance_error", "max_mm")),
+              row("  p95, hand lengths", c("after", "contact_distance_error", "p95_hl", fmt=f3)),
+              row("head penetr. >5 mm, frames", c("after", "penetration", "head", "frames_over", fmt=num)),
+              row("  beyond the source's", c("after", "penetration", "head", "frames_over_source", fmt=num)),
+              row("torso penetr. >5 mm, frames", c("after", "penetration", "torso", "frames_over", fmt=num)),
+              row("  beyond the source's", c("after", "penetration", "torso", "frames_over_source", fmt=num)),
+              row("palm normal error p95, deg", c("after", "palm_normal_error_deg", "p95", fmt=deg)),
+              row("finger dir. error p95, deg", c("after", "finger_direction_error_deg", "p95", fmt=deg)),
+              row("hand shape err. no contact, deg", c("after", "hand_shape_error_free_deg", "max", fmt=deg)),
+              row("peak accel. / direct copy", c("after", "peak_acceleration_m_s2", "ratio_to_direct_max", fmt=deg)),
+              row("body drift max, mm", c("after", "body_drift_max_mm"))]
     lines.append(f"{result['n_words']} words, standard clips on {result['source']} recognized: "
                  f"{pct(result['standard_recognition_rate'])}; contact frames: key pair within "
                  f"{result['settings']['influence_hand_lengths']} hand lengths; {result['seconds']:.1f} s")
     if not result["engine"]["available"]:
         lines.append(f"after retargeting: not measured -- {result['engine']['error']}")
+    for t in result["targets"]:
+        for when in ("before", "after"):
+            conf = (t[when] or {}).get("confusions") or {}
+            if conf:
+                lines.append(f"{t['name']} {when}: " + "; ".join(
+                    f"{cc}: " + ", ".join(f"{g}->{w or 'rejected'}" for g, w in sorted(d.items()))
+                    for cc, d in sorted(conf.items())))
     return "\n".join(lines)

@@ -26,7 +26,12 @@ On every frame:
 * ``hand_shape_deg``: largest |finger DOF difference| target - source, degrees;
 * ``limit_violations``: (frame, DOF) pairs outside the target's joint limits;
 * ``jitter``: peak joint angular acceleration of the arm DOF, rad/s^2
-  (second difference x fps^2), for target and source.
+  (second difference x fps^2), for target and source;
+* ``probe_penetration_mm``: per volume (``head``, ``torso``) the deepest
+  hand point or finger-segment sample inside it (:mod:`.volumes`), target
+  and source;
+* ``contacts``: every contact of the source, not only the key pairs
+  (:func:`core.evaluation.contacts.contact_metrics`).
 """
 
 from __future__ import annotations
@@ -40,6 +45,8 @@ from ..kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
 from ..skeleton import JOINT_INDEX, arm_dofs, hand_dofs
+from .contacts import contact_metrics
+from .volumes import penetration
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
 DEFAULT_INFLUENCE = RetargetSettings().full
@@ -65,6 +72,9 @@ class ClipMetrics:
     limit_violations: int
     jitter: float                   # rad/s^2
     source_jitter: float
+    probe_penetration_mm: dict      # {"head": (N,), "torso": (N,)}
+    source_probe_penetration_mm: dict
+    contacts: dict                  # see core.evaluation.contacts.contact_metrics
 
     @property
     def errors(self) -> np.ndarray:
@@ -163,4 +173,7 @@ def clip_metrics(source_clip, source, target_clip, target, influence: float = DE
         source_hand_penetration_mm=hand_penetration(source, ps) * 1000.0,
         hand_shape_deg=np.degrees(dshape),
         limit_violations=int(limit_violations(target, target_clip.dof).sum()),
-        jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=jitter(source_clip.dof, source_clip.fps))
+        jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=jitter(source_clip.dof, source_clip.fps),
+        probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt).items()},
+        source_probe_penetration_mm={k: v * 1000.0 for k, v in penetration(source, ps).items()},
+        contacts=contact_metrics(source_clip, ps, source, target_clip, pt, target))

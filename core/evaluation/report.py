@@ -92,6 +92,54 @@ def histogram_svg(title: str, before: dict, after: dict | None) -> str:
     return "".join(out)
 
 
+def _f(digits):
+    return lambda v: f"{v:.{digits}f}"
+
+
+#: (label, before/after, path into the target's ``contacts`` statistics, format)
+CONTACT_ROWS = (
+    ("contact F1 before (all pairs)", "before", ("contact", "all", "f1"), _f(3)),
+    ("contact F1 after (all pairs)", "after", ("contact", "all", "f1"), _f(3)),
+    ("&nbsp; hand-head", "after", ("contact", "hand-head", "f1"), _f(3)),
+    ("&nbsp; hand-hand", "after", ("contact", "hand-hand", "f1"), _f(3)),
+    ("&nbsp; finger-finger", "after", ("contact", "finger-finger", "f1"), _f(3)),
+    ("contact distance error p95 after, mm", "after", ("contact_distance_error", "p95_mm"), _f(2)),
+    ("contact distance error max after, mm", "after", ("contact_distance_error", "max_mm"), _f(2)),
+    ("frames with head penetration &gt; 5 mm after", "after", ("penetration", "head", "frames_over"), str),
+    ("&nbsp; deeper than the source by 5 mm", "after", ("penetration", "head", "frames_over_source"), str),
+    ("frames with torso penetration &gt; 5 mm after", "after", ("penetration", "torso", "frames_over"), str),
+    ("&nbsp; deeper than the source by 5 mm", "after", ("penetration", "torso", "frames_over_source"), str),
+    ("palm normal error p95 after, &deg;", "after", ("palm_normal_error_deg", "p95"), _f(1)),
+    ("finger direction error p95 after, &deg;", "after", ("finger_direction_error_deg", "p95"), _f(1)),
+    ("hand shape error without contact, max after, &deg;", "after", ("hand_shape_error_free_deg", "max"), _f(1)),
+    ("peak wrist/fingertip acceleration after / direct copy", "after",
+     ("peak_acceleration_m_s2", "ratio_to_direct_max"), _f(1)),
+    ("body drift after, mm", "after", ("body_drift_max_mm",), _f(1)),
+)
+
+
+def _contact_cell(when, path, fmt):
+    def cell(t):
+        d = t[when]
+        if d is None:
+            return "n/a"
+        d = d.get("contacts")
+        for k in path:
+            d = d.get(k) if isinstance(d, dict) else None
+        return "&ndash;" if d is None else fmt(d)
+    return cell
+
+
+def _confusions(T) -> str:
+    items = []
+    for t in T:
+        for when in ("before", "after"):
+            for cc, d in sorted(((t[when] or {}).get("confusions") or {}).items()):
+                words = ", ".join(f"{_e(g)} &rarr; {_e(w) if w else 'rejected'}" for g, w in sorted(d.items()))
+                items.append(f"<li><b>{_e(t['name'])}</b>, {when}, {_e(cc)}: {words}</li>")
+    return "<ul>" + "".join(items) + "</ul>" if items else "<p>None.</p>"
+
+
 def html_report(result: dict, frames=None) -> str:
     """The HTML page (str) for an evaluation result; ``frames``: [(gloss, frame, png bytes)]."""
     T = result["targets"]
@@ -111,6 +159,7 @@ def html_report(result: dict, frames=None) -> str:
             row("limit violations after", after("limit_violations", str)),
             row("head penetration beyond source, after, mm", after("head_penetration_excess_max_mm", _mm)),
             row("peak arm acceleration after, rad/s&#178;", after("jitter_max_rad_s2", lambda v: f"{v:.0f}"))]
+    rows += [row(label, _contact_cell(when, path, fmt)) for label, when, path, fmt in CONTACT_ROWS]
     classes = sorted({c for t in T for c in t["before"]["by_contact_class"]})
     crow = []
     for cc in classes:
@@ -144,6 +193,7 @@ Evaluation time {result['seconds']:.1f} s.</p>{note}
 <table><tr><th>model</th>{head}</tr>{''.join(rows)}</table>
 <h2>Recognition by contact class (before &rarr; after)</h2>
 <table><tr><th>class</th>{head}</tr>{''.join(crow)}</table>
+<h2>Confusions per contact class</h2>{_confusions(T)}
 <h2>Per word</h2><p><span style="color:{OK}">&#9632;</span> recognized
 <span style="color:{WRONG}">&#9632;</span> read as another word <span style="color:{REJECTED}">&#9632;</span> rejected
 (B = before, A = after; hover for details)</p>{word_grid_svg(result)}

@@ -1,0 +1,86 @@
+"""Body volumes of a character and how deep hand points and finger segments enter them.
+
+Volumes (the shapes ``app/body_mesh.py`` draws, simplified):
+
+* **head**: the head ellipsoid (``Character.body['head']``, skullbase frame);
+* **torso**: the chest as a box (``body['torso']`` width x depth, from
+  below the chest joint ``vl1`` to just above the shoulders) riding on
+  ``vl1``; the drawn box is rounded, so near its edges this is an upper
+  bound.
+
+Probes: the 22 sensitive points of each hand and samples along every finger
+segment (wrist to first joint, joint to joint, last joint to the fingertip
+point; at 0, 1/3 and 2/3 of each), so a finger that passes through the head
+between its sensitive points is seen.  Depth: metres along the ray from the
+ellipsoid centre; for the box, the distance to its nearest face.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..character import HAND_SET, POINT_INDEX, ellipsoid_depth, head_ellipsoid
+from ..kinematics import rest_points
+from ..skeleton import JOINT_INDEX
+
+_FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+_SAMPLES = (0.0, 1.0 / 3.0, 2.0 / 3.0)
+
+
+def _segments(side: str) -> list:
+    """(from, to) of every finger segment: ("j", joint) or ("p", point) ends."""
+    out = []
+    for k, f in enumerate(_FINGERS):
+        chain = [("j", f"{side}_wrist")] + [("j", f"{side}_{f}{i}") for i in (1, 2, 3)]
+        chain.append(("p", f"{side}_carpal_distal_phalanx_{k + 1}_tip"))
+        out += list(zip(chain[:-1], chain[1:]))
+    return out
+
+
+def _end(pose, e) -> np.ndarray:
+    kind, name = e
+    return pose.positions[:, JOINT_INDEX[name]] if kind == "j" else pose.points[:, POINT_INDEX[name]]
+
+
+def hand_probes(pose) -> np.ndarray:
+    """(N, P, 3) probe points of both hands: sensitive points and finger segment samples, metres."""
+    parts = [pose.points[:, np.concatenate([HAND_SET["l"], HAND_SET["r"]])]]
+    for side in ("l", "r"):
+        for a, b in _segments(side):
+            pa, pb = _end(pose, a), _end(pose, b)
+            parts.append(np.stack([pa + t * (pb - pa) for t in _SAMPLES], axis=1))
+    return np.concatenate(parts, axis=1)
+
+
+def torso_box(character):
+    """Centre (3,) in the vl1 joint's frame at rest, and half extents (3,), metres."""
+    from ..kinematics import forward
+    P = forward(character, np.zeros((1, 70)), joints_only=True).positions[0]
+    pts = rest_points(character)
+    J = JOINT_INDEX
+    stature = float(pts[POINT_INDEX["skull_vertex_pt"]][1])
+    scale = stature / 1.75 if stature > 0.3 else 1.0
+    torso = character.body.get("torso", {})
+    sl, sr = P[J["l_shoulder"]], P[J["r_shoulder"]]
+    sw = float(np.linalg.norm(sl - sr))
+    width = float(torso.get("width", 1.05 * sw))
+    depth = float(torso.get("depth", 0.125 * stature))
+    root, chest = P[J["HumanoidRoot"]], P[J["vl1"]]
+    belly = max(chest[1] - root[1], 0.05)
+    top, bottom = 0.5 * (sl[1] + sr[1]) + 0.025 * scale, chest[1] - 0.45 * belly
+    centre = np.array([0.0, 0.5 * (top + bottom), 0.5 * (sl[2] + sr[2])])
+    return centre - chest, np.array([0.5 * width, 0.5 * (top - bottom), 0.5 * depth])
+
+
+def penetration(character, pose) -> dict:
+    """{'head': (N,), 'torso': (N,)} deepest probe inside each volume, metres (0 when none is)."""
+    x = hand_probes(pose)
+    c, R, radii = head_ellipsoid(character, pose)
+    head = ellipsoid_depth(np.einsum("nji,npj->npi", R, x - c[:, None]), radii).max(axis=1)
+    centre, half = torso_box(character)
+    j = JOINT_INDEX["vl1"]
+    Rv = pose.rotations[:, j]
+    local = np.einsum("nji,npj->npi", Rv, x - pose.positions[:, j, None]) - centre
+    inside = half - np.abs(local)
+    torso = np.where(np.all(inside > 0, axis=-1), inside.min(axis=-1), 0.0).max(axis=1)
+    return {"head": head, "torso": torso}
