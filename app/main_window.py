@@ -14,7 +14,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QIcon
-from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow, QMessageBox,
+from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow,
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
 from superqt.utils import WorkerBase
 
@@ -25,7 +25,7 @@ from core.library import bundled_library, load_library
 from core.resources import icons_dir
 from core.retarget import direct
 
-from . import actions, settings
+from . import actions, help, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .diagnostics_model import highlight_pairs
@@ -90,6 +90,7 @@ class MainWindow(QMainWindow):
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
+        help.install_help(self)
         view_menu = self.menuBar().actions()[2].menu()
         view_menu.addSeparator()
         view_menu.addAction(self.library_dock.toggleViewAction())
@@ -412,21 +413,10 @@ class MainWindow(QMainWindow):
         self._batch.open()
 
     def show_about(self):
-        box = QMessageBox(QMessageBox.Information, "About SignRetarget",
-                          "<b>SignRetarget</b> 0.1<br>Retargets sign-language motion from the standard "
-                          "character to other characters while preserving hand-head and hand-hand "
-                          "contacts, after Ge et al., <i>Motion Retargeting for the Hand Gesture</i>, "
-                          "WSCG 2005.<br>PySide6, pyvista, numpy. MIT licence.", QMessageBox.Ok, self)
-        box.setObjectName("aboutBox")
-        box.open()
-        self._about_box = box
+        help.show_about(self)
 
     def show_shortcuts(self):
-        rows = "".join(f"<tr><td><b>{k}</b></td><td>{t}</td></tr>" for k, t in actions.shortcut_table())
-        box = QMessageBox(QMessageBox.Information, "Keyboard shortcuts", f"<table>{rows}</table>",
-                          QMessageBox.Ok, self)
-        box.open()
-        self._shortcut_box = box
+        help.show_shortcuts(self)
 
     # ---- errors and closing ---------------------------------------------------
     def error(self, exc: BaseException) -> None:

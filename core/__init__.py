@@ -4,4 +4,4 @@ Pure numpy/scipy/pyserial; never imports Qt, pyvista, vtk or the ``app`` package
 (enforced by ``tests/test_architecture.py``).
 """
 
-__version__ = "0.1.0"
+from .version import __version__  # noqa: F401  (one version: core/version.py)
