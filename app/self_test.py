@@ -3,8 +3,8 @@
 A release check of an installed or frozen build: it opens the main window on the
 bundled characters and library, loads the word EYE, retargets it onto Lisa with
 the paper's method in the window's background worker, shows the frame of closest
-hand-head contact and renders the viewport to a PNG (default: a temporary file).
-It prints one line per stage and exits 0, or prints ``self-test failed: STAGE:
+hand-head contact and renders the viewport to a PNG with its caption (default: a
+temporary file).  It prints one line per stage and exits 0, or prints ``self-test failed: STAGE:
 REASON`` on one line and exits 1.  The user's settings are not read or written.
 Needs a display (``xvfb-run -a -s "-screen 0 1600x1000x24"`` on a headless machine).
 """
@@ -78,9 +78,10 @@ def _retarget(qapp, w):
 
 def _render(qapp, w, frame: int, png: Path) -> str:
     from PySide6.QtGui import QImage
+    from .export_png import save_png
     w.timeline.set_frame(frame)
     qapp.processEvents()
-    w.viewport.export_png(png)
+    save_png(w.viewport.grab_image(), png, w.caption())
     img = QImage(str(png))
     if img.isNull():
         raise SelfTestError(f"the viewport was not saved as a PNG ({png})")
