@@ -270,7 +270,7 @@ def test_streamed_frames_reach_their_goals(joe):
 
 
 def test_temporal_ramp_keeps_contacts_and_slows_switches():
-    from core.retarget.pipeline import temporal_ramp
+    from core.retarget.weights import temporal_ramp
     w = np.zeros(30)
     w[10:15] = 1.0                       # a contact switched on and off within one frame
     seg = np.zeros(30, int)

@@ -22,6 +22,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..character import HAND_SET, POINT_INDEX
+from .weights import temporal_ramp
 
 
 def _side(idx):
@@ -87,12 +88,11 @@ def apply_pins(tracks, pins, src_points, seg, ramp, secondary_threshold=0.03):
 
     ``pins`` as returned by :func:`check_pins`; ``tracks`` after the temporal
     ramp; ``src_points`` (N, 55, 3) on the source; ``seg`` (N,) segment ids;
-    ``ramp`` the ramp half-width in frames (see :func:`.pipeline.temporal_ramp`).
+    ``ramp`` the ramp half-width in frames (see :func:`.weights.temporal_ramp`).
     An automatic key pair a pin displaces becomes the secondary pair where it is
     within ``secondary_threshold`` (m) and closer than the secondary.  A later
     pin overrides an earlier one on the frames they share.
     """
-    from .pipeline import temporal_ramp
     N = src_points.shape[0]
     for k, pin in enumerate(pins):
         rel, a, b = classify(pin)

@@ -1,0 +1,118 @@
+"""The arm stage: per (source, target, settings) context, the arm IK of a set of
+frames with the head guard, and the fixed point for key points on the forearm."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
+from ..kinematics import forward
+from .analysis import smoothstep
+from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
+
+
+class Context:
+    """Per (source, target, settings) data that does not change from frame to frame."""
+
+    def __init__(self, source, target, settings):
+        self.source, self.target, self.settings = source, target, settings
+        self.settings_dict = settings.to_dict()
+        self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}
+        self.chains_t = {s: ArmChain.build(target, s) for s in "rl"}
+        self.hand_length = source.hand_length()
+        self.target_hand_length = target.hand_length()
+        # points whose position in the wrist frame does not depend on the arm DOF
+        self.on_hand = {s: hand_points_mask(target, s) for s in "rl"}
+
+
+def solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
+               prev_elbows=None, prev_x=None):
+    """Arm IK for the given frames (sorted indices) from the target pose Pt of those
+    frames (this arm still at its direct-copy angles); writes into q_out."""
+    if frames.size == 0:
+        return None
+    chain_s, chain_t, settings = ctx.chains_s[side], ctx.chains_t[side], ctx.settings
+    kk = k[frames]
+    ii = np.arange(frames.size)
+    S = Pt.positions[:, chain_t.shoulder]
+    Rpar = Pt.rotations[:, chain_t.parent]
+    # source reference normals and hand orientation
+    Psf = subpose(Ps, frames)
+    ref = reference_normals(chain_s, Psf, Psf.points[ii, kk])
+    Rh_src = Psf.rotations[:, chain_s.wrist]
+    Rw = Pt.rotations[:, chain_t.wrist]
+    W = Pt.positions[:, chain_t.wrist]
+    f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
+    w = (settings.alpha, settings.beta, settings.gamma)
+    guard = _head_guard(ctx, side, Pt, Psf, Rw, W) if settings.avoid_head else None
+    sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
+                sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard,
+                prev_elbows=prev_elbows, prev_x=prev_x, g_good=settings.g_good)
+    q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles
+    # points on the forearm (the styloids) move with the wrist angles: fixed point
+    fa = np.nonzero(~ctx.on_hand[side][kk])[0]
+    for _ in range(40):
+        if fa.size == 0:
+            break
+        fr = frames[fa]
+        P2 = forward(ctx.target, q_out[fr])
+        i2 = np.arange(fa.size)
+        err = np.linalg.norm(P2.points[i2, kk[fa]] - goal[fr], axis=1)
+        keep = err > 1e-7
+        fa, fr, i2 = fa[keep], fr[keep], i2[keep]
+        if fa.size == 0:
+            break
+        Rw, W = P2.rotations[i2, chain_t.wrist], P2.positions[i2, chain_t.wrist]
+        f2 = np.einsum("nji,nj->ni", Rw, P2.points[i2, kk[fa]] - W)
+        s2 = solve(chain_t, S[fa], Rpar[fa], f2, goal[fr], Rh_src[fa], tuple(r[fa] for r in ref), w,
+                   guard=None if guard is None else guard.take(fa),
+                   local_from=np.concatenate([sol.rotvec[fa], sol.psi[fa, None]], 1))
+        q_out[np.ix_(fr, chain_t.dof_idx)] = s2.angles
+        for name in ("angles", "G", "terms", "E", "violation", "unreachable", "clamped", "rotvec", "psi"):
+            getattr(sol, name)[fa] = getattr(s2, name)
+    return sol
+
+
+def intrusion(ctx, Ps, Pt):
+    """Per side (N,): 0..1, how far the direct copy pushes that hand into the target's
+    head beyond what the source does (+ 2 mm); full weight at 1 cm beyond."""
+    c, R, radii = head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = head_ellipsoid(ctx.source, Ps)
+    out = {}
+    for side in "rl":
+        hand = HAND_SET[side]
+        excess = head_depth(Pt.points[:, hand], c, R, radii) - head_depth(Ps.points[:, hand], cs, Rs, rs) - 0.002
+        out[side] = smoothstep(excess / 0.01)
+    return out
+
+
+_GUARD_POINTS = ([f"carpal_distal_phalanx_{k}_tip" for k in range(1, 6)]
+                 + [f"distal_phalanx_{k}_pad_pt" for k in range(1, 6)]
+                 + ["metacarpal_phalanx_2_pt", "metacarpal_phalanx_5_pt", "palm_centre_pt",
+                    "back_of_hand_pt"])
+
+
+def _head_guard(ctx, side, Pt, Ps, Rw, W):
+    """HeadGuard for one arm: 14 of its hand points in the wrist frame, the target's
+    head, and the depth the source already had (+ 2 mm); active where the hand is
+    within half a hand length of the head."""
+    hand = np.array([POINT_INDEX[f"{side}_{n}"] for n in _GUARD_POINTS])
+    fh = (Pt.points[:, hand] - W[:, None]) @ Rw                       # R^T (p - W), row form
+    c, R, radii = head_ellipsoid(ctx.target, Pt)
+    cs, Rs, rs = head_ellipsoid(ctx.source, Ps)
+    allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + 0.002
+    x = (Pt.points[:, hand] - c[:, None]) @ R
+    near = np.linalg.norm(x / radii, axis=-1).min(-1) < 1.0 + 0.5 * ctx.target_hand_length / radii.min()
+    return HeadGuard(fh=fh, centre=c, R=R, radii=radii, allow=allow, active=near)
+
+
+class Subpose:
+    """Rotations, positions and points of some frames of a pose (duck-types Pose)."""
+
+    def __init__(self, rotations, positions, points):
+        self.rotations, self.positions, self.points = rotations, positions, points
+
+
+def subpose(P, frames):
+    """The frames ``frames`` (indices) of pose P."""
+    return Subpose(P.rotations[frames], P.positions[frames], P.points[frames])

@@ -1,0 +1,245 @@
+"""The stages of the retargeting pipeline, each a function of one :class:`Job`.
+
+:func:`.pipeline.retarget_steps` runs them in order:
+
+1. :func:`poses` -- forward kinematics of the source and of the direct copy;
+2. :func:`analysis` -- key and secondary pairs and weights (:mod:`.analysis`),
+   raised where the direct copy comes close on the target (``target_proximity``)
+   or pushes a hand into the head (``avoid_head``);
+3. :func:`ramp` -- the temporal ramp of the weights and the pairs it borrows
+   (:mod:`.weights`);
+4. :func:`pins` -- the user's contact pins replace the key pairs on their frames
+   (:mod:`.pins`);
+5. :func:`goals` -- which constraint each hand takes, and its key point's goal
+   blended from the direct copy (:mod:`.goals`);
+6. :func:`arms` -- the arm IK for those goals, then :func:`held_arms` for the
+   hand-hand constraints whose other hand is held by the head (generators:
+   one step per chunk of frames);
+7. :func:`fingers` -- the finger IK for secondary pairs on a finger;
+8. :func:`diagnostics` -- key errors, key-vector errors and relation dicts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..kinematics import forward
+from .analysis import RELATIONS, analyse, frame_relations
+from .arms import intrusion, solve_arm, subpose
+from .fingerik import point_digit, solve_finger
+from .goals import blend_to_direct, hand_goals, held_goals
+from .mapping import map_fixed
+from .pins import apply_pins, check_pins
+from .weights import raise_weights, ramp_tracks, slice_track
+
+#: frames per arm-IK call (one progress step each)
+CHUNK = 1024
+
+
+@dataclass
+class Job:
+    """One pipeline run: inputs, and what each stage leaves for the next.
+
+    ``q_src`` (N, 70) sanitised source angles (rad), ``seg`` (N,) sequence ids
+    (coherence never crosses from one to the next), ``state`` the stream state
+    (last elbow per arm) or None, ``fps`` frames per second, ``pins`` the clip's
+    contact pins.
+    """
+
+    ctx: object
+    q_src: np.ndarray
+    seg: np.ndarray
+    fps: float
+    clip_pins: list
+    state: dict | None = None
+    Ps: object = None
+    P_dir: object = None
+    tracks: dict = None
+    ramp_frames: int = 0
+    pins: list = field(default_factory=list)
+    pin_warnings: list = field(default_factory=list)
+    goals: dict = None
+    moved: dict = None
+    q_out: np.ndarray = None
+    diag: dict = None
+
+    @property
+    def N(self):
+        return self.q_src.shape[0]
+
+
+def poses(job):
+    """Forward kinematics of the source and of the direct copy on the target."""
+    job.Ps = forward(job.ctx.source, job.q_src)
+    job.P_dir = forward(job.ctx.target, job.q_src)
+
+
+def analysis(job):
+    """Relation tracks of the source, with the extra weights the target needs."""
+    ctx, st, N = job.ctx, job.ctx.settings, job.N
+    extra = {}
+    if st.target_proximity:
+        # a relation is also a constraint where the direct copy brings the target's
+        # points close although the source's are not (a big head, narrow shoulders);
+        # source and direct copy are analysed in one call
+        hl = np.r_[np.full(N, ctx.hand_length), np.full(N, ctx.target_hand_length)]
+        both = analyse(np.concatenate([job.Ps.points, job.P_dir.points]), hl, st.secondary_threshold,
+                       st.influence, st.full)
+        tracks = {rel: slice_track(t, slice(0, N)) for rel, t in both.items()}
+        extra = {rel: t.weight[N:] for rel, t in both.items()}
+    else:
+        tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
+    if st.avoid_head:
+        intr = intrusion(ctx, job.Ps, job.P_dir)
+        for side in "rl":
+            rel = f"{side}-head"
+            extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
+    job.tracks = raise_weights(tracks, extra)
+
+
+def ramp(job):
+    """Weights fade in and out over at least 2 x ramp x fps + 1 frames."""
+    job.ramp_frames = int(round(job.ctx.settings.ramp * job.fps))
+    if job.ramp_frames > 0 and job.N > 1:
+        ramp_tracks(job.tracks, job.seg, job.ramp_frames)
+
+
+def pins(job):
+    """The clip's contact pins become the key pairs of their frames; ``d1_own``."""
+    job.pins, _, job.pin_warnings = check_pins(job.clip_pins, job.N)
+    apply_pins(job.tracks, job.pins, job.Ps.points, job.seg, job.ramp_frames,
+               job.ctx.settings.secondary_threshold)
+    i = np.arange(job.N)
+    for t in job.tracks.values():
+        t.d1_own = np.linalg.norm(job.Ps.points[i, t.key_a] - job.Ps.points[i, t.key_b], axis=1)
+
+
+def goals(job):
+    """Each hand's key point and goal; the frames whose goal moved from the direct copy."""
+    job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
+    job.moved = blend_to_direct(job.goals, job.P_dir.points)
+    N = job.N
+    job.q_out = job.q_src.copy()
+    job.diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
+                    "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
+                    "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
+                    "solved": np.zeros(N, bool)} for s in "rl"}
+
+
+def arms(job):
+    """Arm IK for the goals mapped from the direct pose (one step per chunk)."""
+    for s in "rl":
+        yield from _solve_frames(job, s, job.moved[s], job.P_dir)
+
+
+def held_arms(job):
+    """Hand-hand constraints whose other hand is held by the head: one end fixed, at
+    that hand as solved."""
+    if not any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
+        return
+    P_now = forward(job.ctx.target, job.q_out)
+    for s in "rl":
+        if job.goals[s]["fixed_to_other"].any():
+            frames = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
+            yield from _solve_frames(job, s, frames, job.P_dir)
+
+
+def _solve_frames(job, s, frames, P_before):
+    """Arm IK of side s for ``frames`` (sorted) in chunks, the elbow coherent from
+    chunk to chunk and from the stream state; fills q_out and the diagnostics."""
+    ctx, seg, state, N = job.ctx, job.seg, job.state, job.N
+    g = job.goals[s]
+    prev = None
+    if state is not None and state.get(s) is not None and frames.size and frames[0] == 0:
+        prev = (-1,) + tuple(state[s])
+    for a in range(0, frames.size, CHUNK):
+        fr = frames[a:a + CHUNK]
+        if prev is not None and prev[0] >= 0 and seg[fr[0]] != seg[prev[0]]:
+            prev = None
+        breaks = np.concatenate([[False], seg[fr[1:]] != seg[fr[:-1]]])
+        # a solved frame after an unsolved one follows that frame's (direct) elbow
+        ext = np.full((fr.size, 3), np.nan)
+        gap = np.concatenate([[fr[0] > 0], fr[1:] != fr[:-1] + 1]) & (fr > 0)
+        gap &= seg[np.maximum(fr - 1, 0)] == seg[fr]
+        if prev is not None and prev[0] == fr[0] - 1:
+            gap[0] = False
+        ext[gap] = P_before.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
+        sol = solve_arm(ctx, s, job.q_out, subpose(P_before, fr), job.Ps, g["k"], g["goal"], fr,
+                        prev_elbow=None if prev is None else prev[1],
+                        prev_x=None if prev is None else prev[2], breaks=breaks, prev_elbows=ext)
+        if sol is not None:
+            d = job.diag[s]
+            d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
+            d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
+            d["solved"][fr] = True
+            prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
+            if state is not None and fr[-1] == N - 1:
+                state[s] = prev[1:]
+        yield
+
+
+def fingers(job):
+    """Finger IK for secondary pairs whose moving point is on a finger (not the finger
+    carrying the key point); updates q_out."""
+    if not job.ctx.settings.finger_ik:
+        return
+    target, tracks, Ps, q_out = job.ctx.target, job.tracks, job.Ps, job.q_out
+    for s in "rl":
+        g = job.goals[s]
+        rel = g["rel"]
+        for relname in ("r-head", "l-head", "hands"):
+            t = tracks[relname]
+            m = (rel == relname) & (t.sec_a >= 0) & (g["w"] >= 1.0)
+            if relname == "hands":
+                mine, other = (t.sec_a, t.sec_b) if s == "r" else (t.sec_b, t.sec_a)
+                keymine = t.key_a if s == "r" else t.key_b
+            else:
+                mine, other, keymine = t.sec_a, t.sec_b, t.key_a
+            if not m.any():
+                continue
+            for k in np.unique(mine[m]):
+                fr = np.nonzero(m & (mine == k))[0]
+                info = point_digit(target, int(k))
+                if info is None or info[0] != s:
+                    continue
+                # do not move the finger that carries the key point
+                kinfo = [point_digit(target, int(x)) for x in keymine[fr]]
+                keep = np.array([ki is None or ki[1] != info[1] for ki in kinfo])
+                fr = fr[keep]
+                if fr.size == 0:
+                    continue
+                Pt = forward(target, q_out[fr])
+                ii = np.arange(fr.size)
+                goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
+                                    Pt.points[ii, other[fr]])
+                q_out[fr], _ = solve_finger(target, q_out[fr], Pt, int(k), goal)
+
+
+def diagnostics(job):
+    """Per-arm key errors, per-relation key-vector errors, the relation dicts."""
+    N, diag, tracks, state = job.N, job.diag, job.tracks, job.state
+    i_all = np.arange(N)
+    Pt = forward(job.ctx.target, job.q_out)
+    for s in "rl":
+        g, d = job.goals[s], diag[s]
+        k = np.maximum(g["k"], 0)
+        has = (g["k"] >= 0) & (g["w"] > 0)
+        err = np.linalg.norm(Pt.points[i_all, k] - g["goal"], axis=1)
+        d["key_error"] = np.where(has, err, np.nan)
+        d["goal"] = np.where(has[:, None], g["goal"], np.nan)
+        d["key_point"] = np.where(has, g["k"], -1)
+        if state is not None and not d["solved"][-1]:
+            state[s] = None     # the arm was free on the last frame: no elbow to follow
+    for rel in RELATIONS:
+        t = tracks[rel]
+        e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(job.Ps.points), axis=1)
+        diag[f"{rel}_key_vector_error"] = np.where(t.weight > 0, e, np.nan)
+    relations = [frame_relations(tracks, i, job.pins) for i in range(N)]
+    for i in range(N):
+        for r in relations[i]:
+            r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
+    diag["relations"] = relations
+    diag["tracks"] = tracks
+    diag["pin_warnings"] = job.pin_warnings
