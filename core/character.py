@@ -13,12 +13,17 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import io
 from .atomic import write_json_atomic
 from .errors import FormatError
 from .skeleton import DIGITS, DOF_INDEX, DOF_NAMES, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF
+from .version import software
 
 FORMAT = "signretarget-character"
 VERSION = 1
+WHAT = "character file"
+#: character files larger than this are refused before reading
+MAX_CHARACTER_BYTES = 16 * 1024 * 1024
 
 #: Head sensitive points: name -> (label, region)
 HEAD_POINTS = {
@@ -105,6 +110,7 @@ class Character:
     description: str = ""
     measures: dict = field(default_factory=dict)
     source: str = ""  # path or "bundled"
+    provenance: dict = field(default_factory=dict)  # who made the file; "software" is set on save
 
     # ---- derived measures -------------------------------------------------
     def segment_length(self, joint: str) -> float:
@@ -171,59 +177,39 @@ class Character:
                        for i, d in enumerate(DOF_NAMES)},
             "sensitive_points": pts,
             "body": self.body,
+            "provenance": {**self.provenance, "software": software()},
         }
 
     @classmethod
     def from_dict(cls, d: dict, path=None) -> "Character":
-        def need(obj, key, where):
-            if not isinstance(obj, dict) or key not in obj:
-                raise FormatError(f"character file is missing the field {where}{key!r}", path)
-            return obj[key]
+        """Build a character from a decoded ``signretarget-character`` document.
 
-        if not isinstance(d, dict):
-            raise FormatError("character file must hold a JSON object", path)
-        if d.get("format") != FORMAT:
-            raise FormatError(f"not a character file (format is {d.get('format')!r}, "
-                              f"expected {FORMAT!r})", path)
-        if not isinstance(d.get("version"), int) or d["version"] > VERSION:
-            raise FormatError(f"unsupported character file version {d.get('version')!r}", path)
-        name = need(d, "name", "")
-        joints = need(d, "joints", "")
-        offsets = np.zeros((len(JOINT_NAMES), 3))
-        for i, j in enumerate(JOINT_NAMES):
-            off = need(need(joints, j, "joints."), "offset", f"joints.{j}.")
-            offsets[i] = _vec3(off, f"joints.{j}.offset", path)
-        extra = set(joints) - set(JOINT_NAMES)
-        if extra:
-            raise FormatError(f"unknown joint {sorted(extra)[0]!r} in character file", path)
-        limits = np.array([np.radians(x.default_limits) for x in DOFS])
+        Validated against ``core/io/schemas/character.schema.json`` first (types,
+        ranges, finiteness); the names of joints, DOF and points and the rest-pose
+        rules are checked here and by :meth:`validate`.
+        """
+        io.check(d, "character", path, WHAT)
+        joints, pts = d["joints"], d["sensitive_points"]
+        _known(path, "joints", joints, JOINT_NAMES, "joint")
+        _known(path, "sensitive_points", pts, POINT_NAMES, "sensitive point")
+        _known(path, "limits", d.get("limits") or {}, DOF_NAMES, "DOF", required=False)
+        offsets = np.array([joints[j]["offset"] for j in JOINT_NAMES], dtype=np.float64)
+        limits = default_limits()
         for dname, lim in (d.get("limits") or {}).items():
-            if dname not in DOF_INDEX:
-                raise FormatError(f"unknown DOF {dname!r} in limits", path)
-            if (not isinstance(lim, (list, tuple)) or len(lim) != 2
-                    or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in lim)
-                    or lim[0] > lim[1]):
-                raise FormatError(f"limits of {dname!r} must be [min, max] degrees, got {lim!r}", path)
+            if lim[0] > lim[1]:
+                io.fail(path, WHAT, f"limits.{dname}", f"must be [min, max] degrees with "
+                                                      f"min <= max, got {lim!r}")
             limits[DOF_INDEX[dname]] = np.radians(lim)
-        pts = need(d, "sensitive_points", "")
-        pj = np.zeros(len(POINT_NAMES), dtype=np.int64)
-        po = np.zeros((len(POINT_NAMES), 3))
-        for i, n in enumerate(POINT_NAMES):
-            p = need(pts, n, "sensitive_points.")
-            jn = need(p, "joint", f"sensitive_points.{n}.")
-            if jn not in JOINT_INDEX:
-                raise FormatError(f"sensitive point {n!r} is fixed to unknown joint {jn!r}", path)
-            pj[i] = JOINT_INDEX[jn]
-            po[i] = _vec3(need(p, "offset", f"sensitive_points.{n}."), f"sensitive_points.{n}.offset", path)
-        extra = set(pts) - set(POINT_NAMES)
-        if extra:
-            raise FormatError(f"unknown sensitive point {sorted(extra)[0]!r}", path)
-        body = need(d, "body", "")
-        if not isinstance(body, dict):
-            raise FormatError("'body' must be an object", path)
-        ch = cls(name=str(name), offsets=offsets, limits=limits, point_joint=pj,
-                 point_offset=po, body=body, description=str(d.get("description", "")),
-                 measures=dict(d.get("measures") or {}), source=str(path or ""))
+        for n in POINT_NAMES:
+            if pts[n]["joint"] not in JOINT_INDEX:
+                io.fail(path, WHAT, f"sensitive_points.{n}.joint",
+                        f"sensitive point {n!r} is fixed to unknown joint {pts[n]['joint']!r}")
+        pj = np.array([JOINT_INDEX[pts[n]["joint"]] for n in POINT_NAMES], dtype=np.int64)
+        po = np.array([pts[n]["offset"] for n in POINT_NAMES], dtype=np.float64)
+        ch = cls(name=d["name"], offsets=offsets, limits=limits, point_joint=pj,
+                 point_offset=po, body=d["body"], description=d.get("description", ""),
+                 measures=dict(d.get("measures") or {}), source=str(path or ""),
+                 provenance=dict(d.get("provenance") or {}))
         ch.validate(path)
         return ch
 
@@ -255,20 +241,20 @@ class Character:
         return c
 
 
-def _vec3(v, where, path):
-    if (not isinstance(v, (list, tuple)) or len(v) != 3
-            or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in v)):
-        raise FormatError(f"{where} must be a list of three numbers, got {v!r}", path)
-    a = np.array(v, dtype=np.float64)
-    if not np.all(np.isfinite(a)):
-        raise FormatError(f"{where} holds a non-finite number", path)
-    return a
+def _known(path, field, obj: dict, names, kind: str, required: bool = True) -> None:
+    """Every key of ``obj`` is one of ``names`` (and, if ``required``, all are there)."""
+    extra = [k for k in obj if k not in set(names)]
+    if extra:
+        io.fail(path, WHAT, field, f"unknown {kind} {extra[0]!r}")
+    if required:
+        missing = [n for n in names if n not in obj]
+        if missing:
+            io.fail(path, WHAT, field, f"missing the {kind} {missing[0]!r}")
 
 
 def load_character(path) -> Character:
     """Load a character file; raises FormatError with a one-line message."""
-    from .clip import read_json
-    return Character.from_dict(read_json(path, "character file"), path)
+    return Character.from_dict(io.load_json(path, WHAT, max_bytes=MAX_CHARACTER_BYTES), path)
 
 
 def hand_points_mask(character, side: str) -> np.ndarray:

@@ -7,22 +7,24 @@ frame in the order of ``dof_names``; inside the engine they are radians.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
-from pathlib import Path
 
 import numpy as np
 
+from . import io
 from .atomic import write_json_atomic
-from .errors import FormatError
 from .skeleton import DOF_INDEX, DOF_NAMES, N_DOF
+from .version import software
 
 FORMAT = "signretarget-clip"
 VERSION = 1
 EXTENSION = ".sgclip"
 CONTACT_CLASSES = ("hand-head", "hand-hand", "near-miss", "none")
+WHAT = "clip file"
+#: clip files larger than this are refused before reading (about 30 minutes at 120 fps)
+MAX_CLIP_BYTES = 256 * 1024 * 1024
 
 
 @dataclass
@@ -109,7 +111,7 @@ class Clip:
             "character": self.character,
             "fps": self.fps,
             "n_frames": self.n_frames,
-            "provenance": self.provenance,
+            "provenance": {**self.provenance, "software": software()},
             "extra": self.extra,
             "angle_unit": "degree",
             "dof_names": list(DOF_NAMES),
@@ -124,52 +126,36 @@ class Clip:
 
     @classmethod
     def from_dict(cls, d: dict, path=None) -> "Clip":
-        if not isinstance(d, dict) or d.get("format") != FORMAT:
-            fmt = d.get("format") if isinstance(d, dict) else None
-            raise FormatError(f"not a clip file (format is {fmt!r}, expected {FORMAT!r})", path)
-        if not isinstance(d.get("version"), int) or d["version"] > VERSION:
-            raise FormatError(f"unsupported clip version {d.get('version')!r}", path)
-        for key in ("fps", "dof_names", "frames"):
-            if key not in d:
-                raise FormatError(f"clip file is missing the field {key!r}", path)
-        names = d["dof_names"]
-        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
-            raise FormatError("'dof_names' must be a list of names", path)
+        """Build a clip from a decoded ``signretarget-clip`` document.
+
+        The document is validated against ``core/io/schemas/clip.schema.json``
+        first, then the rules a schema cannot state are checked here; any problem
+        is a one-line :class:`FormatError` naming the field.
+        """
+        io.check(d, "clip", path, WHAT)
+        names, arr = d["dof_names"], np.array(d["frames"], dtype=np.float64)
         unknown = [n for n in names if n not in DOF_INDEX]
         if unknown:
-            raise FormatError(f"unknown DOF {unknown[0]!r} in dof_names", path)
-        frames = d["frames"]
-        if not isinstance(frames, list) or not frames:
-            raise FormatError("clip has no frames", path)
-        try:
-            arr = np.array(frames, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise FormatError("frames must be lists of numbers of equal length", path) from None
-        if arr.ndim != 2 or arr.shape[1] != len(names):
-            raise FormatError(f"each frame must hold {len(names)} values (one per DOF name)", path)
-        bad = np.argwhere(~np.isfinite(arr))
-        if bad.size:
-            f, c = bad[0]
-            raise FormatError(f"frame {f} holds a non-finite value for {names[c]!r}", path)
-        fps = d["fps"]
-        if not isinstance(fps, (int, float)) or isinstance(fps, bool) or not math.isfinite(fps) or fps <= 0:
-            raise FormatError(f"fps must be a positive number, got {fps!r}", path)
+            io.fail(path, WHAT, "dof_names", f"unknown DOF {unknown[0]!r} in dof_names")
+        if arr.shape[1] != len(names):
+            io.fail(path, WHAT, "frames", f"each frame must hold {len(names)} values "
+                                          f"(one per DOF name), not {arr.shape[1]}")
         dof = np.zeros((arr.shape[0], N_DOF))
         for c, n in enumerate(names):
             dof[:, DOF_INDEX[n]] = np.radians(arr[:, c])
-        cc = d.get("contact_class", "none")
-        return cls(dof=dof, fps=float(fps), gloss=str(d.get("gloss", "")),
-                   meaning=str(d.get("meaning", "")), contact_class=str(cc),
-                   character=str(d.get("character", "Joe")),
+        return cls(dof=dof, fps=float(d["fps"]), gloss=d.get("gloss", ""),
+                   meaning=d.get("meaning", ""), contact_class=d.get("contact_class", "none"),
+                   character=d.get("character", "Joe"),
                    provenance=dict(d.get("provenance") or {"kind": "unknown"}),
                    extra=dict(d.get("extra") or {}),
-                   pins=[ContactPin.from_dict(p) for p in (d.get("pins") or [])],
-                   root=_root_from_list(d.get("root"), arr.shape[0], path),
+                   pins=_pins(d.get("pins") or [], arr.shape[0], path),
+                   root=_root(d.get("root"), arr.shape[0], path),
                    path=str(path or ""))
 
     def save(self, path) -> None:
-        write_json_atomic(path, self.to_dict(), indent=None)
-        self.path = str(path)
+        d = self.to_dict()
+        write_json_atomic(path, d, indent=None)
+        self.provenance, self.path = d["provenance"], str(path)
 
     def copy(self, **changes) -> "Clip":
         import copy as _copy
@@ -179,33 +165,35 @@ class Clip:
         return c
 
 
-def _root_from_list(rows, n, path):
+def _pins(items, n, path) -> list:
+    from .character import POINT_INDEX
+    pins = []
+    for k, p in enumerate(items):
+        for key in ("a", "b"):
+            if p[key] not in POINT_INDEX:
+                io.fail(path, WHAT, f"pins[{k}].{key}", f"unknown sensitive point {p[key]!r}")
+        if not p["start"] <= p["end"] < n:
+            io.fail(path, WHAT, f"pins[{k}]", f"frames {p['start']}..{p['end']} must be in "
+                                               f"order and inside the clip (0..{n - 1})")
+        pins.append(ContactPin.from_dict(p))
+    return pins
+
+
+def _root(rows, n, path):
     if rows is None:
         return None
-    try:
-        r = np.array(rows, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise FormatError("'root' must be a list of [tx, ty, tz, rx, ry, rz] rows", path) from None
-    if r.shape != (n, 6) or not np.isfinite(r).all():
-        raise FormatError(f"'root' must hold {n} finite rows of 6 numbers", path)
+    r = np.array(rows, dtype=np.float64).reshape(-1, 6)
+    if r.shape[0] != n:
+        io.fail(path, WHAT, "root", f"must hold one row per frame ({n}), not {r.shape[0]}")
     r[:, 3:] = np.radians(r[:, 3:])
     return r
 
 
-def read_json(path, what: str):
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise FormatError(f"cannot read {what}: {e.strerror or e}", path) from None
-    except UnicodeDecodeError:
-        raise FormatError(f"{what} is not UTF-8 text", path) from None
-    try:
-        return json.loads(text)
-    except json.JSONDecodeError as e:
-        raise FormatError(f"invalid JSON: {e.msg}", path, e.lineno) from None
+def read_json(path, what: str, schema=None):
+    """Read a JSON file through :func:`core.io.load_json` (bounded, strict, one-line errors)."""
+    return io.load_json(path, what, schema=schema)
 
 
 def load_clip(path) -> Clip:
     """Load a clip file; raises FormatError with a one-line message."""
-    return Clip.from_dict(read_json(path, "clip file"), path)
+    return Clip.from_dict(io.load_json(path, WHAT, max_bytes=MAX_CLIP_BYTES), path)

@@ -22,4 +22,7 @@ class FormatError(SignRetargetError, ValueError):
             where = self.path + (f":{self.line}" if self.line else "") + ": "
         elif self.line:
             where = f"line {self.line}: "
-        return (where + self.message).replace("\n", " ")
+        text = (where + self.message).replace("\n", " ").replace("\r", " ")
+        # a file name may hold bytes that are not UTF-8 (surrogate escapes) or NUL:
+        # show them escaped so that the message can always be printed
+        return text.encode("utf-8", "backslashreplace").decode("utf-8").replace("\x00", "\\x00")

@@ -21,13 +21,18 @@ import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from . import io
 from .atomic import write_json_atomic
-from .clip import EXTENSION, Clip, load_clip, read_json
+from .clip import EXTENSION, Clip, load_clip
 from .errors import FormatError
+from .version import software
 
 FORMAT = "signretarget-library"
 VERSION = 1
 INDEX = "library.json"
+WHAT = "library index"
+#: library indexes larger than this are refused before reading
+MAX_INDEX_BYTES = 64 * 1024 * 1024
 
 
 @dataclass
@@ -77,7 +82,8 @@ class Library:
 
     def index_dict(self):
         return {"format": FORMAT, "version": VERSION, "name": self.name,
-                "character": self.character, "provenance": self.provenance,
+                "character": self.character,
+                "provenance": {**self.provenance, "software": software()},
                 "entries": [e.to_dict() for e in self.entries]}
 
 
@@ -87,31 +93,27 @@ def slug(gloss: str) -> str:
 
 
 def load_library(folder) -> Library:
-    """Load a library folder (or its ``library.json``); raises FormatError."""
+    """Load a library folder (or its ``library.json``); raises FormatError.
+
+    The index is validated against ``core/io/schemas/library.schema.json``; entry
+    files must be relative paths that stay inside the folder.
+    """
     folder = Path(folder)
     if folder.is_file():
         folder = folder.parent
     index = folder / INDEX
     if not index.exists():
         raise FormatError(f"not a library folder (no {INDEX})", folder)
-    d = read_json(index, "library index")
-    if not isinstance(d, dict) or d.get("format") != FORMAT:
-        raise FormatError(f"not a library index (expected format {FORMAT!r})", index)
-    if not isinstance(d.get("version"), int) or d["version"] > VERSION:
-        raise FormatError(f"unsupported library version {d.get('version')!r}", index)
+    d = io.load_json(index, WHAT, schema="library", max_bytes=MAX_INDEX_BYTES)
     entries = []
-    for k, e in enumerate(d.get("entries") or []):
-        try:
-            entries.append(Entry(gloss=str(e["gloss"]), meaning=str(e.get("meaning", "")),
-                                 contact_class=str(e.get("contact_class", "none")),
-                                 file=str(e["file"]), frames=int(e.get("frames", 0)),
-                                 fps=float(e.get("fps", 30.0))))
-        except (KeyError, TypeError, ValueError):
-            raise FormatError(f"library entry {k} needs 'gloss' and 'file'", index) from None
-        if os.path.isabs(entries[-1].file) or ".." in Path(entries[-1].file).parts:
-            raise FormatError(f"library entry {k} points outside the library folder", index)
-    return Library(folder=folder, name=str(d.get("name", folder.name)),
-                   character=str(d.get("character", "Joe")), entries=entries,
+    for k, e in enumerate(d["entries"]):
+        if os.path.isabs(e["file"]) or ".." in Path(e["file"]).parts or "\0" in e["file"]:
+            io.fail(index, WHAT, f"entries[{k}].file", "points outside the library folder")
+        entries.append(Entry(gloss=e["gloss"], meaning=e.get("meaning", ""),
+                             contact_class=e.get("contact_class", "none"), file=e["file"],
+                             frames=e.get("frames", 0), fps=float(e.get("fps", 30.0))))
+    return Library(folder=folder, name=d.get("name", folder.name),
+                   character=d.get("character", "Joe"), entries=entries,
                    provenance=dict(d.get("provenance") or {}))
 
 
@@ -142,7 +144,9 @@ def write_library(folder, clips, name="", character="Joe", provenance=None,
                                  clip.n_frames, clip.fps))
         lib = Library(folder=folder, name=name or folder.name, character=character,
                       entries=entries, provenance=provenance or {})
-        write_json_atomic(tmp / INDEX, lib.index_dict())
+        index = lib.index_dict()
+        write_json_atomic(tmp / INDEX, index)
+        lib.provenance = index["provenance"]
         if folder.exists():
             old = folder.with_name("." + folder.name + ".old")
             shutil.rmtree(old, ignore_errors=True)

@@ -113,7 +113,7 @@ def test_nan_offset_rejected(tmp_path):
     d["joints"]["l_elbow"]["offset"] = [0, float("nan"), 0]
     p = tmp_path / "n.character.json"
     p.write_text(json.dumps(d))          # json writes NaN as a bare token
-    with pytest.raises(FormatError, match="non-finite"):
+    with pytest.raises(FormatError, match=r"joints\.l_elbow\.offset\[1\]: non-finite number NaN is not allowed"):
         load_character(p)
 
 

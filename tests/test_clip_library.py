@@ -9,6 +9,7 @@ from core.clip import Clip, load_clip
 from core.errors import FormatError
 from core.library import load_library, write_library
 from core.skeleton import N_DOF
+from core.version import software
 
 
 def make_clip(n=5, gloss="TEST"):
@@ -30,10 +31,10 @@ def test_clip_roundtrip(tmp_path):
 @pytest.mark.parametrize("mutate, match", [
     (lambda d: d.pop("frames"), "missing the field 'frames'"),
     (lambda d: d.update(frames=[[1.0, 2.0]]), "each frame must hold"),
-    (lambda d: d.update(fps=-3), "fps must be a positive"),
+    (lambda d: d.update(fps=-3), "fps: must be a positive"),
     (lambda d: d["dof_names"].__setitem__(0, "l_tail_wag"), "unknown DOF 'l_tail_wag'"),
     (lambda d: d.update(format="something"), "not a clip file"),
-    (lambda d: d["frames"][2].__setitem__(4, None), "frames must be lists of numbers|non-finite"),
+    (lambda d: d["frames"][2].__setitem__(4, None), r"frames\[2\]\[4\]: must be a number"),
 ])
 def test_bad_clips(tmp_path, mutate, match):
     c = make_clip()
@@ -51,7 +52,7 @@ def test_nan_frame_named(tmp_path):
     d = c.to_dict()
     d["frames"][3][7] = float("nan")
     (tmp_path / "n.sgclip").write_text(json.dumps(d))
-    with pytest.raises(FormatError, match="frame 3 holds a non-finite value"):
+    with pytest.raises(FormatError, match=r"frames\[3\]\[7\]: non-finite number NaN is not allowed"):
         load_clip(tmp_path / "n.sgclip")
 
 
@@ -75,7 +76,7 @@ def test_library_write_and_load(tmp_path):
     assert back.glosses() == ["EYE", "NOSE", "EYE"]
     assert len({e.file for e in back.entries}) == 3
     assert np.allclose(back.load(back.entries[1]).dof, clips[1].dof)
-    assert lib.provenance == back.provenance == {"kind": "test"}
+    assert lib.provenance == back.provenance == {"kind": "test", "software": software()}
 
 
 def test_cancelled_library_write_leaves_nothing(tmp_path):
