@@ -13,6 +13,7 @@ from pathlib import Path
 from core.clip import now_iso
 from core.library import slug, write_library
 from core.retarget import RetargetSettings, direct, retarget_steps
+from core.review.reviews import carry_reviews
 
 METHODS = ("paper", "direct")
 
@@ -85,6 +86,7 @@ def batch_steps(library, source, targets, out_dir, method="paper", settings=None
                             character=target.name, provenance=prov, should_stop=should_stop)
         if lib is None:
             return written
+        carry_reviews(library.folder, folder, target.name)   # word reviews made on this target
         written.append(folder)
         yield (t_k + 1) * n, total, f"wrote {folder.name}", list(written)
     return written

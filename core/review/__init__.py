@@ -1,0 +1,15 @@
+"""Expert review: word approval in the library, blind recognition studies, ELAN interchange.
+
+* :mod:`.reviews` -- per word and per target review status (``reviews.json`` in a
+  library folder), carried into batch-retargeted libraries;
+* :mod:`.study` -- a study spec and its trials in a seeded, blind order;
+* :mod:`.session` -- the append-only session file (JSON lines, fsynced per
+  answer), resume, recovery of damaged files, merging several sessions;
+* :mod:`.stimuli` -- the motion a trial plays (standard, direct copy, retargeted);
+* :mod:`.stats` -- recognition rates in the paper's Table 2 layout, Wilson
+  intervals, Fleiss' kappa, confusion of perceived words;
+* :mod:`.report` -- CSV and a self-contained HTML report;
+* :mod:`.elan` -- ELAN ``.eaf`` export and import (pympi-ling).
+
+Formats and use: ``docs/review.md``.
+"""

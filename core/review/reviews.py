@@ -1,0 +1,189 @@
+"""Word reviews stored in a library folder (``reviews.json``).
+
+A review says, for one word of a library on one target character, whether an
+expert approved it or found it needs work, who said so and when, a free note
+and the aspects at fault.  ``target`` is the name of the character the word
+was judged on: the library's own character for the standard clip, a target's
+name for the clip retargeted to it.
+
+File format ``signretarget-reviews`` version 1 (``docs/review.md``)::
+
+    {"format": "signretarget-reviews", "version": 1,
+     "reviews": [{"gloss": "EYE", "target": "Lisa", "status": "needs-work",
+                  "reviewer": "anna", "date": "2026-12-15T03:40:00+00:00",
+                  "note": "index lands on the nose", "aspects": ["contact"]}, ...]}
+
+Saved atomically (:func:`core.atomic.write_json_atomic`); validated on load
+with a JSON schema, any fault a one-line :class:`core.errors.FormatError`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+from ..atomic import write_json_atomic
+from ..clip import now_iso, read_json
+from ..errors import FormatError
+
+FORMAT = "signretarget-reviews"
+VERSION = 1
+FILE = "reviews.json"
+STATUSES = ("unreviewed", "approved", "needs-work")
+ASPECTS = ("contact", "handshape", "orientation", "location", "movement", "non-manual")
+
+SCHEMA = {
+    "type": "object",
+    "required": ["format", "version", "reviews"],
+    "properties": {
+        "format": {"const": FORMAT},
+        "version": {"type": "integer", "minimum": 1, "maximum": VERSION},
+        "reviews": {"type": "array", "items": {
+            "type": "object", "required": ["gloss", "target", "status"],
+            "properties": {
+                "gloss": {"type": "string", "minLength": 1},
+                "target": {"type": "string", "minLength": 1},
+                "status": {"enum": list(STATUSES)},
+                "reviewer": {"type": "string"}, "date": {"type": "string"},
+                "note": {"type": "string"},
+                "aspects": {"type": "array", "items": {"enum": list(ASPECTS)}, "uniqueItems": True},
+                "carried_from": {"type": "string"}}}}},
+}
+
+
+@dataclass(frozen=True)
+class WordReview:
+    """The review of word ``gloss`` on character ``target``.
+
+    ``aspects`` is a tuple of names from :data:`ASPECTS` (in that order);
+    ``date`` an ISO 8601 UTC time stamp; ``carried_from`` the library folder a
+    batch copied the review from (empty when made here).
+    """
+
+    gloss: str
+    target: str
+    status: str = "unreviewed"
+    reviewer: str = ""
+    date: str = ""
+    note: str = ""
+    aspects: tuple = ()
+    carried_from: str = ""
+
+    def __post_init__(self):
+        if self.status not in STATUSES:
+            raise ValueError(f"review status must be one of {', '.join(STATUSES)}, got {self.status!r}")
+        bad = [a for a in self.aspects if a not in ASPECTS]
+        if bad:
+            raise ValueError(f"unknown review aspect {bad[0]!r} (known: {', '.join(ASPECTS)})")
+        object.__setattr__(self, "aspects", tuple(a for a in ASPECTS if a in self.aspects))
+
+    @property
+    def key(self) -> tuple:
+        return (self.gloss.lower(), self.target.lower())
+
+    def to_dict(self) -> dict:
+        d = {"gloss": self.gloss, "target": self.target, "status": self.status,
+             "reviewer": self.reviewer, "date": self.date, "note": self.note,
+             "aspects": list(self.aspects)}
+        if self.carried_from:
+            d["carried_from"] = self.carried_from
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "WordReview":
+        return cls(gloss=d["gloss"], target=d["target"], status=d["status"],
+                   reviewer=d.get("reviewer", ""), date=d.get("date", ""), note=d.get("note", ""),
+                   aspects=tuple(d.get("aspects", ())), carried_from=d.get("carried_from", ""))
+
+
+def validate(d, path, schema=SCHEMA, what="reviews file") -> None:
+    """Check ``d`` against ``schema``; raises a one-line FormatError naming ``path``."""
+    import jsonschema
+    try:
+        jsonschema.validate(d, schema)
+    except jsonschema.ValidationError as e:
+        where = "/".join(str(p) for p in e.absolute_path)
+        raise FormatError(f"not a valid {what}: {where + ': ' if where else ''}{e.message}", path) from None
+
+
+@dataclass
+class ReviewStore:
+    """All reviews of one library folder, keyed by (gloss, target), case-insensitive."""
+
+    folder: Path
+    reviews: dict = field(default_factory=dict)
+
+    @property
+    def path(self) -> Path:
+        return Path(self.folder) / FILE
+
+    def get(self, gloss: str, target: str) -> WordReview:
+        """The review of ``gloss`` on ``target``; an unreviewed one when there is none."""
+        return self.reviews.get((gloss.lower(), target.lower())) or WordReview(gloss, target)
+
+    def set(self, review: WordReview, stamp: bool = True) -> WordReview:
+        """Store ``review`` (dated now when ``stamp``); an ``unreviewed`` one removes the entry."""
+        if stamp:
+            review = replace(review, date=now_iso(), carried_from="")
+        if review.status == "unreviewed" and not review.note and not review.aspects:
+            self.reviews.pop(review.key, None)
+        else:
+            self.reviews[review.key] = review
+        return review
+
+    def status(self, gloss: str, target: str | None = None) -> str:
+        """Status of ``gloss`` on ``target``; with ``target=None`` over every target:
+        ``needs-work`` if any says so, else ``approved`` if any approves, else ``unreviewed``."""
+        if target is not None:
+            return self.get(gloss, target).status
+        found = {r.status for k, r in self.reviews.items() if k[0] == gloss.lower()}
+        for s in ("needs-work", "approved"):
+            if s in found:
+                return s
+        return "unreviewed"
+
+    def all(self) -> list:
+        return sorted(self.reviews.values(), key=lambda r: r.key)
+
+    def to_dict(self) -> dict:
+        return {"format": FORMAT, "version": VERSION, "reviews": [r.to_dict() for r in self.all()]}
+
+    def save(self) -> Path:
+        """Write ``reviews.json`` atomically; returns its path."""
+        write_json_atomic(self.path, self.to_dict())
+        return self.path
+
+
+def load_reviews(folder) -> ReviewStore:
+    """The reviews of library ``folder`` (an empty store when it has no ``reviews.json``)."""
+    folder = Path(folder)
+    if folder.is_file():
+        folder = folder.parent
+    path = folder / FILE
+    if not path.exists():
+        return ReviewStore(folder)
+    d = read_json(path, "reviews file")
+    validate(d, path)
+    store = ReviewStore(folder)
+    for r in d["reviews"]:
+        store.set(WordReview.from_dict(r), stamp=False)
+    return store
+
+
+def carry_reviews(source_folder, out_folder, target: str) -> int:
+    """Copy the reviews made on ``target`` in library ``source_folder`` into the library
+    ``out_folder`` (a batch's output for that target); returns how many were copied.
+
+    The copies keep reviewer, date, note and aspects and name the source library
+    in ``carried_from``; reviews already in ``out_folder`` are kept unless a carried
+    review of the same word and target replaces them.
+    """
+    src = load_reviews(source_folder)
+    picked = [r for r in src.all() if r.target.lower() == target.lower()]
+    if not picked:
+        return 0
+    out = load_reviews(out_folder)
+    for r in picked:
+        out.set(replace(r, carried_from=r.carried_from or str(Path(source_folder))), stamp=False)
+    out.save()
+    return len(picked)
