@@ -111,7 +111,9 @@ def test_self_test_retargets_and_renders(tmp_path):
 
 
 def test_self_test_failure_is_one_line(tmp_path):
-    r = _launcher("--self-test", str(tmp_path / "no-such-folder" / "frame.png"))
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    r = _launcher("--self-test", str(blocker / "frame.png"))
     assert r.returncode == 1
     (line,) = r.stderr.strip().splitlines()
     assert line.startswith("self-test failed: rendering:")
