@@ -21,7 +21,7 @@ from .version import software
 FORMAT = "signretarget-clip"
 VERSION = 1
 EXTENSION = ".sgclip"
-CONTACT_CLASSES = ("hand-head", "hand-hand", "near-miss", "none")
+CONTACT_CLASSES = ("hand-head", "hand-hand", "hand-body", "finger-finger", "near-miss", "none")
 WHAT = "clip file"
 #: clip files larger than this are refused before reading (about 30 minutes at 120 fps)
 MAX_CLIP_BYTES = 256 * 1024 * 1024

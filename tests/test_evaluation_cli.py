@@ -126,3 +126,20 @@ def test_evaluate_scale_row(small, tmp_path, capsys):
 def test_evaluate_scale_rejects_bad_sizes(small, capsys):
     rc = main(["evaluate", "--library", str(small), "--targets", "YuXin", "--scale", "ten", "--quiet"])
     assert rc == 2 and "--scale" in capsys.readouterr().err
+
+
+def test_worst_words_and_the_contact_rows(small, tmp_path, capsys):
+    from core.evaluation.evaluate import worst_words
+    js, ht = tmp_path / "w.json", tmp_path / "w.html"
+    assert main(["evaluate", "--library", str(small), "--targets", "YuXin", "--json", str(js),
+                 "--html", str(ht), "--render-worst", "2", "--quiet"]) == 0
+    captured = capsys.readouterr()
+    assert "contact F1 after, all" in captured.out and "EYE" not in captured.err.split("rendering")[0]
+    r = json.loads(js.read_text(encoding="utf-8"))
+    worst = worst_words(r, 2)
+    assert len(worst) == 2 and set(worst) <= set(WORDS)
+    errs = {w["gloss"]: w["results"]["YuXin"]["after_contact_error_max_mm"] or 0.0 for w in r["words"]}
+    rest = set(WORDS) - set(worst)
+    assert min(errs[w] for w in worst) >= max(errs[w] for w in rest) or any(
+        w["results"]["YuXin"]["after"]["word"] != w["gloss"] for w in r["words"])
+    assert "Contact F1 per kind" in ht.read_text(encoding="utf-8")

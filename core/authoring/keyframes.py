@@ -37,9 +37,13 @@ class At:
     """Where a hand point goes.
 
     kind : ``"head"`` (``name`` a head point), ``"hand"`` (``name`` a point of the
-        other hand without side prefix) or ``"body"`` (``name`` a joint; for
-        ``"shoulder"`` the shoulder of the moving arm's side).
-    out : metres along the head surface's outward normal (head targets only).
+        other hand without side prefix), ``"body"`` (``name`` a joint; for
+        ``"shoulder"`` the shoulder of the moving arm's side) or ``"arm"``
+        (``name`` ``"forearm"`` or ``"upper_arm"`` of the other arm, ``out``
+        the fraction of the way from its proximal to its distal joint).
+    out : metres along the head surface's outward normal (head targets).
+    surface : head targets: the point plus ``offset`` is first moved onto the
+        head ellipsoid along the ray from its centre (a stroke along the head).
     offset : metres; world axes for head and body targets, the other hand's
         wrist frame for hand targets.
     world : metres, a further offset in world axes (any kind).
@@ -50,6 +54,7 @@ class At:
     out: float = 0.0
     offset: tuple = (0.0, 0.0, 0.0)
     world: tuple = (0.0, 0.0, 0.0)
+    surface: bool = False
 
 
 @dataclass(frozen=True)
@@ -124,9 +129,16 @@ def _target(character, q, side, at: At) -> np.ndarray:
 
 def _base_target(character, q, side, at: At) -> np.ndarray:
     pose = forward(character, q)
+    if at.kind == "head" and at.surface:
+        return _on_head(character, pose, pose.points[0, POINT_INDEX[at.name]] + np.asarray(at.offset), at.out)
     if at.kind == "head":
         p = pose.points[0, POINT_INDEX[at.name]]
         return p + at.out * head_normal(character, at.name, pose) + np.asarray(at.offset)
+    if at.kind == "arm":
+        other = "l" if side == "r" else "r"
+        a, b = ("shoulder", "elbow") if at.name == "upper_arm" else ("elbow", "wrist")
+        pa, pb = (pose.positions[0, JOINT_INDEX[f"{other}_{j}"]] for j in (a, b))
+        return pa + at.out * (pb - pa) + np.asarray(at.offset)
     if at.kind == "hand":
         other = "l" if side == "r" else "r"
         p = pose.points[0, POINT_INDEX[f"{other}_{at.name}"]]
@@ -138,7 +150,19 @@ def _base_target(character, q, side, at: At) -> np.ndarray:
     raise ValueError(f"unknown target kind {at.kind!r}")
 
 
-def _pose_arm(character, q, side, arm: Arm, where: str) -> np.ndarray:
+def _on_head(character, pose, p, out) -> np.ndarray:
+    """``p`` moved onto the head ellipsoid along the ray from its centre, then ``out`` metres along the normal."""
+    sk = JOINT_INDEX["skullbase"]
+    R = pose.rotations[0, sk]
+    c = pose.positions[0, sk] + R @ np.asarray(character.body["head"]["centre"])
+    radii = np.asarray(character.body["head"]["radii"])
+    x = R.T @ (p - c)
+    x = x / np.linalg.norm(x / radii)
+    n = R @ (x / radii ** 2)
+    return c + R @ x + out * n / np.linalg.norm(n)
+
+
+def _pose_arm(character, q, side, arm: Arm, where: str, solver=reach) -> np.ndarray:
     q = apply_shape(q, side, arm.shape)
     if arm.point is None:
         return neutral_arm(q, side)
@@ -146,23 +170,28 @@ def _pose_arm(character, q, side, arm: Arm, where: str) -> np.ndarray:
     if arm.fingers is not None:
         R = hand_rotation(side, arm.fingers, arm.palm)
     target = _target(character, q, side, arm.at)
-    q, ok = reach(character, q, side, f"{side}_{arm.point}", target, R)
+    q, ok = solver(character, q, side, f"{side}_{arm.point}", target, R)
     if not ok:
         raise AuthoringError(f"{where}: {side}_{arm.point} cannot reach its target")
     return q
 
 
-def solve_keys(character, sign: Sign) -> list:
-    """DOF vectors (70,) radians for every key of ``sign``, each seeded by the previous one."""
+def solve_keys(character, sign: Sign, solver=reach) -> list:
+    """DOF vectors (70,) radians for every key of ``sign``, each seeded by the previous one.
+
+    ``solver(character, q, side, point, target, hand_rotation) -> (q, ok)``
+    places a hand point: the engine's ``reach`` (the bundled library) or
+    :func:`core.authoring.fksolve.place` (the large library).
+    """
     q = neutral_arm(neutral_arm(np.zeros(N_DOF), "l"), "r")
     out = []
     for k, key in enumerate(sign.keys):
         if k and (key.r, key.l) == (sign.keys[k - 1].r, sign.keys[k - 1].l):
             out.append(q.copy())   # a hold: exactly the previous pose
             continue
-        order = ("l", "r") if (key.r.at is not None and key.r.at.kind == "hand") else ("r", "l")
+        order = ("l", "r") if (key.r.at is not None and key.r.at.kind in ("hand", "arm")) else ("r", "l")
         for side in order:
-            q = _pose_arm(character, q, side, getattr(key, side), f"{sign.gloss} key {k}")
+            q = _pose_arm(character, q, side, getattr(key, side), f"{sign.gloss} key {k}", solver)
         out.append(q.copy())
     return out
 
@@ -178,14 +207,15 @@ def interpolate(times, poses, fps: float = FPS) -> np.ndarray:
     return f(np.arange(int(frames[-1]) + 1, dtype=np.float64))
 
 
-def build_clip(character, sign: Sign, fps: float = FPS) -> Clip:
+def build_clip(character, sign: Sign, fps: float = FPS, solver=reach,
+               generator: str = "core.authoring.build_library") -> Clip:
     """The clip of ``sign`` on ``character`` with its keyframes and intended contacts in ``extra``."""
-    poses = solve_keys(character, sign)
+    poses = solve_keys(character, sign, solver)
     dof = interpolate([k.t for k in sign.keys], poses, fps)
     contacts = [{"frames": [int(round(c.t0 * fps)), int(round(c.t1 * fps))], "points": [c.a, c.b]}
                 for c in sign.contacts]
     return Clip(dof=dof, fps=fps, gloss=sign.gloss, meaning=sign.meaning,
                 contact_class=sign.contact_class, character=character.name,
-                provenance={"kind": "authored", "generator": "core.authoring.build_library"},
+                provenance={"kind": "authored", "generator": generator},
                 extra={"keyframes": [int(round(k.t * fps)) for k in sign.keys],
                        "contacts": contacts, "how": sign.how})

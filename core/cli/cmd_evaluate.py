@@ -22,6 +22,8 @@ def register(sub):
                     "(before) and the retargeted clips (after) with the automatic recognizer and "
                     "measure the contact errors; prints the paper's Table 2 layout.")
     p.add_argument("--library", metavar="DIR", help="library folder (default: the bundled library)")
+    p.add_argument("--large", action="store_true",
+                   help="evaluate the large library (resources/library_large, 200+ words)")
     p.add_argument("--targets", metavar="A,B,...",
                    help="target characters: bundled names or character files (default: Lisa,Jali,YuXin,Susan,Lili)")
     p.add_argument("--json", metavar="FILE", help="write the full result as JSON")
@@ -29,6 +31,9 @@ def register(sub):
     p.add_argument("--render-frames", metavar="WORDS",
                    help="comma-separated words whose key frame is rendered into the HTML report "
                         "(standard / without retargeting / retargeted; needs the GUI packages)")
+    p.add_argument("--render-worst", metavar="N", type=int, default=0,
+                   help="also render the key frames of the N words that fared worst after retargeting "
+                        "(not recognized on most targets, then the largest contact error)")
     p.add_argument("--scale", metavar="N,N,...",
                    help="also measure how the recognizer scales: synthetic libraries of these sizes "
                         "(variants of the library's words), ms per decision and the estimated "
@@ -72,6 +77,18 @@ def _render(library, words, targets):
     return out
 
 
+def pick_library(folder, large: bool):
+    """The library of ``--library`` / ``--large`` (default: the bundled one)."""
+    from ..errors import SignRetargetError
+    from ..library import bundled_library, load_library
+    from ..resources import resources_dir
+    if folder and large:
+        raise SignRetargetError("give --library or --large, not both")
+    if large:
+        return load_library(resources_dir() / "library_large")
+    return load_library(folder) if folder else bundled_library()
+
+
 def _sizes(text) -> list:
     from ..errors import SignRetargetError
     try:
@@ -102,9 +119,8 @@ def run(args):
     from ..atomic import write_json_atomic, write_text_atomic
     from ..evaluation.evaluate import DEFAULT_TARGETS, evaluate_library, table
     from ..evaluation.report import html_report
-    from ..library import bundled_library, load_library
 
-    lib = load_library(args.library) if args.library else bundled_library()
+    lib = pick_library(args.library, args.large)
     targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else list(DEFAULT_TARGETS)
     if not targets:
         from ..errors import SignRetargetError
@@ -120,8 +136,11 @@ def run(args):
     if sizes:
         result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)
     frames = None
-    if args.render_frames:
-        words = [w.strip() for w in args.render_frames.split(",") if w.strip()]
+    words = [w.strip() for w in (args.render_frames or "").split(",") if w.strip()]
+    if args.render_worst > 0:
+        from ..evaluation.evaluate import worst_words
+        words += [w for w in worst_words(result, args.render_worst) if w not in words]
+    if words:
         if RENDERER is None:
             print("evaluate: key frames not rendered: the renderer needs the GUI packages "
                   "(pyvista); run through the signretarget launcher", file=sys.stderr)

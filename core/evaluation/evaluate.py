@@ -119,6 +119,22 @@ def contact_stats(metrics, reference=None) -> dict:
     return out
 
 
+def _max_mm(m):
+    e = m.contacts["distance_error_m"]
+    return float(e.max()) * 1000.0 if e.size else None
+
+
+def worst_words(result: dict, n: int) -> list:
+    """The ``n`` words that fared worst after retargeting: most targets not recognized, then the
+    largest contact distance error on any target."""
+    def badness(w):
+        res = w["results"].values()
+        wrong = sum(1 for r in res if r["after"] and r["after"]["word"] != w["gloss"])
+        err = max((r["after_contact_error_max_mm"] or 0.0 for r in res), default=0.0)
+        return (-wrong, -err)
+    return [w["gloss"] for w in sorted(result["words"], key=badness)[:n]]
+
+
 def confusions(recs, clips) -> dict:
     """Per contact class: the words not recognized as themselves, ``{class: {gloss: read as or None}}``."""
     out = {}
@@ -189,8 +205,10 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
         for k, c in enumerate(clips):
             per_word[c.gloss][target.name] = {
                 "before": rb[k].to_dict(), "before_key_error_max_mm": mb[k].summary()["key_error_max_mm"],
+                "before_contact_error_max_mm": _max_mm(mb[k]),
                 "after": ra[k].to_dict() if ra else None,
-                "after_key_error_max_mm": ma[k].summary()["key_error_max_mm"] if ra else None}
+                "after_key_error_max_mm": ma[k].summary()["key_error_max_mm"] if ra else None,
+                "after_contact_error_max_mm": _max_mm(ma[k]) if ra else None}
         out_targets.append(entry)
     return {
         "format": FORMAT, "version": VERSION,

@@ -92,6 +92,37 @@ def histogram_svg(title: str, before: dict, after: dict | None) -> str:
     return "".join(out)
 
 
+def f1_svg(result: dict) -> str:
+    """Bars of contact F1 per kind and target, before (grey) and after (blue)."""
+    from .contacts import KINDS
+    T = result["targets"]
+    kinds = ("all",) + KINDS
+    bw, gap, H, top, left = 9, 14, 170, 20, 34
+    W = left + len(T) * (len(kinds) * 2 * bw + gap) + 10
+    plot = H - top - 40
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="9">']
+    for frac in (0.0, 0.5, 1.0):
+        y = top + plot * (1 - frac)
+        out.append(f'<line x1="{left}" x2="{W - 10}" y1="{y}" y2="{y}" stroke="#ddd"/>'
+                   f'<text x="{left - 3}" y="{y + 3}" text-anchor="end">{frac:g}</text>')
+    for i, t in enumerate(T):
+        x0 = left + i * (len(kinds) * 2 * bw + gap)
+        out.append(f'<text x="{x0 + len(kinds) * bw}" y="{H - 4}" text-anchor="middle">{_e(t["name"])}</text>')
+        for k, kind in enumerate(kinds):
+            for m, (when, col) in enumerate((("before", "#9e9e9e"), ("after", "#1565c0"))):
+                d = ((t.get(when) or {}).get("contacts") or {}).get("contact", {}).get(kind, {})
+                f = d.get("f1")
+                if f is None:
+                    continue
+                x = x0 + (2 * k + m) * bw
+                out.append(f'<rect x="{x}" y="{top + plot * (1 - f):.1f}" width="{bw - 1}" height="{plot * f:.1f}" '
+                           f'fill="{col}"><title>{_e(t["name"])}, {kind}, {when}: F1 {f:.3f}</title></rect>')
+            out.append(f'<text x="{x0 + (2 * k + 1) * bw}" y="{top + plot + 12}" text-anchor="middle">'
+                       f'{_e(kind.split("-")[-1][:5])}</text>')
+    out.append("</svg>")
+    return "".join(out)
+
+
 def _f(digits):
     return lambda v: f"{v:.{digits}f}"
 
@@ -193,6 +224,7 @@ Evaluation time {result['seconds']:.1f} s.</p>{note}
 <table><tr><th>model</th>{head}</tr>{''.join(rows)}</table>
 <h2>Recognition by contact class (before &rarr; after)</h2>
 <table><tr><th>class</th>{head}</tr>{''.join(crow)}</table>
+<h2>Contact F1 per kind (grey: before, blue: after)</h2>{f1_svg(result)}
 <h2>Confusions per contact class</h2>{_confusions(T)}
 <h2>Per word</h2><p><span style="color:{OK}">&#9632;</span> recognized
 <span style="color:{WRONG}">&#9632;</span> read as another word <span style="color:{REJECTED}">&#9632;</span> rejected

@@ -3,16 +3,16 @@
 Volumes (the shapes ``app/body_mesh.py`` draws, simplified):
 
 * **head**: the head ellipsoid (``Character.body['head']``, skullbase frame);
-* **torso**: the chest as a box (``body['torso']`` width x depth, from
-  below the chest joint ``vl1`` to just above the shoulders) riding on
-  ``vl1``; the drawn box is rounded, so near its edges this is an upper
-  bound.
+* **torso**: the chest as the viewport draws it, a rounded box
+  (superellipsoid |x/a|^e + |y/b|^e + |z/c|^e = 1, e = 2 / :data:`ROUNDNESS`;
+  ``body['torso']`` width x depth, from below the chest joint ``vl1`` to
+  just above the shoulders) riding on ``vl1``.
 
 Probes: the 22 sensitive points of each hand and samples along every finger
 segment (wrist to first joint, joint to joint, last joint to the fingertip
 point; at 0, 1/3 and 2/3 of each), so a finger that passes through the head
 between its sensitive points is seen.  Depth: metres along the ray from the
-ellipsoid centre; for the box, the distance to its nearest face.
+centre of the volume (the ellipsoid's or the rounded box's).
 """
 
 from __future__ import annotations
@@ -24,6 +24,8 @@ from ..kinematics import rest_points
 from ..skeleton import JOINT_INDEX
 
 _FINGERS = ("thumb", "index", "middle", "ring", "pinky")
+#: roundness of the chest box (app/body_mesh.py draws it with 0.55)
+ROUNDNESS = 0.55
 _SAMPLES = (0.0, 1.0 / 3.0, 2.0 / 3.0)
 
 
@@ -81,6 +83,12 @@ def penetration(character, pose) -> dict:
     j = JOINT_INDEX["vl1"]
     Rv = pose.rotations[:, j]
     local = np.einsum("nji,npj->npi", Rv, x - pose.positions[:, j, None]) - centre
-    inside = half - np.abs(local)
-    torso = np.where(np.all(inside > 0, axis=-1), inside.min(axis=-1), 0.0).max(axis=1)
-    return {"head": head, "torso": torso}
+    return {"head": head, "torso": rounded_box_depth(local, half).max(axis=1)}
+
+
+def rounded_box_depth(x, half, roundness: float = ROUNDNESS) -> np.ndarray:
+    """How deep points ``x`` (..., 3), in the box's frame, lie inside the rounded box, along the ray from its centre."""
+    F = np.sum(np.abs(x / half) ** (2.0 / roundness), axis=-1)
+    s = F ** (roundness / 2.0)                      # F(t x) = t^(2/r) F(x): the surface is at t = 1 / s
+    r = np.linalg.norm(x, axis=-1)
+    return np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)

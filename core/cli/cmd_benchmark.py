@@ -1,0 +1,61 @@
+"""signretarget benchmark: export the evaluation as plain files, and score another method's results."""
+
+from __future__ import annotations
+
+import sys
+
+
+def register(sub):
+    p = sub.add_parser(
+        "benchmark", help="export the evaluation as a benchmark folder, or score results against one",
+        description="export: write the library (BVH on the source character), the characters (JSON and "
+                    "BVH skeletons), the contact labels per frame, the metric definitions and a README "
+                    "with the protocol.  score: score a folder of results (TARGET/WORD.bvh or .sgclip) "
+                    "with the same metrics and recognizer as `signretarget evaluate`.")
+    s = p.add_subparsers(dest="action", metavar="ACTION")
+    e = s.add_parser("export", help="write a benchmark folder",
+                     description="Write a benchmark folder DIR from a library.")
+    e.add_argument("dir", metavar="DIR")
+    e.add_argument("--library", metavar="DIR", help="library folder (default: the bundled library)")
+    e.add_argument("--large", action="store_true", help="use the large library (resources/library_large)")
+    e.add_argument("--targets", metavar="A,B,...", help="target characters (default: Lisa,Jali,YuXin,Susan,Lili)")
+    e.add_argument("--no-baselines", action="store_true", help="do not write the identity and direct-copy results")
+    e.add_argument("--quiet", action="store_true")
+    e.set_defaults(func=run_export)
+    c = s.add_parser("score", help="score results against a benchmark folder",
+                     description="Score THEIRS (one folder per target: WORD.bvh or WORD.sgclip) against "
+                                 "the benchmark folder given by --against.")
+    c.add_argument("theirs", metavar="THEIRS")
+    c.add_argument("--against", metavar="DIR", required=True, help="the benchmark folder")
+    c.add_argument("--json", metavar="FILE", help="write the scores as JSON")
+    c.add_argument("--quiet", action="store_true")
+    c.set_defaults(func=run_score)
+    p.set_defaults(func=lambda a: (p.print_help(), 2)[1])
+
+
+def _progress(args):
+    def say(msg):
+        if not args.quiet:
+            print(f"benchmark: {msg}", file=sys.stderr, flush=True)
+    return say
+
+
+def run_export(args):
+    from ..benchmark.export import export
+    from ..evaluation.evaluate import DEFAULT_TARGETS
+    from .cmd_evaluate import pick_library
+    lib = pick_library(args.library, args.large)
+    targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else list(DEFAULT_TARGETS)
+    m = export(args.dir, lib, targets, baselines=not args.no_baselines, progress=_progress(args))
+    print(f"wrote {len(m['words'])} words for {', '.join(m['targets'])} to {args.dir}")
+    return 0
+
+
+def run_score(args):
+    from ..atomic import write_json_atomic
+    from ..benchmark.score import score, table
+    r = score(args.theirs, args.against, progress=_progress(args))
+    print(table(r))
+    if args.json:
+        write_json_atomic(args.json, r)
+    return 0

@@ -1,0 +1,113 @@
+"""The large library: coverage, contacts checked by forward kinematics, no penetration, independence from the
+engine's IK, raw variants, and a byte-for-byte rebuild."""
+
+import numpy as np
+import pytest
+
+from core.authoring import build_large
+from core.authoring.signs import SIGNS
+from core.character import HEAD_POINTS, point_region
+from core.characters import get_character
+from core.clip import CONTACT_CLASSES
+from core.kinematics import limit_violations
+from core.library import load_library
+from core.resources import resources_dir
+
+FOLDER = resources_dir() / "library_large"
+SAMPLE = {"EYE", "TAP-GLABELLA-PALM", "PINCH-INDEX-TIP-RIGHT", "STROKE-CHEEK", "BOTH-CHEEK-PALM"}
+
+
+@pytest.fixture(scope="module")
+def large():
+    return load_library(FOLDER)
+
+
+@pytest.fixture(scope="module")
+def clips(large):
+    return [c for _, c in large.clips()]
+
+
+def test_size_classes_and_the_bundled_subset(large, clips):
+    assert len(large) >= 200
+    glosses = {c.gloss for c in clips}
+    assert {s.gloss for s in SIGNS} <= glosses
+    assert {c.contact_class for c in clips} == set(CONTACT_CLASSES)
+    size = sum(p.stat().st_size for p in FOLDER.glob("*") if p.is_file())
+    assert size < 6_000_000, f"{size / 1e6:.1f} MB"
+
+
+def test_coverage_of_regions_hands_body_and_moves(clips):
+    regions, sides, body, kinds = set(), set(), set(), set()
+    for c in clips:
+        for ct in c.extra["contacts"]:
+            a, b = ct["points"]
+            sides.add(a[0])
+            if b in HEAD_POINTS:
+                regions.add(point_region(b))
+            if b in ("chest", "l_shoulder", "r_shoulder", "l_forearm"):
+                body.add(b)
+    assert regions >= {point_region(p) for p in HEAD_POINTS}
+    assert sides == {"l", "r"}
+    assert body >= {"chest", "l_shoulder", "r_shoulder", "l_forearm"}
+    glosses = {c.gloss for c in clips}
+    assert any(g.startswith("BOTH-") for g in glosses)           # both hands to the head at once
+    assert sum(g.startswith("STROKE-") for g in glosses) >= 4     # moving contacts
+    assert sum(c.contact_class == "near-miss" for c in clips) >= 20
+    pinch = [c for c in clips if c.contact_class == "finger-finger"]
+    ends = {"tip" if ct["points"][1].endswith("_tip") else "pad" for c in pinch for ct in c.extra["contacts"]}
+    assert ends == {"tip", "pad"} and {c.gloss.rsplit("-", 1)[1] for c in pinch} == {"RIGHT", "LEFT"}
+
+
+def test_contacts_hold_by_forward_kinematics_and_no_penetration(clips):
+    joe = get_character("Joe")
+    from core.authoring.large import penetrates
+    for c in clips:
+        assert build_large.contact_error(joe, c) <= build_large.CONTACT_TOLERANCE, c.gloss
+        assert not limit_violations(joe, c.dof).any(), c.gloss
+        if c.extra["set"] == "generated":
+            assert not penetrates(joe, c), c.gloss
+
+
+def test_every_word_has_a_raw_variant_made_the_same_every_time(clips, tmp_path):
+    """raw/ is not kept in git (size): it is rewritten from the clean words, deterministically."""
+    for k in (1, 2):
+        build_large.build_raw(tmp_path / f"l{k}", clips[::7])
+    raw = {c.gloss: c for _, c in load_library(tmp_path / "l1" / "raw").clips()}
+    assert set(raw) == {c.gloss for c in clips[::7]}
+    for c in clips[::7]:
+        r = raw[c.gloss]
+        assert r.n_frames == c.n_frames and r.provenance["kind"] == "captured"
+        assert 0.1 < np.degrees(np.abs(r.dof - c.dof)).mean() < 10.0
+    _same_files(tmp_path / "l1" / "raw", tmp_path / "l2" / "raw")
+
+
+def test_authoring_does_not_use_the_engine_ik(monkeypatch, tmp_path):
+    import core.retarget.armik as armik
+
+    def refuse(*a, **k):
+        raise AssertionError("the large library must not be authored with the engine's IK")
+    monkeypatch.setattr(armik, "reach", refuse)
+    monkeypatch.setattr("core.authoring.keyframes.reach", refuse)
+    clips, skipped = build_large.build_clips({"HUMAN"})
+    assert [c.gloss for c in clips] == ["HUMAN"] and not skipped
+
+
+def _same_files(a, b):
+    assert list(a.glob("*.sgclip"))
+    for p in sorted(a.glob("*.sgclip")):
+        assert p.read_bytes() == (b / p.name).read_bytes(), p.name
+
+
+def test_rebuild_of_a_sample_is_byte_identical(tmp_path):
+    build_large.build(tmp_path / "lib", SAMPLE)
+    assert len(list((tmp_path / "lib").glob("*.sgclip"))) == len(SAMPLE)
+    _same_files(tmp_path / "lib", FOLDER)
+
+
+@pytest.mark.slow
+def test_full_rebuild_is_byte_identical(tmp_path):
+    build_large.build(tmp_path / "lib")
+    names = sorted(p.name for p in FOLDER.iterdir() if p.is_file())
+    assert names == sorted(p.name for p in (tmp_path / "lib").iterdir() if p.is_file())
+    for n in names:
+        assert (tmp_path / "lib" / n).read_bytes() == (FOLDER / n).read_bytes(), n
