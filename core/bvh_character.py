@@ -25,7 +25,8 @@ from pathlib import Path
 import numpy as np
 
 from . import bvh as B
-from .bvh_mapping import MAPPINGS, REQUIRED, find, resolve, skeleton_kind
+from .skeletons.model import claims_project, import_skeleton
+from .skeletons.root import root_from_world, root_summary
 from .character import POINT_INDEX, Character
 from .character_builder import FINGER_Z, Measures, build_character
 from .clip import Clip
@@ -118,27 +119,17 @@ def write_clip_bvh(path, clip: Clip, character: Character, units: str = "m",
 # =============================================================================
 # shared helpers
 # =============================================================================
-def _load(src, units):
+def _open(src, units, mapping=None):
+    """(bvh, import skeleton or None for our own layout, unit, scale, source, reason)."""
     bvh = src if isinstance(src, B.Bvh) else B.read_bvh(src)
     if not bvh.joints:
         raise FormatError("BVH file has no joints", bvh.path, 1)
-    unit, scale, source, why = B.resolve_units(bvh, units)
-    return bvh, unit, scale, source, why
-
-
-def _mapping_for(bvh: B.Bvh):
-    kind = skeleton_kind(bvh.names)
-    if kind == "project":
+    if claims_project(bvh) and mapping is None:
         _check_project(bvh)
-        return MAPPINGS["project"], {n: bvh.index(n) for n in JOINT_NAMES}
-    if kind == "unknown":
-        have = set(bvh.names)
-        raise FormatError("cannot map this skeleton's joint names to the project skeleton "
-                          "(expected Mixamo-style, MocapBank-style or project names; "
-                          f"joints start {', '.join(sorted(have)[:4])}...)",
-                          bvh.path, bvh.joints[0].line or None)
-    m = MAPPINGS[kind]
-    return m, resolve(m, bvh.names)
+        unit, scale, source, why = B.resolve_units(bvh, units)
+        return bvh, None, unit, scale, source, why
+    sk = import_skeleton(bvh, units, mapping)
+    return bvh, sk, sk.unit, sk.scale, sk.units_source, sk.units_reason
 
 
 def _check_project(bvh: B.Bvh) -> None:
@@ -171,15 +162,6 @@ def _min_rotation(u, d):
     perp = np.cross(u, np.where(np.abs(u[..., :1]) < 0.9, [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]))
     ax = np.where((s < 1e-12)[..., None], perp, ax)
     return matrix_from_axis_angle(normalize(ax), np.arctan2(s, c))
-
-
-def _bone_tip(bvh: B.Bvh, b: int):
-    """Rest vector (file units) from BVH joint ``b`` to its End Site (else its first child)."""
-    pos = bvh.rest_positions()
-    if bvh.joints[b].end_site is not None:
-        return bvh.joints[b].end_site.copy()
-    kids = bvh.children(b)
-    return pos[kids[0]] - pos[b] if kids else None
 
 
 def _bone_children():
@@ -233,22 +215,18 @@ def _measures(pos, idx, tip, top_y, hips_y, floor_y, legs) -> Measures:
                     palm_width=float(np.mean(palms)) if palms else None)
 
 
-def _head_top(bvh, m, idx, scale):
+def _head_top(sk):
     """Rest height (m) of the head top: the mapping's head-top joint, else the head's
-    End Site, else 0.15 m above the head joint."""
-    pos = bvh.rest_positions() * scale
-    if m.head_top is not None:
-        t = find(bvh.names, m.head_top)
-        if t is not None:
-            return float(pos[t, 1])
-    h = idx["skullbase"]
-    end = bvh.joints[h].end_site
-    if end is not None:
-        return float(pos[h, 1] + end[1] * scale)
-    return float(pos[h, 1] + 0.15)
+    End Site (or only child), else 0.15 m above the head joint."""
+    if "head_top" in sk.idx:
+        return float(sk.rest[sk.idx["head_top"], 1])
+    h = sk.idx["skullbase"]
+    t = sk.tip(h)
+    return float(sk.rest[h, 1] + (t[1] if t is not None and t[1] > 0 else 0.15))
 
 
-def character_from_bvh(src, units: str | None = None, name: str | None = None) -> Character:
+def character_from_bvh(src, units: str | None = None, name: str | None = None,
+                       mapping=None) -> Character:
     """A character from a BVH skeleton's rest pose (see ``docs/bvh.md``).
 
     Parameters
@@ -269,12 +247,11 @@ def character_from_bvh(src, units: str | None = None, name: str | None = None) -
     character (``signretarget convert ... --save-character F``), edit the JSON
     file and use it with ``--character F``.
     """
-    bvh, unit, scale, _, _ = _load(src, units)
-    m, idx = _mapping_for(bvh)
+    bvh, sk, unit, scale, _, _ = _open(src, units, mapping)
     nm = name or (Path(bvh.path).stem if bvh.path else "bvh")
-    if m.kind == "project":
+    if sk is None:
         return _project_character(bvh, scale, nm)
-    return _third_party_character(bvh, m, idx, scale, nm)
+    return _third_party_character(sk, nm)
 
 
 def _project_character(bvh, scale, nm):
@@ -317,28 +294,23 @@ def _project_character(bvh, scale, nm):
     return ch
 
 
-def _third_party_character(bvh, m, idx, scale, nm):
-    missing = [j for j in REQUIRED if j not in idx]
-    if missing:
-        raise FormatError(f"{m.kind} skeleton lacks the joint for {missing[0]!r} "
-                          f"({m.joints[missing[0]]})", bvh.path, bvh.joints[0].line or None)
-    pos = bvh.rest_positions() * scale
+def _third_party_character(sk, nm):
+    bvh, m, idx, pos = sk.bvh, sk.mapping, sk.idx, sk.rest
     _, ends = bvh.rest_end_sites()
-    ys = np.concatenate([pos[:, 1], ends[:, 1] * scale if ends.size else np.empty(0)])
+    ys = np.concatenate([pos[:, 1], sk.to_ours(ends)[:, 1] if ends.size else np.empty(0)])
     hips = idx["HumanoidRoot"]
-    top = _head_top(bvh, m, idx, scale)
+    top = _head_top(sk)
     floor = float(ys.min())
     legs = (pos[hips, 1] - floor) > 0.5 * (top - pos[hips, 1])
 
     def tip(joint):
-        e = bvh.joints[idx[joint]].end_site
-        return None if e is None else e * scale
+        return sk.tip(idx[joint])
 
     meas = _measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
     ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
     off = ch.offsets
     J = JOINT_INDEX
-    piv = find(bvh.names, m.chest_pivot)
+    piv = idx["vl1"]
     if legs:
         off[J["HumanoidRoot"]] = [0.0, pos[hips, 1] - floor, 0.0]
     off[J["vl1"]] = pos[piv] - pos[hips]
@@ -349,19 +321,18 @@ def _third_party_character(bvh, m, idx, scale, nm):
         off[J[f"{s}_shoulder"]] = pos[idx[f"{s}_shoulder"]] - pos[piv]
         off[J[f"{s}_elbow"]] = [0.0, -np.linalg.norm(pos[idx[f"{s}_elbow"]] - pos[idx[f"{s}_shoulder"]]), 0.0]
         off[J[f"{s}_wrist"]] = [0.0, -np.linalg.norm(pos[idx[f"{s}_wrist"]] - pos[idx[f"{s}_elbow"]]), 0.0]
-    if m.has_fingers:
-        for s in "lr":
-            if all(f"{s}_{d}{k}" in idx for d in DIGITS for k in (1, 2, 3)):
-                _overlay_fingers(ch, bvh, idx, scale, s)
+    for s in "lr":
+        if m.has_fingers(s):
+            _overlay_fingers(ch, sk, s)
     _refresh_measures(ch)
     ch.source = str(bvh.path)
     ch.validate(bvh.path)
     return ch
 
 
-def _hand_alignment(ch: Character, bvh, idx, s) -> np.ndarray:
+def _hand_alignment(ch: Character, sk, s) -> np.ndarray:
     """Rotation taking our rest hand frame onto the BVH's (middle-finger and across-palm axes)."""
-    pos = bvh.rest_positions()
+    pos, idx = sk.rest, sk.idx
     cr = ch.rest_joint_positions()
     J = JOINT_INDEX
     ours = frame_from_two_vectors(cr[J[f"{s}_middle1"]] - cr[J[f"{s}_wrist"]],
@@ -371,10 +342,10 @@ def _hand_alignment(ch: Character, bvh, idx, s) -> np.ndarray:
     return theirs @ ours.T
 
 
-def _overlay_fingers(ch: Character, bvh, idx, scale, s) -> None:
+def _overlay_fingers(ch: Character, sk, s) -> None:
     """Give ``ch`` the BVH's finger geometry, turned into our rest pose by the hand alignment."""
-    A = _hand_alignment(ch, bvh, idx, s)
-    pos = bvh.rest_positions() * scale
+    A = _hand_alignment(ch, sk, s)
+    pos, idx = sk.rest, sk.idx
     J = JOINT_INDEX
     sx = 1.0 if s == "l" else -1.0
     palmar = np.array([-sx, 0.0, 0.0])
@@ -383,10 +354,10 @@ def _overlay_fingers(ch: Character, bvh, idx, scale, s) -> None:
         chain = [f"{s}_wrist"] + [f"{s}_{d}{i}" for i in (1, 2, 3)]
         for a, b in zip(chain, chain[1:]):
             ch.offsets[J[b]] = A.T @ (pos[idx[b]] - pos[idx[a]])
-        tipv = _bone_tip(bvh, idx[chain[-1]])
+        tipv = sk.tip(idx[chain[-1]])
         if tipv is None:
             continue
-        tip = A.T @ (tipv * scale)
+        tip = A.T @ tipv
         rad = ch.body["finger_radius"][d]
         ch.point_offset[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]] = tip
         if d == "thumb":
@@ -586,7 +557,7 @@ def _chest_fit(ch: Character, X: np.ndarray, idx: dict) -> np.ndarray:
     return np.swapaxes(Vt, 1, 2) @ D @ np.swapaxes(U, 1, 2)
 
 
-def _alignments(ch: Character, bvh: B.Bvh, idx: dict, m) -> dict:
+def _alignments(ch: Character, sk) -> dict:
     """Per mapped joint: rotation taking our rest bone direction onto the BVH's.
 
     Torso and head: identity (both skeletons stand upright facing +Z).  Arm
@@ -594,7 +565,7 @@ def _alignments(ch: Character, bvh: B.Bvh, idx: dict, m) -> dict:
     so twist follows the parent; the hand, when fingers exist, uses its full
     frame (middle-finger direction and the index-to-little-finger axis).
     """
-    pos = bvh.rest_positions()
+    pos, idx = sk.rest, sk.idx
     cr = ch.rest_joint_positions()
     A = {j: np.eye(3) for j in ("HumanoidRoot", "vl1", "vc7", "skullbase")}
     for name in JOINT_NAMES:
@@ -604,7 +575,7 @@ def _alignments(ch: Character, bvh: B.Bvh, idx: dict, m) -> dict:
         Ap = A.get(p, np.eye(3))
         child = BONE_CHILD[name]
         if name.endswith("_wrist") and all(f"{name[0]}_{d}1" in idx for d in ("middle", "index", "pinky")):
-            A[name] = _hand_alignment(ch, bvh, idx, name[0])
+            A[name] = _hand_alignment(ch, sk, name[0])
             continue
         if child is not None and child in idx:
             ours = cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]]
@@ -613,7 +584,7 @@ def _alignments(ch: Character, bvh: B.Bvh, idx: dict, m) -> dict:
             pt = _tip_point(name)
             ours = (ch.point_offset[POINT_INDEX[pt]] if pt
                     else cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]])
-            theirs = _bone_tip(bvh, idx[name])
+            theirs = sk.tip(idx[name])
         if theirs is None or np.linalg.norm(theirs) < 1e-9:
             A[name] = Ap
             continue
@@ -622,7 +593,7 @@ def _alignments(ch: Character, bvh: B.Bvh, idx: dict, m) -> dict:
 
 
 def clip_from_bvh(src, units: str | None = None, character: Character | None = None,
-                  gloss: str | None = None) -> tuple:
+                  gloss: str | None = None, mapping=None) -> tuple:
     """Import BVH motion as a clip on the project skeleton.
 
     Parameters
@@ -632,71 +603,99 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     character : the character the motion is solved on; default
         :func:`character_from_bvh` of the same file
     gloss : gloss of the clip (default: from our header, else the file stem)
+    mapping : a mapping file, or a dict role -> BVH joint name (None: unmapped),
+        overriding any part of the automatic mapping (third-party skeletons)
 
     Returns
     -------
-    (clip, character, report) : the clip (DOF in radians), the character it was
+    (clip, character, report) : the clip (DOF in radians; ``clip.root`` the
+        pelvis motion, see :mod:`core.skeletons.root`), the character it was
         solved on, and a dict saying which unit was used and why, how joints were
-        mapped, how much rotation was dropped (a joint lacks the axis) and
-        clamped (joint limits), in degrees, and the distance in metres between
-        the clip played on the character and the BVH's own elbows, wrists and
-        fingertips (root frame).
+        mapped, the axes found, how much rotation was dropped (a joint lacks the
+        axis) and clamped (joint limits), in degrees, and the distance in metres
+        between the clip played on the character and the BVH's own elbows,
+        wrists and fingertips (root frame).
     """
-    bvh, unit, scale, usrc, why = _load(src, units)
+    bvh, sk, unit, scale, usrc, why = _open(src, units, mapping)
     if bvh.n_frames == 0:
         raise FormatError("BVH file has no frames", bvh.path, bvh.motion_line or None)
-    m, idx = _mapping_for(bvh)
-    ch = character or character_from_bvh(bvh, unit)
-    hdr = bvh.header or {}
-    n = bvh.n_frames
-    report = {"file": bvh.path, "skeleton": m.kind, "units": unit, "units_source": usrc,
-              "units_reason": why, "frames": n}
-    W = bvh.world(scale)
-    if m.kind == "project":
-        dof, dropped = _project_dof(bvh)
-        sol = _Solver(ch, n)
-        sol.raw = sol.dof = dof   # our own file: read back as written, never clamped
-        sol.dropped = dropped
-        out = (dof < ch.limits[:, 0] - 1e-9) | (dof > ch.limits[:, 1] + 1e-9)
-        report["frames_outside_limits"] = int(out.any(axis=1).sum())
-        Rr, Xr = W.rotations[:, 0], W.positions[:, 0]
+    ch = character or (character_from_bvh(bvh, unit) if sk is None
+                       else _third_party_character(sk, Path(bvh.path).stem if bvh.path else "bvh"))
+    report = {"file": bvh.path, "skeleton": sk.kind if sk else "project", "units": unit,
+              "units_source": usrc, "units_reason": why, "frames": bvh.n_frames}
+    if sk is None:
+        W = bvh.world(scale)
+        idx = {n: bvh.index(n) for n in JOINT_NAMES}
+        sol = _solve_project(bvh, ch, report)
+        root = root_from_world(W.rotations[:, 0], W.positions[:, 0], ch.offsets[0])
     else:
-        sol = _Solver(ch, n)
+        W = sk.world()
+        idx = sk.idx
+        sol = _solve_third_party(sk, ch, W, report)
         hips = idx["HumanoidRoot"]
-        Rr, Xr = W.rotations[:, hips], W.positions[:, hips]
-        RrT = np.swapaxes(Rr, 1, 2)
-        Wrel = RrT[:, None] @ W.rotations
-        Xrel = np.einsum("nab,njb->nja", RrT, W.positions - Xr[:, None]) + ch.offsets[0]
-        A = _alignments(ch, bvh, idx, m)
-
-        def target(j):
-            return Wrel[:, idx[j]] @ A[j] if j in idx and j in A else None
-
-        for name in JOINT_NAMES:
-            if name.split("_")[-1] in ("shoulder", "elbow", "wrist"):
-                if name.endswith("_shoulder"):
-                    s = name[0]
-                    _arm(sol, s, target(f"{s}_shoulder"), target(f"{s}_wrist"),
-                         Xrel[:, idx[f"{s}_elbow"]], Xrel[:, idx[f"{s}_wrist"]])
-                continue
-            if name == "vc7":
-                sol.place(name)
-                continue
-            if name == "vl1":
-                sol.solve_generic(name, _chest_fit(ch, Xrel, idx))
-                continue
-            sol.solve_generic(name, target(name))
-        ang = np.degrees(_angle(Rr))
-        report["root_rotation_dropped_deg"] = round(float(ang.max()), 3)
-        report["mapped"] = {o: bvh.names[b] for o, b in idx.items()}
-        used = set(idx.values())
-        report["unused_bvh_joints"] = [nm for i, nm in enumerate(bvh.names) if i not in used]
-        report["unsourced_joints"] = [j for j in JOINT_NAMES if j not in idx and JOINT_AXES[j]]
+        root = root_from_world(W.rotations[:, hips], W.positions[:, hips])
     dof = sol.dof
     if not np.all(np.isfinite(dof)):
         raise FormatError("motion import gave non-finite angles (degenerate skeleton or "
                           "absurdly large values)", bvh.path, bvh.motion_line or None)
-    clamp = np.degrees(np.abs(sol.raw - dof))
+    _report_losses(report, sol)
+    h = idx["HumanoidRoot"]
+    report["position_error_m"] = _position_error(ch, dof, idx, W, W.rotations[:, h], W.positions[:, h])
+    report["root_motion"] = root_summary(root)
+    clip = _make_clip(bvh, ch, dof, root, report, gloss)
+    return clip, ch, report
+
+
+def _solve_project(bvh, ch, report) -> "_Solver":
+    """Our own file: read back as written, never clamped."""
+    dof, dropped = _project_dof(bvh)
+    sol = _Solver(ch, bvh.n_frames)
+    sol.raw = sol.dof = dof
+    sol.dropped = dropped
+    out = (dof < ch.limits[:, 0] - 1e-9) | (dof > ch.limits[:, 1] + 1e-9)
+    report["frames_outside_limits"] = int(out.any(axis=1).sum())
+    return sol
+
+
+def _solve_third_party(sk, ch, W, report) -> "_Solver":
+    """Our DOF from the world rotations and positions of the mapped joints (hips frame)."""
+    idx, bvh = sk.idx, sk.bvh
+    sol = _Solver(ch, bvh.n_frames)
+    hips = idx["HumanoidRoot"]
+    Rr, Xr = W.rotations[:, hips], W.positions[:, hips]
+    RrT = np.swapaxes(Rr, 1, 2)
+    Wrel = RrT[:, None] @ W.rotations
+    Xrel = np.einsum("nab,njb->nja", RrT, W.positions - Xr[:, None]) + ch.offsets[0]
+    A = _alignments(ch, sk)
+
+    def target(j):
+        return Wrel[:, idx[j]] @ A[j] if j in idx and j in A else None
+
+    for name in JOINT_NAMES:
+        if name.split("_")[-1] in ("shoulder", "elbow", "wrist"):
+            if name.endswith("_shoulder"):
+                s = name[0]
+                _arm(sol, s, target(f"{s}_shoulder"), target(f"{s}_wrist"),
+                     Xrel[:, idx[f"{s}_elbow"]], Xrel[:, idx[f"{s}_wrist"]])
+            continue
+        if name == "vc7":
+            sol.place(name)
+        elif name == "vl1":
+            sol.solve_generic(name, _chest_fit(ch, Xrel, idx))
+        else:
+            sol.solve_generic(name, target(name))
+    report["mapped"] = {o: bvh.names[b] for o, b in idx.items()}
+    used = set(idx.values())
+    report["unused_bvh_joints"] = [nm for i, nm in enumerate(bvh.names) if i not in used]
+    report["unsourced_joints"] = [j for j in JOINT_NAMES if j not in idx and JOINT_AXES[j]]
+    report["convention"] = sk.mapping.title
+    report["axes"] = {"up": sk.axes.up, "forward": sk.axes.forward}
+    report["notes"] = list(sk.mapping.notes)
+    return sol
+
+
+def _report_losses(report: dict, sol) -> None:
+    clamp = np.degrees(np.abs(sol.raw - sol.dof))
     report["clamped_deg"] = {DOFS[i].name: round(float(clamp[:, i].max()), 3)
                              for i in range(N_DOF) if clamp[:, i].max() > 1e-6}
     report["clamped_frames"] = {DOFS[i].name: int((clamp[:, i] > 1e-6).sum())
@@ -705,20 +704,22 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
                              for j, v in sol.dropped.items() if np.max(v) > 1e-6}
     report["max_clamped_deg"] = round(float(clamp.max()), 3)
     report["max_dropped_deg"] = max(report["dropped_deg"].values(), default=0.0)
-    report["position_error_m"] = _position_error(ch, dof, bvh, idx, m, W, Rr, Xr)
+
+
+def _make_clip(bvh, ch, dof, root, report, gloss) -> Clip:
+    hdr = bvh.header or {}
     fps = float(hdr["fps"]) if isinstance(hdr.get("fps"), (int, float)) else _snap_fps(bvh.fps)
     report["fps"] = fps
-    prov = {"kind": "imported", "format": "bvh", "from": bvh.path, "skeleton": m.kind,
-            "units": unit, "units_source": usrc,
+    prov = {"kind": "imported", "format": "bvh", "from": bvh.path, "skeleton": report["skeleton"],
+            "units": report["units"], "units_source": report["units_source"],
             "max_dropped_deg": report["max_dropped_deg"],
             "max_clamped_deg": report["max_clamped_deg"]}
-    clip = Clip(dof=dof, fps=fps,
+    return Clip(dof=dof, fps=fps,
                 gloss=str(gloss if gloss is not None else hdr.get("gloss", Path(bvh.path).stem)),
                 meaning=str(hdr.get("meaning", "")),
                 contact_class=str(hdr.get("contact_class", "none")),
                 character=_clip_character(hdr, ch, bvh),
-                provenance=prov)
-    return clip, ch, report
+                provenance=prov, root=root)
 
 
 def _clip_character(hdr: dict, ch: Character, bvh: B.Bvh) -> str:
@@ -740,7 +741,7 @@ def _snap_fps(fps: float) -> float:
     return float(r) if r > 0 and abs(fps - r) < 1e-4 * fps else round(fps, 6)
 
 
-def _position_error(ch, dof, bvh, idx, m, W, Rr, Xr) -> dict:
+def _position_error(ch, dof, idx, W, Rr, Xr) -> dict:
     """Max/mean distance (m, root frame) between our FK and the BVH's elbows, wrists, fingertips."""
     pose = forward(ch, dof)
     RrT = np.swapaxes(Rr, 1, 2)

@@ -1,0 +1,235 @@
+"""The import model: any BVH hierarchy as it is, a mapping onto our joints, axes and units.
+
+:func:`import_skeleton` reads nothing new from the file: it takes the raw
+:class:`core.bvh.Bvh` (every joint, its own offsets and channels), finds the
+mapping (:func:`detect_mapping`: our own layout, else the name tables, else the
+tree's structure, then an optional mapping file on top), the axes and the unit,
+and keeps the rest pose in our axes and metres.  Joints the mapping does not
+name stay in the tree: their rotations compose into the world rotation of the
+next mapped joint below them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import bvh as B
+from ..errors import FormatError
+from ..skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
+from .axes import Axes, detect_axes, resolve_units
+from .conventions import REQUIRED, ROLES, Mapping, by_names
+from .structure import Tree, by_structure, fingers_below
+
+MAPPING_FORMAT = "signretarget-mapping"
+
+
+@dataclass
+class ImportSkeleton:
+    """A BVH skeleton ready for import (see module docstring).
+
+    Attributes
+    ----------
+    bvh : the raw file
+    mapping : the :class:`~core.skeletons.conventions.Mapping` used
+    idx : role -> joint index in ``bvh.joints``
+    axes : file -> our axes
+    unit, scale, units_source, units_reason : as :func:`core.bvh.resolve_units`
+    rest : (J, 3) rest joint positions, metres, our axes
+    """
+
+    bvh: B.Bvh
+    mapping: Mapping
+    idx: dict
+    axes: Axes
+    unit: str
+    scale: float
+    units_source: str
+    units_reason: str
+    rest: np.ndarray
+
+    @property
+    def kind(self) -> str:
+        return self.mapping.kind
+
+    def to_ours(self, v) -> np.ndarray:
+        """File vectors (..., 3) in file units -> our axes in metres."""
+        return np.asarray(v, float) @ self.axes.C.T * self.scale
+
+    def tip(self, b: int):
+        """Rest vector (m, our axes) from joint ``b`` to its End Site, else to its first child."""
+        j = self.bvh.joints[b]
+        if j.end_site is not None:
+            return self.to_ours(j.end_site)
+        kids = self.bvh.children(b)
+        return self.rest[kids[0]] - self.rest[b] if kids else None
+
+    def world(self) -> B.BvhPose:
+        """World FK of every frame in our axes and metres (rotations conjugated, so the
+        rest pose stays the identity)."""
+        w = self.bvh.world(self.scale)
+        C = self.axes.C
+        return B.BvhPose(C @ w.rotations @ C.T, w.positions @ C.T,
+                         w.end_positions @ C.T, w.end_joint)
+
+
+def _is_project(bvh: B.Bvh) -> bool:
+    """Exactly our 40-joint tree with our rest pose (arm segments straight down)."""
+    if set(bvh.names) != set(JOINT_NAMES) or len(bvh.names) != len(JOINT_NAMES):
+        return False
+    for j in bvh.joints:
+        want = PARENT[JOINT_INDEX[j.name]]
+        got = bvh.joints[j.parent].name if j.parent >= 0 else None
+        if (JOINT_NAMES[want] if want >= 0 else None) != got:
+            return False
+    for s in "lr":
+        for seg in ("elbow", "wrist"):
+            o = bvh.joints[bvh.index(f"{s}_{seg}")].offset
+            if abs(o[0]) + abs(o[2]) > 1e-6 * max(abs(o[1]), 1e-12) or o[1] >= 0:
+                return False
+    return True
+
+
+def claims_project(bvh: B.Bvh) -> bool:
+    """Our own header, or exactly our tree and rest pose."""
+    return ((bvh.header or {}).get("format") == "signretarget-bvh"
+            or ("HumanoidRoot" in bvh.names and _is_project(bvh)))
+
+
+def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
+    """The mapping of a third-party skeleton: name tables, else structure; fingers a
+    name table missed are looked for in the tree; ``override`` (role -> joint name or
+    None) replaces any part."""
+    m, tried = by_names(bvh.names)
+    if m is None:
+        m = by_structure(bvh)
+        if tried:
+            best = max(tried, key=lambda t: t[1])
+            m.notes.insert(0, f"no name table applies (closest: {best[0]}, lacking "
+                              f"{', '.join(best[2])}); mapped from the tree")
+    tree = Tree(bvh)
+    where = {n: i for i, n in enumerate(bvh.names)}
+    for s in "lr":
+        w = m.joints.get(f"{s}_wrist")
+        if w is None or m.has_fingers(s):
+            continue
+        f = fingers_below(tree, where[w], s)
+        if f and not any(k in m.joints for k in f):
+            m.joints.update({r: bvh.names[i] for r, i in f.items()})
+            m.how.update({r: "structure" for r in f})
+        elif not any(k.startswith(f"{s}_") and k[2:-1] in
+                     ("thumb", "index", "middle", "ring", "pinky") for k in m.joints):
+            m.notes.append(f"no chain with five branches below the "
+                           f"{'left' if s == 'l' else 'right'} arm: fingers are left at rest")
+    if override:
+        for role, name in override.items():
+            if name is None:
+                m.joints.pop(role, None)
+                m.how.pop(role, None)
+            else:
+                m.joints[role] = name
+                m.how[role] = "mapping file"
+    return m
+
+
+def read_mapping_file(path, names) -> dict:
+    """Role -> BVH joint name (or None) from a mapping file; one-line errors."""
+    from ..clip import read_json
+    d = read_json(path, "mapping file")
+    if not isinstance(d, dict) or not isinstance(d.get("joints"), dict):
+        raise FormatError("a mapping file is a JSON object with a 'joints' object "
+                          f"(format {MAPPING_FORMAT!r})", path)
+    have = set(names)
+    out = {}
+    for role, name in d["joints"].items():
+        if role not in ROLES:
+            raise FormatError(f"unknown joint {role!r} in the mapping file (ours are "
+                              "HumanoidRoot, vl1, vc7, skullbase, l_shoulder ... r_pinky3, "
+                              "head_top, jaw, l_eye, r_eye)", path)
+        if name is not None and name not in have:
+            raise FormatError(f"the mapping file maps {role!r} to {name!r}, "
+                              "which is not a joint of the BVH file", path)
+        out[role] = name
+    return out
+
+
+def _require(bvh: B.Bvh, m: Mapping) -> None:
+    missing = m.missing()
+    if missing:
+        why = "; ".join(m.notes) if m.notes else ""
+        raise FormatError(f"cannot map this skeleton onto ours: no joint for "
+                          f"{', '.join(missing)}" + (f" ({why})" if why else "")
+                          + "; give a mapping file (signretarget info FILE --write-mapping M.json, "
+                          "edit, then --mapping M.json)", bvh.path, bvh.joints[0].line or None)
+
+
+def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> ImportSkeleton:
+    """The :class:`ImportSkeleton` of a third-party (non-project) BVH.
+
+    ``mapping``: a mapping file path, or a dict role -> joint name (None: unmapped).
+    """
+    override = mapping
+    if mapping is not None and not isinstance(mapping, dict):
+        override = read_mapping_file(mapping, bvh.names)
+    m = detect_mapping(bvh, override)
+    _require(bvh, m)
+    where = {n: i for i, n in enumerate(bvh.names)}
+    idx = {r: where[n] for r, n in m.joints.items()}
+    raw = bvh.rest_positions()
+    up = raw[idx["skullbase"]] - raw[idx["HumanoidRoot"]]
+    left = raw[idx["l_shoulder"]] - raw[idx["r_shoulder"]]
+    axes = detect_axes(up, left)
+    rest_f = raw @ axes.C.T
+    _, ends = bvh.rest_end_sites()
+    unit, scale, src, why = resolve_units(bvh, units, rest_f, ends @ axes.C.T, idx["HumanoidRoot"])
+    return ImportSkeleton(bvh, m, idx, axes, unit, scale, src, why, rest_f * scale)
+
+
+def mapping_report(sk: ImportSkeleton) -> dict:
+    """What ``info`` says: every mapped pair, what was left unmapped and why."""
+    m, bvh = sk.mapping, sk.bvh
+    used = set(sk.idx.values())
+    mapped = {r: {"joint": n, "found_by": m.how.get(r, "names")} for r, n in m.joints.items()}
+    ours = {}
+    for r in JOINT_NAMES:
+        if r not in m.joints:
+            ours[r] = ("no DOF: stays at rest" if r == "vc7" else
+                       "the file has no such joint: stays at rest")
+    theirs = {}
+    for i, n in enumerate(bvh.names):
+        if i in used:
+            continue
+        theirs[n] = _why_unused(sk, i)
+    return {"convention": m.kind, "title": m.title, "mapped": mapped,
+            "ours_unmapped": ours, "theirs_unused": theirs, "notes": list(m.notes)}
+
+
+def _why_unused(sk: ImportSkeleton, i: int) -> str:
+    bvh = sk.bvh
+    what = sk.mapping.known.get(bvh.names[i])
+    mapped_of = {v: k for k, v in sk.idx.items()}
+    below = None
+    todo = list(bvh.children(i))
+    while todo:
+        j = todo.pop(0)
+        if j in mapped_of:
+            below = mapped_of[j]
+            break
+        todo += bvh.children(j)
+    above = any(a in mapped_of for a in _ancestors(bvh, i))
+    lead = f"{what}: " if what else ""
+    if below is not None and above:
+        return f"{lead}between mapped joints, its rotation composes into {below}"
+    return f"{lead}not used (no mapped joint below it)"
+
+
+def _ancestors(bvh, i):
+    p = bvh.joints[i].parent
+    while p >= 0:
+        yield p
+        p = bvh.joints[p].parent
+
+
+__all__ = ["ImportSkeleton", "import_skeleton", "detect_mapping", "read_mapping_file",
+           "mapping_report", "claims_project", "REQUIRED"]
