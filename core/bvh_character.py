@@ -330,16 +330,35 @@ def _third_party_character(sk, nm):
     return ch
 
 
-def _hand_alignment(ch: Character, sk, s) -> np.ndarray:
-    """Rotation taking our rest hand frame onto the BVH's (middle-finger and across-palm axes)."""
+#: a rest hand twist within this of a quarter turn is taken as exactly that (palms down,
+#: forward, in ... are conventions, not measurements)
+TWIST_SNAP_DEG = 20.0
+
+
+def _forearm_alignment(sk, s) -> np.ndarray:
+    """Shortest-arc alignment of our straight-down arm onto the BVH's upper arm, then forearm."""
     pos, idx = sk.rest, sk.idx
-    cr = ch.rest_joint_positions()
-    J = JOINT_INDEX
-    ours = frame_from_two_vectors(cr[J[f"{s}_middle1"]] - cr[J[f"{s}_wrist"]],
-                                  cr[J[f"{s}_index1"]] - cr[J[f"{s}_pinky1"]])
-    theirs = frame_from_two_vectors(pos[idx[f"{s}_middle1"]] - pos[idx[f"{s}_wrist"]],
-                                    pos[idx[f"{s}_index1"]] - pos[idx[f"{s}_pinky1"]])
-    return theirs @ ours.T
+    down = np.array([0.0, -1.0, 0.0])
+    A = _min_rotation(down, pos[idx[f"{s}_elbow"]] - pos[idx[f"{s}_shoulder"]])
+    return _min_rotation(A @ down, pos[idx[f"{s}_wrist"]] - pos[idx[f"{s}_elbow"]]) @ A
+
+
+def hand_twist(sk, s) -> float:
+    """Rest twist (radians) of the BVH's hand about its forearm, from the across-palm axis
+    (index to little-finger knuckle; 0: palms as ours would be after the arm's shortest
+    arc, e.g. palms down in a T-pose), snapped to a quarter turn within TWIST_SNAP_DEG."""
+    pos, idx = sk.rest, sk.idx
+    a = _forearm_alignment(sk, s).T @ (pos[idx[f"{s}_index1"]] - pos[idx[f"{s}_pinky1"]])
+    th = float(np.arctan2(a[0], a[2]))
+    q = np.radians(90.0) * round(th / np.radians(90.0))
+    return q if abs(np.degrees(th - q)) <= TWIST_SNAP_DEG else th
+
+
+def _hand_alignment(ch: Character, sk, s) -> np.ndarray:
+    """Rotation taking our rest hand frame onto the BVH's: the forearm's alignment, turned
+    about the forearm by the hand's rest twist (the BVH's hand is taken as straight in
+    line with its forearm at rest; any bend becomes part of the imported hand)."""
+    return _forearm_alignment(sk, s) @ matrix_from_axis_index(1, hand_twist(sk, s))
 
 
 def _overlay_fingers(ch: Character, sk, s) -> None:
