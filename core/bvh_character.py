@@ -26,7 +26,7 @@ import numpy as np
 
 from . import bvh as B
 from .skeletons.model import claims_project, import_skeleton
-from .skeletons.root import root_from_world, root_summary
+from .skeletons.root import root_from_world, root_summary, root_transform
 from .character import POINT_INDEX, Character
 from .character_builder import FINGER_Z, Measures, build_character
 from .clip import Clip
@@ -93,7 +93,7 @@ def bvh_from_clip(clip: Clip, character: Character, units: str = "m",
             joints.append(B.BvhJoint(name, int(PARENT[i]), character.offsets[i] * k,
                                      joint_channels(name), end))
     n = clip.n_frames
-    cols = [np.broadcast_to(character.offsets[0] * k, (n, 3)), np.zeros((n, 3))]
+    cols = list(_root_columns(clip, character, k))
     deg = np.degrees(clip.dof)
     for name in JOINT_NAMES[1:]:
         block = np.zeros((n, 3))
@@ -108,6 +108,16 @@ def bvh_from_clip(clip: Clip, character: Character, units: str = "m",
                "contact_class": clip.contact_class, "character": clip.character,
                "fps": clip.fps}
     return B.Bvh(joints=joints, frames=frames, frame_time=1.0 / clip.fps, header=hdr)
+
+
+def _root_columns(clip: Clip, character: Character, k: float) -> tuple:
+    """Root position (file units) and X-Y-Z rotation (degrees) columns: the character's root
+    offset plus the clip's root motion (:mod:`core.skeletons.root`), else the offset alone."""
+    n = clip.n_frames
+    R, t = root_transform(clip.root, n)
+    pos = (character.offsets[0] + t) * k
+    rot = np.degrees(euler_from_matrix(R, "XYZ")) if clip.root is not None else np.zeros((n, 3))
+    return pos, rot
 
 
 def write_clip_bvh(path, clip: Clip, character: Character, units: str = "m",
@@ -324,10 +334,32 @@ def _third_party_character(sk, nm):
     for s in "lr":
         if m.has_fingers(s):
             _overlay_fingers(ch, sk, s)
+    _place_eyes(ch, sk)
     _refresh_measures(ch)
     ch.source = str(bvh.path)
     ch.validate(bvh.path)
     return ch
+
+
+#: an eye joint sits at the eyeball's centre; our eye point is on the cornea, this far in front
+EYEBALL_RADIUS = 0.012
+FACE_POINTS = ("glabella_pt", "pronasale_pt", "stomion_pt", "menton_pt", "l_cheek_pt",
+               "r_cheek_pt", "l_eye_pt", "r_eye_pt")
+
+
+def _place_eyes(ch: Character, sk) -> None:
+    """Eye joints, when the skeleton has both, place the eye points; the other face points
+    (brow, nose, mouth, chin, cheeks) move with the eyes' midpoint."""
+    if not ("l_eye" in sk.idx and "r_eye" in sk.idx):
+        return
+    head = sk.rest[sk.idx["skullbase"]]
+    eyes = {s: sk.rest[sk.idx[f"{s}_eye"]] - head + [0.0, 0.0, EYEBALL_RADIUS] for s in "lr"}
+    old = (ch.point_offset[POINT_INDEX["l_eye_pt"]] + ch.point_offset[POINT_INDEX["r_eye_pt"]]) / 2
+    shift = (eyes["l"] + eyes["r"]) / 2 - old
+    for p in FACE_POINTS:
+        ch.point_offset[POINT_INDEX[p]] = ch.point_offset[POINT_INDEX[p]] + shift
+    for s in "lr":
+        ch.point_offset[POINT_INDEX[f"{s}_eye_pt"]] = eyes[s]
 
 
 #: a rest hand twist within this of a quarter turn is taken as exactly that (palms down,

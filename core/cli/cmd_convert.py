@@ -28,6 +28,15 @@ def register(sub):
     p.add_argument("--save-character", metavar="FILE",
                    help="BVH -> clip: also save the character built from the BVH skeleton "
                         "(*.character.json), e.g. to edit its sensitive points")
+    p.add_argument("--mapping", metavar="FILE.json",
+                   help="BVH -> clip: a mapping file (see signretarget info --write-mapping) "
+                        "overriding any part of the automatic joint mapping")
+    p.add_argument("--layout", choices=["rig", "project"],
+                   help="BVH output: 'rig' writes on a rig's own skeleton (names, tree, offsets, "
+                        "channel orders, unit, rest pose): the character's BVH file for a clip "
+                        "input (the default when the character is a .bvh file), the input's own "
+                        "skeleton for a BVH input; 'project' on our 40-joint skeleton (the "
+                        "default otherwise)")
     p.add_argument("--no-header", action="store_true",
                    help="clip -> BVH: omit the one-line signretarget comment on the "
                         "HIERARCHY line (gloss, meaning, character, fps, unit)")
@@ -54,6 +63,27 @@ def _write(path: Path, fn) -> None:
         raise FormatError(f"cannot write: {e.strerror or e}", path) from None
 
 
+def _rig(layout, charref, default):
+    """The BVH rig a clip is written on, or None for our own layout."""
+    is_bvh = isinstance(charref, str) and charref.lower().endswith(".bvh")
+    if layout == "rig" and not is_bvh and default is None:
+        raise FormatError("--layout rig needs a character that is a BVH file (--character RIG.bvh)",
+                          charref)
+    if layout == "project" or (layout is None and not is_bvh):
+        return None
+    return charref if is_bvh else default
+
+
+def _write_rig(dst, clip, ch, rig, units) -> int:
+    from ..skeletons.rig import write_on_rig
+    notes = []
+    _write(dst, lambda: notes.extend(write_on_rig(dst, clip, ch, rig, units)))
+    print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on the skeleton of {rig}")
+    for n in notes:
+        print(f"note: {n}")
+    return 0
+
+
 def run(args):
     from ..bvh_character import clip_from_bvh, write_clip_bvh
     from ..characters import get_character
@@ -73,12 +103,15 @@ def run(args):
         out_units = units or "m"
         if args.character:
             clip = clip.copy(character=_reference(args.character, ch))
+        rig = _rig(args.layout, args.character or clip.character, None)
+        if rig is not None:
+            return _write_rig(dst, clip, ch, rig, units)
         _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=out_units,
                                            header=not args.no_header))
         print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
               f"lengths in {out_units} ({'--units' if units else 'default'})")
         return 0
-    clip, ch, rep = clip_from_bvh(src, units=units)
+    clip, ch, rep = clip_from_bvh(src, units=units, mapping=args.mapping)
     if args.character:
         clip.character = _reference(args.character, get_character(args.character))
     print(f"read {src}: {rep['skeleton']} skeleton, {rep['frames']} frames at {rep['fps']:g} fps; "
@@ -94,6 +127,8 @@ def run(args):
     try:
         if kout == "clip":
             _write(dst, lambda: clip.save(dst))
+        elif args.layout == "rig":
+            _write_rig(dst, clip, ch, src, units)
         else:
             _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
                                                header=not args.no_header))

@@ -15,10 +15,16 @@ def register(sub):
     p.add_argument("file", metavar="FILE")
     p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
                    help="length unit of a BVH file (default: inferred from the skeleton size)")
+    p.add_argument("--mapping", metavar="FILE.json",
+                   help="BVH: a mapping file (our joint -> the file's joint, or null) that "
+                        "overrides any part of the automatic mapping")
+    p.add_argument("--write-mapping", metavar="OUT.json",
+                   help="BVH: write the mapping found (with --mapping applied) as a mapping "
+                        "file to edit and pass back with --mapping")
     p.set_defaults(func=run)
 
 
-def describe(path, units="auto") -> dict:
+def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
     from ..clip import read_json, Clip
     from ..character import Character
     from ..library import load_library
@@ -32,9 +38,9 @@ def describe(path, units="auto") -> dict:
                 "contact_classes": sorted({e.contact_class for e in lib.entries}),
                 "provenance": lib.provenance}
     if p.suffix.lower() == ".bvh":
-        from ..bvh import read_bvh
-        b = read_bvh(p)
-        return b.describe(units=None if units == "auto" else units)
+        return _describe_bvh(p, None if units == "auto" else units, mapping, write_mapping)
+    if mapping or write_mapping:
+        raise FormatError("--mapping and --write-mapping apply to BVH files only", p)
     d = read_json(p, "file")
     fmt = d.get("format") if isinstance(d, dict) else None
     if fmt == "signretarget-clip":
@@ -51,7 +57,26 @@ def describe(path, units="auto") -> dict:
     raise FormatError(f"unknown file format {fmt!r}", p)
 
 
+def _describe_bvh(p, units, mapping, write_mapping) -> dict:
+    from ..atomic import write_json_atomic
+    from ..bvh import read_bvh
+    from ..skeletons.describe import describe_skeleton
+    from ..skeletons.model import identity_mapping
+    b = read_bvh(p)
+    out = b.describe(units=units)
+    skel, sk = describe_skeleton(b, units, mapping)
+    out.update(skel)
+    if write_mapping:
+        doc = sk.mapping.to_dict() if sk is not None else identity_mapping()
+        try:
+            write_json_atomic(write_mapping, doc)
+        except OSError as e:
+            raise FormatError(f"cannot write: {e.strerror or e}", write_mapping) from None
+        out["mapping_written"] = str(write_mapping)
+    return out
+
+
 def run(args):
-    info = describe(args.file, args.units)
+    info = describe(args.file, args.units, args.mapping, args.write_mapping)
     print(json.dumps(info, indent=1, ensure_ascii=False))
     return 0

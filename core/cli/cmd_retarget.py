@@ -30,22 +30,35 @@ def register(sub):
                    help="solve every frame independently, as the paper (no temporal coherence)")
     p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
                    help="length unit of BVH input (default: inferred)")
+    p.add_argument("--mapping", metavar="FILE.json",
+                   help="mapping file for a third-party BVH input (see signretarget info "
+                        "--write-mapping)")
+    p.add_argument("--layout", choices=["rig", "project"],
+                   help="BVH output: 'rig' writes on the target BVH's own skeleton (its names, "
+                        "tree, offsets, channel orders, unit, rest pose; the default when "
+                        "--target is a .bvh file), 'project' on our 40-joint skeleton")
     p.set_defaults(func=run)
 
 
-def load_motion(path, units="auto"):
+def load_motion(path, units="auto", mapping=None):
     """A clip from .sgclip or .bvh, and the character it was recorded on (or None)."""
     p = Path(path)
     if p.suffix.lower() == ".bvh":
         from ..bvh_character import clip_from_bvh
-        clip, character, report = clip_from_bvh(p, units=None if units == "auto" else units)
+        clip, character, report = clip_from_bvh(p, units=None if units == "auto" else units,
+                                                mapping=mapping)
         return clip, character
     from ..clip import load_clip
     return load_clip(p), None
 
 
-def save_motion(clip, character, path):
+def save_motion(clip, character, path, rig=None, units=None):
+    """Write ``clip``: .sgclip, or BVH on our skeleton, or on ``rig`` (a BVH path) when given.
+    Returns notes on what the output could not hold."""
     p = Path(path)
+    if p.suffix.lower() == ".bvh" and rig is not None:
+        from ..skeletons.rig import write_on_rig
+        return write_on_rig(p, clip, character, rig, units)
     if p.suffix.lower() == ".bvh":
         from ..bvh_character import write_clip_bvh
         write_clip_bvh(p, clip, character)
@@ -53,6 +66,7 @@ def save_motion(clip, character, path):
         clip.save(p)
     else:
         raise FormatError("output must end in .sgclip or .bvh", p)
+    return []
 
 
 def _json_safe(x):
@@ -103,7 +117,7 @@ def run(args):
     from ..characters import get_character
     from ..retarget import RetargetSettings, retarget
     from ..atomic import write_json_atomic
-    clip, own = load_motion(args.input, args.units)
+    clip, own = load_motion(args.input, args.units, args.mapping)
     units = None if args.units == "auto" else args.units
     source = get_character(args.source, units) if args.source else (own or get_character(clip.character or "Joe"))
     target = get_character(args.target, units)
@@ -111,8 +125,11 @@ def run(args):
     if out.suffix.lower() not in (".sgclip", ".bvh"):
         raise FormatError("output must end in .sgclip or .bvh", out)
     settings = RetargetSettings(method=args.method, smooth=not args.independent)
-    res = retarget(clip, source, target, settings)
-    save_motion(res.clip, target, out)
+    res = retarget(clip, source, target, settings)   # keeps clip.root, scaled (core.skeletons.root)
+    if getattr(target, "source", "") != "bundled" and Path(args.target).is_file():
+        res.clip.character = str(Path(args.target).resolve())   # a file: get_character rebuilds it
+    rig = _rig(args, out)
+    notes = save_motion(res.clip, target, out, rig, units)
     if args.report:
         write_json_atomic(args.report, report_dict(res), indent=None)
     s = summary(res)
@@ -126,5 +143,19 @@ def run(args):
                          f"{v['unreachable_frames']} unreachable, {v['clamped_frames']} clamped")
     if s.get("invalid_input_frames"):
         parts.append(f"  {s['invalid_input_frames']} input frames held NaN/inf and were replaced")
+    if clip.root is not None:
+        parts.append(f"  root motion kept, scaled by the hip heights ({target.name} / {source.name})")
+    if rig is not None:
+        parts.append(f"  written on the skeleton of {args.target}")
+    parts += [f"  note: {n}" for n in notes]
     print("\n".join(parts), file=sys.stdout)
     return 0
+
+
+def _rig(args, out):
+    """The target BVH whose own skeleton the output is written on, or None."""
+    is_bvh = str(args.target).lower().endswith(".bvh")
+    layout = args.layout or ("rig" if is_bvh else "project")
+    if layout == "rig" and not is_bvh:
+        raise FormatError("--layout rig needs a .bvh --target (the rig to write on)", args.target)
+    return args.target if layout == "rig" and out.suffix.lower() == ".bvh" else None

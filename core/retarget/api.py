@@ -93,8 +93,11 @@ def direct(clip: Clip, target) -> Clip:
 
 def retarget_steps(clip, source, target, settings: RetargetSettings | None = None):
     """Generator form of :func:`retarget` for GUIs: yields ``(done, total)``."""
+    from ..skeletons.root import carry_root
     from .pipeline import retarget_steps as _steps
-    return (yield from _steps(clip, source, target, settings or RetargetSettings()))
+    res = yield from _steps(clip, source, target, settings or RetargetSettings())
+    carry_root(res.clip, clip, source, target)   # root motion, scaled by the hip heights
+    return res
 
 
 def _run(gen):

@@ -154,6 +154,12 @@ def read_mapping_file(path, names) -> dict:
     return out
 
 
+def identity_mapping() -> dict:
+    """The mapping file of our own layout (every joint onto itself)."""
+    return {"format": MAPPING_FORMAT, "version": 1, "convention": "project",
+            "joints": {r: r for r in JOINT_NAMES}}
+
+
 def _require(bvh: B.Bvh, m: Mapping) -> None:
     missing = m.missing()
     if missing:
@@ -220,7 +226,7 @@ def _why_unused(sk: ImportSkeleton, i: int) -> str:
     above = any(a in mapped_of for a in _ancestors(bvh, i))
     lead = f"{what}: " if what else ""
     if below is not None and above:
-        return f"{lead}between mapped joints, its rotation composes into {below}"
+        return f"{lead}between mapped joints, its rotation composes into the next one, {below}"
     return f"{lead}not used (no mapped joint below it)"
 
 

@@ -67,11 +67,17 @@ def hip_height(character) -> float:
 
 def carry_root(clip, source_clip, source, target):
     """Give ``clip`` (retargeted onto ``target``) the source clip's root motion, the
-    displacement scaled by ``hip_height(target) / hip_height(source)``.  Returns ``clip``."""
+    displacement scaled by ``hip_height(target) / hip_height(source)``.  Returns ``clip``.
+
+    ``source`` and ``target``: characters, or names/files for
+    :func:`core.characters.get_character`.  Called by :func:`core.retarget.retarget_steps`
+    (so :func:`core.retarget.retarget` and the app keep root motion)."""
     root = getattr(source_clip, "root", None)
     if root is None or clip.n_frames != root.shape[0]:
         return clip
-    hs, ht = hip_height(source), hip_height(target)
+    from ..characters import get_character
+    hs, ht = (hip_height(c if hasattr(c, "offsets") else get_character(c)) if c is not None else 0.0
+              for c in (source, target))
     k = ht / hs if hs > 1e-6 and ht > 1e-6 else 1.0
     out = root.copy()
     out[:, :3] *= k

@@ -1,0 +1,67 @@
+"""What an imported skeleton's rest pose is: arms (T, A at an angle, down), palms, elbows.
+
+All directions are taken from the rest positions in our axes (after
+:mod:`.axes`): the upper arm's angle below the horizontal (0: T-pose, 90:
+arms hanging), its forward angle, the rest bend of the elbow, and the palm's
+facing from the hand's rest twist (:func:`core.bvh_character.hand_twist`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: elevation below the horizontal (degrees) up to which the arms are a T-pose; arms
+#: steeper than ARMS_DOWN hang
+T_POSE, ARMS_DOWN = 15.0, 75.0
+
+_FACING = {(1, 1): "up", (1, -1): "down", (2, 1): "forward", (2, -1): "back"}
+
+
+def _deg(x) -> float:
+    return round(float(np.degrees(x)), 1)
+
+
+def arm_pose(sk, s: str) -> dict:
+    """Rest description of one arm (``s`` is ``"l"`` or ``"r"``)."""
+    P, idx = sk.rest, sk.idx
+    up = P[idx[f"{s}_elbow"]] - P[idx[f"{s}_shoulder"]]
+    fo = P[idx[f"{s}_wrist"]] - P[idx[f"{s}_elbow"]]
+    u = up / np.linalg.norm(up)
+    elev = _deg(np.arcsin(np.clip(-u[1], -1, 1)))
+    fwd = _deg(np.arcsin(np.clip(u[2], -1, 1)))
+    bend = _deg(np.arccos(np.clip(u @ fo / np.linalg.norm(fo), -1, 1)))
+    if abs(fwd) > 60:
+        kind = "arms forward" if fwd > 0 else "arms back"
+    elif elev < T_POSE:
+        kind = "T-pose"
+    elif elev < ARMS_DOWN:
+        kind = f"A-pose ({elev:g} deg below horizontal)"
+    else:
+        kind = "arms down"
+    return {"pose": kind, "below_horizontal_deg": elev, "forward_deg": fwd,
+            "elbow_bend_deg": bend, "palm": palm_facing(sk, s)}
+
+
+def palm_facing(sk, s: str) -> str:
+    """Where the palm faces at rest: down, up, forward, back, in (toward the body), out;
+    ``unknown (no fingers)`` without finger joints."""
+    if not sk.mapping.has_fingers(s):
+        return "unknown (no fingers)"
+    from ..bvh_character import _hand_alignment
+    sx = 1.0 if s == "l" else -1.0
+    n = _hand_alignment(None, sk, s) @ np.array([-sx, 0.0, 0.0])   # our palm faces the thigh
+    k = int(np.argmax(np.abs(n)))
+    if k == 0:
+        return "in" if n[0] * sx < 0 else "out"
+    return _FACING[(k, int(np.sign(n[k])))]
+
+
+def rest_pose(sk) -> dict:
+    """Both arms, and a one-word summary when they agree."""
+    arms = {side: arm_pose(sk, s) for s, side in (("l", "left"), ("r", "right"))}
+    kinds = {a["pose"].split(" (")[0] for a in arms.values()}
+    palms = {a["palm"] for a in arms.values()}
+    summary = kinds.pop() if len(kinds) == 1 else "mixed"
+    if len(palms) == 1 and not next(iter(palms)).startswith("unknown"):
+        summary += f", palms {next(iter(palms))}"
+    return {"summary": summary, **arms}
