@@ -35,6 +35,12 @@ ACTIONS = [
     ("cam_signer", "&View", "Si&gner's view", "3", lambda w: partial(w.viewport.set_camera, "signer"), False),
     ("cam_quarter", "&View", "&Three-quarter view", "4",
      lambda w: partial(w.viewport.set_camera, "three_quarter"), False),
+    ("cam_face", "&View", "F&ace view (follows the faces)", "5", lambda w: partial(w.viewport.set_follow, "face"),
+     False),
+    ("cam_hands", "&View", "&Hands view (follows the hands)", "6",
+     lambda w: partial(w.viewport.set_follow, "hands"), False),
+    ("follow_contact", "&View", "Follow the &contact", "F",
+     lambda w: (lambda on: w.viewport.set_follow("contact" if on else None)), True),
     ("cam_reset", "&View", "&Reset camera", "R", lambda w: w.viewport.reset_camera, False),
     ("two_panes", "&View", "&Two panes (hide direct copy)", "T", lambda w: w.viewport.set_two_panes, True),
     ("markers", "&View", "Sensitive-point &markers", "M", lambda w: w.viewport.set_markers_visible, True),
@@ -45,7 +51,8 @@ ACTIONS = [
 ]
 
 TOOLBAR = ["open", "open_library", None, "TARGET", "retarget", "cancel", None, "play", None,
-           "cam_front", "cam_side", "cam_signer", "cam_quarter", "cam_reset", "two_panes", "markers", None,
+           "cam_front", "cam_side", "cam_signer", "cam_quarter", "cam_face", "cam_hands", "follow_contact",
+           "cam_reset", "two_panes", "markers", None,
            "export_png", "batch"]
 
 ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIcon,
@@ -56,7 +63,27 @@ ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIc
          "about": QStyle.SP_MessageBoxInformation, "batch": QStyle.SP_FileDialogDetailedView,
          "quit": QStyle.SP_DialogCloseButton}
 
-TOOL_TEXT = {"cam_front": "Front", "cam_side": "Side", "cam_signer": "Signer's view", "cam_quarter": "3/4",
+#: tooltips that say what an action is for (the label alone when missing)
+TIPS = {
+    "open": "Open a clip (.sgclip) or a BVH file; a BVH plays on its own skeleton",
+    "open_library": "Open a sign library folder (library.json and its clips)",
+    "export_png": "Save the viewport as word-target-frame.png, with a caption if File > Caption is on",
+    "batch": "Retarget every word of the library to chosen targets and write one library per target",
+    "retarget": "Retarget the clip onto the target again (the direct copy shows at once)",
+    "cancel": "Stop the retargeting running in the background",
+    "play": "Play or pause at the clip's frame rate (frames are dropped, not slowed, on a slow display)",
+    "cam_signer": "From the front at head height: the view of someone watching the signer",
+    "cam_face": "Frame the faces in every pane and follow them",
+    "cam_hands": "Frame the signing hands in every pane and follow them",
+    "follow_contact": "Frame the active key pair (the yellow line) in every pane and follow it; "
+                      "the hands when no contact is near",
+    "two_panes": "Hide the direct copy to compare the standard and the retargeted character",
+    "markers": "Show the 55 sensitive points (head, hands) the contacts are measured between",
+    "png_caption": "Add a caption to exported images: word, characters, frame and distances",
+}
+
+TOOL_TEXT = {"cam_face": "Face", "cam_hands": "Hands", "follow_contact": "Follow contact",
+             "cam_front": "Front", "cam_side": "Side", "cam_signer": "Signer", "cam_quarter": "3/4",
              "cam_reset": "Reset", "two_panes": "2 panes", "markers": "Markers",
              "open_library": "Library", "export_png": "PNG", "batch": "Batch",
              "open": "Open", "retarget": "Retarget", "cancel": "Cancel", "play": "Play"}
@@ -82,7 +109,8 @@ def build(window) -> dict[str, QAction]:
             a.setIcon(style.standardIcon(ICONS[name]))
         a.setCheckable(checkable)
         a.setIconText(TOOL_TEXT.get(name, text.replace("&", "")))
-        a.setToolTip(f"{text.replace('&', '')} ({a.shortcut().toString()})" if key else text.replace("&", ""))
+        tip = TIPS.get(name, text.replace("&", ""))
+        a.setToolTip(f"{tip} ({a.shortcut().toString()})" if key else tip)
         if handler is not None:  # else a setting the window reads when needed
             slot = handler(window)
             (a.toggled if checkable else a.triggered).connect(slot if checkable else (lambda _=False, s=slot: s()))

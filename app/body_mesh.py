@@ -24,6 +24,8 @@ TROUSERS = (0.22, 0.24, 0.30)
 EYE = (0.10, 0.08, 0.08)
 LIPS = (0.70, 0.30, 0.30)
 HAIR = (0.25, 0.17, 0.10)
+NAIL = (0.98, 0.86, 0.86)
+FINGER_SCALE = 1.6   # finger radii drawn this much thicker than the character file's (they read at a distance)
 
 
 def _polydata(points, tris, normals) -> pv.PolyData:
@@ -214,20 +216,62 @@ def _arm(add, P, pts, body, s, skin, shirt, scale):
     add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 16), shirt)
     add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, 18), shirt)
     add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, 18), skin)
+    _hand(add, P, pts, body, s, skin, scale)
+
+
+def oriented_ellipsoid(centre, axes, radii, res=12) -> pv.PolyData:
+    """An ellipsoid at ``centre`` with semi-axes ``radii`` along the rows of ``axes`` (3, 3)."""
+    axes = np.asarray(axes, float)
+    e = ellipsoid((0.0, 0.0, 0.0), radii, res)
+    e.points = np.asarray(e.points) @ axes + np.asarray(centre, float)
+    e.point_data["Normals"] = np.asarray(e.point_data["Normals"]) @ axes
+    return e
+
+
+def _frame(along, towards):
+    """Rows: a unit vector across, one ``towards`` (made normal to ``along``), ``along``."""
+    a = along / max(np.linalg.norm(along), 1e-9)
+    n = towards - a * (towards @ a)
+    n = n / max(np.linalg.norm(n), 1e-9)
+    return np.stack([np.cross(n, a), n, a])
+
+
+def _hand(add, P, pts, body, s, skin, scale):
+    """Rounded palm with thenar and hypothenar pads, tapered fingers with nails, a thumb."""
+    J = JOINT_INDEX
+    wr = P[J[f"{s}_wrist"]]
     palm = body.get("palm", {})
     mid1 = P[J[f"{s}_middle1"]]
     plen = _num(palm, "length", float(np.linalg.norm(mid1 - wr)))
     pw = _num(palm, "width", 0.045 * scale)
     th = _num(palm, "thickness", 0.028 * scale)
     centre = wr + 0.5 * (mid1 - wr) * (plen / max(float(np.linalg.norm(mid1 - wr)), 1e-6))
-    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.004 * scale, 0.5 * pw), 0.3, 16), skin)
+    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.006 * scale, 0.5 * pw), 0.6, 20), skin)
+    palm_dir = pts[POINT_INDEX[f"{s}_palm_centre_pt"]] - pts[POINT_INDEX[f"{s}_back_of_hand_pt"]]
+    normal = palm_dir / max(np.linalg.norm(palm_dir), 1e-9)
+    axes = _frame(mid1 - wr, palm_dir)
+    for pad, size in (("thenar", (0.30, 0.5, 0.34)), ("hypothenar", (0.20, 0.45, 0.30))):
+        c = pts[POINT_INDEX[f"{s}_{pad}_pt"]] - 0.33 * th * normal     # sunk into the palm, not through it
+        add(f"{s}_wrist", oriented_ellipsoid(c, axes, (size[0] * pw, size[1] * th, size[2] * plen), 16), skin)
     radius = body.get("finger_radius", {})
     for k, d in enumerate(DIGITS, start=1):
-        r = _num(radius, d, 0.0045 * scale)
-        chain = [P[J[f"{s}_{d}{i}"]] for i in (1, 2, 3)] + [pts[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]]
-        for i in range(3):
-            r0 = r * (1.9 if d == "thumb" and i == 0 else 1.0)
-            r1 = r * (1.3 if d == "thumb" and i == 0 else 0.92)
-            tip = chain[i + 1] - (chain[i + 1] - chain[i]) * (r1 / max(np.linalg.norm(chain[i + 1] - chain[i]), 1e-6)
-                                                               if i == 2 else 0.0)
-            add(f"{s}_{d}{i + 1}", capsule(chain[i], tip, r0, r1, 10, 4), skin)
+        r = FINGER_SCALE * _num(radius, d, 0.0045 * scale)
+        tip = pts[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]
+        pad = pts[POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]]
+        _digit(add, [P[J[f"{s}_{d}{i}"]] for i in (1, 2, 3)] + [tip], pad, r, d == "thumb", f"{s}_{d}", skin)
+
+
+def _digit(add, chain, pad, r, thumb, name, skin):
+    """Three tapered segments (the thumb's first one thick, the base of the thumb), a nail."""
+    radii = [(2.1 * r, 1.5 * r), (1.4 * r, 1.25 * r), (1.22 * r, 1.0 * r)] if thumb else \
+        [(1.08 * r, 1.0 * r), (0.98 * r, 0.9 * r), (0.88 * r, 0.8 * r)]
+    for i, (r0, r1) in enumerate(radii):
+        seg = chain[i + 1] - chain[i]
+        end = chain[i + 1] - seg * (r1 / max(np.linalg.norm(seg), 1e-6)) if i == 2 else chain[i + 1]
+        add(f"{name}{i + 1}", capsule(chain[i], end, r0, r1, 14, 5), skin)
+    seg = chain[3] - chain[2]
+    axes = _frame(seg, chain[2] + 0.6 * seg - pad)          # from the pad towards the nail side
+    r_end = radii[2][1]
+    centre = chain[2] + 0.6 * seg + axes[1] * 0.9 * r_end
+    add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)), 12),
+        NAIL)

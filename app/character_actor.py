@@ -27,7 +27,7 @@ from .body_mesh import body_parts
 
 MARKER_COLOUR = "crimson"
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
-LABEL_DROP = np.array([0.0, -0.035, 0.0])  # secondary-pair labels sit below the key label, m
+LABEL_SHIFT = {"key": np.array([0.0, 0.03, 0.0]), "secondary": np.array([0.0, -0.03, 0.0])}  # labels beside the lines, m
 _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 12
 
@@ -125,6 +125,7 @@ class CharacterActor:
         self.renderer.AddViewProp(self.label_actor)
         self.points = np.zeros((55, 3))
         self.pairs: list = []
+        self.reference: CharacterActor | None = None   # labels give the offset from its distances
 
     # ---- per frame ----------------------------------------------------------
     def set_pose(self, rotations: np.ndarray, positions: np.ndarray, points: np.ndarray) -> None:
@@ -165,6 +166,14 @@ class CharacterActor:
         """Current distance between two sensitive points of this character, metres."""
         return float(np.linalg.norm(self.points[POINT_INDEX[a]] - self.points[POINT_INDEX[b]]))
 
+    def _distance_text(self, a: str, b: str) -> str:
+        """"3.4 cm" on this character; with a :attr:`reference` character also how far that
+        is off the reference's distance of the same pair: "3.4 cm, +2.6"."""
+        d = 100 * self.pair_distance(a, b)
+        if self.reference is None:
+            return f"{d:.1f} cm"
+        return f"{d:.1f} cm, {d - 100 * self.reference.pair_distance(a, b):+.1f}"
+
     def _update_pairs(self) -> None:
         if not self.pairs:
             self.pair_actor.SetVisibility(False)
@@ -179,12 +188,12 @@ class CharacterActor:
         self._lines.cell_data["rgb"] = (np.array([PAIR_COLOURS.get(k, (1, 1, 1)) for k, *_ in self.pairs])
                                         * 255).astype(np.uint8)
         mids = 0.5 * (ends[0::2] + ends[1::2])
-        mids[[k == "secondary" for k, *_ in self.pairs]] += LABEL_DROP
+        mids += np.array([LABEL_SHIFT.get(k, 0.0) for k, *_ in self.pairs])
         self._labels.points = mids
         texts = vtkStringArray()
         texts.SetName("labels")
         for k, a, b, label in self.pairs:
-            text = label if label is not None else f"{100 * self.pair_distance(a, b):.1f} cm"
+            text = label if label is not None else self._distance_text(a, b)
             texts.InsertNextValue(("" if k == "key" else "2nd ") + text)
         self._labels.GetPointData().AddArray(texts)
         self._labels.Modified()

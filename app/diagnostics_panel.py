@@ -8,6 +8,7 @@ from PySide6.QtWidgets import QLabel, QSplitter, QTreeWidget, QTreeWidgetItem, Q
 from core.character import point_label
 
 from . import diagnostics_model as dm
+from .explain import diagnostic_tip
 
 
 def _cm(v):
@@ -150,6 +151,10 @@ class DiagnosticsPanel(QWidget):
     def _adder(tree):
         def add(parent, name, value):
             it = QTreeWidgetItem([name, value])
+            tip = diagnostic_tip(name)
+            if tip:
+                it.setToolTip(0, tip)
+                it.setToolTip(1, tip)
             (parent.addChild(it) if parent is not None else tree.addTopLevelItem(it))
             return it
         return add

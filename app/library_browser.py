@@ -8,6 +8,8 @@ from PySide6.QtWidgets import (QComboBox, QLabel, QLineEdit, QTreeWidget, QTreeW
 
 from core.clip import CONTACT_CLASSES
 
+from .explain import CONTACT_TIPS
+
 COLUMNS = ("Gloss", "Meaning", "Contact", "Frames")
 
 
@@ -43,6 +45,8 @@ class LibraryBrowser(QWidget):
         self.contact.addItem("All contact classes", "")
         for c in CONTACT_CLASSES:
             self.contact.addItem(c, c)
+            self.contact.setItemData(self.contact.count() - 1, CONTACT_TIPS.get(c, ""), Qt.ToolTipRole)
+        self.contact.setToolTip("Show only the words of one contact class (hover over a class for what it means)")
         self.contact.currentIndexChanged.connect(self._filter)
         self.tree = QTreeWidget(self, objectName="libraryTree")
         self.tree.setHeaderLabels(COLUMNS)
@@ -75,6 +79,7 @@ class LibraryBrowser(QWidget):
             it = QTreeWidgetItem([e.gloss, e.meaning, e.contact_class, str(e.frames)])
             it.setData(0, Qt.UserRole, e)
             it.setToolTip(1, e.meaning)
+            it.setToolTip(2, CONTACT_TIPS.get(e.contact_class, ""))
             self.tree.addTopLevelItem(it)
         self.tree.setSortingEnabled(True)
         for c in range(len(COLUMNS)):

@@ -25,7 +25,7 @@ from core.library import bundled_library, load_library
 from core.resources import icons_dir
 from core.retarget import direct
 
-from . import actions, export_png, layout, settings
+from . import actions, explain, export_png, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .diagnostics_model import highlight_pairs
@@ -100,6 +100,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        explain.install_help_entry(self)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -114,6 +115,7 @@ class MainWindow(QMainWindow):
         self.browser.entryActivated.connect(self.open_entry)
         self.target_picker.targetChosen.connect(self.set_target)
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
+        self.viewport.followChanged.connect(self._on_follow)
 
         self._restore(s)
         if load_bundled:
@@ -347,8 +349,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_motion("retargeted", d.dof)
         self.result = None
         self.diagnostics.set_result(None, "Retargeting...")
-        self.viewport.set_pairs("source", [])
-        self.viewport.set_pairs("retargeted", [])
+        for role in ("source", "direct", "retargeted"):
+            self.viewport.set_pairs(role, [])
         self._diagnostics_poses()
         if not engine_available():
             self._engine_missing()
@@ -399,14 +401,21 @@ class MainWindow(QMainWindow):
 
     # ---- frames ---------------------------------------------------------------
     def show_frame(self, i: int) -> None:
+        """Show frame ``i`` (0-based): the panes, their key and secondary pairs, the diagnostics."""
         if self._live:
             self._end_live()
-        self.viewport.set_frame(i)
+        pairs = None
+        if self.result is not None:
+            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
+        self.viewport.set_frame(i, pairs)
         if self.result is not None:
             self.diagnostics.set_frame(i)
-            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
-            self.viewport.set_pairs("source", pairs)
-            self.viewport.set_pairs("retargeted", pairs)
+
+    def _on_follow(self, mode: str) -> None:
+        a = self.actions_by_name["follow_contact"]
+        a.blockSignals(True)
+        a.setChecked(mode == "contact")
+        a.blockSignals(False)
 
     def _on_playing(self, playing):
         a = self.actions_by_name["play"]

@@ -19,6 +19,7 @@ from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
 
+from core.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
 from core.kinematics import forward
 from core.skeleton import N_DOF
 
@@ -27,6 +28,7 @@ from .character_actor import CharacterActor
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
 BACKGROUND = (0.93, 0.94, 0.96)
+RELATIVE = {"direct": "source"}   # pair labels of the direct copy give the offset from the source
 MIN_RENDER_MS = 15.0
 
 #: camera presets relative to the shoulder midpoint (metres): view direction (from the
@@ -38,14 +40,64 @@ CAMERAS = {
     "signer": ((0.0, 0.2, 1.0), (0.0, -0.04, 0.15), 0.40, 0.47),
     "three_quarter": ((-0.5, 0.15, 1.0), (0.0, -0.2, 0.1), 0.45, 0.58),
 }
+#: framings that follow the characters: the faces, the hands, the active key pair
+FOLLOW = {"face": ((0.0, 0.1, 1.0), 0.11), "hands": ((-0.5, 0.15, 1.0), 0.12),
+          "contact": ((-0.5, 0.3, 1.0), 0.13)}
+FRAME_MARGIN = 1.25   # the framed region's radius is multiplied by this
+SMOOTH = 0.35         # playing: share of the way to the new framing per frame
+SMOOTH_GAP_S = 0.15   # frames closer together than this, and
+SMOOTH_MAX_STEP = 3   # at most this many frames apart, are "playing"
+WHEEL_ZOOM = 1.15     # zoom per wheel step
+HEAD_IDX = np.array([POINT_INDEX[n] for n in HEAD_POINTS])
+HAND_IDX = {s: np.array([i for i, n in enumerate(POINT_NAMES)
+                         if n.startswith(s + "_") and n not in HEAD_POINTS and "styloid" not in n])
+            for s in "lr"}
+SIGNING_SPACE_Y = -0.42   # m below the shoulders: a hand lower than this hangs, it does not sign
 DEFAULT_CAMERA = "three_quarter"  # from the signer's right front: depth of hand-head contacts shows
 VIEW_ANGLE = 30.0  # degrees, vertical
+
+
+def signing_hands(points: np.ndarray) -> np.ndarray:
+    """The hand points (drawn coordinates, metres) of the hands in the signing space --
+    above :data:`SIGNING_SPACE_Y` -- or of both hands when neither is."""
+    hands = [points[idx] for idx in HAND_IDX.values()]
+    up = [h for h in hands if h[:, 1].mean() > SIGNING_SPACE_Y]
+    return np.concatenate(up or hands)
+
+
+def contact_view(pairs) -> tuple:
+    """A view direction for the key pairs: from the front-right for the right hand on the
+    head, front-left for the left, from the front, a little above, for the hands."""
+    keys = [(p, q) for kind, p, q, _ in pairs if kind == "key"]
+    if not keys or any(p.startswith("r_") and q.startswith("l_") for p, q in keys) \
+            or any(p.startswith("l_") and q.startswith("r_") for p, q in keys):
+        return (0.0, 0.35, 1.0) if keys else FOLLOW["contact"][0]
+    return (0.5, 0.3, 1.0) if keys[0][0].startswith("l_") else (-0.5, 0.3, 1.0)
+
+
+def zoom_toward(renderer, x: int, y: int, factor: float) -> None:
+    """Dolly the camera of ``renderer`` by ``factor`` toward the point under display
+    pixel ``(x, y)`` (on the focal plane): that point stays under the cursor."""
+    cam = renderer.GetActiveCamera()
+    focal = np.asarray(cam.GetFocalPoint())
+    renderer.SetWorldPoint(*focal, 1.0)
+    renderer.WorldToDisplay()
+    z = renderer.GetDisplayPoint()[2]
+    renderer.SetDisplayPoint(float(x), float(y), z)
+    renderer.DisplayToWorld()
+    w = np.asarray(renderer.GetWorldPoint())
+    target = w[:3] / w[3] if abs(w[3]) > 1e-12 else focal
+    shift = (target - focal) * (1.0 - 1.0 / factor)
+    cam.SetFocalPoint(*(focal + shift))
+    cam.SetPosition(*(np.asarray(cam.GetPosition()) + shift))
+    cam.Dolly(factor)
 
 
 class Viewport(QWidget):
     """Three (or two) linked panes of characters; ``set_frame`` moves them all."""
 
     rendered = Signal()
+    followChanged = Signal(str)     # the following view ("face", "hands", "contact") or ""
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -78,7 +130,13 @@ class Viewport(QWidget):
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self.render_now)
         self.camera_preset = DEFAULT_CAMERA
+        self.follow: str | None = None      # None, "face", "hands" or "contact"
+        self.follow_zoom = 1.0
+        self._last_frame_t = 0.0
         self.set_camera(DEFAULT_CAMERA)
+        style = self.plotter.iren.interactor.GetInteractorStyle()
+        style.AddObserver("MouseWheelForwardEvent", lambda *_: self.wheel_zoom(WHEEL_ZOOM))
+        style.AddObserver("MouseWheelBackwardEvent", lambda *_: self.wheel_zoom(1.0 / WHEEL_ZOOM))
 
     # ---- content --------------------------------------------------------------
     def set_character(self, role: str, character) -> None:
@@ -123,17 +181,28 @@ class Viewport(QWidget):
     def n_frames(self) -> int:
         return max((p.points.shape[0] for p in self.poses.values() if p is not None), default=1)
 
-    def set_frame(self, i: int) -> None:
-        """Show frame ``i`` in every pane (a shorter motion holds its last frame)."""
+    def set_frame(self, i: int, pairs=None) -> None:
+        """Show frame ``i`` in every pane (a shorter motion holds its last frame); ``pairs``
+        (see :meth:`CharacterActor.set_pairs`), when given, are highlighted in every pane."""
+        step = abs(int(i) - self.frame)
         self.frame = int(i)
         for role in ROLES:
             self._place(role)
+        if pairs is not None:
+            for a in self.actors.values():
+                if a is not None:
+                    a.set_pairs(pairs)
+        now = time.perf_counter()
+        if self.follow is not None:   # playing (the next frame, soon): glide; a jump: snap
+            self._follow(smooth=step <= SMOOTH_MAX_STEP and now - self._last_frame_t < SMOOTH_GAP_S)
+        self._last_frame_t = now
         self.request_render()
 
     def _place(self, role):
         actor, pose = self.actors[role], self.poses[role]
         if actor is None or pose is None:
             return
+        actor.reference = self.actors[RELATIVE[role]] if role in RELATIVE else None
         k = min(max(self.frame, 0), pose.points.shape[0] - 1)
         actor.set_pose(pose.rotations[k], pose.positions[k], pose.points[k])
 
@@ -162,9 +231,15 @@ class Viewport(QWidget):
 
     def set_camera(self, preset: str) -> None:
         """Apply a camera preset: ``front``, ``side``, ``signer`` (signer's view, head height)
-        or ``three_quarter`` (the default)."""
+        or ``three_quarter`` (the default); the following views ``face``, ``hands`` and
+        ``contact`` (the active key pair) are set with :meth:`set_follow`."""
+        if preset in FOLLOW:
+            self.set_follow(preset)
+            return
         view, focal, _, _ = CAMERAS[preset]
         self.camera_preset = preset
+        self.follow = None
+        self.followChanged.emit("")
         cam = self.plotter.renderers[0].camera
         v = np.asarray(view, float) / np.linalg.norm(view)
         cam.focal_point = focal
@@ -174,8 +249,83 @@ class Viewport(QWidget):
         self._fit()
         self.request_render()
 
+    def set_follow(self, mode: str | None) -> None:
+        """Frame and follow the faces (``"face"``), the hands (``"hands"``) or the active
+        key pair (``"contact"``; the hands when no pair is active) in every pane;
+        ``None`` goes back to the last preset."""
+        if mode is None:
+            self.set_camera(self.camera_preset)
+            return
+        self.follow = mode
+        self.follow_zoom = 1.0
+        cam = self.plotter.renderers[0].camera
+        src = self.actors["source"]
+        v = np.asarray(contact_view(src.pairs) if mode == "contact" and src is not None else FOLLOW[mode][0], float)
+        cam.position = tuple(np.asarray(cam.focal_point) + v / np.linalg.norm(v))
+        cam.up = (0.0, 1.0, 0.0)
+        self._follow(smooth=False)
+        self.followChanged.emit(mode)
+        self.request_render()
+
+    def followed_points(self) -> np.ndarray:
+        """The points the following view frames, in drawn coordinates (k, 3), metres."""
+        actors = [self.actors[r] for r in self.visible_roles() if self.actors[r] is not None]
+        if self.follow == "contact":
+            keys = [a.points[[POINT_INDEX[p], POINT_INDEX[q]]] for a in actors
+                    for kind, p, q, _ in a.pairs if kind == "key"]
+            if keys:
+                return np.concatenate(keys)
+        if not actors:
+            return np.zeros((1, 3))
+        if self.follow == "face":
+            return np.concatenate([a.points[HEAD_IDX] for a in actors])
+        return np.concatenate([signing_hands(a.points) for a in actors])
+
+    def visible_roles(self) -> tuple:
+        return ("source", "retargeted") if self.two_panes else ROLES
+
+    def _follow(self, smooth: bool) -> None:
+        """Aim the camera at the followed points and set its distance so they fit a pane."""
+        pts = self.followed_points()
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        centre = 0.5 * (lo + hi)
+        radius = max(0.5 * float(np.linalg.norm(hi - lo)) * FRAME_MARGIN, FOLLOW[self.follow][1])
+        radius /= self.follow_zoom
+        cam = self.plotter.renderers[0].camera
+        focal = np.asarray(cam.focal_point)
+        v = np.asarray(cam.position) - focal
+        dist_now = float(np.linalg.norm(v))
+        v /= max(dist_now, 1e-9)
+        cols = 2 if self.two_panes else 3
+        w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)
+        half_h = radius * max(1.0, h / w)
+        # the sphere of ``radius`` fits the narrower of the two view angles
+        dist = half_h / np.sin(np.radians(VIEW_ANGLE / 2))
+        if smooth:
+            centre = focal + SMOOTH * (centre - focal)
+            dist = dist_now + SMOOTH * (dist - dist_now)
+        cam.focal_point = tuple(centre)
+        cam.position = tuple(centre + v * dist)
+
+    def wheel_zoom(self, factor: float) -> None:
+        """Zoom by ``factor`` (> 1: closer) toward the point under the mouse cursor; in a
+        following view, zoom the framing instead."""
+        if self.follow is not None:
+            self.follow_zoom *= factor
+            self._follow(smooth=False)
+            self.request_render()
+            return
+        iren = self.plotter.iren.interactor
+        x, y = iren.GetEventPosition()
+        ren = iren.FindPokedRenderer(x, y)
+        zoom_toward(ren, x, y, factor)
+        self.request_render()
+
     def _fit(self):
         """Set the camera distance so the preset's region fits one pane."""
+        if self.follow is not None:
+            self._follow(smooth=False)
+            return
         _, _, hw, hh = CAMERAS[self.camera_preset]
         cols = 2 if self.two_panes else 3
         w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)

@@ -218,3 +218,134 @@ def test_named_take_saves_with_its_extension_on_the_standard_character(make_wind
     saved = load_clip(tmp_path / "mytake.sgclip")
     assert saved.gloss == "MYSIGN" and saved.character == "Joe"
     assert with_extension("x.SGCLIP") == "x.SGCLIP" and with_extension("a.txt") == "a.txt.sgclip"
+
+
+# ---- 2. the contact in view ------------------------------------------------------------
+def display_xy(renderer, p):
+    renderer.SetWorldPoint(*p, 1.0)
+    renderer.WorldToDisplay()
+    return np.array(renderer.GetDisplayPoint()[:2])
+
+
+def inside_pane(renderer, xy, size):
+    x0, y0, x1, y1 = renderer.GetViewport()
+    w, h = size
+    return x0 * w <= xy[0] <= x1 * w and y0 * h <= xy[1] <= y1 * h
+
+
+def test_follow_contact_frames_both_key_points_in_every_pane(make_window, qtbot, lib):
+    w = make_window()
+    w.resize(1400, 850)
+    w.set_target("Lisa")
+    open_word(w, qtbot, lib, "EYE")
+    frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
+    w.actions_by_name["follow_contact"].setChecked(True)
+    assert w.viewport.follow == "contact"
+    vp = w.viewport
+    size = vp.plotter.render_window.GetSize()
+    for f in (frames[0], frames[len(frames) // 2], frames[-1]):
+        w.timeline.set_frame(f)
+        vp.render_now()
+        for col, role in enumerate(("source", "direct", "retargeted")):
+            a = vp.actors[role]
+            keys = [(p, q) for kind, p, q, _ in a.pairs if kind == "key"]
+            assert keys, f"frame {f}: {role} has its key pair"
+            ren = vp.plotter.renderers[col]
+            for p, q in keys:
+                for name in (p, q):
+                    xy = display_xy(ren, a.points[POINT_INDEX[name]])
+                    assert inside_pane(ren, xy, size), (f, role, name, xy, ren.GetViewport())
+    # at the contact the framing is close: the head fills much of the pane, not 40 px
+    w.timeline.set_frame(frames[len(frames) // 2])
+    vp.render_now()
+    a = vp.actors["source"]
+    ren = vp.plotter.renderers[0]
+    top, chin = (display_xy(ren, a.points[POINT_INDEX[n]]) for n in ("skull_vertex_pt", "menton_pt"))
+    assert top[1] - chin[1] > 0.3 * size[1]
+    w.actions_by_name["follow_contact"].setChecked(False)
+    assert w.viewport.follow is None
+
+
+def test_face_and_hands_views_and_direct_copy_offset_label(make_window, qtbot, lib):
+    w = make_window()
+    w.set_target("Lisa")
+    open_word(w, qtbot, lib, "EYE")
+    frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
+    w.timeline.set_frame(frames[len(frames) // 2])
+    vp = w.viewport
+    size = vp.plotter.render_window.GetSize()
+    for action, names in (("cam_face", ("l_eye_pt", "r_eye_pt", "menton_pt")),
+                          ("cam_hands", ("r_carpal_distal_phalanx_2_tip", "r_palm_centre_pt"))):
+        w.actions_by_name[action].trigger()
+        vp.render_now()
+        for col, role in enumerate(("source", "direct", "retargeted")):
+            ren = vp.plotter.renderers[col]
+            for n in names:
+                assert inside_pane(ren, display_xy(ren, vp.actors[role].points[POINT_INDEX[n]]), size)
+    direct, source = vp.actors["direct"], vp.actors["source"]
+    kind, p, q, _ = direct.pairs[0]
+    d, d0 = 100 * direct.pair_distance(p, q), 100 * source.pair_distance(p, q)
+    assert direct._distance_text(p, q) == f"{d:.1f} cm, {d - d0:+.1f}"
+    labels = direct._labels.GetPointData().GetAbstractArray("labels")
+    assert labels.GetValue(0) == f"{d:.1f} cm, {d - d0:+.1f}"
+
+
+def test_wheel_zooms_toward_the_cursor(make_window, qtbot, small_library):
+    from app.viewport import zoom_toward
+    w = make_window()
+    w.set_library(small_library)
+    w.browser.select("EYE")
+    vp = w.viewport
+    vp.render_now()
+    ren = vp.plotter.renderers[0]
+    x0, y0, x1, y1 = ren.GetViewport()
+    W, H = vp.plotter.render_window.GetSize()
+    cursor = (int((x0 + 0.8 * (x1 - x0)) * W), int((y0 + 0.7 * (y1 - y0)) * H))
+    cam = ren.GetActiveCamera()
+    focal = np.array(cam.GetFocalPoint())
+    ren.SetWorldPoint(*focal, 1.0)
+    ren.WorldToDisplay()
+    ren.SetDisplayPoint(cursor[0], cursor[1], ren.GetDisplayPoint()[2])
+    ren.DisplayToWorld()
+    under = np.array(ren.GetWorldPoint()[:3]) / ren.GetWorldPoint()[3]
+    d0 = cam.GetDistance()
+    zoom_toward(ren, *cursor, 1.5)
+    assert cam.GetDistance() == pytest.approx(d0 / 1.5, rel=1e-6)
+    assert np.abs(display_xy(ren, under) - cursor).max() < 2.0       # still under the cursor
+    vp.iren_wheel = vp.plotter.iren.interactor
+    vp.iren_wheel.SetEventPosition(*cursor)
+    d1 = cam.GetDistance()
+    vp.iren_wheel.InvokeEvent("MouseWheelForwardEvent")
+    assert cam.GetDistance() < d1
+
+
+# ---- 7. explain the numbers ------------------------------------------------------------
+def test_tooltips_explain_g_its_terms_distances_flags_and_contact_classes(make_window, qtbot, lib):
+    w = make_window()
+    w.set_target("Lisa")
+    open_word(w, qtbot, lib, "EYE")
+    frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
+    w.timeline.set_frame(frames[len(frames) // 2])
+    tips = {}
+
+    def walk(it):
+        tips[it.text(0).strip()] = it.toolTip(0)
+        for k in range(it.childCount()):
+            walk(it.child(k))
+    for k in range(w.diagnostics.frame_tree.topLevelItemCount()):
+        walk(w.diagnostics.frame_tree.topLevelItem(k))
+    assert "alpha 0.8" in tips["G"] and "orientation" in tips["alpha term"]
+    assert "swivel" in tips["gamma term"] and tips["beta term"]
+    assert "forward kinematics" in tips["d1 on Joe, this frame"] and tips["d2 on Joe, this frame"]
+    assert "unreachable" in tips["Flags"] and "limit clamped" in tips["Flags"]
+    row = next(i for i in range(w.browser.tree.topLevelItemCount())
+               if w.browser.tree.topLevelItem(i).text(0) == "EYE")
+    assert "head" in w.browser.tree.topLevelItem(row).toolTip(2)
+    panel = w.capture_panel
+    if panel is not None:
+        assert "rest pose" in panel.align_button.toolTip() and ".sgclip" in panel.save_button.toolTip()
+    assert w.actions_by_name["follow_contact"].toolTip() != "Follow the contact (F)"
+    w.actions_by_name["looking_at"].trigger()
+    box = w._looking_at_box
+    assert box.isVisible() and "key pair" in box.text() and "Direct copy" in box.text()
+    box.done(0)

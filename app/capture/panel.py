@@ -32,7 +32,7 @@ DEFAULT_GLOSS = "TAKE"
 BUTTON_TIPS = {
     "Connect": "Open the glove and tracker ports (or start the emulators in demo mode); "
                "live poses then play on the standard character.",
-    "Align rest pose": "Stand with the arms hanging, palms to the thighs, then click: the tracker's "
+    "Align rest pose": "Stand in the rest pose, arms hanging, palms to the thighs, then click: the tracker's "
                        "frame is aligned to the body from half a second of samples.",
     "Record": "Start a take; press again (Stop) to end it. The take opens in the window "
               "like a word and is retargeted at once.",
