@@ -98,7 +98,11 @@ def install_help_entry(window) -> None:
     a.setObjectName("action_looking_at")
     a.triggered.connect(lambda: show_looking_at(window))
     window.actions_by_name["looking_at"] = a
-    menu.insertAction(menu.actions()[0], a)
+    acts = [x for x in menu.actions() if x is not a]
+    guide = next((k for k, x in enumerate(acts) if x.objectName() == "action_guide"), None)
+    after = acts[guide + 1] if guide is not None and guide + 1 < len(acts) else (acts[0] if acts else None)
+    if after is not None:
+        menu.insertAction(after, a)     # just below the user guide, else first
 
 
 def show_looking_at(window) -> QMessageBox:
