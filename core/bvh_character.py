@@ -33,7 +33,7 @@ from .clip import Clip
 from .errors import FormatError
 from .kinematics import forward
 from .skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
-from .transforms import (euler_from_matrix, frame_from_two_vectors, matrix_from_axis_angle,
+from .transforms import (euler_from_matrix, matrix_from_axis_angle,
                          matrix_from_axis_index, normalize, quaternion_from_matrix)
 
 AXIS_NAMES = "XYZ"

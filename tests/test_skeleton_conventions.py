@@ -1,5 +1,7 @@
 """The same motion written on the skeletons of eleven conventions (and one anonymous tree):
-each imports to the same wrists and fingertips, each retargets to each keeping the contact."""
+each imports to the same wrists and fingertips (0.1 mm), each retargets to each keeping the
+fingertip-to-fingertip contact (the two fingertips come from the skeleton, so the imported
+source touches within 0.1 mm, and every retargeted result within 1 mm)."""
 
 import numpy as np
 import pytest
@@ -14,10 +16,10 @@ from core.skeleton import JOINT_INDEX
 from core.skeletons.root import apply_root
 from skeleton_generator import SPECS, _axes, build
 
-TIP = "r_carpal_distal_phalanx_2_tip"
-NOSE = "pronasale_pt"
-FRAMES = slice(12, 30)        # NOSE: the right index fingertip touches the nose on 16..26
-CONTACT = slice(4, 15)        # those frames inside FRAMES
+SIGN = "HUMAN"                # the two index fingertips touch on frames 16..22
+TIPS = ("r_carpal_distal_phalanx_2_tip", "l_carpal_distal_phalanx_2_tip")
+FRAMES = slice(12, 28)
+CONTACT = slice(4, 11)        # frames 16..22 inside FRAMES
 TOL = 1e-4                    # 0.1 mm
 
 
@@ -35,7 +37,7 @@ def _walk(n):
 def generated(lib, tmp_path_factory):
     """spec name -> (path, character, original joint positions, original points)."""
     folder = tmp_path_factory.mktemp("conventions")
-    src = lib.load("NOSE")
+    src = lib.load(SIGN)
     src = src.copy(dof=src.dof[FRAMES])
     joe = get_character("Joe")
     names = bundled_names()
@@ -99,8 +101,9 @@ def test_import_gives_the_same_wrists_and_fingertips(generated, imported, key):
 
 
 def _contact(ch, dof):
+    """Distance (m) between the two index fingertips on the contact frames."""
     pts = forward(ch, dof).points
-    return np.linalg.norm(pts[:, POINT_INDEX[TIP]] - pts[:, POINT_INDEX[NOSE]], axis=1)[CONTACT]
+    return np.linalg.norm(pts[:, POINT_INDEX[TIPS[0]]] - pts[:, POINT_INDEX[TIPS[1]]], axis=1)[CONTACT]
 
 
 def test_retargeting_each_to_each_keeps_the_fingertip_contact(imported):
@@ -114,6 +117,6 @@ def test_retargeting_each_to_each_keeps_the_fingertip_contact(imported):
                 continue
             res = retarget(clip_a, ch_a, ch_b)
             worst[(a, b)] = (float(src.max()), float(_contact(ch_b, res.clip.dof).max()))
-    assert len(worst) >= 10 * 9
-    bad = {k: v for k, v in worst.items() if v[1] > max(0.005, 1.5 * v[0])}
+    assert len(worst) >= 9 * 10
+    bad = {k: v for k, v in worst.items() if v[0] > 1e-4 or v[1] > 1e-3}
     assert not bad, bad

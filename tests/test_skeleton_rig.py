@@ -172,3 +172,13 @@ def test_cli_convert_writes_a_clip_on_its_rig(src, rigs, tmp_path, capsys):
     assert main(["convert", str(onrig), str(proj), "--layout", "project"]) == 0
     assert "HumanoidRoot" in B.read_bvh(proj).names
     assert main(["convert", str(a), str(tmp_path / "x.bvh"), "--layout", "rig"]) == 2
+
+
+def test_batch_retarget_keeps_root_motion_like_single(src):
+    from core.retarget import retarget_batch
+    joe, lisa = get_character("Joe"), get_character("Lisa")
+    one = retarget(src, joe, lisa).clip.root
+    many = retarget_batch([src, src.copy(root=None)], joe, lisa)
+    assert np.abs(many[0].clip.root - one).max() < 1e-12 and many[1].clip.root is None
+    k = hip_height(lisa) / hip_height(joe)
+    assert np.abs(one[:, :3] - src.root[:, :3] * k).max() < 1e-12

@@ -115,8 +115,13 @@ def retarget(clip, source, target, settings: RetargetSettings | None = None) -> 
 
 def retarget_batch_steps(clips, source, target, settings: RetargetSettings | None = None):
     """Generator form of :func:`retarget_batch`: yields ``(done, total)``."""
+    from ..skeletons.root import carry_root
     from .pipeline import retarget_batch_steps as _steps
-    return (yield from _steps(clips, source, target, settings or RetargetSettings()))
+    clips = list(clips)
+    results = yield from _steps(clips, source, target, settings or RetargetSettings())
+    for res, clip in zip(results, clips):
+        carry_root(res.clip, clip, source, target)   # root motion, as retarget_steps
+    return results
 
 
 def retarget_batch(clips, source, target, settings: RetargetSettings | None = None) -> list:

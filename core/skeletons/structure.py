@@ -9,8 +9,9 @@ The rules, in order (rest pose, file units):
   arms: wrist, elbow and shoulder are the last three distinct joints of the
   chain, a fourth one is the clavicle;
 * head: among the chest branch's other children, the chain that reaches
-  highest; its last joint with an End Site (or the parent of a leaf joint
-  without one) is the head, the first joint of the chain the neck;
+  farthest; its last joint is the head, unless it is a stub (no End Site, or
+  one shorter than a quarter of the bone before it: then it is the head top
+  and its parent the head); the first joint of the chain is the neck;
 * chest (``vl1``): the joint of the hips-to-chest chain nearest 64 % of the way
   from the hips to the shoulders (where our chest joint sits on the standard
   character);
@@ -30,6 +31,9 @@ from .conventions import Mapping
 
 DIGITS = ("thumb", "index", "middle", "ring", "pinky")
 CHEST_FRACTION = 0.64
+#: a head chain's last joint whose End Site is shorter than this fraction of the bone
+#: before it is the head top (Mixamo's HeadTop_End), not the head
+HEAD_TOP_STUB = 0.25
 
 
 class Tree:
@@ -115,8 +119,11 @@ def _head(tree: Tree, chest: int, arm_roots: set):
     ch = tree.chain(top)
     last = ch[-1]
     head_top = None
-    if tree.bvh.joints[last].end_site is None and len(ch) > 1:
-        head_top, last = last, ch[-2]
+    if len(ch) > 1:     # a leaf joint without End Site, or with a stub one, marks the head top
+        stub = np.linalg.norm(tree.tip(last) - tree.pos[last])
+        bone = np.linalg.norm(tree.pos[last] - tree.pos[ch[-2]])
+        if tree.bvh.joints[last].end_site is None or stub < HEAD_TOP_STUB * bone:
+            head_top, last = last, ch[-2]
     neck = ch[0] if ch[0] != last else None
     return last, neck, head_top
 
