@@ -26,10 +26,12 @@ class LibraryBrowser(QWidget):
     """Lists a :class:`core.library.Library`; emits ``entryActivated(Entry)`` on open."""
 
     entryActivated = Signal(object)
+    libraryChanged = Signal(object)  # the Library shown (or None), after set_library
 
     def __init__(self, parent=None):
         super().__init__(parent)
         self.library = None
+        self.extra_filters = []   # callables Entry -> bool that must all pass (e.g. app.review's filter)
         self.open_gloss = ""
         self.title = QLabel("No library", self)
         self.title.setWordWrap(True)
@@ -67,6 +69,7 @@ class LibraryBrowser(QWidget):
             self.empty_hint.setText(hint or "This library has no words. Open a clip or a BVH file "
                                     "with File > Open, or another library with File > Open Library.")
             self.empty_hint.show()
+            self.libraryChanged.emit(library)
             return
         self.empty_hint.hide()
         self.title.setText(f"<b>{library.name}</b> &mdash; {describe(library)}")
@@ -81,6 +84,7 @@ class LibraryBrowser(QWidget):
             self.tree.resizeColumnToContents(c)
         self.tree.setColumnWidth(1, min(self.tree.columnWidth(1), 105))
         self._filter()
+        self.libraryChanged.emit(library)
 
     def visible_glosses(self) -> list[str]:
         return [self.tree.topLevelItem(i).text(0) for i in range(self.tree.topLevelItemCount())
@@ -142,8 +146,12 @@ class LibraryBrowser(QWidget):
             it = self.tree.topLevelItem(i)
             e = it.data(0, Qt.UserRole)
             ok = (not text or text in e.gloss.lower() or text in e.meaning.lower()) and \
-                 (not cls or e.contact_class == cls)
+                 (not cls or e.contact_class == cls) and all(f(e) for f in self.extra_filters)
             it.setHidden(not ok)
+
+    def refilter(self) -> None:
+        """Apply the filters again (after an extra filter changed)."""
+        self._filter()
 
     def _activated(self, item, _col=0):
         self.entryActivated.emit(item.data(0, Qt.UserRole))

@@ -33,6 +33,7 @@ from .diagnostics_panel import DiagnosticsPanel
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
+from .review import install_review
 from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
@@ -100,6 +101,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        install_review(self)   # Review menu, word-review panel, review filter (app.review)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)

@@ -56,7 +56,7 @@ def bars_svg(result: dict) -> str:
     """Recognition rate per target, before and after, with Wilson interval whiskers."""
     targets = result["targets"]
     bw, gap, H, top, left = 26, 24, 200, 20, 40
-    W = left + len(targets) * (2 * bw + gap) + 20
+    W = max(left + len(targets) * (2 * bw + gap) + 20, 330)   # at least the legend's width
     y = lambda v: top + H * (1 - v)  # noqa: E731
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{top + H + 40}" '
            'font-family="sans-serif" font-size="11">']

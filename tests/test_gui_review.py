@@ -1,0 +1,118 @@
+"""The blind trial window driven by a scripted reviewer; the condition stays hidden."""
+
+import numpy as np
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QAbstractButton, QLabel, QLineEdit, QWidget
+
+from app.review.trial_window import TrialWindow
+from core.review.session import Session, read_events
+from core.review.study import make_study
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def session(tmp_path, lib):
+    st = make_study(lib, ["Lisa"], ("direct", "retargeted"), "sample", 5, seed=11)
+    return Session.create(tmp_path / "anna.review.jsonl", st, "anna")
+
+
+@pytest.fixture
+def window(qtbot, session, lib):
+    w = TrialWindow(session, lib)
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.ready and w.trial is not None, timeout=30000)
+    yield w
+    w.close()
+
+
+def texts(w) -> list:
+    out = [w.windowTitle()]
+    for c in w.findChildren(QWidget):
+        out += [c.toolTip(), c.statusTip(), c.accessibleName(), c.windowTitle()]
+        if isinstance(c, (QLabel, QAbstractButton, QLineEdit)):
+            out.append(c.text())
+        if isinstance(c, QLineEdit):
+            out.append(c.placeholderText())
+    return [t for t in out if t]
+
+
+def colours(w) -> list:
+    return [np.asarray(a.GetMapper().GetInput().GetPointData().GetArray("rgb")).copy() for a in w.view.actor.actors]
+
+
+PLAN = [("R", "", 0), ("N", "", 1), ("U", "", 0), ("R", "typed", 2), ("N", "", 0),
+        ("R", "", 0), ("U", "", 1), ("R", "typed", 0), ("N", "", 0), ("R", "", 0)]
+
+
+def test_scripted_reviewer_completes_ten_trials_and_the_file_holds_every_answer(window, qtbot, session):
+    assert session.total == 10
+    seen = []
+    for key, typed, replays in PLAN:
+        t = window.trial
+        seen.append(t)
+        assert window.counter.text() == f"Trial {len(seen)} of 10"
+        for _ in range(replays):
+            qtbot.keyClick(window, Qt.Key_Space)
+        if typed:
+            qtbot.keyClick(window, Qt.Key_W)
+            assert window.word.hasFocus()
+            qtbot.keyClicks(window.word, t.word.lower())
+            qtbot.keyClick(window.word, Qt.Key_Return)
+        qtbot.keyClick(window, getattr(Qt, f"Key_{key}"))
+        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=5000)
+    assert window.trial is None and "complete" in window.message.text()
+    _h, answers, _e, rec = read_events(session.path)
+    assert not rec.damaged and len(answers) == 10
+    kinds = {"R": "recognised", "N": "not-recognised", "U": "unsure"}
+    assert [a.trial for a in answers] == seen == session.order
+    assert [a.answer for a in answers] == [kinds[k] for k, _t, _r in PLAN]
+    assert [a.replays for a in answers] == [r for _k, _t, r in PLAN]
+    assert [a.typed for a in answers] == [t.word.lower() if ty else "" for t, (_k, ty, _r) in zip(seen, PLAN)]
+    assert all(a.response_s > 0 and a.reviewer == "anna" for a in answers)
+
+
+def test_the_window_never_tells_the_condition(window, qtbot, session):
+    words = set(session.study.words)
+    hidden = {"direct", "retarget", "standard", "copy", "before", "after", "lisa", "joe"} | \
+             {w.lower() for w in words}
+    by_condition = {}
+    for _ in range(session.total):
+        t = window.trial
+        shown = [s.lower() for s in texts(window)]
+        leaks = [s for s in shown for h in hidden if h in s]
+        assert not leaks, f"{t.condition} trial shows {leaks}"
+        by_condition.setdefault(t.condition, []).append(
+            ([s for s in shown if not s.startswith("trial ")], colours(window),
+             window.view.plotter.renderer.GetBackground()))
+        qtbot.keyClick(window, Qt.Key_U)
+        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=5000)
+    (a_txt, a_col, a_bg), (b_txt, b_col, b_bg) = by_condition["direct"][0], by_condition["retargeted"][0]
+    assert a_txt == b_txt and a_bg == b_bg
+    assert len(a_col) == len(b_col) and all(np.array_equal(x, y) for x, y in zip(a_col, b_col))
+
+
+def test_pause_blanks_and_blocks_answers_and_resume_continues(window, qtbot, session, lib):
+    first = window.trial
+    qtbot.keyClick(window, Qt.Key_P)
+    assert window.paused and not window.view.actor.actors[0].GetVisibility()
+    qtbot.keyClick(window, Qt.Key_R)
+    assert window.trial == first and session.done == 0           # no answer while paused
+    qtbot.keyClick(window, Qt.Key_P)
+    qtbot.keyClick(window, Qt.Key_N)
+    qtbot.waitUntil(lambda: window.trial != first, timeout=5000)
+    window.close()
+    again = Session.open(session.path)
+    assert again.done == 1 and again.next_trial() == session.order[1]
+    w2 = TrialWindow(again, lib)
+    qtbot.addWidget(w2)
+    w2.show()
+    qtbot.waitUntil(lambda: w2.ready, timeout=30000)
+    assert w2.trial == session.order[1] and w2.counter.text() == "Trial 2 of 10"
+    w2.close()
+    kinds = [e["kind"] for e in map(__import__("json").loads, session.path.read_text().splitlines()[1:])]
+    assert kinds[:4] == ["pause", "resume", "answer", "pause"]

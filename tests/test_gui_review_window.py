@@ -1,0 +1,95 @@
+"""Review in the main window: the panel marks words, the library filters by review state, a blind
+study from the setup dialog to the results."""
+
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QApplication
+
+from app.main_window import MainWindow
+from app.review.report_dialog import ReportDialog
+from app.review.study_dialog import StudyDialog
+from core.review.reviews import load_reviews
+from core.review.session import read_events
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def window(qtbot, small_library):
+    w = MainWindow(load_bundled=False)
+    qtbot.addWidget(w)
+    w.resize(1400, 800)
+    w.show()
+    qtbot.waitExposed(w)
+    w.set_library(small_library)
+    w.set_target("Lisa")
+    yield w
+    w.close()
+
+
+def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot, small_library):
+    window.browser.select("EYE")
+    qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE", timeout=5000)
+    panel = window.review.panel
+    assert "EYE" in panel.heading.text() and panel.on.currentData() == "Lisa"
+    panel.reviewer.setText("anna")
+    assert not window.review.dock.isVisible()                # hidden until asked for
+    window.review.actions["review_needs_work"].trigger()
+    assert window.review.dock.isVisible()
+    panel.aspects["contact"].setChecked(True)
+    panel.note.setPlainText("index finger lands on the nose")
+    qtbot.mouseClick(panel.save_button, Qt.LeftButton)
+    r = load_reviews(small_library.folder).get("EYE", "Lisa")
+    assert (r.status, r.reviewer, r.aspects, r.note) == ("needs-work", "anna", ("contact",),
+                                                         "index finger lands on the nose")
+    window.browser.select("FIGHT")
+    qtbot.waitUntil(lambda: panel.gloss == "FIGHT", timeout=5000)
+    window.review.actions["review_approve"].trigger()
+    f = window.review.filter
+    f.setCurrentIndex(f.findData("needs-work"))
+    assert window.browser.visible_glosses() == ["EYE"]
+    f.setCurrentIndex(f.findData("approved"))
+    assert window.browser.visible_glosses() == ["FIGHT"]
+    f.setCurrentIndex(f.findData("unreviewed"))
+    assert sorted(window.browser.visible_glosses()) == ["HESITATE", "HUMAN"]
+    f.setCurrentIndex(0)
+    assert len(window.browser.visible_glosses()) == 4
+    panel.on.setCurrentIndex(1)                         # the library's own clip, on Joe
+    assert panel.current().target == "Joe" and panel.current().status == "unreviewed"
+    # a note typed and not saved is kept when another word is opened
+    panel.on.setCurrentIndex(0)
+    panel.note.setPlainText("stiff")
+    window.browser.select("HUMAN")
+    qtbot.waitUntil(lambda: panel.gloss == "HUMAN", timeout=5000)
+    assert load_reviews(small_library.folder).get("FIGHT", "Lisa").note == "stiff"
+
+
+def test_study_from_the_dialog_to_the_results(window, qtbot, small_library, tmp_path):
+    dlg = StudyDialog(small_library, str(small_library.folder), window)
+    qtbot.addWidget(dlg)
+    dlg.reviewer.setText("ben")
+    for name, c in dlg.targets.items():
+        c.setChecked(name in ("Lisa", "Jali"))
+    dlg.selection.setCurrentIndex(dlg.selection.findData("all"))
+    dlg.path.setText(str(tmp_path / "ben.review.jsonl"))
+    dlg.accept()
+    assert dlg.session is not None and dlg.session.total == 16
+    trials = window.review.open_trials(dlg.session)
+    qtbot.waitUntil(lambda: trials.ready and trials.trial is not None, timeout=30000)
+    trials.activateWindow()
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is trials, timeout=5000)
+    for k in range(16):
+        t = trials.trial
+        qtbot.keyClick(trials, Qt.Key_R if t.condition == "retargeted" else Qt.Key_N)
+        qtbot.waitUntil(lambda t=t: trials.trial != t, timeout=5000)
+    _h, answers, _e, _r = read_events(tmp_path / "ben.review.jsonl")
+    assert len(answers) == 16
+    trials.close()
+    window.review.results([str(tmp_path / "ben.review.jsonl")])
+    qtbot.waitUntil(lambda: isinstance(getattr(window.review, "report", None), ReportDialog), timeout=60000)
+    rep = window.review.report
+    qtbot.addWidget(rep)
+    assert rep.table.item(0, 0).text().startswith("0.0%") and rep.table.item(1, 0).text().startswith("100.0%")
+    rep.write(tmp_path / "r.html", __import__("core.review.report", fromlist=["x"]).html_report)
+    assert "<svg" in (tmp_path / "r.html").read_text()
+    rep.close()
