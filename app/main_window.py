@@ -14,7 +14,7 @@ from pathlib import Path
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QIcon
-from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow, QMessageBox,
+from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow,
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
 from superqt.utils import WorkerBase
 
@@ -25,7 +25,7 @@ from core.library import bundled_library, load_library
 from core.resources import icons_dir
 from core.retarget import direct
 
-from . import actions, export_png, layout, settings
+from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .diagnostics_model import highlight_pairs
@@ -100,7 +100,9 @@ class MainWindow(QMainWindow):
         self.setCorner(Qt.BottomRightCorner, Qt.RightDockWidgetArea)
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
+        help.install_help(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        explain.install_help_entry(self)
         install_review(self)   # Review menu, word-review panel, review filter (app.review)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
@@ -116,6 +118,7 @@ class MainWindow(QMainWindow):
         self.browser.entryActivated.connect(self.open_entry)
         self.target_picker.targetChosen.connect(self.set_target)
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
+        self.viewport.followChanged.connect(self._on_follow)
 
         self._restore(s)
         if load_bundled:
@@ -349,8 +352,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_motion("retargeted", d.dof)
         self.result = None
         self.diagnostics.set_result(None, "Retargeting...")
-        self.viewport.set_pairs("source", [])
-        self.viewport.set_pairs("retargeted", [])
+        for role in ("source", "direct", "retargeted"):
+            self.viewport.set_pairs(role, [])
         self._diagnostics_poses()
         if not engine_available():
             self._engine_missing()
@@ -401,14 +404,21 @@ class MainWindow(QMainWindow):
 
     # ---- frames ---------------------------------------------------------------
     def show_frame(self, i: int) -> None:
+        """Show frame ``i`` (0-based): the panes, their key and secondary pairs, the diagnostics."""
         if self._live:
             self._end_live()
-        self.viewport.set_frame(i)
+        pairs = None
+        if self.result is not None:
+            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
+        self.viewport.set_frame(i, pairs)
         if self.result is not None:
             self.diagnostics.set_frame(i)
-            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
-            self.viewport.set_pairs("source", pairs)
-            self.viewport.set_pairs("retargeted", pairs)
+
+    def _on_follow(self, mode: str) -> None:
+        a = self.actions_by_name["follow_contact"]
+        a.blockSignals(True)
+        a.setChecked(mode == "contact")
+        a.blockSignals(False)
 
     def _on_playing(self, playing):
         a = self.actions_by_name["play"]
@@ -488,21 +498,10 @@ class MainWindow(QMainWindow):
             self.browser.select(self.library.entries[0].gloss)
 
     def show_about(self):
-        box = QMessageBox(QMessageBox.Information, "About SignRetarget",
-                          "<b>SignRetarget</b> 0.1<br>Retargets sign-language motion from the standard "
-                          "character to other characters while preserving hand-head and hand-hand "
-                          "contacts, after Ge et al., <i>Motion Retargeting for the Hand Gesture</i>, "
-                          "WSCG 2005.<br>PySide6, pyvista, numpy. MIT licence.", QMessageBox.Ok, self)
-        box.setObjectName("aboutBox")
-        box.open()
-        self._about_box = box
+        help.show_about(self)
 
     def show_shortcuts(self):
-        rows = "".join(f"<tr><td><b>{k}</b></td><td>{t}</td></tr>" for k, t in actions.shortcut_table())
-        box = QMessageBox(QMessageBox.Information, "Keyboard shortcuts", f"<table>{rows}</table>",
-                          QMessageBox.Ok, self)
-        box.open()
-        self._shortcut_box = box
+        help.show_shortcuts(self)
 
     # ---- errors and closing ---------------------------------------------------
     def error(self, exc: BaseException) -> None:
