@@ -10,13 +10,14 @@ QTextBrowser, which renders Markdown and follows the links between pages.
 from __future__ import annotations
 
 import platform
+import re
 import sys
 from pathlib import Path
 
-from PySide6.QtCore import QUrl, qVersion
+from PySide6.QtCore import Qt, QUrl, qVersion
 from PySide6.QtGui import QAction, QImage, QKeySequence, QTextCursor
-from PySide6.QtWidgets import (QDialog, QHBoxLayout, QMenu, QMessageBox, QPushButton, QTextBrowser,
-                               QVBoxLayout)
+from PySide6.QtWidgets import (QApplication, QDialog, QHBoxLayout, QLineEdit, QListWidget, QListWidgetItem,
+                               QMenu, QMessageBox, QPushButton, QSplitter, QTextBrowser, QVBoxLayout)
 
 from core.version import __version__
 
@@ -52,6 +53,11 @@ def versions() -> list[tuple[str, str]]:
     return out
 
 
+def versions_text() -> str:
+    """The versions as plain text, one per line (About's *Copy versions*, for bug reports)."""
+    return "\n".join(f"{n} {v}" for n, v in versions()) + f"\n{platform.platform()}"
+
+
 def about_html() -> str:
     """The About box's text: what SignRetarget is and the versions it runs on."""
     rows = "".join(f"<tr><td>{n}</td><td>&nbsp;{v}</td></tr>" for n, v in versions())
@@ -66,6 +72,9 @@ def show_about(window) -> QMessageBox:
     """Open the About box (non-blocking); kept as ``window._about_box``."""
     box = QMessageBox(QMessageBox.Information, "About SignRetarget", about_html(), QMessageBox.Ok, window)
     box.setObjectName("aboutBox")
+    copy = box.addButton("Copy versions", QMessageBox.ActionRole)
+    copy.clicked.disconnect()                      # keep the box open after copying
+    copy.clicked.connect(lambda: QApplication.clipboard().setText(versions_text()))
     box.open()
     window._about_box = box
     return box
@@ -115,8 +124,18 @@ def show_shortcuts(window) -> QMessageBox:
     return box
 
 
+def guide_pages(folder: Path) -> list[tuple[str, str]]:
+    """(file name, title) of the guide's pages in the order the contents page links them."""
+    index = (folder / GUIDE_INDEX).read_text(encoding="utf-8")
+    out = [(GUIDE_INDEX, "Contents")]
+    for title, name in re.findall(r"\[([^\]]+)\]\(([\w.-]+\.md)\)", index):
+        if (folder / name).is_file() and name not in dict(out):
+            out.append((name, title))
+    return out
+
+
 class GuideWindow(QDialog):
-    """The user guide: Markdown pages with links, back, forward and contents."""
+    """The user guide: a list of pages, the page (Markdown, with links), back, forward, find."""
 
     def __init__(self, folder: Path, parent=None):
         super().__init__(parent)
@@ -126,24 +145,48 @@ class GuideWindow(QDialog):
         self.browser = QTextBrowser(self, objectName="guideBrowser")
         self.browser.setOpenExternalLinks(True)
         self.browser.setSearchPaths([str(folder)])
-        self.browser.sourceChanged.connect(self._retitle)
-        buttons = QHBoxLayout()
+        self.browser.sourceChanged.connect(self._on_page)
+        self.pages = QListWidget(self, objectName="guidePages")
+        for name, title in guide_pages(folder):
+            item = QListWidgetItem(title, self.pages)
+            item.setData(Qt.UserRole, name)
+        self.pages.itemClicked.connect(lambda item: self.open_page(item.data(Qt.UserRole)))
+        self.pages.setMaximumWidth(240)
+        split = QSplitter(self)
+        split.addWidget(self.pages)
+        split.addWidget(self.browser)
+        split.setStretchFactor(1, 1)
+        lay = QVBoxLayout(self)
+        lay.addLayout(self._bar())
+        lay.addWidget(split, 1)
+        self.resize(1100, 760)
+        self.home()
+
+    def _bar(self) -> QHBoxLayout:
+        bar = QHBoxLayout()
         for text, slot, signal in (("Back", self.browser.backward, self.browser.backwardAvailable),
                                    ("Forward", self.browser.forward, self.browser.forwardAvailable)):
             b = QPushButton(text, self)
             b.setEnabled(False)
             b.clicked.connect(slot)
             signal.connect(b.setEnabled)
-            buttons.addWidget(b)
+            bar.addWidget(b)
         contents = QPushButton("Contents", self)
         contents.clicked.connect(self.home)
-        buttons.addWidget(contents)
-        buttons.addStretch(1)
-        lay = QVBoxLayout(self)
-        lay.addLayout(buttons)
-        lay.addWidget(self.browser, 1)
-        self.resize(900, 760)
-        self.home()
+        bar.addWidget(contents)
+        bar.addStretch(1)
+        self.find_edit = QLineEdit(self, objectName="guideFind", placeholderText="Find in page (Enter: next)")
+        self.find_edit.setMaximumWidth(260)
+        self.find_edit.returnPressed.connect(lambda: self.find(self.find_edit.text()))
+        bar.addWidget(self.find_edit)
+        return bar
+
+    def find(self, text: str) -> bool:
+        """Select the next occurrence of ``text`` in the page (from the top after the last); found?"""
+        if not text or self.browser.find(text):
+            return bool(text)
+        self.browser.moveCursor(QTextCursor.Start)
+        return self.browser.find(text)
 
     def home(self) -> None:
         self.open_page(GUIDE_INDEX)
@@ -156,9 +199,12 @@ class GuideWindow(QDialog):
         """The file name of the page shown."""
         return Path(self.browser.source().toLocalFile()).name
 
-    def _retitle(self, _url) -> None:
+    def _on_page(self, _url) -> None:
         title = self.browser.documentTitle() or self.page()
         self.setWindowTitle(f"{title} - SignRetarget user guide")
+        for i in range(self.pages.count()):
+            if self.pages.item(i).data(Qt.UserRole) == self.page():
+                self.pages.setCurrentRow(i)
         self.fit_images()
 
     def fit_images(self) -> None:

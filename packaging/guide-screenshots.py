@@ -112,7 +112,7 @@ def shot_guide(qapp, w, path):
     """Help > User guide."""
     from app import help
     g = help.show_guide(w)
-    g.resize(900, 700)
+    g.resize(1100, 700)
     grab(qapp, g, path)
     g.done(0)
 

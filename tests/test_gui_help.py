@@ -5,7 +5,9 @@ import sys
 from pathlib import Path
 
 import pytest
+from PySide6.QtCore import Qt
 from PySide6.QtGui import QAction
+from PySide6.QtWidgets import QApplication
 
 from app import help
 from app.main_window import MainWindow
@@ -49,6 +51,10 @@ def test_about_lists_the_versions(window):
                           ("VTK", vtkmodules.__version__), ("Python", sys.version.split()[0])):
         assert f"<td>{name}</td><td>&nbsp;{version}</td>" in text
     assert "Ge et al." in text
+    (copy,) = [b for b in window._about_box.buttons() if b.text() == "Copy versions"]
+    copy.click()
+    assert window._about_box.isVisible()                    # copying does not close the box
+    assert QApplication.clipboard().text().startswith(f"SignRetarget {__version__}\nPython ")
 
 
 def test_shortcuts_come_from_the_window_actions_including_new_ones(window):
@@ -80,6 +86,13 @@ def test_guide_opens_and_follows_links_between_pages(window, qtbot):
     g.home()
     g.browser.backward()
     assert g.page() == links[-1]
+    assert g.pages.currentItem().data(Qt.UserRole) == links[-1]      # the list follows the page
+    assert g.pages.count() == len(links) + 1
+    g.pages.itemClicked.emit(g.pages.item(2))
+    assert g.page() == g.pages.item(2).data(Qt.UserRole)
+    g.home()
+    assert g.find("retarget") and g.browser.textCursor().selectedText().lower() == "retarget"
+    assert not g.find("no such words in the guide")
 
 
 def test_every_image_of_the_guide_exists():
