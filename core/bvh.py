@@ -27,11 +27,13 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from . import io
 from .atomic import write_text_atomic
 from .errors import FormatError
 from .transforms import matrix_from_axis_index
@@ -56,6 +58,31 @@ VERTEX_ABOVE_HIP = 0.47
 #: Our one-line header rides on the HIERARCHY line as a comment:
 #: ``HIERARCHY # signretarget {json}``
 HEADER_TAG = "signretarget"
+
+#: Limits of what the reader accepts (see docs/bvh.md and docs/formats.md)
+MAX_BVH_BYTES = 1024 * 1024 * 1024   # refused before reading
+MAX_JOINTS = 10_000
+MAX_VALUE = 1e7                       # |OFFSET| and |channel value|, file units or degrees
+MIN_FRAME_TIME, MAX_FRAME_TIME = 1e-5, 3600.0   # seconds (100 kHz .. 1 frame an hour)
+
+_COUNT = re.compile(r"[0-9]{1,15}")   # ASCII digits only: 'Frames: ²' is refused
+_NONFINITE = re.compile(r"[-+]?(?:nan|inf|infinity)", re.IGNORECASE)
+_NUMBER = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
+
+#: Fields of our header (written by core.bvh_character.bvh_from_clip)
+HEADER_SCHEMA = {
+    "type": "object",
+    "properties": {
+        "format": {"type": "string", "maxLength": 64},
+        "version": {"type": "integer", "minimum": 1, "maximum": 1000},
+        "units": {"enum": list(UNITS)},
+        "gloss": {"type": "string", "maxLength": 200},
+        "meaning": {"type": "string", "maxLength": 2000},
+        "contact_class": {"enum": ["hand-head", "hand-hand", "near-miss", "none"]},
+        "character": {"type": "string", "minLength": 1, "maxLength": 255},
+        "fps": {"type": "number", "exclusiveMinimum": 0, "maximum": 100000},
+    },
+}
 
 
 @dataclass
@@ -272,7 +299,8 @@ def infer_units(bvh: Bvh) -> tuple:
             return unit, (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
                           f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
         lo = upper
-    raise AssertionError("unreachable")
+    raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}",
+                      bvh.path or None)
 
 
 def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
@@ -302,6 +330,10 @@ class _Lines:
         self.i = 0          # index of the next line
         self.comment = {}   # line number -> comment text
 
+    def left(self) -> int:
+        """Number of lines not read yet (an upper bound on the records left)."""
+        return len(self.lines) - self.i
+
     def error(self, msg, line=None):
         return FormatError(msg, self.path, line if line is not None else max(self.i, 1))
 
@@ -325,13 +357,14 @@ class _Lines:
 def _numbers(lines: _Lines, toks, n, what, ln):
     if len(toks) != n:
         raise lines.error(f"{what} needs {n} numbers, got {len(toks)}", ln)
-    try:
-        v = np.array([float(t) for t in toks])
-    except ValueError:
-        bad = next(t for t in toks if not _is_float(t))
-        raise lines.error(f"{what} holds {bad!r}, not a number", ln) from None
+    bad = next((t for t in toks if not (_NUMBER.fullmatch(t) or _NONFINITE.fullmatch(t))), None)
+    if bad is not None:
+        raise lines.error(f"{what} holds {bad!r}, not a number", ln)
+    v = np.array([float(t) for t in toks])
     if not np.all(np.isfinite(v)):
         raise lines.error(f"{what} holds a non-finite value", ln)
+    if not np.all(np.abs(v) <= MAX_VALUE):
+        raise lines.error(f"{what} holds a value beyond ±{MAX_VALUE:g} file units", ln)
     return v
 
 
@@ -343,7 +376,10 @@ def _is_float(t) -> bool:
         return False
 
 
-def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list) -> None:
+def _joint_head(lines: _Lines, name: str, parent: int, line: int, joints: list) -> None:
+    """Read ``{``, OFFSET and CHANNELS of a ROOT/JOINT and append the joint."""
+    if len(joints) >= MAX_JOINTS:
+        raise lines.error(f"more than {MAX_JOINTS} joints", line)
     ln, toks = lines.next(f"'{{' opening joint {name!r}")
     if toks != ["{"]:
         raise lines.error(f"expected '{{' after joint {name!r}, got {' '.join(toks)!r}", ln)
@@ -354,13 +390,9 @@ def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list)
     ln, toks = lines.next(f"CHANNELS of joint {name!r}")
     if toks[0] != "CHANNELS":
         raise lines.error(f"expected CHANNELS in joint {name!r}, got {toks[0]!r}", ln)
-    try:
-        count = int(toks[1]) if len(toks) > 1 else None
-    except ValueError:
-        count = None
-    if count is None or count < 0:
+    if len(toks) < 2 or not _COUNT.fullmatch(toks[1]):
         raise lines.error(f"CHANNELS of joint {name!r} must start with a channel count", ln)
-    chans = tuple(toks[2:])
+    count, chans = int(toks[1]), tuple(toks[2:])
     if len(chans) != count:
         raise lines.error(f"wrong channel count: joint {name!r} declares {count} CHANNELS "
                           f"but lists {len(chans)}", ln)
@@ -370,10 +402,37 @@ def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list)
                               f"X/Y/Zposition or X/Y/Zrotation)", ln)
     if len(set(chans)) != len(chans):
         raise lines.error(f"joint {name!r} lists a channel twice", ln)
-    me = len(joints)
     joints.append(BvhJoint(name, parent, offset, chans, None, line))
-    while True:
-        ln, toks = lines.next(f"'}}' closing joint {name!r} (opened at line {line})")
+
+
+def _end_site(lines: _Lines, joint: BvhJoint, ln: int) -> None:
+    if joint.end_site is not None:
+        raise lines.error(f"joint {joint.name!r} has two End Sites", ln)
+    l2, t2 = lines.next("'{' opening End Site")
+    if t2 != ["{"]:
+        raise lines.error(f"expected '{{' after End Site, got {' '.join(t2)!r}", l2)
+    l2, t2 = lines.next("OFFSET of End Site")
+    if t2[0] != "OFFSET":
+        raise lines.error(f"expected OFFSET in End Site, got {t2[0]!r}", l2)
+    joint.end_site = _numbers(lines, t2[1:], 3, f"End Site OFFSET of {joint.name!r}", l2)
+    l2, t2 = lines.next("'}' closing End Site")
+    if t2 != ["}"]:
+        raise lines.error(f"missing '}}' closing the End Site of {joint.name!r}, "
+                          f"got {' '.join(t2)!r}", l2)
+
+
+def _parse_hierarchy(lines: _Lines, name: str, line: int) -> list:
+    """The joints of the ROOT block starting at ``line``, depth-first.
+
+    Iterative (an explicit stack of open joints), so any nesting depth up to
+    :data:`MAX_JOINTS` parses without recursion.
+    """
+    joints: list = []
+    _joint_head(lines, name, -1, line, joints)
+    open_ = [0]
+    while open_:
+        me = joints[open_[-1]]
+        ln, toks = lines.next(f"'}}' closing joint {me.name!r} (opened at line {me.line})")
         key = toks[0]
         if key == "JOINT":
             child = " ".join(toks[1:])
@@ -381,31 +440,96 @@ def _parse_joint(lines: _Lines, name: str, parent: int, line: int, joints: list)
                 raise lines.error("JOINT without a name", ln)
             if child.endswith(" {") or child == "{":
                 raise lines.error(f"put '{{' on its own line after JOINT {child[:-2]!r}", ln)
-            _parse_joint(lines, child, me, ln, joints)
+            _joint_head(lines, child, open_[-1], ln, joints)
+            open_.append(len(joints) - 1)
         elif key == "End":
-            if joints[me].end_site is not None:
-                raise lines.error(f"joint {name!r} has two End Sites", ln)
-            l2, t2 = lines.next("'{' opening End Site")
-            if t2 != ["{"]:
-                raise lines.error(f"expected '{{' after End Site, got {' '.join(t2)!r}", l2)
-            l2, t2 = lines.next("OFFSET of End Site")
-            if t2[0] != "OFFSET":
-                raise lines.error(f"expected OFFSET in End Site, got {t2[0]!r}", l2)
-            joints[me].end_site = _numbers(lines, t2[1:], 3, f"End Site OFFSET of {name!r}", l2)
-            l2, t2 = lines.next("'}' closing End Site")
-            if t2 != ["}"]:
-                raise lines.error(f"missing '}}' closing the End Site of {name!r}, "
-                                  f"got {' '.join(t2)!r}", l2)
+            _end_site(lines, me, ln)
         elif key == "}":
             if len(toks) > 1:
                 raise lines.error(f"unexpected {' '.join(toks[1:])!r} after '}}'", ln)
-            return
+            open_.pop()
         elif key == "MOTION":
-            raise lines.error(f"missing '}}': joint {name!r} (line {line}) is not closed "
+            raise lines.error(f"missing '}}': joint {me.name!r} (line {me.line}) is not closed "
                               f"before MOTION", ln)
         else:
-            raise lines.error(f"unexpected {key!r} in joint {name!r} (expected JOINT, "
+            raise lines.error(f"unexpected {key!r} in joint {me.name!r} (expected JOINT, "
                               f"End Site or '}}')", ln)
+    return joints
+
+
+def _header(lines: _Lines, ln: int):
+    """Our one-line JSON header on the HIERARCHY line, validated, or None."""
+    c = lines.comment.get(ln, "")
+    if not c.startswith(HEADER_TAG + " "):
+        return None
+    try:
+        header = io.parse_json(c[len(HEADER_TAG) + 1:], lines.path, "signretarget header")
+    except FormatError as e:
+        raise lines.error(f"unreadable signretarget header (not JSON): {e.message}", ln) from None
+    if not isinstance(header, dict):
+        raise lines.error("signretarget header must be a JSON object", ln)
+    io.check(header, HEADER_SCHEMA, lines.path, "signretarget header", ln)
+    if "character" in header and lines.path:
+        from .clip import character_reference
+        try:
+            header["character"] = character_reference(header["character"], lines.path,
+                                                      "signretarget header")
+        except FormatError as e:
+            raise lines.error(e.message, ln) from None
+    return header
+
+
+def _motion_header(lines: _Lines) -> tuple:
+    """(declared frame count, frame time in seconds) from the two MOTION lines."""
+    ln, toks = lines.next("Frames:")
+    if toks[0] != "Frames:" or len(toks) != 2 or not _COUNT.fullmatch(toks[1]):
+        raise lines.error(f"expected 'Frames: N', got {' '.join(toks)!r}", ln)
+    n_frames = int(toks[1])
+    ln, toks = lines.next("Frame Time:")
+    if toks[:2] != ["Frame", "Time:"] or len(toks) != 3:
+        raise lines.error(f"expected 'Frame Time: seconds', got {' '.join(toks)!r}", ln)
+    try:
+        ft = float(toks[2]) if _NUMBER.fullmatch(toks[2]) else math.nan
+    except ValueError:
+        ft = math.nan
+    if not (math.isfinite(ft) and MIN_FRAME_TIME <= ft <= MAX_FRAME_TIME):
+        raise lines.error(f"Frame Time must be a number of seconds from {MIN_FRAME_TIME:g} to "
+                          f"{MAX_FRAME_TIME:g}, got {toks[2]!r}", ln)
+    return n_frames, ft
+
+
+def _motion(lines: _Lines, joints: list, n_frames: int) -> tuple:
+    """(frames (N, channels), line of the first frame).
+
+    Storage is sized by the lines the file really has left, never by the
+    declared count alone, so ``Frames: 1000000000000`` allocates nothing big.
+    """
+    n_ch = sum(len(j.channels) for j in joints)
+    frames = np.empty((min(n_frames, lines.left()), n_ch))
+    first = 0
+    for f in range(n_frames):
+        try:
+            ln, toks = lines.next(f"frame {f + 1} of {n_frames}")
+        except FormatError as e:
+            raise FormatError(f"Frames mismatch: the file says Frames: {n_frames} but ends "
+                              f"after {f} motion lines (truncated?)", lines.path, e.line) from None
+        first = first or ln
+        if len(toks) != n_ch:
+            raise lines.error(f"wrong number of values on frame {f + 1}: got {len(toks)}, "
+                              f"expected {n_ch} (the CHANNELS of all joints)", ln)
+        try:
+            frames[f] = np.array(toks, dtype=np.float64)
+        except (ValueError, OverflowError):
+            bad = next((t for t in toks if not _is_float(t)), toks[0])
+            raise lines.error(f"frame {f + 1} holds {bad!r}, not a number", ln) from None
+        ok = np.abs(frames[f]) <= MAX_VALUE
+        if not ok.all():
+            k = int(np.argmax(~ok))
+            jn, cn = _column_name(joints, k)
+            what = "non-finite" if not np.isfinite(frames[f, k]) else "out-of-range"
+            raise lines.error(f"{what} value {toks[k]!r} on frame {f + 1} "
+                              f"(joint {jn!r}, {cn})", ln)
+    return frames, first
 
 
 def parse_bvh(text: str, path=None) -> Bvh:
@@ -416,20 +540,11 @@ def parse_bvh(text: str, path=None) -> Bvh:
     ln, toks = lines.next("HIERARCHY")
     if toks[0] != "HIERARCHY":
         raise lines.error(f"not a BVH file: expected HIERARCHY, got {toks[0]!r}", ln)
-    header = None
-    c = lines.comment.get(ln, "")
-    if c.startswith(HEADER_TAG + " "):
-        try:
-            header = json.loads(c[len(HEADER_TAG) + 1:])
-        except json.JSONDecodeError:
-            raise lines.error("unreadable signretarget header (not JSON)", ln) from None
-        if not isinstance(header, dict):
-            raise lines.error("signretarget header must be a JSON object", ln)
+    header = _header(lines, ln)
     ln, toks = lines.next("ROOT")
     if toks[0] != "ROOT" or len(toks) < 2:
         raise lines.error(f"expected ROOT and a joint name, got {' '.join(toks)!r}", ln)
-    joints: list = []
-    _parse_joint(lines, " ".join(toks[1:]), -1, ln, joints)
+    joints = _parse_hierarchy(lines, " ".join(toks[1:]), ln)
     seen = {}
     for j in joints:
         if j.name in seen:
@@ -441,42 +556,8 @@ def parse_bvh(text: str, path=None) -> Bvh:
         raise lines.error("unexpected '}' after the root joint was closed (extra brace)", ln)
     if toks != ["MOTION"]:
         raise lines.error(f"expected MOTION, got {' '.join(toks)!r}", ln)
-    ln, toks = lines.next("Frames:")
-    if toks[0] != "Frames:" or len(toks) != 2 or not toks[1].isdigit():
-        raise lines.error(f"expected 'Frames: N', got {' '.join(toks)!r}", ln)
-    n_frames = int(toks[1])
-    ln, toks = lines.next("Frame Time:")
-    if toks[:2] != ["Frame", "Time:"] or len(toks) != 3:
-        raise lines.error(f"expected 'Frame Time: seconds', got {' '.join(toks)!r}", ln)
-    try:
-        ft = float(toks[2])
-    except ValueError:
-        ft = math.nan
-    if not (math.isfinite(ft) and ft > 0):
-        raise lines.error(f"Frame Time must be a positive number of seconds, got {toks[2]!r}", ln)
-    n_ch = sum(len(j.channels) for j in joints)
-    frames = np.empty((n_frames, n_ch))
-    first = 0
-    for f in range(n_frames):
-        try:
-            ln, toks = lines.next(f"frame {f + 1} of {n_frames}")
-        except FormatError as e:
-            raise FormatError(f"Frames mismatch: the file says Frames: {n_frames} but ends "
-                              f"after {f} motion lines (truncated?)", path, e.line) from None
-        first = first or ln
-        if len(toks) != n_ch:
-            raise lines.error(f"wrong number of values on frame {f + 1}: got {len(toks)}, "
-                              f"expected {n_ch} (the CHANNELS of all joints)", ln)
-        try:
-            frames[f] = np.array(toks, dtype=np.float64)
-        except ValueError:
-            bad = next(t for t in toks if not _is_float(t))
-            raise lines.error(f"frame {f + 1} holds {bad!r}, not a number", ln) from None
-        if not np.all(np.isfinite(frames[f])):
-            k = int(np.argmax(~np.isfinite(frames[f])))
-            jn, cn = _column_name(joints, k)
-            raise lines.error(f"non-finite value {toks[k]!r} on frame {f + 1} "
-                              f"(joint {jn!r}, {cn})", ln)
+    n_frames, ft = _motion_header(lines)
+    frames, first = _motion(lines, joints, n_frames)
     try:
         ln, toks = lines.next("end of file")
     except FormatError:
@@ -498,10 +579,7 @@ def _column_name(joints, k):
 def read_bvh(path) -> Bvh:
     """Read a BVH file; raises FormatError (one line, file and line number)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise FormatError(f"cannot read BVH file: {e.strerror or e}", path) from None
+    data = io.read_bytes(path, "BVH file", MAX_BVH_BYTES)
     if b"\x00" in data:
         raise FormatError("not a BVH text file (binary data)", path, 1)
     try:
@@ -527,38 +605,40 @@ def format_bvh(bvh: Bvh, digits: int = 8) -> str:
         head += f" # {HEADER_TAG} " + json.dumps(bvh.header, ensure_ascii=True,
                                                  separators=(", ", ": "))
     out.append(head)
-    kids = {i: bvh.children(i) for i in range(len(bvh.joints))}
-
-    def emit(i, depth):
-        j = bvh.joints[i]
-        t = "\t" * depth
-        out.append(f"{t}{'ROOT' if j.parent < 0 else 'JOINT'} {j.name}")
-        out.append(t + "{")
-        out.append(f"{t}\tOFFSET " + " ".join(_fmt(v, digits) for v in j.offset))
-        out.append(f"{t}\tCHANNELS {len(j.channels)}" + "".join(" " + c for c in j.channels))
-        for k in kids[i]:
-            emit(k, depth + 1)
-        if j.end_site is not None:
-            out.extend([f"{t}\tEnd Site", f"{t}\t{{",
-                        f"{t}\t\tOFFSET " + " ".join(_fmt(v, digits) for v in j.end_site),
-                        f"{t}\t}}"])
-        out.append(t + "}")
-
-    emit(0, 0)
-    order = []
-
-    def dfs(i):
-        order.append(i)
-        for k in kids[i]:
-            dfs(k)
-
-    dfs(0)
+    kids = {i: [] for i in range(len(bvh.joints))}
+    for i, j in enumerate(bvh.joints):
+        if j.parent >= 0:
+            kids[j.parent].append(i)
+    order = _hierarchy_lines(bvh, kids, digits, out)
     if order != list(range(len(bvh.joints))):
         raise ValueError("joints must be listed depth-first (parents before their children)")
     out += ["MOTION", f"Frames: {bvh.n_frames}", f"Frame Time: {bvh.frame_time:.10g}"]
     for row in bvh.frames:
         out.append(" ".join(_fmt(v, digits) for v in row))
     return "\n".join(out) + "\n"
+
+
+def _hierarchy_lines(bvh: Bvh, kids: dict, digits: int, out: list) -> list:
+    """Append the ROOT block to ``out`` (iteratively: any depth); returns the visit order."""
+    order, stack = [], [(0, 0, False)]
+    while stack:
+        i, depth, closing = stack.pop()
+        j, t = bvh.joints[i], "\t" * depth
+        if closing:
+            if j.end_site is not None:
+                out.extend([f"{t}\tEnd Site", f"{t}\t{{",
+                            f"{t}\t\tOFFSET " + " ".join(_fmt(v, digits) for v in j.end_site),
+                            f"{t}\t}}"])
+            out.append(t + "}")
+            continue
+        order.append(i)
+        out.append(f"{t}{'ROOT' if j.parent < 0 else 'JOINT'} {j.name}")
+        out.append(t + "{")
+        out.append(f"{t}\tOFFSET " + " ".join(_fmt(v, digits) for v in j.offset))
+        out.append(f"{t}\tCHANNELS {len(j.channels)}" + "".join(" " + c for c in j.channels))
+        stack.append((i, depth, True))
+        stack.extend((k, depth + 1, False) for k in reversed(kids[i]))
+    return order
 
 
 def write_bvh(path, bvh: Bvh, digits: int = 8) -> None:

@@ -8,8 +8,10 @@ frame in the order of ``dof_names``; inside the engine they are radians.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
+from pathlib import Path
 
 import numpy as np
 
@@ -145,7 +147,7 @@ class Clip:
             dof[:, DOF_INDEX[n]] = np.radians(arr[:, c])
         return cls(dof=dof, fps=float(d["fps"]), gloss=d.get("gloss", ""),
                    meaning=d.get("meaning", ""), contact_class=d.get("contact_class", "none"),
-                   character=d.get("character", "Joe"),
+                   character=character_reference(d.get("character", "Joe"), path),
                    provenance=dict(d.get("provenance") or {"kind": "unknown"}),
                    extra=dict(d.get("extra") or {}),
                    pins=_pins(d.get("pins") or [], arr.shape[0], path),
@@ -163,6 +165,30 @@ class Clip:
         for k, v in changes.items():
             setattr(c, k, v)
         return c
+
+
+#: file names that make a clip's ``character`` a path rather than a name
+CHARACTER_SUFFIXES = (".character.json", ".bvh")
+
+
+def character_reference(ref: str, path=None, what: str = WHAT) -> str:
+    """The character a clip file names, checked before anything opens it.
+
+    A bundled name, or any other plain name, is kept as it is.  A path (it ends
+    in ``.character.json`` or ``.bvh``, or holds a folder separator) is checked
+    with :func:`core.io.contained_file`: a relative path is taken from the clip's
+    folder and must stay inside it (symlinks followed) and is returned as an
+    absolute path; an absolute path may point anywhere (``convert`` records the
+    file the user named).  Either must be a regular file when it exists, never a
+    device, FIFO or folder.  ``path`` is the file that names the character
+    (a clip, or a BVH file with our header); ``what`` names it in messages.
+    """
+    looks_like_path = ref.lower().endswith(CHARACTER_SUFFIXES) or "/" in ref or os.sep in ref
+    if path is None or not looks_like_path:
+        return ref
+    base = Path(path).parent
+    roots = None if os.path.isabs(ref) else [base]
+    return str(io.contained_file(ref, base, roots, path, what, "character"))
 
 
 def _pins(items, n, path) -> list:

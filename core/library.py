@@ -70,7 +70,9 @@ class Library:
         raise KeyError(f"no word {gloss!r} in library {self.folder}")
 
     def clip_path(self, entry: Entry) -> Path:
-        return self.folder / entry.file
+        """The entry's file; FormatError if it resolves (symlinks followed) outside the folder."""
+        return io.contained_file(entry.file, self.folder, [self.folder], self.folder / INDEX,
+                                 WHAT, "file")
 
     def load(self, gloss_or_entry) -> Clip:
         e = gloss_or_entry if isinstance(gloss_or_entry, Entry) else self.entry(gloss_or_entry)
@@ -104,11 +106,13 @@ def load_library(folder) -> Library:
     index = folder / INDEX
     if not index.exists():
         raise FormatError(f"not a library folder (no {INDEX})", folder)
+    io.contained_file(INDEX, folder, [folder], index, WHAT)
     d = io.load_json(index, WHAT, schema="library", max_bytes=MAX_INDEX_BYTES)
     entries = []
     for k, e in enumerate(d["entries"]):
-        if os.path.isabs(e["file"]) or ".." in Path(e["file"]).parts or "\0" in e["file"]:
+        if os.path.isabs(e["file"]) or ".." in Path(e["file"]).parts:
             io.fail(index, WHAT, f"entries[{k}].file", "points outside the library folder")
+        io.contained_file(e["file"], folder, [folder], index, WHAT, f"entries[{k}].file")
         entries.append(Entry(gloss=e["gloss"], meaning=e.get("meaning", ""),
                              contact_class=e.get("contact_class", "none"), file=e["file"],
                              frames=e.get("frames", 0), fps=float(e.get("fps", 30.0))))

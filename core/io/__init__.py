@@ -13,6 +13,8 @@ Every loader goes through here, and so can new formats:
   name such as ``"clip"`` or a schema ``dict``); the first problem becomes a
   one-line ``FormatError`` naming the field path, e.g.
   ``a.sgclip: clip file: fps: must be a positive number``.
+* :func:`contained_file` -- check a path named *inside* a data file: resolved
+  (symlinks followed) within allowed folders, a regular file if it exists.
 * :func:`fail` -- raise the same kind of error for a check done in code
   (cross-field rules a schema cannot state).
 
@@ -30,7 +32,8 @@ finite numbers, see :mod:`core.io.schema`).
 
 from .jsonio import (MAX_DEPTH, MAX_JSON_BYTES, MAX_NUMBER_CHARS, load_json, parse_json,
                      read_bytes, regular_file)
+from .paths import contained_file, inside
 from .schema import check, fail, schema
 
-__all__ = ["MAX_DEPTH", "MAX_JSON_BYTES", "MAX_NUMBER_CHARS", "check", "fail", "load_json",
-           "parse_json", "read_bytes", "regular_file", "schema"]
+__all__ = ["MAX_DEPTH", "MAX_JSON_BYTES", "MAX_NUMBER_CHARS", "check", "contained_file", "fail",
+           "inside", "load_json", "parse_json", "read_bytes", "regular_file", "schema"]

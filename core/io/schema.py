@@ -134,7 +134,7 @@ def _message(err: ValidationError) -> str:
     return err.message
 
 
-def check(doc, spec, path=None, what: str = "file"):
+def check(doc, spec, path=None, what: str = "file", line: int | None = None):
     """Validate ``doc`` against ``spec`` (bundled name or schema dict); returns ``doc``.
 
     Raises
@@ -146,9 +146,9 @@ def check(doc, spec, path=None, what: str = "file"):
     if err is None:
         return doc
     where = field_path(err.absolute_path)
-    fail(path, what, where, _message(err))
+    fail(path, what, where, _message(err), line)
 
 
-def fail(path, what: str, where: str, problem: str):
+def fail(path, what: str, where: str, problem: str, line: int | None = None):
     """Raise the one-line FormatError of a failed check: ``what: where: problem``."""
-    raise FormatError(f"{what}: {where + ': ' if where else ''}{problem}", path)
+    raise FormatError(f"{what}: {where + ': ' if where else ''}{problem}", path, line)
