@@ -3,12 +3,14 @@
 All directions are taken from the rest positions in our axes (after
 :mod:`.axes`): the upper arm's angle below the horizontal (0: T-pose, 90:
 arms hanging), its forward angle, the rest bend of the elbow, and the palm's
-facing from the hand's rest twist (:func:`core.bvh_character.hand_twist`).
+facing from the hand's rest twist (:func:`core.skeletons.align.hand_twist`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from .align import hand_alignment
 
 #: elevation below the horizontal (degrees) up to which the arms are a T-pose; arms
 #: steeper than ARMS_DOWN hang
@@ -47,9 +49,8 @@ def palm_facing(sk, s: str) -> str:
     ``unknown (no fingers)`` without finger joints."""
     if not sk.mapping.has_fingers(s):
         return "unknown (no fingers)"
-    from ..bvh_character import _hand_alignment
     sx = 1.0 if s == "l" else -1.0
-    n = _hand_alignment(None, sk, s) @ np.array([-sx, 0.0, 0.0])   # our palm faces the thigh
+    n = hand_alignment(None, sk, s) @ np.array([-sx, 0.0, 0.0])   # our palm faces the thigh
     k = int(np.argmax(np.abs(n)))
     if k == 0:
         return "in" if n[0] * sx < 0 else "out"

@@ -23,14 +23,14 @@ from .. import bvh as B
 from ..kinematics import forward
 from ..skeleton import JOINT_INDEX
 from ..transforms import euler_from_matrix
+from .align import alignments
 from .model import import_skeleton
 from .root import root_transform
 
 
 def _world_rotations(clip, character, sk):
     """Per rig joint: world rotation (N, 3, 3) in our axes, or None (keeps its rest)."""
-    from ..bvh_character import _alignments
-    A = _alignments(character, sk)
+    A = alignments(character, sk)
     pose = forward(character, clip.dof, joints_only=True)
     R, _ = root_transform(clip.root, clip.n_frames)
     G = R[:, None] @ pose.rotations

@@ -1,0 +1,161 @@
+"""A character from an imported skeleton: measures, then the file's own geometry.
+
+:func:`third_party_character` measures the rest pose (metres, our axes), builds
+a character with :func:`core.character_builder.build_character` (sensitive
+points from the template scaled to its hand and head), then gives it the
+file's torso, shoulders, arm lengths, fingers and fingertips, and eye joints
+(``docs/bvh.md``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .. import bvh as B
+from ..character import POINT_INDEX, Character
+from ..character_builder import FINGER_Z, Measures, build_character
+from ..skeleton import DIGITS, JOINT_INDEX
+from .align import hand_alignment
+
+
+#: build_character places the skull base 1.62/1.86 of the head height below the vertex
+SKULL_TO_VERTEX = 1.62 / 1.86
+
+
+# =============================================================================
+# characters
+# =============================================================================
+def measures(pos, idx, tip, top_y, hips_y, floor_y, legs) -> Measures:
+    """Measures (metres) from rest positions ``pos`` (indexed through ``idx``).
+
+    ``tip(joint)`` is the rest vector from a project joint's source to its End
+    Site in metres, or None.
+    """
+    def dist(a, b):
+        return float(np.linalg.norm(pos[idx[a]] - pos[idx[b]]))
+
+    ups = [dist(f"{s}_shoulder", f"{s}_elbow") for s in "lr"]
+    fores = [dist(f"{s}_elbow", f"{s}_wrist") for s in "lr"]
+    hands, palms = [], []
+    for s in "lr":
+        chain = [f"{s}_wrist", f"{s}_middle1", f"{s}_middle2", f"{s}_middle3"]
+        if all(c in idx for c in chain):
+            end = tip(chain[-1])
+            hands.append(sum(dist(a, b) for a, b in zip(chain, chain[1:]))
+                         + (float(np.linalg.norm(end)) if end is not None else 0.0))
+        if f"{s}_index1" in idx and f"{s}_pinky1" in idx:
+            palms.append(dist(f"{s}_index1", f"{s}_pinky1")
+                         / (FINGER_Z["index"] - FINGER_Z["pinky"]))
+    head_height = (top_y - pos[idx["skullbase"], 1]) / SKULL_TO_VERTEX
+    stature = top_y - floor_y if legs else (top_y - hips_y) / B.VERTEX_ABOVE_HIP
+    return Measures(stature=stature,
+                    shoulder_width=dist("l_shoulder", "r_shoulder"),
+                    upper_arm=float(np.mean(ups)), forearm=float(np.mean(fores)),
+                    hand=float(np.mean(hands)) if hands else None,
+                    head_height=head_height,
+                    palm_width=float(np.mean(palms)) if palms else None)
+
+
+def head_top_height(sk):
+    """Rest height (m) of the head top: the mapping's head-top joint, else the head's
+    End Site (or only child), else 0.15 m above the head joint."""
+    if "head_top" in sk.idx:
+        return float(sk.rest[sk.idx["head_top"], 1])
+    h = sk.idx["skullbase"]
+    t = sk.tip(h)
+    return float(sk.rest[h, 1] + (t[1] if t is not None and t[1] > 0 else 0.15))
+
+
+def third_party_character(sk, nm) -> Character:
+    """A character named ``nm`` from an :class:`~core.skeletons.model.ImportSkeleton`'s rest pose."""
+    bvh, m, idx, pos = sk.bvh, sk.mapping, sk.idx, sk.rest
+    _, ends = bvh.rest_end_sites()
+    ys = np.concatenate([pos[:, 1], sk.to_ours(ends)[:, 1] if ends.size else np.empty(0)])
+    hips = idx["HumanoidRoot"]
+    top = head_top_height(sk)
+    floor = float(ys.min())
+    legs = (pos[hips, 1] - floor) > 0.5 * (top - pos[hips, 1])
+
+    def tip(joint):
+        return sk.tip(idx[joint])
+
+    meas = measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
+    ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
+    off = ch.offsets
+    J = JOINT_INDEX
+    piv = idx["vl1"]
+    if legs:
+        off[J["HumanoidRoot"]] = [0.0, pos[hips, 1] - floor, 0.0]
+    off[J["vl1"]] = pos[piv] - pos[hips]
+    neck = idx.get("vc7", idx["skullbase"])
+    off[J["vc7"]] = pos[neck] - pos[piv]
+    off[J["skullbase"]] = pos[idx["skullbase"]] - pos[neck]
+    for s in "lr":
+        off[J[f"{s}_shoulder"]] = pos[idx[f"{s}_shoulder"]] - pos[piv]
+        off[J[f"{s}_elbow"]] = [0.0, -np.linalg.norm(pos[idx[f"{s}_elbow"]] - pos[idx[f"{s}_shoulder"]]), 0.0]
+        off[J[f"{s}_wrist"]] = [0.0, -np.linalg.norm(pos[idx[f"{s}_wrist"]] - pos[idx[f"{s}_elbow"]]), 0.0]
+    for s in "lr":
+        if m.has_fingers(s):
+            overlay_fingers(ch, sk, s)
+    place_eyes(ch, sk)
+    refresh_measures(ch)
+    ch.source = str(bvh.path)
+    ch.validate(bvh.path)
+    return ch
+
+
+#: an eye joint sits at the eyeball's centre; our eye point is on the cornea, this far in front
+EYEBALL_RADIUS = 0.012
+
+
+FACE_POINTS = ("glabella_pt", "pronasale_pt", "stomion_pt", "menton_pt", "l_cheek_pt",
+               "r_cheek_pt", "l_eye_pt", "r_eye_pt")
+
+
+def place_eyes(ch: Character, sk) -> None:
+    """Eye joints, when the skeleton has both, place the eye points; the other face points
+    (brow, nose, mouth, chin, cheeks) move with the eyes' midpoint."""
+    if not ("l_eye" in sk.idx and "r_eye" in sk.idx):
+        return
+    head = sk.rest[sk.idx["skullbase"]]
+    eyes = {s: sk.rest[sk.idx[f"{s}_eye"]] - head + [0.0, 0.0, EYEBALL_RADIUS] for s in "lr"}
+    old = (ch.point_offset[POINT_INDEX["l_eye_pt"]] + ch.point_offset[POINT_INDEX["r_eye_pt"]]) / 2
+    shift = (eyes["l"] + eyes["r"]) / 2 - old
+    for p in FACE_POINTS:
+        ch.point_offset[POINT_INDEX[p]] = ch.point_offset[POINT_INDEX[p]] + shift
+    for s in "lr":
+        ch.point_offset[POINT_INDEX[f"{s}_eye_pt"]] = eyes[s]
+
+
+def overlay_fingers(ch: Character, sk, s) -> None:
+    """Give ``ch`` the BVH's finger geometry, turned into our rest pose by the hand alignment."""
+    A = hand_alignment(ch, sk, s)
+    pos, idx = sk.rest, sk.idx
+    J = JOINT_INDEX
+    sx = 1.0 if s == "l" else -1.0
+    palmar = np.array([-sx, 0.0, 0.0])
+    thick = ch.body["palm"]["thickness"]
+    for k, d in enumerate(DIGITS, start=1):
+        chain = [f"{s}_wrist"] + [f"{s}_{d}{i}" for i in (1, 2, 3)]
+        for a, b in zip(chain, chain[1:]):
+            ch.offsets[J[b]] = A.T @ (pos[idx[b]] - pos[idx[a]])
+        tipv = sk.tip(idx[chain[-1]])
+        if tipv is None:
+            continue
+        tip = A.T @ tipv
+        rad = ch.body["finger_radius"][d]
+        ch.point_offset[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]] = tip
+        if d == "thumb":
+            pad_dir = np.array([-0.6 * sx, 0.0, -0.8])
+        else:
+            pad_dir = palmar
+            ch.point_offset[POINT_INDEX[f"{s}_metacarpal_phalanx_{k}_pt"]] = (
+                ch.offsets[J[f"{s}_{d}1"]] - palmar * thick / 2.0)
+        ch.point_offset[POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]] = 0.55 * tip + pad_dir * rad
+        ch.body.setdefault("distal_length", {})[d] = round(float(np.linalg.norm(tip)), 6)
+
+
+def refresh_measures(ch: Character) -> None:
+    """Recompute the key measures after the offsets changed (the defining ones stay)."""
+    d = dict(ch.measures.get("defining", {}))
+    ch.measures = {"defining": d, "key": ch.key_measures()}
