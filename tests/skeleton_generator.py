@@ -47,6 +47,8 @@ class Spec:
     tip: object = None              # f(S, digit) -> tip joint name (else End Sites)
     legs: tuple | None = None       # hip, knee, ankle, toe
     ground: str | None = None
+    eyes: str | None = None         # eye joints at the eyeball centres
+    jaw: str | None = None          # a jaw joint whose bone ends at the chin
     rest: dict = field(default_factory=dict)   # rest-pose DOF (both sides), degrees
     up: str = "+Y"
     forward: str = "+Z"
@@ -119,9 +121,23 @@ def _torso(bd, spec):
                   None if spec.head_top else ("skullbase", top))
     if spec.head_top:
         bd.add(spec.head_top, head, "skullbase", "skullbase", top, ("skullbase", top + [0, 0.01, 0]))
+    _face(bd, spec, head)
     if spec.legs:
         _legs(bd, spec, hips)
     return chest
+
+
+def _face(bd, spec, head):
+    """Eye joints 12 mm behind the eye points, a jaw from in front of the ear to the chin."""
+    P = bd.P0
+    if spec.eyes:
+        for s in "lr":
+            c = P[POINT_INDEX[f"{s}_eye_pt"]] - [0.0, 0.0, 0.012]
+            bd.add(spec.eyes.format(S=spec.sides[s]), head, "skullbase", "skullbase", c,
+                   ("skullbase", c + [0.0, 0.0, 0.02]))
+    if spec.jaw:
+        tmj = (P[POINT_INDEX["l_tragion_pt"]] + P[POINT_INDEX["r_tragion_pt"]]) / 2 + [0, -0.02, 0.02]
+        bd.add(spec.jaw, head, "skullbase", "skullbase", tmj, ("skullbase", P[POINT_INDEX["menton_pt"]]))
 
 
 def _legs(bd, spec, hips):
@@ -293,7 +309,8 @@ SPECS = [
     Spec("mixamo", LR, "Hips", "Spine1", "Head", ("{S}Arm", "{S}ForeArm", "{S}Hand"),
          below=["Spine"], above=["Spine2"], neck=["Neck"], head_top="HeadTop_End",
          clavicle="{S}Shoulder", finger=_s("{S}Hand{D}{k}"),
-         legs=("{S}UpLeg", "{S}Leg", "{S}Foot", "{S}ToeBase"), rest=T, prefix="mixamorig:"),
+         legs=("{S}UpLeg", "{S}Leg", "{S}Foot", "{S}ToeBase"), rest=T, prefix="mixamorig:",
+         eyes="{S}Eye"),
     Spec("mocapbank", LR, "Hips", "Chest2", "Head", ("{S}Shoulder", "{S}Elbow", "{S}Wrist"),
          below=["Chest"], neck=["Neck"], clavicle="{S}Collar",
          legs=("{S}Hip", "{S}Knee", "{S}Ankle"), rest=T, order="ZXY", root_order="ZXY"),
@@ -335,7 +352,7 @@ SPECS = [
          finger=lambda S, d, k: f"{S}{VRM[d]}" + (("Metacarpal", "Proximal", "Distal") if d == "thumb"
                                                  else ("Proximal", "Intermediate", "Distal"))[k - 1],
          legs=("{S}UpperLeg", "{S}LowerLeg", "{S}Foot", "{S}Toes"), rest=T,
-         up="+Y", forward="-Z", unit="m", order="ZXY", root_order="ZXY"),
+         up="+Y", forward="-Z", unit="m", order="ZXY", root_order="ZXY", eyes="{S}Eye", jaw="jaw"),
     Spec("rigify", {"l": "L", "r": "R"}, "spine", "spine.002", "spine.006",
          ("upper_arm.{S}", "forearm.{S}", "hand.{S}"), ground="root", below=["spine.001"],
          above=["spine.003"], neck=["spine.004", "spine.005"], clavicle="shoulder.{S}",

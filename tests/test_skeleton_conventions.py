@@ -120,3 +120,16 @@ def test_retargeting_each_to_each_keeps_the_fingertip_contact(imported):
     assert len(worst) >= 9 * 10
     bad = {k: v for k, v in worst.items() if v[0] > 1e-4 or v[1] > 1e-3}
     assert not bad, bad
+
+
+@pytest.mark.parametrize("key", ["mixamo", "vrm"])
+def test_eye_and_jaw_joints_place_the_face_points(generated, imported, key):
+    """Eye joints give the eye points (12 mm in front), a jaw bone the chin; the rest of the
+    face moves with the eyes."""
+    _, ch, _, _, spec = generated[key]
+    _, ich, _ = imported[key]
+    for p in ("l_eye_pt", "r_eye_pt") + (("menton_pt",) if spec.jaw else ()):
+        i = POINT_INDEX[p]
+        assert np.abs(ich.point_offset[i] - ch.point_offset[i]).max() < 1e-9, p
+    nose = POINT_INDEX["pronasale_pt"]
+    assert np.linalg.norm(ich.point_offset[nose] - ch.point_offset[nose]) < 0.01

@@ -98,6 +98,7 @@ def third_party_character(sk, nm) -> Character:
         if m.has_fingers(s):
             overlay_fingers(ch, sk, s)
     place_eyes(ch, sk)
+    place_chin(ch, sk)
     refresh_measures(ch)
     ch.source = str(bvh.path)
     ch.validate(bvh.path)
@@ -125,6 +126,21 @@ def place_eyes(ch: Character, sk) -> None:
         ch.point_offset[POINT_INDEX[p]] = ch.point_offset[POINT_INDEX[p]] + shift
     for s in "lr":
         ch.point_offset[POINT_INDEX[f"{s}_eye_pt"]] = eyes[s]
+
+
+#: a jaw bone shorter than this (m) marks no chin
+MIN_JAW = 0.03
+
+
+def place_chin(ch: Character, sk) -> None:
+    """A jaw joint with a bone (End Site or child) places the chin point at the bone's end."""
+    if "jaw" not in sk.idx:
+        return
+    j = sk.idx["jaw"]
+    tip = sk.tip(j)
+    if tip is None or np.linalg.norm(tip) < MIN_JAW:
+        return
+    ch.point_offset[POINT_INDEX["menton_pt"]] = sk.rest[j] + tip - sk.rest[sk.idx["skullbase"]]
 
 
 def overlay_fingers(ch: Character, sk, s) -> None:

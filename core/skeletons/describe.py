@@ -30,6 +30,8 @@ def point_sources(sk) -> dict:
     if "l_eye" in idx and "r_eye" in idx:
         out["eyes"] = (f"joints {names[idx['l_eye']]}, {names[idx['r_eye']]} (+12 mm forward); "
                        "brow, nose, mouth, chin and cheeks move with them")
+    if "jaw" in idx and sk.tip(idx["jaw"]) is not None:
+        out["chin"] = f"the end of the jaw bone {names[idx['jaw']]} (if at least 3 cm long)"
     out["face"] = "template scaled to the head height (head joint to head top)"
     return out
 
