@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from core.clip import Clip
-from core.retarget import retarget_batch
+from core.retarget import RetargetSettings, retarget_batch
 
+OFF = RetargetSettings(all_contacts=False, do_no_harm=False)
 REF = Path(__file__).parent / "data" / "engine_reference.npz"
 
 
@@ -28,8 +29,9 @@ def ref():
 
 @pytest.mark.parametrize("target", ["Lisa", "Jali", "YuXin", "Susan", "Lili"])
 def test_output_equals_the_reference(ref, target):
+    """With the features added since (all contacts, do no harm) switched off."""
     d, clips = ref
     want = d["source"].copy().ravel()
     want[d[f"{target}_idx"]] += d[f"{target}_val"]
-    got = np.concatenate([r.clip.dof for r in retarget_batch(clips, "Joe", target)]).ravel()
+    got = np.concatenate([r.clip.dof for r in retarget_batch(clips, "Joe", target, OFF)]).ravel()
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)

@@ -28,6 +28,11 @@ class RetargetSettings:
     than 2 ramp x fps + 1 frames (frames at full weight keep it).
     ``g_good``: the arm IK keeps the source hand orientation (searching only the
     swivel) where that already gives G >= g_good; the live stream uses 0.95.
+    ``contact`` (source hand lengths): a pair of sensitive points this close on
+    the source is a contact; ``all_contacts`` holds every contact beside the key
+    pairs (finger IK), ``do_no_harm`` takes an arm back towards the direct copy
+    where the solved pose keeps a contact worse than the direct copy does
+    (see :mod:`core.retarget.contacts`).
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -43,11 +48,15 @@ class RetargetSettings:
     target_proximity: bool = True  # also constrain where the direct copy comes close on the target
     ramp: float = 0.1              # seconds: constraints fade in/out over at least 2 x ramp
     g_good: float = 0.99           # IK: keep the source hand orientation when G is at least this
+    contact: float = 0.08          # x source hand length: a source pair this close is a contact (1.5 cm on Joe)
+    all_contacts: bool = True      # every source contact held (finger IK beside the key pairs)
+    do_no_harm: bool = True        # never keep a source contact worse than the direct copy
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):
             raise ValueError(f"method must be 'paper' or 'direct', got {self.method!r}")
-        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp", "g_good"):
+        for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp", "g_good",
+                  "contact"):
             v = getattr(self, k)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{k} must be a non-negative number, got {v!r}")

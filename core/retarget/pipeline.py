@@ -80,6 +80,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     done += 1
     yield done, total
     stages.fingers(job)
+    stages.no_harm(job)
     done += 1
     yield done, total
     stages.diagnostics(job)

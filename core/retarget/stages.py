@@ -15,8 +15,12 @@
 6. :func:`arms` -- the arm IK for those goals, then :func:`held_arms` for the
    hand-hand constraints whose other hand is held by the head (generators:
    one step per chunk of frames);
-7. :func:`fingers` -- the finger IK for secondary pairs on a finger;
-8. :func:`diagnostics` -- key errors, key-vector errors and relation dicts.
+7. :func:`fingers` -- the finger IK for secondary pairs on a finger, then
+   (``all_contacts``) for every other contact of the source
+   (:func:`.contacts.finger_contacts`);
+8. :func:`no_harm` -- (``do_no_harm``) back towards the direct copy where the
+   solved pose keeps a source contact worse than it (:func:`.contacts.do_no_harm`);
+9. :func:`diagnostics` -- key errors, key-vector errors and relation dicts.
 """
 
 from __future__ import annotations
@@ -28,6 +32,7 @@ import numpy as np
 from ..kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
+from .contacts import do_no_harm, finger_contacts
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .mapping import map_fixed
@@ -63,11 +68,23 @@ class Job:
     goals: dict = None
     moved: dict = None
     q_out: np.ndarray = None
+    q_before_contacts: np.ndarray = None
     diag: dict = None
 
     @property
     def N(self):
         return self.q_src.shape[0]
+
+    @property
+    def pinned(self):
+        """Per side (N,) bool: the hand's constraint is a user pin."""
+        out = {}
+        for s in "rl":
+            rel = self.goals[s]["rel"]
+            out[s] = np.zeros(self.N, bool)
+            for name, t in self.tracks.items():
+                out[s] |= (rel == name) & t.pinned
+        return out
 
 
 def poses(job):
@@ -182,9 +199,26 @@ def _solve_frames(job, s, frames, P_before):
 
 def fingers(job):
     """Finger IK for secondary pairs whose moving point is on a finger (not the finger
-    carrying the key point); updates q_out."""
+    carrying the key point), then for the other contacts of the source; updates q_out."""
     if not job.ctx.settings.finger_ik:
         return
+    _secondary(job)
+    if job.ctx.settings.all_contacts:
+        job.q_before_contacts = job.q_out.copy()
+        finger_contacts(job)
+
+
+def no_harm(job):
+    """Back towards the direct copy where a source contact is kept worse than by it."""
+    if job.ctx.settings.do_no_harm:
+        do_no_harm(job)
+    else:
+        for s in "rl":
+            job.diag[s]["direct_blend"] = np.zeros(job.N)
+
+
+def _secondary(job):
+    """Finger IK for the paper's secondary pairs."""
     target, tracks, Ps, q_out = job.ctx.target, job.tracks, job.Ps, job.q_out
     for s in "rl":
         g = job.goals[s]
