@@ -1,14 +1,16 @@
-"""Playback benchmark (not a test): viewport frame rate and the longest GUI stall.
+"""Playback benchmark (not a test): frame rate, GUI stalls and start-up time of the window.
 
 ``python -m app.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]``
 
-1. Frames per second the viewport sustains with three characters: every frame
-   is posed and rendered synchronously (``Viewport.set_frame`` + ``render_now``),
-   so this is the ceiling of playback, not the clip's frame rate; and the time
-   to pose the three characters alone (no render).
-2. The longest stall of the GUI thread while a batch retarget runs in the
-   background (while the timeline plays): a 5 ms ``QTimer`` heartbeat records
-   the largest gap between ticks, minus the interval.
+1. Window up: seconds from creating the window to its first rendered frame.
+2. The longest stall of the GUI thread (a 5 ms ``QTimer`` heartbeat records the
+   largest gap between ticks, minus the interval) while a word is opened and while
+   the target is changed, each until its retargeting is done.
+3. Frames per second the viewport sustains with three characters: every frame
+   posed and rendered synchronously (the ceiling), the posing alone, and the
+   distinct frames drawn per second while the timeline plays the clip at 1x.
+4. The longest GUI stall while a batch retarget runs in the background, with the
+   window idle and while the timeline plays.
 
 Needs a display (run under ``xvfb-run -a`` on a headless machine).
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import tempfile
 import time
@@ -76,10 +79,103 @@ def _gl_renderer(w) -> str:
     return "unknown"
 
 
+def _wait(qapp, cond, seconds=30.0):
+    t_end = time.perf_counter() + seconds
+    while not cond() and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.001)
+
+
+def startup(qapp):
+    """Seconds from creating the window to its first rendered frame on screen (window up)."""
+    from .main_window import MainWindow
+    t0 = time.perf_counter()
+    w = MainWindow(load_bundled=False)
+    w.resize(1600, 1000)
+    w.show()
+    done = []
+    w.viewport.rendered.connect(lambda: done.append(time.perf_counter()))
+    _wait(qapp, lambda: done, 10.0)
+    return w, round((done[0] if done else time.perf_counter()) - t0, 2)
+
+
+def timed_stall(qapp, w, action, until, seconds=30.0):
+    """Longest GUI stall (ms) from ``action()`` until ``until()`` holds, and how long it took (s)."""
+    beat = Heartbeat()
+    beat.start()
+    t0 = time.perf_counter()
+    action()
+    _wait(qapp, until, seconds)
+    took = time.perf_counter() - t0
+    _wait(qapp, lambda: time.perf_counter() - t0 > took + 0.2, 1.0)   # the renders that follow
+    beat.stop()
+    return round(beat.worst, 1), round(took, 2)
+
+
+def sync_fps(qapp, w, seconds):
+    """Frames per second with every frame posed and rendered synchronously, and the posing
+    alone (ms per frame, no render)."""
+    n = w.clip.n_frames
+    frames, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        w.viewport.set_frame(frames % n)
+        w.viewport.render_now()
+        qapp.processEvents()
+        frames += 1
+    fps = frames / (time.perf_counter() - t0)
+    t0 = time.perf_counter()
+    for k in range(200):
+        w.viewport.set_frame(k % n)
+    pose_ms = (time.perf_counter() - t0) / 200 * 1000.0
+    w.viewport._timer.stop()
+    return round(fps, 1), round(pose_ms, 2)
+
+
+def playback_fps(qapp, w, seconds):
+    """Distinct frames drawn per second while the timeline plays the clip (30 frames/s) at 1x."""
+    shown = []
+    w.viewport.rendered.connect(lambda: shown.append(w.viewport.frame))
+    w.timeline.set_speed(1.0)
+    w.timeline.play()
+    t0 = time.perf_counter()
+    _wait(qapp, lambda: time.perf_counter() - t0 > seconds, seconds + 1)
+    w.timeline.pause()
+    w.viewport.rendered.disconnect()
+    distinct = sum(1 for a, b in zip(shown, shown[1:]) if a != b) + bool(shown)
+    return round(distinct / seconds, 1), round(w.clip.fps, 1)
+
+
+def batch_stall(qapp, w, lib, tmp, targets, play: bool):
+    """Longest GUI stall while a batch retarget runs (with the timeline playing or not)."""
+    from core.characters import get_character
+    from .batch_dialog import BatchDialog
+    dlg = BatchDialog(lib, get_character("Joe"), tempfile.mkdtemp(prefix="out-", dir=tmp), w)
+    for i in range(dlg.targets.count()):
+        it = dlg.targets.item(i)
+        it.setCheckState(it.checkState().Checked if i < targets else it.checkState().Unchecked)
+    renders = []
+    w.viewport.rendered.connect(lambda: renders.append(time.perf_counter()))
+    if play:
+        w.timeline.play()
+    beat = Heartbeat()
+    beat.start()
+    t0 = time.perf_counter()
+    dlg.start()
+    _wait(qapp, lambda: dlg.state != "running", 600)
+    seconds = time.perf_counter() - t0
+    beat.stop()
+    w.timeline.pause()
+    w.viewport.rendered.disconnect()
+    state = dlg.state
+    dlg.done(0)
+    return {"stall_ms": round(beat.worst, 1), "seconds": round(seconds, 2), "state": state,
+            "heartbeat_ticks": beat.ticks, "renders": len(renders)}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m app.bench_playback", description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="also write the numbers to this JSON file")
-    ap.add_argument("--seconds", type=float, default=3.0, help="length of the frame-rate run")
+    ap.add_argument("--seconds", type=float, default=3.0, help="length of the frame-rate runs")
     ap.add_argument("--words", type=int, default=12, help="words in the batch")
     ap.add_argument("--targets", type=int, default=2, help="targets in the batch")
     args = ap.parse_args(argv)
@@ -88,68 +184,27 @@ def main(argv=None) -> int:
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srbench-settings-"))
     qapp = QApplication.instance() or QApplication(["bench"])
-    from core.characters import get_character
-    from .batch_dialog import BatchDialog
-    from .main_window import MainWindow
-
     lib, tmp = _library(args.words)
-    w = MainWindow(load_bundled=False)
-    w.resize(1600, 1000)
-    w.show()
+    w, up_s = startup(qapp)
     w.set_library(lib)
-    w.set_clip(lib.load(lib.entries[0]))
-    t_end = time.perf_counter() + 10
-    while w.runner.running and time.perf_counter() < t_end:
-        qapp.processEvents()
-    n = w.clip.n_frames
-
-    # 1. frame rate with three characters
-    frames, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < args.seconds:
-        w.viewport.set_frame(frames % n)
-        w.viewport.render_now()
-        qapp.processEvents()
-        frames += 1
-    fps = frames / (time.perf_counter() - t0)
-    # the model side alone: posing three characters (user matrices, markers, pairs), no render
-    t0 = time.perf_counter()
-    for k in range(200):
-        w.viewport.set_frame(k % n)
-    pose_ms = (time.perf_counter() - t0) / 200 * 1000.0
-    w.viewport._timer.stop()
-
-    # 2. longest GUI stall during a batch retarget: window idle, then while playing
-    def batch_stall(play: bool):
-        dlg = BatchDialog(lib, get_character("Joe"), tempfile.mkdtemp(prefix="out-", dir=tmp), w)
-        for i in range(dlg.targets.count()):
-            it = dlg.targets.item(i)
-            it.setCheckState(it.checkState().Checked if i < args.targets else it.checkState().Unchecked)
-        beat = Heartbeat()
-        renders = []
-        w.viewport.rendered.connect(lambda: renders.append(time.perf_counter()))
-        if play:
-            w.timeline.play()
-        beat.start()
-        t0 = time.perf_counter()
-        dlg.start()
-        while dlg.state == "running":
-            qapp.processEvents()
-            time.sleep(0.001)
-        seconds = time.perf_counter() - t0
-        beat.stop()
-        w.timeline.pause()
-        w.viewport.rendered.disconnect()
-        state = dlg.state
-        dlg.done(0)
-        return {"stall_ms": round(beat.worst, 1), "seconds": round(seconds, 2), "state": state,
-                "heartbeat_ticks": beat.ticks, "renders": len(renders)}
-
-    idle = batch_stall(False)
-    playing = batch_stall(True)
+    _wait(qapp, lambda: w.prewarmed(), 30.0)
+    open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), lambda: not w.runner.running)
+    target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
+    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), lambda: not w.runner.running)
+    fps, pose_ms = sync_fps(qapp, w, args.seconds)
+    play_fps, clip_fps = playback_fps(qapp, w, args.seconds)
+    idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
+    playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
     out = {
-        "viewport_fps_three_characters": round(fps, 1),
-        "frames_rendered": frames,
-        "pose_update_ms_three_characters": round(pose_ms, 2),
+        "window_up_s": up_s,
+        "playback_frames_per_s_three_characters": play_fps,
+        "clip_fps": clip_fps,
+        "viewport_fps_three_characters": fps,
+        "pose_update_ms_three_characters": pose_ms,
+        "longest_gui_stall_ms_open_word": max(open_ms, word2_ms),
+        "longest_gui_stall_ms_change_target": target_ms,
+        "retarget_seconds_open_word": open_s,
+        "retarget_seconds_change_target": target_s,
         "batch_clips": len(lib) * args.targets,
         "longest_gui_stall_ms_batch_window_idle": idle["stall_ms"],
         "longest_gui_stall_ms_batch_while_playing": playing["stall_ms"],
@@ -158,10 +213,11 @@ def main(argv=None) -> int:
         "window": [w.width(), w.height()],
         "gl_renderer": _gl_renderer(w),
         "machine": platform.platform(),
+        "load_average": list(os.getloadavg()),
     }
     w.close()
     for k, v in out.items():
-        print(f"{k:32s} {v}")
+        print(f"{k:40s} {v}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=2)

@@ -213,9 +213,9 @@ def _arm(add, P, pts, body, s, skin, shirt, scale):
     fa_r = _num(body, "forearm_radius", 0.038 * scale)
     wr_r = _num(body, "wrist_radius", 0.028 * scale)
     sh, el, wr = P[J[f"{s}_shoulder"]], P[J[f"{s}_elbow"]], P[J[f"{s}_wrist"]]
-    add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 16), shirt)
-    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, 18), shirt)
-    add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, 18), skin)
+    add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 12), shirt)
+    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, 14, 4), shirt)
+    add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, 14, 4), skin)
     _hand(add, P, pts, body, s, skin, scale)
 
 
@@ -246,13 +246,13 @@ def _hand(add, P, pts, body, s, skin, scale):
     pw = _num(palm, "width", 0.045 * scale)
     th = _num(palm, "thickness", 0.028 * scale)
     centre = wr + 0.5 * (mid1 - wr) * (plen / max(float(np.linalg.norm(mid1 - wr)), 1e-6))
-    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.006 * scale, 0.5 * pw), 0.6, 20), skin)
+    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.006 * scale, 0.5 * pw), 0.6, 14), skin)
     palm_dir = pts[POINT_INDEX[f"{s}_palm_centre_pt"]] - pts[POINT_INDEX[f"{s}_back_of_hand_pt"]]
     normal = palm_dir / max(np.linalg.norm(palm_dir), 1e-9)
     axes = _frame(mid1 - wr, palm_dir)
     for pad, size in (("thenar", (0.30, 0.5, 0.34)), ("hypothenar", (0.20, 0.45, 0.30))):
         c = pts[POINT_INDEX[f"{s}_{pad}_pt"]] - 0.33 * th * normal     # sunk into the palm, not through it
-        add(f"{s}_wrist", oriented_ellipsoid(c, axes, (size[0] * pw, size[1] * th, size[2] * plen), 16), skin)
+        add(f"{s}_wrist", oriented_ellipsoid(c, axes, (size[0] * pw, size[1] * th, size[2] * plen), 10), skin)
     radius = body.get("finger_radius", {})
     for k, d in enumerate(DIGITS, start=1):
         r = FINGER_SCALE * _num(radius, d, 0.0045 * scale)
@@ -268,10 +268,10 @@ def _digit(add, chain, pad, r, thumb, name, skin):
     for i, (r0, r1) in enumerate(radii):
         seg = chain[i + 1] - chain[i]
         end = chain[i + 1] - seg * (r1 / max(np.linalg.norm(seg), 1e-6)) if i == 2 else chain[i + 1]
-        add(f"{name}{i + 1}", capsule(chain[i], end, r0, r1, 14, 5), skin)
+        add(f"{name}{i + 1}", capsule(chain[i], end, r0, r1, 9, 3), skin)
     seg = chain[3] - chain[2]
     axes = _frame(seg, chain[2] + 0.6 * seg - pad)          # from the pad towards the nail side
     r_end = radii[2][1]
     centre = chain[2] + 0.6 * seg + axes[1] * 0.9 * r_end
-    add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)), 12),
+    add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)), 7),
         NAIL)

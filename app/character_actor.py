@@ -1,8 +1,10 @@
 """One character drawn in one subplot: body actors, sensitive-point markers, pair lines.
 
 The adapter owns its VTK actors (napari's layer-adapter pattern).  Geometry is
-built once (:func:`app.body_mesh.body_parts`); a frame only updates one 4x4 user
-matrix per joint, the marker points and the pair lines.  Every character is
+built once per character (:func:`app.body_mesh.body_parts`, memoised and
+thread-safe, so it can be prepared off the GUI thread); a frame only moves the
+body's vertices rigidly by the joint transforms (one actor per character), the
+marker points and the pair lines.  Every character is
 drawn with its rest shoulder midpoint at the origin, so linked cameras frame
 characters of different size alike.
 """
@@ -11,40 +13,119 @@ from __future__ import annotations
 
 import hashlib
 import json
+import threading
 from collections import OrderedDict
 
 import numpy as np
 import pyvista as pv
 from vtkmodules.vtkCommonCore import vtkStringArray
-from vtkmodules.vtkCommonMath import vtkMatrix4x4
 from vtkmodules.vtkRenderingCore import vtkActor, vtkActor2D, vtkPolyDataMapper
 from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
 
 from core.character import POINT_INDEX
 from core.skeleton import JOINT_INDEX
 
-from .body_mesh import body_parts
+from vtkmodules.util.numpy_support import vtk_to_numpy
+
+from .body_mesh import body_parts, merge
 
 MARKER_COLOUR = "crimson"
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
 LABEL_SHIFT = {"key": np.array([0.0, 0.03, 0.0]), "secondary": np.array([0.0, -0.03, 0.0])}  # labels beside the lines, m
+SHIRT_SENTINEL = (1.0, 0.0, 1.0)   # the shirt is painted this colour, then each pane's own
 _CACHE: OrderedDict = OrderedDict()
+_LOCK = threading.Lock()
 _CACHE_SIZE = 12
 
 
-def cached_parts(character, shirt) -> dict:
-    """:func:`body_parts` memoised on the character's content and the shirt colour."""
+def _key(character) -> str:
     h = hashlib.sha1()
     for a in (character.offsets, character.point_offset, character.point_joint):
         h.update(np.ascontiguousarray(a).tobytes())
-    h.update(json.dumps([character.name, character.body, list(shirt)], sort_keys=True, default=str).encode())
-    key = h.hexdigest()
-    if key not in _CACHE:
-        _CACHE[key] = body_parts(character, shirt)
+    h.update(json.dumps([character.name, character.body], sort_keys=True, default=str).encode())
+    return h.hexdigest()
+
+
+class PreparedBody:
+    """A character's body meshes (:func:`body_parts`) concatenated once, joint by joint.
+
+    ``mesh``: one triangle mesh in joint-local coordinates with ``rgb`` and ``Normals``
+    point arrays, the shirt painted :data:`SHIRT_SENTINEL`; ``ranges``: (joint, first
+    vertex, end vertex) of each joint's contiguous vertices.
+    """
+
+    def __init__(self, character):
+        parts = body_parts(character, SHIRT_SENTINEL)
+        joints = list(parts)
+        self.mesh = merge([parts[j] for j in joints])
+        ends = np.cumsum([parts[j].n_points for j in joints])
+        self.ranges = [(j, int(e - parts[j].n_points), int(e)) for j, e in zip(joints, ends)]
+        rgb = np.asarray(self.mesh.point_data["rgb"])
+        self.shirt_rows = np.all(rgb == _sentinel_rgb(), axis=1)
+
+
+def _sentinel_rgb():
+    return (np.asarray(SHIRT_SENTINEL) * 255).astype(np.uint8)
+
+
+def prepared_body(character) -> PreparedBody:
+    """:class:`PreparedBody` of ``character``, memoised on its content; thread-safe, so
+    bodies can be prepared off the GUI thread (:func:`prepare`)."""
+    key = _key(character)
+    with _LOCK:
+        if key in _CACHE:
+            _CACHE.move_to_end(key)
+            return _CACHE[key]
+    body = PreparedBody(character)       # built outside the lock: the slow part
+    with _LOCK:
+        _CACHE[key] = body
         while len(_CACHE) > _CACHE_SIZE:
             _CACHE.popitem(last=False)
-    _CACHE.move_to_end(key)
-    return _CACHE[key]
+    return body
+
+
+def prepare(specs) -> None:
+    """Load the characters ``specs`` (names or files) and prepare their bodies (meant for a
+    background thread: the GUI then switches targets without building meshes)."""
+    from core.characters import get_character
+    for spec in specs:
+        try:
+            prepared_body(get_character(spec))
+        except Exception:  # noqa: BLE001 - a broken file is reported when it is chosen
+            continue
+
+
+class SkinnedBody:
+    """All body meshes of a character in one actor, posed rigidly per joint each frame.
+
+    The meshes are built once in joint-local frames (:class:`PreparedBody`) and copied
+    per pane (with the pane's shirt colour).  A frame moves every joint's vertices and
+    normals by that joint's rotation and position (rigid skinning, one joint per
+    vertex) in place in the VTK arrays: no geometry is rebuilt, and the character is
+    one draw call instead of one per joint (in software OpenGL the ~40 draw calls per
+    character cost more than the vertex update).
+    """
+
+    def __init__(self, prepared: PreparedBody, shirt):
+        self.mesh = prepared.mesh.copy(deep=True)
+        self.mesh.point_data["rgb"][prepared.shirt_rows] = (np.clip(np.asarray(shirt, float), 0, 1)
+                                                            * 255).astype(np.uint8)
+        self.mesh.point_data.active_normals_name = "Normals"
+        self.ranges = prepared.ranges
+        self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
+        self._nrm = vtk_to_numpy(self.mesh.GetPointData().GetNormals())
+        self.local = self._xyz.astype(np.float64)
+        self.local_normals = self._nrm.astype(np.float64)
+        self.actor = _body_actor(self.mesh)
+
+    def pose(self, rotations: np.ndarray, positions: np.ndarray) -> None:
+        """Place every joint's vertices: ``rotations`` (J, 3, 3), ``positions`` (J, 3), metres."""
+        for j, a, b in self.ranges:
+            R = rotations[j].T
+            self._xyz[a:b] = self.local[a:b] @ R + positions[j]
+            self._nrm[a:b] = self.local_normals[a:b] @ R
+        self.mesh.GetPoints().Modified()
+        self.mesh.GetPointData().GetNormals().Modified()
 
 
 def _body_actor(mesh) -> vtkActor:
@@ -61,7 +142,7 @@ def _body_actor(mesh) -> vtkActor:
     prop.SetInterpolationToPhong()
     prop.SetSpecular(0.15)
     prop.SetSpecularPower(20.0)
-    actor.SetUserMatrix(vtkMatrix4x4())
+    prop.BackfaceCullingOn()   # closed meshes: the back faces are never seen
     return actor
 
 
@@ -91,12 +172,9 @@ class CharacterActor:
         self.offset = anchor(character)
         plotter.subplot(0, column)
         self.renderer = plotter.renderer
-        self.joints, self.actors, self._matrices = [], [], []
-        for j, mesh in cached_parts(character, shirt).items():
-            a = _body_actor(mesh)
-            self.renderer.AddActor(a)
-            self.joints.append(j)
-            self.actors.append(a)
+        self.body = SkinnedBody(prepared_body(character), shirt)
+        self.renderer.AddActor(self.body.actor)
+        self.actors = [self.body.actor]
         self._pts = pv.PolyData(np.zeros((55, 3)))
         self.markers = plotter.add_mesh(self._pts, color=MARKER_COLOUR, point_size=5,
                                         render_points_as_spheres=True, render=False,
@@ -134,13 +212,7 @@ class CharacterActor:
         ``rotations`` (J, 3, 3), ``positions`` (J, 3) and ``points`` (55, 3) are one
         frame of :func:`core.kinematics.forward`, world metres.
         """
-        M = np.zeros((len(self.joints), 4, 4))
-        M[:, :3, :3] = rotations[self.joints]
-        M[:, :3, 3] = positions[self.joints] - self.offset
-        M[:, 3, 3] = 1.0
-        for a, m in zip(self.actors, M):
-            a.GetUserMatrix().DeepCopy(m.ravel())
-            a.Modified()
+        self.body.pose(rotations, positions - self.offset)
         self.points = points - self.offset
         if self.markers.GetVisibility():
             self._pts.points = self.points

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 from pathlib import Path
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
@@ -28,6 +29,7 @@ from core.retarget import direct
 from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
+from .character_actor import prepare
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .error_dialog import install_excepthook, one_line, show_error
@@ -118,9 +120,16 @@ class MainWindow(QMainWindow):
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
         self.viewport.followChanged.connect(self._on_follow)
 
+        self._prewarm = threading.Thread(target=prepare, args=(bundled_names(),), daemon=True,
+                                         name="prepare-bodies")
+        self._prewarm.start()
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def prewarmed(self) -> bool:
+        """Whether the bundled characters' bodies are prepared (a background thread at start)."""
+        return not self._prewarm.is_alive()
 
     # ---- setup helpers ---------------------------------------------------------
     def _dock(self, title, widget, area):
@@ -419,6 +428,7 @@ class MainWindow(QMainWindow):
         a.blockSignals(False)
 
     def _on_playing(self, playing):
+        self.viewport.playing = bool(playing)
         a = self.actions_by_name["play"]
         a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
         a.setIconText("Pause" if playing else "Play")

@@ -131,6 +131,7 @@ class Viewport(QWidget):
         self._timer.timeout.connect(self.render_now)
         self.camera_preset = DEFAULT_CAMERA
         self.follow: str | None = None      # None, "face", "hands" or "contact"
+        self.playing = False                # set while the timeline plays: set_frame renders at once
         self.follow_zoom = 1.0
         self._last_frame_t = 0.0
         self.set_camera(DEFAULT_CAMERA)
@@ -196,7 +197,10 @@ class Viewport(QWidget):
         if self.follow is not None:   # playing (the next frame, soon): glide; a jump: snap
             self._follow(smooth=step <= SMOOTH_MAX_STEP and now - self._last_frame_t < SMOOTH_GAP_S)
         self._last_frame_t = now
-        self.request_render()
+        if self.playing:
+            self.render_now()         # one frame drawn per timeline tick
+        else:
+            self.request_render()
 
     def _place(self, role):
         actor, pose = self.actors[role], self.poses[role]

@@ -349,3 +349,40 @@ def test_tooltips_explain_g_its_terms_distances_flags_and_contact_classes(make_w
     box = w._looking_at_box
     assert box.isVisible() and "key pair" in box.text() and "Direct copy" in box.text()
     box.done(0)
+
+
+# ---- 8. smoothness -----------------------------------------------------------------------
+def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qtbot, small_library):
+    w = make_window()
+    qtbot.waitUntil(w.prewarmed, timeout=30000)            # bundled bodies prepared off the GUI thread
+    from app.character_actor import _CACHE
+    assert len(_CACHE) >= 6
+    w.set_library(small_library)
+    w.browser.select("EYE")
+    a = w.viewport.actors["source"]
+    assert a.actors == [a.body.actor]                       # one draw call for the whole body
+    mesh = a.body.mesh
+    vtk_points, n_cells = mesh.GetPoints().GetData(), mesh.GetNumberOfCells()
+    before = np.array(a.body._xyz)
+    w.timeline.set_frame(8)
+    assert mesh.GetPoints().GetData() is vtk_points and mesh.GetNumberOfCells() == n_cells
+    assert np.abs(np.array(a.body._xyz) - before).max() > 0.01      # the arm moved, in place
+    # the hand's vertices sit where forward kinematics puts the wrist
+    from core.skeleton import JOINT_INDEX
+    j = JOINT_INDEX["r_wrist"]
+    _, lo, hi = next(r for r in a.body.ranges if r[0] == j)
+    pose = forward(a.character, w.clip.dof[8:9])
+    expect = a.body.local[lo:hi] @ pose.rotations[0, j].T + pose.positions[0, j] - a.offset
+    assert np.allclose(a.body._xyz[lo:hi], expect, atol=1e-5)
+
+
+def test_bench_playback_runs_and_reports_every_number(tmp_path):
+    import json
+    from app import bench_playback
+    out = tmp_path / "bench.json"
+    assert bench_playback.main(["--seconds", "0.3", "--words", "2", "--targets", "1", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    for k in ("window_up_s", "playback_frames_per_s_three_characters", "longest_gui_stall_ms_open_word",
+              "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing"):
+        assert isinstance(d[k], (int, float)) and d[k] >= 0
+    assert d["batch_playing"]["state"] == "done"
