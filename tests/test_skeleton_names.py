@@ -157,3 +157,15 @@ def test_no_head_is_named(tmp_path):
     nb = B.Bvh(joints=joints, frames=b.frames[:, cols], frame_time=b.frame_time, path="x.bvh")
     with pytest.raises(FormatError, match="no head joint found"):
         import_skeleton(nb)
+
+
+def test_a_degenerate_skeleton_is_a_one_line_error():
+    from core.bvh_character import clip_from_bvh
+    from core.characters import get_character
+    from skeleton_generator import SPECS, build
+    b, _, _ = build(SPECS[0], get_character("Joe"), np.zeros((2, 70)))
+    b.path = "zero.bvh"
+    b.joints[b.names.index("mixamorig:LeftForeArm")].offset = np.zeros(3)   # elbow on the shoulder
+    with pytest.raises(FormatError, match="its upper arm measures 0 m at rest") as e:
+        clip_from_bvh(b)
+    assert e.value.path == "zero.bvh"

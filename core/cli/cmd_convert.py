@@ -12,8 +12,10 @@ KINDS = {".sgclip": "clip", ".bvh": "bvh"}
 def register(sub):
     p = sub.add_parser(
         "convert", help="convert between the clip format (.sgclip) and BVH",
-        description="Convert a clip to BVH on the project skeleton, or import a BVH file "
-                    "(project skeleton, Mixamo-style or MocapBank-style joint names) as a clip. "
+        description="Convert a clip to BVH (on the project skeleton, or on a rig's own "
+                    "skeleton), or import a BVH file (our layout or any humanoid skeleton: "
+                    "Mixamo, MocapBank, Xsens, Rokoko, Perception Neuron, CMU, Unreal, VRM/Unity, "
+                    "Rigify, H-Anim, or mapped from its tree) as a clip. "
                     "The output is written atomically; on any error nothing is written.")
     p.add_argument("input", metavar="IN", help="input file (.sgclip or .bvh)")
     p.add_argument("output", metavar="OUT", help="output file (.sgclip or .bvh)")
@@ -29,7 +31,7 @@ def register(sub):
                    help="BVH -> clip: also save the character built from the BVH skeleton "
                         "(*.character.json), e.g. to edit its sensitive points")
     p.add_argument("--mapping", metavar="FILE.json",
-                   help="BVH -> clip: a mapping file (see signretarget info --write-mapping) "
+                   help="BVH input: a mapping file (see signretarget info --write-mapping) "
                         "overriding any part of the automatic joint mapping")
     p.add_argument("--layout", choices=["rig", "project"],
                    help="BVH output: 'rig' writes on a rig's own skeleton (names, tree, offsets, "
@@ -118,8 +120,15 @@ def run(args):
           f"units {rep['units']} ({rep['units_source']}: {rep['units_reason']})")
     if rep["skeleton"] != "project":
         err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
-        print(f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
+        print(f"{rep['convention']}: up {rep['axes']['up']}, facing {rep['axes']['forward']}; "
+              f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
               f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
+        for note in rep.get("notes", []):
+            print(f"note: {note}")
+        if rep.get("root_motion"):
+            r = rep["root_motion"]
+            print(f"root motion kept: up to {r['max_translation_m']:.3f} m and "
+                  f"{r['max_rotation_deg']:.1f} deg")
     cp = Path(args.save_character) if args.save_character else None
     new_cp = cp is not None and not cp.exists()
     if cp is not None:

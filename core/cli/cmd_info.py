@@ -11,7 +11,11 @@ from ..errors import FormatError
 def register(sub):
     p = sub.add_parser("info", help="describe a clip, library, character or BVH file",
                        description="Say what a clip (.sgclip), library folder or library.json, "
-                                   "character file (.character.json) or BVH file holds.")
+                                   "character file (.character.json) or BVH file holds. For a "
+                                   "BVH file: the skeleton convention found, every joint mapped "
+                                   "onto ours, what was left unmapped and why, the up and "
+                                   "forward axes, the unit, the rest pose (T, A, arms down; "
+                                   "palms) and where the sensitive points come from.")
     p.add_argument("file", metavar="FILE")
     p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
                    help="length unit of a BVH file (default: inferred from the skeleton size)")

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import bvh as B
+from ..errors import FormatError
 from ..character import POINT_INDEX, Character
 from ..character_builder import FINGER_Z, Measures, build_character
 from ..skeleton import DIGITS, JOINT_INDEX
@@ -22,9 +23,6 @@ from .align import hand_alignment
 SKULL_TO_VERTEX = 1.62 / 1.86
 
 
-# =============================================================================
-# characters
-# =============================================================================
 def measures(pos, idx, tip, top_y, hips_y, floor_y, legs) -> Measures:
     """Measures (metres) from rest positions ``pos`` (indexed through ``idx``).
 
@@ -48,12 +46,23 @@ def measures(pos, idx, tip, top_y, hips_y, floor_y, legs) -> Measures:
                          / (FINGER_Z["index"] - FINGER_Z["pinky"]))
     head_height = (top_y - pos[idx["skullbase"], 1]) / SKULL_TO_VERTEX
     stature = top_y - floor_y if legs else (top_y - hips_y) / B.VERTEX_ABOVE_HIP
+    _check_measures({"stature": stature, "head height (head joint to head top)": head_height,
+                     "upper arm": min(ups), "forearm": min(fores),
+                     "shoulder width": dist("l_shoulder", "r_shoulder")})
     return Measures(stature=stature,
                     shoulder_width=dist("l_shoulder", "r_shoulder"),
                     upper_arm=float(np.mean(ups)), forearm=float(np.mean(fores)),
                     hand=float(np.mean(hands)) if hands else None,
                     head_height=head_height,
                     palm_width=float(np.mean(palms)) if palms else None)
+
+
+def _check_measures(named: dict) -> None:
+    """A skeleton too degenerate to build a character from is a one-line error."""
+    for what, v in named.items():
+        if not (np.isfinite(v) and v > 1e-6):
+            raise FormatError(f"cannot build a character from this skeleton: its {what} "
+                              f"measures {v:.4g} m at rest")
 
 
 def head_top_height(sk):
@@ -79,7 +88,10 @@ def third_party_character(sk, nm) -> Character:
     def tip(joint):
         return sk.tip(idx[joint])
 
-    meas = measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
+    try:
+        meas = measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
+    except FormatError as e:
+        raise FormatError(e.message, bvh.path, bvh.joints[0].line or None) from None
     ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
     off = ch.offsets
     J = JOINT_INDEX

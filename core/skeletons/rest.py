@@ -28,6 +28,8 @@ def arm_pose(sk, s: str) -> dict:
     P, idx = sk.rest, sk.idx
     up = P[idx[f"{s}_elbow"]] - P[idx[f"{s}_shoulder"]]
     fo = P[idx[f"{s}_wrist"]] - P[idx[f"{s}_elbow"]]
+    if min(np.linalg.norm(up), np.linalg.norm(fo)) < 1e-9:
+        return {"pose": "unknown (a zero-length arm bone)", "palm": "unknown"}
     u = up / np.linalg.norm(up)
     elev = _deg(np.arcsin(np.clip(-u[1], -1, 1)))
     fwd = _deg(np.arcsin(np.clip(u[2], -1, 1)))
