@@ -344,7 +344,7 @@ SPECS = [
          twist=("leaf", "upperarm_twist_01_{S}", "lowerarm_twist_01_{S}"),
          finger=lambda S, d, k: f"{d}_0{k}_{S}", metacarpal=lambda S, d: f"{d}_metacarpal_{S}",
          legs=("thigh_{S}", "calf_{S}", "foot_{S}", "ball_{S}"),
-         rest={"shoulder_abduction": 45.0, "elbow_flexion": 10.0},
+         rest={"shoulder_abduction": 45.0, "shoulder_flexion": 15.0, "elbow_flexion": 10.0},
          up="+Z", forward="+Y", order="XYZ", root_order="XYZ"),
     Spec("vrm", {"l": "left", "r": "right"}, "hips", "chest", "head",
          ("{S}UpperArm", "{S}LowerArm", "{S}Hand"), below=["spine"], above=["upperChest"],

@@ -35,8 +35,11 @@ def test_info_says_convention_axes_units_rest_pose_and_pairs(files, capsys):
     d = _info(capsys, files["unreal"])
     assert d["skeleton"] == "unreal" and d["units"] == "cm"
     assert d["axes"] == {"up": "+Z", "forward": "+Y", "exact": True}
-    assert d["rest_pose"]["summary"] == "A-pose, palms down"
-    assert d["rest_pose"]["left"]["below_horizontal_deg"] == pytest.approx(45.0, abs=0.1)
+    # the generator's Unreal rest: abducted 45 deg and raised 15 deg forward, elbows bent 10
+    assert d["rest_pose"]["summary"] == "A-pose, palms in-down"
+    left = d["rest_pose"]["left"]
+    assert 40 < left["below_horizontal_deg"] < 45 and 5 < left["forward_deg"] < 15
+    assert left["elbow_bend_deg"] == pytest.approx(10.0, abs=0.1)
     assert 1.6 < d["height_m"] < 1.9
     assert d["mapped"]["l_shoulder"] == {"joint": "upperarm_l", "found_by": "names"}
     assert "composes into the next one, l_shoulder" in d["theirs_unused"]["clavicle_l"]

@@ -59,12 +59,31 @@ BONE_CHILD = _bone_children()
 TWIST_SNAP_DEG = 20.0
 
 
-def forearm_alignment(sk, s) -> np.ndarray:
-    """Shortest-arc alignment of our straight-down arm onto the BVH's upper arm, then forearm."""
+#: a rest elbow bent more than this (degrees) tells the upper arm's rest twist
+BENT_ELBOW_DEG = 5.0
+
+
+def arm_alignment(sk, s) -> tuple:
+    """(upper arm, forearm) alignments of our straight-down arm onto the BVH's.
+
+    The upper arm by the shortest arc, turned about itself so that a bent rest
+    elbow bends the forearm forward, as ours flexes (when the rest elbow is bent
+    more than BENT_ELBOW_DEG; a straight arm shows no twist); the forearm by the
+    shortest arc from there.
+    """
     pos, idx = sk.rest, sk.idx
     down = np.array([0.0, -1.0, 0.0])
+    fore = pos[idx[f"{s}_wrist"]] - pos[idx[f"{s}_elbow"]]
     A = min_rotation(down, pos[idx[f"{s}_elbow"]] - pos[idx[f"{s}_shoulder"]])
-    return min_rotation(A @ down, pos[idx[f"{s}_wrist"]] - pos[idx[f"{s}_elbow"]]) @ A
+    f = A.T @ normalize(fore)
+    if np.degrees(np.arccos(np.clip(-f[1], -1.0, 1.0))) > BENT_ELBOW_DEG:
+        A = A @ matrix_from_axis_index(1, float(np.arctan2(f[0], f[2])))
+    return A, min_rotation(A @ down, fore) @ A
+
+
+def forearm_alignment(sk, s) -> np.ndarray:
+    """The forearm's alignment (see :func:`arm_alignment`)."""
+    return arm_alignment(sk, s)[1]
 
 
 def hand_twist(sk, s) -> float:
@@ -88,10 +107,10 @@ def hand_alignment(ch: Character, sk, s) -> np.ndarray:
 def alignments(ch: Character, sk) -> dict:
     """Per mapped joint: rotation taking our rest bone direction onto the BVH's.
 
-    Torso and head: identity (both skeletons stand upright facing +Z).  Arm
-    and finger bones: the shortest arc from the parent's aligned direction,
-    so twist follows the parent; the hand, when fingers exist, uses its full
-    frame (middle-finger direction and the index-to-little-finger axis).
+    Torso and head: identity (both skeletons stand upright facing +Z).  Upper
+    arm and forearm: :func:`arm_alignment`; the hand, when fingers exist,
+    :func:`hand_alignment`; finger bones (and a fingerless hand): the shortest
+    arc from the parent's aligned direction, so twist follows the parent.
     """
     pos, idx = sk.rest, sk.idx
     cr = ch.rest_joint_positions()
@@ -102,6 +121,9 @@ def alignments(ch: Character, sk) -> dict:
         p = JOINT_NAMES[PARENT[JOINT_INDEX[name]]]
         Ap = A.get(p, np.eye(3))
         child = BONE_CHILD[name]
+        if name.endswith(("_shoulder", "_elbow")):
+            A[name] = arm_alignment(sk, name[0])[0 if name.endswith("_shoulder") else 1]
+            continue
         if name.endswith("_wrist") and all(f"{name[0]}_{d}1" in idx for d in ("middle", "index", "pinky")):
             A[name] = hand_alignment(ch, sk, name[0])
             continue

@@ -46,17 +46,28 @@ def arm_pose(sk, s: str) -> dict:
             "elbow_bend_deg": bend, "palm": palm_facing(sk, s)}
 
 
-def palm_facing(sk, s: str) -> str:
-    """Where the palm faces at rest: down, up, forward, back, in (toward the body), out;
-    ``unknown (no fingers)`` without finger joints."""
-    if not sk.mapping.has_fingers(s):
-        return "unknown (no fingers)"
-    sx = 1.0 if s == "l" else -1.0
-    n = hand_alignment(None, sk, s) @ np.array([-sx, 0.0, 0.0])   # our palm faces the thigh
+def _direction(n, sx) -> str:
+    """The word for a unit vector's dominant axis (our axes; ``sx`` +1 left, -1 right)."""
     k = int(np.argmax(np.abs(n)))
     if k == 0:
         return "in" if n[0] * sx < 0 else "out"
     return _FACING[(k, int(np.sign(n[k])))]
+
+
+def palm_facing(sk, s: str) -> str:
+    """Where the palm faces at rest: down, up, forward, back, in (toward the body), out,
+    or two of them (``down-in``: between, the first more) when the second axis holds more
+    than half of the direction; ``unknown (no fingers)`` without finger joints."""
+    if not sk.mapping.has_fingers(s):
+        return "unknown (no fingers)"
+    sx = 1.0 if s == "l" else -1.0
+    n = hand_alignment(None, sk, s) @ np.array([-sx, 0.0, 0.0])   # our palm faces the thigh
+    first = _direction(n, sx)
+    rest = n.copy()
+    rest[int(np.argmax(np.abs(n)))] = 0.0
+    if np.abs(rest).max() > 0.5:
+        return f"{first}-{_direction(rest, sx)}"
+    return first
 
 
 def rest_pose(sk) -> dict:
