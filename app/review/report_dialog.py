@@ -3,7 +3,8 @@
 from __future__ import annotations
 
 from PySide6.QtCore import QByteArray
-from PySide6.QtSvgWidgets import QSvgWidget
+from PySide6.QtGui import QPainter, QPixmap
+from PySide6.QtSvg import QSvgRenderer
 from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QLabel, QTableWidget,
                                QTableWidgetItem, QVBoxLayout)
 
@@ -16,6 +17,16 @@ def _pct(r) -> str:
     if r is None or r.get("rate") is None:
         return "-"
     return f"{100 * r['rate']:.1f}%  [{100 * r['ci_low']:.0f}-{100 * r['ci_high']:.0f}]  n={r['n']}"
+
+
+def svg_pixmap(svg: str) -> QPixmap:
+    """The SVG text drawn at its own size (QtSvg only: QtSvgWidgets is not in the frozen app)."""
+    r = QSvgRenderer(QByteArray(svg.encode("utf-8")))
+    pm = QPixmap(r.defaultSize())
+    pm.fill()
+    with QPainter(pm) as p:
+        r.render(p)
+    return pm
 
 
 class ReportDialog(QDialog):
@@ -40,10 +51,8 @@ class ReportDialog(QDialog):
                 self.table.setItem(i, j, QTableWidgetItem(text))
         self.table.resizeColumnsToContents()
         self.table.setFixedHeight(self.table.horizontalHeader().height() + self.table.verticalHeader().length() + 4)
-        self.plot = QSvgWidget(self)
-        svg = bars_svg(result)
-        self.plot.load(QByteArray(svg.encode("utf-8")))
-        self.plot.setFixedSize(self.plot.renderer().defaultSize())
+        self.plot = QLabel(self, objectName="resultPlot")
+        self.plot.setPixmap(svg_pixmap(bars_svg(result)))
         ag = result["agreement"]
         kappa = f"{ag['kappa']:.3f}" if ag["kappa"] is not None else f"n/a ({ag['note']})"
         self.info = QLabel(f"{result['answers']} answers from {len(result['reviewers'])} reviewers "
