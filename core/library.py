@@ -7,9 +7,9 @@ Index format ``signretarget-library`` version 1::
      "entries": [{"gloss": "EYE", "meaning": "...", "contact_class": "hand-head",
                   "file": "eye.sgclip", "frames": 45, "fps": 30.0}, ...]}
 
-Writing a whole library goes to a temporary sibling folder that is renamed into
-place at the end, so a cancelled or failed batch never leaves a half-written
-library behind.
+Writing a whole library goes to a temporary sibling folder that is exchanged
+with the old one in one atomic step at the end, so a cancelled, failed or killed
+batch never leaves a half-written library, nor a moment without one.
 """
 
 from __future__ import annotations
@@ -17,12 +17,11 @@ from __future__ import annotations
 import os
 import re
 import shutil
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import io
-from .atomic import write_json_atomic
+from .atomic import clean_leftovers, make_temp_folder, replace_folder, write_json_atomic
 from .clip import EXTENSION, Clip, load_clip
 from .errors import FormatError
 from .version import software
@@ -106,6 +105,7 @@ def load_library(folder) -> Library:
     index = folder / INDEX
     if not index.exists():
         raise FormatError(f"not a library folder (no {INDEX})", folder)
+    clean_leftovers(folder)
     io.contained_file(INDEX, folder, [folder], index, WHAT)
     d = io.load_json(index, WHAT, schema="library", max_bytes=MAX_INDEX_BYTES)
     entries = []
@@ -125,13 +125,17 @@ def write_library(folder, clips, name="", character="Joe", provenance=None,
                   should_stop=None) -> Library:
     """Write ``clips`` (iterable of Clip) as a library at ``folder``, atomically.
 
-    ``should_stop()`` is polled between clips; when it returns True the partial
-    output is removed and ``None`` is returned, leaving any previous library at
-    ``folder`` untouched.
+    The library is built in a temporary sibling folder (``.<name>.sr-tmp-<pid>-...``)
+    and put in place with :func:`core.atomic.replace_folder`: an existing library
+    is exchanged with the new one in one step, so there is a complete library at
+    ``folder`` at every instant.  ``should_stop()`` is polled between clips; when
+    it returns True the partial output is removed and ``None`` is returned,
+    leaving any previous library at ``folder`` untouched.  An existing ``folder``
+    that is not a library (no ``library.json``) and not empty is never replaced.
     """
     folder = Path(folder)
-    folder.parent.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix="." + folder.name + ".", dir=folder.parent))
+    _refuse_foreign(folder)
+    tmp = make_temp_folder(folder)
     try:
         entries, used = [], set()
         for clip in clips:
@@ -151,18 +155,20 @@ def write_library(folder, clips, name="", character="Joe", provenance=None,
         index = lib.index_dict()
         write_json_atomic(tmp / INDEX, index)
         lib.provenance = index["provenance"]
-        if folder.exists():
-            old = folder.with_name("." + folder.name + ".old")
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(folder, old)
-            os.replace(tmp, folder)
-            shutil.rmtree(old, ignore_errors=True)
-        else:
-            os.replace(tmp, folder)
+        replace_folder(tmp, folder)
         return lib
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
+
+
+def _refuse_foreign(folder: Path) -> None:
+    """FormatError if ``folder`` holds something that is not a library."""
+    if folder.is_symlink() or (folder.exists() and not folder.is_dir()):
+        raise FormatError("exists and is not a library folder; not replacing it", folder)
+    if folder.is_dir() and not (folder / INDEX).exists() and any(folder.iterdir()):
+        raise FormatError(f"exists, is not empty and is not a library (no {INDEX}); "
+                          "not replacing it", folder)
 
 
 def bundled_library() -> Library:
