@@ -93,8 +93,11 @@ def direct(clip: Clip, target) -> Clip:
 
 def retarget_steps(clip, source, target, settings: RetargetSettings | None = None):
     """Generator form of :func:`retarget` for GUIs: yields ``(done, total)``."""
+    from ..skeletons.root import carry_root
     from .pipeline import retarget_steps as _steps
-    return (yield from _steps(clip, source, target, settings or RetargetSettings()))
+    res = yield from _steps(clip, source, target, settings or RetargetSettings())
+    carry_root(res.clip, clip, source, target)   # root motion, scaled by the hip heights
+    return res
 
 
 def _run(gen):
@@ -112,8 +115,13 @@ def retarget(clip, source, target, settings: RetargetSettings | None = None) -> 
 
 def retarget_batch_steps(clips, source, target, settings: RetargetSettings | None = None):
     """Generator form of :func:`retarget_batch`: yields ``(done, total)``."""
+    from ..skeletons.root import carry_root
     from .pipeline import retarget_batch_steps as _steps
-    return (yield from _steps(clips, source, target, settings or RetargetSettings()))
+    clips = list(clips)
+    results = yield from _steps(clips, source, target, settings or RetargetSettings())
+    for res, clip in zip(results, clips):
+        carry_root(res.clip, clip, source, target)   # root motion, as retarget_steps
+    return results
 
 
 def retarget_batch(clips, source, target, settings: RetargetSettings | None = None) -> list:
