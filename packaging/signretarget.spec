@@ -2,7 +2,7 @@
 # Build with packaging/build-frozen.sh (which runs the frozen --self-test afterwards).
 #
 # Size: only the Qt and VTK modules the application uses are collected.  Qt: QtCore,
-# QtGui, QtWidgets, QtOpenGL(Widgets) and QtSvg (the icon); every other PySide6 module
+# QtGui, QtWidgets, QtOpenGL(Widgets) and QtSvg(Widgets) (the icon, the review report's plot); every other PySide6 module
 # is excluded.  VTK: the modules whose names start with KEEP_VTK (what pyvista and the
 # viewport load: measured with sys.modules after the GUI tests, the guide screenshots and
 # `evaluate --render-frames`, plus the filter and IO families they are drawn from); the
@@ -18,7 +18,7 @@ from PyInstaller.utils.hooks import collect_submodules
 
 ROOT = Path(SPECPATH).resolve().parent
 
-KEEP_QT = {"QtCore", "QtGui", "QtWidgets", "QtOpenGL", "QtOpenGLWidgets", "QtSvg"}
+KEEP_QT = {"QtCore", "QtGui", "QtWidgets", "QtOpenGL", "QtOpenGLWidgets", "QtSvg", "QtSvgWidgets"}
 KEEP_VTK = ("vtkCommon", "vtkFiltersCore", "vtkFiltersGeneral", "vtkFiltersGeometry", "vtkFiltersSources",
             "vtkFiltersModeling", "vtkFiltersExtraction", "vtkFiltersTexture", "vtkFiltersPython",
             "vtkRenderingCore", "vtkRenderingOpenGL2", "vtkRenderingFreeType", "vtkRenderingAnnotation",
