@@ -169,3 +169,13 @@ def test_a_degenerate_skeleton_is_a_one_line_error():
     with pytest.raises(FormatError, match="its upper arm measures 0 m at rest") as e:
         clip_from_bvh(b)
     assert e.value.path == "zero.bvh"
+
+
+def test_optitrack_labels_map_with_single_letter_sides():
+    names = ["Hips", "Ab", "Chest", "Neck", "Head"] + [
+        f"{s}{n}" for s in "LR" for n in ("Shoulder", "UArm", "FArm", "Hand", "Thigh", "Shin", "Foot",
+                                          "Toe", "Thumb1", "Index1", "Index2", "Index3")]
+    m, _ = by_names(names)
+    assert m.kind == "optitrack"
+    assert (m.joints["vl1"], m.joints["r_shoulder"], m.joints["l_index3"]) == ("Chest", "RUArm", "LIndex3")
+    assert m.known["LShoulder"] == "clavicle" and m.known["Ab"] == "spine"
