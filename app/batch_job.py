@@ -8,10 +8,13 @@ GUI thread and stop them between yields.
 from __future__ import annotations
 
 import importlib.util
+import tempfile
 from pathlib import Path
 
+from core.batch import run_batch
+from core.batch.tasks import output_folder as core_output_folder
 from core.clip import now_iso
-from core.library import slug, write_library
+from core.library import load_library, write_library
 from core.retarget import RetargetSettings, direct, retarget_steps
 from core.review.reviews import carry_reviews
 
@@ -42,20 +45,69 @@ def clip_steps(clip, source, target, method="paper", settings=None):
 
 def output_folder(out_dir, library, target) -> Path:
     """Where the library retargeted to ``target`` is written."""
-    return Path(out_dir) / f"{slug(library.name or library.folder.name)}-{slug(target.name)}"
+    return core_output_folder(out_dir, library, target)
 
 
-def batch_steps(library, source, targets, out_dir, method="paper", settings=None, should_stop=None):
+def _provenance(library, source, target, method, settings):
+    return {"kind": "retargeted", "method": method, "from": library.name or str(library.folder),
+            "source": source.name, "target": target.name, "created": now_iso(),
+            "settings": settings.to_dict(), "tool": "signretarget batch",
+            "parent": library.provenance}
+
+
+def batch_steps(library, source, targets, out_dir, method="paper", settings=None, should_stop=None,
+                workers=None):
     """Retarget every clip of ``library`` to each of ``targets`` and save one library per target.
 
-    Yields ``(done, total, message, written)`` with ``done`` in clips (a float, the current
-    clip's fraction included; ``written`` the folders written so far) and
-    returns the list of folders written.  Each
-    library is written with :func:`core.library.write_library`, atomically:
-    ``should_stop()`` is polled between clips, so a cancelled batch leaves
-    complete libraries only.
+    Yields ``(done, total, message, written)`` with ``done`` in clips (``written``
+    the folders written so far) and returns the list of folders written.  The
+    retargeting runs on all cores (``workers`` processes) through
+    :func:`core.batch.run_batch`, the same code as ``signretarget batch``, into a
+    temporary folder; each library is then written with
+    :func:`core.library.write_library`, atomically.  ``should_stop()`` is polled
+    between clips, so a cancelled batch leaves complete libraries only.
     """
     settings = settings or RetargetSettings()
+    if method != "paper":
+        return (yield from _serial_steps(library, source, targets, out_dir, method, settings, should_stop))
+    total = len(library.entries) * len(targets)
+    with tempfile.TemporaryDirectory(prefix="signretarget-batch-") as stage:
+        gen = run_batch(library, targets, stage, source=source, settings=settings, workers=workers,
+                        should_stop=should_stop)
+        while True:
+            try:
+                done, _, message = next(gen)
+            except StopIteration as stop:
+                staged = stop.value
+                break
+            yield done, total, message, []
+        if len(staged) < len(targets):
+            return []
+        written = []
+        for target, folder in zip(targets, staged):
+            clips = [c for _, c in load_library(folder).clips()]
+            out = _write(library, source, target, out_dir, method, settings, clips, should_stop)
+            if out is None:
+                return written
+            written.append(out)
+            yield total, total, f"wrote {out.name}", list(written)
+    return written
+
+
+def _write(library, source, target, out_dir, method, settings, clips, should_stop):
+    """One output library, atomically, with the word reviews made on this target."""
+    folder = output_folder(out_dir, library, target)
+    lib = write_library(folder, clips, name=f"{library.name} on {target.name}", character=target.name,
+                        provenance=_provenance(library, source, target, method, settings),
+                        should_stop=should_stop)
+    if lib is None:
+        return None
+    carry_reviews(library.folder, folder, target.name)   # word reviews made on this target
+    return folder
+
+
+def _serial_steps(library, source, targets, out_dir, method, settings, should_stop):
+    """:func:`batch_steps` clip by clip in this thread (the direct copy: no engine)."""
     n = len(library.entries)
     total = n * len(targets)
     written = []
@@ -77,16 +129,9 @@ def batch_steps(library, source, targets, out_dir, method="paper", settings=None
             clips.append(out)
         if should_stop is not None and should_stop():
             return written
-        folder = output_folder(out_dir, library, target)
-        prov = {"kind": "retargeted", "method": method, "from": library.name or str(library.folder),
-                "source": source.name, "target": target.name, "created": now_iso(),
-                "settings": settings.to_dict(), "tool": "signretarget batch",
-                "parent": library.provenance}
-        lib = write_library(folder, clips, name=f"{library.name} on {target.name}",
-                            character=target.name, provenance=prov, should_stop=should_stop)
-        if lib is None:
+        folder = _write(library, source, target, out_dir, method, settings, clips, should_stop)
+        if folder is None:
             return written
-        carry_reviews(library.folder, folder, target.name)   # word reviews made on this target
         written.append(folder)
         yield (t_k + 1) * n, total, f"wrote {folder.name}", list(written)
     return written

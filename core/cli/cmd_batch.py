@@ -1,0 +1,63 @@
+"""signretarget batch: a whole library to several targets, over all cores or a Dask cluster."""
+
+from __future__ import annotations
+
+import sys
+import time
+
+
+def register(sub):
+    p = sub.add_parser(
+        "batch", help="retarget a whole library to several targets (all cores, or a Dask cluster)",
+        description="Retarget every clip of LIBRARY to each target and write one library per "
+                    "target under DIR (DIR/<library>-<target>/). Clips are written as they "
+                    "finish; a re-run skips those already written, so an interrupted batch "
+                    "(Ctrl-C) resumes where it stopped. Results are identical to a serial run.")
+    p.add_argument("library", metavar="LIBRARY", help="library folder (with library.json)")
+    p.add_argument("--targets", required=True, metavar="A,B,...",
+                   help="target characters: bundled names or character files")
+    p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
+    p.add_argument("--source", default="Joe", metavar="NAME|FILE", help="source character (default Joe)")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="worker processes (default: all cores; 1: in this process)")
+    p.add_argument("--scheduler", metavar="ADDRESS",
+                   help="run the tasks on the Dask cluster of this scheduler (tcp://host:8786)")
+    p.add_argument("--method", choices=["paper", "direct"], default="paper",
+                   help="paper (default) or direct (copy joint angles)")
+    p.add_argument("--force", action="store_true", help="redo clips already written")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _bar(done, total, message, t0):
+    width = 30
+    k = int(width * done / total) if total else width
+    rate = done / max(time.perf_counter() - t0, 1e-9)
+    return f"\r[{'#' * k}{'.' * (width - k)}] {done}/{total} clips {rate:5.1f}/s {message[:40]:40s}"
+
+
+def run(args):
+    from ..batch import run_batch
+    from ..retarget import RetargetSettings
+    if args.workers is not None and args.workers < 1:
+        raise ValueError("--workers must be at least 1")
+    targets = [t for t in args.targets.split(",") if t.strip()]
+    if not targets:
+        raise ValueError("--targets names no character")
+    settings = RetargetSettings(method=args.method)
+    t0 = time.perf_counter()
+    gen = run_batch(args.library, targets, args.output, source=args.source, settings=settings,
+                    workers=args.workers, scheduler=args.scheduler, resume=not args.force)
+    while True:
+        try:
+            done, total, message = next(gen)
+        except StopIteration as stop:
+            written = stop.value
+            break
+        if not args.quiet:
+            print(_bar(done, total, message, t0), end="", file=sys.stderr, flush=True)
+    if not args.quiet:
+        print(file=sys.stderr)
+    for folder in written:
+        print(folder)
+    return 0
