@@ -40,7 +40,7 @@ def test_reviews_round_trip_and_unreviewed_default(small_library):
 
 @pytest.mark.parametrize("text, what", [
     ('{"format": "signretarget-reviews", "version": 1, "reviews": [{"gloss": "EYE", "target": "Lisa", '
-     '"status": "great"}]}', "reviews/0/status"),
+     '"status": "great"}]}', "reviews[0].status"),
     ('{"format": "signretarget-reviews", "version": 9, "reviews": []}', "version"),
     ('{"format": "signretarget-reviews", "version": 1, "reviews": [{"gloss": "EYE", "target": "Lisa", '
      '"status": "approved", "aspects": ["smell"]}]}', "aspects"),
@@ -171,6 +171,33 @@ def test_truncated_and_corrupted_files_recover_every_complete_answer(tmp_path, s
     r.answer(r.next_trial(), "unsure")
     again = Session.open(path)
     assert again.done == 5 and len(again.recovery.lost) == 2
+
+
+def test_well_formed_lines_that_break_the_format_are_reported(tmp_path, study):
+    path = tmp_path / "s.review.jsonl"
+    s = Session.create(path, study, "anna")
+    s.answer(s.next_trial(), "recognised")
+    good = json.loads(path.read_text().splitlines()[1])
+    bad = [dict(good, answer="maybe"), dict(good, replays=-1), dict(good, trial={"word": "EYE"}), [1, 2],
+           {"kind": "gossip"}, dict(good, response_s=float("nan"))]
+    with path.open("a") as f:
+        for b in bad:
+            f.write(json.dumps(b) + "\n")
+    r = Session.open(path)
+    assert r.done == 1 and [ln for ln, _n, _w in r.recovery.lost] == [3, 4, 5, 6, 7, 8]
+    why = [w for _l, _n, w in r.recovery.lost]
+    assert "answer" in why[0] and "maybe" in why[0] and "replays" in why[1] and "target" in why[2]
+    assert "not a JSON object" in why[3] and "gossip" in why[4] and "NaN" in why[5]
+
+
+def test_a_bad_study_file_is_one_line(tmp_path, capsys):
+    from core.cli import main
+    spec = tmp_path / "study.json"
+    spec.write_text('{"words": [], "targets": ["Lisa"], "conditions": ["direct"]}')
+    rc = main(["review-study", "new", "--spec", str(spec), "--reviewer", "a", "-o", str(tmp_path / "a.jsonl")])
+    err = capsys.readouterr().err
+    assert rc == 2 and "study.json" in err and "words" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "a.jsonl").exists()
 
 
 def test_nul_filled_tail_and_lost_header(tmp_path, study):

@@ -46,12 +46,11 @@ def _split(s):
 
 def run_new(args):
     from ..atomic import write_json_atomic
-    from ..clip import read_json
     from ..library import bundled_library, load_library
     from ..review.session import Session
     from ..review.study import Study, make_study
     if args.spec:
-        study = Study.from_dict(read_json(args.spec, "study file"))
+        study = Study.load(args.spec)
     else:
         lib = load_library(args.library) if args.library else bundled_library()
         study = make_study(lib, _split(args.targets), _split(args.conditions), args.words, args.n,

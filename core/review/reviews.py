@@ -13,8 +13,9 @@ File format ``signretarget-reviews`` version 1 (``docs/review.md``)::
                   "reviewer": "anna", "date": "2026-12-15T03:40:00+00:00",
                   "note": "index lands on the nose", "aspects": ["contact"]}, ...]}
 
-Saved atomically (:func:`core.atomic.write_json_atomic`); validated on load
-with a JSON schema, any fault a one-line :class:`core.errors.FormatError`.
+Saved atomically (:func:`core.atomic.write_json_atomic`); read and validated
+through :mod:`core.io` with :data:`SCHEMA`, any fault a one-line
+:class:`core.errors.FormatError`.
 """
 
 from __future__ import annotations
@@ -22,9 +23,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from .. import io
 from ..atomic import write_json_atomic
-from ..clip import now_iso, read_json
-from ..errors import FormatError
+from ..clip import now_iso
 
 FORMAT = "signretarget-reviews"
 VERSION = 1
@@ -96,16 +97,6 @@ class WordReview:
                    aspects=tuple(d.get("aspects", ())), carried_from=d.get("carried_from", ""))
 
 
-def validate(d, path, schema=SCHEMA, what="reviews file") -> None:
-    """Check ``d`` against ``schema``; raises a one-line FormatError naming ``path``."""
-    import jsonschema
-    try:
-        jsonschema.validate(d, schema)
-    except jsonschema.ValidationError as e:
-        where = "/".join(str(p) for p in e.absolute_path)
-        raise FormatError(f"not a valid {what}: {where + ': ' if where else ''}{e.message}", path) from None
-
-
 @dataclass
 class ReviewStore:
     """All reviews of one library folder, keyed by (gloss, target), case-insensitive."""
@@ -162,8 +153,7 @@ def load_reviews(folder) -> ReviewStore:
     path = folder / FILE
     if not path.exists():
         return ReviewStore(folder)
-    d = read_json(path, "reviews file")
-    validate(d, path)
+    d = io.load_json(path, "reviews file", schema=SCHEMA)
     store = ReviewStore(folder)
     for r in d["reviews"]:
         store.set(WordReview.from_dict(r), stamp=False)

@@ -25,15 +25,30 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
 
+from .. import io
 from ..clip import now_iso
 from ..errors import FormatError, SignRetargetError
 from ..version import software
-from .study import Study, Trial
+from .study import CONDITIONS, SCHEMA as STUDY_SCHEMA, Study, Trial
 
 FORMAT = "signretarget-review-session"
 VERSION = 1
 EXTENSION = ".review.jsonl"
 ANSWERS = ("recognised", "not-recognised", "unsure")
+_TEXT = {"type": "string"}
+HEADER_SCHEMA = {
+    "type": "object", "required": ["kind", "format", "version", "session", "reviewer", "study", "order"],
+    "properties": {"format": {"const": FORMAT}, "version": {"type": "integer", "minimum": 1, "maximum": VERSION},
+                   "session": _TEXT, "reviewer": {"type": "string", "minLength": 1}, "study": STUDY_SCHEMA,
+                   "order": {"type": "array", "items": _TEXT}}}
+ANSWER_SCHEMA = {
+    "type": "object", "required": ["kind", "trial", "answer", "reviewer"],
+    "properties": {
+        "trial": {"type": "object", "required": ["word", "target", "condition"],
+                  "properties": {"word": _TEXT, "target": _TEXT, "condition": {"enum": list(CONDITIONS)}}},
+        "answer": {"enum": list(ANSWERS)}, "reviewer": {"type": "string", "minLength": 1},
+        "typed": _TEXT, "comment": _TEXT, "replays": {"type": "integer", "minimum": 0},
+        "response_s": {"type": "number", "minimum": 0}, "at": _TEXT, "session": _TEXT, "study": _TEXT}}
 
 
 def stamp() -> str:
@@ -111,7 +126,7 @@ class Recovery:
 
 
 def _parse_lines(data: bytes, rec: Recovery) -> list:
-    """The JSON objects of the complete, well-formed lines of ``data``."""
+    """``(line, bytes, object)`` of the complete, well-formed JSON-object lines of ``data``."""
     parts = data.split(b"\n")
     tail = parts.pop()  # after the last newline: empty, or a line cut short
     out = []
@@ -119,13 +134,16 @@ def _parse_lines(data: bytes, rec: Recovery) -> list:
         if not raw.strip():
             continue
         try:
-            obj = json.loads(raw.decode("utf-8"))
-            if not isinstance(obj, dict):
-                raise ValueError("not an object")
-            out.append((ln, obj))
-        except (UnicodeDecodeError, ValueError) as e:
-            why = "not UTF-8 text" if isinstance(e, UnicodeDecodeError) else "not a JSON line"
-            rec.lost.append((ln, len(raw) + 1, why))
+            obj = io.parse_json(raw.decode("utf-8"), what="session line")
+        except UnicodeDecodeError:
+            rec.lost.append((ln, len(raw) + 1, "not UTF-8 text"))
+        except FormatError as e:
+            rec.lost.append((ln, len(raw) + 1, f"not a JSON line ({e.message})"))
+        else:
+            if isinstance(obj, dict):
+                out.append((ln, len(raw) + 1, obj))
+            else:
+                rec.lost.append((ln, len(raw) + 1, "not a JSON object"))
     if tail.strip(b"\x00 \t\r"):
         rec.lost.append((len(parts) + 1, len(tail), "incomplete last line (file cut short)"))
     rec.lines = len(parts) + (1 if tail else 0)
@@ -135,29 +153,30 @@ def _parse_lines(data: bytes, rec: Recovery) -> list:
 def read_events(path) -> tuple:
     """``(header or None, [Answer], other events, Recovery)`` of a session file.
 
-    Never raises on damaged content (only when the file cannot be read at all).
+    Never raises on damaged content (only when the file cannot be read at all:
+    missing, not a regular file, too large).  Lines are decoded strictly and
+    checked against :data:`HEADER_SCHEMA` / :data:`ANSWER_SCHEMA` through
+    :mod:`core.io`.
     """
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as e:
-        raise FormatError(f"cannot read session file: {e.strerror or e}", path) from None
+    data = io.read_bytes(path, "session file")
     rec = Recovery(str(path))
     header, answers, events, seen = None, [], [], {}
-    for ln, obj in _parse_lines(data, rec):
+    for ln, size, obj in _parse_lines(data, rec):
         kind = obj.get("kind")
-        if kind == "session" and obj.get("format") == FORMAT and header is None:
+        if kind == "session" and header is None:
             try:
+                io.check(obj, HEADER_SCHEMA, what="header")
                 Study.from_dict(obj["study"])
                 header = obj
-            except (KeyError, TypeError, ValueError, SignRetargetError):
-                rec.lost.append((ln, 0, "unreadable session header"))
+            except (FormatError, SignRetargetError) as e:
+                rec.lost.append((ln, size, f"unreadable session header ({e})"))
             continue
         if kind == "answer":
             try:
-                a = Answer.from_dict(obj)
-            except (KeyError, TypeError, ValueError):
-                rec.lost.append((ln, 0, "unreadable answer"))
+                a = Answer.from_dict(io.check(obj, ANSWER_SCHEMA, what="answer line"))
+            except (FormatError, ValueError) as e:
+                rec.lost.append((ln, size, f"unreadable answer ({e})"))
                 continue
             if a.trial.id in seen:
                 rec.duplicates.append(a)
@@ -167,7 +186,8 @@ def read_events(path) -> tuple:
         elif kind in ("pause", "resume"):
             events.append(obj)
         else:
-            rec.lost.append((ln, 0, f"unknown line kind {kind!r}"))
+            rec.lost.append((ln, size, f"unknown line kind {kind!r}"))
+    rec.lost.sort()
     if header is None and data.strip():
         rec.header_lost = True
     return header, answers, events, rec

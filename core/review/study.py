@@ -27,6 +27,15 @@ from ..errors import SignRetargetError
 
 CONDITIONS = ("direct", "retargeted", "standard")
 SELECTIONS = ("all", "sample", "class")
+_NAMES = {"type": "array", "items": {"type": "string", "minLength": 1}}
+#: JSON schema of a study (a ``--save-spec`` file, and the ``study`` of a session header)
+SCHEMA = {
+    "type": "object", "required": ["words", "targets", "conditions"],
+    "properties": {"words": {**_NAMES, "minItems": 1}, "targets": _NAMES,
+                   "conditions": {"type": "array", "minItems": 1, "items": {"enum": list(CONDITIONS)}},
+                   "seed": {"type": "integer"}, "library": {"type": "string"}, "source": {"type": "string"},
+                   "selection": {"type": "object"}, "name": {"type": "string"}, "created": {"type": "string"},
+                   "id": {"type": "string"}}}
 
 
 @dataclass(frozen=True)
@@ -106,6 +115,12 @@ class Study:
         d = asdict(self)
         d["id"] = self.id
         return d
+
+    @classmethod
+    def load(cls, path) -> "Study":
+        """A study file (``--save-spec``), read and checked through :mod:`core.io`."""
+        from .. import io
+        return cls.from_dict(io.load_json(path, "study file", schema=SCHEMA))
 
     @classmethod
     def from_dict(cls, d) -> "Study":
