@@ -1,0 +1,112 @@
+"""Saving a document: the clip file, its library entry, the retargeted version, BVH.
+
+Every write is atomic (through :meth:`core.clip.Clip.save`,
+:func:`core.atomic.write_json_atomic` and :func:`core.bvh.write_bvh`): a
+failure leaves the previous file as it was.  A save marks the document clean.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..atomic import write_json_atomic
+from ..clip import EXTENSION, Clip
+from ..library import INDEX, Entry, load_library, slug
+
+BVH = ".bvh"
+
+
+def with_extension(path, ext: str) -> Path:
+    """``path`` with ``ext`` appended when it does not already end with it (any case)."""
+    p = Path(path)
+    return p if p.suffix.lower() == ext else p.with_name(p.name + ext)
+
+
+def _stamped(doc) -> Clip:
+    """The clip as saved: provenance ``edited`` (keeping what it was edited from)."""
+    c = doc.clip
+    prov = c.provenance or {}
+    if doc.stack.index and prov.get("kind") != "edited":
+        c.provenance = {"kind": "edited", "from": prov}
+    return c
+
+
+def save_clip(doc, path=None) -> Path:
+    """Save the clip to ``path`` (default: where it came from); ``.sgclip`` is added
+    when missing.  A clip inside a library folder also updates its library entry."""
+    if not str(path or doc.path):
+        raise ValueError("the document has no file yet: give a path (Save As)")
+    target = with_extension(path or doc.path, EXTENSION)
+    clip = _stamped(doc)
+    lib_folder = target.parent if (target.parent / INDEX).exists() else None
+    if lib_folder is not None:
+        save_to_library(doc, lib_folder, file=target.name)
+        return target
+    clip.save(target)
+    doc.path, doc.library = str(target), ""
+    doc.stack.set_clean()
+    return target
+
+
+def save_to_library(doc, folder, gloss: str | None = None, file: str | None = None) -> Path:
+    """Save the clip into the library at ``folder`` and update its index atomically.
+
+    The entry is the one with the clip's file name ``file`` (or the entry of
+    ``gloss``, default the clip's gloss); when there is none a new word is
+    added under a file name made from the gloss (never overwriting another
+    word's file).  Giving a new ``gloss`` saves the clip as a new word.
+    """
+    lib = load_library(folder)
+    clip = _stamped(doc)
+    if gloss:
+        clip.gloss = gloss
+    entry = _find(lib, file, clip.gloss if not file else None)
+    if entry is None:
+        entry = Entry(clip.gloss, clip.meaning, clip.contact_class,
+                      file or _free_name(lib, clip.gloss), clip.n_frames, clip.fps)
+        lib.entries.append(entry)
+    entry.gloss, entry.meaning, entry.contact_class = clip.gloss, clip.meaning, clip.contact_class
+    entry.frames, entry.fps = clip.n_frames, clip.fps
+    path = lib.clip_path(entry)
+    clip.save(path)
+    write_json_atomic(lib.folder / INDEX, lib.index_dict())
+    doc.path, doc.library = str(path), str(lib.folder)
+    doc.stack.set_clean()
+    return path
+
+
+def _find(lib, file, gloss):
+    for e in lib.entries:
+        if (file and e.file == file) or (gloss and e.gloss.lower() == gloss.lower()):
+            return e
+    return None
+
+
+def _free_name(lib, gloss) -> str:
+    used = {e.file for e in lib.entries} | {p.name for p in lib.folder.glob("*" + EXTENSION)}
+    base, k = slug(gloss), 2
+    name = base + EXTENSION
+    while name in used:
+        name, k = f"{base}-{k}{EXTENSION}", k + 1
+    return name
+
+
+def save_retargeted(clip: Clip, path) -> Path:
+    """Save a retargeted clip (``RetargetResult.clip``) to ``path`` (``.sgclip`` added)."""
+    target = with_extension(path, EXTENSION)
+    clip.save(target)
+    return target
+
+
+def retargeted_name(doc, target_name: str) -> str:
+    """The default file name of the document's retargeted version: ``eye.Lisa.sgclip``."""
+    stem = Path(doc.path).stem if doc.path else slug(doc.clip.gloss)
+    return f"{stem}.{target_name}{EXTENSION}"
+
+
+def export_bvh(clip: Clip, character, path, units: str = "m") -> Path:
+    """Write ``clip`` on ``character`` as BVH (``.bvh`` added when missing)."""
+    from ..bvh_character import write_clip_bvh
+    target = with_extension(path, BVH)
+    write_clip_bvh(target, clip, character, units=units)
+    return target

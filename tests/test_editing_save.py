@@ -1,0 +1,82 @@
+"""core.editing.save: clip files, library entries (index updated), new words, retargeted, BVH."""
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import sweep_clip
+from core.clip import load_clip
+from core.editing import SetKeys, open_document
+from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
+                               save_to_library, with_extension)
+from core.library import load_library
+from core.skeleton import dof
+
+EL = dof("r_elbow_flexion")
+
+
+def test_with_extension():
+    assert with_extension("a/eye", ".sgclip").name == "eye.sgclip"
+    assert with_extension("a/eye.SGCLIP", ".sgclip").name == "eye.SGCLIP"
+    assert with_extension("a/eye.v2", ".sgclip").name == "eye.v2.sgclip"
+
+
+def test_save_adds_extension_marks_clean_and_stamps_provenance(tmp_path):
+    doc = open_document(sweep_clip(20))
+    doc.stack.push(SetKeys(doc, [3], [EL], [1.0]))
+    assert doc.modified
+    with pytest.raises(ValueError):
+        save_clip(doc)
+    p = save_clip(doc, tmp_path / "mine")
+    assert p == tmp_path / "mine.sgclip" and not doc.modified and doc.path == str(p)
+    back = load_clip(p)
+    assert back.dof[3, EL] == pytest.approx(1.0)
+    assert back.provenance["kind"] == "edited" and back.provenance["from"]["kind"] == "authored"
+    doc.stack.push(SetKeys(doc, [4], [EL], [0.5]))
+    save_clip(doc)                                     # Save: same file again
+    assert load_clip(p).dof[4, EL] == pytest.approx(0.5)
+
+
+def test_save_back_into_library_updates_the_index(small_library):
+    lib = small_library
+    clip = lib.load("EYE")
+    doc = open_document(clip)
+    doc.stack.push(SetKeys(doc, [0, 1], [EL], [0.2]))
+    from core.editing import Trim
+    doc.stack.push(Trim(doc, 0, 7))
+    save_clip(doc)                                     # the clip's own path is in the library
+    again = load_library(lib.folder)
+    assert again.entry("EYE").frames == 8
+    assert again.load("EYE").n_frames == 8
+    assert len(again) == 4 and doc.library == str(lib.folder)
+    assert not list(lib.folder.glob(".*tmp"))
+
+
+def test_save_as_new_word_never_overwrites(small_library):
+    lib = small_library
+    doc = open_document(lib.load("EYE"))
+    (lib.folder / "eye-2.sgclip").write_text("someone else's file")
+    p = save_to_library(doc, lib.folder, gloss="EYE 2")
+    assert p.name == "eye-2-2.sgclip"
+    again = load_library(lib.folder)
+    assert again.glosses()[-1] == "EYE 2" and len(again) == 5
+    assert again.load("EYE 2").gloss == "EYE 2"
+    assert (lib.folder / "eye-2.sgclip").read_text() == "someone else's file"
+    assert json.loads((lib.folder / "library.json").read_text())["entries"][0]["gloss"] == "EYE"
+
+
+def test_retargeted_and_bvh(tmp_path, joe):
+    from core.bvh_character import clip_from_bvh
+    from core.characters import get_character
+    from core.retarget import direct
+    doc = open_document(sweep_clip(12))
+    doc.path = str(tmp_path / "sweep.sgclip")
+    lisa = get_character("Lisa")
+    assert retargeted_name(doc, "Lisa") == "sweep.Lisa.sgclip"
+    p = save_retargeted(direct(doc.clip, lisa), tmp_path / "sweep.Lisa")
+    assert load_clip(p).n_frames == 12
+    b = export_bvh(doc.clip, lisa, tmp_path / "sweep")
+    assert b.name == "sweep.bvh"
+    back, _ch, _rep = clip_from_bvh(b)
+    assert np.abs(back.dof - doc.clip.dof).max() < 1e-6
