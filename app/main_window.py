@@ -30,6 +30,7 @@ from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
+from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
@@ -100,6 +101,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        self.editing = install_editing(self)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -298,6 +300,8 @@ class MainWindow(QMainWindow):
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
         """
+        if not self.editing.confirm_discard():
+            return
         self.cancel_retarget()
         if source is None:
             try:
@@ -315,6 +319,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
+        self.editing.clip_opened(clip, source)
         self.start_retarget()
 
     # ---- target and retargeting ---------------------------------------------
@@ -511,6 +516,10 @@ class MainWindow(QMainWindow):
         show_error(self, message)
 
     def closeEvent(self, event):
+        if not self.editing.confirm_discard():
+            event.ignore()
+            return
+        self.editing.shutdown()
         self._save()
         self.timeline.pause()
         self.cancel_retarget()
@@ -537,6 +546,7 @@ def run(argv=None) -> int:
     w.show()
     if argv:
         QTimer.singleShot(50, lambda: w.open_path(argv[0]))
+    QTimer.singleShot(200, w.editing.offer_recovery)
     return int(app.exec())
 
 

@@ -1,0 +1,363 @@
+"""The editing controller: one :class:`core.editing.Document` for the clip on show.
+
+Every change goes through the document's command stack; after each one the
+three panes show the edited motion at once (source and direct copy), the
+retargeting restarts after a short pause in the editing, the title shows the
+modified marker and an autosave to the recovery folder is due within
+``AUTOSAVE_MS``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from PySide6.QtCore import QObject, QStandardPaths, QTimer, Signal
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QFileDialog, QInputDialog, QMenu, QMessageBox
+
+from core.editing import open_document, recovery
+from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
+                               save_to_library)
+from core.library import load_library
+from core.retarget import direct
+
+from ..batch_job import engine_available
+
+from .test_hook import CommandFile
+
+AUTOSAVE_MS = int(os.environ.get("SIGNRETARGET_AUTOSAVE_MS", "3000"))
+RETARGET_DELAY_MS = 250
+
+#: name -> (menu, text, shortcut, method)
+ACTIONS = [
+    ("save", "file", "&Save", QKeySequence.Save, "save"),
+    ("save_as", "file", "Save &as...", QKeySequence.SaveAs, "save_as"),
+    ("save_word", "file", "Save to library as &new word...", None, "save_as_word"),
+    ("save_retargeted", "file", "Save re&targeted version...", "Ctrl+Alt+S", "save_retargeted"),
+    ("export_bvh", "file", "Export &BVH...", "Ctrl+Shift+E", "export_bvh_dialog"),
+    ("undo", "edit", "&Undo", QKeySequence.Undo, "undo"),
+    ("redo", "edit", "&Redo", QKeySequence.Redo, "redo"),
+]
+
+
+def recovery_dir() -> Path:
+    """Where autosaves go: ``$SIGNRETARGET_RECOVERY_DIR`` or the app data folder's ``recovery``."""
+    env = os.environ.get(recovery.ENV)
+    if env:
+        return Path(env)
+    return Path(QStandardPaths.writableLocation(QStandardPaths.AppDataLocation)) / "recovery"
+
+
+class EditingController(QObject):
+    """Editing state of a :class:`app.main_window.MainWindow`.
+
+    Signals: ``documentChanged()`` when another document opens, ``edited(object)``
+    after every do, undo or redo (the command).
+    """
+
+    documentChanged = Signal()
+    edited = Signal(object)
+
+    def __init__(self, window):
+        super().__init__(window)
+        self.w = window
+        self.doc = None
+        self._incoming = None
+        self._rid = recovery.new_id()
+        self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
+        self._autosave.timeout.connect(self.autosave_now)
+        self._retarget = QTimer(self, singleShot=True, interval=RETARGET_DELAY_MS)
+        self._retarget.timeout.connect(self._start_retarget)
+        self.actions = self._build_actions()
+        self._update_actions()
+        self.commands = CommandFile.from_env(self)
+
+    # ---- menus ---------------------------------------------------------------
+    def _build_actions(self) -> dict:
+        bar = self.w.menuBar()
+        file_menu = bar.actions()[0].menu()
+        self.edit_menu = QMenu("&Edit", self.w)
+        self.edit_menu.setObjectName("editMenu")
+        bar.insertMenu(bar.actions()[1], self.edit_menu)
+        before = self.w.actions_by_name.get("export_png")
+        acts = {}
+        for name, menu, text, key, method in ACTIONS:
+            a = QAction(text, self.w, objectName=f"action_{name}")
+            if key is not None:
+                a.setShortcut(QKeySequence(key))
+            a.triggered.connect(lambda _=False, m=method: getattr(self, m)())
+            if menu == "file":
+                file_menu.insertAction(before, a)
+            else:
+                self.edit_menu.addAction(a)
+            self.w.addAction(a)
+            acts[name] = a
+        file_menu.insertSeparator(before)
+        self.w.actions_by_name.update(acts)
+        return acts
+
+    def _update_actions(self) -> None:
+        d = self.doc
+        st = d.stack if d is not None else None
+        self.actions["undo"].setEnabled(bool(st and st.can_undo()))
+        self.actions["redo"].setEnabled(bool(st and st.can_redo()))
+        self.actions["undo"].setText("&Undo " + st.undo_text() if st and st.can_undo() else "&Undo")
+        self.actions["redo"].setText("&Redo " + st.redo_text() if st and st.can_redo() else "&Redo")
+        for n in ("save", "save_as", "save_word", "export_bvh"):
+            self.actions[n].setEnabled(d is not None)
+        self.actions["save_retargeted"].setEnabled(d is not None and self.w.result is not None)
+        if d is not None:
+            self.w.setWindowTitle(f"{d.title}[*] - SignRetarget")
+            self.w.setWindowModified(d.modified)
+
+    # ---- documents ---------------------------------------------------------------
+    def clip_opened(self, clip, source) -> None:
+        """The window shows a new clip: make it the document (called by ``set_clip``)."""
+        self._drop_recovery()
+        doc, self._incoming = self._incoming, None
+        if doc is None:
+            library = ""
+            if clip.path and self.w.library is not None and \
+                    Path(clip.path).parent == Path(self.w.library.folder):
+                library = str(self.w.library.folder)
+            doc = open_document(clip.copy(), source, path=clip.path, library=library)
+        self.doc = doc
+        doc.stack.listeners.append(self._on_stack)
+        self._update_actions()
+        self.documentChanged.emit()
+
+    def push(self, cmd):
+        """Do ``cmd`` on the document (one undo step, or merged into a drag)."""
+        return self.doc.stack.push(cmd)
+
+    def undo(self) -> None:
+        if self.doc is not None:
+            self.doc.stack.undo()
+
+    def redo(self) -> None:
+        if self.doc is not None:
+            self.doc.stack.redo()
+
+    def _on_stack(self, cmd, kind) -> None:
+        if kind != "clean":
+            self._show_edit()
+            if not self._autosave.isActive():
+                self._autosave.start()
+            self.edited.emit(cmd)
+        self._update_actions()
+
+    def _show_edit(self) -> None:
+        """Show the edited motion now; retarget after a pause."""
+        w, clip = self.w, self.doc.clip
+        w.clip = clip.copy()
+        frame = w.timeline.frame
+        if clip.n_frames != w.timeline.n_frames or clip.fps != w.timeline.fps:
+            w.timeline.blockSignals(True)
+            w.timeline.set_clip(clip.n_frames, clip.fps)
+            w.timeline.set_frame(min(frame, clip.n_frames - 1))
+            w.timeline.blockSignals(False)
+            w.runner.cancel()
+            w.result = None
+        w.viewport.set_motion("source", clip.dof)
+        if w.target is not None:
+            d = direct(clip, w.target).dof
+            w.viewport.set_motion("direct", d)
+            if w.result is None or w.result.clip.n_frames != clip.n_frames:
+                w.viewport.set_motion("retargeted", d)
+        w.viewport.set_frame(w.timeline.frame)
+        self._retarget.start()
+
+    def _start_retarget(self) -> None:
+        """Retarget the edited clip (with the document's sensitive points) in the
+        background; the panes keep the previous result until the new one arrives."""
+        w = self.w
+        if w.clip is None or w.target is None or not engine_available():
+            return
+        w.viewport.set_title("retargeted", f"{w.target.name}: updating...")
+        w.actions_by_name["cancel"].setEnabled(True)
+        w.runner.start(w.clip, self.doc.character, w.target)
+
+    # ---- saving ----------------------------------------------------------------------
+    def save(self) -> bool:
+        """Save where the document came from (Save As when it has no file)."""
+        if self.doc is None:
+            return False
+        if not self.doc.path:
+            return self.save_as()
+        return self._saving(lambda: save_clip(self.doc))
+
+    def save_as(self, path=None) -> bool:
+        if self.doc is None:
+            return False
+        if path is None:
+            start = self.doc.path or (self.doc.title + ".sgclip")
+            path, _ = QFileDialog.getSaveFileName(self.w, "Save clip as", start,
+                                                  "Clips (*.sgclip);;All files (*)")
+            if not path:
+                return False
+        return self._saving(lambda: save_clip(self.doc, path))
+
+    def save_as_word(self, gloss=None) -> bool:
+        """Save into the open library as a new word named ``gloss`` (asked when None)."""
+        if self.doc is None:
+            return False
+        if self.w.library is None:
+            self.w.error_message("Open a library first (File > Open library).")
+            return False
+        if gloss is None:
+            gloss, ok = QInputDialog.getText(self.w, "Save as new word", "Gloss of the new word:",
+                                             text=self.doc.clip.gloss + " 2")
+            if not ok or not gloss.strip():
+                return False
+        return self._saving(lambda: save_to_library(self.doc, self.w.library.folder, gloss=gloss.strip()))
+
+    def _saving(self, fn) -> bool:
+        try:
+            path = fn()
+        except Exception as e:
+            self.w.error(e)
+            return False
+        self._drop_recovery()
+        if self.doc.library:
+            self.w.library = load_library(self.doc.library)
+            self.w.browser.set_library(self.w.library)
+        self.w.clip.path = str(path)
+        self._update_actions()
+        self.w.statusBar().showMessage(f"Saved {path}", 5000)
+        return True
+
+    def save_retargeted(self, path=None) -> bool:
+        """Save the retargeted clip on the current target."""
+        r, t = self.w.result, self.w.target
+        if r is None or t is None:
+            self.w.error_message("Nothing retargeted yet: wait for the retargeting to finish.")
+            return False
+        if path is None:
+            start = str(Path(self.doc.path).with_name(retargeted_name(self.doc, t.name))) \
+                if self.doc.path else retargeted_name(self.doc, t.name)
+            path, _ = QFileDialog.getSaveFileName(self.w, "Save retargeted version", start,
+                                                  "Clips (*.sgclip)")
+            if not path:
+                return False
+        try:
+            p = save_retargeted(r.clip, path)
+        except Exception as e:
+            self.w.error(e)
+            return False
+        self.w.statusBar().showMessage(f"Saved {p}", 5000)
+        return True
+
+    def bvh_choices(self) -> list:
+        """(label, clip, character) for BVH export: the clip on its character, and on
+        the target retargeted and copied directly."""
+        d, w = self.doc, self.w
+        out = [(f"{d.character.name} (this clip)", d.clip, d.character)]
+        if w.target is not None:
+            if w.result is not None and w.result.clip.n_frames == d.clip.n_frames:
+                out.append((f"{w.target.name} retargeted", w.result.clip, w.target))
+            out.append((f"{w.target.name} direct copy", direct(d.clip, w.target), w.target))
+        return out
+
+    def export_bvh_dialog(self) -> bool:
+        if self.doc is None:
+            return False
+        choices = self.bvh_choices()
+        label, ok = QInputDialog.getItem(self.w, "Export BVH", "Motion and character:",
+                                         [c[0] for c in choices], 0, False)
+        if not ok:
+            return False
+        path, _ = QFileDialog.getSaveFileName(self.w, "Export BVH", self.doc.title + ".bvh",
+                                              "BVH (*.bvh)")
+        return bool(path) and self.export_bvh(path, [c[0] for c in choices].index(label))
+
+    def export_bvh(self, path, choice: int = 0) -> bool:
+        _label, clip, ch = self.bvh_choices()[choice]
+        try:
+            p = export_bvh(clip, ch, path)
+        except Exception as e:
+            self.w.error(e)
+            return False
+        self.w.statusBar().showMessage(f"Exported {p}", 5000)
+        return True
+
+    def confirm_discard(self) -> bool:
+        """Before the document goes (another word, close, quit): ask to save changes.
+
+        True when it may go (saved, discarded, or nothing to save).
+        """
+        if self.doc is None or not self.doc.modified:
+            return True
+        box = QMessageBox(QMessageBox.Warning, "Save changes?",
+                          f"Save the changes to {self.doc.title} before it is closed?",
+                          QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, self.w)
+        box.setObjectName("saveChangesBox")
+        box.setDefaultButton(QMessageBox.Save)
+        box.exec()
+        answer = box.standardButton(box.clickedButton())
+        if answer == QMessageBox.Save:
+            return self.save()
+        if answer == QMessageBox.Discard:
+            self._drop_recovery()
+            self.doc.stack.set_clean()
+            return True
+        return False
+
+    # ---- autosave and recovery ------------------------------------------------------
+    def autosave_now(self) -> None:
+        """Write the document to its recovery file if it has unsaved changes."""
+        if self.doc is None or not self.doc.modified:
+            return
+        try:
+            recovery.write(self.doc, recovery_dir(), self._rid)
+        except Exception as e:   # a full disk must not stop the editing; say so
+            self.w.statusBar().showMessage(f"Autosave failed: {e}", 8000)
+
+    def _drop_recovery(self) -> None:
+        self._autosave.stop()
+        for ext in (".json", ".sgclip"):
+            (recovery_dir() / (self._rid + ext)).unlink(missing_ok=True)
+        self._rid = recovery.new_id()
+
+    def offer_recovery(self) -> bool:
+        """At start: offer to recover what a crashed session left; True if recovered."""
+        found = recovery.pending(recovery_dir())
+        if not found:
+            return False
+        names = ", ".join(r.title for r in found[:5]) + (" ..." if len(found) > 5 else "")
+        box = QMessageBox(QMessageBox.Question, "Recover unsaved work?",
+                          f"SignRetarget did not close normally. Unsaved edits of {names} "
+                          "can be recovered.", parent=self.w)
+        box.setObjectName("recoveryBox")
+        rec_b = box.addButton("Recover", QMessageBox.AcceptRole)
+        dis_b = box.addButton("Discard", QMessageBox.DestructiveRole)
+        box.addButton("Later", QMessageBox.RejectRole)
+        box.exec()
+        if box.clickedButton() is dis_b:
+            for r in found:
+                recovery.discard(r)
+            return False
+        if box.clickedButton() is not rec_b:
+            return False
+        return self.recover(found[0])
+
+    def recover(self, rec) -> bool:
+        try:
+            doc = recovery.restore(rec)
+        except Exception as e:
+            self.w.error(e)
+            return False
+        if not self.confirm_discard():
+            return False
+        self._incoming = doc
+        self.w.set_clip(doc.clip.copy(), doc.character)
+        recovery.discard(rec)
+        self.autosave_now()
+        self.w.statusBar().showMessage(f"Recovered unsaved edits of {doc.title}", 8000)
+        return True
+
+    def shutdown(self) -> None:
+        """The window closes after the user agreed: no recovery is left behind."""
+        self._drop_recovery()
+        if self.commands is not None:
+            self.commands.stop()

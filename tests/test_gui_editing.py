@@ -1,0 +1,142 @@
+"""Editing in the window (pytest-qt under Xvfb, the real engine and files): Edit > Undo/Redo,
+the modified marker, Save / Save As / library save / retargeted / BVH, "Save changes?"."""
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import QApplication, QMessageBox
+
+from app.error_dialog import open_error_boxes
+from app.main_window import MainWindow
+from core.clip import load_clip
+from core.editing import SetKeys
+from core.library import load_library
+from core.skeleton import dof
+
+from conftest import sweep_clip
+
+pytestmark = pytest.mark.gui
+EL = dof("r_elbow_flexion")
+
+
+@pytest.fixture(autouse=True)
+def _recovery_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
+
+
+@pytest.fixture
+def win(qtbot):
+    w = MainWindow(load_bundled=False)      # closed here, not by qtbot: edits are dropped first
+    w.show()
+    qtbot.waitExposed(w)
+    yield w
+    if w.editing.doc is not None:
+        w.editing.doc.stack.set_clean()
+    w.close()
+    w.deleteLater()
+    for b in open_error_boxes():
+        b.done(0)
+
+
+def answer_box(name, button, qtbot, seen):
+    """Press ``button`` of the message box ``name`` once it is open (it runs modally)."""
+    def press():
+        for b in QApplication.topLevelWidgets():
+            if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
+                seen.append(b.text())
+                b.button(button).click()
+                return
+        QTimer.singleShot(50, press)
+    QTimer.singleShot(50, press)
+
+
+def test_edit_undo_redo_and_modified_marker(win, qtbot, tmp_path):
+    c = sweep_clip(30)
+    c.save(tmp_path / "sweep.sgclip")
+    win.open_path(tmp_path / "sweep.sgclip")
+    ed = win.editing
+    assert not win.isWindowModified() and "[*]" in win.windowTitle()
+    assert not win.actions_by_name["undo"].isEnabled()
+    ed.push(SetKeys(ed.doc, [10], [EL], [1.4]))
+    assert win.isWindowModified()
+    assert win.actions_by_name["undo"].isEnabled()
+    assert win.actions_by_name["undo"].text() == "&Undo Set keys"
+    assert win.clip.dof[10, EL] == pytest.approx(1.4)                 # the window shows the edit
+    assert win.viewport.poses["source"] is not None
+    win.timeline.set_frame(10)
+    win.actions_by_name["undo"].trigger()
+    assert not win.isWindowModified() and win.clip.dof[10, EL] == pytest.approx(c.dof[10, EL])
+    win.actions_by_name["redo"].trigger()
+    assert win.isWindowModified() and win.clip.dof[10, EL] == pytest.approx(1.4)
+    assert win.actions_by_name["undo"].shortcut().toString() == "Ctrl+Z"
+    qtbot.waitUntil(lambda: win.result is not None and not win.runner.running, timeout=30000)
+    assert win.result.clip.n_frames == 30
+
+
+def test_save_save_as_and_export(win, qtbot, tmp_path):
+    c = sweep_clip(20)
+    c.save(tmp_path / "a.sgclip")
+    win.open_path(tmp_path / "a.sgclip")
+    ed = win.editing
+    ed.push(SetKeys(ed.doc, [3], [EL], [0.9]))
+    win.actions_by_name["save"].trigger()                             # Save: back to a.sgclip
+    assert not win.isWindowModified()
+    assert load_clip(tmp_path / "a.sgclip").dof[3, EL] == pytest.approx(0.9)
+    ed.push(SetKeys(ed.doc, [4], [EL], [0.8]))
+    assert ed.save_as(tmp_path / "b")                                 # extension added
+    assert load_clip(tmp_path / "b.sgclip").dof[4, EL] == pytest.approx(0.8)
+    assert "b" in win.windowTitle() or ed.doc.path.endswith("b.sgclip")
+    qtbot.waitUntil(lambda: win.result is not None and not win.runner.running, timeout=30000)
+    assert ed.save_retargeted(tmp_path / "b.Lisa")
+    r = load_clip(tmp_path / "b.Lisa.sgclip")
+    assert r.provenance["kind"] == "retargeted"
+    labels = [x[0] for x in ed.bvh_choices()]
+    assert labels[0].startswith("Joe") and any("retargeted" in x for x in labels)
+    assert ed.export_bvh(tmp_path / "b", 1)
+    assert (tmp_path / "b.bvh").read_text().startswith("HIERARCHY")
+
+
+def test_library_word_saved_back_and_as_new(win, qtbot, small_library):
+    win.set_library(small_library)
+    win.browser.select("EYE")
+    ed = win.editing
+    assert ed.doc.library == str(small_library.folder)
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.0]))
+    assert ed.save()
+    lib = load_library(small_library.folder)
+    assert lib.load("EYE").dof[2, EL] == pytest.approx(1.0) and len(lib) == 4
+    ed.push(SetKeys(ed.doc, [2], [EL], [0.5]))
+    assert ed.save_as_word("EYE B")
+    lib = load_library(small_library.folder)
+    assert len(lib) == 5 and lib.load("EYE B").dof[2, EL] == pytest.approx(0.5)
+    assert lib.load("EYE").dof[2, EL] == pytest.approx(1.0)
+    assert "EYE B" in win.browser.visible_glosses()
+
+
+@pytest.mark.parametrize("answer", ["cancel", "discard", "save"])
+def test_save_changes_on_opening_another_word(win, qtbot, small_library, answer):
+    win.set_library(small_library)
+    win.browser.select("EYE")
+    ed = win.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.2]))
+    seen = []
+    button = {"cancel": QMessageBox.Cancel, "discard": QMessageBox.Discard, "save": QMessageBox.Save}[answer]
+    answer_box("saveChangesBox", button, qtbot, seen)
+    win.browser.select("FIGHT")
+    assert seen and "EYE" in seen[0]
+    saved = load_library(small_library.folder).load("EYE").dof[2, EL]
+    if answer == "cancel":
+        assert win.clip.gloss == "EYE" and win.isWindowModified()
+    else:
+        assert win.clip.gloss == "FIGHT" and not win.isWindowModified()
+        assert (saved == pytest.approx(1.2)) == (answer == "save")
+
+
+def test_close_asks_and_cancel_keeps_the_window(win, qtbot, tmp_path):
+    sweep_clip(10).save(tmp_path / "c.sgclip")
+    win.open_path(tmp_path / "c.sgclip")
+    win.editing.push(SetKeys(win.editing.doc, [2], [EL], [1.2]))
+    seen = []
+    answer_box("saveChangesBox", QMessageBox.Cancel, qtbot, seen)
+    assert not win.close()
+    assert seen and win.isVisible()
