@@ -32,6 +32,7 @@ from .batch_job import engine_available
 from .character_actor import prepare
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
+from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
@@ -106,6 +107,7 @@ class MainWindow(QMainWindow):
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
         explain.install_help_entry(self)
         install_review(self)   # Review menu, word-review panel, review filter (app.review)
+        self.editing = install_editing(self)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -312,6 +314,8 @@ class MainWindow(QMainWindow):
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
         """
+        if not self.editing.confirm_discard():
+            return
         self.cancel_retarget()
         if source is None:
             try:
@@ -329,6 +333,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
+        self.editing.clip_opened(clip, source)
         self.start_retarget()
 
     # ---- target and retargeting ---------------------------------------------
@@ -522,6 +527,10 @@ class MainWindow(QMainWindow):
         show_error(self, message)
 
     def closeEvent(self, event):
+        if not self.editing.confirm_discard():
+            event.ignore()
+            return
+        self.editing.shutdown()
         self._save()
         self.timeline.pause()
         self.cancel_retarget()
@@ -548,6 +557,7 @@ def run(argv=None) -> int:
     w.show()
     if argv:
         QTimer.singleShot(50, lambda: w.open_path(argv[0]))
+    QTimer.singleShot(200, w.editing.offer_recovery)
     return int(app.exec())
 
 
