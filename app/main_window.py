@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 from pathlib import Path
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
@@ -25,14 +26,17 @@ from core.library import bundled_library, load_library
 from core.resources import icons_dir
 from core.retarget import direct
 
-from . import actions, export_png, help, layout, settings
+from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
+from .character_actor import prepare
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
+from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
+from .review import install_review
 from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
@@ -101,6 +105,9 @@ class MainWindow(QMainWindow):
         self.actions_by_name = actions.build(self)
         help.install_help(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        explain.install_help_entry(self)
+        install_review(self)   # Review menu, word-review panel, review filter (app.review)
+        self.editing = install_editing(self)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -115,10 +122,18 @@ class MainWindow(QMainWindow):
         self.browser.entryActivated.connect(self.open_entry)
         self.target_picker.targetChosen.connect(self.set_target)
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
+        self.viewport.followChanged.connect(self._on_follow)
 
+        self._prewarm = threading.Thread(target=prepare, args=(bundled_names(),), daemon=True,
+                                         name="prepare-bodies")
+        self._prewarm.start()
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def prewarmed(self) -> bool:
+        """Whether the bundled characters' bodies are prepared (a background thread at start)."""
+        return not self._prewarm.is_alive()
 
     # ---- setup helpers ---------------------------------------------------------
     def _dock(self, title, widget, area):
@@ -299,6 +314,8 @@ class MainWindow(QMainWindow):
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
         """
+        if not self.editing.confirm_discard():
+            return
         self.cancel_retarget()
         if source is None:
             try:
@@ -316,6 +333,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
+        self.editing.clip_opened(clip, source)
         self.start_retarget()
 
     # ---- target and retargeting ---------------------------------------------
@@ -348,8 +366,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_motion("retargeted", d.dof)
         self.result = None
         self.diagnostics.set_result(None, "Retargeting...")
-        self.viewport.set_pairs("source", [])
-        self.viewport.set_pairs("retargeted", [])
+        for role in ("source", "direct", "retargeted"):
+            self.viewport.set_pairs(role, [])
         self._diagnostics_poses()
         if not engine_available():
             self._engine_missing()
@@ -400,16 +418,24 @@ class MainWindow(QMainWindow):
 
     # ---- frames ---------------------------------------------------------------
     def show_frame(self, i: int) -> None:
+        """Show frame ``i`` (0-based): the panes, their key and secondary pairs, the diagnostics."""
         if self._live:
             self._end_live()
-        self.viewport.set_frame(i)
+        pairs = None
+        if self.result is not None:
+            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
+        self.viewport.set_frame(i, pairs)
         if self.result is not None:
             self.diagnostics.set_frame(i)
-            pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
-            self.viewport.set_pairs("source", pairs)
-            self.viewport.set_pairs("retargeted", pairs)
+
+    def _on_follow(self, mode: str) -> None:
+        a = self.actions_by_name["follow_contact"]
+        a.blockSignals(True)
+        a.setChecked(mode == "contact")
+        a.blockSignals(False)
 
     def _on_playing(self, playing):
+        self.viewport.playing = bool(playing)
         a = self.actions_by_name["play"]
         a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
         a.setIconText("Pause" if playing else "Play")
@@ -501,6 +527,10 @@ class MainWindow(QMainWindow):
         show_error(self, message)
 
     def closeEvent(self, event):
+        if not self.editing.confirm_discard():
+            event.ignore()
+            return
+        self.editing.shutdown()
         self._save()
         self.timeline.pause()
         self.cancel_retarget()
@@ -527,6 +557,7 @@ def run(argv=None) -> int:
     w.show()
     if argv:
         QTimer.singleShot(50, lambda: w.open_path(argv[0]))
+    QTimer.singleShot(200, w.editing.offer_recovery)
     return int(app.exec())
 
 

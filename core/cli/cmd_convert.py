@@ -12,8 +12,10 @@ KINDS = {".sgclip": "clip", ".bvh": "bvh"}
 def register(sub):
     p = sub.add_parser(
         "convert", help="convert between the clip format (.sgclip) and BVH",
-        description="Convert a clip to BVH on the project skeleton, or import a BVH file "
-                    "(project skeleton, Mixamo-style or MocapBank-style joint names) as a clip. "
+        description="Convert a clip to BVH (on the project skeleton, or on a rig's own "
+                    "skeleton), or import a BVH file (our layout or any humanoid skeleton: "
+                    "Mixamo, MocapBank, Xsens, Rokoko, Perception Neuron, CMU, Unreal, VRM/Unity, "
+                    "Rigify, H-Anim, or mapped from its tree) as a clip. "
                     "The output is written atomically; on any error nothing is written.")
     p.add_argument("input", metavar="IN", help="input file (.sgclip or .bvh)")
     p.add_argument("output", metavar="OUT", help="output file (.sgclip or .bvh)")
@@ -28,6 +30,15 @@ def register(sub):
     p.add_argument("--save-character", metavar="FILE",
                    help="BVH -> clip: also save the character built from the BVH skeleton "
                         "(*.character.json), e.g. to edit its sensitive points")
+    p.add_argument("--mapping", metavar="FILE.json",
+                   help="BVH input: a mapping file (see signretarget info --write-mapping) "
+                        "overriding any part of the automatic joint mapping")
+    p.add_argument("--layout", choices=["rig", "project"],
+                   help="BVH output: 'rig' writes on a rig's own skeleton (names, tree, offsets, "
+                        "channel orders, unit, rest pose): the character's BVH file for a clip "
+                        "input (the default when the character is a .bvh file), the input's own "
+                        "skeleton for a BVH input; 'project' on our 40-joint skeleton (the "
+                        "default otherwise)")
     p.add_argument("--no-header", action="store_true",
                    help="clip -> BVH: omit the one-line signretarget comment on the "
                         "HIERARCHY line (gloss, meaning, character, fps, unit)")
@@ -54,6 +65,27 @@ def _write(path: Path, fn) -> None:
         raise FormatError(f"cannot write: {e.strerror or e}", path) from None
 
 
+def _rig(layout, charref, default):
+    """The BVH rig a clip is written on, or None for our own layout."""
+    is_bvh = isinstance(charref, str) and charref.lower().endswith(".bvh")
+    if layout == "rig" and not is_bvh and default is None:
+        raise FormatError("--layout rig needs a character that is a BVH file (--character RIG.bvh)",
+                          charref)
+    if layout == "project" or (layout is None and not is_bvh):
+        return None
+    return charref if is_bvh else default
+
+
+def _write_rig(dst, clip, ch, rig, units) -> int:
+    from ..skeletons.rig import write_on_rig
+    notes = []
+    _write(dst, lambda: notes.extend(write_on_rig(dst, clip, ch, rig, units)))
+    print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on the skeleton of {rig}")
+    for n in notes:
+        print(f"note: {n}")
+    return 0
+
+
 def run(args):
     from ..bvh_character import clip_from_bvh, write_clip_bvh
     from ..characters import get_character
@@ -73,20 +105,30 @@ def run(args):
         out_units = units or "m"
         if args.character:
             clip = clip.copy(character=_reference(args.character, ch))
+        rig = _rig(args.layout, args.character or clip.character, None)
+        if rig is not None:
+            return _write_rig(dst, clip, ch, rig, units)
         _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=out_units,
                                            header=not args.no_header))
         print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
               f"lengths in {out_units} ({'--units' if units else 'default'})")
         return 0
-    clip, ch, rep = clip_from_bvh(src, units=units)
+    clip, ch, rep = clip_from_bvh(src, units=units, mapping=args.mapping)
     if args.character:
         clip.character = _reference(args.character, get_character(args.character))
     print(f"read {src}: {rep['skeleton']} skeleton, {rep['frames']} frames at {rep['fps']:g} fps; "
           f"units {rep['units']} ({rep['units_source']}: {rep['units_reason']})")
     if rep["skeleton"] != "project":
         err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
-        print(f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
+        print(f"{rep['convention']}: up {rep['axes']['up']}, facing {rep['axes']['forward']}; "
+              f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
               f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
+        for note in rep.get("notes", []):
+            print(f"note: {note}")
+        if rep.get("root_motion"):
+            r = rep["root_motion"]
+            print(f"root motion kept: up to {r['max_translation_m']:.3f} m and "
+                  f"{r['max_rotation_deg']:.1f} deg")
     cp = Path(args.save_character) if args.save_character else None
     new_cp = cp is not None and not cp.exists()
     if cp is not None:
@@ -94,6 +136,8 @@ def run(args):
     try:
         if kout == "clip":
             _write(dst, lambda: clip.save(dst))
+        elif args.layout == "rig":
+            _write_rig(dst, clip, ch, src, units)
         else:
             _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
                                                header=not args.no_header))
