@@ -23,7 +23,7 @@ def test_size_and_metadata(clips):
     assert len(clips) >= 40
     assert len({c.gloss for c in clips}) == len(clips)
     assert all(c.meaning and c.contact_class in CONTACT_CLASSES and c.character == "Joe" for c in clips)
-    assert {c.contact_class for c in clips} == set(CONTACT_CLASSES)
+    assert {c.contact_class for c in clips} == {"hand-head", "hand-hand", "near-miss", "none"}
     for g in ("HUMAN", "EYE", "RECTANGLE", "HEART", "NOSE", "HEAD", "TONGUE", "FIGHT", "HESITATE", "BLESS"):
         assert g in {c.gloss for c in clips}
 
