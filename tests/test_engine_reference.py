@@ -35,3 +35,20 @@ def test_output_equals_the_reference(ref, target):
     want[d[f"{target}_idx"]] += d[f"{target}_val"]
     got = np.concatenate([r.clip.dof for r in retarget_batch(clips, "Joe", target, OFF)]).ravel()
     np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_blocks_give_the_same_result_as_one_pass(ref):
+    """retarget_batch in blocks of a few clips equals one pass over all of them."""
+    from core.retarget.api import _run
+    from core.retarget.pipeline import clip_blocks, retarget_batch_steps
+    _, clips = ref
+    clips = clips[:8]
+    assert len(clip_blocks(clips, 100)) > 3
+    one = _run(retarget_batch_steps(clips, "Joe", "YuXin", RetargetSettings(), block_frames=10 ** 9))
+    blocks = _run(retarget_batch_steps(clips, "Joe", "YuXin", RetargetSettings(), block_frames=100))
+    for a, b in zip(one, blocks):
+        np.testing.assert_allclose(b.clip.dof, a.clip.dof, rtol=0, atol=1e-9)
+        for s in "rl":
+            np.testing.assert_allclose(b.diagnostics[s]["key_error"], a.diagnostics[s]["key_error"], atol=1e-9)
+        assert [[(r["relation"], r["key"], r["held_from"]) for r in f] for f in b.diagnostics["relations"]] == \
+            [[(r["relation"], r["key"], r["held_from"]) for r in f] for f in a.diagnostics["relations"]]

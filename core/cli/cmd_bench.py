@@ -15,16 +15,32 @@ def register(sub):
     p.add_argument("--targets", metavar="A,B,...", help="targets (default: all but Joe)")
     p.add_argument("--stream-frames", type=int, default=300, help="frames streamed for latency")
     p.add_argument("--peer-goals", type=int, default=120, help="goals given to the peer IK")
+    p.add_argument("--scale", metavar="N,N,...",
+                   help="also a scale row per library size in words (the library repeated, e.g. "
+                        "50,1000,3000): frames/s and peak memory, each in a fresh process")
+    p.add_argument("--batch", type=int, metavar="WORKERS",
+                   help="also time 'signretarget batch' of the library serial and with WORKERS processes")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.set_defaults(func=run)
+
+
+def _say(message):
+    print(message, file=sys.stderr, flush=True)
 
 
 def run(args):
     from ..atomic import write_json_atomic
     from ..retarget.bench import format_table, run_bench
     targets = args.targets.split(",") if args.targets else None
-    r = run_bench(args.library, targets, args.stream_frames, args.peer_goals,
-                  progress=lambda m: print(m, file=sys.stderr, flush=True))
+    r = run_bench(args.library, targets, args.stream_frames, args.peer_goals, progress=_say)
+    if args.scale:
+        from ..retarget.bench_scale import scale_rows
+        r["scale"] = scale_rows([int(n) for n in args.scale.split(",")], list(r["targets"])[0], _say)
+    if args.batch:
+        from ..library import bundled_library, load_library
+        from ..retarget.bench_scale import batch_speedup
+        lib = load_library(args.library) if args.library else bundled_library()
+        r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, _say)
     print(format_table(r))
     if args.json:
         write_json_atomic(args.json, json.loads(json.dumps(r)))

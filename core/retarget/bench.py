@@ -117,12 +117,15 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         total_frames += nf
         total_time += dt
         viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
-        ke, solved, within, flagged = [], 0, 0, 0
+        ke, solved, within, flagged, taken_back = [], 0, 0, 0, 0
         on_hand = {s: hand_points_mask(tgt, s) for s in "lr"}
         for ci, r in enumerate(results):
             for s in "lr":
                 d = r.diagnostics[s]
                 m = d["solved"] & np.isfinite(d["key_error"])
+                back = m & (d["direct_blend"] > 0)
+                taken_back += int(back.sum())
+                m &= ~back
                 flagged += int((m & (d["unreachable"] | d["clamped"])).sum())
                 m &= ~d["unreachable"] & ~d["clamped"]
                 solved += int(m.sum())
@@ -141,7 +144,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
-            "flagged_frames": flagged,
+            "flagged_frames": flagged, "taken_back_frames": taken_back,
             "frames_per_s_clip_by_clip": nf1 / dt1,
             "solved_frames": solved, "within_0.1mm": within,
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
@@ -157,20 +160,23 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
             progress(f"{name}: {nf / dt:.0f} frames/s")
     out["frames_per_s"] = total_frames / total_time
     # streaming latency
-    lat = []
+    lat, cpu = [], []
     tgt = get_character(targets[0])
     sr = StreamRetargeter(source, tgt)
     frames = np.concatenate([c.dof for c in clips])[:stream_frames]
     for q in frames:
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.thread_time()
         sr.step(q)
         lat.append(time.perf_counter() - t)
-    lat = np.array(lat) * 1000
+        cpu.append(time.thread_time() - c)
+    lat, cpu = np.array(lat) * 1000, np.array(cpu) * 1000
     out["stream"] = {"target": targets[0], "frames": int(lat.size),
                      "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
-                     "max_ms": float(lat.max())}
+                     "max_ms": float(lat.max()),
+                     "cpu_p50_ms": float(np.percentile(cpu, 50)), "cpu_p99_ms": float(np.percentile(cpu, 99))}
     if progress:
-        progress(f"stream: p50 {out['stream']['p50_ms']:.2f} ms, p99 {out['stream']['p99_ms']:.2f} ms")
+        progress(f"stream: p50 {out['stream']['p50_ms']:.2f} ms, p99 {out['stream']['p99_ms']:.2f} ms "
+                 f"(thread CPU p50 {out['stream']['cpu_p50_ms']:.2f}, p99 {out['stream']['cpu_p99_ms']:.2f})")
     # peer on the same goals (a deterministic sample)
     rng = np.random.default_rng(0)
     sample = [goals[i] for i in rng.choice(len(goals), size=min(peer_goals, len(goals)), replace=False)]
@@ -227,11 +233,14 @@ def format_table(r) -> str:
     lines.append("solved = frames with a key-point goal that is reachable within the limits; "
                  "flagged (unreachable or limit-clamped): " +
                  ", ".join(f"{n} {t['flagged_frames']}" for n, t in r["targets"].items()))
+    lines.append("arm frames taken back towards the direct copy (do no harm, not counted as solved): " +
+                 ", ".join(f"{n} {t['taken_back_frames']}" for n, t in r["targets"].items()))
     lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process, "
                  "a library per call; '1 by 1' = one retarget() call per clip)")
     s = r["stream"]
-    lines.append(f"streamed one frame at a time onto {s['target']}: p50 {s['p50_ms']:.2f} ms, "
-                 f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms over {s['frames']} frames")
+    lines.append(f"streamed one frame at a time onto {s['target']}: wall p50 {s['p50_ms']:.2f} ms, "
+                 f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms; thread CPU p50 {s['cpu_p50_ms']:.2f} ms, "
+                 f"p99 {s['cpu_p99_ms']:.2f} ms over {s['frames']} frames")
     p = r["peer"]
     lines.append(f"peer {p['name']} on the same {p['goals']} key-point goals (points on the hand):")
     lines.append(f"  ours {p['ours_goals_per_s']:.0f} goals/s, peer {p['peer_goals_per_s']:.0f} goals/s "
@@ -242,4 +251,11 @@ def format_table(r) -> str:
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
                  "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks "
                  "near 90 deg shoulder abduction come from the Euler singularity, not from motion.")
+    for row in r.get("scale", []):
+        lines.append(f"scale: {row['words']:5d} words ({row['frames']} frames) onto {row['target']}: "
+                     f"{row['frames_per_s']:.0f} frames/s, peak RSS {row['peak_rss_mb']:.0f} MB")
+    if r.get("batch"):
+        b = r["batch"]
+        lines.append(f"batch of the library to {','.join(b['targets'])}: serial {b['serial_s']:.1f} s, "
+                     f"{b['workers']} workers {b['parallel_s']:.1f} s (speed-up {b['speedup']:.2f}x)")
     return "\n".join(lines)

@@ -109,10 +109,17 @@ def _ramped(c: Contacts, seg, r, N):
     return np.concatenate(fs), np.concatenate(aa), np.concatenate(bb), np.concatenate(ww)
 
 
+def job_contacts(job) -> Contacts:
+    """The source contacts of a pipeline job (computed once, kept in ``job.contacts``)."""
+    if job.contacts is None:
+        job.contacts = source_contacts(job.Ps.points, job.ctx.hand_length, job.ctx.settings.contact)
+    return job.contacts
+
+
 def finger_contacts(job):
     """Finger IK holding the cross contacts of the source beside the key pairs."""
-    st = job.ctx.settings
-    c = source_contacts(job.Ps.points, job.ctx.hand_length, st.contact, pinches=False)
+    c = job_contacts(job)
+    c = c.take(contact_groups(c) < 3)
     frame, a, b, w = _ramped(c, job.seg, job.ramp_frames, job.N)
     if frame.size == 0:
         return
@@ -217,8 +224,8 @@ def do_no_harm(job, max_rounds=6):
     ``job.diag[side]["direct_blend"]`` (N,) 0..1: how far that arm was taken
     back to the direct copy's angles.
     """
-    st, N = job.ctx.settings, job.N
-    c = source_contacts(job.Ps.points, job.ctx.hand_length, st.contact)
+    N = job.N
+    c = job_contacts(job)
     for s in "rl":
         job.diag[s]["direct_blend"] = np.zeros(N)
     if c.size == 0:
@@ -228,23 +235,21 @@ def do_no_harm(job, max_rounds=6):
     scale = max(1.0, job.ctx.target_hand_length / job.ctx.hand_length)
     d_dir = np.linalg.norm(Pd[c.frame, c.a] - Pd[c.frame, c.b], axis=1)
     allow = group_excess(c, groups, d_dir, N, scale) + HARM_TOL
-    # first the fingers: those the contacts' finger IK moved, then a broken pinch's
+    E = _excess(job, c, groups, scale, job.q_out)
+    # first the fingers: those the contacts' finger IK moved where that made a group
+    # worse than it was before, then a broken pinch's back to the source's
     if job.q_before_contacts is not None:
-        # ... where they made a group worse than it was before them
-        q_now, job.q_out = job.q_out, job.q_before_contacts
-        was = np.minimum(allow, _excess(job, c, groups, scale) + 1e-6)
-        job.q_out = q_now
-        harmed = _harmed(job, c, groups, was, scale)
-        for s, gi in _SIDE_GROUPS:
-            _fingers_back(job, s, harmed[:, gi].any(1), job.q_before_contacts)
-    harmed = _harmed(job, c, groups, allow, scale)
-    for s, gi in _SIDE_GROUPS:
-        _fingers_back(job, s, harmed[:, gi[2]], job.q_src)
+        changed = np.any(job.q_before_contacts != job.q_out, axis=1)
+        if changed.any():
+            was = np.where(changed[:, None], _excess(job, c, groups, scale, job.q_before_contacts, changed), E)
+            E = _fingers_back(job, c, groups, scale, E, np.minimum(allow, was + 1e-6), [0, 1, 2],
+                              job.q_before_contacts)
+    E = _fingers_back(job, c, groups, scale, E, allow, [2], job.q_src)
     pinned = job.pinned
     sides = {s: np.zeros(N, bool) for s in "rl"}
     r = max(job.ramp_frames, 0)
     for rnd in range(max_rounds):
-        harmed = _harmed(job, c, groups, allow, scale)
+        harmed = E > allow
         if not harmed.any():
             return
         for s, gi in _SIDE_GROUPS:
@@ -253,14 +258,20 @@ def do_no_harm(job, max_rounds=6):
         for s in "rl":
             if sides[s].any():
                 _blend_to_direct(job, s, sides[s], None if hard else r)
+        E = _excess(job, c, groups, scale, job.q_out)
 
 
-def _fingers_back(job, s, frames, q):
-    """Hand DOF of side s on ``frames`` (N,) bool back to those of q."""
-    fr = np.nonzero(frames)[0]
-    if fr.size:
-        hd = hand_dofs(s)
-        job.q_out[np.ix_(fr, hd)] = q[np.ix_(fr, hd)]
+def _fingers_back(job, c, groups, scale, E, allow, which, q):
+    """Hand DOF of each side back to those of q on the frames where one of its groups
+    (``which``: positions in its list of groups) is above ``allow``; returns the new E."""
+    moved = False
+    for s, gi in _SIDE_GROUPS:
+        fr = np.nonzero((E[:, [gi[k] for k in which]] > allow[:, [gi[k] for k in which]]).any(1))[0]
+        if fr.size:
+            hd = hand_dofs(s)
+            job.q_out[np.ix_(fr, hd)] = q[np.ix_(fr, hd)]
+            moved = True
+    return _excess(job, c, groups, scale, job.q_out) if moved else E
 
 
 def _blend_to_direct(job, s, frames, r):
@@ -278,15 +289,15 @@ def _blend_to_direct(job, s, frames, r):
     job.diag[s]["direct_blend"] = blend
 
 
-def _excess(job, c, groups, scale):
-    """(N, 5): the group errors of the pose ``job.q_out`` (see :func:`group_excess`)."""
+def _excess(job, c, groups, scale, q, frames=None):
+    """(N, 5): the group errors of the pose q (see :func:`group_excess`), computed on
+    ``frames`` (N,) bool only when given (zero elsewhere)."""
+    if frames is not None:
+        c, groups = c.take(frames[c.frame]), groups[frames[c.frame]]
+    if c.size == 0:
+        return np.zeros((job.N, len(GROUPS)))
     fr = np.unique(c.frame)
-    P = forward(job.ctx.target, job.q_out[fr]).points
+    P = forward(job.ctx.target, q[fr]).points
     i = np.searchsorted(fr, c.frame)
     d = np.linalg.norm(P[i, c.a] - P[i, c.b], axis=1)
     return group_excess(c, groups, d, job.N, scale)
-
-
-def _harmed(job, c, groups, allow, scale):
-    """(N, 5) bool: the pose's group error is above ``allow``."""
-    return _excess(job, c, groups, scale) > allow

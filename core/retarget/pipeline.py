@@ -138,16 +138,58 @@ def split_result(res: RetargetResult, clips, bounds, pin_local=(), pin_warnings=
     return out
 
 
-def retarget_batch_steps(clips, source, target, settings: RetargetSettings):
-    """Retarget many clips in one vectorised pass (much faster than one by one).
+#: frames per block of :func:`retarget_batch_steps`: memory and the per-frame cost
+#: stay bounded whatever the number of clips
+BLOCK_FRAMES = 4096
 
-    Generator: yields (done, total); returns a list of RetargetResult, one per clip.
-    Temporal coherence never crosses from one clip to the next.
+
+def clip_blocks(clips, block_frames=BLOCK_FRAMES) -> list:
+    """Consecutive clips in groups of at most ``block_frames`` frames (a longer clip
+    alone), a new group wherever the frame rate changes."""
+    groups, cur, n = [], [], 0
+    for c in clips:
+        if cur and (n + c.n_frames > block_frames or c.fps != cur[0].fps):
+            groups.append(cur)
+            cur, n = [], 0
+        cur.append(c)
+        n += c.n_frames
+    if cur:
+        groups.append(cur)
+    return groups
+
+
+def retarget_batch_steps(clips, source, target, settings: RetargetSettings, block_frames=BLOCK_FRAMES):
+    """Retarget many clips, vectorised over blocks of clips (much faster than one by one).
+
+    Generator: yields (done, total) in frames; returns a list of RetargetResult,
+    one per clip.  The clips are processed in blocks of at most ``block_frames``
+    frames (:func:`clip_blocks`), so memory and time per frame do not grow with
+    the number of clips; temporal coherence never crosses from one clip to the
+    next, so the blocks give the same result as one pass.
     """
-    from ..clip import Clip
     clips = list(clips)
-    if not clips:
-        return []
+    source, target = get_character(source), get_character(target)
+    ctx = Context(source, target, settings)
+    total = sum(c.n_frames for c in clips)
+    out, base = [], 0
+    for group in clip_blocks(clips, block_frames):
+        n = sum(c.n_frames for c in group)
+        steps = _block_steps(group, source, target, settings, ctx)
+        while True:
+            try:
+                d, t = next(steps)
+            except StopIteration as stop:
+                out += stop.value
+                break
+            yield base + (n * d) // max(t, 1), total
+        base += n
+    yield total, total
+    return out
+
+
+def _block_steps(clips, source, target, settings, ctx):
+    """One block of clips laid end to end through :func:`retarget_steps`."""
+    from ..clip import Clip
     bounds, a = [], 0
     for c in clips:
         bounds.append((a, a + c.n_frames))
@@ -156,7 +198,7 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings):
     pins, pin_local, pin_warnings = offset_pins(clips, bounds)
     big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
                character=clips[0].character, pins=pins)
-    res = yield from retarget_steps(big, source, target, settings, segments=seg)
+    res = yield from retarget_steps(big, source, target, settings, context=ctx, segments=seg)
     return split_result(res, clips, bounds, pin_local, pin_warnings)
 
 

@@ -69,6 +69,7 @@ class Job:
     moved: dict = None
     q_out: np.ndarray = None
     q_before_contacts: np.ndarray = None
+    contacts: object = None
     diag: dict = None
 
     @property
