@@ -98,3 +98,25 @@ def test_a_skeleton_without_a_head_says_so(files, capsys, tmp_path):
     assert main(["convert", str(p), str(tmp_path / "h.sgclip")]) == 2
     err = capsys.readouterr().err
     assert "no head joint found" in err and "skullbase" in err
+
+
+def test_a_mapping_file_next_to_the_rig_applies_everywhere(files, capsys, tmp_path):
+    """NAME.mapping.json beside NAME.bvh: info, import, retarget onto it and writing on it."""
+    import shutil
+    rig = tmp_path / "avatar.bvh"
+    shutil.copy(files["unreal"], rig)
+    m = tmp_path / "m.json"
+    _info(capsys, rig, "--write-mapping", m)
+    doc = json.loads(m.read_text())
+    doc["joints"]["vl1"] = "spine_03"
+    (tmp_path / "avatar.mapping.json").write_text(json.dumps(doc))
+    d = _info(capsys, rig)
+    assert d["mapped"]["vl1"] == {"joint": "spine_03", "found_by": "mapping file"}
+    assert "mapping file avatar.mapping.json next to the BVH applied" in d["notes"]
+    src = tmp_path / "a.sgclip"
+    from core.library import bundled_library
+    bundled_library().load("EYE").save(src)
+    out = tmp_path / "out.bvh"
+    assert main(["retarget", str(src), "--target", str(rig), "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert B.read_bvh(out).names == B.read_bvh(rig).names

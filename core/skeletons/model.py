@@ -12,6 +12,7 @@ next mapped joint below them.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -154,6 +155,15 @@ def read_mapping_file(path, names) -> dict:
     return out
 
 
+def side_mapping(path):
+    """``NAME.mapping.json`` next to ``NAME.bvh`` if it exists, else None."""
+    if not path:
+        return None
+    p = Path(path)
+    side = p.with_name(p.stem + ".mapping.json")
+    return side if side.is_file() else None
+
+
 def identity_mapping() -> dict:
     """The mapping file of our own layout (every joint onto itself)."""
     return {"format": MAPPING_FORMAT, "version": 1, "convention": "project",
@@ -173,12 +183,19 @@ def _require(bvh: B.Bvh, m: Mapping) -> None:
 def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> ImportSkeleton:
     """The :class:`ImportSkeleton` of a third-party (non-project) BVH.
 
-    ``mapping``: a mapping file path, or a dict role -> joint name (None: unmapped).
+    ``mapping``: a mapping file path, or a dict role -> joint name (None: unmapped);
+    default: the side file ``NAME.mapping.json`` next to ``NAME.bvh`` when there is one
+    (:func:`side_mapping`), so a rig's mapping applies wherever the rig is used.
     """
+    side = side_mapping(bvh.path) if mapping is None else None
+    if side is not None:
+        mapping = side
     override = mapping
     if mapping is not None and not isinstance(mapping, dict):
         override = read_mapping_file(mapping, bvh.names)
     m = detect_mapping(bvh, override)
+    if side is not None:
+        m.notes.append(f"mapping file {side.name} next to the BVH applied")
     _require(bvh, m)
     where = {n: i for i, n in enumerate(bvh.names)}
     idx = {r: where[n] for r, n in m.joints.items()}
