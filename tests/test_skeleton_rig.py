@@ -115,7 +115,24 @@ def test_a_rig_without_hip_position_channels_says_the_translation_is_dropped(src
     assert k == 6
     target = character_from_bvh(b)
     _, notes = bvh_on_rig(src, target, b)
-    assert any("no position channels" in n for n in notes)
+    assert any("position channels: the root translation" in n for n in notes)
+
+
+def test_a_ground_bone_carries_the_translation_when_the_hips_cannot(src, rigs, tmp_path):
+    """Unreal-style: 'root' (ground) has position channels, 'pelvis' only rotations."""
+    b = B.read_bvh(rigs["unreal"])
+    i = b.names.index("pelvis")
+    cols = b.columns()
+    b.frames = np.delete(b.frames, range(cols[i], cols[i] + 3), axis=1)
+    b.joints[i].channels = b.joints[i].channels[3:]
+    assert b.joints[0].channels[:3] == ("Xposition", "Yposition", "Zposition")
+    target = character_from_bvh(b)
+    out, notes = bvh_on_rig(src, target, b)
+    assert notes == []
+    p = tmp_path / "g.bvh"
+    B.write_bvh(p, out)
+    again, _, _ = clip_from_bvh(p, character=target)
+    assert np.abs(again.root[:, :3] - (src.root[:, :3] - src.root[0, :3])).max() < 1e-6
 
 
 def test_root_motion_through_import_retarget_and_export(src, tmp_path, capsys):

@@ -11,8 +11,9 @@ other joint keeps its rest (local identity), so clavicles, twist bones,
 metacarpals, legs and extra spine joints stay as the rig has them.  Local
 rotations are written in each joint's own channel order.  Root motion goes
 into the hips' position channels (scaled to the rig's unit) and the hips'
-rotation; a rig whose hips have no position channels cannot hold the
-translation, and the notes say so.
+rotation (when the hips have no position channels, the nearest joint above
+them that has some, such as a ground bone, carries the translation); a rig
+with none cannot hold the translation, and the notes say so.
 """
 
 from __future__ import annotations
@@ -74,6 +75,11 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
     C, n = sk.axes.C, clip.n_frames
     _, t = root_transform(clip.root, n)
     hips = sk.idx["HumanoidRoot"]
+    mover = _translation_joint(bvh, hips)
+    if mover is None and np.abs(t).max() > 1e-9:
+        notes.append(f"neither the rig's hips {bvh.names[hips]!r} nor a joint above them have "
+                     f"position channels: the root translation (up to "
+                     f"{np.linalg.norm(t, axis=1).max():.3f} m) is not written")
     raw = bvh.rest_positions()
     W = [None] * len(bvh.joints)
     P = [None] * len(bvh.joints)
@@ -85,16 +91,13 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
         block = []
         if any(c in B.POSITION_CHANNELS for c in j.channels):
             want = np.broadcast_to(j.offset, (n, 3)).copy()
-            if i != hips and _holds_offset(bvh, i):
+            if i != mover and _holds_offset(bvh, i):
                 want = want + j.offset     # the rig repeats its offsets in the channels
-            if i == hips:
+            if i == mover:                 # moves the hips by the root translation
                 Pp = P[j.parent] if j.parent >= 0 else np.zeros((n, 3))
                 world = raw[i] + (t @ C) / sk.scale
                 want = np.einsum("nba,nb->na", Wp, world - Pp)
             block.append(want - j.offset)
-        elif i == hips and np.abs(t).max() > 1e-9:
-            notes.append(f"the rig's hips {j.name!r} have no position channels: the root "
-                         f"translation (up to {np.linalg.norm(t, axis=1).max():.3f} m) is not written")
         P[i] = ((P[j.parent] + np.einsum("nab,b->na", Wp, j.offset)) if j.parent >= 0
                 else np.broadcast_to(j.offset, (n, 3)))
         if block:
@@ -107,6 +110,17 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
                 frames=np.concatenate(cols, axis=1) if cols else np.zeros((n, 0)),
                 frame_time=1.0 / clip.fps)
     return out, notes
+
+
+def _translation_joint(bvh, hips):
+    """The joint whose position channels carry the root translation: the hips, else the
+    nearest joint above them with position channels (a ground bone), else None."""
+    i = hips
+    while i >= 0:
+        if any(c in B.POSITION_CHANNELS for c in bvh.joints[i].channels):
+            return i
+        i = bvh.joints[i].parent
+    return None
 
 
 def _holds_offset(bvh, i) -> bool:
