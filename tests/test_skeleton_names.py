@@ -179,3 +179,21 @@ def test_optitrack_labels_map_with_single_letter_sides():
     assert m.kind == "optitrack"
     assert (m.joints["vl1"], m.joints["r_shoulder"], m.joints["l_index3"]) == ("Chest", "RUArm", "LIndex3")
     assert m.known["LShoulder"] == "clavicle" and m.known["Ab"] == "spine"
+
+
+def test_structure_alone_maps_the_real_mixamo_file_like_its_names():
+    """The Mixamo file with every name replaced: the tree gives the same mapping (no eyes)."""
+    from pathlib import Path
+    path = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")
+    if not path.exists():
+        pytest.skip("third-party BVH not available")
+    named, _ = by_names(B.read_bvh(path).names)
+    b = B.read_bvh(path)
+    real = list(b.names)
+    for i, j in enumerate(b.joints):
+        j.name = f"n{i}"
+    m = detect_mapping(b)
+    assert m.kind == "structure"
+    got = {r: real[int(v[1:])] for r, v in m.joints.items()}
+    want = {r: v for r, v in named.joints.items() if r not in ("l_eye", "r_eye")}
+    assert got == want
