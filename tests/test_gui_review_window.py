@@ -93,3 +93,23 @@ def test_study_from_the_dialog_to_the_results(window, qtbot, small_library, tmp_
     rep.write(tmp_path / "r.html", __import__("core.review.report", fromlist=["x"]).html_report)
     assert "<svg" in (tmp_path / "r.html").read_text()
     rep.close()
+
+
+def test_word_exported_to_elan_with_its_three_pane_video(window, qtbot, tmp_path):
+    import imageio_ffmpeg
+    import pympi
+    window.browser.select("EYE")
+    qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE" and not window.runner.running, timeout=20000)
+    window.review.set_status("needs-work")
+    timer = window.review.export_word_video(tmp_path / "eye.eaf")
+    qtbot.waitUntil(lambda: not timer.isActive(), timeout=60000)
+    video = tmp_path / "eye.mp4"
+    reader = imageio_ffmpeg.read_frames(str(video))
+    meta = next(reader)
+    frames = sum(1 for _ in reader)
+    assert frames == window.clip.n_frames and tuple(meta["size"]) == (1200, 432)
+    eaf = pympi.Elan.Eaf(str(tmp_path / "eye.eaf"))
+    media = eaf.get_linked_files()
+    assert media[0]["MIME_TYPE"] == "video/mp4" and media[0]["RELATIVE_MEDIA_URL"] == "./eye.mp4"
+    assert [v for *_x, v, _p in eaf.get_ref_annotation_data_for_tier("status@unknown")] == ["needs-work"]
+    assert not list(tmp_path.glob(".*part*"))

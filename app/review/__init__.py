@@ -29,6 +29,7 @@ ACTIONS = [
     ("review_results", "Study r&esults...", "Ctrl+Shift+R", "results_dialog"),
     (None, None, None, None),
     ("review_export_eaf", "E&xport word reviews to ELAN...", None, "export_reviews_dialog"),
+    ("review_export_word_video", "Export this &word to ELAN with video...", None, "export_word_video_dialog"),
     ("review_export_study_eaf", "Export s&tudy to ELAN...", None, "export_study_dialog"),
     ("review_import_eaf", "&Import word reviews from ELAN...", None, "import_dialog"),
 ]
@@ -263,6 +264,62 @@ class ReviewController(QObject):
             lib = study_library(m.study, self._same_library(m.study))
             return export_study(path, m.study, m.answers, prepare(lib, m.study))
         self._job(job, (), self._exported, "Exporting the study...")
+
+    def export_word_video_dialog(self):
+        if self.panel.current() is None or self.window.target is None:
+            self.window.error_message("Open a word of the library and choose a target first.")
+            return
+        p, _ = QFileDialog.getSaveFileName(self.window, "Export the word with video to ELAN",
+                                           f"{self.panel.gloss.lower()}-{self.window.target.name.lower()}.eaf",
+                                           "ELAN (*.eaf)")
+        if p:
+            self.export_word_video(p)
+
+    def export_word_video(self, path):
+        """The open word on the current target: its three panes as ``<path stem>.mp4`` (rendered
+        frame by frame on the GUI thread between events, with progress and cancel), then the
+        ``.eaf`` with the word's review on that target, the video as media and the distances."""
+        from pathlib import Path
+
+        from PySide6.QtWidgets import QProgressDialog
+
+        from core.review.elan import export_reviews
+
+        from .video import word_panes, word_video_steps
+        w, path = self.window, Path(path)
+        review = self.panel.current_stored()
+        if review is None or w.target is None or w.clip is None:
+            return None
+        after = w.result.clip if w.result is not None and w.result.clip.character == w.target.name else None
+        if after is None:
+            from core.retarget import retarget
+            after = retarget(w.clip, w.source, w.target).clip
+        video = path.with_suffix(".mp4")
+        steps = word_video_steps(video, word_panes(w.clip, w.source, w.target, after), w.clip.fps)
+        dlg = QProgressDialog("Rendering the video...", "Cancel", 0, w.clip.n_frames, w)
+        dlg.setWindowTitle("Export to ELAN")
+        dlg.setMinimumDuration(0)
+        timer = QTimer(self)
+
+        def step():
+            try:
+                done, _total = next(steps)
+                dlg.setValue(done)
+                if dlg.wasCanceled():
+                    timer.stop()
+                    steps.close()   # removes the partial video
+            except StopIteration:
+                timer.stop()
+                dlg.close()
+                self._exported(export_reviews(path, [(review, after)], media=[video]))
+            except Exception as e:  # noqa: BLE001 -- a rendering or encoder failure is shown, not raised
+                timer.stop()
+                dlg.close()
+                w.error(e)
+        timer.timeout.connect(step)
+        timer.start(0)
+        self.video_timer = timer
+        return timer
 
     def _exported(self, path):
         self.window.statusBar().showMessage(f"Wrote {path} (with its linked time series)", 8000)

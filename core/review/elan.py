@@ -37,6 +37,7 @@ from .session import ANSWERS
 
 GAP_MS = 500
 LANG = "eng"
+MIME = {".mp4": "video/mp4", ".mpg": "video/mpeg", ".mpeg": "video/mpeg", ".wav": "audio/x-wav"}
 RELATION_COLUMNS = (("hands", "hands_cm"), ("r-head", "right_hand_head_cm"), ("l-head", "left_hand_head_cm"))
 
 
@@ -130,15 +131,28 @@ def _save(eaf, path: Path) -> Path:
 
 
 # ---- word reviews ------------------------------------------------------------------------
-def export_reviews(path, items, series: bool = True) -> Path:
+def _link_media(eaf, path: Path, media) -> None:
+    """Link each media file (e.g. the word's MP4) with a path relative to the ``.eaf`` where possible."""
+    for m in media:
+        m = Path(m).resolve()
+        try:
+            rel = "./" + m.relative_to(path.resolve().parent).as_posix()
+        except ValueError:
+            rel = None
+        eaf.add_linked_file(m.as_uri(), relpath=rel, mimetype=MIME.get(m.suffix.lower(), "video/*"))
+
+
+def export_reviews(path, items, series: bool = True, media=()) -> Path:
     """Write word reviews to ``path`` (``.eaf``).
 
     ``items`` is a list of ``(WordReview, Clip)``: the review and the clip it
     judged (on the review's target).  Unreviewed items get a gloss and target
-    annotation only.
+    annotation only.  ``media``: video files to link as the document's media
+    (e.g. :func:`app.review.video.word_video_steps`' MP4 of a single word).
     """
     path = Path(path)
     eaf = _new_eaf(software())
+    _link_media(eaf, path, media)
     status_lt = _vocabulary(eaf, "review-status", STATUSES, "Word review status")
     eaf.add_controlled_vocabulary("review-aspect")
     eaf.add_cv_description("review-aspect", LANG, "Aspects at fault (space-separated in aspects@ tiers)")
