@@ -14,6 +14,7 @@ from core.characters import bundled_names, get_character
 
 from .batch_job import batch_steps, engine_available, output_folder
 from .error_dialog import one_line
+from .progress import advance
 
 
 class BatchDialog(QDialog):
@@ -192,7 +193,7 @@ class BatchDialog(QDialog):
 
     def _on_progress(self, item):
         done, total, msg, self.written = item
-        self.progress.setValue(int(1000 * done / total) if total else 1000)
+        advance(self.progress, 1000 * done / total if total else 1000)
         self.status.setText(msg)
 
     def _on_returned(self, written):

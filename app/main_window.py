@@ -30,6 +30,7 @@ from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .character_actor import prepare
+from .progress import advance
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .error_dialog import install_excepthook, one_line, show_error
@@ -42,6 +43,10 @@ from .viewport import Viewport
 
 log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
+#: how often a busy worker thread hands the GIL over (Python's default is 5 ms): the GUI
+#: thread takes the GIL for every event, so while a retargeting or a batch runs each event
+#: could wait up to this long
+GIL_SWITCH_S = 0.001
 
 
 def source_title(clip, source) -> str:
@@ -65,6 +70,7 @@ class MainWindow(QMainWindow):
     def __init__(self, load_bundled: bool = True, parent=None):
         super().__init__(parent)
         self.setWindowTitle("SignRetarget")
+        sys.setswitchinterval(GIL_SWITCH_S)
         icon = icons_dir() / "signretarget.svg"
         if icon.exists():
             self.setWindowIcon(QIcon(str(icon)))
@@ -74,7 +80,7 @@ class MainWindow(QMainWindow):
         self.target = None
         self.result = None
         self.runner = RetargetRunner(self)
-        self.runner.progress.connect(lambda f: self.progress.setValue(int(1000 * f)))
+        self.runner.progress.connect(lambda f: advance(self.progress, 1000 * f))
         self.runner.done.connect(self._on_retarget_done)
         self.runner.failed.connect(self._on_retarget_error)
         self.runner.stopped.connect(self._on_retarget_stopped)
