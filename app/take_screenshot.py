@@ -1,8 +1,10 @@
-"""Save a screenshot of the main window for the docs: ``python -m app.take_screenshot [PNG] [WORD]``.
+"""Save a screenshot of the main window for the docs:
+``python -m app.take_screenshot [PNG] [WORD] [VIEW]``.
 
 Opens the bundled library (or the synthetic demo clip when none is installed),
-plays ``WORD`` (default EYE) up to the frame of closest hand-head contact and
-grabs the whole window.  Needs a display: ``xvfb-run -a -s "-screen 0 1600x1000x24"``.
+plays ``WORD`` (default EYE) up to the frame of closest hand-head contact, sets
+the camera ``VIEW`` (default ``contact``: follow the contact; any preset of
+:meth:`app.viewport.Viewport.set_camera`) and grabs the whole window.  Needs a display: ``xvfb-run -a -s "-screen 0 1600x1000x24"``.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     out = argv[0] if argv else "docs/screenshot.png"
     word = argv[1] if len(argv) > 1 else "EYE"
+    view = argv[2] if len(argv) > 2 else "contact"
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
@@ -44,6 +47,7 @@ def main(argv=None) -> int:
         d1 = [min((r["d1"] for r in f), default=9.0) for f in rel]
         frame = int(min(range(len(d1)), key=d1.__getitem__)) if d1 else 0
     w.timeline.set_frame(frame)
+    w.viewport.set_camera(view)
     for _ in range(10):
         qapp.processEvents()
         time.sleep(0.02)

@@ -102,7 +102,8 @@ class Viewport(QWidget):
     def __init__(self, parent=None):
         super().__init__(parent)
         # 8x MSAA (pyvista's default) and the five-light kit triple the cost of a frame in
-        # software OpenGL; two camera lights look alike
+        # software OpenGL; one headlight is VTK's cheapest lighting (a second light cost
+        # about 20 % of a frame in llvmpipe and looked much the same)
         self.plotter = QtInteractor(self, shape=(1, 3), auto_update=False, border=True,
                                     border_color="white", border_width=3, multi_samples=1,
                                     lighting="none")
@@ -113,9 +114,7 @@ class Viewport(QWidget):
         for col in range(3):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
-            self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.55), only_active=True)
-            self.plotter.add_light(pv.Light(position=(-1.0, 1.5, 1.0), light_type="camera light",
-                                            intensity=0.5), only_active=True)
+            self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
             self.titles.append(self.plotter.add_text(" ", position="upper_edge", font_size=10,
                                                      color=(0.1, 0.1, 0.15)))
         self.plotter.link_views()
