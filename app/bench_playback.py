@@ -113,22 +113,24 @@ def timed_stall(qapp, w, action, until, seconds=30.0):
 
 
 def sync_fps(qapp, w, seconds):
-    """Frames per second with every frame posed and rendered synchronously, and the posing
-    alone (ms per frame, no render)."""
+    """Frames per second with every frame posed and rendered synchronously, the posing alone
+    (ms per frame, no render) and the CPU time of the process per frame (ms, all threads:
+    llvmpipe renders on the CPU; less sensitive to other load than the frame rate)."""
     n = w.clip.n_frames
-    frames, t0 = 0, time.perf_counter()
+    frames, t0, c0 = 0, time.perf_counter(), time.process_time()
     while time.perf_counter() - t0 < seconds:
         w.viewport.set_frame(frames % n)
         w.viewport.render_now()
         qapp.processEvents()
         frames += 1
     fps = frames / (time.perf_counter() - t0)
+    cpu_ms = (time.process_time() - c0) / max(frames, 1) * 1000.0
     t0 = time.perf_counter()
     for k in range(200):
         w.viewport.set_frame(k % n)
     pose_ms = (time.perf_counter() - t0) / 200 * 1000.0
     w.viewport._timer.stop()
-    return round(fps, 1), round(pose_ms, 2)
+    return round(fps, 1), round(pose_ms, 2), round(cpu_ms, 1)
 
 
 def playback_fps(qapp, w, seconds):
@@ -191,7 +193,7 @@ def main(argv=None) -> int:
     open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), lambda: not w.runner.running)
     target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
     word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), lambda: not w.runner.running)
-    fps, pose_ms = sync_fps(qapp, w, args.seconds)
+    fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
     play_fps, clip_fps = playback_fps(qapp, w, args.seconds)
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
     playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
@@ -201,6 +203,7 @@ def main(argv=None) -> int:
         "clip_fps": clip_fps,
         "viewport_fps_three_characters": fps,
         "pose_update_ms_three_characters": pose_ms,
+        "cpu_ms_per_rendered_frame": cpu_ms,
         "longest_gui_stall_ms_open_word": max(open_ms, word2_ms),
         "longest_gui_stall_ms_change_target": target_ms,
         "retarget_seconds_open_word": open_s,
