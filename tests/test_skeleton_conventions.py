@@ -3,6 +3,8 @@ each imports to the same wrists and fingertips (0.1 mm), each retargets to each 
 fingertip-to-fingertip contact (the two fingertips come from the skeleton, so the imported
 source touches within 0.1 mm, and every retargeted result within 1 mm)."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -42,7 +44,8 @@ def generated(lib, tmp_path_factory):
     joe = get_character("Joe")
     names = bundled_names()
     out = {}
-    for k, spec in enumerate(SPECS + [SPECS[0]]):
+    # the last: the Mixamo tree with meaningless names, arms hanging and elbows bent (palms in)
+    for k, spec in enumerate(SPECS + [replace(SPECS[0], rest={"elbow_flexion": 20.0})]):
         ch = get_character(names[k % len(names)])
         dof = src.dof if ch.name == "Joe" else retarget(src, joe, ch).clip.dof
         bvh, Y, P = build(spec, ch, dof, _walk(dof.shape[0]))
@@ -133,3 +136,12 @@ def test_eye_and_jaw_joints_place_the_face_points(generated, imported, key):
         assert np.abs(ich.point_offset[i] - ch.point_offset[i]).max() < 1e-9, p
     nose = POINT_INDEX["pronasale_pt"]
     assert np.linalg.norm(ich.point_offset[nose] - ch.point_offset[nose]) < 0.01
+
+
+@pytest.mark.parametrize("key, summary", [("mixamo", "T-pose, palms down"), ("hanim", "T-pose, palms forward"),
+                                          ("rigify", "A-pose, palms down"),
+                                          ("structure", "arms down, palms in")])
+def test_the_rest_pose_is_named(generated, key, summary):
+    from core.skeletons.model import import_skeleton
+    from core.skeletons.rest import rest_pose
+    assert rest_pose(import_skeleton(B.read_bvh(generated[key][0])))["summary"] == summary
