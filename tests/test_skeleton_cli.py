@@ -40,6 +40,7 @@ def test_info_says_convention_axes_units_rest_pose_and_pairs(files, capsys):
     left = d["rest_pose"]["left"]
     assert 40 < left["below_horizontal_deg"] < 45 and 5 < left["forward_deg"] < 15
     assert left["elbow_bend_deg"] == pytest.approx(10.0, abs=0.1)
+    assert set(left["finger_curl_deg"]) == {"thumb", "index", "middle", "ring", "pinky"}
     assert 1.6 < d["height_m"] < 1.9
     assert d["mapped"]["l_shoulder"] == {"joint": "upperarm_l", "found_by": "names"}
     assert "composes into the next one, l_shoulder" in d["theirs_unused"]["clavicle_l"]

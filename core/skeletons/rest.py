@@ -3,7 +3,8 @@
 All directions are taken from the rest positions in our axes (after
 :mod:`.axes`): the upper arm's angle below the horizontal (0: T-pose, 90:
 arms hanging), its forward angle, the rest bend of the elbow, and the palm's
-facing from the hand's rest twist (:func:`core.skeletons.align.hand_twist`).
+facing from the hand's rest twist (:func:`core.skeletons.align.hand_twist`),
+and how curled each digit is.
 """
 
 from __future__ import annotations
@@ -42,8 +43,25 @@ def arm_pose(sk, s: str) -> dict:
         kind = f"A-pose ({elev:g} deg below horizontal)"
     else:
         kind = "arms down"
-    return {"pose": kind, "below_horizontal_deg": elev, "forward_deg": fwd,
-            "elbow_bend_deg": bend, "palm": palm_facing(sk, s)}
+    out = {"pose": kind, "below_horizontal_deg": elev, "forward_deg": fwd,
+           "elbow_bend_deg": bend, "palm": palm_facing(sk, s)}
+    if sk.mapping.has_fingers(s):
+        out["finger_curl_deg"] = finger_curl(sk, s)
+    return out
+
+
+def finger_curl(sk, s: str) -> dict:
+    """Rest curl of each digit (degrees): the angle between its first bone and the
+    direction from its last joint to its tip (0: straight)."""
+    P, idx = sk.rest, sk.idx
+    out = {}
+    for d in ("thumb", "index", "middle", "ring", "pinky"):
+        a = P[idx[f"{s}_{d}2"]] - P[idx[f"{s}_{d}1"]]
+        b = sk.tip(idx[f"{s}_{d}3"])
+        if b is None or min(np.linalg.norm(a), np.linalg.norm(b)) < 1e-9:
+            continue
+        out[d] = _deg(np.arccos(np.clip(a @ b / np.linalg.norm(a) / np.linalg.norm(b), -1, 1)))
+    return out
 
 
 def _direction(n, sx) -> str:
