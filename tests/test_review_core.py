@@ -77,6 +77,20 @@ def test_reviews_are_carried_into_a_batch_retargeted_library(small_library, tmp_
     assert carry_reviews(small_library.folder, tmp_path / "none", "Jali") == 0
 
 
+def test_the_batch_command_carries_the_reviews(small_library, tmp_path, capsys):
+    from core.cli import main
+    store = load_reviews(small_library.folder)
+    store.set(WordReview("FIGHT", "Jali", "approved", "ben"))
+    store.save()
+    rc = main(["batch", str(small_library.folder), "--targets", "Jali,Lisa", "-o", str(tmp_path / "out"),
+               "--workers", "1", "--method", "direct", "--quiet"])
+    assert rc == 0, capsys.readouterr().err
+    jali = sorted((tmp_path / "out").glob("*jali"))[0]
+    assert load_reviews(jali).get("FIGHT", "Jali").status == "approved"
+    lisa = sorted((tmp_path / "out").glob("*lisa"))[0]
+    assert not (lisa / "reviews.json").exists()
+
+
 # ---- studies ---------------------------------------------------------------------------
 def test_study_order_is_seeded_per_reviewer_and_complete(lib):
     st = make_study(lib, ["Lisa", "Jali"], ("direct", "retargeted", "standard"), "sample", 10, seed=7)

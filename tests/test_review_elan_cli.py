@@ -136,6 +136,10 @@ def test_cli_study_answers_report_csv_html(capsys, tmp_path, small_library):
     assert "<svg" in html and "Table 2" in html and "Fleiss" in html
     res = json.loads((tmp_path / "r.json").read_text())
     assert res["agreement"]["kappa"] == pytest.approx(1.0) and res["reviewers"] == ["anna", "ben"]
+    rc, out, err = run(capsys, "review-export-eaf", tmp_path / "s.eaf", "--no-series", "--sessions",
+                       tmp_path / "anna.review.jsonl", tmp_path / "ben.review.jsonl")
+    assert rc == 0 and "16 trials, 32 answers of 2 reviewers" in out, err
+    assert {"answer@anna", "answer@ben"} <= set(pympi.Elan.Eaf(str(tmp_path / "s.eaf")).get_tier_names())
 
 
 def test_cli_word_review_and_eaf_round_trip(capsys, tmp_path, small_library):
