@@ -55,6 +55,7 @@ class DiagnosticsPanel(QWidget):
         self.result = result
         self.summary_tree.clear()
         self.frame_tree.clear()
+        self.frame_relations = []
         if result is None:
             self.status.setText(message or "No retargeting result.")
             return

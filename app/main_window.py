@@ -189,6 +189,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_title("source", f"Live: {standard.name}")
         self.viewport.set_title("direct", f"Live: {t}, direct copy")
         self.viewport.set_title("retargeted", f"Live: {t}, retargeted")
+        self.diagnostics.set_result(None, "Live capture: the diagnostics of a take appear when it is "
+                                          "recorded; a frame of the open clip brings its own back.")
 
     def _end_live(self) -> None:
         """Back from live mode to the open clip (its character, motion, titles)."""
@@ -202,6 +204,8 @@ class MainWindow(QMainWindow):
             self.viewport.set_title("direct", f"{self.target.name}: direct copy")
             self.viewport.set_title("retargeted", f"{self.target.name}: " +
                                     ("retargeted" if self.result is not None else "direct copy"))
+        if self.result is not None:
+            self.diagnostics.set_result(self.result)
 
     def show_live_retargeted(self, spec: str, dof) -> None:
         """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""

@@ -204,6 +204,7 @@ def test_named_take_saves_with_its_extension_on_the_standard_character(make_wind
         qtbot.waitUntil(lambda: w._live, timeout=3000)
         assert w.viewport.actors["source"].character.name == "Joe"
         assert not any(w.viewport.actors[r].pairs for r in ("source", "direct", "retargeted"))
+        assert "Live capture" in w.diagnostics.status.text() and w.diagnostics.frame_relations == []
         panel.gloss_edit.setText("MYSIGN")
         panel.meaning_edit.setText("my sign")
         panel.start_recording()
