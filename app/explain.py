@@ -93,7 +93,10 @@ def diagnostic_tip(name: str) -> str:
 def install_help_entry(window) -> None:
     """Add *What am I looking at?* to the window's Help menu (one entry, one function, so
     other Help modules can add theirs beside it)."""
-    menu = next(a.menu() for a in window.menuBar().actions() if a.text().replace("&", "") == "Help")
+    menu = next((a.menu() for a in window.menuBar().actions()
+                 if a.menu() is not None and a.text().replace("&", "") == "Help"), None)
+    if menu is None:
+        menu = window.menuBar().addMenu("&Help")
     a = menu.addAction("&What am I looking at?")
     a.setObjectName("action_looking_at")
     a.triggered.connect(lambda: show_looking_at(window))

@@ -19,12 +19,11 @@ BOTTOM_DOCK_SHARE = 0.26     # of the window height
 
 
 def available_geometry(window) -> QRect:
-    """The available geometry (logical pixels, without panels and taskbars) of the window's screen."""
-    screen = window.screen() if window.screen() is not None else None
-    if screen is None:
-        from PySide6.QtGui import QGuiApplication
-        screen = QGuiApplication.primaryScreen()
-    return screen.availableGeometry()
+    """The available geometry (logical pixels, without panels and taskbars) of the window's
+    screen; a rectangle of :data:`DEFAULT_SIZE` when there is no screen."""
+    from PySide6.QtGui import QGuiApplication
+    screen = window.screen() or QGuiApplication.primaryScreen()
+    return screen.availableGeometry() if screen is not None else QRect(0, 0, *DEFAULT_SIZE)
 
 
 def fit_to_screen(window, avail: QRect | None = None, keep_size: bool = False) -> None:

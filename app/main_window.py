@@ -110,7 +110,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         help.install_help(self)
-        layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        layout.install_view_menu(self, self.menu("View"))
         explain.install_help_entry(self)
         install_review(self)   # Review menu, word-review panel, review filter (app.review)
         self.editing = install_editing(self)
@@ -136,6 +136,13 @@ class MainWindow(QMainWindow):
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def menu(self, title: str):
+        """The menu-bar menu called ``title`` (without the ``&``), created when missing."""
+        for a in self.menuBar().actions():
+            if a.menu() is not None and a.text().replace("&", "") == title:
+                return a.menu()
+        return self.menuBar().addMenu(title)
 
     def prewarmed(self) -> bool:
         """Whether the bundled characters' bodies are prepared (a background thread at start)."""

@@ -103,6 +103,8 @@ def test_closed_dock_comes_back_from_the_view_menu_and_reset_layout(make_window,
     w.capture_dock.close()
     w.diagnostics_dock.setFloating(True)
     assert not w.capture_dock.isVisible()
+    assert w.panels_menu.menuAction() in w.menu("View").actions()
+    assert w.actions_by_name["reset_layout"] in w.menu("View").actions()
     w.panels_menu.aboutToShow.emit()
     toggles = {a.text(): a for a in w.panels_menu.actions()}
     assert {"Library", "Capture", "Diagnostics"} <= set(toggles)
