@@ -23,7 +23,8 @@ def test_cyberglove_golden_record():
     data = b"S" + raw + b"\x01" + b"\x00"          # 22 sensors, status byte, terminator
     assert len(data) == record_length(22, True, False) == 25
     p = CyberGloveParser(22, status=True)
-    (r,) = p.feed(data)
+    assert p.feed(data) == []                      # held until the next byte shows where it ends
+    (r,) = p.flush()                               # ... or the line goes quiet
     assert r.raw.tolist() == list(range(1, 23)) and r.status == 1
     np.testing.assert_allclose(GloveCalibration(22).normalised(r.raw)[[0, -1]], [0.0, 21 / 254])
     assert p.stats.records == 1 and p.stats.problems == 0
@@ -33,7 +34,7 @@ def test_cyberglove_22_without_status_is_24_bytes_and_18_with_timestamp():
     assert len(glove_record([5] * 22)) == 24
     p = CyberGloveParser(18, status=True, timestamp=True)
     rec = glove_record([7] * 18, b"G", status=3, timestamp=b"\x00\x01\x02\x03\x04")
-    (r,) = p.feed(rec)
+    (r,) = p.feed(rec + b"S")
     assert r.timestamp == b"\x00\x01\x02\x03\x04" and r.status == 3 and len(r.raw) == 18
 
 
@@ -52,8 +53,12 @@ def test_cyberglove_damage_is_rejected_and_counted():
     dropped = recs[1][:5] + recs[1][6:]                 # one sensor byte lost
     inserted = recs[2][:9] + b"\x07" + recs[2][9:]      # one garbage byte
     junk = b"\xff\x13junk"     # no 00 in it: the record after it is lost as well
-    out = p.feed(recs[0] + dropped + inserted + recs[3] + junk + recs[0] + recs[3])
-    assert [r.raw[0] for r in out] == [10, 13, 13]
+    # after damage a record needs the whole next record to confirm it (13 by 11); a record
+    # followed by junk is lost (11: an inserted byte there is a shifted record), and junk
+    # without 00 costs the record after it (10); the last one is released by flush (12)
+    out = p.feed(recs[0] + dropped + inserted + recs[3] + recs[1] + junk + recs[0] + recs[3] + recs[2])
+    out += p.flush()
+    assert [r.raw[0] for r in out] == [10, 13, 13, 12]
     assert p.stats.bad_records >= 2 and p.stats.skipped_bytes > 0 and p.stats.resyncs >= 1
 
 
@@ -189,16 +194,18 @@ def test_cyberglove_fuzzed_stream_yields_only_true_records(ops, seed, cuts):
     rng = np.random.default_rng(seed)
     recs = [glove_record(rng.integers(1, 255, 22), status=1) for _ in ops]
     data, intact = _damage(b"", recs, ops)
-    data += glove_record([200] * 22, status=1)    # an intact record closes the stream
+    data += glove_record([200] * 22, status=1) * 2   # intact records close the stream
     p = CyberGloveParser(22, status=True)
-    out = [r for c in _chunks(data, cuts) for r in p.feed(c)]
+    out = [r for c in _chunks(data, cuts) for r in p.feed(c)] + p.flush()
     originals = {r[1:23] for r in recs} | {bytes([200] * 22)}
     assert all(bytes(r.raw) in originals for r in out)
-    # every intact record is found again unless the record before it lost its terminator
+    # every intact record is found again unless the record before it lost its terminator,
+    # or it follows damage (then the next record must confirm it) and the next one is damaged too
     got = {bytes(r.raw) for r in out}
     for i, rec in enumerate(recs):
         lost_terminator = i > 0 and ops[i - 1][0] == "drop" and 1 + ops[i - 1][1] % 24 == 24
-        if intact[i] and not lost_terminator:
+        confirmed = i == 0 or intact[i - 1] or i + 1 == len(recs) or intact[i + 1]
+        if intact[i] and not lost_terminator and confirmed:
             assert rec[1:23] in got
     if not all(intact):
         assert p.stats.problems > 0
@@ -281,8 +288,10 @@ def test_dt5_golden_packet_with_and_without_trailer():
     assert r.raw.tolist() == [0, 64, 128, 192, 255] and r.tilt == pytest.approx((36.0, 144.0))
     stream = pkt + b"\x55" + pkt + b"\x40" + pkt + b"\x33" + pkt + b"\x01"
     p = DataGlove5Parser(trailer=True, checksum=True)
-    assert [r.raw.tolist() for r in p.feed(stream)] == [[0, 64, 128, 192, 255]] * 2
-    assert p.stats.reasons["bad trailer byte"] == 1
+    # with the checksum a packet waits for the next one to pass too: the second one is
+    # refused because the third has a bad trailer, the fourth (after damage) waits for two more
+    assert [r.raw.tolist() for r in p.feed(stream) + p.flush()] == [[0, 64, 128, 192, 255]]
+    assert p.stats.reasons["bad trailer byte"] == 1 and p.stats.reasons["next packet not valid"] == 1
     # without a checksum a sensor byte 0x80 can pass for a header after damage: the
     # protocol's limit (docs/capture.md), which checksum=True closes for the emulator
     fooled = DataGlove5Parser(trailer=True).feed(stream)
@@ -301,9 +310,10 @@ def test_dt5_fuzzed_stream_with_checksum_yields_only_true_records(ops, seed, tra
     originals = {r[1:6] for r in recs}
     assert all(bytes(r.raw) in originals for r in out)
     got = [bytes(r.raw) for r in out]
-    # an undamaged packet between undamaged neighbours is always found
-    for i, rec in enumerate(recs):
-        if intact[i] and (i == len(recs) - 1 or intact[i + 1]) and (i == 0 or intact[i - 1]):
+    # an undamaged packet after an undamaged one and before two undamaged ones is always
+    # found (after damage a packet needs the next two to pass their checksums)
+    for i, rec in enumerate(recs[:-2]):
+        if all(intact[max(i - 1, 0):i + 3]):
             assert rec[1:6] in got
     unchecked = DataGlove5Parser(trailer=trailer)           # VRPN's way: never raises either
     unchecked.feed(data)

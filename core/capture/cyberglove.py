@@ -77,10 +77,14 @@ class CyberGloveParser:
     after the next ``00`` and expects a record letter there.  A candidate is
     accepted only with the terminator at its fixed position, every sensor byte
     in 1..254 and no undefined status bit; everything else is counted in
-    :attr:`stats`.  The record has no checksum: restarting only after a
-    ``00`` (never at a letter found among sensor bytes) is what keeps one
-    inserted or dropped byte from turning into a shifted, wrong record; the
-    price is that junk without a ``00`` also costs the record after it.
+    :attr:`stats`.  The record has no checksum, and a ``00`` may also be a
+    status byte (0) or a timestamp byte, so (see :meth:`_follows`) a record
+    whose byte before the terminator is ``00`` must be followed by a record
+    letter, and the first record after damage must be followed by a whole
+    well-formed record; such a record is held until those bytes arrive
+    (:meth:`flush` releases one on an idle line, for polls).  The price is
+    that junk without a ``00`` also costs the record after it, and damage
+    costs the record before the next good one.
     """
 
     def __init__(self, n_sensors: int = 22, status: bool = True, timestamp: bool = False):
@@ -97,7 +101,7 @@ class CyberGloveParser:
     def reset(self) -> None:
         """Forget buffered bytes (after a stop command or a reconnect); keep the stats."""
         self._buf.clear()
-        self._at_boundary = True
+        self._at_boundary, self._lost = True, False
 
     def feed(self, data: bytes) -> list[GloveRecord]:
         self.stats.bytes += len(data)
@@ -121,7 +125,7 @@ class CyberGloveParser:
 
     def _candidate(self, buf: bytearray, out: list) -> int:
         """Bytes consumed by the record starting at buf[0]; 0 when more bytes are needed."""
-        n = self.n_sensors
+        n, L = self.n_sensors, self.length
         head = bytes(buf[1:1 + n])
         z = head.find(0)
         if z >= 0:  # a 00 before all sensor bytes: an error reply or a short record
@@ -133,36 +137,94 @@ class CyberGloveParser:
                 self.stats.reject("short record")
                 self._lost = True
             return 1 + z + 1
-        if len(buf) < self.length:
+        if len(buf) < L:
             return 0
-        rec = bytes(buf[:self.length])
-        if rec[-1] != 0:
-            self.stats.reject("no terminator")
+        rec = bytes(buf[:L])
+        problem = self._problem(rec)
+        if problem:
+            self.stats.reject(problem)
+            self._lost = True
+            if problem == "no terminator":
+                self._at_boundary = False
+                return 1
+            return L
+        follow = self._follows(buf, L)
+        if follow is None:
+            return 0
+        if not follow:
+            self.stats.reject("unconfirmed after damage" if self._lost else "no record after")
             self._lost, self._at_boundary = True, False
             return 1
+        self._accept(rec, out)
+        return L
+
+    def _problem(self, rec: bytes) -> str | None:
+        """Why ``rec`` (one record's length, starting at a letter) is not a record, or None."""
+        n = self.n_sensors
+        if rec[-1] != 0:
+            return "no terminator"
+        if 0 in rec[1:1 + n]:
+            return "short record"
+        if 255 in rec[1:1 + n]:
+            return "sensor value 255"
+        if self.status and rec[-2] & ~STATUS_BITS:
+            return "bad status byte"
+        return None
+
+    def _follows(self, buf: bytearray, L: int) -> bool | None:
+        """Does what follows the record at buf[:L] confirm it?  None: not enough bytes yet.
+
+        In step (no damage since the last good record): with a status byte or a
+        timestamp, the byte before a record's terminator may be ``00``, so a
+        record with one inserted byte would end on that ``00`` and pass; the next
+        byte must therefore start a record or an error reply.  (Without either,
+        that byte is a sensor byte, never ``00``, and nothing more is needed.)
+        After damage, a ``00`` taken for a boundary may have been a status or
+        timestamp byte, so the record must be followed by a whole well-formed
+        record (or an error reply).
+        """
+        if not self._lost:
+            if not (self.status or self.timestamp):
+                return True
+            if len(buf) < L + 1:
+                return None
+            return buf[L] in (POLL[0], STREAM[0], ord("e"))
+        nxt = bytes(buf[L:2 * L])
+        if nxt[:1] == b"e":
+            if len(nxt) < 3:
+                return None
+            return nxt[1] in ERROR_CODES and nxt[2] == 0
+        if len(nxt) < L:
+            return None if not nxt or nxt[0] in (POLL[0], STREAM[0]) else False
+        return nxt[0] in (POLL[0], STREAM[0]) and self._problem(nxt) is None
+
+    def _accept(self, rec: bytes, out: list) -> None:
+        n, pos = self.n_sensors, 1 + self.n_sensors
         raw = np.frombuffer(rec, dtype=np.uint8, count=n, offset=1).copy()
-        if np.any(raw == 255):
-            self.stats.reject("sensor value 255")
-            self._lost = True
-            return self.length
-        pos = 1 + n
-        ts = None
+        ts = st = None
         if self.timestamp:
             ts = rec[pos:pos + TIMESTAMP_BYTES]
             pos += TIMESTAMP_BYTES
-        st = None
         if self.status:
             st = rec[pos]
-            if st & ~STATUS_BITS:
-                self.stats.reject("bad status byte")
-                self._lost = True
-                return self.length
         self.stats.records += 1
         if self._lost:
             self.stats.resyncs += 1
             self._lost = False
         out.append(GloveRecord(raw=raw, status=st, timestamp=ts))
-        return self.length
+
+    def flush(self) -> list[GloveRecord]:
+        """Release a record held for confirmation when the line is idle (poll mode).
+
+        Only a buffer that holds exactly one well-formed record, in step, is released.
+        """
+        out: list[GloveRecord] = []
+        b = bytes(self._buf)
+        if (not self._lost and self._at_boundary and len(b) == self.length
+                and b[0] in (POLL[0], STREAM[0]) and self._problem(b) is None):
+            self._accept(b, out)
+            self._buf.clear()
+        return out
 
 
 class CyberGlove(SerialDevice):
@@ -182,6 +244,7 @@ class CyberGlove(SerialDevice):
     name = "cyberglove"
 
     STREAM_ON = STREAM
+    FLUSH_ON_SILENCE = True   # a record held for the next byte is released when the line is quiet
 
     def stop_command(self) -> bytes:
         return STOP_FORMS[self.stop_form]

@@ -52,6 +52,12 @@ class DataGlove5Parser:
     """Incremental parser: ``feed(bytes) -> [GloveRecord]``; never raises.
 
     Records carry ``raw`` (5 sensor bytes) and ``tilt`` (pitch, roll degrees).
+    A packet is accepted when the next packet's header follows it (or, from
+    :meth:`flush`, the line is idle) and, where configured, its trailer byte is
+    valid; with ``checksum`` its byte sum must match *and* so must the next
+    packet's (the next two after damage): a damaged stream offers many shifted
+    candidates, and one in 256 passes a single 8-bit sum.  So each packet waits
+    for the next one (two after damage).
     """
 
     def __init__(self, trailer: bool = False, checksum: bool = False):
@@ -63,6 +69,7 @@ class DataGlove5Parser:
 
     def reset(self) -> None:
         self._buf.clear()
+        self._lost = False
 
     def feed(self, data: bytes) -> list[GloveRecord]:
         self.stats.bytes += len(data)
@@ -77,18 +84,34 @@ class DataGlove5Parser:
                 self.stats.reject("no header after packet")
                 self._skip()
                 continue
-            if not self._accept(bytes(buf[:n]), out):
+            problem = self._problem(bytes(buf[:n]))
+            if problem is None and self.check:
+                k = 2 if self._lost else 1   # packets that must follow and pass too
+                if len(buf) < (k + 1) * n + (k - 1):
+                    break   # wait for them
+                if any(buf[j * n] != HEADER or self._problem(bytes(buf[j * n:(j + 1) * n]))
+                       for j in range(1, k + 1)):
+                    problem = "next packet not valid"
+            if problem:
+                self.stats.reject(problem)
                 self._skip()
                 continue
+            self._accept(bytes(buf[:n]), out)
             del buf[:n]
         return out
 
     def flush(self) -> list[GloveRecord]:
-        """Release a last complete packet when the line is idle."""
+        """Release a last complete packet when the line is idle.
+
+        With the checksum, not right after damage: then a packet needs the next
+        one to confirm it.
+        """
         out: list[GloveRecord] = []
-        if len(self._buf) == self.length and self._buf[0] == HEADER:
-            if self._accept(bytes(self._buf), out):
-                self._buf.clear()
+        p = bytes(self._buf)
+        if (len(p) == self.length and p[0] == HEADER and not (self.check and self._lost)
+                and self._problem(p) is None):
+            self._accept(p, out)
+            self._buf.clear()
         return out
 
     def _skip(self) -> None:
@@ -96,20 +119,21 @@ class DataGlove5Parser:
         self.stats.skipped_bytes += 1
         self._lost = True
 
-    def _accept(self, p: bytes, out: list) -> bool:
+    def _problem(self, p: bytes) -> str | None:
+        """Why the packet ``p`` (starting at a header) is refused, or None."""
         if self.trailer and p[9] not in TRAILERS:
-            self.stats.reject("bad trailer byte")
-            return False
+            return "bad trailer byte"
         if self.check and p[8] != checksum(p):
-            self.stats.reject("checksum")
-            return False
+            return "checksum"
+        return None
+
+    def _accept(self, p: bytes, out: list) -> None:
         self.stats.records += 1
         if self._lost:
             self.stats.resyncs += 1
             self._lost = False
         out.append(GloveRecord(raw=np.frombuffer(p, np.uint8, 5, 1).copy(),
                                tilt=(p[6] * TILT_SCALE, p[7] * TILT_SCALE)))
-        return True
 
 
 class DataGlove5(SerialDevice):
