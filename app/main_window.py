@@ -110,7 +110,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         help.install_help(self)
-        layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        layout.install_view_menu(self, self.menu("View"))
         explain.install_help_entry(self)
         install_review(self)   # Review menu, word-review panel, review filter (app.review)
         self.editing = install_editing(self)
@@ -136,6 +136,13 @@ class MainWindow(QMainWindow):
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def menu(self, title: str):
+        """The menu-bar menu called ``title`` (without the ``&``), created when missing."""
+        for a in self.menuBar().actions():
+            if a.menu() is not None and a.text().replace("&", "") == title:
+                return a.menu()
+        return self.menuBar().addMenu(title)
 
     def prewarmed(self) -> bool:
         """Whether the bundled characters' bodies are prepared (a background thread at start)."""
@@ -189,6 +196,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_title("source", f"Live: {standard.name}")
         self.viewport.set_title("direct", f"Live: {t}, direct copy")
         self.viewport.set_title("retargeted", f"Live: {t}, retargeted")
+        self.diagnostics.set_result(None, "Live capture: the diagnostics of a take appear when it is "
+                                          "recorded; a frame of the open clip brings its own back.")
 
     def _end_live(self) -> None:
         """Back from live mode to the open clip (its character, motion, titles)."""
@@ -202,6 +211,8 @@ class MainWindow(QMainWindow):
             self.viewport.set_title("direct", f"{self.target.name}: direct copy")
             self.viewport.set_title("retargeted", f"{self.target.name}: " +
                                     ("retargeted" if self.result is not None else "direct copy"))
+        if self.result is not None:
+            self.diagnostics.set_result(self.result)
 
     def show_live_retargeted(self, spec: str, dof) -> None:
         """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""
