@@ -30,6 +30,7 @@ from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
 from .character_actor import prepare
+from .progress import advance
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .editing import install_editing
@@ -43,6 +44,10 @@ from .viewport import Viewport
 
 log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
+#: how often a busy worker thread hands the GIL over (Python's default is 5 ms): the GUI
+#: thread takes the GIL for every event, so while a retargeting or a batch runs each event
+#: could wait up to this long
+GIL_SWITCH_S = 0.001
 
 
 def source_title(clip, source) -> str:
@@ -66,6 +71,7 @@ class MainWindow(QMainWindow):
     def __init__(self, load_bundled: bool = True, parent=None):
         super().__init__(parent)
         self.setWindowTitle("SignRetarget")
+        sys.setswitchinterval(GIL_SWITCH_S)
         icon = icons_dir() / "signretarget.svg"
         if icon.exists():
             self.setWindowIcon(QIcon(str(icon)))
@@ -75,7 +81,7 @@ class MainWindow(QMainWindow):
         self.target = None
         self.result = None
         self.runner = RetargetRunner(self)
-        self.runner.progress.connect(lambda f: self.progress.setValue(int(1000 * f)))
+        self.runner.progress.connect(lambda f: advance(self.progress, 1000 * f))
         self.runner.done.connect(self._on_retarget_done)
         self.runner.failed.connect(self._on_retarget_error)
         self.runner.stopped.connect(self._on_retarget_stopped)
@@ -104,7 +110,7 @@ class MainWindow(QMainWindow):
         self.target_picker = TargetPicker(self)
         self.actions_by_name = actions.build(self)
         help.install_help(self)
-        layout.install_view_menu(self, self.menuBar().actions()[2].menu())
+        layout.install_view_menu(self, self.menu("View"))
         explain.install_help_entry(self)
         install_review(self)   # Review menu, word-review panel, review filter (app.review)
         self.editing = install_editing(self)
@@ -130,6 +136,13 @@ class MainWindow(QMainWindow):
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def menu(self, title: str):
+        """The menu-bar menu called ``title`` (without the ``&``), created when missing."""
+        for a in self.menuBar().actions():
+            if a.menu() is not None and a.text().replace("&", "") == title:
+                return a.menu()
+        return self.menuBar().addMenu(title)
 
     def prewarmed(self) -> bool:
         """Whether the bundled characters' bodies are prepared (a background thread at start)."""
@@ -183,6 +196,8 @@ class MainWindow(QMainWindow):
         self.viewport.set_title("source", f"Live: {standard.name}")
         self.viewport.set_title("direct", f"Live: {t}, direct copy")
         self.viewport.set_title("retargeted", f"Live: {t}, retargeted")
+        self.diagnostics.set_result(None, "Live capture: the diagnostics of a take appear when it is "
+                                          "recorded; a frame of the open clip brings its own back.")
 
     def _end_live(self) -> None:
         """Back from live mode to the open clip (its character, motion, titles)."""
@@ -196,6 +211,8 @@ class MainWindow(QMainWindow):
             self.viewport.set_title("direct", f"{self.target.name}: direct copy")
             self.viewport.set_title("retargeted", f"{self.target.name}: " +
                                     ("retargeted" if self.result is not None else "direct copy"))
+        if self.result is not None:
+            self.diagnostics.set_result(self.result)
 
     def show_live_retargeted(self, spec: str, dof) -> None:
         """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""
