@@ -6,8 +6,9 @@ the menus and editors use:
 
 * ``{"op": "set_keys", "frames": [..], "dofs": [names], "values": [[..]]}`` (degrees)
 * ``{"op": "undo"}``, ``{"op": "redo"}``, ``{"op": "save"}``
-* ``{"op": "click", "box": OBJECT_NAME, "button": TEXT}`` -- press a button of an
-  open message box (the recovery offer, "Save changes?")
+* ``{"op": "click", "box": OBJECT_NAME, "button": TEXT}`` -- press a button of a
+  message box (the recovery offer, "Save changes?") as soon as it is open; later
+  lines wait until it has been pressed
 * ``{"op": "dump", "path": FILE}`` -- write the document's state as JSON
   (``title``, ``modified``, ``path``, ``n_frames``, ``frames`` in degrees)
 
@@ -38,6 +39,7 @@ class CommandFile:
         self.c = controller
         self.path = Path(path)
         self.offset = 0
+        self.queue = []
         self.timer = QTimer(controller, interval=100)
         self.timer.timeout.connect(self.poll)
         self.timer.start()
@@ -59,9 +61,15 @@ class CommandFile:
             return
         end = data.rfind(b"\n") + 1
         self.offset += end
-        for line in data[:end].decode("utf-8").splitlines():
-            if line.strip():
-                self.run(json.loads(line))
+        self.queue += [json.loads(x) for x in data[:end].decode("utf-8").splitlines() if x.strip()]
+        while self.queue:
+            cmd = self.queue[0]
+            if cmd["op"] == "click":
+                if self._click(cmd["box"], cmd["button"]):
+                    self.queue.pop(0)
+                return                       # the box is not open yet / the press runs first
+            self.queue.pop(0)
+            self.run(cmd)
 
     def run(self, cmd: dict) -> None:
         op, c = cmd["op"], self.c
@@ -70,21 +78,20 @@ class CommandFile:
             c.push(SetKeys(c.doc, cmd["frames"], cols, np.radians(cmd["values"])))
         elif op in ("undo", "redo", "save"):
             getattr(c, op)()
-        elif op == "click":
-            self._click(cmd["box"], cmd["button"])
         elif op == "dump":
             self._dump(cmd["path"])
         else:
             raise ValueError(f"unknown test command {op!r}")
 
     @staticmethod
-    def _click(name, text) -> None:
+    def _click(name, text) -> bool:
         for w in QApplication.topLevelWidgets():
             if isinstance(w, QMessageBox) and w.objectName() == name and w.isVisible():
                 for b in w.buttons():
                     if b.text().replace("&", "") == text:
-                        b.click()
-                        return
+                        QTimer.singleShot(0, b.click)    # outside this poll: the box runs modally
+                        return True
+        return False
 
     def _dump(self, path) -> None:
         d = self.c.doc

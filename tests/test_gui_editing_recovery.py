@@ -1,0 +1,95 @@
+"""No lost work: a real app process (under Xvfb) gets scripted edits, is killed with SIGKILL,
+restarted, offers to recover and gets back every edit made 5 s or more before the kill."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import sweep_clip
+from core.clip import load_clip
+from core.skeleton import dof
+
+pytestmark = pytest.mark.gui
+EL = "r_elbow_flexion"
+
+
+class App:
+    """The app in a subprocess, driven through its test command file."""
+
+    def __init__(self, tmp: Path, argv, env, name):
+        self.tmp, self.cmds, self.k, self.name = tmp, tmp / "commands.jsonl", 0, name
+        self.cmds.touch()
+        self.proc = subprocess.Popen([sys.executable, "-c", "import sys; from app.main_window import run; "
+                                      "sys.exit(run(sys.argv[1:]))", *argv], env=env,
+                                     stdout=subprocess.DEVNULL, stderr=open(tmp / "app.log", "ab"))
+
+    def send(self, **cmd):
+        with self.cmds.open("a") as f:
+            f.write(json.dumps(cmd) + "\n")
+
+    def dump(self, timeout=90.0, until=lambda s: True):
+        """Ask for the document state until ``until(state)``; returns the state."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < timeout:
+            self.k += 1
+            out = self.tmp / f"{self.name}-dump{self.k}.json"
+            self.send(op="dump", path=str(out))
+            t1 = time.monotonic()
+            while not out.exists() and time.monotonic() - t1 < 10 and self.proc.poll() is None:
+                time.sleep(0.05)
+            assert self.proc.poll() is None, (self.tmp / "app.log").read_text()[-3000:]
+            if out.exists():
+                state = json.loads(out.read_text())
+                if until(state):
+                    return state
+            time.sleep(0.2)
+        raise AssertionError(f"the app never reached the state; log: {(self.tmp / 'app.log').read_text()[-2000:]}")
+
+    def kill(self):
+        self.proc.send_signal(signal.SIGKILL)
+        self.proc.wait(10)
+
+
+def test_sigkill_then_recover(tmp_path):
+    clip = sweep_clip(30, gloss="KILLME")
+    src = tmp_path / "killme.sgclip"
+    clip.save(src)
+    env = dict(os.environ, SIGNRETARGET_RECOVERY_DIR=str(tmp_path / "recovery"),
+               SIGNRETARGET_TEST_COMMANDS=str(tmp_path / "commands.jsonl"),
+               XDG_CONFIG_HOME=str(tmp_path / "config"), XDG_DATA_HOME=str(tmp_path / "data"),
+               PYTHONPATH=os.environ.get("PYTHONPATH", str(Path(__file__).parents[1])))
+    app = App(tmp_path, [str(src)], env, "first")
+    try:
+        app.dump(until=lambda s: "KILLME" in s["title"])
+        app.send(op="set_keys", frames=[5, 6], dofs=[EL], values=[[111.0], [112.0]])
+        app.send(op="set_keys", frames=[7], dofs=[EL], values=[[113.0]])
+        st = app.dump(until=lambda s: s["modified"])
+        t_edit = time.monotonic()
+        assert st["frames"][7][dof(EL)] == pytest.approx(113.0)
+        time.sleep(max(0.0, 5.0 - (time.monotonic() - t_edit)))
+        app.send(op="set_keys", frames=[20], dofs=[EL], values=[[99.0]])   # in the last second
+        time.sleep(0.3)
+        app.kill()
+    finally:
+        if app.proc.poll() is None:
+            app.kill()
+    assert load_clip(src).dof[5, dof(EL)] == pytest.approx(clip.dof[5, dof(EL)])   # never saved
+    (tmp_path / "commands.jsonl").unlink()
+    again = App(tmp_path, [], env, "second")
+    try:
+        again.send(op="click", box="recoveryBox", button="Recover")
+        st = again.dump(until=lambda s: "KILLME" in s["title"])
+        assert st["modified"] and st["path"] == str(src)
+        got = np.array(st["frames"])
+        assert got[[5, 6, 7], dof(EL)] == pytest.approx([111.0, 112.0, 113.0], abs=1e-6)
+        assert np.allclose(np.delete(got, [5, 6, 7, 20], axis=0),
+                           np.degrees(np.delete(clip.dof, [5, 6, 7, 20], axis=0)), atol=1e-6)
+    finally:
+        again.kill()
