@@ -12,9 +12,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QStandardPaths, QTimer, Signal
+from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QFileDialog, QInputDialog, QMenu, QMessageBox
+from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMessageBox
 
 from core.editing import open_document, recovery
 from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
@@ -70,6 +70,7 @@ class EditingController(QObject):
         self._retarget = QTimer(self, singleShot=True, interval=RETARGET_DELAY_MS)
         self._retarget.timeout.connect(self._start_retarget)
         self.actions = self._build_actions()
+        self.curves, self.curves_dock = self._curve_dock()
         self._update_actions()
         self.commands = CommandFile.from_env(self)
 
@@ -96,6 +97,21 @@ class EditingController(QObject):
         file_menu.insertSeparator(before)
         self.w.actions_by_name.update(acts)
         return acts
+
+    def _curve_dock(self):
+        """The curve editor as a dock at the bottom, tabbed with the diagnostics."""
+        from .curve_editor import CurveEditor
+        ed = CurveEditor(self, self.w)
+        dock = QDockWidget("Curves", self.w, objectName="curvesDock")
+        dock.setWidget(ed)
+        self.w.addDockWidget(Qt.BottomDockWidgetArea, dock)
+        diag = getattr(self.w, "diagnostics_dock", None)
+        if diag is not None:
+            self.w.tabifyDockWidget(diag, dock)
+            diag.raise_()
+        ed.seekRequested.connect(self.w.timeline.set_frame)
+        self.w.timeline.frameChanged.connect(ed.set_frame)
+        return ed, dock
 
     def _update_actions(self) -> None:
         d = self.doc

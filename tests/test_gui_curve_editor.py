@@ -1,0 +1,128 @@
+"""The curve editor dock driven with the mouse and its buttons (pytest-qt under Xvfb)."""
+
+import numpy as np
+import pytest
+from PySide6.QtCore import QEvent, QPoint, QPointF, Qt
+from PySide6.QtGui import QMouseEvent
+from PySide6.QtTest import QTest
+from PySide6.QtWidgets import QApplication
+
+from app.error_dialog import open_error_boxes
+from app.main_window import MainWindow
+from core.skeleton import dof
+
+from conftest import sweep_clip
+
+pytestmark = pytest.mark.gui
+EL = dof("r_elbow_flexion")
+
+
+@pytest.fixture(autouse=True)
+def _recovery_dir(tmp_path, monkeypatch):
+    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
+
+
+@pytest.fixture
+def win(qtbot, tmp_path):
+    w = MainWindow(load_bundled=False)
+    w.show()
+    qtbot.waitExposed(w)
+    sweep_clip(30).save(tmp_path / "s.sgclip")
+    w.open_path(tmp_path / "s.sgclip")
+    w.editing.curves_dock.show()
+    w.editing.curves_dock.raise_()
+    qtbot.waitExposed(w.editing.curves)
+    yield w
+    if w.editing.doc is not None:
+        w.editing.doc.stack.set_clean()
+    w.close()
+    w.deleteLater()
+    for b in open_error_boxes():
+        b.done(0)
+
+
+def widget_pos(ed, frame, deg):
+    """Widget coordinates (of the plot's viewport) of a point (frame, degrees)."""
+    import pyqtgraph as pg
+    sp = ed.vb.mapViewToScene(pg.Point(float(frame), float(deg)))
+    return ed.plot.mapFromScene(sp)
+
+
+def drag(widget, a: QPoint, b: QPoint, steps=6):
+    vp = widget.viewport()
+    QTest.mousePress(vp, Qt.LeftButton, Qt.NoModifier, a)
+    for k in range(1, steps + 1):
+        p = a + (b - a) * (k / steps)
+        ev = QMouseEvent(QEvent.MouseMove, QPointF(p), QPointF(vp.mapToGlobal(p)),
+                         Qt.NoButton, Qt.LeftButton, Qt.NoModifier)
+        QApplication.sendEvent(vp, ev)
+        QTest.qWait(10)
+    QTest.mouseRelease(vp, Qt.LeftButton, Qt.NoModifier, b)
+
+
+def test_tree_plots_curve_with_limit_band(win):
+    ed = win.editing.curves
+    ed.show_dof(EL)
+    x, y = ed.plotted[EL].getData()
+    assert len(x) == 30 and np.allclose(y, np.degrees(win.editing.doc.clip.dof[:, EL]))
+    lo, hi = ed.band.getRegion()
+    assert (lo, hi) == pytest.approx(tuple(np.degrees(win.editing.doc.limits[EL])))
+
+
+def test_drag_a_key_is_one_undo_step_and_clamps(win, qtbot):
+    ed = win.editing.curves
+    ed.show_dof(EL)
+    ed.plot.setYRange(-20, 200, padding=0)
+    ed.plot.setXRange(0, 29, padding=0)
+    QTest.qWait(50)
+    doc = win.editing.doc
+    before = doc.clip.dof[:, EL].copy()
+    y15 = np.degrees(before[15])
+    drag(ed.plot, widget_pos(ed, 15, y15), widget_pos(ed, 15, y15 + 30))
+    after = doc.clip.dof[:, EL]
+    assert np.degrees(after[15] - before[15]) == pytest.approx(30, abs=3)
+    assert np.array_equal(np.delete(after, 15), np.delete(before, 15))
+    assert doc.stack.index == 1                                        # one undo step
+    drag(ed.plot, widget_pos(ed, 15, y15 + 30), widget_pos(ed, 15, 190))
+    assert doc.clip.dof[15, EL] == doc.limits[EL, 1]                   # clamped to the limit
+    assert doc.stack.index == 2
+    win.actions_by_name["undo"].trigger()
+    win.actions_by_name["undo"].trigger()
+    assert np.array_equal(doc.clip.dof[:, EL], before)
+
+
+def test_click_seeks_and_range_buttons(win, qtbot):
+    ed = win.editing.curves
+    ed.show_dof(EL)
+    ed.plot.setXRange(0, 29, padding=0)
+    ed.plot.setYRange(-20, 200, padding=0)
+    QTest.qWait(50)
+    QTest.mouseClick(ed.plot.viewport(), Qt.LeftButton, Qt.NoModifier, widget_pos(ed, 12, 170))
+    assert win.timeline.frame == 12 and ed.frame_line.value() == 12
+    doc = win.editing.doc
+    ed.set_range(4, 8)
+    ed.method.setCurrentText("linear")
+    doc.clip.dof[6, EL] += 0.3        # (direct poke, then the button fixes it as a command)
+    ed.buttons["Interpolate"].click()
+    assert np.allclose(doc.clip.dof[4:9, EL], np.linspace(doc.clip.dof[4, EL], doc.clip.dof[8, EL], 5))
+    ed.buttons["Copy"].click()
+    win.timeline.set_frame(20)
+    ed.buttons["Paste"].click()
+    assert np.array_equal(doc.clip.dof[20:25, EL], doc.clip.dof[4:9, EL])
+    ed.set_range(0, 29)
+    right = doc.clip.dof[:, EL].copy()
+    ed.buttons["Mirror L/R"].click()
+    assert np.array_equal(doc.clip.dof[:, dof("l_elbow_flexion")], right)
+    assert doc.clip.dof[:, EL].max() == 0.0                            # the left arm was at rest
+    ed.factor.setValue(2.0)
+    ed.set_range(0, 9)
+    ed.buttons["Scale timing"].click()
+    assert doc.clip.n_frames == 39 and win.timeline.n_frames == 39
+    win.timeline.set_frame(3)
+    ed.value.setValue(45.0)
+    ed.buttons["Set key"].click()
+    assert np.degrees(doc.clip.dof[3, EL]) == pytest.approx(45.0)
+    assert doc.stack.index == 5
+    for _ in range(5):
+        win.actions_by_name["undo"].trigger()
+    assert doc.stack.index == 0 and doc.clip.n_frames == 30 and not win.isWindowModified()
