@@ -4,7 +4,9 @@ Every change goes through the document's command stack; after each one the
 three panes show the edited motion at once (source and direct copy), the
 retargeting restarts after a short pause in the editing, the title shows the
 modified marker and an autosave to the recovery folder is due within
-``AUTOSAVE_MS``.
+``AUTOSAVE_MS``.  The retargeting of the edited clip starts in the background
+worker right after the panes are drawn; the next edit cancels it at its next
+step.
 """
 
 from __future__ import annotations
@@ -27,7 +29,9 @@ from ..batch_job import engine_available
 from .test_hook import CommandFile
 
 AUTOSAVE_MS = int(os.environ.get("SIGNRETARGET_AUTOSAVE_MS", "3000"))
-RETARGET_DELAY_MS = 250
+#: the retargeting of an edit starts this long after it, once the panes have been drawn
+#: (the viewport renders at most every 15 ms); a later edit restarts the wait
+RETARGET_AFTER_MS = 20
 
 #: name -> (menu, text, shortcut, method)
 ACTIONS = [
@@ -67,7 +71,7 @@ class EditingController(QObject):
         self._rid = recovery.new_id()
         self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
         self._autosave.timeout.connect(self.autosave_now)
-        self._retarget = QTimer(self, singleShot=True, interval=RETARGET_DELAY_MS)
+        self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
         self._retarget.timeout.connect(self._start_retarget)
         self.actions = self._build_actions()
         self.curves, self.curves_dock = self._curve_dock()
@@ -164,7 +168,7 @@ class EditingController(QObject):
         self._update_actions()
 
     def _show_edit(self) -> None:
-        """Show the edited motion now; retarget after a pause."""
+        """Show the edited motion now and start retargeting it."""
         w, clip = self.w, self.doc.clip
         w.clip = clip.copy()
         frame = w.timeline.frame
@@ -182,7 +186,7 @@ class EditingController(QObject):
             if w.result is None or w.result.clip.n_frames != clip.n_frames:
                 w.viewport.set_motion("retargeted", d)
         w.viewport.set_frame(w.timeline.frame)
-        self._retarget.start()
+        self._retarget.start()      # after the panes have rendered (the render timer runs first)
 
     def _start_retarget(self) -> None:
         """Retarget the edited clip (with the document's sensitive points) in the

@@ -112,6 +112,7 @@ class CurveEditor(QWidget):
         split = QSplitter(self)
         split.addWidget(self.tree)
         split.addWidget(self._right())
+        self.tree.setMinimumWidth(120)
         split.setSizes([220, 800])
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
@@ -123,7 +124,6 @@ class CurveEditor(QWidget):
 
     def _right(self):
         w = QWidget(self)
-        bar = QHBoxLayout()
         self.range_label = QLabel("range -", w)
         self.method = QComboBox(w, objectName="interpMethod")
         self.method.addItems(["linear", "cubic"])
@@ -139,14 +139,20 @@ class CurveEditor(QWidget):
             b = QPushButton(text, w)
             b.clicked.connect(lambda _=False, f=fn: f())
             self.buttons[text] = b
-        for x in (self.range_label, self.value, self.buttons["Set key"], self.buttons["Delete keys"],
-                  self.method, self.buttons["Interpolate"], self.buttons["Copy"], self.buttons["Paste"],
-                  self.buttons["Mirror L/R"], self.factor, self.buttons["Scale timing"]):
-            bar.addWidget(x)
-        bar.addStretch(1)
+        b = self.buttons
+        rows = [(self.value, b["Set key"], self.range_label, b["Delete keys"], self.method, b["Interpolate"]),
+                (b["Copy"], b["Paste"], b["Mirror L/R"], self.factor, b["Scale timing"])]
+        bars = []
+        for row in rows:        # two short rows: the dock must not widen the window
+            bar = QHBoxLayout()
+            for x in row:
+                bar.addWidget(x)
+            bar.addStretch(1)
+            bars.append(bar)
         lay = QVBoxLayout(w)
         lay.setContentsMargins(0, 0, 0, 0)
-        lay.addLayout(bar)
+        for bar in bars:
+            lay.addLayout(bar)
         lay.addWidget(self.plot, 1)
         self.region.sigRegionChanged.connect(self._update_range_label)
         return w

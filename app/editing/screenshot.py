@@ -1,0 +1,74 @@
+"""Screenshot of the curve editor for the docs: ``python -m app.editing.screenshot [PNG]``.
+
+Opens EYE from the bundled library on Lisa, plots three right-arm curves in the
+curve editor with a range selected, drags the elbow key at frame 20 up by 15
+degrees (one command, like a mouse drag) and grabs the window.  Needs a display:
+``xvfb-run -a -s "-screen 0 1600x1000x24"``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+import app  # noqa: F401  (selects PySide6 for qtpy)
+
+
+def _spin(qapp, seconds):
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    out = argv[0] if argv else "docs/editing.png"
+    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srshot-rec-"))
+    from PySide6.QtCore import QSettings, Qt
+    from PySide6.QtWidgets import QApplication
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
+    qapp = QApplication.instance() or QApplication(["screenshot"])
+    from core.editing import SetKeys
+    from core.library import bundled_library
+    from core.skeleton import dof
+    from ..main_window import MainWindow
+    w = MainWindow(load_bundled=False)
+    w.resize(1600, 1000)
+    w.show()
+    w.set_target("Lisa")
+    w.set_library(bundled_library())
+    w.browser.select("EYE")
+    ed = w.editing
+    ed.curves_dock.raise_()
+    w.resizeDocks([ed.curves_dock], [380], Qt.Vertical)
+    for name in ("r_shoulder_flexion", "r_shoulder_abduction", "r_index1_flexion", "r_elbow_flexion"):
+        ed.curves.show_dof(dof(name))
+    ed.curves.set_range(14, 26)
+    el = dof("r_elbow_flexion")
+    ed.push(SetKeys(ed.doc, [20], [el], [ed.doc.clip.dof[20, el] + np.radians(15.0)]))
+    w.timeline.set_frame(20)
+    _spin(qapp, 0.5)
+    t_end = time.perf_counter() + 30
+    while w.result is None or w.runner.running:
+        qapp.processEvents()
+        time.sleep(0.01)
+        if time.perf_counter() > t_end:
+            break
+    w.timeline.set_frame(20)
+    _spin(qapp, 0.3)
+    w.viewport.render_now()
+    qapp.processEvents()
+    ok = w.grab().save(out)
+    print(("saved " if ok else "could not save ") + out)
+    ed.doc.stack.set_clean()
+    w.close()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
