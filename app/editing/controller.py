@@ -75,6 +75,7 @@ class EditingController(QObject):
         self._retarget.timeout.connect(self._start_retarget)
         self.actions = self._build_actions()
         self.curves, self.curves_dock = self._curve_dock()
+        self._panels()
         self._update_actions()
         self.commands = CommandFile.from_env(self)
 
@@ -117,6 +118,25 @@ class EditingController(QObject):
         self.w.timeline.frameChanged.connect(ed.set_frame)
         return ed, dock
 
+    def _panels(self) -> None:
+        """The pins panel (with its bars on the timeline) and the sensitive-point editor,
+        as docks tabbed with the curve editor."""
+        from .pins_panel import PinBars, PinsPanel
+        from .points_editor import PointsEditor
+        self.pin_bars = PinBars(self, self.w.timeline.slider)
+        self.pins = PinsPanel(self, self.w)
+        self.points = PointsEditor(self, self.w)
+        self.pins_dock = self._tab("Pins", self.pins, "pinsDock")
+        self.points_dock = self._tab("Sensitive points", self.points, "pointsDock")
+        self.w.diagnostics_dock.raise_()
+
+    def _tab(self, title, widget, name) -> QDockWidget:
+        dock = QDockWidget(title, self.w, objectName=name)
+        dock.setWidget(widget)
+        self.w.addDockWidget(Qt.BottomDockWidgetArea, dock)
+        self.w.tabifyDockWidget(self.curves_dock, dock)
+        return dock
+
     def _update_actions(self) -> None:
         d = self.doc
         st = d.stack if d is not None else None
@@ -143,6 +163,7 @@ class EditingController(QObject):
                 library = str(self.w.library.folder)
             doc = open_document(clip.copy(), source, path=clip.path, library=library)
         self.doc = doc
+        self._points_shown = self._points_key()
         doc.stack.listeners.append(self._on_stack)
         self._update_actions()
         self.documentChanged.emit()
@@ -179,6 +200,10 @@ class EditingController(QObject):
             w.timeline.blockSignals(False)
             w.runner.cancel()
             w.result = None
+        if self._points_key() != self._points_shown:    # sensitive points moved: redraw, retarget with them
+            self._points_shown = self._points_key()
+            w.source = self.doc.character
+            w.viewport.set_character("source", self.doc.character)
         w.viewport.set_motion("source", clip.dof)
         if w.target is not None:
             d = direct(clip, w.target).dof
@@ -187,6 +212,10 @@ class EditingController(QObject):
                 w.viewport.set_motion("retargeted", d)
         w.viewport.set_frame(w.timeline.frame)
         self._retarget.start()      # after the panes have rendered (the render timer runs first)
+
+    def _points_key(self):
+        ch = self.doc.character
+        return ch.point_joint.tobytes() + ch.point_offset.tobytes()
 
     def _start_retarget(self) -> None:
         """Retarget the edited clip (with the document's sensitive points) in the
