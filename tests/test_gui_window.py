@@ -103,6 +103,8 @@ def test_closed_dock_comes_back_from_the_view_menu_and_reset_layout(make_window,
     w.capture_dock.close()
     w.diagnostics_dock.setFloating(True)
     assert not w.capture_dock.isVisible()
+    assert w.panels_menu.menuAction() in w.menu("View").actions()
+    assert w.actions_by_name["reset_layout"] in w.menu("View").actions()
     w.panels_menu.aboutToShow.emit()
     toggles = {a.text(): a for a in w.panels_menu.actions()}
     assert {"Library", "Capture", "Diagnostics"} <= set(toggles)
@@ -204,6 +206,7 @@ def test_named_take_saves_with_its_extension_on_the_standard_character(make_wind
         qtbot.waitUntil(lambda: w._live, timeout=3000)
         assert w.viewport.actors["source"].character.name == "Joe"
         assert not any(w.viewport.actors[r].pairs for r in ("source", "direct", "retargeted"))
+        assert "Live capture" in w.diagnostics.status.text() and w.diagnostics.frame_relations == []
         panel.gloss_edit.setText("MYSIGN")
         panel.meaning_edit.setText("my sign")
         panel.start_recording()
