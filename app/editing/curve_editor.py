@@ -118,7 +118,7 @@ class CurveEditor(QWidget):
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(split)
         for key, fn in ((QKeySequence.Copy, self.copy), (QKeySequence.Paste, self.paste),
-                        (QKeySequence.Delete, self.delete_keys), ("M", self.mirror)):
+                        (QKeySequence.Delete, self.delete_keys), ("Ctrl+M", self.mirror)):
             sc = QShortcut(QKeySequence(key), self, context=Qt.WidgetWithChildrenShortcut)
             sc.activated.connect(fn)
 
