@@ -27,6 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..character import HAND_SET, HEAD_SET, POINT_INDEX
+
+assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
 from ..kinematics import forward
 from ..skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
 from .fingerik import point_digit, solve_finger
@@ -126,7 +128,7 @@ def finger_contacts(job):
     target, Ps, q_out = job.ctx.target, job.Ps.points, job.q_out
     d_src = np.linalg.norm(Ps[frame, a] - Ps[frame, b], axis=1)
     for s in "rl":
-        mine = np.where(np.isin(a, HAND_SET[s]), a, np.where(np.isin(b, HAND_SET[s]), b, -1))
+        mine = np.where(_on(a, HAND_SET[s]), a, np.where(_on(b, HAND_SET[s]), b, -1))
         other = np.where(mine == a, b, a)
         digit = _digits(target, mine, s)
         key = job.goals[s]["k"][frame]
@@ -193,10 +195,15 @@ GROUPS = ("hands", "r-head", "l-head", "r-pinch", "l-pinch")
 _SIDE_GROUPS = (("r", [0, 1, 3]), ("l", [0, 2, 4]))
 
 
+def _on(points, block):
+    """(rows,) bool: the points are in ``block`` (a contiguous range of point indices)."""
+    return (points >= block[0]) & (points <= block[-1])
+
+
 def contact_groups(c: Contacts):
     """(rows,) group number (index into GROUPS) of each contact row."""
-    ar, br = np.isin(c.a, HAND_SET["r"]), np.isin(c.b, HAND_SET["r"])
-    bl, bh = np.isin(c.b, HAND_SET["l"]), np.isin(c.b, HEAD_SET)
+    ar, br = _on(c.a, HAND_SET["r"]), _on(c.b, HAND_SET["r"])
+    bl, bh = _on(c.b, HAND_SET["l"]), _on(c.b, HEAD_SET)
     return np.select([ar & bl, ar & bh, ~ar & bh, ar & br], [0, 1, 2, 3], 4)
 
 
