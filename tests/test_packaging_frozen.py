@@ -56,3 +56,15 @@ def test_the_spec_collects_the_data_and_the_guide():
     assert '(str(ROOT / "resources"), "resources")' in text
     assert '(str(ROOT / "docs" / "guide"), "resources/guide")' in text
     assert (ROOT / "resources" / "icons" / "signretarget.png").is_file()
+
+
+def test_the_desktop_file_is_valid():
+    import shutil
+    import subprocess
+    desktop = ROOT / "packaging" / "signretarget.desktop"
+    entries = dict(line.split("=", 1) for line in desktop.read_text().splitlines() if "=" in line)
+    assert entries["Exec"].startswith("signretarget") and entries["Icon"] == "signretarget"
+    if shutil.which("desktop-file-validate") is None:
+        pytest.skip("desktop-file-validate (desktop-file-utils) is not installed")
+    r = subprocess.run(["desktop-file-validate", str(desktop)], capture_output=True, text=True)
+    assert r.returncode == 0 and not r.stdout.strip(), r.stdout
