@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 from pathlib import Path
 
 from PySide6.QtCore import QByteArray, Qt, QTimer
@@ -28,11 +29,14 @@ from core.retarget import direct
 from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
+from .character_actor import prepare
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
+from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
+from .review import install_review
 from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
@@ -102,6 +106,8 @@ class MainWindow(QMainWindow):
         help.install_help(self)
         layout.install_view_menu(self, self.menuBar().actions()[2].menu())
         explain.install_help_entry(self)
+        install_review(self)   # Review menu, word-review panel, review filter (app.review)
+        self.editing = install_editing(self)
         self.progress = QProgressBar(self, objectName="retargetProgress")
         self.progress.setMaximumWidth(200)
         self.progress.setRange(0, 1000)
@@ -118,9 +124,16 @@ class MainWindow(QMainWindow):
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
         self.viewport.followChanged.connect(self._on_follow)
 
+        self._prewarm = threading.Thread(target=prepare, args=(bundled_names(),), daemon=True,
+                                         name="prepare-bodies")
+        self._prewarm.start()
         self._restore(s)
         if load_bundled:
             QTimer.singleShot(0, self.open_bundled_library)
+
+    def prewarmed(self) -> bool:
+        """Whether the bundled characters' bodies are prepared (a background thread at start)."""
+        return not self._prewarm.is_alive()
 
     # ---- setup helpers ---------------------------------------------------------
     def _dock(self, title, widget, area):
@@ -301,6 +314,8 @@ class MainWindow(QMainWindow):
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
         """
+        if not self.editing.confirm_discard():
+            return
         self.cancel_retarget()
         if source is None:
             try:
@@ -318,6 +333,7 @@ class MainWindow(QMainWindow):
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
+        self.editing.clip_opened(clip, source)
         self.start_retarget()
 
     # ---- target and retargeting ---------------------------------------------
@@ -419,6 +435,7 @@ class MainWindow(QMainWindow):
         a.blockSignals(False)
 
     def _on_playing(self, playing):
+        self.viewport.playing = bool(playing)
         a = self.actions_by_name["play"]
         a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
         a.setIconText("Pause" if playing else "Play")
@@ -510,6 +527,10 @@ class MainWindow(QMainWindow):
         show_error(self, message)
 
     def closeEvent(self, event):
+        if not self.editing.confirm_discard():
+            event.ignore()
+            return
+        self.editing.shutdown()
         self._save()
         self.timeline.pause()
         self.cancel_retarget()
@@ -536,6 +557,7 @@ def run(argv=None) -> int:
     w.show()
     if argv:
         QTimer.singleShot(50, lambda: w.open_path(argv[0]))
+    QTimer.singleShot(200, w.editing.offer_recovery)
     return int(app.exec())
 
 
