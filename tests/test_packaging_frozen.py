@@ -55,6 +55,7 @@ def test_the_spec_collects_the_data_and_the_guide():
     text = SPEC.read_text()
     assert '(str(ROOT / "resources"), "resources")' in text
     assert '(str(ROOT / "docs" / "guide"), "resources/guide")' in text
+    assert 'collect_data_files("core")' in text and 'collect_data_files("app")' in text
     assert (ROOT / "resources" / "icons" / "signretarget.png").is_file()
 
 
