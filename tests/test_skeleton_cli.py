@@ -35,8 +35,11 @@ def test_info_says_convention_axes_units_rest_pose_and_pairs(files, capsys):
     d = _info(capsys, files["unreal"])
     assert d["skeleton"] == "unreal" and d["units"] == "cm"
     assert d["axes"] == {"up": "+Z", "forward": "+Y", "exact": True}
-    assert d["rest_pose"]["summary"] == "A-pose, palms down"
-    assert d["rest_pose"]["left"]["below_horizontal_deg"] == pytest.approx(45.0, abs=0.1)
+    # the generator's Unreal rest: abducted 45 deg and raised 15 deg forward, elbows bent 10
+    assert d["rest_pose"]["summary"] == "A-pose, palms in-down"
+    left = d["rest_pose"]["left"]
+    assert 40 < left["below_horizontal_deg"] < 45 and 5 < left["forward_deg"] < 15
+    assert left["elbow_bend_deg"] == pytest.approx(10.0, abs=0.1)
     assert 1.6 < d["height_m"] < 1.9
     assert d["mapped"]["l_shoulder"] == {"joint": "upperarm_l", "found_by": "names"}
     assert "composes into the next one, l_shoulder" in d["theirs_unused"]["clavicle_l"]
@@ -95,3 +98,25 @@ def test_a_skeleton_without_a_head_says_so(files, capsys, tmp_path):
     assert main(["convert", str(p), str(tmp_path / "h.sgclip")]) == 2
     err = capsys.readouterr().err
     assert "no head joint found" in err and "skullbase" in err
+
+
+def test_a_mapping_file_next_to_the_rig_applies_everywhere(files, capsys, tmp_path):
+    """NAME.mapping.json beside NAME.bvh: info, import, retarget onto it and writing on it."""
+    import shutil
+    rig = tmp_path / "avatar.bvh"
+    shutil.copy(files["unreal"], rig)
+    m = tmp_path / "m.json"
+    _info(capsys, rig, "--write-mapping", m)
+    doc = json.loads(m.read_text())
+    doc["joints"]["vl1"] = "spine_03"
+    (tmp_path / "avatar.mapping.json").write_text(json.dumps(doc))
+    d = _info(capsys, rig)
+    assert d["mapped"]["vl1"] == {"joint": "spine_03", "found_by": "mapping file"}
+    assert "mapping file avatar.mapping.json next to the BVH applied" in d["notes"]
+    src = tmp_path / "a.sgclip"
+    from core.library import bundled_library
+    bundled_library().load("EYE").save(src)
+    out = tmp_path / "out.bvh"
+    assert main(["retarget", str(src), "--target", str(rig), "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert B.read_bvh(out).names == B.read_bvh(rig).names
