@@ -116,3 +116,12 @@ def test_pause_blanks_and_blocks_answers_and_resume_continues(window, qtbot, ses
     w2.close()
     kinds = [e["kind"] for e in map(__import__("json").loads, session.path.read_text().splitlines()[1:])]
     assert kinds[:4] == ["pause", "resume", "answer", "pause"]
+
+
+def test_closing_while_the_trials_are_prepared_is_safe(qtbot, session, lib):
+    w = TrialWindow(session, lib)
+    qtbot.addWidget(w)
+    w.show()
+    w.close()
+    qtbot.wait(3000)                                    # the worker finishes (or stops) after the close
+    assert w.clips is None and Session.open(session.path).done == 0

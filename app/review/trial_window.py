@@ -54,6 +54,7 @@ class TrialWindow(QWidget):
         self.setObjectName("trialWindow")
         self.setFocusPolicy(Qt.StrongFocus)
         self.clips, self.trial, self.replays, self.paused, self.worker = None, None, 0, False, None
+        self.closed = False
         self._characters = {}
         self._clock, self._spent_ms = QElapsedTimer(), 0
         self._build()
@@ -135,11 +136,15 @@ class TrialWindow(QWidget):
         w.start()
 
     def _on_ready(self, clips):
+        if self.closed:      # closed while the stimuli were being made
+            return
         self.clips = clips
         self.message.setText(HELP)
         self.next_trial()
 
     def _on_error(self, exc):
+        if self.closed:
+            return
         self.message.setText(f"The trials cannot be prepared: {exc}")
         self.failed.emit(exc)
 
@@ -227,6 +232,7 @@ class TrialWindow(QWidget):
         self.bar.setValue(done)
 
     def closeEvent(self, event):
+        self.closed = True
         if self.worker is not None:
             self.worker.quit()
         if self.trial is not None and not self.paused:

@@ -61,8 +61,8 @@ class Answer:
     """One reviewer's answer to one trial.
 
     ``replays`` counts plays after the first; ``response_s`` is the time from
-    the end of the first play to the answer, seconds; ``typed`` the word the
-    reviewer typed (empty: none).
+    the start of the trial to the answer, seconds, paused time excluded;
+    ``typed`` the word the reviewer typed (empty: none).
     """
 
     trial: Trial
