@@ -84,13 +84,20 @@ def prepared_body(character) -> PreparedBody:
     return body
 
 
+def load_prepared(spec):
+    """The character ``spec`` (name or file) with its body prepared; raises FormatError."""
+    from core.characters import get_character
+    character = get_character(spec)
+    prepared_body(character)
+    return character
+
+
 def prepare(specs) -> None:
     """Load the characters ``specs`` (names or files) and prepare their bodies (meant for a
     background thread: the GUI then switches targets without building meshes)."""
-    from core.characters import get_character
     for spec in specs:
         try:
-            prepared_body(get_character(spec))
+            load_prepared(spec)
         except Exception:  # noqa: BLE001 - a broken file is reported when it is chosen
             continue
 

@@ -17,7 +17,7 @@ from PySide6.QtCore import QByteArray, Qt, QTimer
 from PySide6.QtGui import QIcon
 from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow,
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
-from superqt.utils import WorkerBase
+from superqt.utils import WorkerBase, create_worker
 
 from core.characters import STANDARD, bundled_names, get_character
 from core.clip import load_clip
@@ -29,7 +29,7 @@ from core.retarget import direct
 from . import actions, explain, export_png, help, layout, settings
 from .batch_dialog import BatchDialog
 from .batch_job import engine_available
-from .character_actor import prepare
+from .character_actor import load_prepared, prepare
 from .progress import advance
 from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
@@ -87,6 +87,7 @@ class MainWindow(QMainWindow):
         self.runner.stopped.connect(self._on_retarget_stopped)
         self._batch = None
         self._live = False
+        self._loading_target = None     # the worker loading a chosen target file, if any
         s = settings.settings()
 
         self.viewport = Viewport(self)
@@ -126,7 +127,7 @@ class MainWindow(QMainWindow):
         self.timeline.frameChanged.connect(self.show_frame)
         self.timeline.playingChanged.connect(self._on_playing)
         self.browser.entryActivated.connect(self.open_entry)
-        self.target_picker.targetChosen.connect(self.set_target)
+        self.target_picker.targetChosen.connect(self.choose_target)
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
         self.viewport.followChanged.connect(self._on_follow)
 
@@ -354,10 +355,26 @@ class MainWindow(QMainWindow):
         self.start_retarget()
 
     # ---- target and retargeting ---------------------------------------------
-    def set_target(self, spec: str, quiet: bool = False) -> None:
-        """Use the target character ``spec`` (bundled name, character file or BVH file)."""
+    def choose_target(self, spec: str) -> None:
+        """The user picked the target ``spec``: load the character and build its body off
+        the GUI thread (a file or BVH skeleton; bundled ones are prepared at start), then
+        :meth:`set_target`."""
+        if self.prewarmed() and any(spec.lower() == n.lower() for n in bundled_names()):
+            self.set_target(spec)
+            return
+        self.statusBar().showMessage(f"Loading the target {Path(spec).name}...")
+        worker = create_worker(load_prepared, spec, _ignore_errors=True, _start_thread=False)
+        worker.returned.connect(lambda character: self._loading_target is worker
+                                and self.set_target(spec, character=character))
+        worker.errored.connect(self.error)
+        self._loading_target = worker
+        worker.start()
+
+    def set_target(self, spec: str, quiet: bool = False, character=None) -> None:
+        """Use the target character ``spec`` (bundled name, character file or BVH file;
+        ``character``: the Character already loaded from it)."""
         try:
-            target = get_character(spec)
+            target = character if character is not None else get_character(spec)
         except Exception as e:
             if quiet:
                 raise
@@ -551,6 +568,7 @@ class MainWindow(QMainWindow):
         self._save()
         self.timeline.pause()
         self.cancel_retarget()
+        self._loading_target = None      # a target still loading is not applied any more
         if self._batch is not None:
             self._batch.done(0)
         if self.capture_panel is not None:

@@ -389,3 +389,29 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
               "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing"):
         assert isinstance(d[k], (int, float)) and d[k] >= 0
     assert d["batch_playing"]["state"] == "done"
+
+
+def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path):
+    import threading
+    from app import character_actor
+    w = make_window()
+    f = tmp_path / "Tall.character.json"
+    get_character("Jali").copy(name="Tall").save(f)
+    threads = []
+    real = character_actor.prepared_body
+
+    def spy(character):
+        threads.append(threading.current_thread() is threading.main_thread())
+        return real(character)
+    character_actor.prepared_body = spy
+    try:
+        w.target_picker.targetChosen.emit(str(f))
+        assert w.target.name != "Tall"                           # not yet: it loads in a worker
+        qtbot.waitUntil(lambda: w.target.name == "Tall", timeout=20000)
+    finally:
+        character_actor.prepared_body = real
+    assert threads and threads[0] is False                       # the body was built off the GUI thread
+    assert w.viewport.actors["retargeted"].character is w.target
+    w.target_picker.targetChosen.emit(str(tmp_path / "missing.character.json"))
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=10000)
+    assert "no such file" in open_error_boxes()[-1].text() and w.target.name == "Tall"
