@@ -108,6 +108,14 @@ def shot_capture(qapp, w, path):
     settle(qapp, 0.5)
 
 
+def shot_review(qapp, w, path):
+    """The review tools: ``app.review.take_screenshots`` writes review-trial.png,
+    review-panel.png and review-results.png next to ``path``."""
+    from app.review import take_screenshots
+    if take_screenshots.main([str(path.parent)]) != 0:
+        raise RuntimeError("the review screenshots failed")
+
+
 def shot_guide(qapp, w, path):
     """Help > User guide."""
     from app import help
@@ -148,7 +156,7 @@ def main(argv=None) -> int:
         settle(qapp)
         try:
             SHOTS[name](qapp, w, out / f"{name}.png")
-            print(f"saved {out / name}.png")
+            print(f"shot {name}")
         except Exception as e:  # one failed shot does not stop the others
             print(f"{name}: failed: {type(e).__name__}: {e}", file=sys.stderr)
             failed += 1
