@@ -5,7 +5,7 @@ The default run tries a bounded number of inputs per target (about 40 s in all);
 target; the numbers are in docs/formats.md).  The contract checked:
 
 * a loader either returns or raises :class:`core.errors.FormatError` -- no other
-  exception, ever;
+  exception, ever (and a BVH content error always names its line);
 * nothing it returns holds NaN or infinity, and what it returns can be saved
   again (the values do not break later steps);
 * a serial parser never raises;
@@ -212,7 +212,11 @@ def check_library(work, how):
 def check_bvh(work, ops):
     p = work / "f.bvh"
     p.write_bytes(mutate(seed("bvh"), ops))
-    b = loads_or_format_error(B.read_bvh, p)
+    try:
+        b = B.read_bvh(p)
+    except FormatError as e:   # every content error names its line
+        assert e.line and "\n" not in str(e), str(e)
+        return
     if b is not None:
         finite(b.frames, [j.offset for j in b.joints], b.frame_time)
         loads_or_format_error(b.describe)
