@@ -103,6 +103,8 @@ def test_closed_dock_comes_back_from_the_view_menu_and_reset_layout(make_window,
     w.capture_dock.close()
     w.diagnostics_dock.setFloating(True)
     assert not w.capture_dock.isVisible()
+    assert w.panels_menu.menuAction() in w.menu("View").actions()
+    assert w.actions_by_name["reset_layout"] in w.menu("View").actions()
     w.panels_menu.aboutToShow.emit()
     toggles = {a.text(): a for a in w.panels_menu.actions()}
     assert {"Library", "Capture", "Diagnostics"} <= set(toggles)
@@ -204,6 +206,7 @@ def test_named_take_saves_with_its_extension_on_the_standard_character(make_wind
         qtbot.waitUntil(lambda: w._live, timeout=3000)
         assert w.viewport.actors["source"].character.name == "Joe"
         assert not any(w.viewport.actors[r].pairs for r in ("source", "direct", "retargeted"))
+        assert "Live capture" in w.diagnostics.status.text() and w.diagnostics.frame_relations == []
         panel.gloss_edit.setText("MYSIGN")
         panel.meaning_edit.setText("my sign")
         panel.start_recording()
@@ -386,3 +389,29 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
               "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing"):
         assert isinstance(d[k], (int, float)) and d[k] >= 0
     assert d["batch_playing"]["state"] == "done"
+
+
+def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path):
+    import threading
+    from app import character_actor
+    w = make_window()
+    f = tmp_path / "Tall.character.json"
+    get_character("Jali").copy(name="Tall").save(f)
+    threads = []
+    real = character_actor.prepared_body
+
+    def spy(character):
+        threads.append(threading.current_thread() is threading.main_thread())
+        return real(character)
+    character_actor.prepared_body = spy
+    try:
+        w.target_picker.targetChosen.emit(str(f))
+        assert w.target.name != "Tall"                           # not yet: it loads in a worker
+        qtbot.waitUntil(lambda: w.target.name == "Tall", timeout=20000)
+    finally:
+        character_actor.prepared_body = real
+    assert threads and threads[0] is False                       # the body was built off the GUI thread
+    assert w.viewport.actors["retargeted"].character is w.target
+    w.target_picker.targetChosen.emit(str(tmp_path / "missing.character.json"))
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=10000)
+    assert "no such file" in open_error_boxes()[-1].text() and w.target.name == "Tall"
