@@ -4,7 +4,9 @@ Every change goes through the document's command stack; after each one the
 three panes show the edited motion at once (source and direct copy), the
 retargeting restarts after a short pause in the editing, the title shows the
 modified marker and an autosave to the recovery folder is due within
-``AUTOSAVE_MS``.
+``AUTOSAVE_MS``.  The retargeting of the edited clip starts in the background
+worker right after the panes are drawn; the next edit cancels it at its next
+step.
 """
 
 from __future__ import annotations
@@ -12,9 +14,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QStandardPaths, QTimer, Signal
+from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal
 from PySide6.QtGui import QAction, QKeySequence
-from PySide6.QtWidgets import QFileDialog, QInputDialog, QMenu, QMessageBox
+from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMessageBox
 
 from core.editing import open_document, recovery
 from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
@@ -27,7 +29,9 @@ from ..batch_job import engine_available
 from .test_hook import CommandFile
 
 AUTOSAVE_MS = int(os.environ.get("SIGNRETARGET_AUTOSAVE_MS", "3000"))
-RETARGET_DELAY_MS = 250
+#: the retargeting of an edit starts this long after it, once the panes have been drawn
+#: (the viewport renders at most every 15 ms); a later edit restarts the wait
+RETARGET_AFTER_MS = 20
 
 #: name -> (menu, text, shortcut, method)
 ACTIONS = [
@@ -67,9 +71,11 @@ class EditingController(QObject):
         self._rid = recovery.new_id()
         self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
         self._autosave.timeout.connect(self.autosave_now)
-        self._retarget = QTimer(self, singleShot=True, interval=RETARGET_DELAY_MS)
+        self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
         self._retarget.timeout.connect(self._start_retarget)
         self.actions = self._build_actions()
+        self.curves, self.curves_dock = self._curve_dock()
+        self._panels()
         self._update_actions()
         self.commands = CommandFile.from_env(self)
 
@@ -97,6 +103,40 @@ class EditingController(QObject):
         self.w.actions_by_name.update(acts)
         return acts
 
+    def _curve_dock(self):
+        """The curve editor as a dock at the bottom, tabbed with the diagnostics."""
+        from .curve_editor import CurveEditor
+        ed = CurveEditor(self, self.w)
+        dock = QDockWidget("Curves", self.w, objectName="curvesDock")
+        dock.setWidget(ed)
+        self.w.addDockWidget(Qt.BottomDockWidgetArea, dock)
+        diag = getattr(self.w, "diagnostics_dock", None)
+        if diag is not None:
+            self.w.tabifyDockWidget(diag, dock)
+            diag.raise_()
+        ed.seekRequested.connect(self.w.timeline.set_frame)
+        self.w.timeline.frameChanged.connect(ed.set_frame)
+        return ed, dock
+
+    def _panels(self) -> None:
+        """The pins panel (with its bars on the timeline) and the sensitive-point editor,
+        as docks tabbed with the curve editor."""
+        from .pins_panel import PinBars, PinsPanel
+        from .points_editor import PointsEditor
+        self.pin_bars = PinBars(self, self.w.timeline.slider)
+        self.pins = PinsPanel(self, self.w)
+        self.points = PointsEditor(self, self.w)
+        self.pins_dock = self._tab("Pins", self.pins, "pinsDock")
+        self.points_dock = self._tab("Sensitive points", self.points, "pointsDock")
+        self.w.diagnostics_dock.raise_()
+
+    def _tab(self, title, widget, name) -> QDockWidget:
+        dock = QDockWidget(title, self.w, objectName=name)
+        dock.setWidget(widget)
+        self.w.addDockWidget(Qt.BottomDockWidgetArea, dock)
+        self.w.tabifyDockWidget(self.curves_dock, dock)
+        return dock
+
     def _update_actions(self) -> None:
         d = self.doc
         st = d.stack if d is not None else None
@@ -123,6 +163,7 @@ class EditingController(QObject):
                 library = str(self.w.library.folder)
             doc = open_document(clip.copy(), source, path=clip.path, library=library)
         self.doc = doc
+        self._points_shown = self._points_key()
         doc.stack.listeners.append(self._on_stack)
         self._update_actions()
         self.documentChanged.emit()
@@ -148,7 +189,7 @@ class EditingController(QObject):
         self._update_actions()
 
     def _show_edit(self) -> None:
-        """Show the edited motion now; retarget after a pause."""
+        """Show the edited motion now and start retargeting it."""
         w, clip = self.w, self.doc.clip
         w.clip = clip.copy()
         frame = w.timeline.frame
@@ -159,6 +200,10 @@ class EditingController(QObject):
             w.timeline.blockSignals(False)
             w.runner.cancel()
             w.result = None
+        if self._points_key() != self._points_shown:    # sensitive points moved: redraw, retarget with them
+            self._points_shown = self._points_key()
+            w.source = self.doc.character
+            w.viewport.set_character("source", self.doc.character)
         w.viewport.set_motion("source", clip.dof)
         if w.target is not None:
             d = direct(clip, w.target).dof
@@ -166,7 +211,11 @@ class EditingController(QObject):
             if w.result is None or w.result.clip.n_frames != clip.n_frames:
                 w.viewport.set_motion("retargeted", d)
         w.viewport.set_frame(w.timeline.frame)
-        self._retarget.start()
+        self._retarget.start()      # after the panes have rendered (the render timer runs first)
+
+    def _points_key(self):
+        ch = self.doc.character
+        return ch.point_joint.tobytes() + ch.point_offset.tobytes()
 
     def _start_retarget(self) -> None:
         """Retarget the edited clip (with the document's sensitive points) in the
