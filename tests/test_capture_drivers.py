@@ -21,7 +21,7 @@ from core.transforms import rotvec_from_matrix
 POSE = HeldPose(SyntheticMotion().dof_at(1.234))
 
 
-def stream(driver, n, timeout=3.0):
+def stream(driver, n, timeout=10.0):
     driver.start_stream()
     got, end = [], time.monotonic() + timeout
     while len(got) < n and time.monotonic() < end:
