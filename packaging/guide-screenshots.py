@@ -108,6 +108,13 @@ def shot_capture(qapp, w, path):
     settle(qapp, 0.5)
 
 
+def shot_editing(qapp, w, path):
+    """The curve editor: ``app.editing.screenshot`` (EYE on Lisa, an elbow key dragged)."""
+    from app.editing import screenshot
+    if screenshot.main([str(path)]) != 0:
+        raise RuntimeError("the editing screenshot failed")
+
+
 def shot_review(qapp, w, path):
     """The review tools: ``app.review.take_screenshots`` writes review-trial.png,
     review-panel.png and review-results.png next to ``path``."""
