@@ -130,12 +130,3 @@ def build(window) -> dict[str, QAction]:
             tb.addAction(acts[name])
     window.toolbar = tb
     return acts
-
-
-def shortcut_table() -> list[tuple[str, str]]:
-    """(shortcut, action text) for the Help > Keyboard shortcuts dialog and docs."""
-    out = []
-    for name, _menu, text, key, _h, _c in ACTIONS:
-        if key is not None and text:
-            out.append((QKeySequence(key).toString(QKeySequence.NativeText), text.replace("&", "")))
-    return out
