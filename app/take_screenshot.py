@@ -16,6 +16,22 @@ import time
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
 
+def show_closest_contact(qapp, w, timeout: float) -> int:
+    """Wait (at most ``timeout`` s) for ``w``'s retargeting, then show the frame of its
+    closest key pair; returns that frame (0 when nothing was retargeted)."""
+    t_end = time.perf_counter() + timeout
+    while w.runner.running and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+    frame = 0
+    if w.result is not None:
+        rel = w.result.diagnostics.get("relations") or []
+        d1 = [min((r["d1"] for r in f), default=9.0) for f in rel]
+        frame = int(min(range(len(d1)), key=d1.__getitem__)) if d1 else 0
+    w.timeline.set_frame(frame)
+    return frame
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     out = argv[0] if argv else "docs/screenshot.png"
@@ -37,16 +53,7 @@ def main(argv=None) -> int:
         w.browser.select(word)
     except KeyError:
         w.set_clip(demo_clip())
-    t_end = time.perf_counter() + 30
-    while w.runner.running and time.perf_counter() < t_end:
-        qapp.processEvents()
-        time.sleep(0.01)
-    frame = 0
-    if w.result is not None:
-        rel = w.result.diagnostics.get("relations") or []
-        d1 = [min((r["d1"] for r in f), default=9.0) for f in rel]
-        frame = int(min(range(len(d1)), key=d1.__getitem__)) if d1 else 0
-    w.timeline.set_frame(frame)
+    show_closest_contact(qapp, w, timeout=30)
     w.viewport.set_camera(view)
     for _ in range(10):
         qapp.processEvents()

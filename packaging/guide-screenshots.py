@@ -21,6 +21,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import app  # noqa: E402,F401  (selects PySide6 for qtpy)
+from app.take_screenshot import show_closest_contact  # noqa: E402
 
 SIZE = (1600, 1000)
 
@@ -37,16 +38,7 @@ def open_word(qapp, w, word: str = "EYE", target: str = "Lisa") -> int:
     """Open ``word`` on ``target``, wait for retargeting, go to its closest contact; the frame."""
     w.set_target(target)
     w.browser.select(word)
-    t_end = time.perf_counter() + 60
-    while w.runner.running and time.perf_counter() < t_end:
-        qapp.processEvents()
-        time.sleep(0.01)
-    frame = 0
-    if w.result is not None:
-        rel = w.result.diagnostics.get("relations") or []
-        d1 = [min((r["d1"] for r in f), default=9.0) for f in rel]
-        frame = int(min(range(len(d1)), key=d1.__getitem__)) if d1 else 0
-    w.timeline.set_frame(frame)
+    frame = show_closest_contact(qapp, w, timeout=60)
     settle(qapp)
     return frame
 

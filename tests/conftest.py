@@ -49,6 +49,25 @@ def _isolated_settings(tmp_path_factory):
     yield folder
 
 
+@pytest.fixture
+def editing_window(qtbot, tmp_path, monkeypatch):
+    """A shown main window with autosave going to a temporary recovery folder; closed
+    here, not by qtbot, after its edits are marked saved (no "Save changes?" box)."""
+    from app.error_dialog import open_error_boxes
+    from app.main_window import MainWindow
+    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
+    w = MainWindow(load_bundled=False)
+    w.show()
+    qtbot.waitExposed(w)
+    yield w
+    if w.editing.doc is not None:
+        w.editing.doc.stack.set_clean()
+    w.close()
+    w.deleteLater()
+    for b in open_error_boxes():
+        b.done(0)
+
+
 @pytest.fixture(autouse=True)
 def _plotter_leak_check(request):
     """Fail a test that leaves an interactor open or registered (pyvistaqt's model)."""

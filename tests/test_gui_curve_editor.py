@@ -7,8 +7,6 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
-from app.error_dialog import open_error_boxes
-from app.main_window import MainWindow
 from core.skeleton import dof
 
 from conftest import sweep_clip
@@ -17,28 +15,15 @@ pytestmark = pytest.mark.gui
 EL = dof("r_elbow_flexion")
 
 
-@pytest.fixture(autouse=True)
-def _recovery_dir(tmp_path, monkeypatch):
-    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
-
-
 @pytest.fixture
-def win(qtbot, tmp_path):
-    w = MainWindow(load_bundled=False)
-    w.show()
-    qtbot.waitExposed(w)
+def win(editing_window, qtbot, tmp_path):
+    w = editing_window
     sweep_clip(30).save(tmp_path / "s.sgclip")
     w.open_path(tmp_path / "s.sgclip")
     w.editing.curves_dock.show()
     w.editing.curves_dock.raise_()
     qtbot.waitExposed(w.editing.curves)
-    yield w
-    if w.editing.doc is not None:
-        w.editing.doc.stack.set_clean()
-    w.close()
-    w.deleteLater()
-    for b in open_error_boxes():
-        b.done(0)
+    return w
 
 
 def widget_pos(ed, frame, deg):

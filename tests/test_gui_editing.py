@@ -6,8 +6,6 @@ import pytest
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
-from app.error_dialog import open_error_boxes
-from app.main_window import MainWindow
 from core.clip import load_clip
 from core.editing import SetKeys
 from core.library import load_library
@@ -19,23 +17,9 @@ pytestmark = pytest.mark.gui
 EL = dof("r_elbow_flexion")
 
 
-@pytest.fixture(autouse=True)
-def _recovery_dir(tmp_path, monkeypatch):
-    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
-
-
 @pytest.fixture
-def win(qtbot):
-    w = MainWindow(load_bundled=False)      # closed here, not by qtbot: edits are dropped first
-    w.show()
-    qtbot.waitExposed(w)
-    yield w
-    if w.editing.doc is not None:
-        w.editing.doc.stack.set_clean()
-    w.close()
-    w.deleteLater()
-    for b in open_error_boxes():
-        b.done(0)
+def win(editing_window):
+    return editing_window
 
 
 def answer_box(name, button, qtbot, seen):

@@ -4,33 +4,18 @@ through their widgets (pytest-qt under Xvfb)."""
 import numpy as np
 import pytest
 
-from app.error_dialog import open_error_boxes
-from app.main_window import MainWindow
 from core.character import POINT_INDEX, load_character
 
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture(autouse=True)
-def _recovery_dir(tmp_path, monkeypatch):
-    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
-
-
 @pytest.fixture
-def win(qtbot, lib):
-    w = MainWindow(load_bundled=False)
-    w.show()
-    qtbot.waitExposed(w)
+def win(editing_window, qtbot, lib):
+    w = editing_window
     w.set_library(lib)
     w.browser.select("CHIN")
     qtbot.waitUntil(lambda: w.result is not None, timeout=60000)
-    yield w
-    if w.editing.doc is not None:
-        w.editing.doc.stack.set_clean()
-    w.close()
-    w.deleteLater()
-    for b in open_error_boxes():
-        b.done(0)
+    return w
 
 
 def test_pin_current_pair_edit_remove_and_bars(win, qtbot):
