@@ -50,6 +50,28 @@ def _isolated_settings(tmp_path_factory):
 
 
 @pytest.fixture
+def make_window(qtbot):
+    """A factory of shown main windows (``make(load_bundled=False)``), all closed after
+    the test with any error box left open."""
+    from app.error_dialog import open_error_boxes
+    from app.main_window import MainWindow
+    made = []
+
+    def make(load_bundled=False):
+        w = MainWindow(load_bundled=load_bundled)
+        qtbot.addWidget(w)
+        w.show()
+        qtbot.waitExposed(w)
+        made.append(w)
+        return w
+    yield make
+    for w in made:
+        w.close()
+    for b in open_error_boxes():
+        b.done(0)
+
+
+@pytest.fixture
 def editing_window(qtbot, tmp_path, monkeypatch):
     """A shown main window with autosave going to a temporary recovery folder; closed
     here, not by qtbot, after its edits are marked saved (no "Save changes?" box)."""

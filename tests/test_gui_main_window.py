@@ -16,24 +16,6 @@ BVH = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")
 pytestmark = pytest.mark.gui
 
 
-@pytest.fixture
-def make_window(qtbot):
-    made = []
-
-    def make(load_bundled=False):
-        w = MainWindow(load_bundled=load_bundled)
-        qtbot.addWidget(w)
-        w.show()
-        qtbot.waitExposed(w)
-        made.append(w)
-        return w
-    yield make
-    for w in made:
-        w.close()
-    for b in open_error_boxes():
-        b.done(0)
-
-
 def test_starts_on_the_bundled_library_even_when_empty(make_window, qtbot):
     w = make_window(load_bundled=True)
     qtbot.waitUntil(lambda: w.browser.title.text() != "No library" or w.browser.empty_hint.isVisible(),

@@ -12,7 +12,6 @@ from PySide6.QtWidgets import QApplication
 from app.batch_dialog import BatchDialog
 from app.capture.panel import with_extension
 from app.error_dialog import open_error_boxes
-from app.main_window import MainWindow
 from core.character import POINT_INDEX
 from core.characters import get_character
 from core.clip import load_clip
@@ -22,24 +21,6 @@ from core.library import write_library
 from conftest import sweep_clip
 
 pytestmark = pytest.mark.gui
-
-
-@pytest.fixture
-def make_window(qtbot):
-    made = []
-
-    def make():
-        w = MainWindow(load_bundled=False)
-        qtbot.addWidget(w)
-        w.show()
-        qtbot.waitExposed(w)
-        made.append(w)
-        return w
-    yield make
-    for w in made:
-        w.close()
-    for b in open_error_boxes():
-        b.done(0)
 
 
 def open_word(w, qtbot, lib, gloss):
