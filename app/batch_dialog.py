@@ -10,7 +10,7 @@ from PySide6.QtWidgets import (QComboBox, QDialog, QDialogButtonBox, QFileDialog
                                QMenu, QMessageBox, QProgressBar, QPushButton, QVBoxLayout, QWidget)
 from superqt.utils import create_worker
 
-from core.characters import bundled_names, get_character
+from core.model.characters import bundled_names, get_character
 
 from .batch_job import batch_steps, engine_available, output_folder
 from .error_dialog import one_line

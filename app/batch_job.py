@@ -13,8 +13,8 @@ from pathlib import Path
 
 from core.batch import run_batch
 from core.batch.tasks import output_folder as core_output_folder
-from core.clip import now_iso
-from core.library import load_library, write_library
+from core.model.clip import now_iso
+from core.model.library import load_library, write_library
 from core.retarget import RetargetSettings, direct, retarget_steps
 from core.review.reviews import carry_reviews
 
@@ -64,7 +64,7 @@ def batch_steps(library, source, targets, out_dir, method="paper", settings=None
     retargeting runs on all cores (``workers`` processes) through
     :func:`core.batch.run_batch`, the same code as ``signretarget batch``, into a
     temporary folder; each library is then written with
-    :func:`core.library.write_library`, atomically.  ``should_stop()`` is polled
+    :func:`core.model.library.write_library`, atomically.  ``should_stop()`` is polled
     between clips, so a cancelled batch leaves complete libraries only.
     """
     settings = settings or RetargetSettings()

@@ -50,7 +50,7 @@ def _idle_until(signal, seconds):
 def clip_60():
     """A bundled word (HEAD) resampled to 60 frames over its duration."""
     from core.editing.filters import resample
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     c = bundled_library().load("HEAD")
     return resample(c, 59.0 / ((c.n_frames - 1) / c.fps)).copy(fps=30.0, gloss="HEAD60", path="")
 
@@ -64,7 +64,7 @@ def stats(ms) -> dict:
 def one_edit(qapp, w, frame, value):
     """Push one key edit; (panes ms, retargeted ms) from the push."""
     from core.editing import SetKeys
-    from core.skeleton import dof
+    from core.model.skeleton import dof
     ed = w.editing
     w.timeline.set_frame(frame)
     w.viewport.render_now()

@@ -58,7 +58,7 @@ class Heartbeat:
 def _library(n_words):
     """The first ``n_words`` of the bundled library, or demo clips when it is missing."""
     from core.errors import FormatError
-    from core.library import bundled_library, write_library
+    from core.model.library import bundled_library, write_library
     from .demo_clip import demo_clip
     folder = tempfile.mkdtemp(prefix="srbench-")
     try:
@@ -149,7 +149,7 @@ def playback_fps(qapp, w, seconds):
 
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
     """Longest GUI stall while a batch retarget runs (with the timeline playing or not)."""
-    from core.characters import get_character
+    from core.model.characters import get_character
     from .batch_dialog import BatchDialog
     dlg = BatchDialog(lib, get_character("Joe"), tempfile.mkdtemp(prefix="out-", dir=tmp), w)
     for i in range(dlg.targets.count()):

@@ -1,6 +1,6 @@
 """Shaded body meshes of a character, one mesh per joint, in joint-local frames.
 
-Every joint frame is world-aligned in the rest pose (:mod:`core.skeleton`), so a
+Every joint frame is world-aligned in the rest pose (:mod:`core.model.skeleton`), so a
 part built at its rest world position and shifted by minus the joint's rest
 position is expressed in that joint's frame.  The viewport then only has to set
 one 4x4 user matrix per joint and frame (``[R_j | p_j]`` from forward
@@ -15,9 +15,9 @@ from __future__ import annotations
 import numpy as np
 import pyvista as pv
 
-from core.character import POINT_INDEX
-from core.kinematics import rest_points
-from core.skeleton import DIGITS, JOINT_INDEX, JOINT_NAMES, SIDES
+from core.model.character import POINT_INDEX
+from core.model.kinematics import rest_points
+from core.model.skeleton import DIGITS, JOINT_INDEX, JOINT_NAMES, SIDES
 
 SKIN = (0.87, 0.72, 0.60)
 TROUSERS = (0.22, 0.24, 0.30)
@@ -121,7 +121,7 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
 
     Parameters
     ----------
-    character : core.character.Character
+    character : core.model.character.Character
         Shape from ``character.body`` (missing fields fall back to proportions of
         the rest skeleton, e.g. for characters imported from BVH).
     shirt : RGB floats

@@ -22,8 +22,8 @@ from vtkmodules.vtkCommonCore import vtkStringArray
 from vtkmodules.vtkRenderingCore import vtkActor, vtkActor2D, vtkPolyDataMapper
 from vtkmodules.vtkRenderingLabel import vtkLabeledDataMapper
 
-from core.character import POINT_INDEX
-from core.skeleton import JOINT_INDEX
+from core.model.character import POINT_INDEX
+from core.model.skeleton import JOINT_INDEX
 
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
@@ -86,7 +86,7 @@ def prepared_body(character) -> PreparedBody:
 
 def load_prepared(spec):
     """The character ``spec`` (name or file) with its body prepared; raises FormatError."""
-    from core.characters import get_character
+    from core.model.characters import get_character
     character = get_character(spec)
     prepared_body(character)
     return character
@@ -165,7 +165,7 @@ class CharacterActor:
     Parameters
     ----------
     plotter : pyvista.Plotter or pyvistaqt.QtInteractor
-    character : core.character.Character
+    character : core.model.character.Character
     column : int
         Subplot column.
     shirt : RGB floats
@@ -217,7 +217,7 @@ class CharacterActor:
         """Place the body for one frame.
 
         ``rotations`` (J, 3, 3), ``positions`` (J, 3) and ``points`` (55, 3) are one
-        frame of :func:`core.kinematics.forward`, world metres.
+        frame of :func:`core.model.kinematics.forward`, world metres.
         """
         self.body.pose(rotations, positions - self.offset)
         self.points = points - self.offset
@@ -235,7 +235,7 @@ class CharacterActor:
         """Highlight point pairs: list of ``(kind, point_a, point_b, label)``.
 
         ``kind`` is ``"key"`` or ``"secondary"``; names from
-        :data:`core.character.POINT_NAMES`; ``label`` is drawn at the midpoint
+        :data:`core.model.character.POINT_NAMES`; ``label`` is drawn at the midpoint
         (``None``: the current distance on this character in cm).
         """
         self.pairs = [p for p in pairs if p[1] in POINT_INDEX and p[2] in POINT_INDEX]

@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.clip import Clip
-from core.skeleton import N_DOF, dof
+from core.model.clip import Clip
+from core.model.skeleton import N_DOF, dof
 
 #: keyframes: time fraction -> {DOF name: degrees}
 _KEYS = [

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from core.character import POINT_INDEX
+from core.model.character import POINT_INDEX
 
 SIDES = {"l": "left arm", "r": "right arm"}
 TERMS = ("alpha", "beta", "gamma")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QLabel, QSplitter, QTreeWidget, QTreeWidgetItem, QVBoxLayout, QWidget
 
-from core.character import point_label
+from core.model.character import point_label
 
 from . import diagnostics_model as dm
 from .explain import diagnostic_tip

@@ -47,7 +47,7 @@ DIAGNOSTIC_TIPS = {
     "Frames with relations": "Frames with at least one hand-head or hand-hand relation.",
 }
 
-#: the contact classes of the library (core.clip.CONTACT_CLASSES)
+#: the contact classes of the library (core.model.clip.CONTACT_CLASSES)
 CONTACT_TIPS = {
     "hand-head": "A hand touches the head or face (EYE, CHIN, THINK): the fingertip must land on the "
                  "same spot on every character.",

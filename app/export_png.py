@@ -4,7 +4,7 @@ The caption is a strip under the image with the word, the characters, the
 frame and the distances of the frame's key pair on each pane, e.g.
 ``EYE (eye) | Joe -> Lisa | frame 37/52 (1.20 s) | r-head: Joe 0.0 cm,
 Lisa direct copy 2.3 cm, Lisa retargeted 0.0 cm``.  Files are written
-atomically (``core.atomic``).
+atomically (``core.io.atomic``).
 """
 
 from __future__ import annotations
@@ -13,8 +13,8 @@ import numpy as np
 from PySide6.QtCore import QBuffer, QIODevice, QRect, Qt
 from PySide6.QtGui import QColor, QFont, QImage, QPainter
 
-from core.atomic import write_bytes_atomic
-from core.library import slug
+from core.io.atomic import write_bytes_atomic
+from core.model.library import slug
 
 CAPTION_PT = 11
 CAPTION_PAD = 8   # pixels around the caption text

@@ -6,7 +6,7 @@ from PySide6.QtCore import QEvent, Qt, Signal
 from PySide6.QtWidgets import (QComboBox, QLabel, QLineEdit, QTreeWidget, QTreeWidgetItem,
                                QVBoxLayout, QWidget)
 
-from core.clip import CONTACT_CLASSES
+from core.model.clip import CONTACT_CLASSES
 
 from .explain import CONTACT_TIPS
 
@@ -25,7 +25,7 @@ def describe(library) -> str:
 
 
 class LibraryBrowser(QWidget):
-    """Lists a :class:`core.library.Library`; emits ``entryActivated(Entry)`` on open."""
+    """Lists a :class:`core.model.library.Library`; emits ``entryActivated(Entry)`` on open."""
 
     entryActivated = Signal(object)
     libraryChanged = Signal(object)  # the Library shown (or None), after set_library

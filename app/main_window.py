@@ -19,11 +19,11 @@ from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWind
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
 from superqt.utils import WorkerBase, create_worker
 
-from core.characters import STANDARD, bundled_names, get_character
-from core.clip import load_clip
+from core.model.characters import STANDARD, bundled_names, get_character
+from core.model.clip import load_clip
 from core.errors import FormatError
-from core.library import bundled_library, load_library
-from core.resources import icons_dir
+from core.model.library import bundled_library, load_library
+from core.io.resources import icons_dir
 from core.retarget import direct
 
 from . import actions, explain, export_png, help, layout, settings
@@ -311,7 +311,7 @@ class MainWindow(QMainWindow):
             if p.is_dir() or p.name == "library.json":
                 self.set_library(load_library(p))
             elif p.suffix.lower() == ".bvh":
-                from core.bvh_character import clip_from_bvh
+                from core.io.bvh_character import clip_from_bvh
                 clip, character, report = clip_from_bvh(p, units=None)
                 self.set_clip(clip, character)
                 unit = report.get("units") if isinstance(report, dict) else None
@@ -319,7 +319,7 @@ class MainWindow(QMainWindow):
             else:
                 self.set_clip(load_clip(p))
         except ImportError:
-            self.error_message("BVH import is not available in this version (core.bvh_character is missing).")
+            self.error_message("BVH import is not available in this version (core.io.bvh_character is missing).")
             return False
         except Exception as e:
             self.error(e)

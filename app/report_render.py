@@ -15,8 +15,8 @@ import io
 
 import numpy as np
 
-from core.kinematics import forward
-from core.skeleton import JOINT_INDEX
+from core.model.kinematics import forward
+from core.model.skeleton import JOINT_INDEX
 
 SHIRTS = ((0.35, 0.45, 0.65), (0.60, 0.40, 0.35), (0.35, 0.60, 0.40))
 

@@ -49,7 +49,7 @@ def _open_window(qapp):
 
 
 def _load_word(w):
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     lib = bundled_library()
     w.set_library(lib)
     w.set_target(TARGET)

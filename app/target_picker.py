@@ -5,7 +5,7 @@ from __future__ import annotations
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import QComboBox, QFileDialog
 
-from core.characters import STANDARD, bundled_names
+from core.model.characters import STANDARD, bundled_names
 
 FILE_ITEM = "Character file..."
 BVH_ITEM = "BVH skeleton..."

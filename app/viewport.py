@@ -19,9 +19,9 @@ from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
 
-from core.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
-from core.kinematics import forward
-from core.skeleton import N_DOF
+from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
+from core.model.kinematics import forward
+from core.model.skeleton import N_DOF
 
 from .character_actor import CharacterActor
 

@@ -142,7 +142,7 @@ def main(argv=None) -> int:
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
     from app.main_window import MainWindow
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     qapp = QApplication.instance() or QApplication(["signretarget"])
     out.mkdir(parents=True, exist_ok=True)
     failed = 0

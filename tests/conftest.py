@@ -9,21 +9,21 @@ os.environ.setdefault("QT_API", "pyside6")
 import numpy as np
 import pytest
 
-from core.clip import Clip
-from core.skeleton import N_DOF, dof
+from core.model.clip import Clip
+from core.model.skeleton import N_DOF, dof
 
 
 @pytest.fixture(scope="session")
 def joe():
     """The standard character (bundled characters are cached and never modified)."""
-    from core.characters import get_character
+    from core.model.characters import get_character
     return get_character("Joe")
 
 
 @pytest.fixture(scope="session")
 def lib():
     """The bundled standard sign library."""
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     return bundled_library()
 
 
@@ -128,7 +128,7 @@ def sweep():
 @pytest.fixture
 def small_library(tmp_path):
     """A library folder with four short clips of different contact classes."""
-    from core.library import write_library
+    from core.model.library import write_library
     clips = [sweep_clip(12, gloss=g, contact_class=c) for g, c in
              (("EYE", "hand-head"), ("FIGHT", "hand-hand"), ("HESITATE", "near-miss"), ("HUMAN", "none"))]
     return write_library(tmp_path / "lib", clips, name="Test signs", character="Joe",

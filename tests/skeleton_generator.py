@@ -16,12 +16,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core import bvh as B
-from core.character import POINT_INDEX
-from core.kinematics import forward
-from core.skeleton import DIGITS, DOF_INDEX, JOINT_INDEX, N_DOF
+from core.io import bvh as B
+from core.model.character import POINT_INDEX
+from core.model.kinematics import forward
+from core.model.skeleton import DIGITS, DOF_INDEX, JOINT_INDEX, N_DOF
 from core.skeletons.root import apply_root, root_transform
-from core.transforms import euler_from_matrix
+from core.model.transforms import euler_from_matrix
 
 AXES = {"+X": (0, 1), "-X": (0, -1), "+Y": (1, 1), "-Y": (1, -1), "+Z": (2, 1), "-Z": (2, -1)}
 

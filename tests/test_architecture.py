@@ -56,7 +56,7 @@ def test_import_linter_contract():
 
 
 def test_importing_core_loads_no_gui_module():
-    code = ("import sys, core, core.kinematics, core.character, core.clip, core.library, "
+    code = ("import sys, core, core.model.kinematics, core.model.character, core.model.clip, core.model.library, "
             "core.retarget, core.cli; "
             "bad = [m for m in sys.modules if m.split('.')[0] in %r]; print(bad); "
             "sys.exit(1 if bad else 0)" % sorted(FORBIDDEN))

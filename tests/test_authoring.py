@@ -8,9 +8,9 @@ from core.authoring.handshapes import SHAPES, apply_shape, shape_dof
 from core.authoring.ik import FINGERS_LOCAL, PALM_LOCAL, hand_rotation
 from core.authoring.keyframes import Arm, At, AuthoringError, Contact, Key, Sign, build_clip, interpolate
 from core.authoring.raw import raw_capture
-from core.character import POINT_INDEX
-from core.kinematics import forward, limit_violations
-from core.skeleton import hand_dofs
+from core.model.character import POINT_INDEX
+from core.model.kinematics import forward, limit_violations
+from core.model.skeleton import hand_dofs
 
 
 @pytest.mark.parametrize("side", ["l", "r"])

@@ -5,11 +5,11 @@ import json
 
 import pytest
 
-from core.bvh_character import write_clip_bvh
-from core.characters import get_character
+from core.io.bvh_character import write_clip_bvh
+from core.model.characters import get_character
 from core.cli import main
 from core.evaluation.evaluate import evaluate_library
-from core.library import bundled_library, load_library, write_library
+from core.model.library import bundled_library, load_library, write_library
 from core.retarget import direct
 
 WORDS = ("EYE", "HUMAN", "GOOD", "DREAM", "CHIN")

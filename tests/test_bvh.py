@@ -10,16 +10,16 @@ import pytest
 from numpy.testing import assert_allclose
 
 from conftest import sweep_clip
-from core import bvh as B
-from core.bvh_character import (bvh_from_clip, character_from_bvh, clip_from_bvh,
+from core.io import bvh as B
+from core.io.bvh_character import (bvh_from_clip, character_from_bvh, clip_from_bvh,
                                 joint_channels, write_clip_bvh)
-from core.characters import get_character
+from core.model.characters import get_character
 from core.cli import main
-from core.clip import Clip, load_clip
+from core.model.clip import Clip, load_clip
 from core.errors import FormatError
-from core.kinematics import forward
-from core.resources import library_dir
-from core.skeleton import DOFS, JOINT_NAMES, N_DOF
+from core.model.kinematics import forward
+from core.io.resources import library_dir
+from core.model.skeleton import DOFS, JOINT_NAMES, N_DOF
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(__file__).parent / "data"
@@ -216,7 +216,7 @@ def test_channel_order_rewritten_by_another_tool_still_imports(tmp_path):
     clip = _random_clip(ch, 20, seed=3)
     b = bvh_from_clip(clip, ch)
     local = b.local_rotations()
-    from core.transforms import euler_from_matrix
+    from core.model.transforms import euler_from_matrix
     for i, j in enumerate(b.joints[1:], start=1):
         j.channels = ("Zrotation", "Xrotation", "Yrotation")
     cols = [b.frames[:, :6]] + [np.degrees(euler_from_matrix(local[:, i], "ZXY"))

@@ -7,14 +7,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from core import bvh as B
-from core.bvh_character import character_from_bvh, clip_from_bvh
-from core.bvh_mapping import find
-from core.characters import get_character
+from core.io import bvh as B
+from core.io.bvh_character import character_from_bvh, clip_from_bvh
+from core.io.bvh_mapping import find
+from core.model.characters import get_character
 from core.cli import main
-from core.clip import load_clip
-from core.kinematics import forward, limit_violations
-from core.skeleton import DOF_INDEX, JOINT_INDEX
+from core.model.clip import load_clip
+from core.model.kinematics import forward, limit_violations
+from core.model.skeleton import DOF_INDEX, JOINT_INDEX
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "third_party_bvh"
 if not SHARED.is_dir():  # a checkout elsewhere (CI): the project's shared folder
@@ -140,7 +140,7 @@ def _bvh_targets(kind, ch):
 
 
 def _distances(kind, ch, dof):
-    from core.character import POINT_INDEX
+    from core.model.character import POINT_INDEX
     pose = forward(ch, dof)
     d = {}
     for name, (what, target) in _bvh_targets(kind, ch).items():

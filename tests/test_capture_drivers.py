@@ -16,7 +16,7 @@ from core.capture.fastrak import Fastrak
 from core.capture.flock import Flock
 from core.capture.motion import HeldPose, SyntheticMotion
 from core.capture.ports import DeviceError
-from core.transforms import rotvec_from_matrix
+from core.model.transforms import rotvec_from_matrix
 
 POSE = HeldPose(SyntheticMotion().dof_at(1.234))
 

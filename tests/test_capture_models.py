@@ -12,10 +12,10 @@ from core.capture.handmodel import (DIP_FROM_PIP, GloveCalibration, GuidedCalibr
                                     load_glove_calibration, performer_file,
                                     reconstruction_matrix, reference_pose_dof)
 from core.capture.motion import SyntheticMotion
-from core.characters import get_character
+from core.model.characters import get_character
 from core.errors import FormatError
-from core.kinematics import forward, local_rotations
-from core.skeleton import DOF_INDEX, JOINT_INDEX, N_DOF, dof, hand_dofs
+from core.model.kinematics import forward, local_rotations
+from core.model.skeleton import DOF_INDEX, JOINT_INDEX, N_DOF, dof, hand_dofs
 
 
 def random_hand(rng, side):

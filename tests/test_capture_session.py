@@ -20,11 +20,11 @@ from core.capture.handmodel import GloveCalibration, GloveReconstructor
 from core.capture.motion import ClipMotion, HeldPose, SyntheticMotion
 from core.capture.session import CaptureSession
 from core.cli import main
-from core.clip import Clip, load_clip
-from core.kinematics import local_rotations
-from core.resources import library_dir
-from core.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF
-from core.transforms import rotvec_from_matrix
+from core.model.clip import Clip, load_clip
+from core.model.kinematics import local_rotations
+from core.io.resources import library_dir
+from core.model.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF
+from core.model.transforms import rotvec_from_matrix
 
 ROOT = Path(__file__).resolve().parents[1]
 ARM_JOINTS = ("r_shoulder", "r_elbow", "r_wrist")

@@ -6,13 +6,13 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from core.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES, Character, load_character
-from core.character_builder import BUNDLED, PHALANX_FRACTIONS, bundled_character
-from core.characters import bundled_names, get_character
+from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES, Character, load_character
+from core.model.character_builder import BUNDLED, PHALANX_FRACTIONS, bundled_character
+from core.model.characters import bundled_names, get_character
 from core.errors import FormatError
-from core.kinematics import rest_points
-from core.resources import characters_dir
-from core.skeleton import DIGITS, JOINT_INDEX
+from core.model.kinematics import rest_points
+from core.io.resources import characters_dir
+from core.model.skeleton import DIGITS, JOINT_INDEX
 
 NAMES = ["Joe", "Lisa", "Jali", "YuXin", "Susan", "Lili"]
 

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from core.cli import main
-from core.clip import load_clip
-from core.library import bundled_library
+from core.model.clip import load_clip
+from core.model.library import bundled_library
 
 TARGETS = ["Lisa", "Jali", "YuXin", "Susan", "Lili"]
 ROOT = Path(__file__).resolve().parents[1]

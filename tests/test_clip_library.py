@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from core.clip import Clip, load_clip
+from core.model.clip import Clip, load_clip
 from core.errors import FormatError
-from core.library import load_library, write_library
-from core.skeleton import N_DOF
+from core.model.library import load_library, write_library
+from core.model.skeleton import N_DOF
 from core.version import software
 
 

@@ -7,12 +7,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from conftest import sweep_clip
-from core.clip import ContactPin
+from core.model.clip import ContactPin
 from core.editing import (AddExtraPoint, AddPin, DeleteKeys, EditError, EditPin, Interpolate,
                           Mirror, Paste, RemoveExtraPoint, RemovePin, ScaleTiming, SetKeys, SetPoint,
                           SetPose, Trim, copy_range, mirror_dof, open_document)
 from core.editing.rotations import interp_dof, joint_angles, joint_rotation
-from core.skeleton import DOF_NAMES, N_DOF, dof
+from core.model.skeleton import DOF_NAMES, N_DOF, dof
 
 EL = dof("r_elbow_flexion")
 SH = dof("r_shoulder_flexion")
@@ -92,8 +92,8 @@ def test_mirror_swaps_sides_and_is_an_involution(doc):
 
 def test_mirror_is_a_reflection_of_the_pose(joe):
     """The mirrored pose's world points are the original's reflected in x = 0, sides swapped."""
-    from core.kinematics import forward
-    from core.character import POINT_INDEX, POINT_NAMES
+    from core.model.kinematics import forward
+    from core.model.character import POINT_INDEX, POINT_NAMES
     c = sweep_clip(5)
     c.dof[:, dof("head_rotation")] = 0.3
     p = forward(joe, c.dof).points

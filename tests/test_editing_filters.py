@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from conftest import sweep_clip
-from core.clip import Clip, load_clip
+from core.model.clip import Clip, load_clip
 from core.editing import filters as F
-from core.skeleton import N_DOF, dof, hand_dofs
+from core.model.skeleton import N_DOF, dof, hand_dofs
 
 FPS = 60.0
 EL = dof("r_elbow_flexion")
@@ -128,7 +128,7 @@ def test_trim_and_clamp_and_errors(joe):
 
 def _raw_errors(raw_dir, clean_dir, lib):
     """Joint-angle errors (degrees) of the noisy DOF against the clean library, all words."""
-    from core.library import load_library
+    from core.model.library import load_library
     rawlib = load_library(raw_dir)
     cols = np.array(sorted(set(range(6, N_DOF))))
     errs = []
@@ -142,7 +142,7 @@ def _raw_errors(raw_dir, clean_dir, lib):
 
 def test_clean_brings_the_raw_library_closer(tmp_path, lib, capsys):
     from core.cli import main
-    from core.resources import library_dir
+    from core.io.resources import library_dir
     raw = library_dir() / "raw"
     assert main(["clean", str(raw), "-o", str(tmp_path / "clean"),
                  "--fill-gaps", "--despike", "--lowpass", "4"]) == 0

@@ -4,13 +4,13 @@
 import numpy as np
 import pytest
 
-from core.character import POINT_INDEX
-from core.characters import bundled_names, get_character
-from core.clip import load_clip
+from core.model.character import POINT_INDEX
+from core.model.characters import bundled_names, get_character
+from core.model.clip import load_clip
 from core.editing import AddPin, EditError, open_document
 from core.editing.pins import frame_key_pairs, pin_from_frame
 from core.editing.save import save_clip
-from core.kinematics import forward
+from core.model.kinematics import forward
 from core.retarget import retarget
 
 TARGETS = [n for n in bundled_names() if n != "Joe"]

@@ -7,9 +7,9 @@ import sys
 import numpy as np
 
 from conftest import sweep_clip
-from core.clip import ContactPin
+from core.model.clip import ContactPin
 from core.editing import AddPin, SetKeys, SetPoint, open_document, recovery
-from core.skeleton import dof
+from core.model.skeleton import dof
 
 EL = dof("r_elbow_flexion")
 
@@ -23,7 +23,7 @@ def _dead_pid():
 def test_write_pending_restore_discard(tmp_path):
     clip = sweep_clip(20)
     clip.save(tmp_path / "w.sgclip")
-    from core.clip import load_clip
+    from core.model.clip import load_clip
     doc = open_document(load_clip(tmp_path / "w.sgclip"))
     doc.stack.push(SetKeys(doc, [4], [EL], [1.1]))
     doc.stack.push(AddPin(doc, ContactPin("r_carpal_distal_phalanx_2_tip", "menton_pt", 2, 9)))

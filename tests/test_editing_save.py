@@ -6,12 +6,12 @@ import numpy as np
 import pytest
 
 from conftest import sweep_clip
-from core.clip import load_clip
+from core.model.clip import load_clip
 from core.editing import SetKeys, open_document
 from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
                                save_to_library, with_extension)
-from core.library import load_library
-from core.skeleton import dof
+from core.model.library import load_library
+from core.model.skeleton import dof
 
 EL = dof("r_elbow_flexion")
 
@@ -67,8 +67,8 @@ def test_save_as_new_word_never_overwrites(small_library):
 
 
 def test_retargeted_and_bvh(tmp_path, joe):
-    from core.bvh_character import clip_from_bvh
-    from core.characters import get_character
+    from core.io.bvh_character import clip_from_bvh
+    from core.model.characters import get_character
     from core.retarget import direct
     doc = open_document(sweep_clip(12))
     doc.path = str(tmp_path / "sweep.sgclip")

@@ -9,7 +9,7 @@ import pytest
 
 from core.batch import run_batch
 from core.batch.tasks import output_folder
-from core.library import load_library, write_library
+from core.model.library import load_library, write_library
 
 TARGETS = ["Lisa", "Lili"]
 

@@ -4,12 +4,12 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from core.character_builder import Measures, build_character
-from core.characters import get_character
-from core.kinematics import forward
+from core.model.character_builder import Measures, build_character
+from core.model.characters import get_character
+from core.model.kinematics import forward
 from core.retarget import RetargetSettings, retarget
 from core.retarget.contacts import HARM_TOL, contact_groups, group_excess, source_contacts
-from core.skeleton import arm_dofs
+from core.model.skeleton import arm_dofs
 
 OLD = RetargetSettings(all_contacts=False, do_no_harm=False)
 CONTACT_SIGNS = ["HEAD", "EYE", "CHIN", "MOTHER", "EAR", "DEAF", "RECTANGLE", "HEART", "ARREST",

@@ -3,10 +3,10 @@
 import numpy as np
 import pytest
 
-from core.character import POINT_INDEX
-from core.characters import bundled_names, get_character
-from core.clip import ContactPin
-from core.kinematics import forward
+from core.model.character import POINT_INDEX
+from core.model.characters import bundled_names, get_character
+from core.model.clip import ContactPin
+from core.model.kinematics import forward
 from core.retarget import retarget, retarget_batch
 from core.retarget.pins import check_pins, classify
 

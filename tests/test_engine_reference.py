@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.clip import Clip
+from core.model.clip import Clip
 from core.retarget import RetargetSettings, retarget_batch
 
 OFF = RetargetSettings(all_contacts=False, do_no_harm=False)

@@ -7,7 +7,7 @@ import pytest
 
 from core.cli import main
 from core.cli import cmd_evaluate
-from core.library import bundled_library, write_library
+from core.model.library import bundled_library, write_library
 
 WORDS = ("EYE", "HUMAN", "GOOD")
 
@@ -102,7 +102,7 @@ def test_renderer_draws_something():
     from PIL import Image
 
     from app.report_render import render_panels
-    from core.characters import get_character
+    from core.model.characters import get_character
     lib = bundled_library()
     c = lib.load("EYE")
     png = render_panels([("Joe", get_character("Joe"), c.dof[25]),

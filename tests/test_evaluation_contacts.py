@@ -5,11 +5,11 @@ import dataclasses
 import numpy as np
 import pytest
 
-from core.character import HAND_SET, HEAD_SET, POINT_INDEX
+from core.model.character import HAND_SET, HEAD_SET, POINT_INDEX
 from core.evaluation.contacts import CONTACT, KINDS, body_drift, contact_metrics, contact_pairs, prf
 from core.evaluation.volumes import penetration, torso_box
-from core.kinematics import forward
-from core.skeleton import DOF_INDEX, JOINT_INDEX
+from core.model.kinematics import forward
+from core.model.skeleton import DOF_INDEX, JOINT_INDEX
 
 
 def _metrics(src, s_char, tgt, t_char):
@@ -85,7 +85,7 @@ def test_prf_known_values():
 
 
 def test_body_drift(joe, lib):
-    from core.characters import get_character
+    from core.model.characters import get_character
     lili = get_character("Lili")
     c = lib.load("GOOD")
     root = np.zeros((c.n_frames, 6))

@@ -5,9 +5,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from core.evaluation.metrics import clip_metrics, hand_penetration, head_penetration, jitter
-from core.kinematics import forward
+from core.model.kinematics import forward
 from core.retarget import direct
-from core.skeleton import JOINT_INDEX, dof
+from core.model.skeleton import JOINT_INDEX, dof
 
 pytestmark = pytest.mark.filterwarnings("ignore")
 
@@ -74,7 +74,7 @@ def test_head_penetration_known_depth(joe, lib):
     c = lib.load("EYE")
     f = c.extra["contacts"][0]["frames"][0]
     pose = forward(joe, c.dof[f:f + 1])
-    from core.character import POINT_INDEX
+    from core.model.character import POINT_INDEX
     tip = pose.points[0, POINT_INDEX["r_carpal_distal_phalanx_2_tip"]]
     wrist = pose.positions[0, JOINT_INDEX["r_wrist"]]
     u = (tip - wrist) / np.linalg.norm(tip - wrist)
@@ -89,7 +89,7 @@ def test_head_penetration_known_depth(joe, lib):
 
 
 def test_hand_penetration_known_depth(joe):
-    from core.character import POINT_INDEX
+    from core.model.character import POINT_INDEX
     q = np.zeros((1, 70))
     pose = forward(joe, q)
     assert hand_penetration(joe, pose)[0] == 0.0          # hands apart at rest

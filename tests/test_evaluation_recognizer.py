@@ -7,7 +7,7 @@ import pytest
 
 from core.authoring.keyframes import At, build_clip
 from core.authoring.signs import SIGNS
-from core.characters import get_character
+from core.model.characters import get_character
 from core.evaluation.recognizer import REJECT, Recognizer, dtw
 from core.retarget import direct
 

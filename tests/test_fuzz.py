@@ -24,15 +24,15 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core import bvh as B
+from core.io import bvh as B
 from core.capture.cyberglove import CyberGloveParser, encode_record
 from core.capture.dt5 import DataGlove5Parser, encode_packet
-from core.character import load_character
+from core.model.character import load_character
 from core.cli import main
-from core.clip import load_clip
+from core.model.clip import load_clip
 from core.errors import FormatError
-from core.library import load_library
-from core.resources import characters_dir, library_dir
+from core.model.library import load_library
+from core.io.resources import characters_dir, library_dir
 
 SHORT, LONG = 60, 10_000
 TINY = Path(__file__).parent / "data" / "tiny.bvh"

@@ -4,8 +4,8 @@ import pytest
 
 from app.batch_dialog import BatchDialog
 from app.batch_job import batch_steps, output_folder
-from core.characters import get_character
-from core.library import load_library, write_library
+from core.model.characters import get_character
+from core.model.library import load_library, write_library
 
 from conftest import sweep_clip
 

@@ -5,8 +5,8 @@ import pytest
 from PySide6.QtCore import Qt
 
 from app.capture import CapturePanel, DeviceThread
-from core.clip import load_clip
-from core.skeleton import N_DOF
+from core.model.clip import load_clip
+from core.model.skeleton import N_DOF
 
 pytestmark = pytest.mark.gui
 

@@ -7,7 +7,7 @@ from PySide6.QtGui import QMouseEvent
 from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
-from core.skeleton import dof
+from core.model.skeleton import dof
 
 from conftest import sweep_clip
 

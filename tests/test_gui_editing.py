@@ -6,10 +6,10 @@ import pytest
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
-from core.clip import load_clip
+from core.model.clip import load_clip
 from core.editing import SetKeys
-from core.library import load_library
-from core.skeleton import dof
+from core.model.library import load_library
+from core.model.skeleton import dof
 
 from conftest import sweep_clip
 

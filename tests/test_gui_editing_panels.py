@@ -4,7 +4,7 @@ through their widgets (pytest-qt under Xvfb)."""
 import numpy as np
 import pytest
 
-from core.character import POINT_INDEX, load_character
+from core.model.character import POINT_INDEX, load_character
 
 pytestmark = pytest.mark.gui
 

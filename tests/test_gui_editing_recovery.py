@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from conftest import sweep_clip
-from core.clip import load_clip
-from core.skeleton import dof
+from core.model.clip import load_clip
+from core.model.skeleton import dof
 
 pytestmark = pytest.mark.gui
 EL = "r_elbow_flexion"

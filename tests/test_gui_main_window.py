@@ -8,7 +8,7 @@ import pytest
 from app import settings
 from app.error_dialog import open_error_boxes
 from app.main_window import ENGINE_MISSING, MainWindow
-from core.characters import get_character
+from core.model.characters import get_character
 
 from conftest import sweep_clip
 

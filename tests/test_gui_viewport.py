@@ -61,7 +61,7 @@ def test_retargeted_hand_moves_between_frames(window, qtbot):
     pts1 = window.viewport.actors["retargeted"].points
     changed = (np.abs(first - last).sum(axis=2) > 30).sum()
     assert changed > 500, f"only {changed} pixels changed in the retargeted pane"
-    from core.character import POINT_INDEX
+    from core.model.character import POINT_INDEX
     tip = POINT_INDEX["r_carpal_distal_phalanx_2_tip"]
     assert np.linalg.norm(pts1[tip] - pts0[tip]) > 0.2
     # the left hand does not move in this clip

@@ -12,7 +12,7 @@ from app.error_dialog import install_excepthook, one_line, open_error_boxes
 from app.library_browser import LibraryBrowser
 from app.target_picker import BVH_ITEM, FILE_ITEM, TargetPicker
 from app.timeline import Timeline
-from core.characters import bundled_names, get_character
+from core.model.characters import bundled_names, get_character
 from core.errors import FormatError
 from core.retarget import retarget
 
@@ -205,8 +205,8 @@ def test_excepthook_shows_a_one_line_dialog(qtbot):
 
 
 def test_sweep_fixture_moves_the_right_hand():
-    from core.kinematics import forward
-    from core.character import POINT_INDEX
+    from core.model.kinematics import forward
+    from core.model.character import POINT_INDEX
     pts = forward(get_character("Joe"), sweep_clip(10).dof).points
     tip = POINT_INDEX["r_carpal_distal_phalanx_3_tip"]
     assert np.linalg.norm(pts[-1, tip] - pts[0, tip]) > 0.3

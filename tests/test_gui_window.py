@@ -12,11 +12,11 @@ from PySide6.QtWidgets import QApplication
 from app.batch_dialog import BatchDialog
 from app.capture.panel import with_extension
 from app.error_dialog import open_error_boxes
-from core.character import POINT_INDEX
-from core.characters import get_character
-from core.clip import load_clip
-from core.kinematics import forward
-from core.library import write_library
+from core.model.character import POINT_INDEX
+from core.model.characters import get_character
+from core.model.clip import load_clip
+from core.model.kinematics import forward
+from core.model.library import write_library
 
 from conftest import sweep_clip
 
@@ -128,7 +128,7 @@ def test_batch_over_an_existing_library_asks_then_writes_a_new_version(qtbot, sm
         new.click()
     assert sig.args == ["done"]
     assert dlg.written == [Path(f"{out}-2") / "test-signs-susan"]
-    from core.library import load_library
+    from core.model.library import load_library
     assert load_library(old.folder).glosses() == ["OLD"]          # the old one is untouched
     assert dlg.open_button.isEnabled()
     with qtbot.waitSignal(dlg.openResult, timeout=1000) as opened:
@@ -352,7 +352,7 @@ def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qt
     assert mesh.GetPoints().GetData() is vtk_points and mesh.GetNumberOfCells() == n_cells
     assert np.abs(np.array(a.body._xyz) - before).max() > 0.01      # the arm moved, in place
     # the hand's vertices sit where forward kinematics puts the wrist
-    from core.skeleton import JOINT_INDEX
+    from core.model.skeleton import JOINT_INDEX
     j = JOINT_INDEX["r_wrist"]
     _, lo, hi = next(r for r in a.body.ranges if r[0] == j)
     pose = forward(a.character, w.clip.dof[8:9])

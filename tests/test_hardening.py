@@ -8,12 +8,12 @@ from pathlib import Path
 
 import pytest
 
-from core import bvh as B
+from core.io import bvh as B
 from core.cli import classify, main
-from core.clip import load_clip
+from core.model.clip import load_clip
 from core.errors import FormatError
-from core.library import load_library
-from core.resources import library_dir
+from core.model.library import load_library
+from core.io.resources import library_dir
 
 TINY = Path(__file__).parent / "data" / "tiny.bvh"
 

@@ -6,11 +6,11 @@ import os
 import pytest
 
 from core import io
-from core.character import load_character
-from core.clip import load_clip
+from core.model.character import load_character
+from core.model.clip import load_clip
 from core.errors import FormatError
-from core.library import load_library
-from core.resources import characters_dir, library_dir
+from core.model.library import load_library
+from core.io.resources import characters_dir, library_dir
 
 
 @pytest.mark.parametrize("text, match", [

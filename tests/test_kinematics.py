@@ -1,9 +1,9 @@
 import numpy as np
 from numpy.testing import assert_allclose
 
-from core.kinematics import forward, limit_violations, clamp_to_limits
-from core.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF, arm_dofs, dof, hand_dofs
-from core import transforms as T
+from core.model.kinematics import forward, limit_violations, clamp_to_limits
+from core.model.skeleton import DOF_NAMES, JOINT_INDEX, N_DOF, arm_dofs, dof, hand_dofs
+from core.model import transforms as T
 
 J = JOINT_INDEX
 
@@ -62,7 +62,7 @@ def test_internal_rotation_brings_forearm_to_midline(joe):
 
 
 def test_finger_flexion_curls_towards_palm(joe):
-    from core.character import POINT_INDEX
+    from core.model.character import POINT_INDEX
     p0 = forward(joe, np.zeros(N_DOF)).points[0]
     p1 = forward(joe, pose(l_index1_flexion=90, r_index1_flexion=90)).points[0]
     for s, palm_dir in (("l", -1), ("r", 1)):

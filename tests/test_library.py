@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 
 from core.authoring.build_library import RAW_WORDS, build
-from core.character import HEAD_POINTS, POINT_INDEX, point_region
-from core.clip import CONTACT_CLASSES
-from core.kinematics import forward, limit_violations
-from core.library import bundled_library, load_library
-from core.resources import library_dir
+from core.model.character import HEAD_POINTS, POINT_INDEX, point_region
+from core.model.clip import CONTACT_CLASSES
+from core.model.kinematics import forward, limit_violations
+from core.model.library import bundled_library, load_library
+from core.io.resources import library_dir
 from core.retarget.analysis import analyse
 
 

@@ -6,12 +6,12 @@ import pytest
 
 from core.authoring import build_large
 from core.authoring.signs import SIGNS
-from core.character import HEAD_POINTS, point_region
-from core.characters import get_character
-from core.clip import CONTACT_CLASSES
-from core.kinematics import limit_violations
-from core.library import load_library
-from core.resources import resources_dir
+from core.model.character import HEAD_POINTS, point_region
+from core.model.characters import get_character
+from core.model.clip import CONTACT_CLASSES
+from core.model.kinematics import limit_violations
+from core.model.library import load_library
+from core.io.resources import resources_dir
 
 FOLDER = resources_dir() / "library_large"
 SAMPLE = {"EYE", "TAP-GLABELLA-PALM", "PINCH-INDEX-TIP-RIGHT", "STROKE-CHEEK", "BOTH-CHEEK-PALM"}

@@ -29,8 +29,8 @@ def test_the_spec_keeps_every_qt_and_vtk_module_in_use(qtbot, tmp_path):
     from app import help
     from app.main_window import MainWindow
     from app.report_render import render_panels
-    from core.characters import get_character
-    from core.library import bundled_library
+    from core.model.characters import get_character
+    from core.model.library import bundled_library
     w = MainWindow(load_bundled=False)
     qtbot.addWidget(w)
     w.show()

@@ -5,16 +5,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from numpy.testing import assert_allclose
 
-from core.character import POINT_INDEX
-from core.characters import bundled_names, get_character
-from core.clip import Clip
-from core.kinematics import forward, limit_violations
+from core.model.character import POINT_INDEX
+from core.model.characters import bundled_names, get_character
+from core.model.clip import Clip
+from core.model.kinematics import forward, limit_violations
 from core.retarget import RetargetSettings, direct, retarget
 from core.retarget.analysis import analyse
 from core.retarget.armik import ArmChain, brute_force, reach, reference_normals, solve
 from core.retarget.fingerik import solve_finger
 from core.retarget.mapping import map_fixed, map_moving
-from core.skeleton import N_DOF, dof
+from core.model.skeleton import N_DOF, dof
 
 TIP = "r_carpal_distal_phalanx_2_tip"
 TARGETS = [n for n in bundled_names() if n != "Joe"]
@@ -150,7 +150,7 @@ def test_unreachable_target_is_flagged_not_nan(joe):
 
 
 def test_finger_ik_moves_secondary_point(joe):
-    from core.skeleton import digit_dofs
+    from core.model.skeleton import digit_dofs
     rng = np.random.default_rng(3)
     idx = digit_dofs("r", "thumb")
     q = np.repeat(pointing_pose()[None], 8, 0)
@@ -219,7 +219,7 @@ def test_settings_validate():
 
 
 def test_batch_equals_clip_by_clip(joe):
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     from core.retarget import retarget_batch
     lib = bundled_library()
     clips = [lib.load(g) for g in ("EYE", "HUMAN", "HIT", "HELLO")]
@@ -235,7 +235,7 @@ def test_hand_kept_out_of_a_larger_head(joe):
     """MOTHER (thumb at the chin, fingers spread) on the big-headed Lili: without the
     head guard the fingers sink into the face; with it, no deeper than the source + 2.5 mm."""
     from core.evaluation.metrics import head_penetration
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     clip = bundled_library().load("MOTHER")
     lili = get_character("Lili")
     src = head_penetration(joe, forward(joe, clip.dof)).max()
@@ -289,7 +289,7 @@ def test_target_proximity_keeps_the_approach_off_a_larger_nose(joe):
     """DREAM goes to the forehead past the nose; on the child YuXin the direct copy's
     path brushes the nose (a few cm) although Joe's stays ~10 cm away.  With
     target_proximity the approach keeps Joe's relative distance."""
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     from core.retarget.analysis import analyse
     clip = bundled_library().load("DREAM")
     yx = get_character("YuXin")

@@ -56,7 +56,7 @@ def test_bad_reviews_file_is_a_one_line_format_error(tmp_path, text, what):
 
 def test_reviews_are_carried_into_a_batch_retargeted_library(small_library, tmp_path):
     from app.batch_job import batch_steps
-    from core.characters import get_character
+    from core.model.characters import get_character
     store = load_reviews(small_library.folder)
     store.set(WordReview("EYE", "Lisa", "needs-work", "anna", note="n", aspects=("contact",)))
     store.set(WordReview("EYE", "YuXin", "approved", "anna"))

@@ -11,11 +11,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.atomic import clean_leftovers, exchange, is_leftover, temp_prefix, write_bytes_atomic
-from core.clip import Clip
+from core.io.atomic import clean_leftovers, exchange, is_leftover, temp_prefix, write_bytes_atomic
+from core.model.clip import Clip
 from core.errors import FormatError
-from core.library import load_library, write_library
-from core.skeleton import N_DOF
+from core.model.library import load_library, write_library
+from core.model.skeleton import N_DOF
 
 def _writer(folder: Path) -> int:
     """Fork a process that rewrites the library at ``folder`` forever; returns its pid

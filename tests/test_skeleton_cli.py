@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from core import bvh as B
-from core.characters import get_character
+from core.io import bvh as B
+from core.model.characters import get_character
 from core.cli import main
 from skeleton_generator import SPECS, build
 
@@ -115,7 +115,7 @@ def test_a_mapping_file_next_to_the_rig_applies_everywhere(files, capsys, tmp_pa
     assert d["mapped"]["vl1"] == {"joint": "spine_03", "found_by": "mapping file"}
     assert "mapping file avatar.mapping.json next to the BVH applied" in d["notes"]
     src = tmp_path / "a.sgclip"
-    from core.library import bundled_library
+    from core.model.library import bundled_library
     bundled_library().load("EYE").save(src)
     out = tmp_path / "out.bvh"
     assert main(["retarget", str(src), "--target", str(rig), "-o", str(out)]) == 0

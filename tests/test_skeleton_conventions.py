@@ -8,13 +8,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core import bvh as B
-from core.bvh_character import clip_from_bvh
-from core.character import POINT_INDEX
-from core.characters import bundled_names, get_character
-from core.kinematics import forward
+from core.io import bvh as B
+from core.io.bvh_character import clip_from_bvh
+from core.model.character import POINT_INDEX
+from core.model.characters import bundled_names, get_character
+from core.model.kinematics import forward
 from core.retarget import retarget
-from core.skeleton import JOINT_INDEX
+from core.model.skeleton import JOINT_INDEX
 from core.skeletons.root import apply_root
 from skeleton_generator import SPECS, _axes, build
 

@@ -4,14 +4,14 @@ import bvhio
 import numpy as np
 import pytest
 
-from core import bvh as B
-from core.bvh_character import character_from_bvh, clip_from_bvh, write_clip_bvh
-from core.characters import get_character
+from core.io import bvh as B
+from core.io.bvh_character import character_from_bvh, clip_from_bvh, write_clip_bvh
+from core.model.characters import get_character
 from core.cli import main
-from core.clip import load_clip
-from core.kinematics import forward
+from core.model.clip import load_clip
+from core.model.kinematics import forward
 from core.retarget import retarget
-from core.skeleton import DOFS, JOINT_INDEX
+from core.model.skeleton import DOFS, JOINT_INDEX
 from core.skeletons.model import import_skeleton
 from core.skeletons.rig import bvh_on_rig, write_on_rig
 from core.skeletons.root import apply_root, carry_root, hip_height

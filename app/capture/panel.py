@@ -15,7 +15,7 @@ from core.capture.live import LiveRetarget
 from core.capture.ports import list_ports
 from core.capture.session import CaptureSession
 from core.errors import SignRetargetError
-from core.library import slug
+from core.model.library import slug
 
 from .demo import REST_LEAD_S, DemoDevices
 from .threads import DeviceThread
@@ -70,7 +70,7 @@ class CapturePanel(QWidget):
         The newest live pose retargeted onto a target set with
         :meth:`set_live_targets`: target name, DOF (70,) radians.
     take_recorded(object)
-        A :class:`core.clip.Clip` when recording stops.
+        A :class:`core.model.clip.Clip` when recording stops.
     status(str)
         One-line status changes (connected, aligned, disconnected, errors).
     """

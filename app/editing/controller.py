@@ -21,7 +21,7 @@ from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMe
 from core.editing import open_document, recovery
 from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
                                save_to_library)
-from core.library import load_library
+from core.model.library import load_library
 from core.retarget import direct
 
 from ..batch_job import engine_available

@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, Q
 
 from core.editing import (DeleteKeys, EditError, Interpolate, Mirror, Paste, ScaleTiming, SetKeys,
                           copy_range)
-from core.skeleton import DIGITS, DOFS, JOINT_DOFS
+from core.model.skeleton import DIGITS, DOFS, JOINT_DOFS
 
 PICK_PX = 12          # how close (pixels) a press must be to a key to grab it
 COLOURS = [(31, 119, 180), (214, 39, 40), (44, 160, 44), (148, 103, 189), (255, 127, 14),

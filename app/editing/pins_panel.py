@@ -13,8 +13,8 @@ from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QPushButton, QStyle, QStyleOptionSlider,
                                QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
 
-from core.character import POINT_NAMES, point_label
-from core.clip import ContactPin
+from core.model.character import POINT_NAMES, point_label
+from core.model.clip import ContactPin
 from core.editing import AddPin, EditError, EditPin, RemovePin
 from core.editing.pins import pin_from_frame
 

@@ -14,9 +14,9 @@ from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QFileDialog, QHBoxLayout, QInputDialog, QPushButton, QTableWidget,
                                QTableWidgetItem, QVBoxLayout, QWidget)
 
-from core.character import POINT_INDEX, POINT_NAMES, point_label
+from core.model.character import POINT_INDEX, POINT_NAMES, point_label
 from core.editing import AddExtraPoint, EditError, RemoveExtraPoint, SetPoint
-from core.skeleton import JOINT_NAMES
+from core.model.skeleton import JOINT_NAMES
 
 COLUMNS = ("point", "label", "joint", "x mm", "y mm", "z mm")
 

@@ -34,8 +34,8 @@ def main(argv=None) -> int:
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
     qapp = QApplication.instance() or QApplication(["screenshot"])
     from core.editing import SetKeys
-    from core.library import bundled_library
-    from core.skeleton import dof
+    from core.model.library import bundled_library
+    from core.model.skeleton import dof
     from ..main_window import MainWindow
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)

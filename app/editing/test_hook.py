@@ -25,9 +25,9 @@ import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
 
-from core.atomic import write_json_atomic
+from core.io.atomic import write_json_atomic
 from core.editing import SetKeys
-from core.skeleton import DOF_INDEX
+from core.model.skeleton import DOF_INDEX
 
 ENV = "SIGNRETARGET_TEST_COMMANDS"
 

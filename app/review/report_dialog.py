@@ -8,7 +8,7 @@ from PySide6.QtSvg import QSvgRenderer
 from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QLabel, QTableWidget,
                                QTableWidgetItem, QVBoxLayout)
 
-from core.atomic import write_text_atomic
+from core.io.atomic import write_text_atomic
 from core.review.report import bars_svg, csv_text, html_report
 from core.review.stats import CONDITION_ROWS
 

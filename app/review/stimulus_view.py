@@ -15,7 +15,7 @@ from PySide6.QtCore import QElapsedTimer, QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
 from pyvistaqt import QtInteractor
 
-from core.kinematics import forward
+from core.model.kinematics import forward
 
 from ..character_actor import CharacterActor
 from ..viewport import BACKGROUND, CAMERAS, VIEW_ANGLE

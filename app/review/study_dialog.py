@@ -7,8 +7,8 @@ from pathlib import Path
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox, QFileDialog, QFormLayout,
                                QHBoxLayout, QLabel, QLineEdit, QPushButton, QSpinBox, QWidget)
 
-from core.characters import bundled_names
-from core.clip import CONTACT_CLASSES
+from core.model.characters import bundled_names
+from core.model.clip import CONTACT_CLASSES
 from core.errors import SignRetargetError
 from core.review.session import EXTENSION, Session
 from core.review.study import CONDITIONS, make_study

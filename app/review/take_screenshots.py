@@ -51,7 +51,7 @@ def main(argv=None) -> int:
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
     qapp = QApplication.instance() or QApplication(["screenshot"])
     from core.cli.cmd_review_report import build_result
-    from core.library import bundled_library, write_library
+    from core.model.library import bundled_library, write_library
     from core.review.reviews import WordReview, load_reviews
     from core.review.session import Session
     from core.review.study import make_study

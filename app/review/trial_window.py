@@ -22,7 +22,7 @@ from PySide6.QtWidgets import (QCompleter, QHBoxLayout, QLabel, QLineEdit, QProg
                                QVBoxLayout, QWidget)
 from superqt.utils import create_worker
 
-from core.characters import get_character
+from core.model.characters import get_character
 from core.review.stimuli import prepare_steps
 
 from .stimulus_view import StimulusView

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from core.kinematics import forward
+from core.model.kinematics import forward
 
 from ..character_actor import CharacterActor
 from ..viewport import BACKGROUND, CAMERAS, SHIRTS, VIEW_ANGLE

@@ -22,10 +22,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..character import POINT_INDEX
-from ..characters import get_character
-from ..kinematics import forward
-from ..library import write_library
+from ..model.character import POINT_INDEX
+from ..model.characters import get_character
+from ..model.kinematics import forward
+from ..model.library import write_library
 from .build_library import PROVENANCE as BUNDLED_PROVENANCE
 from .fksolve import place
 from .keyframes import FPS, AuthoringError, build_clip
@@ -91,7 +91,7 @@ def build_clips(words=None, progress=None):
 
 def build_raw(folder, clips=None):
     """Write the raw-capture variant of every word of the library at ``folder`` (or of ``clips``) to ``folder/raw``."""
-    from ..library import load_library
+    from ..model.library import load_library
     folder = Path(folder)
     clips = clips if clips is not None else [c for _, c in load_library(folder).clips()]
     raw = [_rounded(raw_capture(c), RAW_DECIMALS) for c in clips]
@@ -110,7 +110,7 @@ def build(folder, words=None, progress=None):
 
 
 def main(argv=None) -> int:
-    from ..resources import resources_dir
+    from ..io.resources import resources_dir
     p = argparse.ArgumentParser(prog="python -m core.authoring.build_large",
                                 description="Regenerate the large sign library (resources/library_large).")
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default: resources/library_large)")

@@ -14,8 +14,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..characters import get_character
-from ..library import write_library
+from ..model.characters import get_character
+from ..model.library import write_library
 from .keyframes import FPS, build_clip
 from .raw import RawNoise, raw_capture
 from .signs import SIGNS
@@ -43,7 +43,7 @@ def build(folder, signs=SIGNS, raw_words=RAW_WORDS):
 
 
 def main(argv=None) -> int:
-    from ..resources import library_dir
+    from ..io.resources import library_dir
     p = argparse.ArgumentParser(prog="python -m core.authoring.build_library",
                                 description="Regenerate the bundled standard sign library.")
     p.add_argument("--out", metavar="DIR", default=None, help="output folder (default: resources/library)")

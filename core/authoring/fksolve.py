@@ -7,7 +7,7 @@ while the wrist frame comes as close as the joint limits allow to a wanted
 rotation.  It is a constrained minimisation (scipy's SLSQP: orientation
 error as the objective, the point's position as an equality constraint,
 the character's joint limits as bounds) over plain forward kinematics
-(:func:`core.kinematics.forward`), tried from the current pose and from a
+(:func:`core.model.kinematics.forward`), tried from the current pose and from a
 few fixed starting poses until one is good.  It shares nothing with the engine's analytic arm IK
 (:mod:`core.retarget.armik`), so a library authored with it does not flatter
 that IK.  Same signature as the engine's ``reach``: ``(q_new, ok)``.
@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import minimize
 
-from ..character import POINT_INDEX
-from ..kinematics import forward
-from ..skeleton import DOF_INDEX, JOINT_INDEX, hand_dofs
+from ..model.character import POINT_INDEX
+from ..model.kinematics import forward
+from ..model.skeleton import DOF_INDEX, JOINT_INDEX, hand_dofs
 
 #: position tolerance of an accepted solution, metres
 TOLERANCE = 1e-4

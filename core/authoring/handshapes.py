@@ -1,17 +1,17 @@
 """Named hand shapes as values of the 25 finger DOF of one hand.
 
 Angles are given in degrees for readability and returned in radians.  The DOF
-signs are those of :mod:`core.skeleton` (positive flexion curls a digit toward
+signs are those of :mod:`core.model.skeleton` (positive flexion curls a digit toward
 the palm, positive abduction spreads it away from the middle finger), so the
 same shape means the same anatomy on both hands.  Every shape lies within the
-default finger limits of :mod:`core.skeleton` (checked by the tests).
+default finger limits of :mod:`core.model.skeleton` (checked by the tests).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import DIGITS, DOF_INDEX
+from ..model.skeleton import DIGITS, DOF_INDEX
 
 _CURL = (90.0, 100.0, 60.0)         # MCP, PIP, DIP of a finger closed in a fist
 _STRAIGHT = (0.0, 0.0, 0.0)

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..retarget.armik import reach
-from ..transforms import normalize
+from ..model.transforms import normalize
 
 #: local axes of the wrist frame: fingers point along -Y; the palm faces -X (left) / +X (right)
 FINGERS_LOCAL = np.array([0.0, -1.0, 0.0])

@@ -22,10 +22,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..character import POINT_INDEX
-from ..clip import Clip
-from ..kinematics import forward
-from ..skeleton import DOF_INDEX, JOINT_INDEX, N_DOF
+from ..model.character import POINT_INDEX
+from ..model.clip import Clip
+from ..model.kinematics import forward
+from ..model.skeleton import DOF_INDEX, JOINT_INDEX, N_DOF
 from .handshapes import apply_shape
 from .ik import hand_rotation, reach
 

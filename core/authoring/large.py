@@ -18,9 +18,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..characters import get_character
-from ..kinematics import forward
-from ..skeleton import N_DOF
+from ..model.characters import get_character
+from ..model.kinematics import forward
+from ..model.skeleton import N_DOF
 from . import handshapes
 from .keyframes import Arm, At, Contact, Key, Sign, head_normal
 from .signs import (BACK, BACKHAND, DOWN, FWD, KNUCKLE, LEFT, PAD, PALM, REST, RIGHT, SIGNS, TIP, UP,
@@ -211,7 +211,7 @@ def pinch_shapes(joe) -> dict:
             q, gap = close_fingers(joe, q, "r", a, b, dofs)
             if gap > 1e-3:
                 continue
-            from ..skeleton import DOF_INDEX
+            from ..model.skeleton import DOF_INDEX
             out[f"o-{finger}-{kind}"] = {k: round(float(np.degrees(q[DOF_INDEX[f"r_{k}"]])), 2)
                                          for k in handshapes.SHAPES["open"]}
     return out

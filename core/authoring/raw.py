@@ -26,8 +26,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from ..clip import Clip
-from ..skeleton import DOF_NAMES, hand_dofs
+from ..model.clip import Clip
+from ..model.skeleton import DOF_NAMES, hand_dofs
 
 
 @dataclass(frozen=True)

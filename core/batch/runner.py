@@ -6,8 +6,8 @@ import multiprocessing
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from ..characters import get_character
-from ..library import load_library
+from ..model.characters import get_character
+from ..model.library import load_library
 from .tasks import CHUNK, plan, run_task, write_index
 
 

@@ -11,8 +11,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..clip import now_iso
-from ..library import INDEX, Entry, Library, load_library, slug
+from ..model.clip import now_iso
+from ..model.library import INDEX, Entry, Library, load_library, slug
 
 #: clips per task: large enough for the vectorised engine, small enough to spread
 CHUNK = 8
@@ -70,7 +70,7 @@ def run_task(task: Task) -> list:
 def write_index(library, source, target, out_dir, settings) -> Path | None:
     """The output library's index, once every clip of the target is written; returns
     the folder, or None while clips are missing."""
-    from ..atomic import write_json_atomic
+    from ..io.atomic import write_json_atomic
     out = output_folder(out_dir, library, target)
     if not all((out / e.file).is_file() for e in library.entries):
         return None

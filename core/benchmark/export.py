@@ -19,13 +19,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_json_atomic, write_text_atomic
-from ..bvh_character import write_clip_bvh
-from ..character import POINT_NAMES
-from ..characters import get_character
-from ..clip import Clip
-from ..kinematics import forward
-from ..library import slug
+from ..io.atomic import write_json_atomic, write_text_atomic
+from ..io.bvh_character import write_clip_bvh
+from ..model.character import POINT_NAMES
+from ..model.characters import get_character
+from ..model.clip import Clip
+from ..model.kinematics import forward
+from ..model.library import slug
 from ..retarget import direct
 from ..evaluation.contacts import CONTACT, KINDS, contact_pairs
 from ..evaluation.evaluate import DEFAULT_TARGETS, PENETRATION_MM

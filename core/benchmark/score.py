@@ -15,9 +15,9 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..bvh_character import clip_from_bvh
-from ..character import load_character
-from ..clip import load_clip
+from ..io.bvh_character import clip_from_bvh
+from ..model.character import load_character
+from ..model.clip import load_clip
 from ..errors import FormatError, SignRetargetError
 from ..evaluation.evaluate import _stats, contact_stats
 from ..evaluation.metrics import clip_metrics

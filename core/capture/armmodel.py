@@ -2,7 +2,7 @@
 
 Frames: the tracker reports each sensor's rotation ``Q`` (sensor to
 transmitter) and position in the transmitter frame.  ``A`` (3x3) maps
-transmitter axes into the world frame of :mod:`core.transforms` (Y up, the
+transmitter axes into the world frame of :mod:`core.model.transforms` (Y up, the
 performer faces +Z, left is +X); the default is a FASTRAK transmitter with x
 forward, y to the performer's right, z down.  A sensor taped on a segment has
 a fixed mounting ``M`` (segment frame in the sensor frame), so the segment's
@@ -11,9 +11,9 @@ rest pose, so one rest-pose sample gives ``M = (A Q_rest)^T`` and then
 
     local = W_parent^T W_child = A Q_p,rest Q_p^T Q_c Q_c,rest^T A^T,
 
-decomposed into the joint's DOF axes and signs (:mod:`core.skeleton`) with
-:func:`core.transforms.euler_from_matrix` (shoulder, chest: three DOF) or
-:func:`core.transforms.euler_two_from_matrix` (elbow, wrist: two).  A
+decomposed into the joint's DOF axes and signs (:mod:`core.model.skeleton`) with
+:func:`core.model.transforms.euler_from_matrix` (shoulder, chest: three DOF) or
+:func:`core.model.transforms.euler_two_from_matrix` (elbow, wrist: two).  A
 shoulder's parent is the chest (``vl1``): without a chest sensor the chest is
 taken as upright and still, so arm DOF are chest-relative only with one.
 """
@@ -25,8 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import FormatError
-from ..skeleton import DOFS, JOINT_DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
-from ..transforms import (euler_from_matrix, euler_two_from_matrix, matrix_from_axis_angle,
+from ..model.skeleton import DOFS, JOINT_DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
+from ..model.transforms import (euler_from_matrix, euler_two_from_matrix, matrix_from_axis_angle,
                           matrix_from_axis_index)
 
 SEGMENTS = {"chest": "vl1", "upper_arm": "shoulder", "forearm": "elbow", "hand": "wrist"}
@@ -224,7 +224,7 @@ class TrackerRig:
 def chain_forward(character, dof, joints) -> tuple[dict, dict]:
     """World rotations (N, 3, 3) and positions (N, 3) of ``joints`` and their ancestors only.
 
-    The same result as :func:`core.kinematics.forward` for those joints, at a
+    The same result as :func:`core.model.kinematics.forward` for those joints, at a
     fraction of the cost (an emulator computes one frame per record).
     """
     dof = np.asarray(dof, dtype=np.float64).reshape(-1, N_DOF)

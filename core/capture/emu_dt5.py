@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..characters import get_character
+from ..model.characters import get_character
 from .armmodel import chain_forward
 from .dt5 import ACK, INFO_LENGTH, encode_packet
 from .emulator import Emulator

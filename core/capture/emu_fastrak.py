@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..characters import get_character
-from ..transforms import euler_from_matrix, matrix_from_rotvec, quaternion_from_matrix
+from ..model.characters import get_character
+from ..model.transforms import euler_from_matrix, matrix_from_rotvec, quaternion_from_matrix
 from .armmodel import TrackerRig, default_assignment
 from .emulator import Emulator
 from .fastrak import STATUS_LENGTH, FastrakFormat, encode_record

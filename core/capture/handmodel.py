@@ -1,7 +1,7 @@
 """Glove sensors <-> hand DOF, per-performer calibration and the guided procedure.
 
 Sensor-to-DOF mapping (CyberGlove order, ``capture-devices.md``; ``s`` is the
-glove's side, angles in degrees, signs as in :mod:`core.skeleton`):
+glove's side, angles in degrees, signs as in :mod:`core.model.skeleton`):
 
 =====  ========================  ==============================================
 idx    sensor                    DOF
@@ -49,10 +49,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import write_json_atomic
-from ..clip import now_iso, read_json
+from ..io.atomic import write_json_atomic
+from ..model.clip import now_iso, read_json
 from ..errors import FormatError
-from ..skeleton import DOF_INDEX, N_DOF
+from ..model.skeleton import DOF_INDEX, N_DOF
 
 # name, [(dof suffix, coefficient)], default range (lo, hi) in degrees
 SENSORS_22 = (

@@ -22,7 +22,7 @@ class LiveRetarget(threading.Thread):
     Parameters
     ----------
     targets : list of str
-        Character names or files (see :func:`core.characters.get_character`).
+        Character names or files (see :func:`core.model.characters.get_character`).
     on_result : callable(target, pose, dof, t_done_ns)
         Called from this thread with the offered pose (a ``LivePose``), the
         retargeted DOF (70,) radians and the monotonic time it was done.

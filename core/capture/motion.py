@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import DIGITS, DOF_INDEX, N_DOF, SIDES
+from ..model.skeleton import DIGITS, DOF_INDEX, N_DOF, SIDES
 
 
 class Motion:
@@ -43,7 +43,7 @@ class HeldPose(Motion):
 
 
 class ClipMotion(Motion):
-    """Play a :class:`core.clip.Clip`, holding each frame for ``1/fps`` (zero-order hold).
+    """Play a :class:`core.model.clip.Clip`, holding each frame for ``1/fps`` (zero-order hold).
 
     Holding instead of interpolating means that every device record carries
     exactly one clip frame, so a captured take can be compared with the clip

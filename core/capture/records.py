@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..transforms import matrix_from_euler, matrix_from_quaternion
+from ..model.transforms import matrix_from_euler, matrix_from_quaternion
 
 INCH = 0.0254  # metres
 

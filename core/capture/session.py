@@ -22,8 +22,8 @@ from dataclasses import dataclass
 import numpy as np
 import serial
 
-from ..clip import Clip, now_iso
-from ..skeleton import DOF_NAMES, N_DOF
+from ..model.clip import Clip, now_iso
+from ..model.skeleton import DOF_NAMES, N_DOF
 from .armmodel import TrackerCalibration, default_assignment
 from .handmodel import GloveCalibration, GloveReconstructor
 from .ports import DeviceError

@@ -29,7 +29,7 @@ def _say(message):
 
 
 def run(args):
-    from ..atomic import write_json_atomic
+    from ..io.atomic import write_json_atomic
     from ..retarget.bench import format_table, run_bench
     targets = args.targets.split(",") if args.targets else None
     r = run_bench(args.library, targets, args.stream_frames, args.peer_goals, progress=_say)
@@ -37,7 +37,7 @@ def run(args):
         from ..retarget.bench_scale import scale_rows
         r["scale"] = scale_rows([int(n) for n in args.scale.split(",")], list(r["targets"])[0], _say)
     if args.batch:
-        from ..library import bundled_library, load_library
+        from ..model.library import bundled_library, load_library
         from ..retarget.bench_scale import batch_speedup
         lib = load_library(args.library) if args.library else bundled_library()
         r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, _say)

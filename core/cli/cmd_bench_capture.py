@@ -145,7 +145,7 @@ def run(args):
               "goal": "p99 < 10 ms, 0 lost on a clean stream"}
     _print(result)
     if args.json:
-        from ..atomic import write_json_atomic
+        from ..io.atomic import write_json_atomic
         write_json_atomic(args.json, result)
     return 0
 

@@ -52,7 +52,7 @@ def run_export(args):
 
 
 def run_score(args):
-    from ..atomic import write_json_atomic
+    from ..io.atomic import write_json_atomic
     from ..benchmark.score import score, table
     r = score(args.theirs, args.against, progress=_progress(args))
     print(table(r))

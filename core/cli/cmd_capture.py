@@ -53,7 +53,7 @@ def build_session(args, on_event=None):
     from ..capture.devices import make_driver, parse_spec
     from ..capture.handmodel import load_glove_calibration
     from ..capture.session import CaptureSession
-    from ..clip import read_json
+    from ..model.clip import read_json
     if not args.glove and not args.tracker:
         raise SignRetargetError("give --glove, --tracker or both")
     glove = tracker = None

@@ -14,7 +14,7 @@ def register(sub):
 
 
 def run(args):
-    from ..characters import bundled_names, get_character
+    from ..model.characters import bundled_names, get_character
     rows = []
     for n in bundled_names():
         c = get_character(n)

@@ -56,7 +56,7 @@ def recipe_from_args(args):
 
 
 def _limits(spec, clip):
-    from ..characters import STANDARD, get_character
+    from ..model.characters import STANDARD, get_character
     return get_character(spec or clip.character or STANDARD).limits
 
 
@@ -69,8 +69,8 @@ def _clean(clip, character, recipe, path):
 
 
 def run(args):
-    from ..clip import EXTENSION, load_clip
-    from ..library import load_library, write_library
+    from ..model.clip import EXTENSION, load_clip
+    from ..model.library import load_library, write_library
     recipe = recipe_from_args(args)
     src, dst = Path(args.input), Path(args.output)
     if not src.exists():

@@ -87,9 +87,9 @@ def _write_rig(dst, clip, ch, rig, units) -> int:
 
 
 def run(args):
-    from ..bvh_character import clip_from_bvh, write_clip_bvh
-    from ..characters import get_character
-    from ..clip import load_clip
+    from ..io.bvh_character import clip_from_bvh, write_clip_bvh
+    from ..model.characters import get_character
+    from ..model.clip import load_clip
     src, dst = Path(args.input), Path(args.output)
     kin, kout = _kind(src), _kind(dst)
     if kin == kout == "clip":

@@ -58,7 +58,7 @@ def build(args):
     from ..capture.devices import make_emulator
     from ..capture.emulator import Faults
     from ..capture.motion import ClipMotion, SyntheticMotion
-    from ..clip import load_clip
+    from ..model.clip import load_clip
     try:
         faults = Faults(noise_deg=args.noise, position_noise_mm=args.position_noise, drop=args.drop,
                         garbage=args.garbage, baud=args.baud, wrong_baud=args.wrong_baud,
@@ -105,7 +105,7 @@ def run(args):
     finally:
         emu.stop()
         if args.write_log:
-            from ..atomic import write_json_atomic
+            from ..io.atomic import write_json_atomic
             write_json_atomic(args.write_log, {"emulator": emu.describe(),
                                                "frames_sent": emu.frames_sent,
                                                "overflowed": emu.frames_overflowed,

@@ -54,7 +54,7 @@ def key_frame(clip) -> int:
 
 
 def _render(library, words, targets):
-    from ..characters import get_character
+    from ..model.characters import get_character
     from ..errors import SignRetargetError
     from ..retarget import direct, retarget
     source = get_character(library.character)
@@ -80,8 +80,8 @@ def _render(library, words, targets):
 def pick_library(folder, large: bool):
     """The library of ``--library`` / ``--large`` (default: the bundled one)."""
     from ..errors import SignRetargetError
-    from ..library import bundled_library, load_library
-    from ..resources import resources_dir
+    from ..model.library import bundled_library, load_library
+    from ..io.resources import resources_dir
     if folder and large:
         raise SignRetargetError("give --library or --large, not both")
     if large:
@@ -102,7 +102,7 @@ def _sizes(text) -> list:
 
 def _scale(library, ns, target, progress) -> list:
     """Rows of :func:`core.evaluation.scale.recognizer_scale`, printed as a small table."""
-    from ..characters import get_character
+    from ..model.characters import get_character
     from ..evaluation.scale import recognizer_scale
     progress(f"recognizer scale on {', '.join(map(str, ns))} words")
     rows = recognizer_scale([c for _, c in library.clips()], get_character(library.character),
@@ -116,7 +116,7 @@ def _scale(library, ns, target, progress) -> list:
 
 
 def run(args):
-    from ..atomic import write_json_atomic, write_text_atomic
+    from ..io.atomic import write_json_atomic, write_text_atomic
     from ..evaluation.evaluate import DEFAULT_TARGETS, evaluate_library, table
     from ..evaluation.report import html_report
 

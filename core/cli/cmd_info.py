@@ -29,9 +29,9 @@ def register(sub):
 
 
 def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
-    from ..clip import read_json, Clip
-    from ..character import Character
-    from ..library import load_library
+    from ..model.clip import read_json, Clip
+    from ..model.character import Character
+    from ..model.library import load_library
     p = Path(path)
     if not p.exists():
         raise FormatError("no such file or folder", p)
@@ -62,8 +62,8 @@ def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
 
 
 def _describe_bvh(p, units, mapping, write_mapping) -> dict:
-    from ..atomic import write_json_atomic
-    from ..bvh import read_bvh
+    from ..io.atomic import write_json_atomic
+    from ..io.bvh import read_bvh
     from ..skeletons.describe import describe_skeleton
     from ..skeletons.model import identity_mapping
     b = read_bvh(p)

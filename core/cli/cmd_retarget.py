@@ -44,11 +44,11 @@ def load_motion(path, units="auto", mapping=None):
     """A clip from .sgclip or .bvh, and the character it was recorded on (or None)."""
     p = Path(path)
     if p.suffix.lower() == ".bvh":
-        from ..bvh_character import clip_from_bvh
+        from ..io.bvh_character import clip_from_bvh
         clip, character, report = clip_from_bvh(p, units=None if units == "auto" else units,
                                                 mapping=mapping)
         return clip, character
-    from ..clip import load_clip
+    from ..model.clip import load_clip
     return load_clip(p), None
 
 
@@ -60,7 +60,7 @@ def save_motion(clip, character, path, rig=None, units=None):
         from ..skeletons.rig import write_on_rig
         return write_on_rig(p, clip, character, rig, units)
     if p.suffix.lower() == ".bvh":
-        from ..bvh_character import write_clip_bvh
+        from ..io.bvh_character import write_clip_bvh
         write_clip_bvh(p, clip, character)
     elif p.suffix.lower() == ".sgclip" or p.name.endswith(".json"):
         clip.save(p)
@@ -114,9 +114,9 @@ def summary(result) -> dict:
 
 
 def run(args):
-    from ..characters import get_character
+    from ..model.characters import get_character
     from ..retarget import RetargetSettings, retarget
-    from ..atomic import write_json_atomic
+    from ..io.atomic import write_json_atomic
     clip, own = load_motion(args.input, args.units, args.mapping)
     units = None if args.units == "auto" else args.units
     source = get_character(args.source, units) if args.source else (own or get_character(clip.character or "Joe"))

@@ -36,7 +36,7 @@ def _split(s):
 
 def run_export(args):
     from ..errors import SignRetargetError
-    from ..library import bundled_library, load_library
+    from ..model.library import bundled_library, load_library
     from ..review import elan
     lib = load_library(args.library) if args.library else None
     if args.sessions:
@@ -63,7 +63,7 @@ def run_export(args):
 
 
 def run_import(args):
-    from ..library import bundled_library, load_library
+    from ..model.library import bundled_library, load_library
     from ..review.elan import import_reviews
     from ..review.reviews import load_reviews
     lib = load_library(args.library) if args.library else bundled_library()

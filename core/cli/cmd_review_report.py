@@ -39,8 +39,8 @@ def build_result(paths, library=None, recognizer=True, say=print):
 
 
 def run(args):
-    from ..atomic import write_json_atomic, write_text_atomic
-    from ..library import load_library
+    from ..io.atomic import write_json_atomic, write_text_atomic
+    from ..model.library import load_library
     from ..review.report import csv_text, html_report
     from ..review.stats import table
     lib = load_library(args.library) if args.library else None

@@ -45,8 +45,8 @@ def _split(s):
 
 
 def run_new(args):
-    from ..atomic import write_json_atomic
-    from ..library import bundled_library, load_library
+    from ..io.atomic import write_json_atomic
+    from ..model.library import bundled_library, load_library
     from ..review.session import Session
     from ..review.study import Study, make_study
     if args.spec:

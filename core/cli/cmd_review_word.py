@@ -21,7 +21,7 @@ def register(sub):
 
 def run(args):
     from ..errors import SignRetargetError
-    from ..library import bundled_library, load_library
+    from ..model.library import bundled_library, load_library
     from ..review.reviews import WordReview, load_reviews
     lib = load_library(args.library) if args.library else bundled_library()
     store = load_reviews(lib.folder)

@@ -15,7 +15,7 @@ def register(sub):
 
 
 def run(args):
-    from ..library import bundled_library, load_library
+    from ..model.library import bundled_library, load_library
     lib = load_library(args.library) if args.library else bundled_library()
     if args.json:
         print(json.dumps([{"gloss": e.gloss, "meaning": e.meaning, "contact_class": e.contact_class,

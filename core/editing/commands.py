@@ -1,7 +1,7 @@
 """The editing commands: keys, ranges, poses, pins, sensitive points, whole-clip changes.
 
 Frames are 0-based indices, ranges ``(start, end)`` inclusive; DOF values in
-radians (``core.skeleton`` conventions); ``cols`` are DOF indices.  Every
+radians (``core.model.skeleton`` conventions); ``cols`` are DOF indices.  Every
 command clamps what it writes to the character's joint limits and keeps an
 exact copy of what it overwrites, so undo is bit for bit.
 """
@@ -14,10 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ..character import POINT_INDEX, POINT_NAMES
-from ..clip import ContactPin
+from ..model.character import POINT_INDEX, POINT_NAMES
+from ..model.clip import ContactPin
 from ..errors import SignRetargetError
-from ..skeleton import DOF_INDEX, DOF_NAMES, JOINT_INDEX, N_DOF
+from ..model.skeleton import DOF_INDEX, DOF_NAMES, JOINT_INDEX, N_DOF
 from .document import ExtraPoint
 from .stack import Command
 
@@ -175,7 +175,7 @@ def mirror_dof(rows: np.ndarray) -> np.ndarray:
     """The left-right mirror image of DOF rows (N, n_dof).
 
     Left and right DOF are swapped (one angle means the same anatomical motion
-    on both sides, ``core.skeleton``); chest and head rotation and lateral
+    on both sides, ``core.model.skeleton``); chest and head rotation and lateral
     bend change sign, flexion does not.
     """
     out = rows.copy()
@@ -319,7 +319,7 @@ def check_pin(doc, pin: ContactPin) -> ContactPin:
 
 
 class AddPin(Command):
-    """Add a contact pin (``core.clip.ContactPin``) to the clip."""
+    """Add a contact pin (``core.model.clip.ContactPin``) to the clip."""
 
     text = "Add pin"
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..clip import Clip
+from ..model.clip import Clip
 from .stack import CommandStack
 
 
@@ -96,7 +96,7 @@ class Document:
 def open_document(clip: Clip, character=None, **kw) -> Document:
     """A document for ``clip`` on ``character`` (default: the clip's own character)."""
     if character is None:
-        from ..characters import STANDARD, get_character
+        from ..model.characters import STANDARD, get_character
         try:
             character = get_character(clip.character or STANDARD)
         except Exception:

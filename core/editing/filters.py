@@ -1,7 +1,7 @@
 """Cleanup filters for captured motion: low-pass, Savitzky-Golay, despike, gap filling,
 resampling, trimming.
 
-Every filter takes a :class:`~core.clip.Clip` and returns a new one (the input
+Every filter takes a :class:`~core.model.clip.Clip` and returns a new one (the input
 is not modified); angles are DOF values in radians, filtered per DOF along
 time; root motion, when present, is filtered alongside (translation per
 component, rotation vector per component, except resampling which slerps).
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, filtfilt, savgol_filter
 
-from ..clip import Clip, ContactPin
+from ..model.clip import Clip, ContactPin
 from ..errors import SignRetargetError
 from .rotations import interp_dof, interp_root
 

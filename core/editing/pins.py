@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ..character import point_label
-from ..clip import ContactPin
+from ..model.character import point_label
+from ..model.clip import ContactPin
 from .commands import EditError
 
 

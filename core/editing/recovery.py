@@ -18,9 +18,9 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..atomic import write_json_atomic
-from ..character import Character
-from ..clip import EXTENSION, load_clip
+from ..io.atomic import write_json_atomic
+from ..model.character import Character
+from ..model.clip import EXTENSION, load_clip
 from ..errors import SignRetargetError
 from .commands import ClipData, ReplaceClip
 from .document import Document, ExtraPoint

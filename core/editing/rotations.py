@@ -1,8 +1,8 @@
 """Joint rotations from and back to DOF values, and interpolation on rotations.
 
 A joint's DOF are rotations about fixed axes of its own frame applied in the
-order of :data:`core.skeleton.JOINT_DOFS` (intrinsic, see
-:mod:`core.skeleton`).  Interpolating each DOF angle separately is not
+order of :data:`core.model.skeleton.JOINT_DOFS` (intrinsic, see
+:mod:`core.model.skeleton`).  Interpolating each DOF angle separately is not
 interpolating the joint's rotation; :func:`interp_dof` slerps each joint's
 rotation (scipy ``Slerp``) and decomposes the result back into that joint's
 DOF, picking the Euler branch and the multiple of 2 pi closest to the
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation, Slerp
 
-from ..skeleton import DOFS, JOINT_DOFS
+from ..model.skeleton import DOFS, JOINT_DOFS
 
 _AXIS = "XYZ"
 

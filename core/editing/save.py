@@ -1,7 +1,7 @@
 """Saving a document: the clip file, its library entry, the retargeted version, BVH.
 
-Every write is atomic (through :meth:`core.clip.Clip.save`,
-:func:`core.atomic.write_json_atomic` and :func:`core.bvh.write_bvh`): a
+Every write is atomic (through :meth:`core.model.clip.Clip.save`,
+:func:`core.io.atomic.write_json_atomic` and :func:`core.io.bvh.write_bvh`): a
 failure leaves the previous file as it was.  A save marks the document clean.
 """
 
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..atomic import write_json_atomic
-from ..clip import EXTENSION, Clip
-from ..library import INDEX, Entry, load_library, slug
+from ..io.atomic import write_json_atomic
+from ..model.clip import EXTENSION, Clip
+from ..model.library import INDEX, Entry, load_library, slug
 
 BVH = ".bvh"
 
@@ -106,7 +106,7 @@ def retargeted_name(doc, target_name: str) -> str:
 
 def export_bvh(clip: Clip, character, path, units: str = "m") -> Path:
     """Write ``clip`` on ``character`` as BVH (``.bvh`` added when missing)."""
-    from ..bvh_character import write_clip_bvh
+    from ..io.bvh_character import write_clip_bvh
     target = with_extension(path, BVH)
     write_clip_bvh(target, clip, character, units=units)
     return target

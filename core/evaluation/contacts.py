@@ -32,9 +32,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..character import HAND_SET, HEAD_SET, POINT_INDEX
-from ..kinematics import rest_points
-from ..skeleton import JOINT_INDEX, hand_dofs
+from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
+from ..model.kinematics import rest_points
+from ..model.skeleton import JOINT_INDEX, hand_dofs
 
 #: contact threshold, hand lengths (1.5 cm on Joe)
 CONTACT = 0.015 / 0.1893

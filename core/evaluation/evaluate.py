@@ -14,8 +14,8 @@ import time
 
 import numpy as np
 
-from ..characters import get_character
-from ..clip import CONTACT_CLASSES
+from ..model.characters import get_character
+from ..model.clip import CONTACT_CLASSES
 from ..retarget import direct
 from .contacts import KINDS, prf
 from .metrics import DEFAULT_INFLUENCE, clip_metrics

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import forward
+from ..model.kinematics import forward
 from ..retarget.analysis import RELATIONS, analyse
-from ..skeleton import JOINT_INDEX, hand_dofs
+from ..model.skeleton import JOINT_INDEX, hand_dofs
 
 #: decay length of closeness between the hands, hand lengths (1.9 cm on Joe)
 CLOSENESS_SCALE = 0.1

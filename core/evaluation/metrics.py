@@ -40,11 +40,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import HAND_SET, ellipsoid_depth, head_ellipsoid
-from ..kinematics import forward, limit_violations
+from ..model.character import HAND_SET, ellipsoid_depth, head_ellipsoid
+from ..model.kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
-from ..skeleton import JOINT_INDEX, arm_dofs, hand_dofs
+from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
 from .contacts import contact_metrics
 from .volumes import penetration
 

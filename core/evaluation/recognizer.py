@@ -63,8 +63,8 @@ PLACE_SCALE = 0.25
 
 def _place_mismatch() -> np.ndarray:
     """(55, 55) how different two sensitive points are as places: rest distance on Joe / PLACE_SCALE hand lengths, capped at 1."""
-    from ..characters import get_character
-    from ..kinematics import rest_points
+    from ..model.characters import get_character
+    from ..model.kinematics import rest_points
     joe = get_character("Joe")
     p = rest_points(joe)
     d = np.linalg.norm(p[:, None] - p[None], axis=-1) / (PLACE_SCALE * joe.hand_length())

@@ -18,7 +18,7 @@ import zlib
 
 import numpy as np
 
-from ..skeleton import N_DOF, arm_dofs, hand_dofs
+from ..model.skeleton import N_DOF, arm_dofs, hand_dofs
 from .recognizer import Recognizer
 
 _FINGER = np.array(hand_dofs("l") + hand_dofs("r"))

@@ -19,9 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import HAND_SET, POINT_INDEX, ellipsoid_depth, head_ellipsoid
-from ..kinematics import rest_points
-from ..skeleton import JOINT_INDEX
+from ..model.character import HAND_SET, POINT_INDEX, ellipsoid_depth, head_ellipsoid
+from ..model.kinematics import rest_points
+from ..model.skeleton import JOINT_INDEX
 
 _FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 #: roundness of the chest box (app/body_mesh.py draws it with 0.55)
@@ -56,7 +56,7 @@ def hand_probes(pose) -> np.ndarray:
 
 def torso_box(character):
     """Centre (3,) in the vl1 joint's frame at rest, and half extents (3,), metres."""
-    from ..kinematics import forward
+    from ..model.kinematics import forward
     P = forward(character, np.zeros((1, 70)), joints_only=True).positions[0]
     pts = rest_points(character)
     J = JOINT_INDEX

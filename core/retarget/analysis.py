@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import HAND_SET, HEAD_SET, POINT_NAMES
+from ..model.character import HAND_SET, HEAD_SET, POINT_NAMES
 
 RELATIONS = ("hands", "r-head", "l-head")
 _SETS = {"hands": (HAND_SET["r"], HAND_SET["l"]),

@@ -6,7 +6,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..clip import Clip
+from ..model.clip import Clip
 
 
 @dataclass

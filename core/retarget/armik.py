@@ -36,10 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import POINT_INDEX, ellipsoid_depth, hand_points_mask
-from ..kinematics import forward
-from ..skeleton import DOFS, JOINT_INDEX, PARENT, dof
-from ..transforms import cross3, matrix_from_rotvec, normalize
+from ..model.character import POINT_INDEX, ellipsoid_depth, hand_points_mask
+from ..model.kinematics import forward
+from ..model.skeleton import DOFS, JOINT_INDEX, PARENT, dof
+from ..model.transforms import cross3, matrix_from_rotvec, normalize
 
 ARM_DOF_NAMES = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
                  "elbow_flexion", "elbow_pronation", "wrist_flexion", "wrist_deviation")
@@ -287,7 +287,7 @@ STREAM_ITERS = 5    # pattern-search iterations (from 2 degree steps) from a war
 
 def _compose_rotvec(base, delta):
     """Rotation vector of R(base) @ R(delta), broadcasting."""
-    from ..transforms import rotvec_from_matrix
+    from ..model.transforms import rotvec_from_matrix
     return rotvec_from_matrix(matrix_from_rotvec(base) @ matrix_from_rotvec(delta))
 
 
@@ -597,7 +597,7 @@ def _aligned_rotvecs(sub: _Problem, n_twist=12):
     R0 = _rotation_a_to_b(a, b)                                           # (n, 3, 3)
     tw = np.linspace(-np.pi, np.pi, n_twist, endpoint=False)
     Rt = matrix_from_rotvec(b[:, None, :] * tw[None, :, None])            # (n, T, 3, 3)
-    from ..transforms import rotvec_from_matrix
+    from ..model.transforms import rotvec_from_matrix
     Rrel = np.swapaxes(sub.Rh_src, -1, -2)[:, None] @ Rt @ R0[:, None]
     return rotvec_from_matrix(Rrel)
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
-from ..kinematics import forward
+from ..model.character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
+from ..model.kinematics import forward
 from .analysis import smoothstep
 from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
 

@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from ..character import hand_points_mask
-from ..characters import bundled_names, get_character
-from ..kinematics import forward, limit_violations
+from ..model.character import hand_points_mask
+from ..model.characters import bundled_names, get_character
+from ..model.kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, reference_normals
 from .pipeline import StreamRetargeter
@@ -45,8 +45,8 @@ _WORLD = None
 def _peak_world_acc(character, q, fps):
     """Peak acceleration (m/s^2) of elbows, wrists and index fingertips in world space."""
     global _WORLD
-    from ..character import POINT_INDEX
-    from ..skeleton import JOINT_INDEX
+    from ..model.character import POINT_INDEX
+    from ..model.skeleton import JOINT_INDEX
     if q.shape[0] < 3:
         return 0.0
     P = forward(character, q)
@@ -93,7 +93,7 @@ def _G_of(character, source, q, qs, side, k):
 
 def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, progress=None):
     """Run the benchmark; returns a dict of results (see module docstring)."""
-    from ..library import bundled_library, load_library
+    from ..model.library import bundled_library, load_library
     lib = load_library(library) if library else bundled_library()
     clips = [c for _, c in lib.clips()]
     targets = targets or [n for n in bundled_names() if n != "Joe"]

@@ -21,7 +21,7 @@ import time
 
 def scale_row(words, target):
     """Retarget ``words`` clips (the bundled library repeated) to ``target`` here."""
-    from ..library import bundled_library
+    from ..model.library import bundled_library
     from .api import retarget_batch
     clips = [c for _, c in bundled_library().clips()]
     clips = [clips[k % len(clips)] for k in range(words)]

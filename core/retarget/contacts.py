@@ -26,11 +26,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..character import HAND_SET, HEAD_SET, POINT_INDEX
+from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 
 assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
-from ..kinematics import forward
-from ..skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
+from ..model.kinematics import forward
+from ..model.skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed
 from .weights import temporal_ramp

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
-from ..transforms import cross3, matrix_from_axis_index
+from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
+from ..model.transforms import cross3, matrix_from_axis_index
 
 
 def point_digit(character, k):

@@ -1,4 +1,4 @@
-"""User contact pins (:class:`core.clip.ContactPin`) as retargeting constraints.
+"""User contact pins (:class:`core.model.clip.ContactPin`) as retargeting constraints.
 
 A pin "right index fingertip on the chin, frames 12-30" makes the pair (a, b) the
 key pair of its relation on those frames, whatever the automatic analysis found:
@@ -21,7 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..character import HAND_SET, POINT_INDEX
+from ..model.character import HAND_SET, POINT_INDEX
 from .weights import temporal_ramp
 
 

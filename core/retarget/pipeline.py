@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..characters import get_character
+from ..model.characters import get_character
 from . import stages
 from .api import RetargetResult, RetargetSettings, direct
 from .arms import Context
@@ -189,7 +189,7 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings, bloc
 
 def _block_steps(clips, source, target, settings, ctx):
     """One block of clips laid end to end through :func:`retarget_steps`."""
-    from ..clip import Clip
+    from ..model.clip import Clip
     bounds, a = [], 0
     for c in clips:
         bounds.append((a, a + c.n_frames))
@@ -206,7 +206,7 @@ class StreamRetargeter:
     """Frame-at-a-time retargeting for live capture (keeps the elbow coherent)."""
 
     def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0):
-        from ..clip import Clip
+        from ..model.clip import Clip
         self.source = get_character(source)
         self.target = get_character(target)
         # live preview: accept a slightly lower G for latency (see RetargetSettings.g_good)

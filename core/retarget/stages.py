@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..kinematics import forward
+from ..model.kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts

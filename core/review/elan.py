@@ -28,8 +28,8 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from ..atomic import write_text_atomic
-from ..clip import now_iso
+from ..io.atomic import write_text_atomic
+from ..model.clip import now_iso
 from ..errors import FormatError
 from ..version import software
 from .reviews import ASPECTS, STATUSES, WordReview
@@ -81,8 +81,8 @@ def _child(eaf, tier: str, lt: str, span, value: str, annotator: str = "") -> No
 
 def distances(clip) -> np.ndarray:
     """(N, 3) key-pair distance of each relation (:data:`RELATION_COLUMNS`) of ``clip``, cm."""
-    from ..characters import get_character
-    from ..kinematics import forward
+    from ..model.characters import get_character
+    from ..model.kinematics import forward
     from ..retarget.analysis import analyse
     ch = get_character(clip.character)
     tracks = analyse(forward(ch, clip.dof).points, ch.hand_length())
@@ -253,7 +253,7 @@ def review_items(library, store, targets=None, words=None, reviewed_only: bool =
     The clip is the word on the review's target: the library's own clip when
     the target is the library's character, else the clip retargeted to it.
     """
-    from ..characters import get_character
+    from ..model.characters import get_character
     from ..retarget import retarget_batch
     words = list(words) if words else library.glosses()
     if targets is None:

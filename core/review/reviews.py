@@ -13,7 +13,7 @@ File format ``signretarget-reviews`` version 1 (``docs/review.md``)::
                   "reviewer": "anna", "date": "2026-12-15T03:40:00+00:00",
                   "note": "index lands on the nose", "aspects": ["contact"]}, ...]}
 
-Saved atomically (:func:`core.atomic.write_json_atomic`); read and validated
+Saved atomically (:func:`core.io.atomic.write_json_atomic`); read and validated
 through :mod:`core.io` with :data:`SCHEMA`, any fault a one-line
 :class:`core.errors.FormatError`.
 """
@@ -24,8 +24,8 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .. import io
-from ..atomic import write_json_atomic
-from ..clip import now_iso
+from ..io.atomic import write_json_atomic
+from ..model.clip import now_iso
 
 FORMAT = "signretarget-reviews"
 VERSION = 1

@@ -26,7 +26,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 
 from .. import io
-from ..clip import now_iso
+from ..model.clip import now_iso
 from ..errors import FormatError, SignRetargetError
 from ..version import software
 from .study import CONDITIONS, SCHEMA as STUDY_SCHEMA, Study, Trial

@@ -109,7 +109,7 @@ def recognizer_rates(library, study, clips) -> dict:
     the recognizer's vocabulary is the whole library.  Returns
     ``{"targets": {name: {condition: rate}}, "standard": rate, "trials": {id: word or None}}``.
     """
-    from ..characters import get_character
+    from ..model.characters import get_character
     from ..evaluation.recognizer import Recognizer
     rec = Recognizer.from_library(library, get_character(library.character))
     trials = study.trials()

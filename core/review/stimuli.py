@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from ..characters import get_character
+from ..model.characters import get_character
 from ..errors import SignRetargetError
-from ..library import bundled_library, load_library
+from ..model.library import bundled_library, load_library
 from ..retarget import direct
 
 

@@ -22,7 +22,7 @@ import json
 import random
 from dataclasses import asdict, dataclass, field
 
-from ..clip import CONTACT_CLASSES, now_iso
+from ..model.clip import CONTACT_CLASSES, now_iso
 from ..errors import SignRetargetError
 
 CONDITIONS = ("direct", "retargeted", "standard")
@@ -171,7 +171,7 @@ def select_words(library, mode: str = "all", n: int = 10, classes=(), seed: int 
 
 def make_study(library, targets, conditions=("direct", "retargeted"), mode="all", n=10,
                classes=(), seed=0, name="", library_path="") -> Study:
-    """A study on ``library`` (a :class:`core.library.Library`); see :func:`select_words`."""
+    """A study on ``library`` (a :class:`core.model.library.Library`); see :func:`select_words`."""
     words = select_words(library, mode, n, classes, seed)
     sel = {"mode": mode}
     if mode != "all":

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import POINT_INDEX, Character
-from ..skeleton import DIGITS, JOINT_INDEX, JOINT_NAMES, PARENT
-from ..transforms import matrix_from_axis_angle, matrix_from_axis_index, normalize
+from ..model.character import POINT_INDEX, Character
+from ..model.skeleton import DIGITS, JOINT_INDEX, JOINT_NAMES, PARENT
+from ..model.transforms import matrix_from_axis_angle, matrix_from_axis_index, normalize
 
 
 def tip_point(joint: str):

@@ -1,7 +1,7 @@
 """A character from an imported skeleton: measures, then the file's own geometry.
 
 :func:`third_party_character` measures the rest pose (metres, our axes), builds
-a character with :func:`core.character_builder.build_character` (sensitive
+a character with :func:`core.model.character_builder.build_character` (sensitive
 points from the template scaled to its hand and head), then gives it the
 file's torso, shoulders, arm lengths, fingers and fingertips, and eye joints
 (``docs/bvh.md``).
@@ -11,11 +11,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from .. import bvh as B
+from ..io import bvh as B
 from ..errors import FormatError
-from ..character import POINT_INDEX, Character
-from ..character_builder import FINGER_Z, Measures, build_character
-from ..skeleton import DIGITS, JOINT_INDEX
+from ..model.character import POINT_INDEX, Character
+from ..model.character_builder import FINGER_Z, Measures, build_character
+from ..model.skeleton import DIGITS, JOINT_INDEX
 from .align import hand_alignment
 
 

@@ -30,7 +30,7 @@ from functools import lru_cache
 from pathlib import Path
 
 from ..errors import FormatError
-from ..skeleton import JOINT_NAMES
+from ..model.skeleton import JOINT_NAMES
 from .names import HERE, keys, strip_namespace, stem
 
 #: roles a mapping must fill for the motion to be imported at all

@@ -3,8 +3,8 @@ rest pose and where the imported character's sensitive points come from."""
 
 from __future__ import annotations
 
-from .. import bvh as B
-from ..skeleton import DIGITS
+from ..io import bvh as B
+from ..model.skeleton import DIGITS
 from .axes import stature
 from .model import claims_project, import_skeleton, mapping_report
 from .rest import rest_pose

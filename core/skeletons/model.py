@@ -1,7 +1,7 @@
 """The import model: any BVH hierarchy as it is, a mapping onto our joints, axes and units.
 
 :func:`import_skeleton` reads nothing new from the file: it takes the raw
-:class:`core.bvh.Bvh` (every joint, its own offsets and channels), finds the
+:class:`core.io.bvh.Bvh` (every joint, its own offsets and channels), finds the
 mapping (:func:`detect_mapping`: our own layout, else the name tables, else the
 tree's structure, then an optional mapping file on top), the axes and the unit,
 and keeps the rest pose in our axes and metres.  Joints the mapping does not
@@ -16,9 +16,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import bvh as B
+from ..io import bvh as B
 from ..errors import FormatError
-from ..skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
+from ..model.skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
 from .axes import Axes, detect_axes, resolve_units
 from .conventions import REQUIRED, ROLES, Mapping, by_names
 from .structure import Tree, by_structure, fingers_below
@@ -36,7 +36,7 @@ class ImportSkeleton:
     mapping : the :class:`~core.skeletons.conventions.Mapping` used
     idx : role -> joint index in ``bvh.joints``
     axes : file -> our axes
-    unit, scale, units_source, units_reason : as :func:`core.bvh.resolve_units`
+    unit, scale, units_source, units_reason : as :func:`core.io.bvh.resolve_units`
     rest : (J, 3) rest joint positions, metres, our axes
     """
 
@@ -136,7 +136,7 @@ def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
 
 def read_mapping_file(path, names) -> dict:
     """Role -> BVH joint name (or None) from a mapping file; one-line errors."""
-    from ..clip import read_json
+    from ..model.clip import read_json
     d = read_json(path, "mapping file")
     if not isinstance(d, dict) or not isinstance(d.get("joints"), dict):
         raise FormatError("a mapping file is a JSON object with a 'joints' object "

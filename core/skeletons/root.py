@@ -4,7 +4,7 @@
 or an (N, 6) array: columns 0-2 the pelvis displacement in metres, in our
 world axes (Y up, facing +Z), from its rest position ``character.offsets[0]``;
 columns 3-5 the pelvis world rotation as a rotation vector (radians).  The
-world position of any point ``p`` computed by :func:`core.kinematics.forward`
+world position of any point ``p`` computed by :func:`core.model.kinematics.forward`
 (which keeps the pelvis fixed) is then::
 
     R(root[:, 3:]) @ (p - offsets[0]) + offsets[0] + root[:, :3]
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..transforms import matrix_from_rotvec, rotvec_from_matrix
+from ..model.transforms import matrix_from_rotvec, rotvec_from_matrix
 
 #: below this (metres / radians) on every frame the root is "not moving" and stored as None
 STILL = 1e-9
@@ -70,12 +70,12 @@ def carry_root(clip, source_clip, source, target):
     displacement scaled by ``hip_height(target) / hip_height(source)``.  Returns ``clip``.
 
     ``source`` and ``target``: characters, or names/files for
-    :func:`core.characters.get_character`.  Called by :func:`core.retarget.retarget_steps`
+    :func:`core.model.characters.get_character`.  Called by :func:`core.retarget.retarget_steps`
     (so :func:`core.retarget.retarget` and the app keep root motion)."""
     root = getattr(source_clip, "root", None)
     if root is None or clip.n_frames != root.shape[0]:
         return clip
-    from ..characters import get_character
+    from ..model.characters import get_character
     hs, ht = (hip_height(c if hasattr(c, "offsets") else get_character(c)) if c is not None else 0.0
               for c in (source, target))
     k = ht / hs if hs > 1e-6 and ht > 1e-6 else 1.0

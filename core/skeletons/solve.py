@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..character import Character
-from ..skeleton import DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
-from ..transforms import (euler_from_matrix, matrix_from_axis_angle, matrix_from_axis_index,
+from ..model.character import Character
+from ..model.skeleton import DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
+from ..model.transforms import (euler_from_matrix, matrix_from_axis_angle, matrix_from_axis_index,
                           normalize, quaternion_from_matrix)
 from .align import alignments, min_rotation
 

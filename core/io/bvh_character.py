@@ -4,8 +4,8 @@
   with our joint names and rest offsets; the root has 6 channels, every other
   joint 3 rotation channels ordered with our DOF axes first in their
   application order, value = sign * angle in degrees, unused axes 0.
-* :func:`character_from_bvh`: a :class:`~core.character.Character` from a BVH
-  skeleton's rest pose, built with :func:`core.character_builder.build_character`
+* :func:`character_from_bvh`: a :class:`~core.model.character.Character` from a BVH
+  skeleton's rest pose, built with :func:`core.model.character_builder.build_character`
   from its measures (so the sensitive points come from the template scaled to
   its hand and head), then given the BVH's own torso, arm and finger geometry.
 * :func:`clip_from_bvh`: motion of a project-skeleton BVH (read back exactly)
@@ -24,18 +24,18 @@ from pathlib import Path
 import numpy as np
 
 from . import bvh as B
-from .character import POINT_INDEX, Character
-from .character_builder import build_character
-from .clip import Clip
-from .errors import FormatError
-from .kinematics import forward
-from .skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
-from .skeletons.align import tip_point
-from .skeletons.character import measures, refresh_measures, third_party_character
-from .skeletons.model import claims_project, import_skeleton
-from .skeletons.root import root_from_world, root_summary, root_transform
-from .skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
-from .transforms import euler_from_matrix
+from ..model.character import POINT_INDEX, Character
+from ..model.character_builder import build_character
+from ..model.clip import Clip
+from ..errors import FormatError
+from ..model.kinematics import forward
+from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
+from ..skeletons.align import tip_point
+from ..skeletons.character import measures, refresh_measures, third_party_character
+from ..skeletons.model import claims_project, import_skeleton
+from ..skeletons.root import root_from_world, root_summary, root_transform
+from ..skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
+from ..model.transforms import euler_from_matrix
 
 ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 
@@ -52,7 +52,7 @@ def joint_channels(joint: str) -> tuple:
 # =============================================================================
 def bvh_from_clip(clip: Clip, character: Character, units: str = "m",
                   header: bool = True) -> B.Bvh:
-    """A clip on ``character`` as a :class:`~core.bvh.Bvh` on the project skeleton.
+    """A clip on ``character`` as a :class:`~core.io.bvh.Bvh` on the project skeleton.
 
     The root OFFSET is zero and its position channels hold the character's
     root position, so readers that add and readers that replace the root
@@ -130,7 +130,7 @@ def _check_project(bvh: B.Bvh) -> None:
     for j in bvh.joints:
         if j.name not in JOINT_INDEX:
             raise FormatError(f"unknown joint {j.name!r} in a project-skeleton BVH file "
-                              f"(expected the H-Anim names of core.skeleton)",
+                              f"(expected the H-Anim names of core.model.skeleton)",
                               bvh.path, j.line or None)
         want = PARENT[JOINT_INDEX[j.name]]
         got = bvh.joints[j.parent].name if j.parent >= 0 else None
@@ -151,8 +151,8 @@ def character_from_bvh(src, units: str | None = None, name: str | None = None,
 
     Parameters
     ----------
-    src : path of a BVH file, or a :class:`~core.bvh.Bvh`
-    units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer (see :func:`core.bvh.resolve_units`)
+    src : path of a BVH file, or a :class:`~core.io.bvh.Bvh`
+    units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer (see :func:`core.io.bvh.resolve_units`)
     name : character name (default: the file's stem)
 
     Measures taken from the rest pose (metres): shoulder width (between the
@@ -182,7 +182,7 @@ def _project_character(bvh, scale, nm):
     offsets[0] = trans * scale
     cname = hdr.get("character")
     if isinstance(cname, str) and cname:
-        from .characters import bundled_names, get_character
+        from ..model.characters import bundled_names, get_character
         if cname in bundled_names():
             ch = get_character(cname)
             if np.allclose(ch.offsets, offsets, atol=1e-6):
@@ -249,7 +249,7 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
 
     Parameters
     ----------
-    src : path of a BVH file, or a :class:`~core.bvh.Bvh`
+    src : path of a BVH file, or a :class:`~core.io.bvh.Bvh`
     units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer
     character : the character the motion is solved on; default
         :func:`character_from_bvh` of the same file
@@ -339,7 +339,7 @@ def _make_clip(bvh, ch, dof, root, report, gloss) -> Clip:
 def _clip_character(hdr: dict, ch: Character, bvh: B.Bvh) -> str:
     """What the imported clip names as its character: the header's, a bundled name, or the BVH.
 
-    A BVH path works as a character name: :func:`core.characters.get_character`
+    A BVH path works as a character name: :func:`core.model.characters.get_character`
     rebuilds the character from it.
     """
     if isinstance(hdr.get("character"), str) and hdr["character"]:

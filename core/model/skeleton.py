@@ -1,7 +1,7 @@
 """The project skeleton: joint tree and degrees of freedom (DOF).
 
 The skeleton is fixed for every character; characters differ in rest offsets,
-joint limits, sensitive points and body shape (see :mod:`core.character`).
+joint limits, sensitive points and body shape (see :mod:`core.model.character`).
 
 Joint names follow H-Anim 1.1: ``HumanoidRoot`` (pelvis, fixed), ``vl1``
 (chest), ``vc7`` (neck base), ``skullbase`` (head) and for each side ``s`` in

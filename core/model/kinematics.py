@@ -3,8 +3,8 @@
 ``forward(character, dof)`` takes an ``(N, n_dof)`` array of DOF values in
 radians and returns world rotations ``(N, n_joints, 3, 3)``, world joint
 positions ``(N, n_joints, 3)`` and world sensitive-point positions
-``(N, 55, 3)``.  Conventions: see :mod:`core.transforms` and
-:mod:`core.skeleton`.
+``(N, 55, 3)``.  Conventions: see :mod:`core.model.transforms` and
+:mod:`core.model.skeleton`.
 """
 
 from __future__ import annotations

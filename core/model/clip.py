@@ -15,10 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
-from . import io
-from .atomic import write_json_atomic
+from .. import io
+from ..io.atomic import write_json_atomic
 from .skeleton import DOF_INDEX, DOF_NAMES, N_DOF
-from .version import software
+from ..version import software
 
 FORMAT = "signretarget-clip"
 VERSION = 1
@@ -34,7 +34,7 @@ class ContactPin:
     """A contact the user asks the retargeting to keep.
 
     "Right index fingertip on chin, frames 12-30": sensitive points ``a`` and
-    ``b`` (names from :data:`core.character.POINT_NAMES`) are held at the
+    ``b`` (names from :data:`core.model.character.POINT_NAMES`) are held at the
     distance they have on the source character over frames ``start`` to
     ``end`` (inclusive, 0-based), as a constraint of weight ``weight`` beside
     the automatic key and secondary pairs.  ``name`` is free text for the user.

@@ -2,7 +2,7 @@
 
 A character file is JSON (``*.character.json``), format
 ``signretarget-character`` version 1, documented in ``docs/formats.md``.
-All lengths in metres, limits in degrees.  See :mod:`core.skeleton` for the
+All lengths in metres, limits in degrees.  See :mod:`core.model.skeleton` for the
 joint tree and DOF conventions.
 """
 
@@ -13,11 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import io
-from .atomic import write_json_atomic
-from .errors import FormatError
+from .. import io
+from ..io.atomic import write_json_atomic
+from ..errors import FormatError
 from .skeleton import DIGITS, DOF_INDEX, DOF_NAMES, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF
-from .version import software
+from ..version import software
 
 FORMAT = "signretarget-character"
 VERSION = 1

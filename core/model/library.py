@@ -20,11 +20,11 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import io
-from .atomic import clean_leftovers, make_temp_folder, replace_folder, write_json_atomic
+from .. import io
+from ..io.atomic import clean_leftovers, make_temp_folder, replace_folder, write_json_atomic
 from .clip import EXTENSION, Clip, load_clip
-from .errors import FormatError
-from .version import software
+from ..errors import FormatError
+from ..version import software
 
 FORMAT = "signretarget-library"
 VERSION = 1
@@ -126,7 +126,7 @@ def write_library(folder, clips, name="", character="Joe", provenance=None,
     """Write ``clips`` (iterable of Clip) as a library at ``folder``, atomically.
 
     The library is built in a temporary sibling folder (``.<name>.sr-tmp-<pid>-...``)
-    and put in place with :func:`core.atomic.replace_folder`: an existing library
+    and put in place with :func:`core.io.atomic.replace_folder`: an existing library
     is exchanged with the new one in one step, so there is a complete library at
     ``folder`` at every instant.  ``should_stop()`` is polled between clips; when
     it returns True the partial output is removed and ``None`` is returned,
@@ -172,5 +172,5 @@ def _refuse_foreign(folder: Path) -> None:
 
 
 def bundled_library() -> Library:
-    from .resources import library_dir
+    from ..io.resources import library_dir
     return load_library(library_dir())

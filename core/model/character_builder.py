@@ -8,7 +8,7 @@ hanging, palms facing the thighs, thumbs forward), including the 55 sensitive
 points, which sit on the drawn body surface: head points on the head
 ellipsoid, finger points at the distal phalanges, palm points on the palm.
 
-Regenerate the bundled files with ``python -m core.character_builder``.
+Regenerate the bundled files with ``python -m core.model.character_builder``.
 """
 
 from __future__ import annotations
@@ -218,7 +218,7 @@ def bundled_character(name: str) -> Character:
 
 
 def write_bundled(folder=None) -> list[Path]:
-    from .resources import characters_dir
+    from ..io.resources import characters_dir
     folder = Path(folder) if folder else characters_dir()
     out = []
     for name in BUNDLED:

@@ -6,8 +6,8 @@ from functools import lru_cache
 from pathlib import Path
 
 from .character import Character, load_character
-from .errors import FormatError
-from .resources import characters_dir
+from ..errors import FormatError
+from ..io.resources import characters_dir
 
 STANDARD = "Joe"
 
@@ -40,7 +40,7 @@ def get_character(spec, units: str | None = None) -> Character:
             return _bundled(n)
     p = Path(s)
     if p.suffix.lower() == ".bvh":
-        from .bvh_character import character_from_bvh
+        from ..io.bvh_character import character_from_bvh
         return character_from_bvh(p, units=units)
     if p.exists():
         return load_character(p)
