@@ -6,6 +6,8 @@
   redo, clean index, merging of drag steps, cap);
 * :mod:`.commands` -- the edits (keys, interpolation, copy/paste, mirror, timing,
   poses, pins, sensitive points, whole-clip replacements);
+* :mod:`.pose` -- pose editing: picking a joint or a spot on the body, keying one DOF,
+  dragging a hand point by the arm IK, placing a sensitive point on the body;
 * :mod:`.rotations` -- interpolation of joint rotations (slerp) back to DOF;
 * :mod:`.filters` -- cleanup filters (low-pass, Savitzky-Golay, despike, gap
   filling, resampling, trimming);

@@ -1,0 +1,313 @@
+"""Pose mode in the viewport: pick a joint on the standard character, rotate it, drag a hand.
+
+Edit > Pose mode (P, toolbar *Pose*) turns the standard pane's left mouse
+button into a posing tool; presses that miss the body, and the other panes,
+still turn the camera.
+
+* **Click** on the body: the joint that moves that part is selected (tinted
+  orange) and its DOF appear in the Pose panel.
+* **Drag** on the body: the chosen DOF follows the horizontal mouse motion
+  (:data:`DEG_PER_PX`; Shift: a tenth of it).
+* **Drag** on a finger or the palm: the fingertip or the wrist follows the
+  mouse in the view plane by the arm IK (:func:`core.editing.pose.drag_point`);
+  Ctrl+drag on an arm drags its wrist.
+* **Up / Down** nudge the chosen DOF by :data:`NUDGE_DEG` (Shift: 10 times).
+
+Every change is a command keyed at the timeline's frame; the steps of one drag,
+and a series of nudges or spin-box steps of one DOF, are one undo step.  The
+retargeting of the edit runs in the controller's background worker.
+"""
+
+from __future__ import annotations
+
+import itertools
+import time
+
+import numpy as np
+from PySide6.QtCore import QEvent, QObject, Qt
+from PySide6.QtGui import QAction, QKeySequence
+from PySide6.QtWidgets import QDockWidget
+
+from core.editing import EditError
+from core.editing.pose import drag_point, editable_joint, hand_point, nudge_dof, set_dof
+from core.model.character import POINT_INDEX
+from core.model.skeleton import DIGITS, JOINT_DOFS, JOINT_NAMES
+
+from . import pose_pick
+from .pose_panel import PosePanel
+from .pose_points import add_pick_button, place_point
+
+DEG_PER_PX = 0.5          # a rotating drag: degrees per pixel of horizontal motion
+NUDGE_DEG = 1.0           # Up / Down; Shift: 10 times
+DRAG_START_PX = 3         # a press that moves less than this is a click
+SERIES_GAP_S = 1.0        # nudges further apart than this are separate undo steps
+HIGHLIGHT = np.array([255, 140, 0], np.uint8)
+
+NUDGES = [("pose_up", "Nudge joint &up", "Up", 1.0), ("pose_down", "Nudge joint &down", "Down", -1.0),
+          ("pose_up10", "Nudge joint up x10", "Shift+Up", 10.0),
+          ("pose_down10", "Nudge joint down x10", "Shift+Down", -10.0)]
+
+
+def hand_effector(part: str) -> tuple | None:
+    """(side, point) an IK drag on body part ``part`` moves: the digit's tip for a
+    finger, the wrist for the palm; None off the hands."""
+    side, _, rest = part.partition("_")
+    if side not in ("l", "r"):
+        return None
+    if rest == "wrist":
+        return side, "wrist"
+    for k, d in enumerate(DIGITS, 1):
+        if rest.startswith(d):
+            return side, f"carpal_distal_phalanx_{k}_tip"
+    return None
+
+
+class PoseMode(QObject):
+    """Pose mode of a window's viewport, over the editing controller ``controller``."""
+
+    def __init__(self, controller):
+        super().__init__(controller)
+        self.c, self.w = controller, controller.w
+        self.vp = self.w.viewport
+        self.joint: str | None = None
+        self.col: int | None = None
+        self.point_to_pick: str | None = None     # armed by the point editor's "Pick on body"
+        self._drag = None
+        self._ids = itertools.count()
+        self._series = (None, 0.0)
+        self._tinted = None                       # (body, rows, original rgb)
+        self.panel = PosePanel(self.w)
+        self.dock = self._dock()
+        self.action = self._actions()
+        self.panel.valueTyped.connect(self.type_value)
+        self.panel.dofChosen.connect(self.choose_dof)
+        controller.edited.connect(lambda _cmd: self.refresh())
+        controller.documentChanged.connect(self.refresh)
+        self.w.timeline.frameChanged.connect(lambda _f: self.refresh())
+        self.vp.plotter.installEventFilter(self)
+
+    # ---- setup -----------------------------------------------------------------------
+    def _dock(self) -> QDockWidget:
+        dock = QDockWidget("Pose", self.w, objectName="poseDock")
+        dock.setWidget(self.panel)
+        self.w.addDockWidget(Qt.BottomDockWidgetArea, dock)
+        self.w.tabifyDockWidget(self.c.curves_dock, dock)
+        self.w.diagnostics_dock.raise_()
+        return dock
+
+    def _actions(self) -> QAction:
+        a = QAction("&Pose mode", self.w, objectName="action_pose_mode", checkable=True)
+        a.setShortcut(QKeySequence("P"))
+        a.setIconText("Pose")
+        a.setToolTip("Pose the standard character in the viewport: click a joint, drag to rotate it, "
+                     "drag a fingertip or the palm to move the hand (P)")
+        a.toggled.connect(self.set_enabled)
+        self.c.edit_menu.addSeparator()
+        self.c.edit_menu.addAction(a)
+        nudge = self.c.edit_menu.addMenu("Nudge &joint")
+        acts = {"pose_mode": a}
+        for name, text, key, steps in NUDGES:
+            n = QAction(text, self.w, objectName=f"action_{name}", enabled=False)
+            n.setShortcut(QKeySequence(key))
+            n.triggered.connect(lambda _=False, s=steps: self.nudge(s))
+            nudge.addAction(n)
+            acts[name] = n
+        for b in acts.values():
+            self.w.addAction(b)
+        self.w.actions_by_name.update(acts)
+        self.w.toolbar.addSeparator()
+        self.w.toolbar.addAction(a)
+        return a
+
+    def set_enabled(self, on: bool) -> None:
+        """Turn pose mode on or off (the toolbar button and Edit > Pose mode)."""
+        self.action.setChecked(bool(on))
+        self.vp.plotter.setCursor(Qt.CrossCursor if on else Qt.ArrowCursor)
+        if on:
+            self.dock.show()
+            self.dock.raise_()
+            self.w.statusBar().showMessage("Pose mode: click a joint of the standard character", 6000)
+        else:
+            self.select(None)
+        self._update_actions()
+
+    @property
+    def enabled(self) -> bool:
+        return self.action.isChecked()
+
+    def _update_actions(self) -> None:
+        on = self.enabled and self.col is not None and self.c.doc is not None
+        for name, *_ in NUDGES:
+            self.w.actions_by_name[name].setEnabled(on)
+
+    # ---- selection and display -------------------------------------------------------
+    def select(self, joint: str | None, col: int | None = None) -> None:
+        """Select ``joint`` (one with DOF, or None) and its DOF ``col`` (default: its first)."""
+        if joint is not None and not JOINT_DOFS[joint]:
+            joint = None
+        self.joint = joint
+        self.col = None if joint is None else (col if col in JOINT_DOFS[joint] else JOINT_DOFS[joint][0])
+        doc = self.c.doc
+        self.panel.set_joint(joint, doc.limits if doc is not None else None)
+        if self.col is not None:
+            self.panel.choose(self.col)
+        self._series = (None, 0.0)
+        self.refresh()
+
+    def choose_dof(self, col: int) -> None:
+        if self.joint is not None and col in JOINT_DOFS[self.joint]:
+            self.col = col
+            self._series = (None, 0.0)
+
+    def refresh(self) -> None:
+        """Show the selected joint's values at the current frame and its highlight."""
+        doc = self.c.doc
+        if self.joint is not None and doc is not None:
+            f = self.frame()
+            self.panel.show_values(f"{self.joint} at frame {f}", doc.clip.dof[f])
+        self._highlight()
+        self._update_actions()
+
+    def frame(self) -> int:
+        doc = self.c.doc
+        return min(max(self.w.timeline.frame, 0), doc.clip.n_frames - 1)
+
+    def _highlight(self) -> None:
+        """Tint the body parts the selected joint moves (the source pane's actor)."""
+        actor = self.vp.actors["source"]
+        body = None if actor is None else actor.body
+        if self._tinted is not None:
+            old, rows, rgb = self._tinted
+            if old is body:
+                old.mesh.point_data["rgb"][rows] = rgb
+                old.mesh.GetPointData().GetArray("rgb").Modified()
+            self._tinted = None
+        if body is None or self.joint is None:
+            self.vp.request_render()
+            return
+        rows = np.concatenate([np.arange(a, b) for j, a, b in body.ranges
+                               if editable_joint(JOINT_NAMES[j]) == self.joint] or [np.arange(0)])
+        self._tinted = (body, rows, body.mesh.point_data["rgb"][rows].copy())
+        body.mesh.point_data["rgb"][rows] = HIGHLIGHT
+        body.mesh.GetPointData().GetArray("rgb").Modified()
+        self.vp.request_render()
+
+    # ---- edits -------------------------------------------------------------------------
+    def _push(self, make) -> object | None:
+        if self.c.doc is None:
+            return None
+        try:
+            return self.c.push(make())
+        except (EditError, ValueError) as e:
+            self.w.statusBar().showMessage(str(e), 6000)
+            return None
+
+    def _series_id(self):
+        """One merge id for a run of nudges / typed steps of one DOF at one frame."""
+        key, t = self._series
+        now = time.monotonic()
+        want = (self.col, self.frame())
+        if key is None or key[:2] != want or now - t > SERIES_GAP_S:
+            self.c.doc.stack.end_merge()
+            key = want + (next(self._ids),)
+        self._series = (key, now)
+        return ("pose-series",) + key
+
+    def nudge(self, steps: float) -> None:
+        """Change the chosen DOF by ``steps`` x :data:`NUDGE_DEG` at the current frame."""
+        if self.col is None or self.c.doc is None:
+            return
+        col, f = self.col, self.frame()
+        self._push(lambda: nudge_dof(self.c.doc, f, col, np.radians(NUDGE_DEG * steps), self._series_id()))
+
+    def type_value(self, col: int, value: float) -> None:
+        """A value typed or stepped in the Pose panel (radians)."""
+        if self.c.doc is None:
+            return
+        self.col = col
+        self.panel.choose(col)
+        f = self.frame()
+        self._push(lambda: set_dof(self.c.doc, f, col, value, self._series_id()))
+
+    # ---- mouse -------------------------------------------------------------------------
+    def eventFilter(self, obj, ev) -> bool:
+        t = ev.type()
+        if t == QEvent.MouseButtonPress and ev.button() == Qt.LeftButton:
+            return self._press(ev)
+        if t == QEvent.MouseMove and self._drag is not None:
+            self._move(ev)
+            return True
+        if t == QEvent.MouseButtonRelease and self._drag is not None and ev.button() == Qt.LeftButton:
+            self._release()
+            return True
+        return False
+
+    def _press(self, ev) -> bool:
+        if self.c.doc is None or not (self.enabled or self.point_to_pick):
+            return False
+        x, y = pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y())
+        hit = pose_pick.pick_body(self.vp, x, y)
+        if hit is None:
+            return False                       # the camera turns
+        if self.point_to_pick:
+            place_point(self, hit)
+            return True
+        mods = ev.modifiers()
+        eff = hand_effector(hit.part)
+        if mods & Qt.ControlModifier and hit.part.startswith(("l_", "r_")):
+            eff = (hit.part[0], "wrist")
+        elif mods & Qt.ShiftModifier:
+            eff = None                         # Shift on a hand: rotate its joint instead
+        self.select(editable_joint(hit.part), self.col)
+        self._drag = _Drag(self, hit, eff, (x, y), next(self._ids))
+        return True
+
+    def _move(self, ev) -> None:
+        x, y = pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y())
+        self._drag.move(x, y, bool(ev.modifiers() & Qt.ShiftModifier))
+
+    def _release(self) -> None:
+        drag, self._drag = self._drag, None
+        if drag.active and self.c.doc is not None:
+            self.c.doc.stack.end_merge()
+        self._series = (None, 0.0)
+
+
+class _Drag:
+    """One press-move-release on the body: rotates a DOF or drags a hand point by IK."""
+
+    def __init__(self, mode: PoseMode, hit, effector, xy, ident):
+        self.m, self.hit, self.effector, self.xy0 = mode, hit, effector, xy
+        self.id = ("pose-drag", ident)
+        self.active = False
+        self.col = mode.col
+        doc, f = mode.c.doc, mode.frame()
+        self.frame = f
+        self.start_value = None if self.col is None else float(doc.clip.dof[f, self.col])
+        if effector is not None:
+            side, point = effector
+            k = POINT_INDEX[hand_point(side, point)]
+            self.start_effector = pose_pick.to_drawn(mode.vp, mode.vp.poses["source"].points[f, k])
+
+    def move(self, x: int, y: int, fine: bool) -> None:
+        dx, dy = x - self.xy0[0], y - self.xy0[1]
+        if not self.active and max(abs(dx), abs(dy)) < DRAG_START_PX:
+            return
+        self.active = True
+        doc, vp = self.m.c.doc, self.m.vp
+        if self.effector is not None:
+            grab = pose_pick.view_plane_point(vp, x, y, self.hit.drawn)
+            target = pose_pick.to_world(vp, self.start_effector + grab - self.hit.drawn)
+            side, point = self.effector
+            self.m._push(lambda: drag_point(doc, self.frame, side, point, target, self.id))
+        elif self.col is not None:
+            value = self.start_value + np.radians(dx * DEG_PER_PX * (0.1 if fine else 1.0))
+            self.m._push(lambda: set_dof(doc, self.frame, self.col, value, self.id))
+
+
+def install_pose_mode(controller) -> PoseMode:
+    """Add pose mode (Edit menu, toolbar, Pose dock, viewport picking) to the controller's
+    window, and *Pick on body* to its Sensitive points panel."""
+    mode = PoseMode(controller)
+    add_pick_button(controller.points, mode)
+    return mode
