@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core.editing import open_document
-from core.editing.pose import (WRIST_POINT, drag_point, editable_joint, nearest_bone, nudge_dof,
+from core.editing.pose import (WRIST_POINT, blend_weights, drag_point, editable_joint, nearest_bone, nudge_dof,
                                pick_on_body, pick_point, set_dof)
 from core.editing.commands import EditError
 from core.model.character import POINT_INDEX
@@ -154,3 +154,34 @@ def test_pick_point_moves_a_sensitive_point_onto_the_body_and_undoes(doc):
     assert doc.state() == before
     with pytest.raises(EditError):
         pick_point(doc, frame, "no_such_pt", x)
+
+
+def test_blended_key_fades_over_the_radius_and_undoes(doc):
+    before = doc.state()
+    col = dof("r_elbow_flexion")
+    q0 = doc.clip.dof.copy()
+    doc.stack.push(set_dof(doc, 10, col, q0[10, col] + 0.4, radius=3))
+    d = doc.clip.dof[:, col] - q0[:, col]
+    assert d[10] == pytest.approx(0.4)
+    assert np.all(d[:7] == 0) and np.all(d[14:] == 0)                  # frames 7..13 only
+    assert np.allclose(d[7:10], d[13:10:-1]) and np.all(np.diff(d[7:11]) > 0)   # symmetric bell
+    assert np.array_equal(np.delete(doc.clip.dof, col, 1), np.delete(q0, col, 1))
+    assert doc.stack._done[-1].frames == (7, 13)
+    doc.stack.undo()
+    assert doc.state() == before
+
+
+def test_blended_drag_measures_from_the_start_of_the_drag(doc):
+    side, frame, radius = "r", 9, 4
+    base = doc.clip.dof.copy()
+    start = world(doc, frame).points[0, POINT_INDEX[TIP]]
+    for t in np.linspace(0.25, 1.0, 4):
+        doc.stack.push(drag_point(doc, frame, side, TIP, start + t * np.array([0.0, 0.05, 0.05]),
+                                  merge_id="d", radius=radius, base=base))
+    assert doc.stack.index == 1
+    frames, w = blend_weights(doc.clip.n_frames, frame, radius)
+    expect = base[frames] + w[:, None] * (doc.clip.dof[frame] - base[frame])
+    assert np.allclose(doc.clip.dof[frames], np.clip(expect, doc.limits[:, 0], doc.limits[:, 1]), atol=1e-12)
+    assert np.array_equal(doc.clip.dof[frame + radius + 1:], base[frame + radius + 1:])
+    got = world(doc, frame).points[0, POINT_INDEX[TIP]]
+    assert np.linalg.norm(got - (start + [0.0, 0.05, 0.05])) < 1e-3

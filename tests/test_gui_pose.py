@@ -174,3 +174,15 @@ def test_pick_on_body_places_the_selected_sensitive_point(win):
     assert win.viewport.actors["source"].character is doc.character   # redrawn with the moved point
     win.actions_by_name["undo"].trigger()
     assert JOINT_NAMES[doc.character.point_joint[k]] != "r_elbow"
+
+
+def test_blend_fades_a_nudge_into_the_frames_around(win, qtbot):
+    pm, doc = win.editing.pose, win.editing.doc
+    pm.select("r_elbow")
+    pm.panel.blend.setValue(5)
+    q0 = doc.clip.dof.copy()
+    win.actions_by_name["pose_up10"].trigger()
+    d = np.degrees(doc.clip.dof[:, EL] - q0[:, EL])
+    assert d[FRAME] == pytest.approx(10.0)
+    assert 0 < d[FRAME - 5] < d[FRAME - 1] < 10 and np.all(d[FRAME + 6:] == 0) and np.all(d[:FRAME - 5] == 0)
+    assert doc.stack._done[-1].frames == (FRAME - 5, FRAME + 5)

@@ -34,7 +34,7 @@ from core.model.character import POINT_INDEX
 from core.model.skeleton import DIGITS, JOINT_DOFS, JOINT_NAMES
 
 from . import pose_pick
-from .pose_panel import PosePanel
+from .pose_panel import PosePanel, joint_label
 from .pose_points import add_pick_button, place_point
 
 DEG_PER_PX = 0.5          # a rotating drag: degrees per pixel of horizontal motion
@@ -135,6 +135,11 @@ class PoseMode(QObject):
     def enabled(self) -> bool:
         return self.action.isChecked()
 
+    @property
+    def radius(self) -> int:
+        """Frames on either side a change fades into (the panel's Blend)."""
+        return self.panel.blend.value()
+
     def _update_actions(self) -> None:
         on = self.enabled and self.col is not None and self.c.doc is not None
         for name, *_ in NUDGES:
@@ -164,7 +169,7 @@ class PoseMode(QObject):
         doc = self.c.doc
         if self.joint is not None and doc is not None:
             f = self.frame()
-            self.panel.show_values(f"{self.joint} at frame {f}", doc.clip.dof[f])
+            self.panel.show_values(f, doc.clip.dof[f])
         self._highlight()
         self._update_actions()
 
@@ -218,7 +223,8 @@ class PoseMode(QObject):
         if self.col is None or self.c.doc is None:
             return
         col, f = self.col, self.frame()
-        self._push(lambda: nudge_dof(self.c.doc, f, col, np.radians(NUDGE_DEG * steps), self._series_id()))
+        self._push(lambda: nudge_dof(self.c.doc, f, col, np.radians(NUDGE_DEG * steps), self._series_id(),
+                                     self.radius))
 
     def type_value(self, col: int, value: float) -> None:
         """A value typed or stepped in the Pose panel (radians)."""
@@ -227,7 +233,7 @@ class PoseMode(QObject):
         self.col = col
         self.panel.choose(col)
         f = self.frame()
-        self._push(lambda: set_dof(self.c.doc, f, col, value, self._series_id()))
+        self._push(lambda: set_dof(self.c.doc, f, col, value, self._series_id(), self.radius))
 
     # ---- mouse -------------------------------------------------------------------------
     def eventFilter(self, obj, ev) -> bool:
@@ -259,6 +265,8 @@ class PoseMode(QObject):
         elif mods & Qt.ShiftModifier:
             eff = None                         # Shift on a hand: rotate its joint instead
         self.select(editable_joint(hit.part), self.col)
+        if self.joint is not None:
+            self.w.statusBar().showMessage(f"Selected the {joint_label(self.joint)}", 4000)
         self._drag = _Drag(self, hit, eff, (x, y), next(self._ids))
         return True
 
@@ -283,6 +291,7 @@ class _Drag:
         self.col = mode.col
         doc, f = mode.c.doc, mode.frame()
         self.frame = f
+        self.base = doc.clip.dof.copy()        # what the drag's steps are measured from
         self.start_value = None if self.col is None else float(doc.clip.dof[f, self.col])
         if effector is not None:
             side, point = effector
@@ -299,10 +308,11 @@ class _Drag:
             grab = pose_pick.view_plane_point(vp, x, y, self.hit.drawn)
             target = pose_pick.to_world(vp, self.start_effector + grab - self.hit.drawn)
             side, point = self.effector
-            self.m._push(lambda: drag_point(doc, self.frame, side, point, target, self.id))
+            self.m._push(lambda: drag_point(doc, self.frame, side, point, target, self.id,
+                                            self.m.radius, self.base))
         elif self.col is not None:
             value = self.start_value + np.radians(dx * DEG_PER_PX * (0.1 if fine else 1.0))
-            self.m._push(lambda: set_dof(doc, self.frame, self.col, value, self.id))
+            self.m._push(lambda: set_dof(doc, self.frame, self.col, value, self.id, self.m.radius, self.base))
 
 
 def install_pose_mode(controller) -> PoseMode:

@@ -10,15 +10,32 @@ from __future__ import annotations
 
 import numpy as np
 from PySide6.QtCore import Signal
-from PySide6.QtWidgets import (QButtonGroup, QDoubleSpinBox, QGridLayout, QLabel, QRadioButton,
-                               QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QButtonGroup, QDoubleSpinBox, QGridLayout, QHBoxLayout, QLabel,
+                               QRadioButton, QSpinBox, QVBoxLayout, QWidget)
 
 from core.model.skeleton import DOFS, JOINT_DOFS
 
 HELP = ("Pose mode (P): click a joint on the standard character to select it; drag on the "
         "body to rotate the chosen DOF, drag a fingertip or the palm to move the hand by IK "
         "(Ctrl+drag on the arm: the wrist); Up/Down nudge the chosen DOF by 1 degree "
-        "(Shift: 10).  Every change is keyed at the current frame.")
+        "(Shift: 10).  Every change is keyed at the current frame and, with Blend, faded into "
+        "the frames around it.")
+
+
+BODY_LABELS = {"HumanoidRoot": "pelvis", "vl1": "chest", "vc7": "neck", "skullbase": "head"}
+PHALANX = {"1": "base joint", "2": "middle joint", "3": "end joint"}
+
+
+def joint_label(joint: str) -> str:
+    """'right elbow', 'left index finger, middle joint', 'chest' for a joint name."""
+    if joint in BODY_LABELS:
+        return BODY_LABELS[joint]
+    side, _, rest = joint.partition("_")
+    side = {"l": "left", "r": "right"}[side]
+    if rest[-1] in PHALANX:
+        digit = rest[:-1]
+        return f"{side} {digit}{'' if digit == 'thumb' else ' finger'}, {PHALANX[rest[-1]]}"
+    return f"{side} {rest}"
 
 
 def dof_label(col: int) -> str:
@@ -46,10 +63,21 @@ class PosePanel(QWidget):
         hint.setWordWrap(True)
         hint.setStyleSheet("color: #555;")
         self.grid = QGridLayout()
+        self.blend = QSpinBox(self, objectName="poseBlend")
+        self.blend.setRange(0, 60)
+        self.blend.setPrefix("+/- ")
+        self.blend.setSuffix(" frames")
+        self.blend.setToolTip("Fade each pose change into this many frames on either side "
+                              "(0: the current frame only)")
+        row = QHBoxLayout()
+        row.addWidget(QLabel("Blend into", self))
+        row.addWidget(self.blend)
+        row.addStretch(1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
         lay.addWidget(self.title)
         lay.addLayout(self.grid)
+        lay.addLayout(row)
         lay.addWidget(hint)
         lay.addStretch(1)
         self.group = QButtonGroup(self)
@@ -63,7 +91,9 @@ class PosePanel(QWidget):
         for b in self.group.buttons():
             self.group.removeButton(b)
         while self.grid.count():
-            self.grid.takeAt(0).widget().deleteLater()
+            old = self.grid.takeAt(0).widget()
+            old.hide()                 # gone now, deleted when the event loop next runs
+            old.deleteLater()
         self.spins = {}
         self.joint = joint
         if joint is None:
@@ -80,19 +110,21 @@ class PosePanel(QWidget):
             spin.setSuffix(" deg")
             spin.setKeyboardTracking(False)        # a typed value counts when it is entered
             spin.valueChanged.connect(lambda v, c=col: self._typed(c, v))
+            spin.setMinimumWidth(110)
             self.grid.addWidget(rb, row, 0)
-            self.grid.addWidget(QLabel(f"{lo:.0f} to {hi:.0f}", self), row, 1)
-            self.grid.addWidget(spin, row, 2)
+            self.grid.addWidget(spin, row, 1)
+            self.grid.addWidget(QLabel(f"limits {lo:.0f} to {hi:.0f} deg", self), row, 2)
             self.spins[col] = spin
+        self.grid.setColumnStretch(3, 1)
 
     def choose(self, col: int) -> None:
         b = self.group.button(col)
         if b is not None:
             b.setChecked(True)
 
-    def show_values(self, joint_title: str, q) -> None:
-        """Show pose ``q`` (n_dof,) radians; ``joint_title`` heads the panel."""
-        self.title.setText(joint_title)
+    def show_values(self, frame: int, q) -> None:
+        """Show pose ``q`` (n_dof,) radians of 0-based ``frame`` (shown 1-based, as the timeline)."""
+        self.title.setText(f"<b>{joint_label(self.joint)}</b> ({self.joint}) at frame {frame + 1}")
         self._filling = True
         for col, spin in self.spins.items():
             spin.setValue(float(np.degrees(q[col])))

@@ -6,8 +6,8 @@ turns clicks into points of the character's world frame (metres,
 
 * :func:`nearest_bone` / :func:`pick_on_body` -- which joint a point on the body
   belongs to, and the point's offset in that joint's frame;
-* :func:`set_dof` / :func:`nudge_dof` -- key one DOF at one frame (clamped to the
-  limits);
+* :func:`key_pose`, :func:`set_dof` / :func:`nudge_dof` -- key DOF at one frame
+  (clamped to the limits), optionally faded into the frames around it;
 * :func:`drag_point` -- move a sensitive point of a hand to a target with the
   analytic arm IK (:func:`core.retarget.armik.reach`), keyed at one frame;
 * :func:`pick_point` -- fix a sensitive point where the body was clicked.
@@ -129,7 +129,42 @@ def _pick(pose, joint, x, distance) -> BodyPick:
     return BodyPick(joint, editable_joint(joint), R.T @ (x - p), distance)
 
 
-# ---- one DOF -------------------------------------------------------------------
+# ---- keying at one frame ----------------------------------------------------------
+def _frame(doc, frame) -> int:
+    f = int(frame)
+    if not 0 <= f < doc.clip.n_frames:
+        raise EditError(f"frame {frame} is not inside 0..{doc.clip.n_frames - 1}")
+    return f
+
+
+def blend_weights(n_frames: int, frame: int, radius: int) -> tuple:
+    """Frames ``frame - radius .. frame + radius`` inside the clip and their weights: a
+    raised cosine, 1 at ``frame``, fading to 0 one frame beyond the radius."""
+    r = max(int(radius), 0)
+    k = np.arange(max(0, frame - r), min(n_frames - 1, frame + r) + 1)
+    return k, 0.5 * (1.0 + np.cos(np.pi * (k - frame) / (r + 1)))
+
+
+def key_pose(doc, frame: int, cols, row, radius: int = 0, base=None, merge_id=None) -> SetKeys:
+    """Key DOF ``cols`` at ``frame`` to ``row`` (radians, clamped to the limits).
+
+    With ``radius`` > 0 the change also reaches the ``radius`` frames on either
+    side, fading out (:func:`blend_weights`), so the edit blends into the motion
+    instead of making a one-frame spike.  The change is measured from ``base``
+    (the (n_frames, n_dof) DOF before the interaction began; default: the
+    document's now), so the steps of one drag do not pile up on the neighbours.
+    """
+    f = _frame(doc, frame)
+    c = np.atleast_1d(np.asarray(cols, dtype=np.int64))
+    base = doc.clip.dof if base is None else np.asarray(base, dtype=np.float64)
+    if base.shape != doc.clip.dof.shape:
+        raise EditError(f"the base motion must have shape {doc.clip.dof.shape}")
+    frames, w = blend_weights(doc.clip.n_frames, f, radius)
+    delta = doc.clamp(np.asarray(row, dtype=np.float64).reshape(1, -1), c) - base[f, c]
+    values = base[np.ix_(frames, c)] + w[:, None] * delta
+    return SetKeys(doc, frames, c, values, merge_id=merge_id)
+
+
 def _dof_col(col) -> int:
     c = int(col)
     if not 0 <= c < len(DOFS):
@@ -137,22 +172,23 @@ def _dof_col(col) -> int:
     return c
 
 
-def set_dof(doc, frame: int, col: int, value: float, merge_id=None) -> SetKeys:
-    """Key DOF ``col`` at ``frame`` to ``value`` (radians, clamped to the limits)."""
+def set_dof(doc, frame: int, col: int, value: float, merge_id=None, radius: int = 0,
+            base=None) -> SetKeys:
+    """Key DOF ``col`` at ``frame`` to ``value`` (radians, clamped to the limits); see
+    :func:`key_pose` for ``radius`` and ``base``."""
     c = _dof_col(col)
     if not np.isfinite(value):
         raise EditError(f"a joint angle must be a finite number, got {value!r}")
-    cmd = SetKeys(doc, [frame], [c], [[float(value)]], merge_id=merge_id)
+    cmd = key_pose(doc, frame, [c], [float(value)], radius, base, merge_id)
     cmd.text = f"Rotate {DOFS[c].joint}"
     return cmd
 
 
-def nudge_dof(doc, frame: int, col: int, delta: float, merge_id=None) -> SetKeys:
-    """Key DOF ``col`` at ``frame`` to its value plus ``delta`` (radians, clamped)."""
-    f = int(frame)
-    if not 0 <= f < doc.clip.n_frames:
-        raise EditError(f"frame {frame} is not inside 0..{doc.clip.n_frames - 1}")
-    return set_dof(doc, f, col, doc.clip.dof[f, _dof_col(col)] + float(delta), merge_id)
+def nudge_dof(doc, frame: int, col: int, delta: float, merge_id=None, radius: int = 0) -> SetKeys:
+    """Key DOF ``col`` at ``frame`` to its value plus ``delta`` (radians, clamped); the
+    neighbours within ``radius`` move by the faded delta."""
+    f = _frame(doc, frame)
+    return set_dof(doc, f, col, doc.clip.dof[f, _dof_col(col)] + float(delta), merge_id, radius)
 
 
 # ---- IK drag -----------------------------------------------------------------------
@@ -168,29 +204,29 @@ def hand_point(side: str, name: str) -> str:
     return full
 
 
-def drag_point(doc, frame: int, side: str, point_name: str, target_xyz, merge_id=None) -> SetKeys:
+def drag_point(doc, frame: int, side: str, point_name: str, target_xyz, merge_id=None,
+               radius: int = 0, base=None) -> SetKeys:
     """Move hand point ``point_name`` of arm ``side`` toward ``target_xyz`` at ``frame``.
 
     The shoulder, elbow and wrist DOF of that arm are solved by the analytic arm
     IK (:func:`core.retarget.armik.reach`: within the joint limits, keeping the
     hand's orientation as far as they allow); the hand DOF and the other arm
     are kept.  Returns the command (not yet done) keying the seven arm DOF at
-    ``frame``; its ``reached`` is False when the target is out of reach (the
-    closest pose found is keyed) and ``error`` is the distance left, metres.
+    ``frame`` (faded over ``radius`` frames either side, from ``base``: see
+    :func:`key_pose`); its ``reached`` is False when the target is out of reach
+    (the closest pose found is keyed) and ``error`` is the distance left, metres.
     """
     from ..retarget.armik import ARM_DOF_NAMES, reach
-    f = int(frame)
-    if not 0 <= f < doc.clip.n_frames:
-        raise EditError(f"frame {frame} is not inside 0..{doc.clip.n_frames - 1}")
+    f = _frame(doc, frame)
     name = hand_point(side, point_name)
     target = _check_point(target_xyz)
     if not hand_points_mask(doc.character, side)[POINT_INDEX[name]]:
         raise EditError(f"{name!r} is not on the {side} hand of {doc.character.name}")
     q, ok = reach(doc.character, doc.clip.dof[f], side, name, target)
     cols = [i for i in arm_dofs(side) if DOFS[i].name[2:] in ARM_DOF_NAMES]
-    cmd = SetKeys(doc, [f], cols, q[cols][None], merge_id=merge_id)
+    cmd = key_pose(doc, f, cols, q[cols], radius, base, merge_id)
     cmd.text = f"Drag {name}"
-    q[cols] = cmd.new[0]
+    q[cols] = cmd.new[list(cmd.f).index(f)]
     got = forward(doc.character, q[None]).points[0, POINT_INDEX[name]]
     cmd.error = float(np.linalg.norm(got - target))
     cmd.reached = bool(ok and cmd.error <= 1e-3)
@@ -202,9 +238,7 @@ def pick_point(doc, frame: int, name: str, point, part: str | None = None, merge
     """Fix sensitive point ``name`` where ``point`` (world, metres) lies on the body at
     ``frame``: its joint becomes the picked part's (or the nearest bone's) and its
     offset the point in that joint's frame."""
-    f = int(frame)
-    if not 0 <= f < doc.clip.n_frames:
-        raise EditError(f"frame {frame} is not inside 0..{doc.clip.n_frames - 1}")
+    f = _frame(doc, frame)
     hit = pick_on_body(doc.character, doc.clip.dof[f], point, part)
     cmd = SetPoint(doc, name, hit.joint, hit.offset, merge_id=merge_id)
     cmd.text = f"Pick {name} on the body"

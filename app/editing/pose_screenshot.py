@@ -1,0 +1,107 @@
+"""Screenshot of pose editing for the docs: ``python -m app.editing.pose_screenshot [PNG]``.
+
+Opens EYE from the bundled library on Lisa, turns pose mode on, clicks the
+right forearm in the standard pane (the elbow is selected and tinted), then
+drags the right index fingertip 50 pixels to the right and 40 up with real
+mouse events (the arm follows by IK, one undo step) and grabs the window once
+the retargeting of the edit has arrived.  Needs a display:
+``xvfb-run -a -s "-screen 0 1600x1000x24"``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+import time
+
+import app  # noqa: F401  (selects PySide6 for qtpy)
+
+FRAME = 14
+
+
+def _spin(qapp, seconds):
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+
+
+def _screen(w, world):
+    from PySide6.QtCore import QPoint
+    from . import pose_pick
+    w.viewport.render_now()
+    x, y = pose_pick.qt_xy(w.viewport, pose_pick.to_drawn(w.viewport, world))
+    return QPoint(round(x), round(y))
+
+
+def _drag(qapp, widget, a, b, steps=10):
+    from PySide6.QtCore import QEvent, QPointF, Qt
+    from PySide6.QtGui import QMouseEvent
+    from PySide6.QtTest import QTest
+    QTest.mousePress(widget, Qt.LeftButton, Qt.NoModifier, a)
+    for k in range(1, steps + 1):
+        p = a + (b - a) * (k / steps)
+        qapp.sendEvent(widget, QMouseEvent(QEvent.MouseMove, QPointF(p), QPointF(widget.mapToGlobal(p)),
+                                           Qt.NoButton, Qt.LeftButton, Qt.NoModifier))
+        _spin(qapp, 0.03)
+    QTest.mouseRelease(widget, Qt.LeftButton, Qt.NoModifier, b)
+
+
+def _wait_retargeted(qapp, w, timeout=30.0):
+    t_end = time.perf_counter() + timeout
+    while (w.result is None or w.runner.running) and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else list(argv)
+    out = argv[0] if argv else "docs/pose-editing.png"
+    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srshot-rec-"))
+    from PySide6.QtCore import QPoint, QSettings, Qt
+    from PySide6.QtTest import QTest
+    from PySide6.QtWidgets import QApplication
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
+    qapp = QApplication.instance() or QApplication(["screenshot"])
+    from core.model.character import POINT_INDEX
+    from core.model.kinematics import forward
+    from core.model.library import bundled_library
+    from core.model.skeleton import JOINT_INDEX
+    from ..main_window import MainWindow
+    w = MainWindow(load_bundled=False)
+    w.resize(1600, 1000)
+    w.show()
+    w.set_target("Lisa")
+    w.set_library(bundled_library())
+    w.browser.select("EYE")
+    _wait_retargeted(qapp, w)
+    w.timeline.set_frame(FRAME)
+    pm = w.editing.pose
+    pm.action.trigger()
+    w.resizeDocks([pm.dock], [220], Qt.Vertical)
+    _spin(qapp, 0.3)
+    doc = w.editing.doc
+    P = forward(doc.character, doc.clip.dof[FRAME][None])
+    tip = P.points[0, POINT_INDEX["r_carpal_distal_phalanx_2_tip"]]
+    grab = 0.5 * (P.positions[0, JOINT_INDEX["r_index3"]] + tip)
+    a = _screen(w, grab)
+    _drag(qapp, w.viewport.plotter, a, a + QPoint(50, -40))
+    P = forward(doc.character, doc.clip.dof[FRAME][None])
+    fore = 0.5 * (P.positions[0, JOINT_INDEX["r_elbow"]] + P.positions[0, JOINT_INDEX["r_wrist"]])
+    QTest.mouseClick(w.viewport.plotter, Qt.LeftButton, Qt.NoModifier, _screen(w, fore))
+    _spin(qapp, 0.3)
+    _wait_retargeted(qapp, w)
+    w.timeline.set_frame(FRAME)
+    _spin(qapp, 0.3)
+    w.viewport.render_now()
+    qapp.processEvents()
+    ok = w.grab().save(out)
+    print(("saved " if ok else "could not save ") + out, "--", doc.stack.undo_text(), doc.stack.index)
+    doc.stack.set_clean()
+    w.close()
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
