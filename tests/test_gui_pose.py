@@ -186,3 +186,26 @@ def test_blend_fades_a_nudge_into_the_frames_around(win, qtbot):
     assert d[FRAME] == pytest.approx(10.0)
     assert 0 < d[FRAME - 5] < d[FRAME - 1] < 10 and np.all(d[FRAME + 6:] == 0) and np.all(d[:FRAME - 5] == 0)
     assert doc.stack._done[-1].frames == (FRAME - 5, FRAME + 5)
+
+
+def test_selected_joint_is_tinted_and_untinted(win):
+    pm = win.editing.pose
+    body = win.viewport.actors["source"].body
+    rgb0 = np.asarray(body.mesh.point_data["rgb"]).copy()
+    pm.select("r_elbow")
+    (_j, a, b), = [r for r in body.ranges if JOINT_NAMES[r[0]] == "r_elbow"]
+    rgb = np.asarray(body.mesh.point_data["rgb"])
+    assert np.all(rgb[a:b] == (255, 140, 0))
+    assert np.array_equal(np.delete(rgb, np.s_[a:b], 0), np.delete(rgb0, np.s_[a:b], 0))
+    pm.action.trigger()                                  # pose mode off: nothing selected
+    assert pm.joint is None and np.array_equal(np.asarray(body.mesh.point_data["rgb"]), rgb0)
+
+
+def test_pose_mode_without_a_clip_does_nothing(editing_window):
+    w = editing_window
+    w.editing.pose.action.trigger()
+    w.viewport.render_now()
+    p = w.viewport.plotter
+    QTest.mouseClick(p, Qt.LeftButton, Qt.NoModifier, QPoint(p.width() // 6, p.height() // 2))
+    w.editing.pose.select("r_elbow")
+    assert w.editing.pose.joint is None and w.editing.doc is None

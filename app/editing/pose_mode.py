@@ -75,14 +75,14 @@ class PoseMode(QObject):
         self._drag = None
         self._ids = itertools.count()
         self._series = (None, 0.0)
-        self._tinted = None                       # (body, rows, original rgb)
+        self._tinted = None                       # (body, joint, rows, original rgb)
         self.panel = PosePanel(self.w)
         self.dock = self._dock()
         self.action = self._actions()
         self.panel.valueTyped.connect(self.type_value)
         self.panel.dofChosen.connect(self.choose_dof)
         controller.edited.connect(lambda _cmd: self.refresh())
-        controller.documentChanged.connect(self.refresh)
+        controller.documentChanged.connect(lambda: self.select(self.joint, self.col))
         self.w.timeline.frameChanged.connect(lambda _f: self.refresh())
         self.vp.plotter.installEventFilter(self)
 
@@ -148,12 +148,12 @@ class PoseMode(QObject):
     # ---- selection and display -------------------------------------------------------
     def select(self, joint: str | None, col: int | None = None) -> None:
         """Select ``joint`` (one with DOF, or None) and its DOF ``col`` (default: its first)."""
-        if joint is not None and not JOINT_DOFS[joint]:
+        doc = self.c.doc
+        if doc is None or (joint is not None and not JOINT_DOFS[joint]):
             joint = None
         self.joint = joint
         self.col = None if joint is None else (col if col in JOINT_DOFS[joint] else JOINT_DOFS[joint][0])
-        doc = self.c.doc
-        self.panel.set_joint(joint, doc.limits if doc is not None else None)
+        self.panel.set_joint(joint, None if doc is None else doc.limits)
         if self.col is not None:
             self.panel.choose(self.col)
         self._series = (None, 0.0)
@@ -181,8 +181,10 @@ class PoseMode(QObject):
         """Tint the body parts the selected joint moves (the source pane's actor)."""
         actor = self.vp.actors["source"]
         body = None if actor is None else actor.body
+        if self._tinted is not None and self._tinted[:2] == (body, self.joint):
+            return                             # already tinted (frames only move vertices)
         if self._tinted is not None:
-            old, rows, rgb = self._tinted
+            old, _joint, rows, rgb = self._tinted
             if old is body:
                 old.mesh.point_data["rgb"][rows] = rgb
                 old.mesh.GetPointData().GetArray("rgb").Modified()
@@ -192,7 +194,7 @@ class PoseMode(QObject):
             return
         rows = np.concatenate([np.arange(a, b) for j, a, b in body.ranges
                                if editable_joint(JOINT_NAMES[j]) == self.joint] or [np.arange(0)])
-        self._tinted = (body, rows, body.mesh.point_data["rgb"][rows].copy())
+        self._tinted = (body, self.joint, rows, body.mesh.point_data["rgb"][rows].copy())
         body.mesh.point_data["rgb"][rows] = HIGHLIGHT
         body.mesh.GetPointData().GetArray("rgb").Modified()
         self.vp.request_render()
