@@ -37,6 +37,15 @@ def _live_interactors():
 
 
 @pytest.fixture(autouse=True)
+def _isolated_data_dir(tmp_path_factory, monkeypatch):
+    """Point the user's data folder (reviews of read-only libraries) at a temporary one,
+    for this process and its subprocesses."""
+    folder = tmp_path_factory.mktemp("userdata")
+    monkeypatch.setenv("SIGNRETARGET_DATA_DIR", str(folder))
+    yield folder
+
+
+@pytest.fixture(autouse=True)
 def _isolated_settings(tmp_path_factory):
     """Point QSettings at a temporary folder so tests never touch the user's settings."""
     try:

@@ -1,6 +1,7 @@
 """The word-review panel: status, aspects at fault and a note for the open word on a character.
 
-Changes are stored at once in the library's ``reviews.json``
+Changes are stored at once in the library's ``reviews.json`` (beside a user library;
+in the user's data folder for the bundled or a read-only one)
 (:class:`core.review.reviews.ReviewStore`, atomic save): choosing a status or
 an aspect saves; the note saves with *Save note* (Ctrl+Return in the note) and
 before another word or target is shown.  The reviewer id is kept in the

@@ -1,4 +1,4 @@
-"""Word reviews stored in a library folder (``reviews.json``).
+"""Word reviews of a library (``reviews.json``), beside it or in the user's data folder.
 
 A review says, for one word of a library on one target character, whether an
 expert approved it or found it needs work, who said so and when, a free note
@@ -13,6 +13,13 @@ File format ``signretarget-reviews`` version 1 (``docs/review.md``)::
                   "reviewer": "anna", "date": "2026-12-15T03:40:00+00:00",
                   "note": "index lands on the nose", "aspects": ["contact"]}, ...]}
 
+Where the file lives (:func:`reviews_file`): in the library folder when the user
+may write there; for the bundled library (the installed resources are never
+written) and any read-only library, in the user's data folder
+(:func:`core.io.userdata.user_data_dir`), ``reviews/<library>/reviews.json``.
+A read-only library may ship its own ``reviews.json``: it is read until the
+first review is saved, which writes the user's copy.
+
 Saved atomically (:func:`core.io.atomic.write_json_atomic`); read and validated
 through :mod:`core.io` with :data:`SCHEMA`, any fault a one-line
 :class:`core.errors.FormatError`.
@@ -20,11 +27,15 @@ through :mod:`core.io` with :data:`SCHEMA`, any fault a one-line
 
 from __future__ import annotations
 
+import hashlib
+import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 from .. import io
 from ..io.atomic import write_json_atomic
+from ..io.resources import library_dir
+from ..io.userdata import is_writable, user_data_dir
 from ..model.clip import now_iso
 
 FORMAT = "signretarget-reviews"
@@ -97,6 +108,26 @@ class WordReview:
                    aspects=tuple(d.get("aspects", ())), carried_from=d.get("carried_from", ""))
 
 
+def _library_key(folder: Path) -> str:
+    """The user-data subfolder name of a library that cannot hold its reviews: ``bundled``
+    for the bundled library (stable across reinstalls), else the folder's name and a
+    hash of its absolute path."""
+    folder = folder.resolve()
+    if folder == library_dir().resolve():
+        return "bundled"
+    name = re.sub(r"[^A-Za-z0-9._-]+", "_", folder.name)[:60] or "library"
+    return f"{name}-{hashlib.sha1(str(folder).encode()).hexdigest()[:10]}"
+
+
+def reviews_file(folder) -> Path:
+    """Where the reviews of library ``folder`` are saved: ``folder/reviews.json`` when
+    the folder is writable, else ``<user data>/reviews/<key>/reviews.json``."""
+    folder = Path(folder)
+    if is_writable(folder):
+        return folder / FILE
+    return user_data_dir() / "reviews" / _library_key(folder) / FILE
+
+
 @dataclass
 class ReviewStore:
     """All reviews of one library folder, keyed by (gloss, target), case-insensitive."""
@@ -106,7 +137,8 @@ class ReviewStore:
 
     @property
     def path(self) -> Path:
-        return Path(self.folder) / FILE
+        """The file :meth:`save` writes (:func:`reviews_file`)."""
+        return reviews_file(self.folder)
 
     def get(self, gloss: str, target: str) -> WordReview:
         """The review of ``gloss`` on ``target``; an unreviewed one when there is none."""
@@ -140,18 +172,22 @@ class ReviewStore:
         return {"format": FORMAT, "version": VERSION, "reviews": [r.to_dict() for r in self.all()]}
 
     def save(self) -> Path:
-        """Write ``reviews.json`` atomically; returns its path."""
-        write_json_atomic(self.path, self.to_dict())
-        return self.path
+        """Write ``reviews.json`` atomically (its folder made when missing); returns its path."""
+        path = self.path
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(path, self.to_dict())
+        return path
 
 
 def load_reviews(folder) -> ReviewStore:
-    """The reviews of library ``folder`` (an empty store when it has no ``reviews.json``)."""
+    """The reviews of library ``folder`` (``folder`` may also be its index file): read
+    from :func:`reviews_file`, else from a ``reviews.json`` the library ships; an
+    empty store when there is neither."""
     folder = Path(folder)
     if folder.is_file():
         folder = folder.parent
-    path = folder / FILE
-    if not path.exists():
+    path = next((p for p in (reviews_file(folder), folder / FILE) if p.exists()), None)
+    if path is None:
         return ReviewStore(folder)
     d = io.load_json(path, "reviews file", schema=SCHEMA)
     store = ReviewStore(folder)
