@@ -119,8 +119,9 @@ class EditingController(QObject):
         return ed, dock
 
     def _panels(self) -> None:
-        """The pins panel (with its bars on the timeline) and the sensitive-point editor,
-        as docks tabbed with the curve editor."""
+        """The pins panel (with its bars on the timeline), the sensitive-point editor and
+        the cleanup panel, as docks tabbed with the curve editor."""
+        from .cleanup_panel import CleanupPanel
         from .pins_panel import PinBars, PinsPanel
         from .points_editor import PointsEditor
         self.pin_bars = PinBars(self, self.w.timeline.slider)
@@ -128,6 +129,8 @@ class EditingController(QObject):
         self.points = PointsEditor(self, self.w)
         self.pins_dock = self._tab("Pins", self.pins, "pinsDock")
         self.points_dock = self._tab("Sensitive points", self.points, "pointsDock")
+        self.cleanup = CleanupPanel(self, self.w)
+        self.cleanup_dock = self._tab("Cleanup", self.cleanup, "cleanupDock")
         self.w.diagnostics_dock.raise_()
 
     def _tab(self, title, widget, name) -> QDockWidget:

@@ -1,9 +1,12 @@
-"""Screenshot of the curve editor for the docs: ``python -m app.editing.screenshot [PNG]``.
+"""Screenshots of the editing docks for the docs:
+``python -m app.editing.screenshot [--cleanup] [PNG]``.
 
 Opens EYE from the bundled library on Lisa, plots three right-arm curves in the
 curve editor with a range selected, drags the elbow key at frame 20 up by 15
-degrees (one command, like a mouse drag) and grabs the window.  Needs a display:
-``xvfb-run -a -s "-screen 0 1600x1000x24"``.
+degrees (one command, like a mouse drag) and grabs the window.  With
+``--cleanup`` it opens the raw capture of BLESS instead and shows the Cleanup
+panel previewing fill gaps, despike and a 4 Hz low-pass on a right-hand finger.
+Needs a display: ``xvfb-run -a -s "-screen 0 1600x1000x24"``.
 """
 
 from __future__ import annotations
@@ -27,31 +30,25 @@ def _spin(qapp, seconds):
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
-    out = argv[0] if argv else "docs/editing.png"
+    cleanup = "--cleanup" in argv
+    argv = [a for a in argv if a != "--cleanup"]
+    out = argv[0] if argv else ("docs/editing-cleanup.png" if cleanup else "docs/editing.png")
     os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srshot-rec-"))
-    from PySide6.QtCore import QSettings, Qt
+    from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
     qapp = QApplication.instance() or QApplication(["screenshot"])
-    from core.editing import SetKeys
     from core.model.library import bundled_library
-    from core.model.skeleton import dof
     from ..main_window import MainWindow
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)
     w.show()
     w.set_target("Lisa")
-    w.set_library(bundled_library())
-    w.browser.select("EYE")
     ed = w.editing
-    ed.curves_dock.raise_()
-    w.resizeDocks([ed.curves_dock], [380], Qt.Vertical)
-    for name in ("r_shoulder_flexion", "r_shoulder_abduction", "r_index1_flexion", "r_elbow_flexion"):
-        ed.curves.show_dof(dof(name))
-    ed.curves.set_range(14, 26)
-    el = dof("r_elbow_flexion")
-    ed.push(SetKeys(ed.doc, [20], [el], [ed.doc.clip.dof[20, el] + np.radians(15.0)]))
-    w.timeline.set_frame(20)
+    if cleanup:
+        _show_cleanup(w, qapp)
+    else:
+        _show_curves(w, bundled_library())
     _spin(qapp, 0.5)
     t_end = time.perf_counter() + 30
     while w.result is None or w.runner.running:
@@ -68,6 +65,42 @@ def main(argv=None) -> int:
     ed.doc.stack.set_clean()
     w.close()
     return 0 if ok else 1
+
+
+def _show_curves(w, library) -> None:
+    from PySide6.QtCore import Qt
+    from core.editing import SetKeys
+    from core.model.skeleton import dof
+    w.set_library(library)
+    w.browser.select("EYE")
+    ed = w.editing
+    ed.curves_dock.raise_()
+    w.resizeDocks([ed.curves_dock], [380], Qt.Vertical)
+    for name in ("r_shoulder_flexion", "r_shoulder_abduction", "r_index1_flexion", "r_elbow_flexion"):
+        ed.curves.show_dof(dof(name))
+    ed.curves.set_range(14, 26)
+    el = dof("r_elbow_flexion")
+    ed.push(SetKeys(ed.doc, [20], [el], [ed.doc.clip.dof[20, el] + np.radians(15.0)]))
+    w.timeline.set_frame(20)
+
+
+def _show_cleanup(w, qapp) -> None:
+    from PySide6.QtCore import Qt
+    from core.io.resources import library_dir
+    from core.model.skeleton import dof
+    w.open_path(library_dir() / "raw" / "bless.sgclip")
+    ed = w.editing
+    ed.cleanup_dock.raise_()
+    w.resizeDocks([ed.cleanup_dock], [400], Qt.Vertical)
+    p = ed.cleanup
+    for step in ("fill_gaps", "despike"):
+        p.set_step(step)
+    p.set_step("lowpass", hz=4.0)
+    p.dof.setCurrentIndex(dof("r_ring2_flexion"))
+    t_end = time.perf_counter() + 20
+    while not p.wait_idle() and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -229,21 +229,35 @@ class Recipe:
 DEFAULT_RECIPE = Recipe(fill_gaps=True, despike=True, lowpass_hz=6.0)
 
 
-def clean(clip: Clip, limits: np.ndarray, recipe: Recipe = DEFAULT_RECIPE) -> Clip:
-    """Run ``recipe`` on ``clip`` and clamp the result to ``limits`` (radians)."""
-    out = clip
-    if recipe.trim:
-        out = trim(out, *recipe.trim)
-    if recipe.fill_gaps:
-        out = fill_gaps(out)
-    if recipe.despike:
-        out = despike(out)
-    if recipe.lowpass_hz:
-        out = lowpass(out, recipe.lowpass_hz)
-    if recipe.savgol:
-        out = savgol(out, *recipe.savgol)
-    if recipe.resample_fps:
-        out = resample(out, recipe.resample_fps)
+def recipe_stages(recipe: Recipe) -> list:
+    """The steps of ``recipe`` as ``(name, fn(clip) -> Clip)`` in the order they run
+    (names: trim, fill_gaps, despike, lowpass, savgol, resample)."""
+    r, out = recipe, []
+    if r.trim:
+        out.append(("trim", lambda c: trim(c, *r.trim)))
+    if r.fill_gaps:
+        out.append(("fill_gaps", fill_gaps))
+    if r.despike:
+        out.append(("despike", despike))
+    if r.lowpass_hz:
+        out.append(("lowpass", lambda c: lowpass(c, r.lowpass_hz)))
+    if r.savgol:
+        out.append(("savgol", lambda c: savgol(c, *r.savgol)))
+    if r.resample_fps:
+        out.append(("resample", lambda c: resample(c, r.resample_fps)))
+    return out
+
+
+def finish(clip: Clip, out: Clip, limits: np.ndarray, recipe: Recipe) -> Clip:
+    """``out`` (the recipe's result on ``clip``) clamped to ``limits``, with provenance."""
     out = clamp(out, limits)
     out.provenance = {"kind": "edited", "from": clip.provenance, "cleanup": recipe.steps()}
     return out
+
+
+def clean(clip: Clip, limits: np.ndarray, recipe: Recipe = DEFAULT_RECIPE) -> Clip:
+    """Run ``recipe`` on ``clip`` and clamp the result to ``limits`` (radians)."""
+    out = clip
+    for _name, fn in recipe_stages(recipe):
+        out = fn(out)
+    return finish(clip, out, limits, recipe)
