@@ -4,12 +4,16 @@ Columns: point, label, joint, offset x / y / z in millimetres in the joint's
 frame.  Typing a joint name or an offset moves the point (one SetPoint command);
 *Reset point* puts the selected point back where it was when the word was
 opened; *Add point* / *Remove point* manage user points; *Save character...*
-writes the character file (atomic, ``signretarget-character`` version 1).
+writes the character file with its moved and user points (atomic,
+``signretarget-character`` version 2) to a file of the user's -- never into the
+installed resources (the bundled characters).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from pathlib import Path
+
 from PySide6.QtCore import Qt
 from PySide6.QtWidgets import (QFileDialog, QHBoxLayout, QInputDialog, QPushButton, QTableWidget,
                                QTableWidgetItem, QVBoxLayout, QWidget)
@@ -125,9 +129,15 @@ class PointsEditor(QWidget):
         return self._push(lambda: RemoveExtraPoint(self.c.doc, self.table.item(r, 0).text()))
 
     def save_character(self, path) -> bool:
-        """Write the edited character file (atomic); user points are not part of the format."""
-        from core.editing.save import with_extension
-        p = path if str(path).endswith(".character.json") else with_extension(path, ".json")
+        """Write the edited character, its moved and its user points, to ``path``
+        (atomic; ``.character.json`` added when missing).  A path inside the installed
+        resources is refused."""
+        from core.io.userdata import is_installed
+        p = character_path(path)
+        if is_installed(p.parent):
+            self.c.w.error_message(f"{p.parent} holds the installed characters, which are never "
+                                   "overwritten: save the character in a folder of yours.")
+            return False
         try:
             self.c.doc.character.save(p)
         except Exception as e:
@@ -140,6 +150,25 @@ class PointsEditor(QWidget):
         d = self.c.doc
         if d is None:
             return False
-        path, _ = QFileDialog.getSaveFileName(self, "Save character", f"{d.character.name}.character.json",
-                                              "Characters (*.character.json)")
+        path, _ = QFileDialog.getSaveFileName(self, "Save character", str(default_folder(d) / (
+            d.character.name + CHARACTER_EXT)), "Characters (*.character.json)")
         return bool(path) and self.save_character(path)
+
+
+CHARACTER_EXT = ".character.json"
+
+
+def character_path(path) -> Path:
+    """``path`` ending in ``.character.json`` (``.json`` becomes it, else it is added)."""
+    p = Path(path)
+    if p.name.lower().endswith(CHARACTER_EXT):
+        return p
+    return p.with_name((p.name[:-5] if p.name.lower().endswith(".json") else p.name) + CHARACTER_EXT)
+
+
+def default_folder(doc) -> Path:
+    """Where *Save character...* starts: the word's folder when the user may write there
+    (not the bundled library), else the home folder."""
+    from core.io.userdata import is_writable
+    folder = Path(doc.path).parent if doc.path else Path.home()
+    return folder if is_writable(folder) else Path.home()

@@ -21,7 +21,8 @@ Typical use::
 from .commands import (AddExtraPoint, AddPin, ApplyFilter, Block, DeleteKeys, EditError, EditPin,
                        Interpolate, Mirror, Paste, RemoveExtraPoint, RemovePin, ReplaceClip,
                        ScaleTiming, SetKeys, SetPoint, SetPose, Trim, copy_range, mirror_dof)
-from .document import Document, ExtraPoint, open_document
+from ..model.character import ExtraPoint
+from .document import Document, open_document
 from .stack import Command, CommandStack, Macro
 
 __all__ = ["AddExtraPoint", "AddPin", "ApplyFilter", "Block", "Command", "CommandStack",

@@ -14,11 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ..model.character import POINT_INDEX, POINT_NAMES
+from ..model.character import POINT_INDEX, POINT_NAMES, ExtraPoint
 from ..model.clip import ContactPin
 from ..errors import SignRetargetError
 from ..model.skeleton import DOF_INDEX, DOF_NAMES, JOINT_INDEX, N_DOF
-from .document import ExtraPoint
 from .stack import Command
 
 METHODS = ("linear", "cubic")

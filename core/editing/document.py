@@ -12,21 +12,6 @@ from .stack import CommandStack
 
 
 @dataclass
-class ExtraPoint:
-    """A user point fixed to a joint, beside the 55 sensitive points.
-
-    ``offset`` is in the joint's frame, metres.
-    """
-
-    name: str
-    joint: str
-    offset: tuple
-
-    def to_dict(self) -> dict:
-        return {"joint": self.joint, "offset": [float(v) for v in self.offset]}
-
-
-@dataclass
 class Document:
     """A clip open for editing.
 
@@ -37,8 +22,8 @@ class Document:
         ``clip.dof`` in place or by a new array; nothing else holds it.
     character : Character
         The character the clip plays on; its limits clamp every edit, and its
-        sensitive points are edited by the point commands (a private copy:
-        bundled characters are shared and never modified).
+        sensitive points and user points are edited by the point commands (a
+        private copy: bundled characters are shared and never modified).
     settings : dict
         Retargeting settings (``core.retarget.RetargetSettings`` fields) saved
         with the document's retargeted version.
@@ -47,7 +32,8 @@ class Document:
     library : str
         The library folder the clip belongs to ("" when it is a single file).
     extra_points : list of ExtraPoint
-        User points added to the character.
+        The character's user points (the same list as ``character.extra_points``;
+        given here, they replace the character's).
     """
 
     clip: Clip
@@ -61,6 +47,9 @@ class Document:
 
     def __post_init__(self):
         self.character = self.character.copy()
+        if self.extra_points:
+            self.character.extra_points = list(self.extra_points)
+        self.extra_points = self.character.extra_points
         self.clip.dof = np.array(self.clip.dof, dtype=np.float64)
         self.path = self.path or self.clip.path
         self.stack = CommandStack(self)

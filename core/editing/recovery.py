@@ -23,7 +23,7 @@ from ..model.character import Character
 from ..model.clip import EXTENSION, load_clip
 from ..errors import SignRetargetError
 from .commands import ClipData, ReplaceClip
-from .document import Document, ExtraPoint
+from .document import Document
 
 FORMAT = "signretarget-recovery"
 VERSION = 1
@@ -63,8 +63,7 @@ def write(doc: Document, folder, rid: str) -> Recovery:
     rec = Recovery(rid, folder, {
         "format": FORMAT, "version": VERSION, "title": doc.title, "path": doc.path,
         "library": doc.library, "pid": os.getpid(), "time": time.time(),
-        "settings": doc.settings, "character": doc.character.to_dict(),
-        "extra_points": {p.name: p.to_dict() for p in doc.extra_points}})
+        "settings": doc.settings, "character": doc.character.to_dict()})
     doc.clip.copy(path="").save(rec.clip_path)
     write_json_atomic(rec.meta_path, rec.meta)
     return rec
@@ -122,9 +121,7 @@ def restore(rec: Recovery) -> Document:
     base.path = path
     base.gloss, base.meaning, base.contact_class = clip.gloss, clip.meaning, clip.contact_class
     doc = Document(clip=base, character=character, settings=dict(rec.meta.get("settings") or {}),
-                   path=path, library=str(rec.meta.get("library") or ""),
-                   extra_points=[ExtraPoint(n, p["joint"], tuple(p["offset"]))
-                                 for n, p in (rec.meta.get("extra_points") or {}).items()])
+                   path=path, library=str(rec.meta.get("library") or ""))
     doc.stack.push(ReplaceClip(doc, ClipData.of(clip), "Recovered edits"))
     return doc
 

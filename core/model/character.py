@@ -1,7 +1,8 @@
 """Characters: rest offsets, joint limits, sensitive points and body shape.
 
 A character file is JSON (``*.character.json``), format
-``signretarget-character`` version 1, documented in ``docs/formats.md``.
+``signretarget-character`` version 2 (version 1, without ``extra_points``, is
+still read), documented in ``docs/formats.md``.
 All lengths in metres, limits in degrees.  See :mod:`core.model.skeleton` for the
 joint tree and DOF conventions.
 """
@@ -20,7 +21,10 @@ from .skeleton import DIGITS, DOF_INDEX, DOF_NAMES, DOFS, JOINT_INDEX, JOINT_NAM
 from ..version import software
 
 FORMAT = "signretarget-character"
-VERSION = 1
+#: the version written; version 1 files (no ``extra_points``) are read as well
+VERSION = 2
+#: the most user points a character holds
+MAX_EXTRA_POINTS = 200
 WHAT = "character file"
 #: character files larger than this are refused before reading
 MAX_CHARACTER_BYTES = 16 * 1024 * 1024
@@ -89,6 +93,21 @@ def point_region(name: str) -> str:
 
 
 @dataclass
+class ExtraPoint:
+    """A user point fixed to a joint, beside the 55 sensitive points.
+
+    ``offset`` is in the joint's frame, metres.
+    """
+
+    name: str
+    joint: str
+    offset: tuple
+
+    def to_dict(self) -> dict:
+        return {"joint": self.joint, "offset": [float(v) for v in self.offset]}
+
+
+@dataclass
 class Character:
     """A character on the project skeleton.
 
@@ -99,6 +118,7 @@ class Character:
     point_joint : (55,) joint index each sensitive point is fixed to
     point_offset : (55, 3) point position in that joint's frame, m
     body : dict of shape parameters for drawing (see docs/formats.md)
+    extra_points : list of :class:`ExtraPoint`, the user's points beside the 55
     """
 
     name: str
@@ -111,6 +131,7 @@ class Character:
     measures: dict = field(default_factory=dict)
     source: str = ""  # path or "bundled"
     provenance: dict = field(default_factory=dict)  # who made the file; "software" is set on save
+    extra_points: list = field(default_factory=list)
 
     # ---- derived measures -------------------------------------------------
     def segment_length(self, joint: str) -> float:
@@ -176,6 +197,9 @@ class Character:
                            round(math.degrees(float(self.limits[i, 1])), 6)]
                        for i, d in enumerate(DOF_NAMES)},
             "sensitive_points": pts,
+            "extra_points": [{"name": p.name, "joint": p.joint,
+                              "offset": [round(float(v), 6) for v in p.offset]}
+                             for p in self.extra_points],
             "body": self.body,
             "provenance": {**self.provenance, "software": software()},
         }
@@ -209,7 +233,8 @@ class Character:
         ch = cls(name=d["name"], offsets=offsets, limits=limits, point_joint=pj,
                  point_offset=po, body=d["body"], description=d.get("description", ""),
                  measures=dict(d.get("measures") or {}), source=str(path or ""),
-                 provenance=dict(d.get("provenance") or {}))
+                 provenance=dict(d.get("provenance") or {}),
+                 extra_points=_extra_points(path, d.get("extra_points") or []))
         ch.validate(path)
         return ch
 
@@ -239,6 +264,22 @@ class Character:
         for k, v in changes.items():
             setattr(c, k, v)
         return c
+
+
+def _extra_points(path, items) -> list:
+    """The ``extra_points`` of a character file: new, distinct names on known joints."""
+    out, seen = [], set(POINT_NAMES)
+    for k, it in enumerate(items):
+        name = it["name"].strip()
+        if name in seen:
+            io.fail(path, WHAT, f"extra_points[{k}].name",
+                    f"{name!r} is already a sensitive point or another extra point")
+        if it["joint"] not in JOINT_INDEX:
+            io.fail(path, WHAT, f"extra_points[{k}].joint",
+                    f"extra point {name!r} is fixed to unknown joint {it['joint']!r}")
+        seen.add(name)
+        out.append(ExtraPoint(name, it["joint"], tuple(float(v) for v in it["offset"])))
+    return out
 
 
 def _known(path, field, obj: dict, names, kind: str, required: bool = True) -> None:

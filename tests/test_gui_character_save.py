@@ -1,0 +1,51 @@
+"""Sensitive-point editor > Save character...: moved and user points saved in the
+character file and read back the same; never into the installed resources (pytest-qt)."""
+
+import numpy as np
+import pytest
+
+from core.io.resources import characters_dir
+from core.model.character import POINT_INDEX, ExtraPoint, load_character
+
+pytestmark = pytest.mark.gui
+
+
+@pytest.fixture
+def win(editing_window, qtbot, lib):
+    w = editing_window
+    w.set_library(lib)
+    w.browser.select("CHIN")
+    qtbot.waitUntil(lambda: w.editing.doc is not None, timeout=20000)
+    return w
+
+
+def test_save_character_keeps_moved_and_user_points(win, tmp_path):
+    pe = win.editing.points
+    r = POINT_INDEX["menton_pt"]
+    pe.table.item(r, 4).setText("-120.0")                        # chin moved by typing
+    assert pe.add_point("mole", "skullbase", (30.0, 50.0, 80.0))
+    assert pe.add_point("ring_tip", "r_ring3", (0.0, -20.0, 0.0))
+    assert pe.save_character(tmp_path / "joe-mole")              # .character.json added
+    back = load_character(tmp_path / "joe-mole.character.json")
+    assert back.point_offset[r][1] == pytest.approx(-0.12)
+    assert back.extra_points == [ExtraPoint("mole", "skullbase", (0.03, 0.05, 0.08)),
+                                 ExtraPoint("ring_tip", "r_ring3", (0.0, -0.02, 0.0))]
+    assert pe.table.rowCount() == 57
+
+
+def test_save_character_refuses_the_installed_resources(win, qtbot):
+    from app.error_dialog import open_error_boxes
+    before = sorted(p.name for p in characters_dir().iterdir())
+    pe = win.editing.points
+    assert not pe.save_character(characters_dir() / "Joe.character.json")
+    assert sorted(p.name for p in characters_dir().iterdir()) == before
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
+    assert "installed characters" in open_error_boxes()[0].text()
+
+
+def test_default_folder_is_never_the_bundled_library(win, tmp_path):
+    from pathlib import Path
+    from app.editing.points_editor import character_path, default_folder
+    assert default_folder(win.editing.doc) == Path.home()       # CHIN is in the bundled library
+    assert character_path(tmp_path / "a.json").name == "a.character.json"
+    assert character_path(tmp_path / "b.character.json").name == "b.character.json"
