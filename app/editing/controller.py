@@ -40,6 +40,7 @@ ACTIONS = [
     ("save_word", "file", "Save to library as &new word...", None, "save_as_word"),
     ("save_retargeted", "file", "Save re&targeted version...", "Ctrl+Alt+S", "save_retargeted"),
     ("export_bvh", "file", "Export &BVH...", "Ctrl+Shift+E", "export_bvh_dialog"),
+    ("export_rig", "file", "Export on &rig...", None, "export_on_rig_dialog"),
     ("undo", "edit", "&Undo", QKeySequence.Undo, "undo"),
     ("redo", "edit", "&Redo", QKeySequence.Redo, "redo"),
 ]
@@ -74,6 +75,8 @@ class EditingController(QObject):
         self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
         self._retarget.timeout.connect(self._start_retarget)
         self.actions = self._build_actions()
+        from .rig_export import RigExport
+        self.rig_export = RigExport(self)
         self.curves, self.curves_dock = self._curve_dock()
         self._panels()
         self._update_actions()
@@ -147,7 +150,7 @@ class EditingController(QObject):
         self.actions["redo"].setEnabled(bool(st and st.can_redo()))
         self.actions["undo"].setText("&Undo " + st.undo_text() if st and st.can_undo() else "&Undo")
         self.actions["redo"].setText("&Redo " + st.redo_text() if st and st.can_redo() else "&Redo")
-        for n in ("save", "save_as", "save_word", "export_bvh"):
+        for n in ("save", "save_as", "save_word", "export_bvh", "export_rig"):
             self.actions[n].setEnabled(d is not None)
         self.actions["save_retargeted"].setEnabled(d is not None and self.w.result is not None)
         if d is not None:
@@ -333,6 +336,10 @@ class EditingController(QObject):
         self.w.statusBar().showMessage(f"Exported {p}", 5000)
         return True
 
+    def export_on_rig_dialog(self) -> bool:
+        """File > Export on rig...: the word on the user's own BVH rig (:mod:`.rig_export`)."""
+        return self.rig_export.ask()
+
     def confirm_discard(self) -> bool:
         """Before the document goes (another word, close, quit): ask to save changes.
 
@@ -411,5 +418,6 @@ class EditingController(QObject):
     def shutdown(self) -> None:
         """The window closes after the user agreed: no recovery is left behind."""
         self._drop_recovery()
+        self.rig_export.cancel()
         if self.commands is not None:
             self.commands.stop()

@@ -1,0 +1,74 @@
+"""File > Export on rig...: the open word written on a real third-party rig (pytest-qt
+under Xvfb), the same as ``signretarget retarget --target RIG.bvh --layout rig``."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from core.cli import main
+from core.io import bvh as B
+from core.io.resources import library_dir
+
+RIG = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")     # a Mixamo rig, 54 joints
+pytestmark = [pytest.mark.gui,
+              pytest.mark.skipif(not RIG.exists(), reason="the shared third-party BVH files are absent")]
+
+
+@pytest.fixture
+def win(editing_window, qtbot, lib):
+    w = editing_window
+    w.set_library(lib)
+    w.browser.select("CHIN")
+    qtbot.waitUntil(lambda: w.editing.doc is not None, timeout=20000)
+    return w
+
+
+def _export(win, qtbot, out, retarget=True):
+    rx = win.editing.rig_export
+    with qtbot.waitSignal(rx.exported, timeout=120000) as sig:
+        assert rx.start(RIG, out, retarget=retarget)
+    return sig.args
+
+
+def test_export_on_rig_matches_the_cli(win, qtbot, tmp_path):
+    assert win.actions_by_name["export_rig"].isEnabled()
+    path, notes = _export(win, qtbot, tmp_path / "chin")          # .bvh added
+    assert path == tmp_path / "chin.bvh" and notes == []
+    rig, got = B.read_bvh(RIG), B.read_bvh(path)
+    assert [j.name for j in got.joints] == [j.name for j in rig.joints]
+    assert [j.channels for j in got.joints] == [j.channels for j in rig.joints]
+    assert got.n_frames == win.editing.doc.clip.n_frames
+    assert main(["retarget", str(library_dir() / "chin.sgclip"), "--target", str(RIG),
+                 "-o", str(tmp_path / "cli.bvh"), "--layout", "rig"]) == 0
+    assert np.allclose(got.frames, B.read_bvh(tmp_path / "cli.bvh").frames, atol=1e-4)
+
+
+def test_export_on_rig_after_an_edit_direct_copy_and_cancel(win, qtbot, tmp_path):
+    from core.editing import SetKeys
+    from core.model.skeleton import dof
+    ed = win.editing
+    el = dof("r_elbow_flexion")
+    ed.push(SetKeys(ed.doc, range(ed.doc.clip.n_frames), [el],
+                    (ed.doc.clip.dof[:, el] - 0.3)[:, None]))
+    edited, _ = _export(win, qtbot, tmp_path / "edited.bvh")
+    plain, _ = _export(win, qtbot, tmp_path / "direct.bvh", retarget=False)
+    a, b = B.read_bvh(edited).frames, B.read_bvh(plain).frames
+    assert a.shape == b.shape and not np.allclose(a, b)            # retargeted != direct copy
+    rx = ed.rig_export
+    with qtbot.waitSignal(rx.finished, timeout=60000):
+        rx.start(RIG, tmp_path / "cancelled.bvh")
+        rx.cancel()
+    assert not rx.running and not (tmp_path / "cancelled.bvh").exists()
+
+
+def test_export_on_a_bad_rig_is_one_line(win, qtbot, tmp_path):
+    from app.error_dialog import open_error_boxes
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n")
+    rx = win.editing.rig_export
+    with qtbot.waitSignal(rx.failed, timeout=60000) as sig:
+        rx.start(bad, tmp_path / "x.bvh")
+    assert "bad.bvh" in str(sig.args[0]) and "\n" not in str(sig.args[0])
+    assert not (tmp_path / "x.bvh").exists()
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
