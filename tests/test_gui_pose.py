@@ -51,9 +51,9 @@ def bone_middle(w, joint, child):
     return 0.5 * (P[JOINT_INDEX[joint]] + P[JOINT_INDEX[child]])
 
 
-def move(widget, p, mods=Qt.NoModifier):
+def move(widget, p, mods=Qt.NoModifier, buttons=Qt.LeftButton):
     ev = QMouseEvent(QEvent.MouseMove, QPointF(p), QPointF(widget.mapToGlobal(p)),
-                     Qt.NoButton, Qt.LeftButton, mods)
+                     Qt.NoButton, buttons, mods)
     QApplication.sendEvent(widget, ev)
 
 
@@ -209,3 +209,24 @@ def test_pose_mode_without_a_clip_does_nothing(editing_window):
     QTest.mouseClick(p, Qt.LeftButton, Qt.NoModifier, QPoint(p.width() // 6, p.height() // 2))
     w.editing.pose.select("r_elbow")
     assert w.editing.pose.joint is None and w.editing.doc is None
+
+
+def test_hover_says_what_a_drag_would_do(win):
+    a = screen_of(win, bone_middle(win, "r_elbow", "r_wrist"))
+    move(win.viewport.plotter, a, buttons=Qt.NoButton)
+    assert win.statusBar().currentMessage().startswith("right elbow: click to select, drag to turn it")
+    assert win.editing.pose.joint is None                 # hovering selects nothing
+
+
+def test_drag_out_of_reach_shows_the_target_and_says_so(win, qtbot):
+    plotter, doc, pm = win.viewport.plotter, win.editing.doc, win.editing.pose
+    P = pose_now(win)
+    a = screen_of(win, 0.5 * (P.positions[0, JOINT_INDEX["r_index3"]] + P.points[0, TIP]))
+    QTest.mousePress(plotter, Qt.LeftButton, Qt.NoModifier, a)
+    move(plotter, a + QPoint(400, 0))
+    assert pm.target_marker.actor.GetVisibility()
+    assert win.statusBar().currentMessage().startswith("Out of reach within the joint limits")
+    QTest.mouseRelease(plotter, Qt.LeftButton, Qt.NoModifier, a + QPoint(400, 0))
+    assert not pm.target_marker.actor.GetVisibility()
+    q = doc.clip.dof[FRAME]
+    assert doc.stack.index == 1 and np.all(q >= doc.limits[:, 0]) and np.all(q <= doc.limits[:, 1])

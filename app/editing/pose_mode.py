@@ -7,7 +7,7 @@ still turn the camera.
 * **Click** on the body: the joint that moves that part is selected (tinted
   orange) and its DOF appear in the Pose panel.
 * **Drag** on the body: the chosen DOF follows the horizontal mouse motion
-  (:data:`DEG_PER_PX`; Shift: a tenth of it).
+  (:data:`.pose_drag.DEG_PER_PX`; Shift: a tenth of it).
 * **Drag** on a finger or the palm: the fingertip or the wrist follows the
   mouse in the view plane by the arm IK (:func:`core.editing.pose.drag_point`);
   Ctrl+drag on an arm drags its wrist.
@@ -29,37 +29,23 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QDockWidget
 
 from core.editing import EditError
-from core.editing.pose import drag_point, editable_joint, hand_point, nudge_dof, set_dof
-from core.model.character import POINT_INDEX
-from core.model.skeleton import DIGITS, JOINT_DOFS, JOINT_NAMES
+from core.editing.pose import editable_joint, hand_point, nudge_dof, set_dof
+from core.model.character import point_label
+from core.model.skeleton import JOINT_DOFS, JOINT_NAMES
 
 from . import pose_pick
+from .pose_drag import Drag, TargetMarker, hand_effector
 from .pose_panel import PosePanel, joint_label
 from .pose_points import add_pick_button, place_point
 
-DEG_PER_PX = 0.5          # a rotating drag: degrees per pixel of horizontal motion
 NUDGE_DEG = 1.0           # Up / Down; Shift: 10 times
-DRAG_START_PX = 3         # a press that moves less than this is a click
+HOVER_MS = 60             # the body under a resting cursor is picked at most this often
 SERIES_GAP_S = 1.0        # nudges further apart than this are separate undo steps
 HIGHLIGHT = np.array([255, 140, 0], np.uint8)
 
 NUDGES = [("pose_up", "Nudge joint &up", "Up", 1.0), ("pose_down", "Nudge joint &down", "Down", -1.0),
           ("pose_up10", "Nudge joint up x10", "Shift+Up", 10.0),
           ("pose_down10", "Nudge joint down x10", "Shift+Down", -10.0)]
-
-
-def hand_effector(part: str) -> tuple | None:
-    """(side, point) an IK drag on body part ``part`` moves: the digit's tip for a
-    finger, the wrist for the palm; None off the hands."""
-    side, _, rest = part.partition("_")
-    if side not in ("l", "r"):
-        return None
-    if rest == "wrist":
-        return side, "wrist"
-    for k, d in enumerate(DIGITS, 1):
-        if rest.startswith(d):
-            return side, f"carpal_distal_phalanx_{k}_tip"
-    return None
 
 
 class PoseMode(QObject):
@@ -76,6 +62,8 @@ class PoseMode(QObject):
         self._ids = itertools.count()
         self._series = (None, 0.0)
         self._tinted = None                       # (body, joint, rows, original rgb)
+        self._hover_t = 0.0
+        self.target_marker = TargetMarker(self.vp.plotter.renderers[0])
         self.panel = PosePanel(self.w)
         self.dock = self._dock()
         self.action = self._actions()
@@ -245,6 +233,8 @@ class PoseMode(QObject):
         if t == QEvent.MouseMove and self._drag is not None:
             self._move(ev)
             return True
+        if t == QEvent.MouseMove and ev.buttons() == Qt.NoButton and self.enabled:
+            self._hover(ev)
         if t == QEvent.MouseButtonRelease and self._drag is not None and ev.button() == Qt.LeftButton:
             self._release()
             return True
@@ -269,52 +259,43 @@ class PoseMode(QObject):
         self.select(editable_joint(hit.part), self.col)
         if self.joint is not None:
             self.w.statusBar().showMessage(f"Selected the {joint_label(self.joint)}", 4000)
-        self._drag = _Drag(self, hit, eff, (x, y), next(self._ids))
+        self._drag = Drag(self, hit, eff, (x, y), next(self._ids))
         return True
 
     def _move(self, ev) -> None:
         x, y = pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y())
         self._drag.move(x, y, bool(ev.modifiers() & Qt.ShiftModifier))
 
+    def _hover(self, ev) -> None:
+        """Say what a press would do on the body part under the resting cursor."""
+        now = time.monotonic()
+        if self.c.doc is None or now - self._hover_t < HOVER_MS / 1000.0:
+            return
+        self._hover_t = now
+        hit = pose_pick.pick_body(self.vp, *pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y()))
+        self.vp.plotter.setCursor(Qt.CrossCursor if hit is None else Qt.PointingHandCursor)
+        if hit is not None:
+            self.w.statusBar().showMessage(hover_text(hit.part), 2000)
+
     def _release(self) -> None:
+        self.target_marker.hide()
+        self.vp.request_render()
         drag, self._drag = self._drag, None
         if drag.active and self.c.doc is not None:
             self.c.doc.stack.end_merge()
         self._series = (None, 0.0)
 
 
-class _Drag:
-    """One press-move-release on the body: rotates a DOF or drags a hand point by IK."""
-
-    def __init__(self, mode: PoseMode, hit, effector, xy, ident):
-        self.m, self.hit, self.effector, self.xy0 = mode, hit, effector, xy
-        self.id = ("pose-drag", ident)
-        self.active = False
-        self.col = mode.col
-        doc, f = mode.c.doc, mode.frame()
-        self.frame = f
-        self.base = doc.clip.dof.copy()        # what the drag's steps are measured from
-        self.start_value = None if self.col is None else float(doc.clip.dof[f, self.col])
-        if effector is not None:
-            side, point = effector
-            k = POINT_INDEX[hand_point(side, point)]
-            self.start_effector = pose_pick.to_drawn(mode.vp, mode.vp.poses["source"].points[f, k])
-
-    def move(self, x: int, y: int, fine: bool) -> None:
-        dx, dy = x - self.xy0[0], y - self.xy0[1]
-        if not self.active and max(abs(dx), abs(dy)) < DRAG_START_PX:
-            return
-        self.active = True
-        doc, vp = self.m.c.doc, self.m.vp
-        if self.effector is not None:
-            grab = pose_pick.view_plane_point(vp, x, y, self.hit.drawn)
-            target = pose_pick.to_world(vp, self.start_effector + grab - self.hit.drawn)
-            side, point = self.effector
-            self.m._push(lambda: drag_point(doc, self.frame, side, point, target, self.id,
-                                            self.m.radius, self.base))
-        elif self.col is not None:
-            value = self.start_value + np.radians(dx * DEG_PER_PX * (0.1 if fine else 1.0))
-            self.m._push(lambda: set_dof(doc, self.frame, self.col, value, self.id, self.m.radius, self.base))
+def hover_text(part: str) -> str:
+    """What the status bar says over body part ``part`` in pose mode."""
+    joint = editable_joint(part)
+    if joint is None:
+        return "The pelvis is fixed"
+    eff = hand_effector(part)
+    if eff is not None:
+        return (f"{joint_label(joint)}: click to select, drag to move the "
+                f"{point_label(hand_point(*eff))} (Shift+drag: turn the joint)")
+    return f"{joint_label(joint)}: click to select, drag to turn it (Ctrl+drag on an arm: move the wrist)"
 
 
 def install_pose_mode(controller) -> PoseMode:
