@@ -230,3 +230,14 @@ def test_drag_out_of_reach_shows_the_target_and_says_so(win, qtbot):
     assert not pm.target_marker.actor.GetVisibility()
     q = doc.clip.dof[FRAME]
     assert doc.stack.index == 1 and np.all(q >= doc.limits[:, 0]) and np.all(q <= doc.limits[:, 1])
+
+
+def test_no_pick_while_the_pane_shows_another_pose(win):
+    """A live capture pose drawn over the clip: clicks turn the camera, nothing is edited."""
+    pm, vp = win.editing.pose, win.viewport
+    a = screen_of(win, bone_middle(win, "r_elbow", "r_wrist"))
+    vp.show_pose("source", np.zeros(win.editing.doc.clip.dof.shape[1]))
+    vp.render_now()
+    assert not pose_pick.shows_motion(vp)
+    drag(vp.plotter, a, a + QPoint(-40, 0))
+    assert pm.joint is None and win.editing.doc.stack.index == 0

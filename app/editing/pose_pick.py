@@ -17,6 +17,7 @@ from vtkmodules.vtkRenderingCore import vtkCellPicker
 from core.model.skeleton import JOINT_NAMES
 
 PICK_TOLERANCE = 0.0005   # of the render window's diagonal
+FIT_TOLERANCE = 1e-3      # m: drawn points further than this from the motion's are another pose
 
 
 @dataclass
@@ -44,6 +45,17 @@ def drawn_frame(viewport, role: str = "source") -> tuple:
     actor, pose = viewport.actors[role], viewport.poses[role]
     k = min(max(viewport.frame, 0), pose.points.shape[0] - 1)
     return rigid_fit(pose.points[k], actor.points)
+
+
+def shows_motion(viewport, role: str = "source") -> bool:
+    """Whether the pane of ``role`` draws its motion's current frame (not, say, a live
+    capture pose shown over it), so that picks map back to that motion."""
+    actor, pose = viewport.actors[role], viewport.poses[role]
+    if actor is None or pose is None:
+        return False
+    k = min(max(viewport.frame, 0), pose.points.shape[0] - 1)
+    R, t = rigid_fit(pose.points[k], actor.points)
+    return float(np.abs(pose.points[k] @ R.T + t - actor.points).max()) <= FIT_TOLERANCE
 
 
 def to_world(viewport, drawn, role="source") -> np.ndarray:
@@ -83,7 +95,7 @@ def in_source_pane(viewport, x: int, y: int) -> bool:
 def pick_body(viewport, x: int, y: int) -> Hit | None:
     """The standard character's body under display point (x, y), or None."""
     actor = viewport.actors["source"]
-    if actor is None or viewport.poses["source"] is None or not in_source_pane(viewport, x, y):
+    if not (in_source_pane(viewport, x, y) and shows_motion(viewport)):
         return None
     picker = vtkCellPicker()
     picker.SetTolerance(PICK_TOLERANCE)
