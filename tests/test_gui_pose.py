@@ -241,3 +241,17 @@ def test_no_pick_while_the_pane_shows_another_pose(win):
     assert not pose_pick.shows_motion(vp)
     drag(vp.plotter, a, a + QPoint(-40, 0))
     assert pm.joint is None and win.editing.doc.stack.index == 0
+
+
+def test_reset_joint_puts_the_opened_values_back(win):
+    pm, doc = win.editing.pose, win.editing.doc
+    q0 = doc.clip.dof.copy()
+    pm.select("r_elbow")
+    win.actions_by_name["pose_up10"].trigger()
+    pm.select("r_shoulder")
+    win.actions_by_name["pose_down10"].trigger()
+    pm.select("r_elbow")
+    pm.panel.reset.click()
+    assert np.array_equal(doc.clip.dof[:, EL], q0[:, EL])
+    assert not np.array_equal(doc.clip.dof, q0)                  # the shoulder keeps its edit
+    assert win.actions_by_name["undo"].text() == "&Undo Reset r_elbow"

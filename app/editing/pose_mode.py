@@ -29,7 +29,7 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QDockWidget
 
 from core.editing import EditError
-from core.editing.pose import editable_joint, hand_point, nudge_dof, set_dof
+from core.editing.pose import editable_joint, hand_point, key_pose, nudge_dof, set_dof
 from core.model.character import point_label
 from core.model.skeleton import JOINT_DOFS, JOINT_NAMES
 
@@ -63,14 +63,16 @@ class PoseMode(QObject):
         self._series = (None, 0.0)
         self._tinted = None                       # (body, joint, rows, original rgb)
         self._hover_t = 0.0
+        self.original = None
         self.target_marker = TargetMarker(self.vp.plotter.renderers[0])
         self.panel = PosePanel(self.w)
         self.dock = self._dock()
         self.action = self._actions()
         self.panel.valueTyped.connect(self.type_value)
         self.panel.dofChosen.connect(self.choose_dof)
+        self.panel.resetRequested.connect(self.reset_joint)
         controller.edited.connect(lambda _cmd: self.refresh())
-        controller.documentChanged.connect(lambda: self.select(self.joint, self.col))
+        controller.documentChanged.connect(self._new_document)
         self.w.timeline.frameChanged.connect(lambda _f: self.refresh())
         self.vp.plotter.installEventFilter(self)
 
@@ -146,6 +148,11 @@ class PoseMode(QObject):
             self.panel.choose(self.col)
         self._series = (None, 0.0)
         self.refresh()
+
+    def _new_document(self) -> None:
+        doc = self.c.doc
+        self.original = None if doc is None else doc.clip.dof.copy()   # for Reset joint
+        self.select(self.joint, self.col)
 
     def choose_dof(self, col: int) -> None:
         if self.joint is not None and col in JOINT_DOFS[self.joint]:
@@ -224,6 +231,23 @@ class PoseMode(QObject):
         self.panel.choose(col)
         f = self.frame()
         self._push(lambda: set_dof(self.c.doc, f, col, value, self._series_id(), self.radius))
+
+    def reset_joint(self) -> None:
+        """Key the selected joint's DOF back to the opened word's values at this frame."""
+        doc = self.c.doc
+        if self.joint is None or doc is None:
+            return
+        if self.original is None or self.original.shape != doc.clip.dof.shape:
+            self.w.statusBar().showMessage("The word's frames changed since it was opened: "
+                                           "use Undo instead", 6000)
+            return
+        f, cols = self.frame(), JOINT_DOFS[self.joint]
+
+        def make():
+            cmd = key_pose(doc, f, cols, self.original[f, cols], self.radius)
+            cmd.text = f"Reset {self.joint}"
+            return cmd
+        self._push(make)
 
     # ---- mouse -------------------------------------------------------------------------
     def eventFilter(self, obj, ev) -> bool:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from PySide6.QtCore import Signal
 from PySide6.QtWidgets import (QButtonGroup, QDoubleSpinBox, QGridLayout, QHBoxLayout, QLabel,
-                               QRadioButton, QSpinBox, QVBoxLayout, QWidget)
+                               QPushButton, QRadioButton, QSpinBox, QVBoxLayout, QWidget)
 
 from core.model.skeleton import DOFS, JOINT_DOFS
 
@@ -48,11 +48,13 @@ class PosePanel(QWidget):
     """Shows and edits the DOF of one joint.
 
     Signals: ``valueTyped(int, float)`` (DOF index, radians) when a value is typed
-    or stepped in a spin box; ``dofChosen(int)`` when another DOF is chosen.
+    or stepped in a spin box; ``dofChosen(int)`` when another DOF is chosen;
+    ``resetRequested()`` by *Reset joint*.
     """
 
     valueTyped = Signal(int, float)
     dofChosen = Signal(int)
+    resetRequested = Signal()
 
     def __init__(self, parent=None):
         super().__init__(parent)
@@ -72,6 +74,11 @@ class PosePanel(QWidget):
         row = QHBoxLayout()
         row.addWidget(QLabel("Blend into", self))
         row.addWidget(self.blend)
+        self.reset = QPushButton("Reset joint", self, objectName="poseReset")
+        self.reset.setToolTip("Put the selected joint back as it was at this frame when the word "
+                              "was opened (blended like any change)")
+        self.reset.clicked.connect(self.resetRequested.emit)
+        row.addWidget(self.reset)
         row.addStretch(1)
         lay = QVBoxLayout(self)
         lay.setContentsMargins(4, 4, 4, 4)
