@@ -43,7 +43,7 @@ def test_blocks_give_the_same_result_as_one_pass(ref):
     from core.retarget.pipeline import clip_blocks, retarget_batch_steps
     _, clips = ref
     clips = clips[:8]
-    assert len(clip_blocks(clips, 100)) > 3
+    assert len(list(clip_blocks(clips, 100))) > 3
     one = _run(retarget_batch_steps(clips, "Joe", "YuXin", RetargetSettings(), block_frames=10 ** 9))
     blocks = _run(retarget_batch_steps(clips, "Joe", "YuXin", RetargetSettings(), block_frames=100))
     for a, b in zip(one, blocks):

@@ -145,12 +145,13 @@ def confusions(recs, clips) -> dict:
 
 
 def _retarget_all(clips, source, target):
-    """The retargeted clips, the library in one vectorised pass (``retarget_batch``); an
-    engine failure becomes a one-line SignRetargetError naming the target."""
+    """The retargeted clips, vectorised in blocks (``retarget_batch_iter``: only the clips
+    are kept, not the diagnostics); an engine failure becomes a one-line
+    SignRetargetError naming the target."""
     from ..errors import SignRetargetError
-    from ..retarget import retarget_batch
+    from ..retarget import retarget_batch_iter
     try:
-        return [r.clip for r in retarget_batch(clips, source, target)]
+        return [r.clip for r in retarget_batch_iter(clips, source, target)]
     except ImportError:
         raise
     except SignRetargetError:

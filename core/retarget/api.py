@@ -133,9 +133,26 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings | Non
     return results
 
 
+def retarget_batch_iter(clips, source, target, settings: RetargetSettings | None = None):
+    """Retarget many clips, yielding one RetargetResult per clip as soon as its block is done.
+
+    The bounded-memory form of :func:`retarget_batch`: ``clips`` may be any iterable
+    (e.g. ``(c for _, c in library.clips())``, read lazily), the engine works in blocks
+    of :data:`core.retarget.pipeline.BLOCK_FRAMES` frames and keeps nothing once a
+    result is yielded, so memory depends on the block size and on what the caller
+    keeps, not on the number of clips.  Same results as :func:`retarget_batch`.
+    """
+    from ..skeletons.root import carry_root
+    from .pipeline import retarget_batch_iter as _iter
+    for clip, res in _iter(clips, source, target, settings or RetargetSettings()):
+        carry_root(res.clip, clip, source, target)   # root motion, as retarget_steps
+        yield res
+
+
 def retarget_batch(clips, source, target, settings: RetargetSettings | None = None) -> list:
-    """Retarget many clips at once (one vectorised pass); one RetargetResult per clip.
+    """Retarget many clips at once (vectorised in blocks); one RetargetResult per clip.
 
     Gives the same result as :func:`retarget` clip by clip, several times faster.
+    Holds every result; :func:`retarget_batch_iter` streams them instead.
     """
-    return _run(retarget_batch_steps(clips, source, target, settings))
+    return list(retarget_batch_iter(clips, source, target, settings))

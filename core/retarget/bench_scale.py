@@ -1,8 +1,10 @@
 """Scale and batch rows of ``signretarget bench`` (behind ``--scale`` / ``--batch``).
 
 * scale: the bundled library's clips repeated to 50 / 1,000 / 3,000 words,
-  retargeted with :func:`core.retarget.retarget_batch` in a fresh process each
-  (so the peak resident memory is that size's): frames/s and peak RSS;
+  retargeted with :func:`core.retarget.retarget_batch_iter` (results streamed
+  clip by clip, as ``signretarget batch`` and ``evaluate`` consume them) in a
+  fresh process each (so the peak resident memory is that size's): frames/s and
+  peak RSS;
 * batch: ``signretarget batch`` of the library to the targets, serial
   (``--workers 1``) against a pool of N workers: seconds and speed-up.
 
@@ -18,17 +20,23 @@ import sys
 import tempfile
 import time
 
+import numpy as np
+
 
 def scale_row(words, target):
-    """Retarget ``words`` clips (the bundled library repeated) to ``target`` here."""
+    """Retarget ``words`` clips (the bundled library repeated) to ``target`` here, streamed:
+    each result is checked (finite, one frame per source frame) and dropped."""
     from ..model.library import bundled_library
-    from .api import retarget_batch
+    from .api import retarget_batch_iter
     clips = [c for _, c in bundled_library().clips()]
-    clips = [clips[k % len(clips)] for k in range(words)]
+    words_iter = (clips[k % len(clips)] for k in range(words))
     t0 = time.perf_counter()
-    retarget_batch(clips, "Joe", target)
+    frames = 0
+    for res in retarget_batch_iter(words_iter, "Joe", target):
+        if not np.isfinite(res.clip.dof).all():
+            raise RuntimeError(f"non-finite result for {res.clip.gloss}")
+        frames += res.clip.n_frames
     dt = time.perf_counter() - t0
-    frames = sum(c.n_frames for c in clips)
     return {"words": words, "target": target, "frames": frames, "seconds": dt,
             "frames_per_s": frames / dt,
             "peak_rss_mb": _peak_rss_mb()}

@@ -143,35 +143,29 @@ def split_result(res: RetargetResult, clips, bounds, pin_local=(), pin_warnings=
 BLOCK_FRAMES = 4096
 
 
-def clip_blocks(clips, block_frames=BLOCK_FRAMES) -> list:
+def clip_blocks(clips, block_frames=BLOCK_FRAMES):
     """Consecutive clips in groups of at most ``block_frames`` frames (a longer clip
-    alone), a new group wherever the frame rate changes."""
-    groups, cur, n = [], [], 0
+    alone), a new group wherever the frame rate changes.
+
+    Generator over any iterable of clips: the clips are read one block ahead, so a
+    library can be streamed from disk without holding it."""
+    cur, n = [], 0
     for c in clips:
         if cur and (n + c.n_frames > block_frames or c.fps != cur[0].fps):
-            groups.append(cur)
+            yield cur
             cur, n = [], 0
         cur.append(c)
         n += c.n_frames
     if cur:
-        groups.append(cur)
-    return groups
+        yield cur
 
 
-def retarget_batch_steps(clips, source, target, settings: RetargetSettings, block_frames=BLOCK_FRAMES):
-    """Retarget many clips, vectorised over blocks of clips (much faster than one by one).
-
-    Generator: yields (done, total) in frames; returns a list of RetargetResult,
-    one per clip.  The clips are processed in blocks of at most ``block_frames``
-    frames (:func:`clip_blocks`), so memory and time per frame do not grow with
-    the number of clips; temporal coherence never crosses from one clip to the
-    next, so the blocks give the same result as one pass.
-    """
-    clips = list(clips)
+def _batch_events(clips, source, target, settings, block_frames):
+    """Blocks of clips through :func:`retarget_steps`: yields ``(frames done, None, None)``
+    while a block runs and ``(frames done, clip, RetargetResult)`` per clip once it is done."""
     source, target = get_character(source), get_character(target)
     ctx = Context(source, target, settings)
-    total = sum(c.n_frames for c in clips)
-    out, base = [], 0
+    base = 0
     for group in clip_blocks(clips, block_frames):
         n = sum(c.n_frames for c in group)
         steps = _block_steps(group, source, target, settings, ctx)
@@ -179,10 +173,45 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings, bloc
             try:
                 d, t = next(steps)
             except StopIteration as stop:
-                out += stop.value
+                results = stop.value
                 break
-            yield base + (n * d) // max(t, 1), total
+            yield base + (n * d) // max(t, 1), None, None
+        del steps
         base += n
+        for c, res in zip(group, results):
+            yield base, c, res
+        del results, group
+
+
+def retarget_batch_iter(clips, source, target, settings: RetargetSettings, block_frames=BLOCK_FRAMES):
+    """Retarget many clips block by block, yielding ``(clip, RetargetResult)`` clip by clip.
+
+    ``clips``: any iterable (a generator reading a library from disk is fine); it is
+    consumed one block (:func:`clip_blocks`) ahead of the results.  Nothing of a block
+    (poses, analysis, candidate arrays) outlives it, so the memory in use is bounded by
+    the block size and by what the caller keeps, whatever the number of clips.
+    Temporal coherence never crosses from one clip to the next, so the results equal
+    one pass over all clips.
+    """
+    for _, clip, res in _batch_events(clips, source, target, settings, block_frames):
+        if res is not None:
+            yield clip, res
+
+
+def retarget_batch_steps(clips, source, target, settings: RetargetSettings, block_frames=BLOCK_FRAMES):
+    """Retarget many clips, vectorised over blocks of clips (much faster than one by one).
+
+    Generator: yields (done, total) in frames; returns a list of RetargetResult,
+    one per clip (:func:`retarget_batch_iter` streams them instead).
+    """
+    clips = list(clips)
+    total = sum(c.n_frames for c in clips)
+    out = []
+    for done, _, res in _batch_events(clips, source, target, settings, block_frames):
+        if res is None:
+            yield done, total
+        else:
+            out.append(res)
     yield total, total
     return out
 
