@@ -39,3 +39,33 @@ def test_clips_are_read_one_block_ahead_of_the_results(clips):
     assert pulled == ["EYE", "CLAP", "HEART"]           # the block and the clip that closed it
     rest = [c.gloss for c, _ in it]
     assert rest == ["CLAP", "HEART", "CHIN", "HELLO", "THINK"]
+
+
+def test_a_pool_started_beside_other_threads_uses_a_fork_server(tmp_path):
+    """From a thread (as the GUI's batch runs) workers come from a fork server, not a
+    fork of a threaded process, and the files equal a serial run's."""
+    import threading
+
+    from core.batch import run_batch
+    from core.batch.runner import pool_context
+    from core.model.library import load_library, write_library
+    lib = bundled_library()
+    five = write_library(tmp_path / "five", [lib.load(g) for g in ("EYE", "CLAP", "HEART", "CHIN")],
+                         name="Four", character="Joe")
+    seen = {}
+
+    def job():
+        seen["method"] = pool_context().get_start_method()
+        for _ in run_batch(five, ["Jali"], tmp_path / "pool", workers=2, chunk=1):
+            pass
+
+    th = threading.Thread(target=job)
+    th.start()
+    th.join()
+    assert seen["method"] == "forkserver"
+    for _ in run_batch(five, ["Jali"], tmp_path / "serial", workers=1):
+        pass
+    pool, serial = (load_library(tmp_path / d / "four-jali") for d in ("pool", "serial"))
+    for (_, a), (_, b) in zip(pool.clips(), serial.clips()):
+        np.testing.assert_array_equal(a.dof, b.dof)
+    assert len(pool) == 4

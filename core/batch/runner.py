@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import sys
+import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
 from ..model.characters import get_character
@@ -64,8 +66,8 @@ def _execute(tasks, workers, scheduler, should_stop):
             run_task(t)
             yield len(t.files), _label(t)
         return
-    # spawn, not fork: the caller may be a GUI or a Dask process with threads running
-    with ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn")) as pool:
+    with ProcessPoolExecutor(max_workers=workers, mp_context=pool_context(),
+                             initializer=_warm_worker) as pool:
         pending = {pool.submit(run_task, t): t for t in tasks}
         try:
             while pending:
@@ -80,6 +82,40 @@ def _execute(tasks, workers, scheduler, should_stop):
         finally:
             for f in pending:
                 f.cancel()
+
+
+#: the engine's modules, imported once: before forking, or by the fork server
+ENGINE_MODULES = ["core.batch.tasks", "core.retarget.pipeline", "core.retarget.stages",
+                  "core.retarget.armik", "core.retarget.fingerik", "core.model.library"]
+
+
+def _warm_worker():
+    """Pool initializer: the engine imported once per worker, not per task."""
+    import importlib
+    for m in ENGINE_MODULES:
+        importlib.import_module(m)
+
+
+def pool_context():
+    """How worker processes start, the cheapest that is safe here.
+
+    ``fork`` (a worker starts in milliseconds with the engine already imported)
+    when this process runs a single thread on Linux; with other threads running
+    (a GUI, a Dask worker) forking could copy a held lock, so a ``forkserver``
+    that has imported the engine once (it lives as long as this process, so later
+    batches start fast too); ``spawn`` where neither exists (Windows, frozen apps).
+    """
+    methods = multiprocessing.get_all_start_methods()
+    frozen = getattr(sys, "frozen", False)
+    if sys.platform.startswith("linux") and "fork" in methods and threading.active_count() == 1 \
+            and not frozen:
+        _warm_worker()                  # imported here, inherited by every child
+        return multiprocessing.get_context("fork")
+    if "forkserver" in methods and not frozen:
+        ctx = multiprocessing.get_context("forkserver")
+        ctx.set_forkserver_preload(ENGINE_MODULES)
+        return ctx
+    return multiprocessing.get_context("spawn")
 
 
 def _on_dask(tasks, scheduler, should_stop):

@@ -50,16 +50,29 @@ def plan(library, source, targets, out_dir, settings, chunk=CHUNK, resume=True):
     return tasks, n, skipped
 
 
+_LIBRARY = {}
+
+
+def _library(folder):
+    """The library at ``folder``, read once per process while its index is unchanged
+    (a worker runs many tasks of the same library)."""
+    key = (folder, (Path(folder) / INDEX).stat().st_mtime_ns)
+    if key not in _LIBRARY:
+        _LIBRARY.clear()
+        lib = load_library(folder)
+        _LIBRARY[key] = (lib, {e.file: e for e in lib.entries})
+    return _LIBRARY[key]
+
+
 def run_task(task: Task) -> list:
-    """Retarget and write the task's clips; returns the paths written."""
-    from ..retarget import retarget_batch
-    lib = load_library(task.library)
-    by_file = {e.file: e for e in lib.entries}
-    clips = [lib.load(by_file[f]) for f in task.files]
+    """Retarget and write the task's clips, each as soon as it is done; returns the paths written."""
+    from ..retarget import retarget_batch_iter
+    lib, by_file = _library(task.library)
+    clips = (lib.load(by_file[f]) for f in task.files)
     out = Path(task.out)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for f, res in zip(task.files, retarget_batch(clips, task.source, task.target, task.settings)):
+    for f, res in zip(task.files, retarget_batch_iter(clips, task.source, task.target, task.settings)):
         path = out / f
         path.parent.mkdir(parents=True, exist_ok=True)
         res.clip.save(path)

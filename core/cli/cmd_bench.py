@@ -19,7 +19,11 @@ def register(sub):
                    help="also a scale row per library size in words (the library repeated, e.g. "
                         "50,1000,3000): frames/s and peak memory, each in a fresh process")
     p.add_argument("--batch", type=int, metavar="WORKERS",
-                   help="also time 'signretarget batch' of the library serial and with WORKERS processes")
+                   help="also time 'signretarget batch' onto two targets serial and with WORKERS "
+                        "processes (alternately, best of two): speed-up and efficiency")
+    p.add_argument("--batch-words", type=int, default=200, metavar="N",
+                   help="words of the synthetic library the batch row runs on, made from the "
+                        "library's clips (default 200; 0: the library itself)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.set_defaults(func=run)
 
@@ -40,7 +44,8 @@ def run(args):
         from ..model.library import bundled_library, load_library
         from ..retarget.bench_scale import batch_speedup
         lib = load_library(args.library) if args.library else bundled_library()
-        r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, _say)
+        r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, args.batch_words or None,
+                                   progress=_say)
     print(format_table(r))
     if args.json:
         write_json_atomic(args.json, json.loads(json.dumps(r)))

@@ -256,6 +256,9 @@ def format_table(r) -> str:
                      f"{row['frames_per_s']:.0f} frames/s, peak RSS {row['peak_rss_mb']:.0f} MB")
     if r.get("batch"):
         b = r["batch"]
-        lines.append(f"batch of the library to {','.join(b['targets'])}: serial {b['serial_s']:.1f} s, "
-                     f"{b['workers']} workers {b['parallel_s']:.1f} s (speed-up {b['speedup']:.2f}x)")
+        lines.append(f"batch of {b['words']} words ({b['frames']} frames) to {','.join(b['targets'])}: "
+                     f"serial {b['serial_s']:.1f} s ({b['serial_cpu_s']:.1f} s CPU), {b['workers']} workers "
+                     f"({b['start_method']}) {b['parallel_s']:.1f} s ({b['parallel_cpu_s']:.1f} s CPU): "
+                     f"speed-up {b['speedup']:.2f}x, efficiency {100 * b['efficiency']:.0f}%; pool CPU overhead "
+                     f"{100 * b['cpu_overhead']:.0f}%, so {b['cpu_bound_speedup']:.2f}x with the cores free")
     return "\n".join(lines)

@@ -5,8 +5,10 @@
   clip by clip, as ``signretarget batch`` and ``evaluate`` consume them) in a
   fresh process each (so the peak resident memory is that size's): frames/s and
   peak RSS;
-* batch: ``signretarget batch`` of the library to the targets, serial
-  (``--workers 1``) against a pool of N workers: seconds and speed-up.
+* batch: ``signretarget batch`` of a library (by default 200 synthetic words
+  made from the library's clips) to two targets, serial (``--workers 1``)
+  against a pool of N workers, alternately, best of two: wall and CPU
+  seconds, speed-up and efficiency (speed-up / workers).
 
 ``python -m core.retarget.bench_scale WORDS TARGET`` prints one scale row as JSON.
 """
@@ -19,6 +21,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -65,19 +68,56 @@ def scale_rows(sizes, target, progress=None):
     return rows
 
 
-def batch_speedup(library, targets, workers=2, progress=None):
-    """Seconds of a whole-library batch serial and over ``workers`` processes."""
+def _cpu_s():
+    """CPU seconds of this process and of its finished children (user + system)."""
+    import resource
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+
+
+def _timed_batch(library, targets, workers):
     from ..batch import run_batch
-    out = {"targets": list(targets), "workers": workers}
-    for key, w in (("serial_s", 1), ("parallel_s", workers)):
-        with tempfile.TemporaryDirectory() as d:
-            t0 = time.perf_counter()
-            for _ in run_batch(library, targets, d, workers=w):
-                pass
-            out[key] = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as d:
+        t0, c0 = time.perf_counter(), _cpu_s()
+        for _ in run_batch(library, targets, d, workers=workers):
+            pass
+        return time.perf_counter() - t0, _cpu_s() - c0
+
+
+def batch_speedup(library, targets, workers=2, words=200, repeats=2, progress=None):
+    """A whole-library batch serial and over ``workers`` processes, alternately
+    ``repeats`` times (best of each): wall seconds, CPU seconds, speed-up, efficiency.
+
+    ``words``: the batch runs on a synthetic library of that many words made from
+    ``library``'s clips (:func:`core.evaluation.scale.synthetic_library`), written to
+    a temporary folder; None runs ``library`` itself.
+    """
+    from ..batch.runner import pool_context
+    from ..model.library import write_library
+    with tempfile.TemporaryDirectory() as base:
+        if words:
+            from ..evaluation.scale import synthetic_library
+            library = write_library(Path(base) / "lib", synthetic_library([c for _, c in library.clips()], words),
+                                    name=f"{words} words", character=library.character)
+        runs = {1: [], workers: []}
+        for _ in range(repeats):
+            for w in (1, workers):
+                runs[w].append(_timed_batch(library, targets, w))
+        frames = sum(e.frames for e in library.entries) * len(targets)
+        out = {"targets": list(targets), "workers": workers, "words": len(library.entries),
+               "clips": len(library.entries) * len(targets), "frames": frames,
+               "start_method": pool_context().get_start_method(), "repeats": repeats}
+    (out["serial_s"], out["serial_cpu_s"]), (out["parallel_s"], out["parallel_cpu_s"]) = (
+        min(runs[1]), min(runs[workers]))
     out["speedup"] = out["serial_s"] / out["parallel_s"]
+    out["efficiency"] = out["speedup"] / workers
+    out["cpu_overhead"] = out["parallel_cpu_s"] / out["serial_cpu_s"] - 1.0
+    # what the speed-up would be with the cores free: the CPU the pool spends beyond
+    # the serial run is its whole cost (assumes balanced tasks; an estimate)
+    out["cpu_bound_speedup"] = workers / (1.0 + max(out["cpu_overhead"], 0.0))
     if progress:
-        progress(f"batch: serial {out['serial_s']:.1f} s, {workers} workers {out['parallel_s']:.1f} s")
+        progress(f"batch of {out['words']} words: serial {out['serial_s']:.1f} s, {workers} workers "
+                 f"{out['parallel_s']:.1f} s ({out['speedup']:.2f}x)")
     return out
 
 
