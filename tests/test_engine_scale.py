@@ -69,3 +69,35 @@ def test_a_pool_started_beside_other_threads_uses_a_fork_server(tmp_path):
     for (_, a), (_, b) in zip(pool.clips(), serial.clips()):
         np.testing.assert_array_equal(a.dof, b.dof)
     assert len(pool) == 4
+
+
+def test_the_ikpy_peer_solves_the_same_arm_as_ours():
+    """The ikpy chain built from a target's bones moves the key point exactly as our
+    forward kinematics does; both solvers reach a reachable goal near the direct copy."""
+    pytest.importorskip("ikpy")
+    from core.model.character import POINT_INDEX
+    from core.model.characters import get_character
+    from core.model.kinematics import forward
+    from core.retarget.bench_peer import _problem, ikpy_chain, peer_row
+    clip = bundled_library().load("EYE")
+    lili, joe = get_character("Lili"), get_character("Joe")
+    k = POINT_INDEX["r_carpal_distal_phalanx_2_tip"]
+    rng = np.random.default_rng(3)
+    for i in (0, 25):
+        q = clip.dof[i].copy()
+        pr = _problem(lili, joe, q, "r", k, np.zeros(3))
+        chain = ikpy_chain(lili, "r", pr["f"])
+        q[pr["ch"].dof_idx] += rng.uniform(-0.3, 0.3, 7)
+        P = forward(lili, q[None])
+        full = np.zeros(9)
+        full[1:8] = q[pr["ch"].dof_idx]
+        fk = chain.forward_kinematics(full)
+        Rl = pr["Rpar"].T
+        np.testing.assert_allclose(fk[:3, 3], Rl @ (P.points[0, k] - pr["S"]), atol=1e-12)
+        np.testing.assert_allclose(fk[:3, :3], Rl @ P.rotations[0, pr["ch"].wrist], atol=1e-12)
+    P = forward(lili, clip.dof[[10]])
+    sample = [("Lili", 0, 10, "r", k, P.points[0, k] + [0.01, 0.0, 0.01])]
+    row = peer_row(sample, [clip], joe, get_character)
+    assert row["goals"] == 1 and row["ours_within_0.1mm"] == 1.0
+    assert row["ours_solves_per_s"] > 0 and row["peer_solves_per_s"] > 0
+    assert 0.9 < row["ours_mean_G"] <= 1.0

@@ -1,4 +1,4 @@
-"""signretarget bench: throughput, streaming latency and a numerical-IK peer (not a test)."""
+"""signretarget bench: throughput, streaming latency, an ikpy peer, scale and batch rows (not a test)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import sys
 def register(sub):
     p = sub.add_parser("bench", help="benchmark the retargeting engine (prints a table)",
                        description="Full-pipeline frames/s over a library for every target, per-frame "
-                                   "latency when streamed, a scipy least_squares IK peer on the same "
-                                   "key-point goals, and jitter with/without temporal coherence.")
+                                   "latency when streamed, an ikpy IK peer on the same "
+                                   "arm goals (position + hand orientation), and jitter with/without temporal coherence.")
     p.add_argument("--library", metavar="DIR", help="library (default: the bundled one)")
     p.add_argument("--targets", metavar="A,B,...", help="targets (default: all but Joe)")
     p.add_argument("--stream-frames", type=int, default=300, help="frames streamed for latency")
-    p.add_argument("--peer-goals", type=int, default=120, help="goals given to the peer IK")
+    p.add_argument("--peer-goals", type=int, default=120, help="arm goals given to both IK solvers (ours and ikpy)")
     p.add_argument("--scale", metavar="N,N,...",
                    help="also a scale row per library size in words (the library repeated, e.g. "
                         "50,1000,3000): frames/s and peak memory, each in a fresh process")

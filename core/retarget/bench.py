@@ -6,10 +6,10 @@ Measures, in one process on one core:
   with the whole library in one call (:func:`retarget_batch`) and clip by clip;
 * per-frame latency (p50 / p99) when frames are streamed one at a time, as live
   capture does (:class:`~core.retarget.pipeline.StreamRetargeter`);
-* a generic numerical IK peer on the *same* key-point goals: scipy
-  ``least_squares`` (trust-region reflective, bounds = the joint limits) over the
-  same seven arm DOF, started from the direct-copy angles: throughput ratio and
-  the share of goals each method reaches within 0.1 mm, plus G for both;
+* an IK peer on the *same* arm goals (key point + the source's hand
+  orientation): ikpy over the same seven arm DOF and limits, started from the
+  direct-copy angles (:mod:`.bench_peer`): solves/s, ours one goal per call and
+  batched, the share reaching within 0.1 mm, orientation error and G;
 * jitter: peak joint angular acceleration of the arm DOF with temporal
   coherence on and with every frame solved independently (the paper);
 * joint-limit violations of every output.
@@ -54,28 +54,6 @@ def _peak_world_acc(character, q, fps):
                           P.points[:, [POINT_INDEX[f"{s}_carpal_distal_phalanx_2_tip"] for s in "lr"]]], 1)
     a = np.diff(pts, 2, axis=0) * fps * fps
     return float(np.linalg.norm(a, axis=-1).max())
-
-
-def _peer_solve(character, q0, side, k, goal):
-    """scipy least_squares position IK for one frame; returns (q, seconds)."""
-    from scipy.optimize import least_squares
-    ch = ArmChain.build(character, side)
-    idx = ch.dof_idx
-    lo, hi = ch.lo, ch.hi
-    x0 = np.clip(q0[idx], lo + 1e-9, hi - 1e-9)
-
-    def res(x):
-        q = q0.copy()
-        q[idx] = x
-        return forward(character, q[None]).points[0, k] - goal
-
-    t = time.perf_counter()
-    r = least_squares(res, x0, bounds=(lo, hi), method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12,
-                      max_nfev=200)
-    dt = time.perf_counter() - t
-    q = q0.copy()
-    q[idx] = r.x
-    return q, dt
 
 
 def _G_of(character, source, q, qs, side, k):
@@ -178,43 +156,14 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         progress(f"stream: p50 {out['stream']['p50_ms']:.2f} ms, p99 {out['stream']['p99_ms']:.2f} ms "
                  f"(thread CPU p50 {out['stream']['cpu_p50_ms']:.2f}, p99 {out['stream']['cpu_p99_ms']:.2f})")
     # peer on the same goals (a deterministic sample)
+    from .bench_peer import peer_row
     rng = np.random.default_rng(0)
     sample = [goals[i] for i in rng.choice(len(goals), size=min(peer_goals, len(goals)), replace=False)]
-    ours_t, peer_t, ours_ok, peer_ok, Gs_o, Gs_p = 0.0, 0.0, 0, 0, [], []
-    for name, ci, i, s, k, goal in sample:
-        tgt = get_character(name)
-        c = clips[ci]
-        qs = c.dof[i]
-        # ours: the arm IK for this single goal (one frame, independent)
-        t = time.perf_counter()
-        from .armik import solve
-        P = forward(tgt, qs[None])
-        ch, chs = ArmChain.build(tgt, s), ArmChain.build(source, s)
-        Ps = forward(source, qs[None])
-        Rw, W = P.rotations[:, ch.wrist], P.positions[:, ch.wrist]
-        f = np.einsum("nji,nj->ni", Rw, P.points[:, k] - W)
-        sol = solve(ch, P.positions[:, ch.shoulder], P.rotations[:, ch.parent], f, goal[None],
-                    Ps.rotations[:, chs.wrist], reference_normals(chs, Ps, Ps.points[:, k]))
-        ours_t += time.perf_counter() - t
-        qo = qs.copy()
-        qo[ch.dof_idx] = sol.angles[0]
-        eo = np.linalg.norm(forward(tgt, qo[None]).points[0, k] - goal)
-        ours_ok += int(eo <= TOL and not limit_violations(tgt, qo).any())
-        Gs_o.append(_G_of(tgt, source, qo, qs, s, k))
-        qp, dt = _peer_solve(tgt, qs, s, k, goal)
-        peer_t += dt
-        ep = np.linalg.norm(forward(tgt, qp[None]).points[0, k] - goal)
-        peer_ok += int(ep <= TOL and not limit_violations(tgt, qp).any())
-        Gs_p.append(_G_of(tgt, source, qp, qs, s, k))
-    n = max(len(sample), 1)
-    out["peer"] = {"name": "scipy.optimize.least_squares (trf, joint-limit bounds), position only",
-                   "goals": len(sample),
-                   "ours_goals_per_s": n / ours_t if ours_t else None,
-                   "peer_goals_per_s": n / peer_t if peer_t else None,
-                   "throughput_ratio": (peer_t / ours_t) if ours_t else None,
-                   "ours_within_0.1mm": ours_ok / n, "peer_within_0.1mm": peer_ok / n,
-                   "ours_mean_G": float(np.mean(Gs_o)) if Gs_o else None,
-                   "peer_mean_G": float(np.mean(Gs_p)) if Gs_p else None}
+    out["peer"] = peer_row(sample, clips, source, get_character)
+    if progress and not out["peer"].get("missing"):
+        progress(f"peer: ours {out['peer']['ours_solves_per_s']:.0f} solves/s "
+                 f"({out['peer']['ours_batched_solves_per_s']:.0f} batched), "
+                 f"ikpy {out['peer']['peer_solves_per_s']:.1f}")
     return out
 
 
@@ -241,13 +190,8 @@ def format_table(r) -> str:
     lines.append(f"streamed one frame at a time onto {s['target']}: wall p50 {s['p50_ms']:.2f} ms, "
                  f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms; thread CPU p50 {s['cpu_p50_ms']:.2f} ms, "
                  f"p99 {s['cpu_p99_ms']:.2f} ms over {s['frames']} frames")
-    p = r["peer"]
-    lines.append(f"peer {p['name']} on the same {p['goals']} key-point goals (points on the hand):")
-    lines.append(f"  ours {p['ours_goals_per_s']:.0f} goals/s, peer {p['peer_goals_per_s']:.0f} goals/s "
-                 f"(ours {p['throughput_ratio']:.1f}x faster per goal, ours solving one goal at a time)")
-    lines.append(f"  within 0.1 mm and limits: ours {100 * p['ours_within_0.1mm']:.1f}%, "
-                 f"peer {100 * p['peer_within_0.1mm']:.1f}%; mean G ours {p['ours_mean_G']:.4f}, "
-                 f"peer {p['peer_mean_G']:.4f}")
+    from .bench_peer import format_peer
+    lines += format_peer(r["peer"])
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
                  "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks "
                  "near 90 deg shoulder abduction come from the Euler singularity, not from motion.")
