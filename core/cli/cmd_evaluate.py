@@ -9,6 +9,7 @@ where ``panels`` is a list of ``(title, Character, dof (70,) radians)``;
 
 from __future__ import annotations
 
+import os
 import sys
 
 #: set by the launcher (app side) to a panel renderer; None = frames cannot be rendered
@@ -38,6 +39,9 @@ def register(sub):
                    help="also measure how the recognizer scales: synthetic libraries of these sizes "
                         "(variants of the library's words), ms per decision and the estimated "
                         "recognition time of N words on five targets; printed and added to --json")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="processes for the before and after sides of the targets (default: all "
+                        "cores; 1 runs everything in this process); the result is the same")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -131,7 +135,11 @@ def run(args):
             print(f"evaluate: {msg}", file=sys.stderr, flush=True)
 
     sizes = _sizes(args.scale) if args.scale else None
-    result = evaluate_library(lib, targets, progress=progress)
+    if args.workers is not None and args.workers < 1:
+        from ..errors import SignRetargetError
+        raise SignRetargetError("--workers must be at least 1")
+    workers = args.workers or os.cpu_count() or 1
+    result = evaluate_library(lib, targets, progress=progress, workers=workers)
     print(table(result))
     if sizes:
         result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)

@@ -115,19 +115,36 @@ def body_drift(source_clip, source, target_clip, target):
     return float(np.linalg.norm(t - s * (_stature(target) / _stature(source)), axis=-1).max())
 
 
+def source_contacts(source_clip, ps, source) -> dict:
+    """What :func:`contact_metrics` needs of the source side, computed once per clip and
+    reused for every target: which pairs touch (``ins``, (N, P) bool), their distances
+    there, the hand directions and the peak acceleration (no pose is kept)."""
+    a, b, kind = contact_pairs(source)
+    ds = _distances(ps.points, a, b)
+    ins = ds < CONTACT * source.hand_length()
+    return {"pairs": (a, b, kind), "ins": ins, "ds_in": ds[ins], "directions": _directions(ps),
+            "peak_acceleration": peak_acceleration(ps, source_clip.fps)}
+
+
 def contact_metrics(source_clip, ps, source, target_clip, pt, target) -> dict:
     """Arrays and counts of every-contact metrics of one clip (poses ``ps``/``pt`` from ``forward``)."""
-    a, b, kind = contact_pairs(source)
-    ds, dt = _distances(ps.points, a, b), _distances(pt.points, a, b)
-    ins = ds < CONTACT * source.hand_length()
+    return contacts_against(source_contacts(source_clip, ps, source), source_clip, source,
+                            target_clip, pt, target)
+
+
+def contacts_against(src, source_clip, source, target_clip, pt, target) -> dict:
+    """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`)."""
+    a, b, kind = src["pairs"]
+    ins = src["ins"]
+    dt = _distances(pt.points, a, b)
     intg = dt < CONTACT * target.hand_length()
     counts = {}
     for k, name in enumerate(KINDS):
         sel = kind == k
         s, t = ins[:, sel], intg[:, sel]
         counts[name] = (int((s & t).sum()), int((~s & t).sum()), int((s & ~t).sum()))
-    err = np.abs(dt - ds)[ins]
-    ang = _angle_deg(_directions(ps), _directions(pt))          # (N, 2, 2)
+    err = np.abs(dt[ins] - src["ds_in"])
+    ang = _angle_deg(src["directions"], _directions(pt))          # (N, 2, 2)
     shape = []
     for h, side in enumerate(("r", "l")):
         hand = np.isin(a, HAND_SET[side]) | np.isin(b, HAND_SET[side])
@@ -139,7 +156,7 @@ def contact_metrics(source_clip, ps, source, target_clip, pt, target) -> dict:
             "finger_direction_deg": ang[:, :, 0].ravel(), "palm_normal_deg": ang[:, :, 1].ravel(),
             "hand_shape_free_deg": np.concatenate(shape),
             "peak_acceleration": peak_acceleration(pt, target_clip.fps),
-            "source_peak_acceleration": peak_acceleration(ps, source_clip.fps),
+            "source_peak_acceleration": src["peak_acceleration"],
             "body_drift_m": body_drift(source_clip, source, target_clip, target),
             "contact_frames": int(ins.any(axis=1).sum())}
 

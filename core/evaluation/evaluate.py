@@ -16,9 +16,8 @@ import numpy as np
 
 from ..model.characters import get_character
 from ..model.clip import CONTACT_CLASSES
-from ..retarget import direct
 from .contacts import KINDS, prf
-from .metrics import DEFAULT_INFLUENCE, clip_metrics
+from .metrics import DEFAULT_INFLUENCE, source_side
 from .recognizer import REJECT, STEP, Recognizer
 
 FORMAT = "signretarget-evaluation"
@@ -162,13 +161,16 @@ def _retarget_all(clips, source, target):
 
 
 def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAULT_INFLUENCE,
-                     progress=None) -> dict:
+                     progress=None, workers: int = 1) -> dict:
     """Evaluate ``library`` on ``targets`` (names, files or Characters); returns a JSON-ready dict.
 
     ``progress(message)`` is called before each stage when given.  When the
     engine's :func:`retarget` cannot be imported, "after" is ``None`` for every
-    target and ``engine.error`` says why.
+    target and ``engine.error`` says why.  ``workers`` > 1 runs the sides (before
+    and after of each target, :mod:`.sides`) over that many processes; the
+    result is the same.
     """
+    from .sides import Shared, run_sides
     t0 = time.perf_counter()
     say = progress or (lambda m: None)
     source = get_character(library.character)
@@ -179,37 +181,30 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     say(f"recognizer: {len(clips)} words on {source.name}")
     rec = Recognizer(clips, source)
     joe = rec.recognize_many(clips, source)
-    engine_error = None
+    say(f"source side: {len(clips)} words on {source.name}")
+    shared = Shared(clips=clips, source=source, rec=rec,
+                    srcs=[source_side(c, source, influence) for c in clips])   # once, for every target
+    targets = [get_character(t) for t in targets]
+    jobs = [(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
+    sides = {(r["name"], r["when"]): r for r in run_sides(jobs, shared, workers, say)}
+    errors = [r["engine_error"] for r in sides.values() if r.get("engine_error")]
+    engine_error = errors[0] if errors else None
     out_targets, per_word = [], {c.gloss: {} for c in clips}
-    for spec in targets:
-        target = get_character(spec)
-        say(f"{target.name}: direct copy")
-        d = [direct(c, target.name) for c in clips]   # a name: direct() formats a Character eagerly
-        rb = rec.recognize_many(d, target)
-        mb = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, d)]
-        entry = {"name": target.name, "before": _stats(mb, rb, clips), "after": None, "seconds": None}
-        entry["before"]["contacts"] = contact_stats(mb)
-        ra = None
-        if engine_error is None:
-            say(f"{target.name}: retargeting")
-            t1 = time.perf_counter()
-            try:
-                a = _retarget_all(clips, source, target)
-            except ImportError as e:
-                engine_error = f"the retargeting engine is not available ({e})"
-            else:
-                entry["seconds"] = time.perf_counter() - t1
-                ra = rec.recognize_many(a, target)
-                ma = [clip_metrics(c, source, x, target, influence) for c, x in zip(clips, a)]
-                entry["after"] = _stats(ma, ra, clips)
-                entry["after"]["contacts"] = contact_stats(ma, reference=mb)
+    for target in targets:
+        b, a = sides[target.name, "before"], sides[target.name, "after"]
+        a = None if engine_error else a
+        entry = {"name": target.name, "before": b["stats"], "after": a and a["stats"],
+                 "seconds": a and a["seconds"]}
+        if a:
+            entry["after"]["contacts"]["peak_acceleration_m_s2"]["ratio_to_direct_max"] = max(
+                (x / max(y, 1e-9) for x, y in zip(a["peaks"], b["peaks"])), default=None)
         for k, c in enumerate(clips):
             per_word[c.gloss][target.name] = {
-                "before": rb[k].to_dict(), "before_key_error_max_mm": mb[k].summary()["key_error_max_mm"],
-                "before_contact_error_max_mm": _max_mm(mb[k]),
-                "after": ra[k].to_dict() if ra else None,
-                "after_key_error_max_mm": ma[k].summary()["key_error_max_mm"] if ra else None,
-                "after_contact_error_max_mm": _max_mm(ma[k]) if ra else None}
+                "before": b["words"][k][0], "before_key_error_max_mm": b["words"][k][1],
+                "before_contact_error_max_mm": b["words"][k][2],
+                "after": a["words"][k][0] if a else None,
+                "after_key_error_max_mm": a["words"][k][1] if a else None,
+                "after_contact_error_max_mm": a["words"][k][2] if a else None}
         out_targets.append(entry)
     return {
         "format": FORMAT, "version": VERSION,

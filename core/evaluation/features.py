@@ -70,16 +70,24 @@ def clip_features(clip, character, step: int = 1) -> Features:
     """Features of every ``step``-th frame of ``clip`` on ``character``."""
     dof = clip.dof[::step]
     pose = forward(character, dof)
-    tr = analyse(pose.points, character.hand_length())
-    d = np.stack([tr[r].d1 for r in RELATIONS], axis=1) / relation_units(character)
+    return pose_features(dof, pose, analyse(pose.points, character.hand_length()), character)
+
+
+def pose_features(dof, pose, tracks, character, step: int = 1) -> Features:
+    """:func:`clip_features` from the clip's pose on ``character`` (``forward``) and its
+    analysis (``analyse``, any influence: only key pairs and d1 are used), every
+    ``step``-th frame, when the caller has them already."""
+    sl = slice(None, None, step)
+    d = np.stack([tr.d1[sl] for tr in (tracks[r] for r in RELATIONS)], axis=1) / relation_units(character)
     d = np.where(np.isfinite(d), d, 1e4)
-    ka = np.stack([tr[r].key_a for r in RELATIONS], axis=1)
-    kb = np.stack([tr[r].key_b for r in RELATIONS], axis=1)
-    Rh = pose.rotations[:, JOINT_INDEX["skullbase"]]
+    ka = np.stack([tracks[r].key_a[sl] for r in RELATIONS], axis=1)
+    kb = np.stack([tracks[r].key_b[sl] for r in RELATIONS], axis=1)
+    rot = pose.rotations[sl]
+    Rh = rot[:, JOINT_INDEX["skullbase"]]
     ori = []
     for side in ("r", "l"):
-        Rw = pose.rotations[:, JOINT_INDEX[f"{side}_wrist"]]
+        Rw = rot[:, JOINT_INDEX[f"{side}_wrist"]]
         for loc in (_FINGERS, _PALM[side]):
             ori.append(np.einsum("nji,njk,k->ni", Rh, Rw, loc))
     return Features(closeness=1.0 - np.exp(-d), key_a=ka, key_b=kb,
-                    shape=dof[:, _HAND_DOF], orient=np.concatenate(ori, axis=1))
+                    shape=dof[sl][:, _HAND_DOF], orient=np.concatenate(ori, axis=1))

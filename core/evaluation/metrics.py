@@ -45,7 +45,7 @@ from ..model.kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
 from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
-from .contacts import contact_metrics
+from .contacts import contacts_against, source_contacts
 from .volumes import penetration
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
@@ -137,43 +137,75 @@ def jitter(dof, fps) -> float:
     return float(np.abs(np.diff(q, n=2, axis=0)).max() * fps * fps)
 
 
-def clip_metrics(source_clip, source, target_clip, target, influence: float = DEFAULT_INFLUENCE) -> ClipMetrics:
+@dataclass
+class SourceSide:
+    """What :func:`clip_metrics` needs of a source clip on its character, computed once per
+    clip (:func:`source_side`) and reused for every target; compact (no poses kept)."""
+
+    n: int
+    influence: float
+    key: dict                       # relation -> (key_a, key_b, active (N,) bool, key vector (N, 3))
+    head_penetration: np.ndarray    # (N,) metres
+    hand_penetration: np.ndarray
+    probe_penetration: dict         # volume -> (N,) metres
+    jitter: float
+    contacts: dict                  # core.evaluation.contacts.source_contacts
+
+
+def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE) -> SourceSide:
+    """The source side of :func:`clip_metrics` for ``source_clip`` on ``source``."""
+    if not np.isfinite(influence) or influence < 0:
+        raise ValueError(f"influence must be a non-negative number, got {influence!r}")
+    ps = forward(source, source_clip.dof)
+    h = source.hand_length()
+    tracks = analyse(ps.points, h, influence=max(influence, 1e-9), full=0.0)
+    i = np.arange(source_clip.n_frames)
+    key = {rel: (t.key_a, t.key_b, t.d1 <= influence * h, ps.points[i, t.key_a] - ps.points[i, t.key_b])
+           for rel, t in tracks.items() if rel in RELATIONS}
+    return SourceSide(n=source_clip.n_frames, influence=influence, key=key,
+                      head_penetration=head_penetration(source, ps), hand_penetration=hand_penetration(source, ps),
+                      probe_penetration=penetration(source, ps),
+                      jitter=jitter(source_clip.dof, source_clip.fps),
+                      contacts=source_contacts(source_clip, ps, source))
+
+
+def clip_metrics(source_clip, source, target_clip, target, influence: float = DEFAULT_INFLUENCE,
+                 src: SourceSide | None = None, pose=None, tracks=None) -> ClipMetrics:
     """Metrics of ``target_clip`` on character ``target`` against ``source_clip`` on ``source``.
 
     The clips must have the same number of frames.  ``influence`` is the
-    activity threshold in source hand lengths.
+    activity threshold in source hand lengths.  ``src``: the source side
+    (:func:`source_side` of the same clip, character and influence), when the
+    caller measures the clip on several targets.  ``pose`` and ``tracks``: the target
+    clip's ``forward`` and ``analyse`` (any influence), when the caller has them.
     """
     if source_clip.n_frames != target_clip.n_frames:
         raise ValueError(f"clips differ in length ({source_clip.n_frames} vs {target_clip.n_frames} frames)")
-    if not np.isfinite(influence) or influence < 0:
-        raise ValueError(f"influence must be a non-negative number, got {influence!r}")
-    ps, pt = forward(source, source_clip.dof), forward(target, target_clip.dof)
+    src = src if src is not None else source_side(source_clip, source, influence)
+    pt = pose if pose is not None else forward(target, target_clip.dof)
     n = source_clip.n_frames
-    h = source.hand_length()
-    tracks_s = analyse(ps.points, h, influence=max(influence, 1e-9), full=0.0)
-    tracks_t = analyse(pt.points, target.hand_length(), influence=max(influence, 1e-9), full=0.0)
+    tracks_t = tracks if tracks is not None else analyse(pt.points, target.hand_length())
     i = np.arange(n)
     active = np.zeros((n, 3), bool)
     err = np.full((n, 3), np.nan)
     same = np.ones((n, 3), bool)
     for k, rel in enumerate(RELATIONS):
-        s, t = tracks_s[rel], tracks_t[rel]
-        act = s.d1 <= influence * h
-        vs = ps.points[i, s.key_a] - ps.points[i, s.key_b]
-        vt = pt.points[i, s.key_a] - pt.points[i, s.key_b]
+        ka, kb, act, vs = src.key[rel]
+        t = tracks_t[rel]
+        vt = pt.points[i, ka] - pt.points[i, kb]
         active[:, k] = act
         err[act, k] = np.linalg.norm(vt - vs, axis=-1)[act] * 1000.0
-        same[act, k] = ((t.key_a == s.key_a) & (t.key_b == s.key_b))[act]
+        same[act, k] = ((t.key_a == ka) & (t.key_b == kb))[act]
     dshape = np.abs(target_clip.dof[:, _HAND_DOF] - source_clip.dof[:, _HAND_DOF]).max(axis=1)
     return ClipMetrics(
         gloss=source_clip.gloss, target=target.name, active=active, key_error_mm=err, same_pair=same,
         head_penetration_mm=head_penetration(target, pt) * 1000.0,
-        source_head_penetration_mm=head_penetration(source, ps) * 1000.0,
+        source_head_penetration_mm=src.head_penetration * 1000.0,
         hand_penetration_mm=hand_penetration(target, pt) * 1000.0,
-        source_hand_penetration_mm=hand_penetration(source, ps) * 1000.0,
+        source_hand_penetration_mm=src.hand_penetration * 1000.0,
         hand_shape_deg=np.degrees(dshape),
         limit_violations=int(limit_violations(target, target_clip.dof).sum()),
-        jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=jitter(source_clip.dof, source_clip.fps),
+        jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=src.jitter,
         probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt).items()},
-        source_probe_penetration_mm={k: v * 1000.0 for k, v in penetration(source, ps).items()},
-        contacts=contact_metrics(source_clip, ps, source, target_clip, pt, target))
+        source_probe_penetration_mm={k: v * 1000.0 for k, v in src.probe_penetration.items()},
+        contacts=contacts_against(src.contacts, source_clip, source, target_clip, pt, target))

@@ -211,6 +211,11 @@ class Recognizer:
             characters = [characters] * len(clips)
         return [self._search(clip_features(c, ch, self.step)) for c, ch in zip(clips, characters)]
 
+    def recognize_features(self, features) -> Recognition:
+        """The decision for a clip's features (:func:`.features.pose_features` with this
+        recognizer's ``step``)."""
+        return self._search(features)
+
     def recognize(self, clip, character) -> Recognition:
         return self._search(clip_features(clip, character, self.step))
 

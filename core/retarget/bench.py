@@ -197,7 +197,8 @@ def format_table(r) -> str:
                  "near 90 deg shoulder abduction come from the Euler singularity, not from motion.")
     for row in r.get("scale", []):
         lines.append(f"scale: {row['words']:5d} words ({row['frames']} frames) onto {row['target']}: "
-                     f"{row['frames_per_s']:.0f} frames/s, peak RSS {row['peak_rss_mb']:.0f} MB")
+                     f"{row['frames_per_s']:.0f} frames/s ({row['cpu_frames_per_s']:.0f} per CPU second), "
+                     f"peak RSS {row['peak_rss_mb']:.0f} MB")
     if r.get("batch"):
         b = r["batch"]
         lines.append(f"batch of {b['words']} words ({b['frames']} frames) to {','.join(b['targets'])}: "

@@ -33,15 +33,15 @@ def scale_row(words, target):
     from .api import retarget_batch_iter
     clips = [c for _, c in bundled_library().clips()]
     words_iter = (clips[k % len(clips)] for k in range(words))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     frames = 0
     for res in retarget_batch_iter(words_iter, "Joe", target):
         if not np.isfinite(res.clip.dof).all():
             raise RuntimeError(f"non-finite result for {res.clip.gloss}")
         frames += res.clip.n_frames
-    dt = time.perf_counter() - t0
+    dt, cpu = time.perf_counter() - t0, time.process_time() - c0
     return {"words": words, "target": target, "frames": frames, "seconds": dt,
-            "frames_per_s": frames / dt,
+            "frames_per_s": frames / dt, "cpu_seconds": cpu, "cpu_frames_per_s": frames / cpu,
             "peak_rss_mb": _peak_rss_mb()}
 
 
@@ -63,7 +63,8 @@ def scale_rows(sizes, target, progress=None):
                            capture_output=True, text=True, env=env, check=True)
         rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
         if progress:
-            progress(f"scale {n} words: {rows[-1]['frames_per_s']:.0f} frames/s, "
+            progress(f"scale {n} words: {rows[-1]['frames_per_s']:.0f} frames/s "
+                     f"({rows[-1]['cpu_frames_per_s']:.0f} per CPU second), "
                      f"{rows[-1]['peak_rss_mb']:.0f} MB")
     return rows
 

@@ -1,0 +1,108 @@
+"""The two sides of every target in ``evaluate``, run in this process or over all cores.
+
+A *side* is "before" (the direct copy) or "after" (the retargeted clips) of one
+target: the clips shown on the target, one decision of the recognizer and the
+metrics per word, reduced to the target's statistics and the per-word fields.
+Sides are independent, so ``evaluate`` runs the 2 x targets of them over a
+process pool (:func:`run_sides`); the library's words, the recognizer and the
+source side of the metrics are computed once, before the pool starts, and given
+to every worker once (inherited when the workers are forked).  The result is
+the same whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+
+from ..model.characters import get_character
+from ..model.kinematics import forward
+from ..retarget import direct
+from ..retarget.analysis import analyse
+from .features import pose_features
+from .metrics import clip_metrics
+
+
+@dataclass
+class Shared:
+    """What every side needs: the words, their source character, the recognizer of the
+    standard clips and the source side of each word's metrics."""
+
+    clips: list
+    source: object
+    rec: object
+    srcs: list
+
+
+_SHARED: Shared | None = None
+
+
+def _init(shared):
+    global _SHARED
+    _SHARED = shared
+
+
+def judge(shared, shown, target):
+    """Decisions and metrics of the clips ``shown`` on ``target`` (one per word), from one
+    forward kinematics and one analysis per clip."""
+    rec, recs, metrics = shared.rec, [], []
+    for c, x, sc in zip(shared.clips, shown, shared.srcs):
+        pose = forward(target, x.dof)
+        tracks = analyse(pose.points, target.hand_length())
+        recs.append(rec.recognize_features(pose_features(x.dof, pose, tracks, target, rec.step)))
+        metrics.append(clip_metrics(c, shared.source, x, target, src=sc, pose=pose, tracks=tracks))
+    return recs, metrics
+
+
+def run_side(spec, when, shared=None):
+    """One side of one target: ``{"name", "when", "stats", "words", "peaks", "seconds"}``,
+    or ``{"name", "when", "engine_error"}`` when the engine cannot be imported.
+
+    ``words``: per word the decision and its largest key and contact errors;
+    ``peaks``: per word the peak acceleration on the target (for the after side's
+    ratio to the direct copy); ``seconds``: time spent retargeting (after side).
+    """
+    from .evaluate import _max_mm, _retarget_all, _stats, contact_stats
+    shared = shared or _SHARED
+    target = get_character(spec)
+    out = {"name": target.name, "when": when, "seconds": None}
+    if when == "before":
+        shown = [direct(c, target.name) for c in shared.clips]   # a name: direct() formats eagerly
+    else:
+        t1 = time.perf_counter()
+        try:
+            shown = _retarget_all(shared.clips, shared.source, target)
+        except ImportError as e:
+            return dict(out, engine_error=f"the retargeting engine is not available ({e})")
+        out["seconds"] = time.perf_counter() - t1
+    recs, metrics = judge(shared, shown, target)
+    stats = _stats(metrics, recs, shared.clips)
+    stats["contacts"] = contact_stats(metrics)
+    out.update(stats=stats, peaks=[m.contacts["peak_acceleration"] for m in metrics],
+               words=[(r.to_dict(), m.summary()["key_error_max_mm"], _max_mm(m)) for r, m in zip(recs, metrics)])
+    return out
+
+
+def run_sides(jobs, shared, workers=1, say=None):
+    """Run the sides ``jobs`` ((target, when) pairs); yields their results as they finish.
+
+    ``workers`` > 1: a process pool of that many (:func:`core.batch.runner.pool_context`).
+    """
+    say = say or (lambda m: None)
+    if workers <= 1 or len(jobs) <= 1:
+        for spec, when in jobs:
+            say(f"{getattr(spec, 'name', spec)}: {when}")
+            yield run_side(spec, when, shared)
+        return
+    from ..batch.runner import pool_context
+    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=pool_context(),
+                             initializer=_init, initargs=(shared,)) as pool:
+        pending = {pool.submit(run_side, spec, when) for spec, when in jobs}
+        say(f"{len(jobs)} sides over {min(workers, len(jobs))} processes")
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                r = f.result()
+                say(f"{r['name']}: {r['when']} done")
+                yield r
