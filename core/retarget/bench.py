@@ -193,8 +193,9 @@ def format_table(r) -> str:
     from .bench_peer import format_peer
     lines += format_peer(r["peer"])
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
-                 "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks "
-                 "near 90 deg shoulder abduction come from the Euler singularity, not from motion.")
+                 "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks are "
+                 "one-frame jumps: the shoulder's Euler singularity near 90 deg abduction, solution branch "
+                 "switches on hard frames, key-pair switches (docs/retargeting.md).")
     for row in r.get("scale", []):
         lines.append(f"scale: {row['words']:5d} words ({row['frames']} frames) onto {row['target']}: "
                      f"{row['frames_per_s']:.0f} frames/s ({row['cpu_frames_per_s']:.0f} per CPU second), "
