@@ -112,10 +112,10 @@ def _scale(library, ns, target, progress) -> list:
     rows = recognizer_scale([c for _, c in library.clips()], get_character(library.character),
                             get_character(target), ns)
     print(f"recognizer scale (queries: direct copies on {target}):")
-    print(f"{'words':>8s}{'ms/decision':>13s}{'DTWs/decision':>15s}{'est. s, 5 targets':>19s}")
+    print(f"{'words':>8s}{'ms/decision':>13s}{'CPU ms':>9s}{'DTWs/decision':>15s}{'est. s, 5 targets':>19s}")
     for r in rows:
-        print(f"{r['words']:8d}{r['ms_per_decision']:13.2f}{r['dtw_per_decision']:15.1f}"
-              f"{r['estimated_recognition_s_five_targets']:19.1f}")
+        print(f"{r['words']:8d}{r['ms_per_decision']:13.2f}{r['cpu_ms_per_decision']:9.2f}"
+              f"{r['dtw_per_decision']:15.1f}{r['estimated_recognition_s_five_targets']:19.1f}")
     return rows
 
 

@@ -44,7 +44,8 @@ def synthetic_library(clips, n_words: int) -> list:
 
 
 def recognizer_scale(clips, source, target, sizes=(50, 200, 1000, 3162), queries: int = 60) -> list:
-    """Per library size: seconds to build the recognizer, ms per decision, exact DTWs per decision.
+    """Per library size: seconds to build the recognizer, ms per decision (wall and CPU time of
+    this process, which other processes on the machine do not inflate), exact DTWs per decision.
 
     ``queries`` words spread over the library are copied directly to
     ``target`` (a Character) and recognized against all N words.
@@ -59,10 +60,13 @@ def recognizer_scale(clips, source, target, sizes=(50, 200, 1000, 3162), queries
         build = time.perf_counter() - t0
         pick = words[:: max(1, n // queries)][:queries]
         qs = [direct(c, target.name) for c in pick]
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         rec.recognize_many(qs, target)
         per = (time.perf_counter() - t1) / len(qs)
+        cpu = (time.process_time() - c1) / len(qs)
         rows.append({"words": n, "build_s": build, "ms_per_decision": 1000.0 * per,
+                     "cpu_ms_per_decision": 1000.0 * cpu,
                      "dtw_per_decision": rec.stats["dtw"] / max(rec.stats["queries"], 1),
-                     "estimated_recognition_s_five_targets": build + per * 11 * n})
+                     "estimated_recognition_s_five_targets": build + per * 11 * n,
+                     "estimated_recognition_cpu_s_five_targets": build + cpu * 11 * n})
     return rows
