@@ -1,4 +1,4 @@
-"""signretarget bench: throughput, streaming latency and a numerical-IK peer (not a test)."""
+"""signretarget bench: throughput, streaming latency, an ikpy peer, scale and batch rows (not a test)."""
 
 from __future__ import annotations
 
@@ -9,17 +9,21 @@ import sys
 def register(sub):
     p = sub.add_parser("bench", help="benchmark the retargeting engine (prints a table)",
                        description="Full-pipeline frames/s over a library for every target, per-frame "
-                                   "latency when streamed, a scipy least_squares IK peer on the same "
-                                   "key-point goals, and jitter with/without temporal coherence.")
+                                   "latency when streamed, an ikpy IK peer on the same "
+                                   "arm goals (position + hand orientation), and jitter with/without temporal coherence.")
     p.add_argument("--library", metavar="DIR", help="library (default: the bundled one)")
     p.add_argument("--targets", metavar="A,B,...", help="targets (default: all but Joe)")
     p.add_argument("--stream-frames", type=int, default=300, help="frames streamed for latency")
-    p.add_argument("--peer-goals", type=int, default=120, help="goals given to the peer IK")
+    p.add_argument("--peer-goals", type=int, default=120, help="arm goals given to both IK solvers (ours and ikpy)")
     p.add_argument("--scale", metavar="N,N,...",
                    help="also a scale row per library size in words (the library repeated, e.g. "
                         "50,1000,3000): frames/s and peak memory, each in a fresh process")
     p.add_argument("--batch", type=int, metavar="WORKERS",
-                   help="also time 'signretarget batch' of the library serial and with WORKERS processes")
+                   help="also time 'signretarget batch' onto two targets serial and with WORKERS "
+                        "processes (alternately, best of two): speed-up and efficiency")
+    p.add_argument("--batch-words", type=int, default=200, metavar="N",
+                   help="words of the synthetic library the batch row runs on, made from the "
+                        "library's clips (default 200; 0: the library itself)")
     p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
     p.set_defaults(func=run)
 
@@ -40,7 +44,8 @@ def run(args):
         from ..model.library import bundled_library, load_library
         from ..retarget.bench_scale import batch_speedup
         lib = load_library(args.library) if args.library else bundled_library()
-        r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, _say)
+        r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, args.batch_words or None,
+                                   progress=_say)
     print(format_table(r))
     if args.json:
         write_json_atomic(args.json, json.loads(json.dumps(r)))
