@@ -20,6 +20,9 @@ class RetargetSettings:
     subtracts from G, while searching, 20 per metre that a hand point goes deeper
     into the target's head than it was in the source's (plus 2 mm), so a hand on
     a larger head tilts to follow its surface instead of sinking into it.
+    ``avoid_torso`` does the same for the hand and the forearm against the
+    target's chest (the rounded box the evaluation measures), beyond the depth
+    the source's hand and forearm had in the source's chest (see :mod:`.guards`).
     ``target_proximity`` also makes a relation a constraint where the direct copy
     brings the target's points within the influence distance (in target hand
     lengths) although the source's are farther: the approach to the forehead
@@ -45,6 +48,7 @@ class RetargetSettings:
     smooth: bool = True            # temporal coherence (prefer previous solution, no swivel flips)
     finger_ik: bool = True
     avoid_head: bool = True        # keep the hand out of the head (beyond the paper)
+    avoid_torso: bool = True       # keep hand and forearm out of the chest (beyond the paper)
     target_proximity: bool = True  # also constrain where the direct copy comes close on the target
     ramp: float = 0.1              # seconds: constraints fade in/out over at least 2 x ramp
     g_good: float = 0.99           # IK: keep the source hand orientation when G is at least this

@@ -36,10 +36,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..model.character import POINT_INDEX, ellipsoid_depth, hand_points_mask
+from ..model.character import POINT_INDEX, hand_points_mask
 from ..model.kinematics import forward
 from ..model.skeleton import DOFS, JOINT_INDEX, PARENT, dof
 from ..model.transforms import cross3, matrix_from_rotvec, normalize
+from .guards import Guards
 
 ARM_DOF_NAMES = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
                  "elbow_flexion", "elbow_pronation", "wrist_flexion", "wrist_deviation")
@@ -309,44 +310,6 @@ def _score(G, viol, gap):
     return np.where(gap > 1e-9, -20.0 - 100.0 * gap, np.where(viol > 1e-9, -10.0 - viol, G))
 
 
-@dataclass
-class HeadGuard:
-    """Keeps the hand out of the head: hand points in the wrist frame and the head
-    ellipsoid, per problem.  A point deeper inside the head than ``allow`` costs
-    ``weight`` per metre of G.  Rows that are not ``active`` (hand far from the
-    head) cost nothing and are not computed."""
-
-    fh: np.ndarray       # (N, P, 3) hand points in the wrist frame
-    centre: np.ndarray   # (N, 3) head ellipsoid centre, world
-    R: np.ndarray        # (N, 3, 3) head rotation, world
-    radii: np.ndarray    # (3,)
-    allow: np.ndarray    # (N,) depth already present in the source, metres
-    active: np.ndarray   # (N,) bool
-    weight: float = 20.0
-
-    def take(self, rows):
-        return HeadGuard(self.fh[rows], self.centre[rows], self.R[rows], self.radii,
-                         self.allow[rows], self.active[rows], self.weight)
-
-    def cost(self, Rh, W, bx):
-        """Penalty for hand rotations Rh (N, ..., 3, 3) and wrists W (N, ..., 3)."""
-        out = np.zeros(W.shape[:-1])
-        a = np.nonzero(self.active)[0]
-        if a.size == 0:
-            return out
-        fh = bx(self.fh)[a]                                           # (n, ..., P, 3)
-        pts = W[a][..., None, :] + fh @ np.swapaxes(Rh[a], -1, -2)    # (n, ..., P, 3)
-        x = (pts - bx(self.centre)[a][..., None, :]) @ bx(self.R)[a]  # head frame
-        depth = ellipsoid_depth(x, self.radii)
-        out[a] = self.weight * np.maximum(depth.max(-1) - bx(self.allow)[a], 0.0)
-        return out
-
-
-def head_depth(points, centre, R, radii):
-    """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres."""
-    return ellipsoid_depth((points - centre[:, None]) @ R, radii).max(-1)
-
-
 class _Problem:
     """N arm problems; evaluates candidate (rotvec, psi) arrays of shape (N, ..., 4)."""
 
@@ -378,7 +341,7 @@ class _Problem:
         c = Candidates(*(getattr(c, k)[..., 0, :] if k in ("angles", "E", "W") else getattr(c, k)[..., 0]
                          for k in ("angles", "E", "W", "violation", "reach_gap")))
         G, terms = G[..., 0], terms[..., 0, :]
-        Gp = G if self.guard is None or not guarded else G - self.guard.cost(Rh, C.W, Bx)
+        Gp = G if self.guard is None or not guarded else G - self.guard.cost(Rh, C.W, c.E, Bx)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
     def circle(self):
@@ -389,8 +352,8 @@ class _Problem:
         """Score, G, candidates at swivels psi (N, K) on the circles C (N)."""
         c, G, terms = on_circle(self.chain, C, psi, self.p, self.ref, self.weights)
         Gp = G
-        if self.guard is not None:   # the hand does not move with the swivel: one cost per circle
-            Gp = G - self.guard.cost(C.Rh, C.W, lambda a: a)[:, None]
+        if self.guard is not None:   # the hand does not move with the swivel, the forearm does
+            Gp = G - self.guard.cost(C.Rh, C.W, c.E, lambda a: a)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
 
@@ -453,7 +416,7 @@ def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
 
 def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05),
           sequential=False, prev_elbow=None, refine_iters=12, breaks=None,
-          guard: HeadGuard | None = None, local_from=None, prev_elbows=None,
+          guard: Guards | None = None, local_from=None, prev_elbows=None,
           prev_x=None, g_good=G_GOOD) -> ArmSolution:
     """Solve N frames.  ``Rh_src`` (N,3,3) is the source's world hand rotation.
 

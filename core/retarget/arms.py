@@ -1,14 +1,17 @@
 """The arm stage: per (source, target, settings) context, the arm IK of a set of
-frames with the head guard, and the fixed point for key points on the forearm."""
+frames with the head and torso guards, and the fixed point for key points on the forearm."""
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..evaluation.volumes import torso_box
 from ..model.character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
 from ..model.kinematics import forward
+from ..model.skeleton import JOINT_INDEX
 from .analysis import smoothstep
-from .armik import ArmChain, HeadGuard, head_depth, reference_normals, solve
+from .armik import ArmChain, reference_normals, solve
+from .guards import FOREARM_SAMPLES, SLACK, Guards, HeadGuard, TorsoGuard, head_depth, torso_depth
 
 
 class Context:
@@ -23,6 +26,8 @@ class Context:
         self.target_hand_length = target.hand_length()
         # points whose position in the wrist frame does not depend on the arm DOF
         self.on_hand = {s: hand_points_mask(target, s) for s in "rl"}
+        # the chests the torso guard keeps hands and forearms out of (vl1 frame)
+        self.torso_t, self.torso_s = torso_box(target), torso_box(source)
 
 
 def solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
@@ -44,7 +49,7 @@ def solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks
     W = Pt.positions[:, chain_t.wrist]
     f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
     w = (settings.alpha, settings.beta, settings.gamma)
-    guard = _head_guard(ctx, side, Pt, Psf, Rw, W) if settings.avoid_head else None
+    guard = _guards(ctx, side, Pt, Psf, Rw, W, goal[frames])
     sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
                 sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard,
                 prev_elbows=prev_elbows, prev_x=prev_x, g_good=settings.g_good)
@@ -81,7 +86,7 @@ def intrusion(ctx, Ps, Pt):
     out = {}
     for side in "rl":
         hand = HAND_SET[side]
-        excess = head_depth(Pt.points[:, hand], c, R, radii) - head_depth(Ps.points[:, hand], cs, Rs, rs) - 0.002
+        excess = head_depth(Pt.points[:, hand], c, R, radii) - head_depth(Ps.points[:, hand], cs, Rs, rs) - SLACK
         out[side] = smoothstep(excess / 0.01)
     return out
 
@@ -92,18 +97,49 @@ _GUARD_POINTS = ([f"carpal_distal_phalanx_{k}_tip" for k in range(1, 6)]
                     "back_of_hand_pt"])
 
 
-def _head_guard(ctx, side, Pt, Ps, Rw, W):
-    """HeadGuard for one arm: 14 of its hand points in the wrist frame, the target's
-    head, and the depth the source already had (+ 2 mm); active where the hand is
-    within half a hand length of the head."""
+def _guards(ctx, side, Pt, Ps, Rw, W, goal):
+    """The guards the settings ask for (None for none) on one arm's frames."""
+    st = ctx.settings
+    if not (st.avoid_head or st.avoid_torso):
+        return None
     hand = np.array([POINT_INDEX[f"{side}_{n}"] for n in _GUARD_POINTS])
     fh = (Pt.points[:, hand] - W[:, None]) @ Rw                       # R^T (p - W), row form
+    return Guards(head=_head_guard(ctx, hand, fh, Pt, Ps) if st.avoid_head else None,
+                  torso=_torso_guard(ctx, side, hand, fh, Pt, Ps, goal) if st.avoid_torso else None)
+
+
+def _head_guard(ctx, hand, fh, Pt, Ps):
+    """HeadGuard for one arm: its guarded hand points in the wrist frame, the target's
+    head, and the depth the source already had (+ 2 mm); active where the hand is
+    within half a hand length of the head."""
     c, R, radii = head_ellipsoid(ctx.target, Pt)
     cs, Rs, rs = head_ellipsoid(ctx.source, Ps)
-    allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + 0.002
+    allow = head_depth(Ps.points[:, hand], cs, Rs, rs) + SLACK
     x = (Pt.points[:, hand] - c[:, None]) @ R
     near = np.linalg.norm(x / radii, axis=-1).min(-1) < 1.0 + 0.5 * ctx.target_hand_length / radii.min()
     return HeadGuard(fh=fh, centre=c, R=R, radii=radii, allow=allow, active=near)
+
+
+def _torso_guard(ctx, side, hand, fh, Pt, Ps, goal):
+    """TorsoGuard for one arm: the target's chest, the depth the source's hand and
+    forearm had in the source's chest (+ 2 mm); active where the goal is within
+    forearm + 2 hand lengths of the chest's bounding box (so neither can reach it
+    from farther)."""
+    v = JOINT_INDEX["vl1"]
+    centre, half = ctx.torso_t
+    cs, hs = ctx.torso_s
+    Ov, Rv = Pt.positions[:, v], Pt.rotations[:, v]
+    Osv, Rsv = Ps.positions[:, v], Ps.rotations[:, v]
+    allow_hand = torso_depth(Ps.points[:, hand], Osv, Rsv, cs, hs) + SLACK
+    chain_s = ctx.chains_s[side]
+    Es, Ws = Ps.positions[:, chain_s.elbow], Ps.positions[:, chain_s.wrist]
+    fore = Es[:, None] + np.array(FOREARM_SAMPLES)[:, None] * (Ws - Es)[:, None]
+    allow_fore = torso_depth(fore, Osv, Rsv, cs, hs) + SLACK
+    x = np.einsum("nji,nj->ni", Rv, goal - Ov) - centre
+    out = np.linalg.norm(np.maximum(np.abs(x) - half, 0.0), axis=-1)
+    near = out < ctx.chains_t[side].l2 + 2.0 * ctx.target_hand_length
+    return TorsoGuard(fh=fh, origin=Ov, R=Rv, centre=centre, half=half, allow_hand=allow_hand,
+                      allow_fore=allow_fore, active=near)
 
 
 class Subpose:

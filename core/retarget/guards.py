@@ -1,0 +1,154 @@
+"""Body guards of the arm IK: keep the hand out of the head, hand and forearm out of the torso.
+
+Both are costs subtracted from G while the arm IK searches (beyond the paper):
+
+* :class:`HeadGuard` -- the deepest of the guarded hand points inside the
+  target's head ellipsoid, beyond the depth the source already had (+ 2 mm);
+* :class:`TorsoGuard` -- the deepest of the same hand points, and of samples
+  of the forearm (at 1/3, 2/3 and 3/3 of the way from elbow to wrist), inside
+  the target's chest, the rounded box of :mod:`core.evaluation.volumes` that
+  the evaluation measures penetration against, beyond the depth the source's
+  hand (or forearm) had in the source's chest (+ 2 mm).
+
+Each costs ``weight`` (20) of G per metre.  Depths are metres along the ray
+from the volume's centre.  Rows that are not ``active`` (the goal far from the
+volume) cost nothing and are not computed.  :class:`Guards` holds both for one
+arm's problems; the compiled kernel (:mod:`.kernel`) computes the same costs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..evaluation.volumes import ROUNDNESS, rounded_box_depth
+from ..model.character import ellipsoid_depth
+
+#: fractions of the way from elbow to wrist sampled on the forearm
+FOREARM_SAMPLES = (1.0 / 3.0, 2.0 / 3.0, 1.0)
+#: cost of a guard, G per metre of excess depth
+WEIGHT = 20.0
+#: depth beyond the source's that is free, metres
+SLACK = 0.002
+
+
+def head_depth(points, centre, R, radii):
+    """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres."""
+    return ellipsoid_depth((points - centre[:, None]) @ R, radii).max(-1)
+
+
+def torso_depth(points, origin, R, centre, half):
+    """Deepest of points (N, P, 3) inside chests riding on ``origin`` (N, 3), ``R`` (N, 3, 3)
+    (the vl1 joint), box centre ``centre`` (3,) in that frame, half extents ``half`` (3,), metres."""
+    return rounded_box_depth((points - origin[:, None]) @ R - centre, half).max(-1)
+
+
+@dataclass
+class HeadGuard:
+    """Keeps the hand out of the head: hand points in the wrist frame and the head
+    ellipsoid, per problem.  A point deeper inside the head than ``allow`` costs
+    ``weight`` per metre of G."""
+
+    fh: np.ndarray       # (N, P, 3) hand points in the wrist frame
+    centre: np.ndarray   # (N, 3) head ellipsoid centre, world
+    R: np.ndarray        # (N, 3, 3) head rotation, world
+    radii: np.ndarray    # (3,)
+    allow: np.ndarray    # (N,) depth already present in the source (+ SLACK), metres
+    active: np.ndarray   # (N,) bool
+    weight: float = WEIGHT
+
+    def take(self, rows):
+        return HeadGuard(self.fh[rows], self.centre[rows], self.R[rows], self.radii,
+                         self.allow[rows], self.active[rows], self.weight)
+
+    def cost(self, Rh, W, bx):
+        """Penalty for hand rotations Rh (N, ..., 3, 3) and wrists W (N, ..., 3);
+        ``bx`` broadcasts a per-problem array against the candidate axes."""
+        out = np.zeros(W.shape[:-1])
+        a = np.nonzero(self.active)[0]
+        if a.size == 0:
+            return out
+        fh = bx(self.fh)[a]                                           # (n, ..., P, 3)
+        pts = W[a][..., None, :] + fh @ np.swapaxes(Rh[a], -1, -2)    # (n, ..., P, 3)
+        x = (pts - bx(self.centre)[a][..., None, :]) @ bx(self.R)[a]  # head frame
+        depth = ellipsoid_depth(x, self.radii)
+        out[a] = self.weight * np.maximum(depth.max(-1) - bx(self.allow)[a], 0.0)
+        return out
+
+
+@dataclass
+class TorsoGuard:
+    """Keeps hand and forearm out of the chest: a point of the hand (or of the
+    forearm) deeper inside the chest than the source's hand (or forearm) was costs
+    ``weight`` per metre of G."""
+
+    fh: np.ndarray          # (N, P, 3) hand points in the wrist frame
+    origin: np.ndarray      # (N, 3) vl1 joint, world
+    R: np.ndarray           # (N, 3, 3) vl1 rotation, world
+    centre: np.ndarray      # (3,) box centre in the vl1 frame
+    half: np.ndarray        # (3,) half extents
+    allow_hand: np.ndarray  # (N,) source hand depth (+ SLACK), metres
+    allow_fore: np.ndarray  # (N,) source forearm depth (+ SLACK), metres
+    active: np.ndarray      # (N,) bool
+    weight: float = WEIGHT
+
+    def take(self, rows):
+        return TorsoGuard(self.fh[rows], self.origin[rows], self.R[rows], self.centre, self.half,
+                          self.allow_hand[rows], self.allow_fore[rows], self.active[rows], self.weight)
+
+    def _depth(self, pts, a, bx):
+        """Deepest of points (n, ..., P, 3) of the active rows ``a``."""
+        o = _lift(bx(self.origin)[a], pts.ndim - 1, 1)[..., None, :]
+        R = _lift(bx(self.R)[a], pts.ndim, 2)
+        return rounded_box_depth((pts - o) @ R - self.centre, self.half, ROUNDNESS).max(-1)
+
+    def cost(self, Rh, W, E, bx):
+        """Penalty for hand rotations Rh (N, ..., 3, 3), wrists W (N, ..., 3) and elbows
+        E (N, ..., [K,] 3): E may carry one more axis (swivels on one circle)."""
+        out = np.zeros(E.shape[:-1])
+        a = np.nonzero(self.active)[0]
+        if a.size == 0:
+            return out
+        hand = _lift(self.hand_excess(Rh, W, bx)[a], out.ndim, 0)
+        Wa = _lift(W[a], E.ndim, 1)
+        fore = E[a][..., None, :] + np.array(FOREARM_SAMPLES)[:, None] * (Wa - E[a])[..., None, :]
+        ef = self._depth(fore, a, bx) - _lift(bx(self.allow_fore)[a], out.ndim, 0)
+        out[a] = self.weight * np.maximum(np.maximum(hand, ef), 0.0)
+        return out
+
+    def hand_excess(self, Rh, W, bx):
+        """Depth of the hand beyond the allowance (N, ...); 0 on inactive rows."""
+        out = np.zeros(W.shape[:-1])
+        a = np.nonzero(self.active)[0]
+        if a.size:
+            pts = W[a][..., None, :] + bx(self.fh)[a] @ np.swapaxes(Rh[a], -1, -2)
+            out[a] = self._depth(pts, a, bx) - bx(self.allow_hand)[a]
+        return out
+
+
+def _lift(x, ndim, core):
+    """``x`` with axes of length 1 inserted before its last ``core`` axes, to ``ndim`` axes."""
+    k = x.ndim - core
+    return x.reshape(x.shape[:k] + (1,) * (ndim - x.ndim) + x.shape[k:])
+
+
+@dataclass
+class Guards:
+    """The guards of one arm's problems (either may be None)."""
+
+    head: HeadGuard | None = None
+    torso: TorsoGuard | None = None
+
+    def take(self, rows):
+        return Guards(None if self.head is None else self.head.take(rows),
+                      None if self.torso is None else self.torso.take(rows))
+
+    def cost(self, Rh, W, E, bx):
+        """Total penalty, shape of E[..., 0]."""
+        out = np.zeros(E.shape[:-1])
+        if self.head is not None:
+            out = out + _lift(self.head.cost(Rh, W, bx), out.ndim, 0)
+        if self.torso is not None:
+            out = out + self.torso.cost(Rh, W, E, bx)
+        return out
