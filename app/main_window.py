@@ -588,6 +588,8 @@ def run(argv=None) -> int:
     app.setOrganizationName(settings.ORGANISATION)
     app.setApplicationName(settings.APPLICATION)
     install_excepthook()
+    from core.retarget.kernel import warm_up   # the arm-IK kernel: compiled or loaded from its disk cache
+    threading.Thread(target=warm_up, daemon=True, name="compile-kernel").start()
     w = MainWindow()
     w.show()
     if argv:

@@ -40,6 +40,7 @@ from ..model.character import POINT_INDEX, hand_points_mask
 from ..model.kinematics import forward
 from ..model.skeleton import DOFS, JOINT_INDEX, PARENT, dof
 from ..model.transforms import cross3, matrix_from_rotvec, normalize
+from . import kernel
 from .guards import Guards
 
 ARM_DOF_NAMES = ("shoulder_flexion", "shoulder_abduction", "shoulder_rotation",
@@ -311,25 +312,48 @@ def _score(G, viol, gap):
 
 
 class _Problem:
-    """N arm problems; evaluates candidate (rotvec, psi) arrays of shape (N, ..., 4)."""
+    """N arm problems; evaluates candidate (rotvec, psi) arrays of shape (N, ..., 4),
+    with the compiled kernel (:mod:`.kernel`) or the numpy reference."""
 
-    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, weights, guard=None):
+    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, weights, guard=None, packed=None):
         self.chain, self.S, self.Rpar, self.f, self.p = chain, S, Rpar, f, p
         self.Rh_src, self.ref, self.weights, self.guard = Rh_src, ref, weights, guard
+        self._pk, self._circle = packed, None
 
     def take(self, rows):
+        pk = self._pk
+        if pk is not None:
+            pr, cp, flags, fh, hg, hp, tg, tp = pk
+            pk = (pr[rows], cp, flags, fh[rows] if flags.any() else fh, hg[rows] if flags[0] else hg, hp,
+                  tg[rows] if flags[1] else tg, tp)
         return _Problem(self.chain, self.S[rows], self.Rpar[rows], self.f[rows], self.p[rows],
                         self.Rh_src[rows], tuple(r[rows] for r in self.ref), self.weights,
-                        None if self.guard is None else self.guard.take(rows))
+                        None if self.guard is None else self.guard.take(rows), pk)
+
+    def packed(self):
+        """The problems, chain and guards in the kernel's packed layout (built once)."""
+        if self._pk is None:
+            self._pk = (kernel.pack_problems(self.S, self.Rpar, self.f, self.p, self.Rh_src, self.ref),
+                        kernel.pack_chain(self.chain, self.weights),
+                        *kernel.pack_guards(self.guard, self.S.shape[0]))
+        return self._pk
 
     def _bx(self, a, shp):
         extra = len(shp) - 1
         return np.broadcast_to(a.reshape(a.shape[:1] + (1,) * extra + a.shape[1:]), shp + a.shape[1:])
 
     def evaluate(self, X, Rd=None, guarded=True):
-        """Score, G, terms, candidates for (rotvec, psi) candidates X (N, ..., 4).
+        """Score, G, terms, candidates, G less the guards for (rotvec, psi) candidates X (N, ..., 4).
 
-        ``guarded=False`` leaves the head guard out (cheap probes that only rank starts)."""
+        ``Rd``: the rotation matrices of X[..., :3] when known (numpy path only).
+        ``guarded=False`` leaves the guards out (cheap probes that only rank starts)."""
+        if kernel.backend() == "numba":
+            pr, cp, *g = self.packed()
+            shp = X.shape[:-1]
+            Xr = np.ascontiguousarray(X.reshape(shp[0], -1, 4), dtype=np.float64)
+            out = np.empty(Xr.shape[:2] + (kernel.NCOL,))
+            kernel.evaluate(pr, cp, Xr, guarded, *g, out)
+            return _unpack(out.reshape(shp + (kernel.NCOL,)))
         shp = X.shape[:-1]
         if Rd is None:
             Rd = matrix_from_rotvec(X[..., :3])
@@ -345,16 +369,32 @@ class _Problem:
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
     def circle(self):
-        """Elbow circles with the source hand orientation, one per problem."""
-        return wrist_circle(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src)
+        """Elbow circles with the source hand orientation, one per problem (numpy path)."""
+        if self._circle is None:
+            self._circle = wrist_circle(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src)
+        return self._circle
 
-    def evaluate_swivels(self, C, psi):
-        """Score, G, candidates at swivels psi (N, K) on the circles C (N)."""
+    def evaluate_swivels(self, psi):
+        """As :meth:`evaluate` at swivels psi (N, K) with the source hand orientation."""
+        if kernel.backend() == "numba":
+            pr, cp, *g = self.packed()
+            out = np.empty(psi.shape + (kernel.NCOL,))
+            kernel.swivels(pr, cp, np.ascontiguousarray(psi, dtype=np.float64), *g, out)
+            return _unpack(out)
+        C = self.circle()
         c, G, terms = on_circle(self.chain, C, psi, self.p, self.ref, self.weights)
         Gp = G
         if self.guard is not None:   # the hand does not move with the swivel, the forearm does
             Gp = G - self.guard.cost(C.Rh, C.W, c.E, lambda a: a)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
+
+
+def _unpack(out):
+    """The kernel's output rows (..., NCOL) as (score, G, terms, Candidates, G less the guards)."""
+    k = kernel
+    c = Candidates(angles=out[..., k.C_ANG:k.C_ANG + 7], E=out[..., k.C_E:k.C_E + 3],
+                   W=out[..., k.C_W:k.C_W + 3], violation=out[..., k.C_VIOL], reach_gap=out[..., k.C_GAP])
+    return out[..., k.C_SCORE], out[..., k.C_G], out[..., k.C_T:k.C_T + 3], c, out[..., k.C_GP]
 
 
 def _grid(rv, psi):
@@ -371,6 +411,10 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
     *feasible* point it visited (or the least infeasible one when it found
     none).  A row stops once its steps fall below ``min_step`` degrees.
     """
+    if kernel.backend() == "numba":
+        pr, cp, *g = prob.packed()
+        return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
+                             min_step, *g)
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
@@ -400,14 +444,14 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
     return bx, bs
 
 
-def _refine_swivel(prob: _Problem, C: Circle, psi, iters=None):
+def _refine_swivel(prob: _Problem, psi):
     """Refine the swivel alone (hand rotation fixed) on precomputed circles: two
     dense passes around the grid choice, +-10 deg at 1 deg, then +-1 deg at
     0.1 deg (the objective is smooth in psi; two calls instead of a search loop)."""
     psi = psi.copy()
     for half, n in ((np.radians(10.0), 21), (np.radians(1.0), 21)):
         P = psi[:, None] + np.linspace(-half, half, n)[None]
-        sc, *_ = prob.evaluate_swivels(C, P)
+        sc, *_ = prob.evaluate_swivels(P)
         k = np.argmax(sc, 1)
         psi = P[np.arange(psi.size), k]
         best = sc[np.arange(psi.size), k]
@@ -452,8 +496,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         x, _ = _refine(prob, np.asarray(local_from, dtype=np.float64), refine_iters, step0=1.0)
         return _finish(chain, prob, x)
     # --- stage 1 ----------------------------------------------------------
-    C1 = prob.circle()
-    sc1, G1, _, c1, _ = prob.evaluate_swivels(C1, np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
+    sc1, G1, _, c1, _ = prob.evaluate_swivels(np.broadcast_to(PSI_GRID, (N, PSI_GRID.size)))
     k1 = np.argmax(sc1, 1)
     if sequential:
         ext = np.full((N, 3), np.nan) if prev_elbows is None else np.array(prev_elbows, dtype=np.float64)
@@ -463,7 +506,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     x = np.concatenate([np.zeros((N, 3)), PSI_GRID[k1][:, None]], 1)
     best = sc1[np.arange(N), k1]
     # --- stage 3 for the good frames: swivel only, hand orientation exact --
-    x[:, 3], best = _refine_swivel(prob, C1, x[:, 3])
+    x[:, 3], best = _refine_swivel(prob, x[:, 3])
     good = best >= g_good
     # --- other frames: local search on all four parameters, sliding into the
     # feasible set from the least-violating swivel where stage 1 found none

@@ -1,0 +1,465 @@
+"""Compiled candidate evaluation of the arm IK (numba), beside the numpy reference.
+
+One candidate of :mod:`.armik` is a hand rotation relative to the source's
+(rotation vector r) and an elbow swivel psi.  :func:`evaluate` fuses what the
+numpy path does in ~200 array operations -- the rotation (Rodrigues), the
+wrist and elbow circle (:func:`.armik.wrist_circle`), the closed-form joint
+angles on it (:func:`.armik.on_circle`), joint-limit excess, reach gap, the
+objective G and its terms, the head and torso guards (:mod:`.guards`) and the
+lexicographic score -- into one loop over problems and candidates;
+:func:`swivels` evaluates many swivels on one circle per problem (stage 1 and
+the swivel refinement), and :func:`refine` runs the whole compass pattern
+search of :func:`.armik._refine` per problem in compiled code.
+
+Which path runs: :func:`backend` -- ``"numba"`` (default) or ``"numpy"`` (the
+reference), from the environment variable ``SIGNRETARGET_KERNEL`` at import,
+changed with :func:`set_backend`.  Both give the same choices; angles agree
+to ~1e-12 rad (floating-point order differs; ``tests/test_kernel.py``).
+
+Compiled functions are cached on disk (``cache=True``): next to this file when
+that folder is writable, else in numba's per-user cache; where neither is
+writable (a read-only install without a home), ``NUMBA_CACHE_DIR`` is pointed
+at a temporary folder.  :func:`warm_up` compiles (or loads) everything; the
+app calls it in the background at start-up.
+
+Packed layouts (float64): a problem row (36) is S, R_parent (row-major), f, p,
+R_h source, n1', n2', n3'; the chain (30) is l1, l2, d_min, d_max, lo (7),
+hi (7), shoulder signs (3), wrist signs (3), n1 local (3), (alpha, beta,
+gamma); an output row (:data:`NCOL`) is score, G, terms (3), limit excess,
+reach gap, G less the guards, angles (7), E (3), W (3).  Units: metres,
+radians.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+
+import numpy as np
+
+from .guards import FOREARM_SAMPLES
+
+_CHOICES = ("numba", "numpy")
+_backend = os.environ.get("SIGNRETARGET_KERNEL", "numba").strip().lower() or "numba"
+if _backend not in _CHOICES:
+    raise ValueError(f"SIGNRETARGET_KERNEL must be one of {_CHOICES}, got {_backend!r}")
+
+
+def backend() -> str:
+    """The arm IK's candidate evaluation in use: ``"numba"`` or ``"numpy"``."""
+    return _backend
+
+
+def set_backend(name: str) -> str:
+    """Select the candidate evaluation (``"numba"`` or ``"numpy"``); returns the previous one."""
+    global _backend
+    if name not in _CHOICES:
+        raise ValueError(f"backend must be one of {_CHOICES}, got {name!r}")
+    old, _backend = _backend, name
+    return old
+
+
+def _writable_cache() -> bool:
+    """Whether numba can cache next to this file or in its per-user folder."""
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        return True
+    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
+    if os.access(here if os.path.isdir(here) else os.path.dirname(here), os.W_OK):
+        return True
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    while home and not os.path.isdir(home):
+        home = os.path.dirname(home) if os.path.dirname(home) != home else ""
+    return bool(home) and os.access(home, os.W_OK)
+
+
+if not _writable_cache():
+    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), "signretarget-numba")
+
+from numba import config as _nb_config  # noqa: E402  (after NUMBA_CACHE_DIR is settled)
+from numba import njit  # noqa: E402
+
+if os.environ.get("NUMBA_CACHE_DIR") and not _nb_config.CACHE_DIR:
+    _nb_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
+
+NCOL = 21
+C_SCORE, C_G, C_T, C_VIOL, C_GAP, C_GP, C_ANG, C_E, C_W = 0, 1, 2, 5, 6, 7, 8, 15, 18
+_REF = (0.0, -0.7, -0.714)          # armik._SWIVEL_REF
+_REF2 = (1.0, 0.0, 0.0)             # armik._SWIVEL_REF2
+_FORE = FOREARM_SAMPLES
+_E_BOX = 2.0 / 0.55                 # volumes.ROUNDNESS = 0.55: exponent of the rounded box
+_S_BOX = 0.55 / 2.0
+
+
+# --------------------------------------------------------------------------
+# packing (numpy side)
+# --------------------------------------------------------------------------
+def pack_chain(chain, weights) -> np.ndarray:
+    """The chain's constants and G's weights as one (30,) array."""
+    return np.concatenate([[chain.l1, chain.l2, chain.d_min, chain.d_max], chain.lo, chain.hi,
+                           chain.sh_signs, chain.wr_signs, chain.n1_local,
+                           np.asarray(weights, dtype=np.float64)]).astype(np.float64)
+
+
+def pack_problems(S, Rpar, f, p, Rh_src, ref) -> np.ndarray:
+    """Problem rows (n, 36) from the arrays of :class:`.armik._Problem`."""
+    n = S.shape[0]
+    return np.ascontiguousarray(np.concatenate(
+        [S, Rpar.reshape(n, 9), f, p, Rh_src.reshape(n, 9), ref[0], ref[1], ref[2]], 1), dtype=np.float64)
+
+
+def pack_guards(guards, n):
+    """(flags (2,) int, fh (n, P, 3), head rows (n, 14), head constants (4,), torso rows
+    (n, 15), torso constants (7,)) from a :class:`.guards.Guards` (or None)."""
+    flags = np.zeros(2, np.int64)
+    fh = np.zeros((1, 0, 3))
+    hg, hp = np.zeros((1, 14)), np.zeros(4)
+    tg, tp = np.zeros((1, 15)), np.zeros(7)
+    h = None if guards is None else guards.head
+    t = None if guards is None else guards.torso
+    if h is not None:
+        flags[0] = 1
+        fh = h.fh
+        hg = np.concatenate([h.centre, h.R.reshape(n, 9), h.allow[:, None], h.active[:, None]], 1)
+        hp = np.r_[h.radii, h.weight]
+    if t is not None:
+        flags[1] = 1
+        fh = t.fh
+        tg = np.concatenate([t.origin, t.R.reshape(n, 9), t.allow_hand[:, None], t.allow_fore[:, None],
+                             t.active[:, None]], 1)
+        tp = np.r_[t.centre, t.half, t.weight]
+    c = np.ascontiguousarray
+    return (flags, c(fh, dtype=np.float64), c(hg, dtype=np.float64), c(hp, dtype=np.float64),
+            c(tg, dtype=np.float64), c(tp, dtype=np.float64))
+
+
+# --------------------------------------------------------------------------
+# compiled pieces
+# --------------------------------------------------------------------------
+@njit(cache=True)
+def _clip(x, lo, hi):
+    return lo if x < lo else (hi if x > hi else x)
+
+
+@njit(cache=True)
+def _rotation(pr, r0, r1, r2, Rh):
+    """Rh = R_h source @ R(r) (Rodrigues, as transforms.matrix_from_rotvec)."""
+    ang = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    if ang > 1e-12:
+        x, y, z = r0 / ang, r1 / ang, r2 / ang
+    else:
+        x, y, z = 1.0, 0.0, 0.0
+    c, s = np.cos(ang), np.sin(ang)
+    C = 1.0 - c
+    D = ((c + x * x * C, x * y * C - z * s, x * z * C + y * s),
+         (y * x * C + z * s, c + y * y * C, y * z * C - x * s),
+         (z * x * C - y * s, z * y * C + x * s, c + z * z * C))
+    for a in range(3):
+        for b in range(3):
+            Rh[a, b] = pr[18 + 3 * a] * D[0][b] + pr[19 + 3 * a] * D[1][b] + pr[20 + 3 * a] * D[2][b]
+
+
+@njit(cache=True)
+def _source_rotation(pr, Rh):
+    for a in range(3):
+        for b in range(3):
+            Rh[a, b] = pr[18 + 3 * a + b]
+
+
+@njit(cache=True)
+def _circle(pr, cp, Rh, ci):
+    """The wrist and elbow circle for hand rotation Rh: fills ``ci`` [0:28]:
+    W 0:3, n 3:6, u 6:9, v 9:12, Lu 12:15, Lv 15:18, Ln 18:21, ca, sa, flex, gap,
+    cos and sin of flex, t1 (n1 . n1')."""
+    l1, l2 = cp[0], cp[1]
+    sw0 = (pr[15] - (Rh[0, 0] * pr[12] + Rh[0, 1] * pr[13] + Rh[0, 2] * pr[14])) - pr[0]
+    sw1 = (pr[16] - (Rh[1, 0] * pr[12] + Rh[1, 1] * pr[13] + Rh[1, 2] * pr[14])) - pr[1]
+    sw2 = (pr[17] - (Rh[2, 0] * pr[12] + Rh[2, 1] * pr[13] + Rh[2, 2] * pr[14])) - pr[2]
+    d = np.sqrt(sw0 * sw0 + sw1 * sw1 + sw2 * sw2)
+    dc = _clip(d, cp[2], cp[3])
+    dd = max(d, 1e-12)
+    ci[3], ci[4], ci[5] = sw0 / dd, sw1 / dd, sw2 / dd
+    for a in range(3):
+        ci[a] = pr[a] + ci[3 + a] * dc
+    ca = _clip((dc * dc + l1 * l1 - l2 * l2) / (2 * dc * l1), -1.0, 1.0)
+    ci[21], ci[22] = ca, np.sqrt(1.0 - ca * ca)
+    ci[23] = np.pi - np.arccos(_clip((l1 * l1 + l2 * l2 - dc * dc) / (2 * l1 * l2), -1.0, 1.0))
+    ci[24] = abs(d - dc)
+    ci[25], ci[26] = np.cos(ci[23]), np.sin(ci[23])
+    for a in range(3):     # Ln = Rpar^T n
+        ci[18 + a] = pr[3 + a] * ci[3] + pr[6 + a] * ci[4] + pr[9 + a] * ci[5]
+    k = ci[18] * _REF[0] + ci[19] * _REF[1] + ci[20] * _REF[2]
+    lu0, lu1, lu2 = _REF[0] - k * ci[18], _REF[1] - k * ci[19], _REF[2] - k * ci[20]
+    nl = np.sqrt(lu0 * lu0 + lu1 * lu1 + lu2 * lu2)
+    if not nl > 1e-6:
+        k = ci[18] * _REF2[0] + ci[19] * _REF2[1] + ci[20] * _REF2[2]
+        lu0, lu1, lu2 = _REF2[0] - k * ci[18], _REF2[1] - k * ci[19], _REF2[2] - k * ci[20]
+        nl = np.sqrt(lu0 * lu0 + lu1 * lu1 + lu2 * lu2)
+    nl = max(nl, 1e-12)
+    ci[12], ci[13], ci[14] = lu0 / nl, lu1 / nl, lu2 / nl
+    ci[15] = ci[19] * ci[14] - ci[20] * ci[13]
+    ci[16] = ci[20] * ci[12] - ci[18] * ci[14]
+    ci[17] = ci[18] * ci[13] - ci[19] * ci[12]
+    for a in range(3):     # u = Rpar Lu, v = Rpar Lv
+        ci[6 + a] = pr[3 + 3 * a] * ci[12] + pr[4 + 3 * a] * ci[13] + pr[5 + 3 * a] * ci[14]
+        ci[9 + a] = pr[3 + 3 * a] * ci[15] + pr[4 + 3 * a] * ci[16] + pr[5 + 3 * a] * ci[17]
+    t1 = 0.0
+    for a in range(3):
+        t1 += (Rh[a, 0] * cp[24] + Rh[a, 1] * cp[25] + Rh[a, 2] * cp[26]) * pr[27 + a]
+    ci[27] = t1
+
+
+@njit(cache=True)
+def _on_circle(pr, cp, Rh, ci, psi, o):
+    """Angles, E, W, limit excess, reach gap, G and terms at swivel psi: fills the output row o."""
+    c, s = np.cos(psi), np.sin(psi)
+    ca, sa, flex = ci[21], ci[22], ci[23]
+    lu, lv, ln, u, v, nn = ci[12:15], ci[15:18], ci[18:21], ci[6:9], ci[9:12], ci[3:6]
+    Lx0, Lx1, Lx2 = c * lv[0] - s * lu[0], c * lv[1] - s * lu[1], c * lv[2] - s * lu[2]
+    Ly0 = -(ca * ln[0] + sa * (c * lu[0] + s * lv[0]))
+    Ly1 = -(ca * ln[1] + sa * (c * lu[1] + s * lv[1]))
+    Ly2 = -(ca * ln[2] + sa * (c * lu[2] + s * lv[2]))
+    x0, x1, x2 = c * v[0] - s * u[0], c * v[1] - s * u[1], c * v[2] - s * u[2]
+    y0 = -(ca * nn[0] + sa * (c * u[0] + s * v[0]))
+    y1 = -(ca * nn[1] + sa * (c * u[1] + s * v[1]))
+    y2 = -(ca * nn[2] + sa * (c * u[2] + s * v[2]))
+    for a in range(3):
+        o[C_W + a] = ci[a]
+    o[C_E], o[C_E + 1], o[C_E + 2] = pr[0] + cp[0] * -y0, pr[1] + cp[0] * -y1, pr[2] + cp[0] * -y2
+    lz0 = Lx1 * Ly2 - Lx2 * Ly1
+    z0, z1, z2 = x1 * y2 - x2 * y1, x2 * y0 - x0 * y2, x0 * y1 - x1 * y0
+    T00 = x0 * Rh[0, 0] + x1 * Rh[1, 0] + x2 * Rh[2, 0]
+    T10 = y0 * Rh[0, 0] + y1 * Rh[1, 0] + y2 * Rh[2, 0]
+    T11 = y0 * Rh[0, 1] + y1 * Rh[1, 1] + y2 * Rh[2, 1]
+    T12 = y0 * Rh[0, 2] + y1 * Rh[1, 2] + y2 * Rh[2, 2]
+    T20 = z0 * Rh[0, 0] + z1 * Rh[1, 0] + z2 * Rh[2, 0]
+    T21 = z0 * Rh[0, 1] + z1 * Rh[1, 1] + z2 * Rh[2, 1]
+    T22 = z0 * Rh[0, 2] + z1 * Rh[1, 2] + z2 * Rh[2, 2]
+    cf, sf = ci[25], ci[26]
+    m10 = cf * T10 - sf * T20
+    m20 = sf * T10 + cf * T20
+    m11 = cf * T11 - sf * T21
+    m12 = cf * T12 - sf * T22
+    ang = (np.arctan2(Ly2, Ly1) / cp[18], np.arcsin(_clip(-Ly0, -1.0, 1.0)) / cp[19],
+           np.arctan2(lz0, Lx0) / cp[20], flex, np.arctan2(-m20, T00) / cp[21],
+           np.arcsin(_clip(m10, -1.0, 1.0)) / cp[22], np.arctan2(-m12, m11) / cp[23])
+    viol = 0.0
+    for j in range(7):
+        o[C_ANG + j] = ang[j]
+        viol += max(cp[4 + j] - ang[j], 0.0) + max(ang[j] - cp[11 + j], 0.0)
+    # n2: normal of E F W, n3 = s u - c v
+    e0, e1, e2 = pr[15] - o[C_E], pr[16] - o[C_E + 1], pr[17] - o[C_E + 2]
+    w0, w1, w2 = ci[0] - o[C_E], ci[1] - o[C_E + 1], ci[2] - o[C_E + 2]
+    n0, n1, n2 = e1 * w2 - e2 * w1, e2 * w0 - e0 * w2, e0 * w1 - e1 * w0
+    nn = max(np.sqrt(n0 * n0 + n1 * n1 + n2 * n2), 1e-12)
+    t2 = (n0 / nn) * pr[30] + (n1 / nn) * pr[31] + (n2 / nn) * pr[32]
+    t3 = 0.0
+    for a in range(3):
+        t3 += (s * ci[6 + a] - c * ci[9 + a]) * pr[33 + a]
+    t1 = ci[27]
+    o[C_T], o[C_T + 1], o[C_T + 2] = t1, t2, t3
+    o[C_VIOL], o[C_GAP] = viol, ci[24]
+    o[C_G] = cp[27] * t1 + cp[28] * t2 + cp[29] * t3
+
+
+@njit(cache=True)
+def _ellipsoid_depth(x0, x1, x2, r):
+    s = np.sqrt((x0 / r[0]) ** 2 + (x1 / r[1]) ** 2 + (x2 / r[2]) ** 2)
+    if s < 1.0:
+        return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * (1.0 / max(s, 1e-9) - 1.0)
+    return 0.0
+
+
+@njit(cache=True)
+def _box_depth(x0, x1, x2, half):
+    """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box)."""
+    a0, a1, a2 = abs(x0 / half[0]), abs(x1 / half[1]), abs(x2 / half[2])
+    if a0 >= 1.0 or a1 >= 1.0 or a2 >= 1.0:
+        return 0.0
+    F = a0 ** _E_BOX + a1 ** _E_BOX + a2 ** _E_BOX
+    s = F ** _S_BOX
+    if s < 1.0:
+        return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * (1.0 / max(s, 1e-9) - 1.0)
+    return 0.0
+
+
+@njit(cache=True)
+def _head_cost(i, Rh, W, fh, hg, hp):
+    """HeadGuard.cost of one candidate (hand rotation Rh, wrist W)."""
+    g = hg[i]
+    if g[13] == 0.0:
+        return 0.0
+    deep = 0.0
+    for q in range(fh.shape[1]):
+        p0 = (W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2])) - g[0]
+        p1 = (W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2])) - g[1]
+        p2 = (W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2])) - g[2]
+        d = _ellipsoid_depth(p0 * g[3] + p1 * g[6] + p2 * g[9], p0 * g[4] + p1 * g[7] + p2 * g[10],
+                             p0 * g[5] + p1 * g[8] + p2 * g[11], hp)
+        deep = max(deep, d)
+    return hp[3] * max(deep - g[12], 0.0)
+
+
+@njit(cache=True)
+def _torso_point(g, tp, p0, p1, p2):
+    p0, p1, p2 = p0 - g[0], p1 - g[1], p2 - g[2]
+    return _box_depth(p0 * g[3] + p1 * g[6] + p2 * g[9] - tp[0], p0 * g[4] + p1 * g[7] + p2 * g[10] - tp[1],
+                      p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2], tp[3:6])
+
+
+@njit(cache=True)
+def _torso_hand(i, Rh, W, fh, tg, tp):
+    """TorsoGuard.hand_excess of one candidate."""
+    g = tg[i]
+    deep = 0.0
+    for q in range(fh.shape[1]):
+        deep = max(deep, _torso_point(
+            g, tp, W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
+            W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2]),
+            W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2])))
+    return deep - g[12]
+
+
+@njit(cache=True)
+def _torso_cost(i, hand, o, tg, tp):
+    """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o)."""
+    g = tg[i]
+    deep = 0.0
+    for t in _FORE:
+        deep = max(deep, _torso_point(g, tp, o[C_E] + t * (o[C_W] - o[C_E]),
+                                      o[C_E + 1] + t * (o[C_W + 1] - o[C_E + 1]),
+                                      o[C_E + 2] + t * (o[C_W + 2] - o[C_E + 2])))
+    return tp[6] * max(max(hand, deep - g[13]), 0.0)
+
+
+@njit(cache=True)
+def _finish_row(o, cost):
+    o[C_GP] = o[C_G] - cost
+    if o[C_GAP] > 1e-9:
+        o[C_SCORE] = -20.0 - 100.0 * o[C_GAP]
+    elif o[C_VIOL] > 1e-9:
+        o[C_SCORE] = -10.0 - o[C_VIOL]
+    else:
+        o[C_SCORE] = o[C_GP]
+
+
+@njit(cache=True)
+def _hand(pr, cp, i, r0, r1, r2, rotate, guarded, flags, fh, hg, hp, tg, tp, Rh, ci):
+    """Hand rotation (the source's when not ``rotate``), circle and the hand's guard
+    costs of problem i: ci[28] = head cost, ci[29] = torso hand excess, ci[30] = 1
+    where the torso guard is active."""
+    if rotate:
+        _rotation(pr[i], r0, r1, r2, Rh)
+    else:
+        _source_rotation(pr[i], Rh)
+    _circle(pr[i], cp, Rh, ci)
+    ci[28] = _head_cost(i, Rh, ci, fh, hg, hp) if guarded and flags[0] != 0 else 0.0
+    torso = guarded and flags[1] != 0 and tg[i, 14] != 0.0
+    ci[29] = _torso_hand(i, Rh, ci, fh, tg, tp) if torso else 0.0
+    ci[30] = 1.0 if torso else 0.0
+
+
+@njit(cache=True)
+def _swivel(pr, cp, i, psi, guarded, tg, tp, Rh, ci, o):
+    """The candidate at swivel psi on the circle ci of problem i into the output row o."""
+    _on_circle(pr[i], cp, Rh, ci, psi, o)
+    cost = 0.0
+    if guarded:
+        cost = ci[28] + (_torso_cost(i, ci[29], o, tg, tp) if ci[30] != 0.0 else 0.0)
+    _finish_row(o, cost)
+
+
+@njit(cache=True)
+def _candidate(pr, cp, i, r0, r1, r2, psi, guarded, flags, fh, hg, hp, tg, tp, Rh, ci, o):
+    """One (rotation vector, swivel) candidate of problem i into the output row o."""
+    _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
+    _swivel(pr, cp, i, psi, guarded, tg, tp, Rh, ci, o)
+
+
+@njit(cache=True)
+def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
+    """Candidates X (n, M, 4) of problems pr (n, 36) into out (n, M, NCOL); consecutive
+    candidates with the same hand rotation share its circle and hand costs."""
+    Rh = np.empty((3, 3))
+    ci = np.empty(32)
+    for i in range(X.shape[0]):
+        for m in range(X.shape[1]):
+            r0, r1, r2 = X[i, m, 0], X[i, m, 1], X[i, m, 2]
+            if m == 0 or r0 != X[i, m - 1, 0] or r1 != X[i, m - 1, 1] or r2 != X[i, m - 1, 2]:
+                _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
+            _swivel(pr, cp, i, X[i, m, 3], guarded, tg, tp, Rh, ci, out[i, m])
+
+
+@njit(cache=True)
+def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
+    """Swivels psi (n, K) on the circle of the source hand orientation of each problem
+    (guarded: the hand's costs once per circle, the forearm's per swivel)."""
+    Rh = np.empty((3, 3))
+    ci = np.empty(32)
+    for i in range(psi.shape[0]):
+        _hand(pr, cp, i, 0.0, 0.0, 0.0, False, True, flags, fh, hg, hp, tg, tp, Rh, ci)
+        for k in range(psi.shape[1]):
+            _swivel(pr, cp, i, psi[i, k], True, tg, tp, Rh, ci, out[i, k])
+
+
+@njit(cache=True)
+def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, tp):
+    """:func:`.armik._refine` per problem: the compass pattern search from x0 (n, 4).
+    Returns (best feasible-first point (n, 4), its score (n,))."""
+    n = x0.shape[0]
+    Rh = np.empty((3, 3))
+    ci = np.empty(32)
+    o = np.empty(NCOL)
+    bx = x0.copy()
+    bs = np.empty(n)
+    X = np.empty((8, 4))
+    h = np.empty(8)
+    sft = np.empty(8)
+    lim = min_step * (np.pi / 180.0)
+    for i in range(n):
+        x = x0[i].copy()
+        st = np.empty(4)
+        st[:3] = step0 * (np.pi / 180.0)
+        st[3] = (step0 / 2) * (np.pi / 180.0)
+        _candidate(pr, cp, i, x[0], x[1], x[2], x[3], True, flags, fh, hg, hp, tg, tp, Rh, ci, o)
+        soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+        bs[i] = o[C_SCORE]
+        for _ in range(iters):
+            if not st[0] > lim:
+                break
+            for j in range(8):
+                sign = 1.0 if j < 4 else -1.0
+                for d in range(4):
+                    X[j, d] = x[d] + (sign if d == j % 4 else 0.0) * st[d]
+                _candidate(pr, cp, i, X[j, 0], X[j, 1], X[j, 2], X[j, 3], True, flags, fh, hg, hp, tg, tp,
+                           Rh, ci, o)
+                h[j] = o[C_SCORE]
+                sft[j] = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+            k = np.argmax(sft)
+            if sft[k] > soft + 1e-12:
+                x[:] = X[k]
+                soft = sft[k]
+            else:
+                st *= 0.5
+            kh = np.argmax(h)
+            if h[kh] > bs[i]:
+                bx[i] = X[kh]
+                bs[i] = h[kh]
+    return bx, bs
+
+
+def warm_up() -> float:
+    """Compile (or load from the disk cache) every kernel on a tiny problem; seconds taken."""
+    import time
+    t = time.perf_counter()
+    pr = np.zeros((1, 36))
+    pr[0, 3:12] = pr[0, 18:27] = np.eye(3).ravel()
+    pr[0, 15] = 0.3
+    cp = np.zeros(30)
+    cp[:4] = 0.3, 0.25, 0.1, 0.54
+    cp[4:11], cp[11:18], cp[18:24] = -3.0, 3.0, 1.0
+    for guarded in (False, True):
+        g = pack_guards(None, 1)
+        evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
+    swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
+    refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
+    return time.perf_counter() - t

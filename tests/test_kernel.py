@@ -1,0 +1,180 @@
+"""The compiled arm-IK kernel gives the numpy reference's results.
+
+Tolerances: candidate outputs within 1e-11 (the same formulas, evaluated in
+another floating-point order); whole solves and clips: the same chosen
+candidates (hand rotation and swivel within 1e-8 rad) and angles within 1e-8
+rad -- a pattern search can amplify a last-bit difference a little, never
+into another choice.
+"""
+
+import os
+import subprocess
+import sys
+from contextlib import contextmanager
+
+import numpy as np
+import pytest
+
+from core.model.character_builder import Measures, build_character
+from core.model.kinematics import forward
+from core.model.skeleton import arm_dofs
+from core.retarget import RetargetSettings, kernel, retarget_batch
+from core.retarget.armik import DELTAS, PSI_GRID, ArmChain, _grid, _Problem, _refine, reference_normals, solve
+from core.retarget.guards import Guards, HeadGuard, TorsoGuard
+
+TOL = 1e-8
+
+
+@contextmanager
+def backend(name):
+    old = kernel.set_backend(name)
+    try:
+        yield
+    finally:
+        kernel.set_backend(old)
+
+
+def _random_target(rng):
+    H = rng.uniform(1.15, 1.95)
+    return build_character("Random", Measures(
+        stature=H, upper_arm=0.186 * H * rng.uniform(0.8, 1.2), forearm=0.146 * H * rng.uniform(0.8, 1.2),
+        hand=0.108 * H * rng.uniform(0.8, 1.3), head_height=0.130 * H * rng.uniform(0.85, 1.35),
+        shoulder_width=0.230 * H * rng.uniform(0.85, 1.15)))
+
+
+def _problems(joe, target, clip, side, rng, n=40):
+    """Arm problems of ``n`` frames of a library clip on ``target``: goals moved off the
+    direct copy by up to 6 cm, with both guards active everywhere."""
+    fr = rng.choice(clip.n_frames, size=min(n, clip.n_frames), replace=False)
+    q = clip.dof[fr]
+    ch, chs = ArmChain.build(target, side), ArmChain.build(joe, side)
+    P, Ps = forward(target, q), forward(joe, q)
+    k = 28 if side == "r" else 6          # a fingertip of that hand
+    Rw, W = P.rotations[:, ch.wrist], P.positions[:, ch.wrist]
+    f = np.einsum("nji,nj->ni", Rw, P.points[:, k] - W)
+    goal = P.points[:, k] + rng.uniform(-0.06, 0.06, (fr.size, 3))
+    n_ = fr.size
+    fh = rng.normal(0, 0.05, (n_, 14, 3))
+    head = HeadGuard(fh=fh, centre=goal + rng.normal(0, 0.05, (n_, 3)), R=Ps.rotations[:, 0],
+                     radii=np.array([0.08, 0.11, 0.1]), allow=np.full(n_, 0.002), active=np.ones(n_, bool))
+    torso = TorsoGuard(fh=fh, origin=goal - [0.0, 0.15, 0.12], R=Ps.rotations[:, 0],
+                       centre=np.array([0.0, 0.1, 0.0]), half=np.array([0.18, 0.2, 0.12]),
+                       allow_hand=np.full(n_, 0.002), allow_fore=np.full(n_, 0.01), active=np.ones(n_, bool))
+    args = (ch, P.positions[:, ch.shoulder], P.rotations[:, ch.parent], f, goal, Ps.rotations[:, chs.wrist],
+            reference_normals(chs, Ps, Ps.points[:, k]))
+    return args, Guards(head, torso)
+
+
+@pytest.fixture(scope="module")
+def problems(joe, lib):
+    rng = np.random.default_rng(3)
+    out = []
+    for gloss, side in (("MOTHER", "r"), ("CLAP", "l"), ("RECTANGLE", "r")):
+        args, g = _problems(joe, _random_target(rng), lib.load(gloss), side, rng)
+        out.append((args, g))
+    return out
+
+
+def test_candidate_evaluation_matches_numpy(problems):
+    rng = np.random.default_rng(0)
+    for args, g in problems:
+        for guard in (None, g):
+            prob = _Problem(*args, (0.8, 0.15, 0.05), guard)
+            n = prob.S.shape[0]
+            X = np.concatenate([rng.normal(0, 0.8, (n, 50, 3)), rng.uniform(-np.pi, np.pi, (n, 50, 1))], 2)
+            X[:, 25:] = _grid(DELTAS[:5], PSI_GRID[:5])[None]        # shared rotations (cached circles)
+            psi = np.broadcast_to(PSI_GRID, (n, PSI_GRID.size))
+            got = {}
+            for b in ("numpy", "numba"):
+                with backend(b):
+                    p2 = _Problem(*args, (0.8, 0.15, 0.05), guard)
+                    got[b] = (p2.evaluate(X), p2.evaluate(X, guarded=False), p2.evaluate_swivels(psi))
+            for ra, rb in zip(got["numpy"], got["numba"]):
+                for a, b in zip(ra, rb):
+                    if hasattr(a, "angles"):
+                        for k in ("angles", "E", "W", "violation", "reach_gap"):
+                            np.testing.assert_allclose(getattr(b, k), getattr(a, k), rtol=0, atol=1e-11)
+                    else:
+                        np.testing.assert_allclose(b, a, rtol=0, atol=1e-11)
+            if guard is not None:                                    # the guards do cost somewhere
+                assert (got["numba"][0][4] < got["numba"][0][1] - 1e-6).any()
+
+
+def test_pattern_search_matches_numpy(problems):
+    rng = np.random.default_rng(1)
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        x0 = np.concatenate([rng.normal(0, 0.3, (prob.S.shape[0], 3)),
+                             rng.uniform(-np.pi, np.pi, (prob.S.shape[0], 1))], 1)
+        res = {}
+        for b in ("numpy", "numba"):
+            with backend(b):
+                res[b] = _refine(_Problem(*args, (0.8, 0.15, 0.05), g), x0, 12)
+        np.testing.assert_allclose(res["numba"][0], res["numpy"][0], rtol=0, atol=TOL)
+        np.testing.assert_allclose(res["numba"][1], res["numpy"][1], rtol=0, atol=TOL)
+
+
+def test_solve_makes_the_same_choices(problems):
+    for args, g in problems:
+        for kw in ({}, {"sequential": True}, {"guard": g, "sequential": True}):
+            sols = {}
+            for b in ("numpy", "numba"):
+                with backend(b):
+                    sols[b] = solve(*args, **kw)
+            a, b = sols["numpy"], sols["numba"]
+            np.testing.assert_allclose(b.rotvec, a.rotvec, rtol=0, atol=TOL)
+            np.testing.assert_allclose(b.psi, a.psi, rtol=0, atol=TOL)
+            np.testing.assert_allclose(b.angles, a.angles, rtol=0, atol=TOL)
+            assert (b.clamped == a.clamped).all() and (b.unreachable == a.unreachable).all()
+
+
+@pytest.mark.parametrize("target", ["Lisa", "Jali", "YuXin", "Susan", "Lili", "random"])
+def test_library_retargets_the_same(lib, joe, target):
+    """Every fourth clip of the bundled library, whole pipeline: the same arm angles, G
+    and flags on every frame.  Finger angles too, but for the rare frame where the
+    finger IK (damped least squares near a singular, straight finger) turns a
+    last-bit difference of the wrist into another finger pose (HESITATE on Jali,
+    frame 40: 0.065 rad with arms equal to 6e-16): at most 0.5 % of the frames."""
+    tgt = _random_target(np.random.default_rng(7)) if target == "random" else target
+    clips = [c for _, c in lib.clips()][::4]
+    arm = np.concatenate([arm_dofs(s)[:7] for s in "lr"])
+    res = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            res[b] = retarget_batch(clips, joe, tgt, RetargetSettings())
+    frames, off = 0, 0
+    for ra, rb in zip(res["numpy"], res["numba"]):
+        qa, qb = ra.clip.dof, rb.clip.dof
+        np.testing.assert_allclose(qb[:, arm], qa[:, arm], rtol=0, atol=TOL, err_msg=ra.clip.gloss)
+        frames += qa.shape[0]
+        off += int((np.abs(qb - qa).max(1) > TOL).sum())
+        for s in "rl":
+            da, db = ra.diagnostics[s], rb.diagnostics[s]
+            np.testing.assert_allclose(db["G"], da["G"], rtol=0, atol=1e-9, err_msg=ra.clip.gloss)
+            for k in ("unreachable", "clamped", "solved"):
+                assert (da[k] == db[k]).all(), (ra.clip.gloss, s, k)
+    assert off <= 0.005 * frames, (off, frames)
+
+
+def test_backend_setting():
+    assert kernel.backend() in ("numba", "numpy")
+    with pytest.raises(ValueError):
+        kernel.set_backend("fortran")
+    env = dict(os.environ, SIGNRETARGET_KERNEL="numpy")
+    r = subprocess.run([sys.executable, "-c", "from core.retarget import kernel; print(kernel.backend())"],
+                       env=env, capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "numpy"
+
+
+def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path):
+    """Where neither the package folder nor the user's cache is writable, the kernel
+    still compiles and caches, in a temporary folder (one small kernel compiled here)."""
+    code = ("import os; os.access = lambda *a, **k: False\n"
+            "from core.retarget import kernel\n"
+            "print(os.environ['NUMBA_CACHE_DIR']); assert kernel._clip(3.0, 0.0, 2.0) == 2.0\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["TMPDIR"] = str(tmp_path)
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().startswith(str(tmp_path))
+    assert any((tmp_path / "signretarget-numba").rglob("*.nbi"))
