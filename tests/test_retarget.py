@@ -251,13 +251,13 @@ def test_hand_kept_out_of_a_larger_head(joe):
 
 
 def test_streamed_frames_reach_their_goals(joe):
-    from core.retarget.pipeline import StreamRetargeter
+    from core.retarget.stream import StreamRetargeter
     clip = eye_clip(joe, gap=0.002)
     sr = StreamRetargeter(joe, "YuXin")
     out = []
     for q in clip.dof:
-        qo, info = sr.step(q)
-        out.append(qo)
+        out.append(sr.step(q).copy())
+        info = sr.frame_info()
         if "r" in info and info["r"]["key_error"] is not None and np.isfinite(info["r"]["key_error"]):
             assert info["r"]["key_error"] <= 1e-4
     out = np.array(out)

@@ -3,7 +3,7 @@
 A :class:`LiveRetarget` thread takes the newest live pose whenever it is free
 (older poses are skipped, never queued: the picture stays current however
 slow the engine is) and runs the engine's frame-at-a-time
-``core.retarget.pipeline.StreamRetargeter`` for every target, keeping each
+``core.retarget.stream.StreamRetargeter`` for every target, keeping each
 target's elbow coherent from frame to frame.  Without the engine it copies
 the angles (the paper's "direct" baseline) and says so in :attr:`engine`.
 """
@@ -35,9 +35,9 @@ class LiveRetarget(threading.Thread):
         self.targets = list(targets)
         self.on_result = on_result
         try:
-            from ..retarget.pipeline import StreamRetargeter
+            from ..retarget.stream import StreamRetargeter
             self.engines = {t: StreamRetargeter(source, t, fps=fps) for t in self.targets}
-            self.engine = "core.retarget.pipeline.StreamRetargeter"
+            self.engine = "core.retarget.stream.StreamRetargeter"
         except ImportError as e:
             self.engines = {}
             self.engine = f"direct copy (retargeting engine unavailable: {e})"
@@ -74,7 +74,7 @@ class LiveRetarget(threading.Thread):
             for t in self.targets:
                 try:
                     eng = self.engines.get(t)
-                    q = eng.step(pose.dof)[0] if eng is not None else np.array(pose.dof)
+                    q = eng.step(pose.dof) if eng is not None else np.array(pose.dof)
                 except Exception as e:  # noqa: BLE001 - one bad frame must not end live retargeting
                     self.errors += 1
                     self.last_error = f"{type(e).__name__}: {e}"

@@ -4,7 +4,7 @@ Starts a CyberGlove and a tracker emulator as separate processes (so they do
 not share the interpreter with the capture side), captures from them at
 ``--rate`` with a :class:`CaptureSession`, and matches every reconstructed
 sample with the time the emulator wrote that record's last byte (both on
-``CLOCK_MONOTONIC``).  Live retargeting (``core.retarget.pipeline.
+``CLOCK_MONOTONIC``).  Live retargeting (``core.retarget.stream.
 StreamRetargeter`` onto ``--target``, :class:`core.capture.live.LiveRetarget`)
 runs in its own thread on the newest pose, as the GUI does; its latency is
 measured from the same last byte.

@@ -5,7 +5,7 @@ Measures, in one process on one core:
 * full-pipeline throughput (frames/s) over every clip of a library for every target,
   with the whole library in one call (:func:`retarget_batch`) and clip by clip;
 * per-frame latency (p50 / p99) when frames are streamed one at a time, as live
-  capture does (:class:`~core.retarget.pipeline.StreamRetargeter`);
+  capture does (:class:`~core.retarget.stream.StreamRetargeter`);
 * a generic numerical IK peer on the *same* key-point goals: scipy
   ``least_squares`` (trust-region reflective, bounds = the joint limits) over the
   same seven arm DOF, started from the direct-copy angles: throughput ratio and
@@ -26,7 +26,7 @@ from ..model.characters import bundled_names, get_character
 from ..model.kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, reference_normals
-from .pipeline import StreamRetargeter
+from .stream import StreamRetargeter
 
 TOL = 1e-4  # 0.1 mm
 

@@ -1,4 +1,4 @@
-"""Whole-clip and streamed retargeting: analysis -> mapping -> arm IK -> finger IK.
+"""Whole-clip retargeting: analysis -> mapping -> arm IK -> finger IK (streams: :mod:`.stream`).
 
 Per frame, on the source (the clip on its own character):
 
@@ -81,6 +81,7 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     yield done, total
     stages.fingers(job)
     stages.no_harm(job)
+    stages.follow(job)
     done += 1
     yield done, total
     stages.diagnostics(job)
@@ -202,34 +203,4 @@ def _block_steps(clips, source, target, settings, ctx):
     return split_result(res, clips, bounds, pin_local, pin_warnings)
 
 
-class StreamRetargeter:
-    """Frame-at-a-time retargeting for live capture (keeps the elbow coherent)."""
-
-    def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0):
-        from ..model.clip import Clip
-        self.source = get_character(source)
-        self.target = get_character(target)
-        # live preview: accept a slightly lower G for latency (see RetargetSettings.g_good)
-        self.settings = settings or RetargetSettings(g_good=0.95)
-        self._Clip = Clip
-        self.fps = fps
-        self.state = {}
-        self.context = Context(self.source, self.target, self.settings)
-
-    def reset(self):
-        self.state = {}
-
-    def step(self, q):
-        """Retarget one frame (70,) radians; returns (q_out (70,), frame_info dict)."""
-        clip = self._Clip(dof=np.asarray(q, dtype=np.float64)[None], fps=self.fps)
-        gen = retarget_steps(clip, self.source, self.target, self.settings, self.state, self.context)
-        while True:
-            try:
-                next(gen)
-            except StopIteration as st:
-                res = st.value
-                break
-        return res.clip.dof[0], res.frame_info(0)
-
-
-__all__ = ["retarget_steps", "StreamRetargeter"]
+__all__ = ["retarget_steps", "retarget_batch_steps"]

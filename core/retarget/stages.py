@@ -20,7 +20,8 @@
    (:func:`.contacts.finger_contacts`);
 8. :func:`no_harm` -- (``do_no_harm``) back towards the direct copy where the
    solved pose keeps a source contact worse than it (:func:`.contacts.do_no_harm`);
-9. :func:`diagnostics` -- key errors, key-vector errors and relation dicts.
+9. :func:`follow` -- the stream state (the elbow the next call follows);
+10. :func:`diagnostics` -- key errors, key-vector errors and relation dicts.
 """
 
 from __future__ import annotations
@@ -252,9 +253,17 @@ def _secondary(job):
                 q_out[fr], _ = solve_finger(target, q_out[fr], Pt, int(k), goal)
 
 
+def follow(job):
+    """The stream state: an arm free on the last frame leaves no elbow to follow."""
+    if job.state is not None:
+        for s in "rl":
+            if not job.diag[s]["solved"][-1]:
+                job.state[s] = None
+
+
 def diagnostics(job):
     """Per-arm key errors, per-relation key-vector errors, the relation dicts."""
-    N, diag, tracks, state = job.N, job.diag, job.tracks, job.state
+    N, diag, tracks = job.N, job.diag, job.tracks
     i_all = np.arange(N)
     Pt = forward(job.ctx.target, job.q_out)
     for s in "rl":
@@ -265,8 +274,6 @@ def diagnostics(job):
         d["key_error"] = np.where(has, err, np.nan)
         d["goal"] = np.where(has[:, None], g["goal"], np.nan)
         d["key_point"] = np.where(has, g["k"], -1)
-        if state is not None and not d["solved"][-1]:
-            state[s] = None     # the arm was free on the last frame: no elbow to follow
     for rel in RELATIONS:
         t = tracks[rel]
         e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(job.Ps.points), axis=1)

@@ -1,0 +1,97 @@
+"""Frame-at-a-time retargeting for live capture: the single-frame path.
+
+:class:`StreamRetargeter` runs the stages of :mod:`.stages` on one frame at a
+time, with what a stream needs and nothing a clip needs:
+
+* no clips -- no :class:`~core.model.clip.Clip`, no direct-copy clip, no
+  provenance; the frame goes in as an array (70,) and comes out as one;
+* no per-frame diagnostics objects -- the relation dicts, key errors and
+  key-vector errors of :func:`.stages.diagnostics` are computed only when
+  :meth:`StreamRetargeter.frame_info` asks for them (the last frame's);
+* buffers reused -- the input row, its sequence id and the context (chains,
+  chests) live as long as the stream;
+* temporal coherence -- the last solved elbow and hand rotation of each arm
+  are carried from frame to frame (a hard frame warm-starts from the previous
+  one), as :func:`.pipeline.retarget_steps` does with its ``state``.
+
+A frame is retargeted exactly as :func:`.pipeline.retarget_steps` retargets a
+one-frame clip with the same state (tested), so the temporal ramp, which needs
+the coming frames, is not applied.  A frame with NaN or infinite angles is
+replaced by the last valid frame of the stream (the rest pose before any).
+Angles in radians.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.characters import get_character
+from ..model.skeleton import N_DOF
+from . import stages
+from .api import RetargetResult, RetargetSettings
+from .arms import Context
+
+
+class StreamRetargeter:
+    """Retargets a stream of frames from ``source`` to ``target``, keeping the elbow coherent.
+
+    ``settings`` default to :class:`.RetargetSettings` with ``g_good = 0.95`` (the
+    live preview accepts a slightly lower G for latency); ``fps`` is the stream's
+    frame rate.
+    """
+
+    def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0):
+        self.source = get_character(source)
+        self.target = get_character(target)
+        self.settings = settings or RetargetSettings(g_good=0.95)
+        self.fps = float(fps)
+        self.context = Context(self.source, self.target, self.settings)
+        self.state = {}
+        self._q = np.zeros((1, N_DOF))       # the frame being retargeted (last valid one kept)
+        self._seg = np.zeros(1, np.int64)
+        self._job = None
+        self.invalid = False                 # whether the last frame was replaced (NaN / inf)
+
+    def reset(self):
+        """Forget the stream's past (the next frame starts a new sequence)."""
+        self.state = {}
+        self._q[:] = 0.0
+        self._job = None
+
+    def step(self, q) -> np.ndarray:
+        """Retarget one frame ``q`` (70,) radians; returns the target's angles (70,)."""
+        q = np.asarray(q, dtype=np.float64).reshape(N_DOF)
+        self.invalid = not np.isfinite(q).all()
+        if not self.invalid:
+            self._q[0] = q
+        if self.settings.method == "direct":
+            self._job = None
+            return self._q[0].copy()
+        job = stages.Job(ctx=self.context, q_src=self._q.copy(), seg=self._seg, fps=self.fps,
+                         clip_pins=[], state=self.state)
+        for stage in (stages.poses, stages.analysis, stages.pins, stages.goals):
+            stage(job)
+        for stage in (stages.arms, stages.held_arms):
+            for _ in stage(job):
+                pass
+        stages.fingers(job)
+        stages.no_harm(job)
+        stages.follow(job)
+        self._job = job
+        return job.q_out[0]
+
+    def frame_info(self) -> dict:
+        """Diagnostics of the last frame, as :meth:`.RetargetResult.frame_info` gives
+        them for a clip (relations, G and its terms, key error, flags); {} before any
+        frame or with ``method='direct'``."""
+        job = self._job
+        if job is None:
+            return {}
+        if job.diag.get("relations") is None:
+            job.state = None                 # the stream state was already carried on
+            stages.diagnostics(job)
+            job.diag["invalid_input"] = np.array([self.invalid])
+        return RetargetResult(clip=None, direct=None, diagnostics=job.diag).frame_info(0)
+
+
+__all__ = ["StreamRetargeter"]

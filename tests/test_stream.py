@@ -1,0 +1,89 @@
+"""The single-frame streaming path gives the clip path's results, without clips."""
+
+import numpy as np
+import pytest
+
+from core.model.clip import Clip
+from core.retarget import RetargetSettings
+from core.retarget.arms import Context
+from core.retarget.pipeline import retarget_steps
+from core.retarget.stream import StreamRetargeter
+
+
+def _run(gen):
+    while True:
+        try:
+            next(gen)
+        except StopIteration as stop:
+            return stop.value
+
+
+def _frames(lib, glosses):
+    return np.concatenate([lib.load(g).dof for g in glosses])
+
+
+@pytest.mark.parametrize("target", ["Lisa", "YuXin", "Lili"])
+def test_stream_equals_the_one_frame_clip_path(lib, joe, target):
+    """Frame by frame, bit for bit the same angles and diagnostics as retargeting each
+    frame as a one-frame clip with the stream state carried (the clip path)."""
+    frames = _frames(lib, ["MOTHER", "CLAP", "HESITATE", "RECTANGLE"])[::2]
+    st = RetargetSettings(g_good=0.95)
+    sr = StreamRetargeter(joe, target, st)
+    ctx, state = Context(sr.source, sr.target, st), {}
+    for i, q in enumerate(frames):
+        got = sr.step(q).copy()
+        res = _run(retarget_steps(Clip(dof=q[None], fps=100.0), joe, target, st, state, ctx))
+        assert np.array_equal(got, res.clip.dof[0]), i
+        if i % 7 == 0:
+            a, b = sr.frame_info(), res.frame_info(0)
+            assert a["relations"] == b["relations"]
+            for s in "rl":
+                for k, v in b[s].items():
+                    np.testing.assert_array_equal(a[s][k], v, err_msg=f"{i} {s} {k}")
+
+
+def test_stream_makes_no_clips_and_no_diagnostics(lib, joe, monkeypatch):
+    sr = StreamRetargeter(joe, "Susan")
+    frames = _frames(lib, ["EYE"])
+
+    def forbidden(*a, **k):
+        raise AssertionError("the streaming path made a clip")
+
+    monkeypatch.setattr(Clip, "__init__", forbidden)
+    monkeypatch.setattr(Clip, "copy", forbidden)
+    for q in frames[:10]:
+        out = sr.step(q)
+        assert out.shape == (70,) and np.isfinite(out).all()
+    assert "relations" not in sr._job.diag          # computed only when asked for
+    monkeypatch.undo()
+    info = sr.frame_info()
+    assert info["frame"] == 0 and "relations" in info and "r" in info
+
+
+def test_bad_frames_hold_the_last_valid_one(lib, joe):
+    frames = _frames(lib, ["HEAD"])
+    sr = StreamRetargeter(joe, "Lili")
+    for q in frames[:5]:
+        last = sr.step(q).copy()
+    bad = frames[5].copy()
+    bad[3] = np.nan
+    held = sr.step(bad)
+    assert sr.invalid and np.isfinite(held).all()
+    ref = StreamRetargeter(joe, "Lili")
+    for q in frames[:5]:
+        ref.step(q)
+    assert np.allclose(held, ref.step(frames[4]), atol=1e-9) and np.allclose(held, last, atol=0.05)
+    assert sr.frame_info()["frame"] == 0
+    sr.step(frames[6])
+    assert not sr.invalid
+
+
+def test_direct_method_and_reset(lib, joe):
+    q = _frames(lib, ["EAR"])[3]
+    sr = StreamRetargeter(joe, "Jali", RetargetSettings(method="direct"))
+    assert np.array_equal(sr.step(q), q) and sr.frame_info() == {}
+    sr = StreamRetargeter(joe, "Jali")
+    sr.step(q)
+    assert sr.state
+    sr.reset()
+    assert sr.state == {} and sr.frame_info() == {}
