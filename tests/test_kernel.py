@@ -178,3 +178,21 @@ def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().startswith(str(tmp_path))
     assert any((tmp_path / "signretarget-numba").rglob("*.nbi"))
+
+
+def test_analysis_pairs_match_numpy_with_ties_and_nan():
+    """The compiled two-nearest search of the analysis picks the same pairs as the numpy
+    reference, exact ties (points on a grid) and missing points included."""
+    from core.model.character import HAND_SET, HEAD_SET
+    from core.retarget.analysis import _two_nearest
+    rng = np.random.default_rng(5)
+    for trial in range(60):
+        pts = rng.integers(0, 3, size=(12, 55, 3)).astype(float)
+        pts[rng.random((12, 55)) < (0.97 if trial % 5 == 0 else 0.05)] = np.nan
+        for A, B in ((HAND_SET["r"], HAND_SET["l"]), (HAND_SET["l"], HEAD_SET)):
+            got = {}
+            for b in ("numpy", "numba"):
+                with backend(b):
+                    got[b] = _two_nearest(pts, A, B)
+            assert np.array_equal(got["numpy"][0], got["numba"][0])
+            assert np.array_equal(got["numpy"][1], got["numba"][1])

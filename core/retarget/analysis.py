@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..model.character import HAND_SET, HEAD_SET, POINT_NAMES
+from . import kernel
 
 RELATIONS = ("hands", "r-head", "l-head")
 _SETS = {"hands": (HAND_SET["r"], HAND_SET["l"]),
@@ -80,13 +81,7 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
     hl = np.asarray(hand_length, dtype=np.float64)
     lo, hi = full * hl, influence * hl
     for rel, (A, B) in _SETS.items():
-        D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
-        D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)
-        two = np.argpartition(D, 1, axis=1)[:, :2]
-        dd = np.take_along_axis(D, two, 1)
-        order = np.argsort(dd, axis=1)
-        two = np.take_along_axis(two, order, 1)
-        dd = np.take_along_axis(dd, order, 1)
+        two, dd = _two_nearest(points, A, B)
         ia, ib = np.divmod(two, len(B))
         d1, d2 = dd[:, 0], dd[:, 1]
         has2 = d2 <= secondary_threshold
@@ -96,6 +91,25 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
             sec_a=np.where(has2, A[ia[:, 1]], -1), sec_b=np.where(has2, B[ib[:, 1]], -1),
             d2=np.where(has2, d2, np.inf), weight=w)
     return out
+
+
+def _two_nearest(points, A, B):
+    """Flat indices into A x B and distances (N, 2) of the two closest pairs per frame,
+    nearest first; ties go to the first pair in A x B order (exact ties are common:
+    mirror-symmetric poses).  Compiled with the arm-IK kernel
+    (:func:`.kernel.two_nearest`) unless the numpy reference is selected."""
+    if kernel.backend() == "numba":
+        return kernel.two_nearest(np.ascontiguousarray(points), A, B)
+    N = points.shape[0]
+    D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
+    D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)
+    r = np.arange(N)
+    i1 = np.argmin(D, 1)
+    d1 = D[r, i1]
+    D[r, i1] = np.inf
+    i2 = np.argmin(D, 1)
+    i2 = np.where(i2 == i1, np.where(i1 == 0, 1, 0), i2)    # rows with one finite pair at most
+    return np.stack([i1, i2], 1), np.stack([d1, D[r, i2]], 1)
 
 
 def frame_relations(tracks, i, pins=()) -> list:

@@ -463,3 +463,38 @@ def warm_up() -> float:
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
     return time.perf_counter() - t
+
+
+# --------------------------------------------------------------------------
+# sensitive-point analysis
+# --------------------------------------------------------------------------
+@njit(cache=True)
+def two_nearest(points, A, B):
+    """Per frame of points (N, P, 3), the flat indices into A x B (row-major) and the
+    distances of the two closest pairs, nearest first; non-finite distances count
+    as infinite.  Ties go to the first pair in A x B order, as in the numpy
+    reference of :func:`.analysis._two_nearest`."""
+    N, na, nb = points.shape[0], A.size, B.size
+    n = na * nb
+    D = np.empty(n)
+    two = np.empty((N, 2), np.int64)
+    dd = np.empty((N, 2))
+    for f in range(N):
+        for i in range(na):
+            for j in range(nb):
+                dx = points[f, A[i], 0] - points[f, B[j], 0]
+                dy = points[f, A[i], 1] - points[f, B[j], 1]
+                dz = points[f, A[i], 2] - points[f, B[j], 2]
+                d = np.sqrt(dx * dx + dy * dy + dz * dz)
+                D[i * nb + j] = d if np.isfinite(d) else np.inf
+        i1 = 0
+        for k in range(1, n):
+            if D[k] < D[i1]:
+                i1 = k
+        i2 = 1 if i1 == 0 else 0
+        for k in range(i2 + 1, n):
+            if k != i1 and D[k] < D[i2]:
+                i2 = k
+        two[f, 0], two[f, 1] = i1, i2
+        dd[f, 0], dd[f, 1] = D[i1], D[i2]
+    return two, dd
