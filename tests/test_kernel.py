@@ -196,3 +196,22 @@ def test_analysis_pairs_match_numpy_with_ties_and_nan():
                     got[b] = _two_nearest(pts, A, B)
             assert np.array_equal(got["numpy"][0], got["numba"][0])
             assert np.array_equal(got["numpy"][1], got["numba"][1])
+
+
+def test_contact_rows_match_numpy(lib, joe):
+    """The compiled close-pair search of the contacts gives numpy's rows, in its order."""
+    from core.model.character import HAND_SET, HEAD_SET
+    from core.retarget.contacts import _PINCH, _rows
+    pts = forward(joe, np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER", "SMELL")])).points
+    pts[3, 33] = np.nan
+    thr = np.full(pts.shape[0], 0.04)
+    tips = np.array([p for digit in _PINCH["r"] for p in digit])
+    for A, B, same in ((HAND_SET["r"], HAND_SET["l"], False), (HAND_SET["r"], HEAD_SET, False),
+                       (tips, tips, True)):
+        got = {}
+        for b in ("numpy", "numba"):
+            with backend(b):
+                got[b] = _rows(pts, A, B, thr, same)
+        assert got["numpy"][0].size > 0
+        for x, y in zip(got["numpy"], got["numba"]):
+            assert np.array_equal(x, y)

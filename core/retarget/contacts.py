@@ -31,6 +31,7 @@ from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
 from ..model.kinematics import forward
 from ..model.skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
+from . import kernel
 from .fingerik import point_digit, solve_finger
 from .mapping import map_fixed
 from .weights import temporal_ramp
@@ -66,7 +67,12 @@ class Contacts:
 
 
 def _rows(points, A, B, thr, same=False):
-    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3)."""
+    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3)
+    (compiled with the arm-IK kernel, :func:`.kernel.close_pairs`, unless the numpy
+    reference is selected)."""
+    if kernel.backend() == "numba":
+        return kernel.close_pairs(np.ascontiguousarray(points), np.asarray(A, np.int64),
+                                  np.asarray(B, np.int64), np.ascontiguousarray(thr, dtype=np.float64), same)
     D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)
     m = D <= thr[:, None, None]
     if same:

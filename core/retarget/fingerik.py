@@ -16,14 +16,22 @@ from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
 from ..model.transforms import cross3, matrix_from_axis_index
 
 
-def point_digit(character, k):
-    """(side, digit, joint level 1..3) of the finger joint point k hangs on, or None."""
-    j = JOINT_NAMES[int(character.point_joint[k])]
+def _joint_digit(j):
+    """(side, digit, level 1..3) of finger joint j, or None."""
+    name = JOINT_NAMES[j]
     for d in DIGITS:
         for lvl in (1, 2, 3):
-            if j.endswith(f"_{d}{lvl}") and j[1] == "_":
-                return j[0], d, lvl
+            if name.endswith(f"_{d}{lvl}") and name[1] == "_":
+                return name[0], d, lvl
     return None
+
+
+_JOINT_DIGIT = tuple(_joint_digit(j) for j in range(len(JOINT_NAMES)))
+
+
+def point_digit(character, k):
+    """(side, digit, joint level 1..3) of the finger joint point k hangs on, or None."""
+    return _JOINT_DIGIT[int(character.point_joint[k])]
 
 
 def _chain(character, side, digit):

@@ -498,3 +498,31 @@ def two_nearest(points, A, B):
         two[f, 0], two[f, 1] = i1, i2
         dd[f, 0], dd[f, 1] = D[i1], D[i2]
     return two, dd
+
+
+@njit(cache=True)
+def close_pairs(points, A, B, thr, same):
+    """Rows (frame, a, b, d) of the pairs of A x B closer than ``thr`` (N,) in points
+    (N, P, 3), in (frame, a, b) order as numpy's ``nonzero``; ``same``: A and B are
+    one set, only pairs with b after a.  As :func:`.contacts._rows`."""
+    N, na, nb = points.shape[0], A.size, B.size
+    count = 0
+    for rep in range(2):
+        if rep == 1:
+            f_out = np.empty(count, np.int64)
+            a_out = np.empty(count, np.int64)
+            b_out = np.empty(count, np.int64)
+            d_out = np.empty(count)
+            count = 0
+        for f in range(N):
+            for i in range(na):
+                for j in range(i + 1 if same else 0, nb):
+                    dx = points[f, A[i], 0] - points[f, B[j], 0]
+                    dy = points[f, A[i], 1] - points[f, B[j], 1]
+                    dz = points[f, A[i], 2] - points[f, B[j], 2]
+                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
+                    if d <= thr[f]:
+                        if rep == 1:
+                            f_out[count], a_out[count], b_out[count], d_out[count] = f, A[i], B[j], d
+                        count += 1
+    return f_out, a_out, b_out, d_out
