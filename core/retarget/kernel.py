@@ -263,7 +263,11 @@ def _on_circle(pr, cp, Rh, ci, psi, o):
 
 @njit(cache=True)
 def _ellipsoid_depth(x0, x1, x2, r):
-    s = np.sqrt((x0 / r[0]) ** 2 + (x1 / r[1]) ** 2 + (x2 / r[2]) ** 2)
+    """character.ellipsoid_depth of one point in the ellipsoid frame (radii r)."""
+    s2 = (x0 / r[0]) ** 2 + (x1 / r[1]) ** 2 + (x2 / r[2]) ** 2
+    if s2 >= 1.0:
+        return 0.0
+    s = np.sqrt(s2)
     if s < 1.0:
         return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * (1.0 / max(s, 1e-9) - 1.0)
     return 0.0
@@ -404,10 +408,11 @@ def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
 @njit(cache=True)
 def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, tp):
     """:func:`.armik._refine` per problem: the compass pattern search from x0 (n, 4).
-    Returns (best feasible-first point (n, 4), its score (n,))."""
+    Returns (best feasible-first point (n, 4), its score (n,)).  The two moves in
+    psi keep the hand rotation: they reuse the current point's circle."""
     n = x0.shape[0]
-    Rh = np.empty((3, 3))
-    ci = np.empty(32)
+    Rh, Rb = np.empty((3, 3)), np.empty((3, 3))
+    ci, cb = np.empty(32), np.empty(32)
     o = np.empty(NCOL)
     bx = x0.copy()
     bs = np.empty(n)
@@ -420,7 +425,8 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
         st = np.empty(4)
         st[:3] = step0 * (np.pi / 180.0)
         st[3] = (step0 / 2) * (np.pi / 180.0)
-        _candidate(pr, cp, i, x[0], x[1], x[2], x[3], True, flags, fh, hg, hp, tg, tp, Rh, ci, o)
+        _hand(pr, cp, i, x[0], x[1], x[2], True, True, flags, fh, hg, hp, tg, tp, Rb, cb)
+        _swivel(pr, cp, i, x[3], True, tg, tp, Rb, cb, o)
         soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
         bs[i] = o[C_SCORE]
         for _ in range(iters):
@@ -430,14 +436,19 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
                 sign = 1.0 if j < 4 else -1.0
                 for d in range(4):
                     X[j, d] = x[d] + (sign if d == j % 4 else 0.0) * st[d]
-                _candidate(pr, cp, i, X[j, 0], X[j, 1], X[j, 2], X[j, 3], True, flags, fh, hg, hp, tg, tp,
-                           Rh, ci, o)
+                if j % 4 == 3:
+                    _swivel(pr, cp, i, X[j, 3], True, tg, tp, Rb, cb, o)
+                else:
+                    _candidate(pr, cp, i, X[j, 0], X[j, 1], X[j, 2], X[j, 3], True, flags, fh, hg, hp,
+                               tg, tp, Rh, ci, o)
                 h[j] = o[C_SCORE]
                 sft[j] = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
             k = np.argmax(sft)
             if sft[k] > soft + 1e-12:
                 x[:] = X[k]
                 soft = sft[k]
+                if k % 4 != 3:
+                    _hand(pr, cp, i, x[0], x[1], x[2], True, True, flags, fh, hg, hp, tg, tp, Rb, cb)
             else:
                 st *= 0.5
             kh = np.argmax(h)
