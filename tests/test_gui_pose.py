@@ -255,3 +255,11 @@ def test_reset_joint_puts_the_opened_values_back(win):
     assert np.array_equal(doc.clip.dof[:, EL], q0[:, EL])
     assert not np.array_equal(doc.clip.dof, q0)                  # the shoulder keeps its edit
     assert win.actions_by_name["undo"].text() == "&Undo Reset r_elbow"
+
+
+def test_pose_bench_measures_each_stage(qtbot, tmp_path, monkeypatch):
+    from app.editing import pose_bench
+    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
+    res = pose_bench.summary(pose_bench.run(QApplication.instance(), 2))
+    assert set(res) == {"pick", "drag_point", "push", "render"}
+    assert all(d["wall"]["p95"] >= d["wall"]["p50"] > 0 for d in res.values())
