@@ -44,6 +44,7 @@ ACTIONS = [
     ("cam_reset", "&View", "&Reset camera", "R", lambda w: w.viewport.reset_camera, False),
     ("two_panes", "&View", "&Two panes (hide direct copy)", "T", lambda w: w.viewport.set_two_panes, True),
     ("markers", "&View", "Sensitive-point &markers", "M", lambda w: w.viewport.set_markers_visible, True),
+    ("root_motion", "&View", "R&oot motion", "W", lambda w: w.viewport.set_root_motion, True),
     ("retarget", "&Retarget", "&Retarget current clip", "F5", lambda w: w.start_retarget, False),
     ("cancel", "&Retarget", "&Cancel retargeting", "Escape", lambda w: w.cancel_retarget, False),
     ("shortcuts", "&Help", "&Keyboard shortcuts", "F1", lambda w: w.show_shortcuts, False),
@@ -79,6 +80,8 @@ TIPS = {
                       "the hands when no contact is near",
     "two_panes": "Hide the direct copy to compare the standard and the retargeted character",
     "markers": "Show the 55 sensitive points (head, hands) the contacts are measured between",
+    "root_motion": "Show the clip's root motion (the character walks and turns, the camera follows); "
+                   "off pins the pelvis in place. Only clips with root motion (imported BVH) move",
     "png_caption": "Add a caption to exported images: word, characters, frame and distances",
 }
 

@@ -48,6 +48,7 @@ ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy 
 #: thread takes the GIL for every event, so while a retargeting or a batch runs each event
 #: could wait up to this long
 GIL_SWITCH_S = 0.001
+DIAGNOSTICS_PLAYING_MS = 250   # while playing, the diagnostics follow the frame this often
 
 
 def source_title(clip, source) -> str:
@@ -88,6 +89,9 @@ class MainWindow(QMainWindow):
         self._batch = None
         self._live = False
         self._loading_target = None     # the worker loading a chosen target file, if any
+        self._diag_timer = QTimer(self, singleShot=True)
+        self._diag_timer.timeout.connect(
+            lambda: self.result is not None and self.diagnostics.set_frame(self.timeline.frame))
         s = settings.settings()
 
         self.viewport = Viewport(self)
@@ -207,7 +211,7 @@ class MainWindow(QMainWindow):
             self.viewport.set_character("source", self.source)
         if self.clip is not None:
             self.viewport.set_title("source", source_title(self.clip, self.source))
-            self.viewport.set_motion("source", self.clip.dof)
+            self.viewport.set_motion("source", self.clip.dof, self.clip.root)
         if self.target is not None:
             self.viewport.set_title("direct", f"{self.target.name}: direct copy")
             self.viewport.set_title("retargeted", f"{self.target.name}: " +
@@ -251,6 +255,9 @@ class MainWindow(QMainWindow):
             self.set_target(names[1] if len(names) > 1 else STANDARD)
         self.actions_by_name["two_panes"].setChecked(settings.value("two_panes", False, bool, s))
         self.actions_by_name["markers"].setChecked(settings.value("markers", False, bool, s))
+        root_motion = settings.value("root_motion", True, bool, s)
+        self.actions_by_name["root_motion"].setChecked(root_motion)
+        self.viewport.set_root_motion(root_motion)
         self.actions_by_name["png_caption"].setChecked(settings.value("png_caption", True, bool, s))
         self.actions_by_name["loop"].setChecked(settings.value("loop", True, bool, s))
         self.timeline.set_speed(settings.value("speed", 1.0, float, s))
@@ -262,6 +269,7 @@ class MainWindow(QMainWindow):
         s.setValue("target", self.target_picker.current_spec())
         s.setValue("two_panes", self.viewport.two_panes)
         s.setValue("markers", self.viewport.markers_visible)
+        s.setValue("root_motion", self.viewport.root_motion)
         s.setValue("png_caption", self.actions_by_name["png_caption"].isChecked())
         s.setValue("loop", self.timeline.loop)
         s.setValue("speed", self.timeline.speed)
@@ -347,7 +355,7 @@ class MainWindow(QMainWindow):
         self.source = source
         self.clip = clip
         self.viewport.set_title("source", source_title(clip, source))
-        self.viewport.set_motion("source", clip.dof)
+        self.viewport.set_motion("source", clip.dof, clip.root)
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
@@ -396,8 +404,8 @@ class MainWindow(QMainWindow):
             return
         self.runner.cancel()
         d = direct(self.clip, self.target)
-        self.viewport.set_motion("direct", d.dof)
-        self.viewport.set_motion("retargeted", d.dof)
+        self.viewport.set_motion("direct", d.dof, d.root)
+        self.viewport.set_motion("retargeted", d.dof, d.root)
         self.result = None
         self.diagnostics.set_result(None, "Retargeting...")
         for role in ("source", "direct", "retargeted"):
@@ -431,7 +439,7 @@ class MainWindow(QMainWindow):
 
     def _on_retarget_done(self, result):
         self.result = result
-        self.viewport.set_motion("retargeted", result.clip.dof)
+        self.viewport.set_motion("retargeted", result.clip.dof, result.clip.root)
         self.viewport.set_title("retargeted", f"{self.target.name}: retargeted")
         self.diagnostics.set_result(result)
         self._diagnostics_poses()
@@ -460,7 +468,17 @@ class MainWindow(QMainWindow):
             pairs = highlight_pairs(self.result.frame_info(min(i, self.result.clip.n_frames - 1)))
         self.viewport.set_frame(i, pairs)
         if self.result is not None:
+            self._diagnostics_frame(i)
+
+    def _diagnostics_frame(self, i: int) -> None:
+        """Show frame ``i`` in the diagnostics: at once when paused; while playing at most
+        every :data:`DIAGNOSTICS_PLAYING_MS` (the tree is rebuilt for every frame it shows,
+        and nobody reads 30 trees a second), the frame playing when the time comes."""
+        if not self.timeline.playing:
+            self._diag_timer.stop()
             self.diagnostics.set_frame(i)
+        elif not self._diag_timer.isActive():
+            self._diag_timer.start(DIAGNOSTICS_PLAYING_MS)
 
     def _on_follow(self, mode: str) -> None:
         a = self.actions_by_name["follow_contact"]
@@ -470,6 +488,8 @@ class MainWindow(QMainWindow):
 
     def _on_playing(self, playing):
         self.viewport.playing = bool(playing)
+        if not playing and self.result is not None:
+            self._diagnostics_frame(self.timeline.frame)
         a = self.actions_by_name["play"]
         a.setIcon(self.style().standardIcon(QStyle.SP_MediaPause if playing else QStyle.SP_MediaPlay))
         a.setIconText("Pause" if playing else "Play")

@@ -60,7 +60,8 @@ def main(argv=None) -> int:
         time.sleep(0.02)
     w.viewport.render_now()
     qapp.processEvents()
-    ok = w.grab().save(out)
+    from .native_view import grab_window
+    ok = grab_window(w).save(out)
     print(("saved " if ok else "could not save ") + out)
     w.close()
     return 0 if ok else 1

@@ -2,7 +2,9 @@
 
 Playback is driven by wall-clock time (``QElapsedTimer``): each tick shows the
 frame due at ``start + elapsed * fps * speed``, so slow renders drop frames
-instead of slowing the sign down.
+instead of slowing the sign down.  The timer is single-shot and re-armed for the
+moment the next frame falls due (a fixed interval a little shorter than the frame
+period would land twice in some frames and skip the next).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ class Timeline(QWidget):
         self._clock = QElapsedTimer()
         self._timer = QTimer(self)
         self._timer.setTimerType(Qt.PreciseTimer)
+        self._timer.setSingleShot(True)
+        self._playing = False
         self._timer.timeout.connect(self._tick)
 
         self.play_button = QToolButton(self, text="Play", objectName="playButton")
@@ -61,7 +65,7 @@ class Timeline(QWidget):
 
     @property
     def playing(self) -> bool:
-        return self._timer.isActive()
+        return self._playing
 
     def set_clip(self, n_frames: int, fps: float) -> None:
         """Reset to frame 0 of a clip of ``n_frames`` at ``fps`` frames per second."""
@@ -104,12 +108,14 @@ class Timeline(QWidget):
         if self.frame >= self.n_frames - 1:
             self.slider.setValue(0)
         self._restart_clock()
-        self._timer.start(max(1, int(1000.0 / min(self.fps * self.speed, 60.0))))
+        self._playing = True
+        self._arm()
         self.play_button.setText("Pause")
         self.playingChanged.emit(True)
 
     def pause(self) -> None:
-        if self._timer.isActive():
+        if self._playing:
+            self._playing = False
             self._timer.stop()
             self.play_button.setText("Play")
             self.playingChanged.emit(False)
@@ -134,19 +140,32 @@ class Timeline(QWidget):
         self._start_frame = self.frame
         self._clock.start()
 
-    def _tick(self):
-        due = self._start_frame + int(self._clock.elapsed() / 1000.0 * self.fps * self.speed)
-        if due >= self.n_frames:
-            if self.loop:
-                due %= self.n_frames
-                self.slider.setValue(due)
-                self._restart_clock()
-                return
-            self.slider.setValue(self.n_frames - 1)
-            self.pause()
+    def _rate(self) -> float:
+        """Frames per millisecond of wall-clock time."""
+        return self.fps * self.speed / 1000.0
+
+    def _arm(self) -> None:
+        """Start the timer for the moment the frame after the current one falls due."""
+        if not self._playing:
             return
-        if due != self.frame:
+        next_due = (self.frame - self._start_frame + 1) / self._rate()
+        self._timer.start(max(0, int(next_due - self._clock.elapsed() + 0.999)))
+
+    def _tick(self):
+        if not self._playing:
+            return
+        due = self._start_frame + int(self._clock.elapsed() * self._rate())
+        if due >= self.n_frames:
+            if not self.loop:
+                self.slider.setValue(self.n_frames - 1)
+                self.pause()
+                return
+            due %= self.n_frames
             self.slider.setValue(due)
+            self._restart_clock()
+        elif due != self.frame:
+            self.slider.setValue(due)
+        self._arm()
 
     def _on_slider(self, v):
         self._update_label()

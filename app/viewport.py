@@ -17,13 +17,14 @@ import numpy as np
 import pyvista as pv
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
-from pyvistaqt import QtInteractor
 
 from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
-from core.model.kinematics import forward
+from core.model.kinematics import Pose, forward
 from core.model.skeleton import N_DOF
+from core.skeletons.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
+from .native_view import NativeInteractor
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
@@ -75,6 +76,18 @@ def contact_view(pairs) -> tuple:
     return (0.5, 0.3, 1.0) if keys[0][0].startswith("l_") else (-0.5, 0.3, 1.0)
 
 
+def with_root(pose: Pose, root, pelvis) -> Pose:
+    """``pose`` (pelvis fixed at ``pelvis`` (3,), world metres) moved by the root motion
+    ``root`` ((N, 6), see :mod:`core.skeletons.root`; ``None``: unchanged)."""
+    if root is None:
+        return pose
+    n = pose.positions.shape[0]
+    root = root[:n] if root.shape[0] >= n else np.concatenate([root, np.repeat(root[-1:], n - root.shape[0], 0)])
+    R, _ = root_transform(root, n)
+    return Pose(np.einsum("nab,njbc->njac", R, pose.rotations),
+                apply_root(root, pose.positions, pelvis), apply_root(root, pose.points, pelvis))
+
+
 def zoom_toward(renderer, x: int, y: int, factor: float) -> None:
     """Dolly the camera of ``renderer`` by ``factor`` toward the point under display
     pixel ``(x, y)`` (on the focal plane): that point stays under the cursor."""
@@ -104,7 +117,7 @@ class Viewport(QWidget):
         # 8x MSAA (pyvista's default) and the five-light kit triple the cost of a frame in
         # software OpenGL; one headlight is VTK's cheapest lighting (a second light cost
         # about 20 % of a frame in llvmpipe and looked much the same)
-        self.plotter = QtInteractor(self, shape=(1, 3), auto_update=False, border=True,
+        self.plotter = NativeInteractor(self, shape=(1, 3), border=True,
                                     border_color="white", border_width=3, multi_samples=1,
                                     lighting="none")
         lay = QVBoxLayout(self)
@@ -119,7 +132,11 @@ class Viewport(QWidget):
                                                      color=(0.1, 0.1, 0.15)))
         self.plotter.link_views()
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
-        self.poses: dict = dict.fromkeys(ROLES)
+        self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
+        self._fixed: dict = dict.fromkeys(ROLES)      # pelvis fixed (forward kinematics)
+        self.roots: dict = dict.fromkeys(ROLES)       # root motion (N, 6) of each pane, or None
+        self.root_motion = True             # show root motion (View > Root motion)
+        self._camera_shift = np.zeros(3)    # root translation the preset camera follows now
         self.frame = 0
         self.two_panes = False
         self.markers_visible = False
@@ -149,15 +166,52 @@ class Viewport(QWidget):
         self.actors[role].set_markers_visible(self.markers_visible)
         self.set_motion(role, None)
 
-    def set_motion(self, role: str, dof: np.ndarray | None) -> None:
-        """Motion of the pane: DOF (N, 70) radians, or ``None`` for the rest pose."""
+    def set_motion(self, role: str, dof: np.ndarray | None, root: np.ndarray | None = None) -> None:
+        """Motion of the pane: DOF (N, 70) radians, or ``None`` for the rest pose, and its
+        root motion ``root`` ((N, 6), :mod:`core.skeletons.root`; ``None``: the pelvis
+        stays put), shown while :attr:`root_motion` is on."""
         actor = self.actors[role]
         if actor is None:
             return
         dof = np.zeros((1, N_DOF)) if dof is None else dof
-        self.poses[role] = forward(actor.character, dof)
+        self._fixed[role] = forward(actor.character, dof)
+        self.roots[role] = None if root is None else np.asarray(root, float)
+        self._apply_root(role)
+        if role == "source":
+            self._follow_root()
         self._place(role)
         self.request_render()
+
+    def _apply_root(self, role: str) -> None:
+        fixed, root = self._fixed[role], self.roots[role]
+        shown = self.root_motion and root is not None and fixed is not None
+        self.poses[role] = with_root(fixed, root, self.actors[role].character.offsets[0]) if shown else fixed
+
+    def set_root_motion(self, on: bool) -> None:
+        """Show the clips' root motion (the character walks and turns) or pin the pelvis."""
+        self.root_motion = bool(on)
+        for role in ROLES:
+            if self.actors[role] is not None and self._fixed[role] is not None:
+                self._apply_root(role)
+                self._place(role)
+        self._follow_root()
+        self.request_render()
+
+    def has_root_motion(self) -> bool:
+        return any(r is not None for r in self.roots.values())
+
+    def _follow_root(self) -> None:
+        """Keep a preset camera on the standard character as its root motion carries it
+        (the following views follow the drawn points anyway)."""
+        root = self.roots["source"] if self.root_motion else None
+        k = min(max(self.frame, 0), root.shape[0] - 1) if root is not None else 0
+        shift = root[k, :3] if root is not None else np.zeros(3)
+        if self.follow is None:
+            cam = self.plotter.renderers[0].camera
+            delta = shift - self._camera_shift
+            cam.focal_point = tuple(np.asarray(cam.focal_point) + delta)
+            cam.position = tuple(np.asarray(cam.position) + delta)
+        self._camera_shift = shift
 
     def show_pose(self, role: str, dof) -> None:
         """Show one pose (DOF (70,) radians) in a pane without replacing its motion."""
@@ -188,6 +242,8 @@ class Viewport(QWidget):
         self.frame = int(i)
         for role in ROLES:
             self._place(role)
+        if self.roots["source"] is not None:
+            self._follow_root()
         if pairs is not None:
             for a in self.actors.values():
                 if a is not None:
@@ -245,8 +301,9 @@ class Viewport(QWidget):
         self.followChanged.emit("")
         cam = self.plotter.renderers[0].camera
         v = np.asarray(view, float) / np.linalg.norm(view)
-        cam.focal_point = focal
-        cam.position = tuple(np.asarray(focal) + v)
+        focal = np.asarray(focal, float) + self._camera_shift   # on the walking character
+        cam.focal_point = tuple(focal)
+        cam.position = tuple(focal + v)
         cam.up = (0.0, 1.0, 0.0)
         cam.view_angle = VIEW_ANGLE
         self._fit()

@@ -30,10 +30,11 @@ def lib():
 def _live_interactors():
     try:
         from pyvistaqt import QtInteractor
+        from app.native_view import NativeInteractor
     except ImportError:
         return []
     return [o for o in gc.get_objects()
-            if isinstance(o, QtInteractor) and not isinstance(o, weakref.ProxyType)]
+            if isinstance(o, (QtInteractor, NativeInteractor)) and not isinstance(o, weakref.ProxyType)]
 
 
 @pytest.fixture(autouse=True)

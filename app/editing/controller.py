@@ -204,12 +204,12 @@ class EditingController(QObject):
             self._points_shown = self._points_key()
             w.source = self.doc.character
             w.viewport.set_character("source", self.doc.character)
-        w.viewport.set_motion("source", clip.dof)
+        w.viewport.set_motion("source", clip.dof, clip.root)
         if w.target is not None:
-            d = direct(clip, w.target).dof
-            w.viewport.set_motion("direct", d)
+            d = direct(clip, w.target)
+            w.viewport.set_motion("direct", d.dof, d.root)
             if w.result is None or w.result.clip.n_frames != clip.n_frames:
-                w.viewport.set_motion("retargeted", d)
+                w.viewport.set_motion("retargeted", d.dof, d.root)
         w.viewport.set_frame(w.timeline.frame)
         self._retarget.start()      # after the panes have rendered (the render timer runs first)
 
