@@ -15,6 +15,7 @@ from core.model.characters import bundled_names, get_character
 from .batch_job import batch_steps, engine_available, output_folder
 from .error_dialog import one_line
 from .progress import advance
+from .worker_priority import children_in_background
 
 
 class BatchDialog(QDialog):
@@ -156,7 +157,7 @@ class BatchDialog(QDialog):
         self.start_button.setEnabled(False)
         self.open_button.setEnabled(False)
         self.cancel_button.setText("Cancel")
-        self.worker = create_worker(batch_steps, self.library, self.source, targets, out,
+        self.worker = create_worker(children_in_background(batch_steps), self.library, self.source, targets, out,
                                     method=self.method.currentData(), should_stop=lambda: self._stop,
                                     _ignore_errors=True, _start_thread=False)
         self.worker.yielded.connect(self._on_progress)

@@ -1,6 +1,7 @@
 """Playback benchmark (not a test): frame rate, GUI stalls and start-up time of the window.
 
-``python -m app.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]``
+``python -m app.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]
+[--widget native|qopengl]``
 
 1. Window up: seconds from creating the window to its first rendered frame.
 2. The longest stall of the GUI thread (a 5 ms ``QTimer`` heartbeat records the
@@ -25,6 +26,8 @@ import tempfile
 import time
 
 import app  # noqa: F401  (selects PySide6 for qtpy)
+
+from .native_view import WIDGET_ENV
 
 HEARTBEAT_MS = 5
 
@@ -134,17 +137,20 @@ def sync_fps(qapp, w, seconds):
 
 
 def playback_fps(qapp, w, seconds):
-    """Distinct frames drawn per second while the timeline plays the clip (30 frames/s) at 1x."""
+    """Distinct frames drawn per second while the timeline plays the clip (30 frames/s) at
+    1x, and the CPU time of the process (all threads) per frame drawn, in ms."""
     shown = []
     w.viewport.rendered.connect(lambda: shown.append(w.viewport.frame))
     w.timeline.set_speed(1.0)
+    c0 = time.process_time()
     w.timeline.play()
     t0 = time.perf_counter()
     _wait(qapp, lambda: time.perf_counter() - t0 > seconds, seconds + 1)
     w.timeline.pause()
+    cpu = time.process_time() - c0
     w.viewport.rendered.disconnect()
     distinct = sum(1 for a, b in zip(shown, shown[1:]) if a != b) + bool(shown)
-    return round(distinct / seconds, 1), round(w.clip.fps, 1)
+    return round(distinct / seconds, 1), round(w.clip.fps, 1), round(1000.0 * cpu / max(distinct, 1), 1)
 
 
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
@@ -180,7 +186,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seconds", type=float, default=3.0, help="length of the frame-rate runs")
     ap.add_argument("--words", type=int, default=12, help="words in the batch")
     ap.add_argument("--targets", type=int, default=2, help="targets in the batch")
+    ap.add_argument("--widget", choices=("native", "qopengl"), default="native",
+                    help="viewport widget: VTK in a native window (the default), or pyvistaqt's "
+                         "QOpenGLWidget composed by Qt (the earlier design, as a peer)")
     args = ap.parse_args(argv)
+    os.environ[WIDGET_ENV] = args.widget
 
     from PySide6.QtCore import QSettings
     from PySide6.QtWidgets import QApplication
@@ -194,13 +204,14 @@ def main(argv=None) -> int:
     target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
     word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), lambda: not w.runner.running)
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
-    play_fps, clip_fps = playback_fps(qapp, w, args.seconds)
+    play_fps, clip_fps, play_cpu_ms = playback_fps(qapp, w, args.seconds)
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
     playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
     out = {
         "window_up_s": up_s,
         "playback_frames_per_s_three_characters": play_fps,
         "clip_fps": clip_fps,
+        "cpu_ms_per_shown_frame_playing": play_cpu_ms,
         "viewport_fps_three_characters": fps,
         "pose_update_ms_three_characters": pose_ms,
         "cpu_ms_per_rendered_frame": cpu_ms,
@@ -213,6 +224,7 @@ def main(argv=None) -> int:
         "longest_gui_stall_ms_batch_while_playing": playing["stall_ms"],
         "batch_idle": idle,
         "batch_playing": playing,
+        "widget": type(w.viewport.plotter).__name__,
         "window": [w.width(), w.height()],
         "gl_renderer": _gl_renderer(w),
         "machine": platform.platform(),

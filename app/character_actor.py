@@ -29,7 +29,7 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 
 from .body_mesh import body_parts, merge
 
-MARKER_COLOUR = "crimson"
+MARKER_COLOUR_RGB = (0.863, 0.078, 0.235)   # crimson
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
 LABEL_SHIFT = {"key": np.array([0.0, 0.03, 0.0]), "secondary": np.array([0.0, -0.03, 0.0])}  # labels beside the lines, m
 SHIRT_SENTINEL = (1.0, 0.0, 1.0)   # the shirt is painted this colour, then each pane's own
@@ -153,6 +153,38 @@ def _body_actor(mesh) -> vtkActor:
     return actor
 
 
+def _point_actor(points, rgb, size: float) -> vtkActor:
+    """Points drawn as shaded spheres of ``size`` pixels (plain VTK: pyvista's
+    ``add_mesh`` costs about 10 ms per actor, paid at every change of target)."""
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputData(points)
+    mapper.ScalarVisibilityOff()
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    prop.SetRepresentationToPoints()
+    prop.SetRenderPointsAsSpheres(True)
+    prop.SetPointSize(size)
+    prop.SetColor(*rgb)
+    return actor
+
+
+def _line_actor(lines, width: float) -> vtkActor:
+    """Lines drawn as tubes of ``width`` pixels, coloured by their ``rgb`` cell array."""
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputData(lines)
+    mapper.SetScalarModeToUseCellFieldData()
+    mapper.SelectColorArray("rgb")
+    mapper.SetColorModeToDirectScalars()
+    mapper.ScalarVisibilityOn()
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    prop = actor.GetProperty()
+    prop.SetRenderLinesAsTubes(True)
+    prop.SetLineWidth(width)
+    return actor
+
+
 def anchor(character) -> np.ndarray:
     """Rest shoulder midpoint of ``character`` (world, metres): drawn at the origin."""
     P = character.rest_joint_positions()
@@ -183,14 +215,13 @@ class CharacterActor:
         self.renderer.AddActor(self.body.actor)
         self.actors = [self.body.actor]
         self._pts = pv.PolyData(np.zeros((55, 3)))
-        self.markers = plotter.add_mesh(self._pts, color=MARKER_COLOUR, point_size=5,
-                                        render_points_as_spheres=True, render=False,
-                                        reset_camera=False)
+        self.markers = _point_actor(self._pts, MARKER_COLOUR_RGB, 5.0)
         self._lines = pv.PolyData(np.zeros((2, 3)), lines=np.array([2, 0, 1]))
         self._lines.cell_data["rgb"] = np.zeros((1, 3), np.uint8)
-        self.pair_actor = plotter.add_mesh(self._lines, scalars="rgb", rgb=True, line_width=4,
-                                           render=False, reset_camera=False,
-                                           render_lines_as_tubes=True)
+        self.pair_actor = _line_actor(self._lines, 4.0)
+        self.actors += [self.markers, self.pair_actor]
+        for a in (self.markers, self.pair_actor):
+            self.renderer.AddActor(a)
         self.pair_actor.SetVisibility(False)
         self._labels = pv.PolyData(np.zeros((1, 3)))
         self._label_mapper = vtkLabeledDataMapper()
@@ -287,7 +318,5 @@ class CharacterActor:
         """Remove every actor of this character from its renderer."""
         for a in self.actors:
             self.renderer.RemoveActor(a)
-        for a in (self.markers, self.pair_actor):
-            self.renderer.remove_actor(a, render=False)
         self.renderer.RemoveViewProp(self.label_actor)
         self.actors = []

@@ -41,6 +41,7 @@ from .review import install_review
 from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
+from .word_cache import WordCache
 
 log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
@@ -88,6 +89,7 @@ class MainWindow(QMainWindow):
         self.runner.stopped.connect(self._on_retarget_stopped)
         self._batch = None
         self._live = False
+        self.words = WordCache()        # the library's words read ahead off the GUI thread
         self._loading_target = None     # the worker loading a chosen target file, if any
         self._diag_timer = QTimer(self, singleShot=True)
         self._diag_timer.timeout.connect(
@@ -299,18 +301,20 @@ class MainWindow(QMainWindow):
 
     def set_library(self, library, hint: str = "") -> None:
         self.library = library
+        self.words.set_library(library)
         self.browser.set_library(library, hint)
         if library is not None:
             self.statusBar().showMessage(f"Library {library.name}: {len(library)} words", 5000)
 
     def open_entry(self, entry) -> None:
-        """Open a word of the current library."""
+        """Open a word of the current library (from memory when it was read ahead)."""
         try:
-            clip = self.library.load(entry)
+            clip = self.words.get(self.library, entry) or self.library.load(entry)
         except Exception as e:
             self.error(e)
             return
         self.set_clip(clip, gloss=entry.gloss)
+        self.words.prioritise(self.words.neighbours(self.library.entries, entry))
 
     def open_path(self, path) -> bool:
         """Open a clip (``.sgclip``), a BVH file or a library folder; False on failure."""
@@ -586,6 +590,7 @@ class MainWindow(QMainWindow):
             return
         self.editing.shutdown()
         self._save()
+        self.words.stop()
         self.timeline.pause()
         self.cancel_retarget()
         self._loading_target = None      # a target still loading is not applied any more

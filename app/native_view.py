@@ -18,6 +18,7 @@ it (for screenshots of the whole window).
 from __future__ import annotations
 
 import contextlib
+import os
 
 import numpy as np
 
@@ -138,6 +139,24 @@ class NativeInteractor(_QVTK, BasePlotter):
     def rendered_image(self) -> np.ndarray:
         """The last frame rendered, RGB (H, W, 3) uint8 in device pixels."""
         return self.screenshot(None, return_img=True)
+
+
+#: Qt platforms where VTK can draw into a native child window
+NATIVE_PLATFORMS = ("xcb", "windows", "cocoa")
+#: environment variable: ``qopengl`` uses pyvistaqt's QOpenGLWidget interactor instead
+WIDGET_ENV = "SIGNRETARGET_GL_WIDGET"
+
+
+def make_interactor(parent: QWidget, **kwargs):
+    """The plotter widget of a viewport: a :class:`NativeInteractor` where VTK can draw
+    into a native window (X11, Windows, macOS), else (Wayland, or ``SIGNRETARGET_GL_WIDGET
+    =qopengl``) pyvistaqt's ``QtInteractor``, composed by Qt.  ``kwargs`` as for
+    :class:`NativeInteractor`."""
+    platform = QApplication.instance().platformName()
+    if platform in NATIVE_PLATFORMS and os.environ.get(WIDGET_ENV, "").lower() != "qopengl":
+        return NativeInteractor(parent, **kwargs)
+    from pyvistaqt import QtInteractor
+    return QtInteractor(parent, auto_update=False, **kwargs)
 
 
 def grab_window(widget: QWidget) -> QPixmap:

@@ -7,9 +7,12 @@ from superqt.utils import create_worker
 
 from core.retarget import retarget_steps
 
+from .worker_priority import in_background
+
 
 class RetargetRunner(QObject):
-    """Runs :func:`core.retarget.retarget_steps` in a worker thread, one clip at a time.
+    """Runs :func:`core.retarget.retarget_steps` in a worker thread, one clip at a time,
+    at a lower CPU priority than the GUI (:mod:`app.worker_priority`).
 
     Signals (delivered on the GUI thread): ``progress(float)`` in 0..1,
     ``done(RetargetResult)``, ``failed(Exception)`` (an ``ImportError`` means the
@@ -33,7 +36,7 @@ class RetargetRunner(QObject):
 
     def start(self, clip, source, target, settings=None) -> None:
         self.cancel()
-        w = create_worker(retarget_steps, clip, source, target, settings,
+        w = create_worker(in_background(retarget_steps), clip, source, target, settings,
                           _ignore_errors=True, _start_thread=False)
         w.yielded.connect(lambda item, w=w: self._is(w) and self.progress.emit(
             item[0] / item[1] if item[1] else 0.0))

@@ -1,12 +1,14 @@
-"""The 3D viewport: one QtInteractor, three linked subplots (the paper's Figure 9).
+"""The 3D viewport: one pyvista plotter, three linked subplots (the paper's Figure 9).
 
 Pane 0 shows the standard (source) character playing the clip, pane 1 the
 target with the joint angles copied (``core.retarget.direct``) and pane 2 the
 target after retargeting.  Two-pane mode hides the direct copy.  Motion is
 computed once per clip with vectorised forward kinematics; a frame change only
-moves actors.  The interactor is created with ``auto_update=False`` and renders
-are coalesced (at most one per ``MIN_RENDER_MS``, or per the last render's
-duration when that is longer).
+moves actors.  The plotter is one render window with three renderers, drawn by
+VTK into a native window (:mod:`app.native_view`); renders are coalesced (at most
+one per ``MIN_RENDER_MS``, or per the last render's duration when that is longer),
+except while playing: one render per timeline tick.  A clip's root motion
+(``Clip.root``) moves the characters when :attr:`Viewport.root_motion` is on.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from core.model.skeleton import N_DOF
 from core.skeletons.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
-from .native_view import NativeInteractor
+from .native_view import make_interactor
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
@@ -117,9 +119,8 @@ class Viewport(QWidget):
         # 8x MSAA (pyvista's default) and the five-light kit triple the cost of a frame in
         # software OpenGL; one headlight is VTK's cheapest lighting (a second light cost
         # about 20 % of a frame in llvmpipe and looked much the same)
-        self.plotter = NativeInteractor(self, shape=(1, 3), border=True,
-                                    border_color="white", border_width=3, multi_samples=1,
-                                    lighting="none")
+        self.plotter = make_interactor(self, shape=(1, 3), border=True, border_color="white",
+                                       border_width=3, multi_samples=1, lighting="none")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plotter)

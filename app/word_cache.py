@@ -1,0 +1,119 @@
+"""Words of the open library read ahead in a background thread (Qt-free).
+
+Opening a word used to read and validate its ``.sgclip`` file on the GUI thread.
+:class:`WordCache` reads the library's words in a low-priority daemon thread -- the
+neighbours of the word just opened first, then the others in list order, up to
+:data:`MAX_WORDS` -- and prepares the body of each word's character
+(:func:`app.character_actor.load_prepared`), so a word picked in the library opens
+from memory.  A cached clip is used only while its file is unchanged (same size and
+modification time); a word not read yet is read on the spot, as before.
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from collections import OrderedDict, deque
+
+from core.model.characters import STANDARD
+
+from .character_actor import load_prepared
+from .worker_priority import lower_this_thread
+
+MAX_WORDS = 256    # clips kept (a 3,000-word library is read ahead in part)
+NEIGHBOURS = 3     # words either side of the one opened that are read first
+
+
+def _stamp(path) -> tuple:
+    st = os.stat(path)
+    return str(path), st.st_mtime_ns, st.st_size
+
+
+class WordCache:
+    """Clips of one library read ahead off the GUI thread; see the module docstring."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._clips: OrderedDict = OrderedDict()   # stamp -> Clip
+        self._queue: deque = deque()
+        self._library = None
+        self._wake = threading.Event()
+        self._thread = None
+
+    def set_library(self, library) -> None:
+        """Read ahead the words of ``library`` (``None``: stop)."""
+        with self._lock:
+            self._library = library
+            self._clips.clear()
+            self._queue = deque(library.entries[:MAX_WORDS] if library is not None else ())
+        if library is not None and (self._thread is None or not self._thread.is_alive()):
+            self._thread = threading.Thread(target=self._run, daemon=True, name="read-words")
+            self._thread.start()
+        self._wake.set()
+
+    def prioritise(self, entries) -> None:
+        """Read these entries (of the current library) next."""
+        with self._lock:
+            for e in reversed(list(entries)):
+                self._queue.appendleft(e)
+        self._wake.set()
+
+    def neighbours(self, entries, entry) -> list:
+        """The :data:`NEIGHBOURS` entries either side of ``entry`` in ``entries``."""
+        try:
+            k = entries.index(entry)
+        except ValueError:
+            return []
+        return entries[k + 1:k + 1 + NEIGHBOURS] + entries[max(k - NEIGHBOURS, 0):k][::-1]
+
+    def get(self, library, entry):
+        """A copy of ``entry``'s clip if it was read ahead and its file is unchanged, else None."""
+        try:
+            stamp = _stamp(library.clip_path(entry))
+        except Exception:  # noqa: BLE001 - the caller loads it and reports the error
+            return None
+        with self._lock:
+            clip = self._clips.get(stamp) if library is self._library else None
+        return clip.copy() if clip is not None else None
+
+    def stop(self) -> None:
+        self.set_library(None)
+
+    # ---- the reading thread -----------------------------------------------------
+    def _next(self):
+        with self._lock:
+            while self._queue:
+                e = self._queue.popleft()
+                if self._library is not None:
+                    return self._library, e
+        return None, None
+
+    def _run(self) -> None:
+        lower_this_thread()
+        while True:
+            library, entry = self._next()
+            if library is None:
+                self._wake.wait(1.0)
+                self._wake.clear()
+                with self._lock:
+                    if self._library is None and not self._queue:
+                        return
+                continue
+            self._read(library, entry)
+
+    def _read(self, library, entry) -> None:
+        try:
+            path = library.clip_path(entry)
+            stamp = _stamp(path)
+            with self._lock:
+                if stamp in self._clips:
+                    return
+            clip = library.load(entry)
+            load_prepared(clip.character or STANDARD)
+        except Exception:  # noqa: BLE001 - a broken word is reported when it is opened
+            return
+        with self._lock:
+            if library is self._library:
+                self._clips[stamp] = clip
+                while len(self._clips) > MAX_WORDS:
+                    self._clips.popitem(last=False)
