@@ -219,7 +219,6 @@ class CharacterActor:
         self._lines = pv.PolyData(np.zeros((2, 3)), lines=np.array([2, 0, 1]))
         self._lines.cell_data["rgb"] = np.zeros((1, 3), np.uint8)
         self.pair_actor = _line_actor(self._lines, 4.0)
-        self.actors += [self.markers, self.pair_actor]
         for a in (self.markers, self.pair_actor):
             self.renderer.AddActor(a)
         self.pair_actor.SetVisibility(False)
@@ -316,7 +315,7 @@ class CharacterActor:
 
     def remove(self) -> None:
         """Remove every actor of this character from its renderer."""
-        for a in self.actors:
+        for a in self.actors + [self.markers, self.pair_actor]:
             self.renderer.RemoveActor(a)
         self.renderer.RemoveViewProp(self.label_actor)
         self.actors = []

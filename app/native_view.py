@@ -21,10 +21,9 @@ import contextlib
 import os
 
 import numpy as np
-
 from pyvista.plotting import BasePlotter
 from pyvista.plotting.render_window_interactor import RenderWindowInteractor
-from PySide6.QtCore import QPoint, Qt, Signal
+from PySide6.QtCore import QPoint, Qt
 from PySide6.QtGui import QImage, QPainter, QPixmap
 from PySide6.QtWidgets import QApplication, QWidget
 from vtkmodules.qt import QVTKRenderWindowInteractor as _qvtk
@@ -77,8 +76,6 @@ class NativeInteractor(_QVTK, BasePlotter):
     Rendering is synchronous on the GUI thread (:meth:`render`); a Qt paint (expose,
     resize) renders too.
     """
-
-    rendered_signal = Signal()
 
     def __init__(self, parent: QWidget | None = None, multi_samples: int = 1, **kwargs):
         QApplication.setAttribute(Qt.AA_DontCreateNativeWidgetSiblings)
@@ -175,4 +172,4 @@ def grab_window(widget: QWidget) -> QPixmap:
     return pix
 
 
-__all__ = ["NativeInteractor", "grab_window"]
+__all__ = ["NativeInteractor", "grab_window", "make_interactor"]

@@ -60,7 +60,8 @@ def main(argv=None) -> int:
     _spin(qapp, 0.3)
     w.viewport.render_now()
     qapp.processEvents()
-    ok = w.grab().save(out)
+    from ..native_view import grab_window   # Qt alone cannot read the native 3D view
+    ok = grab_window(w).save(out)
     print(("saved " if ok else "could not save ") + out)
     ed.doc.stack.set_clean()
     w.close()

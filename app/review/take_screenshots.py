@@ -97,7 +97,8 @@ def main(argv=None) -> int:
     w.timeline.set_frame(w.timeline.n_frames // 2)
     _pump(qapp, 0.5)
     w.viewport.render_now()
-    w.grab().save(str(out / "review-panel.png"))
+    from ..native_view import grab_window   # Qt alone cannot read the native 3D view
+    grab_window(w).save(str(out / "review-panel.png"))
     # the results of two scripted reviewers
     result = build_result(_scripted_sessions(study, tmp), lib, True, say=lambda m: None)
     d = ReportDialog(result, w)
