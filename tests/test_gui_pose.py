@@ -22,11 +22,19 @@ EL = dof("r_elbow_flexion")
 TIP = POINT_INDEX["r_carpal_distal_phalanx_2_tip"]
 
 
-@pytest.fixture
-def win(editing_window, tmp_path, qtbot):
+def rooted_clip():
+    """The sweep with root motion: 8 cm to the side, 4 cm forward, turned 20 degrees."""
+    c = sweep_clip(30)
+    c.root = np.zeros((30, 6))
+    c.root[:, 0], c.root[:, 2], c.root[:, 4] = 0.08, 0.04, np.radians(20.0)
+    return c
+
+
+@pytest.fixture(params=["plain"])
+def win(editing_window, tmp_path, qtbot, request):
     w = editing_window
     w.resize(1500, 900)
-    sweep_clip(30).save(tmp_path / "sweep.sgclip")
+    (rooted_clip() if request.param == "rooted" else sweep_clip(30)).save(tmp_path / "sweep.sgclip")
     w.open_path(tmp_path / "sweep.sgclip")
     w.timeline.set_frame(FRAME)
     w.editing.pose.action.trigger()                    # Edit > Pose mode (P)
@@ -42,7 +50,7 @@ def screen_of(w, world):
     """Plotter-widget pixels of a point of the character's world frame (renderer's
     world-to-display transform)."""
     w.viewport.render_now()
-    x, y = pose_pick.qt_xy(w.viewport, pose_pick.to_drawn(w.viewport, world))
+    x, y = pose_pick.qt_xy(w.viewport, pose_pick.to_drawn(w.viewport, pose_now(w).points[0], world))
     return QPoint(round(x), round(y))
 
 
@@ -65,6 +73,7 @@ def drag(widget, a, b, steps=8, mods=Qt.NoModifier):
     QTest.mouseRelease(widget, Qt.LeftButton, mods, b)
 
 
+@pytest.mark.parametrize("win", ["plain", "rooted"], indirect=True)
 def test_click_picks_the_joint_under_the_cursor(win):
     pm, plotter = win.editing.pose, win.viewport.plotter
     for joint, child, expect in (("r_elbow", "r_wrist", "r_elbow"), ("vc7", "skullbase", "vl1")):
@@ -123,6 +132,7 @@ def test_drag_on_the_forearm_rotates_the_elbow_as_one_undo_step(win):
     assert np.array_equal(doc.clip.dof, q0)
 
 
+@pytest.mark.parametrize("win", ["plain", "rooted"], indirect=True)
 def test_fingertip_drag_moves_the_hand_by_ik_and_ctrl_z_undoes(win, qtbot):
     plotter, doc, vp = win.viewport.plotter, win.editing.doc, win.viewport
     q0 = doc.clip.dof.copy()
@@ -130,15 +140,16 @@ def test_fingertip_drag_moves_the_hand_by_ik_and_ctrl_z_undoes(win, qtbot):
     grab = 0.5 * (P.positions[0, JOINT_INDEX["r_index3"]] + P.points[0, TIP])
     a = screen_of(win, grab)
     start = pose_now(win).points[0, TIP]
-    drag(plotter, a, a + QPoint(60, 30))
+    drag(plotter, a, a + QPoint(40, 20))
     end = pose_now(win).points[0, TIP]
     assert doc.stack.index == 1 and doc.stack.undo_text().startswith("Drag r_carpal_distal_phalanx_2_tip")
-    # the fingertip followed the mouse in the view plane: 60 px right, 30 px down on screen
-    sx, sy = pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, start))
-    ex, ey = pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, end))
-    assert (ex - sx, ey - sy) == (pytest.approx(60, abs=2), pytest.approx(30, abs=2))
+    # the fingertip followed the mouse in the view plane: 40 px right, 20 px down on screen
+    pts = pose_now(win).points[0]
+    sx, sy = pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, pts, start))
+    ex, ey = pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, pts, end))
+    assert (ex - sx, ey - sy) == (pytest.approx(40, abs=1.5), pytest.approx(20, abs=1.5))
     n = np.asarray(vp.plotter.renderers[0].GetActiveCamera().GetDirectionOfProjection())
-    R, _ = pose_pick.drawn_frame(vp)
+    R, _, _ = pose_pick.drawn_frame(vp, pts)
     assert abs(np.dot(R @ (end - start), n)) < 1e-3               # in the view plane
     lim = doc.limits
     assert np.all(doc.clip.dof[FRAME] >= lim[:, 0]) and np.all(doc.clip.dof[FRAME] <= lim[:, 1])
@@ -163,7 +174,7 @@ def test_pick_on_body_places_the_selected_sensitive_point(win):
     assert JOINT_NAMES[doc.character.point_joint[k]] == "r_elbow"
     P = pose_now(win)
     placed = P.points[0, k]
-    x, y = pose_pick.qt_xy(win.viewport, pose_pick.to_drawn(win.viewport, placed))
+    x, y = pose_pick.qt_xy(win.viewport, pose_pick.to_drawn(win.viewport, P.points[0], placed))
     assert (x, y) == (pytest.approx(click.x(), abs=1.5), pytest.approx(click.y(), abs=1.5))  # under the cursor
     e, w = P.positions[0, JOINT_INDEX["r_elbow"]], P.positions[0, JOINT_INDEX["r_wrist"]]
     t = np.clip(np.dot(placed - e, w - e) / np.dot(w - e, w - e), 0, 1)
@@ -238,7 +249,7 @@ def test_no_pick_while_the_pane_shows_another_pose(win):
     a = screen_of(win, bone_middle(win, "r_elbow", "r_wrist"))
     vp.show_pose("source", np.zeros(win.editing.doc.clip.dof.shape[1]))
     vp.render_now()
-    assert not pose_pick.shows_motion(vp)
+    assert not pose_pick.shows_motion(vp, pose_now(win).points[0])
     drag(vp.plotter, a, a + QPoint(-40, 0))
     assert pm.joint is None and win.editing.doc.stack.index == 0
 

@@ -73,8 +73,9 @@ def run(qapp, steps: int) -> dict:
     fore = 0.5 * (P.positions[0, JOINT_INDEX["r_elbow"]] + P.positions[0, JOINT_INDEX["r_wrist"]])
     for k in range(steps):
         vp.render_now()
-        xy = pose_pick.display_xy(vp, *pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, fore)))
-        _timed(lambda: pose_pick.pick_body(vp, *xy), out, "pick")
+        pts = forward(doc.character, doc.clip.dof[FRAME][None]).points[0]
+        xy = pose_pick.display_xy(vp, *pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, pts, fore)))
+        _timed(lambda: pose_pick.pick_body(vp, *xy, pts), out, "pick")
         a = 2 * np.pi * k / max(steps, 1)
         target = start + 0.05 * np.array([np.sin(a), np.cos(a) - 1.0, 0.3 * np.sin(2 * a)])
         cmd = _timed(lambda: drag_point(doc, FRAME, "r", TIP, target, merge_id="bench"), out, "drag_point")

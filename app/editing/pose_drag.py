@@ -78,7 +78,9 @@ class Drag:
         if effector is not None:
             side, point = effector
             k = POINT_INDEX[hand_point(side, point)]
-            self.start_effector = pose_pick.to_drawn(mode.vp, mode.vp.poses["source"].points[f, k])
+            points = mode.points()
+            self.R, self.t, _ = pose_pick.drawn_frame(mode.vp, points)   # drawn frame at the press
+            self.start_effector = points[k] @ self.R.T + self.t
 
     def move(self, x: int, y: int, fine: bool) -> None:
         dx, dy = x - self.xy0[0], y - self.xy0[1]
@@ -88,9 +90,10 @@ class Drag:
         doc, vp = self.m.c.doc, self.m.vp
         if self.effector is not None:
             grab = pose_pick.view_plane_point(vp, x, y, self.hit.drawn)
-            target = pose_pick.to_world(vp, self.start_effector + grab - self.hit.drawn)
+            drawn = self.start_effector + grab - self.hit.drawn
+            target = (drawn - self.t) @ self.R
             side, point = self.effector
-            self.m.target_marker.show(pose_pick.to_drawn(vp, target))
+            self.m.target_marker.show(drawn)
             cmd = self.m._push(lambda: drag_point(doc, self.frame, side, point, target, self.id,
                                                   self.m.radius, self.base))
             if cmd is not None and not cmd.reached:

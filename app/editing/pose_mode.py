@@ -31,6 +31,7 @@ from PySide6.QtWidgets import QDockWidget
 from core.editing import EditError
 from core.editing.pose import editable_joint, hand_point, key_pose, nudge_dof, set_dof
 from core.model.character import point_label
+from core.model.kinematics import forward
 from core.model.skeleton import JOINT_DOFS, JOINT_NAMES
 
 from . import pose_pick
@@ -168,6 +169,12 @@ class PoseMode(QObject):
         self._highlight()
         self._update_actions()
 
+    def points(self) -> np.ndarray:
+        """The sensitive points (55, 3) of the document's pose at the current frame, by
+        forward kinematics in the character's frame (no root motion)."""
+        doc = self.c.doc
+        return forward(doc.character, doc.clip.dof[self.frame()][None]).points[0]
+
     def frame(self) -> int:
         doc = self.c.doc
         return min(max(self.w.timeline.frame, 0), doc.clip.n_frames - 1)
@@ -268,7 +275,7 @@ class PoseMode(QObject):
         if self.c.doc is None or not (self.enabled or self.point_to_pick):
             return False
         x, y = pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y())
-        hit = pose_pick.pick_body(self.vp, x, y)
+        hit = pose_pick.pick_body(self.vp, x, y, self.points())
         if hit is None:
             return False                       # the camera turns
         if self.point_to_pick:
@@ -296,7 +303,8 @@ class PoseMode(QObject):
         if self.c.doc is None or now - self._hover_t < HOVER_MS / 1000.0:
             return
         self._hover_t = now
-        hit = pose_pick.pick_body(self.vp, *pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y()))
+        xy = pose_pick.display_xy(self.vp, ev.position().x(), ev.position().y())
+        hit = pose_pick.pick_body(self.vp, *xy, self.points())
         self.vp.plotter.setCursor(Qt.CrossCursor if hit is None else Qt.PointingHandCursor)
         if hit is not None:
             self.w.statusBar().showMessage(hover_text(hit.part), 2000)

@@ -2,9 +2,10 @@
 
 The viewport draws a character moved rigidly from the coordinates of
 ``core.model.kinematics.forward`` (shifted so the shoulders sit at the origin,
-and by whatever root motion the pane shows); :func:`drawn_frame` recovers that
-rigid transform from the drawn and the computed sensitive points, so a picked
-point goes back to the character's frame whatever the viewport adds.
+and by the clip's root motion when the pane shows it); :func:`drawn_frame`
+recovers that rigid transform from the drawn sensitive points and those the
+document's pose gives by forward kinematics, so a picked point goes back to the
+character's frame whatever the viewport adds.
 """
 
 from __future__ import annotations
@@ -40,31 +41,33 @@ def rigid_fit(src: np.ndarray, dst: np.ndarray) -> tuple:
     return R, cd - cs @ R.T
 
 
-def drawn_frame(viewport, role: str = "source") -> tuple:
-    """(R, t) taking the character's world frame to what the pane of ``role`` draws now."""
-    actor, pose = viewport.actors[role], viewport.poses[role]
-    k = min(max(viewport.frame, 0), pose.points.shape[0] - 1)
-    return rigid_fit(pose.points[k], actor.points)
+def drawn_frame(viewport, points, role: str = "source") -> tuple:
+    """(R, t, residual) taking the character's world frame to what the pane of ``role``
+    draws now; ``points`` (55, 3) are the sensitive points of the shown pose by
+    ``core.model.kinematics.forward`` (no root motion); ``residual`` (m) is the
+    largest distance left between them and the drawn ones."""
+    drawn = viewport.actors[role].points
+    R, t = rigid_fit(points, drawn)
+    return R, t, float(np.abs(points @ R.T + t - drawn).max())
 
 
-def shows_motion(viewport, role: str = "source") -> bool:
-    """Whether the pane of ``role`` draws its motion's current frame (not, say, a live
-    capture pose shown over it), so that picks map back to that motion."""
-    actor, pose = viewport.actors[role], viewport.poses[role]
-    if actor is None or pose is None:
+def shows_motion(viewport, points, role: str = "source") -> bool:
+    """Whether the pane of ``role`` draws the pose whose sensitive points are ``points``
+    (not, say, a live capture pose shown over it), so that picks map back to it."""
+    if viewport.actors[role] is None:
         return False
-    k = min(max(viewport.frame, 0), pose.points.shape[0] - 1)
-    R, t = rigid_fit(pose.points[k], actor.points)
-    return float(np.abs(pose.points[k] @ R.T + t - actor.points).max()) <= FIT_TOLERANCE
+    return drawn_frame(viewport, points, role)[2] <= FIT_TOLERANCE
 
 
-def to_world(viewport, drawn, role="source") -> np.ndarray:
-    R, t = drawn_frame(viewport, role)
+def to_world(viewport, points, drawn, role="source") -> np.ndarray:
+    """A drawn point (3,) in the character's world frame (see :func:`drawn_frame`)."""
+    R, t, _ = drawn_frame(viewport, points, role)
     return (np.asarray(drawn, float) - t) @ R
 
 
-def to_drawn(viewport, world, role="source") -> np.ndarray:
-    R, t = drawn_frame(viewport, role)
+def to_drawn(viewport, points, world, role="source") -> np.ndarray:
+    """A point (3,) of the character's world frame where the pane draws it."""
+    R, t, _ = drawn_frame(viewport, points, role)
     return np.asarray(world, float) @ R.T + t
 
 
@@ -92,10 +95,11 @@ def in_source_pane(viewport, x: int, y: int) -> bool:
     return ren is viewport.plotter.renderers[0] and viewport.actors["source"] is not None
 
 
-def pick_body(viewport, x: int, y: int) -> Hit | None:
-    """The standard character's body under display point (x, y), or None."""
+def pick_body(viewport, x: int, y: int, points) -> Hit | None:
+    """The standard character's body under display point (x, y), or None; ``points``
+    (55, 3): the sensitive points of the pose it should show (:func:`drawn_frame`)."""
     actor = viewport.actors["source"]
-    if not (in_source_pane(viewport, x, y) and shows_motion(viewport)):
+    if not (in_source_pane(viewport, x, y) and shows_motion(viewport, points)):
         return None
     picker = vtkCellPicker()
     picker.SetTolerance(PICK_TOLERANCE)
@@ -107,7 +111,7 @@ def pick_body(viewport, x: int, y: int) -> Hit | None:
     vertex = cell.GetPointId(0)
     part = next(j for j, a, b in actor.body.ranges if a <= vertex < b)
     drawn = np.asarray(picker.GetPickPosition(), float)
-    return Hit(drawn, to_world(viewport, drawn), JOINT_NAMES[part])
+    return Hit(drawn, to_world(viewport, points, drawn), JOINT_NAMES[part])
 
 
 def view_plane_point(viewport, x: int, y: int, through: np.ndarray) -> np.ndarray:

@@ -29,9 +29,12 @@ def _spin(qapp, seconds):
 
 def _screen(w, world):
     from PySide6.QtCore import QPoint
+    from core.model.kinematics import forward
     from . import pose_pick
     w.viewport.render_now()
-    x, y = pose_pick.qt_xy(w.viewport, pose_pick.to_drawn(w.viewport, world))
+    doc = w.editing.doc
+    pts = forward(doc.character, doc.clip.dof[w.timeline.frame][None]).points[0]
+    x, y = pose_pick.qt_xy(w.viewport, pose_pick.to_drawn(w.viewport, pts, world))
     return QPoint(round(x), round(y))
 
 
