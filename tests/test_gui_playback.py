@@ -180,3 +180,16 @@ print(json.dumps({"avail": [avail.x(), avail.y(), avail.width(), avail.height()]
                   "drawn_share": viewport_pixels(w) / (vp.width() * vp.height() * 4)}))
 w.close()
 '''
+
+
+def test_qopengl_fallback_draws_the_characters_too(make_window, qtbot, monkeypatch):
+    """Where VTK cannot draw into a native window (Wayland) -- or when asked -- the
+    viewport is pyvistaqt's QOpenGLWidget interactor, and works the same."""
+    from pyvistaqt import QtInteractor
+    from app.native_view import WIDGET_ENV
+    monkeypatch.setenv(WIDGET_ENV, "qopengl")
+    w = make_window()
+    assert isinstance(w.viewport.plotter, QtInteractor)
+    w.set_clip(walking_clip(12))
+    w.viewport.set_frame(11)
+    assert viewport_pixels(w) > 0.05 * w.viewport.plotter.width() * w.viewport.plotter.height()
