@@ -75,11 +75,15 @@ class RetargetResult:
     ``relations`` (list per frame of dicts: relation, key pair names, d1, secondary
     pair names, d2, weight), and per arm side ``"l"``/``"r"``: ``G``, ``G_terms``
     (N, 3), ``key_error`` (N,) metres, ``unreachable`` (N,) bool, ``clamped`` (N,) bool.
+    ``trace`` (or None): the arm stage's per-frame state, with which
+    :func:`core.retarget.incremental.retarget_update` redoes only the frames an
+    edit can change (see :meth:`.stages.Job.start_trace`).
     """
 
     clip: Clip
     direct: Clip
     diagnostics: dict = field(default_factory=dict)
+    trace: dict | None = None
 
     def frame_info(self, i: int) -> dict:
         d = self.diagnostics

@@ -302,6 +302,11 @@ class ArmSolution:
     clamped: np.ndarray      # (N,) bool: no feasible solution, angles clamped to limits
     rotvec: np.ndarray       # (N, 3) hand rotation chosen, relative to the source
     psi: np.ndarray          # (N,)
+    #: with ``sequential``: the stage-1 elbow each frame passes on to the next one's
+    #: coherent choice (N, 3), and the frames left to the wide search (N,) bool,
+    #: whose successor warm starts from them (see :mod:`core.retarget.incremental`)
+    chain_elbow: np.ndarray | None = None
+    hard: np.ndarray | None = None
 
 
 def _score(G, viol, gap):
@@ -545,6 +550,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
             good[i_r[best[i_r] >= G_FAIR]] = True
     # --- stage 2 + 3 for the others ----------------------------------------
     bad = np.nonzero(~good)[0]
+    coherence = (c1.E[np.arange(N), k1], ~good) if sequential else (None, None)
     if bad.size and sequential:
         # consecutive hard frames: warm start from the previous frame's solution,
         # the wide search only where that fails
@@ -570,7 +576,9 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
                 x[j], best[j] = xi[0], bi[0]
     elif bad.size:
         x[bad], best[bad] = _wide_chunked(prob, bad, x, best, refine_iters)
-    return _finish(chain, prob, x)
+    sol = _finish(chain, prob, x)
+    sol.chain_elbow, sol.hard = coherence
+    return sol
 
 
 def _finish(chain, prob, x) -> ArmSolution:

@@ -217,7 +217,11 @@ def group_excess(c: Contacts, groups, d, N, scale=1.0):
     return out
 
 
-def do_no_harm(job, max_rounds=6):
+#: rounds of :func:`do_no_harm`; the first half fade over the temporal ramp, the others do not
+NO_HARM_ROUNDS = 6
+
+
+def do_no_harm(job, max_rounds=NO_HARM_ROUNDS):
     """Where the solved pose keeps a source contact group worse than the direct copy
     does, go back towards the direct copy (fingers of a pinch first, then the arms).
 

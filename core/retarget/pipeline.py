@@ -46,14 +46,15 @@ def _sanitize(q):
 
 
 def retarget_steps(clip, source, target, settings: RetargetSettings, state=None, context=None,
-                   segments=None):
+                   segments=None, trace=True):
     """Generator: yields (done, total); returns a RetargetResult.
 
     Runs the stages of :mod:`.stages` in order.  ``state`` (a dict, optional)
     carries the last solved elbow of each arm from one call to the next, so a
     stream retargeted frame by frame stays coherent.  ``segments`` (N,) ints:
     the frames hold several sequences (clips) one after the other; temporal
-    coherence never crosses from one to the next.
+    coherence never crosses from one to the next.  ``trace``: keep in the
+    result what :mod:`.incremental` needs to redo only the frames an edit changes.
     """
     source = get_character(source)
     target = get_character(target)
@@ -69,6 +70,9 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     ctx = context if context is not None else Context(source, target, settings)
     seg = np.zeros(N, np.int64) if segments is None else np.asarray(segments)
     job = stages.Job(ctx=ctx, q_src=q_src, seg=seg, fps=clip.fps, clip_pins=clip.pins, state=state)
+    if trace:
+        job.start_trace()
+        job.trace.update(pins=list(clip.pins), fps=clip.fps)
     for stage in (stages.poses, stages.analysis, stages.ramp, stages.pins, stages.goals):
         stage(job)
     done += 1
@@ -77,6 +81,8 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
         for _ in stage(job):
             done += 1
             yield done, total
+    if trace:
+        job.trace["q_arms"] = job.q_out.copy()
     done += 1
     yield done, total
     stages.fingers(job)
@@ -85,12 +91,18 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     yield done, total
     stages.diagnostics(job)
     job.diag["invalid_input"] = invalid
-    out = base.copy(dof=job.q_out, provenance={
-        "kind": "retargeted", "method": "paper", "from": clip.gloss or clip.path,
-        "source": source.name, "target": target.name, "settings": dict(ctx.settings_dict),
-        "parent": clip.provenance})
     yield total, total
-    return RetargetResult(clip=out, direct=base, diagnostics=job.diag)
+    return RetargetResult(clip=retargeted_clip(clip, base, job.q_out, ctx), direct=base,
+                          diagnostics=job.diag, trace=job.trace)
+
+
+def retargeted_clip(clip, base, q, ctx):
+    """The direct copy ``base`` of ``clip`` with the angles ``q`` (N, 70) and the
+    provenance of a retargeting with the context ``ctx``."""
+    return base.copy(dof=q, provenance={
+        "kind": "retargeted", "method": "paper", "from": clip.gloss or clip.path,
+        "source": ctx.source.name, "target": ctx.target.name, "settings": dict(ctx.settings_dict),
+        "parent": clip.provenance})
 
 
 def _local_track(t, sl, pin_local):
@@ -198,7 +210,7 @@ def _block_steps(clips, source, target, settings, ctx):
     pins, pin_local, pin_warnings = offset_pins(clips, bounds)
     big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
                character=clips[0].character, pins=pins)
-    res = yield from retarget_steps(big, source, target, settings, context=ctx, segments=seg)
+    res = yield from retarget_steps(big, source, target, settings, context=ctx, segments=seg, trace=False)
     return split_result(res, clips, bounds, pin_local, pin_warnings)
 
 
@@ -222,7 +234,8 @@ class StreamRetargeter:
     def step(self, q):
         """Retarget one frame (70,) radians; returns (q_out (70,), frame_info dict)."""
         clip = self._Clip(dof=np.asarray(q, dtype=np.float64)[None], fps=self.fps)
-        gen = retarget_steps(clip, self.source, self.target, self.settings, self.state, self.context)
+        gen = retarget_steps(clip, self.source, self.target, self.settings, self.state, self.context,
+                             trace=False)
         while True:
             try:
                 next(gen)

@@ -71,6 +71,14 @@ class Job:
     q_before_contacts: np.ndarray = None
     contacts: object = None
     diag: dict = None
+    trace: dict | None = None
+
+    def start_trace(self):
+        """Keep what :mod:`.incremental` needs to redo some frames later: per side the
+        elbow each solved frame passes on to the next (N, 3) and whether it was a hard
+        frame (N,) bool; ``q_arms`` (N, 70) the angles after the arm stages."""
+        self.trace = {s: {"chain_elbow": np.full((self.N, 3), np.nan), "hard": np.zeros(self.N, bool)}
+                      for s in "rl"}
 
     @property
     def N(self):
@@ -192,6 +200,8 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
+            if job.trace is not None and sol.chain_elbow is not None:
+                job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
             prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]

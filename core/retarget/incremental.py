@@ -1,0 +1,368 @@
+"""Incremental retargeting: after an edit, redo only the frames it can change.
+
+An edit (a key, a pose drag step, a filter over a range) changes the source
+angles of some frames ``a..b``.  Each stage of :mod:`.pipeline` carries a
+change a bounded number of frames further (``r`` = ``round(ramp x fps)``, the
+temporal ramp's half-width):
+
+* the weights of the relations (moving maximum then moving mean over +-r) and
+  the pairs the ramp borrows from the nearest active frame: 2r, as the ramp of
+  a contact pin's weight;
+* the arm IK's coherence (``smooth``): each frame's swivel is chosen nearest
+  the elbow the previous frame passed on, and a hard frame warm starts from the
+  previous hard one.  This chain has no fixed length: it is followed past the
+  changed goals until a frame passes on the same elbow as in the previous
+  result and is not hard (then every later frame is the same again), at most
+  ``Reach.follow`` frames; it is entered at a frame whose predecessor was not
+  hard, with the elbow that predecessor passed on (kept in ``result.trace``);
+* the finger IK of the other contacts (``all_contacts``): 2r, their ramp;
+* do no harm: 2r per round that fades (the first half of
+  :data:`.contacts.NO_HARM_ROUNDS`), 6r;
+* analysis, goals, the secondary finger IK, the diagnostics and the root
+  motion: none (frame by frame); a NaN frame takes the previous valid one, so
+  an edit reaches over the invalid frames after it.
+
+So the frames that can change are ``a - 8r .. b + 8r`` and the arm chain's
+span.  The stages run on a window that adds the distance over which a window's
+edge is felt (10r, none at an end of the clip); the arm IK runs only on its
+span, the other frames of the window take the arm angles of the previous
+result.  The frames that can change are spliced into a copy of the previous
+result (angles, diagnostics, trace).
+
+The engine is deterministic frame by frame (nothing depends on how many frames
+are solved together), so the spliced result equals a full retarget bit for bit
+(``tests/test_incremental.py`` checks it on random edits).  Where that cannot
+be guaranteed the whole clip is retargeted and :attr:`Update.full` says why:
+no previous result with a trace, other settings, pins, frame rate or frame
+count, a clip longer than one arm-IK chunk (:data:`.stages.CHUNK` frames: the
+chunks would shift), or an arm chain that does not settle within its reach.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.characters import get_character
+from ..skeletons.root import carry_root
+from . import stages
+from .analysis import RELATIONS, frame_relations
+from .api import RetargetResult, RetargetSettings, direct, retarget
+from .arms import Context, solve_arm, subpose
+from .contacts import NO_HARM_ROUNDS
+from .pins import check_pins
+from .pipeline import _sanitize, retargeted_clip
+from .weights import ARRAY_FIELDS
+
+
+@dataclass(frozen=True)
+class Reach:
+    """How many frames each stage carries a change (from the settings and frame rate)."""
+
+    ramp: int        #: r, the temporal ramp's half-width
+    front: int       #: weights, borrowed pairs and pins: 2r
+    fingers: int     #: the contacts' finger IK: 2r with ``all_contacts``
+    no_harm: int     #: 2r per fading round of do no harm
+    follow: int      #: arm chain frames followed before and after the changed goals
+
+    @property
+    def edge(self) -> int:
+        """Frames next to a window's edge that the edge can spoil."""
+        return self.front + self.fingers + self.no_harm
+
+
+def reach(settings: RetargetSettings, fps: float, n_frames: int) -> Reach:
+    """The :class:`Reach` of ``settings`` on a clip of ``n_frames`` at ``fps``."""
+    r = int(round(settings.ramp * fps)) if n_frames > 1 else 0
+    r = max(r, 0)
+    fingers = 2 * r if settings.finger_ik and settings.all_contacts else 0
+    no_harm = 2 * r * (NO_HARM_ROUNDS // 2) if settings.do_no_harm else 0
+    return Reach(ramp=r, front=2 * r, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16))
+
+
+@dataclass
+class Update:
+    """What :func:`retarget_update` did.
+
+    ``result`` the new RetargetResult; ``frames`` (first, last) the frames
+    recomputed and spliced, None when nothing changed; ``window`` the frames the
+    stages ran on; ``solved`` how many arm-IK frames were solved again; ``full``
+    why the whole clip was retargeted ("" when it was not).
+    """
+
+    result: RetargetResult
+    frames: tuple | None = None
+    window: tuple | None = None
+    solved: int = 0
+    full: str = ""
+
+
+class _Whole(Exception):
+    """The edit cannot be spliced exactly: retarget the whole clip (the message says why)."""
+
+
+def edited_frames(old, new):
+    """(first, last) frames whose angles or root motion differ between two clips of
+    the same length, None when none does.  Raises ValueError where the change is
+    not frame by frame (frame count, frame rate, pins)."""
+    if old.n_frames != new.n_frames:
+        raise ValueError("the frame count changed")
+    if old.fps != new.fps:
+        raise ValueError("the frame rate changed")
+    if list(old.pins) != list(new.pins):
+        raise ValueError("the pins changed")
+    diff = _rows_differ(old.dof, new.dof)
+    ro, rn = getattr(old, "root", None), getattr(new, "root", None)
+    if (ro is None) != (rn is None):
+        diff[:] = True
+    elif ro is not None:
+        diff |= _rows_differ(ro, rn)
+    idx = np.nonzero(diff)[0]
+    return None if idx.size == 0 else (int(idx[0]), int(idx[-1]))
+
+
+def _rows_differ(x, y):
+    x, y = np.asarray(x), np.asarray(y)
+    same = (x == y) | (np.isnan(x) & np.isnan(y))
+    return ~same.all(axis=1)
+
+
+def retarget_update(prev: RetargetResult, clip, source, target, frames,
+                    settings: RetargetSettings | None = None, context=None) -> Update:
+    """Retarget ``clip`` after an edit of ``frames`` (first, last; None: no change),
+    reusing ``prev`` -- the result of the clip before the edit, with the same source,
+    target and settings.  The result equals ``retarget(clip, source, target, settings)``.
+
+    ``context`` (optional) a :class:`.arms.Context` of (source, target, settings)
+    to reuse.  Falls back to a full retarget where the splice cannot be exact
+    (:attr:`Update.full` says why).
+    """
+    settings = settings or RetargetSettings()
+    source, target = get_character(source), get_character(target)
+    if frames is None and prev is not None:
+        return Update(result=prev)
+    try:
+        _check(prev, clip, source, target, settings)
+        return _update(prev, clip, source, target, tuple(frames), settings, context)
+    except _Whole as why:
+        return Update(result=retarget(clip, source, target, settings), frames=(0, clip.n_frames - 1),
+                      window=(0, clip.n_frames - 1), full=str(why))
+
+
+def _check(prev, clip, source, target, settings):
+    """Raise :class:`_Whole` where ``prev`` cannot be reused for ``clip``."""
+    tr = None if prev is None else prev.trace
+    if tr is None:
+        raise _Whole("no previous result with a trace")
+    prov = prev.clip.provenance or {}
+    checks = [
+        (settings.method != "paper", "direct copy"),
+        (prev.clip.n_frames != clip.n_frames, "the frame count changed"),
+        (tr["fps"] != clip.fps, "the frame rate changed"),
+        (list(tr["pins"]) != list(clip.pins), "the pins changed"),
+        (prov.get("settings") != settings.to_dict(), "other settings"),
+        (prov.get("source") != source.name or prov.get("target") != target.name, "other characters"),
+        (clip.n_frames > stages.CHUNK, f"longer than {stages.CHUNK} frames"),
+    ]
+    for bad, why in checks:
+        if bad:
+            raise _Whole(why)
+
+
+def _update(prev, clip, source, target, frames, settings, context):
+    """The stages on a window, the arm IK on its span, the splice."""
+    N = clip.n_frames
+    q_src, invalid = _sanitize(clip.dof)
+    a, b = _extend_invalid(frames, invalid)
+    R = reach(settings, clip.fps, N)
+    ctx = context if context is not None else Context(source, target, settings)
+    reach_out = R.front + R.follow + R.fingers + R.no_harm
+    lo, hi = max(a - reach_out - R.edge, 0), min(b + reach_out + R.edge, N - 1)
+    job = _window_job(ctx, q_src[lo:hi + 1], clip, lo)
+    for stage in (stages.poses, stages.analysis, stages.ramp, stages.pins, stages.goals):
+        stage(job)
+    g = (a - R.front, b + R.front)
+    front_ok = (lo + R.front if lo > 0 else 0, hi - R.front if hi < N - 1 else N - 1)
+    spans, solved = _arms(job, prev, lo, g, R.follow, front_ok)
+    span = (min([g[0]] + [s[0] for s in spans]), max([g[1]] + [s[1] for s in spans]))
+    out = (max(span[0] - R.fingers - R.no_harm, 0), min(span[1] + R.fingers + R.no_harm, N - 1))
+    if out[0] < (lo + R.edge if lo > 0 else 0) or out[1] > (hi - R.edge if hi < N - 1 else N - 1):
+        raise _Whole("the arm chain reaches past the window")
+    job.trace["q_arms"] = job.q_out.copy()
+    stages.fingers(job)
+    stages.no_harm(job)
+    stages.diagnostics(job)
+    res = _splice(prev, job, clip, lo, out, invalid, ctx)
+    carry_root(res.clip, clip, source, target)
+    return Update(result=res, frames=out, window=(lo, hi), solved=solved)
+
+
+def _extend_invalid(frames, invalid):
+    """The edited frames and the invalid frames after them (they copy the last valid one)."""
+    a, b = max(int(frames[0]), 0), min(int(frames[1]), invalid.size - 1)
+    while b + 1 < invalid.size and invalid[b + 1]:
+        b += 1
+    return a, b
+
+
+def _window_job(ctx, q, clip, lo):
+    """A pipeline job on frames ``lo..`` of ``clip`` (``q`` sanitised), its pins shifted."""
+    from dataclasses import replace
+    pins = [replace(p, start=p.start - lo, end=p.end - lo) for p in clip.pins]
+    job = stages.Job(ctx=ctx, q_src=q, seg=np.zeros(q.shape[0], np.int64), fps=clip.fps, clip_pins=pins)
+    job.start_trace()
+    return job
+
+
+# ---- the arm stages on their span ------------------------------------------------------
+def _arms(job, prev, lo, g, follow, ok):
+    """Both arm passes (direct goals, then hand-hand goals held by the head) on the
+    window: frames of a pass outside its span take the previous result's arm angles,
+    diagnostics and trace.  Returns the spans (first, last frame) and the frames solved."""
+    spans, solved = [], 0
+    for s in "rl":
+        n, sp = _pass(job, prev, lo, s, job.moved[s], g, follow, ok)
+        spans += sp
+        solved += n
+    if any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
+        from ..model.kinematics import forward
+        from .goals import held_goals
+        P_now = forward(job.ctx.target, job.q_out)
+        for s in "rl":
+            if job.goals[s]["fixed_to_other"].any():
+                fr = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
+                n, sp = _pass(job, prev, lo, s, fr, g, follow, ok)
+                spans += sp
+                solved += n
+    return spans, solved
+
+
+def _pass(job, prev, lo, s, frames, g, follow, ok):
+    """One arm pass of side ``s`` over ``frames`` (window indices, sorted): solved
+    again from the first frame at or after the changed goals ``g`` (entered after a
+    frame that was not hard) to where the chain settles; returns (frames solved, spans)."""
+    F = frames + lo
+    old = prev.trace[s]
+    chained = job.ctx.settings.smooth
+    p0 = int(np.searchsorted(F, g[0]))
+    p1 = int(np.searchsorted(F, g[1], side="right")) - 1
+    if p0 >= F.size or (not chained and p1 < p0):
+        _copy_rows(job, prev, lo, s, frames)
+        return 0, []
+    while chained and p0 > 0 and old["hard"][F[p0 - 1]]:
+        p0 -= 1
+    pmax = min(max(p1, p0) + follow, F.size - 1) if chained else p1
+    if F[p0] < ok[0] or F[pmax] > ok[1] or (F[p0] > 0 and F[p0] - 1 < lo):
+        raise _Whole("the arm chain reaches past the window")
+    sol = _solve(job, prev, lo, s, frames, p0, pmax)
+    c = _settled(sol, old, F, p0, g[1], pmax) if chained else p1
+    _copy_rows(job, prev, lo, s, np.r_[frames[:p0], frames[c + 1:]])
+    fr, k = frames[p0:c + 1], slice(0, c + 1 - p0)
+    d, t = job.diag[s], job.trace[s]
+    d["G"][fr], d["G_terms"][fr] = sol.G[k], sol.terms[k]
+    d["unreachable"][fr], d["clamped"][fr] = sol.unreachable[k], sol.clamped[k]
+    d["solved"][fr] = True
+    if chained:
+        t["chain_elbow"][fr], t["hard"][fr] = sol.chain_elbow[k], sol.hard[k]
+    return pmax + 1 - p0, [(int(F[p0]), int(F[c]))]
+
+
+def _solve(job, prev, lo, s, frames, p0, pmax):
+    """Arm IK of ``frames[p0..pmax]`` entered as in the full run: after a gap the
+    direct copy's elbow of the frame before, else the elbow the previous frame passed on."""
+    ctx, F = job.ctx, frames + lo
+    fr = frames[p0:pmax + 1]
+    ext = np.full((fr.size, 3), np.nan)
+    gap = np.concatenate([[F[p0] > 0 and (p0 == 0 or F[p0] != F[p0 - 1] + 1)], fr[1:] != fr[:-1] + 1])
+    ext[gap] = job.P_dir.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
+    if p0 > 0 and not gap[0]:
+        ext[0] = prev.trace[s]["chain_elbow"][F[p0 - 1]]
+        if not np.isfinite(ext[0]).all():
+            raise _Whole("no elbow kept for the frame before the edit")
+    g = job.goals[s]
+    return solve_arm(ctx, s, job.q_out, subpose(job.P_dir, fr), job.Ps, g["k"], g["goal"], fr,
+                     breaks=np.zeros(fr.size, bool), prev_elbows=ext)
+
+
+def _settled(sol, old, F, p0, last_changed, pmax):
+    """The first position past the frames whose goals changed (``last_changed``)
+    whose frame passes on what it did in the previous result (the same elbow, not
+    hard): every later frame is then as it was."""
+    for p in range(p0, pmax + 1):
+        k = p - p0
+        if F[p] > last_changed and not sol.hard[k] and not old["hard"][F[p]] \
+                and np.array_equal(sol.chain_elbow[k], old["chain_elbow"][F[p]]):
+            return p
+    if pmax == F.size - 1:
+        return pmax
+    raise _Whole("the arm chain did not settle")
+
+
+def _copy_rows(job, prev, lo, s, frames):
+    """The previous result's arm angles, diagnostics and trace on ``frames`` (window)."""
+    if frames.size == 0:
+        return
+    F = frames + lo
+    dofs = job.ctx.chains_t[s].dof_idx
+    job.q_out[np.ix_(frames, dofs)] = prev.trace["q_arms"][np.ix_(F, dofs)]
+    for k in ("G", "G_terms", "unreachable", "clamped", "solved"):
+        job.diag[s][k][frames] = prev.diagnostics[s][k][F]
+    for k in ("chain_elbow", "hard"):
+        job.trace[s][k][frames] = prev.trace[s][k][F]
+
+
+# ---- the splice -------------------------------------------------------------------------
+def _splice(prev, job, clip, lo, out, invalid, ctx):
+    """A copy of ``prev`` with frames ``out`` (first, last) from the window job."""
+    a, b = out
+    full, win = slice(a, b + 1), slice(a - lo, b + 1 - lo)
+    q = prev.clip.dof.copy()
+    q[full] = job.q_out[win]
+    pd, jd = prev.diagnostics, job.diag
+    diag = {s: {k: _put(pd[s][k], v[win], full) for k, v in jd[s].items()} for s in "rl"}
+    for rel in RELATIONS:
+        k = f"{rel}_key_vector_error"
+        diag[k] = _put(pd[k], jd[k][win], full)
+    pins, _, warnings = check_pins(clip.pins, clip.n_frames)
+    diag["tracks"] = {rel: _splice_track(pd["tracks"][rel], job.tracks[rel], lo, full, win, job, clip)
+                      for rel in RELATIONS}
+    diag["relations"] = list(pd["relations"])
+    for i in range(a, b + 1):
+        rels = frame_relations(diag["tracks"], i, pins)
+        for r in rels:
+            r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
+        diag["relations"][i] = rels
+    diag["pin_warnings"] = warnings
+    diag["invalid_input"] = invalid
+    trace = {s: {k: _put(prev.trace[s][k], v[win], full) for k, v in job.trace[s].items()} for s in "rl"}
+    trace.update(q_arms=_put(prev.trace["q_arms"], job.trace["q_arms"][win], full),
+                 pins=list(clip.pins), fps=clip.fps)
+    base = direct(clip, ctx.target)
+    return RetargetResult(clip=retargeted_clip(clip, base, q, ctx), direct=base, diagnostics=diag, trace=trace)
+
+
+def _put(old, rows, sl):
+    new = np.array(old, copy=True)
+    new[sl] = rows
+    return new
+
+
+def _splice_track(old, new, lo, full, win, job, clip):
+    """A relation track of the previous result with the window's frames ``win``:
+    frame numbers shifted to the clip's, pin numbers to the clip's own."""
+    import copy
+    t = copy.copy(old)
+    for f in ARRAY_FIELDS:
+        setattr(t, f, _put(getattr(old, f), getattr(new, f)[win], full))
+    held = new.held_from[win]
+    t.held_from[full] = np.where(held >= 0, held + lo, -1)
+    _, index_w, _ = check_pins(job.clip_pins, job.N)
+    _, index_f, _ = check_pins(clip.pins, clip.n_frames)
+    to_full = np.array([index_f.index(j) for j in index_w] or [-1], np.int64)
+    pin = new.pin[win]
+    t.pin[full] = np.where(pin >= 0, to_full[np.maximum(pin, 0)], -1)
+    return t
+
+
+__all__ = ["Reach", "Update", "edited_frames", "reach", "retarget_update"]
