@@ -26,6 +26,7 @@ class RetargetRunner(QObject):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.worker = None
+        self.job = (None, None, None, None)     # (clip, source, target, settings) of the last start
 
     @property
     def running(self) -> bool:
@@ -33,6 +34,7 @@ class RetargetRunner(QObject):
 
     def start(self, clip, source, target, settings=None) -> None:
         self.cancel()
+        self.job = (clip, source, target, settings)
         w = create_worker(retarget_steps, clip, source, target, settings,
                           _ignore_errors=True, _start_thread=False)
         w.yielded.connect(lambda item, w=w: self._is(w) and self.progress.emit(

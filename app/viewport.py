@@ -128,6 +128,7 @@ class Viewport(QWidget):
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self.render_now)
+        self._holding = False
         self.camera_preset = DEFAULT_CAMERA
         self.follow: str | None = None      # None, "face", "hands" or "contact"
         self.playing = False                # set while the timeline plays: set_frame renders at once
@@ -361,8 +362,17 @@ class Viewport(QWidget):
         wait = gap - 1000.0 * (time.perf_counter() - self._last_render)
         self._timer.start(max(0, int(wait)))
 
+    def hold_render(self, ms: int) -> None:
+        """Draw what changes now and over the next ``ms`` ms in one render, at most
+        ``ms`` ms from now (``render_now`` draws it sooner): an edit and its
+        retargeting reach the screen together."""
+        if not self._holding:
+            self._holding = True
+            self._timer.start(int(ms))
+
     def render_now(self) -> None:
         self._timer.stop()
+        self._holding = False
         t0 = time.perf_counter()
         for r in self.plotter.renderers:
             r.ResetCameraClippingRange()

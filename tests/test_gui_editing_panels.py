@@ -37,7 +37,7 @@ def test_pin_current_pair_edit_remove_and_bars(win, qtbot):
     assert ed.pins.pin_points() and len(ed.doc.clip.pins) == 2
     ed.pins.table.setCurrentCell(0, 0)
     assert ed.pins.remove_selected() and len(ed.doc.clip.pins) == 1
-    with qtbot.waitSignal(win.runner.done, timeout=60000):     # the edit's own retargeting
+    with qtbot.waitSignal(ed.retargeted, timeout=60000):       # the edit's own retargeting
         win.actions_by_name["undo"].trigger()
     assert len(ed.doc.clip.pins) == 2 and win.result.clip.pins == ed.doc.clip.pins
     kinds = {r["kind"] for i in range(15, 31) for r in win.result.frame_info(i)["relations"]}

@@ -4,7 +4,11 @@ Every change goes through the document's command stack; after each one the
 three panes show the edited motion at once (source and direct copy), the
 retargeting restarts after a short pause in the editing, the title shows the
 modified marker and an autosave to the recovery folder is due within
-``AUTOSAVE_MS``.  The retargeting of the edited clip starts in the background
+``AUTOSAVE_MS``.  Once the clip has a retargeting, each edit is retargeted
+at once in the updater's worker thread (:mod:`.updater`), only on the frames it
+can change (:mod:`core.retarget.incremental`); the retargeted pane takes the
+result of the newest edit, older ones are dropped.  Without one (no result
+yet, other sensitive points) the whole clip is retargeted in the window's
 worker right after the panes are drawn; the next edit cancels it at its next
 step.
 """
@@ -27,11 +31,15 @@ from core.retarget import direct
 from ..batch_job import engine_available
 
 from .test_hook import CommandFile
+from .updater import Base, RetargetUpdater, points_key
 
 AUTOSAVE_MS = int(os.environ.get("SIGNRETARGET_AUTOSAVE_MS", "3000"))
 #: the retargeting of an edit starts this long after it, once the panes have been drawn
 #: (the viewport renders at most every 15 ms); a later edit restarts the wait
 RETARGET_AFTER_MS = 20
+#: an edit with an incremental retargeting is drawn with its result, or after this
+#: long at the latest (the viewport holds its render)
+HOLD_MS = 50
 
 #: name -> (menu, text, shortcut, method)
 ACTIONS = [
@@ -57,11 +65,14 @@ class EditingController(QObject):
     """Editing state of a :class:`app.main_window.MainWindow`.
 
     Signals: ``documentChanged()`` when another document opens, ``edited(object)``
-    after every do, undo or redo (the command).
+    after every do, undo or redo (the command), ``retargeted(object)`` when the
+    panes take an edit's incremental result (the :class:`.updater.Job`), just
+    before they are drawn.
     """
 
     documentChanged = Signal()
     edited = Signal(object)
+    retargeted = Signal(object)
 
     def __init__(self, window):
         super().__init__(window)
@@ -73,6 +84,11 @@ class EditingController(QObject):
         self._autosave.timeout.connect(self.autosave_now)
         self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
         self._retarget.timeout.connect(self._start_retarget)
+        self._base = None
+        self.updater = RetargetUpdater(self)
+        self.updater.done.connect(self._updated)
+        self.updater.failed.connect(self._update_failed)
+        window.runner.done.connect(self._retargeted_whole)
         self.actions = self._build_actions()
         self.curves, self.curves_dock = self._curve_dock()
         self._panels()
@@ -163,6 +179,7 @@ class EditingController(QObject):
                 library = str(self.w.library.folder)
             doc = open_document(clip.copy(), source, path=clip.path, library=library)
         self.doc = doc
+        self._forget_base()
         self._points_shown = self._points_key()
         doc.stack.listeners.append(self._on_stack)
         self._update_actions()
@@ -202,6 +219,7 @@ class EditingController(QObject):
             w.result = None
         if self._points_key() != self._points_shown:    # sensitive points moved: redraw, retarget with them
             self._points_shown = self._points_key()
+            self._forget_base()
             w.source = self.doc.character
             w.viewport.set_character("source", self.doc.character)
         w.viewport.set_motion("source", clip.dof)
@@ -211,11 +229,51 @@ class EditingController(QObject):
             if w.result is None or w.result.clip.n_frames != clip.n_frames:
                 w.viewport.set_motion("retargeted", d)
         w.viewport.set_frame(w.timeline.frame)
-        self._retarget.start()      # after the panes have rendered (the render timer runs first)
+        self._retarget_edit()
 
     def _points_key(self):
-        ch = self.doc.character
-        return ch.point_joint.tobytes() + ch.point_offset.tobytes()
+        return points_key(self.doc.character)
+
+    # ---- retargeting after an edit ------------------------------------------------
+    def _retarget_edit(self) -> None:
+        """Retarget the edit: incrementally from the last retargeting of this clip,
+        target and sensitive points, else the whole clip once the panes are drawn."""
+        w, b = self.w, self._base
+        if w.target is None or not engine_available():
+            return
+        if b is not None and b.target is w.target and b.key == self._points_key():
+            self._retarget.stop()
+            w.viewport.hold_render(HOLD_MS)
+            self.updater.submit(b, w.clip)
+        else:
+            self._retarget.start()      # after the panes have rendered (the render timer runs first)
+
+    def _forget_base(self) -> None:
+        self._base = None
+        self.updater.reset()
+
+    def _retargeted_whole(self, result) -> None:
+        """The window's worker retargeted a whole clip: the base of the next edits."""
+        clip, source, target = self.w.runner.job[:3]
+        self._base = Base(clip, result, source, target, points_key(source))
+
+    def _updated(self, job) -> None:
+        """An edit's incremental result: the next base; on show if it is the newest."""
+        w = self.w
+        if job.generation != self.updater.generation or job.base.target is not w.target:
+            return
+        b = job.base
+        self._base = Base(job.clip, job.update.result, b.source, b.target, b.key)
+        if job.serial == self.updater.serial:
+            w._on_retarget_done(job.update.result)
+            self.retargeted.emit(job)
+            w.viewport.render_now()         # the edit and its retargeting in one render
+
+    def _update_failed(self, job, exc) -> None:
+        """An incremental update failed: retarget the whole clip instead."""
+        if job.generation == self.updater.generation and job.serial == self.updater.serial:
+            self._forget_base()
+            self._retarget.start()
 
     def _start_retarget(self) -> None:
         """Retarget the edited clip (with the document's sensitive points) in the
@@ -408,5 +466,6 @@ class EditingController(QObject):
     def shutdown(self) -> None:
         """The window closes after the user agreed: no recovery is left behind."""
         self._drop_recovery()
+        self.updater.stop()
         if self.commands is not None:
             self.commands.stop()

@@ -176,7 +176,8 @@ def _update(prev, clip, source, target, frames, settings, context):
     q_src, invalid = _sanitize(clip.dof)
     a, b = _extend_invalid(frames, invalid)
     R = reach(settings, clip.fps, N)
-    ctx = context if context is not None else Context(source, target, settings)
+    ctx = context if context is not None and context.settings_dict == settings.to_dict() \
+        else Context(source, target, settings)
     reach_out = R.front + R.follow + R.fingers + R.no_harm
     lo, hi = max(a - reach_out - R.edge, 0), min(b + reach_out + R.edge, N - 1)
     job = _window_job(ctx, q_src[lo:hi + 1], clip, lo)
@@ -252,11 +253,19 @@ def _pass(job, prev, lo, s, frames, g, follow, ok):
         return 0, []
     while chained and p0 > 0 and old["hard"][F[p0 - 1]]:
         p0 -= 1
-    pmax = min(max(p1, p0) + follow, F.size - 1) if chained else p1
-    if F[p0] < ok[0] or F[pmax] > ok[1] or (F[p0] > 0 and F[p0] - 1 < lo):
+    if F[p0] < ok[0] or (F[p0] > 0 and F[p0] - 1 < lo):
         raise _Whole("the arm chain reaches past the window")
-    sol = _solve(job, prev, lo, s, frames, p0, pmax)
-    c = _settled(sol, old, F, p0, g[1], pmax) if chained else p1
+    # the chain mostly settles on the first frame past the changed goals: try that first
+    for pmax in ((max(p1, p0) + 1, max(p1, p0) + follow) if chained else (p1,)):
+        pmax = min(pmax, F.size - 1)
+        if F[pmax] > ok[1]:
+            raise _Whole("the arm chain reaches past the window")
+        sol = _solve(job, prev, lo, s, frames, p0, pmax)
+        c = _settled(sol, old, F, p0, g[1], pmax) if chained else p1
+        if c is not None:
+            break
+    else:
+        raise _Whole("the arm chain did not settle")
     _copy_rows(job, prev, lo, s, np.r_[frames[:p0], frames[c + 1:]])
     fr, k = frames[p0:c + 1], slice(0, c + 1 - p0)
     d, t = job.diag[s], job.trace[s]
@@ -276,7 +285,7 @@ def _solve(job, prev, lo, s, frames, p0, pmax):
     ext = np.full((fr.size, 3), np.nan)
     gap = np.concatenate([[F[p0] > 0 and (p0 == 0 or F[p0] != F[p0 - 1] + 1)], fr[1:] != fr[:-1] + 1])
     ext[gap] = job.P_dir.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
-    if p0 > 0 and not gap[0]:
+    if job.ctx.settings.smooth and p0 > 0 and not gap[0]:
         ext[0] = prev.trace[s]["chain_elbow"][F[p0 - 1]]
         if not np.isfinite(ext[0]).all():
             raise _Whole("no elbow kept for the frame before the edit")
@@ -288,15 +297,13 @@ def _solve(job, prev, lo, s, frames, p0, pmax):
 def _settled(sol, old, F, p0, last_changed, pmax):
     """The first position past the frames whose goals changed (``last_changed``)
     whose frame passes on what it did in the previous result (the same elbow, not
-    hard): every later frame is then as it was."""
+    hard): every later frame is then as it was.  None if none up to ``pmax``."""
     for p in range(p0, pmax + 1):
         k = p - p0
         if F[p] > last_changed and not sol.hard[k] and not old["hard"][F[p]] \
                 and np.array_equal(sol.chain_elbow[k], old["chain_elbow"][F[p]]):
             return p
-    if pmax == F.size - 1:
-        return pmax
-    raise _Whole("the arm chain did not settle")
+    return pmax if pmax == F.size - 1 else None
 
 
 def _copy_rows(job, prev, lo, s, frames):
