@@ -210,7 +210,8 @@ class EditingController(QObject):
         w, clip = self.w, self.doc.clip
         w.clip = clip.copy()
         frame = w.timeline.frame
-        if clip.n_frames != w.timeline.n_frames or clip.fps != w.timeline.fps:
+        resized = clip.n_frames != w.timeline.n_frames or clip.fps != w.timeline.fps
+        if resized:
             w.timeline.blockSignals(True)
             w.timeline.set_clip(clip.n_frames, clip.fps)
             w.timeline.set_frame(min(frame, clip.n_frames - 1))
@@ -228,25 +229,26 @@ class EditingController(QObject):
             w.viewport.set_motion("direct", d)
             if w.result is None or w.result.clip.n_frames != clip.n_frames:
                 w.viewport.set_motion("retargeted", d)
-        w.viewport.set_frame(w.timeline.frame)
-        self._retarget_edit()
+        if not self._retarget_edit() or resized:    # (an incremental result shows the frame again)
+            w.viewport.set_frame(w.timeline.frame)
 
     def _points_key(self):
         return points_key(self.doc.character)
 
     # ---- retargeting after an edit ------------------------------------------------
-    def _retarget_edit(self) -> None:
+    def _retarget_edit(self) -> bool:
         """Retarget the edit: incrementally from the last retargeting of this clip,
-        target and sensitive points, else the whole clip once the panes are drawn."""
+        target and sensitive points (True), else the whole clip once the panes are drawn."""
         w, b = self.w, self._base
         if w.target is None or not engine_available():
-            return
-        if b is not None and b.target is w.target and b.key == self._points_key():
-            self._retarget.stop()
-            w.viewport.hold_render(HOLD_MS)
-            self.updater.submit(b, w.clip)
-        else:
+            return False
+        if b is None or b.target is not w.target or b.key != self._points_key():
             self._retarget.start()      # after the panes have rendered (the render timer runs first)
+            return False
+        self._retarget.stop()
+        w.viewport.hold_render(HOLD_MS)
+        self.updater.submit(b, w.clip)
+        return True
 
     def _forget_base(self) -> None:
         self._base = None
