@@ -127,9 +127,10 @@ def peers(w, clip, edits, frames=20):
         w.viewport.render_now()
         render.append((time.perf_counter() - t0) * 1000.0)
     source, target = w.editing.doc.character, w.target
-    prev = retarget(clip, source, target)
+    # an update from the whole retarget first: it computes the per-frame cache once
+    prev = retarget_update(retarget(clip, source, target), clip, source, target, (0, 0)).result
     whole, inc, spliced = [], [], []
-    for frame, value in edits:
+    for frame, value in edits:       # each update from the previous one, as in the editor
         new = clip.copy(dof=clip.dof.copy())
         new.dof[frame, dof("r_elbow_flexion")] = value + 0.1     # the clip holds the GUI edits
         t0 = time.thread_time()
@@ -140,6 +141,7 @@ def peers(w, clip, edits, frames=20):
         whole.append(1000.0 * (t1 - t0))
         inc.append(1000.0 * (t2 - t1))
         spliced.append(up.frames[1] - up.frames[0] + 1)
+        clip, prev = new, up.result
     return stats(render), stats(whole), stats(inc), stats(spliced)
 
 

@@ -75,6 +75,22 @@ def test_random_edits_on_bundled_words_equal_a_full_retarget():
         assert up.frames[0] <= up.frames[1]
 
 
+@pytest.mark.parametrize("long", [False, True])
+def test_a_chain_of_updates_stays_equal_to_a_full_retarget(long):
+    """Each update starts from the previous one (as in the editor, where the frame-by-frame
+    stages are kept from update to update and only the edited frames redone)."""
+    rng = np.random.default_rng(21 if long else 22)
+    clip = long_clip(rng) if long else bundled_library().load("CHIN")
+    target = get_character("Lili")
+    res = retarget(clip, JOE, target)
+    for k in range(6):
+        new = edit(clip, rng, nan=k == 3)
+        up = retarget_update(res, new, JOE, target, edited_frames(clip, new))
+        assert up.full == "" and differences(up.result, retarget(new, JOE, target)) == []
+        assert "frames" in up.result.trace
+        clip, res = new, up.result
+
+
 def long_clip(rng, n_words=6):
     lib = bundled_library()
     words = lib.glosses()

@@ -23,11 +23,17 @@ temporal ramp's half-width):
   an edit reaches over the invalid frames after it.
 
 So the frames that can change are ``a - 8r .. b + 8r`` and the arm chain's
-span.  The stages run on a window that adds the distance over which a window's
-edge is felt (10r, none at an end of the clip); the arm IK runs only on its
-span, the other frames of the window take the arm angles of the previous
-result.  The frames that can change are spliced into a copy of the previous
-result (angles, diagnostics, trace).
+span.  The frame-by-frame stages that feed the others (the poses of the source
+and of the direct copy, the relation analysis, the source contacts) are kept
+for the whole clip in ``result.trace["frames"]`` and redone on ``a..b`` only
+(the first update after a whole retarget computes them once).  The temporal
+stages run on a window that adds the distance over which a window's edge is
+felt (10r, none at an end of the clip) to those frames and to where the
+previous result's arm chain is likely to reach; where the chain reaches
+further, on the whole clip.  The arm IK runs only on its span, the other frames
+of the window take the arm angles of the previous result.  The frames that can
+change are spliced into a copy of the previous result (angles, diagnostics,
+trace).
 
 The engine is deterministic frame by frame (nothing depends on how many frames
 are solved together), so the spliced result equals a full retarget bit for bit
@@ -35,7 +41,7 @@ are solved together), so the spliced result equals a full retarget bit for bit
 be guaranteed the whole clip is retargeted and :attr:`Update.full` says why:
 no previous result with a trace, other settings, pins, frame rate or frame
 count, a clip longer than one arm-IK chunk (:data:`.stages.CHUNK` frames: the
-chunks would shift), or an arm chain that does not settle within its reach.
+chunks would shift), or an arm chain that does not settle within ``Reach.follow``.
 """
 
 from __future__ import annotations
@@ -44,16 +50,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import copy
+
 from ..model.characters import get_character
+from ..model.kinematics import Pose
 from ..skeletons.root import carry_root
 from . import stages
 from .analysis import RELATIONS, frame_relations
 from .api import RetargetResult, RetargetSettings, direct, retarget
 from .arms import Context, solve_arm, subpose
-from .contacts import NO_HARM_ROUNDS
+from .contacts import NO_HARM_ROUNDS, Contacts, contact_groups, source_contacts
 from .pins import check_pins
 from .pipeline import _sanitize, retargeted_clip
-from .weights import ARRAY_FIELDS
+from .weights import ARRAY_FIELDS, raise_weights, slice_track
 
 
 @dataclass(frozen=True)
@@ -100,6 +109,10 @@ class Update:
 
 class _Whole(Exception):
     """The edit cannot be spliced exactly: retarget the whole clip (the message says why)."""
+
+
+class _Narrow(_Whole):
+    """The window is too narrow for the arm chain: run the stages on the whole clip."""
 
 
 def edited_frames(old, new):
@@ -171,32 +184,66 @@ def _check(prev, clip, source, target, settings):
 
 
 def _update(prev, clip, source, target, frames, settings, context):
-    """The stages on a window, the arm IK on its span, the splice."""
+    """The frame-by-frame stages on the edited frames, the others on a window, the
+    arm IK on its span, the splice; the whole clip as the window where the arm chain
+    reaches past the first one."""
     N = clip.n_frames
     q_src, invalid = _sanitize(clip.dof)
-    a, b = _extend_invalid(frames, invalid)
+    edited = _extend_invalid(frames, invalid)
     R = reach(settings, clip.fps, N)
     ctx = context if context is not None and context.settings_dict == settings.to_dict() \
         else Context(source, target, settings)
-    reach_out = R.front + R.follow + R.fingers + R.no_harm
-    lo, hi = max(a - reach_out - R.edge, 0), min(b + reach_out + R.edge, N - 1)
-    job = _window_job(ctx, q_src[lo:hi + 1], clip, lo)
-    for stage in (stages.poses, stages.analysis, stages.ramp, stages.pins, stages.goals):
+    per_frame = _frame_cache(prev, ctx, q_src, edited)
+    g = (edited[0] - R.front, edited[1] + R.front)
+    c0, c1 = _chain_bounds(prev, g, R.follow)
+    margin = R.front + R.fingers + R.no_harm + R.edge
+    try:
+        window = (max(min(c0 - 1, g[0]) - margin, 0), min(max(c1, g[1]) + margin, N - 1))
+        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window)
+    except _Narrow:
+        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, (0, N - 1))
+
+
+def _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window):
+    """The update with the stages on frames ``window`` (first, last)."""
+    N = clip.n_frames
+    lo, hi = window
+    job = _window_job(ctx, q_src[lo:hi + 1], clip, lo, per_frame)
+    for stage in (stages.ramp, stages.pins, stages.goals):
         stage(job)
-    g = (a - R.front, b + R.front)
     front_ok = (lo + R.front if lo > 0 else 0, hi - R.front if hi < N - 1 else N - 1)
     spans, solved = _arms(job, prev, lo, g, R.follow, front_ok)
     span = (min([g[0]] + [s[0] for s in spans]), max([g[1]] + [s[1] for s in spans]))
     out = (max(span[0] - R.fingers - R.no_harm, 0), min(span[1] + R.fingers + R.no_harm, N - 1))
     if out[0] < (lo + R.edge if lo > 0 else 0) or out[1] > (hi - R.edge if hi < N - 1 else N - 1):
-        raise _Whole("the arm chain reaches past the window")
+        raise _Narrow("the arm chain reaches past the window")
     job.trace["q_arms"] = job.q_out.copy()
     stages.fingers(job)
     stages.no_harm(job)
     stages.diagnostics(job)
     res = _splice(prev, job, clip, lo, out, invalid, ctx)
-    carry_root(res.clip, clip, source, target)
+    res.trace["frames"] = per_frame
+    carry_root(res.clip, clip, ctx.source, ctx.target)
     return Update(result=res, frames=out, window=(lo, hi), solved=solved)
+
+
+def _chain_bounds(prev, g, follow):
+    """(first, last) frame the arm chains of an edit whose goals change on ``g`` are
+    likely to reach, from the previous result: back over its hard solved frames, on
+    over ``follow`` solved frames (a window from them mostly holds the spans)."""
+    first, last = g
+    for s in "rl":
+        solved = np.nonzero(prev.diagnostics[s]["solved"])[0]
+        if solved.size == 0:
+            continue
+        hard = prev.trace[s]["hard"]
+        i = int(np.searchsorted(solved, g[0]))
+        while i > 0 and hard[solved[i - 1]]:
+            i -= 1
+        first = min(first, int(solved[min(i, solved.size - 1)]))
+        j = int(np.searchsorted(solved, g[1], side="right")) - 1 + follow
+        last = max(last, int(solved[min(max(j, 0), solved.size - 1)]))
+    return first, last
 
 
 def _extend_invalid(frames, invalid):
@@ -207,13 +254,62 @@ def _extend_invalid(frames, invalid):
     return a, b
 
 
-def _window_job(ctx, q, clip, lo):
-    """A pipeline job on frames ``lo..`` of ``clip`` (``q`` sanitised), its pins shifted."""
+def _window_job(ctx, q, clip, lo, frames):
+    """A pipeline job on frames ``lo..`` of ``clip`` (``q`` sanitised), its pins shifted,
+    with the poses, relation tracks and source contacts of those frames from ``frames``."""
     from dataclasses import replace
+    n = q.shape[0]
     pins = [replace(p, start=p.start - lo, end=p.end - lo) for p in clip.pins]
-    job = stages.Job(ctx=ctx, q_src=q, seg=np.zeros(q.shape[0], np.int64), fps=clip.fps, clip_pins=pins)
+    job = stages.Job(ctx=ctx, q_src=q, seg=np.zeros(n, np.int64), fps=clip.fps, clip_pins=pins)
     job.start_trace()
+    sl = slice(lo, lo + n)
+    job.Ps, job.P_dir = (Pose(P.rotations[sl], P.positions[sl], P.points[sl])
+                         for P in (frames["Ps"], frames["P_dir"]))
+    job.tracks = raise_weights({rel: slice_track(t, sl) for rel, t in frames["tracks"].items()}, {})
+    c = frames["contacts"]
+    c = c.take((c.frame >= lo) & (c.frame < lo + n))
+    job.contacts = Contacts(c.frame - lo, c.a, c.b, c.d)
     return job
+
+
+# ---- the stages that work frame by frame, kept from update to update -----------------
+def _frame_cache(prev, ctx, q_src, edited):
+    """Poses of the source and of the direct copy, relation tracks before the ramp and
+    source contacts of the whole clip: the previous update's with the ``edited``
+    frames (first, last) computed again, or all computed (the first update)."""
+    old = prev.trace.get("frames")
+    if old is None:
+        return _frames_of(ctx, q_src)
+    rows = np.arange(edited[0], edited[1] + 1)
+    part = _frames_of(ctx, q_src[rows])
+    poses = {k: Pose(*(_put(getattr(old[k], f), getattr(part[k], f), rows)
+                       for f in ("rotations", "positions", "points"))) for k in ("Ps", "P_dir")}
+    tracks = {}
+    for rel, t in old["tracks"].items():
+        t = copy.copy(t)
+        for f in ARRAY_FIELDS:
+            setattr(t, f, _put(getattr(t, f), getattr(part["tracks"][rel], f), rows))
+        tracks[rel] = t
+    return dict(poses, tracks=tracks, contacts=_merge_contacts(old["contacts"], part["contacts"], rows))
+
+
+def _frames_of(ctx, q):
+    """The frame-by-frame stages (poses, analysis, source contacts) of angles q (n, 70)."""
+    job = stages.Job(ctx=ctx, q_src=q, seg=np.zeros(q.shape[0], np.int64), fps=1.0, clip_pins=[])
+    stages.poses(job)
+    stages.analysis(job)
+    c = source_contacts(job.Ps.points, ctx.hand_length, ctx.settings.contact)
+    return {"Ps": job.Ps, "P_dir": job.P_dir, "tracks": job.tracks, "contacts": c}
+
+
+def _merge_contacts(old, part, rows):
+    """The contact rows of ``old`` with those of frames ``rows`` replaced by ``part``'s
+    (frames from 0), in the order :func:`.contacts.source_contacts` gives: by group,
+    then frame, then as found."""
+    keep = old.take((old.frame < rows[0]) | (old.frame > rows[-1]))
+    c = Contacts(*(np.concatenate([getattr(keep, f), x]) for f, x in
+                   (("frame", part.frame + rows[0]), ("a", part.a), ("b", part.b), ("d", part.d))))
+    return c.take(np.lexsort((c.frame, contact_groups(c))))
 
 
 # ---- the arm stages on their span ------------------------------------------------------
@@ -242,7 +338,9 @@ def _arms(job, prev, lo, g, follow, ok):
 def _pass(job, prev, lo, s, frames, g, follow, ok):
     """One arm pass of side ``s`` over ``frames`` (window indices, sorted): solved
     again from the first frame at or after the changed goals ``g`` (entered after a
-    frame that was not hard) to where the chain settles; returns (frames solved, spans)."""
+    frame that was not hard) to where the chain settles, in pieces of 1, 2, 4, ...
+    frames past the changed goals (each entered with the elbow the last one passed
+    on); returns (frames solved, spans)."""
     F = frames + lo
     old = prev.trace[s]
     chained = job.ctx.settings.smooth
@@ -254,39 +352,57 @@ def _pass(job, prev, lo, s, frames, g, follow, ok):
     while chained and p0 > 0 and old["hard"][F[p0 - 1]]:
         p0 -= 1
     if F[p0] < ok[0] or (F[p0] > 0 and F[p0] - 1 < lo):
-        raise _Whole("the arm chain reaches past the window")
-    # the chain mostly settles on the first frame past the changed goals: try that first
-    for pmax in ((max(p1, p0) + 1, max(p1, p0) + follow) if chained else (p1,)):
-        pmax = min(pmax, F.size - 1)
-        if F[pmax] > ok[1]:
-            raise _Whole("the arm chain reaches past the window")
-        sol = _solve(job, prev, lo, s, frames, p0, pmax)
-        c = _settled(sol, old, F, p0, g[1], pmax) if chained else p1
+        raise _Narrow("the arm chain reaches past the window")
+    if not chained:
+        return _keep(job, prev, lo, s, frames, p0, p1, [_solve(job, prev, lo, s, frames, p0, p1)])
+    parts, start, entry, step, end = [], p0, None, 1, max(p1, p0)
+    while True:
+        end = min(end + step, F.size - 1)
+        if F[end] > ok[1]:
+            raise _Narrow("the arm chain reaches past the window")
+        parts.append(_solve(job, prev, lo, s, frames, start, end, entry))
+        c = _settled(parts[-1], old, F, start, g[1], end)
         if c is not None:
-            break
-    else:
-        raise _Whole("the arm chain did not settle")
+            return _keep(job, prev, lo, s, frames, p0, c, parts)
+        if end - max(p1, p0) >= follow:
+            raise _Whole("the arm chain did not settle")
+        if parts[-1].hard[-1]:      # the next frame may warm start from it: again from p0
+            parts, start, entry = [], p0, None
+        else:
+            start, entry = end + 1, parts[-1].chain_elbow[-1]
+        step *= 2
+
+
+_SOLUTION = ("G", "terms", "unreachable", "clamped", "chain_elbow", "hard")
+
+
+def _keep(job, prev, lo, s, frames, p0, c, parts):
+    """Frames ``frames[p0..c]`` from the solved pieces, the others of the pass from
+    ``prev``; returns (frames solved, spans)."""
+    sol = {f: np.concatenate([getattr(p, f) for p in parts]) for f in _SOLUTION
+           if getattr(parts[0], f) is not None}
     _copy_rows(job, prev, lo, s, np.r_[frames[:p0], frames[c + 1:]])
     fr, k = frames[p0:c + 1], slice(0, c + 1 - p0)
     d, t = job.diag[s], job.trace[s]
-    d["G"][fr], d["G_terms"][fr] = sol.G[k], sol.terms[k]
-    d["unreachable"][fr], d["clamped"][fr] = sol.unreachable[k], sol.clamped[k]
+    d["G"][fr], d["G_terms"][fr] = sol["G"][k], sol["terms"][k]
+    d["unreachable"][fr], d["clamped"][fr] = sol["unreachable"][k], sol["clamped"][k]
     d["solved"][fr] = True
-    if chained:
-        t["chain_elbow"][fr], t["hard"][fr] = sol.chain_elbow[k], sol.hard[k]
-    return pmax + 1 - p0, [(int(F[p0]), int(F[c]))]
+    if "chain_elbow" in sol:
+        t["chain_elbow"][fr], t["hard"][fr] = sol["chain_elbow"][k], sol["hard"][k]
+    return sum(p.G.size for p in parts), [(int(frames[p0]) + lo, int(frames[c]) + lo)]
 
 
-def _solve(job, prev, lo, s, frames, p0, pmax):
+def _solve(job, prev, lo, s, frames, p0, pmax, entry=None):
     """Arm IK of ``frames[p0..pmax]`` entered as in the full run: after a gap the
-    direct copy's elbow of the frame before, else the elbow the previous frame passed on."""
+    direct copy's elbow of the frame before, else the elbow the previous frame passed
+    on (``entry``, or the previous result's)."""
     ctx, F = job.ctx, frames + lo
     fr = frames[p0:pmax + 1]
     ext = np.full((fr.size, 3), np.nan)
     gap = np.concatenate([[F[p0] > 0 and (p0 == 0 or F[p0] != F[p0 - 1] + 1)], fr[1:] != fr[:-1] + 1])
     ext[gap] = job.P_dir.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
     if job.ctx.settings.smooth and p0 > 0 and not gap[0]:
-        ext[0] = prev.trace[s]["chain_elbow"][F[p0 - 1]]
+        ext[0] = prev.trace[s]["chain_elbow"][F[p0 - 1]] if entry is None else entry
         if not np.isfinite(ext[0]).all():
             raise _Whole("no elbow kept for the frame before the edit")
     g = job.goals[s]
@@ -358,7 +474,6 @@ def _put(old, rows, sl):
 def _splice_track(old, new, lo, full, win, job, clip):
     """A relation track of the previous result with the window's frames ``win``:
     frame numbers shifted to the clip's, pin numbers to the clip's own."""
-    import copy
     t = copy.copy(old)
     for f in ARRAY_FIELDS:
         setattr(t, f, _put(getattr(old, f), getattr(new, f)[win], full))
