@@ -18,10 +18,14 @@ exact, in the spirit of the UCR suite (Rakthanmanon et al. 2012):
    lower bound;
 2. templates in increasing order of that bound; stop as soon as the bound
    exceeds the second-best exact cost found;
-3. the same envelope bound over all frames, then the exact DTW, abandoned as
-   soon as every cell of a row plus the bound of the rows still to come
-   exceeds the second-best cost (costs are non-negative, so the final cost
-   cannot be lower).
+3. the same envelope bound over all frames; then a lower-bound DTW
+   (:func:`dtw_lower`: every term of the frame cost exact but the hand shape,
+   taken on the shapes projected on the signs of their mean difference,
+   which the variants of a word -- the same shape offset by a constant --
+   cannot escape; a quarter of the cost of a cell); then the exact DTW,
+   abandoned as soon as every cell of a row plus the bound of the rows still
+   to come exceeds the second-best cost (costs are non-negative, so the
+   final cost cannot be lower).
 
 Nothing is approximated: the result is the brute-force minimum.
 """
@@ -32,6 +36,8 @@ import numpy as np
 from numba import njit
 
 INF = np.inf
+#: bounds are compared with this much to spare, so rounding never prunes a tie
+SLACK = 1e-12
 
 
 @njit(cache=True)
@@ -141,6 +147,93 @@ def sample_rows(start, length, k):
 
 
 @njit(cache=True)
+def shape_projections(s1, i0, n, s2, j0, m):
+    """Both clips' finger DOF projected on u, the signs (+1/-1 per DOF) of the difference
+    of their mean hand shapes: ``(px (n,), pt (m,))``.
+
+    |u . (s_i - s_j)| <= |s_i - s_j|_1 for any such u, with equality where one
+    shape differs from the other by an offset of constant sign (a variant of a
+    word), so the frame cost with the shape term taken on the projections is a
+    lower bound of the true cost (:func:`lower_cost`).
+    """
+    ns = s1.shape[1]
+    px, pt = np.zeros(n), np.zeros(m)
+    for d in range(ns):
+        a = 0.0
+        for j in range(m):
+            a += s2[j0 + j, d]
+        b = 0.0
+        for i in range(n):
+            b += s1[i0 + i, d]
+        u = 1.0 if a / m >= b / n else -1.0
+        for i in range(n):
+            px[i] += u * s1[i0 + i, d]
+        for j in range(m):
+            pt[j] += u * s2[j0 + j, d]
+    return px, pt
+
+
+@njit(cache=True)
+def lower_cost(g1, a1, b1, o1, i, pxi, g2, a2, b2, o2, j, ptj, place, w, ns):
+    """:func:`frame_cost` of frame i against frame j with the shape term |s_i - s_j|_1
+    replaced by |pxi - ptj|, their projections (never larger)."""
+    c = 0.0
+    for k in range(3):
+        c += abs(g1[i, k] - g2[j, k])
+        near = min(1.0 - g1[i, k], 1.0 - g2[j, k])
+        c += w[0] * near * 0.5 * (place[a1[i, k], a2[j, k]] + place[b1[i, k], b2[j, k]])
+    dot = 0.0
+    for d in range(12):
+        dot += o1[i, d] * o2[j, d]
+    return c + w[1] * abs(pxi - ptj) / ns + w[2] * (1.0 - dot / 4.0)
+
+
+@njit(cache=True)
+def dtw_lower(g1, a1, b1, o1, i0, n, px, g2, a2, b2, o2, j0, m, pt, place, w, ns, limit, rest):
+    """A lower bound of :func:`dtw_pair`'s cost: the same DTW over :func:`lower_cost`
+    (every cell at most the true one, so the best path is too); inf once above ``limit``
+    (abandoned as :func:`dtw_pair` is, with ``rest`` the same row bounds); ``px``, ``pt``
+    from :func:`shape_projections`, ``ns`` finger DOF per frame."""
+    prev = np.full(m + 1, INF)
+    cur = np.full(m + 1, INF)
+    prev[0] = 0.0
+    bound = limit * (n + m)
+    for i in range(1, n + 1):
+        cur[0] = INF
+        low = INF
+        for j in range(1, m + 1):
+            best = min(prev[j - 1], prev[j], cur[j - 1])
+            v = best + lower_cost(g1, a1, b1, o1, i0 + i - 1, px[i - 1], g2, a2, b2, o2, j0 + j - 1,
+                                  pt[j - 1], place, w, ns)
+            cur[j] = v
+            low = min(low, v)
+        if low > bound:
+            return INF
+        prev, cur = cur, prev
+    return prev[m] / (n + m)
+
+
+@njit(cache=True)
+def projection_bounds(g1, i0, n, px, g2, j0, m, pt, w, ns, rb):
+    """Row and column lower bounds of the frame costs from closeness and the projected
+    hand shapes only (cheaper than :func:`lower_cost`); rows at least ``rb``'s.
+    Returns (row bounds (n,), sum of the column bounds)."""
+    rows = np.full(n, INF)
+    cols = np.full(m, INF)
+    k = w[1] / ns
+    for i in range(n):
+        for j in range(m):
+            c = k * abs(px[i] - pt[j])
+            for q in range(3):
+                c += abs(g1[i0 + i, q] - g2[j0 + j, q])
+            rows[i] = min(rows[i], c)
+            cols[j] = min(cols[j], c)
+    for i in range(n):
+        rows[i] = max(rows[i], rb[i])
+    return rows, cols.sum()
+
+
+@njit(cache=True)
 def nearest_two(X, xs, xn, xrows, xenv, T, tstart, tlen, trows, tenv, place, w):
     """Exact (best, best index, second, second index, number of DTWs) of query rows xs..xs+xn against all templates.
 
@@ -172,10 +265,17 @@ def nearest_two(X, xs, xn, xrows, xenv, T, tstart, tlen, trows, tenv, place, w):
                                             qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)) / (xn + m)
         if full > c2:
             continue
-        n_dtw += 1
+        px, pt = shape_projections(s1, xs, xn, s2, tstart[t], m)
+        rb, cb = projection_bounds(g1, xs, xn, px, g2, tstart[t], m, pt, w, s1.shape[1], rb)
+        if max(rb.sum(), cb) / (xn + m) - SLACK > c2:
+            continue
         rest[xn] = 0.0
         for i in range(xn - 1, -1, -1):
             rest[i] = rest[i + 1] + rb[i]
+        if dtw_lower(g1, a1, b1, o1, xs, xn, px, g2, a2, b2, o2, tstart[t], m, pt, place, w, s1.shape[1],
+                     c2 + SLACK, rest) - SLACK > c2:
+            continue
+        n_dtw += 1
         c = dtw_pair(g1, a1, b1, s1, o1, xs, xn, g2, a2, b2, s2, o2, tstart[t], m, place, w, c2, rest)
         if c < c1 or (c == c1 and t < k1):
             c2, k2 = c1, k1
