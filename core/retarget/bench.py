@@ -5,7 +5,7 @@ Measures, in one process on one core:
 * full-pipeline throughput (frames/s) over every clip of a library for every target,
   with the whole library in one call (:func:`retarget_batch`) and clip by clip;
 * per-frame latency (p50 / p99) when frames are streamed one at a time, as live
-  capture does (:class:`~core.retarget.pipeline.StreamRetargeter`);
+  capture does (:class:`~core.retarget.stream.StreamRetargeter`);
 * an IK peer on the *same* arm goals (key point + the source's hand
   orientation): ikpy over the same seven arm DOF and limits, started from the
   direct-copy angles (:mod:`.bench_peer`): solves/s, ours one goal per call and
@@ -26,7 +26,7 @@ from ..model.characters import bundled_names, get_character
 from ..model.kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, reference_normals
-from .pipeline import StreamRetargeter
+from .stream import StreamRetargeter
 
 TOL = 1e-4  # 0.1 mm
 
