@@ -9,10 +9,15 @@ Public API::
     retarget_batch(clips, source, target, settings) -> [RetargetResult]   # vectorised in blocks
     retarget_batch_iter(clips, source, target, settings)  # the same, yielded clip by clip
                                                           # (bounded memory, any library size)
+    StreamRetargeter(source, target).step(q) -> q_out  # one frame at a time (live capture)
+
+The arm IK's candidate evaluation is compiled (:mod:`.kernel`, numba); the
+numpy reference is selected with ``SIGNRETARGET_KERNEL=numpy``.
 """
 
 from .api import (RetargetResult, RetargetSettings, direct, retarget, retarget_batch,
                   retarget_batch_iter, retarget_batch_steps, retarget_steps)
+from .stream import StreamRetargeter
 
-__all__ = ["RetargetResult", "RetargetSettings", "direct", "retarget", "retarget_batch",
+__all__ = ["RetargetResult", "RetargetSettings", "StreamRetargeter", "direct", "retarget", "retarget_batch",
            "retarget_batch_iter", "retarget_batch_steps", "retarget_steps"]

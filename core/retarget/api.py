@@ -22,7 +22,9 @@ class RetargetSettings:
     a larger head tilts to follow its surface instead of sinking into it.
     ``avoid_torso`` does the same for the hand and the forearm against the
     target's chest (the rounded box the evaluation measures), beyond the depth
-    the source's hand and forearm had in the source's chest (see :mod:`.guards`).
+    the source's hand and forearm had in the source's chest, and gives a hand
+    that no constraint moves a goal out of the chest where the direct copy puts
+    it deeper there than the source (see :mod:`.guards`).
     ``target_proximity`` also makes a relation a constraint where the direct copy
     brings the target's points within the influence distance (in target hand
     lengths) although the source's are farther: the approach to the forehead

@@ -10,7 +10,10 @@ Both are costs subtracted from G while the arm IK searches (beyond the paper):
   the evaluation measures penetration against, beyond the depth the source's
   hand (or forearm) had in the source's chest (+ 2 mm).
 
-Each costs ``weight`` (20) of G per metre.  Depths are metres along the ray
+Each costs ``weight`` (20) of G per metre.  Frames where no constraint moves a
+hand keep the direct copy and so no IK runs there; where that copy pushes the
+hand into the chest beyond the source's depth, :func:`chest_goals` gives the
+hand a goal out of it (the torso guard then keeps the rest of the hand out).  Depths are metres along the ray
 from the volume's centre.  Rows that are not ``active`` (the goal far from the
 volume) cost nothing and are not computed.  :class:`Guards` holds both for one
 arm's problems; the compiled kernel (:mod:`.kernel`) computes the same costs.
@@ -23,7 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..evaluation.volumes import ROUNDNESS, rounded_box_depth
-from ..model.character import ellipsoid_depth
+from ..model.character import HAND_SET, ellipsoid_depth
+from ..model.skeleton import JOINT_INDEX
 
 #: fractions of the way from elbow to wrist sampled on the forearm
 FOREARM_SAMPLES = (1.0 / 3.0, 2.0 / 3.0, 1.0)
@@ -152,3 +156,45 @@ class Guards:
         if self.torso is not None:
             out = out + self.torso.cost(Rh, W, E, bx)
         return out
+
+
+def chest_goals(ctx, goals, moved, Ps, P_dir):
+    """Goals out of the chest for the frames the other constraints leave to the direct copy.
+
+    Per side, on frames where that hand has no goal of its own (not in ``moved``,
+    not waiting for the other hand) and the direct copy puts a point of the hand
+    deeper into the target's chest than the source's hand is in the source's
+    (+ :data:`SLACK`), the deepest point becomes the key point, its goal that
+    point pushed out along the ray from the chest's centre by the excess (so it
+    ends at the source's depth + SLACK).  Updates ``goals`` and ``moved`` in
+    place; returns per side (N,) bool, the frames given such a goal.
+    """
+    v = JOINT_INDEX["vl1"]
+    centre, half = ctx.torso_t
+    cs, hs = ctx.torso_s
+    O, R = P_dir.positions[:, v], P_dir.rotations[:, v]
+    out = {}
+    for s in "rl":
+        hand, g = HAND_SET[s], goals[s]
+        N = g["k"].shape[0]
+        x = (P_dir.points[:, hand] - O[:, None]) @ R - centre                  # (N, 22, 3) chest frame
+        depth = rounded_box_depth(x, half, ROUNDNESS)
+        j = np.argmax(depth, 1)
+        excess = depth[np.arange(N), j] - torso_depth(Ps.points[:, hand], Ps.positions[:, v],
+                                                      Ps.rotations[:, v], cs, hs) - SLACK
+        free = np.ones(N, bool)
+        free[moved[s]] = False
+        m = free & ~g["fixed_to_other"] & (excess > 0)
+        out[s] = m
+        if not m.any():
+            continue
+        xl = x[np.arange(N), j]
+        ray = np.einsum("nij,nj->ni", R, xl / np.maximum(np.linalg.norm(xl, axis=1, keepdims=True), 1e-12))
+        k = hand[j]
+        g["k"] = np.where(m, k, g["k"])
+        g["goal"] = np.where(m[:, None], P_dir.points[np.arange(N), k] + np.maximum(excess, 0)[:, None] * ray,
+                             g["goal"])
+        g["w"] = np.where(m, 1.0, g["w"])
+        g["rel"] = np.where(m, "chest", g["rel"])
+        moved[s] = np.union1d(moved[s], np.nonzero(m)[0])
+    return out

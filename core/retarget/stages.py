@@ -36,6 +36,7 @@ from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
+from .guards import chest_goals
 from .mapping import map_fixed
 from .pins import apply_pins, check_pins
 from .weights import raise_weights, ramp_tracks, slice_track
@@ -136,15 +137,19 @@ def pins(job):
 
 
 def goals(job):
-    """Each hand's key point and goal; the frames whose goal moved from the direct copy."""
+    """Each hand's key point and goal; the frames whose goal moved from the direct copy
+    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``)."""
     job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
     job.moved = blend_to_direct(job.goals, job.P_dir.points)
     N = job.N
+    chest = {s: np.zeros(N, bool) for s in "rl"}
+    if job.ctx.settings.avoid_torso:
+        chest = chest_goals(job.ctx, job.goals, job.moved, job.Ps, job.P_dir)
     job.q_out = job.q_src.copy()
     job.diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                     "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                     "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
-                    "solved": np.zeros(N, bool)} for s in "rl"}
+                    "solved": np.zeros(N, bool), "out_of_chest": chest[s]} for s in "rl"}
 
 
 def arms(job):
