@@ -42,6 +42,7 @@ from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
 from .word_cache import WordCache
+from .worker_priority import lower_this_thread
 
 log = logging.getLogger("signretarget")
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
@@ -593,6 +594,8 @@ class MainWindow(QMainWindow):
         self.words.stop()
         self.timeline.pause()
         self.cancel_retarget()
+        if not self.runner.shutdown(5000):
+            log.warning("the retargeting did not stop within 5 s")
         self._loading_target = None      # a target still loading is not applied any more
         if self._batch is not None:
             self._batch.done(0)
@@ -606,6 +609,15 @@ class MainWindow(QMainWindow):
         super().closeEvent(event)
 
 
+def _warm_up_kernel() -> None:
+    """Compile the arm-IK kernel (or load it from its disk cache) at background priority;
+    nothing to do when the numpy reference is selected."""
+    lower_this_thread()
+    from core.retarget import kernel   # imports numba: off the GUI thread
+    if kernel.backend() == "numba":
+        kernel.warm_up()
+
+
 def run(argv=None) -> int:
     """Create the application, show the main window (opening ``argv[0]`` if given), run."""
     argv = list(argv or [])
@@ -613,8 +625,7 @@ def run(argv=None) -> int:
     app.setOrganizationName(settings.ORGANISATION)
     app.setApplicationName(settings.APPLICATION)
     install_excepthook()
-    from core.retarget.kernel import warm_up   # the arm-IK kernel: compiled or loaded from its disk cache
-    threading.Thread(target=warm_up, daemon=True, name="compile-kernel").start()
+    threading.Thread(target=_warm_up_kernel, daemon=True, name="compile-kernel").start()
     w = MainWindow()
     w.show()
     if argv:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from PySide6.QtCore import QObject, Signal
+from PySide6.QtCore import QObject, QThreadPool, Signal
 from superqt.utils import create_worker
 
 from core.retarget import retarget_steps
@@ -18,7 +18,9 @@ class RetargetRunner(QObject):
     ``done(RetargetResult)``, ``failed(Exception)`` (an ``ImportError`` means the
     engine is not installed) and ``stopped()`` after any of those or a cancel.
     Starting a new clip cancels the one running; a cancelled worker's late
-    results are dropped.
+    results are dropped.  The workers run on a thread pool of their own, so the
+    threads they lower to background priority never go back to Qt's global pool
+    (an unprivileged process cannot raise a thread's priority again).
     """
 
     progress = Signal(float)
@@ -29,6 +31,8 @@ class RetargetRunner(QObject):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.worker = None
+        self.pool = QThreadPool(self)
+        self._live = set()   # started, not finished: kept referenced until they end
 
     @property
     def running(self) -> bool:
@@ -44,7 +48,9 @@ class RetargetRunner(QObject):
         w.errored.connect(lambda exc, w=w: self._is(w) and self.failed.emit(exc))
         w.finished.connect(lambda w=w: self._finish(w))
         self.worker = w
-        w.start()
+        self._live.add(w)
+        w.finished.connect(lambda w=w: self._live.discard(w))
+        self.pool.start(w)
 
     def cancel(self) -> bool:
         """Stop the running worker at its next progress step; True if one was running."""
@@ -54,6 +60,13 @@ class RetargetRunner(QObject):
         w.quit()
         self.stopped.emit()
         return True
+
+    def shutdown(self, msecs: int = 5000) -> bool:
+        """Cancel and wait up to ``msecs`` for the workers to end; False if one is still in a step."""
+        self.cancel()
+        for w in list(self._live):
+            w.quit()
+        return self.pool.waitForDone(msecs)
 
     def _is(self, w) -> bool:
         return w is self.worker

@@ -91,6 +91,7 @@ class Timeline(QWidget):
             self.speed_box.setCurrentIndex(k)
         if self.playing:
             self._restart_clock()
+            self._arm()
 
     def change_speed(self, steps: int) -> None:
         """Move ``steps`` places along :data:`SPEEDS` (positive: faster)."""

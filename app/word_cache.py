@@ -39,6 +39,7 @@ class WordCache:
         self._library = None
         self._wake = threading.Event()
         self._thread = None
+        self._reading = False   # a reading thread runs or is starting (under the lock)
 
     def set_library(self, library) -> None:
         """Read ahead the words of ``library`` (``None``: stop)."""
@@ -46,7 +47,9 @@ class WordCache:
             self._library = library
             self._clips.clear()
             self._queue = deque(library.entries[:MAX_WORDS] if library is not None else ())
-        if library is not None and (self._thread is None or not self._thread.is_alive()):
+            start = library is not None and not self._reading
+            self._reading = self._reading or start
+        if start:   # decided under the lock: a reading thread about to exit has said so
             self._thread = threading.Thread(target=self._run, daemon=True, name="read-words")
             self._thread.start()
         self._wake.set()
@@ -97,6 +100,7 @@ class WordCache:
                 self._wake.clear()
                 with self._lock:
                     if self._library is None and not self._queue:
+                        self._reading = False
                         return
                 continue
             self._read(library, entry)

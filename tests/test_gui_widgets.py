@@ -213,8 +213,6 @@ def test_sweep_fixture_moves_the_right_hand():
 
 
 def test_runner_delivers_only_the_latest_clip(qtbot):
-    from superqt.utils import WorkerBase
-
     from app.retarget_runner import RetargetRunner
     runner = RetargetRunner()
     results, progress = [], []
@@ -224,8 +222,32 @@ def test_runner_delivers_only_the_latest_clip(qtbot):
     runner.start(sweep_clip(60, gloss="FIRST"), joe, lisa)
     runner.start(sweep_clip(30, gloss="SECOND"), joe, lisa)
     qtbot.waitUntil(lambda: not runner.running, timeout=20000)
-    WorkerBase.await_workers(10000)
+    assert runner.shutdown(10000)
     qtbot.wait(50)
     assert [r.clip.gloss for r in results] == ["SECOND"]
     assert progress and progress[-1] == 1.0 and all(0.0 <= p <= 1.0 for p in progress)
     assert not runner.cancel()
+
+
+def test_retargeting_leaves_the_shared_thread_pool_at_normal_priority(qtbot):
+    """The runner lowers its worker threads; Qt's global pool (batch, loading, review
+    workers) must not inherit a lowered thread afterwards."""
+    import os
+    import threading
+
+    from PySide6.QtCore import QThreadPool
+    from superqt.utils import create_worker
+
+    from app.retarget_runner import RetargetRunner
+    runner = RetargetRunner()
+    runner.start(sweep_clip(10), get_character("Joe"), get_character("Lisa"))
+    qtbot.waitUntil(lambda: not runner.running, timeout=20000)
+    assert runner.shutdown(10000)
+    seen = []
+    for _ in range(2 * max(QThreadPool.globalInstance().maxThreadCount(), 1)):
+        w = create_worker(lambda: os.getpriority(os.PRIO_PROCESS, threading.get_native_id()),
+                          _start_thread=False)
+        w.returned.connect(seen.append)
+        w.start()
+        qtbot.waitUntil(lambda n=len(seen): len(seen) > n, timeout=10000)
+    assert set(seen) == {os.getpriority(os.PRIO_PROCESS, 0)}
