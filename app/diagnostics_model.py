@@ -123,12 +123,13 @@ def frame_distances(rel: dict, points_by_role: dict) -> dict:
 
 
 def highlight_pairs(info: dict) -> list[tuple[str, str, str, None]]:
-    """``(kind, a, b, None)`` for every key and secondary pair of the frame (for the viewport)."""
+    """``(kind, a, b, None)`` for every key and secondary pair of the frame (for the viewport;
+    pairs with a user point, which the viewport does not draw, are left out)."""
     out = []
     for r in relations(info):
         out += [("key", a, b, None) for a, b in r["key"]]
         out += [("secondary", a, b, None) for a, b in r["secondary"]]
-    return out
+    return [p for p in out if p[1] in POINT_INDEX and p[2] in POINT_INDEX]
 
 
 def side_rows(info: dict) -> list[dict]:

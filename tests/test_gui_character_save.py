@@ -49,3 +49,24 @@ def test_default_folder_is_never_the_bundled_library(win, tmp_path):
     assert default_folder(win.editing.doc) == Path.home()       # CHIN is in the bundled library
     assert character_path(tmp_path / "a.json").name == "a.character.json"
     assert character_path(tmp_path / "b.character.json").name == "b.character.json"
+
+
+def test_a_pin_on_a_user_point_is_retargeted_and_shown(win, qtbot):
+    ed = win.editing
+    k = POINT_INDEX["menton_pt"]
+    chin = 1000.0 * ed.doc.character.point_offset[k]
+    assert ed.points.add_point("mole", "skullbase", tuple(chin + (-30.0, 20.0, 0.0)))
+    names = [ed.pins.b.itemData(i) for i in range(ed.pins.b.count())]
+    assert names[-1] == "mole" and ed.pins.b.itemText(len(names) - 1) == "user point mole"
+    ed.pins.a.setCurrentIndex(POINT_INDEX["r_carpal_distal_phalanx_2_tip"])
+    ed.pins.b.setCurrentIndex(len(names) - 1)
+    ed.curves.set_range(12, 30)
+    assert ed.pins.pin_points()
+    qtbot.waitUntil(lambda: not win.runner.running and win.result is not None
+                    and win.result.clip.pins == ed.doc.clip.pins, timeout=120000)
+    rel = [r for r in win.result.frame_info(20)["relations"] if r["kind"] == "pin"]
+    assert rel and rel[0]["key"] == ["r_carpal_distal_phalanx_2_tip", "mole"]
+    assert win.result.diagnostics["pin_warnings"] == []
+    win.timeline.set_frame(20)                       # the panes and diagnostics show the frame
+    win.show_frame(20)
+    qtbot.wait(50)

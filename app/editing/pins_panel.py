@@ -33,9 +33,7 @@ class PinsPanel(QWidget):
         self.table.itemChanged.connect(self._edited)
         self.a = QComboBox(self, objectName="pinA")
         self.b = QComboBox(self, objectName="pinB")
-        for box in (self.a, self.b):
-            for n in POINT_NAMES:
-                box.addItem(point_label(n), n)
+        self._fill_points(POINT_NAMES)
         self.b.setCurrentIndex(POINT_NAMES.index("menton_pt"))
         self.a.setCurrentIndex(POINT_NAMES.index("r_carpal_distal_phalanx_2_tip"))
         buttons = QHBoxLayout()
@@ -94,8 +92,23 @@ class PinsPanel(QWidget):
         row = self.table.currentRow()
         return row >= 0 and self._push(lambda: RemovePin(self.c.doc, row))
 
+    def _fill_points(self, names) -> None:
+        """The point lists: the 55 sensitive points, then the character's user points."""
+        for box in (self.a, self.b):
+            keep = box.currentData()
+            box.blockSignals(True)
+            box.clear()
+            for n in names:
+                box.addItem(point_label(n) if n in POINT_NAMES else f"user point {n}", n)
+            if keep in names:
+                box.setCurrentIndex(list(names).index(keep))
+            box.blockSignals(False)
+
     def refresh(self) -> None:
         d = self.c.doc
+        names = POINT_NAMES + tuple(p.name for p in (d.extra_points if d is not None else []))
+        if self.a.count() != len(names) or any(self.a.itemData(k) != n for k, n in enumerate(names)):
+            self._fill_points(names)
         pins = d.clip.pins if d is not None else []
         self._filling = True
         self.table.setRowCount(len(pins))

@@ -79,16 +79,22 @@ HAND_SET = {"l": np.arange(11, 33), "r": np.arange(33, 55)}
 
 
 def point_label(name: str) -> str:
-    """Human-readable label of a sensitive point, e.g. 'right index fingertip'."""
+    """Human-readable label of a sensitive point, e.g. 'right index fingertip'; a user
+    point (not one of the 55) is labelled by its name."""
     if name in HEAD_POINTS:
         return HEAD_POINTS[name][0]
+    if name not in POINT_INDEX:
+        return name
     side, rest = name.split("_", 1)
     return ("left " if side == "l" else "right ") + HAND_POINTS[rest][0]
 
 
 def point_region(name: str) -> str:
+    """The region of a sensitive point (``user`` for a user point)."""
     if name in HEAD_POINTS:
         return HEAD_POINTS[name][1]
+    if name not in POINT_INDEX:
+        return "user"
     return HAND_POINTS[name.split("_", 1)[1]][1]
 
 

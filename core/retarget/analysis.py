@@ -98,14 +98,15 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
     return out
 
 
-def frame_relations(tracks, i, pins=()) -> list:
+def frame_relations(tracks, i, pins=(), names=POINT_NAMES) -> list:
     """Plain-dict description of the active relations of frame i (for diagnostics).
 
     Each dict: ``relation``, ``kind`` (``"key"``, or ``"pin"`` for a user contact
     pin, then ``pin`` its name or number), ``key`` (point names), ``d1`` (m),
     ``d1_own`` (m, the source distance of that pair in this frame itself), ``held_from`` (the frame whose
     pair the temporal ramp borrowed, or None for the frame's own pair),
-    ``weight``, ``secondary``, ``d2``.
+    ``weight``, ``secondary``, ``d2``.  ``names``: the names of the point rows (the 55,
+    then any user points a pin named).
     """
     out = []
     for rel in RELATIONS:
@@ -113,7 +114,7 @@ def frame_relations(tracks, i, pins=()) -> list:
         if t.weight[i] <= 0:
             continue
         held = int(t.held_from[i])
-        d = {"relation": rel, "kind": "key", "key": [POINT_NAMES[t.key_a[i]], POINT_NAMES[t.key_b[i]]],
+        d = {"relation": rel, "kind": "key", "key": [names[t.key_a[i]], names[t.key_b[i]]],
              "d1": float(t.d1[i]), "d1_own": float(t.d1_own[i]), "held_from": held if held >= 0 else None,
              "weight": float(t.weight[i]), "secondary": None, "d2": None}
         if t.pin[i] >= 0:
@@ -121,7 +122,7 @@ def frame_relations(tracks, i, pins=()) -> list:
             d["kind"] = "pin"
             d["pin"] = (pins[k].name or str(k)) if k < len(pins) else str(k)
         if t.sec_a[i] >= 0:
-            d["secondary"] = [POINT_NAMES[t.sec_a[i]], POINT_NAMES[t.sec_b[i]]]
+            d["secondary"] = [names[t.sec_a[i]], names[t.sec_b[i]]]
             d["d2"] = float(t.d2[i])
         out.append(d)
     return out

@@ -173,12 +173,13 @@ def _limit_change(q_old, q_new, side, digit):
 
 def _digits(target, points, side):
     """Digit number (0..4) of side's finger each point hangs on, -1 for none."""
-    table = np.full(56, -1)
-    for k in HAND_SET[side]:
+    n = len(target.point_joint)          # the 55, and user points a pin named
+    table = np.full(n + 1, -1)
+    for k in list(HAND_SET[side]) + list(range(55, n)):
         info = point_digit(target, int(k))
         if info is not None and info[0] == side:
             table[k] = DIGITS.index(info[1])
-    return table[np.where(points >= 0, points, 55)]
+    return table[np.where(points >= 0, points, n)]
 
 
 def _closest_per_digit(rows, frame, digit, d):

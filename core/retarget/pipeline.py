@@ -28,7 +28,7 @@ from ..model.characters import get_character
 from . import stages
 from .api import RetargetResult, RetargetSettings, direct
 from .arms import Context
-from .pins import offset_pins
+from .pins import offset_pins, with_pin_points
 from .weights import slice_track
 
 
@@ -55,8 +55,10 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     the frames hold several sequences (clips) one after the other; temporal
     coherence never crosses from one to the next.
     """
-    source = get_character(source)
-    target = get_character(target)
+    given = get_character(source)
+    source, target = with_pin_points(clip.pins, given, get_character(target))
+    if source is not given:
+        context = None        # pins name user points: the characters hold them now
     base = direct(clip, target)
     q_src, invalid = _sanitize(clip.dof)
     N = q_src.shape[0]
@@ -168,7 +170,8 @@ def retarget_batch_steps(clips, source, target, settings: RetargetSettings, bloc
     next, so the blocks give the same result as one pass.
     """
     clips = list(clips)
-    source, target = get_character(source), get_character(target)
+    source, target = with_pin_points([p for c in clips for p in c.pins],
+                                     get_character(source), get_character(target))
     ctx = Context(source, target, settings)
     total = sum(c.n_frames for c in clips)
     out, base = [], 0
@@ -195,7 +198,7 @@ def _block_steps(clips, source, target, settings, ctx):
         bounds.append((a, a + c.n_frames))
         a += c.n_frames
     seg = np.concatenate([np.full(c.n_frames, i) for i, c in enumerate(clips)])
-    pins, pin_local, pin_warnings = offset_pins(clips, bounds)
+    pins, pin_local, pin_warnings = offset_pins(clips, bounds, source)
     big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
                character=clips[0].character, pins=pins)
     res = yield from retarget_steps(big, source, target, settings, context=ctx, segments=seg)

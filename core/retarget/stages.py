@@ -36,7 +36,7 @@ from .contacts import do_no_harm, finger_contacts
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .mapping import map_fixed
-from .pins import apply_pins, check_pins
+from .pins import apply_pins, check_pins, point_names
 from .weights import raise_weights, ramp_tracks, slice_track
 
 #: frames per arm-IK call (one progress step each)
@@ -126,9 +126,9 @@ def ramp(job):
 
 def pins(job):
     """The clip's contact pins become the key pairs of their frames; ``d1_own``."""
-    job.pins, _, job.pin_warnings = check_pins(job.clip_pins, job.N)
+    job.pins, _, job.pin_warnings = check_pins(job.clip_pins, job.N, job.ctx.source)
     apply_pins(job.tracks, job.pins, job.Ps.points, job.seg, job.ramp_frames,
-               job.ctx.settings.secondary_threshold)
+               job.ctx.settings.secondary_threshold, job.ctx.source)
     i = np.arange(job.N)
     for t in job.tracks.values():
         t.d1_own = np.linalg.norm(job.Ps.points[i, t.key_a] - job.Ps.points[i, t.key_b], axis=1)
@@ -271,7 +271,8 @@ def diagnostics(job):
         t = tracks[rel]
         e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(job.Ps.points), axis=1)
         diag[f"{rel}_key_vector_error"] = np.where(t.weight > 0, e, np.nan)
-    relations = [frame_relations(tracks, i, job.pins) for i in range(N)]
+    names = point_names(job.ctx.source)
+    relations = [frame_relations(tracks, i, job.pins, names) for i in range(N)]
     for i in range(N):
         for r in relations[i]:
             r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
