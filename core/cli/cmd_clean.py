@@ -15,8 +15,9 @@ def register(sub):
         description="Clean a clip (.sgclip) or every word of a library folder. Steps run in this "
                     "order: trim, fill gaps, despike, low-pass, Savitzky-Golay, resample; the result "
                     "is clamped to the character's joint limits and written atomically (a library "
-                    "as a new library folder). With no step named, runs --fill-gaps --despike "
-                    "--lowpass 6.")
+                    "as a new library folder). For a clip, prints what changed: gap frames filled, "
+                    "samples despiked and clamped, the joints with the largest RMS change. With no "
+                    "step named, runs --fill-gaps --despike --lowpass 6.")
     p.add_argument("input", metavar="IN", help="clip file (.sgclip) or library folder")
     p.add_argument("-o", "--output", metavar="OUT", required=True,
                    help="output clip file (.sgclip added when missing) or library folder")
@@ -61,9 +62,11 @@ def _limits(spec, clip):
 
 
 def _clean(clip, character, recipe, path):
-    from ..editing.filters import FilterError, clean
+    """The recipe tried on ``clip``: a :class:`core.editing.cleanup.CleanupPreview`."""
+    from ..editing.cleanup import preview
+    from ..editing.filters import FilterError
     try:
-        return clean(clip, _limits(character, clip), recipe)
+        return preview(clip, _limits(character, clip), recipe)
     except FilterError as e:
         raise FormatError(str(e), path) from None
 
@@ -78,13 +81,14 @@ def run(args):
     print("steps: " + ", ".join(recipe.steps()))
     if src.is_dir():
         lib = load_library(src)
-        out = [_clean(c, args.character, recipe, lib.clip_path(e)) for e, c in lib.clips()]
+        out = [_clean(c, args.character, recipe, lib.clip_path(e)).after for e, c in lib.clips()]
         prov = {"kind": "edited", "from": lib.name, "cleanup": recipe.steps()}
         write_library(dst, out, name=lib.name + "-clean", character=lib.character, provenance=prov)
         print(f"wrote {dst}: {len(out)} words")
         return 0
     clip = load_clip(src)
-    out = _clean(clip, args.character, recipe, src)
+    done = _clean(clip, args.character, recipe, src)
+    out = done.after
     if dst.suffix.lower() != EXTENSION:
         dst = dst.with_name(dst.name + EXTENSION)
     try:
@@ -92,4 +96,6 @@ def run(args):
     except OSError as e:
         raise FormatError(f"cannot write: {e.strerror or e}", dst) from None
     print(f"wrote {dst}: {out.n_frames} frames at {out.fps:g} fps")
+    for line in done.lines()[2:]:          # what changed (the steps and frames are said above)
+        print(line)
     return 0
