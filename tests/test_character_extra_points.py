@@ -70,3 +70,21 @@ def test_recovery_keeps_the_extra_points(joe, tmp_path, sweep):
     back = restore(rec)
     assert [p.name for p in back.extra_points] == ["mole"]
     assert back.character.extra_points is back.extra_points
+
+
+def test_move_user_point_undoes_and_merges(joe, sweep):
+    from core.editing import SetExtraPoint
+    from core.editing.commands import EditError
+    doc = open_document(sweep, joe)
+    doc.stack.push(AddExtraPoint(doc, "mole", "skullbase", (0.03, 0.05, 0.08)))
+    before = doc.state()
+    doc.stack.push(SetExtraPoint(doc, "mole", "r_wrist", (0.0, -0.05, 0.0), merge_id="d"))
+    doc.stack.push(SetExtraPoint(doc, "mole", "r_wrist", (0.0, -0.06, 0.0), merge_id="d"))
+    assert doc.stack.index == 2                                  # one drag: one step
+    assert doc.character.extra_points[0] == ExtraPoint("mole", "r_wrist", (0.0, -0.06, 0.0))
+    doc.stack.undo()
+    assert doc.state() == before
+    with pytest.raises(EditError):
+        SetExtraPoint(doc, "nope", "skullbase", (0, 0, 0))
+    with pytest.raises(EditError):
+        SetExtraPoint(doc, "mole", "tail", (0, 0, 0))

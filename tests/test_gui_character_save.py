@@ -70,3 +70,14 @@ def test_a_pin_on_a_user_point_is_retargeted_and_shown(win, qtbot):
     win.timeline.set_frame(20)                       # the panes and diagnostics show the frame
     win.show_frame(20)
     qtbot.wait(50)
+
+
+def test_typing_moves_a_user_point(win):
+    pe = win.editing.points
+    assert pe.add_point("mole", "skullbase", (30.0, 50.0, 80.0))
+    pe.table.item(55, 4).setText("45.0")
+    assert win.editing.doc.extra_points[0].offset == pytest.approx((0.03, 0.045, 0.08))
+    pe.table.item(55, 2).setText("tail")                             # unknown joint: refused
+    assert pe.table.item(55, 2).text() == "skullbase"
+    win.actions_by_name["undo"].trigger()
+    assert win.editing.doc.extra_points[0].offset == pytest.approx((0.03, 0.05, 0.08))

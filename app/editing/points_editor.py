@@ -1,9 +1,9 @@
 """The sensitive-point editor: the character's 55 points (and user points) in a table.
 
 Columns: point, label, joint, offset x / y / z in millimetres in the joint's
-frame.  Typing a joint name or an offset moves the point (one SetPoint command);
-*Reset point* puts the selected point back where it was when the word was
-opened; *Add point* / *Remove point* manage user points; *Save character...*
+frame.  Typing a joint name or an offset moves the point (one SetPoint command, or
+SetExtraPoint for a user point); *Reset point* puts the selected point back where
+it was when the word was opened; *Add point* / *Remove point* manage user points; *Save character...*
 writes the character file with its moved and user points (atomic,
 ``signretarget-character`` version 2) to a file of the user's -- never into the
 installed resources (the bundled characters).
@@ -19,7 +19,7 @@ from PySide6.QtWidgets import (QFileDialog, QHBoxLayout, QInputDialog, QPushButt
                                QTableWidgetItem, QVBoxLayout, QWidget)
 
 from core.model.character import POINT_INDEX, POINT_NAMES, point_label
-from core.editing import AddExtraPoint, EditError, RemoveExtraPoint, SetPoint
+from core.editing import AddExtraPoint, EditError, RemoveExtraPoint, SetExtraPoint, SetPoint
 from core.model.skeleton import JOINT_NAMES
 
 COLUMNS = ("point", "label", "joint", "x mm", "y mm", "z mm")
@@ -74,7 +74,7 @@ class PointsEditor(QWidget):
             vals = (name, label, joint) + tuple(f"{1000.0 * v:.1f}" for v in off)
             for col, v in enumerate(vals):
                 it = QTableWidgetItem(v)
-                if col < 2 or user:
+                if col < 2:
                     it.setFlags(it.flags() & ~Qt.ItemIsEditable)
                 self.table.setItem(r, col, it)
         self._filling = False
@@ -89,16 +89,15 @@ class PointsEditor(QWidget):
         return True
 
     def set_point(self, name, joint, offset_mm) -> bool:
-        """Move sensitive point ``name`` to ``joint`` at ``offset_mm`` (joint frame, mm)."""
-        return self._push(lambda: SetPoint(self.c.doc, name, joint, np.asarray(offset_mm, float) / 1000.0))
+        """Move sensitive or user point ``name`` to ``joint`` at ``offset_mm`` (joint frame, mm)."""
+        cmd = SetPoint if name in POINT_INDEX else SetExtraPoint
+        return self._push(lambda: cmd(self.c.doc, name, joint, np.asarray(offset_mm, float) / 1000.0))
 
     def _edited(self, item) -> None:
         if self._filling or self.c.doc is None:
             return
         r = item.row()
         name = self.table.item(r, 0).text()
-        if name not in POINT_INDEX:
-            return
         try:
             off = [float(self.table.item(r, k).text()) for k in (3, 4, 5)]
         except ValueError:

@@ -20,7 +20,8 @@ Typical use::
 
 from .commands import (AddExtraPoint, AddPin, ApplyFilter, Block, DeleteKeys, EditError, EditPin,
                        Interpolate, Mirror, Paste, RemoveExtraPoint, RemovePin, ReplaceClip,
-                       ScaleTiming, SetKeys, SetPoint, SetPose, Trim, copy_range, mirror_dof)
+                       ScaleTiming, SetExtraPoint, SetKeys, SetPoint, SetPose, Trim, copy_range,
+                       mirror_dof)
 from ..model.character import ExtraPoint
 from .document import Document, open_document
 from .stack import Command, CommandStack, Macro
@@ -28,5 +29,5 @@ from .stack import Command, CommandStack, Macro
 __all__ = ["AddExtraPoint", "AddPin", "ApplyFilter", "Block", "Command", "CommandStack",
            "DeleteKeys", "Document", "EditError", "EditPin", "ExtraPoint", "Interpolate",
            "Macro", "Mirror", "Paste", "RemoveExtraPoint", "RemovePin", "ReplaceClip",
-           "ScaleTiming", "SetKeys", "SetPoint", "SetPose", "Trim", "copy_range",
+           "ScaleTiming", "SetExtraPoint", "SetKeys", "SetPoint", "SetPose", "Trim", "copy_range",
            "mirror_dof", "open_document"]

@@ -452,3 +452,31 @@ class RemoveExtraPoint(Command):
 
     def undo(self, doc):
         doc.extra_points.insert(self.i, copy.deepcopy(self.old))
+
+
+class SetExtraPoint(Command):
+    """Move the user point ``name`` to ``joint`` at ``offset`` (joint frame, metres)."""
+
+    text = "Move user point"
+
+    def __init__(self, doc, name, joint, offset, merge_id=None):
+        idx = [k for k, p in enumerate(doc.extra_points) if p.name == name]
+        if not idx:
+            raise EditError(f"no user point {name!r}")
+        _joint(joint)
+        self.i = idx[0]
+        self.old = copy.deepcopy(doc.extra_points[self.i])
+        self.new = ExtraPoint(name, joint, tuple(float(v) for v in _offset(offset)))
+        self.merge_id = merge_id
+
+    def do(self, doc):
+        doc.extra_points[self.i] = copy.deepcopy(self.new)
+
+    def undo(self, doc):
+        doc.extra_points[self.i] = copy.deepcopy(self.old)
+
+    def merge(self, later):
+        if isinstance(later, SetExtraPoint) and later.i == self.i:
+            self.new = later.new
+            return True
+        return False
