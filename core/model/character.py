@@ -23,8 +23,6 @@ from ..version import software
 FORMAT = "signretarget-character"
 #: the version written; version 1 files (no ``extra_points``) are read as well
 VERSION = 2
-#: the most user points a character holds
-MAX_EXTRA_POINTS = 200
 WHAT = "character file"
 #: character files larger than this are refused before reading
 MAX_CHARACTER_BYTES = 16 * 1024 * 1024
@@ -121,8 +119,10 @@ class Character:
     ----------
     offsets : (n_joints, 3) rest offset of each joint from its parent (root: world position), m
     limits : (n_dof, 2) joint limits in radians
-    point_joint : (55,) joint index each sensitive point is fixed to
-    point_offset : (55, 3) point position in that joint's frame, m
+    point_joint : (55,) joint index each sensitive point is fixed to (55 + K in the
+        retargeting's copies that hold K pinned user points,
+        :func:`core.retarget.pins.with_pin_points`)
+    point_offset : (55, 3) point position in that joint's frame, m (likewise)
     body : dict of shape parameters for drawing (see docs/formats.md)
     extra_points : list of :class:`ExtraPoint`, the user's points beside the 55
     """
