@@ -4,10 +4,10 @@ Left, the steps in the order they run -- trim, fill gaps, despike (Hampel),
 low-pass (zero-phase Butterworth, Hz), Savitzky-Golay (window, order),
 resample (fps) -- each ticked on with its parameters; the DOF whose curves are
 previewed (it follows the curve editor's current DOF; *Largest change* jumps
-to the DOF the recipe changes most); *Apply* and a summary of what changes
-(:class:`core.editing.cleanup.CleanupPreview`: gap frames filled, samples
-despiked, samples clamped, the joints with the largest RMS change).  Right,
-the preview (pyqtgraph): the selected DOF before (grey) and after (blue), in
+to the DOF the recipe changes most) and *Apply*.  In the middle, a summary of
+what changes (:class:`core.editing.cleanup.CleanupPreview`: gap frames filled,
+samples despiked, samples clamped, the joints with the largest RMS change).
+Right, the preview (pyqtgraph): the selected DOF before (grey) and after (blue), in
 degrees over the clip's frames, with the joint-limit band.
 
 The preview is computed in a worker thread a moment after the last change of
@@ -23,8 +23,9 @@ import threading
 import numpy as np
 import pyqtgraph as pg
 from PySide6.QtCore import Qt, QTimer, Signal
-from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QHBoxLayout,
-                               QLabel, QPushButton, QSpinBox, QSplitter, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout, QFrame,
+                               QHBoxLayout, QLabel, QPushButton, QScrollArea, QSpinBox, QSplitter,
+                               QVBoxLayout, QWidget)
 
 from core.editing import ApplyFilter, EditError
 from core.editing.cleanup import preview, recipe_fn
@@ -108,16 +109,20 @@ class CleanupPanel(QWidget):
         self.apply_b.clicked.connect(self.apply)
         self.summary = QLabel("", self, objectName="cleanupSummary", wordWrap=True)
         self.summary.setTextInteractionFlags(Qt.TextSelectableByMouse)
+        self.summary.setAlignment(Qt.AlignLeft | Qt.AlignTop)
         left = QWidget(self)
         col = QVBoxLayout(left)
         col.setContentsMargins(0, 0, 0, 0)
         col.addLayout(form)
         col.addWidget(self.apply_b)
-        col.addWidget(self.summary, 1)
-        split = QSplitter(self)
-        split.addWidget(left)
-        split.addWidget(self._plot())
-        split.setSizes([330, 700])
+        col.addStretch(1)
+        scroll = QScrollArea(self, widgetResizable=True, frameShape=QFrame.NoFrame)
+        scroll.setWidget(self.summary)        # a short dock scrolls the summary, never cuts it
+        split = QSplitter(self)               # steps | what changes | the curves
+        for wdg in (left, scroll, self._plot()):
+            split.addWidget(wdg)
+        split.setSizes([330, 280, 700])
+        split.setStretchFactor(2, 1)          # the plot takes the room a wider window gives
         lay = QVBoxLayout(self)
         lay.setContentsMargins(2, 2, 2, 2)
         lay.addWidget(split)
@@ -267,7 +272,7 @@ class CleanupPanel(QWidget):
             self.after_curve.setData([], [])
         lo, hi = np.degrees(d.limits[i])
         self.band.setRegion((lo, hi))
-        self.plot.setTitle(DOF_NAMES[i])
+        self.plot.setLabel("left", DOF_NAMES[i], units="deg")
 
     def curves(self, i: int | None = None) -> tuple:
         """(before (x, y), after (x, y)) as drawn for DOF ``i`` (default: the previewed one),
