@@ -35,6 +35,8 @@ def test_export_on_rig_matches_the_cli(win, qtbot, tmp_path):
     assert win.actions_by_name["export_rig"].isEnabled()
     path, notes = _export(win, qtbot, tmp_path / "chin")          # .bvh added
     assert path == tmp_path / "chin.bvh" and notes == []
+    from app import settings
+    assert settings.value("export/rig", "") == str(RIG)            # the next dialog starts there
     rig, got = B.read_bvh(RIG), B.read_bvh(path)
     assert [j.name for j in got.joints] == [j.name for j in rig.joints]
     assert [j.channels for j in got.joints] == [j.channels for j in rig.joints]

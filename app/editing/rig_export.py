@@ -4,7 +4,8 @@ The rig is picked as a BVH file; the word is retargeted onto the character built
 from it and written on the rig's own skeleton (:mod:`core.editing.rig_export`,
 the same as ``signretarget retarget --target RIG.bvh --layout rig``).  When the
 rig is the window's current target and its retargeting is done, that result is
-written as it is.  The retargeting and the write run in a worker thread with a
+written as it is.  The last rig is remembered between runs (the next dialog
+starts on it).  The retargeting and the write run in a worker thread with a
 progress dialog whose *Cancel* stops it; the notes of the writer (channels the
 rig lacks, a root translation it cannot hold) are shown afterwards.
 """
@@ -20,8 +21,11 @@ from superqt.utils import create_worker
 from core.editing.rig_export import export_on_rig_steps, same_file
 from core.retarget import RetargetSettings
 
+from .. import settings
 from ..batch_job import engine_available
 
+#: the settings key of the last rig exported on (the next dialog starts there)
+RIG_KEY = "export/rig"
 CHOICES = ("retargeted onto the rig", "direct copy of the joint angles")
 
 
@@ -41,7 +45,7 @@ class RigExport(QObject):
         self.c = controller
         self.worker = None
         self.dialog = None
-        self.last_rig = ""
+        self.last_rig = str(settings.value(RIG_KEY, ""))
 
     @property
     def running(self) -> bool:
@@ -78,6 +82,7 @@ class RigExport(QObject):
             return False
         self.cancel()
         self.last_rig = str(rig)
+        settings.settings().setValue(RIG_KEY, self.last_rig)
         method = "paper" if retarget and engine_available() else "direct"
         gen = export_on_rig_steps(d.clip.copy(), d.character, str(rig), path,
                                   motion=self._motion(rig, retarget),
