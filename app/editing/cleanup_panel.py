@@ -230,11 +230,15 @@ class CleanupPanel(QWidget):
 
     def _work(self, gen, clip, limits, recipe) -> None:
         try:
-            self._computed.emit(gen, preview(clip, limits, recipe), "")
+            result, error = preview(clip, limits, recipe), ""
         except (FilterError, EditError, ValueError) as e:
-            self._computed.emit(gen, None, str(e))
+            result, error = None, str(e)
         except Exception as e:   # noqa: BLE001 -- a filter fault must not kill the panel
-            self._computed.emit(gen, None, f"cleanup failed: {e}")
+            result, error = None, f"cleanup failed: {e}"
+        try:
+            self._computed.emit(gen, result, error)
+        except RuntimeError:     # the panel went with its window while this ran
+            pass
 
     def _on_computed(self, gen, result, error) -> None:
         self._busy = False
