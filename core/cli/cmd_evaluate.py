@@ -9,6 +9,7 @@ where ``panels`` is a list of ``(title, Character, dof (70,) radians)``;
 
 from __future__ import annotations
 
+import os
 import sys
 
 #: set by the launcher (app side) to a panel renderer; None = frames cannot be rendered
@@ -38,6 +39,9 @@ def register(sub):
                    help="also measure how the recognizer scales: synthetic libraries of these sizes "
                         "(variants of the library's words), ms per decision and the estimated "
                         "recognition time of N words on five targets; printed and added to --json")
+    p.add_argument("--workers", type=int, metavar="N",
+                   help="processes for the before and after sides of the targets (default: all "
+                        "cores; 1 runs everything in this process); the result is the same")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
@@ -108,10 +112,10 @@ def _scale(library, ns, target, progress) -> list:
     rows = recognizer_scale([c for _, c in library.clips()], get_character(library.character),
                             get_character(target), ns)
     print(f"recognizer scale (queries: direct copies on {target}):")
-    print(f"{'words':>8s}{'ms/decision':>13s}{'DTWs/decision':>15s}{'est. s, 5 targets':>19s}")
+    print(f"{'words':>8s}{'ms/decision':>13s}{'CPU ms':>9s}{'DTWs/decision':>15s}{'est. s, 5 targets':>19s}")
     for r in rows:
-        print(f"{r['words']:8d}{r['ms_per_decision']:13.2f}{r['dtw_per_decision']:15.1f}"
-              f"{r['estimated_recognition_s_five_targets']:19.1f}")
+        print(f"{r['words']:8d}{r['ms_per_decision']:13.2f}{r['cpu_ms_per_decision']:9.2f}"
+              f"{r['dtw_per_decision']:15.1f}{r['estimated_recognition_s_five_targets']:19.1f}")
     return rows
 
 
@@ -131,7 +135,11 @@ def run(args):
             print(f"evaluate: {msg}", file=sys.stderr, flush=True)
 
     sizes = _sizes(args.scale) if args.scale else None
-    result = evaluate_library(lib, targets, progress=progress)
+    if args.workers is not None and args.workers < 1:
+        from ..errors import SignRetargetError
+        raise SignRetargetError("--workers must be at least 1")
+    workers = args.workers or os.cpu_count() or 1
+    result = evaluate_library(lib, targets, progress=progress, workers=workers)
     print(table(result))
     if sizes:
         result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)
