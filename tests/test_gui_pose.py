@@ -51,9 +51,9 @@ def bone_middle(w, joint, child):
     return 0.5 * (P[JOINT_INDEX[joint]] + P[JOINT_INDEX[child]])
 
 
-def move(widget, p, mods=Qt.NoModifier):
+def move(widget, p, mods=Qt.NoModifier, buttons=Qt.LeftButton):
     ev = QMouseEvent(QEvent.MouseMove, QPointF(p), QPointF(widget.mapToGlobal(p)),
-                     Qt.NoButton, Qt.LeftButton, mods)
+                     Qt.NoButton, buttons, mods)
     QApplication.sendEvent(widget, ev)
 
 
@@ -209,3 +209,49 @@ def test_pose_mode_without_a_clip_does_nothing(editing_window):
     QTest.mouseClick(p, Qt.LeftButton, Qt.NoModifier, QPoint(p.width() // 6, p.height() // 2))
     w.editing.pose.select("r_elbow")
     assert w.editing.pose.joint is None and w.editing.doc is None
+
+
+def test_hover_says_what_a_drag_would_do(win):
+    a = screen_of(win, bone_middle(win, "r_elbow", "r_wrist"))
+    move(win.viewport.plotter, a, buttons=Qt.NoButton)
+    assert win.statusBar().currentMessage().startswith("right elbow: click to select, drag to turn it")
+    assert win.editing.pose.joint is None                 # hovering selects nothing
+
+
+def test_drag_out_of_reach_shows_the_target_and_says_so(win, qtbot):
+    plotter, doc, pm = win.viewport.plotter, win.editing.doc, win.editing.pose
+    P = pose_now(win)
+    a = screen_of(win, 0.5 * (P.positions[0, JOINT_INDEX["r_index3"]] + P.points[0, TIP]))
+    QTest.mousePress(plotter, Qt.LeftButton, Qt.NoModifier, a)
+    move(plotter, a + QPoint(400, 0))
+    assert pm.target_marker.actor.GetVisibility()
+    assert win.statusBar().currentMessage().startswith("Out of reach within the joint limits")
+    QTest.mouseRelease(plotter, Qt.LeftButton, Qt.NoModifier, a + QPoint(400, 0))
+    assert not pm.target_marker.actor.GetVisibility()
+    q = doc.clip.dof[FRAME]
+    assert doc.stack.index == 1 and np.all(q >= doc.limits[:, 0]) and np.all(q <= doc.limits[:, 1])
+
+
+def test_no_pick_while_the_pane_shows_another_pose(win):
+    """A live capture pose drawn over the clip: clicks turn the camera, nothing is edited."""
+    pm, vp = win.editing.pose, win.viewport
+    a = screen_of(win, bone_middle(win, "r_elbow", "r_wrist"))
+    vp.show_pose("source", np.zeros(win.editing.doc.clip.dof.shape[1]))
+    vp.render_now()
+    assert not pose_pick.shows_motion(vp)
+    drag(vp.plotter, a, a + QPoint(-40, 0))
+    assert pm.joint is None and win.editing.doc.stack.index == 0
+
+
+def test_reset_joint_puts_the_opened_values_back(win):
+    pm, doc = win.editing.pose, win.editing.doc
+    q0 = doc.clip.dof.copy()
+    pm.select("r_elbow")
+    win.actions_by_name["pose_up10"].trigger()
+    pm.select("r_shoulder")
+    win.actions_by_name["pose_down10"].trigger()
+    pm.select("r_elbow")
+    pm.panel.reset.click()
+    assert np.array_equal(doc.clip.dof[:, EL], q0[:, EL])
+    assert not np.array_equal(doc.clip.dof, q0)                  # the shoulder keeps its edit
+    assert win.actions_by_name["undo"].text() == "&Undo Reset r_elbow"
