@@ -57,7 +57,7 @@ def test_bad_extra_points_are_one_line_errors(tmp_path, points, message):
     d = json.loads((characters_dir() / "Joe.character.json").read_text())
     d["version"], d["extra_points"] = 2, points
     p = tmp_path / "bad.character.json"
-    p.write_text(json.dumps(d).replace("NaN", "NaN"))
+    p.write_text(json.dumps(d))
     with pytest.raises(FormatError) as e:
         load_character(p)
     assert message in str(e.value) and "\n" not in str(e.value) and "bad.character.json" in str(e.value)
@@ -88,3 +88,13 @@ def test_move_user_point_undoes_and_merges(joe, sweep):
         SetExtraPoint(doc, "nope", "skullbase", (0, 0, 0))
     with pytest.raises(EditError):
         SetExtraPoint(doc, "mole", "tail", (0, 0, 0))
+
+
+def test_a_character_holds_at_most_the_points_its_file_can(joe, sweep):
+    from core.editing.commands import EditError
+    from core.model.character import MAX_EXTRA_POINTS
+    doc = open_document(sweep, joe)
+    for k in range(MAX_EXTRA_POINTS):
+        doc.stack.push(AddExtraPoint(doc, f"p{k}", "skullbase", (0.0, 0.0, 0.01 * k)))
+    with pytest.raises(EditError, match="at most"):
+        AddExtraPoint(doc, "one_more", "skullbase", (0.0, 0.0, 0.0))

@@ -34,6 +34,13 @@ def test_preview_counts_what_each_stage_does(joe, noisy):
     assert np.all(np.isnan(c.dof[10:13, wr]))                            # the input is untouched
 
 
+def test_missing_samples_left_alone_are_no_change(joe, noisy):
+    c, el, wr = noisy
+    c.dof[30, el] -= np.radians(25.0)                 # only the dropout is left
+    p = preview(c, joe.limits, Recipe(trim=(0, c.n_frames - 1)))   # a recipe that keeps every frame
+    assert not p.changed and p.spikes_removed == 0 and p.clamped == 0
+
+
 def test_preview_of_trim_and_resample_lines_up_with_the_input(joe):
     c = sweep_clip(60)
     p = preview(c, joe.limits, Recipe(trim=(10, 49), resample_fps=c.fps * 2))

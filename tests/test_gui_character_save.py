@@ -35,10 +35,10 @@ def test_save_character_keeps_moved_and_user_points(win, tmp_path):
 
 def test_save_character_refuses_the_installed_resources(win, qtbot):
     from app.error_dialog import open_error_boxes
-    before = sorted(p.name for p in characters_dir().iterdir())
+    before = {p.name: p.read_bytes() for p in characters_dir().iterdir()}
     pe = win.editing.points
     assert not pe.save_character(characters_dir() / "Joe.character.json")
-    assert sorted(p.name for p in characters_dir().iterdir()) == before
+    assert {p.name: p.read_bytes() for p in characters_dir().iterdir()} == before
     qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
     assert "installed characters" in open_error_boxes()[0].text()
 

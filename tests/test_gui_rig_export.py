@@ -74,3 +74,19 @@ def test_export_on_a_bad_rig_is_one_line(win, qtbot, tmp_path):
     assert "bad.bvh" in str(sig.args[0]) and "\n" not in str(sig.args[0])
     assert not (tmp_path / "x.bvh").exists()
     qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
+
+
+def test_export_on_the_target_rig_reuses_only_a_result_of_the_word_as_it_is(win, qtbot):
+    """With the rig as the window's target, its finished result is written as it is;
+    after an edit (the result not yet redone) the export retargets afresh."""
+    from core.editing import SetKeys
+    from core.model.skeleton import dof
+    w, ed = win, win.editing
+    w.set_target(str(RIG))
+    qtbot.waitUntil(lambda: w.result is not None and not w.runner.running
+                    and w.target_picker.current_spec() == str(RIG), timeout=120000)
+    assert ed.rig_export._motion(RIG, True) is w.result.clip
+    assert ed.rig_export._motion(RIG, False) is None                # direct copy asked
+    el = dof("r_elbow_flexion")
+    ed.push(SetKeys(ed.doc, [3], [el], [[ed.doc.clip.dof[3, el] - 0.3]]))
+    assert ed.rig_export._motion(RIG, True) is None                 # stale: made before the edit

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 from superqt.utils import create_worker
@@ -69,11 +71,17 @@ class RigExport(QObject):
         return bool(out) and self.start(rig, out, retarget=how == CHOICES[0])
 
     def _motion(self, rig, retarget):
-        """The window's retargeted result when the rig is its target, else None."""
-        w = self.c.w
-        if not retarget or w.result is None or w.result.clip.n_frames != self.c.doc.clip.n_frames:
+        """The window's retargeted result when the rig is its target and the result was
+        made from the word as it is now (no retargeting pending; its direct copy has the
+        word's angles and pins), else None: the export then retargets afresh."""
+        w, clip = self.c.w, self.c.doc.clip
+        r = w.result
+        if not retarget or r is None or r.direct is None or w.runner.running:
             return None
-        return w.result.clip if same_file(w.target_picker.current_spec(), rig) else None
+        if r.direct.dof.shape != clip.dof.shape or not np.array_equal(r.direct.dof, clip.dof) \
+                or list(r.direct.pins) != list(clip.pins):
+            return None
+        return r.clip if same_file(w.target_picker.current_spec(), rig) else None
 
     def start(self, rig, path, retarget: bool = True) -> bool:
         """Export the open word on ``rig`` (BVH path) to ``path`` in a worker thread."""

@@ -6,8 +6,10 @@ from __future__ import annotations
 def register(sub):
     p = sub.add_parser(
         "review-word", help="mark a word approved or needing work, or list the reviews of a library",
-        description="Without --status: list the reviews stored in the library (reviews.json). With "
-                    "--status: set the review of GLOSS on --target and save it atomically.")
+        description="Without --status: list the reviews of the library (reviews.json beside a user's "
+                    "library; for the bundled or a read-only library, in the user's data folder, "
+                    "$SIGNRETARGET_DATA_DIR or the platform's). With --status: set the review of "
+                    "GLOSS on --target and save it atomically.")
     p.add_argument("gloss", nargs="?", metavar="GLOSS", help="the word (omit to list)")
     p.add_argument("--library", metavar="DIR", help="library folder (default: the bundled library)")
     p.add_argument("--target", metavar="NAME", help="character the word was judged on (default: the library's)")

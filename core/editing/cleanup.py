@@ -56,7 +56,7 @@ class CleanupPreview:
     def changed(self) -> bool:
         """Whether the recipe changes anything at all."""
         a, b = self.after, self.before
-        return a.n_frames != b.n_frames or a.fps != b.fps or not np.array_equal(a.dof, b.dof)
+        return a.n_frames != b.n_frames or a.fps != b.fps or not np.array_equal(a.dof, b.dof, equal_nan=True)
 
     def lines(self, top: int = 5) -> list:
         """The summary as short lines for a panel: steps, frames, counts, the joints
@@ -82,6 +82,11 @@ def recipe_fn(recipe: Recipe):
     return lambda clip, limits: clean(clip, limits, recipe)
 
 
+def _changed(a: np.ndarray, b: np.ndarray) -> int:
+    """Samples that differ between ``a`` and ``b`` (a missing sample in both is no change)."""
+    return int(np.count_nonzero((a != b) & ~(np.isnan(a) & np.isnan(b))))
+
+
 def preview(clip: Clip, limits: np.ndarray, recipe: Recipe) -> CleanupPreview:
     """Run ``recipe`` on ``clip`` stage by stage and summarise the change.
 
@@ -94,10 +99,10 @@ def preview(clip: Clip, limits: np.ndarray, recipe: Recipe) -> CleanupPreview:
             counts["gaps_filled"] = int(gap_frames(out).size)
         nxt = fn(out)
         if name == "despike":
-            counts["spikes_removed"] = int(np.count_nonzero(nxt.dof != out.dof))
+            counts["spikes_removed"] = _changed(out.dof, nxt.dof)
         out = nxt
     done = finish(clip, out, limits, recipe)
-    counts["clamped"] = int(np.count_nonzero(done.dof != out.dof))
+    counts["clamped"] = _changed(out.dof, done.dof)
     start = _trim_start(clip, recipe)
     after_x = start + np.arange(done.n_frames) * (clip.fps / done.fps)
     rms, worst = _compare(clip, done, after_x, start)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ..model.character import POINT_INDEX, POINT_NAMES, ExtraPoint
+from ..model.character import MAX_EXTRA_POINTS, POINT_INDEX, POINT_NAMES, ExtraPoint
 from ..model.clip import ContactPin
 from ..errors import SignRetargetError
 from ..model.skeleton import DOF_INDEX, DOF_NAMES, JOINT_INDEX, N_DOF
@@ -424,6 +424,8 @@ class AddExtraPoint(Command):
         name = str(name).strip()
         if not name or name in POINT_INDEX or any(p.name == name for p in doc.extra_points):
             raise EditError(f"a point needs a new, non-empty name (got {name!r})")
+        if len(doc.extra_points) >= MAX_EXTRA_POINTS:
+            raise EditError(f"a character holds at most {MAX_EXTRA_POINTS} user points")
         _joint(joint)
         self.point = ExtraPoint(name, joint, tuple(float(v) for v in _offset(offset)))
 

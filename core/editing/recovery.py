@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..io.atomic import write_json_atomic
-from ..model.character import Character
+from ..model.character import Character, ExtraPoint
 from ..model.clip import EXTENSION, load_clip
 from ..errors import SignRetargetError
 from .commands import ClipData, ReplaceClip
@@ -109,7 +109,10 @@ def restore(rec: Recovery) -> Document:
     try:
         clip = load_clip(rec.clip_path)
         character = Character.from_dict(rec.meta["character"])
-    except (KeyError, SignRetargetError) as e:
+        if not character.extra_points:   # recoveries of version 0.2 kept them beside the character
+            character.extra_points = [ExtraPoint(n, p["joint"], tuple(p["offset"]))
+                                      for n, p in (rec.meta.get("extra_points") or {}).items()]
+    except (KeyError, TypeError, SignRetargetError) as e:
         raise SignRetargetError(f"recovery {rec.id} cannot be read: {e}") from None
     path = str(rec.meta.get("path") or "")
     base = clip

@@ -26,6 +26,8 @@ VERSION = 2
 WHAT = "character file"
 #: character files larger than this are refused before reading
 MAX_CHARACTER_BYTES = 16 * 1024 * 1024
+#: user points a character file may hold (the schema's ``extra_points`` ``maxItems``)
+MAX_EXTRA_POINTS = 200
 
 #: Head sensitive points: name -> (label, region)
 HEAD_POINTS = {

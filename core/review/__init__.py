@@ -1,7 +1,8 @@
 """Expert review: word approval in the library, blind recognition studies, ELAN interchange.
 
-* :mod:`.reviews` -- per word and per target review status (``reviews.json`` in a
-  library folder), carried into batch-retargeted libraries;
+* :mod:`.reviews` -- per word and per target review status (``reviews.json`` beside a
+  user's library; for the bundled or a read-only library in the user's data
+  folder, see :func:`core.review.reviews.reviews_file`), carried into batch-retargeted libraries;
 * :mod:`.study` -- a study spec and its trials in a seeded, blind order;
 * :mod:`.session` -- the append-only session file (JSON lines, fsynced per
   answer), resume, recovery of damaged files, merging several sessions;
