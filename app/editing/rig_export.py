@@ -4,7 +4,8 @@ The rig is picked as a BVH file; the word is retargeted onto the character built
 from it and written on the rig's own skeleton (:mod:`core.editing.rig_export`,
 the same as ``signretarget retarget --target RIG.bvh --layout rig``).  When the
 rig is the window's current target and its retargeting is done, that result is
-written as it is.  The retargeting and the write run in a worker thread with a
+written as it is.  The last rig is remembered between runs (the next dialog
+starts on it).  The retargeting and the write run in a worker thread with a
 progress dialog whose *Cancel* stops it; the notes of the writer (channels the
 rig lacks, a root translation it cannot hold) are shown afterwards.
 """
@@ -13,6 +14,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from PySide6.QtCore import QObject, Qt, Signal
 from PySide6.QtWidgets import QFileDialog, QInputDialog, QMessageBox, QProgressDialog
 from superqt.utils import create_worker
@@ -20,8 +23,11 @@ from superqt.utils import create_worker
 from core.editing.rig_export import export_on_rig_steps, same_file
 from core.retarget import RetargetSettings
 
+from .. import settings
 from ..batch_job import engine_available
 
+#: the settings key of the last rig exported on (the next dialog starts there)
+RIG_KEY = "export/rig"
 CHOICES = ("retargeted onto the rig", "direct copy of the joint angles")
 
 
@@ -41,7 +47,7 @@ class RigExport(QObject):
         self.c = controller
         self.worker = None
         self.dialog = None
-        self.last_rig = ""
+        self.last_rig = str(settings.value(RIG_KEY, ""))
 
     @property
     def running(self) -> bool:
@@ -65,11 +71,17 @@ class RigExport(QObject):
         return bool(out) and self.start(rig, out, retarget=how == CHOICES[0])
 
     def _motion(self, rig, retarget):
-        """The window's retargeted result when the rig is its target, else None."""
-        w = self.c.w
-        if not retarget or w.result is None or w.result.clip.n_frames != self.c.doc.clip.n_frames:
+        """The window's retargeted result when the rig is its target and the result was
+        made from the word as it is now (no retargeting pending; its direct copy has the
+        word's angles and pins), else None: the export then retargets afresh."""
+        w, clip = self.c.w, self.c.doc.clip
+        r = w.result
+        if not retarget or r is None or r.direct is None or w.runner.running:
             return None
-        return w.result.clip if same_file(w.target_picker.current_spec(), rig) else None
+        if r.direct.dof.shape != clip.dof.shape or not np.array_equal(r.direct.dof, clip.dof) \
+                or list(r.direct.pins) != list(clip.pins):
+            return None
+        return r.clip if same_file(w.target_picker.current_spec(), rig) else None
 
     def start(self, rig, path, retarget: bool = True) -> bool:
         """Export the open word on ``rig`` (BVH path) to ``path`` in a worker thread."""
@@ -78,6 +90,7 @@ class RigExport(QObject):
             return False
         self.cancel()
         self.last_rig = str(rig)
+        settings.settings().setValue(RIG_KEY, self.last_rig)
         method = "paper" if retarget and engine_available() else "direct"
         gen = export_on_rig_steps(d.clip.copy(), d.character, str(rig), path,
                                   motion=self._motion(rig, retarget),

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import PchipInterpolator
 
-from ..model.character import POINT_INDEX, POINT_NAMES, ExtraPoint
+from ..model.character import MAX_EXTRA_POINTS, POINT_INDEX, POINT_NAMES, ExtraPoint
 from ..model.clip import ContactPin
 from ..errors import SignRetargetError
 from ..model.skeleton import DOF_INDEX, DOF_NAMES, JOINT_INDEX, N_DOF
@@ -424,6 +424,8 @@ class AddExtraPoint(Command):
         name = str(name).strip()
         if not name or name in POINT_INDEX or any(p.name == name for p in doc.extra_points):
             raise EditError(f"a point needs a new, non-empty name (got {name!r})")
+        if len(doc.extra_points) >= MAX_EXTRA_POINTS:
+            raise EditError(f"a character holds at most {MAX_EXTRA_POINTS} user points")
         _joint(joint)
         self.point = ExtraPoint(name, joint, tuple(float(v) for v in _offset(offset)))
 
@@ -452,3 +454,31 @@ class RemoveExtraPoint(Command):
 
     def undo(self, doc):
         doc.extra_points.insert(self.i, copy.deepcopy(self.old))
+
+
+class SetExtraPoint(Command):
+    """Move the user point ``name`` to ``joint`` at ``offset`` (joint frame, metres)."""
+
+    text = "Move user point"
+
+    def __init__(self, doc, name, joint, offset, merge_id=None):
+        idx = [k for k, p in enumerate(doc.extra_points) if p.name == name]
+        if not idx:
+            raise EditError(f"no user point {name!r}")
+        _joint(joint)
+        self.i = idx[0]
+        self.old = copy.deepcopy(doc.extra_points[self.i])
+        self.new = ExtraPoint(name, joint, tuple(float(v) for v in _offset(offset)))
+        self.merge_id = merge_id
+
+    def do(self, doc):
+        doc.extra_points[self.i] = copy.deepcopy(self.new)
+
+    def undo(self, doc):
+        doc.extra_points[self.i] = copy.deepcopy(self.old)
+
+    def merge(self, later):
+        if isinstance(later, SetExtraPoint) and later.i == self.i:
+            self.new = later.new
+            return True
+        return False

@@ -28,7 +28,7 @@ from ..model.characters import get_character
 from . import stages
 from .api import RetargetResult, RetargetSettings, direct
 from .arms import Context
-from .pins import offset_pins
+from .pins import offset_pins, with_pin_points
 from .weights import slice_track
 
 
@@ -56,8 +56,10 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     coherence never crosses from one to the next.  ``trace``: keep in the
     result what :mod:`.incremental` needs to redo only the frames an edit changes.
     """
-    source = get_character(source)
-    target = get_character(target)
+    given = get_character(source)
+    source, target = with_pin_points(clip.pins, given, get_character(target))
+    if source is not given:
+        context = None        # pins name user points: the characters hold them now
     base = direct(clip, target)
     q_src, invalid = _sanitize(clip.dof)
     N = q_src.shape[0]
@@ -237,7 +239,11 @@ def _block_steps(clips, source, target, settings, ctx):
         bounds.append((a, a + c.n_frames))
         a += c.n_frames
     seg = np.concatenate([np.full(c.n_frames, i) for i, c in enumerate(clips)])
-    pins, pin_local, pin_warnings = offset_pins(clips, bounds)
+    given = source
+    source, target = with_pin_points([p for c in clips for p in c.pins], source, target)
+    if source is not given:
+        ctx = None            # the block's pins name user points: a context with them
+    pins, pin_local, pin_warnings = offset_pins(clips, bounds, source)
     big = Clip(dof=np.concatenate([c.dof for c in clips]), fps=clips[0].fps,
                character=clips[0].character, pins=pins)
     res = yield from retarget_steps(big, source, target, settings, context=ctx, segments=seg, trace=False)
