@@ -57,7 +57,7 @@ def test_bad_extra_points_are_one_line_errors(tmp_path, points, message):
     d = json.loads((characters_dir() / "Joe.character.json").read_text())
     d["version"], d["extra_points"] = 2, points
     p = tmp_path / "bad.character.json"
-    p.write_text(json.dumps(d).replace("NaN", "NaN"))
+    p.write_text(json.dumps(d))
     with pytest.raises(FormatError) as e:
         load_character(p)
     assert message in str(e.value) and "\n" not in str(e.value) and "bad.character.json" in str(e.value)
@@ -70,3 +70,31 @@ def test_recovery_keeps_the_extra_points(joe, tmp_path, sweep):
     back = restore(rec)
     assert [p.name for p in back.extra_points] == ["mole"]
     assert back.character.extra_points is back.extra_points
+
+
+def test_move_user_point_undoes_and_merges(joe, sweep):
+    from core.editing import SetExtraPoint
+    from core.editing.commands import EditError
+    doc = open_document(sweep, joe)
+    doc.stack.push(AddExtraPoint(doc, "mole", "skullbase", (0.03, 0.05, 0.08)))
+    before = doc.state()
+    doc.stack.push(SetExtraPoint(doc, "mole", "r_wrist", (0.0, -0.05, 0.0), merge_id="d"))
+    doc.stack.push(SetExtraPoint(doc, "mole", "r_wrist", (0.0, -0.06, 0.0), merge_id="d"))
+    assert doc.stack.index == 2                                  # one drag: one step
+    assert doc.character.extra_points[0] == ExtraPoint("mole", "r_wrist", (0.0, -0.06, 0.0))
+    doc.stack.undo()
+    assert doc.state() == before
+    with pytest.raises(EditError):
+        SetExtraPoint(doc, "nope", "skullbase", (0, 0, 0))
+    with pytest.raises(EditError):
+        SetExtraPoint(doc, "mole", "tail", (0, 0, 0))
+
+
+def test_a_character_holds_at_most_the_points_its_file_can(joe, sweep):
+    from core.editing.commands import EditError
+    from core.model.character import MAX_EXTRA_POINTS
+    doc = open_document(sweep, joe)
+    for k in range(MAX_EXTRA_POINTS):
+        doc.stack.push(AddExtraPoint(doc, f"p{k}", "skullbase", (0.0, 0.0, 0.01 * k)))
+    with pytest.raises(EditError, match="at most"):
+        AddExtraPoint(doc, "one_more", "skullbase", (0.0, 0.0, 0.0))

@@ -23,11 +23,11 @@ from ..version import software
 FORMAT = "signretarget-character"
 #: the version written; version 1 files (no ``extra_points``) are read as well
 VERSION = 2
-#: the most user points a character holds
-MAX_EXTRA_POINTS = 200
 WHAT = "character file"
 #: character files larger than this are refused before reading
 MAX_CHARACTER_BYTES = 16 * 1024 * 1024
+#: user points a character file may hold (the schema's ``extra_points`` ``maxItems``)
+MAX_EXTRA_POINTS = 200
 
 #: Head sensitive points: name -> (label, region)
 HEAD_POINTS = {
@@ -79,16 +79,22 @@ HAND_SET = {"l": np.arange(11, 33), "r": np.arange(33, 55)}
 
 
 def point_label(name: str) -> str:
-    """Human-readable label of a sensitive point, e.g. 'right index fingertip'."""
+    """Human-readable label of a sensitive point, e.g. 'right index fingertip'; a user
+    point (not one of the 55) is labelled by its name."""
     if name in HEAD_POINTS:
         return HEAD_POINTS[name][0]
+    if name not in POINT_INDEX:
+        return name
     side, rest = name.split("_", 1)
     return ("left " if side == "l" else "right ") + HAND_POINTS[rest][0]
 
 
 def point_region(name: str) -> str:
+    """The region of a sensitive point (``user`` for a user point)."""
     if name in HEAD_POINTS:
         return HEAD_POINTS[name][1]
+    if name not in POINT_INDEX:
+        return "user"
     return HAND_POINTS[name.split("_", 1)[1]][1]
 
 
@@ -115,8 +121,10 @@ class Character:
     ----------
     offsets : (n_joints, 3) rest offset of each joint from its parent (root: world position), m
     limits : (n_dof, 2) joint limits in radians
-    point_joint : (55,) joint index each sensitive point is fixed to
-    point_offset : (55, 3) point position in that joint's frame, m
+    point_joint : (55,) joint index each sensitive point is fixed to (55 + K in the
+        retargeting's copies that hold K pinned user points,
+        :func:`core.retarget.pins.with_pin_points`)
+    point_offset : (55, 3) point position in that joint's frame, m (likewise)
     body : dict of shape parameters for drawing (see docs/formats.md)
     extra_points : list of :class:`ExtraPoint`, the user's points beside the 55
     """

@@ -22,7 +22,9 @@ class RetargetSettings:
     a larger head tilts to follow its surface instead of sinking into it.
     ``avoid_torso`` does the same for the hand and the forearm against the
     target's chest (the rounded box the evaluation measures), beyond the depth
-    the source's hand and forearm had in the source's chest (see :mod:`.guards`).
+    the source's hand and forearm had in the source's chest, and gives a hand
+    that no constraint moves a goal out of the chest where the direct copy puts
+    it deeper there than the source (see :mod:`.guards`).
     ``target_proximity`` also makes a relation a constraint where the direct copy
     brings the target's points within the influence distance (in target hand
     lengths) although the source's are farther: the approach to the forehead
@@ -79,11 +81,15 @@ class RetargetResult:
     ``relations`` (list per frame of dicts: relation, key pair names, d1, secondary
     pair names, d2, weight), and per arm side ``"l"``/``"r"``: ``G``, ``G_terms``
     (N, 3), ``key_error`` (N,) metres, ``unreachable`` (N,) bool, ``clamped`` (N,) bool.
+    ``trace`` (or None): the arm stage's per-frame state, with which
+    :func:`core.retarget.incremental.retarget_update` redoes only the frames an
+    edit can change (see :meth:`.stages.Job.start_trace`).
     """
 
     clip: Clip
     direct: Clip
     diagnostics: dict = field(default_factory=dict)
+    trace: dict | None = None
 
     def frame_info(self, i: int) -> dict:
         d = self.diagnostics

@@ -36,8 +36,9 @@ from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
+from .guards import chest_goals
 from .mapping import map_fixed
-from .pins import apply_pins, check_pins
+from .pins import apply_pins, check_pins, point_names
 from .weights import raise_weights, ramp_tracks, slice_track
 
 #: frames per arm-IK call (one progress step each)
@@ -72,6 +73,14 @@ class Job:
     q_before_contacts: np.ndarray = None
     contacts: object = None
     diag: dict = None
+    trace: dict | None = None
+
+    def start_trace(self):
+        """Keep what :mod:`.incremental` needs to redo some frames later: per side the
+        elbow each solved frame passes on to the next (N, 3) and whether it was a hard
+        frame (N,) bool; ``q_arms`` (N, 70) the angles after the arm stages."""
+        self.trace = {s: {"chain_elbow": np.full((self.N, 3), np.nan), "hard": np.zeros(self.N, bool)}
+                      for s in "rl"}
 
     @property
     def N(self):
@@ -127,24 +136,28 @@ def ramp(job):
 
 def pins(job):
     """The clip's contact pins become the key pairs of their frames; ``d1_own``."""
-    job.pins, _, job.pin_warnings = check_pins(job.clip_pins, job.N)
+    job.pins, _, job.pin_warnings = check_pins(job.clip_pins, job.N, job.ctx.source)
     apply_pins(job.tracks, job.pins, job.Ps.points, job.seg, job.ramp_frames,
-               job.ctx.settings.secondary_threshold)
+               job.ctx.settings.secondary_threshold, job.ctx.source)
     i = np.arange(job.N)
     for t in job.tracks.values():
         t.d1_own = np.linalg.norm(job.Ps.points[i, t.key_a] - job.Ps.points[i, t.key_b], axis=1)
 
 
 def goals(job):
-    """Each hand's key point and goal; the frames whose goal moved from the direct copy."""
+    """Each hand's key point and goal; the frames whose goal moved from the direct copy
+    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``)."""
     job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
     job.moved = blend_to_direct(job.goals, job.P_dir.points)
     N = job.N
+    chest = {s: np.zeros(N, bool) for s in "rl"}
+    if job.ctx.settings.avoid_torso:
+        chest = chest_goals(job.ctx, job.goals, job.moved, job.Ps, job.P_dir)
     job.q_out = job.q_src.copy()
     job.diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                     "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                     "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
-                    "solved": np.zeros(N, bool)} for s in "rl"}
+                    "solved": np.zeros(N, bool), "out_of_chest": chest[s]} for s in "rl"}
 
 
 def arms(job):
@@ -193,6 +206,8 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
+            if job.trace is not None and sol.chain_elbow is not None:
+                job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
             prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]
@@ -278,7 +293,8 @@ def diagnostics(job):
         t = tracks[rel]
         e = np.linalg.norm(t.key_vector(Pt.points) - t.key_vector(job.Ps.points), axis=1)
         diag[f"{rel}_key_vector_error"] = np.where(t.weight > 0, e, np.nan)
-    relations = [frame_relations(tracks, i, job.pins) for i in range(N)]
+    names = point_names(job.ctx.source)
+    relations = [frame_relations(tracks, i, job.pins, names) for i in range(N)]
     for i in range(N):
         for r in relations[i]:
             r["key_vector_error"] = float(diag[f"{r['relation']}_key_vector_error"][i])
