@@ -138,9 +138,10 @@ def sync_fps(qapp, w, seconds):
 
 def playback_fps(qapp, w, seconds):
     """Distinct frames drawn per second while the timeline plays the clip (30 frames/s) at
-    1x, and the CPU time of the process (all threads) per frame drawn, in ms."""
+    1x -- the changes of frame over the time from the first drawn frame to the last --
+    and the CPU time of the process (all threads) per frame drawn, in ms."""
     shown = []
-    w.viewport.rendered.connect(lambda: shown.append(w.viewport.frame))
+    w.viewport.rendered.connect(lambda: shown.append((time.perf_counter(), w.viewport.frame)))
     w.timeline.set_speed(1.0)
     c0 = time.process_time()
     w.timeline.play()
@@ -149,8 +150,10 @@ def playback_fps(qapp, w, seconds):
     w.timeline.pause()
     cpu = time.process_time() - c0
     w.viewport.rendered.disconnect()
-    distinct = sum(1 for a, b in zip(shown, shown[1:]) if a != b) + bool(shown)
-    return round(distinct / seconds, 1), round(w.clip.fps, 1), round(1000.0 * cpu / max(distinct, 1), 1)
+    changes = sum(1 for a, b in zip(shown, shown[1:]) if a[1] != b[1])
+    span = shown[-1][0] - shown[0][0] if len(shown) > 1 else 0.0
+    rate = changes / span if span > 0 else 0.0
+    return round(rate, 1), round(w.clip.fps, 1), round(1000.0 * cpu / max(changes + bool(shown), 1), 1)
 
 
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
