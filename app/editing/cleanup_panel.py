@@ -32,6 +32,8 @@ from core.editing.cleanup import preview, recipe_fn
 from core.editing.filters import FilterError, Recipe
 from core.model.skeleton import DOF_INDEX, DOF_NAMES
 
+from .curve_editor import angle_plot
+
 #: the preview starts this long after the last parameter change
 PREVIEW_AFTER_MS = 120
 BEFORE_PEN = pg.mkPen(120, 120, 120, width=3)
@@ -129,15 +131,7 @@ class CleanupPanel(QWidget):
         self._enable()
 
     def _plot(self):
-        self.plot = pg.PlotWidget(self, background="w", objectName="cleanupPlot")
-        self.plot.setLabel("bottom", "frame")
-        self.plot.setLabel("left", "angle", units="deg")
-        self.plot.showGrid(x=True, y=True, alpha=0.2)
-        self.plot.addLegend(offset=(5, 5))
-        self.band = pg.LinearRegionItem(orientation="horizontal", movable=False,
-                                        brush=pg.mkBrush(60, 160, 90, 28), pen=pg.mkPen(60, 140, 80, 120))
-        self.band.setZValue(-20)
-        self.plot.addItem(self.band)
+        self.plot, self.band = angle_plot(self, "cleanupPlot")
         self.before_curve = self.plot.plot([], [], pen=BEFORE_PEN, name="before")
         self.after_curve = self.plot.plot([], [], pen=AFTER_PEN, name="after")
         return self.plot

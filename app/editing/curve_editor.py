@@ -40,6 +40,21 @@ def dof_groups():
     return out
 
 
+def angle_plot(parent, object_name: str, view_box=None):
+    """A white plot of joint angles (degrees) over frames, with a grid, a legend and a
+    hidden-until-set band for the joint limits behind the curves; ``(plot, band)``."""
+    plot = pg.PlotWidget(parent, viewBox=view_box, background="w", objectName=object_name)
+    plot.setLabel("bottom", "frame")
+    plot.setLabel("left", "angle", units="deg")
+    plot.showGrid(x=True, y=True, alpha=0.2)
+    plot.addLegend(offset=(5, 5))
+    band = pg.LinearRegionItem(orientation="horizontal", movable=False,
+                               brush=pg.mkBrush(60, 160, 90, 28), pen=pg.mkPen(60, 140, 80, 120))
+    band.setZValue(-20)
+    plot.addItem(band)
+    return plot, band
+
+
 class _KeyViewBox(pg.ViewBox):
     """A ViewBox that lets the editor grab keys (drag) and seek (click) before panning."""
 
@@ -93,15 +108,7 @@ class CurveEditor(QWidget):
         self.tree.itemChanged.connect(self._on_check)
         self.tree.currentItemChanged.connect(lambda it, _old: self._on_current(it))
         self.vb = _KeyViewBox(self)
-        self.plot = pg.PlotWidget(self, viewBox=self.vb, background="w", objectName="curvePlot")
-        self.plot.setLabel("bottom", "frame")
-        self.plot.setLabel("left", "angle", units="deg")
-        self.plot.showGrid(x=True, y=True, alpha=0.2)
-        self.plot.addLegend(offset=(5, 5))
-        self.band = pg.LinearRegionItem(orientation="horizontal", movable=False,
-                                        brush=pg.mkBrush(60, 160, 90, 28), pen=pg.mkPen(60, 140, 80, 120))
-        self.band.setZValue(-20)
-        self.plot.addItem(self.band)
+        self.plot, self.band = angle_plot(self, "curvePlot", view_box=self.vb)
         self.band.hide()
         self.region = pg.LinearRegionItem(values=(0, 0), brush=pg.mkBrush(80, 120, 220, 40))
         self.region.setZValue(-10)

@@ -21,8 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import tempfile
 import time
 
 import numpy as np
@@ -43,18 +41,8 @@ def _timed(fn, out: dict, name: str):
 
 
 def _open_window(qapp):
-    from core.model.library import bundled_library
-    from ..main_window import MainWindow
-    w = MainWindow(load_bundled=False)
-    w.resize(1600, 1000)
-    w.show()
-    w.set_target("Lisa")
-    w.set_library(bundled_library())
-    w.browser.select("EYE")
-    t_end = time.perf_counter() + 30
-    while (w.result is None or w.runner.running) and time.perf_counter() < t_end:
-        qapp.processEvents()
-        time.sleep(0.01)
+    from .screenshot import scripted_window
+    w = scripted_window(qapp, "EYE")
     w.timeline.set_frame(FRAME)
     return w
 
@@ -97,11 +85,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="also write the summary to this file")
     ap.add_argument("--steps", type=int, default=40, help="drag steps to measure (default 40)")
     args = ap.parse_args(argv)
-    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srbench-rec-"))
-    from PySide6.QtCore import QSettings
-    from PySide6.QtWidgets import QApplication
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srbench-"))
-    qapp = QApplication.instance() or QApplication(["pose_bench"])
+    from .screenshot import scripted_app
+    qapp = scripted_app("pose_bench")
     res = summary(run(qapp, max(args.steps, 1)))
     print(f"{'stage (ms)':12s} {'wall p50':>9s} {'wall p95':>9s} {'cpu p50':>8s} {'cpu p95':>8s}")
     for name, d in res.items():

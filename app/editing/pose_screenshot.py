@@ -10,21 +10,13 @@ the retargeting of the edit has arrived.  Needs a display:
 
 from __future__ import annotations
 
-import os
 import sys
-import tempfile
-import time
 
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
+from .screenshot import spin, scripted_app, scripted_window, wait_retargeted
+
 FRAME = 14
-
-
-def _spin(qapp, seconds):
-    t_end = time.perf_counter() + seconds
-    while time.perf_counter() < t_end:
-        qapp.processEvents()
-        time.sleep(0.01)
 
 
 def _screen(w, world):
@@ -47,43 +39,25 @@ def _drag(qapp, widget, a, b, steps=10):
         p = a + (b - a) * (k / steps)
         qapp.sendEvent(widget, QMouseEvent(QEvent.MouseMove, QPointF(p), QPointF(widget.mapToGlobal(p)),
                                            Qt.NoButton, Qt.LeftButton, Qt.NoModifier))
-        _spin(qapp, 0.03)
+        spin(qapp, 0.03)
     QTest.mouseRelease(widget, Qt.LeftButton, Qt.NoModifier, b)
-
-
-def _wait_retargeted(qapp, w, timeout=30.0):
-    t_end = time.perf_counter() + timeout
-    while (w.result is None or w.runner.running) and time.perf_counter() < t_end:
-        qapp.processEvents()
-        time.sleep(0.01)
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     out = argv[0] if argv else "docs/pose-editing.png"
-    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srshot-rec-"))
-    from PySide6.QtCore import QPoint, QSettings, Qt
+    from PySide6.QtCore import QPoint, Qt
     from PySide6.QtTest import QTest
-    from PySide6.QtWidgets import QApplication
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
-    qapp = QApplication.instance() or QApplication(["screenshot"])
     from core.model.character import POINT_INDEX
     from core.model.kinematics import forward
-    from core.model.library import bundled_library
     from core.model.skeleton import JOINT_INDEX
-    from ..main_window import MainWindow
-    w = MainWindow(load_bundled=False)
-    w.resize(1600, 1000)
-    w.show()
-    w.set_target("Lisa")
-    w.set_library(bundled_library())
-    w.browser.select("EYE")
-    _wait_retargeted(qapp, w)
+    qapp = scripted_app("screenshot")
+    w = scripted_window(qapp, "EYE")
     w.timeline.set_frame(FRAME)
     pm = w.editing.pose
     pm.action.trigger()
     w.resizeDocks([pm.dock], [220], Qt.Vertical)
-    _spin(qapp, 0.3)
+    spin(qapp, 0.3)
     doc = w.editing.doc
     P = forward(doc.character, doc.clip.dof[FRAME][None])
     tip = P.points[0, POINT_INDEX["r_carpal_distal_phalanx_2_tip"]]
@@ -93,10 +67,10 @@ def main(argv=None) -> int:
     P = forward(doc.character, doc.clip.dof[FRAME][None])
     fore = 0.5 * (P.positions[0, JOINT_INDEX["r_elbow"]] + P.positions[0, JOINT_INDEX["r_wrist"]])
     QTest.mouseClick(w.viewport.plotter, Qt.LeftButton, Qt.NoModifier, _screen(w, fore))
-    _spin(qapp, 0.3)
-    _wait_retargeted(qapp, w)
+    spin(qapp, 0.3)
+    wait_retargeted(qapp, w)
     w.timeline.set_frame(FRAME)
-    _spin(qapp, 0.3)
+    spin(qapp, 0.3)
     w.viewport.render_now()
     qapp.processEvents()
     from ..native_view import grab_window   # Qt alone cannot read the native 3D view

@@ -21,11 +21,45 @@ import numpy as np
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
 
-def _spin(qapp, seconds):
+def spin(qapp, seconds):
     t_end = time.perf_counter() + seconds
     while time.perf_counter() < t_end:
         qapp.processEvents()
         time.sleep(0.01)
+
+
+def scripted_app(name: str):
+    """The QApplication of a scripted picture or benchmark, its settings and recovery
+    files in temporary folders (the user's own are never touched)."""
+    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srscript-rec-"))
+    from PySide6.QtCore import QSettings
+    from PySide6.QtWidgets import QApplication
+    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srscript-"))
+    return QApplication.instance() or QApplication([name])
+
+
+def wait_retargeted(qapp, w, timeout=30.0):
+    """Let the window retarget its word (at most ``timeout`` seconds)."""
+    t_end = time.perf_counter() + timeout
+    while (w.result is None or w.runner.running) and time.perf_counter() < t_end:
+        qapp.processEvents()
+        time.sleep(0.01)
+
+
+def scripted_window(qapp, word=None):
+    """The main window at 1600x1000 with Lisa as the target; with ``word``, that word
+    of the bundled library opened and retargeted."""
+    from core.model.library import bundled_library
+    from ..main_window import MainWindow
+    w = MainWindow(load_bundled=False)
+    w.resize(1600, 1000)
+    w.show()
+    w.set_target("Lisa")
+    if word is not None:
+        w.set_library(bundled_library())
+        w.browser.select(word)
+        wait_retargeted(qapp, w)
+    return w
 
 
 def main(argv=None) -> int:
@@ -33,31 +67,18 @@ def main(argv=None) -> int:
     cleanup = "--cleanup" in argv
     argv = [a for a in argv if a != "--cleanup"]
     out = argv[0] if argv else ("docs/editing-cleanup.png" if cleanup else "docs/editing.png")
-    os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srshot-rec-"))
-    from PySide6.QtCore import QSettings
-    from PySide6.QtWidgets import QApplication
-    QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
-    qapp = QApplication.instance() or QApplication(["screenshot"])
+    qapp = scripted_app("screenshot")
     from core.model.library import bundled_library
-    from ..main_window import MainWindow
-    w = MainWindow(load_bundled=False)
-    w.resize(1600, 1000)
-    w.show()
-    w.set_target("Lisa")
+    w = scripted_window(qapp)
     ed = w.editing
     if cleanup:
         _show_cleanup(w, qapp)
     else:
         _show_curves(w, bundled_library())
-    _spin(qapp, 0.5)
-    t_end = time.perf_counter() + 30
-    while w.result is None or w.runner.running:
-        qapp.processEvents()
-        time.sleep(0.01)
-        if time.perf_counter() > t_end:
-            break
+    spin(qapp, 0.5)
+    wait_retargeted(qapp, w)
     w.timeline.set_frame(20)
-    _spin(qapp, 0.3)
+    spin(qapp, 0.3)
     w.viewport.render_now()
     qapp.processEvents()
     from ..native_view import grab_window   # Qt alone cannot read the native 3D view
