@@ -7,6 +7,7 @@ rad -- a pattern search can amplify a last-bit difference a little, never
 into another choice.
 """
 
+import dataclasses
 import os
 import subprocess
 import sys
@@ -215,3 +216,25 @@ def test_contact_rows_match_numpy(lib, joe):
         assert got["numpy"][0].size > 0
         for x, y in zip(got["numpy"], got["numba"]):
             assert np.array_equal(x, y)
+
+
+@pytest.mark.parametrize("name", ["Joe", "Lili", "random"])
+def test_compiled_forward_kinematics_matches_numpy(lib, name):
+    """The streaming path's compiled FK gives the numpy reference's rotations, joints and
+    points within 1e-13 (user points a pin adds included), and is the reference itself
+    when that is selected."""
+    from core.model.characters import get_character
+    from core.retarget import kernel_fk
+    ch = _random_target(np.random.default_rng(3)) if name == "random" else get_character(name)
+    ch = dataclasses.replace(ch, point_joint=np.r_[ch.point_joint, 7],
+                             point_offset=np.r_[ch.point_offset, [[0.01, -0.02, 0.03]]])
+    q = np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER")])
+    q = q + np.random.default_rng(1).normal(0.0, 0.3, q.shape)
+    for frames in (q, q[4], q[:0]):
+        got, ref = kernel_fk.forward(ch, frames), forward(ch, frames)
+        for a in ("rotations", "positions", "points"):
+            assert getattr(got, a).shape == getattr(ref, a).shape
+            np.testing.assert_allclose(getattr(got, a), getattr(ref, a), rtol=0, atol=1e-13)
+    assert kernel_fk.forward(ch, q, joints_only=True).points.shape == (q.shape[0], 0, 3)
+    with backend("numpy"):
+        assert np.array_equal(kernel_fk.forward(ch, q).points, forward(ch, q).points)

@@ -17,8 +17,10 @@ from .guards import FOREARM_SAMPLES, SLACK, Guards, HeadGuard, TorsoGuard, head_
 class Context:
     """Per (source, target, settings) data that does not change from frame to frame."""
 
-    def __init__(self, source, target, settings):
+    def __init__(self, source, target, settings, fk=forward):
         self.source, self.target, self.settings = source, target, settings
+        #: the forward kinematics the stages use (the streaming path's is compiled)
+        self.forward = fk
         self.settings_dict = settings.to_dict()
         self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}
         self.chains_t = {s: ArmChain.build(target, s) for s in "rl"}
@@ -60,7 +62,7 @@ def solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks
         if fa.size == 0:
             break
         fr = frames[fa]
-        P2 = forward(ctx.target, q_out[fr])
+        P2 = ctx.forward(ctx.target, q_out[fr])
         i2 = np.arange(fa.size)
         err = np.linalg.norm(P2.points[i2, kk[fa]] - goal[fr], axis=1)
         keep = err > 1e-7

@@ -4,8 +4,9 @@ Measures, in one process on one core:
 
 * full-pipeline throughput (frames/s) over every clip of a library for every target,
   with the whole library in one call (:func:`retarget_batch`) and clip by clip;
-* per-frame latency (p50 / p99) when frames are streamed one at a time, as live
-  capture does (:class:`~core.retarget.stream.StreamRetargeter`);
+* per-frame latency (p50 / p99 / max, wall and thread CPU) when frames are
+  streamed one at a time, as live capture does, beside the same path on numpy
+  kinematics (:mod:`.bench_stream`);
 * an IK peer on the *same* arm goals (key point + the source's hand
   orientation): ikpy over the same seven arm DOF and limits, started from the
   direct-copy angles (:mod:`.bench_peer`): solves/s, ours one goal per call and
@@ -26,7 +27,6 @@ from ..model.characters import bundled_names, get_character
 from ..model.kinematics import forward, limit_violations
 from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, reference_normals
-from .stream import StreamRetargeter
 
 TOL = 1e-4  # 0.1 mm
 
@@ -137,24 +137,15 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         if progress:
             progress(f"{name}: {nf / dt:.0f} frames/s")
     out["frames_per_s"] = total_frames / total_time
-    # streaming latency
-    lat, cpu = [], []
-    tgt = get_character(targets[0])
-    sr = StreamRetargeter(source, tgt)
-    frames = np.concatenate([c.dof for c in clips])[:stream_frames]
-    for q in frames:
-        t, c = time.perf_counter(), time.thread_time()
-        sr.step(q)
-        lat.append(time.perf_counter() - t)
-        cpu.append(time.thread_time() - c)
-    lat, cpu = np.array(lat) * 1000, np.array(cpu) * 1000
-    out["stream"] = {"target": targets[0], "frames": int(lat.size),
-                     "p50_ms": float(np.percentile(lat, 50)), "p99_ms": float(np.percentile(lat, 99)),
-                     "max_ms": float(lat.max()),
-                     "cpu_p50_ms": float(np.percentile(cpu, 50)), "cpu_p99_ms": float(np.percentile(cpu, 99))}
+    # streaming latency, beside the same path on numpy kinematics
+    from .bench_stream import stream_row
+    out["stream"] = stream_row(source, get_character(targets[0]),
+                               np.concatenate([c.dof for c in clips])[:stream_frames])
     if progress:
-        progress(f"stream: p50 {out['stream']['p50_ms']:.2f} ms, p99 {out['stream']['p99_ms']:.2f} ms "
-                 f"(thread CPU p50 {out['stream']['cpu_p50_ms']:.2f}, p99 {out['stream']['cpu_p99_ms']:.2f})")
+        s = out["stream"]
+        progress(f"stream: p50 {s['p50_ms']:.2f} ms, p99 {s['p99_ms']:.2f} ms (thread CPU p50 "
+                 f"{s['cpu_p50_ms']:.2f}, p99 {s['cpu_p99_ms']:.2f}); numpy-kinematics peer p50 "
+                 f"{s['reference']['p50_ms']:.2f} ms")
     # peer on the same goals (a deterministic sample)
     from .bench_peer import peer_row
     rng = np.random.default_rng(0)
@@ -186,10 +177,8 @@ def format_table(r) -> str:
                  ", ".join(f"{n} {t['taken_back_frames']}" for n, t in r["targets"].items()))
     lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process, "
                  "a library per call; '1 by 1' = one retarget() call per clip)")
-    s = r["stream"]
-    lines.append(f"streamed one frame at a time onto {s['target']}: wall p50 {s['p50_ms']:.2f} ms, "
-                 f"p99 {s['p99_ms']:.2f} ms, max {s['max_ms']:.2f} ms; thread CPU p50 {s['cpu_p50_ms']:.2f} ms, "
-                 f"p99 {s['cpu_p99_ms']:.2f} ms over {s['frames']} frames")
+    from .bench_stream import format_stream
+    lines += format_stream(r["stream"])
     from .bench_peer import format_peer
     lines += format_peer(r["peer"])
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "

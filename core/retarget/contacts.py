@@ -29,7 +29,6 @@ import numpy as np
 from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 
 assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
-from ..model.kinematics import forward
 from ..model.skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
 from . import kernel
 from .fingerik import point_digit, solve_finger
@@ -145,7 +144,7 @@ def finger_contacts(job):
         for k in np.unique(mine[rows]):
             rk = rows[mine[rows] == k]
             fr = frame[rk]
-            Pt = forward(target, q_out[fr])
+            Pt = job.ctx.forward(target, q_out[fr])
             ii = np.arange(fr.size)
             goal, _ = map_fixed(Ps[fr, mine[rk]], Ps[fr, other[rk]], Pt.points[ii, other[rk]])
             now = Pt.points[ii, k]
@@ -315,7 +314,7 @@ def _excess(job, c, groups, scale, q, frames=None):
     if c.size == 0:
         return np.zeros((job.N, len(GROUPS)))
     fr = np.unique(c.frame)
-    P = forward(job.ctx.target, q[fr]).points
+    P = job.ctx.forward(job.ctx.target, q[fr]).points
     i = np.searchsorted(fr, c.frame)
     d = np.linalg.norm(P[i, c.a] - P[i, c.b], axis=1)
     return group_excess(c, groups, d, job.N, scale)

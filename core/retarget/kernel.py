@@ -459,7 +459,8 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
 
 
 def warm_up() -> float:
-    """Compile (or load from the disk cache) every kernel on a tiny problem; seconds taken."""
+    """Compile (or load from the disk cache) every kernel on a tiny problem, the streaming
+    path's (:mod:`.kernel_fk`) included; seconds taken."""
     import time
     t = time.perf_counter()
     pr = np.zeros((1, 36))
@@ -473,6 +474,8 @@ def warm_up() -> float:
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
+    from . import kernel_fk          # the streaming path's forward kinematics (imports this module)
+    kernel_fk.warm_up()
     return time.perf_counter() - t
 
 

@@ -30,7 +30,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
@@ -100,8 +99,8 @@ class Job:
 
 def poses(job):
     """Forward kinematics of the source and of the direct copy on the target."""
-    job.Ps = forward(job.ctx.source, job.q_src)
-    job.P_dir = forward(job.ctx.target, job.q_src)
+    job.Ps = job.ctx.forward(job.ctx.source, job.q_src)
+    job.P_dir = job.ctx.forward(job.ctx.target, job.q_src)
 
 
 def analysis(job):
@@ -171,7 +170,7 @@ def held_arms(job):
     that hand as solved."""
     if not any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
         return
-    P_now = forward(job.ctx.target, job.q_out)
+    P_now = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         if job.goals[s]["fixed_to_other"].any():
             frames = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
@@ -261,7 +260,7 @@ def _secondary(job):
                 fr = fr[keep]
                 if fr.size == 0:
                     continue
-                Pt = forward(target, q_out[fr])
+                Pt = job.ctx.forward(target, q_out[fr])
                 ii = np.arange(fr.size)
                 goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
                                     Pt.points[ii, other[fr]])
@@ -280,7 +279,7 @@ def diagnostics(job):
     """Per-arm key errors, per-relation key-vector errors, the relation dicts."""
     N, diag, tracks = job.N, job.diag, job.tracks
     i_all = np.arange(N)
-    Pt = forward(job.ctx.target, job.q_out)
+    Pt = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         g, d = job.goals[s], diag[s]
         k = np.maximum(g["k"], 0)

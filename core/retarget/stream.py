@@ -26,8 +26,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.characters import get_character
+from ..model.kinematics import forward
 from ..model.skeleton import N_DOF
-from . import stages
+from . import kernel_fk, stages
 from .api import RetargetResult, RetargetSettings
 from .arms import Context
 
@@ -37,15 +38,19 @@ class StreamRetargeter:
 
     ``settings`` default to :class:`.RetargetSettings` with ``g_good = 0.95`` (the
     live preview accepts a slightly lower G for latency); ``fps`` is the stream's
-    frame rate.
+    frame rate.  ``reference``: the clip path's numpy forward kinematics instead of
+    the compiled one (:mod:`.kernel_fk`) -- the streaming path as it was before,
+    kept as the benchmark's peer and the tests' reference.
     """
 
-    def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0):
+    def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0,
+                 reference=False):
         self.source = get_character(source)
         self.target = get_character(target)
         self.settings = settings or RetargetSettings(g_good=0.95)
         self.fps = float(fps)
-        self.context = Context(self.source, self.target, self.settings)
+        self.context = Context(self.source, self.target, self.settings,
+                               fk=forward if reference else kernel_fk.forward)
         self.state = {}
         self._q = np.zeros((1, N_DOF))       # the frame being retargeted (last valid one kept)
         self._seg = np.zeros(1, np.int64)
