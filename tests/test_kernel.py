@@ -238,3 +238,25 @@ def test_compiled_forward_kinematics_matches_numpy(lib, name):
     assert kernel_fk.forward(ch, q, joints_only=True).points.shape == (q.shape[0], 0, 3)
     with backend("numpy"):
         assert np.array_equal(kernel_fk.forward(ch, q).points, forward(ch, q).points)
+
+
+def test_body_depths_match_numpy():
+    """The compiled head and chest depths give the numpy reference's, points outside,
+    deep inside and missing (NaN) included."""
+    from core.retarget.guards import head_depth, torso_depth, torso_depths
+    rng = np.random.default_rng(9)
+    N, P = 40, 22
+    pts = rng.normal(0.0, 0.12, (N, P, 3))
+    pts[3, 5] = np.nan
+    origin = rng.normal(0.0, 0.02, (N, 3))
+    R = np.linalg.qr(rng.normal(size=(N, 3, 3)))[0]
+    radii, centre, half = np.array([0.09, 0.12, 0.1]), np.array([0.0, 0.05, 0.01]), np.array([0.16, 0.2, 0.1])
+    got = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            got[b] = (head_depth(pts, origin, R, radii), torso_depths(pts, origin, R, centre, half),
+                      torso_depth(pts, origin, R, centre, half))
+    assert (got["numpy"][0] > 0).sum() > N // 2 and (got["numpy"][1] == 0).any() and (got["numpy"][1] > 0).any()
+    for x, y in zip(got["numpy"], got["numba"]):
+        np.testing.assert_allclose(y, x, rtol=0, atol=1e-14)
+    assert got["numba"][1][3, 5] == 0.0

@@ -36,16 +36,36 @@ WEIGHT = 20.0
 #: depth beyond the source's that is free, metres
 SLACK = 0.002
 
+# after the constants: the kernel (imported by kernel_body) takes FOREARM_SAMPLES from here
+from . import kernel, kernel_body  # noqa: E402
+
 
 def head_depth(points, centre, R, radii):
-    """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres."""
+    """Deepest of points (N, P, 3) inside head ellipsoids (centre (N,3), R (N,3,3)), metres
+    (compiled, :func:`.kernel_body.ellipsoid_depths`, unless the numpy reference is selected)."""
+    if kernel.backend() == "numba":
+        return kernel_body.ellipsoid_depths(*_c(points, centre, R, radii)).max(-1)
     return ellipsoid_depth((points - centre[:, None]) @ R, radii).max(-1)
 
 
+def torso_depths(points, origin, R, centre, half):
+    """(N, P): how deep points (N, P, 3) lie inside chests riding on ``origin`` (N, 3),
+    ``R`` (N, 3, 3) (the vl1 joint), box centre ``centre`` (3,) in that frame, half
+    extents ``half`` (3,), metres (compiled, :func:`.kernel_body.box_depths`, unless the
+    numpy reference is selected)."""
+    if kernel.backend() == "numba":
+        return kernel_body.box_depths(*_c(points, origin, R, centre, half), ROUNDNESS)
+    return rounded_box_depth((points - origin[:, None]) @ R - centre, half)
+
+
 def torso_depth(points, origin, R, centre, half):
-    """Deepest of points (N, P, 3) inside chests riding on ``origin`` (N, 3), ``R`` (N, 3, 3)
-    (the vl1 joint), box centre ``centre`` (3,) in that frame, half extents ``half`` (3,), metres."""
-    return rounded_box_depth((points - origin[:, None]) @ R - centre, half).max(-1)
+    """Deepest of points (N, P, 3) inside chests (see :func:`torso_depths`), metres."""
+    return torso_depths(points, origin, R, centre, half).max(-1)
+
+
+def _c(*arrays):
+    """The arrays as C-contiguous float64 (the compiled kernels' layout)."""
+    return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
 
 
 @dataclass
@@ -177,8 +197,7 @@ def chest_goals(ctx, goals, moved, Ps, P_dir):
     for s in "rl":
         hand, g = HAND_SET[s], goals[s]
         N = g["k"].shape[0]
-        x = (P_dir.points[:, hand] - O[:, None]) @ R - centre                  # (N, 22, 3) chest frame
-        depth = rounded_box_depth(x, half, ROUNDNESS)
+        depth = torso_depths(P_dir.points[:, hand], O, R, centre, half)       # (N, 22)
         j = np.argmax(depth, 1)
         excess = depth[np.arange(N), j] - torso_depth(Ps.points[:, hand], Ps.positions[:, v],
                                                       Ps.rotations[:, v], cs, hs) - SLACK
@@ -188,7 +207,7 @@ def chest_goals(ctx, goals, moved, Ps, P_dir):
         out[s] = m
         if not m.any():
             continue
-        xl = x[np.arange(N), j]
+        xl = ((P_dir.points[np.arange(N), hand[j]] - O)[:, None] @ R)[:, 0] - centre   # chest frame
         ray = np.einsum("nij,nj->ni", R, xl / np.maximum(np.linalg.norm(xl, axis=1, keepdims=True), 1e-12))
         k = hand[j]
         g["k"] = np.where(m, k, g["k"])

@@ -37,8 +37,6 @@ import tempfile
 
 import numpy as np
 
-from .guards import FOREARM_SAMPLES
-
 _CHOICES = ("numba", "numpy")
 _backend = os.environ.get("SIGNRETARGET_KERNEL", "numba").strip().lower() or "numba"
 if _backend not in _CHOICES:
@@ -77,6 +75,9 @@ if not _writable_cache():
 
 from numba import config as _nb_config  # noqa: E402  (after NUMBA_CACHE_DIR is settled)
 from numba import njit  # noqa: E402
+
+# after njit: guards imports the compiled depths (kernel_body), which need it
+from .guards import FOREARM_SAMPLES  # noqa: E402
 
 if os.environ.get("NUMBA_CACHE_DIR") and not _nb_config.CACHE_DIR:
     _nb_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
@@ -460,7 +461,8 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
 
 def warm_up() -> float:
     """Compile (or load from the disk cache) every kernel on a tiny problem, the streaming
-    path's (:mod:`.kernel_fk`) included; seconds taken."""
+    path's forward kinematics (:mod:`.kernel_fk`) and the body depths (:mod:`.kernel_body`)
+    included; seconds taken."""
     import time
     t = time.perf_counter()
     pr = np.zeros((1, 36))
@@ -474,7 +476,8 @@ def warm_up() -> float:
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
-    from . import kernel_fk          # the streaming path's forward kinematics (imports this module)
+    from . import kernel_body, kernel_fk    # depths and forward kinematics (they import this module)
+    kernel_body.warm_up()
     kernel_fk.warm_up()
     return time.perf_counter() - t
 
