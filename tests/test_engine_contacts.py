@@ -88,3 +88,20 @@ def test_do_no_harm_flags_what_it_takes_back(joe, lib):
     blend = np.concatenate([res.diagnostics[s]["direct_blend"] for s in "rl"])
     assert blend.min() >= 0 and blend.max() <= 1
     assert "direct_blend" in res.frame_info(0)["r"]
+
+
+def test_pinches_pair_digits_not_their_own_tip_and_pad():
+    """A pinch is a fingertip or pad touching one of another digit of the same hand:
+    thumb and index tips touching count (each digit's tip and pad are found by the
+    digit they belong to), a digit's own tip and pad do not."""
+    from core.model.character import POINT_INDEX
+    pts = np.arange(55 * 3, dtype=float).reshape(1, 55, 3)      # every point 1.7 m from the next
+    ix = {n: POINT_INDEX[f"r_{n}"] for n in ("carpal_distal_phalanx_1_tip", "carpal_distal_phalanx_2_tip",
+                                             "distal_phalanx_3_pad_pt", "carpal_distal_phalanx_3_tip")}
+    for n in ix:
+        pts[0, ix[n]] = [0.0, 0.0, 0.001 * len(n)]                # all four within a few millimetres
+    c = source_contacts(pts, 0.18, 0.08)
+    got = {tuple(sorted((int(a), int(b)))) for a, b in zip(c.a, c.b)}
+    tip1, tip2, pad3, tip3 = ix.values()
+    pairs = lambda *ps: {tuple(sorted(p)) for p in ps}                 # noqa: E731
+    assert pairs((tip1, tip2), (tip1, tip3), (tip2, tip3), (tip1, pad3), (tip2, pad3)) == got

@@ -45,6 +45,11 @@ MAX_FINGER_CHANGE = np.radians(15.0)
 #: (side, points) of the fingertips and pads of each digit, for same-hand pinches
 _PINCH = {s: [[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"], POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]]
               for k in range(1, 6)] for s in "rl"}
+#: per side the fingertips and pads in one array, and the digit (0..4) of every point (-1: none)
+_TIPS = {s: np.array([p for digit in _PINCH[s] for p in digit]) for s in "rl"}
+_TIP_DIGIT = np.full(len(POINT_INDEX), -1)
+for _s in "rl":
+    _TIP_DIGIT[_TIPS[_s]] = np.arange(_TIPS[_s].size) // 2
 
 
 @dataclass
@@ -87,9 +92,8 @@ def source_contacts(points, hand_length, contact, pinches=True) -> Contacts:
              _rows(points, HAND_SET["r"], HEAD_SET, thr), _rows(points, HAND_SET["l"], HEAD_SET, thr)]
     if pinches:
         for s in "rl":
-            tips = np.array([p for digit in _PINCH[s] for p in digit])
-            f, a, b, d = _rows(points, tips, tips, thr, same=True)
-            other = (np.searchsorted(tips, a) // 2) != (np.searchsorted(tips, b) // 2)
+            f, a, b, d = _rows(points, _TIPS[s], _TIPS[s], thr, same=True)
+            other = _TIP_DIGIT[a] != _TIP_DIGIT[b]
             parts.append((f[other], a[other], b[other], d[other]))
     f, a, b, d = (np.concatenate(x) for x in zip(*parts))
     return Contacts(f, a, b, d)
@@ -210,7 +214,8 @@ def contact_groups(c: Contacts):
     """(rows,) group number (index into GROUPS) of each contact row."""
     ar, br = _on(c.a, HAND_SET["r"]), _on(c.b, HAND_SET["r"])
     bl, bh = _on(c.b, HAND_SET["l"]), _on(c.b, HEAD_SET)
-    return np.select([ar & bl, ar & bh, ~ar & bh, ar & br], [0, 1, 2, 3], 4)
+    # the first that holds of: ar & bl, ar & bh, ~ar & bh, ar & br; else the left pinch
+    return np.where(ar, np.where(bl, 0, np.where(bh, 1, np.where(br, 3, 4))), np.where(bh, 2, 4))
 
 
 def group_excess(c: Contacts, groups, d, N, scale=1.0):
