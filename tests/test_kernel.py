@@ -183,39 +183,43 @@ def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path)
 
 def test_analysis_pairs_match_numpy_with_ties_and_nan():
     """The compiled two-nearest search of the analysis picks the same pairs as the numpy
-    reference, exact ties (points on a grid) and missing points included."""
+    reference, exact ties (points on a grid) and missing points included; whole
+    relation tracks are the same bit for bit (one hand length, or one per frame)."""
     from core.model.character import HAND_SET, HEAD_SET
-    from core.retarget.analysis import _two_nearest
+    from core.retarget.analysis import _two_nearest, analyse
+    from core.retarget.weights import ARRAY_FIELDS
     rng = np.random.default_rng(5)
     for trial in range(60):
-        pts = rng.integers(0, 3, size=(12, 55, 3)).astype(float)
+        pts = rng.integers(0, 3, size=(12, 55, 3)).astype(float) * (0.03 if trial % 2 else 1.0)
         pts[rng.random((12, 55)) < (0.97 if trial % 5 == 0 else 0.05)] = np.nan
         for A, B in ((HAND_SET["r"], HAND_SET["l"]), (HAND_SET["l"], HEAD_SET)):
-            got = {}
-            for b in ("numpy", "numba"):
-                with backend(b):
-                    got[b] = _two_nearest(pts, A, B)
-            assert np.array_equal(got["numpy"][0], got["numba"][0])
-            assert np.array_equal(got["numpy"][1], got["numba"][1])
+            got = _two_nearest(pts, A, B), kernel.two_nearest(pts, A, B)
+            assert np.array_equal(got[0][0], got[1][0])
+            assert np.array_equal(got[0][1], got[1][1])
+        hl = 0.18 if trial % 3 else rng.uniform(0.1, 0.3, 12)
+        with backend("numpy"):
+            want = analyse(pts, hl, 0.04, 0.6, 0.3)
+        with backend("numba"):
+            have = analyse(pts, hl, 0.04, 0.6, 0.3)
+        for rel, t in want.items():
+            for f in ARRAY_FIELDS:
+                assert np.array_equal(getattr(have[rel], f), getattr(t, f)), (rel, f)
 
 
 def test_contact_rows_match_numpy(lib, joe):
-    """The compiled close-pair search of the contacts gives numpy's rows, in its order."""
-    from core.model.character import HAND_SET, HEAD_SET
-    from core.retarget.contacts import _PINCH, _rows
-    pts = forward(joe, np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER", "SMELL")])).points
+    """The compiled close-pair search of the contacts gives numpy's rows, in its order
+    (hand-hand, right hand-head and both hands' pinches have rows here)."""
+    from core.retarget.contacts import contact_groups, source_contacts
+    pts = forward(joe, np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER", "SMELL", "HESITATE")])).points
     pts[3, 33] = np.nan
-    thr = np.full(pts.shape[0], 0.04)
-    tips = np.array([p for digit in _PINCH["r"] for p in digit])
-    for A, B, same in ((HAND_SET["r"], HAND_SET["l"], False), (HAND_SET["r"], HEAD_SET, False),
-                       (tips, tips, True)):
+    for pinches in (True, False):
         got = {}
         for b in ("numpy", "numba"):
             with backend(b):
-                got[b] = _rows(pts, A, B, thr, same)
-        assert got["numpy"][0].size > 0
-        for x, y in zip(got["numpy"], got["numba"]):
-            assert np.array_equal(x, y)
+                got[b] = source_contacts(pts, 0.2, 0.25, pinches)
+        assert set(contact_groups(got["numpy"])) == ({0, 1, 3, 4} if pinches else {0, 1})
+        for f in ("frame", "a", "b", "d"):
+            assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
 
 
 @pytest.mark.parametrize("name", ["Joe", "Lili", "random"])

@@ -73,13 +73,22 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
 
     ``hand_length`` is a number or one per frame (N,) (frames of different
     characters analysed in one call).  Returns ``{relation: RelationTrack}``.
-    NaN points never become pairs.
+    NaN points never become pairs.  Compiled with the arm-IK kernel, a relation per
+    call (:func:`.kernel.relation_pairs`), unless the numpy reference is selected.
     """
     points = np.asarray(points, dtype=np.float64)
     N = points.shape[0]
     out = {}
     hl = np.asarray(hand_length, dtype=np.float64)
     lo, hi = full * hl, influence * hl
+    if kernel.backend() == "numba":
+        points = np.ascontiguousarray(points)
+        lo_n, hi_n = (np.ascontiguousarray(np.broadcast_to(x, (N,))) for x in (lo, hi))
+        for rel, (A, B) in _SETS.items():
+            key_a, key_b, sec_a, sec_b, dd, w = kernel.relation_pairs(points, A, B, secondary_threshold, lo_n, hi_n)
+            out[rel] = RelationTrack(name=rel, key_a=key_a, key_b=key_b, d1=dd[:, 0], sec_a=sec_a, sec_b=sec_b,
+                                     d2=dd[:, 1], weight=w)
+        return out
     for rel, (A, B) in _SETS.items():
         two, dd = _two_nearest(points, A, B)
         ia, ib = np.divmod(two, len(B))
@@ -96,10 +105,7 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
 def _two_nearest(points, A, B):
     """Flat indices into A x B and distances (N, 2) of the two closest pairs per frame,
     nearest first; ties go to the first pair in A x B order (exact ties are common:
-    mirror-symmetric poses).  Compiled with the arm-IK kernel
-    (:func:`.kernel.two_nearest`) unless the numpy reference is selected."""
-    if kernel.backend() == "numba":
-        return kernel.two_nearest(np.ascontiguousarray(points), A, B)
+    mirror-symmetric poses).  The numpy reference of :func:`.kernel.two_nearest`."""
     N = points.shape[0]
     D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
     D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)

@@ -71,12 +71,8 @@ class Contacts:
 
 
 def _rows(points, A, B, thr, same=False):
-    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3)
-    (compiled with the arm-IK kernel, :func:`.kernel.close_pairs`, unless the numpy
-    reference is selected)."""
-    if kernel.backend() == "numba":
-        return kernel.close_pairs(np.ascontiguousarray(points), np.asarray(A, np.int64),
-                                  np.asarray(B, np.int64), np.ascontiguousarray(thr, dtype=np.float64), same)
+    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3),
+    in (frame, a, b) order (the numpy reference of :func:`source_contacts`)."""
     D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)
     m = D <= thr[:, None, None]
     if same:
@@ -85,9 +81,35 @@ def _rows(points, A, B, thr, same=False):
     return f, A[i], B[j], D[f, i, j]
 
 
+def _pair_sets(pinches):
+    """The candidate pairs of :func:`source_contacts` set by set, in its row order: points
+    a (n,), b (n,) and the first pair of each set (sets + 1,)."""
+    sets = [(HAND_SET["r"], HAND_SET["l"], False), (HAND_SET["r"], HEAD_SET, False),
+            (HAND_SET["l"], HEAD_SET, False)]
+    sets += [(_TIPS[s], _TIPS[s], True) for s in "rl"] if pinches else []
+    a, b, starts = [], [], [0]
+    for A, B, same in sets:
+        for i, p in enumerate(A):
+            for q in B[i + 1:] if same else B:
+                if not same or _TIP_DIGIT[p] != _TIP_DIGIT[q]:
+                    a.append(p)
+                    b.append(q)
+        starts.append(len(a))
+    return np.array(a, np.int64), np.array(b, np.int64), np.array(starts, np.int64)
+
+
+_PAIR_SETS = {p: _pair_sets(p) for p in (False, True)}
+
+
 def source_contacts(points, hand_length, contact, pinches=True) -> Contacts:
-    """All contacts of the source (points (N, 55, 3)); ``contact`` in hand lengths."""
+    """All contacts of the source (points (N, 55, 3)); ``contact`` in hand lengths.  Rows
+    set by set (right x left hand, right hand x head, left hand x head, right and left
+    pinches), in (frame, a, b) order within a set; compiled with the arm-IK kernel
+    (:func:`.kernel.pair_rows`) unless the numpy reference is selected."""
     thr = np.broadcast_to(np.asarray(contact * np.asarray(hand_length), float), (points.shape[0],))
+    if kernel.backend() == "numba":
+        return Contacts(*kernel.pair_rows(np.ascontiguousarray(points, dtype=np.float64), *_PAIR_SETS[bool(pinches)],
+                                          np.ascontiguousarray(thr)))
     parts = [_rows(points, HAND_SET["r"], HAND_SET["l"], thr),
              _rows(points, HAND_SET["r"], HEAD_SET, thr), _rows(points, HAND_SET["l"], HEAD_SET, thr)]
     if pinches:

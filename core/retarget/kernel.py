@@ -476,6 +476,8 @@ def warm_up() -> float:
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
+    relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
+    pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
     from . import kernel_body, kernel_fk    # depths and forward kinematics (they import this module)
     kernel_body.warm_up()
     kernel_fk.warm_up()
@@ -518,28 +520,51 @@ def two_nearest(points, A, B):
 
 
 @njit(cache=True)
-def close_pairs(points, A, B, thr, same):
-    """Rows (frame, a, b, d) of the pairs of A x B closer than ``thr`` (N,) in points
-    (N, P, 3), in (frame, a, b) order as numpy's ``nonzero``; ``same``: A and B are
-    one set, only pairs with b after a.  As :func:`.contacts._rows`."""
-    N, na, nb = points.shape[0], A.size, B.size
+def relation_pairs(points, A, B, thr, lo, hi):
+    """One relation of :func:`.analysis.analyse` for points (N, P, 3): per frame the key
+    pair (key_a, key_b), the secondary pair (sec_a, sec_b; -1 where its distance is
+    above ``thr``), distances (N, 2) (d1; d2, inf where no secondary pair) and the
+    weight: 1 up to ``lo`` (N,), a smoothstep to 0 at ``hi`` (N,), 0 where d1 is not
+    finite.  The same operations as the numpy reference, in the same order."""
+    two, dd = two_nearest(points, A, B)
+    N, nb = points.shape[0], B.size
+    key_a, key_b = np.empty(N, np.int64), np.empty(N, np.int64)
+    sec_a, sec_b = np.full(N, -1, np.int64), np.full(N, -1, np.int64)
+    w = np.zeros(N)
+    for f in range(N):
+        key_a[f], key_b[f] = A[two[f, 0] // nb], B[two[f, 0] % nb]
+        if dd[f, 1] <= thr:
+            sec_a[f], sec_b[f] = A[two[f, 1] // nb], B[two[f, 1] % nb]
+        else:
+            dd[f, 1] = np.inf
+        if np.isfinite(dd[f, 0]):
+            x = min(max((dd[f, 0] - lo[f]) / max(hi[f] - lo[f], 1e-12), 0.0), 1.0)
+            w[f] = 1.0 - x * x * (3 - 2 * x)
+    return key_a, key_b, sec_a, sec_b, dd, w
+
+
+@njit(cache=True)
+def pair_rows(points, a, b, starts, thr):
+    """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
+    in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
+    set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference."""
+    N = points.shape[0]
     count = 0
     for rep in range(2):
         if rep == 1:
-            f_out = np.empty(count, np.int64)
-            a_out = np.empty(count, np.int64)
-            b_out = np.empty(count, np.int64)
-            d_out = np.empty(count)
+            f_out, d_out = np.empty(count, np.int64), np.empty(count)
+            a_out, b_out = np.empty(count, np.int64), np.empty(count, np.int64)
             count = 0
-        for f in range(N):
-            for i in range(na):
-                for j in range(i + 1 if same else 0, nb):
-                    dx = points[f, A[i], 0] - points[f, B[j], 0]
-                    dy = points[f, A[i], 1] - points[f, B[j], 1]
-                    dz = points[f, A[i], 2] - points[f, B[j], 2]
+        for s in range(starts.size - 1):
+            for f in range(N):
+                for k in range(starts[s], starts[s + 1]):
+                    dx = points[f, a[k], 0] - points[f, b[k], 0]
+                    dy = points[f, a[k], 1] - points[f, b[k], 1]
+                    dz = points[f, a[k], 2] - points[f, b[k], 2]
                     d = np.sqrt(dx * dx + dy * dy + dz * dz)
                     if d <= thr[f]:
                         if rep == 1:
-                            f_out[count], a_out[count], b_out[count], d_out[count] = f, A[i], B[j], d
+                            f_out[count], a_out[count], b_out[count], d_out[count] = f, a[k], b[k], d
                         count += 1
     return f_out, a_out, b_out, d_out
+
