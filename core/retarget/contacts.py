@@ -31,7 +31,7 @@ from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
 from ..model.skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
 from . import kernel
-from .fingerik import point_digit, solve_finger
+from .fingerik import JOINT_DIGIT_NUMBER, solve_finger
 from .mapping import map_fixed
 from .weights import temporal_ramp
 
@@ -206,10 +206,8 @@ def _digits(target, points, side):
     """Digit number (0..4) of side's finger each point hangs on, -1 for none."""
     n = len(target.point_joint)          # the 55, and user points a pin named
     table = np.full(n + 1, -1)
-    for k in list(HAND_SET[side]) + list(range(55, n)):
-        info = point_digit(target, int(k))
-        if info is not None and info[0] == side:
-            table[k] = DIGITS.index(info[1])
+    ks = np.r_[HAND_SET[side], 55:n]
+    table[ks] = JOINT_DIGIT_NUMBER[side][target.point_joint[ks]]
     return table[np.where(points >= 0, points, n)]
 
 

@@ -27,6 +27,9 @@ def _joint_digit(j):
 
 
 _JOINT_DIGIT = tuple(_joint_digit(j) for j in range(len(JOINT_NAMES)))
+#: per side, the digit number (0..4, in DIGITS order) of each joint on one of its fingers, -1 elsewhere
+JOINT_DIGIT_NUMBER = {s: np.array([DIGITS.index(d[1]) if d is not None and d[0] == s else -1 for d in _JOINT_DIGIT])
+                      for s in "rl"}
 
 
 def point_digit(character, k):

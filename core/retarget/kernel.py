@@ -485,7 +485,7 @@ def warm_up() -> float:
 
 
 # --------------------------------------------------------------------------
-# sensitive-point analysis
+# sensitive-point analysis and contacts
 # --------------------------------------------------------------------------
 @njit(cache=True)
 def two_nearest(points, A, B):

@@ -236,6 +236,8 @@ def no_harm(job):
 def _secondary(job):
     """Finger IK for the paper's secondary pairs."""
     target, tracks, Ps, q_out = job.ctx.target, job.tracks, job.Ps, job.q_out
+    if not any((tracks[r].sec_a >= 0).any() for r in ("r-head", "l-head", "hands")):
+        return
     for s in "rl":
         g = job.goals[s]
         rel = g["rel"]
