@@ -247,7 +247,7 @@ def test_compiled_forward_kinematics_matches_numpy(lib, name):
 def test_body_depths_match_numpy():
     """The compiled head and chest depths give the numpy reference's, points outside,
     deep inside and missing (NaN) included."""
-    from core.retarget.guards import head_depth, torso_depth, torso_depths
+    from core.retarget.guards import deepest_in_chest, head_depth, torso_depth, torso_depths
     rng = np.random.default_rng(9)
     N, P = 40, 22
     pts = rng.normal(0.0, 0.12, (N, P, 3))
@@ -259,8 +259,10 @@ def test_body_depths_match_numpy():
     for b in ("numpy", "numba"):
         with backend(b):
             got[b] = (head_depth(pts, origin, R, radii), torso_depths(pts, origin, R, centre, half),
-                      torso_depth(pts, origin, R, centre, half))
+                      torso_depth(pts, origin, R, centre, half),
+                      *deepest_in_chest(pts, np.arange(4, 15), origin, R, centre, half))
     assert (got["numpy"][0] > 0).sum() > N // 2 and (got["numpy"][1] == 0).any() and (got["numpy"][1] > 0).any()
     for x, y in zip(got["numpy"], got["numba"]):
         np.testing.assert_allclose(y, x, rtol=0, atol=1e-14)
-    assert got["numba"][1][3, 5] == 0.0
+    assert got["numba"][1][3, 5] == 0.0 and np.array_equal(got["numba"][3], got["numpy"][3])
+    assert (got["numpy"][3] > 0).any() and got["numpy"][3].max() <= 10

@@ -63,6 +63,18 @@ def torso_depth(points, origin, R, centre, half):
     return torso_depths(points, origin, R, centre, half).max(-1)
 
 
+def deepest_in_chest(points, block, origin, R, centre, half):
+    """Of the points ``block`` (a contiguous range of point indices) of points (N, P, 3),
+    per frame the first deepest inside the chests of :func:`torso_depths`: its position
+    in ``block`` (N,) and its depth (N,), metres."""
+    if kernel.backend() == "numba":
+        return kernel_body.deepest_in_box(*_c(points), int(block[0]), int(block[-1]) + 1,
+                                          *_c(origin, R, centre, half), ROUNDNESS)
+    depth = torso_depths(points[:, block], origin, R, centre, half)
+    j = np.argmax(depth, 1)
+    return j, depth[np.arange(depth.shape[0]), j]
+
+
 def _c(*arrays):
     """The arrays as C-contiguous float64 (the compiled kernels' layout)."""
     return tuple(np.ascontiguousarray(a, dtype=np.float64) for a in arrays)
@@ -197,10 +209,8 @@ def chest_goals(ctx, goals, moved, Ps, P_dir):
     for s in "rl":
         hand, g = HAND_SET[s], goals[s]
         N = g["k"].shape[0]
-        depth = torso_depths(P_dir.points[:, hand], O, R, centre, half)       # (N, 22)
-        j = np.argmax(depth, 1)
-        excess = depth[np.arange(N), j] - torso_depth(Ps.points[:, hand], Ps.positions[:, v],
-                                                      Ps.rotations[:, v], cs, hs) - SLACK
+        j, deep = deepest_in_chest(P_dir.points, hand, O, R, centre, half)
+        excess = deep - deepest_in_chest(Ps.points, hand, Ps.positions[:, v], Ps.rotations[:, v], cs, hs)[1] - SLACK
         free = np.ones(N, bool)
         free[moved[s]] = False
         m = free & ~g["fixed_to_other"] & (excess > 0)

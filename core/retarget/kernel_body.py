@@ -70,11 +70,30 @@ def box_depths(points, origin, R, centre, half, roundness):
     return out
 
 
+@njit(cache=True)
+def deepest_in_box(points, lo, hi, origin, R, centre, half, roundness):
+    """Of points[:, lo:hi] (N, P, 3), per frame the first deepest inside the rounded
+    boxes of :func:`box_depths`: its index (N,) from ``lo`` and its depth (N,)."""
+    N = points.shape[0]
+    j, deep = np.zeros(N, np.int64), np.empty(N)
+    x = np.empty(3)
+    e = 2.0 / roundness
+    for f in range(N):
+        for p in range(lo, hi):
+            _local(points, origin, R, f, p, centre, x)
+            F = np.abs(x[0] / half[0]) ** e + np.abs(x[1] / half[1]) ** e + np.abs(x[2] / half[2]) ** e
+            d = _ray_depth(F ** (roundness / 2.0), x)
+            if p == lo or d > deep[f]:
+                j[f], deep[f] = p - lo, d
+    return j, deep
+
+
 def warm_up() -> None:
     """Compile (or load from the disk cache) the depth kernels."""
     pts, o, R = np.zeros((1, 1, 3)), np.zeros((1, 3)), np.eye(3)[None]
     ellipsoid_depths(pts, o, R, np.ones(3))
     box_depths(pts, o, R, np.zeros(3), np.ones(3), ROUNDNESS)
+    deepest_in_box(pts, 0, 1, o, R, np.zeros(3), np.ones(3), ROUNDNESS)
 
 
-__all__ = ["ellipsoid_depths", "box_depths", "warm_up"]
+__all__ = ["ellipsoid_depths", "box_depths", "deepest_in_box", "warm_up"]

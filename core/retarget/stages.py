@@ -38,7 +38,7 @@ from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
 from .mapping import map_fixed
 from .pins import apply_pins, check_pins, point_names
-from .weights import raise_weights, ramp_tracks, slice_track
+from .weights import ramp_tracks
 
 #: frames per arm-IK call (one progress step each)
 CHUNK = 1024
@@ -105,25 +105,22 @@ def poses(job):
 
 def analysis(job):
     """Relation tracks of the source, with the extra weights the target needs."""
-    ctx, st, N = job.ctx, job.ctx.settings, job.N
+    ctx, st = job.ctx, job.ctx.settings
+    tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
     extra = {}
     if st.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
-        # points close although the source's are not (a big head, narrow shoulders);
-        # source and direct copy are analysed in one call
-        hl = np.r_[np.full(N, ctx.hand_length), np.full(N, ctx.target_hand_length)]
-        both = analyse(np.concatenate([job.Ps.points, job.P_dir.points]), hl, st.secondary_threshold,
-                       st.influence, st.full)
-        tracks = {rel: slice_track(t, slice(0, N)) for rel, t in both.items()}
-        extra = {rel: t.weight[N:] for rel, t in both.items()}
-    else:
-        tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
+        # points close although the source's are not (a big head, narrow shoulders)
+        extra = {rel: t.weight for rel, t in analyse(job.P_dir.points, ctx.target_hand_length,
+                                                     st.secondary_threshold, st.influence, st.full).items()}
     if st.avoid_head:
         intr = intrusion(ctx, job.Ps, job.P_dir)
         for side in "rl":
             rel = f"{side}-head"
             extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
-    job.tracks = raise_weights(tracks, extra)
+    for rel, w in extra.items():           # the tracks are the analysis's own: raised in place
+        tracks[rel].weight = np.maximum(tracks[rel].weight, w)
+    job.tracks = tracks
 
 
 def ramp(job):
