@@ -44,63 +44,50 @@ _ORDER, _PARENT, _DOFS, _COUNT, _AXIS, _SIGN = _tables()
 
 
 @njit(cache=True)
-def _dof_rotations(q, axis, sign, Rd):
-    """Rotation matrix of every DOF of one frame q (n_dof,) into Rd (n_dof, 3, 3)."""
-    for d in range(q.size):
-        a = q[d] * sign[d]
-        c, s = np.cos(a), np.sin(a)
-        k = axis[d]
-        i, j = (k + 1) % 3, (k + 2) % 3
-        Rd[d, :, :] = 0.0
-        Rd[d, k, k] = 1.0
-        Rd[d, i, i] = c
-        Rd[d, j, j] = c
-        Rd[d, i, j] = -s
-        Rd[d, j, i] = s
-
-
-@njit(cache=True)
-def _local(Rd, dofs, n, L, T):
-    """The local rotation of a joint with ``n`` DOF ``dofs`` into L (3, 3) (T: scratch)."""
-    for a in range(3):
-        for b in range(3):
-            L[a, b] = (1.0 if a == b else 0.0) if n == 0 else Rd[dofs[0], a, b]
-    for c in range(1, n):
-        R = Rd[dofs[c]]
-        for a in range(3):
-            for b in range(3):
-                T[a, b] = L[a, 0] * R[0, b] + L[a, 1] * R[1, b] + L[a, 2] * R[2, b]
-        L[:, :] = T
-
-
-@njit(cache=True)
 def _forward(dof, axis, sign, order, parent, dofs, count, off, pj, po, rot, pos, pts, points):
     """FK of every frame of dof (N, n_dof) into rot (N, J, 3, 3), pos (N, J, 3) and,
-    with ``points``, pts (N, P, 3)."""
-    Rd = np.empty((dof.shape[1], 3, 3))
+    with ``points``, pts (N, P, 3).  One function of scalar loops (quick to compile):
+    per joint the product of its DOF rotations (about principal axes), then the
+    parent's rotation times it."""
     L, T = np.empty((3, 3)), np.empty((3, 3))
     for f in range(dof.shape[0]):
-        _dof_rotations(dof[f], axis, sign, Rd)
-        R, X = rot[f], pos[f]
         for o in range(order.size):
             j = order[o]
-            _local(Rd, dofs[j], count[j], L, T)
-            p = parent[j]
-            if p < 0:
-                R[j] = L
-                X[j] = off[j]
-                continue
             for a in range(3):
                 for b in range(3):
-                    R[j, a, b] = R[p, a, 0] * L[0, b] + R[p, a, 1] * L[1, b] + R[p, a, 2] * L[2, b]
-                X[j, a] = X[p, a] + (R[p, a, 0] * off[j, 0] + R[p, a, 1] * off[j, 1] + R[p, a, 2] * off[j, 2])
+                    L[a, b] = 1.0 if a == b else 0.0
+            for c in range(count[j]):
+                d = dofs[j, c]
+                t = dof[f, d] * sign[d]
+                cs, sn = np.cos(t), np.sin(t)
+                k = axis[d]
+                u, v = (k + 1) % 3, (k + 2) % 3
+                # T = L @ Rd: columns k unchanged, u and v turned
+                for a in range(3):
+                    T[a, k] = L[a, k]
+                    T[a, u] = L[a, u] * cs + L[a, v] * sn
+                    T[a, v] = -L[a, u] * sn + L[a, v] * cs
+                for a in range(3):
+                    for b in range(3):
+                        L[a, b] = T[a, b]
+            p = parent[j]
+            for a in range(3):
+                if p < 0:
+                    for b in range(3):
+                        rot[f, j, a, b] = L[a, b]
+                    pos[f, j, a] = off[j, a]
+                    continue
+                for b in range(3):
+                    rot[f, j, a, b] = rot[f, p, a, 0] * L[0, b] + rot[f, p, a, 1] * L[1, b] + rot[f, p, a, 2] * L[2, b]
+                pos[f, j, a] = pos[f, p, a] + (rot[f, p, a, 0] * off[j, 0] + rot[f, p, a, 1] * off[j, 1]
+                                               + rot[f, p, a, 2] * off[j, 2])
         if not points:
             continue
         for k in range(pj.size):
             j = pj[k]
             for a in range(3):
-                pts[f, k, a] = X[j, a] + (R[j, a, 0] * po[k, 0] + R[j, a, 1] * po[k, 1]
-                                          + R[j, a, 2] * po[k, 2])
+                pts[f, k, a] = pos[f, j, a] + (rot[f, j, a, 0] * po[k, 0] + rot[f, j, a, 1] * po[k, 1]
+                                               + rot[f, j, a, 2] * po[k, 2])
 
 
 def forward(character, dof, joints_only: bool = False) -> Pose:
