@@ -5,8 +5,9 @@
 
 1. Window up: seconds from creating the window to its first rendered frame.
 2. The longest stall of the GUI thread (a 5 ms ``QTimer`` heartbeat records the
-   largest gap between ticks, minus the interval) while a word is opened and while
-   the target is changed, each until its retargeting is done.
+   largest gap between ticks, minus the interval) while a word is opened (read ahead,
+   and not: read in the opening worker) and while the target is changed, each until
+   its retargeting is done.
 3. Frames per second the viewport sustains with three characters: every frame
    posed and rendered synchronously (the ceiling), the posing alone, and the
    distinct frames drawn per second while the timeline plays the clip at 1x.
@@ -203,9 +204,13 @@ def main(argv=None) -> int:
     w, up_s = startup(qapp)
     w.set_library(lib)
     _wait(qapp, lambda: w.prewarmed(), 30.0)
-    open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), lambda: not w.runner.running)
+    def opened():   # the word asked for is open and retargeted
+        return not w.opening() and not w.runner.running
+    open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), opened)
     target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
-    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), lambda: not w.runner.running)
+    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), opened)
+    w.words.set_library(None)          # no read-ahead: the word is read in the opening worker
+    cold_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), opened)
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
     play_fps, clip_fps, play_cpu_ms = playback_fps(qapp, w, args.seconds)
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
@@ -219,6 +224,7 @@ def main(argv=None) -> int:
         "pose_update_ms_three_characters": pose_ms,
         "cpu_ms_per_rendered_frame": cpu_ms,
         "longest_gui_stall_ms_open_word": max(open_ms, word2_ms),
+        "longest_gui_stall_ms_open_word_not_read_ahead": cold_ms,
         "longest_gui_stall_ms_change_target": target_ms,
         "retarget_seconds_open_word": open_s,
         "retarget_seconds_change_target": target_s,

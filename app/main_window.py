@@ -13,7 +13,7 @@ import sys
 import threading
 from pathlib import Path
 
-from PySide6.QtCore import QByteArray, Qt, QTimer
+from PySide6.QtCore import QByteArray, Qt, QTimer, Signal
 from PySide6.QtGui import QIcon
 from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWindow,
                                QProgressBar, QStyle, QVBoxLayout, QWidget)
@@ -42,6 +42,7 @@ from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
 from .word_cache import WordCache
+from .word_open import WordOpener
 from .worker_priority import lower_this_thread
 
 log = logging.getLogger("signretarget")
@@ -69,7 +70,11 @@ class MainWindow(QMainWindow):
     load_bundled : bool
         Open the bundled sign library at start (tests pass False and call
         :meth:`set_library`).
+
+    Signals: ``clipOpened(Clip)`` after a clip (a word, a file, a take) is on show.
     """
+
+    clipOpened = Signal(object)
 
     def __init__(self, load_bundled: bool = True, parent=None):
         super().__init__(parent)
@@ -91,6 +96,9 @@ class MainWindow(QMainWindow):
         self._batch = None
         self._live = False
         self.words = WordCache()        # the library's words read ahead off the GUI thread
+        self.opener = WordOpener(self.words, self)   # a word not read ahead is read in a worker
+        self.opener.opened.connect(self._word_read)
+        self.opener.failed.connect(self._word_failed)
         self._loading_target = None     # the worker loading a chosen target file, if any
         self._diag_timer = QTimer(self, singleShot=True)
         self._diag_timer.timeout.connect(
@@ -301,6 +309,7 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(ENGINE_MISSING, 10000)
 
     def set_library(self, library, hint: str = "") -> None:
+        self.opener.cancel()
         self.library = library
         self.words.set_library(library)
         self.browser.set_library(library, hint)
@@ -308,14 +317,36 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(f"Library {library.name}: {len(library)} words", 5000)
 
     def open_entry(self, entry) -> None:
-        """Open a word of the current library (from memory when it was read ahead)."""
-        try:
-            clip = self.words.get(self.library, entry) or self.library.load(entry)
-        except Exception as e:
-            self.error(e)
+        """Open a word of the current library: at once when it was read ahead, else read
+        in a worker (:mod:`app.word_open`) while the word on show stays usable.  Unsaved
+        edits of the word on show are offered for saving first."""
+        pending = self.opener.pending
+        if pending is not None and pending.gloss == entry.gloss:
             return
+        self.opener.cancel()
+        if not self.editing.confirm_discard():
+            self.browser.mark_open(self.browser.open_gloss)
+            return
+        if not self.opener.request(self.library, entry):
+            self.statusBar().showMessage(f"Opening {entry.gloss}...")
+
+    def opening(self) -> str:
+        """The gloss of the word being read for opening, or "" (none)."""
+        pending = self.opener.pending
+        return pending.gloss if pending is not None else ""
+
+    def _word_read(self, entry, clip) -> None:
+        """A word requested by :meth:`open_entry` was read: show it."""
+        self.statusBar().clearMessage()
         self.set_clip(clip, gloss=entry.gloss)
-        self.words.prioritise(self.words.neighbours(self.library.entries, entry))
+        if self.library is not None:
+            self.words.prioritise(self.words.neighbours(self.library.entries, entry))
+
+    def _word_failed(self, entry, exc) -> None:
+        """A word could not be read: say so; the word on show stays, selected."""
+        self.statusBar().clearMessage()
+        self.browser.mark_open(self.browser.open_gloss)
+        self.error(exc)
 
     def open_path(self, path) -> bool:
         """Open a clip (``.sgclip``), a BVH file or a library folder; False on failure."""
@@ -344,8 +375,11 @@ class MainWindow(QMainWindow):
         """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file).
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
+        A word still being read for opening is dropped.
         """
+        self.opener.cancel()
         if not self.editing.confirm_discard():
+            self.browser.mark_open(self.browser.open_gloss)
             return
         self.cancel_retarget()
         if source is None:
@@ -366,6 +400,7 @@ class MainWindow(QMainWindow):
         self.timeline.set_clip(clip.n_frames, clip.fps)
         self.editing.clip_opened(clip, source)
         self.start_retarget()
+        self.clipOpened.emit(clip)
 
     # ---- target and retargeting ---------------------------------------------
     def choose_target(self, spec: str) -> None:
@@ -592,6 +627,8 @@ class MainWindow(QMainWindow):
         self.editing.shutdown()
         self._save()
         self.words.stop()
+        if not self.opener.shutdown(5000):
+            log.warning("reading a word did not stop within 5 s")
         self.timeline.pause()
         self.cancel_retarget()
         if not self.runner.shutdown(5000):

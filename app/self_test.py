@@ -48,12 +48,13 @@ def _open_window(qapp):
     return w
 
 
-def _load_word(w):
+def _load_word(qapp, w):
     from core.model.library import bundled_library
     lib = bundled_library()
     w.set_library(lib)
     w.set_target(TARGET)
     w.browser.select(WORD)
+    _wait(qapp, lambda: not w.opening(), TIMEOUT_S, f"opening {WORD}")
     if w.clip is None or w.clip.gloss != WORD:
         raise SelfTestError(f"the word {WORD} did not open from the bundled library ({len(lib)} words)")
     return f"library {lib.name!r}: {len(lib)} words; {WORD} opened ({w.clip.n_frames} frames)"
@@ -107,7 +108,7 @@ def run(argv=None) -> int:
         stage = "opening the main window"
         w = _open_window(qapp)
         stage = "loading a word"
-        print("self-test: " + _load_word(w), flush=True)
+        print("self-test: " + _load_word(qapp, w), flush=True)
         stage = "retargeting"
         frame, line = _retarget(qapp, w)
         print("self-test: " + line, flush=True)

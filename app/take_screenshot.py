@@ -43,6 +43,7 @@ def main(argv=None) -> int:
     qapp = QApplication.instance() or QApplication(["screenshot"])
     from .demo_clip import demo_clip
     from .main_window import MainWindow
+    from .word_open import wait_opened
     w = MainWindow(load_bundled=True)
     w.resize(1600, 1000)
     w.show()
@@ -51,6 +52,7 @@ def main(argv=None) -> int:
         time.sleep(0.02)
     try:
         w.browser.select(word)
+        wait_opened(qapp, w)
     except KeyError:
         w.set_clip(demo_clip())
     show_closest_contact(qapp, w, timeout=30)

@@ -6,7 +6,8 @@ neighbours of the word just opened first, then the others in list order, up to
 :data:`MAX_WORDS` -- and prepares the body of each word's character
 (:func:`app.character_actor.load_prepared`), so a word picked in the library opens
 from memory.  A cached clip is used only while its file is unchanged (same size and
-modification time); a word not read yet is read on the spot, as before.
+modification time).  A word not read yet is read by :meth:`WordCache.load` in the
+window's opening worker (:mod:`app.word_open`), which keeps it here too.
 """
 
 from __future__ import annotations
@@ -107,17 +108,34 @@ class WordCache:
 
     def _read(self, library, entry) -> None:
         try:
-            path = library.clip_path(entry)
-            stamp = _stamp(path)
+            stamp = _stamp(library.clip_path(entry))
             with self._lock:
-                if stamp in self._clips:
-                    return
-            clip = library.load(entry)
-            load_prepared(clip.character or STANDARD)
+                known = stamp in self._clips
+            if not known:
+                self.load(library, entry)
         except Exception:  # noqa: BLE001 - a broken word is reported when it is opened
             return
+
+    def load(self, library, entry):
+        """Read and validate ``entry``'s clip, prepare its character's body, keep the clip
+        (while ``library`` is the open one) and return a copy of it.
+
+        Thread-safe; raises what :meth:`core.model.library.Library.load` raises.  A
+        character that cannot be loaded is left to the caller (the window plays the clip
+        on the standard character and says so).
+        """
+        try:
+            stamp = _stamp(library.clip_path(entry))
+        except OSError:   # a missing file: the load says so in its own words
+            stamp = None
+        clip = library.load(entry)
+        try:
+            load_prepared(clip.character or STANDARD)
+        except Exception:  # noqa: BLE001 - see the docstring
+            pass
         with self._lock:
-            if library is self._library:
+            if library is self._library and stamp is not None:
                 self._clips[stamp] = clip
                 while len(self._clips) > MAX_WORDS:
                     self._clips.popitem(last=False)
+        return clip.copy()

@@ -100,6 +100,20 @@ def editing_window(qtbot, tmp_path, monkeypatch):
         b.done(0)
 
 
+def wait_open(qtbot, window, gloss: str, timeout: int = 20000) -> None:
+    """Select the word ``gloss`` in ``window``'s library and wait until it is on show
+    (a word not read ahead is read in a worker: ``browser.select`` only asks for it)."""
+    window.browser.select(gloss)
+    qtbot.waitUntil(lambda: not window.opening() and window.browser.open_gloss.lower() == gloss.lower(),
+                    timeout=timeout)
+
+
+@pytest.fixture
+def open_word(qtbot):
+    """``open_word(window, gloss)``: select a library word and wait until it is open."""
+    return lambda window, gloss, timeout=20000: wait_open(qtbot, window, gloss, timeout)
+
+
 @pytest.fixture(autouse=True)
 def _plotter_leak_check(request):
     """Fail a test that leaves an interactor open or registered (pyvistaqt's model)."""

@@ -11,10 +11,10 @@ pytestmark = pytest.mark.gui
 
 
 @pytest.fixture
-def win(editing_window, qtbot, lib):
+def win(editing_window, qtbot, lib, open_word):
     w = editing_window
     w.set_library(lib)
-    w.browser.select("CHIN")
+    open_word(w, "CHIN")
     qtbot.waitUntil(lambda: w.editing.doc is not None, timeout=20000)
     return w
 
@@ -53,6 +53,9 @@ def test_default_folder_is_never_the_bundled_library(win, tmp_path):
 
 def test_a_pin_on_a_user_point_is_retargeted_and_shown(win, qtbot):
     ed = win.editing
+    # once the clip is retargeted, edits are retargeted incrementally from that result: a
+    # user point added then must still reach the engine (it once did not)
+    qtbot.waitUntil(lambda: not win.runner.running and ed._base is not None, timeout=60000)
     k = POINT_INDEX["menton_pt"]
     chin = 1000.0 * ed.doc.character.point_offset[k]
     assert ed.points.add_point("mole", "skullbase", tuple(chin + (-30.0, 20.0, 0.0)))

@@ -80,9 +80,9 @@ def test_save_save_as_and_export(win, qtbot, tmp_path):
     assert (tmp_path / "b.bvh").read_text().startswith("HIERARCHY")
 
 
-def test_library_word_saved_back_and_as_new(win, qtbot, small_library):
+def test_library_word_saved_back_and_as_new(win, qtbot, small_library, open_word):
     win.set_library(small_library)
-    win.browser.select("EYE")
+    open_word(win, "EYE")
     ed = win.editing
     assert ed.doc.library == str(small_library.folder)
     ed.push(SetKeys(ed.doc, [2], [EL], [1.0]))
@@ -98,21 +98,23 @@ def test_library_word_saved_back_and_as_new(win, qtbot, small_library):
 
 
 @pytest.mark.parametrize("answer", ["cancel", "discard", "save"])
-def test_save_changes_on_opening_another_word(win, qtbot, small_library, answer):
+def test_save_changes_on_opening_another_word(win, qtbot, small_library, answer, open_word):
     win.set_library(small_library)
-    win.browser.select("EYE")
+    open_word(win, "EYE")
     ed = win.editing
     ed.push(SetKeys(ed.doc, [2], [EL], [1.2]))
     seen = []
     button = {"cancel": QMessageBox.Cancel, "discard": QMessageBox.Discard, "save": QMessageBox.Save}[answer]
     answer_box("saveChangesBox", button, qtbot, seen)
-    win.browser.select("FIGHT")
+    win.browser.select("FIGHT")              # asks at once, before the word is read
     assert seen and "EYE" in seen[0]
     saved = load_library(small_library.folder).load("EYE").dof[2, EL]
     if answer == "cancel":
-        assert win.clip.gloss == "EYE" and win.isWindowModified()
+        assert not win.opening() and win.clip.gloss == "EYE" and win.isWindowModified()
+        assert win.browser.tree.currentItem().text(0) == "EYE"      # the selection goes back
     else:
-        assert win.clip.gloss == "FIGHT" and not win.isWindowModified()
+        qtbot.waitUntil(lambda: win.clip.gloss == "FIGHT", timeout=20000)
+        assert not win.isWindowModified() and len(seen) == 1
         assert (saved == pytest.approx(1.2)) == (answer == "save")
 
 

@@ -10,10 +10,10 @@ pytestmark = pytest.mark.gui
 
 
 @pytest.fixture
-def win(editing_window, qtbot, lib):
+def win(editing_window, qtbot, lib, open_word):
     w = editing_window
     w.set_library(lib)
-    w.browser.select("CHIN")
+    open_word(w, "CHIN")
     qtbot.waitUntil(lambda: w.result is not None, timeout=60000)
     return w
 

@@ -15,10 +15,10 @@ EL = dof("r_elbow_flexion")
 
 
 @pytest.fixture
-def win(editing_window, qtbot, lib):
+def win(editing_window, qtbot, lib, open_word):
     w = editing_window
     w.set_library(lib)
-    w.browser.select("HEAD")
+    open_word(w, "HEAD")
     qtbot.waitUntil(lambda: w.result is not None and w.editing._base is not None, timeout=60000)
     return w
 

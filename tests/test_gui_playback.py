@@ -80,10 +80,10 @@ def test_playback_timer_waits_for_the_next_frame(make_window, qtbot):
     assert not w.timeline._timer.isActive()
 
 
-def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_window, qtbot, lib):
+def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_window, qtbot, lib, open_word):
     w = make_window()
     w.set_library(lib)
-    w.browser.select("EYE")
+    open_word(w, "EYE")
     qtbot.waitUntil(lambda: w.result is not None, timeout=30000)
     w.timeline.play()
     qtbot.waitUntil(lambda: w.timeline.frame >= 8, timeout=10000)

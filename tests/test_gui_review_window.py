@@ -27,8 +27,8 @@ def window(qtbot, small_library):
     w.close()
 
 
-def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot, small_library):
-    window.browser.select("EYE")
+def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot, small_library, open_word):
+    open_word(window, "EYE")
     qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE", timeout=5000)
     panel = window.review.panel
     assert "EYE" in panel.heading.text() and panel.on.currentData() == "Lisa"
@@ -42,7 +42,7 @@ def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot
     r = load_reviews(small_library.folder).get("EYE", "Lisa")
     assert (r.status, r.reviewer, r.aspects, r.note) == ("needs-work", "anna", ("contact",),
                                                          "index finger lands on the nose")
-    window.browser.select("FIGHT")
+    open_word(window, "FIGHT")
     qtbot.waitUntil(lambda: panel.gloss == "FIGHT", timeout=5000)
     window.review.actions["review_approve"].trigger()
     f = window.review.filter
@@ -59,7 +59,7 @@ def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot
     # a note typed and not saved is kept when another word is opened
     panel.on.setCurrentIndex(0)
     panel.note.setPlainText("stiff")
-    window.browser.select("HUMAN")
+    open_word(window, "HUMAN")
     qtbot.waitUntil(lambda: panel.gloss == "HUMAN", timeout=5000)
     assert load_reviews(small_library.folder).get("FIGHT", "Lisa").note == "stiff"
 
@@ -95,10 +95,10 @@ def test_study_from_the_dialog_to_the_results(window, qtbot, small_library, tmp_
     rep.close()
 
 
-def test_word_exported_to_elan_with_its_three_pane_video(window, qtbot, tmp_path):
+def test_word_exported_to_elan_with_its_three_pane_video(window, qtbot, tmp_path, open_word):
     import imageio_ffmpeg
     import pympi
-    window.browser.select("EYE")
+    open_word(window, "EYE")
     qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE" and not window.runner.running, timeout=20000)
     window.review.set_status("needs-work")
     timer = window.review.export_word_video(tmp_path / "eye.eaf")

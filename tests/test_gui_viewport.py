@@ -37,8 +37,8 @@ def drawn_pixels(pane):
     return int((diff > 30).sum())
 
 
-def test_word_plays_and_every_pane_shows_a_character(window, qtbot):
-    window.browser.select("EYE")
+def test_word_plays_and_every_pane_shows_a_character(window, qtbot, open_word):
+    open_word(window, "EYE")
     assert window.clip.gloss == "EYE"
     panes = pane_images(window)
     for k, pane in enumerate(panes):
@@ -50,8 +50,8 @@ def test_word_plays_and_every_pane_shows_a_character(window, qtbot):
     assert window.viewport.frame == window.timeline.frame
 
 
-def test_retargeted_hand_moves_between_frames(window, qtbot):
-    window.browser.select("EYE")
+def test_retargeted_hand_moves_between_frames(window, qtbot, open_word):
+    open_word(window, "EYE")
     qtbot.waitUntil(lambda: not window.runner.running, timeout=20000)
     window.timeline.first()
     first = pane_images(window)[2].astype(int)
@@ -69,8 +69,8 @@ def test_retargeted_hand_moves_between_frames(window, qtbot):
     assert np.linalg.norm(pts1[ltip] - pts0[ltip]) < 1e-6
 
 
-def test_two_panes_hides_the_direct_copy(window, qtbot):
-    window.browser.select("FIGHT")
+def test_two_panes_hides_the_direct_copy(window, qtbot, open_word):
+    open_word(window, "FIGHT")
     window.actions_by_name["two_panes"].trigger()
     assert window.viewport.two_panes
     panes = pane_images(window, 2)
@@ -79,8 +79,8 @@ def test_two_panes_hides_the_direct_copy(window, qtbot):
     assert not window.viewport.two_panes
 
 
-def test_camera_presets_change_the_view_and_export_png(window, tmp_path):
-    window.browser.select("EYE")
+def test_camera_presets_change_the_view_and_export_png(window, tmp_path, open_word):
+    open_word(window, "EYE")
     front = window.viewport.grab_image()
     window.actions_by_name["cam_side"].trigger()
     side = window.viewport.grab_image()
@@ -93,8 +93,8 @@ def test_camera_presets_change_the_view_and_export_png(window, tmp_path):
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
-def test_markers_and_pairs_follow_the_frame(window, qtbot):
-    window.browser.select("EYE")
+def test_markers_and_pairs_follow_the_frame(window, qtbot, open_word):
+    open_word(window, "EYE")
     window.actions_by_name["markers"].setChecked(True)
     a = window.viewport.actors["source"]
     assert a.markers.GetVisibility()
@@ -106,8 +106,8 @@ def test_markers_and_pairs_follow_the_frame(window, qtbot):
     assert d > 0
 
 
-def test_shortcuts_drive_the_timeline(window, qtbot):
-    window.browser.select("EYE")
+def test_shortcuts_drive_the_timeline(window, qtbot, open_word):
+    open_word(window, "EYE")
     window.activateWindow()
     with warnings.catch_warnings():  # no window manager under Xvfb: activate by hand
         warnings.simplefilter("ignore", DeprecationWarning)

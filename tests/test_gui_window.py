@@ -18,14 +18,14 @@ from core.model.clip import load_clip
 from core.model.kinematics import forward
 from core.model.library import write_library
 
-from conftest import sweep_clip
+from conftest import sweep_clip, wait_open
 
 pytestmark = pytest.mark.gui
 
 
-def open_word(w, qtbot, lib, gloss):
+def open_retargeted(w, qtbot, lib, gloss):
     w.set_library(lib)
-    w.browser.select(gloss)
+    wait_open(qtbot, w, gloss)
     qtbot.waitUntil(lambda: w.result is not None, timeout=30000)
 
 
@@ -33,7 +33,7 @@ def open_word(w, qtbot, lib, gloss):
 def test_clap_frame_1_diagnostics_are_the_distances_of_that_frame(make_window, qtbot, lib, joe):
     w = make_window()
     w.set_target("Lisa")
-    open_word(w, qtbot, lib, "CLAP")
+    open_retargeted(w, qtbot, lib, "CLAP")
     w.timeline.set_frame(0)
     rels = w.diagnostics.frame_relations
     assert rels, "CLAP frame 1 has the hand-hand relation"
@@ -55,6 +55,7 @@ def test_library_selection_follows_the_open_word(make_window, qtbot, small_libra
     w = make_window()
     w.set_library(small_library)
     w.open_entry(small_library.entries[2])
+    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == small_library.entries[2].gloss)
     assert w.browser.tree.currentItem().text(0) == small_library.entries[2].gloss
     w.set_clip(sweep_clip(5, gloss="ELSEWHERE"))
     assert w.browser.tree.selectedItems() == []
@@ -108,7 +109,8 @@ def test_enter_and_down_in_the_search_reach_the_only_match(make_window, qtbot, s
     assert w.browser.tree.currentItem().text(0) == "FIGHT"
     with qtbot.waitSignal(w.browser.entryActivated, timeout=2000) as sig:
         qtbot.keyClick(w.browser.search, Qt.Key_Return)
-    assert sig.args[0].gloss == "FIGHT" and w.clip.gloss == "FIGHT"
+    assert sig.args[0].gloss == "FIGHT"
+    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == "FIGHT")
 
 
 def test_batch_over_an_existing_library_asks_then_writes_a_new_version(qtbot, small_library, tmp_path):
@@ -149,7 +151,8 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
     w = make_window()
     w.open_batch_result(written[0])
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
-    assert w.clip is not None and w.source.name == "Susan"
+    qtbot.waitUntil(lambda: w.clip is not None)
+    assert w.source.name == "Susan"
     assert w.viewport.titles[0].GetText(7) == "Susan: retargeted from Joe"
 
 
@@ -158,7 +161,7 @@ def test_png_export_is_named_word_target_frame_with_a_caption(make_window, qtbot
     from app.export_png import default_name
     w = make_window()
     w.set_target("Lisa")
-    open_word(w, qtbot, small_library, "EYE")
+    open_retargeted(w, qtbot, small_library, "EYE")
     w.timeline.set_frame(6)
     assert default_name(w.clip.gloss, w.target.name, w.timeline.frame) == "eye-lisa-007.png"
     caption = w.caption()
@@ -221,7 +224,7 @@ def test_follow_contact_frames_both_key_points_in_every_pane(make_window, qtbot,
     w = make_window()
     w.resize(1400, 850)
     w.set_target("Lisa")
-    open_word(w, qtbot, lib, "EYE")
+    open_retargeted(w, qtbot, lib, "EYE")
     frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
     w.actions_by_name["follow_contact"].setChecked(True)
     assert w.viewport.follow == "contact"
@@ -253,7 +256,7 @@ def test_follow_contact_frames_both_key_points_in_every_pane(make_window, qtbot,
 def test_face_and_hands_views_and_direct_copy_offset_label(make_window, qtbot, lib):
     w = make_window()
     w.set_target("Lisa")
-    open_word(w, qtbot, lib, "EYE")
+    open_retargeted(w, qtbot, lib, "EYE")
     frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
     w.timeline.set_frame(frames[len(frames) // 2])
     vp = w.viewport
@@ -274,11 +277,11 @@ def test_face_and_hands_views_and_direct_copy_offset_label(make_window, qtbot, l
     assert labels.GetValue(0) == f"{d:.1f} cm, {d - d0:+.1f}"
 
 
-def test_wheel_zooms_toward_the_cursor(make_window, qtbot, small_library):
+def test_wheel_zooms_toward_the_cursor(make_window, qtbot, small_library, open_word):
     from app.viewport import zoom_toward
     w = make_window()
     w.set_library(small_library)
-    w.browser.select("EYE")
+    open_word(w, "EYE")
     vp = w.viewport
     vp.render_now()
     ren = vp.plotter.renderers[0]
@@ -307,7 +310,7 @@ def test_wheel_zooms_toward_the_cursor(make_window, qtbot, small_library):
 def test_tooltips_explain_g_its_terms_distances_flags_and_contact_classes(make_window, qtbot, lib):
     w = make_window()
     w.set_target("Lisa")
-    open_word(w, qtbot, lib, "EYE")
+    open_retargeted(w, qtbot, lib, "EYE")
     frames = [i for i, r in enumerate(w.result.diagnostics["relations"]) if r]
     w.timeline.set_frame(frames[len(frames) // 2])
     tips = {}
@@ -336,13 +339,13 @@ def test_tooltips_explain_g_its_terms_distances_flags_and_contact_classes(make_w
 
 
 # ---- 8. smoothness -----------------------------------------------------------------------
-def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qtbot, small_library):
+def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qtbot, small_library, open_word):
     w = make_window()
     qtbot.waitUntil(w.prewarmed, timeout=30000)            # bundled bodies prepared off the GUI thread
     from app.character_actor import _CACHE
     assert len(_CACHE) >= 6
     w.set_library(small_library)
-    w.browser.select("EYE")
+    open_word(w, "EYE")
     a = w.viewport.actors["source"]
     assert a.actors == [a.body.actor]                       # one draw call for the whole body
     mesh = a.body.mesh

@@ -36,7 +36,7 @@ def test_the_spec_keeps_every_qt_and_vtk_module_in_use(qtbot, tmp_path):
     w.show()
     w.set_library(bundled_library())
     w.browser.select("EYE")
-    qtbot.waitUntil(lambda: not w.runner.running, timeout=60000)
+    qtbot.waitUntil(lambda: w.clip is not None and not w.runner.running, timeout=60000)
     w.actions_by_name["markers"].setChecked(True)
     w.viewport.grab_image()
     help.show_guide(w).done(0)

@@ -51,6 +51,7 @@ def scripted_window(qapp, word=None):
     of the bundled library opened and retargeted."""
     from core.model.library import bundled_library
     from ..main_window import MainWindow
+    from ..word_open import wait_opened
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)
     w.show()
@@ -58,6 +59,7 @@ def scripted_window(qapp, word=None):
     if word is not None:
         w.set_library(bundled_library())
         w.browser.select(word)
+        wait_opened(qapp, w)
         wait_retargeted(qapp, w)
     return w
 
@@ -74,7 +76,7 @@ def main(argv=None) -> int:
     if cleanup:
         _show_cleanup(w, qapp)
     else:
-        _show_curves(w, bundled_library())
+        _show_curves(w, qapp, bundled_library())
     spin(qapp, 0.5)
     wait_retargeted(qapp, w)
     w.timeline.set_frame(20)
@@ -89,12 +91,14 @@ def main(argv=None) -> int:
     return 0 if ok else 1
 
 
-def _show_curves(w, library) -> None:
+def _show_curves(w, qapp, library) -> None:
     from PySide6.QtCore import Qt
     from core.editing import SetKeys
     from core.model.skeleton import dof
+    from ..word_open import wait_opened
     w.set_library(library)
     w.browser.select("EYE")
+    wait_opened(qapp, w)
     ed = w.editing
     ed.curves_dock.raise_()
     w.resizeDocks([ed.curves_dock], [380], Qt.Vertical)

@@ -67,7 +67,7 @@ class ReviewController(QObject):
         window.browser.extra_filters.append(self._passes)
         self.actions = self._menu()
         window.browser.libraryChanged.connect(self._library_changed)
-        window.browser.entryActivated.connect(lambda _e: QTimer.singleShot(0, self.refresh_word))
+        window.clipOpened.connect(lambda _clip: self.refresh_word())
         window.target_picker.targetChosen.connect(lambda _t: QTimer.singleShot(0, self.refresh_word))
         window.installEventFilter(self)
         self._library_changed(window.library)

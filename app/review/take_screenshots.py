@@ -57,6 +57,7 @@ def main(argv=None) -> int:
     from core.review.study import make_study
 
     from ..main_window import MainWindow
+    from ..word_open import wait_opened
     from .report_dialog import ReportDialog
     from .trial_window import TrialWindow
     tmp = Path(tempfile.mkdtemp(prefix="srreview-"))
@@ -88,6 +89,7 @@ def main(argv=None) -> int:
     w.set_library(lib)
     w.set_target("Lisa")
     w.browser.select("EYE")
+    wait_opened(qapp, w)
     t_end = time.perf_counter() + 30
     while w.runner.running and time.perf_counter() < t_end:
         _pump(qapp, 0.05)

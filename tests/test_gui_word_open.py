@@ -1,0 +1,155 @@
+"""Opening a word off the GUI thread (issue 14): a word not read ahead is read in a worker
+and shown in one step; the latest request wins; errors reach the error dialog; edits in
+progress are never lost (pytest-qt under Xvfb, real library files)."""
+
+import threading
+
+import pytest
+from PySide6.QtCore import QTimer
+from PySide6.QtWidgets import QApplication, QMessageBox
+
+from app import word_cache
+from app.error_dialog import open_error_boxes
+from core.editing import SetKeys
+from core.model.skeleton import dof
+
+pytestmark = pytest.mark.gui
+EL = dof("r_elbow_flexion")
+
+
+@pytest.fixture
+def cold(monkeypatch):
+    """Nothing is read ahead: every word opened is read in the opening worker."""
+    monkeypatch.setattr(word_cache, "MAX_WORDS", 0)
+
+
+class Gate:
+    """Holds the reading of some words of a library until released; records the threads
+    that read each word (the library's own ``load`` does the reading)."""
+
+    def __init__(self, library, glosses):
+        self.glosses, self.open = set(glosses), threading.Event()
+        self.threads = {}
+        real = library.load
+
+        def load(entry):
+            self.threads[entry.gloss] = threading.current_thread()
+            if entry.gloss in self.glosses:
+                self.open.wait(20)
+            return real(entry)
+        library.load = load
+
+
+def shown(w) -> tuple:
+    """What the window shows of its clip: gloss, frames of clip, document, timeline, panes."""
+    return (w.clip.gloss if w.clip else None, w.clip.n_frames if w.clip else None,
+            w.editing.doc.clip.gloss if w.editing.doc else None, w.timeline.n_frames,
+            w.viewport.poses["source"].points.shape[0] if w.clip else None)
+
+
+def press_later(name, button, seen):
+    """Press ``button`` of the message box ``name`` once it is open (it runs modally)."""
+    def press():
+        for b in QApplication.topLevelWidgets():
+            if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
+                seen.append(b.text())
+                b.button(button).click()
+                return
+        QTimer.singleShot(20, press)
+    QTimer.singleShot(20, press)
+
+
+def test_a_word_not_read_ahead_opens_in_a_worker_all_at_once(make_window, qtbot, small_library, cold,
+                                                            open_word):
+    w = make_window()
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    before = shown(w)
+    gate = Gate(small_library, ["EYE"])
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append((clip.gloss, shown(w))))
+    w.browser.select("EYE")
+    assert w.opening() == "EYE" and w.statusBar().currentMessage() == "Opening EYE..."
+    qtbot.wait(100)                                  # the GUI runs on while the word is read
+    assert shown(w) == before and opened == []       # the word on show is whole and untouched
+    gate.open.set()
+    qtbot.waitUntil(lambda: not w.opening(), timeout=20000)
+    assert gate.threads["EYE"] is not threading.main_thread()
+    assert [g for g, _ in opened] == ["EYE"]
+    n = small_library.load(small_library.entry("EYE")).n_frames
+    assert opened[0][1] == ("EYE", n, "EYE", n, n)   # clip, document, timeline and panes together
+    assert w.browser.tree.currentItem().text(0) == "EYE" and w.statusBar().currentMessage() == ""
+
+
+def test_the_latest_request_wins(make_window, qtbot, small_library, cold):
+    w = make_window()
+    w.set_library(small_library)
+    gate = Gate(small_library, ["EYE"])
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
+    w.browser.select("EYE")                          # held in its worker
+    w.browser.select("FIGHT")
+    qtbot.waitUntil(lambda: opened == ["FIGHT"], timeout=20000)
+    gate.open.set()                                  # EYE's late result is dropped
+    qtbot.wait(300)
+    assert opened == ["FIGHT"] and w.clip.gloss == "FIGHT" and not w.opening()
+    assert w.browser.tree.currentItem().text(0) == "FIGHT"
+
+
+def test_a_word_read_ahead_opens_at_once(make_window, qtbot, small_library):
+    w = make_window()
+    w.set_library(small_library)
+    entry = small_library.entry("FIGHT")
+    qtbot.waitUntil(lambda: w.words.get(small_library, entry) is not None, timeout=20000)
+    w.browser.select("FIGHT")
+    assert w.clip.gloss == "FIGHT" and not w.opening()
+
+
+def test_a_broken_word_reaches_the_error_dialog_and_the_open_word_stays(make_window, qtbot, small_library,
+                                                                       cold, open_word):
+    w = make_window()
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    small_library.clip_path(small_library.entry("EYE")).write_text('{"format": "signretarget-clip"')
+    w.browser.select("EYE")
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
+    text = open_error_boxes()[0].text()
+    assert "eye" in text.lower() and "\n" not in text and "Traceback" not in text
+    assert not w.opening() and w.clip.gloss == "HUMAN"
+    assert w.browser.tree.currentItem().text(0) == "HUMAN"        # the selection goes back
+
+
+def test_an_edit_made_while_a_word_is_read_is_asked_about_again(editing_window, qtbot, small_library,
+                                                                cold, open_word):
+    w = editing_window
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    gate = Gate(small_library, ["EYE"])
+    w.browser.select("EYE")                          # nothing to save yet: no question
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))       # the window stays usable: an edit
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
+    gate.open.set()
+    qtbot.waitUntil(lambda: bool(seen), timeout=20000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=5000)
+    assert "HUMAN" in seen[0]
+    assert w.clip.gloss == "HUMAN" and w.isWindowModified() and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
+    assert w.browser.tree.currentItem().text(0) == "HUMAN"
+
+
+def test_closing_while_a_word_is_read_applies_nothing(qtbot, small_library, cold):
+    from app.main_window import MainWindow
+    w = MainWindow(load_bundled=False)
+    w.show()
+    qtbot.waitExposed(w)
+    w.set_library(small_library)
+    gate = Gate(small_library, ["EYE"])
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
+    w.browser.select("EYE")
+    threading.Timer(0.3, gate.open.set).start()
+    w.close()                                        # waits for the reading worker, drops its result
+    qtbot.wait(200)
+    assert opened == [] and w.clip is None
+    w.deleteLater()
