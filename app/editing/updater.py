@@ -34,8 +34,10 @@ class Base:
 
 
 def points_key(character) -> bytes:
-    """Bytes that change whenever a character's sensitive points move."""
-    return character.point_joint.tobytes() + character.point_offset.tobytes()
+    """Bytes that change whenever a character's sensitive points move, or a user point
+    (``extra_points``) is added, moved or removed."""
+    return character.point_joint.tobytes() + character.point_offset.tobytes() + \
+        repr(character.extra_points).encode()
 
 
 @dataclass
