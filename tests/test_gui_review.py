@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 from PySide6.QtCore import Qt
+from PySide6.QtGui import QImage
 from PySide6.QtWidgets import QAbstractButton, QLabel, QLineEdit, QWidget
 
 from app.review.trial_window import TrialWindow
@@ -125,3 +126,42 @@ def test_closing_while_the_trials_are_prepared_is_safe(qtbot, session, lib):
     w.close()
     qtbot.wait(3000)                                    # the worker finishes (or stops) after the close
     assert w.clips is None and Session.open(session.path).done == 0
+
+
+@pytest.mark.parametrize("widget", ["native", "qopengl"])
+def test_the_stimulus_is_drawn_on_the_native_view_or_the_qopengl_fallback(qtbot, session, lib, monkeypatch,
+                                                                         widget):
+    """The pane is VTK in a native window, as in the main window (``SIGNRETARGET_GL_WIDGET
+    =qopengl``: pyvistaqt's widget); either way a screenshot of the whole window shows the
+    character and the answer keys work."""
+    from PySide6.QtWidgets import QApplication
+    from pyvistaqt import QtInteractor
+    from app.native_view import WIDGET_ENV, NativeInteractor, grab_window
+    from app.viewport import BACKGROUND
+    if widget == "native" and QApplication.instance().platformName() != "xcb":
+        pytest.skip("the native view is tested on X11")
+    monkeypatch.setenv(WIDGET_ENV, widget)
+    w = TrialWindow(session, lib)
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w)
+    w.activateWindow()
+    qtbot.waitUntil(lambda: w.ready and w.trial is not None, timeout=30000)
+    assert isinstance(w.view.plotter, NativeInteractor if widget == "native" else QtInteractor)
+    w.view.stop()
+    w.view.show_frame(w.view.n_frames() // 2)
+    img = grab_window(w).toImage().convertToFormat(QImage.Format_RGB888)
+    dpr = img.devicePixelRatio()
+    arr = np.frombuffer(img.constBits(), np.uint8).reshape(img.height(), img.bytesPerLine())
+    arr = arr[:, :3 * img.width()].reshape(img.height(), img.width(), 3)
+    p = w.view.plotter
+    x0, y0 = (int(c * dpr) for c in (p.mapTo(w, p.rect().topLeft()).x(), p.mapTo(w, p.rect().topLeft()).y()))
+    pane = arr[y0:y0 + int(p.height() * dpr), x0:x0 + int(p.width() * dpr)].astype(float)
+    drawn = (np.abs(pane - np.array(BACKGROUND) * 255).sum(axis=2) > 30).mean()
+    assert 0.02 < drawn < 0.6, drawn                    # a character, not a blank or garbage pane
+    first = w.trial
+    qtbot.keyClick(w, Qt.Key_R)
+    qtbot.waitUntil(lambda: w.trial != first, timeout=5000)
+    _h, answers, _e, _rec = read_events(session.path)
+    assert [a.answer for a in answers] == ["recognised"]
+    w.close()

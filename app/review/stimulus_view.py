@@ -4,7 +4,9 @@ Every trial is drawn alike whatever its condition: the same shirt colour, the
 same background, the same camera, no title and no markers -- only the
 character (and so its body shape) differs between targets.  Playback follows
 the wall clock at the clip's frame rate (late frames are dropped, the sign is
-never slowed down).
+never slowed down).  The pane is drawn like the main window's viewport: by VTK
+straight into a native window (:func:`app.native_view.make_interactor`, with the
+same ``SIGNRETARGET_GL_WIDGET=qopengl`` fallback to pyvistaqt's widget).
 """
 
 from __future__ import annotations
@@ -13,11 +15,11 @@ import numpy as np
 import pyvista as pv
 from PySide6.QtCore import QElapsedTimer, QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
-from pyvistaqt import QtInteractor
 
 from core.model.kinematics import forward
 
 from ..character_actor import CharacterActor
+from ..native_view import make_interactor
 from ..viewport import BACKGROUND, CAMERAS, VIEW_ANGLE
 
 #: the one shirt colour of every stimulus (neither the viewport's direct nor its retargeted colour)
@@ -33,7 +35,7 @@ class StimulusView(QWidget):
 
     def __init__(self, parent=None):
         super().__init__(parent)
-        self.plotter = QtInteractor(self, shape=(1, 1), auto_update=False, multi_samples=1, lighting="none")
+        self.plotter = make_interactor(self, shape=(1, 1), multi_samples=1, lighting="none")
         lay = QVBoxLayout(self)
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plotter)

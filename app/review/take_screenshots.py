@@ -57,6 +57,7 @@ def main(argv=None) -> int:
     from core.review.study import make_study
 
     from ..main_window import MainWindow
+    from ..native_view import grab_window   # Qt alone cannot read the native 3D views
     from ..word_open import wait_opened
     from .report_dialog import ReportDialog
     from .trial_window import TrialWindow
@@ -75,7 +76,7 @@ def main(argv=None) -> int:
     t.view.show_frame(t.view.n_frames() // 2)
     t.comment.setText("")
     _pump(qapp)
-    t.grab().save(str(out / "review-trial.png"))
+    grab_window(t).save(str(out / "review-trial.png"))
     t.close()
     # the main window with the review panel
     store = load_reviews(lib.folder)
@@ -99,7 +100,6 @@ def main(argv=None) -> int:
     w.timeline.set_frame(w.timeline.n_frames // 2)
     _pump(qapp, 0.5)
     w.viewport.render_now()
-    from ..native_view import grab_window   # Qt alone cannot read the native 3D view
     grab_window(w).save(str(out / "review-panel.png"))
     # the results of two scripted reviewers
     result = build_result(_scripted_sessions(study, tmp), lib, True, say=lambda m: None)
