@@ -27,6 +27,7 @@ from core.skeletons.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
 from .native_view import make_interactor
+from .pane_title import least_half_height, make_title
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
@@ -129,8 +130,7 @@ class Viewport(QWidget):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
             self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
-            self.titles.append(self.plotter.add_text(" ", position="upper_edge", font_size=10,
-                                                     color=(0.1, 0.1, 0.15)))
+            self.titles.append(make_title(self.plotter.renderer, (0.1, 0.1, 0.15)))
         self.plotter.link_views()
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
         self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
@@ -225,8 +225,12 @@ class Viewport(QWidget):
         self.request_render()
 
     def set_title(self, role: str, text: str) -> None:
-        self.titles[ROLES.index(role)].SetText(7, text)  # vtkCornerAnnotation.UpperEdge
+        self.titles[ROLES.index(role)].SetInput(text)
         self.request_render()
+
+    def title(self, role: str) -> str:
+        """The title shown over the pane of ``role``."""
+        return self.titles[ROLES.index(role)].GetInput()
 
     def set_pairs(self, role: str, pairs) -> None:
         """Highlighted pairs of a pane; see :meth:`CharacterActor.set_pairs`."""
@@ -391,7 +395,7 @@ class Viewport(QWidget):
         _, _, hw, hh = CAMERAS[self.camera_preset]
         cols = 2 if self.two_panes else 3
         w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)
-        half_h = max(hh, hw * h / w)
+        half_h = max(hh, hw * h / w, least_half_height(hh, h))   # the heads below the titles
         cam = self.plotter.renderers[0].camera
         focal = np.asarray(cam.focal_point)
         v = np.asarray(cam.position) - focal

@@ -153,7 +153,7 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
     qtbot.waitUntil(lambda: w.clip is not None)
     assert w.source.name == "Susan"
-    assert w.viewport.titles[0].GetText(7) == "Susan: retargeted from Joe"
+    assert w.viewport.title("source") == "Susan: retargeted from Joe"
 
 
 # ---- 5. PNG export ------------------------------------------------------------------
