@@ -309,7 +309,7 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(ENGINE_MISSING, 10000)
 
     def set_library(self, library, hint: str = "") -> None:
-        self.opener.cancel()
+        self._drop_opening()
         self.library = library
         self.words.set_library(library)
         self.browser.set_library(library, hint)
@@ -323,7 +323,7 @@ class MainWindow(QMainWindow):
         pending = self.opener.pending
         if pending is not None and pending.gloss == entry.gloss:
             return
-        self.opener.cancel()
+        self._drop_opening()
         if not self.editing.confirm_discard():
             self.browser.mark_open(self.browser.open_gloss)
             return
@@ -334,6 +334,11 @@ class MainWindow(QMainWindow):
         """The gloss of the word being read for opening, or "" (none)."""
         pending = self.opener.pending
         return pending.gloss if pending is not None else ""
+
+    def _drop_opening(self) -> None:
+        """Forget the word being read, if any (and its "Opening..." message)."""
+        if self.opener.cancel():
+            self.statusBar().clearMessage()
 
     def _word_read(self, entry, clip) -> None:
         """A word requested by :meth:`open_entry` was read: show it."""
@@ -377,7 +382,7 @@ class MainWindow(QMainWindow):
         ``gloss``: the library word it was opened from (selected in the library), if any.
         A word still being read for opening is dropped.
         """
-        self.opener.cancel()
+        self._drop_opening()
         if not self.editing.confirm_discard():
             self.browser.mark_open(self.browser.open_gloss)
             return

@@ -63,9 +63,11 @@ class WordOpener(QObject):
         self.pool.start(w)
         return False
 
-    def cancel(self) -> None:
-        """Forget the word being read (its result will be dropped)."""
+    def cancel(self) -> bool:
+        """Forget the word being read (its result will be dropped); True if there was one."""
+        pending = self._worker is not None
         self._worker = self._entry = None
+        return pending
 
     def shutdown(self, msecs: int = 5000) -> bool:
         """Forget the request and wait up to ``msecs`` for the reading to end."""

@@ -96,6 +96,20 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, cold):
     assert w.browser.tree.currentItem().text(0) == "FIGHT"
 
 
+def test_a_file_opened_while_a_word_is_read_wins(make_window, qtbot, small_library, cold, tmp_path):
+    from conftest import sweep_clip
+    w = make_window()
+    w.set_library(small_library)
+    gate = Gate(small_library, ["EYE"])
+    w.browser.select("EYE")
+    sweep_clip(8, gloss="FILED").save(tmp_path / "filed.sgclip")
+    assert w.open_path(tmp_path / "filed.sgclip")
+    assert w.clip.gloss == "FILED" and not w.opening() and w.statusBar().currentMessage() != "Opening EYE..."
+    gate.open.set()
+    qtbot.wait(300)
+    assert w.clip.gloss == "FILED" and w.browser.tree.selectedItems() == []
+
+
 def test_a_word_read_ahead_opens_at_once(make_window, qtbot, small_library):
     w = make_window()
     w.set_library(small_library)
