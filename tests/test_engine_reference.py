@@ -14,7 +14,7 @@ import pytest
 from core.model.clip import Clip
 from core.retarget import RetargetSettings, retarget_batch
 
-OFF = RetargetSettings(all_contacts=False, do_no_harm=False, avoid_torso=False)
+OFF = RetargetSettings(all_contacts=False, do_no_harm=False, avoid_torso=False, joint_acc=0.0)
 REF = Path(__file__).parent / "data" / "engine_reference.npz"
 
 

@@ -36,7 +36,7 @@ def differences(x, y) -> list:
     if not np.array_equal(dx["invalid_input"], dy["invalid_input"]):
         out.append("invalid_input")
     for s in "rl":
-        out += [("trace", s, k) for k in ("chain_elbow", "hard")
+        out += [("trace", s, k) for k in ("chain_elbow", "hard", "x")
                 if not np.array_equal(x.trace[s][k], y.trace[s][k], equal_nan=True)]
     if not np.array_equal(x.trace["q_arms"], y.trace["q_arms"]):
         out.append("q_arms")
@@ -108,7 +108,8 @@ def test_edits_in_a_long_clip_recompute_a_window_only(smooth):
         up = check(clip, get_character(name), rng, st)
         lo, hi = up.window
         assert hi - lo + 1 < clip.n_frames                   # not the whole clip
-        assert up.frames[1] - up.frames[0] <= 5 + 2 * (R.front + R.fingers + R.no_harm) + 2 * R.follow
+        assert up.frames[1] - up.frames[0] <= 5 + 2 * (R.front + R.fingers + R.no_harm) + 2 * R.follow \
+            + 4 * R.joints
 
 
 def test_reach_follows_the_settings():

@@ -10,7 +10,9 @@ def register(sub):
     p = sub.add_parser("bench", help="benchmark the retargeting engine (prints a table)",
                        description="Full-pipeline frames/s over a library for every target, per-frame "
                                    "latency when streamed, an ikpy IK peer on the same "
-                                   "arm goals (position + hand orientation), and jitter with/without temporal coherence.")
+                                   "arm goals (position + hand orientation), and jitter: peak arm joint "
+                                   "acceleration against the source's (the engine, without its joint-space "
+                                   "smoothing, every frame independent) and world-space peaks.")
     p.add_argument("--library", metavar="DIR", help="library (default: the bundled one)")
     p.add_argument("--targets", metavar="A,B,...", help="targets (default: all but Joe)")
     p.add_argument("--stream-frames", type=int, default=300, help="frames streamed for latency")

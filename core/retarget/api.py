@@ -38,6 +38,9 @@ class RetargetSettings:
     pairs (finger IK), ``do_no_harm`` takes an arm back towards the direct copy
     where the solved pose keeps a contact worse than the direct copy does
     (see :mod:`core.retarget.contacts`).
+    ``joint_acc`` (deg/s^2): around solved arm frames whose joint acceleration is
+    above it, the arm is re-solved for a smooth joint path with the key point kept
+    on its goal (:mod:`core.retarget.continuity`); 0 turns it off.
     """
 
     method: str = "paper"          # "paper" or "direct"
@@ -57,12 +60,13 @@ class RetargetSettings:
     contact: float = 0.08          # x source hand length: a source pair this close is a contact (1.5 cm on Joe)
     all_contacts: bool = True      # every source contact held (finger IK beside the key pairs)
     do_no_harm: bool = True        # never keep a source contact worse than the direct copy
+    joint_acc: float = 25000.0     # deg/s^2: solved arms accelerating faster in joint space are smoothed (0: off)
 
     def __post_init__(self):
         if self.method not in ("paper", "direct"):
             raise ValueError(f"method must be 'paper' or 'direct', got {self.method!r}")
         for k in ("alpha", "beta", "gamma", "secondary_threshold", "influence", "full", "ramp", "g_good",
-                  "contact"):
+                  "contact", "joint_acc"):
             v = getattr(self, k)
             if not np.isfinite(v) or v < 0:
                 raise ValueError(f"{k} must be a non-negative number, got {v!r}")

@@ -10,7 +10,7 @@ from ..model.character import HAND_SET, POINT_INDEX, hand_points_mask, head_elli
 from ..model.kinematics import forward
 from ..model.skeleton import JOINT_INDEX
 from .analysis import smoothstep
-from .armik import ArmChain, reference_normals, solve
+from .armik import ArmChain, _Problem, reference_normals, solve
 from .guards import FOREARM_SAMPLES, SLACK, Guards, HeadGuard, TorsoGuard, head_depth, torso_depth
 
 
@@ -30,27 +30,51 @@ class Context:
         self.torso_t, self.torso_s = torso_box(target), torso_box(source)
 
 
+class ArmProblem:
+    """The arm-IK problem of some frames: :func:`.armik.solve`'s inputs (target chain,
+    shoulder S, chest rotation Rpar, key point in the wrist frame f, goal p, source hand
+    rotation Rh_src, source normals ref, G's weights w, guards)."""
+
+    def __init__(self, chain, S, Rpar, f, p, Rh_src, ref, w, guard):
+        self.chain, self.S, self.Rpar, self.f, self.p = chain, S, Rpar, f, p
+        self.Rh_src, self.ref, self.w, self.guard = Rh_src, ref, w, guard
+
+    def problem(self):
+        """The same as the :class:`.armik._Problem` the solver evaluates candidates on."""
+        return _Problem(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src, self.ref, self.w,
+                        self.guard)
+
+
+def arm_problem(ctx, side, Pt, Ps, k, goal, frames) -> ArmProblem:
+    """The arm-IK problem of ``frames`` (sorted indices) for key points ``k`` and goals
+    ``goal`` (N, 3): from the target pose Pt of those frames (this arm still at its
+    direct-copy angles) and the source pose Ps (all frames)."""
+    chain_s, chain_t, settings = ctx.chains_s[side], ctx.chains_t[side], ctx.settings
+    kk = k[frames]
+    ii = np.arange(frames.size)
+    # source reference normals and hand orientation
+    Psf = subpose(Ps, frames)
+    ref = reference_normals(chain_s, Psf, Psf.points[ii, kk])
+    Rw = Pt.rotations[:, chain_t.wrist]
+    W = Pt.positions[:, chain_t.wrist]
+    f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
+    w = (settings.alpha, settings.beta, settings.gamma)
+    guard = _guards(ctx, side, Pt, Psf, Rw, W, goal[frames])
+    return ArmProblem(chain_t, Pt.positions[:, chain_t.shoulder], Pt.rotations[:, chain_t.parent], f,
+                      goal[frames], Psf.rotations[:, chain_s.wrist], ref, w, guard)
+
+
 def solve_arm(ctx, side, q_out, Pt, Ps, k, goal, frames, prev_elbow=None, breaks=None,
                prev_elbows=None, prev_x=None):
     """Arm IK for the given frames (sorted indices) from the target pose Pt of those
     frames (this arm still at its direct-copy angles); writes into q_out."""
     if frames.size == 0:
         return None
-    chain_s, chain_t, settings = ctx.chains_s[side], ctx.chains_t[side], ctx.settings
+    chain_t, settings = ctx.chains_t[side], ctx.settings
     kk = k[frames]
-    ii = np.arange(frames.size)
-    S = Pt.positions[:, chain_t.shoulder]
-    Rpar = Pt.rotations[:, chain_t.parent]
-    # source reference normals and hand orientation
-    Psf = subpose(Ps, frames)
-    ref = reference_normals(chain_s, Psf, Psf.points[ii, kk])
-    Rh_src = Psf.rotations[:, chain_s.wrist]
-    Rw = Pt.rotations[:, chain_t.wrist]
-    W = Pt.positions[:, chain_t.wrist]
-    f = np.einsum("nji,nj->ni", Rw, Pt.points[ii, kk] - W)
-    w = (settings.alpha, settings.beta, settings.gamma)
-    guard = _guards(ctx, side, Pt, Psf, Rw, W, goal[frames])
-    sol = solve(chain_t, S, Rpar, f, goal[frames], Rh_src, ref, w,
+    a = arm_problem(ctx, side, Pt, Ps, k, goal, frames)
+    S, Rpar, Rh_src, ref, w, guard = a.S, a.Rpar, a.Rh_src, a.ref, a.w, a.guard
+    sol = solve(chain_t, S, Rpar, a.f, a.p, Rh_src, ref, w,
                 sequential=settings.smooth, prev_elbow=prev_elbow, breaks=breaks, guard=guard,
                 prev_elbows=prev_elbows, prev_x=prev_x, g_good=settings.g_good)
     q_out[np.ix_(frames, chain_t.dof_idx)] = sol.angles

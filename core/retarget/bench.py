@@ -10,8 +10,10 @@ Measures, in one process on one core:
   orientation): ikpy over the same seven arm DOF and limits, started from the
   direct-copy angles (:mod:`.bench_peer`): solves/s, ours one goal per call and
   batched, the share reaching within 0.1 mm, orientation error and G;
-* jitter: peak joint angular acceleration of the arm DOF with temporal
-  coherence on and with every frame solved independently (the paper);
+* jitter: peak joint angular acceleration of the arm DOF against the source's:
+  the engine as it is, without its joint-space smoothing (``joint_acc=0``), and
+  with every frame solved independently (the paper); the clips above twice the
+  source's peak; world-space peak acceleration of elbows, wrists and index tips;
 * joint-limit violations of every output.
 """
 
@@ -112,11 +114,14 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
                 for i in np.nonzero(m)[0]:
                     if on_hand[s][int(d["key_point"][i])]:
                         goals.append((name, ci, int(i), s, int(d["key_point"][i]), d["goal"][i]))
-        # jitter: coherent vs independent
-        ind = retarget_batch(clips, source, tgt, RetargetSettings(smooth=False))
-        jit_s = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips))
+        # jitter: ours, ours without the joint-space smoothing, independent frames (the paper)
+        ind = retarget_batch(clips, source, tgt, RetargetSettings(smooth=False, joint_acc=0.0))
+        raw = retarget_batch(clips, source, tgt, RetargetSettings(joint_acc=0.0))
+        jit = [_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(results, clips)]
+        jit_s, jit_src = max(jit), max(_peak_acc(c.dof, c.fps, arm_idx) for c in clips)
+        jit_r = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(raw, clips))
         jit_i = max(_peak_acc(r.clip.dof, c.fps, arm_idx) for r, c in zip(ind, clips))
-        jit_src = max(_peak_acc(c.dof, c.fps, arm_idx) for c in clips)
+        smoothed = sum(int(r.diagnostics[s]["joint_smoothed"].sum()) for r in results for s in "lr")
         w_s = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(results, clips)]
         w_i = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(ind, clips)]
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
@@ -128,6 +133,9 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
             "peak_acc_deg_s2_source": jit_src,
             "peak_acc_deg_s2_coherent": jit_s, "peak_acc_deg_s2_independent": jit_i,
+            "peak_acc_deg_s2_no_joint_smoothing": jit_r,
+            "clips_above_2x_source_joint_peak": int(sum(j > 2 * jit_src for j in jit)),
+            "joint_smoothed_frames": smoothed,
             "world_peak_acc_m_s2_source": float(np.max(w_src)),
             "world_peak_acc_m_s2_coherent": float(np.max(w_s)),
             "world_peak_acc_m_s2_independent": float(np.max(w_i)),
@@ -170,7 +178,8 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
 def format_table(r) -> str:
     lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
              f"{'target':8s} {'frames/s':>9s} {'1 by 1':>7s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
-             f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/ind (max; median) | joint peak acc deg/s^2 src/coh/ind"]
+             f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/ind (max; median) | joint peak acc deg/s^2 "
+             "src/ours/raw/ind, clips > 2x src"]
     for n, t in r["targets"].items():
         lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['frames_per_s_clip_by_clip']:7.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
                      f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} | "
@@ -178,7 +187,8 @@ def format_table(r) -> str:
                      f"{t['world_peak_acc_m_s2_independent']:5.1f} ; {t['world_median_peak_acc_source']:4.1f}/"
                      f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_independent']:4.1f} | "
                      f"{t['peak_acc_deg_s2_source']:.0f}/{t['peak_acc_deg_s2_coherent']:.0f}/"
-                     f"{t['peak_acc_deg_s2_independent']:.0f}")
+                     f"{t['peak_acc_deg_s2_no_joint_smoothing']:.0f}/{t['peak_acc_deg_s2_independent']:.0f}, "
+                     f"{t['clips_above_2x_source_joint_peak']}")
     lines.append("solved = frames with a key-point goal that is reachable within the limits; "
                  "flagged (unreachable or limit-clamped): " +
                  ", ".join(f"{n} {t['flagged_frames']}" for n, t in r["targets"].items()))
@@ -193,9 +203,10 @@ def format_table(r) -> str:
     from .bench_peer import format_peer
     lines += format_peer(r["peer"])
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
-                 "coh = temporally coherent, ind = every frame independent (the paper). Joint-space peaks are "
-                 "one-frame jumps: the shoulder's Euler singularity near 90 deg abduction, solution branch "
-                 "switches on hard frames, key-pair switches (docs/retargeting.md).")
+                 "coh/ours = the engine (temporally coherent, joint-space smoothing), raw = without the "
+                 "joint-space smoothing (joint_acc=0), ind = every frame independent (the paper); goal: "
+                 "ours <= 2x src. Arm frames re-solved for a smooth joint path: " +
+                 ", ".join(f"{n} {t['joint_smoothed_frames']}" for n, t in r["targets"].items()))
     for row in r.get("scale", []):
         lines.append(f"scale: {row['words']:5d} words ({row['frames']} frames) onto {row['target']}: "
                      f"{row['frames_per_s']:.0f} frames/s ({row['cpu_frames_per_s']:.0f} per CPU second), "

@@ -18,6 +18,11 @@ temporal ramp's half-width):
 * the finger IK of the other contacts (``all_contacts``): 2r, their ramp;
 * do no harm: 2r per round that fades (the first half of
   :data:`.contacts.NO_HARM_ROUNDS`), 6r;
+* the joint-space smoothing (``joint_acc``, :mod:`.continuity`): a window is
+  found from the frames within ``j`` = round(HALF_WINDOW x fps) + 2 of a change
+  and depends on its own frames and two either side, so every window within
+  ``j`` of the changed arm frames is redone whole (the previous result's
+  windows, ``diagnostics[side]["joint_window"]``, and the new ones);
 * analysis, goals, the secondary finger IK, the diagnostics and the root
   motion: none (frame by frame); a NaN frame takes the previous valid one, so
   an edit reaches over the invalid frames after it.
@@ -60,6 +65,7 @@ from .analysis import RELATIONS, frame_relations
 from .api import RetargetResult, RetargetSettings, direct, retarget
 from .arms import Context, solve_arm, subpose
 from .contacts import NO_HARM_ROUNDS, Contacts, contact_groups, source_contacts
+from .continuity import HALF_WINDOW
 from .pins import check_pins
 from .pipeline import _sanitize, retargeted_clip
 from .weights import ARRAY_FIELDS, raise_weights, slice_track
@@ -74,11 +80,12 @@ class Reach:
     fingers: int     #: the contacts' finger IK: 2r with ``all_contacts``
     no_harm: int     #: 2r per fading round of do no harm
     follow: int      #: arm chain frames followed before and after the changed goals
+    joints: int = 0  #: the joint-space smoothing: its windows within this of a change
 
     @property
     def edge(self) -> int:
         """Frames next to a window's edge that the edge can spoil."""
-        return self.front + self.fingers + self.no_harm
+        return self.front + self.fingers + self.no_harm + self.joints
 
 
 def reach(settings: RetargetSettings, fps: float, n_frames: int) -> Reach:
@@ -87,7 +94,9 @@ def reach(settings: RetargetSettings, fps: float, n_frames: int) -> Reach:
     r = max(r, 0)
     fingers = 2 * r if settings.finger_ik and settings.all_contacts else 0
     no_harm = 2 * r * (NO_HARM_ROUNDS // 2) if settings.do_no_harm else 0
-    return Reach(ramp=r, front=2 * r, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16))
+    joints = int(round(HALF_WINDOW * fps)) + 2 if settings.joint_acc > 0 and n_frames > 2 else 0
+    return Reach(ramp=r, front=2 * r, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16),
+                 joints=joints)
 
 
 @dataclass
@@ -196,7 +205,7 @@ def _update(prev, clip, source, target, frames, settings, context):
     per_frame = _frame_cache(prev, ctx, q_src, edited)
     g = (edited[0] - R.front, edited[1] + R.front)
     c0, c1 = _chain_bounds(prev, g, R.follow)
-    margin = R.front + R.fingers + R.no_harm + R.edge
+    margin = R.front + R.fingers + R.no_harm + R.joints + R.edge
     try:
         window = (max(min(c0 - 1, g[0]) - margin, 0), min(max(c1, g[1]) + margin, N - 1))
         return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window)
@@ -214,10 +223,14 @@ def _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window):
     front_ok = (lo + R.front if lo > 0 else 0, hi - R.front if hi < N - 1 else N - 1)
     spans, solved = _arms(job, prev, lo, g, R.follow, front_ok)
     span = (min([g[0]] + [s[0] for s in spans]), max([g[1]] + [s[1] for s in spans]))
+    job.trace["q_arms"] = job.q_out.copy()
+    for s in "rl":
+        job.trace[s]["x"] = job.arm_x[s].copy()
+    stages.joints(job)
+    span = _joint_span(prev, job, lo, span, R)
     out = (max(span[0] - R.fingers - R.no_harm, 0), min(span[1] + R.fingers + R.no_harm, N - 1))
     if out[0] < (lo + R.edge if lo > 0 else 0) or out[1] > (hi - R.edge if hi < N - 1 else N - 1):
         raise _Narrow("the arm chain reaches past the window")
-    job.trace["q_arms"] = job.q_out.copy()
     stages.fingers(job)
     stages.no_harm(job)
     stages.diagnostics(job)
@@ -225,6 +238,32 @@ def _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window):
     res.trace["frames"] = per_frame
     carry_root(res.clip, clip, ctx.source, ctx.target)
     return Update(result=res, frames=out, window=(lo, hi), solved=solved)
+
+
+def _runs(mask, off=0):
+    """(first, last) of each run of True in ``mask``, shifted by ``off``."""
+    e = np.flatnonzero(np.diff(np.r_[0, mask.astype(np.int8), 0]))
+    return [(int(a) + off, int(b) - 1 + off) for a, b in zip(e[::2], e[1::2])]
+
+
+def _joint_span(prev, job, lo, span, R):
+    """``span`` (first, last changed arm frame) widened to every joint-smoothing window,
+    of the previous result or of the window job, within ``R.joints`` of it.  A window
+    of the job that its edge may have cut or missed must stay clear of what the
+    later stages make of the widened span."""
+    N, n = prev.clip.n_frames, job.N
+    a, b = span
+    for s in "rl":
+        for c0, c1 in _runs(prev.diagnostics[s]["joint_window"]) + _runs(job.diag[s]["joint_window"], lo):
+            if c1 >= span[0] - R.joints and c0 <= span[1] + R.joints:
+                a, b = min(a, c0), max(b, c1)
+    reach_out = 2 * (R.fingers + R.no_harm)
+    for s in "rl":
+        for c0, c1 in _runs(job.diag[s]["joint_window"], lo):
+            cut = (lo > 0 and c0 < lo + R.joints) or (lo + n < N and c1 > lo + n - 1 - R.joints)
+            if cut and c1 >= a - reach_out and c0 <= b + reach_out:
+                raise _Narrow("a joint-smoothing window reaches past the window")
+    return a, b
 
 
 def _chain_bounds(prev, g, follow):
@@ -373,7 +412,7 @@ def _pass(job, prev, lo, s, frames, g, follow, ok):
         step *= 2
 
 
-_SOLUTION = ("G", "terms", "unreachable", "clamped", "chain_elbow", "hard")
+_SOLUTION = ("G", "terms", "unreachable", "clamped", "chain_elbow", "hard", "rotvec", "psi")
 
 
 def _keep(job, prev, lo, s, frames, p0, c, parts):
@@ -387,6 +426,7 @@ def _keep(job, prev, lo, s, frames, p0, c, parts):
     d["G"][fr], d["G_terms"][fr] = sol["G"][k], sol["terms"][k]
     d["unreachable"][fr], d["clamped"][fr] = sol["unreachable"][k], sol["clamped"][k]
     d["solved"][fr] = True
+    job.arm_x[s][fr] = np.c_[sol["rotvec"][k], sol["psi"][k]]
     if "chain_elbow" in sol:
         t["chain_elbow"][fr], t["hard"][fr] = sol["chain_elbow"][k], sol["hard"][k]
     return sum(p.G.size for p in parts), [(int(frames[p0]) + lo, int(frames[c]) + lo)]
@@ -433,6 +473,7 @@ def _copy_rows(job, prev, lo, s, frames):
         job.diag[s][k][frames] = prev.diagnostics[s][k][F]
     for k in ("chain_elbow", "hard"):
         job.trace[s][k][frames] = prev.trace[s][k][F]
+    job.arm_x[s][frames] = prev.trace[s]["x"][F]
 
 
 # ---- the splice -------------------------------------------------------------------------

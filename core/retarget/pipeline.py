@@ -85,6 +85,9 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
             yield done, total
     if trace:
         job.trace["q_arms"] = job.q_out.copy()
+        for s in "rl":
+            job.trace[s]["x"] = job.arm_x[s].copy()
+    stages.joints(job)
     done += 1
     yield done, total
     stages.fingers(job)

@@ -15,6 +15,8 @@
 6. :func:`arms` -- the arm IK for those goals, then :func:`held_arms` for the
    hand-hand constraints whose other hand is held by the head (generators:
    one step per chunk of frames);
+   :func:`joints` -- (``joint_acc``) a smooth joint path where the solved arms
+   jump in joint space (:mod:`.continuity`);
 7. :func:`fingers` -- the finger IK for secondary pairs on a finger, then
    (``all_contacts``) for every other contact of the source
    (:func:`.contacts.finger_contacts`);
@@ -34,6 +36,7 @@ from ..model.kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
+from .continuity import smooth_joints
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
@@ -70,6 +73,7 @@ class Job:
     goals: dict = None
     moved: dict = None
     q_out: np.ndarray = None
+    arm_x: dict = None
     q_before_contacts: np.ndarray = None
     contacts: object = None
     diag: dict = None
@@ -154,10 +158,13 @@ def goals(job):
     if job.ctx.settings.avoid_torso:
         chest = chest_goals(job.ctx, job.goals, job.moved, job.Ps, job.P_dir)
     job.q_out = job.q_src.copy()
+    job.arm_x = {s: np.full((N, 4), np.nan) for s in "rl"}
     job.diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                     "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                     "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
-                    "solved": np.zeros(N, bool), "out_of_chest": chest[s]} for s in "rl"}
+                    "solved": np.zeros(N, bool), "out_of_chest": chest[s],
+                    "joint_smoothed": np.zeros(N, bool), "joint_window": np.zeros(N, bool)}
+                for s in "rl"}
 
 
 def arms(job):
@@ -206,12 +213,18 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
+            job.arm_x[s][fr] = np.c_[sol.rotvec, sol.psi]
             if job.trace is not None and sol.chain_elbow is not None:
                 job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
             prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]
         yield
+
+
+def joints(job):
+    """A smooth joint path where a solved arm accelerates faster than ``joint_acc``."""
+    smooth_joints(job)
 
 
 def fingers(job):

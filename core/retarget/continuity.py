@@ -1,0 +1,246 @@
+"""Joint-space continuity of the solved arms (beyond the paper; ``joint_acc``).
+
+The arm IK chooses each frame's solution for G and for a coherent elbow, and in
+world space the arms move as smoothly as the source's.  Their joint angles can
+still jump from one frame to the next, by three mechanisms (docs/retargeting.md):
+
+* the shoulder's X-Z-Y Euler angles are singular at 90 degrees abduction: an arm
+  passing next to that pole swings flexion and rotation by up to 180 degrees
+  in a frame while the upper arm barely moves;
+* on hard frames the search lands on another local optimum (the hand turned
+  another way) from one frame to the next;
+* for a frame or two another pair of points becomes the key pair and the wrist
+  turns to hold it.
+
+This stage finds the frames whose arm joint acceleration is above
+``settings.joint_acc`` (deg/s^2), and around each (``HALF_WINDOW`` seconds on
+either side, within one sequence) re-solves the arm for a smooth joint path:
+
+1. a smooth target path: the Whittaker smoother of the current angles (the
+   least squares of second differences plus ``RHO`` times the distance to the
+   angles) with the frames outside the window, and the frames not solved, fixed;
+2. every solved frame of the window is moved in the arm IK's own parameters
+   (hand rotation and elbow swivel, :mod:`.armik`) towards that target: a
+   compass search on G less the guards' cost, less ``LAMBDA`` x the squared
+   distance (rad) of the angles from the target, within the joint limits.
+   Every point of that parameter space puts the key point exactly on its goal,
+   so contacts are untouched;
+3. steps 1-2 are repeated ``ROUNDS`` times; a window is kept only where its peak
+   joint acceleration fell.
+
+Frames whose key point is on the forearm, unreachable or clamped frames, and
+frames where the other hand's constraint holds on this hand (its goal depends
+on this hand as solved) stay as solved.  Each window depends on the solved
+angles of its frames and two frames either side only (the reach
+:mod:`.incremental` accounts for).  Angles in radians, ``fps`` frames per second.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.kinematics import forward
+from .arms import arm_problem, subpose
+
+HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
+ROUNDS = 2            #: smooth target, then track it, this many times
+RHO = 0.05            #: weight of the current angles against second differences
+LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
+STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
+MIN_STEP = 0.05       #: the compass search stops below this step, degrees
+ITERS = 60
+
+
+def joint_acc(q, seg, fps):
+    """(N,) the largest |second difference| of the angles q (N, k) x fps^2 (rad/s^2);
+    0 at the ends of each sequence (``seg`` (N,) sequence ids)."""
+    N = q.shape[0]
+    a = np.zeros(N)
+    if N >= 3:
+        d2 = np.abs(q[:-2] - 2.0 * q[1:-1] + q[2:]).max(1) * fps * fps
+        same = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])
+        a[1:-1] = np.where(same, d2, 0.0)
+    return a
+
+
+def windows(spike, free, seg, half):
+    """(first, last) frame ranges within ``half`` frames of a spike, cut to the spike's
+    sequence, merged where they touch within one sequence; only those holding a free
+    frame.  ``seg`` must be non-decreasing (clips laid end to end)."""
+    N = spike.size
+    cover = np.zeros(N, bool)
+    for t in np.nonzero(spike)[0]:
+        s0 = int(np.searchsorted(seg, seg[t], "left"))
+        s1 = int(np.searchsorted(seg, seg[t], "right")) - 1
+        cover[max(t - half, s0):min(t + half, s1) + 1] = True
+    out = []
+    edges = np.flatnonzero(np.diff(np.r_[0, cover.astype(np.int8), 0]))
+    for a, b in zip(edges[::2], edges[1::2] - 1):
+        cuts = np.flatnonzero(seg[a + 1:b + 1] != seg[a:b]) + a
+        for lo, hi in zip(np.r_[a, cuts + 1], np.r_[cuts, b]):
+            if free[lo:hi + 1].any():
+                out.append((int(lo), int(hi)))
+    return out
+
+
+def smooth_target(qn, q, var, seg, lo, hi, rho=RHO):
+    """The Whittaker smoother on the frames ``lo..hi``: per DOF, the least squares of the
+    second differences over ``lo - 2 .. hi + 2`` (cut to the sequence) plus ``rho`` x the
+    squared distance to ``qn`` (N, k) where ``var`` (N, k) lets it move, everything else
+    fixed at ``q`` (N, k).  Returns the rows ``lo..hi`` (hi - lo + 1, k)."""
+    s0 = int(np.searchsorted(seg, seg[lo], "left"))
+    s1 = int(np.searchsorted(seg, seg[lo], "right")) - 1
+    e0, e1 = max(lo - 2, s0), min(hi + 2, s1)
+    n = e1 - e0 + 1
+    m = np.zeros((n, q.shape[1]), bool)
+    m[lo - e0:hi - e0 + 1] = var[lo:hi + 1]
+    out = np.where(m, qn[e0:e1 + 1], q[e0:e1 + 1])
+    if n < 3:
+        return out[lo - e0:hi - e0 + 1]
+    D = np.zeros((n - 2, n))
+    i = np.arange(n - 2)
+    D[i, i], D[i, i + 1], D[i, i + 2] = 1.0, -2.0, 1.0
+    cols, group = np.unique(m, axis=1, return_inverse=True)
+    for j in range(cols.shape[1]):
+        v, c = cols[:, j], np.ravel(group) == j
+        if not v.any():
+            continue
+        Df, Dx = D[:, v], D[:, ~v]
+        A = Df.T @ Df + rho * np.eye(int(v.sum()))
+        b = rho * qn[e0:e1 + 1][v][:, c] - Df.T @ (Dx @ q[e0:e1 + 1][~v][:, c])
+        out[np.ix_(np.flatnonzero(v), np.flatnonzero(c))] = np.linalg.solve(A, b)
+    return out[lo - e0:hi - e0 + 1]
+
+
+def _scores(prob, X, target, lam):
+    """Soft (for walking) and hard (feasible only) objectives and the candidates at X (n, m, 4)."""
+    _, G, terms, c, Gp = prob.evaluate(X)
+    dev = np.sum((c.angles - target[:, None]) ** 2, -1)
+    soft = Gp - 4.0 * c.violation - 100.0 * c.reach_gap - lam * dev
+    ok = (c.violation <= 1e-9) & (c.reach_gap <= 1e-9)
+    return soft, np.where(ok, Gp - lam * dev, -np.inf)
+
+
+def track(prob, x, target, lam=LAMBDA, iters=ITERS, step0=STEP0, min_step=MIN_STEP):
+    """Compass search from x (n, 4) (rotvec, psi) per problem towards the joint angles
+    ``target`` (n, 7): the best feasible point visited by G less the guards' cost less
+    ``lam`` x squared distance (the start where none beats it)."""
+    n = x.shape[0]
+    x = x.copy()
+    step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
+    moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
+    soft, hard = (s[:, 0] for s in _scores(prob, x[:, None], target, lam))
+    bx, bs = x.copy(), hard.copy()
+    act = np.arange(n)
+    for _ in range(iters):
+        act = act[step[act, 0] > np.radians(min_step)]
+        if act.size == 0:
+            break
+        sub = prob if act.size == n else prob.take(act)
+        X = x[act, None, :] + moves[None] * step[act, None, :]
+        sft, hrd = _scores(sub, X, target[act], lam)
+        r = np.arange(act.size)
+        k = np.argmax(sft, 1)
+        imp = sft[r, k] > soft[act] + 1e-12
+        x[act[imp]] = X[imp, k[imp]]
+        soft[act[imp]] = sft[r, k][imp]
+        step[act] = np.where(imp[:, None], step[act], step[act] * 0.5)
+        kh = np.argmax(hrd, 1)
+        better = hrd[r, kh] > bs[act]
+        bx[act[better]] = X[better, kh[better]]
+        bs[act[better]] = hrd[r, kh][better]
+    return bx
+
+
+WRIST = slice(5, 7)     #: wrist flexion and deviation among the arm's seven DOF
+
+
+def movable(job, side):
+    """(N, 7) bool: the arm DOF of each frame this stage may move.  All seven on solved
+    frames whose key point is on the hand (moved through the IK's parameters); the
+    wrist's two where it is on the forearm (they do not move it); none on frames not
+    solved, unreachable or clamped, or where the other hand is held on this one."""
+    d, g, ctx = job.diag[side], job.goals[side], job.ctx
+    other = job.goals["l" if side == "r" else "r"]
+    k = np.maximum(g["k"], 0)
+    ok = d["solved"] & ~d["unreachable"] & ~d["clamped"] & ~other["fixed_to_other"]
+    hand = ok & ctx.on_hand[side][k] & np.isfinite(job.arm_x[side]).all(1)
+    fore = ok & (ctx.target.point_joint[k] == ctx.chains_t[side].elbow)
+    var = np.zeros((job.N, 7), bool)
+    var[hand] = True
+    var[fore, WRIST] = True
+    return var
+
+
+def _rounds(job, side, q, var, wins, V, F):
+    """Smooth target, then the frames V (all DOF) tracked and the frames F (wrist only)
+    set to it, ``ROUNDS`` times.  Returns the new angles (N, 7), the parameters, G and
+    its terms of V."""
+    ctx, seg = job.ctx, job.seg
+    chain, g = ctx.chains_t[side], job.goals[side]
+    prob = arm_problem(ctx, side, subpose(job.P_dir, V), job.Ps, g["k"], g["goal"], V).problem()
+    rows = np.concatenate([np.arange(a, b + 1) for a, b in wins])
+    iV, iF = np.searchsorted(rows, V), np.searchsorted(rows, F)
+    x, qn = job.arm_x[side][V], q.copy()
+    G = terms = np.zeros((0, 1))
+    for k in range(ROUNDS):
+        T = np.concatenate([smooth_target(qn, q, var, seg, a, b) for a, b in wins])
+        qn[F, WRIST] = np.clip(T[iF, WRIST], chain.lo[WRIST], chain.hi[WRIST])
+        if V.size:
+            x = track(prob, x, T[iV], step0=STEP0 if k == 0 else STEP0 / 4)
+            _, G, terms, c, _ = prob.evaluate(x[:, None])
+            qn[V] = np.clip(c.angles[:, 0], chain.lo, chain.hi)
+    return qn, x, G[:, 0], terms[:, 0]
+
+
+def _wrist_terms(job, side, F, terms):
+    """G and its terms on frames F after their wrist moved: only n1 . n1' changes."""
+    ctx = job.ctx
+    ch_t, ch_s = ctx.chains_t[side], ctx.chains_s[side]
+    n1 = forward(ctx.target, job.q_out[F]).rotations[:, ch_t.wrist] @ ch_t.n1_local
+    n1s = job.Ps.rotations[F, ch_s.wrist] @ ch_s.n1_local
+    terms = terms.copy()
+    terms[:, 0] = np.sum(n1 * n1s, -1)
+    st = ctx.settings
+    return terms @ np.array([st.alpha, st.beta, st.gamma]), terms
+
+
+def smooth_arm(job, side):
+    """Smooth the joint path of one arm where its acceleration is above the limit
+    (in place: q_out, the arm's parameters, G, its terms, ``joint_smoothed``;
+    ``joint_window`` marks the frames of every window looked at)."""
+    st, seg = job.ctx.settings, job.seg
+    chain = job.ctx.chains_t[side]
+    q = job.q_out[:, chain.dof_idx]
+    var = movable(job, side)
+    acc = joint_acc(q, seg, job.fps)
+    wins = windows(acc > np.radians(st.joint_acc), var.any(1), seg, max(int(round(HALF_WINDOW * job.fps)), 1))
+    if not wins:
+        return
+    d = job.diag[side]
+    inside = np.zeros(job.N, bool)
+    for a, b in wins:
+        inside[a:b + 1] = True
+    d["joint_window"] |= inside
+    V, F = np.flatnonzero(inside & var.all(1)), np.flatnonzero(inside & var.any(1) & ~var.all(1))
+    qn, x, G, terms = _rounds(job, side, q, var, wins, V, F)
+    keep = np.zeros(job.N, bool)
+    for a, b in wins:
+        q1 = q.copy()
+        q1[a:b + 1] = qn[a:b + 1]
+        r = slice(max(a - 1, 0), b + 2)
+        keep[a:b + 1] = joint_acc(q1, seg, job.fps)[r].max() < acc[r].max()
+    kV, kF = keep[V], keep[F]
+    Vk, Fk = V[kV], F[kF]
+    job.q_out[np.ix_(np.r_[Vk, Fk], chain.dof_idx)] = qn[np.r_[Vk, Fk]]
+    job.arm_x[side][Vk] = x[kV]
+    d["G"][Vk], d["G_terms"][Vk] = G[kV], terms[kV]
+    d["G"][Fk], d["G_terms"][Fk] = _wrist_terms(job, side, Fk, d["G_terms"][Fk])
+    d["joint_smoothed"][Vk] = d["joint_smoothed"][Fk] = True
+
+
+def smooth_joints(job):
+    """:func:`smooth_arm` on both arms where ``settings.joint_acc`` is positive."""
+    if job.ctx.settings.joint_acc > 0 and job.N >= 3:
+        for side in "rl":
+            smooth_arm(job, side)

@@ -1,0 +1,114 @@
+"""Joint-space continuity of the retargeted arms (core.retarget.continuity, ``joint_acc``):
+the one-frame jumps of the shoulder's Euler singularity and of solution switches are
+spread over a smooth path, the key points stay on their goals, and incremental updates
+still equal a full retarget."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from core.model.characters import get_character
+from core.model.clip import Clip
+from core.model.library import bundled_library
+from core.retarget import RetargetSettings, retarget
+from core.retarget.armik import ArmChain
+from core.retarget.bench import _peak_world_acc
+from core.retarget.continuity import joint_acc, smooth_target, windows
+from core.retarget.incremental import edited_frames, retarget_update
+
+from test_incremental import differences
+
+JOE = get_character("Joe")
+OFF = RetargetSettings(joint_acc=0.0)
+ARM = np.concatenate([ArmChain.build(JOE, s).dof_idx for s in "lr"])
+
+
+def peak_deg(q, fps):
+    """Peak arm joint acceleration, deg/s^2 (as the bench measures it)."""
+    return float(np.degrees(np.abs(np.diff(q[:, ARM], 2, axis=0)).max()) * fps * fps)
+
+
+@pytest.fixture(scope="module")
+def source_peak():
+    """The source's peak arm joint acceleration over the bundled library (13,806 deg/s^2)."""
+    return max(peak_deg(c.dof, c.fps) for _, c in bundled_library().clips())
+
+
+@pytest.mark.parametrize("word,target", [("EAR", "Lisa"), ("EAR", "Jali"), ("HEAD", "YuXin"), ("HIT", "Lisa")])
+def test_one_frame_jumps_fall_below_twice_the_source(word, target, source_peak):
+    """EAR on Lisa crosses the shoulder's Euler pole (152,679 deg/s^2 before), HEAD on
+    YuXin switches the hand's solution on hard frames (100,756 before), HIT on Lisa
+    turns the wrist for the three frames its key point is the ulnar styloid, on the
+    forearm (48,312 before)."""
+    clip = bundled_library().load(word)
+    tgt = get_character(target)
+    old, new = retarget(clip, JOE, tgt, OFF), retarget(clip, JOE, tgt)
+    assert peak_deg(old.clip.dof, clip.fps) > 2 * source_peak
+    assert peak_deg(new.clip.dof, clip.fps) <= 2 * source_peak
+    for s in "rl":
+        d, d0 = new.diagnostics[s], old.diagnostics[s]
+        assert np.array_equal(d["solved"], d0["solved"])
+        moved = d["joint_smoothed"]
+        assert not (moved & ~d["joint_window"]).any()
+        # the key point stays on its goal on every frame moved
+        assert np.nanmax(np.r_[0.0, d["key_error"][moved]]) <= 1e-6
+        assert np.nanmax(np.r_[0.0, d["key_error"][d["solved"]]]) <= max(
+            1e-6, np.nanmax(np.r_[0.0, d0["key_error"][d0["solved"]]]))
+    assert any(new.diagnostics[s]["joint_smoothed"].any() for s in "rl")
+    # no world-space cost: elbows, wrists and index tips accelerate no more than before
+    assert _peak_world_acc(tgt, new.clip.dof, clip.fps) <= 1.05 * _peak_world_acc(tgt, old.clip.dof, clip.fps)
+
+
+def test_windows_and_the_smooth_target():
+    seg = np.r_[np.zeros(20, np.int64), np.ones(20, np.int64)]
+    spike = np.zeros(40, bool)
+    spike[[3, 5, 18, 21]] = True
+    free = np.ones(40, bool)
+    free[30:] = False
+    assert windows(spike, free, seg, 2) == [(1, 7), (16, 19), (20, 23)]
+    free[:10] = False
+    assert windows(spike, free, seg, 2) == [(16, 19), (20, 23)]
+    # a step of one DOF becomes a smooth ramp; a straight line is kept; fixed DOF stay
+    seg1 = np.zeros(20, np.int64)
+    q = np.c_[np.r_[np.zeros(10), np.ones(10)], np.linspace(0, 1, 20), np.r_[np.zeros(10), np.ones(10)]]
+    var = np.ones((20, 3), bool)
+    var[:, 2] = False
+    full = q.copy()
+    full[4:16] = smooth_target(q, q, var, seg1, 4, 15, rho=1e-3)
+    assert joint_acc(full[:, :1], seg1, 1.0).max() < 0.2 * joint_acc(q[:, :1], seg1, 1.0).max()
+    np.testing.assert_allclose(full[:, 1], q[:, 1], atol=1e-9)
+    assert np.array_equal(full[:, 2], q[:, 2])
+
+
+def test_off_keeps_the_solved_arms():
+    clip = bundled_library().load("EAR")
+    res = retarget(clip, JOE, "Lisa", OFF)
+    assert not res.diagnostics["r"]["joint_window"].any()
+    assert not res.diagnostics["r"]["joint_smoothed"].any()
+
+
+@pytest.mark.parametrize("st", [RetargetSettings(), RetargetSettings(all_contacts=False, do_no_harm=False)])
+def test_incremental_updates_around_a_window_equal_a_full_retarget(st):
+    """Edits inside, next to and away from the smoothed windows of EAR on Lisa, on the
+    word itself and inside a longer clip (where the update runs on a window of it);
+    without the contact stages nothing but the windows carries a change further."""
+    lib = bundled_library()
+    ear, hello = lib.load("EAR"), lib.load("HELLO")
+    long = Clip(dof=np.concatenate([hello.dof, ear.dof, hello.dof, ear.dof]), fps=30.0, character="Joe",
+                gloss="LONG")
+    tgt = get_character("Lisa")
+    rng = np.random.default_rng(5)
+    for clip in (ear, long):
+        prev = retarget(clip, JOE, tgt, st)
+        win = np.nonzero(prev.diagnostics["r"]["joint_window"])[0]
+        assert win.size
+        for a in (int(win[0]) - 9, int(win[0]) + 2, int(win[-1]) + 4, int(win[-1]) + 12):
+            a = int(np.clip(a, 0, clip.n_frames - 2))
+            d = clip.dof.copy()
+            d[a:a + 2, ARM[7:]] += rng.normal(0.0, 0.05, size=(2, 7))
+            new = clip.copy(dof=d)
+            up = retarget_update(prev, new, JOE, tgt, edited_frames(clip, new), st)
+            full = retarget(new, JOE, tgt, st)
+            assert up.full == ""
+            assert differences(up.result, full) == []
