@@ -186,7 +186,7 @@ def test_analysis_pairs_match_numpy_with_ties_and_nan():
     reference, exact ties (points on a grid) and missing points included; whole
     relation tracks are the same bit for bit (one hand length, or one per frame)."""
     from core.model.character import HAND_SET, HEAD_SET
-    from core.retarget.analysis import _two_nearest, analyse
+    from core.retarget.analysis import _two_nearest, analyse, relation_weights
     from core.retarget.weights import ARRAY_FIELDS
     rng = np.random.default_rng(5)
     for trial in range(60):
@@ -204,6 +204,11 @@ def test_analysis_pairs_match_numpy_with_ties_and_nan():
         for rel, t in want.items():
             for f in ARRAY_FIELDS:
                 assert np.array_equal(getattr(have[rel], f), getattr(t, f)), (rel, f)
+        if np.ndim(hl) == 0:
+            for b in ("numpy", "numba"):
+                with backend(b):
+                    w = relation_weights(pts, hl, 0.6, 0.3)
+                assert all(np.array_equal(w[rel], t.weight) for rel, t in want.items())
 
 
 def test_contact_rows_match_numpy(lib, joe):
@@ -266,3 +271,13 @@ def test_body_depths_match_numpy():
         np.testing.assert_allclose(y, x, rtol=0, atol=1e-14)
     assert got["numba"][1][3, 5] == 0.0 and np.array_equal(got["numba"][3], got["numpy"][3])
     assert (got["numpy"][3] > 0).any() and got["numpy"][3].max() <= 10
+
+
+def test_warm_up_compiles_the_streaming_kernels_too():
+    """The app's start-up warm-up (kernel.warm_up) leaves every compiled function of the
+    streaming path ready: the forward kinematics, the body depths, pairs and contacts."""
+    from core.retarget import kernel_body, kernel_fk
+    assert kernel.warm_up() >= 0.0
+    for f in (kernel_fk._forward, kernel_body.ellipsoid_depths, kernel_body.box_depths,
+              kernel_body.deepest_in_box, kernel.relation_pairs, kernel.pair_rows, kernel.evaluate):
+        assert f.signatures, f

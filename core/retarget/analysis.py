@@ -83,7 +83,7 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
     lo, hi = full * hl, influence * hl
     if kernel.backend() == "numba":
         points = np.ascontiguousarray(points)
-        lo_n, hi_n = (np.ascontiguousarray(np.broadcast_to(x, (N,))) for x in (lo, hi))
+        lo_n, hi_n = (np.ascontiguousarray(x) if np.ndim(x) else np.full(N, x) for x in (lo, hi))
         for rel, (A, B) in _SETS.items():
             key_a, key_b, sec_a, sec_b, dd, w = kernel.relation_pairs(points, A, B, secondary_threshold, lo_n, hi_n)
             out[rel] = RelationTrack(name=rel, key_a=key_a, key_b=key_b, d1=dd[:, 0], sec_a=sec_a, sec_b=sec_b,
@@ -100,6 +100,17 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
             sec_a=np.where(has2, A[ia[:, 1]], -1), sec_b=np.where(has2, B[ib[:, 1]], -1),
             d2=np.where(has2, d2, np.inf), weight=w)
     return out
+
+
+def relation_weights(points, hand_length, influence=0.6, full=0.3):
+    """``{relation: weight (N,)}`` of :func:`analyse` for points (N, 55, 3), without its
+    tracks (the direct copy's only raise the source's weights)."""
+    if kernel.backend() == "numba":
+        points = np.ascontiguousarray(points, dtype=np.float64)
+        N = points.shape[0]
+        lo, hi = (np.full(N, x * float(hand_length)) for x in (full, influence))
+        return {rel: kernel.relation_pairs(points, A, B, 0.0, lo, hi)[5] for rel, (A, B) in _SETS.items()}
+    return {rel: t.weight for rel, t in analyse(points, hand_length, 0.0, influence, full).items()}
 
 
 def _two_nearest(points, A, B):

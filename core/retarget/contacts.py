@@ -106,10 +106,11 @@ def source_contacts(points, hand_length, contact, pinches=True) -> Contacts:
     set by set (right x left hand, right hand x head, left hand x head, right and left
     pinches), in (frame, a, b) order within a set; compiled with the arm-IK kernel
     (:func:`.kernel.pair_rows`) unless the numpy reference is selected."""
-    thr = np.broadcast_to(np.asarray(contact * np.asarray(hand_length), float), (points.shape[0],))
+    thr = np.asarray(contact * np.asarray(hand_length), float)
+    thr = np.full(points.shape[0], thr) if thr.ndim == 0 else np.ascontiguousarray(thr)
     if kernel.backend() == "numba":
         return Contacts(*kernel.pair_rows(np.ascontiguousarray(points, dtype=np.float64), *_PAIR_SETS[bool(pinches)],
-                                          np.ascontiguousarray(thr)))
+                                          thr))
     parts = [_rows(points, HAND_SET["r"], HAND_SET["l"], thr),
              _rows(points, HAND_SET["r"], HEAD_SET, thr), _rows(points, HAND_SET["l"], HEAD_SET, thr)]
     if pinches:
@@ -206,7 +207,7 @@ def _digits(target, points, side):
     """Digit number (0..4) of side's finger each point hangs on, -1 for none."""
     n = len(target.point_joint)          # the 55, and user points a pin named
     table = np.full(n + 1, -1)
-    ks = np.r_[HAND_SET[side], 55:n]
+    ks = np.concatenate([HAND_SET[side], np.arange(55, n)])
     table[ks] = JOINT_DIGIT_NUMBER[side][target.point_joint[ks]]
     return table[np.where(points >= 0, points, n)]
 
@@ -215,7 +216,7 @@ def _closest_per_digit(rows, frame, digit, d):
     """Of ``rows``, the one with the smallest source distance per (frame, digit)."""
     order = rows[np.lexsort((d[rows], digit[rows], frame[rows]))]
     pair = frame[order] * 8 + digit[order]
-    first = np.r_[True, pair[1:] != pair[:-1]]
+    first = np.concatenate([[True], pair[1:] != pair[:-1]])
     return order[first]
 
 

@@ -121,13 +121,13 @@ def pack_guards(guards, n):
         flags[0] = 1
         fh = h.fh
         hg = np.concatenate([h.centre, h.R.reshape(n, 9), h.allow[:, None], h.active[:, None]], 1)
-        hp = np.r_[h.radii, h.weight]
+        hp = np.concatenate([h.radii, [h.weight]])
     if t is not None:
         flags[1] = 1
         fh = t.fh
         tg = np.concatenate([t.origin, t.R.reshape(n, 9), t.allow_hand[:, None], t.allow_fore[:, None],
                              t.active[:, None]], 1)
-        tp = np.r_[t.centre, t.half, t.weight]
+        tp = np.concatenate([t.centre, t.half, [t.weight]])
     c = np.ascontiguousarray
     return (flags, c(fh, dtype=np.float64), c(hg, dtype=np.float64), c(hp, dtype=np.float64),
             c(tg, dtype=np.float64), c(tp, dtype=np.float64))

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .analysis import RELATIONS, analyse, frame_relations
+from .analysis import RELATIONS, analyse, frame_relations, relation_weights
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
 from .continuity import smooth_joints
@@ -115,8 +115,7 @@ def analysis(job):
     if st.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
         # points close although the source's are not (a big head, narrow shoulders)
-        extra = {rel: t.weight for rel, t in analyse(job.P_dir.points, ctx.target_hand_length,
-                                                     st.secondary_threshold, st.influence, st.full).items()}
+        extra = relation_weights(job.P_dir.points, ctx.target_hand_length, st.influence, st.full)
     if st.avoid_head:
         intr = intrusion(ctx, job.Ps, job.P_dir)
         for side in "rl":
@@ -209,10 +208,10 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
-            job.arm_x[s][fr] = np.c_[sol.rotvec, sol.psi]
+            job.arm_x[s][fr] = np.concatenate([sol.rotvec, sol.psi[:, None]], 1)
             if job.trace is not None and sol.chain_elbow is not None:
                 job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
-            prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
+            prev = (fr[-1], sol.E[-1].copy(), np.concatenate([sol.rotvec[-1], [sol.psi[-1]]]))
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]
         yield
