@@ -71,6 +71,8 @@ def hand_goals(tracks, P_src, P_dir):
             g["rel"][both] = "hands"
     for s, o in (("r", "l"), ("l", "r")):
         m = use_hands[s] & ~use_hands[o]
+        if not m.any():
+            continue
         g = goals[s]
         g["fixed_to_other"][m] = True
         g["w"][m] = hands.weight[m]
