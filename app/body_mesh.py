@@ -2,9 +2,10 @@
 
 Every joint frame is world-aligned in the rest pose (:mod:`core.model.skeleton`), so a
 part built at its rest world position and shifted by minus the joint's rest
-position is expressed in that joint's frame.  The viewport then only has to set
-one 4x4 user matrix per joint and frame (``[R_j | p_j]`` from forward
-kinematics); the geometry is built once per character.
+position is expressed in that joint's frame.  A frame then only moves each joint's
+vertices rigidly by ``[R_j | p_j]`` from forward kinematics
+(:class:`app.character_actor.SkinnedBody`); the geometry is built once per character
+and detail (full, and lighter for playing).
 
 Units: metres; Y up, the character faces +Z, its left is +X.  Colours are RGB
 bytes in the point array ``"rgb"``.
@@ -26,6 +27,7 @@ LIPS = (0.70, 0.30, 0.30)
 HAIR = (0.25, 0.17, 0.10)
 NAIL = (0.98, 0.86, 0.86)
 FINGER_SCALE = 1.6   # finger radii drawn this much thicker than the character file's (they read at a distance)
+PLAYING_DETAIL = 0.5  # tessellation of the meshes drawn while playing (paused or stepped: full)
 
 
 def _polydata(points, tris, normals) -> pv.PolyData:
@@ -116,7 +118,13 @@ def _num(d, key, default):
     return float(v) if isinstance(v, (int, float)) and np.isfinite(v) and v > 0 else float(default)
 
 
-def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
+def resolution(detail: float):
+    """``n(k, lo)``: the tessellation ``k`` (segments around a capsule, an ellipsoid's
+    resolution, ...) scaled by ``detail`` and kept at least ``lo``."""
+    return lambda k, lo=3: max(int(lo), int(round(k * detail)))
+
+
+def body_parts(character, shirt=(0.35, 0.45, 0.65), detail: float = 1.0) -> dict[int, pv.PolyData]:
     """Meshes of ``character`` keyed by joint index, each in that joint's local frame.
 
     Parameters
@@ -126,7 +134,11 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
         the rest skeleton, e.g. for characters imported from BVH).
     shirt : RGB floats
         Colour of the torso and upper arms (the viewport gives each pane its own).
+    detail : float
+        Tessellation relative to the full one (1): :data:`PLAYING_DETAIL` gives the
+        lighter meshes drawn while playing (same shapes, fewer triangles).
     """
+    n = resolution(detail)
     body = character.body if isinstance(character.body, dict) else {}
     P = character.rest_joint_positions()
     pts = rest_points(character)
@@ -153,20 +165,21 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
     root, chest = P[J["HumanoidRoot"]], P[J["vl1"]]
 
     # pelvis, abdomen and thighs ride on the (fixed) root
-    add("HumanoidRoot", rounded_box(root + [0, -0.03 * scale, 0], (0.56 * waist, 0.07 * scale, 0.45 * depth), 0.5),
+    add("HumanoidRoot", rounded_box(root + [0, -0.03 * scale, 0], (0.56 * waist, 0.07 * scale, 0.45 * depth), 0.5,
+                                    n(20, 14)),
         TROUSERS)
     belly_h = max(chest[1] - root[1], 0.05)
     add("HumanoidRoot", rounded_box(0.5 * (root + chest), (0.5 * waist, 0.5 * belly_h + 0.02 * scale, 0.44 * depth),
-                                     0.6), shirt)
+                                     0.6, n(20, 14)), shirt)
     for sx in (1, -1):
         hip = root + [sx * 0.22 * waist, -0.05 * scale, 0]
         add("HumanoidRoot", capsule(hip, hip + [0.02 * sx * scale, -0.40 * scale, 0.02 * scale],
-                                    0.075 * scale, 0.055 * scale), TROUSERS)
+                                    0.075 * scale, 0.055 * scale, n(16, 10), n(5, 3)), TROUSERS)
     # chest up to the shoulders
     top = sh_y + 0.025 * scale
     bottom = chest[1] - 0.45 * belly_h
     add("vl1", rounded_box([0.0, 0.5 * (bottom + top), 0.5 * (sh_l[2] + sh_r[2])],
-                           (0.5 * width, 0.5 * (top - bottom), 0.5 * depth), 0.55), shirt)
+                           (0.5 * width, 0.5 * (top - bottom), 0.5 * depth), 0.55, n(20, 14)), shirt)
     # neck and head
     head = body.get("head", {})
     skull = P[J["skullbase"]]
@@ -174,21 +187,22 @@ def body_parts(character, shirt=(0.35, 0.45, 0.65)) -> dict[int, pv.PolyData]:
     radii = np.asarray(head.get("radii", [0.083 * scale, 0.118 * scale, 0.099 * scale]), float)
     neck_r = _num(body, "neck_radius", 0.05 * scale)
     add("vc7", capsule(P[J["vc7"]] + [0, -0.02 * scale, 0], skull + [0, 0.3 * radii[1], 0],
-                       neck_r, 0.85 * neck_r), skin)
-    add("skullbase", ellipsoid(hc, radii, 28), skin)
-    add("skullbase", ellipsoid(hc + [0, 0.14 * radii[1], -0.07 * radii[2]], radii * [1.05, 0.93, 0.99], 24), HAIR)
+                       neck_r, 0.85 * neck_r, n(16, 10), n(5, 3)), skin)
+    add("skullbase", ellipsoid(hc, radii, n(28, 20)), skin)
+    hair = ellipsoid(hc + [0, 0.14 * radii[1], -0.07 * radii[2]], radii * [1.05, 0.93, 0.99], n(24, 18))
+    add("skullbase", hair, HAIR)
     for s in SIDES:
         eye = pt(f"{s}_eye_pt")
-        add("skullbase", ellipsoid(eye, radii * [0.14, 0.07, 0.06], 12), EYE)
+        add("skullbase", ellipsoid(eye, radii * [0.14, 0.07, 0.06], n(12, 6)), EYE)
         ear = pt(f"{s}_tragion_pt")
-        add("skullbase", ellipsoid(ear, radii * [0.10, 0.26, 0.16], 12), skin)
+        add("skullbase", ellipsoid(ear, radii * [0.10, 0.26, 0.16], n(12, 6)), skin)
     nose = pt("pronasale_pt")
     base = nose - np.array([0.0, -0.05, 0.2]) * radii[2]
-    add("skullbase", capsule(base, nose, 0.14 * radii[0], 0.2 * 0.14 * radii[0], 12, 3), skin)
-    add("skullbase", ellipsoid(pt("stomion_pt"), radii * [0.28, 0.05, 0.05], 14), LIPS)
+    add("skullbase", capsule(base, nose, 0.14 * radii[0], 0.2 * 0.14 * radii[0], n(12, 6), n(3, 2)), skin)
+    add("skullbase", ellipsoid(pt("stomion_pt"), radii * [0.28, 0.05, 0.05], n(14, 6)), LIPS)
 
     for s in SIDES:
-        _arm(add, P, pts, body, s, skin, shirt, scale)
+        _arm(add, P, pts, body, s, skin, shirt, scale, n)
     return {j: merge(lst) for j, lst in parts.items() if lst}
 
 
@@ -207,16 +221,16 @@ def merge(meshes) -> pv.PolyData:
     return out
 
 
-def _arm(add, P, pts, body, s, skin, shirt, scale):
+def _arm(add, P, pts, body, s, skin, shirt, scale, n):
     J = JOINT_INDEX
     ua_r = _num(body, "upper_arm_radius", 0.045 * scale)
     fa_r = _num(body, "forearm_radius", 0.038 * scale)
     wr_r = _num(body, "wrist_radius", 0.028 * scale)
     sh, el, wr = P[J[f"{s}_shoulder"]], P[J[f"{s}_elbow"]], P[J[f"{s}_wrist"]]
-    add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, 12), shirt)
-    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, 14, 4), shirt)
-    add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, 14, 4), skin)
-    _hand(add, P, pts, body, s, skin, scale)
+    add(f"{s}_shoulder", ellipsoid(sh, (1.15 * ua_r,) * 3, n(12, 6)), shirt)
+    add(f"{s}_shoulder", capsule(sh, el, ua_r, 0.8 * ua_r, n(14, 10), n(4, 3)), shirt)
+    add(f"{s}_elbow", capsule(el, wr, max(fa_r, 0.86 * ua_r), wr_r, n(14, 10), n(4, 3)), skin)
+    _hand(add, P, pts, body, s, skin, scale, n)
 
 
 def oriented_ellipsoid(centre, axes, radii, res=12) -> pv.PolyData:
@@ -236,7 +250,7 @@ def _frame(along, towards):
     return np.stack([np.cross(n, a), n, a])
 
 
-def _hand(add, P, pts, body, s, skin, scale):
+def _hand(add, P, pts, body, s, skin, scale, n):
     """Rounded palm with thenar and hypothenar pads, tapered fingers with nails, a thumb."""
     J = JOINT_INDEX
     wr = P[J[f"{s}_wrist"]]
@@ -246,32 +260,34 @@ def _hand(add, P, pts, body, s, skin, scale):
     pw = _num(palm, "width", 0.045 * scale)
     th = _num(palm, "thickness", 0.028 * scale)
     centre = wr + 0.5 * (mid1 - wr) * (plen / max(float(np.linalg.norm(mid1 - wr)), 1e-6))
-    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.006 * scale, 0.5 * pw), 0.6, 14), skin)
+    add(f"{s}_wrist", rounded_box(centre, (0.5 * th, 0.5 * plen + 0.006 * scale, 0.5 * pw), 0.6, n(14, 8)), skin)
     palm_dir = pts[POINT_INDEX[f"{s}_palm_centre_pt"]] - pts[POINT_INDEX[f"{s}_back_of_hand_pt"]]
     normal = palm_dir / max(np.linalg.norm(palm_dir), 1e-9)
     axes = _frame(mid1 - wr, palm_dir)
     for pad, size in (("thenar", (0.30, 0.5, 0.34)), ("hypothenar", (0.20, 0.45, 0.30))):
         c = pts[POINT_INDEX[f"{s}_{pad}_pt"]] - 0.33 * th * normal     # sunk into the palm, not through it
-        add(f"{s}_wrist", oriented_ellipsoid(c, axes, (size[0] * pw, size[1] * th, size[2] * plen), 10), skin)
+        add(f"{s}_wrist", oriented_ellipsoid(c, axes, (size[0] * pw, size[1] * th, size[2] * plen),
+                                                     n(10, 6)), skin)
     radius = body.get("finger_radius", {})
     for k, d in enumerate(DIGITS, start=1):
         r = FINGER_SCALE * _num(radius, d, 0.0045 * scale)
         tip = pts[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]
         pad = pts[POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]]
-        _digit(add, [P[J[f"{s}_{d}{i}"]] for i in (1, 2, 3)] + [tip], pad, r, d == "thumb", f"{s}_{d}", skin)
+        _digit(add, [P[J[f"{s}_{d}{i}"]] for i in (1, 2, 3)] + [tip], pad, r, d == "thumb", f"{s}_{d}", skin, n)
 
 
-def _digit(add, chain, pad, r, thumb, name, skin):
+def _digit(add, chain, pad, r, thumb, name, skin, n):
     """Three tapered segments (the thumb's first one thick, the base of the thumb), a nail."""
     radii = [(2.1 * r, 1.5 * r), (1.4 * r, 1.25 * r), (1.22 * r, 1.0 * r)] if thumb else \
         [(1.08 * r, 1.0 * r), (0.98 * r, 0.9 * r), (0.88 * r, 0.8 * r)]
     for i, (r0, r1) in enumerate(radii):
         seg = chain[i + 1] - chain[i]
         end = chain[i + 1] - seg * (r1 / max(np.linalg.norm(seg), 1e-6)) if i == 2 else chain[i + 1]
-        add(f"{name}{i + 1}", capsule(chain[i], end, r0, r1, 9, 3), skin)
+        add(f"{name}{i + 1}", capsule(chain[i], end, r0, r1, n(9, 6), n(3, 2)), skin)
     seg = chain[3] - chain[2]
     axes = _frame(seg, chain[2] + 0.6 * seg - pad)          # from the pad towards the nail side
     r_end = radii[2][1]
     centre = chain[2] + 0.6 * seg + axes[1] * 0.9 * r_end
-    add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)), 7),
+    add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)),
+                                         n(7, 6)),
         NAIL)

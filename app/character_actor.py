@@ -27,7 +27,7 @@ from core.model.skeleton import JOINT_INDEX
 
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
-from .body_mesh import body_parts, merge
+from .body_mesh import PLAYING_DETAIL, body_parts, merge
 
 MARKER_COLOUR_RGB = (0.863, 0.078, 0.235)   # crimson
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
@@ -46,22 +46,32 @@ def _key(character) -> str:
     return h.hexdigest()
 
 
-class PreparedBody:
-    """A character's body meshes (:func:`body_parts`) concatenated once, joint by joint.
+class BodyMesh:
+    """One character's body meshes (:func:`body_parts` at one detail) concatenated once,
+    joint by joint.
 
     ``mesh``: one triangle mesh in joint-local coordinates with ``rgb`` and ``Normals``
     point arrays, the shirt painted :data:`SHIRT_SENTINEL`; ``ranges``: (joint, first
     vertex, end vertex) of each joint's contiguous vertices.
     """
 
-    def __init__(self, character):
-        parts = body_parts(character, SHIRT_SENTINEL)
+    def __init__(self, character, detail: float = 1.0):
+        parts = body_parts(character, SHIRT_SENTINEL, detail)
         joints = list(parts)
         self.mesh = merge([parts[j] for j in joints])
         ends = np.cumsum([parts[j].n_points for j in joints])
         self.ranges = [(j, int(e - parts[j].n_points), int(e)) for j, e in zip(joints, ends)]
         rgb = np.asarray(self.mesh.point_data["rgb"])
         self.shirt_rows = np.all(rgb == _sentinel_rgb(), axis=1)
+
+
+class PreparedBody:
+    """A character's body at full detail (``full``: drawn paused, stepped, edited,
+    picked) and lighter (``light``, :data:`PLAYING_DETAIL`: drawn while playing)."""
+
+    def __init__(self, character):
+        self.full = BodyMesh(character)
+        self.light = BodyMesh(character, PLAYING_DETAIL)
 
 
 def _sentinel_rgb():
@@ -102,23 +112,22 @@ def prepare(specs) -> None:
             continue
 
 
-class SkinnedBody:
-    """All body meshes of a character in one actor, posed rigidly per joint each frame.
+class Skin:
+    """One :class:`BodyMesh` in one actor, posed rigidly per joint each frame.
 
-    The meshes are built once in joint-local frames (:class:`PreparedBody`) and copied
-    per pane (with the pane's shirt colour).  A frame moves every joint's vertices and
-    normals by that joint's rotation and position (rigid skinning, one joint per
-    vertex) in place in the VTK arrays: no geometry is rebuilt, and the character is
-    one draw call instead of one per joint (in software OpenGL the ~40 draw calls per
-    character cost more than the vertex update).
+    The mesh is copied per pane (with the pane's shirt colour).  A frame moves every
+    joint's vertices and normals by that joint's rotation and position (rigid
+    skinning, one joint per vertex) in place in the VTK arrays: no geometry is
+    rebuilt, and the character is one draw call instead of one per joint (in software
+    OpenGL the ~40 draw calls per character cost more than the vertex update).
     """
 
-    def __init__(self, prepared: PreparedBody, shirt):
-        self.mesh = prepared.mesh.copy(deep=True)
-        self.mesh.point_data["rgb"][prepared.shirt_rows] = (np.clip(np.asarray(shirt, float), 0, 1)
-                                                            * 255).astype(np.uint8)
+    def __init__(self, body: BodyMesh, shirt):
+        self.mesh = body.mesh.copy(deep=True)
+        self.mesh.point_data["rgb"][body.shirt_rows] = (np.clip(np.asarray(shirt, float), 0, 1)
+                                                        * 255).astype(np.uint8)
         self.mesh.point_data.active_normals_name = "Normals"
-        self.ranges = prepared.ranges
+        self.ranges = body.ranges
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
         self._nrm = vtk_to_numpy(self.mesh.GetPointData().GetNormals())
         self.local = self._xyz.astype(np.float64)
@@ -133,6 +142,43 @@ class SkinnedBody:
             self._nrm[a:b] = self.local_normals[a:b] @ R
         self.mesh.GetPoints().Modified()
         self.mesh.GetPointData().GetNormals().Modified()
+
+
+class SkinnedBody:
+    """A character's body in one pane: the full :class:`Skin` and the light one drawn
+    while playing (:meth:`set_detailed`); only the one shown is posed.
+
+    ``mesh``, ``actor`` and ``ranges`` are the full skin's (what pose editing tints and
+    picks); ``shown`` is the skin drawn now.
+    """
+
+    def __init__(self, prepared: PreparedBody, shirt):
+        self.full = Skin(prepared.full, shirt)
+        self.light = Skin(prepared.light, shirt)
+        self.light.actor.SetVisibility(False)
+        self.mesh, self.actor, self.ranges = self.full.mesh, self.full.actor, self.full.ranges
+        self.shown = self.full
+        self._pose = None
+
+    @property
+    def actors(self) -> list:
+        return [self.full.actor, self.light.actor]
+
+    def pose(self, rotations: np.ndarray, positions: np.ndarray) -> None:
+        """Place the shown skin: ``rotations`` (J, 3, 3), ``positions`` (J, 3), metres."""
+        self._pose = (rotations, positions)
+        self.shown.pose(rotations, positions)
+
+    def set_detailed(self, detailed: bool) -> None:
+        """Show the full skin (``True``) or the light one, posed as the last :meth:`pose`."""
+        skin = self.full if detailed else self.light
+        if skin is self.shown:
+            return
+        if self._pose is not None:
+            skin.pose(*self._pose)
+        skin.actor.SetVisibility(True)
+        self.shown.actor.SetVisibility(False)
+        self.shown = skin
 
 
 def _body_actor(mesh) -> vtkActor:
@@ -185,6 +231,18 @@ def _line_actor(lines, width: float) -> vtkActor:
     return actor
 
 
+def _set_points(poly, points: np.ndarray) -> bool:
+    """Write ``points`` (n, 3) into ``poly``'s points in place when the count is the same
+    (no new VTK array), else replace them; True when replaced (the count changed)."""
+    xyz = vtk_to_numpy(poly.GetPoints().GetData())
+    if xyz.shape == points.shape:
+        xyz[:] = points
+        poly.GetPoints().Modified()
+        return False
+    poly.points = points
+    return True
+
+
 def anchor(character) -> np.ndarray:
     """Rest shoulder midpoint of ``character`` (world, metres): drawn at the origin."""
     P = character.rest_joint_positions()
@@ -212,8 +270,9 @@ class CharacterActor:
         plotter.subplot(0, column)
         self.renderer = plotter.renderer
         self.body = SkinnedBody(prepared_body(character), shirt)
-        self.renderer.AddActor(self.body.actor)
-        self.actors = [self.body.actor]
+        self.actors = self.body.actors
+        for a in self.actors:
+            self.renderer.AddActor(a)
         self._pts = pv.PolyData(np.zeros((55, 3)))
         self.markers = _point_actor(self._pts, MARKER_COLOUR_RGB, 5.0)
         self._lines = pv.PolyData(np.zeros((2, 3)), lines=np.array([2, 0, 1]))
@@ -240,11 +299,16 @@ class CharacterActor:
         self.renderer.AddViewProp(self.label_actor)
         self.points = np.zeros((55, 3))
         self.pairs: list = []
+        self._pair_kinds: list = []          # (kind, a, b) of the lines built
+        self._label_shift = np.zeros((0, 3))
+        self._texts: list = []               # the label texts shown
         self.reference: CharacterActor | None = None   # labels give the offset from its distances
 
     # ---- per frame ----------------------------------------------------------
-    def set_pose(self, rotations: np.ndarray, positions: np.ndarray, points: np.ndarray) -> None:
-        """Place the body for one frame.
+    def set_pose(self, rotations: np.ndarray, positions: np.ndarray, points: np.ndarray,
+                 pairs=None) -> None:
+        """Place the body for one frame (and its highlighted ``pairs``, when given: see
+        :meth:`set_pairs`; the pair lines and labels are updated once).
 
         ``rotations`` (J, 3, 3), ``positions`` (J, 3) and ``points`` (55, 3) are one
         frame of :func:`core.model.kinematics.forward`, world metres.
@@ -252,14 +316,20 @@ class CharacterActor:
         self.body.pose(rotations, positions - self.offset)
         self.points = points - self.offset
         if self.markers.GetVisibility():
-            self._pts.points = self.points
-        if self.pairs:
+            _set_points(self._pts, self.points)
+        if pairs is not None:
+            self.pairs = self._valid(pairs)
+        if self.pairs or pairs is not None:
             self._update_pairs()
+
+    def set_detailed(self, detailed: bool) -> None:
+        """Draw the full body (paused, stepped) or the light one (playing)."""
+        self.body.set_detailed(detailed)
 
     def set_markers_visible(self, visible: bool) -> None:
         self.markers.SetVisibility(bool(visible))
         if visible:
-            self._pts.points = self.points
+            _set_points(self._pts, self.points)
 
     def set_pairs(self, pairs) -> None:
         """Highlight point pairs: list of ``(kind, point_a, point_b, label)``.
@@ -268,8 +338,12 @@ class CharacterActor:
         :data:`core.model.character.POINT_NAMES`; ``label`` is drawn at the midpoint
         (``None``: the current distance on this character in cm).
         """
-        self.pairs = [p for p in pairs if p[1] in POINT_INDEX and p[2] in POINT_INDEX]
+        self.pairs = self._valid(pairs)
         self._update_pairs()
+
+    @staticmethod
+    def _valid(pairs) -> list:
+        return [p for p in pairs if p[1] in POINT_INDEX and p[2] in POINT_INDEX]
 
     def pair_distance(self, a: str, b: str) -> float:
         """Current distance between two sensitive points of this character, metres."""
@@ -284,30 +358,44 @@ class CharacterActor:
         return f"{d:.1f} cm, {d - 100 * self.reference.pair_distance(a, b):+.1f}"
 
     def _update_pairs(self) -> None:
+        """Lines and labels of :attr:`pairs` at the current points.  The lines' cells and
+        colours are rebuilt only when the pairs change, the label texts only when a text
+        changes (VTK then renders no new text); otherwise the points move in place."""
         if not self.pairs:
             self.pair_actor.SetVisibility(False)
             self.label_actor.SetVisibility(False)
             return
-        n = len(self.pairs)
-        ends = np.array([[self.points[POINT_INDEX[a]], self.points[POINT_INDEX[b]]]
-                         for _, a, b, _ in self.pairs]).reshape(-1, 3)
-        lines = np.column_stack([np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel()
-        self._lines.points = ends
-        self._lines.lines = lines
-        self._lines.cell_data["rgb"] = (np.array([PAIR_COLOURS.get(k, (1, 1, 1)) for k, *_ in self.pairs])
-                                        * 255).astype(np.uint8)
-        mids = 0.5 * (ends[0::2] + ends[1::2])
-        mids += np.array([LABEL_SHIFT.get(k, 0.0) for k, *_ in self.pairs])
-        self._labels.points = mids
-        texts = vtkStringArray()
-        texts.SetName("labels")
-        for k, a, b, label in self.pairs:
-            text = label if label is not None else self._distance_text(a, b)
-            texts.InsertNextValue(("" if k == "key" else "2nd ") + text)
-        self._labels.GetPointData().AddArray(texts)
-        self._labels.Modified()
+        kinds = [(k, a, b) for k, a, b, _ in self.pairs]
+        ends = self.points[[POINT_INDEX[n] for _, a, b in kinds for n in (a, b)]]
+        if kinds != self._pair_kinds:
+            self._rebuild_pairs(kinds, ends)
+        else:
+            _set_points(self._lines, ends)
+        mids = 0.5 * (ends[0::2] + ends[1::2]) + self._label_shift
+        texts = [("" if k == "key" else "2nd ") + (label if label is not None else self._distance_text(a, b))
+                 for k, a, b, label in self.pairs]
+        if _set_points(self._labels, mids) or texts != self._texts:
+            self._set_texts(texts)
         self.pair_actor.SetVisibility(True)
         self.label_actor.SetVisibility(True)
+
+    def _rebuild_pairs(self, kinds, ends) -> None:
+        n = len(kinds)
+        self._lines.points = ends
+        self._lines.lines = np.column_stack([np.full(n, 2), 2 * np.arange(n), 2 * np.arange(n) + 1]).ravel()
+        self._lines.cell_data["rgb"] = (np.array([PAIR_COLOURS.get(k, (1, 1, 1)) for k, *_ in kinds])
+                                        * 255).astype(np.uint8)
+        self._label_shift = np.array([LABEL_SHIFT.get(k, np.zeros(3)) for k, *_ in kinds])
+        self._pair_kinds = kinds
+
+    def _set_texts(self, texts) -> None:
+        arr = vtkStringArray()
+        arr.SetName("labels")
+        for t in texts:
+            arr.InsertNextValue(t)
+        self._labels.GetPointData().AddArray(arr)
+        self._labels.Modified()
+        self._texts = texts
 
     def bounds(self) -> np.ndarray:
         """Current (min, max) corners of the drawn sensitive points, metres (2, 3)."""

@@ -19,6 +19,7 @@ import numpy as np
 import pyvista as pv
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
+from vtkmodules.vtkRenderingCore import vtkTextActor
 
 from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
 from core.model.kinematics import Pose, forward
@@ -33,6 +34,8 @@ SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargete
 BACKGROUND = (0.93, 0.94, 0.96)
 RELATIVE = {"direct": "source"}   # pair labels of the direct copy give the offset from the source
 MIN_RENDER_MS = 15.0
+TITLE_PX = 20         # pane title font, pixels at scale 1
+CLIP_PAD = 0.6        # m around the sensitive points that the camera's clipping range keeps
 
 #: camera presets relative to the shoulder midpoint (metres): view direction (from the
 #: focal point towards the camera), focal point, and the half width and half height of
@@ -76,6 +79,25 @@ def contact_view(pairs) -> tuple:
             or any(p.startswith("l_") and q.startswith("r_") for p, q in keys):
         return (0.0, 0.35, 1.0) if keys else FOLLOW["contact"][0]
     return (0.5, 0.3, 1.0) if keys[0][0].startswith("l_") else (-0.5, 0.3, 1.0)
+
+
+def _title_actor(renderer) -> vtkTextActor:
+    """A pane title: centred at the top of ``renderer``'s viewport, at a fixed font size
+    (:meth:`Viewport._scale_titles`; pyvista's corner annotation searched a font size
+    to fit at every change of text, about 20 ms on the GUI thread)."""
+    actor = vtkTextActor()
+    actor.SetInput(" ")
+    actor.SetTextScaleModeToNone()
+    pos = actor.GetPositionCoordinate()
+    pos.SetCoordinateSystemToNormalizedViewport()
+    pos.SetValue(0.5, 0.985)
+    tp = actor.GetTextProperty()
+    tp.SetJustificationToCentered()
+    tp.SetVerticalJustificationToTop()
+    tp.SetColor(0.1, 0.1, 0.15)
+    tp.SetFontFamilyToArial()
+    renderer.AddViewProp(actor)
+    return actor
 
 
 def with_root(pose: Pose, root, pelvis) -> Pose:
@@ -129,11 +151,12 @@ class Viewport(QWidget):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
             self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
-            self.titles.append(self.plotter.add_text(" ", position="upper_edge", font_size=10,
-                                                     color=(0.1, 0.1, 0.15)))
+            self.titles.append(_title_actor(self.plotter.renderer))
+        self._scale_titles()
         self.plotter.link_views()
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
         self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
+        self._placed: dict = dict.fromkeys(ROLES)     # (pose, frame) each actor shows now
         self._fixed: dict = dict.fromkeys(ROLES)      # pelvis fixed (forward kinematics)
         self.roots: dict = dict.fromkeys(ROLES)       # root motion (N, 6) of each pane, or None
         self.root_motion = True             # show root motion (View > Root motion)
@@ -149,7 +172,7 @@ class Viewport(QWidget):
         self._holding = False
         self.camera_preset = DEFAULT_CAMERA
         self.follow: str | None = None      # None, "face", "hands" or "contact"
-        self.playing = False                # set while the timeline plays: set_frame renders at once
+        self._playing = False               # while the timeline plays: set_frame renders at once
         self.follow_zoom = 1.0
         self._last_frame_t = 0.0
         self.set_camera(DEFAULT_CAMERA)
@@ -166,6 +189,8 @@ class Viewport(QWidget):
             old.remove()
         self.actors[role] = CharacterActor(self.plotter, character, col, SHIRTS[role])
         self.actors[role].set_markers_visible(self.markers_visible)
+        self.actors[role].set_detailed(not self._playing)
+        self._placed[role] = None
         self.set_motion(role, None)
 
     def set_motion(self, role: str, dof: np.ndarray | None, root: np.ndarray | None = None) -> None:
@@ -222,11 +247,25 @@ class Viewport(QWidget):
             return
         p = forward(actor.character, np.asarray(dof, float)[None])
         actor.set_pose(p.rotations[0], p.positions[0], p.points[0])
+        self._placed[role] = None
         self.request_render()
 
     def set_title(self, role: str, text: str) -> None:
-        self.titles[ROLES.index(role)].SetText(7, text)  # vtkCornerAnnotation.UpperEdge
-        self.request_render()
+        """The title at the top of the pane of ``role`` (drawn again only when it changes)."""
+        actor = self.titles[ROLES.index(role)]
+        if actor.GetInput() != text:
+            actor.SetInput(text)
+            self.request_render()
+
+    def title(self, role: str) -> str:
+        return self.titles[ROLES.index(role)].GetInput()
+
+    def _scale_titles(self) -> None:
+        """Title font in device pixels: :data:`TITLE_PX` times the screen's scale."""
+        size = int(round(TITLE_PX * self.plotter.devicePixelRatioF()))
+        for t in self.titles:
+            if t.GetTextProperty().GetFontSize() != size:
+                t.GetTextProperty().SetFontSize(size)
 
     def set_pairs(self, role: str, pairs) -> None:
         """Highlighted pairs of a pane; see :meth:`CharacterActor.set_pairs`."""
@@ -242,14 +281,12 @@ class Viewport(QWidget):
         (see :meth:`CharacterActor.set_pairs`), when given, are highlighted in every pane."""
         step = abs(int(i) - self.frame)
         self.frame = int(i)
-        for role in ROLES:
-            self._place(role)
+        moved = {role: self._place(role, pairs) for role in ROLES}
+        for role, ref in RELATIVE.items():      # labels relative to a pane that moved alone
+            if moved[ref] and not moved[role] and self.actors[role] is not None:
+                self.actors[role].set_pairs(self.actors[role].pairs)
         if self.roots["source"] is not None:
             self._follow_root()
-        if pairs is not None:
-            for a in self.actors.values():
-                if a is not None:
-                    a.set_pairs(pairs)
         now = time.perf_counter()
         if self.follow is not None:   # playing (the next frame, soon): glide; a jump: snap
             self._follow(smooth=step <= SMOOTH_MAX_STEP and now - self._last_frame_t < SMOOTH_GAP_S)
@@ -259,13 +296,41 @@ class Viewport(QWidget):
         else:
             self.request_render()
 
-    def _place(self, role):
+    def _place(self, role, pairs=None) -> bool:
+        """Pose the actor of ``role`` at the current frame (with ``pairs``, when given);
+        an actor already showing that frame of that motion is left as it is (no vertex
+        update, nothing for VTK to upload).  True when it moved."""
         actor, pose = self.actors[role], self.poses[role]
         if actor is None or pose is None:
-            return
+            return False
         actor.reference = self.actors[RELATIVE[role]] if role in RELATIVE else None
         k = min(max(self.frame, 0), pose.points.shape[0] - 1)
-        actor.set_pose(pose.rotations[k], pose.positions[k], pose.points[k])
+        placed = self._placed[role]
+        if placed is not None and placed[0] is pose and placed[1] == k:
+            if pairs is not None:
+                actor.set_pairs(pairs)
+            return False
+        actor.set_pose(pose.rotations[k], pose.positions[k], pose.points[k], pairs)
+        self._placed[role] = (pose, k)
+        return True
+
+    @property
+    def playing(self) -> bool:
+        """Whether the timeline plays: each frame is then rendered at once, with the
+        light bodies (full detail again when it stops)."""
+        return self._playing
+
+    @playing.setter
+    def playing(self, playing: bool) -> None:
+        playing = bool(playing)
+        if playing == self._playing:
+            return
+        self._playing = playing
+        for a in self.actors.values():
+            if a is not None:
+                a.set_detailed(not playing)
+        if not playing:
+            self.request_render()
 
     # ---- view options -------------------------------------------------------
     def set_markers_visible(self, visible: bool) -> None:
@@ -400,6 +465,7 @@ class Viewport(QWidget):
 
     def resizeEvent(self, event):
         super().resizeEvent(event)
+        self._scale_titles()
         self._fit()
         self.request_render()
 
@@ -432,12 +498,23 @@ class Viewport(QWidget):
         self._timer.stop()
         self._holding = False
         t0 = time.perf_counter()
-        for r in self.plotter.renderers:
-            r.ResetCameraClippingRange()
+        self._clip_range()
         self.plotter.render()
         self._last_render = time.perf_counter()
         self._render_cost_ms = 1000.0 * (self._last_render - t0)
         self.rendered.emit()
+
+    def _clip_range(self) -> None:
+        """Near and far planes of the shared camera around every drawn character: their
+        sensitive points padded by :data:`CLIP_PAD` (one cheap call instead of VTK
+        measuring every prop of the three renderers)."""
+        pts = [a.points for a in self.actors.values() if a is not None]
+        if not pts:
+            self.plotter.renderers[0].ResetCameraClippingRange()
+            return
+        pts = np.concatenate(pts)
+        lo, hi = pts.min(axis=0) - CLIP_PAD, pts.max(axis=0) + CLIP_PAD
+        self.plotter.renderers[0].ResetCameraClippingRange(lo[0], hi[0], lo[1], hi[1], lo[2], hi[2])
 
     def grab_image(self) -> np.ndarray:
         """The viewport as an RGB image (H, W, 3) uint8, rendered now."""

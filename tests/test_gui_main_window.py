@@ -139,7 +139,7 @@ def test_retarget_can_be_cancelled(make_window, qtbot):
     w.set_clip(sweep_clip(300))
     if w.runner.running:
         w.cancel_retarget()
-        assert not w.runner.running and "cancelled" in w.viewport.titles[2].GetText(7)
+        assert not w.runner.running and "cancelled" in w.viewport.title("retargeted")
     assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
 
 

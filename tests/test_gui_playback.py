@@ -15,6 +15,7 @@ from PySide6.QtWidgets import QApplication
 
 from app.native_view import NativeInteractor, grab_window
 from app.viewport import BACKGROUND
+from core.model.character import POINT_INDEX
 from core.model.kinematics import forward
 from core.skeletons.root import apply_root
 
@@ -78,6 +79,89 @@ def test_playback_timer_waits_for_the_next_frame(make_window, qtbot):
     assert w.timeline._timer.isActive() and w.timeline._timer.remainingTime() <= 340
     w.timeline.pause()
     assert not w.timeline._timer.isActive()
+
+
+def test_light_bodies_while_playing_full_detail_when_paused(make_window, qtbot):
+    w = make_window()
+    clip = sweep_clip(60)
+    w.set_clip(clip)
+    body = w.viewport.actors["retargeted"].body
+    assert body.shown is body.full and body.light.mesh.n_cells < 0.6 * body.full.mesh.n_cells
+    w.timeline.play()
+    assert all(a.body.shown is a.body.light and not a.body.full.actor.GetVisibility()
+               and a.body.light.actor.GetVisibility() for a in w.viewport.actors.values())
+    qtbot.waitUntil(lambda: w.timeline.frame >= 3, timeout=5000)
+    w.timeline.pause()
+    # paused: every pane shows the full body, posed at the frame shown
+    k = w.timeline.frame
+    for role, a in w.viewport.actors.items():
+        assert a.body.shown is a.body.full and a.body.full.actor.GetVisibility()
+        assert not a.body.light.actor.GetVisibility()
+        pose = w.viewport.poses[role]
+        _, lo, hi = a.body.full.ranges[-1]
+        j = a.body.full.ranges[-1][0]
+        expect = a.body.full.local[lo:hi] @ pose.rotations[k, j].T + pose.positions[k, j] - a.offset
+        assert np.allclose(a.body.full._xyz[lo:hi], expect, atol=1e-5)
+    # a character put in while playing starts light
+    w.timeline.play()
+    w.set_target("Susan")
+    assert w.viewport.actors["direct"].body.shown is w.viewport.actors["direct"].body.light
+    w.timeline.pause()
+
+
+def test_a_pane_showing_the_same_frame_is_not_posed_again(make_window, qtbot):
+    w = make_window()
+    w.set_clip(sweep_clip(20))
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)
+    vp = w.viewport
+    vp.set_frame(5)
+    stamps = {r: a.body.full.mesh.GetPoints().GetMTime() for r, a in vp.actors.items()}
+    vp.set_frame(5)
+    assert {r: a.body.full.mesh.GetPoints().GetMTime() for r, a in vp.actors.items()} == stamps
+    vp.set_frame(6)
+    assert all(a.body.full.mesh.GetPoints().GetMTime() > stamps[r] for r, a in vp.actors.items())
+    # a one-frame motion in one pane holds its frame: only the others move
+    vp.set_motion("direct", w.clip.dof[:1])
+    vp.set_frame(7)
+    held = vp.actors["direct"].body.full.mesh.GetPoints().GetMTime()
+    vp.set_frame(8)
+    assert vp.actors["direct"].body.full.mesh.GetPoints().GetMTime() == held
+    assert vp.actors["source"].body.full.mesh.GetPoints().GetMTime() > held
+
+
+def test_pair_labels_keep_their_text_until_it_changes(make_window, qtbot):
+    w = make_window()
+    w.set_clip(sweep_clip(20))
+    vp = w.viewport
+    a = vp.actors["source"]
+    pairs = [("key", "r_carpal_distal_phalanx_2_tip", "r_eye_pt", "fixed"),
+             ("secondary", "r_distal_phalanx_2_pad_pt", "r_eye_pt", None)]
+    vp.set_frame(3, pairs)
+    labels = a._labels.GetPointData().GetAbstractArray("labels")
+    assert [labels.GetValue(i) for i in range(2)] == ["fixed", "2nd " + a._distance_text(*pairs[1][1:3])]
+    vp.set_frame(3, pairs)                                  # same frame, same texts: the same array
+    assert a._labels.GetPointData().GetAbstractArray("labels") is labels
+    vp.set_frame(15, pairs)                                 # the hand moved: a new distance
+    assert a._labels.GetPointData().GetAbstractArray("labels").GetValue(1) == \
+        "2nd " + a._distance_text(*pairs[1][1:3])
+    mids = np.array(a._labels.points)
+    ends = a.points[[POINT_INDEX[n] for n in pairs[0][1:3]]]
+    assert np.allclose(mids[0], ends.mean(axis=0) + [0.0, 0.03, 0.0])
+    assert np.allclose(np.array(a._lines.points)[:2], ends)
+    vp.set_frame(15, [])
+    assert not a.pair_actor.GetVisibility() and not a.label_actor.GetVisibility()
+
+
+def test_pane_titles_are_fixed_size_text_set_only_when_changed(make_window, qtbot):
+    w = make_window()
+    vp = w.viewport
+    vp.set_title("direct", "Lisa: direct copy")
+    assert vp.title("direct") == "Lisa: direct copy"
+    t = vp.titles[1]
+    stamp = t.GetMTime()
+    vp.set_title("direct", "Lisa: direct copy")
+    assert t.GetMTime() == stamp
+    assert t.GetTextProperty().GetFontSize() == round(20 * vp.plotter.devicePixelRatioF())
 
 
 def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_window, qtbot, lib):

@@ -150,7 +150,7 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
     w.open_batch_result(written[0])
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
     assert w.clip is not None and w.source.name == "Susan"
-    assert w.viewport.titles[0].GetText(7) == "Susan: retargeted from Joe"
+    assert w.viewport.title("source") == "Susan: retargeted from Joe"
 
 
 # ---- 5. PNG export ------------------------------------------------------------------
@@ -344,20 +344,22 @@ def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qt
     w.set_library(small_library)
     w.browser.select("EYE")
     a = w.viewport.actors["source"]
-    assert a.actors == [a.body.actor]                       # one draw call for the whole body
+    # one draw call for the whole body: the full skin, or the light one while playing
+    assert a.actors == [a.body.full.actor, a.body.light.actor] and a.body.actor is a.body.full.actor
+    assert [x.GetVisibility() for x in a.actors] == [True, False]
     mesh = a.body.mesh
     vtk_points, n_cells = mesh.GetPoints().GetData(), mesh.GetNumberOfCells()
-    before = np.array(a.body._xyz)
+    before = np.array(a.body.full._xyz)
     w.timeline.set_frame(8)
     assert mesh.GetPoints().GetData() is vtk_points and mesh.GetNumberOfCells() == n_cells
-    assert np.abs(np.array(a.body._xyz) - before).max() > 0.01      # the arm moved, in place
+    assert np.abs(np.array(a.body.full._xyz) - before).max() > 0.01      # the arm moved, in place
     # the hand's vertices sit where forward kinematics puts the wrist
     from core.model.skeleton import JOINT_INDEX
     j = JOINT_INDEX["r_wrist"]
     _, lo, hi = next(r for r in a.body.ranges if r[0] == j)
     pose = forward(a.character, w.clip.dof[8:9])
-    expect = a.body.local[lo:hi] @ pose.rotations[0, j].T + pose.positions[0, j] - a.offset
-    assert np.allclose(a.body._xyz[lo:hi], expect, atol=1e-5)
+    expect = a.body.full.local[lo:hi] @ pose.rotations[0, j].T + pose.positions[0, j] - a.offset
+    assert np.allclose(a.body.full._xyz[lo:hi], expect, atol=1e-5)
 
 
 def test_bench_playback_runs_and_reports_every_number(tmp_path):
