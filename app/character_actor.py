@@ -146,7 +146,8 @@ class Skin:
 
 class SkinnedBody:
     """A character's body in one pane: the full :class:`Skin` and the light one drawn
-    while playing (:meth:`set_detailed`); only the one shown is posed.
+    while playing (:meth:`set_detailed`: fewer triangles, no specular highlight); only
+    the one shown is posed.
 
     ``mesh``, ``actor`` and ``ranges`` are the full skin's (what pose editing tints and
     picks); ``shown`` is the skin drawn now.
@@ -156,6 +157,7 @@ class SkinnedBody:
         self.full = Skin(prepared.full, shirt)
         self.light = Skin(prepared.light, shirt)
         self.light.actor.SetVisibility(False)
+        self.light.actor.GetProperty().SetSpecular(0.0)   # about 10 % of a frame in llvmpipe
         self.mesh, self.actor, self.ranges = self.full.mesh, self.full.actor, self.full.ranges
         self.shown = self.full
         self._pose = None
