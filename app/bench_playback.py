@@ -1,7 +1,7 @@
 """Playback benchmark (not a test): frame rate, GUI stalls and start-up time of the window.
 
 ``python -m app.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]
-[--widget native|qopengl]``
+[--widget native|qopengl] [--peer DIR]``
 
 1. Window up: seconds from creating the window to its first rendered frame.
 2. The longest stall of the GUI thread (a 5 ms ``QTimer`` heartbeat records the
@@ -13,6 +13,11 @@
 4. The longest GUI stall while a batch retarget runs in the background, with the
    window idle and while the timeline plays.
 
+``--peer DIR`` first runs the same benchmark of another checkout (``DIR``: the
+code before a change, with this same command) in a subprocess, then this one, and
+prints both with the ratios (this / peer) of the CPU times per frame: numbers of the
+same minutes, which on a loaded machine compare where the absolute ones do not.
+
 Needs a display (run under ``xvfb-run -a`` on a headless machine).
 """
 
@@ -22,6 +27,8 @@ import argparse
 import json
 import os
 import platform
+import subprocess
+import sys
 import tempfile
 import time
 
@@ -138,22 +145,27 @@ def sync_fps(qapp, w, seconds):
 
 def playback_fps(qapp, w, seconds):
     """Distinct frames drawn per second while the timeline plays the clip (30 frames/s) at
-    1x -- the changes of frame over the time from the first drawn frame to the last --
-    and the CPU time of the process (all threads) per frame drawn, in ms."""
+    1x -- the changes of frame over the time from the first drawn frame to the last --,
+    the CPU time per frame drawn (ms) of the process (all threads) and of the GUI thread,
+    and how many frames were skipped (a frame drawn more than one after the last)."""
     shown = []
     w.viewport.rendered.connect(lambda: shown.append((time.perf_counter(), w.viewport.frame)))
     w.timeline.set_speed(1.0)
-    c0 = time.process_time()
+    c0, g0 = time.process_time(), time.thread_time()
     w.timeline.play()
     t0 = time.perf_counter()
     _wait(qapp, lambda: time.perf_counter() - t0 > seconds, seconds + 1)
     w.timeline.pause()
-    cpu = time.process_time() - c0
+    cpu, gui = time.process_time() - c0, time.thread_time() - g0
     w.viewport.rendered.disconnect()
-    changes = sum(1 for a, b in zip(shown, shown[1:]) if a[1] != b[1])
+    n = w.clip.n_frames
+    steps = [(b[1] - a[1]) % n for a, b in zip(shown, shown[1:])]
+    changes = sum(1 for d in steps if d)
     span = shown[-1][0] - shown[0][0] if len(shown) > 1 else 0.0
-    rate = changes / span if span > 0 else 0.0
-    return round(rate, 1), round(w.clip.fps, 1), round(1000.0 * cpu / max(changes + bool(shown), 1), 1)
+    per = max(changes + bool(shown), 1)
+    return {"rate": round(changes / span if span > 0 else 0.0, 1), "clip_fps": round(w.clip.fps, 1),
+            "cpu_ms": round(1000.0 * cpu / per, 1), "gui_cpu_ms": round(1000.0 * gui / per, 1),
+            "skipped": sum(d - 1 for d in steps if d > 1)}
 
 
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
@@ -192,7 +204,11 @@ def main(argv=None) -> int:
     ap.add_argument("--widget", choices=("native", "qopengl"), default="native",
                     help="viewport widget: VTK in a native window (the default), or pyvistaqt's "
                          "QOpenGLWidget composed by Qt (the earlier design, as a peer)")
+    ap.add_argument("--peer", metavar="DIR",
+                    help="first run this benchmark of the checkout DIR (e.g. the code before a "
+                         "change) in a subprocess, then report both and the ratios of CPU per frame")
     args = ap.parse_args(argv)
+    peer = run_peer(args.peer, argv) if args.peer else None
     os.environ[WIDGET_ENV] = args.widget
 
     from PySide6.QtCore import QSettings
@@ -205,16 +221,19 @@ def main(argv=None) -> int:
     _wait(qapp, lambda: w.prewarmed(), 30.0)
     open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), lambda: not w.runner.running)
     target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
-    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[1]), lambda: not w.runner.running)
+    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[min(1, len(lib) - 1)]),
+                              lambda: not w.runner.running)
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
-    play_fps, clip_fps, play_cpu_ms = playback_fps(qapp, w, args.seconds)
+    play = playback_fps(qapp, w, args.seconds)
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
     playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
     out = {
         "window_up_s": up_s,
-        "playback_frames_per_s_three_characters": play_fps,
-        "clip_fps": clip_fps,
-        "cpu_ms_per_shown_frame_playing": play_cpu_ms,
+        "playback_frames_per_s_three_characters": play["rate"],
+        "clip_fps": play["clip_fps"],
+        "cpu_ms_per_shown_frame_playing": play["cpu_ms"],
+        "gui_thread_cpu_ms_per_shown_frame_playing": play["gui_cpu_ms"],
+        "frames_skipped_playing": play["skipped"],
         "viewport_fps_three_characters": fps,
         "pose_update_ms_three_characters": pose_ms,
         "cpu_ms_per_rendered_frame": cpu_ms,
@@ -234,12 +253,40 @@ def main(argv=None) -> int:
         "load_average": list(os.getloadavg()),
     }
     w.close()
+    if peer is not None:
+        out["peer"] = peer
+        out["ratios_to_peer"] = {k: round(out[k] / peer[k], 2) for k in RATIOS if peer.get(k)}
     for k, v in out.items():
         print(f"{k:40s} {v}")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=2)
     return 0
+
+
+#: CPU times per frame compared with the peer (this run / the peer's)
+RATIOS = ("cpu_ms_per_shown_frame_playing", "gui_thread_cpu_ms_per_shown_frame_playing",
+          "cpu_ms_per_rendered_frame")
+
+
+def run_peer(folder, argv) -> dict:
+    """The numbers of this benchmark run by the checkout ``folder`` (same options, without
+    ``--peer`` and ``--json``), in a subprocess importing that checkout's code."""
+    args, skip = [], False
+    for a in list(argv or sys.argv[1:]):
+        if skip:
+            skip = False
+        elif a in ("--peer", "--json"):
+            skip = True
+        elif not a.startswith(("--peer=", "--json=")):
+            args.append(a)
+    with tempfile.TemporaryDirectory(prefix="srbench-peer-") as tmp:
+        out = os.path.join(tmp, "peer.json")
+        env = dict(os.environ, PYTHONPATH=os.path.abspath(folder))
+        subprocess.run([sys.executable, "-m", "app.bench_playback", "--json", out] + args,
+                       cwd=os.path.abspath(folder), env=env, check=True, stdout=subprocess.DEVNULL)
+        with open(out, encoding="utf-8") as f:
+            return json.load(f)
 
 
 if __name__ == "__main__":  # pragma: no cover

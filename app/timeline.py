@@ -9,6 +9,8 @@ period would land twice in some frames and skip the next).
 
 from __future__ import annotations
 
+import math
+
 from PySide6.QtCore import QElapsedTimer, Qt, QTimer, Signal
 from PySide6.QtWidgets import (QCheckBox, QComboBox, QHBoxLayout, QLabel, QSlider,
                                QToolButton, QWidget)
@@ -145,17 +147,22 @@ class Timeline(QWidget):
         """Frames per millisecond of wall-clock time."""
         return self.fps * self.speed / 1000.0
 
+    def _elapsed_ms(self) -> float:
+        """Wall-clock milliseconds since the clock was started, to the microsecond."""
+        return self._clock.nsecsElapsed() / 1e6
+
     def _arm(self) -> None:
-        """Start the timer for the moment the frame after the current one falls due."""
+        """Start the timer for the moment the frame after the current one falls due (the
+        whole milliseconds up to it, rounded up: a tick never comes before its frame)."""
         if not self._playing:
             return
         next_due = (self.frame - self._start_frame + 1) / self._rate()
-        self._timer.start(max(0, int(next_due - self._clock.elapsed() + 0.999)))
+        self._timer.start(max(0, math.ceil(next_due - self._elapsed_ms())))
 
     def _tick(self):
         if not self._playing:
             return
-        due = self._start_frame + int(self._clock.elapsed() * self._rate())
+        due = self._start_frame + int(self._elapsed_ms() * self._rate())
         if due >= self.n_frames:
             if not self.loop:
                 self.slider.setValue(self.n_frames - 1)

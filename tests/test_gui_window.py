@@ -369,9 +369,26 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
     assert bench_playback.main(["--seconds", "0.3", "--words", "2", "--targets", "1", "--json", str(out)]) == 0
     d = json.loads(out.read_text())
     for k in ("window_up_s", "playback_frames_per_s_three_characters", "longest_gui_stall_ms_open_word",
-              "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing"):
+              "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing",
+              "gui_thread_cpu_ms_per_shown_frame_playing", "frames_skipped_playing"):
         assert isinstance(d[k], (int, float)) and d[k] >= 0
     assert d["batch_playing"]["state"] == "done"
+    assert 0 < d["gui_thread_cpu_ms_per_shown_frame_playing"] <= d["cpu_ms_per_shown_frame_playing"]
+
+
+def test_bench_playback_peer_runs_another_checkout_in_the_same_run(tmp_path):
+    import json
+    from pathlib import Path
+    from app import bench_playback
+    out = tmp_path / "bench.json"
+    root = Path(__file__).resolve().parents[1]
+    assert bench_playback.main(["--seconds", "0.2", "--words", "1", "--targets", "1", "--json", str(out),
+                                "--peer", str(root)]) == 0
+    d = json.loads(out.read_text())
+    assert d["peer"]["widget"] == d["widget"] and "peer" not in d["peer"]
+    assert set(d["ratios_to_peer"]) == set(bench_playback.RATIOS)
+    for k, r in d["ratios_to_peer"].items():
+        assert r == round(d[k] / d["peer"][k], 2)
 
 
 def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path):
