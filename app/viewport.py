@@ -19,7 +19,6 @@ import numpy as np
 import pyvista as pv
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QVBoxLayout, QWidget
-from vtkmodules.vtkRenderingCore import vtkTextActor
 
 from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
 from core.model.kinematics import Pose, forward
@@ -28,13 +27,13 @@ from core.skeletons.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
 from .native_view import make_interactor
+from .pane_title import least_half_height, make_title
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
 BACKGROUND = (0.93, 0.94, 0.96)
 RELATIVE = {"direct": "source"}   # pair labels of the direct copy give the offset from the source
 MIN_RENDER_MS = 15.0
-TITLE_PX = 20         # pane title font, pixels at scale 1
 CLIP_PAD = 0.6        # m around the sensitive points that the camera's clipping range keeps
 
 #: camera presets relative to the shoulder midpoint (metres): view direction (from the
@@ -79,25 +78,6 @@ def contact_view(pairs) -> tuple:
             or any(p.startswith("l_") and q.startswith("r_") for p, q in keys):
         return (0.0, 0.35, 1.0) if keys else FOLLOW["contact"][0]
     return (0.5, 0.3, 1.0) if keys[0][0].startswith("l_") else (-0.5, 0.3, 1.0)
-
-
-def _title_actor(renderer) -> vtkTextActor:
-    """A pane title: centred at the top of ``renderer``'s viewport, at a fixed font size
-    (:meth:`Viewport._scale_titles`; pyvista's corner annotation searched a font size
-    to fit at every change of text, about 20 ms on the GUI thread)."""
-    actor = vtkTextActor()
-    actor.SetInput(" ")
-    actor.SetTextScaleModeToNone()
-    pos = actor.GetPositionCoordinate()
-    pos.SetCoordinateSystemToNormalizedViewport()
-    pos.SetValue(0.5, 0.985)
-    tp = actor.GetTextProperty()
-    tp.SetJustificationToCentered()
-    tp.SetVerticalJustificationToTop()
-    tp.SetColor(0.1, 0.1, 0.15)
-    tp.SetFontFamilyToArial()
-    renderer.AddViewProp(actor)
-    return actor
 
 
 def with_root(pose: Pose, root, pelvis) -> Pose:
@@ -151,8 +131,7 @@ class Viewport(QWidget):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
             self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
-            self.titles.append(_title_actor(self.plotter.renderer))
-        self._scale_titles()
+            self.titles.append(make_title(self.plotter.renderer, (0.1, 0.1, 0.15)))
         self.plotter.link_views()
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
         self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
@@ -251,21 +230,16 @@ class Viewport(QWidget):
         self.request_render()
 
     def set_title(self, role: str, text: str) -> None:
-        """The title at the top of the pane of ``role`` (drawn again only when it changes)."""
+        """The title at the top of the pane of ``role`` (handed to VTK only when it
+        changes: VTK renders new text then)."""
         actor = self.titles[ROLES.index(role)]
         if actor.GetInput() != text:
             actor.SetInput(text)
             self.request_render()
 
     def title(self, role: str) -> str:
+        """The title shown over the pane of ``role``."""
         return self.titles[ROLES.index(role)].GetInput()
-
-    def _scale_titles(self) -> None:
-        """Title font in device pixels: :data:`TITLE_PX` times the screen's scale."""
-        size = int(round(TITLE_PX * self.plotter.devicePixelRatioF()))
-        for t in self.titles:
-            if t.GetTextProperty().GetFontSize() != size:
-                t.GetTextProperty().SetFontSize(size)
 
     def set_pairs(self, role: str, pairs) -> None:
         """Highlighted pairs of a pane; see :meth:`CharacterActor.set_pairs`."""
@@ -456,7 +430,7 @@ class Viewport(QWidget):
         _, _, hw, hh = CAMERAS[self.camera_preset]
         cols = 2 if self.two_panes else 3
         w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)
-        half_h = max(hh, hw * h / w)
+        half_h = max(hh, hw * h / w, least_half_height(hh, h))   # the heads below the titles
         cam = self.plotter.renderers[0].camera
         focal = np.asarray(cam.focal_point)
         v = np.asarray(cam.position) - focal
@@ -465,7 +439,6 @@ class Viewport(QWidget):
 
     def resizeEvent(self, event):
         super().resizeEvent(event)
-        self._scale_titles()
         self._fit()
         self.request_render()
 

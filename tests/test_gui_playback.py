@@ -152,7 +152,7 @@ def test_pair_labels_keep_their_text_until_it_changes(make_window, qtbot):
     assert not a.pair_actor.GetVisibility() and not a.label_actor.GetVisibility()
 
 
-def test_pane_titles_are_fixed_size_text_set_only_when_changed(make_window, qtbot):
+def test_pane_titles_are_handed_to_vtk_only_when_changed(make_window, qtbot):
     w = make_window()
     vp = w.viewport
     vp.set_title("direct", "Lisa: direct copy")
@@ -161,13 +161,12 @@ def test_pane_titles_are_fixed_size_text_set_only_when_changed(make_window, qtbo
     stamp = t.GetMTime()
     vp.set_title("direct", "Lisa: direct copy")
     assert t.GetMTime() == stamp
-    assert t.GetTextProperty().GetFontSize() == round(20 * vp.plotter.devicePixelRatioF())
 
 
-def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_window, qtbot, lib):
+def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_window, qtbot, lib, open_word):
     w = make_window()
     w.set_library(lib)
-    w.browser.select("EYE")
+    open_word(w, "EYE")
     qtbot.waitUntil(lambda: w.result is not None, timeout=30000)
     w.timeline.play()
     qtbot.waitUntil(lambda: w.timeline.frame >= 8, timeout=10000)

@@ -29,10 +29,9 @@ import numpy as np
 from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 
 assert all(np.array_equal(b, np.arange(b[0], b[-1] + 1)) for b in (HEAD_SET, HAND_SET["l"], HAND_SET["r"]))
-from ..model.kinematics import forward
 from ..model.skeleton import DIGITS, arm_dofs, digit_dofs, hand_dofs
 from . import kernel
-from .fingerik import point_digit, solve_finger
+from .fingerik import JOINT_DIGIT_NUMBER, solve_finger
 from .mapping import map_fixed
 from .weights import temporal_ramp
 
@@ -46,6 +45,11 @@ MAX_FINGER_CHANGE = np.radians(15.0)
 #: (side, points) of the fingertips and pads of each digit, for same-hand pinches
 _PINCH = {s: [[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"], POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]]
               for k in range(1, 6)] for s in "rl"}
+#: per side the fingertips and pads in one array, and the digit (0..4) of every point (-1: none)
+_TIPS = {s: np.array([p for digit in _PINCH[s] for p in digit]) for s in "rl"}
+_TIP_DIGIT = np.full(len(POINT_INDEX), -1)
+for _s in "rl":
+    _TIP_DIGIT[_TIPS[_s]] = np.arange(_TIPS[_s].size) // 2
 
 
 @dataclass
@@ -67,12 +71,8 @@ class Contacts:
 
 
 def _rows(points, A, B, thr, same=False):
-    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3)
-    (compiled with the arm-IK kernel, :func:`.kernel.close_pairs`, unless the numpy
-    reference is selected)."""
-    if kernel.backend() == "numba":
-        return kernel.close_pairs(np.ascontiguousarray(points), np.asarray(A, np.int64),
-                                  np.asarray(B, np.int64), np.ascontiguousarray(thr, dtype=np.float64), same)
+    """Rows (frame, a, b, d) of pairs A x B closer than thr (N,) in points (N, 55, 3),
+    in (frame, a, b) order (the numpy reference of :func:`source_contacts`)."""
     D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)
     m = D <= thr[:, None, None]
     if same:
@@ -81,16 +81,41 @@ def _rows(points, A, B, thr, same=False):
     return f, A[i], B[j], D[f, i, j]
 
 
+def _pair_sets(pinches):
+    """The candidate pairs of :func:`source_contacts` set by set, in its row order: points
+    a (n,), b (n,) and the first pair of each set (sets + 1,)."""
+    sets = [(HAND_SET["r"], HAND_SET["l"], False), (HAND_SET["r"], HEAD_SET, False),
+            (HAND_SET["l"], HEAD_SET, False)]
+    sets += [(_TIPS[s], _TIPS[s], True) for s in "rl"] if pinches else []
+    a, b, starts = [], [], [0]
+    for A, B, same in sets:
+        for i, p in enumerate(A):
+            for q in B[i + 1:] if same else B:
+                if not same or _TIP_DIGIT[p] != _TIP_DIGIT[q]:
+                    a.append(p)
+                    b.append(q)
+        starts.append(len(a))
+    return np.array(a, np.int64), np.array(b, np.int64), np.array(starts, np.int64)
+
+
+_PAIR_SETS = {p: _pair_sets(p) for p in (False, True)}
+
+
 def source_contacts(points, hand_length, contact, pinches=True) -> Contacts:
-    """All contacts of the source (points (N, 55, 3)); ``contact`` in hand lengths."""
+    """All contacts of the source (points (N, 55, 3)); ``contact`` in hand lengths.  Rows
+    set by set (right x left hand, right hand x head, left hand x head, right and left
+    pinches), in (frame, a, b) order within a set; compiled with the arm-IK kernel
+    (:func:`.kernel.pair_rows`) unless the numpy reference is selected."""
     thr = np.broadcast_to(np.asarray(contact * np.asarray(hand_length), float), (points.shape[0],))
+    if kernel.backend() == "numba":
+        return Contacts(*kernel.pair_rows(np.ascontiguousarray(points, dtype=np.float64), *_PAIR_SETS[bool(pinches)],
+                                          np.ascontiguousarray(thr)))
     parts = [_rows(points, HAND_SET["r"], HAND_SET["l"], thr),
              _rows(points, HAND_SET["r"], HEAD_SET, thr), _rows(points, HAND_SET["l"], HEAD_SET, thr)]
     if pinches:
         for s in "rl":
-            tips = np.array([p for digit in _PINCH[s] for p in digit])
-            f, a, b, d = _rows(points, tips, tips, thr, same=True)
-            other = (np.searchsorted(tips, a) // 2) != (np.searchsorted(tips, b) // 2)
+            f, a, b, d = _rows(points, _TIPS[s], _TIPS[s], thr, same=True)
+            other = _TIP_DIGIT[a] != _TIP_DIGIT[b]
             parts.append((f[other], a[other], b[other], d[other]))
     f, a, b, d = (np.concatenate(x) for x in zip(*parts))
     return Contacts(f, a, b, d)
@@ -145,7 +170,7 @@ def finger_contacts(job):
         for k in np.unique(mine[rows]):
             rk = rows[mine[rows] == k]
             fr = frame[rk]
-            Pt = forward(target, q_out[fr])
+            Pt = job.ctx.forward(target, q_out[fr])
             ii = np.arange(fr.size)
             goal, _ = map_fixed(Ps[fr, mine[rk]], Ps[fr, other[rk]], Pt.points[ii, other[rk]])
             now = Pt.points[ii, k]
@@ -181,10 +206,8 @@ def _digits(target, points, side):
     """Digit number (0..4) of side's finger each point hangs on, -1 for none."""
     n = len(target.point_joint)          # the 55, and user points a pin named
     table = np.full(n + 1, -1)
-    for k in list(HAND_SET[side]) + list(range(55, n)):
-        info = point_digit(target, int(k))
-        if info is not None and info[0] == side:
-            table[k] = DIGITS.index(info[1])
+    ks = np.r_[HAND_SET[side], 55:n]
+    table[ks] = JOINT_DIGIT_NUMBER[side][target.point_joint[ks]]
     return table[np.where(points >= 0, points, n)]
 
 
@@ -211,7 +234,8 @@ def contact_groups(c: Contacts):
     """(rows,) group number (index into GROUPS) of each contact row."""
     ar, br = _on(c.a, HAND_SET["r"]), _on(c.b, HAND_SET["r"])
     bl, bh = _on(c.b, HAND_SET["l"]), _on(c.b, HEAD_SET)
-    return np.select([ar & bl, ar & bh, ~ar & bh, ar & br], [0, 1, 2, 3], 4)
+    # the first that holds of: ar & bl, ar & bh, ~ar & bh, ar & br; else the left pinch
+    return np.where(ar, np.where(bl, 0, np.where(bh, 1, np.where(br, 3, 4))), np.where(bh, 2, 4))
 
 
 def group_excess(c: Contacts, groups, d, N, scale=1.0):
@@ -315,7 +339,7 @@ def _excess(job, c, groups, scale, q, frames=None):
     if c.size == 0:
         return np.zeros((job.N, len(GROUPS)))
     fr = np.unique(c.frame)
-    P = forward(job.ctx.target, q[fr]).points
+    P = job.ctx.forward(job.ctx.target, q[fr]).points
     i = np.searchsorted(fr, c.frame)
     d = np.linalg.norm(P[i, c.a] - P[i, c.b], axis=1)
     return group_excess(c, groups, d, job.N, scale)

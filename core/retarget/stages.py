@@ -32,7 +32,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
@@ -42,7 +41,7 @@ from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
 from .mapping import map_fixed
 from .pins import apply_pins, check_pins, point_names
-from .weights import raise_weights, ramp_tracks, slice_track
+from .weights import ramp_tracks
 
 #: frames per arm-IK call (one progress step each)
 CHUNK = 1024
@@ -104,31 +103,28 @@ class Job:
 
 def poses(job):
     """Forward kinematics of the source and of the direct copy on the target."""
-    job.Ps = forward(job.ctx.source, job.q_src)
-    job.P_dir = forward(job.ctx.target, job.q_src)
+    job.Ps = job.ctx.forward(job.ctx.source, job.q_src)
+    job.P_dir = job.ctx.forward(job.ctx.target, job.q_src)
 
 
 def analysis(job):
     """Relation tracks of the source, with the extra weights the target needs."""
-    ctx, st, N = job.ctx, job.ctx.settings, job.N
+    ctx, st = job.ctx, job.ctx.settings
+    tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
     extra = {}
     if st.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
-        # points close although the source's are not (a big head, narrow shoulders);
-        # source and direct copy are analysed in one call
-        hl = np.r_[np.full(N, ctx.hand_length), np.full(N, ctx.target_hand_length)]
-        both = analyse(np.concatenate([job.Ps.points, job.P_dir.points]), hl, st.secondary_threshold,
-                       st.influence, st.full)
-        tracks = {rel: slice_track(t, slice(0, N)) for rel, t in both.items()}
-        extra = {rel: t.weight[N:] for rel, t in both.items()}
-    else:
-        tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
+        # points close although the source's are not (a big head, narrow shoulders)
+        extra = {rel: t.weight for rel, t in analyse(job.P_dir.points, ctx.target_hand_length,
+                                                     st.secondary_threshold, st.influence, st.full).items()}
     if st.avoid_head:
         intr = intrusion(ctx, job.Ps, job.P_dir)
         for side in "rl":
             rel = f"{side}-head"
             extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
-    job.tracks = raise_weights(tracks, extra)
+    for rel, w in extra.items():           # the tracks are the analysis's own: raised in place
+        tracks[rel].weight = np.maximum(tracks[rel].weight, w)
+    job.tracks = tracks
 
 
 def ramp(job):
@@ -178,7 +174,7 @@ def held_arms(job):
     that hand as solved."""
     if not any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
         return
-    P_now = forward(job.ctx.target, job.q_out)
+    P_now = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         if job.goals[s]["fixed_to_other"].any():
             frames = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
@@ -250,6 +246,8 @@ def no_harm(job):
 def _secondary(job):
     """Finger IK for the paper's secondary pairs."""
     target, tracks, Ps, q_out = job.ctx.target, job.tracks, job.Ps, job.q_out
+    if not any((tracks[r].sec_a >= 0).any() for r in ("r-head", "l-head", "hands")):
+        return
     for s in "rl":
         g = job.goals[s]
         rel = g["rel"]
@@ -274,7 +272,7 @@ def _secondary(job):
                 fr = fr[keep]
                 if fr.size == 0:
                     continue
-                Pt = forward(target, q_out[fr])
+                Pt = job.ctx.forward(target, q_out[fr])
                 ii = np.arange(fr.size)
                 goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
                                     Pt.points[ii, other[fr]])
@@ -293,7 +291,7 @@ def diagnostics(job):
     """Per-arm key errors, per-relation key-vector errors, the relation dicts."""
     N, diag, tracks = job.N, job.diag, job.tracks
     i_all = np.arange(N)
-    Pt = forward(job.ctx.target, job.q_out)
+    Pt = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         g, d = job.goals[s], diag[s]
         k = np.maximum(g["k"], 0)
