@@ -347,20 +347,22 @@ def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qt
     w.set_library(small_library)
     open_word(w, "EYE")
     a = w.viewport.actors["source"]
-    assert a.actors == [a.body.actor]                       # one draw call for the whole body
+    # one draw call for the whole body: the full skin, or the light one while playing
+    assert a.actors == [a.body.full.actor, a.body.light.actor] and a.body.actor is a.body.full.actor
+    assert [x.GetVisibility() for x in a.actors] == [True, False]
     mesh = a.body.mesh
     vtk_points, n_cells = mesh.GetPoints().GetData(), mesh.GetNumberOfCells()
-    before = np.array(a.body._xyz)
+    before = np.array(a.body.full._xyz)
     w.timeline.set_frame(8)
     assert mesh.GetPoints().GetData() is vtk_points and mesh.GetNumberOfCells() == n_cells
-    assert np.abs(np.array(a.body._xyz) - before).max() > 0.01      # the arm moved, in place
+    assert np.abs(np.array(a.body.full._xyz) - before).max() > 0.01      # the arm moved, in place
     # the hand's vertices sit where forward kinematics puts the wrist
     from core.model.skeleton import JOINT_INDEX
     j = JOINT_INDEX["r_wrist"]
     _, lo, hi = next(r for r in a.body.ranges if r[0] == j)
     pose = forward(a.character, w.clip.dof[8:9])
-    expect = a.body.local[lo:hi] @ pose.rotations[0, j].T + pose.positions[0, j] - a.offset
-    assert np.allclose(a.body._xyz[lo:hi], expect, atol=1e-5)
+    expect = a.body.full.local[lo:hi] @ pose.rotations[0, j].T + pose.positions[0, j] - a.offset
+    assert np.allclose(a.body.full._xyz[lo:hi], expect, atol=1e-5)
 
 
 def test_bench_playback_runs_and_reports_every_number(tmp_path):
@@ -370,9 +372,26 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
     assert bench_playback.main(["--seconds", "0.3", "--words", "2", "--targets", "1", "--json", str(out)]) == 0
     d = json.loads(out.read_text())
     for k in ("window_up_s", "playback_frames_per_s_three_characters", "longest_gui_stall_ms_open_word",
-              "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing"):
+              "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing",
+              "gui_thread_cpu_ms_per_shown_frame_playing", "frames_skipped_playing"):
         assert isinstance(d[k], (int, float)) and d[k] >= 0
     assert d["batch_playing"]["state"] == "done"
+    assert 0 < d["gui_thread_cpu_ms_per_shown_frame_playing"] <= d["cpu_ms_per_shown_frame_playing"]
+
+
+def test_bench_playback_peer_runs_another_checkout_in_the_same_run(tmp_path):
+    import json
+    from pathlib import Path
+    from app import bench_playback
+    out = tmp_path / "bench.json"
+    root = Path(__file__).resolve().parents[1]
+    assert bench_playback.main(["--seconds", "0.2", "--words", "1", "--targets", "1", "--json", str(out),
+                                "--peer", str(root)]) == 0
+    d = json.loads(out.read_text())
+    assert d["peer"]["widget"] == d["widget"] and "peer" not in d["peer"]
+    assert set(d["ratios_to_peer"]) == set(bench_playback.RATIOS)
+    for k, r in d["ratios_to_peer"].items():
+        assert r == round(d[k] / d["peer"][k], 2)
 
 
 def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path):
