@@ -192,14 +192,18 @@ def _solve_frames(job, s, frames, P_before):
         fr = frames[a:a + CHUNK]
         if prev is not None and prev[0] >= 0 and seg[fr[0]] != seg[prev[0]]:
             prev = None
-        breaks = np.concatenate([[False], seg[fr[1:]] != seg[fr[:-1]]])
+        breaks = np.zeros(fr.size, bool)
         # a solved frame after an unsolved one follows that frame's (direct) elbow
         ext = np.full((fr.size, 3), np.nan)
-        gap = np.concatenate([[fr[0] > 0], fr[1:] != fr[:-1] + 1]) & (fr > 0)
-        gap &= seg[np.maximum(fr - 1, 0)] == seg[fr]
-        if prev is not None and prev[0] == fr[0] - 1:
-            gap[0] = False
-        ext[gap] = P_before.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
+        gap = fr > 0
+        if fr.size > 1:
+            breaks[1:] = seg[fr[1:]] != seg[fr[:-1]]
+            gap[1:] &= fr[1:] != fr[:-1] + 1
+        if gap.any():
+            gap &= seg[np.maximum(fr - 1, 0)] == seg[fr]
+            if prev is not None and prev[0] == fr[0] - 1:
+                gap[0] = False
+            ext[gap] = P_before.positions[fr[gap] - 1, ctx.chains_t[s].elbow]
         sol = solve_arm(ctx, s, job.q_out, subpose(P_before, fr), job.Ps, g["k"], g["goal"], fr,
                         prev_elbow=None if prev is None else prev[1],
                         prev_x=None if prev is None else prev[2], breaks=breaks, prev_elbows=ext)
