@@ -12,13 +12,16 @@ time, with what a stream needs and nothing a clip needs:
   chests) live as long as the stream;
 * temporal coherence -- the last solved elbow and hand rotation of each arm
   are carried from frame to frame (a hard frame warm-starts from the previous
-  one), as :func:`.pipeline.retarget_steps` does with its ``state``.
+  one), as :func:`.pipeline.retarget_steps` does with its ``state``;
+* compiled forward kinematics (:mod:`.kernel_fk`) for every stage, beside the
+  compiled analysis, contacts and body depths the clip path shares.
 
-A frame is retargeted exactly as :func:`.pipeline.retarget_steps` retargets a
-one-frame clip with the same state (tested), so the temporal ramp, which needs
-the coming frames, is not applied.  A frame with NaN or infinite angles is
-replaced by the last valid frame of the stream (the rest pose before any).
-Angles in radians.
+A frame is retargeted as :func:`.pipeline.retarget_steps` retargets a one-frame
+clip with the same state, within 1e-9 (the compiled kinematics rounds
+differently from numpy's; bit for bit with the numpy reference selected;
+tested), so the temporal ramp, which needs the coming frames, is not applied.
+A frame with NaN or infinite angles is replaced by the last valid frame of the
+stream (the rest pose before any).  Angles in radians.
 """
 
 from __future__ import annotations
