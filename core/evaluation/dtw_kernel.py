@@ -9,23 +9,27 @@ int, ``s`` finger DOF (F, 50), ``o`` directions (F, 12)) with ``start`` and
 Search of the two nearest templates for one query (:func:`nearest_two`),
 exact, in the spirit of the UCR suite (Rakthanmanon et al. 2012):
 
-1. a cheap lower bound for every template: the envelope bound (every
-   frame of one clip costs at least its distance to the other clip's
-   per-dimension [min, max] range, the place term dropped) on a few sampled
-   frames of the query against the template's envelope and of the template
-   against the query's; the accumulated DTW cost visits every row and every
-   column, so a sum over any subset of rows (or columns) of row minima is a
-   lower bound;
+1. for every template, the envelope bound of all query frames against the
+   template's per-dimension [min, max] range (every frame of one clip costs at
+   least its distance to the other clip's range, the place term dropped; the
+   accumulated DTW cost visits every row and every column, so the sum of row
+   minima is a lower bound), computed for all templates at once without
+   visiting the frames per template (:func:`row_envelope_bounds`: per
+   dimension, sorted query values and prefix sums merged with the templates'
+   sorted range ends);
 2. templates in increasing order of that bound; stop as soon as the bound
    exceeds the second-best exact cost found;
-3. the same envelope bound over all frames; then a lower-bound DTW
+3. the same envelope bound the other way (the template's frames against the
+   query's range, :func:`column_bound`); the row and column bounds from the
+   closeness and the hand shapes projected on the signs of the difference of
+   the two mean shapes (:func:`projection_bounds`); then a lower-bound DTW
    (:func:`dtw_lower`: every term of the frame cost exact but the hand shape,
-   taken on the shapes projected on the signs of their mean difference,
-   which the variants of a word -- the same shape offset by a constant --
-   cannot escape; a quarter of the cost of a cell); then the exact DTW,
-   abandoned as soon as every cell of a row plus the bound of the rows still
-   to come exceeds the second-best cost (costs are non-negative, so the
-   final cost cannot be lower).
+   taken on those projections, which the variants of a word -- the same shape
+   offset by a constant -- cannot escape; a quarter of the cost of a cell);
+   then the exact DTW.  Both DTWs are abandoned as soon as the cheapest cell
+   of a row plus the row bounds of the rows still to come exceeds the
+   second-best cost (costs are non-negative, so the final cost cannot be
+   lower).
 
 Nothing is approximated: the result is the brute-force minimum.
 """
@@ -117,6 +121,35 @@ def row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
 
 
 @njit(cache=True)
+def column_bound(g, s, o, j0, m, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, tenv_t, w):
+    """:func:`envelope_bound` of rows j0..j0+m (a template) against an envelope (the query's),
+    skipping the dimensions where the envelope covers the template's own range
+    ``tenv_t`` (its :func:`envelopes` row: they add nothing)."""
+    tlg, thg, tls, ths, tlo, tho = tenv_t
+    c = 0.0
+    for k in range(3):
+        if lo_g[k] > tlg[k] or hi_g[k] < thg[k]:
+            for j in range(j0, j0 + m):
+                x = g[j, k]
+                c += max(lo_g[k] - x, 0.0) + max(x - hi_g[k], 0.0)
+    ns = s.shape[1]
+    t = 0.0
+    for d in range(ns):
+        if lo_s[d] > tls[d] or hi_s[d] < ths[d]:
+            for j in range(j0, j0 + m):
+                x = s[j, d]
+                t += max(lo_s[d] - x, 0.0) + max(x - hi_s[d], 0.0)
+    q = 0.0
+    for d in range(12):
+        if lo_o[d] > tlo[d] or hi_o[d] < tho[d]:
+            for j in range(j0, j0 + m):
+                x = o[j, d]
+                e = max(lo_o[d] - x, 0.0) + max(x - hi_o[d], 0.0)
+                q += e * e
+    return c + w[1] * t / ns + w[2] * q / 8.0
+
+
+@njit(cache=True)
 def envelopes(g, s, o, start, length):
     """Per-clip [min, max] of closeness, finger DOF and directions over its frames."""
     T = start.shape[0]
@@ -134,16 +167,68 @@ def envelopes(g, s, o, start, length):
     return lg, hg, ls, hs, lo, ho
 
 
+def sorted_ends(env):
+    """The templates' envelope ends per dimension in increasing order, for :func:`row_envelope_bounds`.
+
+    ``env``: :func:`envelopes` of the templates.  Returns ``(lo (D, T), lo's template
+    indices (D, T), hi (D, T), hi's indices)``, D = 3 + 50 + 12 dimensions in the order
+    closeness, finger DOF, directions.
+    """
+    lg, hg, ls, hs, lo, ho = env
+    out = []
+    for ends in (np.concatenate([lg, ls, lo], axis=1), np.concatenate([hg, hs, ho], axis=1)):
+        idx = np.argsort(ends, axis=0, kind="stable").T.copy()
+        out += [np.ascontiguousarray(np.take_along_axis(ends, idx.T, axis=0).T), idx]
+    return tuple(out)
+
+
 @njit(cache=True)
-def sample_rows(start, length, k):
-    """(len, k) k frames per clip, evenly spaced over its middle 80 % (repeats allowed)."""
-    out = np.empty((start.shape[0], k), dtype=np.int64)
-    for t in range(start.shape[0]):
-        L = length[t]
-        for q in range(k):
-            f = int(0.1 * L + (0.8 * L - 1) * q / max(k - 1, 1))
-            out[t, q] = start[t] + min(max(f, 0), L - 1)
-    return out
+def _prefix(v, p1, p2):
+    """Sort ``v`` in place; ``p1``, ``p2`` (len + 1): prefix sums of the sorted values and their squares."""
+    v.sort()
+    for i in range(v.shape[0]):
+        p1[i + 1] = p1[i] + v[i]
+        p2[i + 1] = p2[i] + v[i] * v[i]
+
+
+@njit(cache=True)
+def row_envelope_bounds(g, s, o, i0, n, ends, w):
+    """(T,) for every template: the sum over all n query rows (i0..i0+n) of :func:`row_bounds`
+    against the template's envelope, without visiting the rows per template.
+
+    Every dimension's part of a row bound is ``max(lo - x, 0)`` plus ``max(x - hi, 0)``
+    (squared for the directions), so its sum over the rows is a function of the sorted
+    query values and their prefix sums, evaluated at every template's ``lo`` and ``hi``
+    by one merge with the templates' sorted ends (:func:`sorted_ends`): O(D (n + T))
+    instead of O(D n T).  Equal to the row-by-row sum up to rounding (~1e-15).
+    """
+    lo_v, lo_t, hi_v, hi_t = ends
+    D, T = lo_v.shape
+    ns = s.shape[1]
+    acc = np.zeros(T)
+    v, p1, p2 = np.empty(n), np.zeros(n + 1), np.zeros(n + 1)
+    for d in range(D):
+        for i in range(n):
+            v[i] = g[i0 + i, d] if d < 3 else (s[i0 + i, d - 3] if d < 3 + ns else o[i0 + i, d - 3 - ns])
+        _prefix(v, p1, p2)
+        wd = 1.0 if d < 3 else (w[1] / ns if d < 3 + ns else w[2] / 8.0)
+        sq = d >= 3 + ns
+        k = 0
+        for r in range(T):                 # templates by increasing lo: k = #(x < lo)
+            x = lo_v[d, r]
+            while k < n and v[k] < x:
+                k += 1
+            b = k * x * x - 2.0 * x * p1[k] + p2[k] if sq else k * x - p1[k]
+            acc[lo_t[d, r]] += wd * max(b, 0.0)
+        k = 0
+        for r in range(T):                 # templates by increasing hi: k = #(x <= hi)
+            x = hi_v[d, r]
+            while k < n and v[k] <= x:
+                k += 1
+            m = n - k
+            b = (p2[n] - p2[k]) - 2.0 * x * (p1[n] - p1[k]) + m * x * x if sq else (p1[n] - p1[k]) - m * x
+            acc[hi_t[d, r]] += wd * max(b, 0.0)
+    return acc
 
 
 @njit(cache=True)
@@ -191,9 +276,10 @@ def lower_cost(g1, a1, b1, o1, i, pxi, g2, a2, b2, o2, j, ptj, place, w, ns):
 @njit(cache=True)
 def dtw_lower(g1, a1, b1, o1, i0, n, px, g2, a2, b2, o2, j0, m, pt, place, w, ns, limit, rest):
     """A lower bound of :func:`dtw_pair`'s cost: the same DTW over :func:`lower_cost`
-    (every cell at most the true one, so the best path is too); inf once above ``limit``
-    (abandoned as :func:`dtw_pair` is, with ``rest`` the same row bounds); ``px``, ``pt``
-    from :func:`shape_projections`, ``ns`` finger DOF per frame."""
+    (every cell at most the true one, so the best path is too); inf once the true cost is
+    known to exceed ``limit``: the cheapest cell of row i plus ``rest[i + 1]``, lower
+    bounds of the true cost of the rows still to come, above it (as :func:`dtw_pair`);
+    ``px``, ``pt`` from :func:`shape_projections`, ``ns`` finger DOF per frame."""
     prev = np.full(m + 1, INF)
     cur = np.full(m + 1, INF)
     prev[0] = 0.0
@@ -207,7 +293,7 @@ def dtw_lower(g1, a1, b1, o1, i0, n, px, g2, a2, b2, o2, j0, m, pt, place, w, ns
                                   pt[j - 1], place, w, ns)
             cur[j] = v
             low = min(low, v)
-        if low > bound:
+        if low + rest[i] > bound:
             return INF
         prev, cur = cur, prev
     return prev[m] / (n + m)
@@ -234,37 +320,32 @@ def projection_bounds(g1, i0, n, px, g2, j0, m, pt, w, ns, rb):
 
 
 @njit(cache=True)
-def nearest_two(X, xs, xn, xrows, xenv, T, tstart, tlen, trows, tenv, place, w):
+def nearest_two(X, xs, xn, xenv, T, tstart, tlen, tenv, ends, place, w):
     """Exact (best, best index, second, second index, number of DTWs) of query rows xs..xs+xn against all templates.
 
-    ``X`` / ``T``: tuples (g, a, b, s, o) of flat arrays; ``xrows`` /
-    ``trows``: sampled rows for the cheap bound; ``xenv`` / ``tenv``: the
-    query's envelope and the templates' (see :func:`envelopes`).
+    ``X`` / ``T``: tuples (g, a, b, s, o) of flat arrays; ``xenv`` / ``tenv``:
+    the query's envelope and the templates' (see :func:`envelopes`); ``ends``:
+    :func:`sorted_ends` of ``tenv``.
     """
     g1, a1, b1, s1, o1 = X
     g2, a2, b2, s2, o2 = T
     lg, hg, ls, hs, lo, ho = tenv
     qlg, qhg, qls, qhs, qlo, qho = xenv
-    nT = tstart.shape[0]
-    cheap = np.empty(nT)
-    for t in range(nT):
-        row = envelope_bound(g1, s1, o1, xrows, lg[t], hg[t], ls[t], hs[t], lo[t], ho[t], w)
-        col = envelope_bound(g2, s2, o2, trows[t], qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)
-        cheap[t] = max(row, col) / (xn + tlen[t])
-    order = np.argsort(cheap, kind="mergesort")
+    first = row_envelope_bounds(g1, s1, o1, xs, xn, ends, w) / (xn + tlen)
+    order = np.argsort(first, kind="mergesort")
     c1, k1, c2, k2 = INF, -1, INF, -1
     all_rows = np.arange(xs, xs + xn)
     rest = np.zeros(xn + 1)
     n_dtw = 0
     for t in order:
-        if cheap[t] > c2:
+        if first[t] - SLACK > c2:
             break
         m = tlen[t]
-        rb = row_bounds(g1, s1, o1, all_rows, lg[t], hg[t], ls[t], hs[t], lo[t], ho[t], w)
-        full = max(rb.sum(), envelope_bound(g2, s2, o2, np.arange(tstart[t], tstart[t] + m),
-                                            qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)) / (xn + m)
-        if full > c2:
+        col = column_bound(g2, s2, o2, tstart[t], m, qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0],
+                           (lg[t], hg[t], ls[t], hs[t], lo[t], ho[t]), w) / (xn + m)
+        if col - SLACK > c2:
             continue
+        rb = row_bounds(g1, s1, o1, all_rows, lg[t], hg[t], ls[t], hs[t], lo[t], ho[t], w)
         px, pt = shape_projections(s1, xs, xn, s2, tstart[t], m)
         rb, cb = projection_bounds(g1, xs, xn, px, g2, tstart[t], m, pt, w, s1.shape[1], rb)
         if max(rb.sum(), cb) / (xn + m) - SLACK > c2:

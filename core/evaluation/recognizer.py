@@ -154,10 +154,6 @@ def _flat(feats) -> tuple:
     return arrays, start, length
 
 
-#: frames per clip sampled for the cheap lower bound
-BOUND_ROWS = 8
-
-
 class Recognizer:
     """Nearest-word recognizer over standard clips (see the module docstring).
 
@@ -174,7 +170,7 @@ class Recognizer:
         self._T, self._start, self._len = _flat(self.features)
         g, _, _, sh, o = self._T
         self._env = K.envelopes(g, sh, o, self._start, self._len)
-        self._rows = K.sample_rows(self._start, self._len, BOUND_ROWS)
+        self._ends = K.sorted_ends(self._env)
         self._w = np.array([W_PAIR, W_SHAPE, W_ORIENT])
         self.reject = REJECT
         self.stats = {"queries": 0, "templates": len(self.glosses), "dtw": 0}
@@ -198,9 +194,8 @@ class Recognizer:
     def _search(self, feat) -> Recognition:
         X, s, n = _flat([feat])
         env = K.envelopes(X[0], X[3], X[4], s, n)
-        rows = K.sample_rows(s, n, BOUND_ROWS)[0]
-        c1, k1, c2, k2, n_dtw = K.nearest_two(X, s[0], n[0], rows, env, self._T, self._start,
-                                              self._len, self._rows, self._env, _PLACE, self._w)
+        c1, k1, c2, k2, n_dtw = K.nearest_two(X, s[0], n[0], env, self._T, self._start,
+                                              self._len, self._env, self._ends, _PLACE, self._w)
         self.stats["queries"] += 1
         self.stats["dtw"] += int(n_dtw)
         return self._decide(float(c1), int(k1), float(c2), int(k2))
