@@ -6,7 +6,7 @@ from core.model.library import bundled_library, write_library
 
 def _strip(d):
     if isinstance(d, dict):
-        return {k: _strip(v) for k, v in d.items() if k != "seconds"}
+        return {k: _strip(v) for k, v in d.items() if k not in ("seconds", "timing", "cpu")}
     if isinstance(d, list):
         return [_strip(x) for x in d]
     return d

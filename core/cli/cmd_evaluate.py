@@ -39,6 +39,10 @@ def register(sub):
                    help="also measure how the recognizer scales: synthetic libraries of these sizes "
                         "(variants of the library's words), ms per decision and the estimated "
                         "recognition time of N words on five targets; printed and added to --json")
+    p.add_argument("--synthetic", metavar="N", type=int,
+                   help="evaluate N synthetic words instead of the library's own: the library's "
+                        "words and their variants (time stretch, finger and arm offsets; "
+                        "core/evaluation/scale.py), to measure the speed of evaluate at scale")
     p.add_argument("--workers", type=int, metavar="N",
                    help="processes for the before and after sides of the targets (default: all "
                         "cores; 1 runs everything in this process); the result is the same")
@@ -119,12 +123,26 @@ def _scale(library, ns, target, progress) -> list:
     return rows
 
 
+def timing_line(timing) -> str:
+    """One line: wall and CPU time of the evaluation and the CPU seconds of its stages."""
+    stages = sorted(timing["stages_cpu_s"].items(), key=lambda kv: -kv[1])
+    return (f"time: {timing['wall_s']:.1f} s wall, {timing['cpu_s']:.1f} CPU s in all processes "
+            f"({timing['workers']} workers); CPU s by stage: "
+            + ", ".join(f"{k} {v:.1f}" for k, v in stages))
+
+
 def run(args):
     from ..io.atomic import write_json_atomic, write_text_atomic
     from ..evaluation.evaluate import DEFAULT_TARGETS, evaluate_library, table
     from ..evaluation.report import html_report
 
     lib = pick_library(args.library, args.large)
+    if args.synthetic is not None:
+        if args.synthetic < 2:
+            from ..errors import SignRetargetError
+            raise SignRetargetError("--synthetic must be at least 2 words")
+        from ..evaluation.scale import SyntheticLibrary
+        lib = SyntheticLibrary(lib, args.synthetic)
     targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else list(DEFAULT_TARGETS)
     if not targets:
         from ..errors import SignRetargetError
@@ -141,6 +159,7 @@ def run(args):
     workers = args.workers or os.cpu_count() or 1
     result = evaluate_library(lib, targets, progress=progress, workers=workers)
     print(table(result))
+    print(timing_line(result["timing"]))
     if sizes:
         result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)
     frames = None

@@ -31,6 +31,7 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
+from numba import njit
 
 from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 from ..model.kinematics import rest_points
@@ -75,8 +76,18 @@ def contact_pairs(character):
     return _pairs_cached((character.name, tuple(np.round(rest, 9).ravel())), thr)
 
 
+@njit(cache=True)
 def _distances(points, a, b):
-    return np.linalg.norm(points[:, a] - points[:, b], axis=-1)
+    """(N, P) distances of the pairs ``a``, ``b`` (P,) of points (N, 55, 3), metres (compiled:
+    no (N, P, 3) temporaries; the same values as ``np.linalg.norm`` of the differences)."""
+    out = np.empty((points.shape[0], a.shape[0]))
+    for n in range(points.shape[0]):
+        for k in range(a.shape[0]):
+            dx = points[n, a[k], 0] - points[n, b[k], 0]
+            dy = points[n, a[k], 1] - points[n, b[k], 1]
+            dz = points[n, a[k], 2] - points[n, b[k], 2]
+            out[n, k] = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return out
 
 
 def _directions(pose) -> np.ndarray:
@@ -132,12 +143,14 @@ def contact_metrics(source_clip, ps, source, target_clip, pt, target) -> dict:
                             target_clip, pt, target)
 
 
-def contacts_against(src, source_clip, source, target_clip, pt, target) -> dict:
-    """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`)."""
+def contacts_against(src, source_clip, source, target_clip, pt, target, hand_length=None) -> dict:
+    """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`);
+    ``hand_length``: the target's (metres), when the caller has it."""
     a, b, kind = src["pairs"]
     ins = src["ins"]
+    hl = hand_length if hand_length is not None else target.hand_length()
     dt = _distances(pt.points, a, b)
-    intg = dt < CONTACT * target.hand_length()
+    intg = dt < CONTACT * hl
     counts = {}
     for k, name in enumerate(KINDS):
         sel = kind == k
@@ -152,7 +165,7 @@ def contacts_against(src, source_clip, source, target_clip, pt, target) -> dict:
         d = np.abs(target_clip.dof[free][:, _SHAPE[side]] - source_clip.dof[free][:, _SHAPE[side]])
         shape.append(np.degrees(d).ravel())
     return {"counts": counts, "distance_error_m": err,
-            "distance_error_hl": err / target.hand_length(),
+            "distance_error_hl": err / hl,
             "finger_direction_deg": ang[:, :, 0].ravel(), "palm_normal_deg": ang[:, :, 1].ravel(),
             "hand_shape_free_deg": np.concatenate(shape),
             "peak_acceleration": peak_acceleration(pt, target_clip.fps),

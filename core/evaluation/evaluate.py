@@ -170,23 +170,29 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     and after of each target, :mod:`.sides`) over that many processes; the
     result is the same.
     """
-    from .sides import Shared, run_sides
-    t0 = time.perf_counter()
+    from .sides import Clock, Shared, run_sides
+    t0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu()
+    clock = Clock()
     say = progress or (lambda m: None)
     source = get_character(library.character)
-    clips = [c for _, c in library.clips()]
+    with clock("library"):
+        clips = [c for _, c in library.clips()]
     if not clips:
         from ..errors import SignRetargetError
         raise SignRetargetError(f"library {library.folder} has no words")
     say(f"recognizer: {len(clips)} words on {source.name}")
-    rec = Recognizer(clips, source)
-    joe = rec.recognize_many(clips, source)
+    with clock("recognizer"):
+        rec = Recognizer(clips, source)
+    with clock("recognition"):
+        joe = rec.recognize_many(clips, source)
     say(f"source side: {len(clips)} words on {source.name}")
-    shared = Shared(clips=clips, source=source, rec=rec,
-                    srcs=[source_side(c, source, influence) for c in clips])   # once, for every target
+    with clock("source side"):
+        shared = Shared(clips=clips, source=source, rec=rec,
+                        srcs=[source_side(c, source, influence) for c in clips])   # once, for every target
     targets = [get_character(t) for t in targets]
     jobs = [(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
     sides = {(r["name"], r["when"]): r for r in run_sides(jobs, shared, workers, say)}
+    timing = _timing(clock.cpu, sides.values(), t0, cpu0, kids0, workers)
     errors = [r["engine_error"] for r in sides.values() if r.get("engine_error")]
     engine_error = errors[0] if errors else None
     out_targets, per_word = [], {c.gloss: {} for c in clips}
@@ -217,7 +223,31 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
         "words": [{"gloss": c.gloss, "meaning": c.meaning, "contact_class": c.contact_class,
                    "file": c.path, "results": per_word[c.gloss]} for c in clips],
         "seconds": time.perf_counter() - t0,
+        "timing": timing,
     }
+
+
+def _children_cpu():
+    """CPU seconds of this process's finished child processes (None where unknown)."""
+    try:
+        import resource
+    except ImportError:          # not on Windows
+        return None
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _timing(main_cpu, sides, t0, cpu0, kids0, workers) -> dict:
+    """``timing`` of the result: wall seconds, CPU seconds per stage (this process's stages
+    and the sides'), and the CPU seconds of all processes (this one and its workers)."""
+    stages = dict(main_cpu)
+    for r in sides:
+        for k, v in (r.get("cpu") or {}).items():
+            stages[k] = stages.get(k, 0.0) + v
+    kids = _children_cpu()
+    total = time.process_time() - cpu0 + (kids - kids0 if kids is not None and kids0 is not None else 0.0)
+    return {"wall_s": time.perf_counter() - t0, "cpu_s": total, "workers": workers,
+            "stages_cpu_s": {k: round(v, 3) for k, v in stages.items()}}
 
 
 def table(result: dict) -> str:

@@ -73,12 +73,14 @@ def clip_features(clip, character, step: int = 1) -> Features:
     return pose_features(dof, pose, analyse(pose.points, character.hand_length()), character)
 
 
-def pose_features(dof, pose, tracks, character, step: int = 1) -> Features:
+def pose_features(dof, pose, tracks, character, step: int = 1, units=None) -> Features:
     """:func:`clip_features` from the clip's pose on ``character`` (``forward``) and its
     analysis (``analyse``, any influence: only key pairs and d1 are used), every
-    ``step``-th frame, when the caller has them already."""
+    ``step``-th frame, when the caller has them already; ``units``: the character's
+    :func:`relation_units`, when the caller has them."""
     sl = slice(None, None, step)
-    d = np.stack([tr.d1[sl] for tr in (tracks[r] for r in RELATIONS)], axis=1) / relation_units(character)
+    units = units if units is not None else relation_units(character)
+    d = np.stack([tr.d1[sl] for tr in (tracks[r] for r in RELATIONS)], axis=1) / units
     d = np.where(np.isfinite(d), d, 1e4)
     ka = np.stack([tracks[r].key_a[sl] for r in RELATIONS], axis=1)
     kb = np.stack([tracks[r].key_b[sl] for r in RELATIONS], axis=1)

@@ -46,7 +46,8 @@ from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
 from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
 from .contacts import contacts_against, source_contacts
-from .volumes import penetration
+from .features import relation_units
+from .volumes import penetration, torso_box
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
 DEFAULT_INFLUENCE = RetargetSettings().full
@@ -137,6 +138,21 @@ def jitter(dof, fps) -> float:
     return float(np.abs(np.diff(q, n=2, axis=0)).max() * fps * fps)
 
 
+@dataclass(frozen=True)
+class Constants:
+    """What the metrics and the recognizer's features need of a character that no pose
+    changes, computed once per character (:func:`constants`) instead of once per clip."""
+
+    hand_length: float       # metres
+    torso: tuple             # (centre, half extents) of volumes.torso_box, metres
+    units: np.ndarray        # features.relation_units (3,), metres
+
+
+def constants(character) -> Constants:
+    return Constants(hand_length=character.hand_length(), torso=torso_box(character),
+                     units=relation_units(character))
+
+
 @dataclass
 class SourceSide:
     """What :func:`clip_metrics` needs of a source clip on its character, computed once per
@@ -170,21 +186,24 @@ def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE) -> So
 
 
 def clip_metrics(source_clip, source, target_clip, target, influence: float = DEFAULT_INFLUENCE,
-                 src: SourceSide | None = None, pose=None, tracks=None) -> ClipMetrics:
+                 src: SourceSide | None = None, pose=None, tracks=None,
+                 const: Constants | None = None) -> ClipMetrics:
     """Metrics of ``target_clip`` on character ``target`` against ``source_clip`` on ``source``.
 
     The clips must have the same number of frames.  ``influence`` is the
     activity threshold in source hand lengths.  ``src``: the source side
     (:func:`source_side` of the same clip, character and influence), when the
     caller measures the clip on several targets.  ``pose`` and ``tracks``: the target
-    clip's ``forward`` and ``analyse`` (any influence), when the caller has them.
+    clip's ``forward`` and ``analyse`` (any influence), when the caller has them;
+    ``const``: :func:`constants` of ``target``, when the caller measures many clips on it.
     """
     if source_clip.n_frames != target_clip.n_frames:
         raise ValueError(f"clips differ in length ({source_clip.n_frames} vs {target_clip.n_frames} frames)")
     src = src if src is not None else source_side(source_clip, source, influence)
+    const = const or constants(target)
     pt = pose if pose is not None else forward(target, target_clip.dof)
     n = source_clip.n_frames
-    tracks_t = tracks if tracks is not None else analyse(pt.points, target.hand_length())
+    tracks_t = tracks if tracks is not None else analyse(pt.points, const.hand_length)
     i = np.arange(n)
     active = np.zeros((n, 3), bool)
     err = np.full((n, 3), np.nan)
@@ -206,6 +225,7 @@ def clip_metrics(source_clip, source, target_clip, target, influence: float = DE
         hand_shape_deg=np.degrees(dshape),
         limit_violations=int(limit_violations(target, target_clip.dof).sum()),
         jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=src.jitter,
-        probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt).items()},
+        probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt, const.torso).items()},
         source_probe_penetration_mm={k: v * 1000.0 for k, v in src.probe_penetration.items()},
-        contacts=contacts_against(src.contacts, source_clip, source, target_clip, pt, target))
+        contacts=contacts_against(src.contacts, source_clip, source, target_clip, pt, target,
+                                  const.hand_length))

@@ -13,6 +13,7 @@ standard character).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import time
 import zlib
 
@@ -41,6 +42,36 @@ def variant(clip, k: int):
 def synthetic_library(clips, n_words: int) -> list:
     """``n_words`` clips: the given ones, then their variants 1, 2, ... in turn."""
     return [variant(clips[i % len(clips)], i // len(clips)) for i in range(n_words)]
+
+
+@dataclasses.dataclass
+class SyntheticLibrary:
+    """A library of ``n_words`` synthetic words (:func:`synthetic_library`) made from ``base``'s,
+    in memory: what :func:`core.evaluation.evaluate.evaluate_library` reads of a library."""
+
+    base: object
+    n_words: int
+
+    @property
+    def folder(self):
+        return f"{self.base.folder} (synthetic, {self.n_words} words)"
+
+    @property
+    def character(self):
+        return self.base.character
+
+    @functools.cached_property
+    def words(self) -> list:
+        return synthetic_library([c for _, c in self.base.clips()], self.n_words)
+
+    def clips(self):
+        return ((None, c) for c in self.words)
+
+    def load(self, gloss):
+        for c in self.words:
+            if c.gloss.lower() == gloss.lower():
+                return c
+        raise KeyError(f"no word {gloss!r} in {self.folder}")
 
 
 def recognizer_scale(clips, source, target, sizes=(50, 200, 1000, 3162), queries: int = 60) -> list:

@@ -21,7 +21,7 @@ from ..model.kinematics import forward
 from ..retarget import direct
 from ..retarget.analysis import analyse
 from .features import pose_features
-from .metrics import clip_metrics
+from .metrics import clip_metrics, constants
 
 
 @dataclass
@@ -43,44 +43,76 @@ def _init(shared):
     _SHARED = shared
 
 
-def judge(shared, shown, target):
+class Clock:
+    """CPU seconds of this process per stage: ``with clock("metrics"): ...``; ``clock.cpu`` the totals."""
+
+    def __init__(self):
+        self.cpu = {}
+        self._stage = None
+
+    def __call__(self, stage):
+        self._stage = stage
+        return self
+
+    def __enter__(self):
+        self._t0 = time.process_time()
+
+    def __exit__(self, *exc):
+        self.cpu[self._stage] = self.cpu.get(self._stage, 0.0) + time.process_time() - self._t0
+
+
+def judge(shared, shown, target, clock=None):
     """Decisions and metrics of the clips ``shown`` on ``target`` (one per word), from one
-    forward kinematics and one analysis per clip."""
+    forward kinematics and one analysis per clip; ``clock``: a :class:`Clock` for the stages
+    ``kinematics`` (forward kinematics, analysis, features), ``recognition`` and ``metrics``."""
+    clock = clock or Clock()
     rec, recs, metrics = shared.rec, [], []
+    k = constants(target)
     for c, x, sc in zip(shared.clips, shown, shared.srcs):
-        pose = forward(target, x.dof)
-        tracks = analyse(pose.points, target.hand_length())
-        recs.append(rec.recognize_features(pose_features(x.dof, pose, tracks, target, rec.step)))
-        metrics.append(clip_metrics(c, shared.source, x, target, src=sc, pose=pose, tracks=tracks))
+        with clock("kinematics"):
+            pose = forward(target, x.dof)
+            tracks = analyse(pose.points, k.hand_length)
+            feat = pose_features(x.dof, pose, tracks, target, rec.step, k.units)
+        with clock("recognition"):
+            recs.append(rec.recognize_features(feat))
+        with clock("metrics"):
+            metrics.append(clip_metrics(c, shared.source, x, target, src=sc, pose=pose, tracks=tracks,
+                                        const=k))
     return recs, metrics
 
 
 def run_side(spec, when, shared=None):
-    """One side of one target: ``{"name", "when", "stats", "words", "peaks", "seconds"}``,
+    """One side of one target: ``{"name", "when", "stats", "words", "peaks", "seconds", "cpu"}``,
     or ``{"name", "when", "engine_error"}`` when the engine cannot be imported.
 
     ``words``: per word the decision and its largest key and contact errors;
     ``peaks``: per word the peak acceleration on the target (for the after side's
-    ratio to the direct copy); ``seconds``: time spent retargeting (after side).
+    ratio to the direct copy); ``seconds``: time spent retargeting (after side); ``cpu``:
+    CPU seconds of the process per stage (:class:`Clock`).
     """
     from .evaluate import _max_mm, _retarget_all, _stats, contact_stats
     shared = shared or _SHARED
     target = get_character(spec)
     out = {"name": target.name, "when": when, "seconds": None}
+    clock = Clock()
     if when == "before":
-        shown = [direct(c, target.name) for c in shared.clips]   # a name: direct() formats eagerly
+        with clock("direct copy"):
+            shown = [direct(c, target.name) for c in shared.clips]   # a name: direct() formats eagerly
     else:
         t1 = time.perf_counter()
         try:
-            shown = _retarget_all(shared.clips, shared.source, target)
+            with clock("retargeting"):
+                shown = _retarget_all(shared.clips, shared.source, target)
         except ImportError as e:
             return dict(out, engine_error=f"the retargeting engine is not available ({e})")
         out["seconds"] = time.perf_counter() - t1
-    recs, metrics = judge(shared, shown, target)
-    stats = _stats(metrics, recs, shared.clips)
-    stats["contacts"] = contact_stats(metrics)
-    out.update(stats=stats, peaks=[m.contacts["peak_acceleration"] for m in metrics],
-               words=[(r.to_dict(), m.summary()["key_error_max_mm"], _max_mm(m)) for r, m in zip(recs, metrics)])
+    recs, metrics = judge(shared, shown, target, clock)
+    with clock("metrics"):
+        stats = _stats(metrics, recs, shared.clips)
+        stats["contacts"] = contact_stats(metrics)
+        words = [(r.to_dict(), m.summary()["key_error_max_mm"], _max_mm(m)) for r, m in zip(recs, metrics)]
+    out.update(stats=stats, peaks=[m.contacts["peak_acceleration"] for m in metrics], words=words,
+               cpu=clock.cpu)
     return out
 
 

@@ -39,19 +39,29 @@ def _segments(side: str) -> list:
     return out
 
 
-def _end(pose, e) -> np.ndarray:
-    kind, name = e
-    return pose.positions[:, JOINT_INDEX[name]] if kind == "j" else pose.points[:, POINT_INDEX[name]]
+def _probe_index():
+    """Indices into [joint positions, sensitive points] of every finger segment's two ends,
+    both hands, in :func:`_segments` order (joints first, then points offset by the joints)."""
+    ends = []
+    for side in ("l", "r"):
+        for seg in _segments(side):
+            ends.append([JOINT_INDEX[n] if k == "j" else len(JOINT_INDEX) + POINT_INDEX[n] for k, n in seg])
+    a, b = np.array(ends).T
+    return a, b
+
+
+_SEG_A, _SEG_B = _probe_index()
+_HANDS = np.concatenate([HAND_SET["l"], HAND_SET["r"]])
 
 
 def hand_probes(pose) -> np.ndarray:
-    """(N, P, 3) probe points of both hands: sensitive points and finger segment samples, metres."""
-    parts = [pose.points[:, np.concatenate([HAND_SET["l"], HAND_SET["r"]])]]
-    for side in ("l", "r"):
-        for a, b in _segments(side):
-            pa, pb = _end(pose, a), _end(pose, b)
-            parts.append(np.stack([pa + t * (pb - pa) for t in _SAMPLES], axis=1))
-    return np.concatenate(parts, axis=1)
+    """(N, P, 3) probe points of both hands: sensitive points and finger segment samples
+    (every segment's samples together, :data:`_SAMPLES`), metres."""
+    x = np.concatenate([pose.positions, pose.points], axis=1)
+    pa, pb = x[:, _SEG_A, None], x[:, _SEG_B, None]                   # (N, S, 1, 3)
+    t = np.asarray(_SAMPLES)[:, None]
+    seg = (pa + t * (pb - pa)).reshape(x.shape[0], -1, 3)
+    return np.concatenate([pose.points[:, _HANDS], seg], axis=1)
 
 
 def torso_box(character):
@@ -74,12 +84,13 @@ def torso_box(character):
     return centre - chest, np.array([0.5 * width, 0.5 * (top - bottom), 0.5 * depth])
 
 
-def penetration(character, pose) -> dict:
-    """{'head': (N,), 'torso': (N,)} deepest probe inside each volume, metres (0 when none is)."""
+def penetration(character, pose, torso=None) -> dict:
+    """{'head': (N,), 'torso': (N,)} deepest probe inside each volume, metres (0 when none is);
+    ``torso``: :func:`torso_box` of ``character`` when the caller has it."""
     x = hand_probes(pose)
     c, R, radii = head_ellipsoid(character, pose)
     head = ellipsoid_depth(np.einsum("nji,npj->npi", R, x - c[:, None]), radii).max(axis=1)
-    centre, half = torso_box(character)
+    centre, half = torso if torso is not None else torso_box(character)
     j = JOINT_INDEX["vl1"]
     Rv = pose.rotations[:, j]
     local = np.einsum("nji,npj->npi", Rv, x - pose.positions[:, j, None]) - centre
@@ -87,8 +98,17 @@ def penetration(character, pose) -> dict:
 
 
 def rounded_box_depth(x, half, roundness: float = ROUNDNESS) -> np.ndarray:
-    """How deep points ``x`` (..., 3), in the box's frame, lie inside the rounded box, along the ray from its centre."""
-    F = np.sum(np.abs(x / half) ** (2.0 / roundness), axis=-1)
+    """How deep points ``x`` (..., 3), in the box's frame, lie inside the rounded box, along the ray from its centre.
+
+    Only points inside the box's bounding box (|x| < half on every axis) can be
+    inside the rounded box; the others are 0 without the powers.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    out = np.zeros(x.shape[:-1])
+    inside = np.all(np.abs(x) < half, axis=-1)
+    xi = x[inside]
+    F = np.sum(np.abs(xi / half) ** (2.0 / roundness), axis=-1)
     s = F ** (roundness / 2.0)                      # F(t x) = t^(2/r) F(x): the surface is at t = 1 / s
-    r = np.linalg.norm(x, axis=-1)
-    return np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+    r = np.linalg.norm(xi, axis=-1)
+    out[inside] = np.where(s < 1.0, r * (1.0 / np.maximum(s, 1e-9) - 1.0), 0.0)
+    return out
