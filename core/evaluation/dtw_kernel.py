@@ -231,6 +231,35 @@ def row_envelope_bounds(g, s, o, i0, n, ends, w):
     return acc
 
 
+def means(g, s, o, start, length) -> np.ndarray:
+    """(T, D) every clip's mean of closeness, finger DOF and directions over its frames."""
+    x = np.concatenate([g, s, o], axis=1)
+    return np.add.reduceat(x, start, axis=0) / length[:, None]
+
+
+@njit(cache=True)
+def mean_column_bounds(tmean, tlen, qlg, qhg, qls, qhs, qlo, qho, w):
+    """(T,) a lower bound of :func:`column_bound` for every template from its mean frame alone:
+    each dimension's term is convex in the frame, so its sum over the template's m frames is at
+    least m times its value at their mean (Jensen)."""
+    T, D = tmean.shape
+    ns = qls.shape[0]
+    out = np.empty(T)
+    for t in range(T):
+        c, q, r = 0.0, 0.0, 0.0
+        for d in range(D):
+            x = tmean[t, d]
+            if d < 3:
+                c += max(qlg[d] - x, 0.0) + max(x - qhg[d], 0.0)
+            elif d < 3 + ns:
+                q += max(qls[d - 3] - x, 0.0) + max(x - qhs[d - 3], 0.0)
+            else:
+                e = max(qlo[d - 3 - ns] - x, 0.0) + max(x - qho[d - 3 - ns], 0.0)
+                r += e * e
+        out[t] = tlen[t] * (c + w[1] * q / ns + w[2] * r / 8.0)
+    return out
+
+
 @njit(cache=True)
 def shape_projections(s1, i0, n, s2, j0, m):
     """Both clips' finger DOF projected on u, the signs (+1/-1 per DOF) of the difference
@@ -320,18 +349,20 @@ def projection_bounds(g1, i0, n, px, g2, j0, m, pt, w, ns, rb):
 
 
 @njit(cache=True)
-def nearest_two(X, xs, xn, xenv, T, tstart, tlen, tenv, ends, place, w):
+def nearest_two(X, xs, xn, xenv, T, tstart, tlen, tenv, ends, tmean, place, w):
     """Exact (best, best index, second, second index, number of DTWs) of query rows xs..xs+xn against all templates.
 
     ``X`` / ``T``: tuples (g, a, b, s, o) of flat arrays; ``xenv`` / ``tenv``:
     the query's envelope and the templates' (see :func:`envelopes`); ``ends``:
-    :func:`sorted_ends` of ``tenv``.
+    :func:`sorted_ends` of ``tenv``; ``tmean``: :func:`means` of the templates.
     """
     g1, a1, b1, s1, o1 = X
     g2, a2, b2, s2, o2 = T
     lg, hg, ls, hs, lo, ho = tenv
     qlg, qhg, qls, qhs, qlo, qho = xenv
-    first = row_envelope_bounds(g1, s1, o1, xs, xn, ends, w) / (xn + tlen)
+    first = np.maximum(row_envelope_bounds(g1, s1, o1, xs, xn, ends, w),
+                       mean_column_bounds(tmean, tlen, qlg[0], qhg[0], qls[0], qhs[0], qlo[0], qho[0], w)
+                       ) / (xn + tlen)
     order = np.argsort(first, kind="mergesort")
     c1, k1, c2, k2 = INF, -1, INF, -1
     all_rows = np.arange(xs, xs + xn)

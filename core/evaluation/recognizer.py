@@ -171,6 +171,7 @@ class Recognizer:
         g, _, _, sh, o = self._T
         self._env = K.envelopes(g, sh, o, self._start, self._len)
         self._ends = K.sorted_ends(self._env)
+        self._mean = K.means(g, sh, o, self._start, self._len)
         self._w = np.array([W_PAIR, W_SHAPE, W_ORIENT])
         self.reject = REJECT
         self.stats = {"queries": 0, "templates": len(self.glosses), "dtw": 0}
@@ -195,7 +196,8 @@ class Recognizer:
         X, s, n = _flat([feat])
         env = K.envelopes(X[0], X[3], X[4], s, n)
         c1, k1, c2, k2, n_dtw = K.nearest_two(X, s[0], n[0], env, self._T, self._start,
-                                              self._len, self._env, self._ends, _PLACE, self._w)
+                                              self._len, self._env, self._ends, self._mean,
+                                              _PLACE, self._w)
         self.stats["queries"] += 1
         self.stats["dtw"] += int(n_dtw)
         return self._decide(float(c1), int(k1), float(c2), int(k2))
