@@ -126,13 +126,14 @@ def body_drift(source_clip, source, target_clip, target):
     return float(np.linalg.norm(t - s * (_stature(target) / _stature(source)), axis=-1).max())
 
 
-def source_contacts(source_clip, ps, source) -> dict:
+def source_contacts(source_clip, ps, source, pairs=None, hand_length=None) -> dict:
     """What :func:`contact_metrics` needs of the source side, computed once per clip and
     reused for every target: which pairs touch (``ins``, (N, P) bool), their distances
-    there, the hand directions and the peak acceleration (no pose is kept)."""
-    a, b, kind = contact_pairs(source)
+    there, the hand directions and the peak acceleration (no pose is kept).  ``pairs``
+    (:func:`contact_pairs`) and ``hand_length`` of ``source``, when the caller has them."""
+    a, b, kind = pairs if pairs is not None else contact_pairs(source)
     ds = _distances(ps.points, a, b)
-    ins = ds < CONTACT * source.hand_length()
+    ins = ds < CONTACT * (hand_length if hand_length is not None else source.hand_length())
     return {"pairs": (a, b, kind), "ins": ins, "ds_in": ds[ins], "directions": _directions(ps),
             "peak_acceleration": peak_acceleration(ps, source_clip.fps)}
 

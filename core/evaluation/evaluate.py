@@ -17,7 +17,7 @@ import numpy as np
 from ..model.characters import get_character
 from ..model.clip import CONTACT_CLASSES
 from .contacts import KINDS, prf
-from .metrics import DEFAULT_INFLUENCE, source_side
+from .metrics import DEFAULT_INFLUENCE, constants, source_side
 from .recognizer import REJECT, STEP, Recognizer
 
 FORMAT = "signretarget-evaluation"
@@ -183,15 +183,16 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     say(f"recognizer: {len(clips)} words on {source.name}")
     with clock("recognizer"):
         rec = Recognizer(clips, source)
-    with clock("recognition"):
-        joe = rec.recognize_many(clips, source)
     say(f"source side: {len(clips)} words on {source.name}")
     with clock("source side"):
+        k = constants(source)
         shared = Shared(clips=clips, source=source, rec=rec,
-                        srcs=[source_side(c, source, influence) for c in clips])   # once, for every target
+                        srcs=[source_side(c, source, influence, k) for c in clips])   # once, for every target
     targets = [get_character(t) for t in targets]
-    jobs = [(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
+    jobs = ([(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
+            + [(source, "standard")])
     sides = {(r["name"], r["when"]): r for r in run_sides(jobs, shared, workers, say)}
+    standard = sides[source.name, "standard"]["recognized"]
     timing = _timing(clock.cpu, sides.values(), t0, cpu0, kids0, workers)
     errors = [r["engine_error"] for r in sides.values() if r.get("engine_error")]
     engine_error = errors[0] if errors else None
@@ -218,7 +219,7 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
         "settings": {"influence_hand_lengths": influence, "recognizer_reject": REJECT,
                      "recognizer_step": STEP},
         "engine": {"available": engine_error is None, "error": engine_error},
-        "standard_recognition_rate": sum(r.word == c.gloss for r, c in zip(joe, clips)) / len(clips),
+        "standard_recognition_rate": sum(standard) / len(clips),
         "targets": out_targets,
         "words": [{"gloss": c.gloss, "meaning": c.meaning, "contact_class": c.contact_class,
                    "file": c.path, "results": per_word[c.gloss]} for c in clips],

@@ -45,7 +45,7 @@ from ..model.kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
 from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
-from .contacts import contacts_against, source_contacts
+from .contacts import contact_pairs, contacts_against, source_contacts
 from .features import relation_units
 from .volumes import penetration, torso_box
 
@@ -146,11 +146,12 @@ class Constants:
     hand_length: float       # metres
     torso: tuple             # (centre, half extents) of volumes.torso_box, metres
     units: np.ndarray        # features.relation_units (3,), metres
+    pairs: tuple             # contacts.contact_pairs
 
 
 def constants(character) -> Constants:
     return Constants(hand_length=character.hand_length(), torso=torso_box(character),
-                     units=relation_units(character))
+                     units=relation_units(character), pairs=contact_pairs(character))
 
 
 @dataclass
@@ -168,21 +169,24 @@ class SourceSide:
     contacts: dict                  # core.evaluation.contacts.source_contacts
 
 
-def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE) -> SourceSide:
-    """The source side of :func:`clip_metrics` for ``source_clip`` on ``source``."""
+def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE,
+                const: Constants | None = None) -> SourceSide:
+    """The source side of :func:`clip_metrics` for ``source_clip`` on ``source``
+    (``const``: :func:`constants` of ``source``, when the caller has them)."""
     if not np.isfinite(influence) or influence < 0:
         raise ValueError(f"influence must be a non-negative number, got {influence!r}")
+    const = const or constants(source)
     ps = forward(source, source_clip.dof)
-    h = source.hand_length()
+    h = const.hand_length
     tracks = analyse(ps.points, h, influence=max(influence, 1e-9), full=0.0)
     i = np.arange(source_clip.n_frames)
     key = {rel: (t.key_a, t.key_b, t.d1 <= influence * h, ps.points[i, t.key_a] - ps.points[i, t.key_b])
            for rel, t in tracks.items() if rel in RELATIONS}
     return SourceSide(n=source_clip.n_frames, influence=influence, key=key,
                       head_penetration=head_penetration(source, ps), hand_penetration=hand_penetration(source, ps),
-                      probe_penetration=penetration(source, ps),
+                      probe_penetration=penetration(source, ps, const.torso),
                       jitter=jitter(source_clip.dof, source_clip.fps),
-                      contacts=source_contacts(source_clip, ps, source))
+                      contacts=source_contacts(source_clip, ps, source, const.pairs, h))
 
 
 def clip_metrics(source_clip, source, target_clip, target, influence: float = DEFAULT_INFLUENCE,

@@ -83,7 +83,9 @@ def judge(shared, shown, target, clock=None):
 
 def run_side(spec, when, shared=None):
     """One side of one target: ``{"name", "when", "stats", "words", "peaks", "seconds", "cpu"}``,
-    or ``{"name", "when", "engine_error"}`` when the engine cannot be imported.
+    or ``{"name", "when", "engine_error"}`` when the engine cannot be imported;
+    ``when`` = ``"standard"``: the standard clips recognized on their own character
+    (``spec``), ``{"name", "when", "recognized" (bool per word), "cpu"}``.
 
     ``words``: per word the decision and its largest key and contact errors;
     ``peaks``: per word the peak acceleration on the target (for the after side's
@@ -95,6 +97,10 @@ def run_side(spec, when, shared=None):
     target = get_character(spec)
     out = {"name": target.name, "when": when, "seconds": None}
     clock = Clock()
+    if when == "standard":
+        with clock("recognition"):
+            recs = shared.rec.recognize_many(shared.clips, target)
+        return dict(out, recognized=[r.word == c.gloss for r, c in zip(recs, shared.clips)], cpu=clock.cpu)
     if when == "before":
         with clock("direct copy"):
             shown = [direct(c, target.name) for c in shared.clips]   # a name: direct() formats eagerly
