@@ -128,6 +128,27 @@ def test_evaluate_scale_rejects_bad_sizes(small, capsys):
     assert rc == 2 and "--scale" in capsys.readouterr().err
 
 
+def test_evaluate_a_synthetic_library_with_its_timing(small, tmp_path, capsys):
+    """--synthetic N: N words made from the library's (its 3 and their variants); the time line
+    and ``timing`` give the CPU seconds of all processes and per stage."""
+    js = tmp_path / "syn.json"
+    rc = main(["evaluate", "--library", str(small), "--targets", "Lili", "--synthetic", "7",
+               "--workers", "2", "--json", str(js), "--quiet"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "CPU s in all processes (2 workers)" in out
+    r = json.loads(js.read_text(encoding="utf-8"))
+    glosses = [w["gloss"] for w in r["words"]]
+    assert r["n_words"] == 7 and len(set(glosses)) == 7 and set(glosses[:3]) == set(WORDS)
+    assert [g.split("~")[-1] for g in glosses[3:]] == ["1", "1", "1", "2"]
+    assert "synthetic, 7 words" in r["library"] and r["standard_recognition_rate"] == 1.0
+    t = r["timing"]
+    assert t["workers"] == 2 and t["cpu_s"] > 0 and t["wall_s"] > 0
+    assert {"retargeting", "recognition", "metrics", "kinematics", "source side"} <= set(t["stages_cpu_s"])
+    assert t["cpu_s"] >= 0.9 * sum(t["stages_cpu_s"].values())    # the workers' CPU counted too
+    assert main(["evaluate", "--library", str(small), "--synthetic", "1", "--quiet"]) == 2
+    assert "--synthetic" in capsys.readouterr().err
+
+
 def test_worst_words_and_the_contact_rows(small, tmp_path, capsys):
     from core.evaluation.evaluate import worst_words
     js, ht = tmp_path / "w.json", tmp_path / "w.html"

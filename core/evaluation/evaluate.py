@@ -167,8 +167,9 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     ``progress(message)`` is called before each stage when given.  When the
     engine's :func:`retarget` cannot be imported, "after" is ``None`` for every
     target and ``engine.error`` says why.  ``workers`` > 1 runs the sides (before
-    and after of each target, :mod:`.sides`) over that many processes; the
-    result is the same.
+    and after of each target and the standard clips on the source, :mod:`.sides`) over
+    that many processes; the result is the same.  ``timing`` in the result: wall
+    seconds, CPU seconds of all processes (this one and its workers) and per stage.
     """
     from .sides import Clock, Shared, run_sides
     t0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu()
@@ -232,7 +233,7 @@ def _children_cpu():
     """CPU seconds of this process's finished child processes (None where unknown)."""
     try:
         import resource
-    except ImportError:          # not on Windows
+    except ImportError:          # Windows has no resource module
         return None
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
