@@ -31,11 +31,12 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
 
 from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 from ..model.kinematics import rest_points
 from ..model.skeleton import JOINT_INDEX, hand_dofs
+from .kernels import pair_distances as _distances
+from .kernels import relative_direction
 
 #: contact threshold, hand lengths (1.5 cm on Joe)
 CONTACT = 0.015 / 0.1893
@@ -76,27 +77,13 @@ def contact_pairs(character):
     return _pairs_cached((character.name, tuple(np.round(rest, 9).ravel())), thr)
 
 
-@njit(cache=True)
-def _distances(points, a, b):
-    """(N, P) distances of the pairs ``a``, ``b`` (P,) of points (N, 55, 3), metres (compiled:
-    no (N, P, 3) temporaries; the same values as ``np.linalg.norm`` of the differences)."""
-    out = np.empty((points.shape[0], a.shape[0]))
-    for n in range(points.shape[0]):
-        for k in range(a.shape[0]):
-            dx = points[n, a[k], 0] - points[n, b[k], 0]
-            dy = points[n, a[k], 1] - points[n, b[k], 1]
-            dz = points[n, a[k], 2] - points[n, b[k], 2]
-            out[n, k] = np.sqrt(dx * dx + dy * dy + dz * dz)
-    return out
-
-
 def _directions(pose) -> np.ndarray:
     """(N, 2 hands (r, l), 2 (fingers, palm), 3) unit directions in the head frame."""
     Rh = pose.rotations[:, JOINT_INDEX["skullbase"]]
     out = []
     for side in ("r", "l"):
         Rw = pose.rotations[:, JOINT_INDEX[f"{side}_wrist"]]
-        out.append([np.einsum("nji,njk,k->ni", Rh, Rw, loc) for loc in (_FINGERS, _PALM[side])])
+        out.append([relative_direction(Rh, Rw, loc) for loc in (_FINGERS, _PALM[side])])
     return np.array(out).transpose(2, 0, 1, 3)
 
 

@@ -29,6 +29,7 @@ import numpy as np
 from ..model.kinematics import forward
 from ..retarget.analysis import RELATIONS, analyse
 from ..model.skeleton import JOINT_INDEX, hand_dofs
+from .kernels import relative_direction
 
 #: decay length of closeness between the hands, hand lengths (1.9 cm on Joe)
 CLOSENESS_SCALE = 0.1
@@ -90,6 +91,6 @@ def pose_features(dof, pose, tracks, character, step: int = 1, units=None) -> Fe
     for side in ("r", "l"):
         Rw = rot[:, JOINT_INDEX[f"{side}_wrist"]]
         for loc in (_FINGERS, _PALM[side]):
-            ori.append(np.einsum("nji,njk,k->ni", Rh, Rw, loc))
+            ori.append(relative_direction(Rh, Rw, loc))
     return Features(closeness=1.0 - np.exp(-d), key_a=ka, key_b=kb,
                     shape=dof[sl][:, _HAND_DOF], orient=np.concatenate(ori, axis=1))

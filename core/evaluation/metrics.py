@@ -47,6 +47,7 @@ from ..retarget.api import RetargetSettings
 from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
 from .contacts import contact_pairs, contacts_against, source_contacts
 from .features import relation_units
+from .kernels import to_frame
 from .volumes import penetration, torso_box
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
@@ -109,7 +110,7 @@ def head_penetration(character, pose) -> np.ndarray:
     """(N,) deepest hand point inside the head ellipsoid, metres (0 when none is inside)."""
     c, R, radii = head_ellipsoid(character, pose)
     hands = np.concatenate([HAND_SET["l"], HAND_SET["r"]])
-    x = np.einsum("nji,npj->npi", R, pose.points[:, hands] - c[:, None])   # head frame
+    x = to_frame(R, pose.points[:, hands], c)   # head frame
     return ellipsoid_depth(x, radii).max(axis=1)
 
 
@@ -122,8 +123,7 @@ def hand_penetration(character, pose) -> np.ndarray:
     out = np.zeros(pose.points.shape[0])
     for box, other in (("l", "r"), ("r", "l")):
         j = JOINT_INDEX[f"{box}_wrist"]
-        x = np.einsum("nji,npj->npi", pose.rotations[:, j],
-                      pose.points[:, HAND_SET[other]] - pose.positions[:, j, None]) - centre
+        x = to_frame(pose.rotations[:, j], pose.points[:, HAND_SET[other]], pose.positions[:, j]) - centre
         inside = half - np.abs(x)                                 # (N, 22, 3)
         depth = np.where(np.all(inside > 0, axis=-1), inside.min(axis=-1), 0.0)
         out = np.maximum(out, depth.max(axis=1))

@@ -87,13 +87,13 @@ def torso_box(character):
 def penetration(character, pose, torso=None) -> dict:
     """{'head': (N,), 'torso': (N,)} deepest probe inside each volume, metres (0 when none is);
     ``torso``: :func:`torso_box` of ``character`` when the caller has it."""
+    from .kernels import to_frame      # here: the engine imports this module before numba's set-up
     x = hand_probes(pose)
     c, R, radii = head_ellipsoid(character, pose)
-    head = ellipsoid_depth(np.einsum("nji,npj->npi", R, x - c[:, None]), radii).max(axis=1)
+    head = ellipsoid_depth(to_frame(R, x, c), radii).max(axis=1)
     centre, half = torso if torso is not None else torso_box(character)
     j = JOINT_INDEX["vl1"]
-    Rv = pose.rotations[:, j]
-    local = np.einsum("nji,npj->npi", Rv, x - pose.positions[:, j, None]) - centre
+    local = to_frame(pose.rotations[:, j], x, pose.positions[:, j]) - centre
     return {"head": head, "torso": rounded_box_depth(local, half).max(axis=1)}
 
 
