@@ -164,3 +164,10 @@ def test_worst_words_and_the_contact_rows(small, tmp_path, capsys):
     assert min(errs[w] for w in worst) >= max(errs[w] for w in rest) or any(
         w["results"]["YuXin"]["after"]["word"] != w["gloss"] for w in r["words"])
     assert "Contact F1 per kind" in ht.read_text(encoding="utf-8")
+
+
+def test_the_table_lists_a_dozen_confusions_per_class():
+    from core.evaluation.evaluate import TABLE_CONFUSIONS, _listed
+    items = [f"W{k}->rejected" for k in range(TABLE_CONFUSIONS + 5)]
+    assert _listed(items).endswith(f"W{TABLE_CONFUSIONS - 1}->rejected and 5 more")
+    assert _listed(items[:3]) == "W0->rejected, W1->rejected, W2->rejected"

@@ -242,14 +242,25 @@ def _children_cpu():
 def _timing(main_cpu, sides, t0, cpu0, kids0, workers) -> dict:
     """``timing`` of the result: wall seconds, CPU seconds per stage (this process's stages
     and the sides'), and the CPU seconds of all processes (this one and its workers)."""
-    stages = dict(main_cpu)
+    stages, workers_cpu = dict(main_cpu), 0.0
     for r in sides:
+        workers_cpu += r.get("worker_cpu_s", 0.0)
         for k, v in (r.get("cpu") or {}).items():
             stages[k] = stages.get(k, 0.0) + v
     kids = _children_cpu()
-    total = time.process_time() - cpu0 + (kids - kids0 if kids is not None and kids0 is not None else 0.0)
+    kids = kids - kids0 if kids is not None and kids0 is not None else 0.0
+    total = time.process_time() - cpu0 + max(kids, workers_cpu)     # forked workers are children
     return {"wall_s": time.perf_counter() - t0, "cpu_s": total, "workers": workers,
             "stages_cpu_s": {k: round(v, 3) for k, v in stages.items()}}
+
+
+#: confusions listed per contact class in the table (all of them are in the JSON and HTML)
+TABLE_CONFUSIONS = 12
+
+
+def _listed(items) -> str:
+    more = len(items) - TABLE_CONFUSIONS
+    return ", ".join(items[:TABLE_CONFUSIONS]) + (f" and {more} more" if more > 0 else "")
 
 
 def table(result: dict) -> str:
@@ -319,6 +330,6 @@ def table(result: dict) -> str:
             conf = (t[when] or {}).get("confusions") or {}
             if conf:
                 lines.append(f"{t['name']} {when}: " + "; ".join(
-                    f"{cc}: " + ", ".join(f"{g}->{w or 'rejected'}" for g, w in sorted(d.items()))
+                    f"{cc}: " + _listed([f"{g}->{w or 'rejected'}" for g, w in sorted(d.items())])
                     for cc, d in sorted(conf.items())))
     return "\n".join(lines)

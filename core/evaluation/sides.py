@@ -122,6 +122,15 @@ def run_side(spec, when, shared=None):
     return out
 
 
+def _pooled_side(spec, when):
+    """:func:`run_side` in a worker, with ``worker_cpu_s``: the CPU seconds the worker spent on it
+    (a forkserver's workers are not this process's children, so their CPU is counted here)."""
+    t0 = time.process_time()
+    r = run_side(spec, when)
+    r["worker_cpu_s"] = time.process_time() - t0
+    return r
+
+
 def run_sides(jobs, shared, workers=1, say=None):
     """Run the sides ``jobs`` ((target, when) pairs); yields their results as they finish.
 
@@ -136,7 +145,7 @@ def run_sides(jobs, shared, workers=1, say=None):
     from ..batch.runner import pool_context
     with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=pool_context(),
                              initializer=_init, initargs=(shared,)) as pool:
-        pending = {pool.submit(run_side, spec, when) for spec, when in jobs}
+        pending = {pool.submit(_pooled_side, spec, when) for spec, when in jobs}
         say(f"{len(jobs)} sides over {min(workers, len(jobs))} processes")
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
