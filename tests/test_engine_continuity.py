@@ -112,3 +112,23 @@ def test_incremental_updates_around_a_window_equal_a_full_retarget(st):
             full = retarget(new, JOE, tgt, st)
             assert up.full == ""
             assert differences(up.result, full) == []
+
+
+def test_a_key_pair_switch_on_the_approach_eases_the_goal(monkeypatch):
+    """HEAD on Lili: the key pair changes from the thumb pad to the palm centre 7 cm
+    from the head, where the two pairs' goals disagree by 8 cm; the goal now eases
+    across the switch (the peak joint acceleration halves against the joint-space
+    smoothing alone), and is unchanged wherever the key pair is within ``full``."""
+    import core.retarget.stages as stages
+    clip = bundled_library().load("HEAD")
+    old, new = retarget(clip, JOE, "Lili", OFF), retarget(clip, JOE, "Lili")
+    g0, g1 = old.diagnostics["r"]["goal"], new.diagnostics["r"]["goal"]
+    t = new.diagnostics["tracks"]["r-head"]
+    near = t.d1_own <= RetargetSettings().full * JOE.hand_length()
+    assert near.any() and (np.linalg.norm(g1 - g0, axis=1) > 0.01).any()
+    np.testing.assert_array_equal(g1[near], g0[near])
+    monkeypatch.setattr(stages, "ease_switches", lambda job: None)
+    uneased = retarget(clip, JOE, "Lili")
+    assert peak_deg(new.clip.dof, clip.fps) < 0.6 * peak_deg(uneased.clip.dof, clip.fps)
+    for s in "rl":
+        assert np.nanmax(np.r_[0.0, new.diagnostics[s]["key_error"]]) <= 1e-6

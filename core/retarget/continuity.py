@@ -28,9 +28,14 @@ either side, within one sequence) re-solves the arm for a smooth joint path:
 3. steps 1-2 are repeated ``ROUNDS`` times; a window is kept only where its peak
    joint acceleration fell.
 
-Frames whose key point is on the forearm, unreachable or clamped frames, and
-frames where the other hand's constraint holds on this hand (its goal depends
-on this hand as solved) stay as solved.  Each window depends on the solved
+Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
+key pair changes on the way to a contact or back (both pairs farther apart than
+``full`` hand lengths on the source) over the ramp's 2r frames.
+
+On frames whose key point is on the forearm (the styloids) only the wrist's
+flexion and deviation move, which do not move that point.  Unreachable or
+clamped frames, and frames where the other hand's constraint holds on this
+hand (its goal depends on this hand as solved), stay as solved.  Each window depends on the solved
 angles of its frames and two frames either side only (the reach
 :mod:`.incremental` accounts for).  Angles in radians, ``fps`` frames per second.
 """
@@ -40,7 +45,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kinematics import forward
+from .analysis import smoothstep
 from .arms import arm_problem, subpose
+from .mapping import map_fixed, map_moving
 
 HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
 ROUNDS = 2            #: smooth target, then track it, this many times
@@ -244,3 +251,69 @@ def smooth_joints(job):
     if job.ctx.settings.joint_acc > 0 and job.N >= 3:
         for side in "rl":
             smooth_arm(job, side)
+
+
+def _pair(job, rel):
+    """(key_a, key_b) per frame of relation ``rel``."""
+    t = job.tracks[rel]
+    return t.key_a, t.key_b
+
+
+def _mapped(job, side, rel, a, b, f):
+    """The goal (n, 3) relation ``rel`` gives side's key point on frames f for the pair
+    (a, b) (n,) before blending by the weight, and that key point (n,)."""
+    Ps, Pd = job.Ps.points, job.P_dir.points
+    if rel == "hands":
+        t1, t2 = map_moving(Ps[f, a], Ps[f, b], Pd[f, a], Pd[f, b])
+        return (t1, a) if side == "r" else (t2, b)
+    t1, _ = map_fixed(Ps[f, a], Ps[f, b], Pd[f, b])
+    return t1, a
+
+
+def ease_switches(job):
+    """Where a hand's key pair changes on the approach or the way back (both pairs
+    farther apart on the source than ``full`` hand lengths), spread the jump of its
+    goal over up to 2r frames (in place on ``job.goals`` and ``job.moved``).
+
+    The correction a constraint gives the hand is ``c = goal - direct position`` of the
+    key point; at a switch it jumps by ``D = c_old - c_new`` (the old pair's correction
+    on the frame against the new one's).  The goal is moved by the sum over the
+    switches before it of D x (1 - smoothstep) over the 2r frames after each, cut where
+    the relation ends or its pair comes within ``full``.  ``eased`` (N,) marks the
+    frames moved."""
+    n = 2 * job.ramp_frames
+    N, st = job.N, job.ctx.settings
+    far = st.full * job.ctx.hand_length
+    Pd, Ps = job.P_dir.points, job.Ps.points
+    i = np.arange(N)
+    for s in "rl":
+        g = job.goals[s]
+        g["eased"] = np.zeros(N, bool)
+        if n == 0 or N < 2:
+            continue
+        rel, k, w = g["rel"], g["k"], g["w"]
+        ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0)
+        pa, pb = np.full(N, -1), np.full(N, -1)
+        for r in ("hands", f"{s}-head"):
+            m = rel == r
+            a, b = _pair(job, r)
+            pa[m], pb[m] = a[m], b[m]
+            ok &= ~(m & job.tracks[r].pinned)
+        ok &= np.linalg.norm(Ps[i, np.maximum(pa, 0)] - Ps[i, np.maximum(pb, 0)], axis=1) > far
+        same = np.r_[False, (rel[1:] == rel[:-1]) & (job.seg[1:] == job.seg[:-1])]
+        switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & ((pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))))
+        if switch.size == 0:
+            continue
+        off = np.zeros((N, 3))
+        for t in switch:
+            old, ko = _mapped(job, s, rel[t], pa[t - 1:t], pb[t - 1:t], np.array([t]))
+            D = w[t] * (old[0] - Pd[t, ko[0]]) - (g["goal"][t] - Pd[t, k[t]])
+            m = 1
+            while m < n and t + m < N and ok[t + m] and same[t + m]:
+                m += 1
+            off[t:t + m] += D * (1.0 - smoothstep(np.arange(1, m + 1) / (n + 1)))[:, None]
+            g["eased"][t:t + m] = True
+        g["goal"] = g["goal"] + off
+        moved = np.flatnonzero(g["eased"])
+        moved = moved[np.linalg.norm(g["goal"][moved] - Pd[moved, k[moved]], axis=1) > 1e-9]
+        job.moved[s] = np.union1d(job.moved[s], moved)

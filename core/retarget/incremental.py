@@ -7,7 +7,8 @@ temporal ramp's half-width):
 
 * the weights of the relations (moving maximum then moving mean over +-r) and
   the pairs the ramp borrows from the nearest active frame: 2r, as the ramp of
-  a contact pin's weight;
+  a contact pin's weight; with ``joint_acc`` a goal eased after a key-pair
+  switch (:func:`.continuity.ease_switches`) 2r + 1 more;
 * the arm IK's coherence (``smooth``): each frame's swivel is chosen nearest
   the elbow the previous frame passed on, and a hard frame warm starts from the
   previous hard one.  This chain has no fixed length: it is followed past the
@@ -76,7 +77,7 @@ class Reach:
     """How many frames each stage carries a change (from the settings and frame rate)."""
 
     ramp: int        #: r, the temporal ramp's half-width
-    front: int       #: weights, borrowed pairs and pins: 2r
+    front: int       #: weights, borrowed pairs and pins: 2r; the goals eased after a key-pair switch: 2r + 1 more
     fingers: int     #: the contacts' finger IK: 2r with ``all_contacts``
     no_harm: int     #: 2r per fading round of do no harm
     follow: int      #: arm chain frames followed before and after the changed goals
@@ -95,7 +96,8 @@ def reach(settings: RetargetSettings, fps: float, n_frames: int) -> Reach:
     fingers = 2 * r if settings.finger_ik and settings.all_contacts else 0
     no_harm = 2 * r * (NO_HARM_ROUNDS // 2) if settings.do_no_harm else 0
     joints = int(round(HALF_WINDOW * fps)) + 2 if settings.joint_acc > 0 and n_frames > 2 else 0
-    return Reach(ramp=r, front=2 * r, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16),
+    front = 2 * r + (2 * r + 1 if settings.joint_acc > 0 and r > 0 else 0)
+    return Reach(ramp=r, front=front, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16),
                  joints=joints)
 
 

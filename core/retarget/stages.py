@@ -36,7 +36,7 @@ from ..model.kinematics import forward
 from .analysis import RELATIONS, analyse, frame_relations
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
-from .continuity import smooth_joints
+from .continuity import ease_switches, smooth_joints
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
@@ -150,9 +150,12 @@ def pins(job):
 
 def goals(job):
     """Each hand's key point and goal; the frames whose goal moved from the direct copy
-    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``)."""
+    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``;
+    with ``joint_acc``, goals eased across key-pair switches on the approach)."""
     job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
     job.moved = blend_to_direct(job.goals, job.P_dir.points)
+    if job.ctx.settings.joint_acc > 0:
+        ease_switches(job)
     N = job.N
     chest = {s: np.zeros(N, bool) for s in "rl"}
     if job.ctx.settings.avoid_torso:
