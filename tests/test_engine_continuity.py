@@ -14,7 +14,7 @@ from core.model.library import bundled_library
 from core.retarget import RetargetSettings, retarget
 from core.retarget.armik import ArmChain
 from core.retarget.bench import _peak_world_acc
-from core.retarget.continuity import joint_acc, smooth_target, windows
+from core.retarget.continuity import half_widths, joint_acc, smooth_target, windows
 from core.retarget.incremental import edited_frames, retarget_update
 
 from test_incremental import differences
@@ -69,6 +69,9 @@ def test_windows_and_the_smooth_target():
     assert windows(spike, free, seg, 2) == [(1, 7), (16, 19), (20, 23)]
     free[:10] = False
     assert windows(spike, free, seg, 2) == [(16, 19), (20, 23)]
+    # a window spans the frames a raised cosine needs to bring the jump under the limit
+    acc = np.radians([0.0, 25000.0, 152679.0, 1e6])
+    assert half_widths(acc, np.radians(25000.0), 30.0).tolist() == [2, 4, 5, 6]
     # a step of one DOF becomes a smooth ramp; a straight line is kept; fixed DOF stay
     seg1 = np.zeros(20, np.int64)
     q = np.c_[np.r_[np.zeros(10), np.ones(10)], np.linspace(0, 1, 20), np.r_[np.zeros(10), np.ones(10)]]

@@ -13,8 +13,9 @@ still jump from one frame to the next, by three mechanisms (docs/retargeting.md)
   turns to hold it.
 
 This stage finds the frames whose arm joint acceleration is above
-``settings.joint_acc`` (deg/s^2), and around each (``HALF_WINDOW`` seconds on
-either side, within one sequence) re-solves the arm for a smooth joint path:
+``settings.joint_acc`` (deg/s^2), and around each (:func:`half_widths`, at most
+``HALF_WINDOW`` seconds on either side, within one sequence) re-solves the arm
+for a smooth joint path:
 
 1. a smooth target path: the Whittaker smoother of the current angles (the
    least squares of second differences plus ``RHO`` times the distance to the
@@ -54,8 +55,8 @@ ROUNDS = 2            #: smooth target, then track it, this many times
 RHO = 0.05            #: weight of the current angles against second differences
 LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
 STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
-MIN_STEP = 0.05       #: the compass search stops below this step, degrees
-ITERS = 60
+MIN_STEP = 0.1        #: the compass search stops below this step, degrees
+ITERS = 30
 
 
 def joint_acc(q, seg, fps):
@@ -71,15 +72,17 @@ def joint_acc(q, seg, fps):
 
 
 def windows(spike, free, seg, half):
-    """(first, last) frame ranges within ``half`` frames of a spike, cut to the spike's
-    sequence, merged where they touch within one sequence; only those holding a free
-    frame.  ``seg`` must be non-decreasing (clips laid end to end)."""
+    """(first, last) frame ranges within ``half`` frames (an int, or (N,) per frame) of a
+    spike, cut to the spike's sequence, merged where they touch within one sequence;
+    only those holding a free frame.  ``seg`` must be non-decreasing (clips laid end to
+    end)."""
     N = spike.size
+    half = np.broadcast_to(half, (N,))
     cover = np.zeros(N, bool)
     for t in np.nonzero(spike)[0]:
         s0 = int(np.searchsorted(seg, seg[t], "left"))
         s1 = int(np.searchsorted(seg, seg[t], "right")) - 1
-        cover[max(t - half, s0):min(t + half, s1) + 1] = True
+        cover[max(t - int(half[t]), s0):min(t + int(half[t]), s1) + 1] = True
     out = []
     edges = np.flatnonzero(np.diff(np.r_[0, cover.astype(np.int8), 0]))
     for a, b in zip(edges[::2], edges[1::2] - 1):
@@ -128,10 +131,13 @@ def _scores(prob, X, target, lam):
     return soft, np.where(ok, Gp - lam * dev, -np.inf)
 
 
-def track(prob, x, target, lam=LAMBDA, iters=ITERS, step0=STEP0, min_step=MIN_STEP):
+def track(prob, x, target, lam=None, iters=None, step0=None, min_step=None):
     """Compass search from x (n, 4) (rotvec, psi) per problem towards the joint angles
     ``target`` (n, 7): the best feasible point visited by G less the guards' cost less
     ``lam`` x squared distance (the start where none beats it)."""
+    lam = LAMBDA if lam is None else lam
+    iters, min_step = ITERS if iters is None else iters, MIN_STEP if min_step is None else min_step
+    step0 = STEP0 if step0 is None else step0
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
@@ -157,6 +163,15 @@ def track(prob, x, target, lam=LAMBDA, iters=ITERS, step0=STEP0, min_step=MIN_ST
         bx[act[better]] = X[better, kh[better]]
         bs[act[better]] = hrd[r, kh][better]
     return bx
+
+
+def half_widths(acc, limit, fps):
+    """(N,) frames either side of each frame that a window about it spans: a jump
+    spread with a raised cosine over n frames peaks at 4.93 x jump / (n dt)^2, so
+    ``acc`` (rad/s^2) comes under ``limit`` over n = sqrt(4.93 acc / limit) frames;
+    half of that plus 2, at most ``HALF_WINDOW`` seconds."""
+    n = np.sqrt(4.93 * np.maximum(acc, 0.0) / limit)
+    return np.minimum(np.ceil(n / 2) + 2, max(int(round(HALF_WINDOW * fps)), 1)).astype(np.int64)
 
 
 WRIST = slice(5, 7)     #: wrist flexion and deviation among the arm's seven DOF
@@ -220,8 +235,8 @@ def smooth_arm(job, side):
     chain = job.ctx.chains_t[side]
     q = job.q_out[:, chain.dof_idx]
     var = movable(job, side)
-    acc = joint_acc(q, seg, job.fps)
-    wins = windows(acc > np.radians(st.joint_acc), var.any(1), seg, max(int(round(HALF_WINDOW * job.fps)), 1))
+    acc, limit = joint_acc(q, seg, job.fps), np.radians(st.joint_acc)
+    wins = windows(acc > limit, var.any(1), seg, half_widths(acc, limit, job.fps))
     if not wins:
         return
     d = job.diag[side]
