@@ -26,8 +26,8 @@ for a smooth joint path:
    distance (rad) of the angles from the target, within the joint limits.
    Every point of that parameter space puts the key point exactly on its goal,
    so contacts are untouched;
-3. steps 1-2 are repeated ``ROUNDS`` times; a window is kept only where its peak
-   joint acceleration fell.
+3. steps 1-2 run ``ROUNDS`` times; a window is kept only where its peak joint
+   acceleration fell.
 
 Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
 key pair changes on the way to a contact or back (both pairs farther apart than
@@ -51,7 +51,7 @@ from .arms import arm_problem, subpose
 from .mapping import map_fixed, map_moving
 
 HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
-ROUNDS = 2            #: smooth target, then track it, this many times
+ROUNDS = 1            #: smooth target, then track it, this many times
 RHO = 0.05            #: weight of the current angles against second differences
 LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
 STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
