@@ -36,7 +36,7 @@ def differences(x, y) -> list:
     if not np.array_equal(dx["invalid_input"], dy["invalid_input"]):
         out.append("invalid_input")
     for s in "rl":
-        out += [("trace", s, k) for k in ("chain_elbow", "hard")
+        out += [("trace", s, k) for k in ("chain_elbow", "hard", "x")
                 if not np.array_equal(x.trace[s][k], y.trace[s][k], equal_nan=True)]
     if not np.array_equal(x.trace["q_arms"], y.trace["q_arms"]):
         out.append("q_arms")
@@ -108,13 +108,15 @@ def test_edits_in_a_long_clip_recompute_a_window_only(smooth):
         up = check(clip, get_character(name), rng, st)
         lo, hi = up.window
         assert hi - lo + 1 < clip.n_frames                   # not the whole clip
-        assert up.frames[1] - up.frames[0] <= 5 + 2 * (R.front + R.fingers + R.no_harm) + 2 * R.follow
+        assert up.frames[1] - up.frames[0] <= 5 + 2 * (R.front + R.fingers + R.no_harm) + 2 * R.follow \
+            + 4 * R.joints
 
 
 def test_reach_follows_the_settings():
     st = RetargetSettings()
     r = reach(st, 30.0, 60)
-    assert (r.ramp, r.front, r.fingers, r.no_harm) == (3, 6, 6, 18)
+    assert (r.ramp, r.front, r.fingers, r.no_harm, r.joints) == (3, 13, 6, 18, 8)
+    assert reach(RetargetSettings(joint_acc=0.0), 30.0, 60).front == 6
     assert reach(st, 100.0, 60).ramp == 10
     r0 = reach(RetargetSettings(ramp=0.0, do_no_harm=False, all_contacts=False), 30.0, 60)
     assert (r0.front, r0.fingers, r0.no_harm) == (0, 0, 0)

@@ -73,13 +73,22 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
 
     ``hand_length`` is a number or one per frame (N,) (frames of different
     characters analysed in one call).  Returns ``{relation: RelationTrack}``.
-    NaN points never become pairs.
+    NaN points never become pairs.  Compiled with the arm-IK kernel, a relation per
+    call (:func:`.kernel.relation_pairs`), unless the numpy reference is selected.
     """
     points = np.asarray(points, dtype=np.float64)
     N = points.shape[0]
     out = {}
     hl = np.asarray(hand_length, dtype=np.float64)
     lo, hi = full * hl, influence * hl
+    if kernel.backend() == "numba":
+        points = np.ascontiguousarray(points)
+        lo_n, hi_n = (np.ascontiguousarray(x) if np.ndim(x) else np.full(N, x) for x in (lo, hi))
+        for rel, (A, B) in _SETS.items():
+            key_a, key_b, sec_a, sec_b, dd, w = kernel.relation_pairs(points, A, B, secondary_threshold, lo_n, hi_n)
+            out[rel] = RelationTrack(name=rel, key_a=key_a, key_b=key_b, d1=dd[:, 0], sec_a=sec_a, sec_b=sec_b,
+                                     d2=dd[:, 1], weight=w)
+        return out
     for rel, (A, B) in _SETS.items():
         two, dd = _two_nearest(points, A, B)
         ia, ib = np.divmod(two, len(B))
@@ -93,13 +102,21 @@ def analyse(points, hand_length, secondary_threshold=0.03, influence=0.6, full=0
     return out
 
 
+def relation_weights(points, hand_length, influence=0.6, full=0.3):
+    """``{relation: weight (N,)}`` of :func:`analyse` for points (N, 55, 3), without its
+    tracks (the direct copy's only raise the source's weights)."""
+    if kernel.backend() == "numba":
+        points = np.ascontiguousarray(points, dtype=np.float64)
+        N = points.shape[0]
+        lo, hi = (np.full(N, x * float(hand_length)) for x in (full, influence))
+        return {rel: kernel.relation_pairs(points, A, B, 0.0, lo, hi)[5] for rel, (A, B) in _SETS.items()}
+    return {rel: t.weight for rel, t in analyse(points, hand_length, 0.0, influence, full).items()}
+
+
 def _two_nearest(points, A, B):
     """Flat indices into A x B and distances (N, 2) of the two closest pairs per frame,
     nearest first; ties go to the first pair in A x B order (exact ties are common:
-    mirror-symmetric poses).  Compiled with the arm-IK kernel
-    (:func:`.kernel.two_nearest`) unless the numpy reference is selected."""
-    if kernel.backend() == "numba":
-        return kernel.two_nearest(np.ascontiguousarray(points), A, B)
+    mirror-symmetric poses).  The numpy reference of :func:`.kernel.two_nearest`."""
     N = points.shape[0]
     D = np.linalg.norm(points[:, A, None, :] - points[:, None, B, :], axis=-1)  # (N, a, b)
     D = np.where(np.isfinite(D), D, np.inf).reshape(N, -1)

@@ -15,6 +15,8 @@
 6. :func:`arms` -- the arm IK for those goals, then :func:`held_arms` for the
    hand-hand constraints whose other hand is held by the head (generators:
    one step per chunk of frames);
+   :func:`joints` -- (``joint_acc``) a smooth joint path where the solved arms
+   jump in joint space (:mod:`.continuity`);
 7. :func:`fingers` -- the finger IK for secondary pairs on a finger, then
    (``all_contacts``) for every other contact of the source
    (:func:`.contacts.finger_contacts`);
@@ -30,16 +32,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model.kinematics import forward
-from .analysis import RELATIONS, analyse, frame_relations
+from .analysis import RELATIONS, analyse, frame_relations, relation_weights
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
+from .continuity import ease_switches, smooth_joints
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
 from .mapping import map_fixed
 from .pins import apply_pins, check_pins, point_names
-from .weights import raise_weights, ramp_tracks, slice_track
+from .weights import ramp_tracks
 
 #: frames per arm-IK call (one progress step each)
 CHUNK = 1024
@@ -70,6 +72,7 @@ class Job:
     goals: dict = None
     moved: dict = None
     q_out: np.ndarray = None
+    arm_x: dict = None
     q_before_contacts: np.ndarray = None
     contacts: object = None
     diag: dict = None
@@ -100,31 +103,27 @@ class Job:
 
 def poses(job):
     """Forward kinematics of the source and of the direct copy on the target."""
-    job.Ps = forward(job.ctx.source, job.q_src)
-    job.P_dir = forward(job.ctx.target, job.q_src)
+    job.Ps = job.ctx.forward(job.ctx.source, job.q_src)
+    job.P_dir = job.ctx.forward(job.ctx.target, job.q_src)
 
 
 def analysis(job):
     """Relation tracks of the source, with the extra weights the target needs."""
-    ctx, st, N = job.ctx, job.ctx.settings, job.N
+    ctx, st = job.ctx, job.ctx.settings
+    tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
     extra = {}
     if st.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
-        # points close although the source's are not (a big head, narrow shoulders);
-        # source and direct copy are analysed in one call
-        hl = np.r_[np.full(N, ctx.hand_length), np.full(N, ctx.target_hand_length)]
-        both = analyse(np.concatenate([job.Ps.points, job.P_dir.points]), hl, st.secondary_threshold,
-                       st.influence, st.full)
-        tracks = {rel: slice_track(t, slice(0, N)) for rel, t in both.items()}
-        extra = {rel: t.weight[N:] for rel, t in both.items()}
-    else:
-        tracks = analyse(job.Ps.points, ctx.hand_length, st.secondary_threshold, st.influence, st.full)
+        # points close although the source's are not (a big head, narrow shoulders)
+        extra = relation_weights(job.P_dir.points, ctx.target_hand_length, st.influence, st.full)
     if st.avoid_head:
         intr = intrusion(ctx, job.Ps, job.P_dir)
         for side in "rl":
             rel = f"{side}-head"
             extra[rel] = np.maximum(extra.get(rel, 0.0), intr[side])
-    job.tracks = raise_weights(tracks, extra)
+    for rel, w in extra.items():           # the tracks are the analysis's own: raised in place
+        tracks[rel].weight = np.maximum(tracks[rel].weight, w)
+    job.tracks = tracks
 
 
 def ramp(job):
@@ -146,18 +145,24 @@ def pins(job):
 
 def goals(job):
     """Each hand's key point and goal; the frames whose goal moved from the direct copy
-    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``)."""
+    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``;
+    with ``joint_acc``, goals eased across key-pair switches on the approach)."""
     job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
     job.moved = blend_to_direct(job.goals, job.P_dir.points)
+    if job.ctx.settings.joint_acc > 0:
+        ease_switches(job)
     N = job.N
     chest = {s: np.zeros(N, bool) for s in "rl"}
     if job.ctx.settings.avoid_torso:
         chest = chest_goals(job.ctx, job.goals, job.moved, job.Ps, job.P_dir)
     job.q_out = job.q_src.copy()
+    job.arm_x = {s: np.full((N, 4), np.nan) for s in "rl"}
     job.diag = {s: {"G": np.full(N, np.nan), "G_terms": np.full((N, 3), np.nan),
                     "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                     "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
-                    "solved": np.zeros(N, bool), "out_of_chest": chest[s]} for s in "rl"}
+                    "solved": np.zeros(N, bool), "out_of_chest": chest[s],
+                    "joint_smoothed": np.zeros(N, bool), "joint_window": np.zeros(N, bool)}
+                for s in "rl"}
 
 
 def arms(job):
@@ -171,7 +176,7 @@ def held_arms(job):
     that hand as solved."""
     if not any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
         return
-    P_now = forward(job.ctx.target, job.q_out)
+    P_now = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         if job.goals[s]["fixed_to_other"].any():
             frames = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
@@ -206,12 +211,18 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
+            job.arm_x[s][fr] = np.concatenate([sol.rotvec, sol.psi[:, None]], 1)
             if job.trace is not None and sol.chain_elbow is not None:
                 job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
-            prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
+            prev = (fr[-1], sol.E[-1].copy(), np.concatenate([sol.rotvec[-1], [sol.psi[-1]]]))
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]
         yield
+
+
+def joints(job):
+    """A smooth joint path where a solved arm accelerates faster than ``joint_acc``."""
+    smooth_joints(job)
 
 
 def fingers(job):
@@ -237,6 +248,8 @@ def no_harm(job):
 def _secondary(job):
     """Finger IK for the paper's secondary pairs."""
     target, tracks, Ps, q_out = job.ctx.target, job.tracks, job.Ps, job.q_out
+    if not any((tracks[r].sec_a >= 0).any() for r in ("r-head", "l-head", "hands")):
+        return
     for s in "rl":
         g = job.goals[s]
         rel = g["rel"]
@@ -261,7 +274,7 @@ def _secondary(job):
                 fr = fr[keep]
                 if fr.size == 0:
                     continue
-                Pt = forward(target, q_out[fr])
+                Pt = job.ctx.forward(target, q_out[fr])
                 ii = np.arange(fr.size)
                 goal, _ = map_fixed(Ps.points[fr, mine[fr]], Ps.points[fr, other[fr]],
                                     Pt.points[ii, other[fr]])
@@ -280,7 +293,7 @@ def diagnostics(job):
     """Per-arm key errors, per-relation key-vector errors, the relation dicts."""
     N, diag, tracks = job.N, job.diag, job.tracks
     i_all = np.arange(N)
-    Pt = forward(job.ctx.target, job.q_out)
+    Pt = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         g, d = job.goals[s], diag[s]
         k = np.maximum(g["k"], 0)

@@ -1,0 +1,334 @@
+"""Joint-space continuity of the solved arms (beyond the paper; ``joint_acc``).
+
+The arm IK chooses each frame's solution for G and for a coherent elbow, and in
+world space the arms move as smoothly as the source's.  Their joint angles can
+still jump from one frame to the next, by three mechanisms (docs/retargeting.md):
+
+* the shoulder's X-Z-Y Euler angles are singular at 90 degrees abduction: an arm
+  passing next to that pole swings flexion and rotation by up to 180 degrees
+  in a frame while the upper arm barely moves;
+* on hard frames the search lands on another local optimum (the hand turned
+  another way) from one frame to the next;
+* for a frame or two another pair of points becomes the key pair and the wrist
+  turns to hold it.
+
+This stage finds the frames whose arm joint acceleration is above
+``settings.joint_acc`` (deg/s^2), and around each (:func:`half_widths`, at most
+``HALF_WINDOW`` seconds on either side, within one sequence) re-solves the arm
+for a smooth joint path:
+
+1. a smooth target path: the Whittaker smoother of the current angles (the
+   least squares of second differences plus ``RHO`` times the distance to the
+   angles) with the frames outside the window, and the frames not solved, fixed;
+2. every solved frame of the window is moved in the arm IK's own parameters
+   (hand rotation and elbow swivel, :mod:`.armik`) towards that target: a
+   compass search on G less the guards' cost, less ``LAMBDA`` x the squared
+   distance (rad) of the angles from the target, within the joint limits.
+   Every point of that parameter space puts the key point exactly on its goal,
+   so contacts are untouched;
+3. steps 1-2 run ``ROUNDS`` times; a window is kept only where its peak joint
+   acceleration fell.
+
+Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
+key pair changes on the way to a contact or back (both pairs farther apart than
+``full`` hand lengths on the source) over the ramp's 2r frames.
+
+On frames whose key point is on the forearm (the styloids) only the wrist's
+flexion and deviation move, which do not move that point.  Unreachable or
+clamped frames, and frames where the other hand's constraint holds on this
+hand (its goal depends on this hand as solved), stay as solved.  Each window depends on the solved
+angles of its frames and two frames either side only (the reach
+:mod:`.incremental` accounts for).  Angles in radians, ``fps`` frames per second.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model.kinematics import forward
+from .analysis import smoothstep
+from .arms import arm_problem, subpose
+from .mapping import map_fixed, map_moving
+
+HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
+ROUNDS = 1            #: smooth target, then track it, this many times
+RHO = 0.05            #: weight of the current angles against second differences
+LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
+STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
+MIN_STEP = 0.1        #: the compass search stops below this step, degrees
+ITERS = 30
+
+
+def joint_acc(q, seg, fps):
+    """(N,) the largest |second difference| of the angles q (N, k) x fps^2 (rad/s^2);
+    0 at the ends of each sequence (``seg`` (N,) sequence ids)."""
+    N = q.shape[0]
+    a = np.zeros(N)
+    if N >= 3:
+        d2 = np.abs(q[:-2] - 2.0 * q[1:-1] + q[2:]).max(1) * fps * fps
+        same = (seg[:-2] == seg[1:-1]) & (seg[2:] == seg[1:-1])
+        a[1:-1] = np.where(same, d2, 0.0)
+    return a
+
+
+def windows(spike, free, seg, half):
+    """(first, last) frame ranges within ``half`` frames (an int, or (N,) per frame) of a
+    spike, cut to the spike's sequence, merged where they touch within one sequence;
+    only those holding a free frame.  ``seg`` must be non-decreasing (clips laid end to
+    end)."""
+    N = spike.size
+    half = np.broadcast_to(half, (N,))
+    cover = np.zeros(N, bool)
+    for t in np.nonzero(spike)[0]:
+        s0 = int(np.searchsorted(seg, seg[t], "left"))
+        s1 = int(np.searchsorted(seg, seg[t], "right")) - 1
+        cover[max(t - int(half[t]), s0):min(t + int(half[t]), s1) + 1] = True
+    out = []
+    edges = np.flatnonzero(np.diff(np.r_[0, cover.astype(np.int8), 0]))
+    for a, b in zip(edges[::2], edges[1::2] - 1):
+        cuts = np.flatnonzero(seg[a + 1:b + 1] != seg[a:b]) + a
+        for lo, hi in zip(np.r_[a, cuts + 1], np.r_[cuts, b]):
+            if free[lo:hi + 1].any():
+                out.append((int(lo), int(hi)))
+    return out
+
+
+def smooth_target(qn, q, var, seg, lo, hi, rho=RHO):
+    """The Whittaker smoother on the frames ``lo..hi``: per DOF, the least squares of the
+    second differences over ``lo - 2 .. hi + 2`` (cut to the sequence) plus ``rho`` x the
+    squared distance to ``qn`` (N, k) where ``var`` (N, k) lets it move, everything else
+    fixed at ``q`` (N, k).  Returns the rows ``lo..hi`` (hi - lo + 1, k)."""
+    s0 = int(np.searchsorted(seg, seg[lo], "left"))
+    s1 = int(np.searchsorted(seg, seg[lo], "right")) - 1
+    e0, e1 = max(lo - 2, s0), min(hi + 2, s1)
+    n = e1 - e0 + 1
+    m = np.zeros((n, q.shape[1]), bool)
+    m[lo - e0:hi - e0 + 1] = var[lo:hi + 1]
+    out = np.where(m, qn[e0:e1 + 1], q[e0:e1 + 1])
+    if n < 3:
+        return out[lo - e0:hi - e0 + 1]
+    D = np.zeros((n - 2, n))
+    i = np.arange(n - 2)
+    D[i, i], D[i, i + 1], D[i, i + 2] = 1.0, -2.0, 1.0
+    cols, group = np.unique(m, axis=1, return_inverse=True)
+    for j in range(cols.shape[1]):
+        v, c = cols[:, j], np.ravel(group) == j
+        if not v.any():
+            continue
+        Df, Dx = D[:, v], D[:, ~v]
+        A = Df.T @ Df + rho * np.eye(int(v.sum()))
+        b = rho * qn[e0:e1 + 1][v][:, c] - Df.T @ (Dx @ q[e0:e1 + 1][~v][:, c])
+        out[np.ix_(np.flatnonzero(v), np.flatnonzero(c))] = np.linalg.solve(A, b)
+    return out[lo - e0:hi - e0 + 1]
+
+
+def _scores(prob, X, target, lam):
+    """Soft (for walking) and hard (feasible only) objectives and the candidates at X (n, m, 4)."""
+    _, G, terms, c, Gp = prob.evaluate(X)
+    dev = np.sum((c.angles - target[:, None]) ** 2, -1)
+    soft = Gp - 4.0 * c.violation - 100.0 * c.reach_gap - lam * dev
+    ok = (c.violation <= 1e-9) & (c.reach_gap <= 1e-9)
+    return soft, np.where(ok, Gp - lam * dev, -np.inf)
+
+
+def track(prob, x, target, lam=None, iters=None, step0=None, min_step=None):
+    """Compass search from x (n, 4) (rotvec, psi) per problem towards the joint angles
+    ``target`` (n, 7): the best feasible point visited by G less the guards' cost less
+    ``lam`` x squared distance (the start where none beats it)."""
+    lam = LAMBDA if lam is None else lam
+    iters, min_step = ITERS if iters is None else iters, MIN_STEP if min_step is None else min_step
+    step0 = STEP0 if step0 is None else step0
+    n = x.shape[0]
+    x = x.copy()
+    step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
+    moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
+    soft, hard = (s[:, 0] for s in _scores(prob, x[:, None], target, lam))
+    bx, bs = x.copy(), hard.copy()
+    act = np.arange(n)
+    for _ in range(iters):
+        act = act[step[act, 0] > np.radians(min_step)]
+        if act.size == 0:
+            break
+        sub = prob if act.size == n else prob.take(act)
+        X = x[act, None, :] + moves[None] * step[act, None, :]
+        sft, hrd = _scores(sub, X, target[act], lam)
+        r = np.arange(act.size)
+        k = np.argmax(sft, 1)
+        imp = sft[r, k] > soft[act] + 1e-12
+        x[act[imp]] = X[imp, k[imp]]
+        soft[act[imp]] = sft[r, k][imp]
+        step[act] = np.where(imp[:, None], step[act], step[act] * 0.5)
+        kh = np.argmax(hrd, 1)
+        better = hrd[r, kh] > bs[act]
+        bx[act[better]] = X[better, kh[better]]
+        bs[act[better]] = hrd[r, kh][better]
+    return bx
+
+
+def half_widths(acc, limit, fps):
+    """(N,) frames either side of each frame that a window about it spans: a jump
+    spread with a raised cosine over n frames peaks at 4.93 x jump / (n dt)^2, so
+    ``acc`` (rad/s^2) comes under ``limit`` over n = sqrt(4.93 acc / limit) frames;
+    half of that plus 2, at most ``HALF_WINDOW`` seconds."""
+    n = np.sqrt(4.93 * np.maximum(acc, 0.0) / limit)
+    return np.minimum(np.ceil(n / 2) + 2, max(int(round(HALF_WINDOW * fps)), 1)).astype(np.int64)
+
+
+WRIST = slice(5, 7)     #: wrist flexion and deviation among the arm's seven DOF
+
+
+def movable(job, side):
+    """(N, 7) bool: the arm DOF of each frame this stage may move.  All seven on solved
+    frames whose key point is on the hand (moved through the IK's parameters); the
+    wrist's two where it is on the forearm (they do not move it); none on frames not
+    solved, unreachable or clamped, or where the other hand is held on this one."""
+    d, g, ctx = job.diag[side], job.goals[side], job.ctx
+    other = job.goals["l" if side == "r" else "r"]
+    k = np.maximum(g["k"], 0)
+    ok = d["solved"] & ~d["unreachable"] & ~d["clamped"] & ~other["fixed_to_other"]
+    hand = ok & ctx.on_hand[side][k] & np.isfinite(job.arm_x[side]).all(1)
+    fore = ok & (ctx.target.point_joint[k] == ctx.chains_t[side].elbow)
+    var = np.zeros((job.N, 7), bool)
+    var[hand] = True
+    var[fore, WRIST] = True
+    return var
+
+
+def _rounds(job, side, q, var, wins, V, F):
+    """Smooth target, then the frames V (all DOF) tracked and the frames F (wrist only)
+    set to it, ``ROUNDS`` times.  Returns the new angles (N, 7), the parameters, G and
+    its terms of V."""
+    ctx, seg = job.ctx, job.seg
+    chain, g = ctx.chains_t[side], job.goals[side]
+    prob = arm_problem(ctx, side, subpose(job.P_dir, V), job.Ps, g["k"], g["goal"], V).problem()
+    rows = np.concatenate([np.arange(a, b + 1) for a, b in wins])
+    iV, iF = np.searchsorted(rows, V), np.searchsorted(rows, F)
+    x, qn = job.arm_x[side][V], q.copy()
+    G = terms = np.zeros((0, 1))
+    for k in range(ROUNDS):
+        T = np.concatenate([smooth_target(qn, q, var, seg, a, b) for a, b in wins])
+        qn[F, WRIST] = np.clip(T[iF, WRIST], chain.lo[WRIST], chain.hi[WRIST])
+        if V.size:
+            x = track(prob, x, T[iV], step0=STEP0 if k == 0 else STEP0 / 4)
+            _, G, terms, c, _ = prob.evaluate(x[:, None])
+            qn[V] = np.clip(c.angles[:, 0], chain.lo, chain.hi)
+    return qn, x, G[:, 0], terms[:, 0]
+
+
+def _wrist_terms(job, side, F, terms):
+    """G and its terms on frames F after their wrist moved: only n1 . n1' changes."""
+    ctx = job.ctx
+    ch_t, ch_s = ctx.chains_t[side], ctx.chains_s[side]
+    n1 = forward(ctx.target, job.q_out[F]).rotations[:, ch_t.wrist] @ ch_t.n1_local
+    n1s = job.Ps.rotations[F, ch_s.wrist] @ ch_s.n1_local
+    terms = terms.copy()
+    terms[:, 0] = np.sum(n1 * n1s, -1)
+    st = ctx.settings
+    return terms @ np.array([st.alpha, st.beta, st.gamma]), terms
+
+
+def smooth_arm(job, side):
+    """Smooth the joint path of one arm where its acceleration is above the limit
+    (in place: q_out, the arm's parameters, G, its terms, ``joint_smoothed``;
+    ``joint_window`` marks the frames of every window looked at)."""
+    st, seg = job.ctx.settings, job.seg
+    chain = job.ctx.chains_t[side]
+    q = job.q_out[:, chain.dof_idx]
+    var = movable(job, side)
+    acc, limit = joint_acc(q, seg, job.fps), np.radians(st.joint_acc)
+    wins = windows(acc > limit, var.any(1), seg, half_widths(acc, limit, job.fps))
+    if not wins:
+        return
+    d = job.diag[side]
+    inside = np.zeros(job.N, bool)
+    for a, b in wins:
+        inside[a:b + 1] = True
+    d["joint_window"] |= inside
+    V, F = np.flatnonzero(inside & var.all(1)), np.flatnonzero(inside & var.any(1) & ~var.all(1))
+    qn, x, G, terms = _rounds(job, side, q, var, wins, V, F)
+    keep = np.zeros(job.N, bool)
+    for a, b in wins:
+        q1 = q.copy()
+        q1[a:b + 1] = qn[a:b + 1]
+        r = slice(max(a - 1, 0), b + 2)
+        keep[a:b + 1] = joint_acc(q1, seg, job.fps)[r].max() < acc[r].max()
+    kV, kF = keep[V], keep[F]
+    Vk, Fk = V[kV], F[kF]
+    job.q_out[np.ix_(np.r_[Vk, Fk], chain.dof_idx)] = qn[np.r_[Vk, Fk]]
+    job.arm_x[side][Vk] = x[kV]
+    d["G"][Vk], d["G_terms"][Vk] = G[kV], terms[kV]
+    d["G"][Fk], d["G_terms"][Fk] = _wrist_terms(job, side, Fk, d["G_terms"][Fk])
+    d["joint_smoothed"][Vk] = d["joint_smoothed"][Fk] = True
+
+
+def smooth_joints(job):
+    """:func:`smooth_arm` on both arms where ``settings.joint_acc`` is positive."""
+    if job.ctx.settings.joint_acc > 0 and job.N >= 3:
+        for side in "rl":
+            smooth_arm(job, side)
+
+
+def _pair(job, rel):
+    """(key_a, key_b) per frame of relation ``rel``."""
+    t = job.tracks[rel]
+    return t.key_a, t.key_b
+
+
+def _mapped(job, side, rel, a, b, f):
+    """The goal (n, 3) relation ``rel`` gives side's key point on frames f for the pair
+    (a, b) (n,) before blending by the weight, and that key point (n,)."""
+    Ps, Pd = job.Ps.points, job.P_dir.points
+    if rel == "hands":
+        t1, t2 = map_moving(Ps[f, a], Ps[f, b], Pd[f, a], Pd[f, b])
+        return (t1, a) if side == "r" else (t2, b)
+    t1, _ = map_fixed(Ps[f, a], Ps[f, b], Pd[f, b])
+    return t1, a
+
+
+def ease_switches(job):
+    """Where a hand's key pair changes on the approach or the way back (both pairs
+    farther apart on the source than ``full`` hand lengths), spread the jump of its
+    goal over up to 2r frames (in place on ``job.goals`` and ``job.moved``).
+
+    The correction a constraint gives the hand is ``c = goal - direct position`` of the
+    key point; at a switch it jumps by ``D = c_old - c_new`` (the old pair's correction
+    on the frame against the new one's).  The goal is moved by the sum over the
+    switches before it of D x (1 - smoothstep) over the 2r frames after each, cut where
+    the relation ends or its pair comes within ``full``.  ``eased`` (N,) marks the
+    frames moved."""
+    n = 2 * job.ramp_frames
+    N, st = job.N, job.ctx.settings
+    far = st.full * job.ctx.hand_length
+    Pd, Ps = job.P_dir.points, job.Ps.points
+    i = np.arange(N)
+    for s in "rl":
+        g = job.goals[s]
+        g["eased"] = np.zeros(N, bool)
+        if n == 0 or N < 2:
+            continue
+        rel, k, w = g["rel"], g["k"], g["w"]
+        ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0)
+        pa, pb = np.full(N, -1), np.full(N, -1)
+        for r in ("hands", f"{s}-head"):
+            m = rel == r
+            a, b = _pair(job, r)
+            pa[m], pb[m] = a[m], b[m]
+            ok &= ~(m & job.tracks[r].pinned)
+        ok &= np.linalg.norm(Ps[i, np.maximum(pa, 0)] - Ps[i, np.maximum(pb, 0)], axis=1) > far
+        same = np.r_[False, (rel[1:] == rel[:-1]) & (job.seg[1:] == job.seg[:-1])]
+        switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & ((pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))))
+        if switch.size == 0:
+            continue
+        off = np.zeros((N, 3))
+        for t in switch:
+            old, ko = _mapped(job, s, rel[t], pa[t - 1:t], pb[t - 1:t], np.array([t]))
+            D = w[t] * (old[0] - Pd[t, ko[0]]) - (g["goal"][t] - Pd[t, k[t]])
+            m = 1
+            while m < n and t + m < N and ok[t + m] and same[t + m]:
+                m += 1
+            off[t:t + m] += D * (1.0 - smoothstep(np.arange(1, m + 1) / (n + 1)))[:, None]
+            g["eased"][t:t + m] = True
+        g["goal"] = g["goal"] + off
+        moved = np.flatnonzero(g["eased"])
+        moved = moved[np.linalg.norm(g["goal"][moved] - Pd[moved, k[moved]], axis=1) > 1e-9]
+        job.moved[s] = np.union1d(job.moved[s], moved)
