@@ -121,6 +121,7 @@ _GUARD_POINTS = ([f"carpal_distal_phalanx_{k}_tip" for k in range(1, 6)]
                  + [f"distal_phalanx_{k}_pad_pt" for k in range(1, 6)]
                  + ["metacarpal_phalanx_2_pt", "metacarpal_phalanx_5_pt", "palm_centre_pt",
                     "back_of_hand_pt"])
+_GUARDED = {s: np.array([POINT_INDEX[f"{s}_{n}"] for n in _GUARD_POINTS]) for s in "rl"}
 
 
 def _guards(ctx, side, Pt, Ps, Rw, W, goal):
@@ -128,7 +129,7 @@ def _guards(ctx, side, Pt, Ps, Rw, W, goal):
     st = ctx.settings
     if not (st.avoid_head or st.avoid_torso):
         return None
-    hand = np.array([POINT_INDEX[f"{side}_{n}"] for n in _GUARD_POINTS])
+    hand = _GUARDED[side]
     fh = (Pt.points[:, hand] - W[:, None]) @ Rw                       # R^T (p - W), row form
     return Guards(head=_head_guard(ctx, hand, fh, Pt, Ps) if st.avoid_head else None,
                   torso=_torso_guard(ctx, side, hand, fh, Pt, Ps, goal) if st.avoid_torso else None)

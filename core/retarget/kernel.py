@@ -120,13 +120,15 @@ def pack_guards(guards, n):
     if h is not None:
         flags[0] = 1
         fh = h.fh
-        hg = np.concatenate([h.centre, h.R.reshape(n, 9), h.allow[:, None], h.active[:, None]], 1)
+        hg = np.empty((n, 14))
+        hg[:, :3], hg[:, 3:12], hg[:, 12], hg[:, 13] = h.centre, h.R.reshape(n, 9), h.allow, h.active
         hp = np.concatenate([h.radii, [h.weight]])
     if t is not None:
         flags[1] = 1
         fh = t.fh
-        tg = np.concatenate([t.origin, t.R.reshape(n, 9), t.allow_hand[:, None], t.allow_fore[:, None],
-                             t.active[:, None]], 1)
+        tg = np.empty((n, 15))
+        tg[:, :3], tg[:, 3:12], tg[:, 12], tg[:, 13], tg[:, 14] = (t.origin, t.R.reshape(n, 9), t.allow_hand,
+                                                                   t.allow_fore, t.active)
         tp = np.concatenate([t.centre, t.half, [t.weight]])
     c = np.ascontiguousarray
     return (flags, c(fh, dtype=np.float64), c(hg, dtype=np.float64), c(hp, dtype=np.float64),
