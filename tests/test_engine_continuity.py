@@ -35,27 +35,35 @@ def source_peak():
     return max(peak_deg(c.dof, c.fps) for _, c in bundled_library().clips())
 
 
-@pytest.mark.parametrize("word,target", [("EAR", "Lisa"), ("EAR", "Jali"), ("HEAD", "YuXin"), ("HIT", "Lisa")])
+@pytest.mark.parametrize("word,target", [("EAR", "Lisa"), ("EAR", "Jali"), ("HEAD", "YuXin"), ("HIT", "Lisa"),
+                                         ("HEAD", "Lili")])
 def test_one_frame_jumps_fall_below_twice_the_source(word, target, source_peak):
     """EAR on Lisa crosses the shoulder's Euler pole (152,679 deg/s^2 before), HEAD on
     YuXin switches the hand's solution on hard frames (100,756 before), HIT on Lisa
     turns the wrist for the three frames its key point is the ulnar styloid, on the
-    forearm (48,312 before)."""
+    forearm (48,312 before); HEAD on Lili (165,051 before) lets a few frames on the way
+    back from the head off their goal (at the edge of her reach)."""
     clip = bundled_library().load(word)
     tgt = get_character(target)
     old, new = retarget(clip, JOE, tgt, OFF), retarget(clip, JOE, tgt)
     assert peak_deg(old.clip.dof, clip.fps) > 2 * source_peak
     assert peak_deg(new.clip.dof, clip.fps) <= 2 * source_peak
+    far = RetargetSettings().full * JOE.hand_length()
     for s in "rl":
         d, d0 = new.diagnostics[s], old.diagnostics[s]
         assert np.array_equal(d["solved"], d0["solved"])
-        moved = d["joint_smoothed"]
-        assert not (moved & ~d["joint_window"]).any()
-        # the key point stays on its goal on every frame moved
-        assert np.nanmax(np.r_[0.0, d["key_error"][moved]]) <= 1e-6
-        assert np.nanmax(np.r_[0.0, d["key_error"][d["solved"]]]) <= max(
+        moved, rel = d["joint_smoothed"], d["joint_released"]
+        assert not (moved & ~d["joint_window"]).any() and not (rel & ~moved).any()
+        # the key point stays on its goal on every frame moved but those let go, whose
+        # key pair is farther apart than ``full`` on the source (no contact)
+        assert np.nanmax(np.r_[0.0, d["key_error"][moved & ~rel]]) <= 1e-6
+        held = d["solved"] & ~rel
+        assert np.nanmax(np.r_[0.0, d["key_error"][held]]) <= max(
             1e-6, np.nanmax(np.r_[0.0, d0["key_error"][d0["solved"]]]))
+        rels = new.diagnostics["tracks"][f"{s}-head"], new.diagnostics["tracks"]["hands"]
+        assert all(min(t.d1_own[i] for t in rels) > far for i in np.flatnonzero(rel))
     assert any(new.diagnostics[s]["joint_smoothed"].any() for s in "rl")
+    assert any(new.diagnostics[s]["joint_released"].any() for s in "rl") == (target == "Lili")
     # no world-space cost: elbows, wrists and index tips accelerate no more than before
     assert _peak_world_acc(tgt, new.clip.dof, clip.fps) <= 1.05 * _peak_world_acc(tgt, old.clip.dof, clip.fps)
 
@@ -120,8 +128,8 @@ def test_incremental_updates_around_a_window_equal_a_full_retarget(st):
 def test_a_key_pair_switch_on_the_approach_eases_the_goal(monkeypatch):
     """HEAD on Lili: the key pair changes from the thumb pad to the palm centre 7 cm
     from the head, where the two pairs' goals disagree by 8 cm; the goal now eases
-    across the switch (the peak joint acceleration halves against the joint-space
-    smoothing alone), and is unchanged wherever the key pair is within ``full``."""
+    across the switch (the joint-space smoothing then lets half as many frames off
+    their goal as without), and is unchanged wherever the key pair is within ``full``."""
     import core.retarget.stages as stages
     clip = bundled_library().load("HEAD")
     old, new = retarget(clip, JOE, "Lili", OFF), retarget(clip, JOE, "Lili")
@@ -132,6 +140,8 @@ def test_a_key_pair_switch_on_the_approach_eases_the_goal(monkeypatch):
     np.testing.assert_array_equal(g1[near], g0[near])
     monkeypatch.setattr(stages, "ease_switches", lambda job: None)
     uneased = retarget(clip, JOE, "Lili")
-    assert peak_deg(new.clip.dof, clip.fps) < 0.6 * peak_deg(uneased.clip.dof, clip.fps)
+    n_rel = lambda r: int(r.diagnostics["r"]["joint_released"].sum())  # noqa: E731
+    assert 0 < n_rel(new) <= 0.6 * n_rel(uneased)
     for s in "rl":
-        assert np.nanmax(np.r_[0.0, new.diagnostics[s]["key_error"]]) <= 1e-6
+        d = new.diagnostics[s]
+        assert np.nanmax(np.r_[0.0, d["key_error"][~d["joint_released"]]]) <= 1e-6

@@ -97,7 +97,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         total_frames += nf
         total_time += dt
         viol = int(sum(limit_violations(tgt, r.clip.dof).sum() for r in results))
-        ke, solved, within, flagged, taken_back = [], 0, 0, 0, 0
+        ke, solved, within, flagged, taken_back, released = [], 0, 0, 0, 0, 0
         on_hand = {s: hand_points_mask(tgt, s) for s in "lr"}
         for ci, r in enumerate(results):
             for s in "lr":
@@ -105,7 +105,8 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
                 m = d["solved"] & np.isfinite(d["key_error"])
                 back = m & (d["direct_blend"] > 0)
                 taken_back += int(back.sum())
-                m &= ~back
+                released += int((m & ~back & d["joint_released"]).sum())
+                m &= ~back & ~d["joint_released"]
                 flagged += int((m & (d["unreachable"] | d["clamped"])).sum())
                 m &= ~d["unreachable"] & ~d["clamped"]
                 solved += int(m.sum())
@@ -127,7 +128,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
-            "flagged_frames": flagged, "taken_back_frames": taken_back,
+            "flagged_frames": flagged, "taken_back_frames": taken_back, "joint_released_frames": released,
             "frames_per_s_clip_by_clip": nf1 / dt1,
             "solved_frames": solved, "within_0.1mm": within,
             "max_key_error_mm": float(np.max(ke) * 1000) if ke else 0.0,
@@ -195,7 +196,9 @@ def format_table(r) -> str:
                  "coh/ours = the engine (temporally coherent, joint-space smoothing), raw = without the "
                  "joint-space smoothing (joint_acc=0), ind = every frame independent (the paper); goal: "
                  "ours <= 2x src. Arm frames re-solved for a smooth joint path: " +
-                 ", ".join(f"{n} {t['joint_smoothed_frames']}" for n, t in r["targets"].items()))
+                 ", ".join(f"{n} {t['joint_smoothed_frames']}" for n, t in r["targets"].items()) +
+                 "; of them let off their goal on the way to a contact or back (not counted as solved): " +
+                 ", ".join(f"{n} {t['joint_released_frames']}" for n, t in r["targets"].items()))
     for row in r.get("scale", []):
         lines.append(f"scale: {row['words']:5d} words ({row['frames']} frames) onto {row['target']}: "
                      f"{row['frames_per_s']:.0f} frames/s ({row['cpu_frames_per_s']:.0f} per CPU second), "

@@ -48,6 +48,7 @@ import numpy as np
 from ..model.kinematics import forward
 from .analysis import smoothstep
 from .arms import arm_problem, subpose
+from .armik import plane_normal, reference_normals
 from .mapping import map_fixed, map_moving
 
 HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
@@ -57,6 +58,7 @@ LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
 STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
 MIN_STEP = 0.1        #: the compass search stops below this step, degrees
 ITERS = 30
+RELEASE = 1.1         #: a window still above this x the limit lets its approach frames go
 
 
 def joint_acc(q, seg, fps):
@@ -227,6 +229,40 @@ def _wrist_terms(job, side, F, terms):
     return terms @ np.array([st.alpha, st.beta, st.gamma]), terms
 
 
+def _pose_terms(job, side, frames):
+    """G and its terms (n, 3) of the target's pose on ``frames`` against the source."""
+    ctx, k = job.ctx, job.goals[side]["k"][frames]
+    ch_t, ch_s = ctx.chains_t[side], ctx.chains_s[side]
+    P = forward(ctx.target, job.q_out[frames])
+    i = np.arange(frames.size)
+    ref = reference_normals(ch_s, subpose(job.Ps, frames), job.Ps.points[frames, k])
+    S, E, W = (P.positions[:, j] for j in (ch_t.shoulder, ch_t.elbow, ch_t.wrist))
+    n = (P.rotations[:, ch_t.wrist] @ ch_t.n1_local, plane_normal(E, P.points[i, k], W), plane_normal(S, E, W))
+    terms = np.stack([np.sum(a * b, -1) for a, b in zip(n, ref)], -1)
+    st = ctx.settings
+    return terms @ np.array([st.alpha, st.beta, st.gamma]), terms
+
+
+def _release(job, side, qn, var, wins, acc_after, limit):
+    """Where a window is still above ``RELEASE`` x the limit after tracking, its frames on the way to
+    a contact or back (the key pair farther apart than ``full`` on the source, no pin)
+    take the smooth path itself, their key point off its goal: (N,) bool of those
+    frames, and the angles."""
+    _, _, pinned, far = _key_pairs(job, side)
+    free = var.all(1) & far & ~pinned
+    out, rel = qn.copy(), np.zeros(job.N, bool)
+    chain = job.ctx.chains_t[side]
+    for a, b in wins:
+        r = slice(max(a - 1, 0), b + 2)
+        if acc_after[r].max() <= RELEASE * limit or not free[a:b + 1].any():
+            continue
+        m = np.zeros_like(var)
+        m[a:b + 1] = free[a:b + 1, None]
+        out[a:b + 1] = np.clip(smooth_target(qn, qn, m, job.seg, a, b), chain.lo, chain.hi)
+        rel[a:b + 1] = free[a:b + 1]
+    return rel, out
+
+
 def smooth_arm(job, side):
     """Smooth the joint path of one arm where its acceleration is above the limit
     (in place: q_out, the arm's parameters, G, its terms, ``joint_smoothed``;
@@ -246,19 +282,43 @@ def smooth_arm(job, side):
     d["joint_window"] |= inside
     V, F = np.flatnonzero(inside & var.all(1)), np.flatnonzero(inside & var.any(1) & ~var.all(1))
     qn, x, G, terms = _rounds(job, side, q, var, wins, V, F)
+    rel, qr = _release(job, side, qn, var, wins, _window_peaks(q, qn, wins, seg, job.fps), limit)
     keep = np.zeros(job.N, bool)
     for a, b in wins:
-        q1 = q.copy()
-        q1[a:b + 1] = qn[a:b + 1]
         r = slice(max(a - 1, 0), b + 2)
-        keep[a:b + 1] = joint_acc(q1, seg, job.fps)[r].max() < acc[r].max()
-    kV, kF = keep[V], keep[F]
+        if rel[a:b + 1].any() and _peak(q, qr, a, b, seg, job.fps) < _peak(q, qn, a, b, seg, job.fps):
+            qn[a:b + 1] = qr[a:b + 1]
+        else:
+            rel[a:b + 1] = False
+        keep[a:b + 1] = _peak(q, qn, a, b, seg, job.fps) < acc[r].max()
+    rel &= keep
+    kV, kF = keep[V] & ~rel[V], keep[F]
     Vk, Fk = V[kV], F[kF]
     job.q_out[np.ix_(np.r_[Vk, Fk], chain.dof_idx)] = qn[np.r_[Vk, Fk]]
     job.arm_x[side][Vk] = x[kV]
     d["G"][Vk], d["G_terms"][Vk] = G[kV], terms[kV]
     d["G"][Fk], d["G_terms"][Fk] = _wrist_terms(job, side, Fk, d["G_terms"][Fk])
-    d["joint_smoothed"][Vk] = d["joint_smoothed"][Fk] = True
+    R = np.flatnonzero(rel)
+    job.q_out[np.ix_(R, chain.dof_idx)] = qn[R]
+    job.arm_x[side][R] = np.nan
+    d["G"][R], d["G_terms"][R] = _pose_terms(job, side, R)
+    d["joint_smoothed"][Vk] = d["joint_smoothed"][Fk] = d["joint_smoothed"][R] = True
+    d["joint_released"] |= rel
+
+
+def _peak(q, qn, a, b, seg, fps):
+    """Peak joint acceleration over frames a - 1 .. b + 1 of q with rows a..b from qn."""
+    q1 = q.copy()
+    q1[a:b + 1] = qn[a:b + 1]
+    return joint_acc(q1, seg, fps)[max(a - 1, 0):b + 2].max()
+
+
+def _window_peaks(q, qn, wins, seg, fps):
+    """(N,) joint acceleration with each window's rows from qn (windows do not touch)."""
+    q1 = q.copy()
+    for a, b in wins:
+        q1[a:b + 1] = qn[a:b + 1]
+    return joint_acc(q1, seg, fps)
 
 
 def smooth_joints(job):
@@ -268,10 +328,21 @@ def smooth_joints(job):
             smooth_arm(job, side)
 
 
-def _pair(job, rel):
-    """(key_a, key_b) per frame of relation ``rel``."""
-    t = job.tracks[rel]
-    return t.key_a, t.key_b
+def _key_pairs(job, side):
+    """Per frame the key pair (a, b) (N,) of the relation side's hand takes (-1 for none),
+    whether it is a user pin's (N,), and whether it is farther apart on the source than
+    ``full`` hand lengths, on the way to a contact or back (N,)."""
+    g, N = job.goals[side], job.N
+    pa, pb, pinned = np.full(N, -1), np.full(N, -1), np.zeros(N, bool)
+    for r in ("hands", f"{side}-head"):
+        m = g["rel"] == r
+        t = job.tracks[r]
+        pa[m], pb[m] = t.key_a[m], t.key_b[m]
+        pinned |= m & t.pinned
+    i, Ps = np.arange(N), job.Ps.points
+    d = np.linalg.norm(Ps[i, np.maximum(pa, 0)] - Ps[i, np.maximum(pb, 0)], axis=1)
+    far = (pa >= 0) & (d > job.ctx.settings.full * job.ctx.hand_length)
+    return pa, pb, pinned, far
 
 
 def _mapped(job, side, rel, a, b, f):
@@ -296,25 +367,15 @@ def ease_switches(job):
     switches before it of D x (1 - smoothstep) over the 2r frames after each, cut where
     the relation ends or its pair comes within ``full``.  ``eased`` (N,) marks the
     frames moved."""
-    n = 2 * job.ramp_frames
-    N, st = job.N, job.ctx.settings
-    far = st.full * job.ctx.hand_length
-    Pd, Ps = job.P_dir.points, job.Ps.points
-    i = np.arange(N)
+    n, N, Pd = 2 * job.ramp_frames, job.N, job.P_dir.points
     for s in "rl":
         g = job.goals[s]
         g["eased"] = np.zeros(N, bool)
         if n == 0 or N < 2:
             continue
         rel, k, w = g["rel"], g["k"], g["w"]
-        ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0)
-        pa, pb = np.full(N, -1), np.full(N, -1)
-        for r in ("hands", f"{s}-head"):
-            m = rel == r
-            a, b = _pair(job, r)
-            pa[m], pb[m] = a[m], b[m]
-            ok &= ~(m & job.tracks[r].pinned)
-        ok &= np.linalg.norm(Ps[i, np.maximum(pa, 0)] - Ps[i, np.maximum(pb, 0)], axis=1) > far
+        pa, pb, pinned, far = _key_pairs(job, s)
+        ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0) & ~pinned & far
         same = np.r_[False, (rel[1:] == rel[:-1]) & (job.seg[1:] == job.seg[:-1])]
         switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & ((pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))))
         if switch.size == 0:

@@ -161,7 +161,7 @@ def goals(job):
                     "key_error": np.full(N, np.nan), "key_vector_error": np.full(N, np.nan),
                     "unreachable": np.zeros(N, bool), "clamped": np.zeros(N, bool),
                     "solved": np.zeros(N, bool), "out_of_chest": chest[s],
-                    "joint_smoothed": np.zeros(N, bool), "joint_window": np.zeros(N, bool)}
+                    "joint_smoothed": np.zeros(N, bool), "joint_window": np.zeros(N, bool), "joint_released": np.zeros(N, bool)}
                 for s in "rl"}
 
 
