@@ -26,7 +26,10 @@ for a smooth joint path:
    distance (rad) of the angles from the target, within the joint limits.
    Every point of that parameter space puts the key point exactly on its goal,
    so contacts are untouched;
-3. steps 1-2 run ``ROUNDS`` times; a window is kept only where its peak joint
+3. steps 1-2 run ``ROUNDS`` times; where a window is still above ``RELEASE`` x
+   the limit, its frames on the way to a contact or back (key pair farther apart
+   than ``full`` on the source) take the smooth path itself, their key point off
+   its goal (``joint_released``); a window is kept only where its peak joint
    acceleration fell.
 
 Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
@@ -237,17 +240,18 @@ def _pose_terms(job, side, frames):
     i = np.arange(frames.size)
     ref = reference_normals(ch_s, subpose(job.Ps, frames), job.Ps.points[frames, k])
     S, E, W = (P.positions[:, j] for j in (ch_t.shoulder, ch_t.elbow, ch_t.wrist))
-    n = (P.rotations[:, ch_t.wrist] @ ch_t.n1_local, plane_normal(E, P.points[i, k], W), plane_normal(S, E, W))
+    n = (P.rotations[:, ch_t.wrist] @ ch_t.n1_local, plane_normal(E, P.points[i, k], W),
+         plane_normal(S, E, W))
     terms = np.stack([np.sum(a * b, -1) for a, b in zip(n, ref)], -1)
     st = ctx.settings
     return terms @ np.array([st.alpha, st.beta, st.gamma]), terms
 
 
 def _release(job, side, qn, var, wins, acc_after, limit):
-    """Where a window is still above ``RELEASE`` x the limit after tracking, its frames on the way to
-    a contact or back (the key pair farther apart than ``full`` on the source, no pin)
-    take the smooth path itself, their key point off its goal: (N,) bool of those
-    frames, and the angles."""
+    """Where a window is still above ``RELEASE`` x the limit after tracking, its frames
+    on the way to a contact or back (the key pair farther apart than ``full`` on the
+    source, no pin) take the smooth path itself, their key point off its goal: (N,)
+    bool of those frames, and the angles."""
     _, _, pinned, far = _key_pairs(job, side)
     free = var.all(1) & far & ~pinned
     out, rel = qn.copy(), np.zeros(job.N, bool)
@@ -377,7 +381,8 @@ def ease_switches(job):
         pa, pb, pinned, far = _key_pairs(job, s)
         ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0) & ~pinned & far
         same = np.r_[False, (rel[1:] == rel[:-1]) & (job.seg[1:] == job.seg[:-1])]
-        switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & ((pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))))
+        changed = (pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))
+        switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & changed)
         if switch.size == 0:
             continue
         off = np.zeros((N, 3))
