@@ -35,6 +35,8 @@ import numpy as np
 from ..model.character import HAND_SET, HEAD_SET, POINT_INDEX
 from ..model.kinematics import rest_points
 from ..model.skeleton import JOINT_INDEX, hand_dofs
+from .kernels import pair_distances as _distances
+from .kernels import relative_direction
 
 #: contact threshold, hand lengths (1.5 cm on Joe)
 CONTACT = 0.015 / 0.1893
@@ -75,17 +77,13 @@ def contact_pairs(character):
     return _pairs_cached((character.name, tuple(np.round(rest, 9).ravel())), thr)
 
 
-def _distances(points, a, b):
-    return np.linalg.norm(points[:, a] - points[:, b], axis=-1)
-
-
 def _directions(pose) -> np.ndarray:
     """(N, 2 hands (r, l), 2 (fingers, palm), 3) unit directions in the head frame."""
     Rh = pose.rotations[:, JOINT_INDEX["skullbase"]]
     out = []
     for side in ("r", "l"):
         Rw = pose.rotations[:, JOINT_INDEX[f"{side}_wrist"]]
-        out.append([np.einsum("nji,njk,k->ni", Rh, Rw, loc) for loc in (_FINGERS, _PALM[side])])
+        out.append([relative_direction(Rh, Rw, loc) for loc in (_FINGERS, _PALM[side])])
     return np.array(out).transpose(2, 0, 1, 3)
 
 
@@ -115,13 +113,14 @@ def body_drift(source_clip, source, target_clip, target):
     return float(np.linalg.norm(t - s * (_stature(target) / _stature(source)), axis=-1).max())
 
 
-def source_contacts(source_clip, ps, source) -> dict:
+def source_contacts(source_clip, ps, source, pairs=None, hand_length=None) -> dict:
     """What :func:`contact_metrics` needs of the source side, computed once per clip and
     reused for every target: which pairs touch (``ins``, (N, P) bool), their distances
-    there, the hand directions and the peak acceleration (no pose is kept)."""
-    a, b, kind = contact_pairs(source)
+    there, the hand directions and the peak acceleration (no pose is kept).  ``pairs``
+    (:func:`contact_pairs`) and ``hand_length`` of ``source``, when the caller has them."""
+    a, b, kind = pairs if pairs is not None else contact_pairs(source)
     ds = _distances(ps.points, a, b)
-    ins = ds < CONTACT * source.hand_length()
+    ins = ds < CONTACT * (hand_length if hand_length is not None else source.hand_length())
     return {"pairs": (a, b, kind), "ins": ins, "ds_in": ds[ins], "directions": _directions(ps),
             "peak_acceleration": peak_acceleration(ps, source_clip.fps)}
 
@@ -132,12 +131,14 @@ def contact_metrics(source_clip, ps, source, target_clip, pt, target) -> dict:
                             target_clip, pt, target)
 
 
-def contacts_against(src, source_clip, source, target_clip, pt, target) -> dict:
-    """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`)."""
+def contacts_against(src, source_clip, source, target_clip, pt, target, hand_length=None) -> dict:
+    """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`);
+    ``hand_length``: the target's (metres), when the caller has it."""
     a, b, kind = src["pairs"]
     ins = src["ins"]
+    hl = hand_length if hand_length is not None else target.hand_length()
     dt = _distances(pt.points, a, b)
-    intg = dt < CONTACT * target.hand_length()
+    intg = dt < CONTACT * hl
     counts = {}
     for k, name in enumerate(KINDS):
         sel = kind == k
@@ -152,7 +153,7 @@ def contacts_against(src, source_clip, source, target_clip, pt, target) -> dict:
         d = np.abs(target_clip.dof[free][:, _SHAPE[side]] - source_clip.dof[free][:, _SHAPE[side]])
         shape.append(np.degrees(d).ravel())
     return {"counts": counts, "distance_error_m": err,
-            "distance_error_hl": err / target.hand_length(),
+            "distance_error_hl": err / hl,
             "finger_direction_deg": ang[:, :, 0].ravel(), "palm_normal_deg": ang[:, :, 1].ravel(),
             "hand_shape_free_deg": np.concatenate(shape),
             "peak_acceleration": peak_acceleration(pt, target_clip.fps),

@@ -45,8 +45,10 @@ from ..model.kinematics import forward, limit_violations
 from ..retarget.analysis import RELATIONS, analyse
 from ..retarget.api import RetargetSettings
 from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
-from .contacts import contacts_against, source_contacts
-from .volumes import penetration
+from .contacts import contact_pairs, contacts_against, source_contacts
+from .features import relation_units
+from .kernels import to_frame
+from .volumes import penetration, torso_box
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
 DEFAULT_INFLUENCE = RetargetSettings().full
@@ -108,7 +110,7 @@ def head_penetration(character, pose) -> np.ndarray:
     """(N,) deepest hand point inside the head ellipsoid, metres (0 when none is inside)."""
     c, R, radii = head_ellipsoid(character, pose)
     hands = np.concatenate([HAND_SET["l"], HAND_SET["r"]])
-    x = np.einsum("nji,npj->npi", R, pose.points[:, hands] - c[:, None])   # head frame
+    x = to_frame(R, pose.points[:, hands], c)   # head frame
     return ellipsoid_depth(x, radii).max(axis=1)
 
 
@@ -121,8 +123,7 @@ def hand_penetration(character, pose) -> np.ndarray:
     out = np.zeros(pose.points.shape[0])
     for box, other in (("l", "r"), ("r", "l")):
         j = JOINT_INDEX[f"{box}_wrist"]
-        x = np.einsum("nji,npj->npi", pose.rotations[:, j],
-                      pose.points[:, HAND_SET[other]] - pose.positions[:, j, None]) - centre
+        x = to_frame(pose.rotations[:, j], pose.points[:, HAND_SET[other]], pose.positions[:, j]) - centre
         inside = half - np.abs(x)                                 # (N, 22, 3)
         depth = np.where(np.all(inside > 0, axis=-1), inside.min(axis=-1), 0.0)
         out = np.maximum(out, depth.max(axis=1))
@@ -135,6 +136,22 @@ def jitter(dof, fps) -> float:
     if q.shape[0] < 3:
         return 0.0
     return float(np.abs(np.diff(q, n=2, axis=0)).max() * fps * fps)
+
+
+@dataclass(frozen=True)
+class Constants:
+    """What the metrics and the recognizer's features need of a character that no pose
+    changes, computed once per character (:func:`constants`) instead of once per clip."""
+
+    hand_length: float       # metres
+    torso: tuple             # (centre, half extents) of volumes.torso_box, metres
+    units: np.ndarray        # features.relation_units (3,), metres
+    pairs: tuple             # contacts.contact_pairs
+
+
+def constants(character) -> Constants:
+    return Constants(hand_length=character.hand_length(), torso=torso_box(character),
+                     units=relation_units(character), pairs=contact_pairs(character))
 
 
 @dataclass
@@ -152,39 +169,45 @@ class SourceSide:
     contacts: dict                  # core.evaluation.contacts.source_contacts
 
 
-def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE) -> SourceSide:
-    """The source side of :func:`clip_metrics` for ``source_clip`` on ``source``."""
+def source_side(source_clip, source, influence: float = DEFAULT_INFLUENCE,
+                const: Constants | None = None) -> SourceSide:
+    """The source side of :func:`clip_metrics` for ``source_clip`` on ``source``
+    (``const``: :func:`constants` of ``source``, when the caller has them)."""
     if not np.isfinite(influence) or influence < 0:
         raise ValueError(f"influence must be a non-negative number, got {influence!r}")
+    const = const or constants(source)
     ps = forward(source, source_clip.dof)
-    h = source.hand_length()
+    h = const.hand_length
     tracks = analyse(ps.points, h, influence=max(influence, 1e-9), full=0.0)
     i = np.arange(source_clip.n_frames)
     key = {rel: (t.key_a, t.key_b, t.d1 <= influence * h, ps.points[i, t.key_a] - ps.points[i, t.key_b])
            for rel, t in tracks.items() if rel in RELATIONS}
     return SourceSide(n=source_clip.n_frames, influence=influence, key=key,
                       head_penetration=head_penetration(source, ps), hand_penetration=hand_penetration(source, ps),
-                      probe_penetration=penetration(source, ps),
+                      probe_penetration=penetration(source, ps, const.torso),
                       jitter=jitter(source_clip.dof, source_clip.fps),
-                      contacts=source_contacts(source_clip, ps, source))
+                      contacts=source_contacts(source_clip, ps, source, const.pairs, h))
 
 
 def clip_metrics(source_clip, source, target_clip, target, influence: float = DEFAULT_INFLUENCE,
-                 src: SourceSide | None = None, pose=None, tracks=None) -> ClipMetrics:
+                 src: SourceSide | None = None, pose=None, tracks=None,
+                 const: Constants | None = None) -> ClipMetrics:
     """Metrics of ``target_clip`` on character ``target`` against ``source_clip`` on ``source``.
 
     The clips must have the same number of frames.  ``influence`` is the
     activity threshold in source hand lengths.  ``src``: the source side
     (:func:`source_side` of the same clip, character and influence), when the
     caller measures the clip on several targets.  ``pose`` and ``tracks``: the target
-    clip's ``forward`` and ``analyse`` (any influence), when the caller has them.
+    clip's ``forward`` and ``analyse`` (any influence), when the caller has them;
+    ``const``: :func:`constants` of ``target``, when the caller measures many clips on it.
     """
     if source_clip.n_frames != target_clip.n_frames:
         raise ValueError(f"clips differ in length ({source_clip.n_frames} vs {target_clip.n_frames} frames)")
     src = src if src is not None else source_side(source_clip, source, influence)
+    const = const or constants(target)
     pt = pose if pose is not None else forward(target, target_clip.dof)
     n = source_clip.n_frames
-    tracks_t = tracks if tracks is not None else analyse(pt.points, target.hand_length())
+    tracks_t = tracks if tracks is not None else analyse(pt.points, const.hand_length)
     i = np.arange(n)
     active = np.zeros((n, 3), bool)
     err = np.full((n, 3), np.nan)
@@ -206,6 +229,7 @@ def clip_metrics(source_clip, source, target_clip, target, influence: float = DE
         hand_shape_deg=np.degrees(dshape),
         limit_violations=int(limit_violations(target, target_clip.dof).sum()),
         jitter=jitter(target_clip.dof, target_clip.fps), source_jitter=src.jitter,
-        probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt).items()},
+        probe_penetration_mm={k: v * 1000.0 for k, v in penetration(target, pt, const.torso).items()},
         source_probe_penetration_mm={k: v * 1000.0 for k, v in src.probe_penetration.items()},
-        contacts=contacts_against(src.contacts, source_clip, source, target_clip, pt, target))
+        contacts=contacts_against(src.contacts, source_clip, source, target_clip, pt, target,
+                                  const.hand_length))
