@@ -9,13 +9,14 @@ import sys
 def register(sub):
     p = sub.add_parser("bench", help="benchmark the retargeting engine (prints a table)",
                        description="Full-pipeline frames/s over a library for every target, per-frame "
-                                   "latency when streamed, an ikpy IK peer on the same "
+                                   "latency when streamed onto the first target (p50 / p99 / max in wall and thread CPU time, "
+                                   "beside the same path on numpy forward kinematics), an ikpy IK peer on the same "
                                    "arm goals (position + hand orientation), and jitter: peak arm joint "
                                    "acceleration against the source's (the engine, without its joint-space "
                                    "smoothing, every frame independent) and world-space peaks.")
     p.add_argument("--library", metavar="DIR", help="library (default: the bundled one)")
     p.add_argument("--targets", metavar="A,B,...", help="targets (default: all but Joe)")
-    p.add_argument("--stream-frames", type=int, default=300, help="frames streamed for latency")
+    p.add_argument("--stream-frames", type=int, default=300, help="library frames streamed one at a time for the latency row (default 300)")
     p.add_argument("--peer-goals", type=int, default=120, help="arm goals given to both IK solvers (ours and ikpy)")
     p.add_argument("--scale", metavar="N,N,...",
                    help="also a scale row per library size in words (the library repeated, e.g. "
