@@ -4,7 +4,7 @@ import struct
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from core.capture.cyberglove import CyberGloveParser, encode_record as glove_record, record_length
@@ -190,6 +190,8 @@ def test_parsers_never_raise_on_garbage(noise, cuts):
 
 @FUZZ
 @given(ops=ops, seed=st.integers(0, 2**16), cuts=st.lists(st.integers(0, 10_000), max_size=6))
+@example(ops=[("drop", 215, b"\x00"), ("keep", 0, b"\x00"), ("keep", 0, b"\x00"),
+              ("drop", 0, b"\x00")], seed=0, cuts=[])   # the record after a lost one, then damage
 def test_cyberglove_fuzzed_stream_yields_only_true_records(ops, seed, cuts):
     rng = np.random.default_rng(seed)
     recs = [glove_record(rng.integers(1, 255, 22), status=1) for _ in ops]
@@ -200,12 +202,15 @@ def test_cyberglove_fuzzed_stream_yields_only_true_records(ops, seed, cuts):
     originals = {r[1:23] for r in recs} | {bytes([200] * 22)}
     assert all(bytes(r.raw) in originals for r in out)
     # every intact record is found again unless the record before it lost its terminator,
-    # or it follows damage (then the next record must confirm it) and the next one is damaged too
+    # or the record before it was not found (the parser is then out of step, so the next
+    # record must confirm it) and the next one is damaged too
     got = {bytes(r.raw) for r in out}
+    expected = []
     for i, rec in enumerate(recs):
         lost_terminator = i > 0 and ops[i - 1][0] == "drop" and 1 + ops[i - 1][1] % 24 == 24
-        confirmed = i == 0 or intact[i - 1] or i + 1 == len(recs) or intact[i + 1]
-        if intact[i] and not lost_terminator and confirmed:
+        confirmed = i == 0 or expected[i - 1] or i + 1 == len(recs) or intact[i + 1]
+        expected.append(intact[i] and not lost_terminator and confirmed)
+        if expected[i]:
             assert rec[1:23] in got
     if not all(intact):
         assert p.stats.problems > 0
