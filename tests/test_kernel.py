@@ -204,11 +204,10 @@ def test_analysis_pairs_match_numpy_with_ties_and_nan():
         for rel, t in want.items():
             for f in ARRAY_FIELDS:
                 assert np.array_equal(getattr(have[rel], f), getattr(t, f)), (rel, f)
-        if np.ndim(hl) == 0:
-            for b in ("numpy", "numba"):
-                with backend(b):
-                    w = relation_weights(pts, hl, 0.6, 0.3)
-                assert all(np.array_equal(w[rel], t.weight) for rel, t in want.items())
+        for b in ("numpy", "numba"):
+            with backend(b):
+                w = relation_weights(pts, hl, 0.6, 0.3)
+            assert all(np.array_equal(w[rel], t.weight) for rel, t in want.items()), (b, np.ndim(hl))
 
 
 def test_contact_rows_match_numpy(lib, joe):
@@ -271,6 +270,17 @@ def test_body_depths_match_numpy():
         np.testing.assert_allclose(y, x, rtol=0, atol=1e-14)
     assert got["numba"][1][3, 5] == 0.0 and np.array_equal(got["numba"][3], got["numpy"][3])
     assert (got["numpy"][3] > 0).any() and got["numpy"][3].max() <= 10
+    for b in ("numpy", "numba"):
+        with backend(b), pytest.raises(ValueError, match="contiguous"):
+            deepest_in_chest(pts, np.array([4, 5, 9]), origin, R, centre, half)
+
+
+def test_hand_sets_are_contiguous_blocks():
+    """The chest guard passes each hand's point set as a block to the compiled scan, which
+    reads ``block[0] .. block[-1]``: the sets must be contiguous ranges."""
+    from core.model.character import HAND_SET
+    for s in "rl":
+        assert np.array_equal(HAND_SET[s], np.arange(HAND_SET[s][0], HAND_SET[s][-1] + 1))
 
 
 def test_warm_up_compiles_the_streaming_kernels_too():

@@ -108,7 +108,8 @@ def relation_weights(points, hand_length, influence=0.6, full=0.3):
     if kernel.backend() == "numba":
         points = np.ascontiguousarray(points, dtype=np.float64)
         N = points.shape[0]
-        lo, hi = (np.full(N, x * float(hand_length)) for x in (full, influence))
+        hl = np.broadcast_to(np.asarray(hand_length, dtype=np.float64), (N,))
+        lo, hi = (np.ascontiguousarray(x * hl) for x in (full, influence))
         return {rel: kernel.relation_pairs(points, A, B, 0.0, lo, hi)[5] for rel, (A, B) in _SETS.items()}
     return {rel: t.weight for rel, t in analyse(points, hand_length, 0.0, influence, full).items()}
 

@@ -66,7 +66,11 @@ def torso_depth(points, origin, R, centre, half):
 def deepest_in_chest(points, block, origin, R, centre, half):
     """Of the points ``block`` (a contiguous range of point indices) of points (N, P, 3),
     per frame the first deepest inside the chests of :func:`torso_depths`: its position
-    in ``block`` (N,) and its depth (N,), metres."""
+    in ``block`` (N,) and its depth (N,), metres.  Raises ValueError if ``block`` is not
+    a contiguous increasing range (the compiled kernel scans ``block[0] .. block[-1]``)."""
+    block = np.asarray(block)
+    if block.size == 0 or np.any(np.diff(block) != 1):
+        raise ValueError(f"deepest_in_chest: block must be a contiguous range of point indices, got {block.tolist()}")
     if kernel.backend() == "numba":
         return kernel_body.deepest_in_box(*_c(points), int(block[0]), int(block[-1]) + 1,
                                           *_c(origin, R, centre, half), ROUNDNESS)
