@@ -58,8 +58,7 @@ def test_one_frame_jumps_fall_below_twice_the_source(word, target, source_peak):
         # key pair is farther apart than ``full`` on the source (no contact)
         assert np.nanmax(np.r_[0.0, d["key_error"][moved & ~rel]]) <= 1e-6
         held = d["solved"] & ~rel
-        assert np.nanmax(np.r_[0.0, d["key_error"][held]]) <= max(
-            1e-6, np.nanmax(np.r_[0.0, d0["key_error"][d0["solved"]]]))
+        assert not (np.nan_to_num(d["key_error"][held]) > np.maximum(np.nan_to_num(d0["key_error"][held]), 1e-6)).any()
         rels = new.diagnostics["tracks"][f"{s}-head"], new.diagnostics["tracks"]["hands"]
         assert all(min(t.d1_own[i] for t in rels) > far for i in np.flatnonzero(rel))
     assert any(new.diagnostics[s]["joint_smoothed"].any() for s in "rl")

@@ -123,6 +123,7 @@ def test_bench_row_times_the_path_and_its_peer(lib, joe):
     assert row["target"] == "Lisa" and row["frames"] == 30
     keys = ("p50_ms", "p99_ms", "max_ms", "cpu_p50_ms", "cpu_p99_ms", "cpu_max_ms")
     for r in (row, row["reference"]):
-        assert all(0 < r[k] < 1000 for k in keys)
+        assert all(0 < r[k] < 1000 for k in keys[:3])         # wall time
+        assert all(0 <= r[k] < 1000 for k in keys[3:])        # thread CPU time: coarse on some platforms
         assert r["p50_ms"] <= r["p99_ms"] <= r["max_ms"] and r["cpu_p50_ms"] <= r["cpu_p99_ms"] <= r["cpu_max_ms"]
     assert row["speedup_p50"] > 0 and len(format_stream(row)) == 4

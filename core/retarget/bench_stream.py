@@ -2,8 +2,9 @@
 capture retargets (:class:`~core.retarget.stream.StreamRetargeter`).
 
 The streaming path and its peer -- the same path on the clip path's numpy
-forward kinematics (``reference=True``, the streaming path as it was before the
-compiled single-frame kernels) -- take the same frames in turn, frame by frame,
+forward kinematics (``reference=True``; the compiled relation pairs, contact rows
+and body depths are shared by both, so the ratio measures the kinematics only) --
+take the same frames in turn, frame by frame,
 so both see the same machine load.  Each frame is timed in wall time
 (``perf_counter``) and in the thread's CPU time (``thread_time``): on a loaded
 machine the CPU time is the honest figure, wall time adds the waits for a core.
@@ -50,7 +51,8 @@ def stream_row(source, target, frames) -> dict:
     out = {"target": paths["stream"].target.name, "frames": int(len(frames)), **_stats(*times["stream"]),
            "reference": _stats(*times["reference"])}
     out["speedup_p50"] = out["reference"]["p50_ms"] / out["p50_ms"]
-    out["speedup_cpu_p50"] = out["reference"]["cpu_p50_ms"] / out["cpu_p50_ms"]
+    cpu = out["cpu_p50_ms"]      # 0 where the thread clock is coarser than a frame
+    out["speedup_cpu_p50"] = out["reference"]["cpu_p50_ms"] / cpu if cpu > 0 else float("nan")
     return out
 
 

@@ -41,9 +41,10 @@ class StreamRetargeter:
 
     ``settings`` default to :class:`.RetargetSettings` with ``g_good = 0.95`` (the
     live preview accepts a slightly lower G for latency); ``fps`` is the stream's
-    frame rate.  ``reference``: the clip path's numpy forward kinematics instead of
-    the compiled one (:mod:`.kernel_fk`) -- the streaming path as it was before,
-    kept as the benchmark's peer and the tests' reference.
+    frame rate.  ``reference``: the same streaming path on the clip path's numpy
+    forward kinematics instead of the compiled one (:mod:`.kernel_fk`); the compiled
+    relation pairs, contact rows and body depths are shared by both.  Kept as the
+    benchmark's peer and the tests' reference for the kinematics.
     """
 
     def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0,
