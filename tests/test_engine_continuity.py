@@ -14,7 +14,7 @@ from core.model.library import bundled_library
 from core.retarget import RetargetSettings, retarget
 from core.retarget.armik import ArmChain
 from core.retarget.bench import _peak_world_acc
-from core.retarget.continuity import half_widths, joint_acc, smooth_target, windows
+from core.retarget.continuity import MERGE_GAP, half_widths, joint_acc, smooth_target, windows
 from core.retarget.incremental import edited_frames, retarget_update
 
 from test_incremental import differences
@@ -67,6 +67,53 @@ def test_one_frame_jumps_fall_below_twice_the_source(word, target, source_peak):
     assert _peak_world_acc(tgt, new.clip.dof, clip.fps) <= 1.05 * _peak_world_acc(tgt, old.clip.dof, clip.fps)
 
 
+def _guard_excess(tgt, Ps, q, side):
+    """(N,) the arm IK guards' measure of pose q (N, 70) of ``tgt``: how far its guarded hand
+    points lie deeper in the head, plus how far they or the forearm samples lie deeper
+    in the chest, than the source pose Ps's (+ SLACK), metres."""
+    from core.evaluation.volumes import torso_box
+    from core.model.character import head_ellipsoid
+    from core.model.kinematics import forward
+    from core.model.skeleton import JOINT_INDEX
+    from core.retarget.arms import _GUARDED
+    from core.retarget.guards import FOREARM_SAMPLES, SLACK, head_depth, torso_depth
+    hand, v, out = _GUARDED[side], JOINT_INDEX["vl1"], []
+    for ch, P in ((tgt, forward(tgt, q)), (JOE, Ps)):
+        c = ArmChain.build(ch, side)
+        E, W = P.positions[:, c.elbow], P.positions[:, c.wrist]
+        fore = E[:, None] + np.array(FOREARM_SAMPLES)[:, None] * (W - E)[:, None]
+        O, R, box = P.positions[:, v], P.rotations[:, v], torso_box(ch)
+        out.append((head_depth(P.points[:, hand], *head_ellipsoid(ch, P)), torso_depth(P.points[:, hand], O, R, *box),
+                    torso_depth(fore, O, R, *box)))
+    (h, th, tf), (hs, ths, tfs) = out
+    return np.maximum(h - hs - SLACK, 0) + np.maximum(np.maximum(th - ths, tf - tfs) - SLACK, 0)
+
+
+@pytest.mark.parametrize("word,target", [("HIT", "Lisa"), ("HEAD", "Lili")])
+def test_released_and_wrist_only_frames_go_no_deeper_into_head_or_chest(word, target, monkeypatch):
+    """The frames the smoothing lets off their goal (HEAD on Lili) or turns at the wrist only
+    (HIT on Lisa), which the compass search's guard cost does not score, put the hand
+    and forearm no deeper into the head or chest than the solved arm did (the stages
+    after it switched off, so the clip holds the smoothing's angles)."""
+    import core.retarget.stages as stages
+    from core.model.kinematics import forward
+    for name in ("fingers", "no_harm", "follow"):
+        monkeypatch.setattr(stages, name, lambda job: None)
+    clip, tgt = bundled_library().load(word), get_character(target)
+    res = retarget(clip, JOE, tgt)
+    q0, Ps, checked = res.trace["q_arms"], forward(JOE, clip.dof), 0
+    for s in "rl":
+        d, dof = res.diagnostics[s], ArmChain.build(tgt, s).dof_idx
+        q1 = q0.copy()
+        q1[:, dof] = res.clip.dof[:, dof]
+        wrist_only = d["joint_smoothed"] & (q1[:, dof[:5]] == q0[:, dof[:5]]).all(1)
+        f = np.flatnonzero(d["joint_released"] | wrist_only)
+        e0, e1 = (_guard_excess(tgt, Ps, q, s)[f] for q in (q0, q1))
+        assert (e1 <= e0 + 1e-9).all(), f[e1 > e0 + 1e-9]
+        checked += f.size
+    assert checked
+
+
 def test_windows_and_the_smooth_target():
     seg = np.r_[np.zeros(20, np.int64), np.ones(20, np.int64)]
     spike = np.zeros(40, bool)
@@ -76,6 +123,13 @@ def test_windows_and_the_smooth_target():
     assert windows(spike, free, seg, 2) == [(1, 7), (16, 19), (20, 23)]
     free[:10] = False
     assert windows(spike, free, seg, 2) == [(16, 19), (20, 23)]
+    # windows up to MERGE_GAP frames apart are one (the frames between included)
+    assert MERGE_GAP == 2
+    one = np.zeros(40, bool)
+    one[[3, 10]] = True
+    assert windows(one, np.ones(40, bool), seg, 2) == [(1, 12)]
+    one[10], one[11] = False, True
+    assert windows(one, np.ones(40, bool), seg, 2) == [(1, 5), (9, 13)]
     # a window spans the frames a raised cosine needs to bring the jump under the limit
     acc = np.radians([0.0, 25000.0, 152679.0, 1e6])
     assert half_widths(acc, np.radians(25000.0), 30.0).tolist() == [2, 4, 5, 6]

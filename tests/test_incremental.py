@@ -115,9 +115,9 @@ def test_edits_in_a_long_clip_recompute_a_window_only(smooth):
 def test_reach_follows_the_settings():
     st = RetargetSettings()
     r = reach(st, 30.0, 60)
-    assert (r.ramp, r.front, r.fingers, r.no_harm, r.joints) == (3, 13, 6, 18, 8)
+    assert (r.ramp, r.front, r.fingers, r.no_harm, r.joints) == (3, 13, 6, 18, 10)
     assert reach(RetargetSettings(joint_acc=0.0), 30.0, 60).front == 6
-    assert reach(RetargetSettings(), 30.0, 60).front == 13 and reach(RetargetSettings(), 30.0, 60).joints == 8
+    assert (reach(RetargetSettings(), 30.0, 60).front, reach(RetargetSettings(), 30.0, 60).joints) == (13, 10)
     assert reach(st, 100.0, 60).ramp == 10
     r0 = reach(RetargetSettings(ramp=0.0, do_no_harm=False, all_contacts=False), 30.0, 60)
     assert (r0.front, r0.fingers, r0.no_harm) == (0, 0, 0)

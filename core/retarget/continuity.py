@@ -48,7 +48,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.kinematics import forward
 from .analysis import smoothstep
 from .arms import arm_problem, subpose
 from .armik import plane_normal, reference_normals
@@ -62,6 +61,7 @@ STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
 MIN_STEP = 0.1        #: the compass search stops below this step, degrees
 ITERS = 30
 RELEASE = 1.1         #: a window still above this x the limit lets its approach frames go
+MERGE_GAP = 2         #: windows this many frames apart or fewer are smoothed as one
 
 
 def joint_acc(q, seg, fps):
@@ -78,9 +78,10 @@ def joint_acc(q, seg, fps):
 
 def windows(spike, free, seg, half):
     """(first, last) frame ranges within ``half`` frames (an int, or (N,) per frame) of a
-    spike, cut to the spike's sequence, merged where they touch within one sequence;
-    only those holding a free frame.  ``seg`` must be non-decreasing (clips laid end to
-    end)."""
+    spike, cut to the spike's sequence, merged (the frames between included) where
+    they lie within ``MERGE_GAP`` frames of each other in one sequence, so that no
+    window is smoothed or judged with a neighbour's frames fixed; only those holding
+    a free frame.  ``seg`` must be non-decreasing (clips laid end to end)."""
     N = spike.size
     half = np.broadcast_to(half, (N,))
     cover = np.zeros(N, bool)
@@ -88,6 +89,7 @@ def windows(spike, free, seg, half):
         s0 = int(np.searchsorted(seg, seg[t], "left"))
         s1 = int(np.searchsorted(seg, seg[t], "right")) - 1
         cover[max(t - int(half[t]), s0):min(t + int(half[t]), s1) + 1] = True
+    _close_gaps(cover, seg)
     out = []
     edges = np.flatnonzero(np.diff(np.r_[0, cover.astype(np.int8), 0]))
     for a, b in zip(edges[::2], edges[1::2] - 1):
@@ -96,6 +98,15 @@ def windows(spike, free, seg, half):
             if free[lo:hi + 1].any():
                 out.append((int(lo), int(hi)))
     return out
+
+
+def _close_gaps(cover, seg):
+    """Set in place the runs of at most ``MERGE_GAP`` False frames of ``cover`` (N,) that
+    lie between two True frames of one sequence."""
+    on = np.flatnonzero(cover)
+    step = np.diff(on)
+    for g in np.flatnonzero((step > 1) & (step <= MERGE_GAP + 1) & (seg[on[:-1]] == seg[on[1:]])):
+        cover[on[g] + 1:on[g + 1]] = True
 
 
 def smooth_target(qn, q, var, seg, lo, hi, rho=RHO):
@@ -224,7 +235,7 @@ def _wrist_terms(job, side, F, terms):
     """G and its terms on frames F after their wrist moved: only n1 . n1' changes."""
     ctx = job.ctx
     ch_t, ch_s = ctx.chains_t[side], ctx.chains_s[side]
-    n1 = forward(ctx.target, job.q_out[F]).rotations[:, ch_t.wrist] @ ch_t.n1_local
+    n1 = ctx.forward(ctx.target, job.q_out[F]).rotations[:, ch_t.wrist] @ ch_t.n1_local
     n1s = job.Ps.rotations[F, ch_s.wrist] @ ch_s.n1_local
     terms = terms.copy()
     terms[:, 0] = np.sum(n1 * n1s, -1)
@@ -236,7 +247,7 @@ def _pose_terms(job, side, frames):
     """G and its terms (n, 3) of the target's pose on ``frames`` against the source."""
     ctx, k = job.ctx, job.goals[side]["k"][frames]
     ch_t, ch_s = ctx.chains_t[side], ctx.chains_s[side]
-    P = forward(ctx.target, job.q_out[frames])
+    P = ctx.forward(ctx.target, job.q_out[frames])
     i = np.arange(frames.size)
     ref = reference_normals(ch_s, subpose(job.Ps, frames), job.Ps.points[frames, k])
     S, E, W = (P.positions[:, j] for j in (ch_t.shoulder, ch_t.elbow, ch_t.wrist))
@@ -279,23 +290,73 @@ def smooth_arm(job, side):
     wins = windows(acc > limit, var.any(1), seg, half_widths(acc, limit, job.fps))
     if not wins:
         return
-    d = job.diag[side]
     inside = np.zeros(job.N, bool)
     for a, b in wins:
         inside[a:b + 1] = True
-    d["joint_window"] |= inside
+    job.diag[side]["joint_window"] |= inside
     V, F = np.flatnonzero(inside & var.all(1)), np.flatnonzero(inside & var.any(1) & ~var.all(1))
     qn, x, G, terms = _rounds(job, side, q, var, wins, V, F)
+    F = F[~_undo_deeper(job, side, F, qn, q)]
     rel, qr = _release(job, side, qn, var, wins, _window_peaks(q, qn, wins, seg, job.fps), limit)
-    keep = np.zeros(job.N, bool)
+    R = np.flatnonzero(rel)
+    rel[R[_undo_deeper(job, side, R, qr, q, back=qn)]] = False
+    keep = _choose(q, qn, qr, rel, wins, acc, seg, job.fps)
+    _commit(job, side, qn, (x, G, terms), V, F, keep, rel)
+
+
+def _undo_deeper(job, side, frames, q_new, q_solved, back=None):
+    """(n,) bool: the ``frames`` (n,) where the arm angles q_new (N, 7) put the hand or
+    forearm deeper into the head or chest, beyond the guards' allowance, than the
+    solved angles q_solved (N, 7) (the guards' cost the arm IK scores, :mod:`.guards`);
+    those rows of q_new take ``back``'s (N, 7) (default q_solved's) in place."""
+    deeper = np.zeros(frames.size, bool)
+    if frames.size:
+        g = job.goals[side]
+        guard = arm_problem(job.ctx, side, subpose(job.P_dir, frames), job.Ps, g["k"], g["goal"],
+                            frames).guard
+        if guard is not None:
+            cost_new, cost_old = (_guard_cost(job, side, frames, qa, guard) for qa in (q_new, q_solved))
+            deeper = cost_new > cost_old + 1e-12
+    f = frames[deeper]
+    q_new[f] = (q_solved if back is None else back)[f]
+    return deeper
+
+
+def _guard_cost(job, side, frames, q_arm, guard):
+    """The guards' cost (n,) (G per metre of excess depth) of the pose whose arm takes
+    the angles q_arm (N, 7) on ``frames`` (n,), the rest of the body as solved."""
+    ctx, chain = job.ctx, job.ctx.chains_t[side]
+    qf = job.q_out[frames].copy()
+    qf[:, chain.dof_idx] = q_arm[frames]
+    P = ctx.forward(ctx.target, qf)
+    W, E = P.positions[:, chain.wrist], P.positions[:, chain.elbow]
+    return guard.cost(P.rotations[:, chain.wrist], W, E, lambda a: a)
+
+
+def _choose(q, qn, qr, rel, wins, acc, seg, fps):
+    """Per window: its released path qr where that lowers the peak joint acceleration
+    below the tracked path qn's (else none of its frames is released), and whether the
+    window is kept at all: where its peak fell below the solved angles' q.  Updates qn
+    (the angles to write) and rel (N,) in place; returns keep (N,) bool."""
+    keep = np.zeros(q.shape[0], bool)
     for a, b in wins:
         r = slice(max(a - 1, 0), b + 2)
-        if rel[a:b + 1].any() and _peak(q, qr, a, b, seg, job.fps) < _peak(q, qn, a, b, seg, job.fps):
+        if rel[a:b + 1].any() and _peak(q, qr, a, b, seg, fps) < _peak(q, qn, a, b, seg, fps):
             qn[a:b + 1] = qr[a:b + 1]
         else:
             rel[a:b + 1] = False
-        keep[a:b + 1] = _peak(q, qn, a, b, seg, job.fps) < acc[r].max()
+        keep[a:b + 1] = _peak(q, qn, a, b, seg, fps) < acc[r].max()
     rel &= keep
+    return keep
+
+
+def _commit(job, side, qn, tracked, V, F, keep, rel):
+    """Write the kept frames: the tracked ones V with their parameters, G and terms
+    (``tracked`` = (x, G, terms) of V), the wrist-only ones F with G's new n1 term, the
+    released ones with their pose's G and no parameters; mark them ``joint_smoothed``
+    (and ``joint_released``)."""
+    x, G, terms = tracked
+    d, chain = job.diag[side], job.ctx.chains_t[side]
     kV, kF = keep[V] & ~rel[V], keep[F]
     Vk, Fk = V[kV], F[kF]
     job.q_out[np.ix_(np.r_[Vk, Fk], chain.dof_idx)] = qn[np.r_[Vk, Fk]]
@@ -323,13 +384,6 @@ def _window_peaks(q, qn, wins, seg, fps):
     for a, b in wins:
         q1[a:b + 1] = qn[a:b + 1]
     return joint_acc(q1, seg, fps)
-
-
-def smooth_joints(job):
-    """:func:`smooth_arm` on both arms where ``settings.joint_acc`` is positive."""
-    if job.ctx.settings.joint_acc > 0 and job.N >= 3:
-        for side in "rl":
-            smooth_arm(job, side)
 
 
 def _key_pairs(job, side):

@@ -20,8 +20,9 @@ temporal ramp's half-width):
 * do no harm: 2r per round that fades (the first half of
   :data:`.contacts.NO_HARM_ROUNDS`), 6r;
 * the joint-space smoothing (``joint_acc``, :mod:`.continuity`): a window is
-  found from the frames within ``j`` = round(HALF_WINDOW x fps) + 2 of a change
-  and depends on its own frames and two either side, so every window within
+  found from the frames within ``j`` = round(HALF_WINDOW x fps) + 2 + MERGE_GAP
+  of a change (windows up to MERGE_GAP frames apart merge into one) and depends
+  on its own frames and two either side, so every window within
   ``j`` of the changed arm frames is redone whole (the previous result's
   windows, ``diagnostics[side]["joint_window"]``, and the new ones);
 * analysis, goals, the secondary finger IK, the diagnostics and the root
@@ -66,7 +67,7 @@ from .analysis import RELATIONS, frame_relations
 from .api import RetargetResult, RetargetSettings, direct, retarget
 from .arms import Context, solve_arm, subpose
 from .contacts import NO_HARM_ROUNDS, Contacts, contact_groups, source_contacts
-from .continuity import HALF_WINDOW
+from .continuity import HALF_WINDOW, MERGE_GAP
 from .pins import check_pins
 from .pipeline import _sanitize, retargeted_clip
 from .weights import ARRAY_FIELDS, raise_weights, slice_track
@@ -95,7 +96,7 @@ def reach(settings: RetargetSettings, fps: float, n_frames: int) -> Reach:
     r = max(r, 0)
     fingers = 2 * r if settings.finger_ik and settings.all_contacts else 0
     no_harm = 2 * r * (NO_HARM_ROUNDS // 2) if settings.do_no_harm else 0
-    joints = int(round(HALF_WINDOW * fps)) + 2 if settings.joint_acc > 0 and n_frames > 2 else 0
+    joints = int(round(HALF_WINDOW * fps)) + 2 + MERGE_GAP if settings.joint_acc > 0 and n_frames > 2 else 0
     front = 2 * r + (2 * r + 1 if settings.joint_acc > 0 and r > 0 else 0)
     return Reach(ramp=r, front=front, fingers=fingers, no_harm=no_harm, follow=max(4 * r, 16),
                  joints=joints)

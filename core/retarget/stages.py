@@ -35,7 +35,7 @@ import numpy as np
 from .analysis import RELATIONS, analyse, frame_relations, relation_weights
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
-from .continuity import ease_switches, smooth_joints
+from .continuity import ease_switches, smooth_arm
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
@@ -225,8 +225,11 @@ def _solve_frames(job, s, frames, P_before):
 
 
 def joints(job):
-    """A smooth joint path where a solved arm accelerates faster than ``joint_acc``."""
-    smooth_joints(job)
+    """A smooth joint path where a solved arm accelerates faster than ``joint_acc``
+    (:func:`.continuity.smooth_arm` on both arms; nothing where it is 0)."""
+    if job.ctx.settings.joint_acc > 0 and job.N >= 3:
+        for side in "rl":
+            smooth_arm(job, side)
 
 
 def fingers(job):
