@@ -14,7 +14,9 @@ Measures, in one process on one core:
 * jitter: peak joint angular acceleration of the arm DOF against the source's:
   the engine as it is, without its joint-space smoothing (``joint_acc=0``), and
   with every frame solved independently (the paper); the clips above twice the
-  source's peak; world-space peak acceleration of elbows, wrists and index tips;
+  source's peak; world-space peak acceleration of elbows, wrists and index tips
+  (max and median over the clips) of the same three, so ``raw`` against ours is
+  the smoothing's before and after in world space;
 * joint-limit violations of every output.
 """
 
@@ -125,6 +127,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         smoothed = sum(int(r.diagnostics[s]["joint_smoothed"].sum()) for r in results for s in "lr")
         w_s = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(results, clips)]
         w_i = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(ind, clips)]
+        w_r = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(raw, clips)]
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
             "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
@@ -140,8 +143,10 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
             "world_peak_acc_m_s2_source": float(np.max(w_src)),
             "world_peak_acc_m_s2_coherent": float(np.max(w_s)),
             "world_peak_acc_m_s2_independent": float(np.max(w_i)),
+            "world_peak_acc_m_s2_no_joint_smoothing": float(np.max(w_r)),
             "world_median_peak_acc_coherent": float(np.median(w_s)),
             "world_median_peak_acc_independent": float(np.median(w_i)),
+            "world_median_peak_acc_no_joint_smoothing": float(np.median(w_r)),
             "world_median_peak_acc_source": float(np.median(w_src))}
         if progress:
             progress(f"{name}: {nf / dt:.0f} frames/s")
@@ -170,14 +175,16 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
 def format_table(r) -> str:
     lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
              f"{'target':8s} {'frames/s':>9s} {'1 by 1':>7s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
-             f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/ind (max; median) | joint peak acc deg/s^2 "
+             f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/raw/ind (max; median) | joint peak acc deg/s^2 "
              "src/ours/raw/ind, clips > 2x src"]
     for n, t in r["targets"].items():
         lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['frames_per_s_clip_by_clip']:7.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
                      f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} | "
                      f"{t['world_peak_acc_m_s2_source']:5.1f}/{t['world_peak_acc_m_s2_coherent']:5.1f}/"
+                     f"{t['world_peak_acc_m_s2_no_joint_smoothing']:5.1f}/"
                      f"{t['world_peak_acc_m_s2_independent']:5.1f} ; {t['world_median_peak_acc_source']:4.1f}/"
-                     f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_independent']:4.1f} | "
+                     f"{t['world_median_peak_acc_coherent']:4.1f}/{t['world_median_peak_acc_no_joint_smoothing']:4.1f}/"
+                     f"{t['world_median_peak_acc_independent']:4.1f} | "
                      f"{t['peak_acc_deg_s2_source']:.0f}/{t['peak_acc_deg_s2_coherent']:.0f}/"
                      f"{t['peak_acc_deg_s2_no_joint_smoothing']:.0f}/{t['peak_acc_deg_s2_independent']:.0f}, "
                      f"{t['clips_above_2x_source_joint_peak']}")
