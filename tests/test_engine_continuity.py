@@ -198,3 +198,36 @@ def test_a_key_pair_switch_on_the_approach_eases_the_goal(monkeypatch):
     for s in "rl":
         d = new.diagnostics[s]
         assert np.nanmax(np.r_[0.0, d["key_error"][~d["joint_released"]]]) <= 1e-6
+
+
+def test_the_depth_check_measures_what_the_guards_measure(monkeypatch):
+    """The check on the frames the compass search does not score (wrist-only, released)
+    finds exactly the frames where perturbed arm angles put the hand deeper into the
+    head (HEAD on Lili: the hand at the forehead) or chest, beyond the source's
+    depth, as measured here from the poses, and takes their solved angles back."""
+    import core.retarget.stages as stages
+    from core.model.kinematics import forward
+    from core.retarget.continuity import _undo_deeper
+    jobs = []
+    monkeypatch.setattr(stages, "joints", jobs.append)
+    clip, tgt = bundled_library().load("HEAD"), get_character("Lili")
+    retarget(clip, JOE, tgt)
+    job, Ps, rng = jobs[0], forward(JOE, clip.dof), np.random.default_rng(2)
+    dof = ArmChain.build(tgt, "r").dof_idx
+    frames = np.flatnonzero(job.diag["r"]["solved"])
+    q, deeper, checked = job.q_out[:, dof].copy(), 0, 0
+    e_old = _guard_excess(tgt, Ps, job.q_out, "r")[frames]
+    for _ in range(6):
+        q_new = q + rng.normal(0.0, 0.6, q.shape)
+        q_full = job.q_out.copy()
+        q_full[:, dof] = q_new
+        e_new = _guard_excess(tgt, Ps, q_full, "r")[frames]
+        want = e_new > e_old + 1e-9
+        q_try = q_new.copy()
+        got = _undo_deeper(job, "r", frames, q_try, q)
+        sure = (e_new - e_old > 1e-6) | (e_new <= e_old)      # clearly deeper, or not deeper
+        assert np.array_equal(got[sure], want[sure])
+        assert np.array_equal(q_try[frames[got]], q[frames[got]])
+        assert np.array_equal(q_try[frames[~got]], q_new[frames[~got]])
+        deeper, checked = deeper + int(want[sure].sum()), checked + int(sure.sum())
+    assert deeper > 10 and checked - deeper > 10      # some deeper, some not
