@@ -159,6 +159,9 @@ def playback_fps(qapp, w, seconds):
     w.timeline.pause()
     cpu, gui = time.process_time() - c0, time.thread_time() - g0
     w.viewport.rendered.disconnect()
+    # paused, the panes are drawn once more at full detail: let that render happen here,
+    # not in the next measurement (the batch with the window idle)
+    _wait(qapp, lambda: not w.viewport._timer.isActive(), 2.0)
     n = w.clip.n_frames
     steps = [(b[1] - a[1]) % n for a, b in zip(shown, shown[1:])]
     changes = sum(1 for d in steps if d)
