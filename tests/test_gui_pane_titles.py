@@ -26,8 +26,9 @@ def title_clearance(w) -> list:
     for role, title in zip(("source", "direct", "retargeted"), vp.titles):
         a = vp.actors[role]
         ren = a.renderer
-        _j, lo, hi = next(r for r in a.body.ranges if r[0] == JOINT_INDEX["skullbase"])
-        xyz = np.asarray(a.body._xyz[lo:hi])
+        skin = a.body.shown                         # the skin drawn now
+        _j, lo, hi = next(r for r in skin.ranges if r[0] == JOINT_INDEX["skullbase"])
+        xyz = np.asarray(skin._xyz[lo:hi])
         top = xyz[np.argmax(xyz[:, 1])]
         ren.SetWorldPoint(*top, 1.0)
         ren.WorldToDisplay()
