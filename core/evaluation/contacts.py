@@ -115,13 +115,15 @@ def body_drift(source_clip, source, target_clip, target):
 
 def source_contacts(source_clip, ps, source, pairs=None, hand_length=None) -> dict:
     """What :func:`contact_metrics` needs of the source side, computed once per clip and
-    reused for every target: which pairs touch (``ins``, (N, P) bool), their distances
-    there, the hand directions and the peak acceleration (no pose is kept).  ``pairs``
+    reused for every target: which pairs touch (``ins``, (N, P) bool packed 8 to a byte
+    along P, :func:`numpy.packbits`), their distances there, the hand directions and the
+    peak acceleration (no pose is kept).  ``pairs``
     (:func:`contact_pairs`) and ``hand_length`` of ``source``, when the caller has them."""
     a, b, kind = pairs if pairs is not None else contact_pairs(source)
     ds = _distances(ps.points, a, b)
     ins = ds < CONTACT * (hand_length if hand_length is not None else source.hand_length())
-    return {"pairs": (a, b, kind), "ins": ins, "ds_in": ds[ins], "directions": _directions(ps),
+    return {"pairs": (a, b, kind), "ins": np.packbits(ins, axis=1), "ds_in": ds[ins],
+            "directions": _directions(ps),
             "peak_acceleration": peak_acceleration(ps, source_clip.fps)}
 
 
@@ -135,7 +137,7 @@ def contacts_against(src, source_clip, source, target_clip, pt, target, hand_len
     """:func:`contact_metrics` from the source side ``src`` (:func:`source_contacts`);
     ``hand_length``: the target's (metres), when the caller has it."""
     a, b, kind = src["pairs"]
-    ins = src["ins"]
+    ins = np.unpackbits(src["ins"], axis=1, count=a.shape[0]).astype(bool)
     hl = hand_length if hand_length is not None else target.hand_length()
     dt = _distances(pt.points, a, b)
     intg = dt < CONTACT * hl
