@@ -44,8 +44,10 @@ def register(sub):
                         "words and their variants (time stretch, finger and arm offsets; "
                         "core/evaluation/scale.py), to measure the speed of evaluate at scale")
     p.add_argument("--workers", type=int, metavar="N",
-                   help="processes for the before and after sides of the targets (default: all "
-                        "cores; 1 runs everything in this process); the result is the same")
+                   help="processes for the sides: before and after of each target, and the standard "
+                        "clips (default: all cores; 1 runs everything in this process); the result "
+                        "is the same. The line after the table gives the wall time, the CPU time of "
+                        "all processes and the CPU time per stage")
     p.add_argument("--quiet", action="store_true", help="no progress messages")
     p.set_defaults(func=run)
 
