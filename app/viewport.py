@@ -27,7 +27,7 @@ from core.skeletons.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
 from .native_view import make_interactor
-from .pane_title import least_half_height, make_title
+from .pane_title import PaneTitle, least_half_height
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
@@ -130,7 +130,7 @@ class Viewport(QWidget):
             self.plotter.subplot(0, col)
             self.plotter.set_background(BACKGROUND)
             self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
-            self.titles.append(make_title(self.plotter.renderer, (0.1, 0.1, 0.15)))
+            self.titles.append(PaneTitle(self.plotter.renderer, (0.1, 0.1, 0.15)))
         self.plotter.link_views()
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
         self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
@@ -225,12 +225,12 @@ class Viewport(QWidget):
         self.request_render()
 
     def set_title(self, role: str, text: str) -> None:
-        self.titles[ROLES.index(role)].SetInput(text)
+        self.titles[ROLES.index(role)].set(text)
         self.request_render()
 
     def title(self, role: str) -> str:
-        """The title shown over the pane of ``role``."""
-        return self.titles[ROLES.index(role)].GetInput()
+        """The title of the pane of ``role`` (whole, as set)."""
+        return self.titles[ROLES.index(role)].text
 
     def set_pairs(self, role: str, pairs) -> None:
         """Highlighted pairs of a pane; see :meth:`CharacterActor.set_pairs`."""
@@ -292,6 +292,8 @@ class Viewport(QWidget):
                 r[k].SetViewport(k / 3, 0.0, (k + 1) / 3, 1.0)
         r[1].SetDraw(not two)
         self._fit()
+        for t in self.titles:
+            t.fit()
         self.request_render()
 
     def set_camera(self, preset: str) -> None:
@@ -405,6 +407,8 @@ class Viewport(QWidget):
     def resizeEvent(self, event):
         super().resizeEvent(event)
         self._fit()
+        for t in self.titles:
+            t.fit()
         self.request_render()
 
     def reset_camera(self) -> None:

@@ -33,8 +33,8 @@ def title_clearance(w) -> list:
         ren.WorldToDisplay()
         head_y = ren.GetDisplayPoint()[1]
         box = [0.0] * 4
-        title.GetBoundingBox(ren, box)             # relative to the title's anchor
-        anchor_y = title.GetPositionCoordinate().GetComputedDisplayValue(ren)[1]
+        title.actor.GetBoundingBox(ren, box)       # relative to the title's anchor
+        anchor_y = title.actor.GetPositionCoordinate().GetComputedDisplayValue(ren)[1]
         out.append(anchor_y + box[2] - head_y)
     return out
 
@@ -50,6 +50,17 @@ def test_titles_stay_above_the_heads(make_window, qtbot, size):
     clear = title_clearance(w)
     assert min(clear) > 0, clear
     assert w.viewport.title("direct") == "Lisa: direct copy"
+    # a long title shrinks, and one too long for any size is cut short, inside its pane
+    long_ = "a_long_bvh_skeleton_name: engine not available (direct copy)"
+    w.viewport.set_title("direct", long_)
+    w.viewport.set_title("retargeted", long_ * 3)
+    for role, k in (("direct", 1), ("retargeted", 2)):
+        t = w.viewport.titles[k]
+        box = [0.0] * 4
+        t.actor.GetBoundingBox(t.renderer, box)
+        assert box[1] - box[0] <= t.renderer.GetSize()[0], role
+        assert w.viewport.title(role) == (long_ if role == "direct" else long_ * 3)
+    assert w.viewport.titles[2].actor.GetInput().endswith("...")
 
 
 @pytest.mark.skipif(not shutil.which("xvfb-run") or not sys.platform.startswith("linux"),
@@ -86,7 +97,7 @@ for _ in range(30):
 w.set_clip(demo_clip(20))
 clear = title_clearance(w)
 box = [0.0] * 4
-w.viewport.titles[0].GetBoundingBox(w.viewport.actors["source"].renderer, box)
+w.viewport.titles[0].actor.GetBoundingBox(w.viewport.actors["source"].renderer, box)
 print(json.dumps({"dpr": w.devicePixelRatio(), "clearance": clear, "title_height_device_px": box[3] - box[2]}))
 w.close()
 '''
