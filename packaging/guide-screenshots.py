@@ -21,7 +21,9 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 import app  # noqa: E402,F401  (selects PySide6 for qtpy)
+from app.native_view import grab_window  # noqa: E402
 from app.take_screenshot import show_closest_contact  # noqa: E402
+from app.word_open import wait_opened  # noqa: E402
 
 SIZE = (1600, 1000)
 
@@ -38,6 +40,7 @@ def open_word(qapp, w, word: str = "EYE", target: str = "Lisa") -> int:
     """Open ``word`` on ``target``, wait for retargeting, go to its closest contact; the frame."""
     w.set_target(target)
     w.browser.select(word)
+    wait_opened(qapp, w)
     frame = show_closest_contact(qapp, w, timeout=60)
     settle(qapp)
     return frame
@@ -48,7 +51,7 @@ def grab(qapp, widget, path: Path) -> None:
     if hasattr(widget, "viewport"):
         widget.viewport.render_now()
         qapp.processEvents()
-    if not widget.grab().save(str(path)):
+    if not grab_window(widget).save(str(path)):   # with the native 3D views painted in
         raise RuntimeError(f"could not save {path}")
 
 
