@@ -13,8 +13,9 @@ still jump from one frame to the next, by three mechanisms (docs/retargeting.md)
   turns to hold it.
 
 This stage finds the frames whose arm joint acceleration is above
-``settings.joint_acc`` (deg/s^2), and around each (``HALF_WINDOW`` seconds on
-either side, within one sequence) re-solves the arm for a smooth joint path:
+``settings.joint_acc`` (deg/s^2), and around each (:func:`half_widths`, at most
+``HALF_WINDOW`` seconds on either side, within one sequence) re-solves the arm
+for a smooth joint path:
 
 1. a smooth target path: the Whittaker smoother of the current angles (the
    least squares of second differences plus ``RHO`` times the distance to the
@@ -25,12 +26,17 @@ either side, within one sequence) re-solves the arm for a smooth joint path:
    distance (rad) of the angles from the target, within the joint limits.
    Every point of that parameter space puts the key point exactly on its goal,
    so contacts are untouched;
-3. steps 1-2 are repeated ``ROUNDS`` times; a window is kept only where its peak
-   joint acceleration fell.
+3. steps 1-2 run ``ROUNDS`` times; a window is kept only where its peak joint
+   acceleration fell.
 
-Frames whose key point is on the forearm, unreachable or clamped frames, and
-frames where the other hand's constraint holds on this hand (its goal depends
-on this hand as solved) stay as solved.  Each window depends on the solved
+Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
+key pair changes on the way to a contact or back (both pairs farther apart than
+``full`` hand lengths on the source) over the ramp's 2r frames.
+
+On frames whose key point is on the forearm (the styloids) only the wrist's
+flexion and deviation move, which do not move that point.  Unreachable or
+clamped frames, and frames where the other hand's constraint holds on this
+hand (its goal depends on this hand as solved), stay as solved.  Each window depends on the solved
 angles of its frames and two frames either side only (the reach
 :mod:`.incremental` accounts for).  Angles in radians, ``fps`` frames per second.
 """
@@ -40,15 +46,17 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.kinematics import forward
+from .analysis import smoothstep
 from .arms import arm_problem, subpose
+from .mapping import map_fixed, map_moving
 
 HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
-ROUNDS = 2            #: smooth target, then track it, this many times
+ROUNDS = 1            #: smooth target, then track it, this many times
 RHO = 0.05            #: weight of the current angles against second differences
 LAMBDA = 2.0          #: G given up per rad^2 of distance from the smooth target
 STEP0 = 4.0           #: first compass step, degrees (swivel: half of it)
-MIN_STEP = 0.05       #: the compass search stops below this step, degrees
-ITERS = 60
+MIN_STEP = 0.1        #: the compass search stops below this step, degrees
+ITERS = 30
 
 
 def joint_acc(q, seg, fps):
@@ -64,15 +72,17 @@ def joint_acc(q, seg, fps):
 
 
 def windows(spike, free, seg, half):
-    """(first, last) frame ranges within ``half`` frames of a spike, cut to the spike's
-    sequence, merged where they touch within one sequence; only those holding a free
-    frame.  ``seg`` must be non-decreasing (clips laid end to end)."""
+    """(first, last) frame ranges within ``half`` frames (an int, or (N,) per frame) of a
+    spike, cut to the spike's sequence, merged where they touch within one sequence;
+    only those holding a free frame.  ``seg`` must be non-decreasing (clips laid end to
+    end)."""
     N = spike.size
+    half = np.broadcast_to(half, (N,))
     cover = np.zeros(N, bool)
     for t in np.nonzero(spike)[0]:
         s0 = int(np.searchsorted(seg, seg[t], "left"))
         s1 = int(np.searchsorted(seg, seg[t], "right")) - 1
-        cover[max(t - half, s0):min(t + half, s1) + 1] = True
+        cover[max(t - int(half[t]), s0):min(t + int(half[t]), s1) + 1] = True
     out = []
     edges = np.flatnonzero(np.diff(np.r_[0, cover.astype(np.int8), 0]))
     for a, b in zip(edges[::2], edges[1::2] - 1):
@@ -121,10 +131,13 @@ def _scores(prob, X, target, lam):
     return soft, np.where(ok, Gp - lam * dev, -np.inf)
 
 
-def track(prob, x, target, lam=LAMBDA, iters=ITERS, step0=STEP0, min_step=MIN_STEP):
+def track(prob, x, target, lam=None, iters=None, step0=None, min_step=None):
     """Compass search from x (n, 4) (rotvec, psi) per problem towards the joint angles
     ``target`` (n, 7): the best feasible point visited by G less the guards' cost less
     ``lam`` x squared distance (the start where none beats it)."""
+    lam = LAMBDA if lam is None else lam
+    iters, min_step = ITERS if iters is None else iters, MIN_STEP if min_step is None else min_step
+    step0 = STEP0 if step0 is None else step0
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
@@ -150,6 +163,15 @@ def track(prob, x, target, lam=LAMBDA, iters=ITERS, step0=STEP0, min_step=MIN_ST
         bx[act[better]] = X[better, kh[better]]
         bs[act[better]] = hrd[r, kh][better]
     return bx
+
+
+def half_widths(acc, limit, fps):
+    """(N,) frames either side of each frame that a window about it spans: a jump
+    spread with a raised cosine over n frames peaks at 4.93 x jump / (n dt)^2, so
+    ``acc`` (rad/s^2) comes under ``limit`` over n = sqrt(4.93 acc / limit) frames;
+    half of that plus 2, at most ``HALF_WINDOW`` seconds."""
+    n = np.sqrt(4.93 * np.maximum(acc, 0.0) / limit)
+    return np.minimum(np.ceil(n / 2) + 2, max(int(round(HALF_WINDOW * fps)), 1)).astype(np.int64)
 
 
 WRIST = slice(5, 7)     #: wrist flexion and deviation among the arm's seven DOF
@@ -213,8 +235,8 @@ def smooth_arm(job, side):
     chain = job.ctx.chains_t[side]
     q = job.q_out[:, chain.dof_idx]
     var = movable(job, side)
-    acc = joint_acc(q, seg, job.fps)
-    wins = windows(acc > np.radians(st.joint_acc), var.any(1), seg, max(int(round(HALF_WINDOW * job.fps)), 1))
+    acc, limit = joint_acc(q, seg, job.fps), np.radians(st.joint_acc)
+    wins = windows(acc > limit, var.any(1), seg, half_widths(acc, limit, job.fps))
     if not wins:
         return
     d = job.diag[side]
@@ -244,3 +266,69 @@ def smooth_joints(job):
     if job.ctx.settings.joint_acc > 0 and job.N >= 3:
         for side in "rl":
             smooth_arm(job, side)
+
+
+def _pair(job, rel):
+    """(key_a, key_b) per frame of relation ``rel``."""
+    t = job.tracks[rel]
+    return t.key_a, t.key_b
+
+
+def _mapped(job, side, rel, a, b, f):
+    """The goal (n, 3) relation ``rel`` gives side's key point on frames f for the pair
+    (a, b) (n,) before blending by the weight, and that key point (n,)."""
+    Ps, Pd = job.Ps.points, job.P_dir.points
+    if rel == "hands":
+        t1, t2 = map_moving(Ps[f, a], Ps[f, b], Pd[f, a], Pd[f, b])
+        return (t1, a) if side == "r" else (t2, b)
+    t1, _ = map_fixed(Ps[f, a], Ps[f, b], Pd[f, b])
+    return t1, a
+
+
+def ease_switches(job):
+    """Where a hand's key pair changes on the approach or the way back (both pairs
+    farther apart on the source than ``full`` hand lengths), spread the jump of its
+    goal over up to 2r frames (in place on ``job.goals`` and ``job.moved``).
+
+    The correction a constraint gives the hand is ``c = goal - direct position`` of the
+    key point; at a switch it jumps by ``D = c_old - c_new`` (the old pair's correction
+    on the frame against the new one's).  The goal is moved by the sum over the
+    switches before it of D x (1 - smoothstep) over the 2r frames after each, cut where
+    the relation ends or its pair comes within ``full``.  ``eased`` (N,) marks the
+    frames moved."""
+    n = 2 * job.ramp_frames
+    N, st = job.N, job.ctx.settings
+    far = st.full * job.ctx.hand_length
+    Pd, Ps = job.P_dir.points, job.Ps.points
+    i = np.arange(N)
+    for s in "rl":
+        g = job.goals[s]
+        g["eased"] = np.zeros(N, bool)
+        if n == 0 or N < 2:
+            continue
+        rel, k, w = g["rel"], g["k"], g["w"]
+        ok = (w > 0) & ~g["fixed_to_other"] & (k >= 0)
+        pa, pb = np.full(N, -1), np.full(N, -1)
+        for r in ("hands", f"{s}-head"):
+            m = rel == r
+            a, b = _pair(job, r)
+            pa[m], pb[m] = a[m], b[m]
+            ok &= ~(m & job.tracks[r].pinned)
+        ok &= np.linalg.norm(Ps[i, np.maximum(pa, 0)] - Ps[i, np.maximum(pb, 0)], axis=1) > far
+        same = np.r_[False, (rel[1:] == rel[:-1]) & (job.seg[1:] == job.seg[:-1])]
+        switch = np.flatnonzero(ok & np.r_[False, ok[:-1]] & same & ((pa != np.roll(pa, 1)) | (pb != np.roll(pb, 1))))
+        if switch.size == 0:
+            continue
+        off = np.zeros((N, 3))
+        for t in switch:
+            old, ko = _mapped(job, s, rel[t], pa[t - 1:t], pb[t - 1:t], np.array([t]))
+            D = w[t] * (old[0] - Pd[t, ko[0]]) - (g["goal"][t] - Pd[t, k[t]])
+            m = 1
+            while m < n and t + m < N and ok[t + m] and same[t + m]:
+                m += 1
+            off[t:t + m] += D * (1.0 - smoothstep(np.arange(1, m + 1) / (n + 1)))[:, None]
+            g["eased"][t:t + m] = True
+        g["goal"] = g["goal"] + off
+        moved = np.flatnonzero(g["eased"])
+        moved = moved[np.linalg.norm(g["goal"][moved] - Pd[moved, k[moved]], axis=1) > 1e-9]
+        job.moved[s] = np.union1d(job.moved[s], moved)

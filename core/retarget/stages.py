@@ -32,10 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .analysis import RELATIONS, analyse, frame_relations
+from .analysis import RELATIONS, analyse, frame_relations, relation_weights
 from .arms import intrusion, solve_arm, subpose
 from .contacts import do_no_harm, finger_contacts
-from .continuity import smooth_joints
+from .continuity import ease_switches, smooth_joints
 from .fingerik import point_digit, solve_finger
 from .goals import blend_to_direct, hand_goals, held_goals
 from .guards import chest_goals
@@ -115,8 +115,7 @@ def analysis(job):
     if st.target_proximity:
         # a relation is also a constraint where the direct copy brings the target's
         # points close although the source's are not (a big head, narrow shoulders)
-        extra = {rel: t.weight for rel, t in analyse(job.P_dir.points, ctx.target_hand_length,
-                                                     st.secondary_threshold, st.influence, st.full).items()}
+        extra = relation_weights(job.P_dir.points, ctx.target_hand_length, st.influence, st.full)
     if st.avoid_head:
         intr = intrusion(ctx, job.Ps, job.P_dir)
         for side in "rl":
@@ -146,9 +145,12 @@ def pins(job):
 
 def goals(job):
     """Each hand's key point and goal; the frames whose goal moved from the direct copy
-    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``)."""
+    (with ``avoid_torso``, also those whose direct copy is in the chest: ``out_of_chest``;
+    with ``joint_acc``, goals eased across key-pair switches on the approach)."""
     job.goals = hand_goals(job.tracks, job.Ps.points, job.P_dir.points)
     job.moved = blend_to_direct(job.goals, job.P_dir.points)
+    if job.ctx.settings.joint_acc > 0:
+        ease_switches(job)
     N = job.N
     chest = {s: np.zeros(N, bool) for s in "rl"}
     if job.ctx.settings.avoid_torso:
@@ -209,10 +211,10 @@ def _solve_frames(job, s, frames, P_before):
             d["G"][fr], d["G_terms"][fr] = sol.G, sol.terms
             d["unreachable"][fr], d["clamped"][fr] = sol.unreachable, sol.clamped
             d["solved"][fr] = True
-            job.arm_x[s][fr] = np.c_[sol.rotvec, sol.psi]
+            job.arm_x[s][fr] = np.concatenate([sol.rotvec, sol.psi[:, None]], 1)
             if job.trace is not None and sol.chain_elbow is not None:
                 job.trace[s]["chain_elbow"][fr], job.trace[s]["hard"][fr] = sol.chain_elbow, sol.hard
-            prev = (fr[-1], sol.E[-1].copy(), np.r_[sol.rotvec[-1], sol.psi[-1]])
+            prev = (fr[-1], sol.E[-1].copy(), np.concatenate([sol.rotvec[-1], [sol.psi[-1]]]))
             if state is not None and fr[-1] == N - 1:
                 state[s] = prev[1:]
         yield
