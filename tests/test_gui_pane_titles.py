@@ -27,7 +27,7 @@ def title_clearance(w) -> list:
         a = vp.actors[role]
         ren = a.renderer
         _j, lo, hi = next(r for r in a.body.ranges if r[0] == JOINT_INDEX["skullbase"])
-        xyz = np.asarray(a.body._xyz[lo:hi])
+        xyz = np.asarray(a.body.mesh.points)[lo:hi]       # the full body, posed in place
         top = xyz[np.argmax(xyz[:, 1])]
         ren.SetWorldPoint(*top, 1.0)
         ren.WorldToDisplay()
