@@ -17,7 +17,7 @@ import numpy as np
 from ..model.characters import get_character
 from ..model.clip import CONTACT_CLASSES
 from .contacts import KINDS, prf
-from .metrics import DEFAULT_INFLUENCE, source_side
+from .metrics import DEFAULT_INFLUENCE, constants, source_side
 from .recognizer import REJECT, STEP, Recognizer
 
 FORMAT = "signretarget-evaluation"
@@ -167,26 +167,34 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
     ``progress(message)`` is called before each stage when given.  When the
     engine's :func:`retarget` cannot be imported, "after" is ``None`` for every
     target and ``engine.error`` says why.  ``workers`` > 1 runs the sides (before
-    and after of each target, :mod:`.sides`) over that many processes; the
-    result is the same.
+    and after of each target and the standard clips on the source, :mod:`.sides`) over
+    that many processes; the result is the same.  ``timing`` in the result: wall
+    seconds, CPU seconds of all processes (this one and its workers) and per stage.
     """
-    from .sides import Shared, run_sides
-    t0 = time.perf_counter()
+    from .sides import Clock, Shared, run_sides
+    t0, cpu0, kids0 = time.perf_counter(), time.process_time(), _children_cpu()
+    clock = Clock()
     say = progress or (lambda m: None)
     source = get_character(library.character)
-    clips = [c for _, c in library.clips()]
+    with clock("library"):
+        clips = [c for _, c in library.clips()]
     if not clips:
         from ..errors import SignRetargetError
         raise SignRetargetError(f"library {library.folder} has no words")
     say(f"recognizer: {len(clips)} words on {source.name}")
-    rec = Recognizer(clips, source)
-    joe = rec.recognize_many(clips, source)
+    with clock("recognizer"):
+        rec = Recognizer(clips, source)
     say(f"source side: {len(clips)} words on {source.name}")
-    shared = Shared(clips=clips, source=source, rec=rec,
-                    srcs=[source_side(c, source, influence) for c in clips])   # once, for every target
+    with clock("source side"):
+        k = constants(source)
+        shared = Shared(clips=clips, source=source, rec=rec,
+                        srcs=[source_side(c, source, influence, k) for c in clips])   # once, for every target
     targets = [get_character(t) for t in targets]
-    jobs = [(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
+    jobs = ([(t, "after") for t in targets] + [(t, "before") for t in targets]   # the longer first
+            + [(source, "standard")])
     sides = {(r["name"], r["when"]): r for r in run_sides(jobs, shared, workers, say)}
+    standard = sides[source.name, "standard"]["recognized"]
+    timing = _timing(clock.cpu, sides.values(), t0, cpu0, kids0, workers)
     errors = [r["engine_error"] for r in sides.values() if r.get("engine_error")]
     engine_error = errors[0] if errors else None
     out_targets, per_word = [], {c.gloss: {} for c in clips}
@@ -212,12 +220,47 @@ def evaluate_library(library, targets=DEFAULT_TARGETS, influence: float = DEFAUL
         "settings": {"influence_hand_lengths": influence, "recognizer_reject": REJECT,
                      "recognizer_step": STEP},
         "engine": {"available": engine_error is None, "error": engine_error},
-        "standard_recognition_rate": sum(r.word == c.gloss for r, c in zip(joe, clips)) / len(clips),
+        "standard_recognition_rate": sum(standard) / len(clips),
         "targets": out_targets,
         "words": [{"gloss": c.gloss, "meaning": c.meaning, "contact_class": c.contact_class,
                    "file": c.path, "results": per_word[c.gloss]} for c in clips],
         "seconds": time.perf_counter() - t0,
+        "timing": timing,
     }
+
+
+def _children_cpu():
+    """CPU seconds of this process's finished child processes (None where unknown)."""
+    try:
+        import resource
+    except ImportError:          # Windows has no resource module
+        return None
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def _timing(main_cpu, sides, t0, cpu0, kids0, workers) -> dict:
+    """``timing`` of the result: wall seconds, CPU seconds per stage (this process's stages
+    and the sides'), and the CPU seconds of all processes (this one and its workers)."""
+    stages, workers_cpu = dict(main_cpu), 0.0
+    for r in sides:
+        workers_cpu += r.get("worker_cpu_s", 0.0)
+        for k, v in (r.get("cpu") or {}).items():
+            stages[k] = stages.get(k, 0.0) + v
+    kids = _children_cpu()
+    kids = kids - kids0 if kids is not None and kids0 is not None else 0.0
+    total = time.process_time() - cpu0 + max(kids, workers_cpu)     # forked workers are children
+    return {"wall_s": time.perf_counter() - t0, "cpu_s": total, "workers": workers,
+            "stages_cpu_s": {k: round(v, 3) for k, v in stages.items()}}
+
+
+#: confusions listed per contact class in the table (all of them are in the JSON and HTML)
+TABLE_CONFUSIONS = 12
+
+
+def _listed(items) -> str:
+    more = len(items) - TABLE_CONFUSIONS
+    return ", ".join(items[:TABLE_CONFUSIONS]) + (f" and {more} more" if more > 0 else "")
 
 
 def table(result: dict) -> str:
@@ -287,6 +330,6 @@ def table(result: dict) -> str:
             conf = (t[when] or {}).get("confusions") or {}
             if conf:
                 lines.append(f"{t['name']} {when}: " + "; ".join(
-                    f"{cc}: " + ", ".join(f"{g}->{w or 'rejected'}" for g, w in sorted(d.items()))
+                    f"{cc}: " + _listed([f"{g}->{w or 'rejected'}" for g, w in sorted(d.items())])
                     for cc, d in sorted(conf.items())))
     return "\n".join(lines)
