@@ -157,7 +157,7 @@ def test_pane_titles_are_handed_to_vtk_only_when_changed(make_window, qtbot):
     vp = w.viewport
     vp.set_title("direct", "Lisa: direct copy")
     assert vp.title("direct") == "Lisa: direct copy"
-    t = vp.titles[1]
+    t = vp.titles[1].actor
     stamp = t.GetMTime()
     vp.set_title("direct", "Lisa: direct copy")
     assert t.GetMTime() == stamp
