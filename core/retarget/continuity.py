@@ -14,8 +14,8 @@ still jump from one frame to the next, by three mechanisms (docs/retargeting.md)
 
 This stage finds the frames whose arm joint acceleration is above
 ``settings.joint_acc`` (deg/s^2), and around each (:func:`half_widths`, at most
-``HALF_WINDOW`` seconds on either side, within one sequence) re-solves the arm
-for a smooth joint path:
+``HALF_WINDOW`` seconds on either side, within one sequence; windows up to
+``MERGE_GAP`` frames apart are one) re-solves the arm for a smooth joint path:
 
 1. a smooth target path: the Whittaker smoother of the current angles (the
    least squares of second differences plus ``RHO`` times the distance to the
@@ -31,6 +31,11 @@ for a smooth joint path:
    than ``full`` on the source) take the smooth path itself, their key point off
    its goal (``joint_released``); a window is kept only where its peak joint
    acceleration fell.
+
+The compass search scores the guards' cost; the frames it does not search (the
+wrist-only ones below, the released ones) are checked against the same cost
+afterwards, and keep their solved pose (released: their tracked pose) where
+their new one would put the hand or forearm deeper into the head or chest.
 
 Before the arm IK, :func:`ease_switches` spreads the jump of a hand's goal where its
 key pair changes on the way to a contact or back (both pairs farther apart than
