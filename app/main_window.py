@@ -323,8 +323,8 @@ class MainWindow(QMainWindow):
         pending = self.opener.pending
         if pending is not None and pending.gloss == entry.gloss:
             return
-        self._drop_opening()
-        if not self.editing.confirm_discard():
+        self._drop_opening(keep_answer=True)
+        if not self.editing.confirm_discard(defer=True):
             self.browser.mark_open(self.browser.open_gloss)
             return
         if not self.opener.request(self.library, entry):
@@ -335,10 +335,13 @@ class MainWindow(QMainWindow):
         pending = self.opener.pending
         return pending.gloss if pending is not None else ""
 
-    def _drop_opening(self) -> None:
-        """Forget the word being read, if any (and its "Opening..." message)."""
+    def _drop_opening(self, keep_answer: bool = False) -> None:
+        """Forget the word being read, if any (and its "Opening..." message); a "Discard"
+        given for it is taken back unless ``keep_answer`` (another word replaces it)."""
         if self.opener.cancel():
             self.statusBar().clearMessage()
+            if not keep_answer:
+                self.editing.keep_edits()
 
     def _word_read(self, entry, clip) -> None:
         """A word requested by :meth:`open_entry` was read: show it."""
@@ -350,6 +353,7 @@ class MainWindow(QMainWindow):
     def _word_failed(self, entry, exc) -> None:
         """A word could not be read: say so; the word on show stays, selected."""
         self.statusBar().clearMessage()
+        self.editing.keep_edits()
         self.browser.mark_open(self.browser.open_gloss)
         self.error(exc)
 

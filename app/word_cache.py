@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import threading
 from collections import OrderedDict, deque
+from pathlib import Path
 
 from core.model.characters import STANDARD
 
@@ -30,6 +31,10 @@ def _stamp(path) -> tuple:
     return str(path), st.st_mtime_ns, st.st_size
 
 
+def _same_folder(a, b) -> bool:
+    return a is not None and b is not None and Path(a.folder) == Path(b.folder)
+
+
 class WordCache:
     """Clips of one library read ahead off the GUI thread; see the module docstring."""
 
@@ -43,10 +48,12 @@ class WordCache:
         self._reading = False   # a reading thread runs or is starting (under the lock)
 
     def set_library(self, library) -> None:
-        """Read ahead the words of ``library`` (``None``: stop)."""
+        """Read ahead the words of ``library`` (``None``: stop).  The same library read
+        again (after a save into it) keeps the clips whose files are unchanged."""
         with self._lock:
+            if not _same_folder(library, self._library):
+                self._clips.clear()
             self._library = library
-            self._clips.clear()
             self._queue = deque(library.entries[:MAX_WORDS] if library is not None else ())
             start = library is not None and not self._reading
             self._reading = self._reading or start

@@ -82,11 +82,13 @@ class WordOpener(QObject):
         return True
 
 
-def wait_opened(qapp, window, timeout_s: float = 30.0) -> bool:
+def wait_opened(qapp, window, timeout_s: float = 30.0) -> None:
     """Run ``qapp``'s events until ``window`` has no word being read (for scripts and
-    benchmarks that drive the window); False if it still has one after ``timeout_s``."""
+    benchmarks that drive the window); TimeoutError if it still has one after
+    ``timeout_s`` (a script must not go on with the previous word on show)."""
     t_end = time.perf_counter() + timeout_s
     while window.opening() and time.perf_counter() < t_end:
         qapp.processEvents()
         time.sleep(0.005)
-    return not window.opening()
+    if window.opening():
+        raise TimeoutError(f"{window.opening()} was still being read after {timeout_s:g} s")

@@ -167,3 +167,55 @@ def test_closing_while_a_word_is_read_applies_nothing(qtbot, small_library, cold
     qtbot.wait(200)
     assert opened == [] and w.clip is None
     w.deleteLater()
+
+
+def test_discard_then_a_broken_word_keeps_the_edits_unsaved(editing_window, qtbot, small_library,
+                                                            cold, open_word):
+    """'Discard' for a word that then cannot be read takes nothing away: the edits stay,
+    still unsaved (asked about on close), with their recovery file."""
+    w = editing_window
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    ed.autosave_now()
+    small_library.clip_path(small_library.entry("EYE")).write_text('{"format": "signretarget-clip"')
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Discard, seen)
+    w.browser.select("EYE")
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
+    assert "HUMAN" in seen[0]
+    assert w.clip.gloss == "HUMAN" and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
+    assert ed.doc.modified and w.isWindowModified()
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
+    assert not ed.confirm_discard()                  # still asked: the edits were not dropped
+    assert len(seen) == 2
+
+
+def test_discard_then_the_word_opens_without_asking_again(editing_window, qtbot, small_library,
+                                                          cold, open_word):
+    w = editing_window
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Discard, seen)
+    w.browser.select("EYE")
+    qtbot.waitUntil(lambda: w.clip.gloss == "EYE", timeout=20000)
+    assert len(seen) == 1 and not ed.doc.modified and not w.isWindowModified()
+
+
+def test_a_save_into_the_library_keeps_the_words_read_ahead(editing_window, qtbot, small_library,
+                                                            open_word):
+    w = editing_window
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    entry = small_library.entry("FIGHT")
+    qtbot.waitUntil(lambda: w.words.get(w.library, entry) is not None, timeout=20000)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    assert ed.save()
+    assert w.words.get(w.library, w.library.entry("FIGHT")) is not None
+    w.browser.select("FIGHT")
+    assert w.clip.gloss == "FIGHT" and not w.opening()

@@ -80,6 +80,7 @@ class EditingController(QObject):
         self.w = window
         self.doc = None
         self._incoming = None
+        self._discard_agreed = False   # Discard answered for a word still being read
         self._rid = recovery.new_id()
         self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
         self._autosave.timeout.connect(self.autosave_now)
@@ -177,6 +178,7 @@ class EditingController(QObject):
     def clip_opened(self, clip, source) -> None:
         """The window shows a new clip: make it the document (called by ``set_clip``)."""
         self._drop_recovery()
+        self._discard_agreed = False
         doc, self._incoming = self._incoming, None
         if doc is None:
             library = ""
@@ -205,6 +207,7 @@ class EditingController(QObject):
 
     def _on_stack(self, cmd, kind) -> None:
         if kind != "clean":
+            self._discard_agreed = False     # an edit after "Discard" is asked about again
             self._show_edit()
             if not self._autosave.isActive():
                 self._autosave.start()
@@ -336,6 +339,7 @@ class EditingController(QObject):
         self._drop_recovery()
         if self.doc.library:
             self.w.library = load_library(self.doc.library)
+            self.w.words.set_library(self.w.library)
             self.w.browser.set_library(self.w.library)
         self.w.clip.path = str(path)
         self._update_actions()
@@ -400,27 +404,46 @@ class EditingController(QObject):
         """File > Export on rig...: the word on the user's own BVH rig (:mod:`.rig_export`)."""
         return self.rig_export.ask()
 
-    def confirm_discard(self) -> bool:
+    def confirm_discard(self, defer: bool = False) -> bool:
         """Before the document goes (another word, close, quit): ask to save changes.
 
-        True when it may go (saved, discarded, or nothing to save).
+        True when it may go (saved, discarded, or nothing to save).  ``defer``: the
+        document goes only later (a word still to be read), so a Discard is carried out
+        when the next document replaces this one, or by a later call; until then the
+        edits and their recovery file stay, and :meth:`keep_edits` (the word could not be
+        read) or any further edit takes the answer back.
         """
         if self.doc is None or not self.doc.modified:
             return True
+        if not self._discard_agreed:
+            answer = self._ask_save()
+            if answer == QMessageBox.Save:
+                return self.save()
+            if answer != QMessageBox.Discard:
+                return False
+            self._discard_agreed = True
+        if not defer:
+            self._discard()
+        return True
+
+    def keep_edits(self) -> None:
+        """The document stays after all (a word picked after "Discard" could not be read):
+        its edits stay unsaved, as they were."""
+        self._discard_agreed = False
+
+    def _ask_save(self):
         box = QMessageBox(QMessageBox.Warning, "Save changes?",
                           f"Save the changes to {self.doc.title} before it is closed?",
                           QMessageBox.Save | QMessageBox.Discard | QMessageBox.Cancel, self.w)
         box.setObjectName("saveChangesBox")
         box.setDefaultButton(QMessageBox.Save)
         box.exec()
-        answer = box.standardButton(box.clickedButton())
-        if answer == QMessageBox.Save:
-            return self.save()
-        if answer == QMessageBox.Discard:
-            self._drop_recovery()
-            self.doc.stack.set_clean()
-            return True
-        return False
+        return box.standardButton(box.clickedButton())
+
+    def _discard(self) -> None:
+        self._discard_agreed = False
+        self._drop_recovery()
+        self.doc.stack.set_clean()
 
     # ---- autosave and recovery ------------------------------------------------------
     def autosave_now(self) -> None:
