@@ -145,6 +145,7 @@ class Viewport(QWidget):
         self.markers_visible = False
         self._last_render = 0.0
         self._render_cost_ms = 0.0
+        self.closed = False     # close_plotter ran: nothing may reach VTK any more
         self._timer = QTimer(self)
         self._timer.setSingleShot(True)
         self._timer.timeout.connect(self.render_now)
@@ -233,7 +234,9 @@ class Viewport(QWidget):
         """The title at the top of the pane of ``role`` (handed to VTK only when it
         changes: VTK renders new text then)."""
         title = self.titles[ROLES.index(role)]
-        if title.text != text:
+        if self.closed:             # fitting measures the text in the render window: gone
+            title.text = text
+        elif title.text != text:
             title.set(text)
             self.request_render()
 
@@ -441,6 +444,8 @@ class Viewport(QWidget):
 
     def resizeEvent(self, event):
         super().resizeEvent(event)
+        if self.closed:
+            return
         self._fit()
         for t in self.titles:
             t.fit()
@@ -501,6 +506,7 @@ class Viewport(QWidget):
     def close_plotter(self) -> None:
         """Release the interactor and its render window (call before closing)."""
         self._timer.stop()
+        self.closed = True
         for a in self.actors.values():
             if a is not None:
                 a.remove()

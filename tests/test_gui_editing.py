@@ -126,3 +126,25 @@ def test_close_asks_and_cancel_keeps_the_window(win, qtbot, tmp_path):
     answer_box("saveChangesBox", QMessageBox.Cancel, qtbot, seen)
     assert not win.close()
     assert seen and win.isVisible()
+
+
+def test_an_edit_just_before_closing_does_not_reach_the_closed_viewport(qtbot, tmp_path, monkeypatch):
+    """The retargeting an edit schedules is dropped when the window closes (its timer
+    used to fire after the render window was gone and crash in VTK)."""
+    from app.main_window import MainWindow
+    monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
+    w = MainWindow(load_bundled=False)
+    w.show()
+    qtbot.waitExposed(w)
+    w.set_target("Lisa")
+    w.set_clip(sweep_clip(12))
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [dof("r_elbow_flexion")], [1.1]))
+    ed.doc.stack.set_clean()
+    ed._retarget.start()          # as an edit does when the whole clip is retargeted
+    w.close()
+    assert not ed._retarget.isActive()
+    w.viewport.set_title("retargeted", "Lisa: updating...")     # after close: no VTK call
+    assert w.viewport.title("retargeted") == "Lisa: updating..."
+    qtbot.wait(100)
+    w.deleteLater()

@@ -500,6 +500,8 @@ class EditingController(QObject):
 
     def shutdown(self) -> None:
         """The window closes after the user agreed: no recovery is left behind."""
+        self._retarget.stop()      # its timer must not reach the closed viewport
+        self._autosave.stop()
         self._drop_recovery()
         self.updater.stop()
         self.rig_export.cancel()
