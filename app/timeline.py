@@ -168,9 +168,9 @@ class Timeline(QWidget):
                 self.slider.setValue(self.n_frames - 1)
                 self.pause()
                 return
-            due %= self.n_frames
-            self.slider.setValue(due)
-            self._restart_clock()
+            laps = due // self.n_frames   # the clock runs on over the wrap: restarting it
+            self._start_frame -= laps * self.n_frames   # lost a tick's latency per loop
+            self.slider.setValue(due - laps * self.n_frames)
         elif due != self.frame:
             self.slider.setValue(due)
         self._arm()

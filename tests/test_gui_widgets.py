@@ -251,3 +251,20 @@ def test_retargeting_leaves_the_shared_thread_pool_at_normal_priority(qtbot):
         w.start()
         qtbot.waitUntil(lambda n=len(seen): len(seen) > n, timeout=10000)
     assert set(seen) == {os.getpriority(os.PRIO_PROCESS, 0)}
+
+
+def test_a_looping_timeline_keeps_its_clock_over_the_wrap(qtbot):
+    """Frame k is shown at k / fps on the wall clock, loop after loop: the wrap from the
+    last frame to the first loses no time (restarting the clock there lost a timer tick's
+    latency per loop, about 1 % of the frames of a 2 s clip)."""
+    tl = Timeline()
+    qtbot.addWidget(tl)
+    tl.set_clip(10, 30.0)
+    now = {"ms": 0.0}
+    tl._elapsed_ms = lambda: now["ms"]
+    tl.play()
+    for ms, frame in [(100.0, 3), (350.0, 0), (400.0, 2), (690.0, 0), (705.0, 1), (1010.0, 0)]:
+        now["ms"] = ms                  # a tick that comes late: 350 ms is frame 10.5, i.e. 0
+        tl._tick()
+        assert tl.frame == frame, (ms, tl.frame)
+    tl.pause()
