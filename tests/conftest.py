@@ -157,3 +157,19 @@ def small_library(tmp_path):
              (("EYE", "hand-head"), ("FIGHT", "hand-hand"), ("HESITATE", "near-miss"), ("HUMAN", "none"))]
     return write_library(tmp_path / "lib", clips, name="Test signs", character="Joe",
                          provenance={"kind": "authored"})
+
+
+def press_later(name, button, seen):
+    """Press ``button`` of the message box ``name`` once it is open (it runs modally);
+    its text is appended to ``seen``."""
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication, QMessageBox
+
+    def press():
+        for b in QApplication.topLevelWidgets():
+            if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
+                seen.append(b.text())
+                b.button(button).click()
+                return
+        QTimer.singleShot(20, press)
+    QTimer.singleShot(20, press)

@@ -3,15 +3,14 @@ the modified marker, Save / Save As / library save / retargeted / BVH, "Save cha
 
 import numpy as np
 import pytest
-from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QApplication, QMessageBox
+from PySide6.QtWidgets import QMessageBox
 
 from core.model.clip import load_clip
 from core.editing import SetKeys
 from core.model.library import load_library
 from core.model.skeleton import dof
 
-from conftest import sweep_clip
+from conftest import press_later, sweep_clip
 
 pytestmark = pytest.mark.gui
 EL = dof("r_elbow_flexion")
@@ -20,18 +19,6 @@ EL = dof("r_elbow_flexion")
 @pytest.fixture
 def win(editing_window):
     return editing_window
-
-
-def answer_box(name, button, qtbot, seen):
-    """Press ``button`` of the message box ``name`` once it is open (it runs modally)."""
-    def press():
-        for b in QApplication.topLevelWidgets():
-            if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
-                seen.append(b.text())
-                b.button(button).click()
-                return
-        QTimer.singleShot(50, press)
-    QTimer.singleShot(50, press)
 
 
 def test_edit_undo_redo_and_modified_marker(win, qtbot, tmp_path):
@@ -105,7 +92,7 @@ def test_save_changes_on_opening_another_word(win, qtbot, small_library, answer,
     ed.push(SetKeys(ed.doc, [2], [EL], [1.2]))
     seen = []
     button = {"cancel": QMessageBox.Cancel, "discard": QMessageBox.Discard, "save": QMessageBox.Save}[answer]
-    answer_box("saveChangesBox", button, qtbot, seen)
+    press_later("saveChangesBox", button, seen)
     win.browser.select("FIGHT")              # asks at once, before the word is read
     assert seen and "EYE" in seen[0]
     saved = load_library(small_library.folder).load("EYE").dof[2, EL]
@@ -123,7 +110,7 @@ def test_close_asks_and_cancel_keeps_the_window(win, qtbot, tmp_path):
     win.open_path(tmp_path / "c.sgclip")
     win.editing.push(SetKeys(win.editing.doc, [2], [EL], [1.2]))
     seen = []
-    answer_box("saveChangesBox", QMessageBox.Cancel, qtbot, seen)
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
     assert not win.close()
     assert seen and win.isVisible()
 

@@ -5,10 +5,10 @@ progress are never lost (pytest-qt under Xvfb, real library files)."""
 import threading
 
 import pytest
-from PySide6.QtCore import QTimer
-from PySide6.QtWidgets import QApplication, QMessageBox
+from PySide6.QtWidgets import QMessageBox
 
 from app import word_cache
+from conftest import press_later
 from app.error_dialog import open_error_boxes
 from core.editing import SetKeys
 from core.model.skeleton import dof
@@ -45,18 +45,6 @@ def shown(w) -> tuple:
     return (w.clip.gloss if w.clip else None, w.clip.n_frames if w.clip else None,
             w.editing.doc.clip.gloss if w.editing.doc else None, w.timeline.n_frames,
             w.viewport.poses["source"].points.shape[0] if w.clip else None)
-
-
-def press_later(name, button, seen):
-    """Press ``button`` of the message box ``name`` once it is open (it runs modally)."""
-    def press():
-        for b in QApplication.topLevelWidgets():
-            if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
-                seen.append(b.text())
-                b.button(button).click()
-                return
-        QTimer.singleShot(20, press)
-    QTimer.singleShot(20, press)
 
 
 def test_a_word_not_read_ahead_opens_in_a_worker_all_at_once(make_window, qtbot, small_library, cold,
