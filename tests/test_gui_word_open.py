@@ -66,7 +66,9 @@ def test_a_word_not_read_ahead_opens_in_a_worker_all_at_once(make_window, qtbot,
     assert [g for g, _ in opened] == ["EYE"]
     n = small_library.load(small_library.entry("EYE")).n_frames
     assert opened[0][1] == ("EYE", n, "EYE", n, n)   # clip, document, timeline and panes together
-    assert w.browser.tree.currentItem().text(0) == "EYE" and w.statusBar().currentMessage() == ""
+    assert w.browser.tree.currentItem().text(0) == "EYE"
+    # "Opening EYE..." is gone; the word's own retarget may already have said it finished
+    assert w.statusBar().currentMessage() in ("", "Retargeting finished")
 
 
 def test_the_latest_request_wins(make_window, qtbot, small_library, cold):
