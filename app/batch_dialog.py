@@ -163,7 +163,6 @@ class BatchDialog(QDialog):
         self.worker.yielded.connect(self._on_progress)
         self.worker.returned.connect(self._on_returned)
         self.worker.errored.connect(self._on_error)
-        self.worker.aborted.connect(self._on_aborted)
         self.worker.finished.connect(self._on_finished)
         self.worker.start()
 
@@ -179,12 +178,15 @@ class BatchDialog(QDialog):
         self.open_button.setMenu(menu if len(self.written) > 1 else None)
 
     def cancel(self) -> None:
-        """Cancel a running batch (nothing half-written remains); else close."""
+        """Cancel a running batch (nothing half-written remains); else close.
+
+        The batch polls ``should_stop`` and ends itself in its thread, its processes
+        shut down and its staging folder removed; aborting the worker instead would
+        leave the generator suspended for the garbage collector to end, on any thread."""
         if self.state != "running":
             self.reject()
             return
         self._stop = True
-        self.worker.quit()
         self.status.setText("Cancelling...")
 
     def _browse(self):
@@ -207,10 +209,6 @@ class BatchDialog(QDialog):
             self.progress.setValue(1000)
             self.status.setText("Done: " + ", ".join(str(p) for p in self.written))
 
-    def _on_aborted(self):
-        self.state = "cancelled"
-        self.status.setText(f"Cancelled; {len(self.written)} complete libraries written.")
-
     def _on_error(self, exc):
         self.state = "failed"
         if isinstance(exc, ImportError):
@@ -230,7 +228,6 @@ class BatchDialog(QDialog):
         """Closing the dialog cancels a running batch first."""
         if self.state == "running" and self.worker is not None:
             self._stop = True
-            self.worker.quit()
             try:
                 self.worker.await_workers(5000)
             except RuntimeError:  # still inside one clip; it stops at its next step

@@ -74,13 +74,16 @@ def batch_steps(library, source, targets, out_dir, method="paper", settings=None
     with tempfile.TemporaryDirectory(prefix="signretarget-batch-") as stage:
         gen = run_batch(library, targets, stage, source=source, settings=settings, workers=workers,
                         should_stop=should_stop)
-        while True:
-            try:
-                done, _, message = next(gen)
-            except StopIteration as stop:
-                staged = stop.value
-                break
-            yield done, total, message, []
+        try:
+            while True:
+                try:
+                    done, _, message = next(gen)
+                except StopIteration as stop:
+                    staged = stop.value
+                    break
+                yield done, total, message, []
+        finally:
+            gen.close()      # its processes end before their staging folder is removed
         if len(staged) < len(targets):
             return []
         written = []

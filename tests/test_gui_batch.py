@@ -1,5 +1,8 @@
 """Batch retargeting: complete libraries with provenance; cancel leaves nothing half-written."""
 
+import multiprocessing
+import tempfile
+
 import pytest
 
 from app.batch_dialog import BatchDialog
@@ -70,8 +73,11 @@ def long_library(tmp_path):
     return write_library(tmp_path / "long", clips, name="Long", character="Joe")
 
 
-def test_dialog_cancelled_halfway_leaves_no_half_written_library(qtbot, long_library, tmp_path):
+def test_dialog_cancelled_halfway_leaves_no_half_written_library(qtbot, long_library, tmp_path, monkeypatch):
     out = tmp_path / "batch"
+    scratch = tmp_path / "scratch"          # where the batch stages its clips (tempfile's folder)
+    scratch.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(scratch))
     dlg = BatchDialog(long_library, get_character("Joe"), str(out))
     qtbot.addWidget(dlg)
     dlg.method.setCurrentIndex(dlg.method.findData("paper"))
@@ -91,6 +97,11 @@ def test_dialog_cancelled_halfway_leaves_no_half_written_library(qtbot, long_lib
     libs = assert_only_complete_libraries(out, 4) if out.exists() else []
     assert len(libs) < n_targets
     assert [p.name for p in libs] == sorted(p.name for p in dlg.written)
+    # the cancelled batch ended in its own thread: its processes are gone and its staging
+    # folder removed before it said so (it used to be left to the garbage collector, which
+    # removed the folder while the processes still wrote into it)
+    assert multiprocessing.active_children() == []
+    assert list(scratch.iterdir()) == []
 
 
 def test_dialog_runs_to_the_end(qtbot, small_library, tmp_path):
