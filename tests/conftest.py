@@ -3,6 +3,7 @@
 import gc
 import os
 import weakref
+from pathlib import Path
 
 os.environ.setdefault("QT_API", "pyside6")
 
@@ -11,6 +12,24 @@ import pytest
 
 from core.model.clip import Clip
 from core.model.skeleton import N_DOF, dof
+
+
+#: the project's shared third-party BVH files: ``../shared`` beside the checkout (CI's clone
+#: and the worktrees), else the project's own shared folder
+THIRD_PARTY_BVH = Path(__file__).resolve().parents[2] / "shared" / "data" / "third_party_bvh"
+if not THIRD_PARTY_BVH.is_dir():
+    THIRD_PARTY_BVH = Path("/work/shared/data/third_party_bvh")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _engine_compiled():
+    """Compile the engine's numba kernels once, before the first test (a second or two when
+    they are in their disk cache).  A fresh checkout compiles them for up to a minute on a
+    loaded 2-core machine: no test's wait for a retargeting (a worker, a live pose, a
+    subprocess) may have to absorb that, whatever order the tests run in."""
+    from core.retarget import kernel
+    if kernel.backend() == "numba":
+        kernel.warm_up()
 
 
 @pytest.fixture(scope="session")
@@ -71,7 +90,7 @@ def make_window(qtbot):
         w = MainWindow(load_bundled=load_bundled)
         qtbot.addWidget(w)
         w.show()
-        qtbot.waitExposed(w)
+        qtbot.waitExposed(w, timeout=20000)
         made.append(w)
         return w
     yield make
@@ -90,7 +109,7 @@ def editing_window(qtbot, tmp_path, monkeypatch):
     monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
     w = MainWindow(load_bundled=False)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     yield w
     if w.editing.doc is not None:
         w.editing.doc.stack.set_clean()

@@ -1,7 +1,5 @@
 """The two real third-party BVH files: loading, bvhio cross-check, characters and motion import."""
 
-from pathlib import Path
-
 import bvhio
 import numpy as np
 import pytest
@@ -16,9 +14,9 @@ from core.model.clip import load_clip
 from core.model.kinematics import forward, limit_violations
 from core.model.skeleton import DOF_INDEX, JOINT_INDEX
 
-SHARED = Path(__file__).resolve().parents[2] / "shared" / "data" / "third_party_bvh"
-if not SHARED.is_dir():  # a checkout elsewhere (CI): the project's shared folder
-    SHARED = Path("/work/shared/data/third_party_bvh")
+from conftest import THIRD_PARTY_BVH
+
+SHARED = THIRD_PARTY_BVH
 MIXAMO = SHARED / "test_freebvh.bvh"
 MOCAPBANK = SHARED / "test_mocapbank.bvh"
 FILES = {"mixamo": MIXAMO, "mocapbank": MOCAPBANK}

@@ -10,16 +10,16 @@ from app.error_dialog import open_error_boxes
 from app.main_window import ENGINE_MISSING, MainWindow
 from core.model.characters import get_character
 
-from conftest import sweep_clip
+from conftest import THIRD_PARTY_BVH, sweep_clip
 
-BVH = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")
+BVH = THIRD_PARTY_BVH / "test_freebvh.bvh"
 pytestmark = pytest.mark.gui
 
 
 def test_starts_on_the_bundled_library_even_when_empty(make_window, qtbot):
     w = make_window(load_bundled=True)
     qtbot.waitUntil(lambda: w.browser.title.text() != "No library" or w.browser.empty_hint.isVisible(),
-                    timeout=3000)
+                    timeout=20000)
     assert open_error_boxes() == []
     assert w.viewport.actors["source"].character.name == "Joe"
     assert w.viewport.actors["retargeted"] is not None

@@ -1,8 +1,6 @@
 """File > Export on rig...: the open word written on a real third-party rig (pytest-qt
 under Xvfb), the same as ``signretarget retarget --target RIG.bvh --layout rig``."""
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -10,7 +8,9 @@ from core.cli import main
 from core.io import bvh as B
 from core.io.resources import library_dir
 
-RIG = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")     # a Mixamo rig, 54 joints
+from conftest import THIRD_PARTY_BVH
+
+RIG = THIRD_PARTY_BVH / "test_freebvh.bvh"     # a Mixamo rig, 54 joints
 pytestmark = [pytest.mark.gui,
               pytest.mark.skipif(not RIG.exists(), reason="the shared third-party BVH files are absent")]
 
@@ -73,7 +73,7 @@ def test_export_on_a_bad_rig_is_one_line(win, qtbot, tmp_path):
         rx.start(bad, tmp_path / "x.bvh")
     assert "bad.bvh" in str(sig.args[0]) and "\n" not in str(sig.args[0])
     assert not (tmp_path / "x.bvh").exists()
-    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
 
 
 def test_export_on_the_target_rig_reuses_only_a_result_of_the_word_as_it_is(win, qtbot):

@@ -9,6 +9,8 @@ from core.skeletons.conventions import REQUIRED, by_names, load_tables
 from core.skeletons.model import detect_mapping, read_mapping_file
 from core.skeletons.names import keys, side_of, strip_namespace
 
+from conftest import THIRD_PARTY_BVH
+
 
 @pytest.mark.parametrize("name, key", [
     ("mixamorig1:LeftHandIndex1", ("l", "handindex1")),
@@ -183,8 +185,7 @@ def test_optitrack_labels_map_with_single_letter_sides():
 
 def test_structure_alone_maps_the_real_mixamo_file_like_its_names():
     """The Mixamo file with every name replaced: the tree gives the same mapping (no eyes)."""
-    from pathlib import Path
-    path = Path("/work/shared/data/third_party_bvh/test_freebvh.bvh")
+    path = THIRD_PARTY_BVH / "test_freebvh.bvh"
     if not path.exists():
         pytest.skip("third-party BVH not available")
     named, _ = by_names(B.read_bvh(path).names)
