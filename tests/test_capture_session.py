@@ -305,7 +305,7 @@ def test_live_retargeting_takes_the_newest_pose_for_every_target():
         for k in range(1, 31):
             live.offer(LivePose(motion.dof_at(0.05 * k), "glove", k, 0, 0))
             time.sleep(0.002)
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 60      # the first poses may wait for the engine to compile
         while time.monotonic() < deadline and not any(s == 30 for _, s, _ in results):
             time.sleep(0.02)
     finally:

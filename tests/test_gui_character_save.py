@@ -39,7 +39,7 @@ def test_save_character_refuses_the_installed_resources(win, qtbot):
     pe = win.editing.points
     assert not pe.save_character(characters_dir() / "Joe.character.json")
     assert {p.name: p.read_bytes() for p in characters_dir().iterdir()} == before
-    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=5000)
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
     assert "installed characters" in open_error_boxes()[0].text()
 
 

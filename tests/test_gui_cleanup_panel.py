@@ -20,7 +20,7 @@ def win(editing_window, qtbot):
     qtbot.waitUntil(lambda: w.editing.doc is not None, timeout=20000)
     w.editing.cleanup_dock.show()
     w.editing.cleanup_dock.raise_()
-    qtbot.waitExposed(w.editing.cleanup)
+    qtbot.waitExposed(w.editing.cleanup, timeout=20000)
     return w
 
 

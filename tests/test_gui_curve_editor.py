@@ -22,7 +22,7 @@ def win(editing_window, qtbot, tmp_path):
     w.open_path(tmp_path / "s.sgclip")
     w.editing.curves_dock.show()
     w.editing.curves_dock.raise_()
-    qtbot.waitExposed(w.editing.curves)
+    qtbot.waitExposed(w.editing.curves, timeout=20000)
     return w
 
 

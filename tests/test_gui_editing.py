@@ -122,7 +122,7 @@ def test_an_edit_just_before_closing_does_not_reach_the_closed_viewport(qtbot, t
     monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
     w = MainWindow(load_bundled=False)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.set_target("Lisa")
     w.set_clip(sweep_clip(12))
     ed = w.editing

@@ -22,7 +22,7 @@ def window(qtbot):
     w = MainWindow(load_bundled=False)
     qtbot.addWidget(w)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     yield w
     for box in ("_about_box", "_shortcut_box", "_guide"):
         if getattr(w, box, None) is not None:

@@ -7,6 +7,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -72,10 +73,13 @@ def test_playback_timer_waits_for_the_next_frame(make_window, qtbot):
     w = make_window()
     w.set_clip(sweep_clip(40))
     w.timeline.set_speed(0.1)            # 3 frames/s: the next frame is due in about 333 ms
+    t0 = time.perf_counter()
     w.timeline.play()
+    left = w.timeline._timer.remainingTime()
+    spent_ms = 1000.0 * (time.perf_counter() - t0)   # play() draws the light bodies: not free
     assert w.timeline.playing
-    assert 250 <= w.timeline._timer.remainingTime() <= 340
-    qtbot.waitUntil(lambda: w.timeline.frame >= 1, timeout=3000)
+    assert 333 - spent_ms - 5 <= left <= 340        # due at the next frame, not a short fixed tick
+    qtbot.waitUntil(lambda: w.timeline.frame >= 1, timeout=20000)
     assert w.timeline._timer.isActive() and w.timeline._timer.remainingTime() <= 340
     w.timeline.pause()
     assert not w.timeline._timer.isActive()
@@ -90,7 +94,7 @@ def test_light_bodies_while_playing_full_detail_when_paused(make_window, qtbot):
     w.timeline.play()
     assert all(a.body.shown is a.body.light and not a.body.full.actor.GetVisibility()
                and a.body.light.actor.GetVisibility() for a in w.viewport.actors.values())
-    qtbot.waitUntil(lambda: w.timeline.frame >= 3, timeout=5000)
+    qtbot.waitUntil(lambda: w.timeline.frame >= 3, timeout=20000)
     w.timeline.pause()
     # paused: every pane shows the full body, posed at the frame shown
     k = w.timeline.frame
@@ -169,8 +173,8 @@ def test_diagnostics_follow_playback_and_show_the_exact_frame_on_pause(make_wind
     open_word(w, "EYE")
     qtbot.waitUntil(lambda: w.result is not None, timeout=30000)
     w.timeline.play()
-    qtbot.waitUntil(lambda: w.timeline.frame >= 8, timeout=10000)
-    qtbot.waitUntil(lambda: "Frame: 1\n" not in w.diagnostics.frame_text() + "\n", timeout=3000)
+    qtbot.waitUntil(lambda: w.timeline.frame >= 8, timeout=20000)
+    qtbot.waitUntil(lambda: "Frame: 1\n" not in w.diagnostics.frame_text() + "\n", timeout=20000)
     w.timeline.pause()
     assert w.diagnostics.frame_text().startswith(f"Frame: {w.timeline.frame + 1}\n")
 

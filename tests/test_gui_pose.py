@@ -94,7 +94,7 @@ def test_arrow_keys_nudge_within_limits_and_undo(win, qtbot):
     doc = win.editing.doc
     q0 = doc.clip.dof.copy()
     win.activateWindow()
-    qtbot.waitUntil(win.isActiveWindow, timeout=5000)     # window shortcuts need the active window
+    qtbot.waitUntil(win.isActiveWindow, timeout=20000)     # window shortcuts need the active window
     plotter.setFocus()
     qtbot.keyClick(plotter, Qt.Key_Up)
     assert doc.clip.dof[FRAME, EL] == pytest.approx(q0[FRAME, EL] + np.radians(1.0))
@@ -154,7 +154,7 @@ def test_fingertip_drag_moves_the_hand_by_ik_and_ctrl_z_undoes(win, qtbot):
     lim = doc.limits
     assert np.all(doc.clip.dof[FRAME] >= lim[:, 0]) and np.all(doc.clip.dof[FRAME] <= lim[:, 1])
     win.activateWindow()
-    qtbot.waitUntil(win.isActiveWindow, timeout=5000)
+    qtbot.waitUntil(win.isActiveWindow, timeout=20000)
     qtbot.keyClick(plotter, Qt.Key_Z, Qt.ControlModifier)
     assert np.array_equal(doc.clip.dof, q0)
 

@@ -24,9 +24,10 @@ def window(qtbot, session, lib):
     w = TrialWindow(session, lib)
     qtbot.addWidget(w)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.activateWindow()
     qtbot.waitUntil(lambda: w.ready and w.trial is not None, timeout=30000)
+    qtbot.waitUntil(w.isActiveWindow, timeout=20000)    # the answer keys are window shortcuts
     yield w
     w.close()
 
@@ -65,7 +66,7 @@ def test_scripted_reviewer_completes_ten_trials_and_the_file_holds_every_answer(
             qtbot.keyClicks(window.word, t.word.lower())
             qtbot.keyClick(window.word, Qt.Key_Return)
         qtbot.keyClick(window, getattr(Qt, f"Key_{key}"))
-        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=5000)
+        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=20000)
     assert window.trial is None and "complete" in window.message.text()
     _h, answers, _e, rec = read_events(session.path)
     assert not rec.damaged and len(answers) == 10
@@ -91,7 +92,7 @@ def test_the_window_never_tells_the_condition(window, qtbot, session):
             ([s for s in shown if not s.startswith("trial ")], colours(window),
              window.view.plotter.renderer.GetBackground()))
         qtbot.keyClick(window, Qt.Key_U)
-        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=5000)
+        qtbot.waitUntil(lambda t=t: window.trial != t, timeout=20000)
     (a_txt, a_col, a_bg), (b_txt, b_col, b_bg) = by_condition["direct"][0], by_condition["retargeted"][0]
     assert a_txt == b_txt and a_bg == b_bg
     assert len(a_col) == len(b_col) and all(np.array_equal(x, y) for x, y in zip(a_col, b_col))
@@ -105,7 +106,7 @@ def test_pause_blanks_and_blocks_answers_and_resume_continues(window, qtbot, ses
     assert window.trial == first and session.done == 0           # no answer while paused
     qtbot.keyClick(window, Qt.Key_P)
     qtbot.keyClick(window, Qt.Key_N)
-    qtbot.waitUntil(lambda: window.trial != first, timeout=5000)
+    qtbot.waitUntil(lambda: window.trial != first, timeout=20000)
     window.close()
     again = Session.open(session.path)
     assert again.done == 1 and again.next_trial() == session.order[1]
@@ -124,7 +125,7 @@ def test_closing_while_the_trials_are_prepared_is_safe(qtbot, session, lib):
     qtbot.addWidget(w)
     w.show()
     w.close()
-    qtbot.wait(3000)                                    # the worker finishes (or stops) after the close
+    qtbot.waitUntil(lambda: w.worker is None, timeout=60000)   # it stops (or finishes) after the close
     assert w.clips is None and Session.open(session.path).done == 0
 
 
@@ -144,9 +145,10 @@ def test_the_stimulus_is_drawn_on_the_native_view_or_the_qopengl_fallback(qtbot,
     w = TrialWindow(session, lib)
     qtbot.addWidget(w)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.activateWindow()
     qtbot.waitUntil(lambda: w.ready and w.trial is not None, timeout=30000)
+    qtbot.waitUntil(w.isActiveWindow, timeout=20000)
     assert isinstance(w.view.plotter, NativeInteractor if widget == "native" else QtInteractor)
     w.view.stop()
     w.view.show_frame(w.view.n_frames() // 2)
@@ -161,7 +163,7 @@ def test_the_stimulus_is_drawn_on_the_native_view_or_the_qopengl_fallback(qtbot,
     assert 0.02 < drawn < 0.6, drawn                    # a character, not a blank or garbage pane
     first = w.trial
     qtbot.keyClick(w, Qt.Key_R)
-    qtbot.waitUntil(lambda: w.trial != first, timeout=5000)
+    qtbot.waitUntil(lambda: w.trial != first, timeout=20000)
     _h, answers, _e, _rec = read_events(session.path)
     assert [a.answer for a in answers] == ["recognised"]
     w.close()

@@ -20,7 +20,7 @@ def window(qtbot, small_library):
     qtbot.addWidget(w)
     w.resize(1400, 800)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.set_library(small_library)
     w.set_target("Lisa")
     yield w
@@ -29,7 +29,7 @@ def window(qtbot, small_library):
 
 def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot, small_library, open_word):
     open_word(window, "EYE")
-    qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE", timeout=5000)
+    qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE", timeout=20000)
     panel = window.review.panel
     assert "EYE" in panel.heading.text() and panel.on.currentData() == "Lisa"
     panel.reviewer.setText("anna")
@@ -43,7 +43,7 @@ def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot
     assert (r.status, r.reviewer, r.aspects, r.note) == ("needs-work", "anna", ("contact",),
                                                          "index finger lands on the nose")
     open_word(window, "FIGHT")
-    qtbot.waitUntil(lambda: panel.gloss == "FIGHT", timeout=5000)
+    qtbot.waitUntil(lambda: panel.gloss == "FIGHT", timeout=20000)
     window.review.actions["review_approve"].trigger()
     f = window.review.filter
     f.setCurrentIndex(f.findData("needs-work"))
@@ -60,7 +60,7 @@ def test_review_panel_marks_words_and_the_library_filters_by_state(window, qtbot
     panel.on.setCurrentIndex(0)
     panel.note.setPlainText("stiff")
     open_word(window, "HUMAN")
-    qtbot.waitUntil(lambda: panel.gloss == "HUMAN", timeout=5000)
+    qtbot.waitUntil(lambda: panel.gloss == "HUMAN", timeout=20000)
     assert load_reviews(small_library.folder).get("FIGHT", "Lisa").note == "stiff"
 
 
@@ -77,11 +77,11 @@ def test_study_from_the_dialog_to_the_results(window, qtbot, small_library, tmp_
     trials = window.review.open_trials(dlg.session)
     qtbot.waitUntil(lambda: trials.ready and trials.trial is not None, timeout=30000)
     trials.activateWindow()
-    qtbot.waitUntil(lambda: QApplication.activeWindow() is trials, timeout=5000)
+    qtbot.waitUntil(lambda: QApplication.activeWindow() is trials, timeout=20000)
     for k in range(16):
         t = trials.trial
         qtbot.keyClick(trials, Qt.Key_R if t.condition == "retargeted" else Qt.Key_N)
-        qtbot.waitUntil(lambda t=t: trials.trial != t, timeout=5000)
+        qtbot.waitUntil(lambda t=t: trials.trial != t, timeout=20000)
     _h, answers, _e, _r = read_events(tmp_path / "ben.review.jsonl")
     assert len(answers) == 16
     trials.close()

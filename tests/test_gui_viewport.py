@@ -19,7 +19,7 @@ def window(qtbot, small_library):
     qtbot.addWidget(w)
     w.resize(1400, 800)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.set_library(small_library)
     yield w
     w.close()
@@ -45,7 +45,7 @@ def test_word_plays_and_every_pane_shows_a_character(window, qtbot, open_word):
         frac = drawn_pixels(pane) / (pane.shape[0] * pane.shape[1])
         assert frac > 0.03, f"pane {k} looks blank ({frac:.3%} drawn)"
     window.timeline.play()
-    qtbot.waitUntil(lambda: window.timeline.frame >= 5, timeout=5000)
+    qtbot.waitUntil(lambda: window.timeline.frame >= 5, timeout=20000)
     window.timeline.pause()
     assert window.viewport.frame == window.timeline.frame
 

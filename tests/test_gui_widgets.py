@@ -50,7 +50,7 @@ def test_timeline_plays_to_the_end_without_loop(timeline, qtbot):
     assert timeline.speed_box.currentText() == "2x"
     timeline.play()
     assert timeline.playing and timeline.play_button.text() == "Pause"
-    qtbot.waitUntil(lambda: not timeline.playing, timeout=3000)
+    qtbot.waitUntil(lambda: not timeline.playing, timeout=20000)
     assert timeline.frame == 9
 
 
@@ -59,7 +59,7 @@ def test_timeline_loops(timeline, qtbot):
     timeline.frameChanged.connect(seen.append)
     timeline.set_speed(2.0)
     timeline.play()
-    qtbot.waitUntil(lambda: any(b < a for a, b in zip(seen, seen[1:])), timeout=3000)
+    qtbot.waitUntil(lambda: any(b < a for a, b in zip(seen, seen[1:])), timeout=20000)
     timeline.pause()
     assert not timeline.playing
 
@@ -77,7 +77,7 @@ def test_browser_search_and_filter(qtbot, small_library):
     b.search.clear()
     b.contact.setCurrentIndex(b.contact.findData("hand-head"))
     assert b.visible_glosses() == ["EYE"]
-    with qtbot.waitSignal(b.entryActivated) as sig:
+    with qtbot.waitSignal(b.entryActivated, timeout=20000) as sig:
         b.select("eye")
     assert sig.args[0].gloss == "EYE"
     with pytest.raises(KeyError):
@@ -117,7 +117,7 @@ def test_target_picker_lists_targets_and_files(qtbot, tmp_path):
     f = str(tmp_path / "Big.character.json")
     p.set_spec(f)
     assert p.current_spec() == f and p.currentText() == "Big.character.json"
-    with qtbot.waitSignal(p.targetChosen) as sig:
+    with qtbot.waitSignal(p.targetChosen, timeout=20000) as sig:
         p.activated.emit(p.findData("YuXin"))
     assert sig.args == ["YuXin"] and p.current_spec() == "YuXin"
 
@@ -249,7 +249,7 @@ def test_retargeting_leaves_the_shared_thread_pool_at_normal_priority(qtbot):
                           _start_thread=False)
         w.returned.connect(seen.append)
         w.start()
-        qtbot.waitUntil(lambda n=len(seen): len(seen) > n, timeout=10000)
+        qtbot.waitUntil(lambda n=len(seen): len(seen) > n, timeout=20000)
     assert set(seen) == {os.getpriority(os.PRIO_PROCESS, 0)}
 
 

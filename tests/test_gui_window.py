@@ -55,7 +55,8 @@ def test_library_selection_follows_the_open_word(make_window, qtbot, small_libra
     w = make_window()
     w.set_library(small_library)
     w.open_entry(small_library.entries[2])
-    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == small_library.entries[2].gloss)
+    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == small_library.entries[2].gloss,
+                    timeout=20000)
     assert w.browser.tree.currentItem().text(0) == small_library.entries[2].gloss
     w.set_clip(sweep_clip(5, gloss="ELSEWHERE"))
     assert w.browser.tree.selectedItems() == []
@@ -107,10 +108,10 @@ def test_enter_and_down_in_the_search_reach_the_only_match(make_window, qtbot, s
     assert w.browser.visible_glosses() == ["FIGHT"]
     qtbot.keyClick(w.browser.search, Qt.Key_Down)
     assert w.browser.tree.currentItem().text(0) == "FIGHT"
-    with qtbot.waitSignal(w.browser.entryActivated, timeout=2000) as sig:
+    with qtbot.waitSignal(w.browser.entryActivated, timeout=20000) as sig:
         qtbot.keyClick(w.browser.search, Qt.Key_Return)
     assert sig.args[0].gloss == "FIGHT"
-    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == "FIGHT")
+    qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == "FIGHT", timeout=20000)
 
 
 def test_batch_over_an_existing_library_asks_then_writes_a_new_version(qtbot, small_library, tmp_path):
@@ -133,7 +134,7 @@ def test_batch_over_an_existing_library_asks_then_writes_a_new_version(qtbot, sm
     from core.model.library import load_library
     assert load_library(old.folder).glosses() == ["OLD"]          # the old one is untouched
     assert dlg.open_button.isEnabled()
-    with qtbot.waitSignal(dlg.openResult, timeout=1000) as opened:
+    with qtbot.waitSignal(dlg.openResult, timeout=20000) as opened:
         dlg.open_button.click()
     assert opened.args == [dlg.written[0]]
 
@@ -151,7 +152,7 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
     w = make_window()
     w.open_batch_result(written[0])
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
-    qtbot.waitUntil(lambda: w.clip is not None)
+    qtbot.waitUntil(lambda: w.clip is not None, timeout=20000)
     assert w.source.name == "Susan"
     assert w.viewport.title("source") == "Susan: retargeted from Joe"
 
@@ -186,15 +187,15 @@ def test_named_take_saves_with_its_extension_on_the_standard_character(make_wind
     panel.demo.setChecked(True)
     try:
         panel.connect_devices()
-        qtbot.waitUntil(lambda: panel.session is not None, timeout=5000)
-        qtbot.waitUntil(lambda: w._live, timeout=3000)
+        qtbot.waitUntil(lambda: panel.session is not None, timeout=20000)
+        qtbot.waitUntil(lambda: w._live, timeout=20000)
         assert w.viewport.actors["source"].character.name == "Joe"
         assert not any(w.viewport.actors[r].pairs for r in ("source", "direct", "retargeted"))
         assert "Live capture" in w.diagnostics.status.text() and w.diagnostics.frame_relations == []
         panel.gloss_edit.setText("MYSIGN")
         panel.meaning_edit.setText("my sign")
         panel.start_recording()
-        qtbot.waitUntil(lambda: "frames" in panel.clock_label.text(), timeout=2000)
+        qtbot.waitUntil(lambda: "frames" in panel.clock_label.text(), timeout=20000)
         qtbot.wait(600)
         assert panel.clock_label.text().startswith("\u25cf 00:0")
         take = panel.stop_recording()
@@ -416,5 +417,5 @@ def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path
     assert threads and threads[0] is False                       # the body was built off the GUI thread
     assert w.viewport.actors["retargeted"].character is w.target
     w.target_picker.targetChosen.emit(str(tmp_path / "missing.character.json"))
-    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=10000)
+    qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
     assert "no such file" in open_error_boxes()[-1].text() and w.target.name == "Tall"

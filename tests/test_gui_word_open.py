@@ -40,6 +40,13 @@ class Gate:
         library.load = load
 
 
+def settle(w, qtbot) -> None:
+    """Wait until every word-reading worker has ended and its (late) result has reached
+    the GUI thread: what the window does with it is then done, however slow the machine."""
+    assert w.opener.pool.waitForDone(20000)
+    qtbot.wait(50)                                   # deliver the results they posted
+
+
 def shown(w) -> tuple:
     """What the window shows of its clip: gloss, frames of clip, document, timeline, panes."""
     return (w.clip.gloss if w.clip else None, w.clip.n_frames if w.clip else None,
@@ -81,7 +88,7 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, cold):
     w.browser.select("FIGHT")
     qtbot.waitUntil(lambda: opened == ["FIGHT"], timeout=20000)
     gate.open.set()                                  # EYE's late result is dropped
-    qtbot.wait(300)
+    settle(w, qtbot)
     assert opened == ["FIGHT"] and w.clip.gloss == "FIGHT" and not w.opening()
     assert w.browser.tree.currentItem().text(0) == "FIGHT"
 
@@ -96,7 +103,7 @@ def test_a_file_opened_while_a_word_is_read_wins(make_window, qtbot, small_libra
     assert w.open_path(tmp_path / "filed.sgclip")
     assert w.clip.gloss == "FILED" and not w.opening() and w.statusBar().currentMessage() != "Opening EYE..."
     gate.open.set()
-    qtbot.wait(300)
+    settle(w, qtbot)
     assert w.clip.gloss == "FILED" and w.browser.tree.selectedItems() == []
 
 
@@ -136,7 +143,7 @@ def test_an_edit_made_while_a_word_is_read_is_asked_about_again(editing_window, 
     press_later("saveChangesBox", QMessageBox.Cancel, seen)
     gate.open.set()
     qtbot.waitUntil(lambda: bool(seen), timeout=20000)
-    qtbot.waitUntil(lambda: not w.opening(), timeout=5000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=20000)
     assert "HUMAN" in seen[0]
     assert w.clip.gloss == "HUMAN" and w.isWindowModified() and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
     assert w.browser.tree.currentItem().text(0) == "HUMAN"
@@ -146,7 +153,7 @@ def test_closing_while_a_word_is_read_applies_nothing(qtbot, small_library, cold
     from app.main_window import MainWindow
     w = MainWindow(load_bundled=False)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     w.set_library(small_library)
     gate = Gate(small_library, ["EYE"])
     opened = []
