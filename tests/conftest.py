@@ -9,6 +9,12 @@ os.environ.setdefault("QT_API", "pyside6")
 
 import numpy as np
 import pytest
+from hypothesis import settings as hypothesis_settings
+
+#: property tests draw the same examples on every run and keep no example database, so a
+#: run never depends on the seed or on what an earlier run found
+hypothesis_settings.register_profile("repeatable", derandomize=True, database=None)
+hypothesis_settings.load_profile("repeatable")
 
 from core.model.clip import Clip
 from core.model.skeleton import N_DOF, dof

@@ -39,7 +39,7 @@ TINY = Path(__file__).parent / "data" / "tiny.bvh"
 
 
 def _settings(n):
-    return settings(max_examples=n, deadline=None, database=None, derandomize=n > SHORT,
+    return settings(max_examples=n, deadline=None, database=None, derandomize=True,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                            HealthCheck.filter_too_much])
 
