@@ -31,6 +31,15 @@ def stream(driver, n, timeout=10.0):
     return got
 
 
+def read_reply(serial, n, timeout=10.0) -> bytes:
+    """``n`` bytes of a reply (the port's own read timeout is 50 ms, shorter than an
+    emulator thread may take to answer on a loaded machine)."""
+    got, end = b"", time.monotonic() + timeout
+    while len(got) < n and time.monotonic() < end:
+        got += serial.read(n - len(got))
+    return got
+
+
 def angle_between(R1, R2):
     return float(np.linalg.norm(rotvec_from_matrix(R1.T @ R2)))
 
@@ -77,7 +86,7 @@ def test_cyberglove_error_replies():
             d.poll()
         assert d.parser.stats.device_errors["glove unplugged"] == 1
         d.serial.write(b"Z")                                   # unknown command
-        assert d.serial.read(3) == b"e?\x00"
+        assert read_reply(d.serial, 3) == b"e?\x00"
         d.close()
 
 
@@ -178,8 +187,7 @@ def test_fastrak_status_and_station_list_are_checked():
         d.open()
         assert d.info["system"].startswith("SignRetarget")
         d.serial.write(b"S")
-        time.sleep(0.05)
-        status = d.serial.read(55)
+        status = read_reply(d.serial, 55)
         assert len(status) == 55 and status[:3] == b"21S" and status.endswith(b"\r\n")
         d.close()
     with FastrakEmulator(motion=POSE, faults=Faults(wrong_baud=True)) as emu:
