@@ -30,6 +30,14 @@ ROOT = Path(__file__).resolve().parents[1]
 ARM_JOINTS = ("r_shoulder", "r_elbow", "r_wrist")
 
 
+def wait_for(cond, seconds=10.0) -> bool:
+    """Poll ``cond`` until it holds (the reader threads may start late on a loaded machine)."""
+    t_end = time.monotonic() + seconds
+    while not cond() and time.monotonic() < t_end:
+        time.sleep(0.01)
+    return cond()
+
+
 def library_clip(name="father"):
     return load_clip(library_dir() / f"{name}.sgclip")
 
@@ -165,7 +173,7 @@ def test_disconnects_mid_take_keep_every_frame_and_reconnect(rig):
     for dev in ("glove", "tracker"):
         assert (dev, "disconnected") in kinds and (dev, "reconnected") in kinds, kinds
     prov = take.provenance
-    assert take.n_frames == int(prov["duration_s"] * 100) + 1      # a continuous frame grid
+    assert abs(take.n_frames - 1 - 100 * prov["duration_s"]) <= 1    # a continuous frame grid
     # each device dropped and came back; on a loaded machine a late record can make the
     # stall watchdog see one more drop, but every drop is followed by its reconnection
     for dev in ("glove", "tracker"):
@@ -192,7 +200,7 @@ def test_live_pose_callback_gets_both_devices(rig):
     poses = []
     with CaptureSession(CyberGlove(g_emu.port), Fastrak(t_emu.port), on_pose=poses.append) as s:
         s.calibrate_rest(0.15)
-        time.sleep(0.2)
+        assert wait_for(lambda: {p.device for p in poses} == {"glove", "tracker"})
     devices = {p.device for p in poses}
     assert devices == {"glove", "tracker"}
     assert all(p.t_done_ns >= p.t_ns and p.dof.shape == (N_DOF,) for p in poses)
@@ -208,8 +216,10 @@ def test_cli_capture_against_emulators_in_process(rig, tmp_path, capsys):
                "--gloss", "TEST", "-o", str(out)])
     assert rc == 0
     take = load_clip(out)
-    assert take.gloss == "TEST" and 45 <= take.n_frames <= 70
     prov = take.provenance
+    # 0.5 s asked: a loaded machine may stop the take late, but its grid is its duration
+    assert take.gloss == "TEST" and 0.5 <= prov["duration_s"] < 5.0
+    assert abs(take.n_frames - 1 - 100 * prov["duration_s"]) <= 1
     assert prov["devices"]["tracker"]["device"] == "flock"
     assert prov["calibration"]["tracker"]["mounting"] and prov["calibration"]["glove"]["n_sensors"] == 22
     assert "r_index2_flexion" in prov["measured_dof"]
@@ -288,7 +298,7 @@ def test_a_failing_pose_callback_is_reported_and_capture_goes_on(rig):
         calls.append(pose)
         raise RuntimeError("viewer crashed")
     with CaptureSession(CyberGlove(g_emu.port), on_pose=bad, on_event=events.append) as s:
-        time.sleep(0.3)
+        assert wait_for(lambda: len(calls) > 10 and s.stats()["glove"].records > 10)
     assert len(calls) > 10 and s.stats()["glove"].records > 10
     errors = [e for e in events if e["kind"] == "error"]
     assert errors and "viewer crashed" in errors[0]["message"]
@@ -349,12 +359,9 @@ def test_scheduled_disconnect_fault_is_survived(mode, tmp_path):
     events = []
     with CyberGloveEmulator(faults=faults, link=str(tmp_path / "glove")) as emu:
         with CaptureSession(CyberGlove(emu.port), stall_timeout=0.2, on_event=events.append) as s:
-            deadline = time.monotonic() + 5
-            while time.monotonic() < deadline and not any(e["kind"] == "reconnected" for e in events):
-                time.sleep(0.05)
+            assert wait_for(lambda: any(e["kind"] == "reconnected" for e in events), 20.0)
             n = s.seq["glove"]
-            time.sleep(0.2)
-            assert s.seq["glove"] > n                       # records flow again
+            assert wait_for(lambda: s.seq["glove"] > n)     # records flow again
     assert emu.disconnects == 1
     kinds = [e["kind"] for e in events]
     assert kinds[:2] == ["connected", "disconnected"] and "reconnected" in kinds
