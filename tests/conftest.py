@@ -184,13 +184,29 @@ def small_library(tmp_path):
                          provenance={"kind": "authored"})
 
 
+_PRESSING = []     # the press_later polls of the running test (stopped when it ends)
+
+
+@pytest.fixture(autouse=True)
+def _stop_pressing():
+    """A box a test waited for in vain must not be pressed in a later test."""
+    yield
+    for poll in _PRESSING:
+        poll["on"] = False
+    _PRESSING.clear()
+
+
 def press_later(name, button, seen):
     """Press ``button`` of the message box ``name`` once it is open (it runs modally);
-    its text is appended to ``seen``."""
+    its text is appended to ``seen``.  The poll ends with the test."""
     from PySide6.QtCore import QTimer
     from PySide6.QtWidgets import QApplication, QMessageBox
+    poll = {"on": True}
+    _PRESSING.append(poll)
 
     def press():
+        if not poll["on"]:
+            return
         for b in QApplication.topLevelWidgets():
             if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
                 seen.append(b.text())
