@@ -26,3 +26,8 @@ class FormatError(SignRetargetError, ValueError):
         # a file name may hold bytes that are not UTF-8 (surrogate escapes) or NUL:
         # show them escaped so that the message can always be printed
         return text.encode("utf-8", "backslashreplace").decode("utf-8").replace("\x00", "\\x00")
+
+
+class Cancelled(Exception):
+    """A long job stopped because its caller asked (its progress callback raised this);
+    nothing it would have made was kept.  Not an error for the user: not shown."""

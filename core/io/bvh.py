@@ -35,6 +35,7 @@ import numpy as np
 
 from .. import io
 from .atomic import write_text_atomic
+from .progress import EVERY, report
 from ..errors import FormatError
 from ..model.transforms import matrix_from_axis_index
 
@@ -498,8 +499,9 @@ def _motion_header(lines: _Lines) -> tuple:
     return n_frames, ft
 
 
-def _motion(lines: _Lines, joints: list, n_frames: int) -> tuple:
-    """(frames (N, channels), line of the first frame).
+def _motion(lines: _Lines, joints: list, n_frames: int, progress=None) -> tuple:
+    """(frames (N, channels), line of the first frame); ``progress(fraction)`` is called
+    every :data:`core.io.progress.EVERY` frames.
 
     Storage is sized by the lines the file really has left, never by the
     declared count alone, so ``Frames: 1000000000000`` allocates nothing big.
@@ -508,6 +510,8 @@ def _motion(lines: _Lines, joints: list, n_frames: int) -> tuple:
     frames = np.empty((min(n_frames, lines.left()), n_ch))
     first = 0
     for f in range(n_frames):
+        if f % EVERY == 0:
+            report(progress, f / n_frames)
         try:
             ln, toks = lines.next(f"frame {f + 1} of {n_frames}")
         except FormatError as e:
@@ -532,8 +536,12 @@ def _motion(lines: _Lines, joints: list, n_frames: int) -> tuple:
     return frames, first
 
 
-def parse_bvh(text: str, path=None) -> Bvh:
-    """Parse BVH text; raises FormatError with the file and line on any defect."""
+def parse_bvh(text: str, path=None, progress=None) -> Bvh:
+    """Parse BVH text; raises FormatError with the file and line on any defect.
+
+    ``progress``: called now and then with the fraction of the frames read (0..1), see
+    :mod:`core.io.progress`; what it raises (:class:`core.errors.Cancelled`) propagates.
+    """
     if not text.strip():
         raise FormatError("empty file, not a BVH file", path, 1)
     lines = _Lines(text, path)
@@ -557,7 +565,7 @@ def parse_bvh(text: str, path=None) -> Bvh:
     if toks != ["MOTION"]:
         raise lines.error(f"expected MOTION, got {' '.join(toks)!r}", ln)
     n_frames, ft = _motion_header(lines)
-    frames, first = _motion(lines, joints, n_frames)
+    frames, first = _motion(lines, joints, n_frames, progress)
     try:
         ln, toks = lines.next("end of file")
     except FormatError:
@@ -576,8 +584,11 @@ def _column_name(joints, k):
     return "?", "?"
 
 
-def read_bvh(path) -> Bvh:
-    """Read a BVH file; raises FormatError (one line, file and line number)."""
+def read_bvh(path, progress=None) -> Bvh:
+    """Read a BVH file; raises FormatError (one line, file and line number).
+
+    ``progress``: see :func:`parse_bvh`.
+    """
     path = Path(path)
     data = io.read_bytes(path, "BVH file", MAX_BVH_BYTES)
     if b"\x00" in data:
@@ -586,7 +597,7 @@ def read_bvh(path) -> Bvh:
         text = data.decode("utf-8")
     except UnicodeDecodeError:
         text = data.decode("latin-1")
-    return parse_bvh(text, path)
+    return parse_bvh(text, path, progress)
 
 
 # ---- writing ----------------------------------------------------------------

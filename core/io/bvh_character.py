@@ -28,6 +28,7 @@ from ..model.character import POINT_INDEX, Character
 from ..model.character_builder import build_character
 from ..model.clip import Clip
 from ..errors import FormatError
+from .progress import part, report as report_progress
 from ..model.kinematics import forward
 from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
 from ..skeletons.align import tip_point
@@ -112,9 +113,10 @@ def write_clip_bvh(path, clip: Clip, character: Character, units: str = "m",
 # =============================================================================
 # shared helpers
 # =============================================================================
-def _open(src, units, mapping=None):
-    """(bvh, import skeleton or None for our own layout, unit, scale, source, reason)."""
-    bvh = src if isinstance(src, B.Bvh) else B.read_bvh(src)
+def _open(src, units, mapping=None, progress=None):
+    """(bvh, import skeleton or None for our own layout, unit, scale, source, reason);
+    ``progress``: of reading the file (see :func:`core.io.bvh.read_bvh`)."""
+    bvh = src if isinstance(src, B.Bvh) else B.read_bvh(src, progress)
     if not bvh.joints:
         raise FormatError("BVH file has no joints", bvh.path, 1)
     if claims_project(bvh) and mapping is None:
@@ -244,7 +246,7 @@ def _project_dof(bvh: B.Bvh) -> tuple:
 
 
 def clip_from_bvh(src, units: str | None = None, character: Character | None = None,
-                  gloss: str | None = None, mapping=None) -> tuple:
+                  gloss: str | None = None, mapping=None, progress=None) -> tuple:
     """Import BVH motion as a clip on the project skeleton.
 
     Parameters
@@ -256,6 +258,9 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     gloss : gloss of the clip (default: from our header, else the file stem)
     mapping : a mapping file, or a dict role -> BVH joint name (None: unmapped),
         overriding any part of the automatic mapping (third-party skeletons)
+    progress : called now and then with the fraction done (0..1), see
+        :mod:`core.io.progress`; what it raises (:class:`core.errors.Cancelled`)
+        propagates and nothing is returned
 
     Returns
     -------
@@ -267,24 +272,26 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
         between the clip played on the character and the BVH's own elbows,
         wrists and fingertips (root frame).
     """
-    bvh, sk, unit, scale, usrc, why = _open(src, units, mapping)
+    bvh, sk, unit, scale, usrc, why = _open(src, units, mapping, part(progress, 0.0, 0.3))
     if bvh.n_frames == 0:
         raise FormatError("BVH file has no frames", bvh.path, bvh.motion_line or None)
     ch = character or (character_from_bvh(bvh, unit) if sk is None
                        else third_party_character(sk, Path(bvh.path).stem if bvh.path else "bvh"))
     report = {"file": bvh.path, "skeleton": sk.kind if sk else "project", "units": unit,
               "units_source": usrc, "units_reason": why, "frames": bvh.n_frames}
+    report_progress(progress, 0.3)
+    W = bvh.world(scale) if sk is None else sk.world()
+    report_progress(progress, 0.45)
     if sk is None:
-        W = bvh.world(scale)
         idx = {n: bvh.index(n) for n in JOINT_NAMES}
         sol = _solve_project(bvh, ch, report)
         root = root_from_world(W.rotations[:, 0], W.positions[:, 0], ch.offsets[0])
     else:
-        W = sk.world()
         idx = sk.idx
         sol = solve_third_party(sk, ch, W, report)
         hips = idx["HumanoidRoot"]
         root = root_from_world(W.rotations[:, hips], W.positions[:, hips])
+    report_progress(progress, 0.65)
     dof = sol.dof
     if not np.all(np.isfinite(dof)):
         raise FormatError("motion import gave non-finite angles (degenerate skeleton or "
@@ -292,6 +299,7 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     _report_losses(report, sol)
     h = idx["HumanoidRoot"]
     report["position_error_m"] = _position_error(ch, dof, idx, W, W.rotations[:, h], W.positions[:, h])
+    report_progress(progress, 0.95)
     report["root_motion"] = root_summary(root)
     clip = _make_clip(bvh, ch, dof, root, report, gloss)
     return clip, ch, report

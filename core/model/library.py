@@ -21,6 +21,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from .. import io
+from ..io.progress import EVERY, report
 from ..io.atomic import clean_leftovers, make_temp_folder, replace_folder, write_json_atomic
 from .clip import EXTENSION, Clip, load_clip
 from ..errors import FormatError
@@ -93,11 +94,13 @@ def slug(gloss: str) -> str:
     return s or "clip"
 
 
-def load_library(folder) -> Library:
+def load_library(folder, progress=None) -> Library:
     """Load a library folder (or its ``library.json``); raises FormatError.
 
     The index is validated against ``core/io/schemas/library.schema.json``; entry
-    files must be relative paths that stay inside the folder.
+    files must be relative paths that stay inside the folder.  ``progress``: called
+    now and then with the fraction of the entries checked (0..1), see
+    :mod:`core.io.progress`; what it raises (:class:`core.errors.Cancelled`) propagates.
     """
     folder = Path(folder)
     if folder.is_file():
@@ -109,7 +112,10 @@ def load_library(folder) -> Library:
     io.contained_file(INDEX, folder, [folder], index, WHAT)
     d = io.load_json(index, WHAT, schema="library", max_bytes=MAX_INDEX_BYTES)
     entries = []
+    n = len(d["entries"])
     for k, e in enumerate(d["entries"]):
+        if k % EVERY == 0:
+            report(progress, k / n)
         if os.path.isabs(e["file"]) or ".." in Path(e["file"]).parts:
             io.fail(index, WHAT, f"entries[{k}].file", "points outside the library folder")
         io.contained_file(e["file"], folder, [folder], index, WHAT, f"entries[{k}].file")

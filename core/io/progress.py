@@ -1,0 +1,28 @@
+"""Progress reports of the readers (Qt-free).
+
+A reader that can take long (:func:`core.io.bvh.read_bvh`,
+:func:`core.io.bvh_character.clip_from_bvh`, :func:`core.model.library.load_library`)
+takes an optional ``progress`` callable, called now and then with the fraction done
+(a float from 0 to 1, never decreasing).  Whatever it raises propagates out of the
+reader, which keeps nothing: raising :class:`core.errors.Cancelled` there is how a
+caller (a GUI worker) cancels a read.
+"""
+
+from __future__ import annotations
+
+#: a reader's per-record loop reports once per this many records (frames, entries)
+EVERY = 512
+
+
+def part(progress, start: float, end: float):
+    """A progress callable that maps 0..1 to ``start..end`` of ``progress`` (one stage of
+    a longer job), or ``None`` when ``progress`` is ``None``."""
+    if progress is None:
+        return None
+    return lambda f: progress(start + (end - start) * f)
+
+
+def report(progress, fraction: float) -> None:
+    """Call ``progress(fraction)`` if there is a ``progress``."""
+    if progress is not None:
+        progress(fraction)
