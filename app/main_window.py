@@ -20,9 +20,8 @@ from PySide6.QtWidgets import (QApplication, QDockWidget, QFileDialog, QMainWind
 from superqt.utils import WorkerBase, create_worker
 
 from core.model.characters import STANDARD, bundled_names, get_character
-from core.model.clip import load_clip
 from core.errors import FormatError
-from core.model.library import bundled_library, load_library
+from core.model.library import Entry, bundled_library, load_library
 from core.io.resources import icons_dir
 from core.retarget import direct
 
@@ -35,6 +34,7 @@ from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
+from .file_open import FileRequest, OpenProgress, imported_message, read_file
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
 from .review import install_review
@@ -96,9 +96,10 @@ class MainWindow(QMainWindow):
         self._batch = None
         self._live = False
         self.words = WordCache()        # the library's words read ahead off the GUI thread
-        self.opener = WordOpener(self.words, self)   # a word not read ahead is read in a worker
-        self.opener.opened.connect(self._word_read)
-        self.opener.failed.connect(self._word_failed)
+        self.opener = WordOpener(self.words, self)   # words not read ahead, and files: in a worker
+        self.opener.opened.connect(self._opened)
+        self.opener.failed.connect(self._open_failed)
+        self.opener.progressed.connect(self._open_progressed)
         self._loading_target = None     # the worker loading a chosen target file, if any
         self._diag_timer = QTimer(self, singleShot=True)
         self._diag_timer.timeout.connect(
@@ -135,6 +136,9 @@ class MainWindow(QMainWindow):
         self.progress.setRange(0, 1000)
         self.progress.hide()
         self.statusBar().addPermanentWidget(self.progress)
+        self.open_progress = OpenProgress(self)
+        self.open_progress.cancelled.connect(self.cancel_open)
+        self.statusBar().addPermanentWidget(self.open_progress)
         self.actions_by_name["cancel"].setEnabled(False)
 
         self.viewport.set_character("source", self.source)
@@ -321,7 +325,7 @@ class MainWindow(QMainWindow):
         in a worker (:mod:`app.word_open`) while the word on show stays usable.  Unsaved
         edits of the word on show are offered for saving first."""
         pending = self.opener.pending
-        if pending is not None and pending.gloss == entry.gloss:
+        if isinstance(pending, Entry) and pending.gloss == entry.gloss:
             return
         self._drop_opening(keep_answer=True)
         if not self.editing.confirm_discard(defer=True):
@@ -331,65 +335,94 @@ class MainWindow(QMainWindow):
             self.statusBar().showMessage(f"Opening {entry.gloss}...")
 
     def opening(self) -> str:
-        """The gloss of the word being read for opening, or "" (none)."""
+        """The word or file being read for opening (its gloss or file name), or "" (none)."""
         pending = self.opener.pending
-        return pending.gloss if pending is not None else ""
+        if pending is None:
+            return ""
+        return pending.gloss if isinstance(pending, Entry) else pending.name
 
     def _drop_opening(self, keep_answer: bool = False) -> None:
-        """Forget the word being read, if any (and its "Opening..." message); a "Discard"
-        given for it is taken back unless ``keep_answer`` (another word replaces it)."""
+        """Forget the word or file being read, if any (and its "Opening..." message and
+        progress); a "Discard" given for it is taken back unless ``keep_answer``
+        (another word or clip replaces it)."""
         if self.opener.cancel():
-            self.statusBar().clearMessage()
+            self._end_opening()
             if not keep_answer:
                 self.editing.keep_edits()
 
-    def _word_read(self, entry, clip) -> None:
-        """A word requested by :meth:`open_entry` was read: show it."""
+    def _end_opening(self) -> None:
         self.statusBar().clearMessage()
-        self.set_clip(clip, gloss=entry.gloss)
-        if self.library is not None:
-            self.words.prioritise(self.words.neighbours(self.library.entries, entry))
+        self.open_progress.end()
 
-    def _word_failed(self, entry, exc) -> None:
-        """A word could not be read: say so; the word on show stays, selected."""
-        self.statusBar().clearMessage()
+    def cancel_open(self) -> None:
+        """Stop reading the word or file asked for: what is on show stays as it was."""
+        self._drop_opening()
+
+    def _opened(self, request, result) -> None:
+        self._end_opening()
+        if isinstance(request, Entry):
+            self._word_read(request, result)
+        else:
+            self._file_read(request, result)
+
+    def _open_failed(self, request, exc) -> None:
+        """A word or file could not be read: say so; what is on show stays (a word, selected)."""
+        self._end_opening()
         self.editing.keep_edits()
         self.browser.mark_open(self.browser.open_gloss)
         self.error(exc)
 
-    def open_path(self, path) -> bool:
-        """Open a clip (``.sgclip``), a BVH file or a library folder; False on failure."""
-        p = Path(path)
-        try:
-            if p.is_dir() or p.name == "library.json":
-                self.set_library(load_library(p))
-            elif p.suffix.lower() == ".bvh":
-                from core.io.bvh_character import clip_from_bvh
-                clip, character, report = clip_from_bvh(p, units=None)
-                self.set_clip(clip, character)
-                unit = report.get("units") if isinstance(report, dict) else None
-                self.statusBar().showMessage(f"Imported {p.name}" + (f" (units: {unit})" if unit else ""), 8000)
-            else:
-                self.set_clip(load_clip(p))
-        except ImportError:
-            self.error_message("BVH import is not available in this version (core.io.bvh_character is missing).")
+    def _open_progressed(self, request, fraction: float) -> None:
+        if request is self.opener.pending:
+            self.open_progress.set_fraction(fraction)
+
+    def _word_read(self, entry, clip) -> None:
+        """A word requested by :meth:`open_entry` was read: show it."""
+        self.set_clip(clip, gloss=entry.gloss)
+        if self.library is not None:
+            self.words.prioritise(self.words.neighbours(self.library.entries, entry))
+
+    def open_path(self, path, first_word: bool = False) -> bool:
+        """Open a clip (``.sgclip``), a BVH file or a library folder (``first_word``: and
+        then its first word): read and made ready in a worker (:mod:`app.file_open`) with
+        progress and Cancel, while what is open stays usable; then shown in one step, or
+        its error shown in the error dialog.  Unsaved edits are offered for saving first
+        (a Discard takes effect when the new clip appears).  False if the user kept the
+        edits (nothing is read); True when the file is being read."""
+        request = FileRequest.of(path, first_word)
+        replaces_clip = request.kind != "library"
+        self._drop_opening(keep_answer=replaces_clip)
+        if replaces_clip and not self.editing.confirm_discard(defer=True):
             return False
-        except Exception as e:
-            self.error(e)
-            return False
-        settings.add_recent(str(p))
+        self.opener.start(request, read_file, request, self.target, progress=True)
+        self.statusBar().showMessage(f"Opening {request.name}...")
+        self.open_progress.begin()
         return True
 
-    def set_clip(self, clip, source=None, gloss: str = "") -> None:
-        """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file).
+    def _file_read(self, request, opened) -> None:
+        """A file requested by :meth:`open_path` was read: show it, remember it."""
+        if opened.library is not None:
+            self.set_library(opened.library)
+            if request.first_word and len(opened.library):
+                self.browser.select(opened.library.entries[0].gloss)
+        elif not self.set_clip(opened.clip, opened.character, shown=opened.shown):
+            return
+        elif request.kind == "bvh":
+            self.statusBar().showMessage(imported_message(request.name, opened), 8000)
+        settings.add_recent(str(request.path))
+
+    def set_clip(self, clip, source=None, gloss: str = "", shown=None) -> bool:
+        """Show ``clip`` on its character (``source``: a Character, e.g. from a BVH file);
+        False if the user kept the unsaved edits of the clip on show.
 
         ``gloss``: the library word it was opened from (selected in the library), if any.
-        A word still being read for opening is dropped.
+        ``shown``: its poses made ready in a worker (:class:`app.file_open.Shown`).
+        A word or file still being read for opening is dropped.
         """
         self._drop_opening()
         if not self.editing.confirm_discard():
             self.browser.mark_open(self.browser.open_gloss)
-            return
+            return False
         self.cancel_retarget()
         if source is None:
             try:
@@ -403,13 +436,14 @@ class MainWindow(QMainWindow):
         self.source = source
         self.clip = clip
         self.viewport.set_title("source", source_title(clip, source))
-        self.viewport.set_motion("source", clip.dof, clip.root)
+        self.viewport.set_motion("source", clip.dof, clip.root, poses=shown.source if shown else None)
         self.setWindowTitle(f"{clip.gloss or Path(clip.path).stem or 'clip'} - SignRetarget")
         self.browser.mark_open(gloss)
         self.timeline.set_clip(clip.n_frames, clip.fps)
         self.editing.clip_opened(clip, source)
-        self.start_retarget()
+        self.start_retarget(shown)
         self.clipOpened.emit(clip)
+        return True
 
     # ---- target and retargeting ---------------------------------------------
     def choose_target(self, spec: str) -> None:
@@ -447,14 +481,17 @@ class MainWindow(QMainWindow):
         if self.clip is not None:
             self.start_retarget()
 
-    def start_retarget(self) -> None:
-        """Show the direct copy now and retarget in the background."""
+    def start_retarget(self, shown=None) -> None:
+        """Show the direct copy now and retarget in the background (``shown``: the direct
+        copy made ready in a worker, used if it is on the current target)."""
         if self.clip is None or self.target is None:
             return
         self.runner.cancel()
-        d = direct(self.clip, self.target)
-        self.viewport.set_motion("direct", d.dof, d.root)
-        self.viewport.set_motion("retargeted", d.dof, d.root)
+        ready = shown is not None and shown.target is self.target
+        d = shown.direct if ready else direct(self.clip, self.target)
+        poses = shown.direct_poses if ready else None
+        self.viewport.set_motion("direct", d.dof, d.root, poses=poses)
+        self.viewport.set_motion("retargeted", d.dof, d.root, poses=poses)
         self.result = None
         self.diagnostics.set_result(None, "Retargeting...")
         for role in ("source", "direct", "retargeted"):
@@ -612,8 +649,7 @@ class MainWindow(QMainWindow):
 
     def open_batch_result(self, folder) -> None:
         """Open a library the batch wrote, on its first word."""
-        if self.open_path(folder) and self.library is not None and len(self.library):
-            self.browser.select(self.library.entries[0].gloss)
+        self.open_path(folder, first_word=True)
 
     def show_about(self):
         help.show_about(self)

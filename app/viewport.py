@@ -14,6 +14,7 @@ except while playing: one render per timeline tick.  A clip's root motion
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import pyvista as pv
@@ -92,6 +93,29 @@ def with_root(pose: Pose, root, pelvis) -> Pose:
                 apply_root(root, pose.positions, pelvis), apply_root(root, pose.points, pelvis))
 
 
+@dataclass(frozen=True)
+class Motion:
+    """A pane's motion with its poses computed -- by :func:`motion`, which may run off the
+    GUI thread -- for :meth:`Viewport.set_motion`: the ``character``, the root motion
+    ``root`` ((N, 6) or None), the pose with the pelvis fixed (``fixed``) and moved by the
+    root motion (``rooted``; None without root motion)."""
+
+    character: object
+    root: np.ndarray | None
+    fixed: Pose
+    rooted: Pose | None
+
+
+def motion(character, dof: np.ndarray, root: np.ndarray | None = None) -> Motion:
+    """The poses of ``dof`` (N, 70) radians on ``character``, with and without the root
+    motion ``root`` ((N, 6) or None): the forward kinematics of a whole clip, which takes
+    seconds for tens of thousands of frames (thread-safe, Qt-free)."""
+    root = None if root is None else np.asarray(root, float)
+    fixed = forward(character, dof)
+    rooted = None if root is None else with_root(fixed, root, character.offsets[0])
+    return Motion(character, root, fixed, rooted)
+
+
 def zoom_toward(renderer, x: int, y: int, factor: float) -> None:
     """Dolly the camera of ``renderer`` by ``factor`` toward the point under display
     pixel ``(x, y)`` (on the focal plane): that point stays under the cursor."""
@@ -138,6 +162,7 @@ class Viewport(QWidget):
         self._placed: dict = dict.fromkeys(ROLES)     # (pose, frame) each actor shows now
         self._fixed: dict = dict.fromkeys(ROLES)      # pelvis fixed (forward kinematics)
         self.roots: dict = dict.fromkeys(ROLES)       # root motion (N, 6) of each pane, or None
+        self._rooted: dict = dict.fromkeys(ROLES)     # _fixed moved by the root (None: not yet)
         self.root_motion = True             # show root motion (View > Root motion)
         self._camera_shift = np.zeros(3)    # root translation the preset camera follows now
         self.frame = 0
@@ -173,15 +198,21 @@ class Viewport(QWidget):
         self._placed[role] = None
         self.set_motion(role, None)
 
-    def set_motion(self, role: str, dof: np.ndarray | None, root: np.ndarray | None = None) -> None:
+    def set_motion(self, role: str, dof: np.ndarray | None, root: np.ndarray | None = None,
+                   poses: Motion | None = None) -> None:
         """Motion of the pane: DOF (N, 70) radians, or ``None`` for the rest pose, and its
         root motion ``root`` ((N, 6), :mod:`core.skeletons.root`; ``None``: the pelvis
-        stays put), shown while :attr:`root_motion` is on."""
+        stays put), shown while :attr:`root_motion` is on.  ``poses``: the same motion
+        with its poses already computed (:func:`motion`, in a worker), used when it is
+        of the pane's character; then ``dof`` and ``root`` are not read."""
         actor = self.actors[role]
         if actor is None:
             return
-        dof = np.zeros((1, N_DOF)) if dof is None else dof
-        self._fixed[role] = forward(actor.character, dof)
+        if poses is not None and poses.character is actor.character:
+            fixed, root, rooted = poses.fixed, poses.root, poses.rooted
+        else:
+            fixed, rooted = forward(actor.character, np.zeros((1, N_DOF)) if dof is None else dof), None
+        self._fixed[role], self._rooted[role] = fixed, rooted
         self.roots[role] = None if root is None else np.asarray(root, float)
         self._apply_root(role)
         if role == "source":
@@ -192,7 +223,9 @@ class Viewport(QWidget):
     def _apply_root(self, role: str) -> None:
         fixed, root = self._fixed[role], self.roots[role]
         shown = self.root_motion and root is not None and fixed is not None
-        self.poses[role] = with_root(fixed, root, self.actors[role].character.offsets[0]) if shown else fixed
+        if shown and self._rooted[role] is None:
+            self._rooted[role] = with_root(fixed, root, self.actors[role].character.offsets[0])
+        self.poses[role] = self._rooted[role] if shown else fixed
 
     def set_root_motion(self, on: bool) -> None:
         """Show the clips' root motion (the character walks and turns) or pin the pelvis."""

@@ -108,6 +108,19 @@ def wait_open(qtbot, window, gloss: str, timeout: int = 20000) -> None:
                     timeout=timeout)
 
 
+def wait_file(qtbot, window, path, timeout: int = 30000) -> None:
+    """File > Open ``path`` in ``window`` and wait until it is read: shown, or its error
+    in the error dialog (a file is read in a worker: ``open_path`` only asks for it)."""
+    assert window.open_path(path)
+    qtbot.waitUntil(lambda: not window.opening(), timeout=timeout)
+
+
+@pytest.fixture
+def open_file(qtbot):
+    """``open_file(window, path)``: File > Open a clip, BVH or library folder and wait."""
+    return lambda window, path, timeout=30000: wait_file(qtbot, window, path, timeout)
+
+
 @pytest.fixture
 def open_word(qtbot):
     """``open_word(window, gloss)``: select a library word and wait until it is open."""

@@ -14,9 +14,9 @@ RAW = library_dir() / "raw" / "bless.sgclip"
 
 
 @pytest.fixture
-def win(editing_window, qtbot):
+def win(editing_window, qtbot, open_file):
     w = editing_window
-    w.open_path(RAW)
+    open_file(w, RAW)
     qtbot.waitUntil(lambda: w.editing.doc is not None, timeout=20000)
     w.editing.cleanup_dock.show()
     w.editing.cleanup_dock.raise_()

@@ -16,10 +16,10 @@ EL = dof("r_elbow_flexion")
 
 
 @pytest.fixture
-def win(editing_window, qtbot, tmp_path):
+def win(editing_window, qtbot, tmp_path, open_file):
     w = editing_window
     sweep_clip(30).save(tmp_path / "s.sgclip")
-    w.open_path(tmp_path / "s.sgclip")
+    open_file(w, tmp_path / "s.sgclip")
     w.editing.curves_dock.show()
     w.editing.curves_dock.raise_()
     qtbot.waitExposed(w.editing.curves)

@@ -21,10 +21,16 @@ def win(editing_window):
     return editing_window
 
 
-def test_edit_undo_redo_and_modified_marker(win, qtbot, tmp_path):
+@pytest.fixture
+def opened(win, open_file):
+    """``opened(path)``: File > Open ``path`` in the window and wait until it is shown."""
+    return lambda path: open_file(win, path)
+
+
+def test_edit_undo_redo_and_modified_marker(win, qtbot, tmp_path, opened):
     c = sweep_clip(30)
     c.save(tmp_path / "sweep.sgclip")
-    win.open_path(tmp_path / "sweep.sgclip")
+    opened(tmp_path / "sweep.sgclip")
     ed = win.editing
     assert not win.isWindowModified() and "[*]" in win.windowTitle()
     assert not win.actions_by_name["undo"].isEnabled()
@@ -44,10 +50,10 @@ def test_edit_undo_redo_and_modified_marker(win, qtbot, tmp_path):
     assert win.result.clip.n_frames == 30
 
 
-def test_save_save_as_and_export(win, qtbot, tmp_path):
+def test_save_save_as_and_export(win, qtbot, tmp_path, opened):
     c = sweep_clip(20)
     c.save(tmp_path / "a.sgclip")
-    win.open_path(tmp_path / "a.sgclip")
+    opened(tmp_path / "a.sgclip")
     ed = win.editing
     ed.push(SetKeys(ed.doc, [3], [EL], [0.9]))
     win.actions_by_name["save"].trigger()                             # Save: back to a.sgclip
@@ -105,9 +111,9 @@ def test_save_changes_on_opening_another_word(win, qtbot, small_library, answer,
         assert (saved == pytest.approx(1.2)) == (answer == "save")
 
 
-def test_close_asks_and_cancel_keeps_the_window(win, qtbot, tmp_path):
+def test_close_asks_and_cancel_keeps_the_window(win, qtbot, tmp_path, opened):
     sweep_clip(10).save(tmp_path / "c.sgclip")
-    win.open_path(tmp_path / "c.sgclip")
+    opened(tmp_path / "c.sgclip")
     win.editing.push(SetKeys(win.editing.doc, [2], [EL], [1.2]))
     seen = []
     press_later("saveChangesBox", QMessageBox.Cancel, seen)

@@ -25,27 +25,27 @@ def test_starts_on_the_bundled_library_even_when_empty(make_window, qtbot):
     assert w.viewport.actors["retargeted"] is not None
 
 
-def test_malformed_clip_gives_a_one_line_dialog(make_window, tmp_path):
+def test_malformed_clip_gives_a_one_line_dialog(make_window, tmp_path, open_file):
     w = make_window()
     bad = tmp_path / "bad.sgclip"
     bad.write_bytes(b"\x00\xffnot json")
-    assert not w.open_path(bad)
+    open_file(w, bad)
     (box,) = open_error_boxes()
     assert "bad.sgclip" in box.text() and "\n" not in box.text() and "Traceback" not in box.text()
     box.done(0)
     garbage = tmp_path / "nan.sgclip"
     garbage.write_text('{"format": "signretarget-clip", "version": 1, "fps": 30, '
                        '"dof_names": ["r_elbow_flexion"], "frames": [[NaN]]}')
-    assert not w.open_path(garbage)
+    open_file(w, garbage)
     assert "non-finite" in open_error_boxes()[-1].text()
-    assert w.clip is None
+    assert w.clip is None and settings.recent_files() == []
 
 
-def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_path):
+def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_path, open_file):
     w = make_window()
     path = tmp_path / "wave.sgclip"
     sweep_clip(20, gloss="WAVE").save(path)
-    assert w.open_path(path)
+    open_file(w, path)
     assert w.clip.gloss == "WAVE" and settings.recent_files()[0] == str(path)
     qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
     assert w.result is not None and w.result.clip.n_frames == 20
@@ -54,11 +54,11 @@ def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_pa
     assert [a.text() for a in w.recent_menu.actions()] == [str(path)]
 
 
-def test_open_bvh_plays_on_its_own_skeleton(make_window, qtbot):
+def test_open_bvh_plays_on_its_own_skeleton(make_window, qtbot, open_file):
     if not BVH.exists():
         pytest.skip("third-party BVH not available")
     w = make_window()
-    assert w.open_path(BVH)
+    open_file(w, BVH)
     assert w.source.name == "test_freebvh" and w.clip.n_frames > 1
     assert w.viewport.actors["source"].character is w.source
     qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)

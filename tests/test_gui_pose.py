@@ -31,11 +31,11 @@ def rooted_clip():
 
 
 @pytest.fixture(params=["plain"])
-def win(editing_window, tmp_path, qtbot, request):
+def win(editing_window, tmp_path, qtbot, request, open_file):
     w = editing_window
     w.resize(1500, 900)
     (rooted_clip() if request.param == "rooted" else sweep_clip(30)).save(tmp_path / "sweep.sgclip")
-    w.open_path(tmp_path / "sweep.sgclip")
+    open_file(w, tmp_path / "sweep.sgclip")
     w.timeline.set_frame(FRAME)
     w.editing.pose.action.trigger()                    # Edit > Pose mode (P)
     w.viewport.render_now()

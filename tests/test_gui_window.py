@@ -150,8 +150,8 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
             written = stop.value
     w = make_window()
     w.open_batch_result(written[0])
+    qtbot.waitUntil(lambda: w.clip is not None, timeout=30000)      # the library, then its first word
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
-    qtbot.waitUntil(lambda: w.clip is not None)
     assert w.source.name == "Susan"
     assert w.viewport.title("source") == "Susan: retargeted from Joe"
 

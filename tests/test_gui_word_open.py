@@ -94,7 +94,9 @@ def test_a_file_opened_while_a_word_is_read_wins(make_window, qtbot, small_libra
     w.browser.select("EYE")
     sweep_clip(8, gloss="FILED").save(tmp_path / "filed.sgclip")
     assert w.open_path(tmp_path / "filed.sgclip")
-    assert w.clip.gloss == "FILED" and not w.opening() and w.statusBar().currentMessage() != "Opening EYE..."
+    assert w.opening() == "filed.sgclip"             # EYE is dropped: the file is read instead
+    qtbot.waitUntil(lambda: not w.opening(), timeout=20000)
+    assert w.clip.gloss == "FILED" and w.statusBar().currentMessage() != "Opening EYE..."
     gate.open.set()
     qtbot.wait(300)
     assert w.clip.gloss == "FILED" and w.browser.tree.selectedItems() == []

@@ -114,7 +114,9 @@ def _show_cleanup(w, qapp) -> None:
     from PySide6.QtCore import Qt
     from core.io.resources import library_dir
     from core.model.skeleton import dof
+    from ..word_open import wait_opened
     w.open_path(library_dir() / "raw" / "bless.sgclip")
+    wait_opened(qapp, w)
     ed = w.editing
     ed.cleanup_dock.raise_()
     w.resizeDocks([ed.cleanup_dock], [400], Qt.Vertical)

@@ -1,0 +1,280 @@
+"""File > Open off the GUI thread (issue 14): a BVH file, a clip or a library folder is read
+in a worker with progress and Cancel and shown in one step; errors reach the error
+dialog; Cancel and a newer request leave the window as it was; edits are never lost
+(pytest-qt under Xvfb, real files on disk; gates hold a read in its worker)."""
+
+import threading
+
+import pytest
+from PySide6.QtCore import Qt
+from PySide6.QtWidgets import QMessageBox
+
+from app import file_open, settings
+from app.error_dialog import open_error_boxes
+from conftest import press_later, sweep_clip
+from core.editing import SetKeys
+from core.io.bvh_character import write_clip_bvh
+from core.model.characters import get_character
+from core.model.skeleton import dof
+
+pytestmark = pytest.mark.gui
+EL = dof("r_elbow_flexion")
+HOLD_S = 30.0      # a gate never holds a worker longer than this
+
+
+class FileGate:
+    """Holds a reader of :mod:`app.file_open` (``clip_from_bvh`` or ``load_library``) in its
+    worker once it has reported ``at`` of its progress, reporting on while it waits (so a
+    cancel stops it there); records the reading thread and how the reader ended."""
+
+    def __init__(self, monkeypatch, name="clip_from_bvh", at=0.3):
+        self.open, self.held, self.ended = threading.Event(), threading.Event(), threading.Event()
+        self.thread = self.outcome = None
+        real = getattr(file_open, name)
+
+        def gated(*args, progress=None, **kwargs):
+            self.thread = threading.current_thread()
+
+            def hold(f):
+                progress(f)
+                if f >= at and not self.open.is_set():
+                    self.held.set()
+                    for _ in range(int(HOLD_S / 0.01)):
+                        if self.open.wait(0.01):
+                            break
+                        progress(f)      # raises Cancelled once the request is dropped
+            try:
+                result = real(*args, progress=hold, **kwargs)
+            except BaseException as e:
+                self.outcome = type(e).__name__
+                raise
+            else:
+                self.outcome = "read"
+                return result
+            finally:
+                self.ended.set()
+        monkeypatch.setattr(file_open, name, gated)
+
+
+@pytest.fixture
+def gates(monkeypatch):
+    """``gates(name, at)`` makes a :class:`FileGate`; all are opened after the test."""
+    made = []
+
+    def make(name="clip_from_bvh", at=0.3):
+        made.append(FileGate(monkeypatch, name, at))
+        return made[-1]
+    yield make
+    for g in made:
+        g.open.set()
+        g.ended.wait(HOLD_S)
+
+
+@pytest.fixture
+def long_bvh(tmp_path):
+    """A BVH file on the project skeleton, 1,200 frames (the reader reports every 512)."""
+    path = tmp_path / "long.bvh"
+    write_clip_bvh(path, sweep_clip(1200, gloss="LONG"), get_character("Joe"))
+    return path
+
+
+def shown(w) -> tuple:
+    """What the window shows: clip, frames, document, timeline, source pane, title, edits."""
+    return (w.clip.gloss if w.clip else None, w.clip.n_frames if w.clip else None,
+            w.editing.doc.clip.gloss if w.editing.doc else None, w.timeline.n_frames,
+            w.viewport.poses["source"].points.shape[0] if w.clip else None,
+            w.windowTitle(), w.isWindowModified(), w.library, w.browser.open_gloss)
+
+
+def on_show(w, open_word, small_library, qtbot):
+    """Open the library word HUMAN and let its retargeting finish."""
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)
+
+
+def test_a_bvh_is_read_off_the_gui_thread_and_shown_in_one_step(make_window, qtbot, small_library,
+                                                                 open_word, gates, long_bvh,
+                                                                 monkeypatch):
+    w = make_window()
+    on_show(w, open_word, small_library, qtbot)
+    before = shown(w)
+    gate = gates()
+    posed = []                                        # the poses of the whole clip: in the worker
+
+    def motion(*args):
+        posed.append((threading.current_thread(), file_open.motion.__wrapped__(*args)))
+        return posed[-1][1]
+    motion.__wrapped__ = file_open.motion
+    monkeypatch.setattr(file_open, "motion", motion)
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append((clip.gloss, shown(w)[:5])))
+    assert w.open_path(long_bvh)
+    assert w.opening() == "long.bvh" and w.statusBar().currentMessage() == "Opening long.bvh..."
+    assert gate.held.wait(HOLD_S)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)   # a slow read shows its bar
+    qtbot.waitUntil(lambda: w.open_progress.bar.value() >= 200, timeout=10000)   # parsed (30 % of 80)
+    assert shown(w) == before and opened == []        # the word on show is whole and untouched
+    w.timeline.set_frame(3)                           # and usable
+    gate.open.set()
+    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    assert gate.thread is not threading.main_thread() and gate.outcome == "read"
+    assert opened == [("LONG", ("LONG", 1200, "LONG", 1200, 1200))]   # clip, document, panes at once
+    assert w.viewport.actors["source"].character is w.source
+    assert [m.character for _, m in posed] == [w.source, w.target]       # source and direct copy
+    assert all(t is not threading.main_thread() for t, _ in posed)
+    for role, (_, m) in zip(("source", "direct"), posed):     # used as they are, not recomputed
+        assert w.viewport.poses[role] is (m.fixed if m.rooted is None else m.rooted)
+    assert not w.open_progress.isVisible() and settings.recent_files()[0] == str(long_bvh)
+    assert w.browser.tree.selectedItems() == []
+
+
+def test_a_malformed_bvh_gives_the_error_dialog_and_the_word_stays(make_window, qtbot, small_library,
+                                                                    open_word, open_file, tmp_path):
+    w = make_window()
+    on_show(w, open_word, small_library, qtbot)
+    before = shown(w)
+    bad = tmp_path / "broken.bvh"
+    bad.write_text("HIERARCHY\nROOT hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition\n")
+    open_file(w, bad)
+    (box,) = open_error_boxes()
+    assert "broken.bvh" in box.text() and "\n" not in box.text() and "Traceback" not in box.text()
+    assert shown(w) == before and w.browser.tree.currentItem().text(0) == "HUMAN"
+    assert settings.recent_files() == [] and not w.open_progress.isVisible()
+
+
+def test_cancel_leaves_everything_as_it_was(editing_window, qtbot, small_library, open_word, gates,
+                                            long_bvh):
+    w = editing_window
+    on_show(w, open_word, small_library, qtbot)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))       # unsaved edits: Discard is asked, deferred
+    before = shown(w)
+    gate = gates()
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Discard, seen)
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
+    assert w.open_path(long_bvh)
+    assert "HUMAN" in seen[0] and gate.held.wait(HOLD_S)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)
+    qtbot.mouseClick(w.open_progress.button, Qt.LeftButton)
+    assert not w.opening() and not w.open_progress.isVisible()
+    assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"   # the worker stopped
+    qtbot.wait(200)                                  # any late event of the read is delivered
+    assert opened == [] and shown(w) == before and open_error_boxes() == []
+    assert ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
+    assert w.browser.tree.currentItem().text(0) == "HUMAN" and settings.recent_files() == []
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
+    assert not ed.confirm_discard()                  # the Discard was taken back: asked again
+    assert len(seen) == 2
+
+
+def test_the_latest_request_wins(make_window, qtbot, small_library, open_word, gates, long_bvh,
+                                 tmp_path):
+    w = make_window()
+    on_show(w, open_word, small_library, qtbot)
+    gate = gates()
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
+    assert w.open_path(long_bvh)
+    assert gate.held.wait(HOLD_S)
+    sweep_clip(8, gloss="FILED").save(tmp_path / "filed.sgclip")
+    assert w.open_path(tmp_path / "filed.sgclip")    # replaces the BVH still being read
+    qtbot.waitUntil(lambda: opened == ["FILED"], timeout=30000)
+    assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
+    qtbot.wait(200)
+    assert opened == ["FILED"] and w.clip.gloss == "FILED" and not w.opening()
+    assert settings.recent_files() == [str(tmp_path / "filed.sgclip")]
+
+
+def test_a_word_picked_while_a_file_is_read_wins(make_window, qtbot, small_library, open_word, gates,
+                                                 long_bvh):
+    w = make_window()
+    on_show(w, open_word, small_library, qtbot)
+    gate = gates()
+    assert w.open_path(long_bvh)
+    assert gate.held.wait(HOLD_S)
+    open_word(w, "FIGHT")
+    assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
+    qtbot.wait(200)
+    assert w.clip.gloss == "FIGHT" and not w.opening() and w.browser.tree.currentItem().text(0) == "FIGHT"
+
+
+def test_a_library_folder_opens_in_a_worker_and_keeps_the_edits(editing_window, qtbot, small_library,
+                                                                 open_word, gates, tmp_path):
+    from core.model.library import write_library
+    w = editing_window
+    on_show(w, open_word, small_library, qtbot)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    other = write_library(tmp_path / "other", [sweep_clip(6, gloss=g) for g in ("ONE", "TWO")],
+                          name="Other signs", character="Joe")
+    gate = gates("load_library", at=0.0)
+    assert w.open_path(other.folder)                 # no question: the clip on show stays
+    assert w.opening() == "other" and gate.held.wait(HOLD_S)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)
+    assert w.library is small_library and w.browser.title.text() != "Other signs"
+    gate.open.set()
+    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    assert gate.thread is not threading.main_thread()
+    assert w.library.name == "Other signs" and w.library.glosses() == ["ONE", "TWO"]
+    assert w.clip.gloss == "HUMAN" and ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
+    assert settings.recent_files()[0] == str(other.folder)
+
+
+def test_discard_then_the_bvh_opens_without_asking_again(editing_window, qtbot, small_library,
+                                                         open_word, open_file, long_bvh):
+    w = editing_window
+    on_show(w, open_word, small_library, qtbot)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Discard, seen)
+    open_file(w, long_bvh)
+    assert len(seen) == 1 and w.clip.gloss == "LONG"
+    assert not ed.doc.modified and not w.isWindowModified()
+
+
+def test_cancel_in_the_save_question_reads_nothing(editing_window, qtbot, small_library, open_word,
+                                                   long_bvh):
+    w = editing_window
+    on_show(w, open_word, small_library, qtbot)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
+    assert not w.open_path(long_bvh)
+    assert len(seen) == 1 and not w.opening() and w.clip.gloss == "HUMAN" and ed.doc.modified
+
+
+def test_discard_then_a_broken_file_keeps_the_edits(editing_window, qtbot, small_library, open_word,
+                                                    open_file, tmp_path):
+    w = editing_window
+    on_show(w, open_word, small_library, qtbot)
+    ed = w.editing
+    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    bad = tmp_path / "bad.sgclip"
+    bad.write_text('{"format": "signretarget-clip"')
+    seen = []
+    press_later("saveChangesBox", QMessageBox.Discard, seen)
+    open_file(w, bad)
+    assert "bad.sgclip" in open_error_boxes()[0].text()
+    assert w.clip.gloss == "HUMAN" and ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
+    press_later("saveChangesBox", QMessageBox.Cancel, seen)
+    assert not ed.confirm_discard() and len(seen) == 2
+
+
+def test_a_recent_file_opens_in_a_worker(make_window, qtbot, gates, long_bvh, open_file):
+    w = make_window()
+    open_file(w, long_bvh)                            # now in the recent files
+    sweep_clip(8, gloss="OTHER").save(long_bvh.parent / "other.sgclip")
+    open_file(w, long_bvh.parent / "other.sgclip")
+    gate = gates()
+    w.fill_recent_menu()
+    entry = next(a for a in w.recent_menu.actions() if a.text() == str(long_bvh))
+    entry.trigger()
+    assert w.opening() == "long.bvh" and gate.held.wait(HOLD_S) and w.clip.gloss == "OTHER"
+    gate.open.set()
+    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    assert w.clip.gloss == "LONG" and gate.thread is not threading.main_thread()
