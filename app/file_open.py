@@ -125,6 +125,14 @@ def shown_poses(clip, source, target, progress=None) -> Shown:
     return shown
 
 
+def dropped_path(mime) -> Path | None:
+    """The first local file or folder of a drag's ``QMimeData``, or None."""
+    for url in mime.urls() if mime.hasUrls() else ():
+        if url.isLocalFile():
+            return Path(url.toLocalFile())
+    return None
+
+
 def imported_message(name: str, opened: OpenedFile) -> str:
     """The status-bar line after a BVH file is shown: its name and the unit used."""
     unit = opened.report.get("units") if isinstance(opened.report, dict) else None

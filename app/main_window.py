@@ -34,7 +34,7 @@ from .diagnostics_model import highlight_pairs
 from .diagnostics_panel import DiagnosticsPanel
 from .editing import install_editing
 from .error_dialog import install_excepthook, one_line, show_error
-from .file_open import FileRequest, OpenProgress, imported_message, read_file
+from .file_open import FileRequest, OpenProgress, dropped_path, imported_message, read_file
 from .library_browser import LibraryBrowser
 from .retarget_runner import RetargetRunner
 from .review import install_review
@@ -150,6 +150,7 @@ class MainWindow(QMainWindow):
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
         self.viewport.followChanged.connect(self._on_follow)
 
+        self.setAcceptDrops(True)     # a clip, BVH file or library folder dropped opens
         self._prewarm = threading.Thread(target=prepare, args=(bundled_names(),), daemon=True,
                                          name="prepare-bodies")
         self._prewarm.start()
@@ -525,7 +526,7 @@ class MainWindow(QMainWindow):
 
     def _on_retarget_done(self, result):
         self.result = result
-        self.viewport.set_motion("retargeted", result.clip.dof, result.clip.root)
+        self.viewport.set_motion("retargeted", result.clip.dof, result.clip.root, poses=self.runner.poses_of(result))
         self.viewport.set_title("retargeted", f"{self.target.name}: retargeted")
         self.diagnostics.set_result(result)
         self._diagnostics_poses()
@@ -591,6 +592,17 @@ class MainWindow(QMainWindow):
         d = QFileDialog.getExistingDirectory(self, "Open sign library folder")
         if d:
             self.open_path(d)
+
+    def dragEnterEvent(self, event):
+        if dropped_path(event.mimeData()) is not None:
+            event.acceptProposedAction()
+
+    def dropEvent(self, event):
+        """A file or folder dropped on the window opens as with File > Open."""
+        path = dropped_path(event.mimeData())
+        if path is not None:
+            event.acceptProposedAction()
+            self.open_path(path)
 
     def fill_recent_menu(self):
         m = self.recent_menu

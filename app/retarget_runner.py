@@ -7,7 +7,16 @@ from superqt.utils import create_worker
 
 from core.retarget import retarget_steps
 
+from .viewport import motion
 from .worker_priority import in_background
+
+
+def retarget_and_pose(clip, source, target, settings=None):
+    """:func:`core.retarget.retarget_steps`, then the poses of the result on ``target``
+    (:func:`app.viewport.motion`: the forward kinematics of a long clip takes seconds, so
+    not on the GUI thread).  Yields ``(done, total)``; returns ``(result, poses)``."""
+    result = yield from retarget_steps(clip, source, target, settings)
+    return result, motion(target, result.clip.dof, result.clip.root)
 
 
 class RetargetRunner(QObject):
@@ -15,7 +24,8 @@ class RetargetRunner(QObject):
     at a lower CPU priority than the GUI (:mod:`app.worker_priority`).
 
     Signals (delivered on the GUI thread): ``progress(float)`` in 0..1,
-    ``done(RetargetResult)``, ``failed(Exception)`` (an ``ImportError`` means the
+    ``done(RetargetResult)`` (its poses on the target, computed in the worker, are
+    :meth:`poses_of` it), ``failed(Exception)`` (an ``ImportError`` means the
     engine is not installed) and ``stopped()`` after any of those or a cancel.
     Starting a new clip cancels the one running; a cancelled worker's late
     results are dropped.  The workers run on a thread pool of their own, so the
@@ -31,6 +41,7 @@ class RetargetRunner(QObject):
     def __init__(self, parent=None):
         super().__init__(parent)
         self.worker = None
+        self._poses = (None, None)    # the last result done and its app.viewport.Motion
         self.job = (None, None, None, None)     # (clip, source, target, settings) of the last start
         self.pool = QThreadPool(self)
         self._live = set()   # started, not finished: kept referenced until they end
@@ -42,11 +53,11 @@ class RetargetRunner(QObject):
     def start(self, clip, source, target, settings=None) -> None:
         self.cancel()
         self.job = (clip, source, target, settings)
-        w = create_worker(in_background(retarget_steps), clip, source, target, settings,
+        w = create_worker(in_background(retarget_and_pose), clip, source, target, settings,
                           _ignore_errors=True, _start_thread=False)
         w.yielded.connect(lambda item, w=w: self._is(w) and self.progress.emit(
             item[0] / item[1] if item[1] else 0.0))
-        w.returned.connect(lambda result, w=w: self._is(w) and self.done.emit(result))
+        w.returned.connect(lambda out, w=w: self._is(w) and self._done(*out))
         w.errored.connect(lambda exc, w=w: self._is(w) and self.failed.emit(exc))
         w.finished.connect(lambda w=w: self._finish(w))
         self.worker = w
@@ -69,6 +80,15 @@ class RetargetRunner(QObject):
         for w in list(self._live):
             w.quit()
         return self.pool.waitForDone(msecs)
+
+    def _done(self, result, poses) -> None:
+        self._poses = (result, poses)
+        self.done.emit(result)
+
+    def poses_of(self, result):
+        """The poses (:class:`app.viewport.Motion`) the worker computed for ``result``;
+        None for any other result (an edit's incremental one)."""
+        return self._poses[1] if self._poses[0] is result else None
 
     def _is(self, w) -> bool:
         return w is self.worker

@@ -278,3 +278,20 @@ def test_a_recent_file_opens_in_a_worker(make_window, qtbot, gates, long_bvh, op
     gate.open.set()
     qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
     assert w.clip.gloss == "LONG" and gate.thread is not threading.main_thread()
+
+
+def test_a_file_dropped_on_the_window_opens_in_a_worker(make_window, qtbot, long_bvh):
+    from PySide6.QtCore import QMimeData, QPointF, QUrl
+    from PySide6.QtGui import QDropEvent
+    w = make_window()
+    assert w.acceptDrops()
+    mime = QMimeData()
+    mime.setUrls([QUrl("https://example.org/x.bvh"), QUrl.fromLocalFile(str(long_bvh))])
+    assert file_open.dropped_path(mime) == long_bvh                # the first local file
+    w.dropEvent(QDropEvent(QPointF(w.rect().center()), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier))
+    assert w.opening() == "long.bvh"
+    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    assert w.clip.gloss == "LONG"
+    text = QMimeData()
+    text.setText("not a file")
+    assert file_open.dropped_path(text) is None                    # refused when dragged in

@@ -225,6 +225,7 @@ class CleanupPanel(QWidget):
     def _work(self, gen, clip, limits, recipe) -> None:
         try:
             result, error = preview(clip, limits, recipe), ""
+            result.changed   # noqa: B018 - compared here, not on the GUI thread (long clips)
         except (FilterError, EditError, ValueError) as e:
             result, error = None, str(e)
         except Exception as e:   # noqa: BLE001 -- a filter fault must not kill the panel

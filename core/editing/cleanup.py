@@ -11,6 +11,7 @@ it before *Apply*; ``ApplyFilter(doc, recipe_fn(recipe))`` makes the change.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -52,9 +53,10 @@ class CleanupPreview:
     joint_rms_deg: dict = field(default_factory=dict)
     max_change: tuple = (0.0, "", 0)
 
-    @property
+    @cached_property
     def changed(self) -> bool:
-        """Whether the recipe changes anything at all."""
+        """Whether the recipe changes anything at all (computed once: a comparison of
+        every sample, which a GUI computes in its worker)."""
         a, b = self.after, self.before
         return a.n_frames != b.n_frames or a.fps != b.fps or not np.array_equal(a.dof, b.dof, equal_nan=True)
 
