@@ -101,6 +101,25 @@ def test_candidate_evaluation_matches_numpy(problems):
                 assert (got["numba"][0][4] < got["numba"][0][1] - 1e-6).any()
 
 
+def test_scores_alone_equal_the_full_rows(problems):
+    """The score-only probe (:meth:`_Problem.scores`) gives bit for bit the scores of the
+    full rows, for a grid shared by every problem (passed once) and for per-problem
+    candidates, guarded or not; on the numpy reference it is the reference's score."""
+    rng = np.random.default_rng(4)
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        grid = np.broadcast_to(_grid(DELTAS[:7], PSI_GRID), (n, 7 * PSI_GRID.size, 4))
+        own = np.concatenate([rng.normal(0, 0.8, (n, 6, 3)), rng.uniform(-np.pi, np.pi, (n, 6, 1))], 2)
+        for X in (grid, own, own[:, :, None]):
+            for guarded in (True, False):
+                full = prob.evaluate(np.array(X), guarded=guarded)[0]
+                got = prob.scores(X, guarded=guarded)
+                assert got.shape == full.shape and np.array_equal(got, full)
+        with backend("numpy"):
+            assert np.array_equal(prob.scores(grid), prob.evaluate(grid)[0])
+
+
 def test_pattern_search_matches_numpy(problems):
     rng = np.random.default_rng(1)
     for args, g in problems:
@@ -167,18 +186,42 @@ def test_backend_setting():
     assert r.stdout.strip() == "numpy"
 
 
-def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path):
-    """Where neither the package folder nor the user's cache is writable, the kernel
-    still compiles and caches, in a temporary folder (one small kernel compiled here)."""
-    code = ("import os; os.access = lambda *a, **k: False\n"
-            "from core.retarget import kernel\n"
-            "print(os.environ['NUMBA_CACHE_DIR']); assert kernel._clip(3.0, 0.0, 2.0) == 2.0\n")
+_READ_ONLY = """
+import os, sys
+core = os.path.dirname(os.path.abspath(sys.argv[1]))
+real = os.access
+def access(path, mode, **kw):   # the package and the home are read-only (also when run as root)
+    p = os.path.abspath(path)
+    if mode & os.W_OK and (p.startswith(core) or p.startswith(os.environ["HOME"])):
+        return False
+    return real(path, mode, **kw)
+os.access = access
+"""
+
+
+@pytest.mark.parametrize("module, call", [
+    ("core.retarget.kernel", "assert m._clip(3.0, 0.0, 2.0) == 2.0"),
+    ("core.evaluation.dtw_kernel", "import numpy as np; p = np.zeros(4); m._prefix(np.array([3.0, 1.0, 2.0]), p, p.copy()); "
+                                   "assert p[-1] == 6.0"),
+])
+def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path, module, call):
+    """Where neither the package folders nor the user's cache folder (HOME and
+    XDG_CACHE_HOME on a read-only folder) are writable, every compiled module -- the
+    engine's and the recognizer's -- still imports, compiles and caches, in a temporary
+    folder (one small kernel compiled here)."""
+    import core
+    home = tmp_path / "home"
+    (home / ".cache").mkdir(parents=True)
+    code = _READ_ONLY + (f"import importlib; m = importlib.import_module({module!r})\n"
+                         f"print(os.environ['NUMBA_CACHE_DIR']); {call}\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["TMPDIR"] = str(tmp_path)
-    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    env.update(TMPDIR=str(tmp_path / "tmp"), HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"))
+    (tmp_path / "tmp").mkdir()
+    r = subprocess.run([sys.executable, "-c", code, core.__file__], env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip().startswith(str(tmp_path))
-    assert any((tmp_path / "signretarget-numba").rglob("*.nbi"))
+    assert r.stdout.strip().startswith(str(tmp_path / "tmp"))
+    assert any((tmp_path / "tmp" / "signretarget-numba").rglob("*.nbi"))
+    assert not any(home.rglob("*.nbi"))
 
 
 def test_analysis_pairs_match_numpy_with_ties_and_nan():
@@ -226,11 +269,27 @@ def test_contact_rows_match_numpy(lib, joe):
             assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
 
 
+def _numpy_matmul_fuses():
+    """Whether numpy's matmul rounds 3 x 3 products and matrix-vector products as the
+    compiled FK does (fused multiply-adds, OpenBLAS's order on x86-64)."""
+    from core.retarget import kernel_fk
+    rng = np.random.default_rng(5)
+    A, B, x = rng.normal(size=(200, 3, 3)), rng.normal(size=(200, 3, 3)), rng.normal(size=(200, 3))
+    C, y, z = np.empty((3, 3)), np.empty(3), np.zeros(3)
+    for a, b, v, c, w in zip(A, B, x, A @ B, (A @ x[..., None])[..., 0]):
+        kernel_fk._mm(a, b, C)
+        kernel_fk._mv(a, v, z, y)
+        if not (np.array_equal(C, c) and np.array_equal(y, w)):
+            return False
+    return True
+
+
 @pytest.mark.parametrize("name", ["Joe", "Lili", "random"])
 def test_compiled_forward_kinematics_matches_numpy(lib, name):
-    """The streaming path's compiled FK gives the numpy reference's rotations, joints and
-    points within 1e-13 (user points a pin adds included), and is the reference itself
-    when that is selected."""
+    """The compiled FK gives the numpy reference's rotations, joints and points (user
+    points a pin adds included): bit for bit (signs of zeros too) where numpy's matmul
+    fuses its multiply-adds as the compiled one does, else within 1e-13; and it is the
+    reference itself when that is selected."""
     from core.model.characters import get_character
     from core.retarget import kernel_fk
     ch = _random_target(np.random.default_rng(3)) if name == "random" else get_character(name)
@@ -238,11 +297,16 @@ def test_compiled_forward_kinematics_matches_numpy(lib, name):
                              point_offset=np.r_[ch.point_offset, [[0.01, -0.02, 0.03]]])
     q = np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER")])
     q = q + np.random.default_rng(1).normal(0.0, 0.3, q.shape)
+    exact = _numpy_matmul_fuses()
     for frames in (q, q[4], q[:0]):
         got, ref = kernel_fk.forward(ch, frames), forward(ch, frames)
         for a in ("rotations", "positions", "points"):
-            assert getattr(got, a).shape == getattr(ref, a).shape
-            np.testing.assert_allclose(getattr(got, a), getattr(ref, a), rtol=0, atol=1e-13)
+            x, y = getattr(got, a), getattr(ref, a)
+            assert x.shape == y.shape
+            if exact:
+                assert np.array_equal(x, y) and np.array_equal(np.signbit(x), np.signbit(y)), a
+            else:
+                np.testing.assert_allclose(x, y, rtol=0, atol=1e-13)
     assert kernel_fk.forward(ch, q, joints_only=True).points.shape == (q.shape[0], 0, 3)
     with backend("numpy"):
         assert np.array_equal(kernel_fk.forward(ch, q).points, forward(ch, q).points)

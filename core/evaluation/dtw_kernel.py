@@ -37,7 +37,9 @@ Nothing is approximated: the result is the brute-force minimum.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+
+from .. import numba_setup  # noqa: F401  (settles numba's cache folder before numba loads)
+from numba import njit  # noqa: E402
 
 INF = np.inf
 #: bounds are compared with this much to spare, so rounding never prunes a tie

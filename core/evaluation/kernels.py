@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..retarget import kernel as _kernel  # noqa: F401  (settles numba's cache folder before numba is imported)
+from .. import numba_setup  # noqa: F401  (settles numba's cache folder before numba loads)
 from numba import njit  # noqa: E402
 
 

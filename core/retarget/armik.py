@@ -373,6 +373,20 @@ class _Problem:
         Gp = G if self.guard is None or not guarded else G - self.guard.cost(Rh, C.W, c.E, Bx)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
+    def scores(self, X, Rd=None, guarded=True):
+        """The score alone of :meth:`evaluate` (N, ...): for probes that only rank candidates.
+        Compiled, X broadcast over the problems (a grid shared by all) is passed once and
+        no output rows are written."""
+        if kernel.backend() != "numba":
+            return self.evaluate(X, Rd=Rd, guarded=guarded)[0]
+        pr, cp, *g = self.packed()
+        shp = X.shape[:-1]
+        Xs = X[:1] if X.strides[0] == 0 else X
+        Xr = np.ascontiguousarray(Xs.reshape(Xs.shape[0], -1, 4), dtype=np.float64)
+        out = np.empty((shp[0], Xr.shape[1], 1))
+        kernel.evaluate(pr, cp, Xr, guarded, *g, out)
+        return out.reshape(shp)
+
     def circle(self):
         """Elbow circles with the source hand orientation, one per problem (numpy path)."""
         if self._circle is None:
@@ -537,7 +551,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
         Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
         Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
-        scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd, guarded=False)
+        scr = sub.scores(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd, guarded=False)
         sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
         picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
         pick_sc = np.stack([scr[np.arange(nf), k_] for k_ in picks], 1)
@@ -632,7 +646,7 @@ def _wide_search(sub: _Problem, x, best, iters):
     x, best = x.copy(), best.copy()
     X2 = _grid(DELTAS, PSI_COARSE)                                       # (C, 4)
     Rd = np.broadcast_to(matrix_from_rotvec(X2[:, :3]), (n,) + X2.shape[:1] + (3, 3))
-    sc2, *_ = sub.evaluate(np.broadcast_to(X2, (n,) + X2.shape), Rd=Rd)
+    sc2 = sub.scores(np.broadcast_to(X2, (n,) + X2.shape), Rd=Rd)
     # diverse starts: the best swivel of each hand rotation, then the best rotations
     nd, npsi = DELTAS.shape[0], PSI_COARSE.size
     per = sc2.reshape(n, nd, npsi)
@@ -645,7 +659,7 @@ def _wide_search(sub: _Problem, x, best, iters):
     al = _aligned_rotvecs(sub)                                           # (n, T, 3)
     Xa = np.concatenate([np.repeat(al, npsi, 1),
                          np.tile(PSI_COARSE, al.shape[1])[None, :, None].repeat(n, 0)], 2)
-    sca, *_ = sub.evaluate(Xa)
+    sca = sub.scores(Xa)
     ka = np.argsort(-sca, 1)[:, :2]
     starts = np.concatenate([starts, np.take_along_axis(Xa, ka[..., None], 1)], 1)
     xb, sb = _best_of_starts(sub, starts, iters)
@@ -658,7 +672,7 @@ def _wide_search(sub: _Problem, x, best, iters):
         cand = np.concatenate([
             np.broadcast_to(rot[:, :, None, :], (n, ring.shape[0], npsi, 3)).reshape(n, -1, 3),
             np.broadcast_to(PSI_COARSE[None, None, :, None], (n, ring.shape[0], npsi, 1)).reshape(n, -1, 1)], 2)
-        sc3, *_ = sub.evaluate(cand)
+        sc3 = sub.scores(cand)
         top = np.argsort(-sc3, 1)[:, :2]
         xb, sb = _best_of_starts(sub, np.take_along_axis(cand, top[..., None], 1), iters)
         imp = sb > best

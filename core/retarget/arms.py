@@ -7,11 +7,11 @@ import numpy as np
 
 from ..evaluation.volumes import torso_box
 from ..model.character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
-from ..model.kinematics import forward
 from ..model.skeleton import JOINT_INDEX
 from .analysis import smoothstep
 from .armik import ArmChain, _Problem, reference_normals, solve
 from .guards import FOREARM_SAMPLES, SLACK, Guards, HeadGuard, TorsoGuard, head_depth, torso_depth
+from .kernel_fk import forward
 
 
 class Context:
@@ -19,7 +19,8 @@ class Context:
 
     def __init__(self, source, target, settings, fk=forward):
         self.source, self.target, self.settings = source, target, settings
-        #: the forward kinematics the stages use (the streaming path's is compiled)
+        #: the forward kinematics the stages use: compiled (:mod:`.kernel_fk`; numpy where the
+        #: numpy reference backend is selected); the streaming path's reference passes numpy's
         self.forward = fk
         self.settings_dict = settings.to_dict()
         self.chains_s = {s: ArmChain.build(source, s) for s in "rl"}

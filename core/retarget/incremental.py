@@ -365,9 +365,8 @@ def _arms(job, prev, lo, g, follow, ok):
         spans += sp
         solved += n
     if any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
-        from ..model.kinematics import forward
         from .goals import held_goals
-        P_now = forward(job.ctx.target, job.q_out)
+        P_now = job.ctx.forward(job.ctx.target, job.q_out)
         for s in "rl":
             if job.goals[s]["fixed_to_other"].any():
                 fr = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)

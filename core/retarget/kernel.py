@@ -16,10 +16,9 @@ reference), from the environment variable ``SIGNRETARGET_KERNEL`` at import,
 changed with :func:`set_backend`.  Both give the same choices; angles agree
 to ~1e-12 rad (floating-point order differs; ``tests/test_kernel.py``).
 
-Compiled functions are cached on disk (``cache=True``): next to this file when
-that folder is writable, else in numba's per-user cache; where neither is
-writable (a read-only install without a home), ``NUMBA_CACHE_DIR`` is pointed
-at a temporary folder.  :func:`warm_up` compiles (or loads) everything; the
+Compiled functions are cached on disk (``cache=True``), in the folder
+:mod:`core.numba_setup` settles (next to this file, numba's per-user cache, or a
+temporary folder on a read-only install without a home).  :func:`warm_up` compiles (or loads) everything; the
 app calls it in the background at start-up.
 
 Packed layouts (float64): a problem row (36) is S, R_parent (row-major), f, p,
@@ -33,7 +32,6 @@ radians.
 from __future__ import annotations
 
 import os
-import tempfile
 
 import numpy as np
 
@@ -57,30 +55,11 @@ def set_backend(name: str) -> str:
     return old
 
 
-def _writable_cache() -> bool:
-    """Whether numba can cache next to this file or in its per-user folder."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return True
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
-    if os.access(here if os.path.isdir(here) else os.path.dirname(here), os.W_OK):
-        return True
-    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    while home and not os.path.isdir(home):
-        home = os.path.dirname(home) if os.path.dirname(home) != home else ""
-    return bool(home) and os.access(home, os.W_OK)
-
-
-if not _writable_cache():
-    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), "signretarget-numba")
-
-from numba import config as _nb_config  # noqa: E402  (after NUMBA_CACHE_DIR is settled)
+from .. import numba_setup  # noqa: E402, F401  (settles numba's cache folder before numba loads)
 from numba import njit  # noqa: E402
 
 # after njit: guards imports the compiled depths (kernel_body), which need it
 from .guards import FOREARM_SAMPLES  # noqa: E402
-
-if os.environ.get("NUMBA_CACHE_DIR") and not _nb_config.CACHE_DIR:
-    _nb_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
 
 NCOL = 21
 C_SCORE, C_G, C_T, C_VIOL, C_GAP, C_GP, C_ANG, C_E, C_W = 0, 1, 2, 5, 6, 7, 8, 15, 18
@@ -385,15 +364,24 @@ def _candidate(pr, cp, i, r0, r1, r2, psi, guarded, flags, fh, hg, hp, tg, tp, R
 @njit(cache=True)
 def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
     """Candidates X (n, M, 4) of problems pr (n, 36) into out (n, M, NCOL); consecutive
-    candidates with the same hand rotation share its circle and hand costs."""
+    candidates with the same hand rotation share its circle and hand costs.  X of shape
+    (1, M, 4): the same candidates for every problem.  out of shape (n, M, 1): the score
+    alone (the rest of each row is computed in a scratch row and dropped), for probes
+    that only rank candidates -- far less memory written, the same scores."""
     Rh = np.empty((3, 3))
     ci = np.empty(32)
-    for i in range(X.shape[0]):
-        for m in range(X.shape[1]):
-            r0, r1, r2 = X[i, m, 0], X[i, m, 1], X[i, m, 2]
-            if m == 0 or r0 != X[i, m - 1, 0] or r1 != X[i, m - 1, 1] or r2 != X[i, m - 1, 2]:
+    scratch = np.empty(NCOL)
+    full = out.shape[2] == NCOL
+    for i in range(out.shape[0]):
+        Xi = X[0] if X.shape[0] == 1 else X[i]
+        for m in range(Xi.shape[0]):
+            r0, r1, r2 = Xi[m, 0], Xi[m, 1], Xi[m, 2]
+            if m == 0 or r0 != Xi[m - 1, 0] or r1 != Xi[m - 1, 1] or r2 != Xi[m - 1, 2]:
                 _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
-            _swivel(pr, cp, i, X[i, m, 3], guarded, tg, tp, Rh, ci, out[i, m])
+            o = out[i, m] if full else scratch
+            _swivel(pr, cp, i, Xi[m, 3], guarded, tg, tp, Rh, ci, o)
+            if not full:
+                out[i, m, 0] = o[C_SCORE]
 
 
 @njit(cache=True)
@@ -476,6 +464,7 @@ def warm_up() -> float:
     for guarded in (False, True):
         g = pack_guards(None, 1)
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
+        evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, 1)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
