@@ -3,7 +3,12 @@
 Measures, in one process on one core:
 
 * full-pipeline throughput (frames/s) over every clip of a library for every target,
-  with the whole library in one call (:func:`retarget_batch`) and clip by clip;
+  with the whole library in one call (:func:`retarget_batch`) and clip by clip.  An
+  untimed warm-up pass first loads the compiled kernels and whatever the first call
+  of a process prepares (:func:`warm_up`); then each target's library call is timed
+  ``REPS + 1`` times: the first is reported as its *cold* figure, the median of the
+  other ``REPS`` as its *steady* figure (wall and thread CPU time), which is the one
+  the engine's goal (2,000 frames/s per core on every target) is judged on;
 * per-frame latency (p50 / p99 / max, wall and thread CPU) when frames are
   streamed one at a time, as live capture does, beside the same path on numpy
   kinematics (:mod:`.bench_stream`);
@@ -33,6 +38,7 @@ from .api import RetargetSettings, retarget, retarget_batch
 from .armik import ArmChain, reference_normals
 
 TOL = 1e-4  # 0.1 mm
+REPS = 3    # timed repetitions per target after its cold call (median reported)
 
 
 def _peak_acc(q, fps, idx):
@@ -73,6 +79,40 @@ def _G_of(character, source, q, qs, side, k):
     return 0.8 * t[0] + 0.15 * t[1] + 0.05 * t[2]
 
 
+def warm_up(clips, source, target):
+    """The untimed pass before anything is timed: the compiled kernels loaded (or compiled)
+    and a retargeting of a few clips onto ``target``, so lazy imports and first-call
+    set-up of the process are paid here.  Returns the seconds it took."""
+    from . import kernel
+    t0 = time.perf_counter()
+    kernel.warm_up()
+    retarget_batch(clips[:3], source, target)
+    return time.perf_counter() - t0
+
+
+def throughput(clips, source, target, reps=REPS):
+    """Time :func:`retarget_batch` of ``clips`` onto ``target`` ``reps + 1`` times.
+
+    Returns (the results of the first call, a dict): ``frames_per_s`` (median of the last
+    ``reps`` calls, wall), ``frames_per_s_cpu`` (the same in thread CPU time),
+    ``frames_per_s_cold`` and ``frames_per_s_cold_cpu`` (the first call: anything the
+    engine prepares per target or allocates afresh is paid there), ``frames_per_s_reps``
+    (every call, wall, in order) and ``seconds`` (the median's).
+    """
+    nf = sum(c.n_frames for c in clips)
+    wall, cpu, results = [], [], None
+    for _ in range(reps + 1):
+        t0, c0 = time.perf_counter(), time.thread_time()
+        res = retarget_batch(clips, source, target)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+        results = res if results is None else results
+    dt, dc = float(np.median(wall[1:])), float(np.median(cpu[1:]))
+    return results, {"frames_per_s": nf / dt, "frames_per_s_cpu": nf / dc, "seconds": dt,
+                     "frames_per_s_cold": nf / wall[0], "frames_per_s_cold_cpu": nf / cpu[0],
+                     "frames_per_s_reps": [nf / w for w in wall]}
+
+
 def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, progress=None):
     """Run the benchmark; returns a dict of results (see module docstring)."""
     from ..model.library import bundled_library, load_library
@@ -85,11 +125,11 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
            "frames_per_target": int(sum(c.n_frames for c in clips)), "targets": {}}
     total_frames, total_time = 0, 0.0
     goals = []  # (target, clip index, frame, side, k, goal)
+    out["warm_up_seconds"] = warm_up(clips, source, get_character(targets[0]))
     for name in targets:
         tgt = get_character(name)
-        t0 = time.perf_counter()
-        results = retarget_batch(clips, source, tgt)
-        dt = time.perf_counter() - t0
+        results, speed = throughput(clips, source, tgt)
+        dt = speed["seconds"]
         t0 = time.perf_counter()
         for c in clips[:10]:
             retarget(c, source, tgt)
@@ -130,7 +170,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
         w_r = [_peak_world_acc(tgt, r.clip.dof, c.fps) for r, c in zip(raw, clips)]
         w_src = [_peak_world_acc(source, c.dof, c.fps) for c in clips]
         out["targets"][name] = {
-            "frames_per_s": nf / dt, "seconds": dt, "limit_violations": viol,
+            **speed, "limit_violations": viol,
             "flagged_frames": flagged, "taken_back_frames": taken_back, "joint_released_frames": released,
             "frames_per_s_clip_by_clip": nf1 / dt1,
             "solved_frames": solved, "within_0.1mm": within,
@@ -149,7 +189,9 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
             "world_median_peak_acc_no_joint_smoothing": float(np.median(w_r)),
             "world_median_peak_acc_source": float(np.median(w_src))}
         if progress:
-            progress(f"{name}: {nf / dt:.0f} frames/s")
+            progress(f"{name}: {speed['frames_per_s']:.0f} frames/s steady (median of {REPS}; "
+                     f"{speed['frames_per_s_cpu']:.0f} per thread-CPU second), cold "
+                     f"{speed['frames_per_s_cold']:.0f}")
     out["frames_per_s"] = total_frames / total_time
     # streaming latency, beside the same path on numpy kinematics
     from .bench_stream import stream_row
@@ -174,11 +216,12 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
 
 def format_table(r) -> str:
     lines = [f"library {r['library']}: {r['clips']} clips, {r['frames_per_target']} frames per target", "",
-             f"{'target':8s} {'frames/s':>9s} {'1 by 1':>7s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
+             f"{'target':8s} {'frames/s':>9s} {'CPU':>6s} {'cold':>6s} {'1 by 1':>7s} {'solved':>7s} {'<=0.1mm':>8s} {'max err mm':>10s} "
              f"{'limit viol':>10s} | world peak acc m/s^2 src/coh/raw/ind (max; median) | joint peak acc deg/s^2 "
              "src/ours/raw/ind, clips > 2x src"]
     for n, t in r["targets"].items():
-        lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['frames_per_s_clip_by_clip']:7.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
+        lines.append(f"{n:8s} {t['frames_per_s']:9.0f} {t['frames_per_s_cpu']:6.0f} {t['frames_per_s_cold']:6.0f} "
+                     f"{t['frames_per_s_clip_by_clip']:7.0f} {t['solved_frames']:7d} {t['within_0.1mm']:8d} "
                      f"{t['max_key_error_mm']:10.4f} {t['limit_violations']:10d} | "
                      f"{t['world_peak_acc_m_s2_source']:5.1f}/{t['world_peak_acc_m_s2_coherent']:5.1f}/"
                      f"{t['world_peak_acc_m_s2_no_joint_smoothing']:5.1f}/"
@@ -194,7 +237,9 @@ def format_table(r) -> str:
     lines.append("arm frames taken back towards the direct copy (do no harm, not counted as solved): " +
                  ", ".join(f"{n} {t['taken_back_frames']}" for n, t in r["targets"].items()))
     lines.append(f"all targets: {r['frames_per_s']:.0f} frames/s (full two-arm pipeline, one process, "
-                 "a library per call; '1 by 1' = one retarget() call per clip)")
+                 f"a library per call; frames/s = steady, the median of {REPS} calls after the first, wall "
+                 "time; CPU = the same in thread CPU time; cold = the first call per target, after an "
+                 f"untimed warm-up of {r['warm_up_seconds']:.1f} s; '1 by 1' = one retarget() call per clip)")
     from .bench_stream import format_stream
     lines += format_stream(r["stream"])
     from .bench_peer import format_peer
