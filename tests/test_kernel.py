@@ -312,6 +312,33 @@ def test_compiled_forward_kinematics_matches_numpy(lib, name):
         assert np.array_equal(kernel_fk.forward(ch, q).points, forward(ch, q).points)
 
 
+@pytest.mark.parametrize("k", [33, 36, 17, 21])
+def test_compiled_finger_steps_match_numpy(lib, k):
+    """The finger IK on the compiled normal equations (kernel_finger) gives the numpy
+    reference's angles and errors: bit for bit where numpy's matmul fuses its
+    multiply-adds (as the compiled FK's check), else within 1e-12; a thumb and a ring
+    fingertip, an index pad and the thumb's middle joint (level 2), on random poses and
+    goals up to 3 cm away."""
+    from core.model.characters import get_character
+    from core.retarget.fingerik import point_digit, solve_finger
+    ch = get_character("Lili")
+    assert point_digit(ch, k) is not None
+    rng = np.random.default_rng(k)
+    q = lib.load("MOTHER").dof[:30] + rng.normal(0.0, 0.2, (30, 70))
+    P = forward(ch, q)
+    goal = P.points[:, k] + rng.uniform(-0.03, 0.03, (30, 3))
+    got = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            got[b] = solve_finger(ch, q, P, k, goal)
+    assert np.abs(got["numba"][0] - q).max() > 1e-3              # the fingers did move
+    for x, y in zip(got["numba"], got["numpy"]):
+        if _numpy_matmul_fuses():
+            assert np.array_equal(x, y)
+        else:
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
+
+
 def test_body_depths_match_numpy():
     """The compiled head and chest depths give the numpy reference's, points outside,
     deep inside and missing (NaN) included."""
@@ -349,9 +376,11 @@ def test_hand_sets_are_contiguous_blocks():
 
 def test_warm_up_compiles_the_streaming_kernels_too():
     """The app's start-up warm-up (kernel.warm_up) leaves every compiled function of the
-    streaming path ready: the forward kinematics, the body depths, pairs and contacts."""
-    from core.retarget import kernel_body, kernel_fk
+    streaming path ready: the forward kinematics, the finger IK's, the body depths, pairs
+    and contacts."""
+    from core.retarget import kernel_body, kernel_finger, kernel_fk
     assert kernel.warm_up() >= 0.0
-    for f in (kernel_fk._forward, kernel_body.ellipsoid_depths, kernel_body.box_depths,
-              kernel_body.deepest_in_box, kernel.relation_pairs, kernel.pair_rows, kernel.evaluate):
+    for f in (kernel_fk._forward, kernel_finger.system, kernel_finger.points, kernel_body.ellipsoid_depths,
+              kernel_body.box_depths, kernel_body.deepest_in_box, kernel.relation_pairs, kernel.pair_rows,
+              kernel.evaluate):
         assert f.signatures, f

@@ -5,7 +5,9 @@ a finger is moved to its mapped target by the five DOF of that digit
 (joint 1: flexion, abduction, roll; joints 2 and 3: flexion), within the
 finger's limits, keeping every other hand DOF.  Damped least squares with a
 fading pull towards the original angles (so the hand shape changes as
-little as possible), projected onto the limits; vectorised over frames.
+little as possible), projected onto the limits; vectorised over frames.  The
+normal equations of each step are compiled (:mod:`.kernel_finger`) beside this
+numpy reference (:func:`_chain_point`).
 """
 
 from __future__ import annotations
@@ -78,12 +80,42 @@ def _chain_point(levels, lvl, p_local, Rw, W, qd, jacobian=False):
     raise AssertionError
 
 
+def _numpy_steps(levels, lvl, pl, Rw, W, x0, target, damping):
+    """The reference's (system, point) functions of :func:`solve_finger`'s loop."""
+    n = x0.shape[1]
+
+    def system(x, mu):
+        P, Jm = _chain_point(levels, lvl, pl, Rw, W, x, jacobian=True)   # (M, 3), (M, 3, n)
+        r = P - target
+        A = np.swapaxes(Jm, 1, 2) @ Jm + (damping + mu) * np.eye(n)
+        b = -(np.einsum("mji,mj->mi", Jm, r) + mu * (x - x0))
+        return A, b
+    return system, lambda x: _chain_point(levels, lvl, pl, Rw, W, x)
+
+
+def _compiled_steps(levels, lvl, pl, Rw, W, x0, target, damping):
+    """The same functions on the compiled kernel (:mod:`.kernel_finger`)."""
+    from . import kernel_finger as kf
+    c = np.ascontiguousarray
+    digit = kf.pack_digit(levels)
+    pl, Rw, W, target = c(pl, dtype=np.float64), c(Rw), c(W), c(target, dtype=np.float64)
+    x0 = c(x0)
+
+    def system(x, mu):
+        return kf.system(*digit, lvl, pl, Rw, W, c(x), x0, target, mu, damping + mu)
+    return system, lambda x: kf.points(*digit, lvl, pl, Rw, W, c(x))
+
+
 def solve_finger(character, q, pose, k, target, iters=20, damping=1e-6, pull=0.01):
     """Move point ``k`` (on a finger) of frames ``q`` (M, 70) towards ``target`` (M, 3).
 
     ``pose`` is the forward-kinematics Pose of ``q``.  Returns (q_new, error (M,)).
     Frames whose point is not on a finger are returned unchanged with error NaN.
+    The normal equations of each step are built by the compiled kernel
+    (:mod:`.kernel_finger`) unless the numpy reference is selected
+    (:func:`.kernel.backend`); both give the same steps.
     """
+    from . import kernel
     info = point_digit(character, k)
     q = np.array(q, dtype=np.float64)
     if info is None:
@@ -95,18 +127,14 @@ def solve_finger(character, q, pose, k, target, iters=20, damping=1e-6, pull=0.0
     Rw, W = pose.rotations[:, w], pose.positions[:, w]
     x0 = q[:, idx].copy()
     x = x0.copy()
-    n = idx.size
-    levels = _chain(character, side, digit)
-    pl = character.point_offset[k]
+    steps = _compiled_steps if kernel.backend() == "numba" else _numpy_steps
+    system, point = steps(_chain(character, side, digit), lvl, character.point_offset[k], Rw, W, x0,
+                          target, damping)
     for it in range(iters):
         mu = pull * 0.5 ** it  # the pull fades so the target is reached when it can be
-        P, Jm = _chain_point(levels, lvl, pl, Rw, W, x, jacobian=True)   # (M, 3), (M, 3, n)
-        r = P - target
-        A = np.swapaxes(Jm, 1, 2) @ Jm + (damping + mu) * np.eye(n)
-        b = -(np.einsum("mji,mj->mi", Jm, r) + mu * (x - x0))
+        A, b = system(x, mu)
         dx = np.linalg.solve(A, b[..., None])[..., 0]
         x = np.clip(x + dx, lo, hi)
     q[:, idx] = x
-    err = np.linalg.norm(_chain_point(levels, lvl, pl, Rw, W, x) - target, axis=1)
+    err = np.linalg.norm(point(x) - target, axis=1)
     return q, err
-

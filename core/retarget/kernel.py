@@ -450,9 +450,9 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
 
 
 def warm_up() -> float:
-    """Compile (or load from the disk cache) every kernel on a tiny problem, the streaming
-    path's forward kinematics (:mod:`.kernel_fk`) and the body depths (:mod:`.kernel_body`)
-    included; seconds taken."""
+    """Compile (or load from the disk cache) every kernel on a tiny problem, the forward
+    kinematics (:mod:`.kernel_fk`), the body depths (:mod:`.kernel_body`) and the finger
+    IK's (:mod:`.kernel_finger`) included; seconds taken."""
     import time
     t = time.perf_counter()
     pr = np.zeros((1, 36))
@@ -469,9 +469,10 @@ def warm_up() -> float:
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
     pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
-    from . import kernel_body, kernel_fk    # depths and forward kinematics (they import this module)
+    from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
     kernel_body.warm_up()
     kernel_fk.warm_up()
+    kernel_finger.warm_up()
     return time.perf_counter() - t
 
 
