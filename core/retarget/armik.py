@@ -422,24 +422,22 @@ def _grid(rv, psi):
     return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
 
 
-def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
-    """Compass pattern search on (rotvec, psi) from starts x (n, 4).
+def compass(prob: _Problem, x, score, iters, step0, min_step):
+    """Compass pattern search on (rotvec, psi) from starts x (n, 4), one per problem.
 
-    The search walks on G (less the head guard's cost) minus ``penalty`` x limit
-    excess, so it can slide along joint-limit boundaries; it returns the best
-    *feasible* point it visited (or the least infeasible one when it found
-    none).  A row stops once its steps fall below ``min_step`` degrees.
+    ``score(sub, X, rows)`` gives (soft, hard) (n', m) for candidates X (n', m, 4) of the
+    problems ``rows`` (``sub`` = those problems): the search walks on ``soft`` (moving
+    to the best of the eight +- steps when it gains more than 1e-12, else halving the
+    steps) and returns the point with the best ``hard`` value it visited and that value
+    (the start's where none beats it).  A row stops once its steps fall below
+    ``min_step`` degrees.  Used by :func:`_refine` and by the joint-space smoothing
+    (:func:`.continuity.track`).
     """
-    if kernel.backend() == "numba":
-        pr, cp, *g = prob.packed()
-        return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
-                             min_step, *g)
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
     moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
-    hard, G, _, c, Gp = prob.evaluate(x)
-    soft = Gp - penalty * c.violation - 100.0 * c.reach_gap
+    soft, hard = (v[:, 0] for v in score(prob, x[:, None], np.arange(n)))
     bx, bs = x.copy(), hard.copy()
     act = np.arange(n)
     for _ in range(iters):
@@ -448,8 +446,7 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
             break
         sub = prob if act.size == n else prob.take(act)
         X = x[act, None, :] + moves[None] * step[act, None, :]
-        h, G, _, c, Gp = sub.evaluate(X)
-        sft = Gp - penalty * c.violation - 100.0 * c.reach_gap
+        sft, h = score(sub, X, act)
         r = np.arange(act.size)
         k = np.argmax(sft, 1)
         imp = sft[r, k] > soft[act] + 1e-12
@@ -461,6 +458,25 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
         bx[act[better]] = X[better, kh[better]]
         bs[act[better]] = h[r, kh][better]
     return bx, bs
+
+
+def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
+    """Compass pattern search (:func:`compass`) on (rotvec, psi) from starts x (n, 4).
+
+    The search walks on G (less the head guard's cost) minus ``penalty`` x limit
+    excess, so it can slide along joint-limit boundaries; it returns the best
+    *feasible* point it visited (or the least infeasible one when it found
+    none).  A row stops once its steps fall below ``min_step`` degrees.
+    """
+    if kernel.backend() == "numba":
+        pr, cp, *g = prob.packed()
+        return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
+                             min_step, *g)
+
+    def score(sub, X, rows):
+        hard, G, _, c, Gp = sub.evaluate(X)
+        return Gp - penalty * c.violation - 100.0 * c.reach_gap, hard
+    return compass(prob, x, score, iters, step0, min_step)
 
 
 def _refine_swivel(prob: _Problem, psi):

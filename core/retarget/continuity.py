@@ -55,7 +55,7 @@ import numpy as np
 
 from .analysis import smoothstep
 from .arms import arm_problem, subpose
-from .armik import plane_normal, reference_normals
+from .armik import compass, plane_normal, reference_normals
 from .mapping import map_fixed, map_moving
 
 HALF_WINDOW = 0.2     #: seconds smoothed on either side of a frame above the limit
@@ -153,37 +153,13 @@ def _scores(prob, X, target, lam):
 
 
 def track(prob, x, target, lam=None, iters=None, step0=None, min_step=None):
-    """Compass search from x (n, 4) (rotvec, psi) per problem towards the joint angles
-    ``target`` (n, 7): the best feasible point visited by G less the guards' cost less
-    ``lam`` x squared distance (the start where none beats it)."""
+    """Compass search (:func:`.armik.compass`) from x (n, 4) (rotvec, psi) per problem
+    towards the joint angles ``target`` (n, 7): the best feasible point visited by G
+    less the guards' cost less ``lam`` x squared distance (the start where none beats it)."""
     lam = LAMBDA if lam is None else lam
     iters, min_step = ITERS if iters is None else iters, MIN_STEP if min_step is None else min_step
     step0 = STEP0 if step0 is None else step0
-    n = x.shape[0]
-    x = x.copy()
-    step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
-    moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
-    soft, hard = (s[:, 0] for s in _scores(prob, x[:, None], target, lam))
-    bx, bs = x.copy(), hard.copy()
-    act = np.arange(n)
-    for _ in range(iters):
-        act = act[step[act, 0] > np.radians(min_step)]
-        if act.size == 0:
-            break
-        sub = prob if act.size == n else prob.take(act)
-        X = x[act, None, :] + moves[None] * step[act, None, :]
-        sft, hrd = _scores(sub, X, target[act], lam)
-        r = np.arange(act.size)
-        k = np.argmax(sft, 1)
-        imp = sft[r, k] > soft[act] + 1e-12
-        x[act[imp]] = X[imp, k[imp]]
-        soft[act[imp]] = sft[r, k][imp]
-        step[act] = np.where(imp[:, None], step[act], step[act] * 0.5)
-        kh = np.argmax(hrd, 1)
-        better = hrd[r, kh] > bs[act]
-        bx[act[better]] = X[better, kh[better]]
-        bs[act[better]] = hrd[r, kh][better]
-    return bx
+    return compass(prob, x, lambda sub, X, rows: _scores(sub, X, target[rows], lam), iters, step0, min_step)[0]
 
 
 def half_widths(acc, limit, fps):
