@@ -120,6 +120,49 @@ def test_scores_alone_equal_the_full_rows(problems):
             assert np.array_equal(prob.scores(grid), prob.evaluate(grid)[0])
 
 
+def test_group_best_and_swivel_scores_equal_the_full_rows(problems):
+    """The pruned per-group best (the ring probe's sector picks) is argmax over the full
+    rows' scores within each group, index and score, bit for bit (guarded or not); the
+    score-only swivels are the full swivel rows' scores.  On the numpy reference both
+    are the reference's own argmax and scores."""
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        X = _grid(DELTAS[:13], PSI_GRID)
+        groups = (np.arange(X.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size
+        for guarded in (False, True):
+            full = prob.evaluate(np.broadcast_to(X, (n,) + X.shape).copy(), guarded=guarded)[0]
+            want = np.stack([np.argmax(np.where(groups[None] == q, full, -np.inf), 1) for q in range(3)], 1)
+            idx, sc = prob.group_best(X, groups, 3, guarded=guarded)
+            assert np.array_equal(idx, want) and np.array_equal(sc, np.take_along_axis(full, want, 1))
+        psi = PSI_GRID[None, :21] + np.linspace(-0.1, 0.1, n)[:, None]
+        assert np.array_equal(prob.swivel_scores(psi), prob.evaluate_swivels(psi)[0])
+        with backend("numpy"):
+            full = prob.evaluate(np.broadcast_to(X, (n,) + X.shape))[0]
+            idx, sc = prob.group_best(X, groups, 3)
+            assert np.array_equal(sc, np.take_along_axis(full, idx, 1))
+            assert np.array_equal(prob.swivel_scores(psi), prob.evaluate_swivels(psi)[0])
+
+
+def test_compiled_track_is_the_compass_search_on_compiled_candidates(problems):
+    """The joint-space smoothing's compass search towards target angles, compiled
+    (kernel.refine with a target), visits and returns what the shared compass loop
+    (armik.compass) returns on the compiled candidate evaluation, bit for bit."""
+    from core.retarget.armik import compass
+    from core.retarget.continuity import ITERS, LAMBDA, MIN_STEP, STEP0, _scores, track
+    rng = np.random.default_rng(2)
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        x0 = np.concatenate([rng.normal(0, 0.2, (n, 3)), rng.uniform(-np.pi, np.pi, (n, 1))], 1)
+        target = prob.evaluate(x0 + rng.normal(0, 0.1, x0.shape))[3].angles.copy()
+        got = track(prob, x0, target)
+        want = compass(prob, x0, lambda sub, X, rows: _scores(sub, X, target[rows], LAMBDA), ITERS, STEP0,
+                       MIN_STEP)[0]
+        assert np.array_equal(got, want)
+        assert np.abs(got - x0).max() > 1e-3                          # it did walk
+
+
 def test_pattern_search_matches_numpy(problems):
     rng = np.random.default_rng(1)
     for args, g in problems:

@@ -393,6 +393,29 @@ class _Problem:
             self._circle = wrist_circle(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src)
         return self._circle
 
+    def group_best(self, X, groups, n_groups, guarded=True):
+        """Per problem the first best-scoring candidate of each group of the candidates X
+        (M, 4) shared by all problems (``groups`` (M,) in 0 .. n_groups - 1): (index (N,
+        n_groups), score (N, n_groups)), as ``argmax`` within each group of the scores."""
+        if kernel.backend() == "numba":
+            pr, cp, *g = self.packed()
+            return kernel.group_best(pr, cp, np.ascontiguousarray(X, dtype=np.float64),
+                                     np.ascontiguousarray(groups, dtype=np.int64), n_groups, guarded, *g)
+        n = self.S.shape[0]
+        Rd = np.broadcast_to(matrix_from_rotvec(X[:, :3]), (n,) + X.shape[:1] + (3, 3))
+        sc = self.scores(np.broadcast_to(X, (n,) + X.shape), Rd=Rd, guarded=guarded)
+        picks = np.stack([np.argmax(np.where(groups[None] == q, sc, -np.inf), 1) for q in range(n_groups)], 1)
+        return picks, np.take_along_axis(sc, picks, 1)
+
+    def swivel_scores(self, psi):
+        """The score alone of :meth:`evaluate_swivels` (N, K)."""
+        if kernel.backend() != "numba":
+            return self.evaluate_swivels(psi)[0]
+        pr, cp, *g = self.packed()
+        out = np.empty(psi.shape + (1,))
+        kernel.swivels(pr, cp, np.ascontiguousarray(psi, dtype=np.float64), *g, out)
+        return out[..., 0]
+
     def evaluate_swivels(self, psi):
         """As :meth:`evaluate` at swivels psi (N, K) with the source hand orientation."""
         if kernel.backend() == "numba":
@@ -471,7 +494,7 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
     if kernel.backend() == "numba":
         pr, cp, *g = prob.packed()
         return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
-                             min_step, *g)
+                             min_step, np.zeros((0, 7)), 0.0, *g)
 
     def score(sub, X, rows):
         hard, G, _, c, Gp = sub.evaluate(X)
@@ -486,7 +509,7 @@ def _refine_swivel(prob: _Problem, psi):
     psi = psi.copy()
     for half, n in ((np.radians(10.0), 21), (np.radians(1.0), 21)):
         P = psi[:, None] + np.linspace(-half, half, n)[None]
-        sc, *_ = prob.evaluate_swivels(P)
+        sc = prob.swivel_scores(P)
         k = np.argmax(sc, 1)
         psi = P[np.arange(psi.size), k]
         best = sc[np.arange(psi.size), k]
@@ -561,16 +584,12 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     if fair.any():
         i_f = np.nonzero(fair)[0]
         sub = prob.take(i_f)
-        nf = i_f.size
         # starts: the stage 1 choice and, from a ring of small hand rotations x all
         # swivels, the best candidates of the three swivel sectors
         ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
         Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
-        Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
-        scr = sub.scores(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd, guarded=False)
         sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
-        picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
-        pick_sc = np.stack([scr[np.arange(nf), k_] for k_ in picks], 1)
+        picks, pick_sc = sub.group_best(Xr, sector, 3, guarded=False)
         # where no rotated hand beats the swivel-refined stage 1, keep it
         keep = (pick_sc.max(1) <= best[i_f] + 1e-3) & (best[i_f] >= G_FAIR)
         good[i_f[keep]] = True
@@ -578,7 +597,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         if run.any():
             i_r = i_f[run]
             order = np.argsort(-pick_sc[run], 1)[:, :FAIR_STARTS - 1]
-            picks = np.stack(picks, 1)[run]
+            picks = picks[run]
             starts = np.concatenate([x[i_r, None], Xr[np.take_along_axis(picks, order, 1)]], 1)
             xf, sf = _best_of_starts(sub.take(np.nonzero(run)[0]), starts, refine_iters)
             imp = sf > best[i_r]

@@ -53,6 +53,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from . import kernel
 from .analysis import smoothstep
 from .arms import arm_problem, subpose
 from .armik import compass, plane_normal, reference_normals
@@ -159,6 +160,11 @@ def track(prob, x, target, lam=None, iters=None, step0=None, min_step=None):
     lam = LAMBDA if lam is None else lam
     iters, min_step = ITERS if iters is None else iters, MIN_STEP if min_step is None else min_step
     step0 = STEP0 if step0 is None else step0
+    if kernel.backend() == "numba":      # the same search compiled (kernel.refine towards target)
+        pr, cp, *g = prob.packed()
+        c = np.ascontiguousarray
+        return kernel.refine(pr, cp, c(x, dtype=np.float64), int(iters), 4.0, float(step0), float(min_step),
+                             c(target, dtype=np.float64), float(lam), *g)[0]
     return compass(prob, x, lambda sub, X, rows: _scores(sub, X, target[rows], lam), iters, step0, min_step)[0]
 
 

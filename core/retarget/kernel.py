@@ -385,23 +385,83 @@ def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
 
 
 @njit(cache=True)
-def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
-    """Swivels psi (n, K) on the circle of the source hand orientation of each problem
-    (guarded: the hand's costs once per circle, the forearm's per swivel)."""
-    Rh = np.empty((3, 3))
-    ci = np.empty(32)
-    for i in range(psi.shape[0]):
-        _hand(pr, cp, i, 0.0, 0.0, 0.0, False, True, flags, fh, hg, hp, tg, tp, Rh, ci)
-        for k in range(psi.shape[1]):
-            _swivel(pr, cp, i, psi[i, k], True, tg, tp, Rh, ci, out[i, k])
+def group_best(pr, cp, X, grp, ngrp, guarded, flags, fh, hg, hp, tg, tp):
+    """Per problem and group of the candidates X (M, 4) shared by all problems (group
+    ``grp[m]`` of candidate m, 0 .. ngrp - 1), the first best-scoring candidate and its
+    score: (index (n, ngrp), score (n, ngrp)), as ``argmax`` over the scores of
+    :func:`evaluate` within each group.  A candidate is skipped when it cannot reach its
+    group's best so far: its score is at most alpha t1 + |beta| + |gamma| (t1 is fixed by
+    the hand rotation, the other two terms are cosines; the guards only subtract), and
+    out of reach it is -20 - 100 gap, known from the circle alone."""
+    n = pr.shape[0]
+    bi = np.zeros((n, ngrp), np.int64)
+    bs = np.full((n, ngrp), -np.inf)
+    Rh, ci, o = np.empty((3, 3)), np.empty(32), np.empty(NCOL)
+    slack = abs(cp[28]) + abs(cp[29]) + 1e-9
+    bound = 0.0
+    for i in range(n):
+        for m in range(X.shape[0]):
+            r0, r1, r2 = X[m, 0], X[m, 1], X[m, 2]
+            if m == 0 or r0 != X[m - 1, 0] or r1 != X[m - 1, 1] or r2 != X[m - 1, 2]:
+                _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
+                bound = cp[27] * ci[27] + slack
+            g = grp[m]
+            if ci[24] > 1e-9:
+                sc = -20.0 - 100.0 * ci[24]          # as _finish_row scores it
+            elif bound < bs[i, g]:
+                continue
+            else:
+                _swivel(pr, cp, i, X[m, 3], guarded, tg, tp, Rh, ci, o)
+                sc = o[C_SCORE]
+            if sc > bs[i, g]:
+                bs[i, g], bi[i, g] = sc, m
+    return bi, bs
 
 
 @njit(cache=True)
-def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, tp):
-    """:func:`.armik._refine` per problem: the compass pattern search from x0 (n, 4).
-    Returns (best feasible-first point (n, 4), its score (n,)).  The two moves in
-    psi keep the hand rotation: they reuse the current point's circle."""
+def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
+    """Swivels psi (n, K) on the circle of the source hand orientation of each problem
+    (guarded: the hand's costs once per circle, the forearm's per swivel); out (n, K,
+    NCOL), or (n, K, 1) for the score alone (as :func:`evaluate`)."""
+    Rh = np.empty((3, 3))
+    ci = np.empty(32)
+    scratch = np.empty(NCOL)
+    full = out.shape[2] == NCOL
+    for i in range(psi.shape[0]):
+        _hand(pr, cp, i, 0.0, 0.0, 0.0, False, True, flags, fh, hg, hp, tg, tp, Rh, ci)
+        for k in range(psi.shape[1]):
+            o = out[i, k] if full else scratch
+            _swivel(pr, cp, i, psi[i, k], True, tg, tp, Rh, ci, o)
+            if not full:
+                out[i, k, 0] = o[C_SCORE]
+
+
+@njit(cache=True)
+def _walk(o, penalty, toward, tgt, lam):
+    """(soft, hard) of the candidate row o for :func:`refine`: soft = G less the guards
+    less ``penalty`` x limit excess less 100 x reach gap, hard = its score; ``toward``:
+    both less ``lam`` x the squared distance of its angles to ``tgt`` (7,), hard -inf
+    where infeasible (as :func:`.continuity._scores`, summed in the same order)."""
+    soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+    if not toward:
+        return soft, o[C_SCORE]
+    dev = 0.0
+    for j in range(7):
+        d = o[C_ANG + j] - tgt[j]
+        dev += d * d
+    ok = o[C_VIOL] <= 1e-9 and o[C_GAP] <= 1e-9
+    return soft - lam * dev, (o[C_GP] - lam * dev) if ok else -np.inf
+
+
+@njit(cache=True)
+def refine(pr, cp, x0, iters, penalty, step0, min_step, target, lam, flags, fh, hg, hp, tg, tp):
+    """:func:`.armik._refine` per problem: the compass pattern search (:func:`.armik.compass`)
+    from x0 (n, 4).  Returns (best point by the hard value (n, 4), that value (n,)).
+    ``target`` (n, 7) (or (0, 7) for none): walk towards those arm angles as
+    :func:`.continuity.track` does (:func:`_walk`).  The two moves in psi keep the hand
+    rotation: they reuse the current point's circle."""
     n = x0.shape[0]
+    toward = target.shape[0] > 0
     Rh, Rb = np.empty((3, 3)), np.empty((3, 3))
     ci, cb = np.empty(32), np.empty(32)
     o = np.empty(NCOL)
@@ -412,14 +472,14 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
     sft = np.empty(8)
     lim = min_step * (np.pi / 180.0)
     for i in range(n):
+        tgt = target[i] if toward else target[:0].ravel()
         x = x0[i].copy()
         st = np.empty(4)
         st[:3] = step0 * (np.pi / 180.0)
         st[3] = (step0 / 2) * (np.pi / 180.0)
         _hand(pr, cp, i, x[0], x[1], x[2], True, True, flags, fh, hg, hp, tg, tp, Rb, cb)
         _swivel(pr, cp, i, x[3], True, tg, tp, Rb, cb, o)
-        soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
-        bs[i] = o[C_SCORE]
+        soft, bs[i] = _walk(o, penalty, toward, tgt, lam)
         for _ in range(iters):
             if not st[0] > lim:
                 break
@@ -432,8 +492,7 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
                 else:
                     _candidate(pr, cp, i, X[j, 0], X[j, 1], X[j, 2], X[j, 3], True, flags, fh, hg, hp,
                                tg, tp, Rh, ci, o)
-                h[j] = o[C_SCORE]
-                sft[j] = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+                sft[j], h[j] = _walk(o, penalty, toward, tgt, lam)
             k = np.argmax(sft)
             if sft[k] > soft + 1e-12:
                 x[:] = X[k]
@@ -466,7 +525,9 @@ def warm_up() -> float:
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, 1)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
-    refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
+    swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, 1)))
+    group_best(pr, cp, np.zeros((2, 4)), np.arange(2), 2, False, *g)
+    refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, np.zeros((0, 7)), 0.0, *g)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
     pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
     from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
