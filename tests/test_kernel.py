@@ -310,6 +310,16 @@ def test_contact_rows_match_numpy(lib, joe):
         assert set(contact_groups(got["numpy"])) == ({0, 1, 3, 4} if pinches else {0, 1})
         for f in ("frame", "a", "b", "d"):
             assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
+    # thresholds exactly at a pair's distance and one ulp either side of it (the compiled
+    # search skips the square root only where the squared distance is clearly above)
+    d = np.linalg.norm(pts[:, 33] - pts[:, 11], axis=-1)
+    for thr in (d, np.nextafter(d, 0.0), np.nextafter(d, 1.0)):
+        got = {}
+        for b in ("numpy", "numba"):
+            with backend(b):
+                got[b] = source_contacts(pts, thr, 1.0)
+        for f in ("frame", "a", "b", "d"):
+            assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
 
 
 def _numpy_matmul_fuses():

@@ -600,24 +600,38 @@ def relation_pairs(points, A, B, thr, lo, hi):
 def pair_rows(points, a, b, starts, thr):
     """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
     in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
-    set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference."""
+    set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference.
+    One pass over the pairs, the row buffers doubled as they fill; the square root is
+    taken only where the squared distance is not clearly above the threshold (NaN
+    distances fail both comparisons, as in the reference)."""
     N = points.shape[0]
+    cap = max(N, 16)
+    f_out, d_out = np.empty(cap, np.int64), np.empty(cap)
+    a_out, b_out = np.empty(cap, np.int64), np.empty(cap, np.int64)
     count = 0
-    for rep in range(2):
-        if rep == 1:
-            f_out, d_out = np.empty(count, np.int64), np.empty(count)
-            a_out, b_out = np.empty(count, np.int64), np.empty(count, np.int64)
-            count = 0
-        for s in range(starts.size - 1):
-            for f in range(N):
-                for k in range(starts[s], starts[s + 1]):
-                    dx = points[f, a[k], 0] - points[f, b[k], 0]
-                    dy = points[f, a[k], 1] - points[f, b[k], 1]
-                    dz = points[f, a[k], 2] - points[f, b[k], 2]
-                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
-                    if d <= thr[f]:
-                        if rep == 1:
-                            f_out[count], a_out[count], b_out[count], d_out[count] = f, a[k], b[k], d
-                        count += 1
-    return f_out, a_out, b_out, d_out
+    for s in range(starts.size - 1):
+        for f in range(N):
+            far = (thr[f] * (1.0 + 1e-6)) ** 2       # squared distances above it are far for sure
+            for k in range(starts[s], starts[s + 1]):
+                dx = points[f, a[k], 0] - points[f, b[k], 0]
+                dy = points[f, a[k], 1] - points[f, b[k], 1]
+                dz = points[f, a[k], 2] - points[f, b[k], 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 > far:
+                    continue
+                d = np.sqrt(d2)
+                if d <= thr[f]:
+                    if count == cap:
+                        cap *= 2
+                        f_out, d_out = _grown(f_out, cap), _grown(d_out, cap)
+                        a_out, b_out = _grown(a_out, cap), _grown(b_out, cap)
+                    f_out[count], a_out[count], b_out[count], d_out[count] = f, a[k], b[k], d
+                    count += 1
+    return f_out[:count].copy(), a_out[:count].copy(), b_out[:count].copy(), d_out[:count].copy()
 
+
+@njit(cache=True)
+def _grown(x, cap):
+    y = np.empty(cap, x.dtype)
+    y[:x.size] = x
+    return y
