@@ -163,6 +163,29 @@ def test_compiled_track_is_the_compass_search_on_compiled_candidates(problems):
         assert np.abs(got - x0).max() > 1e-3                          # it did walk
 
 
+def test_coherent_choice_matches_numpy():
+    """The compiled choice of the coherent swivel picks numpy's: near-equal scores (ties
+    exact and within the tolerance), infeasible frames, known elbows from outside and
+    sequence breaks."""
+    from core.retarget.armik import NEAR_EQUAL, _coherent_choice
+    rng = np.random.default_rng(8)
+    N, K = 300, 36
+    sc = np.round(rng.uniform(0.95, 1.0, (N, K)), 3)                   # many exact ties
+    m = rng.random((N, K)) < 0.3
+    sc[m] -= rng.uniform(0.0, 2 * NEAR_EQUAL, int(m.sum()))
+    sc[::17] = -5.0                                                    # infeasible frames
+    E = rng.normal(0.0, 0.1, (N, K, 3))
+    ext = np.full((N, 3), np.nan)
+    ext[::11] = rng.normal(0.0, 0.1, (ext[::11].shape[0], 3))
+    breaks = rng.random(N) < 0.05
+    got = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            got[b] = _coherent_choice(None, sc, E, ext, breaks)
+    assert np.array_equal(got["numpy"], got["numba"])
+    assert (got["numpy"] != np.argmax(sc, 1)).mean() > 0.3             # coherence did choose
+
+
 def test_pattern_search_matches_numpy(problems):
     rng = np.random.default_rng(1)
     for args, g in problems:

@@ -722,7 +722,13 @@ def _coherent_choice(chain, sc, E, ext, breaks):
     """Per frame, among the grid swivels whose score is within ``NEAR_EQUAL`` of the
     best, the one whose elbow is nearest the previous frame's: ``ext[t]`` when finite
     (known from outside), else the elbow chosen for frame t - 1 unless ``breaks[t]``.
-    Never trades G for smoothness beyond that tolerance, so the arm does not lag."""
+    Never trades G for smoothness beyond that tolerance, so the arm does not lag.
+    Compiled (:func:`.kernel.coherent_choice`, the same arithmetic) unless the numpy
+    reference is selected."""
+    if kernel.backend() == "numba":
+        c = np.ascontiguousarray
+        return kernel.coherent_choice(c(sc, dtype=np.float64), c(E, dtype=np.float64),
+                                      c(ext, dtype=np.float64), c(breaks, dtype=np.bool_), NEAR_EQUAL)
     N = sc.shape[0]
     k = np.argmax(sc, 1)
     best = sc[np.arange(N), k]

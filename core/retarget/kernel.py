@@ -508,6 +508,45 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, target, lam, flags, fh, 
     return bx, bs
 
 
+@njit(cache=True)
+def coherent_choice(sc, E, ext, breaks, near):
+    """:func:`.armik._coherent_choice`: per frame of scores sc (N, K) and elbows E (N, K, 3)
+    the first best swivel, or among those within ``near`` of it the first with the elbow
+    nearest the previous frame's (``ext[t]`` where finite, else the one chosen for frame
+    t - 1 unless ``breaks[t]``); squared distances summed in numpy's order."""
+    N, K = sc.shape
+    k = np.empty(N, np.int64)
+    prev = np.empty(3)
+    have = False
+    for t in range(N):
+        j = 0
+        for m in range(1, K):
+            if sc[t, m] > sc[t, j]:
+                j = m
+        k[t] = j
+        best = sc[t, j]
+        if np.isfinite(ext[t, 0]) and np.isfinite(ext[t, 1]) and np.isfinite(ext[t, 2]):
+            prev[:] = ext[t]
+            have = True
+        elif breaks[t] or t == 0:
+            have = False
+        if have and best > -1.0:
+            dmin, jmin = np.inf, 0
+            for m in range(K):
+                d2 = np.inf
+                if sc[t, m] >= best - near:
+                    d2 = 0.0
+                    for a in range(3):
+                        d = E[t, m, a] - prev[a]
+                        d2 += d * d
+                if d2 < dmin:
+                    dmin, jmin = d2, m
+            k[t] = jmin
+        prev[:] = E[t, k[t]]
+        have = True
+    return k
+
+
 def warm_up() -> float:
     """Compile (or load from the disk cache) every kernel on a tiny problem, the forward
     kinematics (:mod:`.kernel_fk`), the body depths (:mod:`.kernel_body`) and the finger
@@ -528,6 +567,7 @@ def warm_up() -> float:
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, 1)))
     group_best(pr, cp, np.zeros((2, 4)), np.arange(2), 2, False, *g)
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, np.zeros((0, 7)), 0.0, *g)
+    coherent_choice(np.zeros((2, 3)), np.zeros((2, 3, 3)), np.full((2, 3), np.nan), np.zeros(2, np.bool_), 0.002)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
     pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
     from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
