@@ -257,11 +257,19 @@ def _ellipsoid_depth(x0, x1, x2, r):
 
 @njit(cache=True)
 def _box_depth(x0, x1, x2, half):
-    """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box)."""
+    """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box).
+    Outside the rounded box (F >= 1, so s >= 1) it stops as soon as the partial sum of
+    F reaches 1: the terms are not negative and rounding is monotone, so the depth is 0
+    exactly as if every power had been taken."""
     a0, a1, a2 = abs(x0 / half[0]), abs(x1 / half[1]), abs(x2 / half[2])
     if a0 >= 1.0 or a1 >= 1.0 or a2 >= 1.0:
         return 0.0
-    F = a0 ** _E_BOX + a1 ** _E_BOX + a2 ** _E_BOX
+    F = a0 ** _E_BOX + a1 ** _E_BOX
+    if F >= 1.0:
+        return 0.0
+    F = F + a2 ** _E_BOX
+    if F >= 1.0:
+        return 0.0
     s = F ** _S_BOX
     if s < 1.0:
         return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * (1.0 / max(s, 1e-9) - 1.0)
