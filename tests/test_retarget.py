@@ -285,6 +285,29 @@ def test_temporal_ramp_keeps_contacts_and_slows_switches():
     assert np.array_equal(r[:20], temporal_ramp(w[:20], seg[:20], 3))
 
 
+def test_temporal_ramp_of_all_segments_at_once_equals_one_segment_at_a_time():
+    """The one-pass ramp gives bit for bit the per-segment moving max and mean (edges
+    repeated per segment): segments in any order, of one frame, windows longer than a
+    segment and long enough for numpy's pairwise sums, no frames at all."""
+    from core.retarget.weights import temporal_ramp
+
+    def per_segment(w, seg, r):
+        out = np.empty_like(w)
+        for sid in np.unique(seg):
+            idx = np.nonzero(seg == sid)[0]
+            pad = np.pad(w[idx], r, mode="edge")
+            dil = np.lib.stride_tricks.sliding_window_view(pad, 2 * r + 1).max(1)
+            out[idx] = np.lib.stride_tricks.sliding_window_view(np.pad(dil, r, mode="edge"), 2 * r + 1).mean(1)
+        return out
+    rng = np.random.default_rng(0)
+    for trial in range(400):
+        n, r = int(rng.integers(1, 120)), int(rng.integers(0, 12))
+        w = np.where(rng.random(n) < 0.5, rng.random(n), 0.0)
+        seg = np.sort(rng.integers(0, 6, n)) if trial % 3 else rng.integers(0, 5, n)
+        assert np.array_equal(temporal_ramp(w, seg, r), per_segment(w, seg, r)), trial
+    assert temporal_ramp(np.zeros(0), np.zeros(0, int), 3).shape == (0,)
+
+
 def test_target_proximity_keeps_the_approach_off_a_larger_nose(joe):
     """DREAM goes to the forehead past the nose; on the child YuXin the direct copy's
     path brushes the nose (a few cm) although Joe's stays ~10 cm away.  With

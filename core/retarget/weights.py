@@ -22,19 +22,29 @@ def temporal_ramp(w, seg, r):
     """Make constraint weights (N,) fade in and out over at least 2r + 1 frames.
 
     A moving maximum over +-r frames, then a moving average over +-r frames,
-    within each segment: frames at full weight stay at full weight (the contact
-    is untouched), and a hand moving fast near contact no longer switches the
-    constraint on or off within a single frame.
+    within each segment (edges repeated): frames at full weight stay at full weight
+    (the contact is untouched), and a hand moving fast near contact no longer
+    switches the constraint on or off within a single frame.  All segments in one
+    pass: each is padded with its own edge values and laid end to end, and only the
+    windows that lie within one segment's padded run are kept.
     """
+    w = np.asarray(w)
+    if w.size == 0:
+        return w.copy()
+    order = np.argsort(seg, kind="stable")
+    s = np.asarray(seg)[order]
+    starts = np.flatnonzero(np.r_[True, s[1:] != s[:-1]])
+    ends = np.r_[starts[1:], s.size]
+    run = ends - starts + 2 * r                              # padded length of each segment
+    first = np.cumsum(run) - run                             # where each padded run begins
+    g = np.repeat(np.arange(starts.size), run)
+    pos = np.arange(g.size) - first[g] - r + starts[g]       # padded slot -> frame (in order)
+    src = np.clip(pos, starts[g], ends[g] - 1)
+    keep = (np.arange(g.size) - first[g]) < run[g] - 2 * r   # windows within one run
     out = np.empty_like(w)
-    for sid in np.unique(seg):
-        idx = np.nonzero(seg == sid)[0]
-        x = w[idx]
-        pad = np.pad(x, r, mode="edge")
-        win = np.lib.stride_tricks.sliding_window_view(pad, 2 * r + 1)
-        dil = win.max(1)
-        pad2 = np.pad(dil, r, mode="edge")
-        out[idx] = np.lib.stride_tricks.sliding_window_view(pad2, 2 * r + 1).mean(1)
+    x = w[order]
+    dil = np.lib.stride_tricks.sliding_window_view(x[src], 2 * r + 1).max(1)[keep[:g.size - 2 * r]]
+    out[order] = np.lib.stride_tricks.sliding_window_view(dil[src], 2 * r + 1).mean(1)[keep[:g.size - 2 * r]]
     return out
 
 
