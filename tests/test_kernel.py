@@ -101,6 +101,91 @@ def test_candidate_evaluation_matches_numpy(problems):
                 assert (got["numba"][0][4] < got["numba"][0][1] - 1e-6).any()
 
 
+def test_scores_alone_equal_the_full_rows(problems):
+    """The score-only probe (:meth:`_Problem.scores`) gives bit for bit the scores of the
+    full rows, for a grid shared by every problem (passed once) and for per-problem
+    candidates, guarded or not; on the numpy reference it is the reference's score."""
+    rng = np.random.default_rng(4)
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        grid = np.broadcast_to(_grid(DELTAS[:7], PSI_GRID), (n, 7 * PSI_GRID.size, 4))
+        own = np.concatenate([rng.normal(0, 0.8, (n, 6, 3)), rng.uniform(-np.pi, np.pi, (n, 6, 1))], 2)
+        for X in (grid, own, own[:, :, None]):
+            for guarded in (True, False):
+                full = prob.evaluate(np.array(X), guarded=guarded)[0]
+                got = prob.scores(X, guarded=guarded)
+                assert got.shape == full.shape and np.array_equal(got, full)
+        with backend("numpy"):
+            assert np.array_equal(prob.scores(grid), prob.evaluate(grid)[0])
+
+
+def test_group_best_and_swivel_scores_equal_the_full_rows(problems):
+    """The pruned per-group best (the ring probe's sector picks) is argmax over the full
+    rows' scores within each group, index and score, bit for bit (guarded or not); the
+    score-only swivels are the full swivel rows' scores.  On the numpy reference both
+    are the reference's own argmax and scores."""
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        X = _grid(DELTAS[:13], PSI_GRID)
+        groups = (np.arange(X.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size
+        for guarded in (False, True):
+            full = prob.evaluate(np.broadcast_to(X, (n,) + X.shape).copy(), guarded=guarded)[0]
+            want = np.stack([np.argmax(np.where(groups[None] == q, full, -np.inf), 1) for q in range(3)], 1)
+            idx, sc = prob.group_best(X, groups, 3, guarded=guarded)
+            assert np.array_equal(idx, want) and np.array_equal(sc, np.take_along_axis(full, want, 1))
+        psi = PSI_GRID[None, :21] + np.linspace(-0.1, 0.1, n)[:, None]
+        assert np.array_equal(prob.swivel_scores(psi), prob.evaluate_swivels(psi)[0])
+        with backend("numpy"):
+            full = prob.evaluate(np.broadcast_to(X, (n,) + X.shape))[0]
+            idx, sc = prob.group_best(X, groups, 3)
+            assert np.array_equal(sc, np.take_along_axis(full, idx, 1))
+            assert np.array_equal(prob.swivel_scores(psi), prob.evaluate_swivels(psi)[0])
+
+
+def test_compiled_track_is_the_compass_search_on_compiled_candidates(problems):
+    """The joint-space smoothing's compass search towards target angles, compiled
+    (kernel.refine with a target), visits and returns what the shared compass loop
+    (armik.compass) returns on the compiled candidate evaluation, bit for bit."""
+    from core.retarget.armik import compass
+    from core.retarget.continuity import ITERS, LAMBDA, MIN_STEP, STEP0, _scores, track
+    rng = np.random.default_rng(2)
+    for args, g in problems:
+        prob = _Problem(*args, (0.8, 0.15, 0.05), g)
+        n = prob.S.shape[0]
+        x0 = np.concatenate([rng.normal(0, 0.2, (n, 3)), rng.uniform(-np.pi, np.pi, (n, 1))], 1)
+        target = prob.evaluate(x0 + rng.normal(0, 0.1, x0.shape))[3].angles.copy()
+        got = track(prob, x0, target)
+        want = compass(prob, x0, lambda sub, X, rows: _scores(sub, X, target[rows], LAMBDA), ITERS, STEP0,
+                       MIN_STEP)[0]
+        assert np.array_equal(got, want)
+        assert np.abs(got - x0).max() > 1e-3                          # it did walk
+
+
+def test_coherent_choice_matches_numpy():
+    """The compiled choice of the coherent swivel picks numpy's: near-equal scores (ties
+    exact and within the tolerance), infeasible frames, known elbows from outside and
+    sequence breaks."""
+    from core.retarget.armik import NEAR_EQUAL, _coherent_choice
+    rng = np.random.default_rng(8)
+    N, K = 300, 36
+    sc = np.round(rng.uniform(0.95, 1.0, (N, K)), 3)                   # many exact ties
+    m = rng.random((N, K)) < 0.3
+    sc[m] -= rng.uniform(0.0, 2 * NEAR_EQUAL, int(m.sum()))
+    sc[::17] = -5.0                                                    # infeasible frames
+    E = rng.normal(0.0, 0.1, (N, K, 3))
+    ext = np.full((N, 3), np.nan)
+    ext[::11] = rng.normal(0.0, 0.1, (ext[::11].shape[0], 3))
+    breaks = rng.random(N) < 0.05
+    got = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            got[b] = _coherent_choice(None, sc, E, ext, breaks)
+    assert np.array_equal(got["numpy"], got["numba"])
+    assert (got["numpy"] != np.argmax(sc, 1)).mean() > 0.3             # coherence did choose
+
+
 def test_pattern_search_matches_numpy(problems):
     rng = np.random.default_rng(1)
     for args, g in problems:
@@ -167,18 +252,42 @@ def test_backend_setting():
     assert r.stdout.strip() == "numpy"
 
 
-def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path):
-    """Where neither the package folder nor the user's cache is writable, the kernel
-    still compiles and caches, in a temporary folder (one small kernel compiled here)."""
-    code = ("import os; os.access = lambda *a, **k: False\n"
-            "from core.retarget import kernel\n"
-            "print(os.environ['NUMBA_CACHE_DIR']); assert kernel._clip(3.0, 0.0, 2.0) == 2.0\n")
+_READ_ONLY = """
+import os, sys
+core = os.path.dirname(os.path.abspath(sys.argv[1]))
+real = os.access
+def access(path, mode, **kw):   # the package and the home are read-only (also when run as root)
+    p = os.path.abspath(path)
+    if mode & os.W_OK and (p.startswith(core) or p.startswith(os.environ["HOME"])):
+        return False
+    return real(path, mode, **kw)
+os.access = access
+"""
+
+
+@pytest.mark.parametrize("module, call", [
+    ("core.retarget.kernel", "assert m._clip(3.0, 0.0, 2.0) == 2.0"),
+    ("core.evaluation.dtw_kernel", "import numpy as np; p = np.zeros(4); m._prefix(np.array([3.0, 1.0, 2.0]), p, p.copy()); "
+                                   "assert p[-1] == 6.0"),
+])
+def test_cache_falls_back_to_a_temporary_folder_on_a_read_only_install(tmp_path, module, call):
+    """Where neither the package folders nor the user's cache folder (HOME and
+    XDG_CACHE_HOME on a read-only folder) are writable, every compiled module -- the
+    engine's and the recognizer's -- still imports, compiles and caches, in a temporary
+    folder (one small kernel compiled here)."""
+    import core
+    home = tmp_path / "home"
+    (home / ".cache").mkdir(parents=True)
+    code = _READ_ONLY + (f"import importlib; m = importlib.import_module({module!r})\n"
+                         f"print(os.environ['NUMBA_CACHE_DIR']); {call}\n")
     env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["TMPDIR"] = str(tmp_path)
-    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    env.update(TMPDIR=str(tmp_path / "tmp"), HOME=str(home), XDG_CACHE_HOME=str(home / ".cache"))
+    (tmp_path / "tmp").mkdir()
+    r = subprocess.run([sys.executable, "-c", code, core.__file__], env=env, capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
-    assert r.stdout.strip().startswith(str(tmp_path))
-    assert any((tmp_path / "signretarget-numba").rglob("*.nbi"))
+    assert r.stdout.strip().startswith(str(tmp_path / "tmp"))
+    assert any((tmp_path / "tmp" / "signretarget-numba").rglob("*.nbi"))
+    assert not any(home.rglob("*.nbi"))
 
 
 def test_analysis_pairs_match_numpy_with_ties_and_nan():
@@ -224,13 +333,39 @@ def test_contact_rows_match_numpy(lib, joe):
         assert set(contact_groups(got["numpy"])) == ({0, 1, 3, 4} if pinches else {0, 1})
         for f in ("frame", "a", "b", "d"):
             assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
+    # thresholds exactly at a pair's distance and one ulp either side of it (the compiled
+    # search skips the square root only where the squared distance is clearly above)
+    d = np.linalg.norm(pts[:, 33] - pts[:, 11], axis=-1)
+    for thr in (d, np.nextafter(d, 0.0), np.nextafter(d, 1.0)):
+        got = {}
+        for b in ("numpy", "numba"):
+            with backend(b):
+                got[b] = source_contacts(pts, thr, 1.0)
+        for f in ("frame", "a", "b", "d"):
+            assert np.array_equal(getattr(got["numpy"], f), getattr(got["numba"], f)), f
+
+
+def _numpy_matmul_fuses():
+    """Whether numpy's matmul rounds 3 x 3 products and matrix-vector products as the
+    compiled FK does (fused multiply-adds, OpenBLAS's order on x86-64)."""
+    from core.retarget import kernel_fk
+    rng = np.random.default_rng(5)
+    A, B, x = rng.normal(size=(200, 3, 3)), rng.normal(size=(200, 3, 3)), rng.normal(size=(200, 3))
+    C, y, z = np.empty((3, 3)), np.empty(3), np.zeros(3)
+    for a, b, v, c, w in zip(A, B, x, A @ B, (A @ x[..., None])[..., 0]):
+        kernel_fk._mm(a, b, C)
+        kernel_fk._mv(a, v, z, y)
+        if not (np.array_equal(C, c) and np.array_equal(y, w)):
+            return False
+    return True
 
 
 @pytest.mark.parametrize("name", ["Joe", "Lili", "random"])
 def test_compiled_forward_kinematics_matches_numpy(lib, name):
-    """The streaming path's compiled FK gives the numpy reference's rotations, joints and
-    points within 1e-13 (user points a pin adds included), and is the reference itself
-    when that is selected."""
+    """The compiled FK gives the numpy reference's rotations, joints and points (user
+    points a pin adds included): bit for bit (signs of zeros too) where numpy's matmul
+    fuses its multiply-adds as the compiled one does, else within 1e-13; and it is the
+    reference itself when that is selected."""
     from core.model.characters import get_character
     from core.retarget import kernel_fk
     ch = _random_target(np.random.default_rng(3)) if name == "random" else get_character(name)
@@ -238,14 +373,46 @@ def test_compiled_forward_kinematics_matches_numpy(lib, name):
                              point_offset=np.r_[ch.point_offset, [[0.01, -0.02, 0.03]]])
     q = np.concatenate([lib.load(g).dof for g in ("CLAP", "MOTHER")])
     q = q + np.random.default_rng(1).normal(0.0, 0.3, q.shape)
+    exact = _numpy_matmul_fuses()
     for frames in (q, q[4], q[:0]):
         got, ref = kernel_fk.forward(ch, frames), forward(ch, frames)
         for a in ("rotations", "positions", "points"):
-            assert getattr(got, a).shape == getattr(ref, a).shape
-            np.testing.assert_allclose(getattr(got, a), getattr(ref, a), rtol=0, atol=1e-13)
+            x, y = getattr(got, a), getattr(ref, a)
+            assert x.shape == y.shape
+            if exact:
+                assert np.array_equal(x, y) and np.array_equal(np.signbit(x), np.signbit(y)), a
+            else:
+                np.testing.assert_allclose(x, y, rtol=0, atol=1e-13)
     assert kernel_fk.forward(ch, q, joints_only=True).points.shape == (q.shape[0], 0, 3)
     with backend("numpy"):
         assert np.array_equal(kernel_fk.forward(ch, q).points, forward(ch, q).points)
+
+
+@pytest.mark.parametrize("k", [33, 36, 17, 21])
+def test_compiled_finger_steps_match_numpy(lib, k):
+    """The finger IK on the compiled normal equations (kernel_finger) gives the numpy
+    reference's angles and errors: bit for bit where numpy's matmul fuses its
+    multiply-adds (as the compiled FK's check), else within 1e-12; a thumb and a ring
+    fingertip, an index pad and the thumb's middle joint (level 2), on random poses and
+    goals up to 3 cm away."""
+    from core.model.characters import get_character
+    from core.retarget.fingerik import point_digit, solve_finger
+    ch = get_character("Lili")
+    assert point_digit(ch, k) is not None
+    rng = np.random.default_rng(k)
+    q = lib.load("MOTHER").dof[:30] + rng.normal(0.0, 0.2, (30, 70))
+    P = forward(ch, q)
+    goal = P.points[:, k] + rng.uniform(-0.03, 0.03, (30, 3))
+    got = {}
+    for b in ("numpy", "numba"):
+        with backend(b):
+            got[b] = solve_finger(ch, q, P, k, goal)
+    assert np.abs(got["numba"][0] - q).max() > 1e-3              # the fingers did move
+    for x, y in zip(got["numba"], got["numpy"]):
+        if _numpy_matmul_fuses():
+            assert np.array_equal(x, y)
+        else:
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-12)
 
 
 def test_body_depths_match_numpy():
@@ -285,9 +452,11 @@ def test_hand_sets_are_contiguous_blocks():
 
 def test_warm_up_compiles_the_streaming_kernels_too():
     """The app's start-up warm-up (kernel.warm_up) leaves every compiled function of the
-    streaming path ready: the forward kinematics, the body depths, pairs and contacts."""
-    from core.retarget import kernel_body, kernel_fk
+    streaming path ready: the forward kinematics, the finger IK's, the body depths, pairs
+    and contacts."""
+    from core.retarget import kernel_body, kernel_finger, kernel_fk
     assert kernel.warm_up() >= 0.0
-    for f in (kernel_fk._forward, kernel_body.ellipsoid_depths, kernel_body.box_depths,
-              kernel_body.deepest_in_box, kernel.relation_pairs, kernel.pair_rows, kernel.evaluate):
+    for f in (kernel_fk._forward, kernel_finger.system, kernel_finger.points, kernel_body.ellipsoid_depths,
+              kernel_body.box_depths, kernel_body.deepest_in_box, kernel.relation_pairs, kernel.pair_rows,
+              kernel.evaluate):
         assert f.signatures, f

@@ -373,11 +373,48 @@ class _Problem:
         Gp = G if self.guard is None or not guarded else G - self.guard.cost(Rh, C.W, c.E, Bx)
         return _score(Gp, c.violation, c.reach_gap), G, terms, c, Gp
 
+    def scores(self, X, Rd=None, guarded=True):
+        """The score alone of :meth:`evaluate` (N, ...): for probes that only rank candidates.
+        Compiled, X broadcast over the problems (a grid shared by all) is passed once and
+        no output rows are written."""
+        if kernel.backend() != "numba":
+            return self.evaluate(X, Rd=Rd, guarded=guarded)[0]
+        pr, cp, *g = self.packed()
+        shp = X.shape[:-1]
+        Xs = X[:1] if X.strides[0] == 0 else X
+        Xr = np.ascontiguousarray(Xs.reshape(Xs.shape[0], -1, 4), dtype=np.float64)
+        out = np.empty((shp[0], Xr.shape[1], 1))
+        kernel.evaluate(pr, cp, Xr, guarded, *g, out)
+        return out.reshape(shp)
+
     def circle(self):
         """Elbow circles with the source hand orientation, one per problem (numpy path)."""
         if self._circle is None:
             self._circle = wrist_circle(self.chain, self.S, self.Rpar, self.f, self.p, self.Rh_src)
         return self._circle
+
+    def group_best(self, X, groups, n_groups, guarded=True):
+        """Per problem the first best-scoring candidate of each group of the candidates X
+        (M, 4) shared by all problems (``groups`` (M,) in 0 .. n_groups - 1): (index (N,
+        n_groups), score (N, n_groups)), as ``argmax`` within each group of the scores."""
+        if kernel.backend() == "numba":
+            pr, cp, *g = self.packed()
+            return kernel.group_best(pr, cp, np.ascontiguousarray(X, dtype=np.float64),
+                                     np.ascontiguousarray(groups, dtype=np.int64), n_groups, guarded, *g)
+        n = self.S.shape[0]
+        Rd = np.broadcast_to(matrix_from_rotvec(X[:, :3]), (n,) + X.shape[:1] + (3, 3))
+        sc = self.scores(np.broadcast_to(X, (n,) + X.shape), Rd=Rd, guarded=guarded)
+        picks = np.stack([np.argmax(np.where(groups[None] == q, sc, -np.inf), 1) for q in range(n_groups)], 1)
+        return picks, np.take_along_axis(sc, picks, 1)
+
+    def swivel_scores(self, psi):
+        """The score alone of :meth:`evaluate_swivels` (N, K)."""
+        if kernel.backend() != "numba":
+            return self.evaluate_swivels(psi)[0]
+        pr, cp, *g = self.packed()
+        out = np.empty(psi.shape + (1,))
+        kernel.swivels(pr, cp, np.ascontiguousarray(psi, dtype=np.float64), *g, out)
+        return out[..., 0]
 
     def evaluate_swivels(self, psi):
         """As :meth:`evaluate` at swivels psi (N, K) with the source hand orientation."""
@@ -408,24 +445,22 @@ def _grid(rv, psi):
     return np.concatenate([R, P[..., :1]], -1).reshape(-1, 4)
 
 
-def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
-    """Compass pattern search on (rotvec, psi) from starts x (n, 4).
+def compass(prob: _Problem, x, score, iters, step0, min_step):
+    """Compass pattern search on (rotvec, psi) from starts x (n, 4), one per problem.
 
-    The search walks on G (less the head guard's cost) minus ``penalty`` x limit
-    excess, so it can slide along joint-limit boundaries; it returns the best
-    *feasible* point it visited (or the least infeasible one when it found
-    none).  A row stops once its steps fall below ``min_step`` degrees.
+    ``score(sub, X, rows)`` gives (soft, hard) (n', m) for candidates X (n', m, 4) of the
+    problems ``rows`` (``sub`` = those problems): the search walks on ``soft`` (moving
+    to the best of the eight +- steps when it gains more than 1e-12, else halving the
+    steps) and returns the point with the best ``hard`` value it visited and that value
+    (the start's where none beats it).  A row stops once its steps fall below
+    ``min_step`` degrees.  Used by :func:`_refine` and by the joint-space smoothing
+    (:func:`.continuity.track`).
     """
-    if kernel.backend() == "numba":
-        pr, cp, *g = prob.packed()
-        return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
-                             min_step, *g)
     n = x.shape[0]
     x = x.copy()
     step = np.tile(np.radians([step0, step0, step0, step0 / 2]), (n, 1))
     moves = np.concatenate([np.eye(4), -np.eye(4)], 0)
-    hard, G, _, c, Gp = prob.evaluate(x)
-    soft = Gp - penalty * c.violation - 100.0 * c.reach_gap
+    soft, hard = (v[:, 0] for v in score(prob, x[:, None], np.arange(n)))
     bx, bs = x.copy(), hard.copy()
     act = np.arange(n)
     for _ in range(iters):
@@ -434,8 +469,7 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
             break
         sub = prob if act.size == n else prob.take(act)
         X = x[act, None, :] + moves[None] * step[act, None, :]
-        h, G, _, c, Gp = sub.evaluate(X)
-        sft = Gp - penalty * c.violation - 100.0 * c.reach_gap
+        sft, h = score(sub, X, act)
         r = np.arange(act.size)
         k = np.argmax(sft, 1)
         imp = sft[r, k] > soft[act] + 1e-12
@@ -449,6 +483,25 @@ def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
     return bx, bs
 
 
+def _refine(prob: _Problem, x, iters, penalty=4.0, step0=8.0, min_step=0.05):
+    """Compass pattern search (:func:`compass`) on (rotvec, psi) from starts x (n, 4).
+
+    The search walks on G (less the head guard's cost) minus ``penalty`` x limit
+    excess, so it can slide along joint-limit boundaries; it returns the best
+    *feasible* point it visited (or the least infeasible one when it found
+    none).  A row stops once its steps fall below ``min_step`` degrees.
+    """
+    if kernel.backend() == "numba":
+        pr, cp, *g = prob.packed()
+        return kernel.refine(pr, cp, np.ascontiguousarray(x, dtype=np.float64), iters, penalty, step0,
+                             min_step, np.zeros((0, 7)), 0.0, *g)
+
+    def score(sub, X, rows):
+        hard, G, _, c, Gp = sub.evaluate(X)
+        return Gp - penalty * c.violation - 100.0 * c.reach_gap, hard
+    return compass(prob, x, score, iters, step0, min_step)
+
+
 def _refine_swivel(prob: _Problem, psi):
     """Refine the swivel alone (hand rotation fixed) on precomputed circles: two
     dense passes around the grid choice, +-10 deg at 1 deg, then +-1 deg at
@@ -456,7 +509,7 @@ def _refine_swivel(prob: _Problem, psi):
     psi = psi.copy()
     for half, n in ((np.radians(10.0), 21), (np.radians(1.0), 21)):
         P = psi[:, None] + np.linspace(-half, half, n)[None]
-        sc, *_ = prob.evaluate_swivels(P)
+        sc = prob.swivel_scores(P)
         k = np.argmax(sc, 1)
         psi = P[np.arange(psi.size), k]
         best = sc[np.arange(psi.size), k]
@@ -531,16 +584,12 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
     if fair.any():
         i_f = np.nonzero(fair)[0]
         sub = prob.take(i_f)
-        nf = i_f.size
         # starts: the stage 1 choice and, from a ring of small hand rotations x all
         # swivels, the best candidates of the three swivel sectors
         ring = np.concatenate([np.zeros((1, 3)), _sphere_dirs(12) * np.radians(15.0)], 0)
         Xr = _grid(ring, PSI_GRID)                                         # (13*36, 4)
-        Rd = np.broadcast_to(matrix_from_rotvec(Xr[:, :3]), (nf,) + Xr.shape[:1] + (3, 3))
-        scr, *_ = sub.evaluate(np.broadcast_to(Xr, (nf,) + Xr.shape), Rd=Rd, guarded=False)
         sector = (np.arange(Xr.shape[0]) % PSI_GRID.size) * 3 // PSI_GRID.size   # 0, 1, 2
-        picks = [np.argmax(np.where(sector[None] == q_, scr, -np.inf), 1) for q_ in range(3)]
-        pick_sc = np.stack([scr[np.arange(nf), k_] for k_ in picks], 1)
+        picks, pick_sc = sub.group_best(Xr, sector, 3, guarded=False)
         # where no rotated hand beats the swivel-refined stage 1, keep it
         keep = (pick_sc.max(1) <= best[i_f] + 1e-3) & (best[i_f] >= G_FAIR)
         good[i_f[keep]] = True
@@ -548,7 +597,7 @@ def solve(chain: ArmChain, S, Rpar, f, p, Rh_src, ref, weights=(0.8, 0.15, 0.05)
         if run.any():
             i_r = i_f[run]
             order = np.argsort(-pick_sc[run], 1)[:, :FAIR_STARTS - 1]
-            picks = np.stack(picks, 1)[run]
+            picks = picks[run]
             starts = np.concatenate([x[i_r, None], Xr[np.take_along_axis(picks, order, 1)]], 1)
             xf, sf = _best_of_starts(sub.take(np.nonzero(run)[0]), starts, refine_iters)
             imp = sf > best[i_r]
@@ -632,7 +681,7 @@ def _wide_search(sub: _Problem, x, best, iters):
     x, best = x.copy(), best.copy()
     X2 = _grid(DELTAS, PSI_COARSE)                                       # (C, 4)
     Rd = np.broadcast_to(matrix_from_rotvec(X2[:, :3]), (n,) + X2.shape[:1] + (3, 3))
-    sc2, *_ = sub.evaluate(np.broadcast_to(X2, (n,) + X2.shape), Rd=Rd)
+    sc2 = sub.scores(np.broadcast_to(X2, (n,) + X2.shape), Rd=Rd)
     # diverse starts: the best swivel of each hand rotation, then the best rotations
     nd, npsi = DELTAS.shape[0], PSI_COARSE.size
     per = sc2.reshape(n, nd, npsi)
@@ -645,7 +694,7 @@ def _wide_search(sub: _Problem, x, best, iters):
     al = _aligned_rotvecs(sub)                                           # (n, T, 3)
     Xa = np.concatenate([np.repeat(al, npsi, 1),
                          np.tile(PSI_COARSE, al.shape[1])[None, :, None].repeat(n, 0)], 2)
-    sca, *_ = sub.evaluate(Xa)
+    sca = sub.scores(Xa)
     ka = np.argsort(-sca, 1)[:, :2]
     starts = np.concatenate([starts, np.take_along_axis(Xa, ka[..., None], 1)], 1)
     xb, sb = _best_of_starts(sub, starts, iters)
@@ -658,7 +707,7 @@ def _wide_search(sub: _Problem, x, best, iters):
         cand = np.concatenate([
             np.broadcast_to(rot[:, :, None, :], (n, ring.shape[0], npsi, 3)).reshape(n, -1, 3),
             np.broadcast_to(PSI_COARSE[None, None, :, None], (n, ring.shape[0], npsi, 1)).reshape(n, -1, 1)], 2)
-        sc3, *_ = sub.evaluate(cand)
+        sc3 = sub.scores(cand)
         top = np.argsort(-sc3, 1)[:, :2]
         xb, sb = _best_of_starts(sub, np.take_along_axis(cand, top[..., None], 1), iters)
         imp = sb > best
@@ -673,7 +722,13 @@ def _coherent_choice(chain, sc, E, ext, breaks):
     """Per frame, among the grid swivels whose score is within ``NEAR_EQUAL`` of the
     best, the one whose elbow is nearest the previous frame's: ``ext[t]`` when finite
     (known from outside), else the elbow chosen for frame t - 1 unless ``breaks[t]``.
-    Never trades G for smoothness beyond that tolerance, so the arm does not lag."""
+    Never trades G for smoothness beyond that tolerance, so the arm does not lag.
+    Compiled (:func:`.kernel.coherent_choice`, the same arithmetic) unless the numpy
+    reference is selected."""
+    if kernel.backend() == "numba":
+        c = np.ascontiguousarray
+        return kernel.coherent_choice(c(sc, dtype=np.float64), c(E, dtype=np.float64),
+                                      c(ext, dtype=np.float64), c(breaks, dtype=np.bool_), NEAR_EQUAL)
     N = sc.shape[0]
     k = np.argmax(sc, 1)
     best = sc[np.arange(N), k]

@@ -16,10 +16,9 @@ reference), from the environment variable ``SIGNRETARGET_KERNEL`` at import,
 changed with :func:`set_backend`.  Both give the same choices; angles agree
 to ~1e-12 rad (floating-point order differs; ``tests/test_kernel.py``).
 
-Compiled functions are cached on disk (``cache=True``): next to this file when
-that folder is writable, else in numba's per-user cache; where neither is
-writable (a read-only install without a home), ``NUMBA_CACHE_DIR`` is pointed
-at a temporary folder.  :func:`warm_up` compiles (or loads) everything; the
+Compiled functions are cached on disk (``cache=True``), in the folder
+:mod:`core.numba_setup` settles (next to this file, numba's per-user cache, or a
+temporary folder on a read-only install without a home).  :func:`warm_up` compiles (or loads) everything; the
 app calls it in the background at start-up.
 
 Packed layouts (float64): a problem row (36) is S, R_parent (row-major), f, p,
@@ -33,7 +32,6 @@ radians.
 from __future__ import annotations
 
 import os
-import tempfile
 
 import numpy as np
 
@@ -57,30 +55,11 @@ def set_backend(name: str) -> str:
     return old
 
 
-def _writable_cache() -> bool:
-    """Whether numba can cache next to this file or in its per-user folder."""
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        return True
-    here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
-    if os.access(here if os.path.isdir(here) else os.path.dirname(here), os.W_OK):
-        return True
-    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    while home and not os.path.isdir(home):
-        home = os.path.dirname(home) if os.path.dirname(home) != home else ""
-    return bool(home) and os.access(home, os.W_OK)
-
-
-if not _writable_cache():
-    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), "signretarget-numba")
-
-from numba import config as _nb_config  # noqa: E402  (after NUMBA_CACHE_DIR is settled)
+from .. import numba_setup  # noqa: E402, F401  (settles numba's cache folder before numba loads)
 from numba import njit  # noqa: E402
 
 # after njit: guards imports the compiled depths (kernel_body), which need it
 from .guards import FOREARM_SAMPLES  # noqa: E402
-
-if os.environ.get("NUMBA_CACHE_DIR") and not _nb_config.CACHE_DIR:
-    _nb_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]   # numba was imported before us
 
 NCOL = 21
 C_SCORE, C_G, C_T, C_VIOL, C_GAP, C_GP, C_ANG, C_E, C_W = 0, 1, 2, 5, 6, 7, 8, 15, 18
@@ -278,11 +257,19 @@ def _ellipsoid_depth(x0, x1, x2, r):
 
 @njit(cache=True)
 def _box_depth(x0, x1, x2, half):
-    """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box)."""
+    """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box).
+    Outside the rounded box (F >= 1, so s >= 1) it stops as soon as the partial sum of
+    F reaches 1: the terms are not negative and rounding is monotone, so the depth is 0
+    exactly as if every power had been taken."""
     a0, a1, a2 = abs(x0 / half[0]), abs(x1 / half[1]), abs(x2 / half[2])
     if a0 >= 1.0 or a1 >= 1.0 or a2 >= 1.0:
         return 0.0
-    F = a0 ** _E_BOX + a1 ** _E_BOX + a2 ** _E_BOX
+    F = a0 ** _E_BOX + a1 ** _E_BOX
+    if F >= 1.0:
+        return 0.0
+    F = F + a2 ** _E_BOX
+    if F >= 1.0:
+        return 0.0
     s = F ** _S_BOX
     if s < 1.0:
         return np.sqrt(x0 * x0 + x1 * x1 + x2 * x2) * (1.0 / max(s, 1e-9) - 1.0)
@@ -385,35 +372,104 @@ def _candidate(pr, cp, i, r0, r1, r2, psi, guarded, flags, fh, hg, hp, tg, tp, R
 @njit(cache=True)
 def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
     """Candidates X (n, M, 4) of problems pr (n, 36) into out (n, M, NCOL); consecutive
-    candidates with the same hand rotation share its circle and hand costs."""
+    candidates with the same hand rotation share its circle and hand costs.  X of shape
+    (1, M, 4): the same candidates for every problem.  out of shape (n, M, 1): the score
+    alone (the rest of each row is computed in a scratch row and dropped), for probes
+    that only rank candidates -- far less memory written, the same scores."""
     Rh = np.empty((3, 3))
     ci = np.empty(32)
-    for i in range(X.shape[0]):
-        for m in range(X.shape[1]):
-            r0, r1, r2 = X[i, m, 0], X[i, m, 1], X[i, m, 2]
-            if m == 0 or r0 != X[i, m - 1, 0] or r1 != X[i, m - 1, 1] or r2 != X[i, m - 1, 2]:
+    scratch = np.empty(NCOL)
+    full = out.shape[2] == NCOL
+    for i in range(out.shape[0]):
+        Xi = X[0] if X.shape[0] == 1 else X[i]
+        for m in range(Xi.shape[0]):
+            r0, r1, r2 = Xi[m, 0], Xi[m, 1], Xi[m, 2]
+            if m == 0 or r0 != Xi[m - 1, 0] or r1 != Xi[m - 1, 1] or r2 != Xi[m - 1, 2]:
                 _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
-            _swivel(pr, cp, i, X[i, m, 3], guarded, tg, tp, Rh, ci, out[i, m])
+            o = out[i, m] if full else scratch
+            _swivel(pr, cp, i, Xi[m, 3], guarded, tg, tp, Rh, ci, o)
+            if not full:
+                out[i, m, 0] = o[C_SCORE]
+
+
+@njit(cache=True)
+def group_best(pr, cp, X, grp, ngrp, guarded, flags, fh, hg, hp, tg, tp):
+    """Per problem and group of the candidates X (M, 4) shared by all problems (group
+    ``grp[m]`` of candidate m, 0 .. ngrp - 1), the first best-scoring candidate and its
+    score: (index (n, ngrp), score (n, ngrp)), as ``argmax`` over the scores of
+    :func:`evaluate` within each group.  A candidate is skipped when it cannot reach its
+    group's best so far: its score is at most alpha t1 + |beta| + |gamma| (t1 is fixed by
+    the hand rotation, the other two terms are cosines; the guards only subtract), and
+    out of reach it is -20 - 100 gap, known from the circle alone."""
+    n = pr.shape[0]
+    bi = np.zeros((n, ngrp), np.int64)
+    bs = np.full((n, ngrp), -np.inf)
+    Rh, ci, o = np.empty((3, 3)), np.empty(32), np.empty(NCOL)
+    slack = abs(cp[28]) + abs(cp[29]) + 1e-9
+    bound = 0.0
+    for i in range(n):
+        for m in range(X.shape[0]):
+            r0, r1, r2 = X[m, 0], X[m, 1], X[m, 2]
+            if m == 0 or r0 != X[m - 1, 0] or r1 != X[m - 1, 1] or r2 != X[m - 1, 2]:
+                _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
+                bound = cp[27] * ci[27] + slack
+            g = grp[m]
+            if ci[24] > 1e-9:
+                sc = -20.0 - 100.0 * ci[24]          # as _finish_row scores it
+            elif bound < bs[i, g]:
+                continue
+            else:
+                _swivel(pr, cp, i, X[m, 3], guarded, tg, tp, Rh, ci, o)
+                sc = o[C_SCORE]
+            if sc > bs[i, g]:
+                bs[i, g], bi[i, g] = sc, m
+    return bi, bs
 
 
 @njit(cache=True)
 def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
     """Swivels psi (n, K) on the circle of the source hand orientation of each problem
-    (guarded: the hand's costs once per circle, the forearm's per swivel)."""
+    (guarded: the hand's costs once per circle, the forearm's per swivel); out (n, K,
+    NCOL), or (n, K, 1) for the score alone (as :func:`evaluate`)."""
     Rh = np.empty((3, 3))
     ci = np.empty(32)
+    scratch = np.empty(NCOL)
+    full = out.shape[2] == NCOL
     for i in range(psi.shape[0]):
         _hand(pr, cp, i, 0.0, 0.0, 0.0, False, True, flags, fh, hg, hp, tg, tp, Rh, ci)
         for k in range(psi.shape[1]):
-            _swivel(pr, cp, i, psi[i, k], True, tg, tp, Rh, ci, out[i, k])
+            o = out[i, k] if full else scratch
+            _swivel(pr, cp, i, psi[i, k], True, tg, tp, Rh, ci, o)
+            if not full:
+                out[i, k, 0] = o[C_SCORE]
 
 
 @njit(cache=True)
-def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, tp):
-    """:func:`.armik._refine` per problem: the compass pattern search from x0 (n, 4).
-    Returns (best feasible-first point (n, 4), its score (n,)).  The two moves in
-    psi keep the hand rotation: they reuse the current point's circle."""
+def _walk(o, penalty, toward, tgt, lam):
+    """(soft, hard) of the candidate row o for :func:`refine`: soft = G less the guards
+    less ``penalty`` x limit excess less 100 x reach gap, hard = its score; ``toward``:
+    both less ``lam`` x the squared distance of its angles to ``tgt`` (7,), hard -inf
+    where infeasible (as :func:`.continuity._scores`, summed in the same order)."""
+    soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+    if not toward:
+        return soft, o[C_SCORE]
+    dev = 0.0
+    for j in range(7):
+        d = o[C_ANG + j] - tgt[j]
+        dev += d * d
+    ok = o[C_VIOL] <= 1e-9 and o[C_GAP] <= 1e-9
+    return soft - lam * dev, (o[C_GP] - lam * dev) if ok else -np.inf
+
+
+@njit(cache=True)
+def refine(pr, cp, x0, iters, penalty, step0, min_step, target, lam, flags, fh, hg, hp, tg, tp):
+    """:func:`.armik._refine` per problem: the compass pattern search (:func:`.armik.compass`)
+    from x0 (n, 4).  Returns (best point by the hard value (n, 4), that value (n,)).
+    ``target`` (n, 7) (or (0, 7) for none): walk towards those arm angles as
+    :func:`.continuity.track` does (:func:`_walk`).  The two moves in psi keep the hand
+    rotation: they reuse the current point's circle."""
     n = x0.shape[0]
+    toward = target.shape[0] > 0
     Rh, Rb = np.empty((3, 3)), np.empty((3, 3))
     ci, cb = np.empty(32), np.empty(32)
     o = np.empty(NCOL)
@@ -424,14 +480,14 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
     sft = np.empty(8)
     lim = min_step * (np.pi / 180.0)
     for i in range(n):
+        tgt = target[i] if toward else target[:0].ravel()
         x = x0[i].copy()
         st = np.empty(4)
         st[:3] = step0 * (np.pi / 180.0)
         st[3] = (step0 / 2) * (np.pi / 180.0)
         _hand(pr, cp, i, x[0], x[1], x[2], True, True, flags, fh, hg, hp, tg, tp, Rb, cb)
         _swivel(pr, cp, i, x[3], True, tg, tp, Rb, cb, o)
-        soft = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
-        bs[i] = o[C_SCORE]
+        soft, bs[i] = _walk(o, penalty, toward, tgt, lam)
         for _ in range(iters):
             if not st[0] > lim:
                 break
@@ -444,8 +500,7 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
                 else:
                     _candidate(pr, cp, i, X[j, 0], X[j, 1], X[j, 2], X[j, 3], True, flags, fh, hg, hp,
                                tg, tp, Rh, ci, o)
-                h[j] = o[C_SCORE]
-                sft[j] = o[C_GP] - penalty * o[C_VIOL] - 100.0 * o[C_GAP]
+                sft[j], h[j] = _walk(o, penalty, toward, tgt, lam)
             k = np.argmax(sft)
             if sft[k] > soft + 1e-12:
                 x[:] = X[k]
@@ -461,10 +516,49 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, flags, fh, hg, hp, tg, t
     return bx, bs
 
 
+@njit(cache=True)
+def coherent_choice(sc, E, ext, breaks, near):
+    """:func:`.armik._coherent_choice`: per frame of scores sc (N, K) and elbows E (N, K, 3)
+    the first best swivel, or among those within ``near`` of it the first with the elbow
+    nearest the previous frame's (``ext[t]`` where finite, else the one chosen for frame
+    t - 1 unless ``breaks[t]``); squared distances summed in numpy's order."""
+    N, K = sc.shape
+    k = np.empty(N, np.int64)
+    prev = np.empty(3)
+    have = False
+    for t in range(N):
+        j = 0
+        for m in range(1, K):
+            if sc[t, m] > sc[t, j]:
+                j = m
+        k[t] = j
+        best = sc[t, j]
+        if np.isfinite(ext[t, 0]) and np.isfinite(ext[t, 1]) and np.isfinite(ext[t, 2]):
+            prev[:] = ext[t]
+            have = True
+        elif breaks[t] or t == 0:
+            have = False
+        if have and best > -1.0:
+            dmin, jmin = np.inf, 0
+            for m in range(K):
+                d2 = np.inf
+                if sc[t, m] >= best - near:
+                    d2 = 0.0
+                    for a in range(3):
+                        d = E[t, m, a] - prev[a]
+                        d2 += d * d
+                if d2 < dmin:
+                    dmin, jmin = d2, m
+            k[t] = jmin
+        prev[:] = E[t, k[t]]
+        have = True
+    return k
+
+
 def warm_up() -> float:
-    """Compile (or load from the disk cache) every kernel on a tiny problem, the streaming
-    path's forward kinematics (:mod:`.kernel_fk`) and the body depths (:mod:`.kernel_body`)
-    included; seconds taken."""
+    """Compile (or load from the disk cache) every kernel on a tiny problem, the forward
+    kinematics (:mod:`.kernel_fk`), the body depths (:mod:`.kernel_body`) and the finger
+    IK's (:mod:`.kernel_finger`) included; seconds taken."""
     import time
     t = time.perf_counter()
     pr = np.zeros((1, 36))
@@ -476,13 +570,18 @@ def warm_up() -> float:
     for guarded in (False, True):
         g = pack_guards(None, 1)
         evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, NCOL)))
+        evaluate(pr, cp, np.zeros((1, 2, 4)), guarded, *g, np.empty((1, 2, 1)))
     swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, NCOL)))
-    refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, *g)
+    swivels(pr, cp, np.zeros((1, 3)), *g, np.empty((1, 3, 1)))
+    group_best(pr, cp, np.zeros((2, 4)), np.arange(2), 2, False, *g)
+    refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, np.zeros((0, 7)), 0.0, *g)
+    coherent_choice(np.zeros((2, 3)), np.zeros((2, 3, 3)), np.full((2, 3), np.nan), np.zeros(2, np.bool_), 0.002)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
     pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
-    from . import kernel_body, kernel_fk    # depths and forward kinematics (they import this module)
+    from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
     kernel_body.warm_up()
     kernel_fk.warm_up()
+    kernel_finger.warm_up()
     return time.perf_counter() - t
 
 
@@ -549,24 +648,38 @@ def relation_pairs(points, A, B, thr, lo, hi):
 def pair_rows(points, a, b, starts, thr):
     """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
     in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
-    set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference."""
+    set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference.
+    One pass over the pairs, the row buffers doubled as they fill; the square root is
+    taken only where the squared distance is not clearly above the threshold (NaN
+    distances fail both comparisons, as in the reference)."""
     N = points.shape[0]
+    cap = max(N, 16)
+    f_out, d_out = np.empty(cap, np.int64), np.empty(cap)
+    a_out, b_out = np.empty(cap, np.int64), np.empty(cap, np.int64)
     count = 0
-    for rep in range(2):
-        if rep == 1:
-            f_out, d_out = np.empty(count, np.int64), np.empty(count)
-            a_out, b_out = np.empty(count, np.int64), np.empty(count, np.int64)
-            count = 0
-        for s in range(starts.size - 1):
-            for f in range(N):
-                for k in range(starts[s], starts[s + 1]):
-                    dx = points[f, a[k], 0] - points[f, b[k], 0]
-                    dy = points[f, a[k], 1] - points[f, b[k], 1]
-                    dz = points[f, a[k], 2] - points[f, b[k], 2]
-                    d = np.sqrt(dx * dx + dy * dy + dz * dz)
-                    if d <= thr[f]:
-                        if rep == 1:
-                            f_out[count], a_out[count], b_out[count], d_out[count] = f, a[k], b[k], d
-                        count += 1
-    return f_out, a_out, b_out, d_out
+    for s in range(starts.size - 1):
+        for f in range(N):
+            far = (thr[f] * (1.0 + 1e-6)) ** 2       # squared distances above it are far for sure
+            for k in range(starts[s], starts[s + 1]):
+                dx = points[f, a[k], 0] - points[f, b[k], 0]
+                dy = points[f, a[k], 1] - points[f, b[k], 1]
+                dz = points[f, a[k], 2] - points[f, b[k], 2]
+                d2 = dx * dx + dy * dy + dz * dz
+                if d2 > far:
+                    continue
+                d = np.sqrt(d2)
+                if d <= thr[f]:
+                    if count == cap:
+                        cap *= 2
+                        f_out, d_out = _grown(f_out, cap), _grown(d_out, cap)
+                        a_out, b_out = _grown(a_out, cap), _grown(b_out, cap)
+                    f_out[count], a_out[count], b_out[count], d_out[count] = f, a[k], b[k], d
+                    count += 1
+    return f_out[:count].copy(), a_out[:count].copy(), b_out[:count].copy(), d_out[:count].copy()
 
+
+@njit(cache=True)
+def _grown(x, cap):
+    y = np.empty(cap, x.dtype)
+    y[:x.size] = x
+    return y
