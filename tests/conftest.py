@@ -146,6 +146,14 @@ def open_file(qtbot):
     return lambda window, path, timeout=30000: wait_file(qtbot, window, path, timeout)
 
 
+def settle(qtbot, window) -> None:
+    """Wait until every worker reading a word or a file for ``window`` has ended, then run
+    the events they posted: a late (dropped) result has then reached the window, however
+    slow the machine, and what the window did with it can be checked."""
+    assert window.opener.pool.waitForDone(20000)
+    qtbot.wait(50)
+
+
 @pytest.fixture
 def open_word(qtbot):
     """``open_word(window, gloss)``: select a library word and wait until it is open."""

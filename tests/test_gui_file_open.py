@@ -11,7 +11,7 @@ from PySide6.QtWidgets import QMessageBox
 
 from app import file_open, settings
 from app.error_dialog import open_error_boxes
-from conftest import press_later, sweep_clip
+from conftest import press_later, settle, sweep_clip
 from core.editing import SetKeys
 from core.io.bvh_character import write_clip_bvh
 from core.model.characters import get_character
@@ -112,8 +112,8 @@ def test_a_bvh_is_read_off_the_gui_thread_and_shown_in_one_step(make_window, qtb
     assert w.open_path(long_bvh)
     assert w.opening() == "long.bvh" and w.statusBar().currentMessage() == "Opening long.bvh..."
     assert gate.held.wait(HOLD_S)
-    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)   # a slow read shows its bar
-    qtbot.waitUntil(lambda: w.open_progress.bar.value() >= 200, timeout=10000)   # parsed (30 % of 80)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=20000)   # a slow read shows its bar
+    qtbot.waitUntil(lambda: w.open_progress.bar.value() >= 200, timeout=20000)   # parsed (30 % of 80)
     assert shown(w) == before and opened == []        # the word on show is whole and untouched
     w.timeline.set_frame(3)                           # and usable
     gate.open.set()
@@ -157,11 +157,11 @@ def test_cancel_leaves_everything_as_it_was(editing_window, qtbot, small_library
     w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
     assert w.open_path(long_bvh)
     assert "HUMAN" in seen[0] and gate.held.wait(HOLD_S)
-    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=20000)
     qtbot.mouseClick(w.open_progress.button, Qt.LeftButton)
     assert not w.opening() and not w.open_progress.isVisible()
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"   # the worker stopped
-    qtbot.wait(200)                                  # any late event of the read is delivered
+    settle(qtbot, w)                                 # any late event of the read is delivered
     assert opened == [] and shown(w) == before and open_error_boxes() == []
     assert ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
     assert w.browser.tree.currentItem().text(0) == "HUMAN" and settings.recent_files() == []
@@ -183,7 +183,7 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, open_word, g
     assert w.open_path(tmp_path / "filed.sgclip")    # replaces the BVH still being read
     qtbot.waitUntil(lambda: opened == ["FILED"], timeout=30000)
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
-    qtbot.wait(200)
+    settle(qtbot, w)
     assert opened == ["FILED"] and w.clip.gloss == "FILED" and not w.opening()
     assert settings.recent_files() == [str(tmp_path / "filed.sgclip")]
 
@@ -197,7 +197,7 @@ def test_a_word_picked_while_a_file_is_read_wins(make_window, qtbot, small_libra
     assert gate.held.wait(HOLD_S)
     open_word(w, "FIGHT")
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
-    qtbot.wait(200)
+    settle(qtbot, w)
     assert w.clip.gloss == "FIGHT" and not w.opening() and w.browser.tree.currentItem().text(0) == "FIGHT"
 
 
@@ -213,7 +213,7 @@ def test_a_library_folder_opens_in_a_worker_and_keeps_the_edits(editing_window, 
     gate = gates("load_library", at=0.0)
     assert w.open_path(other.folder)                 # no question: the clip on show stays
     assert w.opening() == "other" and gate.held.wait(HOLD_S)
-    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=20000)
     assert w.library is small_library and w.browser.title.text() != "Other signs"
     gate.open.set()
     qtbot.waitUntil(lambda: not w.opening(), timeout=30000)

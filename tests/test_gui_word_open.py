@@ -8,7 +8,7 @@ import pytest
 from PySide6.QtWidgets import QMessageBox
 
 from app import word_cache
-from conftest import press_later
+from conftest import press_later, settle
 from app.error_dialog import open_error_boxes
 from core.editing import SetKeys
 from core.model.skeleton import dof
@@ -38,13 +38,6 @@ class Gate:
                 self.open.wait(20)
             return real(entry)
         library.load = load
-
-
-def settle(w, qtbot) -> None:
-    """Wait until every word-reading worker has ended and its (late) result has reached
-    the GUI thread: what the window does with it is then done, however slow the machine."""
-    assert w.opener.pool.waitForDone(20000)
-    qtbot.wait(50)                                   # deliver the results they posted
 
 
 def shown(w) -> tuple:
@@ -88,7 +81,7 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, cold):
     w.browser.select("FIGHT")
     qtbot.waitUntil(lambda: opened == ["FIGHT"], timeout=20000)
     gate.open.set()                                  # EYE's late result is dropped
-    settle(w, qtbot)
+    settle(qtbot, w)
     assert opened == ["FIGHT"] and w.clip.gloss == "FIGHT" and not w.opening()
     assert w.browser.tree.currentItem().text(0) == "FIGHT"
 
@@ -105,7 +98,7 @@ def test_a_file_opened_while_a_word_is_read_wins(make_window, qtbot, small_libra
     qtbot.waitUntil(lambda: not w.opening(), timeout=20000)
     assert w.clip.gloss == "FILED" and w.statusBar().currentMessage() != "Opening EYE..."
     gate.open.set()
-    settle(w, qtbot)
+    settle(qtbot, w)
     assert w.clip.gloss == "FILED" and w.browser.tree.selectedItems() == []
 
 
