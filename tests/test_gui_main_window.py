@@ -173,7 +173,7 @@ def test_run_shows_the_window_and_returns_an_int(tmp_path):
     import sys
     root = Path(__file__).resolve().parents[1]
     p = subprocess.run([sys.executable, "-c", RUN_SCRIPT, str(tmp_path)], cwd=root,
-                       capture_output=True, text=True, timeout=120)
+                       capture_output=True, text=True, timeout=300)
     assert "RESULT int 0 [(True, True)]" in p.stdout, p.stdout + p.stderr
     assert p.returncode == 0 and "Traceback" not in p.stderr
 

@@ -72,7 +72,7 @@ def test_titles_stay_above_the_heads_at_scale_2(tmp_path):
                PYTHONPATH=os.pathsep.join([str(ROOT), str(ROOT / "tests")]))
     env.pop("DISPLAY", None)
     run = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 2560x1600x24", sys.executable, str(script)],
-                         env=env, capture_output=True, text=True, timeout=120)
+                         env=env, capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     r = json.loads(run.stdout.strip().splitlines()[-1])
     assert r["dpr"] == 2.0

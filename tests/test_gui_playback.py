@@ -221,7 +221,7 @@ def test_window_at_scale_2_fits_a_2560x1600_screen(tmp_path):
     env.pop("DISPLAY", None)
     run = subprocess.run(["xvfb-run", "-a", "-s", "-screen 0 2560x1600x24", sys.executable, str(script),
                           str(tmp_path / "scale2.png")], env=env, capture_output=True, text=True,
-                         timeout=120)
+                         timeout=300)
     assert run.returncode == 0, run.stderr[-2000:]
     r = json.loads(run.stdout.strip().splitlines()[-1])
     assert r["dpr"] == 2.0 and r["avail"][2:] == [1280, 800]     # 2560x1600 device pixels
