@@ -83,7 +83,8 @@ def _rows(points, A, B, thr, same=False):
 
 def _pair_sets(pinches):
     """The candidate pairs of :func:`source_contacts` set by set, in its row order: points
-    a (n,), b (n,) and the first pair of each set (sets + 1,)."""
+    a (n,), b (n,), the first pair of each set (sets + 1,), and each set's two sides:
+    points and where each set's begin (sides of all sets, concatenated)."""
     sets = [(HAND_SET["r"], HAND_SET["l"], False), (HAND_SET["r"], HEAD_SET, False),
             (HAND_SET["l"], HEAD_SET, False)]
     sets += [(_TIPS[s], _TIPS[s], True) for s in "rl"] if pinches else []
@@ -95,7 +96,10 @@ def _pair_sets(pinches):
                     a.append(p)
                     b.append(q)
         starts.append(len(a))
-    return np.array(a, np.int64), np.array(b, np.int64), np.array(starts, np.int64)
+    side = [np.concatenate([np.asarray(x[k], np.int64) for x in sets]) for k in (0, 1)]
+    at = [np.cumsum([0] + [len(x[k]) for x in sets]).astype(np.int64) for k in (0, 1)]
+    return (np.array(a, np.int64), np.array(b, np.int64), np.array(starts, np.int64),
+            side[0], at[0], side[1], at[1])
 
 
 _PAIR_SETS = {p: _pair_sets(p) for p in (False, True)}

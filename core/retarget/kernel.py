@@ -577,7 +577,9 @@ def warm_up() -> float:
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, np.zeros((0, 7)), 0.0, *g)
     coherent_choice(np.zeros((2, 3)), np.zeros((2, 3, 3)), np.full((2, 3), np.nan), np.zeros(2, np.bool_), 0.002)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
-    pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
+    two = np.array([0, 1, 2])
+    pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), two, np.arange(2), two, np.arange(1, 3), two,
+              np.ones(1))
     from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
     kernel_body.warm_up()
     kernel_fk.warm_up()
@@ -645,13 +647,31 @@ def relation_pairs(points, A, B, thr, lo, hi):
 
 
 @njit(cache=True)
-def pair_rows(points, a, b, starts, thr):
+def _box_gap2(points, f, A, B):
+    """Squared gap between the bounding boxes of the points A and of the points B of
+    frame f: no pair across them is closer (missing points are left out of the boxes)."""
+    g2 = 0.0
+    for c in range(3):
+        amin, amax, bmin, bmax = np.inf, -np.inf, np.inf, -np.inf
+        for p in A:
+            amin, amax = min(amin, points[f, p, c]), max(amax, points[f, p, c])
+        for p in B:
+            bmin, bmax = min(bmin, points[f, p, c]), max(bmax, points[f, p, c])
+        g = max(amin - bmax, bmin - amax, 0.0)
+        g2 += g * g
+    return g2
+
+
+@njit(cache=True)
+def pair_rows(points, a, b, starts, sa, sa_at, sb, sb_at, thr):
     """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
     in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
     set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference.
-    One pass over the pairs, the row buffers doubled as they fill; the square root is
-    taken only where the squared distance is not clearly above the threshold (NaN
-    distances fail both comparisons, as in the reference)."""
+    ``sa[sa_at[s]:sa_at[s + 1]]``, ``sb[...]``: the points of each side of set s.
+    One pass over the pairs, the row buffers doubled as they fill.  Skipped without
+    changing a row: a set's frame where the bounding boxes of its two sides are clearly
+    farther apart than the threshold, and a pair's square root where its squared
+    distance is (NaN distances fail every comparison, as in the reference)."""
     N = points.shape[0]
     cap = max(N, 16)
     f_out, d_out = np.empty(cap, np.int64), np.empty(cap)
@@ -660,6 +680,8 @@ def pair_rows(points, a, b, starts, thr):
     for s in range(starts.size - 1):
         for f in range(N):
             far = (thr[f] * (1.0 + 1e-6)) ** 2       # squared distances above it are far for sure
+            if _box_gap2(points, f, sa[sa_at[s]:sa_at[s + 1]], sb[sb_at[s]:sb_at[s + 1]]) > far:
+                continue
             for k in range(starts[s], starts[s + 1]):
                 dx = points[f, a[k], 0] - points[f, b[k], 0]
                 dy = points[f, a[k], 1] - points[f, b[k], 1]
