@@ -294,29 +294,80 @@ def _head_cost(i, Rh, W, fh, hg, hp):
 
 
 @njit(cache=True)
-def _torso_point(g, tp, p0, p1, p2):
+def _box_depth_bound(x0, x1, x2, half):
+    """At least :func:`_box_depth` of the same point as computed, without its powers: inside
+    the bounding box the rounded box's radius s is at least the largest |x_i / half_i|
+    (one term of its sum), so 1 / s - 1 is at most 1 / that - 1; with room for rounding."""
+    a0, a1, a2 = abs(x0 / half[0]), abs(x1 / half[1]), abs(x2 / half[2])
+    if a0 >= 1.0 or a1 >= 1.0 or a2 >= 1.0:
+        return 0.0
+    am = max(a0, a1, a2)
+    if not am > 1e-6:
+        return np.inf
+    inv = 1.0 / am
+    return (abs(x0) + abs(x1) + abs(x2)) * ((inv - 1.0) + inv * 1e-12) * (1.0 + 1e-12) + 1e-15
+
+
+@njit(cache=True)
+def _torso_local(g, tp, p0, p1, p2):
+    """A world point in the chest box's frame, less the box centre (as :func:`_torso_point`)."""
     p0, p1, p2 = p0 - g[0], p1 - g[1], p2 - g[2]
-    return _box_depth(p0 * g[3] + p1 * g[6] + p2 * g[9] - tp[0], p0 * g[4] + p1 * g[7] + p2 * g[10] - tp[1],
-                      p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2], tp[3:6])
+    return (p0 * g[3] + p1 * g[6] + p2 * g[9] - tp[0], p0 * g[4] + p1 * g[7] + p2 * g[10] - tp[1],
+            p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2])
+
+
+@njit(cache=True)
+def _torso_point(g, tp, p0, p1, p2):
+    x0, x1, x2 = _torso_local(g, tp, p0, p1, p2)
+    return _box_depth(x0, x1, x2, tp[3:6])
+
+
+@njit(cache=True)
+def _hand_point(i, q, Rh, W, fh):
+    """Hand point q of problem i in world for hand rotation Rh and wrist W."""
+    return (W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
+            W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2]),
+            W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2]))
 
 
 @njit(cache=True)
 def _torso_hand(i, Rh, W, fh, tg, tp):
-    """TorsoGuard.hand_excess of one candidate."""
+    """TorsoGuard.hand_excess of one candidate, exact where it is positive: where no hand
+    point's depth bound (:func:`_box_depth_bound`) exceeds the allowance g12, it is
+    -g12 (<= 0, as the excess; the cost depends on it only through max(excess, 0))."""
     g = tg[i]
+    exact = 0.0 - g[12] > 0.0
+    for q in range(fh.shape[1]):
+        if exact:
+            break
+        p0, p1, p2 = _hand_point(i, q, Rh, W, fh)
+        x0, x1, x2 = _torso_local(g, tp, p0, p1, p2)
+        exact = _box_depth_bound(x0, x1, x2, tp[3:6]) - g[12] > 0.0
+    if not exact:
+        return 0.0 - g[12]
     deep = 0.0
     for q in range(fh.shape[1]):
-        deep = max(deep, _torso_point(
-            g, tp, W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
-            W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2]),
-            W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2])))
+        p0, p1, p2 = _hand_point(i, q, Rh, W, fh)
+        deep = max(deep, _torso_point(g, tp, p0, p1, p2))
     return deep - g[12]
 
 
 @njit(cache=True)
 def _torso_cost(i, hand, o, tg, tp):
-    """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o)."""
+    """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o).
+    The cost is tp6 max(hand, 0) unless a forearm sample is deeper than g13 + max(hand,
+    0); the exact depths are only taken where a sample's bound says it may be."""
     g = tg[i]
+    m = max(hand, 0.0)
+    exact = 0.0 - g[13] > m
+    for t in _FORE:
+        if exact:
+            break
+        x0, x1, x2 = _torso_local(g, tp, o[C_E] + t * (o[C_W] - o[C_E]), o[C_E + 1] + t * (o[C_W + 1] - o[C_E + 1]),
+                                  o[C_E + 2] + t * (o[C_W + 2] - o[C_E + 2]))
+        exact = _box_depth_bound(x0, x1, x2, tp[3:6]) - g[13] > m
+    if not exact:
+        return tp[6] * m
     deep = 0.0
     for t in _FORE:
         deep = max(deep, _torso_point(g, tp, o[C_E] + t * (o[C_W] - o[C_E]),
