@@ -53,11 +53,10 @@ def _compare_with_clip_path(lib, joe, target, frames, atol):
 @pytest.mark.parametrize("target", ["Lisa", "YuXin", "Lili"])
 def test_stream_equals_the_one_frame_clip_path(lib, joe, target):
     """Frame by frame the angles and diagnostics of retargeting each frame as a
-    one-frame clip with the stream state carried (the clip path, numpy forward
-    kinematics), within 1e-9 (rad, m): the stream's compiled kinematics rounds
-    differently."""
+    one-frame clip with the stream state carried (the clip path), bit for bit: both
+    run the compiled forward kinematics."""
     frames = _frames(lib, ["MOTHER", "CLAP", "HESITATE", "RECTANGLE"])[::2]
-    _compare_with_clip_path(lib, joe, target, frames, 1e-9)
+    _compare_with_clip_path(lib, joe, target, frames, 0.0)
 
 
 def test_stream_on_the_numpy_reference_is_the_clip_path_bit_for_bit(lib, joe):
