@@ -16,6 +16,7 @@ import numpy as np
 
 from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, digit_dofs
 from ..model.transforms import cross3, matrix_from_axis_index
+from . import kernel, kernel_finger
 
 
 def _joint_digit(j):
@@ -95,15 +96,13 @@ def _numpy_steps(levels, lvl, pl, Rw, W, x0, target, damping):
 
 def _compiled_steps(levels, lvl, pl, Rw, W, x0, target, damping):
     """The same functions on the compiled kernel (:mod:`.kernel_finger`)."""
-    from . import kernel_finger as kf
     c = np.ascontiguousarray
-    digit = kf.pack_digit(levels)
-    pl, Rw, W, target = c(pl, dtype=np.float64), c(Rw), c(W), c(target, dtype=np.float64)
-    x0 = c(x0)
+    digit = kernel_finger.pack_digit(levels)
+    pl, Rw, W, target, x0 = c(pl, dtype=np.float64), c(Rw), c(W), c(target, dtype=np.float64), c(x0)
 
     def system(x, mu):
-        return kf.system(*digit, lvl, pl, Rw, W, c(x), x0, target, mu, damping + mu)
-    return system, lambda x: kf.points(*digit, lvl, pl, Rw, W, c(x))
+        return kernel_finger.system(*digit, lvl, pl, Rw, W, c(x), x0, target, mu, damping + mu)
+    return system, lambda x: kernel_finger.points(*digit, lvl, pl, Rw, W, c(x))
 
 
 def solve_finger(character, q, pose, k, target, iters=20, damping=1e-6, pull=0.01):
@@ -115,7 +114,6 @@ def solve_finger(character, q, pose, k, target, iters=20, damping=1e-6, pull=0.0
     (:mod:`.kernel_finger`) unless the numpy reference is selected
     (:func:`.kernel.backend`); both give the same steps.
     """
-    from . import kernel
     info = point_digit(character, k)
     q = np.array(q, dtype=np.float64)
     if info is None:
