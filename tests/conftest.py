@@ -3,14 +3,39 @@
 import gc
 import os
 import weakref
+from pathlib import Path
 
 os.environ.setdefault("QT_API", "pyside6")
 
 import numpy as np
 import pytest
+from hypothesis import settings as hypothesis_settings
+
+#: property tests draw the same examples on every run and keep no example database, so a
+#: run never depends on the seed or on what an earlier run found
+hypothesis_settings.register_profile("repeatable", derandomize=True, database=None)
+hypothesis_settings.load_profile("repeatable")
 
 from core.model.clip import Clip
 from core.model.skeleton import N_DOF, dof
+
+
+#: the project's shared third-party BVH files: ``../shared`` beside the checkout (CI's clone
+#: and the worktrees), else the project's own shared folder
+THIRD_PARTY_BVH = Path(__file__).resolve().parents[2] / "shared" / "data" / "third_party_bvh"
+if not THIRD_PARTY_BVH.is_dir():
+    THIRD_PARTY_BVH = Path("/work/shared/data/third_party_bvh")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _engine_compiled():
+    """Compile the engine's numba kernels once, before the first test (a second or two when
+    they are in their disk cache).  A fresh checkout compiles them for up to a minute on a
+    loaded 2-core machine: no test's wait for a retargeting (a worker, a live pose, a
+    subprocess) may have to absorb that, whatever order the tests run in."""
+    from core.retarget import kernel
+    if kernel.backend() == "numba":
+        kernel.warm_up()
 
 
 @pytest.fixture(scope="session")
@@ -71,7 +96,7 @@ def make_window(qtbot):
         w = MainWindow(load_bundled=load_bundled)
         qtbot.addWidget(w)
         w.show()
-        qtbot.waitExposed(w)
+        qtbot.waitExposed(w, timeout=20000)
         made.append(w)
         return w
     yield make
@@ -90,7 +115,7 @@ def editing_window(qtbot, tmp_path, monkeypatch):
     monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
     w = MainWindow(load_bundled=False)
     w.show()
-    qtbot.waitExposed(w)
+    qtbot.waitExposed(w, timeout=20000)
     yield w
     if w.editing.doc is not None:
         w.editing.doc.stack.set_clean()
@@ -172,13 +197,29 @@ def small_library(tmp_path):
                          provenance={"kind": "authored"})
 
 
+_PRESSING = []     # the press_later polls of the running test (stopped when it ends)
+
+
+@pytest.fixture(autouse=True)
+def _stop_pressing():
+    """A box a test waited for in vain must not be pressed in a later test."""
+    yield
+    for poll in _PRESSING:
+        poll["on"] = False
+    _PRESSING.clear()
+
+
 def press_later(name, button, seen):
     """Press ``button`` of the message box ``name`` once it is open (it runs modally);
-    its text is appended to ``seen``."""
+    its text is appended to ``seen``.  The poll ends with the test."""
     from PySide6.QtCore import QTimer
     from PySide6.QtWidgets import QApplication, QMessageBox
+    poll = {"on": True}
+    _PRESSING.append(poll)
 
     def press():
+        if not poll["on"]:
+            return
         for b in QApplication.topLevelWidgets():
             if isinstance(b, QMessageBox) and b.objectName() == name and b.isVisible():
                 seen.append(b.text())
