@@ -294,29 +294,80 @@ def _head_cost(i, Rh, W, fh, hg, hp):
 
 
 @njit(cache=True)
-def _torso_point(g, tp, p0, p1, p2):
+def _box_depth_bound(x0, x1, x2, half):
+    """At least :func:`_box_depth` of the same point as computed, without its powers: inside
+    the bounding box the rounded box's radius s is at least the largest |x_i / half_i|
+    (one term of its sum), so 1 / s - 1 is at most 1 / that - 1; with room for rounding."""
+    a0, a1, a2 = abs(x0 / half[0]), abs(x1 / half[1]), abs(x2 / half[2])
+    if a0 >= 1.0 or a1 >= 1.0 or a2 >= 1.0:
+        return 0.0
+    am = max(a0, a1, a2)
+    if not am > 1e-6:
+        return np.inf
+    inv = 1.0 / am
+    return (abs(x0) + abs(x1) + abs(x2)) * ((inv - 1.0) + inv * 1e-12) * (1.0 + 1e-12) + 1e-15
+
+
+@njit(cache=True)
+def _torso_local(g, tp, p0, p1, p2):
+    """A world point in the chest box's frame, less the box centre (as :func:`_torso_point`)."""
     p0, p1, p2 = p0 - g[0], p1 - g[1], p2 - g[2]
-    return _box_depth(p0 * g[3] + p1 * g[6] + p2 * g[9] - tp[0], p0 * g[4] + p1 * g[7] + p2 * g[10] - tp[1],
-                      p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2], tp[3:6])
+    return (p0 * g[3] + p1 * g[6] + p2 * g[9] - tp[0], p0 * g[4] + p1 * g[7] + p2 * g[10] - tp[1],
+            p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2])
+
+
+@njit(cache=True)
+def _torso_point(g, tp, p0, p1, p2):
+    x0, x1, x2 = _torso_local(g, tp, p0, p1, p2)
+    return _box_depth(x0, x1, x2, tp[3:6])
+
+
+@njit(cache=True)
+def _hand_point(i, q, Rh, W, fh):
+    """Hand point q of problem i in world for hand rotation Rh and wrist W."""
+    return (W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
+            W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2]),
+            W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2]))
 
 
 @njit(cache=True)
 def _torso_hand(i, Rh, W, fh, tg, tp):
-    """TorsoGuard.hand_excess of one candidate."""
+    """TorsoGuard.hand_excess of one candidate, exact where it is positive: where no hand
+    point's depth bound (:func:`_box_depth_bound`) exceeds the allowance g12, it is
+    -g12 (<= 0, as the excess; the cost depends on it only through max(excess, 0))."""
     g = tg[i]
+    exact = 0.0 - g[12] > 0.0
+    for q in range(fh.shape[1]):
+        if exact:
+            break
+        p0, p1, p2 = _hand_point(i, q, Rh, W, fh)
+        x0, x1, x2 = _torso_local(g, tp, p0, p1, p2)
+        exact = _box_depth_bound(x0, x1, x2, tp[3:6]) - g[12] > 0.0
+    if not exact:
+        return 0.0 - g[12]
     deep = 0.0
     for q in range(fh.shape[1]):
-        deep = max(deep, _torso_point(
-            g, tp, W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
-            W[1] + (Rh[1, 0] * fh[i, q, 0] + Rh[1, 1] * fh[i, q, 1] + Rh[1, 2] * fh[i, q, 2]),
-            W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2])))
+        p0, p1, p2 = _hand_point(i, q, Rh, W, fh)
+        deep = max(deep, _torso_point(g, tp, p0, p1, p2))
     return deep - g[12]
 
 
 @njit(cache=True)
 def _torso_cost(i, hand, o, tg, tp):
-    """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o)."""
+    """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o).
+    The cost is tp6 max(hand, 0) unless a forearm sample is deeper than g13 + max(hand,
+    0); the exact depths are only taken where a sample's bound says it may be."""
     g = tg[i]
+    m = max(hand, 0.0)
+    exact = 0.0 - g[13] > m
+    for t in _FORE:
+        if exact:
+            break
+        x0, x1, x2 = _torso_local(g, tp, o[C_E] + t * (o[C_W] - o[C_E]), o[C_E + 1] + t * (o[C_W + 1] - o[C_E + 1]),
+                                  o[C_E + 2] + t * (o[C_W + 2] - o[C_E + 2]))
+        exact = _box_depth_bound(x0, x1, x2, tp[3:6]) - g[13] > m
+    if not exact:
+        return tp[6] * m
     deep = 0.0
     for t in _FORE:
         deep = max(deep, _torso_point(g, tp, o[C_E] + t * (o[C_W] - o[C_E]),
@@ -577,7 +628,9 @@ def warm_up() -> float:
     refine(pr, cp, np.zeros((1, 4)), 2, 4.0, 8.0, 0.05, np.zeros((0, 7)), 0.0, *g)
     coherent_choice(np.zeros((2, 3)), np.zeros((2, 3, 3)), np.full((2, 3), np.nan), np.zeros(2, np.bool_), 0.002)
     relation_pairs(np.zeros((1, 3, 3)), np.arange(1), np.arange(1, 3), 0.03, np.zeros(1), np.ones(1))
-    pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), np.array([0, 1, 2]), np.ones(1))
+    two = np.array([0, 1, 2])
+    pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), two, np.arange(2), two, np.arange(1, 3), two,
+              np.ones(1))
     from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
     kernel_body.warm_up()
     kernel_fk.warm_up()
@@ -645,13 +698,31 @@ def relation_pairs(points, A, B, thr, lo, hi):
 
 
 @njit(cache=True)
-def pair_rows(points, a, b, starts, thr):
+def _box_gap2(points, f, A, B):
+    """Squared gap between the bounding boxes of the points A and of the points B of
+    frame f: no pair across them is closer (missing points are left out of the boxes)."""
+    g2 = 0.0
+    for c in range(3):
+        amin, amax, bmin, bmax = np.inf, -np.inf, np.inf, -np.inf
+        for p in A:
+            amin, amax = min(amin, points[f, p, c]), max(amax, points[f, p, c])
+        for p in B:
+            bmin, bmax = min(bmin, points[f, p, c]), max(bmax, points[f, p, c])
+        g = max(amin - bmax, bmin - amax, 0.0)
+        g2 += g * g
+    return g2
+
+
+@njit(cache=True)
+def pair_rows(points, a, b, starts, sa, sa_at, sb, sb_at, thr):
     """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
     in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
     set in (frame, pair) order.  As :func:`.contacts.source_contacts`' numpy reference.
-    One pass over the pairs, the row buffers doubled as they fill; the square root is
-    taken only where the squared distance is not clearly above the threshold (NaN
-    distances fail both comparisons, as in the reference)."""
+    ``sa[sa_at[s]:sa_at[s + 1]]``, ``sb[...]``: the points of each side of set s.
+    One pass over the pairs, the row buffers doubled as they fill.  Skipped without
+    changing a row: a set's frame where the bounding boxes of its two sides are clearly
+    farther apart than the threshold, and a pair's square root where its squared
+    distance is (NaN distances fail every comparison, as in the reference)."""
     N = points.shape[0]
     cap = max(N, 16)
     f_out, d_out = np.empty(cap, np.int64), np.empty(cap)
@@ -660,6 +731,8 @@ def pair_rows(points, a, b, starts, thr):
     for s in range(starts.size - 1):
         for f in range(N):
             far = (thr[f] * (1.0 + 1e-6)) ** 2       # squared distances above it are far for sure
+            if _box_gap2(points, f, sa[sa_at[s]:sa_at[s + 1]], sb[sb_at[s]:sb_at[s + 1]]) > far:
+                continue
             for k in range(starts[s], starts[s + 1]):
                 dx = points[f, a[k], 0] - points[f, b[k], 0]
                 dy = points[f, a[k], 1] - points[f, b[k], 1]
