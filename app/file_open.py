@@ -140,9 +140,10 @@ def imported_message(name: str, opened: OpenedFile) -> str:
 
 
 class OpenProgress(QWidget):
-    """A progress bar and a Cancel button for the status bar, shown while a file is read
-    once that took :data:`SHOW_AFTER_MS` (a quick read shows nothing).  ``cancelled``
-    is emitted when the button is pressed."""
+    """A progress bar and a Cancel button for the status bar, shown while a word or file
+    is read once that took :data:`SHOW_AFTER_MS` (a quick read shows nothing); the bar is
+    a busy indicator until a fraction comes (a word reports none).  ``cancelled`` is
+    emitted when the button is pressed."""
 
     cancelled = Signal()
 
@@ -153,7 +154,6 @@ class OpenProgress(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         self.bar = QProgressBar(self, objectName="openProgressBar")
         self.bar.setMaximumWidth(160)
-        self.bar.setRange(0, 1000)
         self.button = QToolButton(self, objectName="openCancel", text="Cancel")
         self.button.setToolTip("Stop reading the file; what is open now stays as it is")
         self.button.clicked.connect(self.cancelled)
@@ -165,10 +165,14 @@ class OpenProgress(QWidget):
 
     def begin(self) -> None:
         """A read starts: show the bar if it is still running after :data:`SHOW_AFTER_MS`."""
-        self.bar.setValue(0)
+        self.bar.setRange(0, 0)
         self._timer.start(SHOW_AFTER_MS)
 
     def set_fraction(self, fraction: float) -> None:
+        """The fraction done (0..1): the bar shows it from now on."""
+        if self.bar.maximum() == 0:
+            self.bar.setRange(0, 1000)
+            self.bar.setValue(0)
         advance(self.bar, 1000 * fraction)
 
     def end(self) -> None:

@@ -334,6 +334,7 @@ class MainWindow(QMainWindow):
             return
         if not self.opener.request(self.library, entry):
             self.statusBar().showMessage(f"Opening {entry.gloss}...")
+            self.open_progress.begin()
 
     def opening(self) -> str:
         """The word or file being read for opening (its gloss or file name), or "" (none)."""
@@ -356,8 +357,10 @@ class MainWindow(QMainWindow):
         self.open_progress.end()
 
     def cancel_open(self) -> None:
-        """Stop reading the word or file asked for: what is on show stays as it was."""
+        """Stop reading the word or file asked for: what is on show stays as it was (and
+        stays selected in the library)."""
         self._drop_opening()
+        self.browser.mark_open(self.browser.open_gloss)
 
     def _opened(self, request, result) -> None:
         self._end_opening()

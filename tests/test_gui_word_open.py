@@ -5,6 +5,7 @@ progress are never lost (pytest-qt under Xvfb, real library files)."""
 import threading
 
 import pytest
+from PySide6.QtCore import Qt
 from PySide6.QtWidgets import QMessageBox
 
 from app import word_cache
@@ -211,3 +212,24 @@ def test_a_save_into_the_library_keeps_the_words_read_ahead(editing_window, qtbo
     assert w.words.get(w.library, w.library.entry("FIGHT")) is not None
     w.browser.select("FIGHT")
     assert w.clip.gloss == "FIGHT" and not w.opening()
+
+
+def test_cancel_of_a_word_being_read_leaves_the_word_on_show(make_window, qtbot, small_library, cold,
+                                                             open_word):
+    w = make_window()
+    w.set_library(small_library)
+    open_word(w, "HUMAN")
+    before = shown(w)
+    gate = Gate(small_library, ["EYE"])
+    opened = []
+    w.clipOpened.connect(lambda clip: opened.append(clip.gloss))
+    w.browser.select("EYE")
+    qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)   # a slow read: Cancel
+    assert w.open_progress.bar.maximum() == 0                             # busy: no fraction
+    qtbot.mouseClick(w.open_progress.button, Qt.LeftButton)
+    assert not w.opening() and not w.open_progress.isVisible()
+    assert w.browser.tree.currentItem().text(0) == "HUMAN"                # the selection goes back
+    gate.open.set()
+    qtbot.waitUntil(lambda: "EYE" in gate.threads and not w.opener.pool.activeThreadCount(), timeout=20000)
+    qtbot.wait(200)                                  # EYE's late result is dropped
+    assert opened == [] and shown(w) == before and open_error_boxes() == []
