@@ -31,7 +31,7 @@ from pathlib import Path
 THIRD_PARTY = "shared/data/third_party_bvh"   # under the project's parent folder
 
 
-def _third_party() -> Path | None:
+def third_party() -> Path | None:
     """The largest BVH file of the shared third-party folder, or None."""
     here = Path(__file__).resolve()
     for base in [*here.parents[:3], Path("/work")]:
@@ -102,7 +102,7 @@ def run(frames: int, words: int) -> dict:
     w.show()
     _wait(qapp, w.prewarmed, 30.0)
     rows = {}
-    src = _third_party()
+    src = third_party()
     if src is not None:
         rows["third_party_bvh"] = measure(qapp, w, src, True)
         rows["long_bvh"] = dict(measure(qapp, w, long_bvh(src, frames, tmp / f"long{frames}.bvh"), True),

@@ -13,6 +13,9 @@
    distinct frames drawn per second while the timeline plays the clip at 1x.
 4. The longest GUI stall while a batch retarget runs in the background, with the
    window idle and while the timeline plays.
+5. The longest GUI stall opening a BVH file with File > Open (the largest third-party
+   one, else the demo clip written as BVH), until it is retargeted
+   (``longest_gui_stall_ms_open_bvh``; long files: :mod:`app.bench_open`).
 
 ``--peer DIR`` first runs the same benchmark of another checkout (``DIR``: the
 code before a change, with this same command) in a subprocess, then this one, and
@@ -95,6 +98,21 @@ def _wait(qapp, cond, seconds=30.0):
     while not cond() and time.perf_counter() < t_end:
         qapp.processEvents()
         time.sleep(0.001)
+
+
+def _bvh_file(tmp) -> str:
+    """The largest third-party BVH file (:func:`app.bench_open.third_party`), else the demo
+    clip written as BVH into ``tmp``."""
+    from .bench_open import third_party
+    src = third_party()
+    if src is not None:
+        return str(src)
+    from core.io.bvh_character import write_clip_bvh
+    from core.model.characters import STANDARD, get_character
+    from .demo_clip import demo_clip
+    path = os.path.join(tmp, "demo.bvh")
+    write_clip_bvh(path, demo_clip(), get_character(STANDARD))
+    return path
 
 
 def startup(qapp):
@@ -234,6 +252,8 @@ def main(argv=None) -> int:
     play = playback_fps(qapp, w, args.seconds)
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
     playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
+    bvh = _bvh_file(tmp)
+    bvh_ms, bvh_s = timed_stall(qapp, w, lambda: w.open_path(bvh), opened)
     out = {
         "window_up_s": up_s,
         "playback_frames_per_s_three_characters": play["rate"],
@@ -252,6 +272,9 @@ def main(argv=None) -> int:
         "batch_clips": len(lib) * args.targets,
         "longest_gui_stall_ms_batch_window_idle": idle["stall_ms"],
         "longest_gui_stall_ms_batch_while_playing": playing["stall_ms"],
+        "longest_gui_stall_ms_open_bvh": bvh_ms,
+        "open_bvh_file": os.path.basename(bvh),
+        "open_bvh_seconds_until_retargeted": bvh_s,
         "batch_idle": idle,
         "batch_playing": playing,
         "widget": type(w.viewport.plotter).__name__,

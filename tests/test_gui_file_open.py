@@ -295,3 +295,17 @@ def test_a_file_dropped_on_the_window_opens_in_a_worker(make_window, qtbot, long
     text = QMimeData()
     text.setText("not a file")
     assert file_open.dropped_path(text) is None                    # refused when dragged in
+
+
+def test_bench_open_reports_every_stall(tmp_path):
+    import json
+    from app import bench_open
+    out = tmp_path / "open.json"
+    assert bench_open.main(["--frames", "600", "--words", "40", "--json", str(out)]) == 0
+    d = json.loads(out.read_text())
+    rows = ["library"] + (["third_party_bvh", "long_bvh"] if bench_open.third_party() else [])
+    for row in rows:
+        assert d[row]["stall_ms_to_shown"] >= 0 and d[row]["seconds_to_shown"] > 0
+    if "long_bvh" in d:
+        assert d["long_bvh"]["frames"] == 600 and d["long_bvh"]["stall_ms_retarget"] >= 0
+    assert d["library"]["words"] == 40

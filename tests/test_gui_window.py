@@ -373,7 +373,8 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
     d = json.loads(out.read_text())
     for k in ("window_up_s", "playback_frames_per_s_three_characters", "longest_gui_stall_ms_open_word",
               "longest_gui_stall_ms_change_target", "longest_gui_stall_ms_batch_while_playing",
-              "gui_thread_cpu_ms_per_shown_frame_playing", "frames_skipped_playing"):
+              "gui_thread_cpu_ms_per_shown_frame_playing", "frames_skipped_playing",
+              "longest_gui_stall_ms_open_bvh"):
         assert isinstance(d[k], (int, float)) and d[k] >= 0
     assert d["batch_playing"]["state"] == "done"
     assert 0 < d["gui_thread_cpu_ms_per_shown_frame_playing"] <= d["cpu_ms_per_shown_frame_playing"]
