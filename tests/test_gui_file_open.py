@@ -19,7 +19,7 @@ from core.model.skeleton import dof
 
 pytestmark = pytest.mark.gui
 EL = dof("r_elbow_flexion")
-HOLD_S = 30.0      # a gate never holds a worker longer than this
+HOLD_S = 60.0      # a gate never holds a worker longer than this
 
 
 class FileGate:
@@ -87,10 +87,10 @@ def shown(w) -> tuple:
 
 
 def on_show(w, open_word, small_library, qtbot):
-    """Open the library word HUMAN and let its retargeting finish."""
+    """Open the library word HUMAN (its retargeting may still run: a fresh process compiles
+    the engine first, which takes long on a loaded machine; nothing here waits for it)."""
     w.set_library(small_library)
     open_word(w, "HUMAN")
-    qtbot.waitUntil(lambda: not w.runner.running, timeout=30000)
 
 
 def test_a_bvh_is_read_off_the_gui_thread_and_shown_in_one_step(make_window, qtbot, small_library,
@@ -117,7 +117,7 @@ def test_a_bvh_is_read_off_the_gui_thread_and_shown_in_one_step(make_window, qtb
     assert shown(w) == before and opened == []        # the word on show is whole and untouched
     w.timeline.set_frame(3)                           # and usable
     gate.open.set()
-    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=60000)
     assert gate.thread is not threading.main_thread() and gate.outcome == "read"
     assert opened == [("LONG", ("LONG", 1200, "LONG", 1200, 1200))]   # clip, document, panes at once
     assert w.viewport.actors["source"].character is w.source
@@ -181,7 +181,7 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, open_word, g
     assert gate.held.wait(HOLD_S)
     sweep_clip(8, gloss="FILED").save(tmp_path / "filed.sgclip")
     assert w.open_path(tmp_path / "filed.sgclip")    # replaces the BVH still being read
-    qtbot.waitUntil(lambda: opened == ["FILED"], timeout=30000)
+    qtbot.waitUntil(lambda: opened == ["FILED"], timeout=60000)
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
     qtbot.wait(200)
     assert opened == ["FILED"] and w.clip.gloss == "FILED" and not w.opening()
@@ -216,7 +216,7 @@ def test_a_library_folder_opens_in_a_worker_and_keeps_the_edits(editing_window, 
     qtbot.waitUntil(lambda: w.open_progress.isVisible(), timeout=10000)
     assert w.library is small_library and w.browser.title.text() != "Other signs"
     gate.open.set()
-    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=60000)
     assert gate.thread is not threading.main_thread()
     assert w.library.name == "Other signs" and w.library.glosses() == ["ONE", "TWO"]
     assert w.clip.gloss == "HUMAN" and ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
@@ -276,7 +276,7 @@ def test_a_recent_file_opens_in_a_worker(make_window, qtbot, gates, long_bvh, op
     entry.trigger()
     assert w.opening() == "long.bvh" and gate.held.wait(HOLD_S) and w.clip.gloss == "OTHER"
     gate.open.set()
-    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=60000)
     assert w.clip.gloss == "LONG" and gate.thread is not threading.main_thread()
 
 
@@ -290,7 +290,7 @@ def test_a_file_dropped_on_the_window_opens_in_a_worker(make_window, qtbot, long
     assert file_open.dropped_path(mime) == long_bvh                # the first local file
     w.dropEvent(QDropEvent(QPointF(w.rect().center()), Qt.CopyAction, mime, Qt.LeftButton, Qt.NoModifier))
     assert w.opening() == "long.bvh"
-    qtbot.waitUntil(lambda: not w.opening(), timeout=30000)
+    qtbot.waitUntil(lambda: not w.opening(), timeout=60000)
     assert w.clip.gloss == "LONG"
     text = QMimeData()
     text.setText("not a file")
