@@ -78,6 +78,13 @@ def long_bvh(tmp_path):
     return path
 
 
+def settle(w, qtbot) -> None:
+    """Wait until every reading worker has ended and what it posted (a late result, an
+    error) has reached the GUI thread, however slow the machine."""
+    assert w.opener.pool.waitForDone(int(HOLD_S * 1000))
+    qtbot.wait(50)
+
+
 def shown(w) -> tuple:
     """What the window shows: clip, frames, document, timeline, source pane, title, edits."""
     return (w.clip.gloss if w.clip else None, w.clip.n_frames if w.clip else None,
@@ -161,7 +168,7 @@ def test_cancel_leaves_everything_as_it_was(editing_window, qtbot, small_library
     qtbot.mouseClick(w.open_progress.button, Qt.LeftButton)
     assert not w.opening() and not w.open_progress.isVisible()
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"   # the worker stopped
-    qtbot.wait(200)                                  # any late event of the read is delivered
+    settle(w, qtbot)
     assert opened == [] and shown(w) == before and open_error_boxes() == []
     assert ed.doc.modified and ed.doc.clip.dof[2, EL] == pytest.approx(1.1)
     assert w.browser.tree.currentItem().text(0) == "HUMAN" and settings.recent_files() == []
@@ -183,7 +190,7 @@ def test_the_latest_request_wins(make_window, qtbot, small_library, open_word, g
     assert w.open_path(tmp_path / "filed.sgclip")    # replaces the BVH still being read
     qtbot.waitUntil(lambda: opened == ["FILED"], timeout=60000)
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
-    qtbot.wait(200)
+    settle(w, qtbot)
     assert opened == ["FILED"] and w.clip.gloss == "FILED" and not w.opening()
     assert settings.recent_files() == [str(tmp_path / "filed.sgclip")]
 
@@ -197,7 +204,7 @@ def test_a_word_picked_while_a_file_is_read_wins(make_window, qtbot, small_libra
     assert gate.held.wait(HOLD_S)
     open_word(w, "FIGHT")
     assert gate.ended.wait(HOLD_S) and gate.outcome == "Cancelled"
-    qtbot.wait(200)
+    settle(w, qtbot)
     assert w.clip.gloss == "FIGHT" and not w.opening() and w.browser.tree.currentItem().text(0) == "FIGHT"
 
 

@@ -237,6 +237,5 @@ def test_cancel_of_a_word_being_read_leaves_the_word_on_show(make_window, qtbot,
     assert not w.opening() and not w.open_progress.isVisible()
     assert w.browser.tree.currentItem().text(0) == "HUMAN"                # the selection goes back
     gate.open.set()
-    qtbot.waitUntil(lambda: "EYE" in gate.threads and not w.opener.pool.activeThreadCount(), timeout=20000)
-    qtbot.wait(200)                                  # EYE's late result is dropped
+    settle(w, qtbot)                                 # EYE's late result is dropped
     assert opened == [] and shown(w) == before and open_error_boxes() == []
