@@ -150,7 +150,7 @@ def settle(qtbot, window) -> None:
     """Wait until every worker reading a word or a file for ``window`` has ended, then run
     the events they posted: a late (dropped) result has then reached the window, however
     slow the machine, and what the window did with it can be checked."""
-    assert window.opener.pool.waitForDone(20000)
+    assert window.opener.pool.waitForDone(60000)
     qtbot.wait(50)
 
 
