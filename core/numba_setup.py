@@ -1,9 +1,11 @@
 """Where numba caches compiled functions: settled once, before numba is imported.
 
-Every module with compiled kernels (``@njit(cache=True)``: :mod:`core.retarget.kernel`,
-:mod:`core.retarget.kernel_fk`, :mod:`core.retarget.kernel_body`,
-:mod:`core.evaluation.dtw_kernel`, :mod:`core.evaluation.kernels`) imports this module
-before ``numba``.  numba caches next to each module (its ``__pycache__``) when that
+Every module with compiled kernels (``@njit(cache=True, nogil=True)``:
+:mod:`core.retarget.kernel`, :mod:`core.retarget.kernel_fk`, :mod:`core.retarget.kernel_body`,
+:mod:`core.retarget.kernel_finger`, :mod:`core.evaluation.dtw_kernel`,
+:mod:`core.evaluation.kernels`) imports this module before ``numba``.  Every kernel
+releases the GIL while it runs (``nogil``), so a retarget or an evaluation in a worker
+thread never stops the window's thread for the length of a kernel call.  numba caches next to each module (its ``__pycache__``) when that
 folder is writable, else in its per-user folder (``$XDG_CACHE_HOME`` or ``~/.cache``);
 where neither is writable for one of those packages (a read-only install without a
 home), caching would fail at import, so ``NUMBA_CACHE_DIR`` is pointed at a temporary

@@ -1,5 +1,7 @@
 """Engine: the torso guard keeps hands and forearms out of the target's chest."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -48,7 +50,7 @@ def test_direct_copy_in_the_chest_gets_a_goal_out_of_it(joe, gloss, target):
     """Signs at the chest, which no hand-head or hand-hand constraint moves: the direct
     copy puts the fingertip 10-13 mm deeper into a child's chest than Joe's is in his;
     the hand is taken out to the source's depth (+ 2 mm), flagged ``out_of_chest``."""
-    clip = load_library("resources/library_large").load(gloss)
+    clip = load_library(Path(__file__).resolve().parents[1] / "resources" / "library_large").load(gloss)
     tgt = get_character(target)
     src = penetration(joe, forward(joe, clip.dof))["torso"]
     direct = penetration(tgt, forward(tgt, clip.dof))["torso"]

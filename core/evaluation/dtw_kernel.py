@@ -46,7 +46,7 @@ INF = np.inf
 SLACK = 1e-12
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def frame_cost(g1, a1, b1, s1, o1, i, g2, a2, b2, s2, o2, j, place, w):
     """Cost of frame i of clip 1 against frame j of clip 2; ``w`` = (W_PAIR, W_SHAPE, W_ORIENT)."""
     c = 0.0
@@ -64,7 +64,7 @@ def frame_cost(g1, a1, b1, s1, o1, i, g2, a2, b2, s2, o2, j, place, w):
     return c + w[1] * s / ns + w[2] * (1.0 - dot / 4.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dtw_pair(g1, a1, b1, s1, o1, i0, n, g2, a2, b2, s2, o2, j0, m, place, w, limit, rest):
     """DTW cost / (n + m) of rows i0..i0+n of clip 1 against rows j0..j0+m of clip 2; inf once above ``limit``.
 
@@ -91,13 +91,13 @@ def dtw_pair(g1, a1, b1, s1, o1, i0, n, g2, a2, b2, s2, o2, j0, m, place, w, lim
     return prev[m] / (n + m)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def envelope_bound(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
     """Sum over ``rows`` of each frame's cost lower bound against an envelope (place term dropped)."""
     return row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w).sum()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
     """Per row of ``rows``: the frame's cost lower bound against an envelope (place term dropped)."""
     out = np.empty(rows.shape[0])
@@ -122,7 +122,7 @@ def row_bounds(g, s, o, rows, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, w):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def column_bound(g, s, o, j0, m, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, tenv_t, w):
     """:func:`envelope_bound` of rows j0..j0+m (a template) against an envelope (the query's),
     skipping the dimensions where the envelope covers the template's own range
@@ -151,7 +151,7 @@ def column_bound(g, s, o, j0, m, lo_g, hi_g, lo_s, hi_s, lo_o, hi_o, tenv_t, w):
     return c + w[1] * t / ns + w[2] * q / 8.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def envelopes(g, s, o, start, length):
     """Per-clip [min, max] of closeness, finger DOF and directions over its frames."""
     T = start.shape[0]
@@ -184,7 +184,7 @@ def sorted_ends(env):
     return tuple(out)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _prefix(v, p1, p2):
     """Sort ``v`` in place; ``p1``, ``p2`` (len + 1): prefix sums of the sorted values and their squares."""
     v.sort()
@@ -193,7 +193,7 @@ def _prefix(v, p1, p2):
         p2[i + 1] = p2[i] + v[i] * v[i]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def row_envelope_bounds(g, s, o, i0, n, ends, w):
     """(T,) for every template: the sum over all n query rows (i0..i0+n) of :func:`row_bounds`
     against the template's envelope, without visiting the rows per template.
@@ -239,7 +239,7 @@ def means(g, s, o, start, length) -> np.ndarray:
     return np.add.reduceat(x, start, axis=0) / length[:, None]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def mean_column_bounds(tmean, tlen, qlg, qhg, qls, qhs, qlo, qho, w):
     """(T,) a lower bound of :func:`column_bound` for every template from its mean frame alone:
     each dimension's term is convex in the frame, so its sum over the template's m frames is at
@@ -262,7 +262,7 @@ def mean_column_bounds(tmean, tlen, qlg, qhg, qls, qhs, qlo, qho, w):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def shape_projections(s1, i0, n, s2, j0, m):
     """Both clips' finger DOF projected on u, the signs (+1/-1 per DOF) of the difference
     of their mean hand shapes: ``(px (n,), pt (m,))``.
@@ -289,7 +289,7 @@ def shape_projections(s1, i0, n, s2, j0, m):
     return px, pt
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def lower_cost(g1, a1, b1, o1, i, pxi, g2, a2, b2, o2, j, ptj, place, w, ns):
     """:func:`frame_cost` of frame i against frame j with the shape term |s_i - s_j|_1
     replaced by |pxi - ptj|, their projections (never larger)."""
@@ -304,7 +304,7 @@ def lower_cost(g1, a1, b1, o1, i, pxi, g2, a2, b2, o2, j, ptj, place, w, ns):
     return c + w[1] * abs(pxi - ptj) / ns + w[2] * (1.0 - dot / 4.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def dtw_lower(g1, a1, b1, o1, i0, n, px, g2, a2, b2, o2, j0, m, pt, place, w, ns, limit, rest):
     """A lower bound of :func:`dtw_pair`'s cost: the same DTW over :func:`lower_cost`
     (every cell at most the true one, so the best path is too); inf once the true cost is
@@ -330,7 +330,7 @@ def dtw_lower(g1, a1, b1, o1, i0, n, px, g2, a2, b2, o2, j0, m, pt, place, w, ns
     return prev[m] / (n + m)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def projection_bounds(g1, i0, n, px, g2, j0, m, pt, w, ns, rb):
     """Row and column lower bounds of the frame costs from closeness and the projected
     hand shapes only (cheaper than :func:`lower_cost`); rows at least ``rb``'s.
@@ -350,7 +350,7 @@ def projection_bounds(g1, i0, n, px, g2, j0, m, pt, w, ns, rb):
     return rows, cols.sum()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def nearest_two(X, xs, xn, xenv, T, tstart, tlen, tenv, ends, tmean, place, w):
     """Exact (best, best index, second, second index, number of DTWs) of query rows xs..xs+xn against all templates.
 
@@ -399,7 +399,7 @@ def nearest_two(X, xs, xn, xenv, T, tstart, tlen, tenv, ends, tmean, place, w):
     return c1, k1, c2, k2, n_dtw
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def all_costs(X, xs, xn, T, tstart, tlen, place, w):
     """(len(tstart),) exact DTW cost of the query against every template (no pruning)."""
     g1, a1, b1, s1, o1 = X

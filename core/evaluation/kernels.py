@@ -13,7 +13,7 @@ from .. import numba_setup  # noqa: F401  (settles numba's cache folder before n
 from numba import njit  # noqa: E402
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def pair_distances(points, a, b):
     """(N, P) distances of the point pairs ``a``, ``b`` (P,) of ``points`` (N, K, 3):
     ``np.linalg.norm(points[:, a] - points[:, b], axis=-1)``."""
@@ -27,7 +27,7 @@ def pair_distances(points, a, b):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def to_frame(R, x, c):
     """(N, P, 3) points ``x`` (N, P, 3) in the frames of rotations ``R`` (N, 3, 3) at origins
     ``c`` (N, 3): ``np.einsum("nji,npj->npi", R, x - c[:, None])``."""
@@ -42,7 +42,7 @@ def to_frame(R, x, c):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def relative_direction(Rh, Rw, loc):
     """(N, 3) the direction ``loc`` (3,) of frames ``Rw`` (N, 3, 3) seen in frames ``Rh``:
     ``np.einsum("nji,njk,k->ni", Rh, Rw, loc)``."""

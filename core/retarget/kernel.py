@@ -117,12 +117,12 @@ def pack_guards(guards, n):
 # --------------------------------------------------------------------------
 # compiled pieces
 # --------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _clip(x, lo, hi):
     return lo if x < lo else (hi if x > hi else x)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _rotation(pr, r0, r1, r2, Rh):
     """Rh = R_h source @ R(r) (Rodrigues, as transforms.matrix_from_rotvec)."""
     ang = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
@@ -140,14 +140,14 @@ def _rotation(pr, r0, r1, r2, Rh):
             Rh[a, b] = pr[18 + 3 * a] * D[0][b] + pr[19 + 3 * a] * D[1][b] + pr[20 + 3 * a] * D[2][b]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _source_rotation(pr, Rh):
     for a in range(3):
         for b in range(3):
             Rh[a, b] = pr[18 + 3 * a + b]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _circle(pr, cp, Rh, ci):
     """The wrist and elbow circle for hand rotation Rh: fills ``ci`` [0:28]:
     W 0:3, n 3:6, u 6:9, v 9:12, Lu 12:15, Lv 15:18, Ln 18:21, ca, sa, flex, gap,
@@ -190,7 +190,7 @@ def _circle(pr, cp, Rh, ci):
     ci[27] = t1
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _on_circle(pr, cp, Rh, ci, psi, o):
     """Angles, E, W, limit excess, reach gap, G and terms at swivel psi: fills the output row o."""
     c, s = np.cos(psi), np.sin(psi)
@@ -243,7 +243,7 @@ def _on_circle(pr, cp, Rh, ci, psi, o):
     o[C_G] = cp[27] * t1 + cp[28] * t2 + cp[29] * t3
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ellipsoid_depth(x0, x1, x2, r):
     """character.ellipsoid_depth of one point in the ellipsoid frame (radii r)."""
     s2 = (x0 / r[0]) ** 2 + (x1 / r[1]) ** 2 + (x2 / r[2]) ** 2
@@ -255,7 +255,7 @@ def _ellipsoid_depth(x0, x1, x2, r):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _box_depth(x0, x1, x2, half):
     """volumes.rounded_box_depth of one point in the box frame (0 outside its bounding box).
     Outside the rounded box (F >= 1, so s >= 1) it stops as soon as the partial sum of
@@ -276,7 +276,7 @@ def _box_depth(x0, x1, x2, half):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _head_cost(i, Rh, W, fh, hg, hp):
     """HeadGuard.cost of one candidate (hand rotation Rh, wrist W)."""
     g = hg[i]
@@ -293,7 +293,7 @@ def _head_cost(i, Rh, W, fh, hg, hp):
     return hp[3] * max(deep - g[12], 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _box_depth_bound(x0, x1, x2, half):
     """At least :func:`_box_depth` of the same point as computed, without its powers: inside
     the bounding box the rounded box's radius s is at least the largest |x_i / half_i|
@@ -308,7 +308,7 @@ def _box_depth_bound(x0, x1, x2, half):
     return (abs(x0) + abs(x1) + abs(x2)) * ((inv - 1.0) + inv * 1e-12) * (1.0 + 1e-12) + 1e-15
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _torso_local(g, tp, p0, p1, p2):
     """A world point in the chest box's frame, less the box centre (as :func:`_torso_point`)."""
     p0, p1, p2 = p0 - g[0], p1 - g[1], p2 - g[2]
@@ -316,13 +316,13 @@ def _torso_local(g, tp, p0, p1, p2):
             p0 * g[5] + p1 * g[8] + p2 * g[11] - tp[2])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _torso_point(g, tp, p0, p1, p2):
     x0, x1, x2 = _torso_local(g, tp, p0, p1, p2)
     return _box_depth(x0, x1, x2, tp[3:6])
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _hand_point(i, q, Rh, W, fh):
     """Hand point q of problem i in world for hand rotation Rh and wrist W."""
     return (W[0] + (Rh[0, 0] * fh[i, q, 0] + Rh[0, 1] * fh[i, q, 1] + Rh[0, 2] * fh[i, q, 2]),
@@ -330,7 +330,7 @@ def _hand_point(i, q, Rh, W, fh):
             W[2] + (Rh[2, 0] * fh[i, q, 0] + Rh[2, 1] * fh[i, q, 1] + Rh[2, 2] * fh[i, q, 2]))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _torso_hand(i, Rh, W, fh, tg, tp):
     """TorsoGuard.hand_excess of one candidate, exact where it is positive: where no hand
     point's depth bound (:func:`_box_depth_bound`) exceeds the allowance g12, it is
@@ -352,7 +352,7 @@ def _torso_hand(i, Rh, W, fh, tg, tp):
     return deep - g[12]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _torso_cost(i, hand, o, tg, tp):
     """TorsoGuard.cost of one candidate from its hand excess and its forearm (row o).
     The cost is tp6 max(hand, 0) unless a forearm sample is deeper than g13 + max(hand,
@@ -376,7 +376,7 @@ def _torso_cost(i, hand, o, tg, tp):
     return tp[6] * max(max(hand, deep - g[13]), 0.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _finish_row(o, cost):
     o[C_GP] = o[C_G] - cost
     if o[C_GAP] > 1e-9:
@@ -387,7 +387,7 @@ def _finish_row(o, cost):
         o[C_SCORE] = o[C_GP]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _hand(pr, cp, i, r0, r1, r2, rotate, guarded, flags, fh, hg, hp, tg, tp, Rh, ci):
     """Hand rotation (the source's when not ``rotate``), circle and the hand's guard
     costs of problem i: ci[28] = head cost, ci[29] = torso hand excess, ci[30] = 1
@@ -403,7 +403,7 @@ def _hand(pr, cp, i, r0, r1, r2, rotate, guarded, flags, fh, hg, hp, tg, tp, Rh,
     ci[30] = 1.0 if torso else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _swivel(pr, cp, i, psi, guarded, tg, tp, Rh, ci, o):
     """The candidate at swivel psi on the circle ci of problem i into the output row o."""
     _on_circle(pr[i], cp, Rh, ci, psi, o)
@@ -413,14 +413,14 @@ def _swivel(pr, cp, i, psi, guarded, tg, tp, Rh, ci, o):
     _finish_row(o, cost)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _candidate(pr, cp, i, r0, r1, r2, psi, guarded, flags, fh, hg, hp, tg, tp, Rh, ci, o):
     """One (rotation vector, swivel) candidate of problem i into the output row o."""
     _hand(pr, cp, i, r0, r1, r2, True, guarded, flags, fh, hg, hp, tg, tp, Rh, ci)
     _swivel(pr, cp, i, psi, guarded, tg, tp, Rh, ci, o)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
     """Candidates X (n, M, 4) of problems pr (n, 36) into out (n, M, NCOL); consecutive
     candidates with the same hand rotation share its circle and hand costs.  X of shape
@@ -443,7 +443,7 @@ def evaluate(pr, cp, X, guarded, flags, fh, hg, hp, tg, tp, out):
                 out[i, m, 0] = o[C_SCORE]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def group_best(pr, cp, X, grp, ngrp, guarded, flags, fh, hg, hp, tg, tp):
     """Per problem and group of the candidates X (M, 4) shared by all problems (group
     ``grp[m]`` of candidate m, 0 .. ngrp - 1), the first best-scoring candidate and its
@@ -477,7 +477,7 @@ def group_best(pr, cp, X, grp, ngrp, guarded, flags, fh, hg, hp, tg, tp):
     return bi, bs
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
     """Swivels psi (n, K) on the circle of the source hand orientation of each problem
     (guarded: the hand's costs once per circle, the forearm's per swivel); out (n, K,
@@ -495,7 +495,7 @@ def swivels(pr, cp, psi, flags, fh, hg, hp, tg, tp, out):
                 out[i, k, 0] = o[C_SCORE]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _walk(o, penalty, toward, tgt, lam):
     """(soft, hard) of the candidate row o for :func:`refine`: soft = G less the guards
     less ``penalty`` x limit excess less 100 x reach gap, hard = its score; ``toward``:
@@ -512,7 +512,7 @@ def _walk(o, penalty, toward, tgt, lam):
     return soft - lam * dev, (o[C_GP] - lam * dev) if ok else -np.inf
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def refine(pr, cp, x0, iters, penalty, step0, min_step, target, lam, flags, fh, hg, hp, tg, tp):
     """:func:`.armik._refine` per problem: the compass pattern search (:func:`.armik.compass`)
     from x0 (n, 4).  Returns (best point by the hard value (n, 4), that value (n,)).
@@ -567,7 +567,7 @@ def refine(pr, cp, x0, iters, penalty, step0, min_step, target, lam, flags, fh, 
     return bx, bs
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def coherent_choice(sc, E, ext, breaks, near):
     """:func:`.armik._coherent_choice`: per frame of scores sc (N, K) and elbows E (N, K, 3)
     the first best swivel, or among those within ``near`` of it the first with the elbow
@@ -641,7 +641,7 @@ def warm_up() -> float:
 # --------------------------------------------------------------------------
 # sensitive-point analysis and contacts
 # --------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def two_nearest(points, A, B):
     """Per frame of points (N, P, 3), the flat indices into A x B (row-major) and the
     distances of the two closest pairs, nearest first; non-finite distances count
@@ -673,7 +673,7 @@ def two_nearest(points, A, B):
     return two, dd
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def relation_pairs(points, A, B, thr, lo, hi):
     """One relation of :func:`.analysis.analyse` for points (N, P, 3): per frame the key
     pair (key_a, key_b), the secondary pair (sec_a, sec_b; -1 where its distance is
@@ -697,7 +697,7 @@ def relation_pairs(points, A, B, thr, lo, hi):
     return key_a, key_b, sec_a, sec_b, dd, w
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _box_gap2(points, f, A, B):
     """Squared gap between the bounding boxes of the points A and of the points B of
     frame f: no pair across them is closer (missing points are left out of the boxes)."""
@@ -713,7 +713,7 @@ def _box_gap2(points, f, A, B):
     return g2
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def pair_rows(points, a, b, starts, sa, sa_at, sb, sb_at, thr):
     """Rows (frame, a, b, d) of the candidate pairs (a[k], b[k]) closer than ``thr`` (N,)
     in points (N, P, 3): set by set (pairs ``starts[s]`` to ``starts[s + 1]``), within a
@@ -751,7 +751,7 @@ def pair_rows(points, a, b, starts, sa, sa_at, sb, sb_at, thr):
     return f_out[:count].copy(), a_out[:count].copy(), b_out[:count].copy(), d_out[:count].copy()
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _grown(x, cap):
     y = np.empty(cap, x.dtype)
     y[:x.size] = x

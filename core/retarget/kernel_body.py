@@ -22,7 +22,7 @@ from ..evaluation.volumes import ROUNDNESS
 from .kernel import njit
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _local(points, origin, R, f, p, shift, x):
     """Point p of frame f in the volume's frame, less ``shift`` (3,), into x (3,)."""
     for i in range(3):
@@ -30,7 +30,7 @@ def _local(points, origin, R, f, p, shift, x):
                 + (points[f, p, 2] - origin[f, 2]) * R[f, 2, i]) - shift[i]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _ray_depth(s, x):
     """Depth along the ray through x of a point at scaled radius s (1 on the surface)."""
     if not s < 1.0:
@@ -38,7 +38,7 @@ def _ray_depth(s, x):
     return np.sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]) * (1.0 / max(s, 1e-9) - 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ellipsoid_depths(points, centre, R, radii):
     """(N, P) depths of points (N, P, 3) inside ellipsoids centred at ``centre`` (N, 3),
     turned by R (N, 3, 3), with semi-axes ``radii`` (3,)."""
@@ -53,7 +53,7 @@ def ellipsoid_depths(points, centre, R, radii):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def box_depths(points, origin, R, centre, half, roundness):
     """(N, P) depths of points (N, P, 3) inside rounded boxes riding on frames
     (``origin`` (N, 3), R (N, 3, 3)), centred at ``centre`` (3,) in that frame, half
@@ -70,7 +70,7 @@ def box_depths(points, origin, R, centre, half, roundness):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def deepest_in_box(points, lo, hi, origin, R, centre, half, roundness):
     """Of points[:, lo:hi] (N, P, 3), per frame the first deepest inside the rounded
     boxes of :func:`box_depths`: its index (N,) from ``lo`` and its depth (N,)."""

@@ -37,7 +37,7 @@ def pack_digit(levels):
     return off, level, axis, sign
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _point(off, level, axis, sign, lvl, pl, Rw, W, x, m, axes, origins, used, P):
     """World position P (3,) of the point pl (3,) on level ``lvl`` of the digit for frame
     m; the world axis (times its sign) and the joint position of each DOF passed on the
@@ -65,7 +65,7 @@ def _point(off, level, axis, sign, lvl, pl, Rw, W, x, m, axes, origins, used, P)
             return
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def points(off, level, axis, sign, lvl, pl, Rw, W, x):
     """World positions (M, 3) of the point for digit DOF x (M, n)."""
     M, n = x.shape
@@ -76,7 +76,7 @@ def points(off, level, axis, sign, lvl, pl, Rw, W, x):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def system(off, level, axis, sign, lvl, pl, Rw, W, x, x0, target, mu, dm):
     """The normal equations of one step for every frame: A (M, n, n), b (M, n), with
     ``dm`` = damping + mu."""

@@ -68,7 +68,7 @@ def _fma(typingctx, a, b, c):
     return sig, codegen
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _mm(A, B, C):
     """C = A @ B (3 x 3) rounded as OpenBLAS's dgemm rounds it: fma(a2, b2, fma(a1, b1, a0 b0))."""
     for a in range(3):
@@ -76,14 +76,14 @@ def _mm(A, B, C):
             C[a, b] = _fma(A[a, 2], B[2, b], _fma(A[a, 1], B[1, b], A[a, 0] * B[0, b]))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _mv(A, x, y, out):
     """out = y + A @ x (3 x 3, 3) with A @ x rounded as OpenBLAS's dgemv: fma(a2, x2, fma(a0, x0, a1 x1))."""
     for a in range(3):
         out[a] = y[a] + _fma(A[a, 2], x[2], _fma(A[a, 0], x[0], A[a, 1] * x[1]))
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _dof_matrix(axis, c, s, R):
     """The rotation of one DOF about principal axis ``axis`` as :func:`.kinematics.dof_rotations` builds it."""
     i, j = (axis + 1) % 3, (axis + 2) % 3
@@ -94,7 +94,7 @@ def _dof_matrix(axis, c, s, R):
     R[i, i], R[j, j], R[i, j], R[j, i] = c, c, -s, s
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _forward(cos, sin, axis, order, parent, dofs, count, off, pj, po, rot, pos, pts, points):
     """FK of every frame from the cosines and sines of its signed DOF angles (N, n_dof) into
     rot (N, J, 3, 3), pos (N, J, 3) and, with ``points``, pts (N, P, 3).  The same products
