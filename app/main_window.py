@@ -454,16 +454,28 @@ class MainWindow(QMainWindow):
         """The user picked the target ``spec``: load the character and build its body off
         the GUI thread (a file or BVH skeleton; bundled ones are prepared at start), then
         :meth:`set_target`."""
+        self._loading_target = None       # the last choice wins over a file still loading
         if self.prewarmed() and any(spec.lower() == n.lower() for n in bundled_names()):
             self.set_target(spec)
             return
         self.statusBar().showMessage(f"Loading the target {Path(spec).name}...")
         worker = create_worker(load_prepared, spec, _ignore_errors=True, _start_thread=False)
-        worker.returned.connect(lambda character: self._loading_target is worker
-                                and self.set_target(spec, character=character))
-        worker.errored.connect(self.error)
+        worker.returned.connect(lambda character: self._target_loaded(worker, spec, character))
+        worker.errored.connect(lambda e: self._target_loaded(worker, spec, None, e))
         self._loading_target = worker
         worker.start()
+
+    def _target_loaded(self, worker, spec: str, character, error=None) -> None:
+        """A target file's load ended: applied (or its error shown) only if it is still
+        the latest choice; a superseded load, or one ending after close, is dropped."""
+        if self._loading_target is not worker:
+            return
+        self._loading_target = None
+        self.statusBar().clearMessage()
+        if error is not None:
+            self.error(error)
+        else:
+            self.set_target(spec, character=character)
 
     def set_target(self, spec: str, quiet: bool = False, character=None) -> None:
         """Use the target character ``spec`` (bundled name, character file or BVH file;

@@ -420,3 +420,35 @@ def test_a_target_file_is_loaded_off_the_gui_thread(make_window, qtbot, tmp_path
     w.target_picker.targetChosen.emit(str(tmp_path / "missing.character.json"))
     qtbot.waitUntil(lambda: bool(open_error_boxes()), timeout=20000)
     assert "no such file" in open_error_boxes()[-1].text() and w.target.name == "Tall"
+
+
+@pytest.mark.parametrize("fails", [False, True])
+def test_a_later_choice_wins_over_a_target_file_still_loading(make_window, qtbot, tmp_path,
+                                                              monkeypatch, fails):
+    """Picking a bundled target while a target file still loads: the user's later choice
+    stays, and the superseded load's result -- or its error -- is dropped, not shown."""
+    import threading
+    from app import main_window
+    from core.errors import FormatError
+    w = make_window()
+    qtbot.waitUntil(w.prewarmed, timeout=60000)
+    f = tmp_path / "Tall.character.json"
+    get_character("Jali").copy(name="Tall").save(f)
+    gate, real = threading.Event(), main_window.load_prepared
+
+    def held(spec):
+        gate.wait(20)
+        if fails:
+            raise FormatError(f"{spec}: broken on purpose")
+        return real(spec)
+    monkeypatch.setattr(main_window, "load_prepared", held)
+    w.target_picker.targetChosen.emit(str(f))
+    worker = w._loading_target
+    ended = []
+    worker.finished.connect(lambda: ended.append(True))
+    w.target_picker.targetChosen.emit("Lisa")                    # the later choice
+    assert w.target.name == "Lisa"
+    gate.set()
+    qtbot.waitUntil(lambda: bool(ended), timeout=20000)          # its result was delivered first
+    assert w.target.name == "Lisa" and w.target_picker.current_spec() == "Lisa"
+    assert open_error_boxes() == []
