@@ -86,11 +86,16 @@ def shown(w) -> tuple:
             w.windowTitle(), w.isWindowModified(), w.library, w.browser.open_gloss)
 
 
-def on_show(w, open_word, small_library, qtbot):
+def on_show(w, open_word, small_library, qtbot, edited=False):
     """Open the library word HUMAN (its retargeting may still run: a fresh process compiles
-    the engine first, which takes long on a loaded machine; nothing here waits for it)."""
+    the engine first, which takes long on a loaded machine; nothing here waits for it);
+    ``edited``: then make one unsaved edit (elbow key of frame 2 to 1.1 rad).  Returns the
+    window's editing controller."""
     w.set_library(small_library)
     open_word(w, "HUMAN")
+    if edited:
+        w.editing.push(SetKeys(w.editing.doc, [2], [EL], [1.1]))
+    return w.editing
 
 
 def test_a_bvh_is_read_off_the_gui_thread_and_shown_in_one_step(make_window, qtbot, small_library,
@@ -146,9 +151,7 @@ def test_a_malformed_bvh_gives_the_error_dialog_and_the_word_stays(make_window, 
 def test_cancel_leaves_everything_as_it_was(editing_window, qtbot, small_library, open_word, gates,
                                             long_bvh):
     w = editing_window
-    on_show(w, open_word, small_library, qtbot)
-    ed = w.editing
-    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))       # unsaved edits: Discard is asked, deferred
+    ed = on_show(w, open_word, small_library, qtbot, edited=True)    # Discard asked, deferred
     before = shown(w)
     gate = gates()
     seen = []
@@ -205,9 +208,7 @@ def test_a_library_folder_opens_in_a_worker_and_keeps_the_edits(editing_window, 
                                                                  open_word, gates, tmp_path):
     from core.model.library import write_library
     w = editing_window
-    on_show(w, open_word, small_library, qtbot)
-    ed = w.editing
-    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    ed = on_show(w, open_word, small_library, qtbot, edited=True)
     other = write_library(tmp_path / "other", [sweep_clip(6, gloss=g) for g in ("ONE", "TWO")],
                           name="Other signs", character="Joe")
     gate = gates("load_library", at=0.0)
@@ -226,9 +227,7 @@ def test_a_library_folder_opens_in_a_worker_and_keeps_the_edits(editing_window, 
 def test_discard_then_the_bvh_opens_without_asking_again(editing_window, qtbot, small_library,
                                                          open_word, open_file, long_bvh):
     w = editing_window
-    on_show(w, open_word, small_library, qtbot)
-    ed = w.editing
-    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    ed = on_show(w, open_word, small_library, qtbot, edited=True)
     seen = []
     press_later("saveChangesBox", QMessageBox.Discard, seen)
     open_file(w, long_bvh)
@@ -239,9 +238,7 @@ def test_discard_then_the_bvh_opens_without_asking_again(editing_window, qtbot, 
 def test_cancel_in_the_save_question_reads_nothing(editing_window, qtbot, small_library, open_word,
                                                    long_bvh):
     w = editing_window
-    on_show(w, open_word, small_library, qtbot)
-    ed = w.editing
-    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    ed = on_show(w, open_word, small_library, qtbot, edited=True)
     seen = []
     press_later("saveChangesBox", QMessageBox.Cancel, seen)
     assert not w.open_path(long_bvh)
@@ -251,9 +248,7 @@ def test_cancel_in_the_save_question_reads_nothing(editing_window, qtbot, small_
 def test_discard_then_a_broken_file_keeps_the_edits(editing_window, qtbot, small_library, open_word,
                                                     open_file, tmp_path):
     w = editing_window
-    on_show(w, open_word, small_library, qtbot)
-    ed = w.editing
-    ed.push(SetKeys(ed.doc, [2], [EL], [1.1]))
+    ed = on_show(w, open_word, small_library, qtbot, edited=True)
     bad = tmp_path / "bad.sgclip"
     bad.write_text('{"format": "signretarget-clip"')
     seen = []
