@@ -16,7 +16,7 @@ from core.batch.tasks import output_folder as core_output_folder
 from core.model.clip import now_iso
 from core.model.library import load_library, write_library
 from core.retarget import RetargetSettings, direct, retarget_steps
-from core.review.reviews import carry_reviews
+from core.model.reviews import carry_reviews
 
 METHODS = ("paper", "direct")
 

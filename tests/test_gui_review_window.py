@@ -8,7 +8,7 @@ from PySide6.QtWidgets import QApplication
 from app.main_window import MainWindow
 from app.review.report_dialog import ReportDialog
 from app.review.study_dialog import StudyDialog
-from core.review.reviews import load_reviews
+from core.model.reviews import load_reviews
 from core.review.session import read_events
 
 pytestmark = pytest.mark.gui

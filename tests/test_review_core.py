@@ -13,7 +13,7 @@ import pytest
 
 from core.errors import FormatError, SignRetargetError
 from core.review.merge import merge_sessions
-from core.review.reviews import ReviewStore, WordReview, carry_reviews, load_reviews
+from core.model.reviews import ReviewStore, WordReview, carry_reviews, load_reviews
 from core.review.session import Session, read_events
 from core.review.stats import correct, fleiss, rate, summarise
 from core.review.study import Study, Trial, make_study, select_words, spread_words

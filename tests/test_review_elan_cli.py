@@ -7,7 +7,7 @@ import pytest
 
 from core.cli import main
 from core.review.elan import RELATION_COLUMNS, export_reviews, export_study, import_reviews, review_items
-from core.review.reviews import ASPECTS, STATUSES, WordReview, load_reviews
+from core.model.reviews import ASPECTS, STATUSES, WordReview, load_reviews
 from core.review.session import ANSWERS, Session
 from core.review.study import Study
 

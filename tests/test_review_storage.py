@@ -11,7 +11,7 @@ import pytest
 
 from core.io.resources import library_dir
 from core.io.userdata import ENV, user_data_dir
-from core.review.reviews import FILE, WordReview, load_reviews, reviews_file
+from core.model.reviews import FILE, WordReview, load_reviews, reviews_file
 
 
 def _listing(folder):

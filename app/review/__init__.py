@@ -12,7 +12,7 @@ from PySide6.QtGui import QAction, QBrush, QColor, QKeySequence
 from PySide6.QtWidgets import QComboBox, QDockWidget, QFileDialog, QMessageBox
 from superqt.utils import create_worker
 
-from core.review.reviews import STATUSES
+from core.model.reviews import STATUSES
 from core.review.session import EXTENSION, Session
 
 from .panel import WordReviewPanel

@@ -2,7 +2,7 @@
 
 Changes are stored at once in the library's ``reviews.json`` (beside a user library;
 in the user's data folder for the bundled or a read-only one)
-(:class:`core.review.reviews.ReviewStore`, atomic save): choosing a status or
+(:class:`core.model.reviews.ReviewStore`, atomic save): choosing a status or
 an aspect saves; the note saves with *Save note* (Ctrl+Return in the note) and
 before another word or target is shown.  The reviewer id is kept in the
 settings.
@@ -17,7 +17,7 @@ from PySide6.QtGui import QKeySequence, QShortcut
 from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGridLayout, QLabel,
                                QLineEdit, QPlainTextEdit, QPushButton, QRadioButton, QVBoxLayout, QWidget)
 
-from core.review.reviews import ASPECTS, STATUSES, WordReview, load_reviews
+from core.model.reviews import ASPECTS, STATUSES, WordReview, load_reviews
 
 from .. import settings
 

@@ -94,6 +94,6 @@ def write_index(library, source, target, out_dir, settings) -> Path | None:
     lib = Library(folder=out, name=f"{library.name} on {target.name}", character=target.name,
                   entries=entries, provenance=prov)
     write_json_atomic(out / INDEX, lib.index_dict())
-    from ..review.reviews import carry_reviews
+    from ..model.reviews import carry_reviews
     carry_reviews(library.folder, out, target.name)   # the word reviews made on this target
     return out

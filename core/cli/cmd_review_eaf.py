@@ -48,7 +48,7 @@ def run_export(args):
         print(f"{path}: {len(m.study.trials())} trials, {len(m.answers)} answers of "
               f"{len(m.reviewers)} reviewers")
         return 0
-    from ..review.reviews import load_reviews
+    from ..model.reviews import load_reviews
     lib = lib or bundled_library()
     store = load_reviews(lib.folder)
     try:
@@ -65,7 +65,7 @@ def run_export(args):
 def run_import(args):
     from ..model.library import bundled_library, load_library
     from ..review.elan import import_reviews
-    from ..review.reviews import load_reviews
+    from ..model.reviews import load_reviews
     lib = load_library(args.library) if args.library else bundled_library()
     store = load_reviews(lib.folder)
     reviews, problems = import_reviews(args.input)

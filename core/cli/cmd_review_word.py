@@ -24,7 +24,7 @@ def register(sub):
 def run(args):
     from ..errors import SignRetargetError
     from ..model.library import bundled_library, load_library
-    from ..review.reviews import WordReview, load_reviews
+    from ..model.reviews import WordReview, load_reviews
     lib = load_library(args.library) if args.library else bundled_library()
     store = load_reviews(lib.folder)
     if args.status is None:

@@ -8,4 +8,5 @@
 * :mod:`~core.model.characters` -- finding characters by name or file.
 * :mod:`~core.model.clip` -- a captured or retargeted word (joint angles over time).
 * :mod:`~core.model.library` -- a sign library (an index of clips).
+* :mod:`~core.model.reviews` -- the word reviews of a library (``reviews.json``).
 """

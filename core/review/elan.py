@@ -32,7 +32,7 @@ from ..io.atomic import write_text_atomic
 from ..model.clip import now_iso
 from ..errors import FormatError
 from ..version import software
-from .reviews import ASPECTS, STATUSES, WordReview
+from ..model.reviews import ASPECTS, STATUSES, WordReview
 from .session import ANSWERS
 
 GAP_MS = 500

@@ -36,7 +36,7 @@ from .. import io
 from ..io.atomic import write_json_atomic
 from ..io.resources import library_dir
 from ..io.userdata import is_writable, user_data_dir
-from ..model.clip import now_iso
+from .clip import now_iso
 
 FORMAT = "signretarget-reviews"
 VERSION = 1
