@@ -222,7 +222,7 @@ class ReviewController(QObject):
 
     def results(self, paths):
         """Compute the results of ``paths`` off the GUI thread, then show them."""
-        from core.cli.cmd_review_report import build_result
+        from core.review.results import build_result
         self._job(build_result, (list(paths),), self._show_results, "Computing the study results...",
                   dict(say=lambda _m: None))
 

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import sys
 
+from ..review.results import build_result
+
 
 def register(sub):
     p = sub.add_parser(
@@ -22,20 +24,6 @@ def register(sub):
     p.add_argument("--no-recognizer", action="store_true",
                    help="skip the automatic recognizer's rates (they need retargeting the study's words)")
     p.set_defaults(func=run)
-
-
-def build_result(paths, library=None, recognizer=True, say=print):
-    """Merge ``paths`` and summarise; returns the result dict of :func:`core.review.stats.summarise`."""
-    from ..review.merge import merge_sessions
-    from ..review.stats import recognizer_rates, summarise
-    from ..review.stimuli import prepare, study_library
-    merged = merge_sessions(paths)
-    rz = None
-    if recognizer:
-        lib = study_library(merged.study, library)
-        say(f"review-report: automatic recognizer on {len(merged.study.trials())} trials")
-        rz = recognizer_rates(lib, merged.study, prepare(lib, merged.study))
-    return summarise(merged, rz)
 
 
 def run(args):
