@@ -28,7 +28,8 @@ from ..model.kinematics import forward
 from ..model.library import slug
 from ..retarget import direct
 from ..evaluation.contacts import CONTACT, KINDS, contact_pairs
-from ..evaluation.evaluate import DEFAULT_TARGETS, PENETRATION_MM
+from ..evaluation.evaluate import DEFAULT_TARGETS
+from ..evaluation.summary import PENETRATION_MM
 from ..evaluation.metrics import DEFAULT_INFLUENCE
 from ..evaluation.recognizer import REJECT, STEP
 

@@ -5,7 +5,7 @@ joints mapped onto the target character) or ``RESULTS/TARGET/WORD.sgclip``,
 for every target folder whose name is a character of the benchmark.  Each
 result is judged by the recognizer built from the benchmark's own source
 clips and measured against them (:func:`core.evaluation.metrics.clip_metrics`,
-:func:`core.evaluation.evaluate.contact_stats`).  A missing file, one that
+:func:`core.evaluation.summary.contact_stats`).  A missing file, one that
 cannot be read, or one of another length counts as a failure (not recognized)
 and is listed with its reason.
 """
@@ -19,7 +19,7 @@ from ..io.bvh_character import clip_from_bvh
 from ..model.character import load_character
 from ..model.clip import load_clip
 from ..errors import FormatError, SignRetargetError
-from ..evaluation.evaluate import _stats, contact_stats
+from ..evaluation.summary import contact_stats, side_stats
 from ..evaluation.metrics import clip_metrics
 from ..evaluation.recognizer import Recognizer
 from .export import FORMAT
@@ -87,7 +87,7 @@ def score(results, against, progress=None) -> dict:
         clips = [got[k][0] for k in ok]
         recs = rec.recognize_many(clips, target) if clips else []
         mets = [clip_metrics(src[k], source, c, target) for k, c in zip(ok, clips)]
-        st = _stats(mets, recs, [src[k] for k in ok])
+        st = side_stats(mets, recs, [src[k] for k in ok])
         n = len(m["words"])
         st["recognition_rate"] = st["recognized"] / n          # a missing word is not recognized
         st["words"] = n

@@ -8,7 +8,9 @@
 * :mod:`.recognizer` -- nearest-word classification by dynamic time warping
   with rejection;
 * :mod:`.evaluate` -- the paper's Table 2 (recognition before / after
-  retargeting per target) plus contact-error statistics;
+  retargeting per target) plus contact-error statistics; its sides run in
+  :mod:`.sides` (in this process or a pool), and both compute a side's statistics
+  with :mod:`.summary`;
 * :mod:`.report` -- JSON and a self-contained HTML report with inline SVG plots.
 
 What this measures and what it cannot: ``docs/evaluation.md``.

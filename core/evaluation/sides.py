@@ -22,6 +22,7 @@ from ..retarget import direct
 from ..retarget.analysis import analyse
 from .features import pose_features
 from .metrics import clip_metrics, constants
+from .summary import contact_error_max_mm, contact_stats, retarget_all, side_stats
 
 
 @dataclass
@@ -92,7 +93,6 @@ def run_side(spec, when, shared=None):
     ratio to the direct copy); ``seconds``: time spent retargeting (after side); ``cpu``:
     CPU seconds of the process per stage (:class:`Clock`).
     """
-    from .evaluate import _max_mm, _retarget_all, _stats, contact_stats
     shared = shared or _SHARED
     target = get_character(spec)
     out = {"name": target.name, "when": when, "seconds": None}
@@ -108,15 +108,16 @@ def run_side(spec, when, shared=None):
         t1 = time.perf_counter()
         try:
             with clock("retargeting"):
-                shown = _retarget_all(shared.clips, shared.source, target)
+                shown = retarget_all(shared.clips, shared.source, target)
         except ImportError as e:
             return dict(out, engine_error=f"the retargeting engine is not available ({e})")
         out["seconds"] = time.perf_counter() - t1
     recs, metrics = judge(shared, shown, target, clock)
     with clock("metrics"):
-        stats = _stats(metrics, recs, shared.clips)
+        stats = side_stats(metrics, recs, shared.clips)
         stats["contacts"] = contact_stats(metrics)
-        words = [(r.to_dict(), m.summary()["key_error_max_mm"], _max_mm(m)) for r, m in zip(recs, metrics)]
+        words = [(r.to_dict(), m.summary()["key_error_max_mm"], contact_error_max_mm(m))
+                 for r, m in zip(recs, metrics)]
     out.update(stats=stats, peaks=[m.contacts["peak_acceleration"] for m in metrics], words=words,
                cpu=clock.cpu)
     return out
