@@ -6,7 +6,7 @@ import numpy as np
 from core.model.characters import get_character
 from core.model.library import bundled_library
 from core.retarget import retarget_batch
-from core.retarget.bench import throughput, warm_up
+from tools.bench_engine import throughput, warm_up
 
 
 def test_throughput_reports_the_cold_call_and_the_median_of_the_others():

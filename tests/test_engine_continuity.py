@@ -13,7 +13,7 @@ from core.model.clip import Clip
 from core.model.library import bundled_library
 from core.retarget import RetargetSettings, retarget
 from core.retarget.armik import ArmChain
-from core.retarget.bench import _peak_world_acc
+from tools.bench_engine import _peak_world_acc
 from core.retarget.continuity import MERGE_GAP, half_widths, joint_acc, smooth_target, windows
 from core.retarget.incremental import edited_frames, retarget_update
 

@@ -78,7 +78,7 @@ def test_the_ikpy_peer_solves_the_same_arm_as_ours():
     from core.model.character import POINT_INDEX
     from core.model.characters import get_character
     from core.model.kinematics import forward
-    from core.retarget.bench_peer import _problem, ikpy_chain, peer_row
+    from tools.bench_engine_peer import _problem, ikpy_chain, peer_row
     clip = bundled_library().load("EYE")
     lili, joe = get_character("Lili"), get_character("Joe")
     k = POINT_INDEX["r_carpal_distal_phalanx_2_tip"]

@@ -294,7 +294,7 @@ def test_a_file_dropped_on_the_window_opens_in_a_worker(make_window, qtbot, long
 
 def test_bench_open_reports_every_stall(tmp_path):
     import json
-    from app import bench_open
+    from tools import bench_open
     out = tmp_path / "open.json"
     assert bench_open.main(["--frames", "600", "--words", "40", "--json", str(out)]) == 0
     d = json.loads(out.read_text())

@@ -269,7 +269,7 @@ def test_reset_joint_puts_the_opened_values_back(win):
 
 
 def test_pose_bench_measures_each_stage(qtbot, tmp_path, monkeypatch):
-    from app.editing import pose_bench
+    from tools import bench_pose as pose_bench
     monkeypatch.setenv("SIGNRETARGET_RECOVERY_DIR", str(tmp_path / "recovery"))
     res = pose_bench.summary(pose_bench.run(QApplication.instance(), 2))
     assert set(res) == {"pick", "drag_point", "push", "render"}

@@ -368,7 +368,7 @@ def test_a_frame_moves_vertices_in_place_one_actor_per_character(make_window, qt
 
 def test_bench_playback_runs_and_reports_every_number(tmp_path):
     import json
-    from app import bench_playback
+    from tools import bench_playback
     out = tmp_path / "bench.json"
     assert bench_playback.main(["--seconds", "0.3", "--words", "2", "--targets", "1", "--json", str(out)]) == 0
     d = json.loads(out.read_text())
@@ -384,7 +384,7 @@ def test_bench_playback_runs_and_reports_every_number(tmp_path):
 def test_bench_playback_peer_runs_another_checkout_in_the_same_run(tmp_path):
     import json
     from pathlib import Path
-    from app import bench_playback
+    from tools import bench_playback
     out = tmp_path / "bench.json"
     root = Path(__file__).resolve().parents[1]
     assert bench_playback.main(["--seconds", "0.2", "--words", "1", "--targets", "1", "--json", str(out),

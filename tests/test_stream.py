@@ -117,7 +117,7 @@ def test_direct_method_and_reset(lib, joe):
 def test_bench_row_times_the_path_and_its_peer(lib, joe):
     """The bench's streaming row: wall and thread CPU p50 / p99 / max of the compiled
     path and of its numpy-kinematics peer, on the same frames."""
-    from core.retarget.bench_stream import format_stream, stream_row
+    from tools.bench_engine_stream import format_stream, stream_row
     row = stream_row(joe, "Lisa", _frames(lib, ["EYE"])[:30])
     assert row["target"] == "Lisa" and row["frames"] == 30
     keys = ("p50_ms", "p99_ms", "max_ms", "cpu_p50_ms", "cpu_p99_ms", "cpu_max_ms")

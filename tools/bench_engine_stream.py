@@ -17,7 +17,7 @@ import time
 
 import numpy as np
 
-from .stream import StreamRetargeter
+from core.retarget.stream import StreamRetargeter
 
 #: frames streamed before timing (compilation, caches)
 WARM_FRAMES = 20

@@ -1,6 +1,6 @@
 """Playback benchmark (not a test): frame rate, GUI stalls and start-up time of the window.
 
-``python -m app.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]
+``python -m tools.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]
 [--widget native|qopengl] [--peer DIR]``
 
 1. Window up: seconds from creating the window to its first rendered frame.
@@ -15,7 +15,7 @@
    window idle and while the timeline plays.
 5. The longest GUI stall opening a BVH file with File > Open (the largest third-party
    one, else the demo clip written as BVH), until it is retargeted
-   (``longest_gui_stall_ms_open_bvh``; long files: :mod:`app.bench_open`).
+   (``longest_gui_stall_ms_open_bvh``; long files: :mod:`tools.bench_open`).
 
 ``--peer DIR`` first runs the same benchmark of another checkout (``DIR``: the
 code before a change, with this same command) in a subprocess, then this one, and
@@ -38,7 +38,7 @@ import time
 
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
-from .native_view import WIDGET_ENV
+from app.native_view import WIDGET_ENV
 
 HEARTBEAT_MS = 5
 
@@ -73,7 +73,7 @@ def _library(n_words):
     """The first ``n_words`` of the bundled library, or demo clips when it is missing."""
     from core.errors import FormatError
     from core.model.library import bundled_library, write_library
-    from .demo_clip import demo_clip
+    from app.demo_clip import demo_clip
     folder = tempfile.mkdtemp(prefix="srbench-")
     try:
         lib = bundled_library()
@@ -101,15 +101,15 @@ def _wait(qapp, cond, seconds=30.0):
 
 
 def _bvh_file(tmp) -> str:
-    """The largest third-party BVH file (:func:`app.bench_open.third_party`), else the demo
+    """The largest third-party BVH file (:func:`tools.bench_open.third_party`), else the demo
     clip written as BVH into ``tmp``."""
-    from .bench_open import third_party
+    from tools.bench_open import third_party
     src = third_party()
     if src is not None:
         return str(src)
     from core.io.bvh_character import write_clip_bvh
     from core.model.characters import STANDARD, get_character
-    from .demo_clip import demo_clip
+    from app.demo_clip import demo_clip
     path = os.path.join(tmp, "demo.bvh")
     write_clip_bvh(path, demo_clip(), get_character(STANDARD))
     return path
@@ -117,7 +117,7 @@ def _bvh_file(tmp) -> str:
 
 def startup(qapp):
     """Seconds from creating the window to its first rendered frame on screen (window up)."""
-    from .main_window import MainWindow
+    from app.main_window import MainWindow
     t0 = time.perf_counter()
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)
@@ -193,7 +193,7 @@ def playback_fps(qapp, w, seconds):
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
     """Longest GUI stall while a batch retarget runs (with the timeline playing or not)."""
     from core.model.characters import get_character
-    from .batch_dialog import BatchDialog
+    from app.batch_dialog import BatchDialog
     dlg = BatchDialog(lib, get_character("Joe"), tempfile.mkdtemp(prefix="out-", dir=tmp), w)
     for i in range(dlg.targets.count()):
         it = dlg.targets.item(i)
@@ -218,7 +218,7 @@ def batch_stall(qapp, w, lib, tmp, targets, play: bool):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m app.bench_playback", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m tools.bench_playback", description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="also write the numbers to this JSON file")
     ap.add_argument("--seconds", type=float, default=3.0, help="length of the frame-rate runs")
     ap.add_argument("--words", type=int, default=12, help="words in the batch")
@@ -314,7 +314,10 @@ def run_peer(folder, argv) -> dict:
     with tempfile.TemporaryDirectory(prefix="srbench-peer-") as tmp:
         out = os.path.join(tmp, "peer.json")
         env = dict(os.environ, PYTHONPATH=os.path.abspath(folder))
-        subprocess.run([sys.executable, "-m", "app.bench_playback", "--json", out] + args,
+        # a checkout from before the benchmarks left the app has it as app.bench_playback
+        moved = os.path.isfile(os.path.join(folder, "tools", "bench_playback.py"))
+        module = "tools.bench_playback" if moved else "app.bench_playback"
+        subprocess.run([sys.executable, "-m", module, "--json", out] + args,
                        cwd=os.path.abspath(folder), env=env, check=True, stdout=subprocess.DEVNULL)
         with open(out, encoding="utf-8") as f:
             return json.load(f)

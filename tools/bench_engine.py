@@ -11,10 +11,10 @@ Measures, in one process on one core:
   the engine's goal (2,000 frames/s per core on every target) is judged on;
 * per-frame latency (p50 / p99 / max, wall and thread CPU) when frames are
   streamed one at a time, as live capture does, beside the same path on numpy
-  kinematics (:mod:`.bench_stream`);
+  kinematics (:mod:`.bench_engine_stream`);
 * an IK peer on the *same* arm goals (key point + the source's hand
   orientation): ikpy over the same seven arm DOF and limits, started from the
-  direct-copy angles (:mod:`.bench_peer`): solves/s, ours one goal per call and
+  direct-copy angles (:mod:`.bench_engine_peer`): solves/s, ours one goal per call and
   batched, the share reaching within 0.1 mm, orientation error and G;
 * jitter: peak joint angular acceleration of the arm DOF against the source's:
   the engine as it is, without its joint-space smoothing (``joint_acc=0``), and
@@ -31,11 +31,11 @@ import time
 
 import numpy as np
 
-from ..model.character import hand_points_mask
-from ..model.characters import bundled_names, get_character
-from ..model.kinematics import forward, limit_violations
-from .api import RetargetSettings, retarget, retarget_batch
-from .armik import ArmChain, reference_normals
+from core.model.character import hand_points_mask
+from core.model.characters import bundled_names, get_character
+from core.model.kinematics import forward, limit_violations
+from core.retarget.api import RetargetSettings, retarget, retarget_batch
+from core.retarget.armik import ArmChain, reference_normals
 
 TOL = 1e-4  # 0.1 mm
 REPS = 3    # timed repetitions per target after its cold call (median reported)
@@ -55,8 +55,8 @@ _WORLD = None
 def _peak_world_acc(character, q, fps):
     """Peak acceleration (m/s^2) of elbows, wrists and index fingertips in world space."""
     global _WORLD
-    from ..model.character import POINT_INDEX
-    from ..model.skeleton import JOINT_INDEX
+    from core.model.character import POINT_INDEX
+    from core.model.skeleton import JOINT_INDEX
     if q.shape[0] < 3:
         return 0.0
     P = forward(character, q)
@@ -72,7 +72,7 @@ def _G_of(character, source, q, qs, side, k):
     P, Ps = forward(character, q[None]), forward(source, qs[None])
     ref = reference_normals(chs, Ps, Ps.points[:, k])
     n1 = P.rotations[0, ch.wrist] @ ch.n1_local
-    from .armik import plane_normal
+    from core.retarget.armik import plane_normal
     S, E, W, F = (P.positions[0, ch.shoulder], P.positions[0, ch.elbow], P.positions[0, ch.wrist],
                   P.points[0, k])
     t = (n1 @ ref[0][0], plane_normal(E, F, W) @ ref[1][0], plane_normal(S, E, W) @ ref[2][0])
@@ -83,7 +83,7 @@ def warm_up(clips, source, target):
     """The untimed pass before anything is timed: the compiled kernels loaded (or compiled)
     and a retargeting of a few clips onto ``target``, so lazy imports and first-call
     set-up of the process are paid here.  Returns the seconds it took."""
-    from . import kernel
+    from core.retarget import kernel
     t0 = time.perf_counter()
     kernel.warm_up()
     retarget_batch(clips[:3], source, target)
@@ -115,7 +115,7 @@ def throughput(clips, source, target, reps=REPS):
 
 def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, progress=None):
     """Run the benchmark; returns a dict of results (see module docstring)."""
-    from ..model.library import bundled_library, load_library
+    from core.model.library import bundled_library, load_library
     lib = load_library(library) if library else bundled_library()
     clips = [c for _, c in lib.clips()]
     targets = targets or [n for n in bundled_names() if n != "Joe"]
@@ -194,7 +194,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
                      f"{speed['frames_per_s_cold']:.0f}")
     out["frames_per_s"] = total_frames / total_time
     # streaming latency, beside the same path on numpy kinematics
-    from .bench_stream import stream_row
+    from tools.bench_engine_stream import stream_row
     out["stream"] = stream_row(source, get_character(targets[0]),
                                np.concatenate([c.dof for c in clips])[:stream_frames])
     if progress:
@@ -203,7 +203,7 @@ def run_bench(library=None, targets=None, stream_frames=300, peer_goals=120, pro
                  f"{s['cpu_p50_ms']:.2f}, p99 {s['cpu_p99_ms']:.2f}); numpy-kinematics peer p50 "
                  f"{s['reference']['p50_ms']:.2f} ms")
     # peer on the same goals (a deterministic sample)
-    from .bench_peer import peer_row
+    from tools.bench_engine_peer import peer_row
     rng = np.random.default_rng(0)
     sample = [goals[i] for i in rng.choice(len(goals), size=min(peer_goals, len(goals)), replace=False)]
     out["peer"] = peer_row(sample, clips, source, get_character)
@@ -240,9 +240,9 @@ def format_table(r) -> str:
                  f"a library per call; frames/s = steady, the median of {REPS} calls after the first, wall "
                  "time; CPU = the same in thread CPU time; cold = the first call per target, after an "
                  f"untimed warm-up of {r['warm_up_seconds']:.1f} s; '1 by 1' = one retarget() call per clip)")
-    from .bench_stream import format_stream
+    from tools.bench_engine_stream import format_stream
     lines += format_stream(r["stream"])
-    from .bench_peer import format_peer
+    from tools.bench_engine_peer import format_peer
     lines += format_peer(r["peer"])
     lines.append("world peak acc: elbows, wrists, index tips; joint peak acc: arm DOF; src = the clip on Joe, "
                  "coh/ours = the engine (temporally coherent, joint-space smoothing), raw = without the "

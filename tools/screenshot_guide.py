@@ -2,7 +2,7 @@
 
 Usage (from the checkout; a display is needed, e.g. on a headless machine)::
 
-    xvfb-run -a -s "-screen 0 1600x1000x24" python packaging/guide-screenshots.py [OUT_DIR] [SHOT ...]
+    xvfb-run -a -s "-screen 0 1600x1000x24" python tools/screenshot_guide.py [OUT_DIR] [SHOT ...]
 
 Writes ``docs/guide/images/<shot>.png`` (default folder) for every shot in
 :data:`SHOTS`, or only the named ones.  Each shot opens a fresh main window on the
@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 import app  # noqa: E402,F401  (selects PySide6 for qtpy)
 from app.native_view import grab_window  # noqa: E402
-from app.take_screenshot import show_closest_contact  # noqa: E402
+from tools.screenshot_window import show_closest_contact  # noqa: E402
 from app.word_open import wait_opened  # noqa: E402
 
 SIZE = (1600, 1000)
@@ -104,16 +104,16 @@ def shot_capture(qapp, w, path):
 
 
 def shot_editing(qapp, w, path):
-    """The curve editor: ``app.editing.screenshot`` (EYE on Lisa, an elbow key dragged)."""
-    from app.editing import screenshot
+    """The curve editor: ``tools.screenshot_editing`` (EYE on Lisa, an elbow key dragged)."""
+    from tools import screenshot_editing as screenshot
     if screenshot.main([str(path)]) != 0:
         raise RuntimeError("the editing screenshot failed")
 
 
 def shot_review(qapp, w, path):
-    """The review tools: ``app.review.take_screenshots`` writes review-trial.png,
+    """The review tools: ``tools.screenshot_review`` writes review-trial.png,
     review-panel.png and review-results.png next to ``path``."""
-    from app.review import take_screenshots
+    from tools import screenshot_review as take_screenshots
     if take_screenshots.main([str(path.parent)]) != 0:
         raise RuntimeError("the review screenshots failed")
 

@@ -1,6 +1,6 @@
 """Pose-editing benchmark (not a test): one IK drag step -> the panes posed and drawn.
 
-``python -m app.editing.pose_bench [--json FILE] [--steps N]``
+``python -m tools.bench_pose [--json FILE] [--steps N]``
 
 EYE of the bundled library is opened on Joe with the target Lisa.  At frame 14,
 ``--steps`` times, the right index fingertip is dragged to the next point of a
@@ -14,7 +14,7 @@ small loop (5 cm) and measured, each stage on its own:
 
 Wall time and the GUI thread's CPU time (``time.thread_time``, which a loaded
 machine inflates less) are reported as p50 and p95, printed and written as JSON.
-Needs a display (``xvfb-run -a python -m app.editing.pose_bench``).
+Needs a display (``xvfb-run -a python -m tools.bench_pose``).
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ def _timed(fn, out: dict, name: str):
 
 
 def _open_window(qapp):
-    from .screenshot import scripted_window
+    from tools.screenshot_editing import scripted_window
     w = scripted_window(qapp, "EYE")
     w.timeline.set_frame(FRAME)
     return w
@@ -53,7 +53,7 @@ def run(qapp, steps: int) -> dict:
     from core.model.character import POINT_INDEX
     from core.model.kinematics import forward
     from core.model.skeleton import JOINT_INDEX
-    from . import pose_pick
+    from app.editing import pose_pick
     w = _open_window(qapp)
     doc, vp, out = w.editing.doc, w.viewport, {}
     P = forward(doc.character, doc.clip.dof[FRAME][None])
@@ -81,11 +81,11 @@ def summary(out: dict) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m app.editing.pose_bench", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m tools.bench_pose", description=__doc__.split("\n")[0])
     ap.add_argument("--json", help="also write the summary to this file")
     ap.add_argument("--steps", type=int, default=40, help="drag steps to measure (default 40)")
     args = ap.parse_args(argv)
-    from .screenshot import scripted_app
+    from tools.screenshot_editing import scripted_app
     qapp = scripted_app("pose_bench")
     res = summary(run(qapp, max(args.steps, 1)))
     print(f"{'stage (ms)':12s} {'wall p50':>9s} {'wall p95':>9s} {'cpu p50':>8s} {'cpu p95':>8s}")

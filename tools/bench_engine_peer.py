@@ -26,9 +26,9 @@ import time
 
 import numpy as np
 
-from ..model.kinematics import forward, limit_violations
-from ..model.skeleton import DOFS, JOINT_INDEX
-from .armik import ArmChain, reference_normals, solve
+from core.model.kinematics import forward, limit_violations
+from core.model.skeleton import DOFS, JOINT_INDEX
+from core.retarget.armik import ArmChain, reference_normals, solve
 
 TOL = 1e-4  # 0.1 mm
 _JOINT_OF = ("shoulder",) * 3 + ("elbow",) * 2 + ("wrist",) * 2
@@ -94,7 +94,7 @@ def _solve_ikpy(chain, pr):
 
 def _score(target, source, pr, angles):
     """(within 0.1 mm and the limits, orientation error in degrees, G) of a solution."""
-    from .bench import _G_of
+    from tools.bench_engine import _G_of
     side = pr["ch"].side
     q = pr["qs"].copy()
     q[pr["ch"].dof_idx] = angles

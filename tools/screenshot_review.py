@@ -1,5 +1,5 @@
 """Screenshots of the review tools for ``docs/review.md``:
-``python -m app.review.take_screenshots [FOLDER]`` (default ``docs``).
+``python -m tools.screenshot_review [FOLDER]`` (default ``docs``).
 
 Writes ``review-trial.png`` (the blind trial window on a trial of a 10-word
 study on Lisa and Jali, at the sign's closest hand-head contact),
@@ -50,17 +50,17 @@ def main(argv=None) -> int:
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
     qapp = QApplication.instance() or QApplication(["screenshot"])
-    from core.cli.cmd_review_report import build_result
+    from core.review.results import build_result
     from core.model.library import bundled_library, write_library
-    from core.review.reviews import WordReview, load_reviews
+    from core.model.reviews import WordReview, load_reviews
     from core.review.session import Session
     from core.review.study import make_study
 
-    from ..main_window import MainWindow
-    from ..native_view import grab_window   # Qt alone cannot read the native 3D views
-    from ..word_open import wait_opened
-    from .report_dialog import ReportDialog
-    from .trial_window import TrialWindow
+    from app.main_window import MainWindow
+    from app.native_view import grab_window   # Qt alone cannot read the native 3D views
+    from app.word_open import wait_opened
+    from app.review.report_dialog import ReportDialog
+    from app.review.trial_window import TrialWindow
     tmp = Path(tempfile.mkdtemp(prefix="srreview-"))
     lib = write_library(tmp / "lib", [c for _, c in bundled_library().clips()], name="Standard signs")
     study = make_study(lib, ["Lisa", "Jali"], ("direct", "retargeted"), "sample", 10, seed=5,

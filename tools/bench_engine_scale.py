@@ -10,7 +10,7 @@
   against a pool of N workers, alternately, best of two: wall and CPU
   seconds, speed-up and efficiency (speed-up / workers).
 
-``python -m core.retarget.bench_scale WORDS TARGET`` prints one scale row as JSON.
+``python -m tools.bench_engine_scale WORDS TARGET`` prints one scale row as JSON.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ import numpy as np
 def scale_row(words, target):
     """Retarget ``words`` clips (the bundled library repeated) to ``target`` here, streamed:
     each result is checked (finite, one frame per source frame) and dropped."""
-    from ..model.library import bundled_library
-    from .api import retarget_batch_iter
+    from core.model.library import bundled_library
+    from core.retarget.api import retarget_batch_iter
     clips = [c for _, c in bundled_library().clips()]
     words_iter = (clips[k % len(clips)] for k in range(words))
     t0, c0 = time.perf_counter(), time.process_time()
@@ -57,9 +57,10 @@ def _peak_rss_mb():
 def scale_rows(sizes, target, progress=None):
     """One fresh process per size; returns the rows."""
     rows = []
-    env = dict(os.environ)
+    from tools import env_with_root
+    env = env_with_root()
     for n in sizes:
-        r = subprocess.run([sys.executable, "-m", "core.retarget.bench_scale", str(n), target],
+        r = subprocess.run([sys.executable, "-m", "tools.bench_engine_scale", str(n), target],
                            capture_output=True, text=True, env=env, check=True)
         rows.append(json.loads(r.stdout.strip().splitlines()[-1]))
         if progress:
@@ -77,7 +78,7 @@ def _cpu_s():
 
 
 def _timed_batch(library, targets, workers):
-    from ..batch import run_batch
+    from core.batch import run_batch
     with tempfile.TemporaryDirectory() as d:
         t0, c0 = time.perf_counter(), _cpu_s()
         for _ in run_batch(library, targets, d, workers=workers):
@@ -93,11 +94,11 @@ def batch_speedup(library, targets, workers=2, words=200, repeats=2, progress=No
     ``library``'s clips (:func:`core.evaluation.scale.synthetic_library`), written to
     a temporary folder; None runs ``library`` itself.
     """
-    from ..batch.runner import pool_context
-    from ..model.library import write_library
+    from core.batch.runner import pool_context
+    from core.model.library import write_library
     with tempfile.TemporaryDirectory() as base:
         if words:
-            from ..evaluation.scale import synthetic_library
+            from core.evaluation.scale import synthetic_library
             library = write_library(Path(base) / "lib", synthetic_library([c for _, c in library.clips()], words),
                                     name=f"{words} words", character=library.character)
         runs = {1: [], workers: []}

@@ -1,4 +1,4 @@
-"""Screenshot of pose editing for the docs: ``python -m app.editing.pose_screenshot [PNG]``.
+"""Screenshot of pose editing for the docs: ``python -m tools.screenshot_pose [PNG]``.
 
 Opens EYE from the bundled library on Lisa, turns pose mode on, clicks the
 right forearm in the standard pane (the elbow is selected and tinted), then
@@ -14,7 +14,7 @@ import sys
 
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
-from .screenshot import spin, scripted_app, scripted_window, wait_retargeted
+from tools.screenshot_editing import spin, scripted_app, scripted_window, wait_retargeted
 
 FRAME = 14
 
@@ -22,7 +22,7 @@ FRAME = 14
 def _screen(w, world):
     from PySide6.QtCore import QPoint
     from core.model.kinematics import forward
-    from . import pose_pick
+    from app.editing import pose_pick
     w.viewport.render_now()
     doc = w.editing.doc
     pts = forward(doc.character, doc.clip.dof[w.timeline.frame][None]).points[0]
@@ -73,7 +73,7 @@ def main(argv=None) -> int:
     spin(qapp, 0.3)
     w.viewport.render_now()
     qapp.processEvents()
-    from ..native_view import grab_window   # Qt alone cannot read the native 3D view
+    from app.native_view import grab_window   # Qt alone cannot read the native 3D view
     ok = grab_window(w).save(out)
     print(("saved " if ok else "could not save ") + out, "--", doc.stack.undo_text(), doc.stack.index)
     doc.stack.set_clean()

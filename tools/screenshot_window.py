@@ -1,5 +1,5 @@
 """Save a screenshot of the main window for the docs:
-``python -m app.take_screenshot [PNG] [WORD] [VIEW]``.
+``python -m tools.screenshot_window [PNG] [WORD] [VIEW]``.
 
 Opens the bundled library (or the synthetic demo clip when none is installed),
 plays ``WORD`` (default EYE) up to the frame of closest hand-head contact, sets
@@ -41,9 +41,9 @@ def main(argv=None) -> int:
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srshot-"))
     qapp = QApplication.instance() or QApplication(["screenshot"])
-    from .demo_clip import demo_clip
-    from .main_window import MainWindow
-    from .word_open import wait_opened
+    from app.demo_clip import demo_clip
+    from app.main_window import MainWindow
+    from app.word_open import wait_opened
     w = MainWindow(load_bundled=True)
     w.resize(1600, 1000)
     w.show()
@@ -62,7 +62,7 @@ def main(argv=None) -> int:
         time.sleep(0.02)
     w.viewport.render_now()
     qapp.processEvents()
-    from .native_view import grab_window
+    from app.native_view import grab_window
     ok = grab_window(w).save(out)
     print(("saved " if ok else "could not save ") + out)
     w.close()

@@ -1,5 +1,5 @@
 """Screenshots of the editing docks for the docs:
-``python -m app.editing.screenshot [--cleanup] [PNG]``.
+``python -m tools.screenshot_editing [--cleanup] [PNG]``.
 
 Opens EYE from the bundled library on Lisa, plots three right-arm curves in the
 curve editor with a range selected, drags the elbow key at frame 20 up by 15
@@ -50,8 +50,8 @@ def scripted_window(qapp, word=None):
     """The main window at 1600x1000 with Lisa as the target; with ``word``, that word
     of the bundled library opened and retargeted."""
     from core.model.library import bundled_library
-    from ..main_window import MainWindow
-    from ..word_open import wait_opened
+    from app.main_window import MainWindow
+    from app.word_open import wait_opened
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)
     w.show()
@@ -83,7 +83,7 @@ def main(argv=None) -> int:
     spin(qapp, 0.3)
     w.viewport.render_now()
     qapp.processEvents()
-    from ..native_view import grab_window   # Qt alone cannot read the native 3D view
+    from app.native_view import grab_window   # Qt alone cannot read the native 3D view
     ok = grab_window(w).save(out)
     print(("saved " if ok else "could not save ") + out)
     ed.doc.stack.set_clean()
@@ -95,7 +95,7 @@ def _show_curves(w, qapp, library) -> None:
     from PySide6.QtCore import Qt
     from core.editing import SetKeys
     from core.model.skeleton import dof
-    from ..word_open import wait_opened
+    from app.word_open import wait_opened
     w.set_library(library)
     w.browser.select("EYE")
     wait_opened(qapp, w)
@@ -114,7 +114,7 @@ def _show_cleanup(w, qapp) -> None:
     from PySide6.QtCore import Qt
     from core.io.resources import library_dir
     from core.model.skeleton import dof
-    from ..word_open import wait_opened
+    from app.word_open import wait_opened
     w.open_path(library_dir() / "raw" / "bless.sgclip")
     wait_opened(qapp, w)
     ed = w.editing

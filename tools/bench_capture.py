@@ -1,4 +1,4 @@
-"""signretarget bench-capture: end-to-end capture latency and lost records (a benchmark).
+"""End-to-end capture latency and lost records (``signretarget bench-capture``; a benchmark).
 
 Starts a CyberGlove and a tracker emulator as separate processes (so they do
 not share the interpreter with the capture side), captures from them at
@@ -22,27 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import SignRetargetError
-
-
-def register(sub):
-    p = sub.add_parser("bench-capture", help="benchmark capture latency and lost records",
-                       description="Measure the latency from a record's last byte (written by an "
-                                   "emulator) to the reconstructed and the retargeted pose, and the "
-                                   "records lost, with a glove and a tracker streaming.")
-    p.add_argument("--duration", type=float, default=60.0, metavar="S", help="take length (default 60)")
-    p.add_argument("--rate", type=float, default=100.0, metavar="HZ", help="device rate (default 100)")
-    p.add_argument("--tracker", choices=["fastrak", "flock"], default="fastrak")
-    p.add_argument("--target", default="Lisa", help="character for live retargeting (default Lisa)")
-    p.add_argument("--no-retarget", action="store_true", help="measure reconstruction only")
-    p.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    p.set_defaults(func=run)
+from core.errors import SignRetargetError
+from tools import ROOT
 
 
 def _spawn(device, link, log, rate, duration):
     cmd = [sys.executable, "-m", "core", "emulate", device, "--link", link, "--rate", str(rate),
            "--write-log", log, "--lead", "0.5", "--duration", str(duration)]
-    root = Path(__file__).resolve().parents[2]
+    root = ROOT
     env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                             env=env, cwd=root)
@@ -62,9 +49,9 @@ def _percentiles(ms):
 
 
 def run(args):
-    from ..capture.devices import make_driver
-    from ..capture.live import LiveRetarget
-    from ..capture.session import CaptureSession
+    from core.capture.devices import make_driver
+    from core.capture.live import LiveRetarget
+    from core.capture.session import CaptureSession
     if not args.duration > 0:
         raise SignRetargetError("--duration must be positive")
     live, done = None, []
@@ -145,7 +132,7 @@ def run(args):
               "goal": "p99 < 10 ms, 0 lost on a clean stream"}
     _print(result)
     if args.json:
-        from ..io.atomic import write_json_atomic
+        from core.io.atomic import write_json_atomic
         write_json_atomic(args.json, result)
     return 0
 

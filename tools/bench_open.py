@@ -1,12 +1,12 @@
 """File > Open benchmark (not a test): the longest GUI-thread stall while a file opens.
 
-``python -m app.bench_open [--json FILE] [--frames N] [--words N] [--peer DIR]``
+``python -m tools.bench_open [--json FILE] [--frames N] [--words N] [--peer DIR]``
 
 For each file -- the largest third-party BVH file of ``shared/data/third_party_bvh``
 (when present), a long BVH made from it (``--frames``, default 20,000: a few minutes
 of motion capture), and a library folder of ``--words`` words (default 3,000) -- the
 window (1600x1000, Xvfb) opens it with ``open_path`` and a 5 ms ``QTimer`` heartbeat
-records the largest gap of the GUI thread (:class:`app.bench_playback.Heartbeat`):
+records the largest gap of the GUI thread (:class:`tools.bench_playback.Heartbeat`):
 
 * ``stall_ms_to_shown`` / ``seconds_to_shown``: until the file is on show;
 * ``stall_ms_retarget``: from then until the clip's retargeting is done and drawn.
@@ -67,7 +67,7 @@ def big_library(words: int, out: Path) -> Path:
 
 def measure(qapp, w, path: Path, retarget: bool) -> dict:
     """Open ``path`` in ``w``: the longest stalls until shown and until retargeted."""
-    from app.bench_playback import Heartbeat, _wait
+    from tools.bench_playback import Heartbeat, _wait
     beat = Heartbeat()
     beat.start()
     t0 = time.perf_counter()
@@ -94,7 +94,7 @@ def run(frames: int, words: int) -> dict:
     from PySide6.QtWidgets import QApplication
     QSettings.setPath(QSettings.IniFormat, QSettings.UserScope, tempfile.mkdtemp(prefix="srbench-settings-"))
     qapp = QApplication.instance() or QApplication(["bench"])
-    from app.bench_playback import _wait
+    from tools.bench_playback import _wait
     from app.main_window import MainWindow
     tmp = Path(tempfile.mkdtemp(prefix="srbench-open-"))
     w = MainWindow(load_bundled=False)
@@ -117,7 +117,8 @@ def run_peer(folder: str, frames: int, words: int) -> dict:
     """This script's numbers with the code of the checkout ``folder`` (a subprocess)."""
     with tempfile.TemporaryDirectory(prefix="srbench-peer-") as tmp:
         out = os.path.join(tmp, "peer.json")
-        env = dict(os.environ, PYTHONPATH=os.path.abspath(folder))
+        from tools import env_with_root
+        env = env_with_root(folder)   # the peer's core and app; this tools package if it has none
         subprocess.run([sys.executable, os.path.abspath(__file__), "--json", out, "--frames", str(frames),
                         "--words", str(words)], cwd=os.path.abspath(folder), env=env, check=True,
                        stdout=subprocess.DEVNULL)
@@ -126,7 +127,7 @@ def run_peer(folder: str, frames: int, words: int) -> dict:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m app.bench_open", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m tools.bench_open", description=__doc__.splitlines()[0])
     ap.add_argument("--json", help="also write the numbers to this JSON file")
     ap.add_argument("--frames", type=int, default=20000, help="frames of the long BVH file")
     ap.add_argument("--words", type=int, default=3000, help="words of the library folder")

@@ -1,6 +1,6 @@
 """Editing benchmark (not a test): one key edit -> the three panes show the new pose.
 
-``python -m app.bench_editing [--json FILE] [--edits N] [--target NAME]``
+``python -m tools.bench_editing [--json FILE] [--edits N] [--target NAME]``
 
 A word of the bundled library resampled to 60 frames is opened on Joe with the
 target (default Lisa) and retargeted.  Then ``--edits`` times a key of the right
@@ -22,7 +22,7 @@ ratios: a render of the three panes with nothing changed, and the engine on
 this thread (thread CPU time), whole clip against incremental update.
 
 Prints mean, p50, p95 and max of each (and writes them as JSON).  Needs a display
-(``xvfb-run -a python -m app.bench_editing`` on a headless machine).
+(``xvfb-run -a python -m tools.bench_editing`` on a headless machine).
 """
 
 from __future__ import annotations
@@ -38,7 +38,7 @@ import numpy as np
 
 import app  # noqa: F401  (selects PySide6 for qtpy)
 
-from .bench_playback import _gl_renderer, _wait
+from tools.bench_playback import _gl_renderer, _wait
 
 
 def clip_60():
@@ -146,14 +146,14 @@ def peers(w, clip, edits, frames=20):
 
 
 def main(argv=None) -> int:
-    p = argparse.ArgumentParser(prog="python -m app.bench_editing", description=__doc__.split("\n")[0])
+    p = argparse.ArgumentParser(prog="python -m tools.bench_editing", description=__doc__.split("\n")[0])
     p.add_argument("--json", metavar="FILE")
     p.add_argument("--edits", type=int, default=40)
     p.add_argument("--target", default="Lisa")
     args = p.parse_args(argv)
     os.environ.setdefault("SIGNRETARGET_RECOVERY_DIR", tempfile.mkdtemp(prefix="srbench-rec-"))
     from PySide6.QtWidgets import QApplication
-    from .main_window import MainWindow
+    from app.main_window import MainWindow
     qapp = QApplication.instance() or QApplication([])
     w = MainWindow(load_bundled=False)
     w.resize(1600, 1000)

@@ -1,4 +1,10 @@
-"""signretarget bench: throughput, streaming latency, an ikpy peer, scale and batch rows (not a test)."""
+"""signretarget bench (alias bench-engine): the engine's speed -- throughput, streaming latency,
+an ikpy peer, scale and batch rows (not a test).
+
+The measuring code is a developer tool of the source checkout (``tools/bench_engine*.py``);
+an installed wheel has none and the command says so (exit status 2).  Not to be confused
+with ``signretarget benchmark`` (:mod:`.cmd_benchmark`), the published benchmark data set.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +13,7 @@ import sys
 
 
 def register(sub):
-    p = sub.add_parser("bench", help="benchmark the retargeting engine (prints a table)",
+    p = sub.add_parser("bench", aliases=["bench-engine"], help="benchmark the retargeting engine (prints a table)",
                        description="Full-pipeline frames/s over a library for every target, per-frame "
                                    "latency when streamed onto the first target (p50 / p99 / max in wall and thread CPU time, "
                                    "beside the same path on numpy forward kinematics), an ikpy IK peer on the same "
@@ -37,15 +43,17 @@ def _say(message):
 
 def run(args):
     from ..io.atomic import write_json_atomic
-    from ..retarget.bench import format_table, run_bench
+    from .dev_tools import dev_tool
+    bench = dev_tool("bench_engine", "signretarget bench")
+    format_table, run_bench = bench.format_table, bench.run_bench
     targets = args.targets.split(",") if args.targets else None
     r = run_bench(args.library, targets, args.stream_frames, args.peer_goals, progress=_say)
     if args.scale:
-        from ..retarget.bench_scale import scale_rows
+        scale_rows = dev_tool("bench_engine_scale", "signretarget bench").scale_rows
         r["scale"] = scale_rows([int(n) for n in args.scale.split(",")], list(r["targets"])[0], _say)
     if args.batch:
         from ..model.library import bundled_library, load_library
-        from ..retarget.bench_scale import batch_speedup
+        batch_speedup = dev_tool("bench_engine_scale", "signretarget bench").batch_speedup
         lib = load_library(args.library) if args.library else bundled_library()
         r["batch"] = batch_speedup(lib, list(r["targets"])[:2], args.batch, args.batch_words or None,
                                    progress=_say)
