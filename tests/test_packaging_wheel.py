@@ -90,3 +90,20 @@ def test_window_self_test(installed):
     out = _run([venv / "bin" / "signretarget", "--self-test", work / "frame.png"], cwd=work, env=env)
     assert out.strip().splitlines()[-1] == "self-test passed"
     assert (work / "frame.png").stat().st_size > 10_000
+
+
+def test_the_wheel_has_no_developer_tools(installed):
+    """Benchmarks and screenshot scripts (tools/) stay in the checkout: the wheel has none,
+    and ``signretarget bench`` says so in one line with exit status 2."""
+    venv, env, work = installed
+    site = Path(_run([venv / "bin" / "python", "-c", "import core, os; print(os.path.dirname(os.path.dirname(core.__file__)))"],
+                     cwd=work, env=env).strip())
+    assert not (site / "tools").exists()
+    (record,) = site.glob("signretarget-*.dist-info/RECORD")
+    files = [line.split(",")[0] for line in record.read_text().splitlines()]
+    assert "core/cli/cmd_bench_engine.py" in files        # the command ships, its tools do not
+    assert not [f for f in files if f.startswith("tools/") or "screenshot" in f
+                or Path(f).name.startswith("bench_")]
+    r = subprocess.run([str(venv / "bin" / "signretarget"), "bench"], cwd=work, env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "tools/" in r.stderr, r.stderr
