@@ -5,4 +5,7 @@ and score another method's results (BVH or ``.sgclip``) with the same code as ``
 * :mod:`.score` -- ``signretarget benchmark score THEIRS --against DIR``.
 
 Protocol: the ``README.md`` that :func:`.export.export` writes (``docs/evaluation.md``).
+
+(Not the speed benchmarks -- ``signretarget bench``, ``bench-capture`` -- which are
+developer tools of the checkout, ``tools/bench_*.py``.)
 """

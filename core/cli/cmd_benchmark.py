@@ -1,4 +1,9 @@
-"""signretarget benchmark: export the evaluation as plain files, and score another method's results."""
+"""signretarget benchmark: export the evaluation as plain files, and score another method's results.
+
+The *published benchmark* (a data set and its scorer, :mod:`core.benchmark`), a product
+feature; not the speed measurements of ``signretarget bench`` / ``bench-capture``
+(:mod:`.cmd_bench_engine`, :mod:`.cmd_bench_capture`: developer tools in ``tools/``).
+"""
 
 from __future__ import annotations
 
