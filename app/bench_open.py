@@ -46,7 +46,7 @@ def long_bvh(src: Path, frames: int, out: Path) -> Path:
     """``src``'s motion repeated to ``frames`` frames, written to ``out``."""
     import numpy as np
     from dataclasses import replace
-    from core.io import bvh as B
+    from core.formats.bvh import reader as B
     b = B.read_bvh(src)
     reps = -(-frames // b.n_frames)
     B.write_bvh(out, replace(b, frames=np.concatenate([b.frames] * reps)[:frames]), digits=5)

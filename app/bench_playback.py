@@ -107,7 +107,7 @@ def _bvh_file(tmp) -> str:
     src = third_party()
     if src is not None:
         return str(src)
-    from core.io.bvh_character import write_clip_bvh
+    from core.formats.bvh.convert import write_clip_bvh
     from core.model.characters import STANDARD, get_character
     from .demo_clip import demo_clip
     path = os.path.join(tmp, "demo.bvh")

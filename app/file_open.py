@@ -19,11 +19,10 @@ from pathlib import Path
 from PySide6.QtCore import QTimer, Signal
 from PySide6.QtWidgets import QHBoxLayout, QProgressBar, QToolButton, QWidget
 
-from core.io.bvh_character import clip_from_bvh
+from core import formats
+from core.errors import FormatError
 from core.io.progress import part, report
 from core.model.characters import STANDARD, get_character
-from core.model.clip import load_clip
-from core.model.library import INDEX, load_library
 from core.retarget import direct
 
 from .character_actor import load_prepared, prepared_body
@@ -39,8 +38,8 @@ READ_SHARE = 0.8
 
 @dataclass(eq=False)
 class FileRequest:
-    """One File > Open request: the ``path``, its ``kind`` (``"library"``, ``"bvh"`` or
-    ``"clip"``) and whether the library's first word is to be opened after it
+    """One File > Open request: the ``path``, its ``kind`` (the name of its format in
+    :mod:`core.formats`: ``"library"``, ``"bvh"``, ``"clip"`` ...) and whether the library's first word is to be opened after it
     (``first_word``)."""
 
     path: Path
@@ -50,16 +49,16 @@ class FileRequest:
     @classmethod
     def of(cls, path, first_word: bool = False) -> "FileRequest":
         p = Path(path)
-        if p.is_dir() or p.name == INDEX:
-            kind = "library"
-        else:
-            kind = "bvh" if p.suffix.lower() == ".bvh" else "clip"
+        try:
+            kind = formats.format_for(p).name
+        except FormatError:   # read_file says what is wrong with it, off the GUI thread
+            kind = "unknown"
         return cls(p, kind, first_word)
 
     @property
     def name(self) -> str:
         """What the status bar calls it: the file's or the library folder's name."""
-        p = self.path.parent if self.kind == "library" and self.path.name == INDEX else self.path
+        p = self.path.parent if self.kind == "library" and self.path.is_file() else self.path
         return p.name or str(p)
 
 
@@ -97,14 +96,12 @@ def read_file(request: FileRequest, target, progress=None) -> OpenedFile:
     """
     lower_this_thread()
     if request.kind == "library":
-        return OpenedFile(library=load_library(request.path, progress=progress))
+        return OpenedFile(library=formats.load_library(request.path, progress=progress))
     reading = part(progress, 0.0, READ_SHARE)
-    if request.kind == "bvh":
-        clip, character, bvh_report = clip_from_bvh(request.path, units=None, progress=reading)
+    clip, character, bvh_report = formats.load_motion(request.path, progress=reading)
+    if character is not None:   # recorded on its own skeleton (a BVH file)
         prepared_body(character)
     else:
-        clip, bvh_report = load_clip(request.path), None
-        report(reading, 1.0)
         try:
             character = load_prepared(clip.character or STANDARD)
         except Exception:  # noqa: BLE001 - the window plays it on the standard character

@@ -24,7 +24,7 @@ from PySide6.QtWidgets import QVBoxLayout, QWidget
 from core.model.character import HEAD_POINTS, POINT_INDEX, POINT_NAMES
 from core.model.kinematics import Pose, forward
 from core.model.skeleton import N_DOF
-from core.skeletons.root import apply_root, root_transform
+from core.model.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
 from .native_view import make_interactor
@@ -83,7 +83,7 @@ def contact_view(pairs) -> tuple:
 
 def with_root(pose: Pose, root, pelvis) -> Pose:
     """``pose`` (pelvis fixed at ``pelvis`` (3,), world metres) moved by the root motion
-    ``root`` ((N, 6), see :mod:`core.skeletons.root`; ``None``: unchanged)."""
+    ``root`` ((N, 6), see :mod:`core.model.root`; ``None``: unchanged)."""
     if root is None:
         return pose
     n = pose.positions.shape[0]
@@ -201,7 +201,7 @@ class Viewport(QWidget):
     def set_motion(self, role: str, dof: np.ndarray | None, root: np.ndarray | None = None,
                    poses: Motion | None = None) -> None:
         """Motion of the pane: DOF (N, 70) radians, or ``None`` for the rest pose, and its
-        root motion ``root`` ((N, 6), :mod:`core.skeletons.root`; ``None``: the pelvis
+        root motion ``root`` ((N, 6), :mod:`core.model.root`; ``None``: the pelvis
         stays put), shown while :attr:`root_motion` is on.  ``poses``: the same motion
         with its poses already computed (:func:`motion`, in a worker), used when it is
         of the pane's character; then ``dof`` and ``root`` are not read."""

@@ -16,11 +16,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.model.character import POINT_INDEX
 from core.model.kinematics import forward
 from core.model.skeleton import DIGITS, DOF_INDEX, JOINT_INDEX, N_DOF
-from core.skeletons.root import apply_root, root_transform
+from core.model.root import apply_root, root_transform
 from core.model.transforms import euler_from_matrix
 
 AXES = {"+X": (0, 1), "-X": (0, -1), "+Y": (1, 1), "-Y": (1, -1), "+Z": (2, 1), "-Z": (2, -1)}

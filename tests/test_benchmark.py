@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from core.io.bvh_character import write_clip_bvh
+from core.formats.bvh.convert import write_clip_bvh
 from core.model.characters import get_character
 from core.cli import main
 from core.evaluation.evaluate import evaluate_library

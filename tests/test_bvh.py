@@ -10,8 +10,8 @@ import pytest
 from numpy.testing import assert_allclose
 
 from conftest import sweep_clip
-from core.io import bvh as B
-from core.io.bvh_character import (bvh_from_clip, character_from_bvh, clip_from_bvh,
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import (bvh_from_clip, character_from_bvh, clip_from_bvh,
                                 joint_channels, write_clip_bvh)
 from core.model.characters import get_character
 from core.cli import main

@@ -5,9 +5,9 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from core.io import bvh as B
-from core.io.bvh_character import character_from_bvh, clip_from_bvh
-from core.io.bvh_mapping import find
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import character_from_bvh, clip_from_bvh
+from core.formats.bvh.mapping import find
 from core.model.characters import get_character
 from core.cli import main
 from core.model.clip import load_clip

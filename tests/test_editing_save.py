@@ -67,7 +67,7 @@ def test_save_as_new_word_never_overwrites(small_library):
 
 
 def test_retargeted_and_bvh(tmp_path, joe):
-    from core.io.bvh_character import clip_from_bvh
+    from core.formats.bvh.convert import clip_from_bvh
     from core.model.characters import get_character
     from core.retarget import direct
     doc = open_document(sweep_clip(12))

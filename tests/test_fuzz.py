@@ -24,7 +24,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.capture.cyberglove import CyberGloveParser, encode_record
 from core.capture.dt5 import DataGlove5Parser, encode_packet
 from core.model.character import load_character

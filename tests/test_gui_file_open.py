@@ -13,7 +13,7 @@ from app import file_open, settings
 from app.error_dialog import open_error_boxes
 from conftest import press_later, settle, sweep_clip
 from core.editing import SetKeys
-from core.io.bvh_character import write_clip_bvh
+from core.formats.bvh.convert import write_clip_bvh
 from core.model.characters import get_character
 from core.model.skeleton import dof
 

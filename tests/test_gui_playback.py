@@ -18,7 +18,7 @@ from app.native_view import NativeInteractor, grab_window
 from app.viewport import BACKGROUND
 from core.model.character import POINT_INDEX
 from core.model.kinematics import forward
-from core.skeletons.root import apply_root
+from core.model.root import apply_root
 
 from conftest import sweep_clip
 

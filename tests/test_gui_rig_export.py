@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from core.cli import main
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.io.resources import library_dir
 
 from conftest import THIRD_PARTY_BVH

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.cli import classify, main
 from core.model.clip import load_clip
 from core.errors import FormatError

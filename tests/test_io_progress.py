@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from core.errors import Cancelled, FormatError
-from core.io import bvh as B
-from core.io.bvh_character import clip_from_bvh, write_clip_bvh
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import clip_from_bvh, write_clip_bvh
 from core.io.progress import EVERY
 from core.model.characters import get_character
 from core.model.library import load_library, write_library

@@ -5,7 +5,7 @@ import json
 import numpy as np
 import pytest
 
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.model.characters import get_character
 from core.cli import main
 from skeleton_generator import SPECS, build

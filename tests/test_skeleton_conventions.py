@@ -8,14 +8,14 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from core.io import bvh as B
-from core.io.bvh_character import clip_from_bvh
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import clip_from_bvh
 from core.model.character import POINT_INDEX
 from core.model.characters import bundled_names, get_character
 from core.model.kinematics import forward
 from core.retarget import retarget
 from core.model.skeleton import JOINT_INDEX
-from core.skeletons.root import apply_root
+from core.model.root import apply_root
 from skeleton_generator import SPECS, _axes, build
 
 SIGN = "HUMAN"                # the two index fingertips touch on frames 16..22

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from core.io import bvh as B
+from core.formats.bvh import reader as B
 from core.errors import FormatError
 from core.skeletons.conventions import REQUIRED, by_names, load_tables
 from core.skeletons.model import detect_mapping, read_mapping_file
@@ -162,7 +162,7 @@ def test_no_head_is_named(tmp_path):
 
 
 def test_a_degenerate_skeleton_is_a_one_line_error():
-    from core.io.bvh_character import clip_from_bvh
+    from core.formats.bvh.convert import clip_from_bvh
     from core.model.characters import get_character
     from skeleton_generator import SPECS, build
     b, _, _ = build(SPECS[0], get_character("Joe"), np.zeros((2, 70)))

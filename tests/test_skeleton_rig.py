@@ -4,8 +4,8 @@ import bvhio
 import numpy as np
 import pytest
 
-from core.io import bvh as B
-from core.io.bvh_character import character_from_bvh, clip_from_bvh, write_clip_bvh
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import character_from_bvh, clip_from_bvh, write_clip_bvh
 from core.model.characters import get_character
 from core.cli import main
 from core.model.clip import load_clip
@@ -14,7 +14,7 @@ from core.retarget import retarget
 from core.model.skeleton import DOFS, JOINT_INDEX
 from core.skeletons.model import import_skeleton
 from core.skeletons.rig import bvh_on_rig, write_on_rig
-from core.skeletons.root import apply_root, carry_root, hip_height
+from core.model.root import apply_root, carry_root, hip_height
 from skeleton_generator import SPECS, build
 
 SPEC = {s.name: s for s in SPECS}

@@ -8,7 +8,7 @@ import sys
 import threading
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 
-from ..model.characters import get_character
+from ..formats import load_character as get_character
 from ..model.library import load_library
 from .tasks import CHUNK, plan, run_task, write_index
 

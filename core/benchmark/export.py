@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import write_json_atomic, write_text_atomic
-from ..io.bvh_character import write_clip_bvh
+from ..formats.bvh.convert import write_clip_bvh
 from ..model.character import POINT_NAMES
 from ..model.characters import get_character
 from ..model.clip import Clip

@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from ..io.bvh_character import clip_from_bvh
+from ..formats.bvh.convert import clip_from_bvh
 from ..model.character import load_character
 from ..model.clip import load_clip
 from ..errors import FormatError, SignRetargetError

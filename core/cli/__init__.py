@@ -16,6 +16,7 @@ import sys
 import traceback
 from pathlib import Path
 
+from .. import formats  # noqa: F401  (installs the format registry behind get_character)
 from ..errors import SignRetargetError
 
 PROG = "signretarget"

@@ -4,9 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .. import formats
 from ..errors import FormatError
-
-KINDS = {".sgclip": "clip", ".bvh": "bvh"}
 
 
 def register(sub):
@@ -46,11 +45,8 @@ def register(sub):
 
 
 def _kind(path: Path) -> str:
-    k = KINDS.get(path.suffix.lower())
-    if k is None:
-        raise FormatError(f"unknown file type {path.suffix or '(none)'!r}; expected "
-                          f"{' or '.join(KINDS)}", path)
-    return k
+    """The name of the format of ``path`` among those read and written as motion."""
+    return formats.format_for(path, "save_motion").name
 
 
 def _reference(spec: str, ch) -> str:
@@ -67,7 +63,7 @@ def _write(path: Path, fn) -> None:
 
 def _rig(layout, charref, default):
     """The BVH rig a clip is written on, or None for our own layout."""
-    is_bvh = isinstance(charref, str) and charref.lower().endswith(".bvh")
+    is_bvh = isinstance(charref, str) and formats.rig_format(charref) is not None
     if layout == "rig" and not is_bvh and default is None:
         raise FormatError("--layout rig needs a character that is a BVH file (--character RIG.bvh)",
                           charref)
@@ -77,9 +73,8 @@ def _rig(layout, charref, default):
 
 
 def _write_rig(dst, clip, ch, rig, units) -> int:
-    from ..skeletons.rig import write_on_rig
     notes = []
-    _write(dst, lambda: notes.extend(write_on_rig(dst, clip, ch, rig, units)))
+    _write(dst, lambda: notes.extend(formats.save_motion(dst, clip, ch, rig=rig, units=units)))
     print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on the skeleton of {rig}")
     for n in notes:
         print(f"note: {n}")
@@ -87,9 +82,7 @@ def _write_rig(dst, clip, ch, rig, units) -> int:
 
 
 def run(args):
-    from ..io.bvh_character import clip_from_bvh, write_clip_bvh
-    from ..model.characters import get_character
-    from ..model.clip import load_clip
+    get_character = formats.load_character
     src, dst = Path(args.input), Path(args.output)
     kin, kout = _kind(src), _kind(dst)
     if kin == kout == "clip":
@@ -100,7 +93,7 @@ def run(args):
     if kin == "clip" and args.save_character:
         raise FormatError("--save-character needs a BVH input", src)
     if kin == "clip":
-        clip = load_clip(src)
+        clip = formats.load_motion(src).clip
         ch = get_character(args.character or clip.character)
         out_units = units or "m"
         if args.character:
@@ -108,39 +101,42 @@ def run(args):
         rig = _rig(args.layout, args.character or clip.character, None)
         if rig is not None:
             return _write_rig(dst, clip, ch, rig, units)
-        _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=out_units,
-                                           header=not args.no_header))
+        _write(dst, lambda: formats.save_motion(dst, clip, ch, units=out_units,
+                                                header=not args.no_header))
         print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
               f"lengths in {out_units} ({'--units' if units else 'default'})")
         return 0
-    clip, ch, rep = clip_from_bvh(src, units=units, mapping=args.mapping)
+    clip, ch, rep = formats.load_motion(src, units=units, mapping=args.mapping)
+    if ch is None:   # a motion file that names its character (not a BVH take)
+        ch = get_character(clip.character)
     if args.character:
         clip.character = _reference(args.character, get_character(args.character))
-    print(f"read {src}: {rep['skeleton']} skeleton, {rep['frames']} frames at {rep['fps']:g} fps; "
-          f"units {rep['units']} ({rep['units_source']}: {rep['units_reason']})")
-    if rep["skeleton"] != "project":
-        err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
-        print(f"{rep['convention']}: up {rep['axes']['up']}, facing {rep['axes']['forward']}; "
-              f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
-              f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
-        for note in rep.get("notes", []):
-            print(f"note: {note}")
-        if rep.get("root_motion"):
-            r = rep["root_motion"]
-            print(f"root motion kept: up to {r['max_translation_m']:.3f} m and "
-                  f"{r['max_rotation_deg']:.1f} deg")
+    if rep is not None:
+        print(f"read {src}: {rep['skeleton']} skeleton, {rep['frames']} frames at {rep['fps']:g} fps; "
+              f"units {rep['units']} ({rep['units_source']}: {rep['units_reason']})")
+        if rep["skeleton"] != "project":
+            err = ", ".join(f"{g} max {v['max'] * 100:.1f} cm" for g, v in rep["position_error_m"].items())
+            print(f"{rep['convention']}: up {rep['axes']['up']}, facing {rep['axes']['forward']}; "
+                  f"mapped {len(rep['mapped'])} joints; dropped up to {rep['max_dropped_deg']:.1f} deg, "
+                  f"clamped up to {rep['max_clamped_deg']:.1f} deg; distance to the BVH: {err}")
+            for note in rep.get("notes", []):
+                print(f"note: {note}")
+            if rep.get("root_motion"):
+                r = rep["root_motion"]
+                print(f"root motion kept: up to {r['max_translation_m']:.3f} m and "
+                      f"{r['max_rotation_deg']:.1f} deg")
     cp = Path(args.save_character) if args.save_character else None
     new_cp = cp is not None and not cp.exists()
     if cp is not None:
         _write(cp, lambda: ch.save(cp))
     try:
         if kout == "clip":
-            _write(dst, lambda: clip.save(dst))
+            _write(dst, lambda: formats.save_motion(dst, clip, ch))
         elif args.layout == "rig":
             _write_rig(dst, clip, ch, src, units)
         else:
-            _write(dst, lambda: write_clip_bvh(dst, clip, ch, units=units or "m",
-                                               header=not args.no_header))
+            _write(dst, lambda: formats.save_motion(dst, clip, ch, units=units or "m",
+                                                    header=not args.no_header))
     except FormatError:
         if new_cp:  # leave nothing behind
             cp.unlink(missing_ok=True)

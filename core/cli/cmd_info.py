@@ -31,39 +31,40 @@ def register(sub):
 def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
     from ..model.clip import read_json, Clip
     from ..model.character import Character
-    from ..model.library import load_library
+    from .. import formats
     p = Path(path)
     if not p.exists():
         raise FormatError("no such file or folder", p)
-    if p.is_dir() or p.name == "library.json":
-        lib = load_library(p)
+    fmt = formats.find_format(p)
+    if fmt is not None and fmt.load_library is not None:
+        lib = fmt.load_library(p)
         return {"kind": "library", "path": str(lib.folder), "name": lib.name,
                 "character": lib.character, "words": len(lib.entries),
                 "contact_classes": sorted({e.contact_class for e in lib.entries}),
                 "provenance": lib.provenance}
-    if p.suffix.lower() == ".bvh":
+    if fmt is not None and fmt.name == "bvh":
         return _describe_bvh(p, None if units == "auto" else units, mapping, write_mapping)
     if mapping or write_mapping:
         raise FormatError("--mapping and --write-mapping apply to BVH files only", p)
     d = read_json(p, "file")
-    fmt = d.get("format") if isinstance(d, dict) else None
-    if fmt == "signretarget-clip":
+    tag = d.get("format") if isinstance(d, dict) else None
+    if tag == "signretarget-clip":
         c = Clip.from_dict(d, p)
         return {"kind": "clip", "path": str(p), "gloss": c.gloss, "meaning": c.meaning,
                 "contact_class": c.contact_class, "character": c.character,
                 "frames": c.n_frames, "fps": c.fps, "duration_s": round(c.duration, 3),
                 "provenance": c.provenance}
-    if fmt == "signretarget-character":
+    if tag == "signretarget-character":
         c = Character.from_dict(d, p)
         return {"kind": "character", "path": str(p), "name": c.name,
                 "description": c.description, "measures": c.key_measures(),
                 "sensitive_points": len(c.point_offset)}
-    raise FormatError(f"unknown file format {fmt!r}", p)
+    raise FormatError(f"unknown file format {tag!r}", p)
 
 
 def _describe_bvh(p, units, mapping, write_mapping) -> dict:
     from ..io.atomic import write_json_atomic
-    from ..io.bvh import read_bvh
+    from ..formats.bvh.reader import read_bvh
     from ..skeletons.describe import describe_skeleton
     from ..skeletons.model import identity_mapping
     b = read_bvh(p)

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
 
 import numpy as np
 
+from .. import formats
 from ..errors import FormatError
 
 
@@ -16,7 +18,11 @@ def register(sub):
         "retarget", help="retarget a clip or BVH file onto a target character",
         description="Retarget IN (a .sgclip clip or a .bvh file) from the source character to "
                     "the target, preserving the key sensitive-point relations (Ge et al. 2005), "
-                    "and write OUT (.sgclip or .bvh).")
+                    "and write OUT (.sgclip or .bvh).",
+        epilog="IN formats:\n" + formats.help_text("load_motion") + "\nOUT formats:\n"
+               + formats.help_text("save_motion") + "\ncharacter formats (--source, --target):\n"
+               + formats.help_text("load_character"),
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("input", metavar="IN")
     p.add_argument("--target", required=True, metavar="NAME|FILE",
                    help="bundled character name, character file or BVH skeleton")
@@ -38,35 +44,6 @@ def register(sub):
                         "tree, offsets, channel orders, unit, rest pose; the default when "
                         "--target is a .bvh file), 'project' on our 40-joint skeleton")
     p.set_defaults(func=run)
-
-
-def load_motion(path, units="auto", mapping=None):
-    """A clip from .sgclip or .bvh, and the character it was recorded on (or None)."""
-    p = Path(path)
-    if p.suffix.lower() == ".bvh":
-        from ..io.bvh_character import clip_from_bvh
-        clip, character, report = clip_from_bvh(p, units=None if units == "auto" else units,
-                                                mapping=mapping)
-        return clip, character
-    from ..model.clip import load_clip
-    return load_clip(p), None
-
-
-def save_motion(clip, character, path, rig=None, units=None):
-    """Write ``clip``: .sgclip, or BVH on our skeleton, or on ``rig`` (a BVH path) when given.
-    Returns notes on what the output could not hold."""
-    p = Path(path)
-    if p.suffix.lower() == ".bvh" and rig is not None:
-        from ..skeletons.rig import write_on_rig
-        return write_on_rig(p, clip, character, rig, units)
-    if p.suffix.lower() == ".bvh":
-        from ..io.bvh_character import write_clip_bvh
-        write_clip_bvh(p, clip, character)
-    elif p.suffix.lower() == ".sgclip" or p.name.endswith(".json"):
-        clip.save(p)
-    else:
-        raise FormatError("output must end in .sgclip or .bvh", p)
-    return []
 
 
 def _json_safe(x):
@@ -114,22 +91,22 @@ def summary(result) -> dict:
 
 
 def run(args):
-    from ..model.characters import get_character
     from ..retarget import RetargetSettings, retarget
     from ..io.atomic import write_json_atomic
-    clip, own = load_motion(args.input, args.units, args.mapping)
+    clip, own, _ = formats.load_motion(args.input, args.units, args.mapping)
     units = None if args.units == "auto" else args.units
-    source = get_character(args.source, units) if args.source else (own or get_character(clip.character or "Joe"))
-    target = get_character(args.target, units)
+    source = (formats.load_character(args.source, units) if args.source
+              else (own or formats.load_character(clip.character or "Joe")))
+    target = formats.load_character(args.target, units)
     out = Path(args.output)
-    if out.suffix.lower() not in (".sgclip", ".bvh"):
-        raise FormatError("output must end in .sgclip or .bvh", out)
+    if out.suffix.lower() not in formats.suffixes("save_motion"):
+        raise FormatError(f"output must end in {' or '.join(formats.suffixes('save_motion'))}", out)
     settings = RetargetSettings(method=args.method, smooth=not args.independent)
-    res = retarget(clip, source, target, settings)   # keeps clip.root, scaled (core.skeletons.root)
+    res = retarget(clip, source, target, settings)   # keeps clip.root, scaled (core.model.root)
     if getattr(target, "source", "") != "bundled" and Path(args.target).is_file():
         res.clip.character = str(Path(args.target).resolve())   # a file: get_character rebuilds it
     rig = _rig(args, out)
-    notes = save_motion(res.clip, target, out, rig, units)
+    notes = formats.save_motion(out, res.clip, target, rig=rig, units=units if rig else None)
     if args.report:
         write_json_atomic(args.report, report_dict(res), indent=None)
     s = summary(res)
@@ -154,8 +131,8 @@ def run(args):
 
 def _rig(args, out):
     """The target BVH whose own skeleton the output is written on, or None."""
-    is_bvh = str(args.target).lower().endswith(".bvh")
-    layout = args.layout or ("rig" if is_bvh else "project")
-    if layout == "rig" and not is_bvh:
+    rig = formats.rig_format(args.target)
+    layout = args.layout or ("rig" if rig else "project")
+    if layout == "rig" and not rig:
         raise FormatError("--layout rig needs a .bvh --target (the rig to write on)", args.target)
-    return args.target if layout == "rig" and out.suffix.lower() == ".bvh" else None
+    return args.target if layout == "rig" and formats.find_format(out, "save_motion") is rig else None

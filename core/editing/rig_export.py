@@ -2,7 +2,7 @@
 ``signretarget retarget IN --target RIG.bvh -o OUT.bvh --layout rig`` does.
 
 The rig's BVH gives the character the word is retargeted onto
-(:func:`core.io.bvh_character.character_from_bvh`); the result is written on the
+(:func:`core.formats.bvh.convert.character_from_bvh`); the result is written on the
 rig's own skeleton -- its joint names, tree, offsets, channel orders, unit and
 axes -- by :func:`core.skeletons.rig.write_on_rig` (atomic).
 """
@@ -16,7 +16,7 @@ from .save import BVH, with_extension
 
 def rig_character(rig, units=None):
     """The character built from the rig's BVH (path), the one the word is retargeted onto."""
-    from ..io.bvh_character import character_from_bvh
+    from ..formats.bvh.convert import character_from_bvh
     return character_from_bvh(rig, units=units)
 
 

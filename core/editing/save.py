@@ -1,7 +1,7 @@
 """Saving a document: the clip file, its library entry, the retargeted version, BVH.
 
 Every write is atomic (through :meth:`core.model.clip.Clip.save`,
-:func:`core.io.atomic.write_json_atomic` and :func:`core.io.bvh.write_bvh`): a
+:func:`core.io.atomic.write_json_atomic` and :func:`core.formats.bvh.reader.write_bvh`): a
 failure leaves the previous file as it was.  A save marks the document clean.
 """
 
@@ -106,7 +106,7 @@ def retargeted_name(doc, target_name: str) -> str:
 
 def export_bvh(clip: Clip, character, path, units: str = "m") -> Path:
     """Write ``clip`` on ``character`` as BVH (``.bvh`` added when missing)."""
-    from ..io.bvh_character import write_clip_bvh
+    from ..formats.bvh.convert import write_clip_bvh
     target = with_extension(path, BVH)
     write_clip_bvh(target, clip, character, units=units)
     return target

@@ -1,7 +1,7 @@
 """Progress reports of the readers (Qt-free).
 
-A reader that can take long (:func:`core.io.bvh.read_bvh`,
-:func:`core.io.bvh_character.clip_from_bvh`, :func:`core.model.library.load_library`)
+A reader that can take long (:func:`core.formats.bvh.reader.read_bvh`,
+:func:`core.formats.bvh.convert.clip_from_bvh`, :func:`core.model.library.load_library`)
 takes an optional ``progress`` callable, called now and then with the fraction done
 (a float from 0 to 1, never decreasing).  Whatever it raises propagates out of the
 reader, which keeps nothing: raising :class:`core.errors.Cancelled` there is how a

@@ -1,4 +1,5 @@
-"""Finding characters by name or file: the bundled six, character files, BVH skeletons."""
+"""Finding characters by name or file: the bundled six and character files (other files,
+such as BVH skeletons, through the format registry :mod:`core.formats`)."""
 
 from __future__ import annotations
 
@@ -26,8 +27,21 @@ def _bundled(name: str) -> Character:
     return c
 
 
+#: reads a character file other than our own JSON (a BVH skeleton, ...): set by
+#: :mod:`core.formats` to its registry's dispatch, so the model never imports a reader
+_file_reader = None
+
+
+def set_file_reader(reader) -> None:
+    """Let ``reader(path, units)`` read character files (:mod:`core.formats` does, on import)."""
+    global _file_reader
+    _file_reader = reader
+
+
 def get_character(spec, units: str | None = None) -> Character:
-    """A character from a bundled name (case-insensitive), a character file or a BVH file.
+    """A character from a bundled name (case-insensitive), a character file or (through
+    :func:`core.formats.load_character`) any other file the format registry reads, e.g. a
+    BVH skeleton.
 
     Bundled characters are cached; callers must not modify them in place
     (use ``Character.copy``).
@@ -38,11 +52,14 @@ def get_character(spec, units: str | None = None) -> Character:
     for n in bundled_names():
         if n.lower() == s.lower():
             return _bundled(n)
-    p = Path(s)
-    if p.suffix.lower() == ".bvh":
-        from ..io.bvh_character import character_from_bvh
-        return character_from_bvh(p, units=units)
+    if _file_reader is not None:
+        return _file_reader(Path(s), units)
+    return load_file(Path(s))
+
+
+def load_file(p: Path) -> Character:
+    """A character from our own character file (``.character.json``)."""
     if p.exists():
         return load_character(p)
-    raise FormatError(f"no bundled character named {s!r} and no such file "
+    raise FormatError(f"no bundled character named {str(p)!r} and no such file "
                       f"(bundled: {', '.join(bundled_names())})")

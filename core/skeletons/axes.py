@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io import bvh as B
+from ..formats.bvh import reader as B
 
 SNAP_DEG = 20.0
 AXIS = ("X", "Y", "Z")
@@ -68,7 +68,7 @@ def detect_axes(up_vec, left_vec) -> Axes:
 def stature(rest: np.ndarray, ends: np.ndarray, root: int = 0) -> tuple:
     """(estimated standing height, how) from rest points already in our axes (Y up).
 
-    The rule of :meth:`core.io.bvh.Bvh.stature`, applied along the detected up axis.
+    The rule of :meth:`core.formats.bvh.reader.Bvh.stature`, applied along the detected up axis.
     """
     y = np.concatenate([rest[:, 1], ends[:, 1]]) if ends.size else rest[:, 1]
     top, low, r = float(y.max()), float(y.min()), float(rest[root, 1])
@@ -78,7 +78,7 @@ def stature(rest: np.ndarray, ends: np.ndarray, root: int = 0) -> tuple:
 
 
 def resolve_units(bvh: B.Bvh, units, rest, ends, root) -> tuple:
-    """(unit, metres per unit, source, reason) as :func:`core.io.bvh.resolve_units`, with the
+    """(unit, metres per unit, source, reason) as :func:`core.formats.bvh.reader.resolve_units`, with the
     height measured along the detected up axis."""
     if units not in (None, "auto") or (bvh.header or {}).get("units") in B.UNITS:
         return B.resolve_units(bvh, units)

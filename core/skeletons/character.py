@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io import bvh as B
+from ..formats.bvh import reader as B
 from ..errors import FormatError
 from ..model.character import POINT_INDEX, Character
 from ..model.character_builder import FINGER_Z, Measures, build_character

@@ -3,7 +3,7 @@ rest pose and where the imported character's sensitive points come from."""
 
 from __future__ import annotations
 
-from ..io import bvh as B
+from ..formats.bvh import reader as B
 from ..model.skeleton import DIGITS
 from .axes import stature
 from .model import claims_project, import_skeleton, mapping_report

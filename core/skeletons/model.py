@@ -1,7 +1,7 @@
 """The import model: any BVH hierarchy as it is, a mapping onto our joints, axes and units.
 
 :func:`import_skeleton` reads nothing new from the file: it takes the raw
-:class:`core.io.bvh.Bvh` (every joint, its own offsets and channels), finds the
+:class:`core.formats.bvh.reader.Bvh` (every joint, its own offsets and channels), finds the
 mapping (:func:`detect_mapping`: our own layout, else the name tables, else the
 tree's structure, then an optional mapping file on top), the axes and the unit,
 and keeps the rest pose in our axes and metres.  Joints the mapping does not
@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io import bvh as B
+from ..formats.bvh import reader as B
 from ..errors import FormatError
 from ..model.skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
 from .axes import Axes, detect_axes, resolve_units
@@ -36,7 +36,7 @@ class ImportSkeleton:
     mapping : the :class:`~core.skeletons.conventions.Mapping` used
     idx : role -> joint index in ``bvh.joints``
     axes : file -> our axes
-    unit, scale, units_source, units_reason : as :func:`core.io.bvh.resolve_units`
+    unit, scale, units_source, units_reason : as :func:`core.formats.bvh.reader.resolve_units`
     rest : (J, 3) rest joint positions, metres, our axes
     """
 

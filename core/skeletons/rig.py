@@ -3,7 +3,7 @@ unit, axes and rest pose.
 
 The rig is read as an :class:`~core.skeletons.model.ImportSkeleton` (the same
 mapping and alignments as for import), and the clip is played on the character
-built from the rig (:func:`core.io.bvh_character.character_from_bvh`, the one a
+built from the rig (:func:`core.formats.bvh.convert.character_from_bvh`, the one a
 retarget onto ``--target RIG.bvh`` solves on).  Each mapped rig joint gets the
 world rotation of its project joint times the inverse of the rest alignment
 (``W_b = G_j A_j^T``, the inverse of the import's ``G_j = W_b A_j``); every
@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..io import bvh as B
+from ..formats.bvh import reader as B
 from ..model.kinematics import forward
 from ..model.skeleton import JOINT_INDEX
 from ..model.transforms import euler_from_matrix
 from .align import alignments
 from .model import import_skeleton
-from .root import root_transform
+from ..model.root import root_transform
 
 
 def _world_rotations(clip, character, sk):
@@ -59,13 +59,13 @@ def _rotation_channels(joint, L, notes):
 
 
 def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
-    """(:class:`~core.io.bvh.Bvh` of ``clip`` on the rig's own skeleton, notes).
+    """(:class:`~core.formats.bvh.reader.Bvh` of ``clip`` on the rig's own skeleton, notes).
 
     Parameters
     ----------
     clip : the motion (radians; ``clip.root`` optional)
     character : the character the clip is on, built from the rig
-    rig : path of the rig's BVH file, or its :class:`~core.io.bvh.Bvh`
+    rig : path of the rig's BVH file, or its :class:`~core.formats.bvh.reader.Bvh`
     units, mapping : as for import (the rig's unit, a mapping file or dict)
     """
     bvh = rig if isinstance(rig, B.Bvh) else B.read_bvh(rig)

@@ -8,9 +8,9 @@ fallback, mapping files -- lives in :mod:`core.skeletons`; tables in
 
 from __future__ import annotations
 
-from ..model.skeleton import JOINT_NAMES
-from ..skeletons.conventions import by_names
-from ..skeletons.names import strip_namespace
+from ...model.skeleton import JOINT_NAMES
+from ...skeletons.conventions import by_names
+from ...skeletons.names import strip_namespace
 
 
 def bare(name: str) -> str:

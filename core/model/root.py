@@ -21,7 +21,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.transforms import matrix_from_rotvec, rotvec_from_matrix
+from .characters import get_character
+from .transforms import matrix_from_rotvec, rotvec_from_matrix
 
 #: below this (metres / radians) on every frame the root is "not moving" and stored as None
 STILL = 1e-9
@@ -75,7 +76,6 @@ def carry_root(clip, source_clip, source, target):
     root = getattr(source_clip, "root", None)
     if root is None or clip.n_frames != root.shape[0]:
         return clip
-    from ..model.characters import get_character
     hs, ht = (hip_height(c if hasattr(c, "offsets") else get_character(c)) if c is not None else 0.0
               for c in (source, target))
     k = ht / hs if hs > 1e-6 and ht > 1e-6 else 1.0

@@ -5,8 +5,8 @@ like the file (joints with names, parents, offsets, channel lists and end
 sites; a frames array of raw channel values; the frame time) and the functions
 on it (parse, format, world forward kinematics, unit inference, description).
 What the joints *mean* -- the joint-name mappings, building a character,
-converting motion to the project's 70 DOF -- lives in :mod:`core.io.bvh_mapping`
-and :mod:`core.io.bvh_character`.
+converting motion to the project's 70 DOF -- lives in :mod:`core.formats.bvh.mapping`
+and :mod:`core.formats.bvh.convert`.
 
 Conventions (see ``docs/bvh.md``):
 
@@ -33,11 +33,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import io
-from .atomic import write_text_atomic
-from .progress import EVERY, report
-from ..errors import FormatError
-from ..model.transforms import matrix_from_axis_index
+from ... import io
+from ...io.atomic import write_text_atomic
+from ...io.progress import EVERY, report
+from ...errors import FormatError
+from ...model.transforms import matrix_from_axis_index
 
 ROTATION_CHANNELS = {"Xrotation": 0, "Yrotation": 1, "Zrotation": 2}
 POSITION_CHANNELS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
@@ -70,7 +70,7 @@ _COUNT = re.compile(r"[0-9]{1,15}")   # ASCII digits only: 'Frames: ²' is refus
 _NONFINITE = re.compile(r"[-+]?(?:nan|inf|infinity)", re.IGNORECASE)
 _NUMBER = re.compile(r"[-+]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][-+]?[0-9]{1,4})?")
 
-#: Fields of our header (written by core.io.bvh_character.bvh_from_clip)
+#: Fields of our header (written by core.formats.bvh.convert.bvh_from_clip)
 HEADER_SCHEMA = {
     "type": "object",
     "properties": {
@@ -264,7 +264,7 @@ class Bvh:
 
     def describe(self, units: str | None = None) -> dict:
         """What ``signretarget info`` prints for a BVH file."""
-        from .bvh_mapping import skeleton_kind
+        from .mapping import skeleton_kind
         unit, scale, source, why = resolve_units(self, units)
         kind = skeleton_kind(self.names)
         out = {
@@ -471,7 +471,7 @@ def _header(lines: _Lines, ln: int):
         raise lines.error("signretarget header must be a JSON object", ln)
     io.check(header, HEADER_SCHEMA, lines.path, "signretarget header", ln)
     if "character" in header and lines.path:
-        from ..model.clip import character_reference
+        from ...model.clip import character_reference
         try:
             header["character"] = character_reference(header["character"], lines.path,
                                                       "signretarget header")

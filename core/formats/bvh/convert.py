@@ -23,20 +23,21 @@ from pathlib import Path
 
 import numpy as np
 
-from . import bvh as B
-from ..model.character import POINT_INDEX, Character
-from ..model.character_builder import build_character
-from ..model.clip import Clip
-from ..errors import FormatError
-from .progress import part, report as report_progress
-from ..model.kinematics import forward
-from ..model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
-from ..skeletons.align import tip_point
-from ..skeletons.character import measures, refresh_measures, third_party_character
-from ..skeletons.model import claims_project, import_skeleton
-from ..skeletons.root import root_from_world, root_summary, root_transform
-from ..skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
-from ..model.transforms import euler_from_matrix
+from . import reader as B
+from ...model.character import POINT_INDEX, Character
+from ...model.character_builder import build_character
+from ...model.characters import bundled_names, get_character
+from ...model.clip import Clip
+from ...errors import FormatError
+from ...io.progress import part, report as report_progress
+from ...model.kinematics import forward
+from ...model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
+from ...skeletons.align import tip_point
+from ...skeletons.character import measures, refresh_measures, third_party_character
+from ...skeletons.model import claims_project, import_skeleton
+from ...model.root import root_from_world, root_summary, root_transform
+from ...skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
+from ...model.transforms import euler_from_matrix
 
 ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Xrotation", "Yrotation", "Zrotation")
 
@@ -53,7 +54,7 @@ def joint_channels(joint: str) -> tuple:
 # =============================================================================
 def bvh_from_clip(clip: Clip, character: Character, units: str = "m",
                   header: bool = True) -> B.Bvh:
-    """A clip on ``character`` as a :class:`~core.io.bvh.Bvh` on the project skeleton.
+    """A clip on ``character`` as a :class:`~core.formats.bvh.reader.Bvh` on the project skeleton.
 
     The root OFFSET is zero and its position channels hold the character's
     root position, so readers that add and readers that replace the root
@@ -96,7 +97,7 @@ def bvh_from_clip(clip: Clip, character: Character, units: str = "m",
 
 def _root_columns(clip: Clip, character: Character, k: float) -> tuple:
     """Root position (file units) and X-Y-Z rotation (degrees) columns: the character's root
-    offset plus the clip's root motion (:mod:`core.skeletons.root`), else the offset alone."""
+    offset plus the clip's root motion (:mod:`core.model.root`), else the offset alone."""
     n = clip.n_frames
     R, t = root_transform(clip.root, n)
     pos = (character.offsets[0] + t) * k
@@ -115,7 +116,7 @@ def write_clip_bvh(path, clip: Clip, character: Character, units: str = "m",
 # =============================================================================
 def _open(src, units, mapping=None, progress=None):
     """(bvh, import skeleton or None for our own layout, unit, scale, source, reason);
-    ``progress``: of reading the file (see :func:`core.io.bvh.read_bvh`)."""
+    ``progress``: of reading the file (see :func:`core.formats.bvh.reader.read_bvh`)."""
     bvh = src if isinstance(src, B.Bvh) else B.read_bvh(src, progress)
     if not bvh.joints:
         raise FormatError("BVH file has no joints", bvh.path, 1)
@@ -153,8 +154,8 @@ def character_from_bvh(src, units: str | None = None, name: str | None = None,
 
     Parameters
     ----------
-    src : path of a BVH file, or a :class:`~core.io.bvh.Bvh`
-    units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer (see :func:`core.io.bvh.resolve_units`)
+    src : path of a BVH file, or a :class:`~core.formats.bvh.reader.Bvh`
+    units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer (see :func:`core.formats.bvh.reader.resolve_units`)
     name : character name (default: the file's stem)
 
     Measures taken from the rest pose (metres): shoulder width (between the
@@ -184,7 +185,6 @@ def _project_character(bvh, scale, nm):
     offsets[0] = trans * scale
     cname = hdr.get("character")
     if isinstance(cname, str) and cname:
-        from ..model.characters import bundled_names, get_character
         if cname in bundled_names():
             ch = get_character(cname)
             if np.allclose(ch.offsets, offsets, atol=1e-6):
@@ -251,7 +251,7 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
 
     Parameters
     ----------
-    src : path of a BVH file, or a :class:`~core.io.bvh.Bvh`
+    src : path of a BVH file, or a :class:`~core.formats.bvh.reader.Bvh`
     units : ``m``, ``cm``, ``mm``, ``inch`` or None to infer
     character : the character the motion is solved on; default
         :func:`character_from_bvh` of the same file
@@ -265,7 +265,7 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     Returns
     -------
     (clip, character, report) : the clip (DOF in radians; ``clip.root`` the
-        pelvis motion, see :mod:`core.skeletons.root`), the character it was
+        pelvis motion, see :mod:`core.model.root`), the character it was
         solved on, and a dict saying which unit was used and why, how joints were
         mapped, the axes found, how much rotation was dropped (a joint lacks the
         axis) and clamped (joint limits), in degrees, and the distance in metres
