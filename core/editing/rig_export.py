@@ -16,8 +16,8 @@ from .save import BVH, with_extension
 
 def rig_character(rig, units=None):
     """The character built from the rig's BVH (path), the one the word is retargeted onto."""
-    from ..formats.bvh.convert import character_from_bvh
-    return character_from_bvh(rig, units=units)
+    from .. import formats
+    return formats.load_character(rig, units)
 
 
 def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, units=None):

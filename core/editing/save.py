@@ -106,7 +106,7 @@ def retargeted_name(doc, target_name: str) -> str:
 
 def export_bvh(clip: Clip, character, path, units: str = "m") -> Path:
     """Write ``clip`` on ``character`` as BVH (``.bvh`` added when missing)."""
-    from ..formats.bvh.convert import write_clip_bvh
+    from .. import formats
     target = with_extension(path, BVH)
-    write_clip_bvh(target, clip, character, units=units)
+    formats.save_motion(target, clip, character, units=units)
     return target
