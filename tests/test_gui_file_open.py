@@ -13,6 +13,8 @@ from app import file_open, settings
 from app.error_dialog import open_error_boxes
 from conftest import press_later, settle, sweep_clip
 from core.editing import SetKeys
+from core.formats import library as library_format
+from core.formats.bvh import convert as bvh_convert
 from core.formats.bvh.convert import write_clip_bvh
 from core.model.characters import get_character
 from core.model.skeleton import dof
@@ -20,17 +22,20 @@ from core.model.skeleton import dof
 pytestmark = pytest.mark.gui
 EL = dof("r_elbow_flexion")
 HOLD_S = 60.0      # a gate never holds a worker longer than this
+#: where File > Open's readers are looked up when called (the format registry's modules)
+READERS = {"clip_from_bvh": bvh_convert, "load_library": library_format}
 
 
 class FileGate:
-    """Holds a reader of :mod:`app.file_open` (``clip_from_bvh`` or ``load_library``) in its
-    worker once it has reported ``at`` of its progress, reporting on while it waits (so a
+    """Holds a reader that File > Open calls through :mod:`core.formats` (``clip_from_bvh``
+    or ``load_library``) in its worker once it has reported ``at`` of its progress, reporting on while it waits (so a
     cancel stops it there); records the reading thread and how the reader ended."""
 
     def __init__(self, monkeypatch, name="clip_from_bvh", at=0.3):
         self.open, self.held, self.ended = threading.Event(), threading.Event(), threading.Event()
         self.thread = self.outcome = None
-        real = getattr(file_open, name)
+        module = READERS[name]
+        real = getattr(module, name)
 
         def gated(*args, progress=None, **kwargs):
             self.thread = threading.current_thread()
@@ -53,7 +58,7 @@ class FileGate:
                 return result
             finally:
                 self.ended.set()
-        monkeypatch.setattr(file_open, name, gated)
+        monkeypatch.setattr(module, name, gated)
 
 
 @pytest.fixture

@@ -15,7 +15,8 @@ def register(sub):
                     "skeleton), or import a BVH file (our layout or any humanoid skeleton: "
                     "Mixamo, MocapBank, Xsens, Rokoko, Perception Neuron, CMU, Unreal, VRM/Unity, "
                     "Rigify, H-Anim, or mapped from its tree) as a clip. "
-                    "The output is written atomically; on any error nothing is written.")
+                    "The output is written atomically; on any error nothing is written.",
+        epilog=f"formats: {formats.help_text('save_motion', '; ')}.")
     p.add_argument("input", metavar="IN", help="input file (.sgclip or .bvh)")
     p.add_argument("output", metavar="OUT", help="output file (.sgclip or .bvh)")
     p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -19,10 +18,9 @@ def register(sub):
         description="Retarget IN (a .sgclip clip or a .bvh file) from the source character to "
                     "the target, preserving the key sensitive-point relations (Ge et al. 2005), "
                     "and write OUT (.sgclip or .bvh).",
-        epilog="IN formats:\n" + formats.help_text("load_motion") + "\nOUT formats:\n"
-               + formats.help_text("save_motion") + "\ncharacter formats (--source, --target):\n"
-               + formats.help_text("load_character"),
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+        epilog=f"IN: {formats.help_text('load_motion', '; ')}. OUT: "
+               f"{formats.help_text('save_motion', '; ')}. --source, --target: a bundled name or "
+               f"{formats.help_text('load_character', '; ')}.")
     p.add_argument("input", metavar="IN")
     p.add_argument("--target", required=True, metavar="NAME|FILE",
                    help="bundled character name, character file or BVH skeleton")

@@ -145,13 +145,14 @@ def file_filter(op: str = "load_motion", all_label: str = "All supported") -> st
     return ";;".join(parts + ["All files (*)"])
 
 
-def help_text(op: str = "load_motion") -> str:
-    """One line per format offering ``op``, for ``--help``: suffixes and label."""
+def help_text(op: str = "load_motion", sep: str = "\n") -> str:
+    """The formats offering ``op``, for ``--help``: suffixes and label, one a line (or
+    joined with ``sep``)."""
     rows = []
     for f in formats(op):
         where = ", ".join(list(f.suffixes) + list(f.filenames) + (["a folder"] if f.folder else []))
-        rows.append(f"  {where}: {f.label}")
-    return "\n".join(rows)
+        rows.append(f"{where} ({f.label})")
+    return sep.join(rows)
 
 
 def _sniff(p: Path, candidates):
