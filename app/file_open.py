@@ -2,13 +2,13 @@
 
 :func:`read_file` is the job the window runs in its opening worker
 (:class:`app.word_open.WordOpener`) for a clip (``.sgclip``), a BVH file or a library
-folder: it reads and validates the file, imports a BVH's motion onto its own
-skeleton, prepares the body of the clip's character and computes the poses of the
-whole clip on it and of its direct copy on the target (the forward kinematics of a
-long motion-capture take costs seconds), reporting the fraction done.  The window
-then shows the result in one step.  :class:`OpenProgress` is the status-bar
-progress bar with its Cancel button, shown only when a read takes longer than
-:data:`SHOW_AFTER_MS`.
+folder, through the format registry :mod:`core.formats`: it reads and validates the
+file, imports a BVH's motion onto its own skeleton, prepares the body of the clip's
+character and computes the poses of the whole clip on it and of its direct copy on the
+target (the forward kinematics of a long motion-capture take costs seconds), reporting
+the fraction done. The window then shows the result in one step. :class:`OpenProgress`
+is the status-bar progress bar with its Cancel button, shown only when a read takes
+longer than :data:`SHOW_AFTER_MS`.
 """
 
 from __future__ import annotations
@@ -39,8 +39,9 @@ READ_SHARE = 0.8
 @dataclass(eq=False)
 class FileRequest:
     """One File > Open request: the ``path``, its ``kind`` (the name of its format in
-    :mod:`core.formats`: ``"library"``, ``"bvh"``, ``"clip"`` ...) and whether the library's first word is to be opened after it
-    (``first_word``)."""
+    :mod:`core.formats`: ``"library"``, ``"bvh"``, ``"clip"`` ...; ``"unknown"``: none reads
+    it, which reading it says) and whether the library's first word is to be opened after
+    it (``first_word``)."""
 
     path: Path
     kind: str

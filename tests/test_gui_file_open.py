@@ -28,8 +28,9 @@ READERS = {"clip_from_bvh": bvh_convert, "load_library": library_format}
 
 class FileGate:
     """Holds a reader that File > Open calls through :mod:`core.formats` (``clip_from_bvh``
-    or ``load_library``) in its worker once it has reported ``at`` of its progress, reporting on while it waits (so a
-    cancel stops it there); records the reading thread and how the reader ended."""
+    or ``load_library``) in its worker once it has reported ``at`` of its progress, reporting
+    on while it waits (so a cancel stops it there); records the reading thread and how the
+    reader ended."""
 
     def __init__(self, monkeypatch, name="clip_from_bvh", at=0.3):
         self.open, self.held, self.ended = threading.Event(), threading.Event(), threading.Event()
