@@ -27,8 +27,8 @@ class App:
     def __init__(self, tmp: Path, argv, env, name):
         self.tmp, self.cmds, self.k, self.name = tmp, tmp / "commands.jsonl", 0, name
         self.cmds.touch()
-        self.proc = subprocess.Popen([sys.executable, "-c", "import sys; from app.main_window import run; "
-                                      "sys.exit(run(sys.argv[1:]))", *argv], env=env,
+        hook = "import sys; sys.path.insert(0, %r); from editing_hook import run; " % str(Path(__file__).parent)
+        self.proc = subprocess.Popen([sys.executable, "-c", hook + "sys.exit(run(sys.argv[1:]))", *argv], env=env,
                                      stdout=subprocess.DEVNULL, stderr=open(tmp / "app.log", "ab"))
 
     def send(self, **cmd):

@@ -27,10 +27,10 @@ from core.editing.save import (export_bvh, retargeted_name, save_clip, save_reta
                                save_to_library)
 from core.model.library import load_library
 from core.retarget import direct
+from core.session import RESULT_INCREMENTAL
 
 from ..batch_job import engine_available
 
-from .test_hook import CommandFile
 from .updater import Base, RetargetUpdater, points_key
 
 AUTOSAVE_MS = int(os.environ.get("SIGNRETARGET_AUTOSAVE_MS", "3000"))
@@ -77,7 +77,7 @@ class EditingController(QObject):
 
     def __init__(self, window):
         super().__init__(window)
-        self.w = window
+        self.w, self.session = window, window.session
         self.doc = None
         self._incoming = None
         self._discard_agreed = False   # Discard answered for a word still being read
@@ -97,7 +97,7 @@ class EditingController(QObject):
         self.curves, self.curves_dock = self._curve_dock()
         self._panels()
         self._update_actions()
-        self.commands = CommandFile.from_env(self)
+        self.session.clip_opened.connect(self._clip_opened)
 
     # ---- menus ---------------------------------------------------------------
     def _build_actions(self) -> dict:
@@ -169,24 +169,22 @@ class EditingController(QObject):
         self.actions["redo"].setText("&Redo " + st.redo_text() if st and st.can_redo() else "&Redo")
         for n in ("save", "save_as", "save_word", "export_bvh", "export_rig"):
             self.actions[n].setEnabled(d is not None)
-        self.actions["save_retargeted"].setEnabled(d is not None and self.w.result is not None)
+        self.actions["save_retargeted"].setEnabled(d is not None and self.session.result is not None)
         if d is not None:
             self.w.setWindowTitle(f"{d.title}[*] - SignRetarget")
             self.w.setWindowModified(d.modified)
 
     # ---- documents ---------------------------------------------------------------
-    def clip_opened(self, clip, source) -> None:
-        """The window shows a new clip: make it the document (called by ``set_clip``)."""
+    def _clip_opened(self, clip) -> None:
+        """The session opened a new clip: make it the document."""
         self._drop_recovery()
         self._discard_agreed = False
         doc, self._incoming = self._incoming, None
         if doc is None:
-            library = ""
-            if clip.path and self.w.library is not None and \
-                    Path(clip.path).parent == Path(self.w.library.folder):
-                library = str(self.w.library.folder)
-            doc = open_document(clip.copy(), source, path=clip.path, library=library)
+            doc = open_document(clip.copy(), self.session.source, path=clip.path,
+                                library=self.session.in_library())
         self.doc = doc
+        self.session.set_document(doc)
         self._forget_base()
         self._points_shown = self._points_key()
         doc.stack.listeners.append(self._on_stack)
@@ -216,8 +214,8 @@ class EditingController(QObject):
 
     def _show_edit(self) -> None:
         """Show the edited motion now and start retargeting it."""
-        w, clip = self.w, self.doc.clip
-        w.clip = clip.copy()
+        w, s, clip = self.w, self.session, self.doc.clip
+        s.edit_clip(clip.copy())     # a snapshot: the workers retarget it while editing goes on
         frame = w.timeline.frame
         resized = clip.n_frames != w.timeline.n_frames or clip.fps != w.timeline.fps
         if resized:
@@ -226,17 +224,17 @@ class EditingController(QObject):
             w.timeline.set_frame(min(frame, clip.n_frames - 1))
             w.timeline.blockSignals(False)
             w.runner.cancel()
-            w.result = None
+            s.clear_result()
         if self._points_key() != self._points_shown:    # sensitive points moved: redraw, retarget with them
             self._points_shown = self._points_key()
             self._forget_base()
-            w.source = self.doc.character
+            s.set_source(self.doc.character)
             w.viewport.set_character("source", self.doc.character)
         w.viewport.set_motion("source", clip.dof, clip.root)
-        if w.target is not None:
-            d = direct(clip, w.target)
+        if s.target is not None:
+            d = direct(clip, s.target)
             w.viewport.set_motion("direct", d.dof, d.root)
-            if w.result is None or w.result.clip.n_frames != clip.n_frames:
+            if s.result is None or s.result.clip.n_frames != clip.n_frames:
                 w.viewport.set_motion("retargeted", d.dof, d.root)
         if not self._retarget_edit() or resized:    # (an incremental result shows the frame again)
             w.viewport.set_frame(w.timeline.frame)
@@ -248,15 +246,15 @@ class EditingController(QObject):
     def _retarget_edit(self) -> bool:
         """Retarget the edit: incrementally from the last retargeting of this clip,
         target and sensitive points (True), else the whole clip once the panes are drawn."""
-        w, b = self.w, self._base
-        if w.target is None or not engine_available():
+        w, s, b = self.w, self.session, self._base
+        if s.target is None or not engine_available():
             return False
-        if b is None or b.target is not w.target or b.key != self._points_key():
+        if b is None or b.target is not s.target or b.key != self._points_key():
             self._retarget.start()      # after the panes have rendered (the render timer runs first)
             return False
         self._retarget.stop()
         w.viewport.hold_render(HOLD_MS)
-        self.updater.submit(b, w.clip)
+        self.updater.submit(b, s.clip)
         return True
 
     def _forget_base(self) -> None:
@@ -270,15 +268,14 @@ class EditingController(QObject):
 
     def _updated(self, job) -> None:
         """An edit's incremental result: the next base; on show if it is the newest."""
-        w = self.w
-        if job.generation != self.updater.generation or job.base.target is not w.target:
+        if job.generation != self.updater.generation or job.base.target is not self.session.target:
             return
         b = job.base
         self._base = Base(job.clip, job.update.result, b.source, b.target, b.key)
         if job.serial == self.updater.serial:
-            w._on_retarget_done(job.update.result)
+            self.session.set_result(job.update.result, RESULT_INCREMENTAL)   # the panes show it
             self.retargeted.emit(job)
-            w.viewport.render_now()         # the edit and its retargeting in one render
+            self.w.viewport.render_now()         # the edit and its retargeting in one render
 
     def _update_failed(self, job, exc) -> None:
         """An incremental update failed: retarget the whole clip instead."""
@@ -289,12 +286,12 @@ class EditingController(QObject):
     def _start_retarget(self) -> None:
         """Retarget the edited clip (with the document's sensitive points) in the
         background; the panes keep the previous result until the new one arrives."""
-        w = self.w
-        if w.clip is None or w.target is None or not engine_available():
+        w, s = self.w, self.session
+        if s.clip is None or s.target is None or not engine_available():
             return
-        w.viewport.set_title("retargeted", f"{w.target.name}: updating...")
+        w.viewport.set_title("retargeted", f"{s.target.name}: updating...")
         w.actions_by_name["cancel"].setEnabled(True)
-        w.runner.start(w.clip, self.doc.character, w.target)
+        w.runner.start(s.clip, self.doc.character, s.target)
 
     # ---- saving ----------------------------------------------------------------------
     def save(self) -> bool:
@@ -320,7 +317,7 @@ class EditingController(QObject):
         """Save into the open library as a new word named ``gloss`` (asked when None)."""
         if self.doc is None:
             return False
-        if self.w.library is None:
+        if self.session.library is None:
             self.w.error_message("Open a library first (File > Open library).")
             return False
         if gloss is None:
@@ -328,7 +325,7 @@ class EditingController(QObject):
                                              text=self.doc.clip.gloss + " 2")
             if not ok or not gloss.strip():
                 return False
-        return self._saving(lambda: save_to_library(self.doc, self.w.library.folder, gloss=gloss.strip()))
+        return self._saving(lambda: save_to_library(self.doc, self.session.library.folder, gloss=gloss.strip()))
 
     def _saving(self, fn) -> bool:
         try:
@@ -338,17 +335,15 @@ class EditingController(QObject):
             return False
         self._drop_recovery()
         if self.doc.library:
-            self.w.library = load_library(self.doc.library)
-            self.w.words.set_library(self.w.library)
-            self.w.browser.set_library(self.w.library)
-        self.w.clip.path = str(path)
+            self.session.set_library(load_library(self.doc.library))   # the browser and word cache follow
+        self.session.set_clip_path(path)
         self._update_actions()
         self.w.statusBar().showMessage(f"Saved {path}", 5000)
         return True
 
     def save_retargeted(self, path=None) -> bool:
         """Save the retargeted clip on the current target."""
-        r, t = self.w.result, self.w.target
+        r, t = self.session.result, self.session.target
         if r is None or t is None:
             self.w.error_message("Nothing retargeted yet: wait for the retargeting to finish.")
             return False
@@ -370,12 +365,12 @@ class EditingController(QObject):
     def bvh_choices(self) -> list:
         """(label, clip, character) for BVH export: the clip on its character, and on
         the target retargeted and copied directly."""
-        d, w = self.doc, self.w
+        d, s = self.doc, self.session
         out = [(f"{d.character.name} (this clip)", d.clip, d.character)]
-        if w.target is not None:
-            if w.result is not None and w.result.clip.n_frames == d.clip.n_frames:
-                out.append((f"{w.target.name} retargeted", w.result.clip, w.target))
-            out.append((f"{w.target.name} direct copy", direct(d.clip, w.target), w.target))
+        if s.target is not None:
+            if s.result is not None and s.result.clip.n_frames == d.clip.n_frames:
+                out.append((f"{s.target.name} retargeted", s.result.clip, s.target))
+            out.append((f"{s.target.name} direct copy", direct(d.clip, s.target), s.target))
         return out
 
     def export_bvh_dialog(self) -> bool:
@@ -505,5 +500,3 @@ class EditingController(QObject):
         self._drop_recovery()
         self.updater.stop()
         self.rig_export.cancel()
-        if self.commands is not None:
-            self.commands.stop()

@@ -74,7 +74,7 @@ class PinsPanel(QWidget):
         return True
 
     def pin_current_pair(self) -> bool:
-        r = self.c.w.result
+        r = self.c.session.result
         if r is None:
             self.c.w.statusBar().showMessage("Wait for the retargeting: it finds the key pairs", 6000)
             return False

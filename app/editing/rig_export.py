@@ -75,7 +75,7 @@ class RigExport(QObject):
         made from the word as it is now (no retargeting pending; its direct copy has the
         word's angles and pins), else None: the export then retargets afresh."""
         w, clip = self.c.w, self.c.doc.clip
-        r = w.result
+        r = w.session.result
         if not retarget or r is None or r.direct is None or w.runner.running:
             return None
         if r.direct.dof.shape != clip.dof.shape or not np.array_equal(r.direct.dof, clip.dof) \

@@ -46,7 +46,7 @@ class ReviewController(QObject):
 
     def __init__(self, window):
         super().__init__(window)
-        self.window = window
+        self.window, self.session = window, window.session
         self.trial_windows, self.jobs = [], []
         self.panel = WordReviewPanel(window)
         self.panel.failed.connect(window.error)
@@ -67,10 +67,10 @@ class ReviewController(QObject):
         window.browser.extra_filters.append(self._passes)
         self.actions = self._menu()
         window.browser.libraryChanged.connect(self._library_changed)
-        window.clipOpened.connect(lambda _clip: self.refresh_word())
+        self.session.clip_opened.connect(lambda _clip: self.refresh_word())
         window.target_picker.targetChosen.connect(lambda _t: QTimer.singleShot(0, self.refresh_word))
         window.installEventFilter(self)
-        self._library_changed(window.library)
+        self._library_changed(self.session.library)
 
     def _menu(self) -> dict:
         bar = self.window.menuBar()
@@ -100,24 +100,20 @@ class ReviewController(QObject):
 
     # ---- word reviews ----------------------------------------------------------------------
     def _library_changed(self, library) -> None:
+        """The browser shows the session's new library: load its reviews into the session."""
         self.panel.set_library(library)
+        self.session.set_reviews(self.panel.store)
         self.refresh_word()
 
     def refresh_word(self) -> None:
         """Show the open word (if it is a word of the open library) on the current target."""
-        w = self.window
-        gloss = ""
-        if w.library is not None and w.clip is not None and w.clip.gloss:
-            try:
-                gloss = w.library.entry(w.clip.gloss).gloss
-            except KeyError:
-                gloss = ""
+        s = self.session
         targets = []
-        if w.target is not None:
-            targets.append((w.target.name, f"{w.target.name} (retargeted)"))
-        if w.library is not None:
-            targets.append((w.library.character, f"{w.library.character} (the library's clip)"))
-        self.panel.set_word(gloss, targets)
+        if s.target is not None:
+            targets.append((s.target.name, f"{s.target.name} (retargeted)"))
+        if s.library is not None:
+            targets.append((s.library.character, f"{s.library.character} (the library's clip)"))
+        self.panel.set_word(s.word(), targets)
         self.decorate()
 
     def approve(self):
@@ -135,7 +131,7 @@ class ReviewController(QObject):
         self.panel.set_status(status)
 
     def _target_name(self):
-        return self.window.target.name if self.window.target is not None else None
+        return self.session.target.name if self.session.target is not None else None
 
     def _passes(self, entry) -> bool:
         want = self.filter.currentData()
@@ -164,7 +160,7 @@ class ReviewController(QObject):
     # ---- studies --------------------------------------------------------------------------
     def new_study(self):
         from .study_dialog import StudyDialog
-        lib = self.window.library
+        lib = self.session.library
         if lib is None or not len(lib):
             self.window.error_message("Open a library with words first.")
             return None
@@ -209,7 +205,7 @@ class ReviewController(QObject):
         return t
 
     def _same_library(self, study):
-        lib = self.window.library
+        lib = self.session.library
         if lib is not None and study.library and str(lib.folder) == study.library:
             return lib
         return None
@@ -239,7 +235,7 @@ class ReviewController(QObject):
 
     def export_reviews(self, path):
         from core.review.elan import export_reviews, review_items
-        lib, store = self.window.library, self.panel.store
+        lib, store = self.session.library, self.panel.store
         if lib is None or store is None:
             return
         self._job(lambda: export_reviews(path, review_items(lib, store)), (), self._exported,
@@ -266,11 +262,11 @@ class ReviewController(QObject):
         self._job(job, (), self._exported, "Exporting the study...")
 
     def export_word_video_dialog(self):
-        if self.panel.current() is None or self.window.target is None:
+        if self.panel.current() is None or self.session.target is None:
             self.window.error_message("Open a word of the library and choose a target first.")
             return
         p, _ = QFileDialog.getSaveFileName(self.window, "Export the word with video to ELAN",
-                                           f"{self.panel.gloss.lower()}-{self.window.target.name.lower()}.eaf",
+                                           f"{self.panel.gloss.lower()}-{self.session.target.name.lower()}.eaf",
                                            "ELAN (*.eaf)")
         if p:
             self.export_word_video(p)
@@ -286,17 +282,17 @@ class ReviewController(QObject):
         from core.review.elan import export_reviews
 
         from .video import word_panes, word_video_steps
-        w, path = self.window, Path(path)
+        w, s, path = self.window, self.session, Path(path)
         review = self.panel.current_stored()
-        if review is None or w.target is None or w.clip is None:
+        if review is None or s.target is None or s.clip is None:
             return None
-        after = w.result.clip if w.result is not None and w.result.clip.character == w.target.name else None
+        after = s.result.clip if s.result is not None and s.result.clip.character == s.target.name else None
         if after is None:
             from core.retarget import retarget
-            after = retarget(w.clip, w.source, w.target).clip
+            after = retarget(s.clip, s.source, s.target).clip
         video = path.with_suffix(".mp4")
-        steps = word_video_steps(video, word_panes(w.clip, w.source, w.target, after), w.clip.fps)
-        dlg = QProgressDialog("Rendering the video...", "Cancel", 0, w.clip.n_frames, w)
+        steps = word_video_steps(video, word_panes(s.clip, s.source, s.target, after), s.clip.fps)
+        dlg = QProgressDialog("Rendering the video...", "Cancel", 0, s.clip.n_frames, w)
         dlg.setWindowTitle("Export to ELAN")
         dlg.setMinimumDuration(0)
         timer = QTimer(self)
@@ -332,7 +328,7 @@ class ReviewController(QObject):
     def import_eaf(self, path) -> int:
         """Store the reviews of an ``.eaf`` file in the open library; returns how many changed."""
         from core.review.elan import import_reviews
-        store, lib = self.panel.store, self.window.library
+        store, lib = self.panel.store, self.session.library
         if store is None:
             return 0
         try:

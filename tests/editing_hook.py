@@ -1,8 +1,10 @@
-"""A scripted-edits hook for end-to-end tests of a real app process.
+"""A scripted-edits hook for end-to-end tests of a real app process (not part of the app).
 
-When ``$SIGNRETARGET_TEST_COMMANDS`` names a file, the app reads JSON lines
-appended to it (every 100 ms) and runs each through the same controller calls
-the menus and editors use:
+A test starts the app with ``python -c "from editing_hook import run; ..."`` (this folder
+on ``sys.path``): :func:`run` starts it as ``app.main_window.run`` does and, when
+``$SIGNRETARGET_TEST_COMMANDS`` names a file, installs a :class:`CommandFile` on the
+window's editing controller.  The app reads JSON lines appended to it (every 100 ms) and
+runs each through the same controller calls the menus and editors use:
 
 * ``{"op": "set_keys", "frames": [..], "dofs": [names], "values": [[..]]}`` (degrees)
 * ``{"op": "undo"}``, ``{"op": "redo"}``, ``{"op": "save"}``
@@ -24,6 +26,8 @@ from pathlib import Path
 import numpy as np
 from PySide6.QtCore import QTimer
 from PySide6.QtWidgets import QApplication, QMessageBox
+
+from app import settings
 
 from core.io.atomic import write_json_atomic
 from core.editing import SetKeys
@@ -99,3 +103,30 @@ class CommandFile:
                  "path": d.path if d else "", "n_frames": d.clip.n_frames if d else 0,
                  "frames": np.degrees(d.clip.dof).tolist() if d else []}
         write_json_atomic(path, state)
+
+
+_HOOKS = []   # the installed command file (kept referenced)
+
+
+def _install() -> None:
+    """Install the command file on the app's main window (once the event loop runs)."""
+    from app.main_window import MainWindow
+    for w in QApplication.topLevelWidgets():
+        if isinstance(w, MainWindow):
+            hook = CommandFile.from_env(w.editing)
+            if hook is not None:
+                _HOOKS.append(hook)
+                QApplication.instance().aboutToQuit.connect(hook.stop)
+            return
+    QTimer.singleShot(10, _install)      # not shown yet
+
+
+def run(argv=None) -> int:
+    """``app.main_window.run`` with the command file installed."""
+    from app.main_window import run as run_app
+    argv = list(argv or [])
+    app = QApplication.instance() or QApplication(["signretarget"] + argv)
+    app.setOrganizationName(settings.ORGANISATION)
+    app.setApplicationName(settings.APPLICATION)
+    QTimer.singleShot(0, _install)
+    return run_app(argv)
