@@ -93,6 +93,10 @@ class LiveView(QObject):
         if s.result is not None:
             w.diagnostics.set_result(s.result)
 
+    def reset(self) -> None:
+        """A clip opened over live mode: it draws its own panes."""
+        self.active = False
+
     def show_retargeted(self, spec: str, dof) -> None:
         """A live pose retargeted by the capture panel onto ``spec``: show it if that is the target."""
         if spec == self.w.target_picker.current_spec():

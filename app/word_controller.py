@@ -158,7 +158,7 @@ class WordController(QObject):
             except Exception:
                 source = get_character(STANDARD)
                 w.statusBar().showMessage(f"Unknown character {clip.character!r}; playing on {STANDARD}", 8000)
-        w.live.active = False
+        w.live.reset()
         if source is not w.viewport.actors["source"].character:
             w.viewport.set_character("source", source)
         w.viewport.set_title("source", source_title(clip, source))
