@@ -152,6 +152,10 @@ class MainWindow(QMainWindow):
     def _loading_target(self):
         return self.retargeting.loading
 
+    @property
+    def _batch(self):
+        return self.files.batch
+
     def menu(self, title: str):
         """The menu-bar menu called ``title`` (without the ``&``), created when missing."""
         for a in self.menuBar().actions():
