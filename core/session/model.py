@@ -40,7 +40,8 @@ EVENTS = ("clip_opened", "clip_changed", "document_changed", "source_changed", "
 
 
 class Session:
-    """What the app has open.  All attributes are read-only; change them with the methods.
+    """What the app has open.  Read the attributes, change them only with the methods (they
+    emit the events); the events themselves cannot be replaced.
 
     Parameters
     ----------
