@@ -71,7 +71,7 @@ def _guard_excess(tgt, Ps, q, side):
     """(N,) the arm IK guards' measure of pose q (N, 70) of ``tgt``: how far its guarded hand
     points lie deeper in the head, plus how far they or the forearm samples lie deeper
     in the chest, than the source pose Ps's (+ SLACK), metres."""
-    from core.evaluation.volumes import torso_box
+    from core.model.volumes import torso_box
     from core.model.character import head_ellipsoid
     from core.model.kinematics import forward
     from core.model.skeleton import JOINT_INDEX

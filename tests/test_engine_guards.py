@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from core.evaluation.volumes import penetration, torso_box
+from core.evaluation.penetration import penetration
+from core.model.volumes import torso_box
 from core.model.characters import get_character
 from core.model.kinematics import forward
 from core.model.library import load_library

@@ -7,7 +7,8 @@ import pytest
 
 from core.model.character import HAND_SET, HEAD_SET, POINT_INDEX
 from core.evaluation.contacts import CONTACT, KINDS, body_drift, contact_metrics, contact_pairs, prf
-from core.evaluation.volumes import penetration, torso_box
+from core.evaluation.penetration import penetration
+from core.model.volumes import torso_box
 from core.model.kinematics import forward
 from core.model.skeleton import DOF_INDEX, JOINT_INDEX
 
@@ -111,5 +112,5 @@ def test_penetration_known_depths(joe, lib):
     assert penetration(moved, forward(moved, q))["torso"][0] == pytest.approx(0.005, abs=1e-9)
     # a finger segment through the head is seen although no sensitive point is inside
     sleep = forward(joe, lib.load("SLEEP").dof)
-    from core.evaluation.volumes import hand_probes
+    from core.model.volumes import hand_probes
     assert hand_probes(sleep).shape[1] > 44 and penetration(joe, sleep)["head"].max() > 0.0

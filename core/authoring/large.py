@@ -109,7 +109,7 @@ def _both_head(joe):
 
 
 def _torso_front(joe, dx, dy, out=0.0):
-    from ..evaluation.volumes import torso_box
+    from ..model.volumes import torso_box
     centre, half = torso_box(joe)
     return At("body", "vl1", offset=(centre[0] + dx, centre[1] + dy, centre[2] + half[2] + out))
 
@@ -341,6 +341,6 @@ def _large_signs() -> tuple:
 
 def penetrates(joe, clip, limit=0.005) -> bool:
     """Whether a hand point or finger segment of ``clip`` enters Joe's head or torso deeper than ``limit`` m."""
-    from ..evaluation.volumes import penetration
+    from ..evaluation.penetration import penetration
     d = penetration(joe, forward(joe, clip.dof))
     return bool(d["head"].max() > limit or d["torso"].max() > limit)

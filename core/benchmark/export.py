@@ -74,7 +74,7 @@ def metric_definitions() -> dict:
         "jitter": "peak acceleration of wrists and fingertips, m/s^2; peak arm joint acceleration, rad/s^2",
         "recognition": {"method": "nearest word by DTW over contact, shape and orientation features, "
                                   "rejected above the reject cost", "reject": REJECT, "step": STEP},
-        "code": "core/evaluation (contacts.py, metrics.py, volumes.py, recognizer.py), core/benchmark/score.py",
+        "code": "core/evaluation (contacts.py, metrics.py, recognizer.py), core/model/volumes.py, core/benchmark/score.py",
     }
 
 

@@ -28,7 +28,7 @@ On every frame:
 * ``jitter``: peak joint angular acceleration of the arm DOF, rad/s^2
   (second difference x fps^2), for target and source;
 * ``probe_penetration_mm``: per volume (``head``, ``torso``) the deepest
-  hand point or finger-segment sample inside it (:mod:`.volumes`), target
+  hand point or finger-segment sample inside it (:mod:`core.model.volumes`), target
   and source;
 * ``contacts``: every contact of the source, not only the key pairs
   (:func:`core.evaluation.contacts.contact_metrics`).
@@ -48,7 +48,8 @@ from ..model.skeleton import JOINT_INDEX, arm_dofs, hand_dofs
 from .contacts import contact_pairs, contacts_against, source_contacts
 from .features import relation_units
 from .kernels import to_frame
-from .volumes import penetration, torso_box
+from ..model.volumes import torso_box
+from .penetration import penetration
 
 #: default activity threshold, source hand lengths (the engine's full-weight distance)
 DEFAULT_INFLUENCE = RetargetSettings().full

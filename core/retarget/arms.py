@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluation.volumes import torso_box
+from ..model.volumes import torso_box
 from ..model.character import HAND_SET, POINT_INDEX, hand_points_mask, head_ellipsoid
 from ..model.skeleton import JOINT_INDEX
 from .analysis import smoothstep

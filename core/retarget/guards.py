@@ -6,7 +6,7 @@ Both are costs subtracted from G while the arm IK searches (beyond the paper):
   target's head ellipsoid, beyond the depth the source already had (+ 2 mm);
 * :class:`TorsoGuard` -- the deepest of the same hand points, and of samples
   of the forearm (at 1/3, 2/3 and 3/3 of the way from elbow to wrist), inside
-  the target's chest, the rounded box of :mod:`core.evaluation.volumes` that
+  the target's chest, the rounded box of :mod:`core.model.volumes` that
   the evaluation measures penetration against, beyond the depth the source's
   hand (or forearm) had in the source's chest (+ 2 mm).
 
@@ -25,19 +25,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..evaluation.volumes import ROUNDNESS, rounded_box_depth
+from ..model.volumes import FOREARM_SAMPLES, ROUNDNESS, rounded_box_depth
 from ..model.character import HAND_SET, ellipsoid_depth
 from ..model.skeleton import JOINT_INDEX
+from . import kernel, kernel_body
 
-#: fractions of the way from elbow to wrist sampled on the forearm
-FOREARM_SAMPLES = (1.0 / 3.0, 2.0 / 3.0, 1.0)
+# FOREARM_SAMPLES (fractions of the way from elbow to wrist sampled on the forearm)
+# lives with the body volumes (core.model.volumes); kept importable from here
 #: cost of a guard, G per metre of excess depth
 WEIGHT = 20.0
 #: depth beyond the source's that is free, metres
 SLACK = 0.002
-
-# after the constants: the kernel (imported by kernel_body) takes FOREARM_SAMPLES from here
-from . import kernel, kernel_body  # noqa: E402
 
 
 def head_depth(points, centre, R, radii):

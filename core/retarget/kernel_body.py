@@ -1,7 +1,7 @@
 """Compiled depths of points inside the body volumes (numba), beside the numpy reference.
 
 How deep points lie inside the head ellipsoid (:func:`core.model.character.ellipsoid_depth`)
-and inside the chest's rounded box (:func:`core.evaluation.volumes.rounded_box_depth`),
+and inside the chest's rounded box (:func:`core.model.volumes.rounded_box_depth`),
 each point first taken into the volume's frame, in one compiled loop per call
 instead of ~10 array operations.  :func:`.guards.head_depth`,
 :func:`.guards.torso_depth` and :func:`.guards.chest_goals` use them unless the
@@ -18,8 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..evaluation.volumes import ROUNDNESS
-from .kernel import njit
+from ..model.volumes import ROUNDNESS
+from .kernel_base import njit
 
 
 @njit(cache=True, nogil=True)
@@ -57,7 +57,7 @@ def ellipsoid_depths(points, centre, R, radii):
 def box_depths(points, origin, R, centre, half, roundness):
     """(N, P) depths of points (N, P, 3) inside rounded boxes riding on frames
     (``origin`` (N, 3), R (N, 3, 3)), centred at ``centre`` (3,) in that frame, half
-    extents ``half`` (3,); ``roundness`` as :func:`~core.evaluation.volumes.rounded_box_depth`."""
+    extents ``half`` (3,); ``roundness`` as :func:`~core.model.volumes.rounded_box_depth`."""
     N, P = points.shape[0], points.shape[1]
     out = np.empty((N, P))
     x = np.empty(3)

@@ -1,4 +1,4 @@
-"""Body volumes of a character and how deep hand points and finger segments enter them.
+"""Body volumes of a character and the probes that can enter them (the depth itself: :mod:`core.evaluation.penetration`).
 
 Volumes (the shapes ``app/body_mesh.py`` draws, simplified):
 
@@ -19,13 +19,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.character import HAND_SET, POINT_INDEX, ellipsoid_depth, head_ellipsoid
-from ..model.kinematics import rest_points
-from ..model.skeleton import JOINT_INDEX
+from .character import HAND_SET, POINT_INDEX
+from .kinematics import rest_points
+from .skeleton import JOINT_INDEX
 
 _FINGERS = ("thumb", "index", "middle", "ring", "pinky")
 #: roundness of the chest box (app/body_mesh.py draws it with 0.55)
 ROUNDNESS = 0.55
+#: where along the forearm (elbow 0 .. wrist 1) its depth in the chest is sampled
+FOREARM_SAMPLES = (1.0 / 3.0, 2.0 / 3.0, 1.0)
 _SAMPLES = (0.0, 1.0 / 3.0, 2.0 / 3.0)
 
 
@@ -66,7 +68,7 @@ def hand_probes(pose) -> np.ndarray:
 
 def torso_box(character):
     """Centre (3,) in the vl1 joint's frame at rest, and half extents (3,), metres."""
-    from ..model.kinematics import forward
+    from .kinematics import forward
     P = forward(character, np.zeros((1, 70)), joints_only=True).positions[0]
     pts = rest_points(character)
     J = JOINT_INDEX
@@ -82,19 +84,6 @@ def torso_box(character):
     top, bottom = 0.5 * (sl[1] + sr[1]) + 0.025 * scale, chest[1] - 0.45 * belly
     centre = np.array([0.0, 0.5 * (top + bottom), 0.5 * (sl[2] + sr[2])])
     return centre - chest, np.array([0.5 * width, 0.5 * (top - bottom), 0.5 * depth])
-
-
-def penetration(character, pose, torso=None) -> dict:
-    """{'head': (N,), 'torso': (N,)} deepest probe inside each volume, metres (0 when none is);
-    ``torso``: :func:`torso_box` of ``character`` when the caller has it."""
-    from .kernels import to_frame      # here: the engine imports this module before numba's set-up
-    x = hand_probes(pose)
-    c, R, radii = head_ellipsoid(character, pose)
-    head = ellipsoid_depth(to_frame(R, x, c), radii).max(axis=1)
-    centre, half = torso if torso is not None else torso_box(character)
-    j = JOINT_INDEX["vl1"]
-    local = to_frame(pose.rotations[:, j], x, pose.positions[:, j]) - centre
-    return {"head": head, "torso": rounded_box_depth(local, half).max(axis=1)}
 
 
 def rounded_box_depth(x, half, roundness: float = ROUNDNESS) -> np.ndarray:
