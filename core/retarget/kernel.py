@@ -31,43 +31,18 @@ radians.
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
 
-_CHOICES = ("numba", "numpy")
-_backend = os.environ.get("SIGNRETARGET_KERNEL", "numba").strip().lower() or "numba"
-if _backend not in _CHOICES:
-    raise ValueError(f"SIGNRETARGET_KERNEL must be one of {_CHOICES}, got {_backend!r}")
-
-
-def backend() -> str:
-    """The arm IK's candidate evaluation in use: ``"numba"`` or ``"numpy"``."""
-    return _backend
-
-
-def set_backend(name: str) -> str:
-    """Select the candidate evaluation (``"numba"`` or ``"numpy"``); returns the previous one."""
-    global _backend
-    if name not in _CHOICES:
-        raise ValueError(f"backend must be one of {_CHOICES}, got {name!r}")
-    old, _backend = _backend, name
-    return old
-
-
-from .. import numba_setup  # noqa: E402, F401  (settles numba's cache folder before numba loads)
-from numba import njit  # noqa: E402
-
-# after njit: guards imports the compiled depths (kernel_body), which need it
-from .guards import FOREARM_SAMPLES  # noqa: E402
+from ..model.volumes import FOREARM_SAMPLES, ROUNDNESS
+from .kernel_base import backend, njit, set_backend  # noqa: F401  (backend, set_backend: the switch lives there)
 
 NCOL = 21
 C_SCORE, C_G, C_T, C_VIOL, C_GAP, C_GP, C_ANG, C_E, C_W = 0, 1, 2, 5, 6, 7, 8, 15, 18
 _REF = (0.0, -0.7, -0.714)          # armik._SWIVEL_REF
 _REF2 = (1.0, 0.0, 0.0)             # armik._SWIVEL_REF2
 _FORE = FOREARM_SAMPLES
-_E_BOX = 2.0 / 0.55                 # volumes.ROUNDNESS = 0.55: exponent of the rounded box
-_S_BOX = 0.55 / 2.0
+_E_BOX = 2.0 / ROUNDNESS            # exponent of the rounded box (core.model.volumes)
+_S_BOX = ROUNDNESS / 2.0
 
 
 # --------------------------------------------------------------------------
@@ -631,7 +606,7 @@ def warm_up() -> float:
     two = np.array([0, 1, 2])
     pair_rows(np.zeros((1, 3, 3)), np.arange(2), np.arange(1, 3), two, np.arange(2), two, np.arange(1, 3), two,
               np.ones(1))
-    from . import kernel_body, kernel_finger, kernel_fk    # (they import this module)
+    from . import kernel_body, kernel_finger, kernel_fk    # (above this module: they import kernel_base only)
     kernel_body.warm_up()
     kernel_fk.warm_up()
     kernel_finger.warm_up()

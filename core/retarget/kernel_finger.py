@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .kernel import njit
+from .kernel_base import njit
 from .kernel_fk import _dof_matrix, _fma, _mm, _mv
 
 

@@ -29,8 +29,7 @@ import numpy as np
 from ..model import kinematics
 from ..model.kinematics import Pose, check_dof
 from ..model.skeleton import JOINT_NAMES, PARENT
-from . import kernel
-from .kernel import njit  # first: it settles numba's cache folder before numba loads
+from .kernel_base import backend, njit  # first: it settles numba's cache folder before numba loads
 
 from llvmlite import ir  # noqa: E402, I001  (numba's own dependency)
 from numba import types  # noqa: E402
@@ -133,7 +132,7 @@ def forward(character, dof, joints_only: bool = False) -> Pose:
     """World transforms of all joints and sensitive points of ``character`` for DOF
     values ``dof`` (N, 70) or (70,) radians, as :func:`core.model.kinematics.forward`;
     compiled unless the numpy reference is selected."""
-    if kernel.backend() != "numba":
+    if backend() != "numba":
         return kinematics.forward(character, dof, joints_only)
     dof = np.ascontiguousarray(check_dof(dof))
     n, J = dof.shape[0], len(JOINT_NAMES)
