@@ -70,6 +70,7 @@ from .contacts import NO_HARM_ROUNDS, Contacts, contact_groups, source_contacts
 from .continuity import HALF_WINDOW, MERGE_GAP
 from .pins import check_pins
 from .pipeline import _sanitize, retargeted_clip
+from .sequence import ARM, FRAME, STAGES, TEMPORAL, check, run
 from .weights import ARRAY_FIELDS, raise_weights, slice_track
 
 
@@ -154,24 +155,26 @@ def _rows_differ(x, y):
 
 
 def retarget_update(prev: RetargetResult, clip, source, target, frames,
-                    settings: RetargetSettings | None = None, context=None) -> Update:
+                    settings: RetargetSettings | None = None, context=None, sequence=None) -> Update:
     """Retarget ``clip`` after an edit of ``frames`` (first, last; None: no change),
     reusing ``prev`` -- the result of the clip before the edit, with the same source,
     target and settings.  The result equals ``retarget(clip, source, target, settings)``.
 
     ``context`` (optional) a :class:`.arms.Context` of (source, target, settings)
     to reuse.  Falls back to a full retarget where the splice cannot be exact
-    (:attr:`Update.full` says why).
+    (:attr:`Update.full` says why).  ``sequence``: the stages (default
+    :data:`.sequence.STAGES`, and the same as ``prev`` was computed with).
     """
     settings = settings or RetargetSettings()
+    seq = STAGES if sequence is None else check(sequence)
     source, target = get_character(source), get_character(target)
     if frames is None and prev is not None:
         return Update(result=prev)
     try:
         _check(prev, clip, source, target, settings)
-        return _update(prev, clip, source, target, tuple(frames), settings, context)
+        return _update(prev, clip, source, target, tuple(frames), settings, context, seq)
     except _Whole as why:
-        return Update(result=retarget(clip, source, target, settings), frames=(0, clip.n_frames - 1),
+        return Update(result=retarget(clip, source, target, settings, seq), frames=(0, clip.n_frames - 1),
                       window=(0, clip.n_frames - 1), full=str(why))
 
 
@@ -195,7 +198,7 @@ def _check(prev, clip, source, target, settings):
             raise _Whole(why)
 
 
-def _update(prev, clip, source, target, frames, settings, context):
+def _update(prev, clip, source, target, frames, settings, context, seq):
     """The frame-by-frame stages on the edited frames, the others on a window, the
     arm IK on its span, the splice; the whole clip as the window where the arm chain
     reaches past the first one."""
@@ -205,42 +208,57 @@ def _update(prev, clip, source, target, frames, settings, context):
     R = reach(settings, clip.fps, N)
     ctx = context if context is not None and context.settings_dict == settings.to_dict() \
         else Context(source, target, settings)
-    per_frame = _frame_cache(prev, ctx, q_src, edited)
+    per_frame = _frame_cache(prev, ctx, q_src, edited, seq)
     g = (edited[0] - R.front, edited[1] + R.front)
     c0, c1 = _chain_bounds(prev, g, R.follow)
     margin = R.front + R.fingers + R.no_harm + R.joints + R.edge
     try:
         window = (max(min(c0 - 1, g[0]) - margin, 0), min(max(c1, g[1]) + margin, N - 1))
-        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window)
+        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window, seq)
     except _Narrow:
-        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, (0, N - 1))
+        return _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, (0, N - 1), seq)
 
 
-def _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window):
-    """The update with the stages on frames ``window`` (first, last)."""
+def _in_window(prev, ctx, clip, q_src, invalid, per_frame, g, R, window, seq):
+    """The update with the stages of ``seq`` on frames ``window`` (first, last): the
+    frame-by-frame ones from ``per_frame``, the arm passes on their span only, the
+    splice span settled once the last arm or temporal stage has run."""
     N = clip.n_frames
     lo, hi = window
     job = _window_job(ctx, q_src[lo:hi + 1], clip, lo, per_frame)
-    for stage in (stages.ramp, stages.pins, stages.goals):
-        stage(job)
     front_ok = (lo + R.front if lo > 0 else 0, hi - R.front if hi < N - 1 else N - 1)
-    spans, solved = _arms(job, prev, lo, g, R.follow, front_ok)
-    span = (min([g[0]] + [s[0] for s in spans]), max([g[1]] + [s[1] for s in spans]))
-    job.trace["q_arms"] = job.q_out.copy()
-    for s in "rl":
-        job.trace[s]["x"] = job.arm_x[s].copy()
-    stages.joints(job)
-    span = _joint_span(prev, job, lo, span, R)
-    out = (max(span[0] - R.fingers - R.no_harm, 0), min(span[1] + R.fingers + R.no_harm, N - 1))
-    if out[0] < (lo + R.edge if lo > 0 else 0) or out[1] > (hi - R.edge if hi < N - 1 else N - 1):
-        raise _Narrow("the arm chain reaches past the window")
-    stages.fingers(job)
-    stages.no_harm(job)
-    stages.diagnostics(job)
+    settle = max((i for i, st in enumerate(seq) if st.kind in (ARM, TEMPORAL)), default=len(seq) - 1)
+    spans, solved, out = [], 0, None
+    for i, stage in enumerate(seq):
+        if stage.kind == FRAME:
+            pass                                 # from the cache (per_frame)
+        elif stage.kind == ARM:
+            sp, n = _arms(job, prev, lo, stage.passes(job), g, R.follow, front_ok)
+            spans += sp
+            solved += n
+        else:
+            for _ in run(stage, job):
+                pass
+        if i == settle:
+            out = _out_span(prev, job, lo, g, spans, R, window)
     res = _splice(prev, job, clip, lo, out, invalid, ctx)
     res.trace["frames"] = per_frame
     carry_root(res.clip, clip, ctx.source, ctx.target)
     return Update(result=res, frames=out, window=(lo, hi), solved=solved)
+
+
+def _out_span(prev, job, lo, g, spans, R, window):
+    """The frames the update changes (first, last): the changed goals and the arm
+    spans, widened to the joint-smoothing windows and by the contact stages' reach;
+    :class:`_Narrow` where that comes too close to the window's edge."""
+    N = prev.clip.n_frames
+    lo, hi = window
+    span = (min([g[0]] + [s[0] for s in spans]), max([g[1]] + [s[1] for s in spans]))
+    span = _joint_span(prev, job, lo, span, R)
+    out = (max(span[0] - R.fingers - R.no_harm, 0), min(span[1] + R.fingers + R.no_harm, N - 1))
+    if out[0] < (lo + R.edge if lo > 0 else 0) or out[1] > (hi - R.edge if hi < N - 1 else N - 1):
+        raise _Narrow("the arm chain reaches past the window")
+    return out
 
 
 def _runs(mask, off=0):
@@ -315,15 +333,15 @@ def _window_job(ctx, q, clip, lo, frames):
 
 
 # ---- the stages that work frame by frame, kept from update to update -----------------
-def _frame_cache(prev, ctx, q_src, edited):
+def _frame_cache(prev, ctx, q_src, edited, seq):
     """Poses of the source and of the direct copy, relation tracks before the ramp and
     source contacts of the whole clip: the previous update's with the ``edited``
     frames (first, last) computed again, or all computed (the first update)."""
     old = prev.trace.get("frames")
     if old is None:
-        return _frames_of(ctx, q_src)
+        return _frames_of(ctx, q_src, seq)
     rows = np.arange(edited[0], edited[1] + 1)
-    part = _frames_of(ctx, q_src[rows])
+    part = _frames_of(ctx, q_src[rows], seq)
     poses = {k: Pose(*(_put(getattr(old[k], f), getattr(part[k], f), rows)
                        for f in ("rotations", "positions", "points"))) for k in ("Ps", "P_dir")}
     tracks = {}
@@ -335,11 +353,14 @@ def _frame_cache(prev, ctx, q_src, edited):
     return dict(poses, tracks=tracks, contacts=_merge_contacts(old["contacts"], part["contacts"], rows))
 
 
-def _frames_of(ctx, q):
-    """The frame-by-frame stages (poses, analysis, source contacts) of angles q (n, 70)."""
+def _frames_of(ctx, q, seq):
+    """The frame-by-frame (``FRAME``) stages of ``seq`` (poses, analysis) and the source
+    contacts of angles q (n, 70)."""
     job = stages.Job(ctx=ctx, q_src=q, seg=np.zeros(q.shape[0], np.int64), fps=1.0, clip_pins=[])
-    stages.poses(job)
-    stages.analysis(job)
+    for stage in seq:
+        if stage.kind == FRAME:
+            for _ in run(stage, job):
+                pass
     c = source_contacts(job.Ps.points, ctx.hand_length, ctx.settings.contact)
     return {"Ps": job.Ps, "P_dir": job.P_dir, "tracks": job.tracks, "contacts": c}
 
@@ -355,24 +376,15 @@ def _merge_contacts(old, part, rows):
 
 
 # ---- the arm stages on their span ------------------------------------------------------
-def _arms(job, prev, lo, g, follow, ok):
-    """Both arm passes (direct goals, then hand-hand goals held by the head) on the
-    window: frames of a pass outside its span take the previous result's arm angles,
-    diagnostics and trace.  Returns the spans (first, last frame) and the frames solved."""
+def _arms(job, prev, lo, passes, g, follow, ok):
+    """An arm stage's passes (``(side, frames)``) on the window: frames of a pass
+    outside its span take the previous result's arm angles, diagnostics and trace.
+    Returns the spans (first, last frame) and the frames solved."""
     spans, solved = [], 0
-    for s in "rl":
-        n, sp = _pass(job, prev, lo, s, job.moved[s], g, follow, ok)
+    for s, frames in passes:
+        n, sp = _pass(job, prev, lo, s, frames, g, follow, ok)
         spans += sp
         solved += n
-    if any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
-        from .goals import held_goals
-        P_now = job.ctx.forward(job.ctx.target, job.q_out)
-        for s in "rl":
-            if job.goals[s]["fixed_to_other"].any():
-                fr = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
-                n, sp = _pass(job, prev, lo, s, fr, g, follow, ok)
-                spans += sp
-                solved += n
     return spans, solved
 
 

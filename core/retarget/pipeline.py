@@ -26,9 +26,10 @@ import numpy as np
 
 from ..model.characters import get_character
 from . import stages
-from .api import RetargetResult, RetargetSettings, direct
+from .result import RetargetResult, RetargetSettings, direct
 from .arms import Context
 from .pins import offset_pins, with_pin_points
+from .sequence import ARM, STAGES, check, run
 from .weights import slice_track
 
 
@@ -45,11 +46,19 @@ def _sanitize(q):
     return q, bad
 
 
+def progress_steps(sequence, n_frames):
+    """The progress steps of a whole-clip run of ``sequence``: one per ``progress``
+    stage, one per chunk of each arm stage, and the last one."""
+    chunks = (n_frames + stages.CHUNK - 1) // stages.CHUNK
+    return 1 + sum(1 for s in sequence if s.progress) + sum(chunks for s in sequence if s.kind == ARM)
+
+
 def retarget_steps(clip, source, target, settings: RetargetSettings, state=None, context=None,
-                   segments=None, trace=True):
+                   segments=None, trace=True, sequence=None):
     """Generator: yields (done, total); returns a RetargetResult.
 
-    Runs the stages of :mod:`.stages` in order.  ``state`` (a dict, optional)
+    Runs every stage of :data:`.sequence.STAGES` (or of ``sequence``) in order on
+    every frame.  ``state`` (a dict, optional)
     carries the last solved elbow of each arm from one call to the next, so a
     stream retargeted frame by frame stays coherent.  ``segments`` (N,) ints:
     the frames hold several sequences (clips) one after the other; temporal
@@ -63,7 +72,8 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     base = direct(clip, target)
     q_src, invalid = _sanitize(clip.dof)
     N = q_src.shape[0]
-    total = 4 + 2 * ((N + stages.CHUNK - 1) // stages.CHUNK)
+    seq = STAGES if sequence is None else check(sequence)
+    total = progress_steps(seq, N)
     done = 0
     yield done, total
     if settings.method == "direct":
@@ -75,27 +85,13 @@ def retarget_steps(clip, source, target, settings: RetargetSettings, state=None,
     if trace:
         job.start_trace()
         job.trace.update(pins=list(clip.pins), fps=clip.fps)
-    for stage in (stages.poses, stages.analysis, stages.ramp, stages.pins, stages.goals):
-        stage(job)
-    done += 1
-    yield done, total
-    for stage in (stages.arms, stages.held_arms):
-        for _ in stage(job):
+    for stage in seq:
+        for _ in run(stage, job):
             done += 1
             yield done, total
-    if trace:
-        job.trace["q_arms"] = job.q_out.copy()
-        for s in "rl":
-            job.trace[s]["x"] = job.arm_x[s].copy()
-    stages.joints(job)
-    done += 1
-    yield done, total
-    stages.fingers(job)
-    stages.no_harm(job)
-    stages.follow(job)
-    done += 1
-    yield done, total
-    stages.diagnostics(job)
+        if stage.progress:
+            done += 1
+            yield done, total
     job.diag["invalid_input"] = invalid
     yield total, total
     return RetargetResult(clip=retargeted_clip(clip, base, job.q_out, ctx), direct=base,

@@ -1,6 +1,8 @@
 """The stages of the retargeting pipeline, each a function of one :class:`Job`.
 
-:func:`.pipeline.retarget_steps` runs them in order:
+Their order, and what each reads and writes, is declared once in
+:data:`.sequence.STAGES`; every runner (:func:`.pipeline.retarget_steps`,
+:func:`.incremental.retarget_update`, :class:`.stream.StreamRetargeter`) walks that list:
 
 1. :func:`poses` -- forward kinematics of the source and of the direct copy;
 2. :func:`analysis` -- key and secondary pairs and weights (:mod:`.analysis`),
@@ -14,7 +16,8 @@
    blended from the direct copy (:mod:`.goals`);
 6. :func:`arms` -- the arm IK for those goals, then :func:`held_arms` for the
    hand-hand constraints whose other hand is held by the head (generators:
-   one step per chunk of frames);
+   one step per chunk of frames; the frames of each pass from :func:`arm_passes`
+   and :func:`held_passes`), :func:`arm_trace` keeping the arms for :mod:`.incremental`;
    :func:`joints` -- (``joint_acc``) a smooth joint path where the solved arms
    jump in joint space (:mod:`.continuity`);
 7. :func:`fingers` -- the finger IK for secondary pairs on a finger, then
@@ -29,6 +32,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -42,6 +46,13 @@ from .guards import chest_goals
 from .mapping import map_fixed
 from .pins import apply_pins, check_pins, point_names
 from .weights import ramp_tracks
+
+if TYPE_CHECKING:
+    from ..model.clip import ContactPin
+    from ..model.kinematics import Pose
+    from .analysis import RelationTrack
+    from .arms import Context
+    from .contacts import Contacts
 
 #: frames per arm-IK call (one progress step each)
 CHUNK = 1024
@@ -57,26 +68,28 @@ class Job:
     contact pins.
     """
 
-    ctx: object
+    # inputs (the runner sets them)
+    ctx: Context
     q_src: np.ndarray
     seg: np.ndarray
     fps: float
-    clip_pins: list
-    state: dict | None = None
-    Ps: object = None
-    P_dir: object = None
-    tracks: dict = None
-    ramp_frames: int = 0
-    pins: list = field(default_factory=list)
-    pin_warnings: list = field(default_factory=list)
-    goals: dict = None
-    moved: dict = None
-    q_out: np.ndarray = None
-    arm_x: dict = None
-    q_before_contacts: np.ndarray = None
-    contacts: object = None
-    diag: dict = None
+    clip_pins: list[ContactPin]
+    state: dict[str, tuple | None] | None = None
     trace: dict | None = None
+    # what the stages leave (see each stage's ``writes`` in :data:`.sequence.STAGES`)
+    Ps: Pose | None = None
+    P_dir: Pose | None = None
+    tracks: dict[str, RelationTrack] | None = None
+    ramp_frames: int = 0
+    pins: list[ContactPin] = field(default_factory=list)
+    pin_warnings: list[str] = field(default_factory=list)
+    goals: dict[str, dict[str, np.ndarray]] | None = None
+    moved: dict[str, np.ndarray] | None = None
+    q_out: np.ndarray | None = None
+    arm_x: dict[str, np.ndarray] | None = None
+    q_before_contacts: np.ndarray | None = None
+    contacts: Contacts | None = None
+    diag: dict | None = None
 
     def start_trace(self):
         """Keep what :mod:`.incremental` needs to redo some frames later: per side the
@@ -165,22 +178,49 @@ def goals(job):
                 for s in "rl"}
 
 
-def arms(job):
-    """Arm IK for the goals mapped from the direct pose (one step per chunk)."""
+def arm_passes(job):
+    """The first arm pass: per side, the frames whose goal moved from the direct copy
+    (generator of ``(side, frames)``; a runner solves all of them or only a span)."""
     for s in "rl":
-        yield from _solve_frames(job, s, job.moved[s], job.P_dir)
+        yield s, job.moved[s]
 
 
-def held_arms(job):
-    """Hand-hand constraints whose other hand is held by the head: one end fixed, at
-    that hand as solved."""
+def held_passes(job):
+    """The second arm pass: hand-hand constraints whose other hand is held by the head,
+    one end fixed at that hand as solved (generator of ``(side, frames)``, each side's
+    goals mapped when it is asked for)."""
     if not any(job.goals[s]["fixed_to_other"].any() for s in "rl"):
         return
     P_now = job.ctx.forward(job.ctx.target, job.q_out)
     for s in "rl":
         if job.goals[s]["fixed_to_other"].any():
-            frames = held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
-            yield from _solve_frames(job, s, frames, job.P_dir)
+            yield s, held_goals(job.goals, job.tracks["hands"], job.Ps.points, P_now.points, s)
+
+
+def solve_passes(job, passes):
+    """Arm IK of every ``(side, frames)`` of ``passes`` on all its frames (one step per chunk)."""
+    for s, frames in passes:
+        yield from _solve_frames(job, s, frames, job.P_dir)
+
+
+def arms(job):
+    """Arm IK for the goals mapped from the direct pose (one step per chunk)."""
+    yield from solve_passes(job, arm_passes(job))
+
+
+def held_arms(job):
+    """Hand-hand constraints whose other hand is held by the head: one end fixed, at
+    that hand as solved."""
+    yield from solve_passes(job, held_passes(job))
+
+
+def arm_trace(job):
+    """With a trace: the angles after the arm stages (``q_arms``) and each arm's
+    solution (``x``), from which :mod:`.incremental` takes the frames it does not solve."""
+    if job.trace is not None:
+        job.trace["q_arms"] = job.q_out.copy()
+        for s in "rl":
+            job.trace[s]["x"] = job.arm_x[s].copy()
 
 
 def _solve_frames(job, s, frames, P_before):

@@ -1,7 +1,7 @@
 """Frame-at-a-time retargeting for live capture: the single-frame path.
 
-:class:`StreamRetargeter` runs the stages of :mod:`.stages` on one frame at a
-time, with what a stream needs and nothing a clip needs:
+:class:`StreamRetargeter` runs the stages of :data:`.sequence.STAGES` on one frame at a
+time (all but the temporal ones, which need neighbouring frames), with what a stream needs and nothing a clip needs:
 
 * no clips -- no :class:`~core.model.clip.Clip`, no direct-copy clip, no
   provenance; the frame goes in as an array (70,) and comes out as one;
@@ -32,7 +32,8 @@ from ..model.characters import get_character
 from ..model.kinematics import forward
 from ..model.skeleton import N_DOF
 from . import kernel_fk, stages
-from .api import RetargetResult, RetargetSettings
+from .result import RetargetResult, RetargetSettings
+from .sequence import REPORT, STAGES, TEMPORAL, check, run
 from .arms import Context
 
 
@@ -44,15 +45,18 @@ class StreamRetargeter:
     frame rate.  ``reference``: the same streaming path on the clip path's numpy
     forward kinematics instead of the compiled one (:mod:`.kernel_fk`); the compiled
     relation pairs, contact rows and body depths are shared by both.  Kept as the
-    benchmark's peer and the tests' reference for the kinematics.
+    benchmark's peer and the tests' reference for the kinematics.  ``sequence``: the
+    stages (default :data:`.sequence.STAGES`); a frame runs all but the ``TEMPORAL``
+    ones, the ``REPORT`` ones when :meth:`frame_info` asks.
     """
 
     def __init__(self, source, target, settings: RetargetSettings | None = None, fps=100.0,
-                 reference=False):
+                 reference=False, sequence=None):
         self.source = get_character(source)
         self.target = get_character(target)
         self.settings = settings or RetargetSettings(g_good=0.95)
         self.fps = float(fps)
+        self.sequence = STAGES if sequence is None else check(sequence)
         self.context = Context(self.source, self.target, self.settings,
                                fk=forward if reference else kernel_fk.forward)
         self.state = {}
@@ -78,14 +82,10 @@ class StreamRetargeter:
             return self._q[0].copy()
         job = stages.Job(ctx=self.context, q_src=self._q.copy(), seg=self._seg, fps=self.fps,
                          clip_pins=[], state=self.state)
-        for stage in (stages.poses, stages.analysis, stages.pins, stages.goals):
-            stage(job)
-        for stage in (stages.arms, stages.held_arms):
-            for _ in stage(job):
-                pass
-        stages.fingers(job)
-        stages.no_harm(job)
-        stages.follow(job)
+        for stage in self.sequence:
+            if stage.kind not in (TEMPORAL, REPORT):    # one frame: no neighbours; diagnostics on demand
+                for _ in run(stage, job):
+                    pass
         self._job = job
         return job.q_out[0]
 
@@ -98,7 +98,10 @@ class StreamRetargeter:
             return {}
         if job.diag.get("relations") is None:
             job.state = None                 # the stream state was already carried on
-            stages.diagnostics(job)
+            for stage in self.sequence:
+                if stage.kind == REPORT:
+                    for _ in run(stage, job):
+                        pass
             job.diag["invalid_input"] = np.array([self.invalid])
         return RetargetResult(clip=None, direct=None, diagnostics=job.diag).frame_info(0)
 
