@@ -1,4 +1,5 @@
-"""Body volumes of a character and the probes that can enter them (the depth itself: :mod:`core.evaluation.penetration`).
+"""Body volumes of a character and the probes that can enter them
+(how deep they do: :mod:`core.evaluation.penetration`).
 
 Volumes (the shapes ``app/body_mesh.py`` draws, simplified):
 
