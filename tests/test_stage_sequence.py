@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from core.model.characters import get_character
-from core.model.clip import Clip
+from core.model.clip import Clip, ContactPin
 from core.model.library import bundled_library
 from core.retarget import RetargetSettings, incremental, pipeline, retarget, stream
 from core.retarget.arms import Context
@@ -156,3 +156,57 @@ def test_recipe_add_a_stage_runs_in_all_three_runners(clip):
         a, b = plain.step(q).copy(), nudged.step(q).copy()
         a[DOF] += DELTA
         assert np.array_equal(a, b)
+
+
+class _Watched:
+    """A job as one stage sees it: reading or writing a Job field the stage does not
+    declare (``reads`` + ``writes``; ``writes`` for assignment) is recorded."""
+
+    _DERIVED = {"N": (), "pinned": ("goals", "tracks")}     # the frame count: every stage's given
+
+    def __init__(self, job, stage, bad):
+        object.__setattr__(self, "_job", job)
+        object.__setattr__(self, "_stage", stage)
+        object.__setattr__(self, "_bad", bad)
+
+    def __getattr__(self, name):
+        st = self._stage
+        for f in self._DERIVED.get(name, (name,)):
+            if f in _FIELDS and f not in st.reads + st.writes:
+                self._bad.add((st.name, "reads", f))
+        return getattr(self._job, name)
+
+    def __setattr__(self, name, value):
+        if name not in self._stage.writes:
+            self._bad.add((self._stage.name, "writes", name))
+        setattr(self._job, name, value)
+
+
+from dataclasses import fields as _dc_fields  # noqa: E402
+
+from core.retarget.stages import Job  # noqa: E402
+
+_FIELDS = {f.name for f in _dc_fields(Job)}
+
+
+def test_stages_touch_only_the_fields_they_declare(clip):
+    """Every stage, run by each runner, reads and writes only its declared Job fields."""
+    bad = set()
+
+    def wrap(stage, fn):
+        def run(job):
+            return fn(_Watched(job, stage, bad))
+        return run
+
+    seq = wrapped(STAGES, wrap)
+    pinned = clip.copy()
+    pinned.pins = [ContactPin("r_carpal_distal_phalanx_2_tip", "menton_pt", 3, 12, name="p")]
+    for c in (clip, pinned):
+        prev = retarget(c, JOE, TARGET, sequence=seq)
+        new = _edited(c)
+        assert retarget_update(prev, new, JOE, TARGET, edited_frames(c, new), sequence=seq).full == ""
+    sr = StreamRetargeter(JOE, TARGET, sequence=seq)
+    for q in clip.dof[::10]:
+        sr.step(q)
+    sr.frame_info()
+    assert sorted(bad) == [], "; ".join(map(str, sorted(bad)))
