@@ -1,7 +1,7 @@
 """Incremental retargeting: after an edit, redo only the frames it can change.
 
 An edit (a key, a pose drag step, a filter over a range) changes the source
-angles of some frames ``a..b``.  Each stage of :mod:`.pipeline` carries a
+angles of some frames ``a..b``.  Each stage of :data:`.sequence.STAGES` carries a
 change a bounded number of frames further (``r`` = ``round(ramp x fps)``, the
 temporal ramp's half-width):
 
