@@ -12,7 +12,7 @@ from core.model.characters import get_character
 from core.model.skeleton import DOF_INDEX
 from core.retarget import retarget
 from core.retarget.incremental import edited_frames, retarget_update
-from core.review.reviews import load_reviews
+from core.model.reviews import load_reviews
 from core.session import RESULT_INCREMENTAL, RESULT_WHOLE, Event, Session
 
 

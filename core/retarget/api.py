@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ..skeletons.root import carry_root
+from ..model.root import carry_root
 from . import pipeline
 from .result import RetargetResult, RetargetSettings, direct
 

@@ -61,7 +61,7 @@ import copy
 
 from ..model.characters import get_character
 from ..model.kinematics import Pose
-from ..skeletons.root import carry_root
+from ..model.root import carry_root
 from . import stages
 from .analysis import RELATIONS, frame_relations
 from .api import RetargetResult, RetargetSettings, direct, retarget

@@ -22,7 +22,7 @@ Events (each an :class:`core.session.events.Event`, called on the changing threa
     ``how`` is :data:`RESULT_WHOLE` or :data:`RESULT_INCREMENTAL` (``""`` when cleared)
 ``library_changed(library)`` / ``reviews_changed(store)``
     the open library (a :class:`core.model.library.Library` or ``None``) / its word
-    reviews (a :class:`core.review.reviews.ReviewStore` or ``None``)
+    reviews (a :class:`core.model.reviews.ReviewStore` or ``None``)
 """
 
 from __future__ import annotations
