@@ -28,6 +28,23 @@ CAMERA = "three_quarter"
 TICK_MS = 15
 
 
+def add_stimulus_lights(plotter) -> None:
+    """The two lights of every stimulus (the plotter is made with ``lighting="none"``)."""
+    plotter.add_light(pv.Light(light_type="headlight", intensity=0.55))
+    plotter.add_light(pv.Light(position=(-1.0, 1.5, 1.0), light_type="camera light", intensity=0.5))
+
+
+def place_stimulus_camera(cam, width: int, height: int) -> None:
+    """The one camera of every stimulus, framing the signing space in a ``width`` x ``height`` pane."""
+    view, focal, hw, hh = CAMERAS[CAMERA]
+    v = np.asarray(view, float) / np.linalg.norm(view)
+    half_h = max(hh, hw * max(height, 1) / max(width, 1))
+    cam.focal_point = focal
+    cam.position = tuple(np.asarray(focal) + v * half_h / np.tan(np.radians(VIEW_ANGLE / 2)))
+    cam.up = (0.0, 1.0, 0.0)
+    cam.view_angle = VIEW_ANGLE
+
+
 class StimulusView(QWidget):
     """Plays one clip on one character; ``finished`` after each play reaches the last frame."""
 
@@ -40,8 +57,7 @@ class StimulusView(QWidget):
         lay.setContentsMargins(0, 0, 0, 0)
         lay.addWidget(self.plotter)
         self.plotter.set_background(BACKGROUND)
-        self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.55))
-        self.plotter.add_light(pv.Light(position=(-1.0, 1.5, 1.0), light_type="camera light", intensity=0.5))
+        add_stimulus_lights(self.plotter)
         self.actor = None
         self.pose = None
         self.fps = 30.0
@@ -104,15 +120,7 @@ class StimulusView(QWidget):
             self.finished.emit()
 
     def _place_camera(self) -> None:
-        view, focal, hw, hh = CAMERAS[CAMERA]
-        cam = self.plotter.renderer.camera
-        v = np.asarray(view, float) / np.linalg.norm(view)
-        w, h = max(self.plotter.width(), 1), max(self.plotter.height(), 1)
-        half_h = max(hh, hw * h / w)
-        cam.focal_point = focal
-        cam.position = tuple(np.asarray(focal) + v * half_h / np.tan(np.radians(VIEW_ANGLE / 2)))
-        cam.up = (0.0, 1.0, 0.0)
-        cam.view_angle = VIEW_ANGLE
+        place_stimulus_camera(self.plotter.renderer.camera, self.plotter.width(), self.plotter.height())
 
     def resizeEvent(self, event):
         super().resizeEvent(event)

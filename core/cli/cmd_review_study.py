@@ -38,6 +38,23 @@ def register(sub):
     st.add_argument("session", metavar="SESSION")
     st.add_argument("--json", action="store_true", help="print JSON")
     st.set_defaults(func=run_status)
+    w = s.add_parser("export-web", help="the study as a self-contained web folder for remote reviewers",
+                     description="Write DIR: index.html, its script and style, study.js and one H.264 video "
+                                 "per trial drawn like the desktop trial window (one character, neutral "
+                                 "colours, neutral file names), in each reviewer's seeded blind order. It "
+                                 "opens from file:// or any static host, with no network. The key file "
+                                 "(which video is which trial) is written beside STUDY, not into DIR: keep "
+                                 "it for review-import-web. Rendering needs the GUI extras.")
+    w.add_argument("study", metavar="STUDY", help="study file (--save-spec) or a session file of the study")
+    w.add_argument("-o", "--output", required=True, metavar="DIR", help="the web folder (new, or an earlier export)")
+    w.add_argument("--reviewers", required=True, metavar="A,B|N",
+                   help="the remote reviewers' ids, or their number N (ids r01...rN)")
+    w.add_argument("--key", metavar="KEY.json", help="key file (default: STUDY's name + .web-key.json beside it)")
+    w.add_argument("--library", metavar="DIR", help="the study's library folder, if it moved")
+    w.add_argument("--size", default="480x480", metavar="WxH", help="video size in pixels (default 480x480)")
+    w.add_argument("--fps", type=float, metavar="F",
+                   help="video frame rate (default: the clips'; lower drops frames, the sign keeps its speed)")
+    w.set_defaults(func=run_export_web)
 
 
 def _split(s):
@@ -77,4 +94,40 @@ def run_status(args):
           + (f", next is trial {d['next']}" if nxt else ", finished"))
     for line in d["problems"]:
         print(line)
+    return 0
+
+
+def run_export_web(args):
+    import sys
+    import time
+
+    from ..errors import SignRetargetError
+    from ..model.library import load_library
+    from ..review import web
+    study = web.load_study(args.study)
+    reviewers = web.parse_reviewers(args.reviewers)
+    try:
+        size = tuple(int(v) for v in args.size.lower().split("x"))
+        assert len(size) == 2
+    except (ValueError, AssertionError):
+        raise SignRetargetError(f"--size {args.size!r}: give WIDTHxHEIGHT, e.g. 480x480") from None
+    if not web.gui_available():
+        raise SignRetargetError(web.GUI_MISSING)
+    key = args.key or web.key_path(args.study)
+    lib = load_library(args.library) if args.library else None
+    gen = web.export_steps(study, args.output, reviewers, key, library=lib, size=size, fps=args.fps)
+    last = -1.0
+    while True:
+        try:
+            done, total, msg = next(gen)
+        except StopIteration as stop:
+            r = stop.value
+            break
+        now = time.perf_counter()
+        if now - last > 2 or done == total:
+            print(f"review-study export-web: {msg} {done} of {total}", file=sys.stderr, flush=True)
+            last = now
+    print(f"{r['folder']}: {r['trials']} videos ({r['size'][0]}x{r['size'][1]}), {len(r['reviewers'])} reviewers "
+          f"({', '.join(r['reviewers'])}), {r['bytes'] / 1e6:.1f} MB in {r['seconds']:.1f} s; study {study.id}")
+    print(f"{r['key']}: the key (which video is which trial); keep it, do not upload it")
     return 0

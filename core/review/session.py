@@ -48,7 +48,10 @@ ANSWER_SCHEMA = {
                   "properties": {"word": _TEXT, "target": _TEXT, "condition": {"enum": list(CONDITIONS)}}},
         "answer": {"enum": list(ANSWERS)}, "reviewer": {"type": "string", "minLength": 1},
         "typed": _TEXT, "comment": _TEXT, "replays": {"type": "integer", "minimum": 0},
-        "response_s": {"type": "number", "minimum": 0}, "at": _TEXT, "session": _TEXT, "study": _TEXT}}
+        "response_s": {"type": "number", "minimum": 0}, "at": _TEXT, "session": _TEXT, "study": _TEXT,
+        "source": _TEXT}}
+#: where an answer was given: the desktop trial window, or the exported web page (core.review.web)
+SOURCES = ("desktop", "web")
 
 
 def stamp() -> str:
@@ -62,7 +65,8 @@ class Answer:
 
     ``replays`` counts plays after the first; ``response_s`` is the time from
     the start of the trial to the answer, seconds, paused time excluded;
-    ``typed`` the word the reviewer typed (empty: none).
+    ``typed`` the word the reviewer typed (empty: none); ``source`` where it
+    was given (:data:`SOURCES`; written to the file only when not ``desktop``).
     """
 
     trial: Trial
@@ -75,16 +79,20 @@ class Answer:
     at: str = ""
     session: str = ""
     study: str = ""
+    source: str = "desktop"
 
     def __post_init__(self):
         if self.answer not in ANSWERS:
             raise ValueError(f"answer must be one of {', '.join(ANSWERS)}, got {self.answer!r}")
 
     def to_dict(self) -> dict:
-        return {"kind": "answer", "trial": self.trial.to_dict(), "answer": self.answer,
-                "typed": self.typed, "comment": self.comment, "replays": int(self.replays),
-                "response_s": round(float(self.response_s), 3), "at": self.at,
-                "reviewer": self.reviewer, "session": self.session, "study": self.study}
+        d = {"kind": "answer", "trial": self.trial.to_dict(), "answer": self.answer,
+             "typed": self.typed, "comment": self.comment, "replays": int(self.replays),
+             "response_s": round(float(self.response_s), 3), "at": self.at,
+             "reviewer": self.reviewer, "session": self.session, "study": self.study}
+        if self.source != "desktop":
+            d["source"] = self.source
+        return d
 
     @classmethod
     def from_dict(cls, d) -> "Answer":
@@ -92,7 +100,8 @@ class Answer:
                    reviewer=str(d["reviewer"]), typed=str(d.get("typed", "")),
                    comment=str(d.get("comment", "")), replays=int(d.get("replays", 0)),
                    response_s=float(d.get("response_s", 0.0)), at=str(d.get("at", "")),
-                   session=str(d.get("session", "")), study=str(d.get("study", "")))
+                   session=str(d.get("session", "")), study=str(d.get("study", "")),
+                   source=str(d.get("source", "desktop")))
 
 
 @dataclass
