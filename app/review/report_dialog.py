@@ -59,6 +59,11 @@ class ReportDialog(QDialog):
                            f"({', '.join(result['reviewers'])}). Fleiss' kappa {kappa} over {ag['subjects']} "
                            "trials. 95% Wilson intervals.", self, objectName="resultInfo")
         self.info.setWordWrap(True)
+        # remote (the exported web page) and desktop answers apart; both are counted above alike
+        self.sources = QLabel("Answers by source: " + "; ".join(
+            f"{s['source']} {_pct(s['all'])} ({len(s['reviewers'])} reviewers)" for s in result.get("sources") or [])
+            or "", self, objectName="resultSources")
+        self.sources.setWordWrap(True)
         self.problems = QLabel("<br>".join(result["problems"]) or "No problems reading the sessions.", self,
                                objectName="resultProblems")
         self.problems.setWordWrap(True)
@@ -69,7 +74,7 @@ class ReportDialog(QDialog):
         self.save_csv.clicked.connect(lambda: self._save("CSV (*.csv)", csv_text))
         buttons.rejected.connect(self.reject)
         lay = QVBoxLayout(self)
-        for w in (self.table, self.plot, self.info, self.problems, buttons):
+        for w in (self.table, self.plot, self.info, self.sources, self.problems, buttons):
             lay.addWidget(w)
         self.resize(max(640, self.table.horizontalHeader().length() + 240), 560)
 

@@ -35,7 +35,7 @@ def frame_indices(n: int, clip_fps: float, fps: float | None) -> tuple:
     return np.minimum(np.round(np.arange(m) * clip_fps / out_fps).astype(int), n - 1), out_fps
 
 
-def render_steps(jobs, folder, size=(480, 480), fps=None):
+def render_steps(jobs, folder, size=(640, 480), fps=None):
     """Render ``jobs`` -- ``[{"name": "t001.mp4", "character": NAME, "dof": (N, 70), "fps": F}]``
     -- into ``folder``; yields ``(frames done, frames total)``.
 

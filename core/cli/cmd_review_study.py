@@ -51,7 +51,7 @@ def register(sub):
                    help="the remote reviewers' ids, or their number N (ids r01...rN)")
     w.add_argument("--key", metavar="KEY.json", help="key file (default: STUDY's name + .web-key.json beside it)")
     w.add_argument("--library", metavar="DIR", help="the study's library folder, if it moved")
-    w.add_argument("--size", default="480x480", metavar="WxH", help="video size in pixels (default 480x480)")
+    w.add_argument("--size", default="640x480", metavar="WxH", help="video size in pixels, multiples of 16 (default 640x480)")
     w.add_argument("--fps", type=float, metavar="F",
                    help="video frame rate (default: the clips'; lower drops frames, the sign keeps its speed)")
     w.set_defaults(func=run_export_web)
@@ -110,7 +110,7 @@ def run_export_web(args):
         size = tuple(int(v) for v in args.size.lower().split("x"))
         assert len(size) == 2
     except (ValueError, AssertionError):
-        raise SignRetargetError(f"--size {args.size!r}: give WIDTHxHEIGHT, e.g. 480x480") from None
+        raise SignRetargetError(f"--size {args.size!r}: give WIDTHxHEIGHT, e.g. 640x480") from None
     if not web.gui_available():
         raise SignRetargetError(web.GUI_MISSING)
     key = args.key or web.key_path(args.study)

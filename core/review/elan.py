@@ -242,6 +242,8 @@ def export_study(path, study, answers, clips, series: bool = True) -> Path:
         _child(eaf, f"answer@{a.reviewer}", answer_lt, span, a.answer, a.reviewer)
         _child(eaf, f"perceived@{a.reviewer}", "assoc-lt", span, a.typed, a.reviewer)
         _child(eaf, f"comment@{a.reviewer}", "assoc-lt", span, a.comment, a.reviewer)
+        if a.source != "desktop":   # answered on the exported web page (core.review.web)
+            _child(eaf, f"source@{a.reviewer}", "assoc-lt", span, a.source, a.reviewer)
     if series:
         _write_series(eaf, path, [clips[t.id] for t in trials], spans)
     return _save(eaf, path)

@@ -13,7 +13,7 @@ from .stats import CONDITION_ROWS, table
 
 COLOURS = {"direct": "#ef6c00", "retargeted": "#2e7d32", "standard": "#5c6bc0"}
 CSV_FIELDS = ("scope", "target", "condition", "word", "n", "recognised", "unsure", "rate",
-              "ci_low", "ci_high", "recognizer_rate")
+              "ci_low", "ci_high", "recognizer_rate", "source", "reviewer")
 
 
 def _e(s) -> str:
@@ -40,6 +40,25 @@ def csv_text(result: dict) -> str:
     for word in result["words"]:
         for c in result["study"]["conditions"]:
             w.writerow({"scope": "word", "word": word["gloss"], "condition": c, **_nums(word[c])})
+    # remote (web) and desktop answers apart, and each reviewer: scopes of their own, so that
+    # readers of the rows above are not affected
+    for s in result.get("sources") or []:
+        for t in s["targets"]:
+            for c, _ in CONDITION_ROWS:
+                w.writerow({"scope": "source", "target": t["name"], "condition": c, "source": s["source"],
+                            **_nums(t[c])})
+        if s.get("standard"):
+            w.writerow({"scope": "source", "target": result["study"]["source"], "condition": "standard",
+                        "source": s["source"], **_nums(s["standard"])})
+    for word in result["words"]:
+        for src, by in (word.get("by_source") or {}).items():
+            for c in result["study"]["conditions"]:
+                w.writerow({"scope": "word-source", "word": word["gloss"], "condition": c, "source": src,
+                            **_nums(by[c])})
+    for r in result.get("per_reviewer") or []:
+        for c in result["study"]["conditions"]:
+            w.writerow({"scope": "reviewer", "condition": c, "reviewer": r["reviewer"],
+                        "source": "+".join(r["sources"]), **_nums(r[c])})
     return buf.getvalue()
 
 
@@ -99,6 +118,32 @@ def _table2_html(result: dict) -> str:
     return f"<table><tr><th>model</th>{head}</tr>{''.join(rows)}</table>"
 
 
+def _sources_html(result: dict) -> str:
+    """Remote (web page) and desktop answers side by side, and one row per reviewer."""
+    srcs = result.get("sources") or []
+    if not srcs:
+        return ""
+    head = "".join(f"<th>{_e(t['name'])}</th>" for t in result["targets"])
+    rows = []
+    for s in srcs:
+        for c, label in CONDITION_ROWS:
+            cells = "".join(f"<td>{_pct(t[c]['rate'])}<br><small>[{_pct(t[c]['ci_low'])}, "
+                            f"{_pct(t[c]['ci_high'])}] n={t[c]['n']}</small></td>" for t in s["targets"])
+            rows.append(f"<tr><th>{_e(s['source'])}: {_e(label.split(' ')[0])} "
+                        f"<small>({len(s['reviewers'])} reviewers)</small></th>{cells}</tr>")
+    conds = result["study"]["conditions"]
+    rhead = "".join(f"<th>{_e(c)}</th>" for c in conds)
+    rrows = "".join(f"<tr><th>{_e(r['reviewer'])}</th><td>{_e('+'.join(r['sources']))}</td>"
+                    f"<td>{_pct(r['all']['rate'])} <small>({r['all']['recognised']}/{r['all']['n']})</small></td>"
+                    + "".join(f"<td>{_pct(r[c]['rate'])} <small>({r[c]['recognised']}/{r[c]['n']})</small></td>"
+                              for c in conds) + "</tr>" for r in result.get("per_reviewer") or [])
+    return (f"<h2>Remote and desktop</h2><p>Answers given on the exported web page (<em>web</em>) and in "
+            f"the desktop trial window (<em>desktop</em>), counted alike.</p>"
+            f"<table><tr><th>source</th>{head}</tr>{''.join(rows)}</table>"
+            f"<h2>Per reviewer</h2><table><tr><th>reviewer</th><th>source</th><th>all</th>{rhead}</tr>"
+            f"{rrows}</table>")
+
+
 def _words_html(result: dict) -> str:
     conds = result["study"]["conditions"]
     head = "".join(f"<th>{_e(c)}</th>" for c in conds)
@@ -138,6 +183,6 @@ def html_report(result: dict) -> str:
             f"&ldquo;recognised&rdquo; and the typed word, if any, is the word shown.</p>{std_line}"
             f"{bars_svg(result)}<h2>Agreement</h2><p>Fleiss' kappa over the three answers: {kappa} "
             f"({ag['subjects']} trials answered by all {ag['raters']} reviewers).</p>"
-            f"<h2>Per word</h2>{_words_html(result)}"
+            f"{_sources_html(result)}<h2>Per word</h2>{_words_html(result)}"
             f"<h2>Problems while reading the sessions</h2><ul class='problems'>{probs}</ul>"
             f"<h2>As text</h2><pre>{_e(table(result))}</pre></body></html>")

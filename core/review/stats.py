@@ -87,6 +87,11 @@ def summarise(merged, recognizer=None) -> dict:
         mine = [a for a in answers if a.trial.word == w]
         words.append({"gloss": w, **{c: rate([a for a in mine if a.trial.condition == c])
                                      for c in study.conditions}})
+    sources = sorted({a.source for a in answers})
+    for w in words:
+        mine = [a for a in answers if a.trial.word == w["gloss"]]
+        w["by_source"] = {s: {c: rate([a for a in mine if a.source == s and a.trial.condition == c])
+                              for c in study.conditions} for s in sources}
     confusion = defaultdict(Counter)
     for a in answers:
         confusion[a.trial.word][perceived(a)] += 1
@@ -96,10 +101,31 @@ def summarise(merged, recognizer=None) -> dict:
             "targets": targets, "standard": standard if "standard" in study.conditions else None,
             "words": words,
             "confusion": {w: dict(confusion[w].most_common()) for w in study.words if w in confusion},
+            "sources": [by_source(study, answers, s) for s in sources],
+            "per_reviewer": [per_reviewer(study, answers, r) for r in merged.reviewers],
             "agreement": fleiss(answers),
             "response_s_median": float(np.median([a.response_s for a in answers])) if answers else None,
             "replays_mean": float(np.mean([a.replays for a in answers])) if answers else None,
             "recognizer": recognizer}
+
+
+def by_source(study, answers, source: str) -> dict:
+    """The rates of the answers given in one place (``desktop``: the trial window, ``web``: the
+    exported page), per target and condition as in :func:`summarise`."""
+    mine = [a for a in answers if a.source == source]
+    return {"source": source, "answers": len(mine), "reviewers": sorted({a.reviewer for a in mine}),
+            "all": rate(mine),
+            "targets": [{"name": t, **{c: rate([a for a in mine if a.trial.target == t and a.trial.condition == c])
+                                       for c, _ in CONDITION_ROWS}} for t in study.targets],
+            "standard": rate([a for a in mine if a.trial.condition == "standard"])
+            if "standard" in study.conditions else None}
+
+
+def per_reviewer(study, answers, reviewer: str) -> dict:
+    """One reviewer's rates: over all the trials and per condition, and where they answered."""
+    mine = [a for a in answers if a.reviewer == reviewer]
+    return {"reviewer": reviewer, "sources": sorted({a.source for a in mine}), "all": rate(mine),
+            **{c: rate([a for a in mine if a.trial.condition == c]) for c in study.conditions}}
 
 
 def recognizer_rates(library, study, clips) -> dict:
@@ -152,6 +178,15 @@ def table(result: dict) -> str:
     if result.get("standard"):
         lines.append(f"standard clips ({result['study']['source']}): {pct(result['standard'])}, "
                      f"{result['standard']['n']} answers")
+    srcs = result.get("sources") or []
+    if [s["source"] for s in srcs] not in ([], ["desktop"]):
+        for s in srcs:
+            for c, label in CONDITION_ROWS:
+                row = f"  {label.split(' ')[0]} {s['source']} ({len(s['reviewers'])} reviewers)"
+                lines.append(f"{row:30s}" + "".join(f"{pct(t[c]):>{w}s}" for t in s["targets"]))
+        for r in result.get("per_reviewer") or []:
+            lines.append(f"  reviewer {r['reviewer']} ({'+'.join(r['sources'])}): {pct(r['all'])}, "
+                         f"{r['all']['n']} answers")
     ag = result["agreement"]
     kappa = f"{ag['kappa']:.3f}" if ag["kappa"] is not None else f"n/a ({ag['note']})"
     lines.append(f"{result['answers']} answers from {len(result['reviewers'])} reviewers "

@@ -59,7 +59,7 @@ PAGE_FORMAT = "signretarget-web-study"
 ANSWERS_FORMAT = "signretarget-web-answers"
 KEY_FORMAT = "signretarget-web-key"
 VERSION = 1
-SIZE = (480, 480)          # pixels; multiples of 16 (H.264 macro blocks); plays on any phone
+SIZE = (640, 480)          # pixels, 4:3 like the trial pane; multiples of 16 (H.264 macro blocks); any phone plays it
 VIDEOS = "v"
 PAGE_FILES = ("index.html", "app.js", "style.css")
 TITLE = "Sign recognition study"
@@ -205,12 +205,14 @@ def _check_folder(out: Path) -> None:
         raise SignRetargetError(f"{out} exists and is not a web study folder; choose a new folder")
 
 
-def export_steps(study: Study, out, reviewers, key_file, library=None, size=SIZE, fps=None, render=None):
+def export_steps(study: Study, out, reviewers, key_file, library=None, size=SIZE, fps=None, render=None,
+                 clips=None):
     """Export ``study`` for ``reviewers`` to the folder ``out``; yields ``(done, total, message)``.
 
     ``render(jobs, folder, size, fps)`` draws the videos (a generator of
     ``(frames done, frames total)``; default :func:`subprocess_renderer`).
-    ``fps`` below the clips' frame rate drops frames (smaller files, same speed).
+    ``fps`` below the clips' frame rate drops frames (smaller files, same speed); ``clips``:
+    :func:`core.review.stimuli.prepare`'s result, when already made (else made here).
     The folder appears complete or not at all (built beside it, then swapped in);
     the key file is written first.  Returns a summary dict.
     """
@@ -227,7 +229,8 @@ def export_steps(study: Study, out, reviewers, key_file, library=None, size=SIZE
     lib = study_library(study, library)
     key = make_key(key_file, study, reviewers)
     names = stimulus_names(study, key["secret"])
-    clips = yield from prepare_steps(lib, study)
+    if clips is None:
+        clips = yield from prepare_steps(lib, study)
     tmp = make_temp_folder(out)
     try:
         umask = os.umask(0)

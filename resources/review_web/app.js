@@ -2,7 +2,7 @@
  *
  * study.js sets window.SIGNRETARGET_STUDY: the study id, per reviewer the stimuli in that
  * reviewer's blind order (neutral names: v/t001.mp4 ...) and the vocabulary for completion.
- * Progress is kept in localStorage after every answer, so a reload or a closed tab resumes at
+ * Progress is kept in localStorage with every answer, so a reload or a closed tab resumes at
  * the next trial.  At the end "Download answers" saves one JSON file (format
  * signretarget-web-answers), read back by `signretarget review-import-web`.
  * Keys as in the desktop trial window: R N U answer, Space play again, W word, C comment,
@@ -57,7 +57,7 @@
 
   function start() {
     var err = $("intro-error");
-    if (!$("consent").checked) { err.textContent = "Please tick the box to agree before you start."; return; }
+    if (!$("consent").checked) { err.textContent = "Please tick the box to agree, then start."; return; }
     var id = reviewerId($("reviewer").value);
     if (!id) { err.textContent = "This reviewer id is not part of the study. Use the id you received."; return; }
     err.textContent = "";
@@ -96,8 +96,11 @@
   function play() {
     var v = $("video");
     try { v.currentTime = 0; } catch (e) { /* not loaded yet */ }
-    var p = v.play();
-    if (p && p.catch) p.catch(function () {
+    var shown = trial, p = v.play();
+    if (p && p.catch) p.catch(function (e) {
+      // blocked by the browser (no autoplay): the reviewer starts it, not counted as a replay;
+      // an AbortError only means the next trial's video replaced this one
+      if (!e || e.name !== "NotAllowedError" || trial !== shown) return;
       firstPlayFailed = true;
       $("message").textContent = "Tap \u201cPlay again\u201d to play the video.";
     });
