@@ -483,3 +483,36 @@ def test_a_reviewer_answers_ten_trials_in_chromium_by_keys_and_taps_reloads_and_
     ben = [a for a in read_events(sessions / web.session_name(study, "ben"))[1] if a.trial.condition == "retargeted"]
     assert int(web_rows[("Lisa", "retargeted")]["n"]) == 10
     assert int(web_rows[("Lisa", "retargeted")]["recognised"]) == hit + sum(a.answer == "recognised" for a in ben)
+
+
+# ---- Review > Export study for the web... -------------------------------------------------------
+@pytest.mark.gui
+def test_the_review_menu_exports_a_study_for_the_web(qtbot, tmp_path):
+    pytest.importorskip("pyvista")
+    from app.main_window import MainWindow
+    from app.review.web_export import TEXT, export_web
+    from core.io.atomic import write_json_atomic
+    study = Study(words=["EYE", "CHIN"], targets=["Lisa"], conditions=["direct", "retargeted"], seed=2)
+    write_json_atomic(tmp_path / "study.json", study.to_dict())
+    w = MainWindow(load_bundled=False)
+    qtbot.addWidget(w)
+    w.show()
+    qtbot.waitExposed(w, timeout=20000)
+    texts = [a.text() for a in w.review.menu.actions()]
+    assert texts.index(TEXT) == texts.index("Export s&tudy to ELAN...") + 1
+    assert w.review.actions["review_export_web"].text() == TEXT
+    got = []
+    state = export_web(w.review, tmp_path / "study.json", "gina,hugo", tmp_path / "web", size=(128, 96), fps=4,
+                       on_done=got.append)
+    qtbot.waitUntil(lambda: bool(got), timeout=120000)
+    r = got[0]
+    assert r["trials"] == 4 and r["reviewers"] == ["gina", "hugo"] and not state["timer"].isActive()
+    assert sorted(p.name for p in (tmp_path / "web" / "v").iterdir()) == ["t001.mp4", "t002.mp4", "t003.mp4", "t004.mp4"]
+    assert (tmp_path / "study.web-key.json").is_file()
+    assert set(_page_data(tmp_path / "web")["reviewers"]) == {"gina", "hugo"}
+    # a bad reviewer list is one error, nothing written
+    errors = []
+    w.error = errors.append
+    assert export_web(w.review, tmp_path / "study.json", "a b", tmp_path / "web2") is None
+    assert len(errors) == 1 and not (tmp_path / "web2").exists()
+    w.close()

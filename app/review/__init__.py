@@ -38,6 +38,8 @@ ACTIONS = [
 def install_review(window) -> "ReviewController":
     """Add the Review menu, panel and library filter to ``window`` (a MainWindow)."""
     window.review = ReviewController(window)
+    from .web_export import install_web_export   # Review > Export study for the web...
+    install_web_export(window.review)
     return window.review
 
 
