@@ -15,6 +15,10 @@ for lib in libxkbcommon-x11-0 libxcb-cursor0 libxcb-icccm4 libxcb-keysyms1 libxc
            libfontconfig1 libdbus-1-3; do
     dpkg-query -W -f='${Status}' "$lib" 2>/dev/null | grep -q "install ok installed" || need_apt+=("$lib")
 done
+if [ "$EXTRA" = "test" ]; then
+    # tests/test_review_web.py: Playwright drives Debian's Chromium (never `playwright install`)
+    [ -x /usr/bin/chromium ] || need_apt+=(chromium)
+fi
 if [ ${#need_apt[@]} -gt 0 ] && command -v apt-get >/dev/null 2>&1; then
     SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
     echo "[signretarget] installing system packages: ${need_apt[*]}"

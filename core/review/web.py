@@ -272,6 +272,9 @@ def subprocess_renderer(jobs, folder, size, fps):
     import numpy as np
     if not gui_available():
         raise SignRetargetError(GUI_MISSING)
+    if getattr(sys, "frozen", False):   # no `python -m` in the frozen app: its menu renders in-process
+        raise SignRetargetError("export-web renders in a Python process; in the SignRetarget application "
+                                "use Review > Export study for the web...")
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     job = folder.parent / ".render-job.npz"
