@@ -516,3 +516,17 @@ def test_the_review_menu_exports_a_study_for_the_web(qtbot, tmp_path):
     assert export_web(w.review, tmp_path / "study.json", "a b", tmp_path / "web2") is None
     assert len(errors) == 1 and not (tmp_path / "web2").exists()
     w.close()
+
+
+def test_export_without_the_gui_extras_is_one_line(exported, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(web, "gui_available", lambda: False)
+    rc = main(["review-study", "export-web", str(exported["sessions"] / "study.json"), "-o", str(tmp_path / "w"),
+               "--reviewers", "rosa", "--key", str(tmp_path / "k.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "pip install 'signretarget[gui]'" in err[0]
+    assert not (tmp_path / "w").exists() and not (tmp_path / "k.json").exists()
+    for bad, why in (("0", "between 1 and 1000"), ("a b", "reviewer id"), ("ann,Ann", "given twice")):
+        rc = main(["review-study", "export-web", str(exported["sessions"] / "study.json"), "-o",
+                   str(tmp_path / "w"), "--reviewers", bad])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and why in err[0], (bad, err)
