@@ -385,10 +385,13 @@ def test_a_reviewer_answers_ten_trials_in_chromium_by_keys_and_taps_reloads_and_
             ctx = browser.new_context(viewport={"width": 390, "height": 844}, has_touch=True, is_mobile=True,
                                       device_scale_factor=2, accept_downloads=True)
             ctx.on("request", lambda r: requests.append(r.url))
-            page = ctx.new_page()
-            page.on("pageerror", lambda e: errors.append(str(e)))
-            page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-            page.goto((out / "index.html").as_uri())
+            def open_page():
+                pg = ctx.new_page()
+                pg.on("pageerror", lambda e: errors.append(str(e)))
+                pg.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+                pg.goto((out / "index.html").as_uri())
+                return pg
+            page = open_page()
             assert page.is_visible("#intro") and not page.is_visible("#trial")
             assert not _leaks(page.evaluate("document.body.innerText"), study)
             page.tap("#start")                                    # no consent, no id: refused
@@ -406,6 +409,9 @@ def test_a_reviewer_answers_ten_trials_in_chromium_by_keys_and_taps_reloads_and_
                     page.reload()
                     page.wait_for_function(JS_VIDEO_PLAYS, timeout=20000)
                     assert "Welcome back" in page.inner_text("#message")
+                if k == 7:      # the tab is closed and the page opened again
+                    page.close()
+                    page = open_page()
                 page.wait_for_function(JS_VIDEO_PLAYS, timeout=20000)    # the H.264 video plays
                 st = _trial_state(page)
                 assert not st["trialHidden"] and st["counter"] == f"Trial {k + 1} of 10"
