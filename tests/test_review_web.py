@@ -204,6 +204,10 @@ def test_import_of_a_whole_answers_file_counts_beside_the_desktop(exported, tmp_
     before = dst.read_bytes()
     assert main(["review-import-web", str(f), "--study", str(sessions / "study.json"), "-o", str(out)]) == 0
     assert "unchanged" in capsys.readouterr().out and dst.read_bytes() == before
+    other = _write(tmp_path / "ben-again.json", _answers_doc(study, key, "ben", ["unsure"] * 10))
+    assert main(["review-import-web", str(other), "--study", str(sessions / "study.json"), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "exists with other answers of ben" in err[0] and dst.read_bytes() == before
     from core.cli.cmd_review_report import build_result
     res = build_result(sorted(out.glob("*.review.jsonl")), recognizer=False, say=lambda m: None)
     assert res["answers"] == 20 and res["reviewers"] == ["anna", "ben"]

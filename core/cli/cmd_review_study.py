@@ -51,7 +51,8 @@ def register(sub):
                    help="the remote reviewers' ids, or their number N (ids r01...rN)")
     w.add_argument("--key", metavar="KEY.json", help="key file (default: STUDY's name + .web-key.json beside it)")
     w.add_argument("--library", metavar="DIR", help="the study's library folder, if it moved")
-    w.add_argument("--size", default="640x480", metavar="WxH", help="video size in pixels, multiples of 16 (default 640x480)")
+    w.add_argument("--size", default="640x480", metavar="WxH",
+                   help="video size in pixels, multiples of 16 (default 640x480)")
     w.add_argument("--fps", type=float, metavar="F",
                    help="video frame rate (default: the clips'; lower drops frames, the sign keeps its speed)")
     w.set_defaults(func=run_export_web)

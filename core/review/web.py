@@ -323,8 +323,8 @@ def checksum(doc: dict) -> str:
 
 
 def _when(text: str, path, what: str) -> datetime:
-    try:
-        t = datetime.fromisoformat(text)
+    try:   # the page writes "...Z", which fromisoformat reads only from Python 3.11
+        t = datetime.fromisoformat(text[:-1] + "+00:00" if text.endswith(("Z", "z")) else text)
     except ValueError:
         raise FormatError(f"{what}: {text!r} is not an ISO 8601 time", path) from None
     if t.tzinfo is None:
@@ -361,7 +361,7 @@ def read_answers(path, study: Study, key: dict, now: datetime | None = None) -> 
     exported = _when(key["exported"], path, "export time")
     prev = None
     out = []
-    sid = hashlib.sha1(f"{study.id}:{reviewer}:{doc['checksum']}".encode()).hexdigest()[:32]
+    sid = _session_id(study, reviewer, doc["checksum"])
     for k, (a, t) in enumerate(zip(answers, order)):
         where = f"answer {k + 1}"
         if a["trial"] in seen:
@@ -384,13 +384,18 @@ def read_answers(path, study: Study, key: dict, now: datetime | None = None) -> 
     return reviewer, out, doc
 
 
+def _session_id(study: Study, reviewer: str, check: str) -> str:
+    """The imported session's id: the same for the same answers (importing twice changes nothing)."""
+    return hashlib.sha1(f"{study.id}:{reviewer}:{check}".encode()).hexdigest()[:32]
+
+
 def session_name(study: Study, reviewer: str) -> str:
     return f"web-{reviewer}-{study.id}{EXTENSION}"
 
 
 def session_bytes(study: Study, reviewer: str, answers, doc: dict, source_name: str) -> bytes:
     """A session file of ``study`` holding the imported ``answers`` (same bytes for the same answers)."""
-    sid = answers[0].session if answers else hashlib.sha1(f"{study.id}:{reviewer}:{doc['checksum']}".encode()).hexdigest()[:32]
+    sid = _session_id(study, reviewer, doc["checksum"])
     header = {"kind": "session", "format": SESSION_FORMAT, "version": SESSION_VERSION, "session": sid,
               "reviewer": reviewer, "study": study.to_dict(), "order": [t.id for t in study.order(reviewer)],
               "created": (answers[-1].at if answers else doc.get("finished", "")), "software": software(),
@@ -418,7 +423,8 @@ def import_answers(paths, study: Study, key: dict, out_dir) -> list:
         state = "written"
         if target.exists():
             old = target.read_bytes()
-            if old == data:
+            if old.split(b"\n", 1)[1:] == data.split(b"\n", 1)[1:]:   # the same answers (the header
+                # names the software, which may have been updated since)
                 state = "unchanged"
             else:
                 raise FormatError(f"{target} exists with other answers of {reviewer}; move it away to "
