@@ -540,3 +540,16 @@ def test_export_without_the_gui_extras_is_one_line(exported, tmp_path, capsys, m
                    str(tmp_path / "w"), "--reviewers", bad])
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and len(err) == 1 and why in err[0], (bad, err)
+
+
+def test_a_cancelled_export_leaves_nothing(tmp_path):
+    pytest.importorskip("pyvista")
+    from app.review.web_render import render_steps
+    study = Study(words=["EYE", "CHIN"], targets=["Lisa"], conditions=["direct", "retargeted"], seed=2)
+    out = tmp_path / "web"
+    gen = web.export_steps(study, out, ["a"], tmp_path / "k.json", size=(64, 64), fps=2, render=render_steps)
+    while next(gen)[2] != "rendering the videos":
+        pass
+    next(gen)
+    gen.close()
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["k.json"]

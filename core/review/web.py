@@ -239,8 +239,12 @@ def export_steps(study: Study, out, reviewers, key_file, library=None, size=SIZE
         jobs = sorted(({"name": names[t.id] + ".mp4", "character": clips[t.id].character,
                         "dof": clips[t.id].dof, "fps": float(clips[t.id].fps)} for t in study.trials()),
                       key=lambda j: j["name"])
-        for done, total in render(jobs, tmp / VIDEOS, (w, h), fps):
-            yield done, total, "rendering the videos"
+        frames = render(jobs, tmp / VIDEOS, (w, h), fps)
+        try:
+            for done, total in frames:
+                yield done, total, "rendering the videos"
+        finally:   # cancelled: the renderer stops (its encoder, its child process) before the folder goes
+            getattr(frames, "close", lambda: None)()
         for name in PAGE_FILES:
             shutil.copyfile(page_dir() / name, tmp / name)
         data = page_data(study, key, key["reviewers"], lib.glosses())
