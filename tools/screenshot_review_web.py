@@ -2,7 +2,7 @@
 
 Usage (from the checkout, with the test extra's Playwright; no browser download)::
 
-    python packaging/review-web-screenshots.py WEB_DIR [OUT_DIR] [--answer REVIEWER ANSWERS.json]
+    python tools/screenshot_review_web.py WEB_DIR [OUT_DIR] [--answer REVIEWER ANSWERS.json]
 
 ``WEB_DIR`` is a folder written by ``signretarget review-study export-web``.
 Writes ``review-web-phone-intro.png``, ``review-web-phone-trial.png`` (390 x 844)
