@@ -1,7 +1,5 @@
 """The bundled standard library: coverage, real contacts, limits, timing, raw versions, reproducibility."""
 
-import filecmp
-
 import numpy as np
 import pytest
 
@@ -12,6 +10,7 @@ from core.model.kinematics import forward, limit_violations
 from core.model.library import bundled_library, load_library
 from core.io.resources import library_dir
 from core.retarget.analysis import analyse
+from file_compare import assert_library_close
 
 
 @pytest.fixture(scope="module")
@@ -97,12 +96,17 @@ def test_raw_versions(clips):
 
 
 @pytest.mark.slow
+@pytest.mark.cpu_sensitive
 def test_build_reproduces_the_committed_library(tmp_path):
+    """The same files, index and clip fields exactly; the angles (written to 1e-9 degrees)
+    within 1e-6 rad of the committed ones, which another machine wrote (another CPU or
+    OpenBLAS kernel may round the engine's IK otherwise: docs/testing.md)."""
     out = tmp_path / "library"
     build(out)
     ref = library_dir()
     ours = sorted(p.relative_to(out) for p in out.rglob("*") if p.is_file())
     theirs = sorted(p.relative_to(ref) for p in ref.rglob("*") if p.is_file())
     assert ours == theirs
-    for rel in ours:
-        assert filecmp.cmp(out / rel, ref / rel, shallow=False), f"{rel} differs"
+    for sub in ("", "raw"):
+        diffs = assert_library_close(out / sub, ref / sub, np.degrees(1e-6))
+        assert len(diffs) == len(load_library(ref / sub))

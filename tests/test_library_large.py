@@ -1,5 +1,6 @@
 """The large library: coverage, contacts checked by forward kinematics, no penetration, independence from the
-engine's IK, raw variants, and a byte-for-byte rebuild."""
+engine's IK, raw variants, and a rebuild that matches the committed files (on any CPU: within a
+stated tolerance; byte for byte only between two builds in the same process)."""
 
 import numpy as np
 import pytest
@@ -12,9 +13,19 @@ from core.model.clip import CONTACT_CLASSES
 from core.model.kinematics import limit_violations
 from core.model.library import load_library
 from core.io.resources import resources_dir
+from file_compare import assert_library_close, assert_same_bytes, rounding_tolerance
 
 FOLDER = resources_dir() / "library_large"
 SAMPLE = {"EYE", "TAP-GLABELLA-PALM", "PINCH-INDEX-TIP-RIGHT", "STROKE-CHEEK", "BOTH-CHEEK-PALM"}
+#: a rebuilt angle against the committed one, degrees.  The authoring solver (SLSQP, on
+#: numpy's and scipy's OpenBLAS) converges elsewhere under another CPU or OpenBLAS kernel:
+#: most values land within the file's rounding +/- one step (0.01 degrees), but a keyframe
+#: whose optimum is flat or that another starting pose wins moves a few degrees (measured:
+#: TAP-GLABELLA-PALM 5.4 degrees under OPENBLAS_CORETYPE=Haswell, with its contact held).
+#: So every value within ANGLES, and at least SAME_SHARE of all values within one step.
+ANGLES = 10.0
+STEP = 10.0 ** -build_large.DECIMALS    # degrees
+SAME_SHARE = 0.95
 
 
 @pytest.fixture(scope="module")
@@ -93,21 +104,47 @@ def test_authoring_does_not_use_the_engine_ik(monkeypatch, tmp_path):
 
 
 def _same_files(a, b):
-    assert list(a.glob("*.sgclip"))
-    for p in sorted(a.glob("*.sgclip")):
-        assert p.read_bytes() == (b / p.name).read_bytes(), p.name
+    """Two folders written by this process, byte for byte."""
+    assert_same_bytes(a, b)
 
 
-def test_rebuild_of_a_sample_is_byte_identical(tmp_path):
+def _matches_the_committed_files(folder, words=None):
+    """A library rebuilt here against the committed one (written on another machine): the
+    same files, the index and every clip's fields but its angles exactly, every rebuilt
+    clip accepted by the authoring's own checks, its angles within :data:`ANGLES` of the
+    committed ones and :data:`SAME_SHARE` of them within one step (``tests/file_compare.py``;
+    docs/testing.md).  Returns {file: differences, degrees}."""
+    files = None
+    if words is not None:
+        files = {e.file for e in load_library(FOLDER).entries if e.gloss in words}
+        assert len(files) == len(words)
+    diffs = assert_library_close(folder, FOLDER, ANGLES, files)
+    every = np.concatenate(list(diffs.values()))
+    assert (every <= rounding_tolerance(build_large.DECIMALS)).mean() >= SAME_SHARE, \
+        {n: round(float(d.max()), 3) for n, d in diffs.items() if d.max() > STEP * 1.5}
+    joe = get_character("Joe")
+    from core.authoring.large import penetrates
+    for _, c in load_library(folder).clips():
+        assert build_large.contact_error(joe, c) <= build_large.CONTACT_TOLERANCE, c.gloss
+        assert not limit_violations(joe, c.dof).any(), c.gloss
+        if c.extra["set"] == "generated":
+            assert not penetrates(joe, c), c.gloss
+    return diffs
+
+
+@pytest.mark.cpu_sensitive
+def test_rebuild_of_a_sample_matches_the_committed_files(tmp_path):
     build_large.build(tmp_path / "lib", SAMPLE)
     assert len(list((tmp_path / "lib").glob("*.sgclip"))) == len(SAMPLE)
-    _same_files(tmp_path / "lib", FOLDER)
+    _matches_the_committed_files(tmp_path / "lib", SAMPLE)
+    # deterministic on one machine: a second build in this process is byte-identical
+    build_large.build(tmp_path / "again", {"EYE", "STROKE-CHEEK"})
+    for name in ("eye.sgclip", "stroke-cheek.sgclip"):
+        assert (tmp_path / "again" / name).read_bytes() == (tmp_path / "lib" / name).read_bytes(), name
 
 
 @pytest.mark.slow
-def test_full_rebuild_is_byte_identical(tmp_path):
+def test_full_rebuild_matches_the_committed_files(tmp_path):
     build_large.build(tmp_path / "lib")
-    names = sorted(p.name for p in FOLDER.iterdir() if p.is_file())
-    assert names == sorted(p.name for p in (tmp_path / "lib").iterdir() if p.is_file())
-    for n in names:
-        assert (tmp_path / "lib" / n).read_bytes() == (FOLDER / n).read_bytes(), n
+    diffs = _matches_the_committed_files(tmp_path / "lib")
+    assert len(diffs) == len(load_library(FOLDER))
