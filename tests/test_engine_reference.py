@@ -4,6 +4,8 @@
 (source angles) and the engine's output on the five bundled targets, written by
 the engine as of commit db64a3c (before the pipeline was split into stages):
 per target the flat indices and values of ``retargeted - source`` where non-zero.
+The reference was written on another machine: angles are compared within 1e-6 rad
+(another CPU or OpenBLAS kernel rounds otherwise; docs/testing.md).
 """
 
 from pathlib import Path
@@ -27,6 +29,7 @@ def ref():
     return d, clips
 
 
+@pytest.mark.cpu_sensitive
 @pytest.mark.parametrize("target", ["Lisa", "Jali", "YuXin", "Susan", "Lili"])
 def test_output_equals_the_reference(ref, target):
     """With the features added since (all contacts, do no harm) switched off."""
@@ -34,7 +37,7 @@ def test_output_equals_the_reference(ref, target):
     want = d["source"].copy().ravel()
     want[d[f"{target}_idx"]] += d[f"{target}_val"]
     got = np.concatenate([r.clip.dof for r in retarget_batch(clips, "Joe", target, OFF)]).ravel()
-    np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-6)
 
 
 def test_blocks_give_the_same_result_as_one_pass(ref):
