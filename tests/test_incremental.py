@@ -66,6 +66,7 @@ def check(clip, target, rng, settings=None, nan=False):
     return up
 
 
+@pytest.mark.cpu_sensitive
 def test_random_edits_on_bundled_words_equal_a_full_retarget():
     lib, rng = bundled_library(), np.random.default_rng(7)
     words, targets = lib.glosses(), bundled_names()

@@ -168,6 +168,7 @@ def test_finger_ik_moves_secondary_point(joe):
 
 
 # ---- whole clips ---------------------------------------------------------
+@pytest.mark.cpu_sensitive
 def test_joe_to_joe_is_identity(joe):
     clip = eye_clip(joe)
     res = retarget(clip, "Joe", "Joe")
@@ -218,6 +219,7 @@ def test_settings_validate():
         RetargetSettings(alpha=float("nan"))
 
 
+@pytest.mark.cpu_sensitive
 def test_batch_equals_clip_by_clip(joe):
     from core.model.library import bundled_library
     from core.retarget import retarget_batch

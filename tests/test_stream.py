@@ -59,6 +59,7 @@ def test_stream_equals_the_one_frame_clip_path(lib, joe, target):
     _compare_with_clip_path(lib, joe, target, frames, 0.0)
 
 
+@pytest.mark.cpu_sensitive
 def test_stream_on_the_numpy_reference_is_the_clip_path_bit_for_bit(lib, joe):
     old = kernel.set_backend("numpy")
     try:
