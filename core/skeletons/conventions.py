@@ -17,7 +17,7 @@ and their rotation folds into the next mapped joint).  A user adds a
 convention by dropping another file next to these (or in a folder passed to
 :func:`load_tables`).
 
-A convention applies when it names every joint of :data:`REQUIRED`; among
+A convention applies when it names every joint of :data:`REQUIRED_BY_NAME`; among
 those that apply, the one that explains most of the file's joints wins (ties:
 more roles found, then lower ``priority``).
 """
@@ -36,6 +36,9 @@ from .names import HERE, keys, strip_namespace, stem
 #: roles a mapping must fill for the motion to be imported at all
 REQUIRED = ("HumanoidRoot", "vl1", "skullbase", "l_shoulder", "l_elbow", "l_wrist",
             "r_shoulder", "r_elbow", "r_wrist")
+#: roles a name table must name to apply (the chest pivot ``vl1`` is the joint both upper
+#: arms hang from when the names do not say it, see :func:`core.skeletons.structure.upper_chest`)
+REQUIRED_BY_NAME = tuple(r for r in REQUIRED if r != "vl1")
 #: landmarks besides our joints
 LANDMARKS = ("head_top", "jaw", "l_eye", "r_eye")
 ROLES = tuple(JOINT_NAMES) + LANDMARKS
@@ -195,7 +198,7 @@ def by_names(names, tables=None):
         if t.name == "project":
             continue
         found, known, score = match(t, index)
-        missing = [r for r in REQUIRED if r not in found]
+        missing = [r for r in REQUIRED_BY_NAME if r not in found]
         tried.append((t.title, score, missing))
         if missing:
             continue

@@ -21,7 +21,7 @@ from ..errors import FormatError
 from ..model.skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
 from .axes import Axes, detect_axes, resolve_units
 from .conventions import REQUIRED, ROLES, Mapping, by_names
-from .structure import Tree, by_structure, fingers_below
+from .structure import Tree, by_structure, fingers_below, chest_pivot, upper_chest
 
 MAPPING_FORMAT = "signretarget-mapping"
 
@@ -109,6 +109,16 @@ def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
             best = max(tried, key=lambda t: t[1])
             m.notes.insert(0, f"no name table applies (closest: {best[0]}, lacking "
                               f"{', '.join(best[2])}); mapped from the tree")
+    chest = chest_pivot(bvh, m.joints)
+    if chest is None and "vl1" not in m.joints:
+        up = upper_chest(bvh, m.joints)
+        chest = bvh.names[up] if up is not None else None
+    if chest is not None and m.joints.get("vl1") != chest \
+            and chest not in {n for r, n in m.joints.items() if r != "vl1"}:
+        if "vl1" in m.joints:
+            m.known.setdefault(m.joints["vl1"], "spine")
+        m.joints["vl1"] = chest
+        m.how["vl1"] = "structure (the spine joint nearest our chest pivot, 64 % up to the shoulders)"
     tree = Tree(bvh)
     where = {n: i for i, n in enumerate(bvh.names)}
     for s in "lr":
