@@ -24,7 +24,8 @@ def register(sub):
                         "overrides any part of the automatic mapping")
     p.add_argument("--write-mapping", metavar="OUT.json",
                    help="BVH: write the mapping found (with --mapping applied) as a mapping "
-                        "file to edit and pass back with --mapping")
+                        "file to edit and pass back with --mapping; always written, also when "
+                        "the file is refused (null for every joint not found)")
     p.set_defaults(func=run)
 
 
@@ -63,22 +64,34 @@ def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
 
 
 def _describe_bvh(p, units, mapping, write_mapping) -> dict:
-    from ..io.atomic import write_json_atomic
     from ..formats.bvh.reader import read_bvh
     from ..skeletons.describe import describe_skeleton
-    from ..skeletons.model import identity_mapping
+    from ..skeletons.model import MappingError, identity_mapping, mapping_template
     b = read_bvh(p)
     out = b.describe(units=units)
-    skel, sk = describe_skeleton(b, units, mapping)
+    try:
+        skel, sk = describe_skeleton(b, units, mapping)
+    except MappingError as e:
+        if not write_mapping:
+            raise
+        # refused: the template still lists everything found, null for the rest
+        _write(write_mapping, mapping_template(b, units, mapping))
+        raise FormatError(e.message + f"; template written to {write_mapping}",
+                          e.path, e.line) from None
     out.update(skel)
     if write_mapping:
-        doc = sk.mapping.to_dict() if sk is not None else identity_mapping()
-        try:
-            write_json_atomic(write_mapping, doc)
-        except OSError as e:
-            raise FormatError(f"cannot write: {e.strerror or e}", write_mapping) from None
+        _write(write_mapping, mapping_template(b, units, mapping) if sk is not None
+               else identity_mapping())
         out["mapping_written"] = str(write_mapping)
     return out
+
+
+def _write(path, doc) -> None:
+    from ..io.atomic import write_json_atomic
+    try:
+        write_json_atomic(path, doc)
+    except OSError as e:
+        raise FormatError(f"cannot write: {e.strerror or e}", path) from None
 
 
 def run(args):

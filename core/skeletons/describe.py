@@ -43,7 +43,7 @@ def describe_skeleton(bvh: B.Bvh, units=None, mapping=None) -> dict:
         return {"skeleton": "project", "convention": "SignRetarget project skeleton (ours)"}, None
     sk = import_skeleton(bvh, units, mapping)
     rep = mapping_report(sk)
-    _, ends = bvh.rest_end_sites()
+    _, ends = sk.bvh.rest_end_sites()
     h, how = stature(sk.rest, sk.to_ours(ends), sk.idx["HumanoidRoot"])
     return {
         "skeleton": sk.kind,
@@ -53,6 +53,7 @@ def describe_skeleton(bvh: B.Bvh, units=None, mapping=None) -> dict:
         "axes": {"up": sk.axes.up, "forward": sk.axes.forward,
                  "exact": bool(sk.axes.snapped)},
         "rest_pose": rest_pose(sk),
+        "rest_from": sk.rest_source,
         "mapped": rep["mapped"],
         "ours_unmapped": rep["ours_unmapped"],
         "theirs_unused": rep["theirs_unused"],

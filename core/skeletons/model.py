@@ -21,6 +21,7 @@ from ..errors import FormatError
 from ..model.skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
 from .axes import Axes, detect_axes, resolve_units
 from .conventions import REQUIRED, ROLES, Mapping, by_names
+from .rest_motion import rest_from_motion, zero_pose_problem
 from .structure import Tree, by_structure, fingers_below, chest_pivot, upper_chest
 
 MAPPING_FORMAT = "signretarget-mapping"
@@ -38,6 +39,9 @@ class ImportSkeleton:
     axes : file -> our axes
     unit, scale, units_source, units_reason : as :func:`core.formats.bvh.reader.resolve_units`
     rest : (J, 3) rest joint positions, metres, our axes
+    rest_source : which pose is the rest and why (the zero pose, or a frame of the motion
+        when the zero pose is not a rest pose: :mod:`.rest_motion`); ``bvh`` is then the
+        file re-based on that frame
     """
 
     bvh: B.Bvh
@@ -49,6 +53,7 @@ class ImportSkeleton:
     units_source: str
     units_reason: str
     rest: np.ndarray
+    rest_source: str = "the zero pose (every channel 0)"
 
     @property
     def kind(self) -> str:
@@ -134,14 +139,37 @@ def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
             m.notes.append(f"no chain with five branches below the "
                            f"{'left' if s == 'l' else 'right'} arm: fingers are left at rest")
     if override:
-        for role, name in override.items():
-            if name is None:
-                m.joints.pop(role, None)
-                m.how.pop(role, None)
-            else:
-                m.joints[role] = name
-                m.how[role] = "mapping file"
+        apply_override(bvh, m, override)
     return m
+
+
+def apply_override(bvh: B.Bvh, m: Mapping, override: dict, source: str = "mapping file") -> None:
+    """Put a mapping file's pairs (role -> joint name, or None: unmapped) over ``m``.  When
+    the file gives every required role, the mapping is the file's: kind ``mapping file``,
+    and the notes of the automatic mapping it replaced are dropped (what is still
+    missing is noted again)."""
+    for role, name in override.items():
+        if name is None:
+            m.joints.pop(role, None)
+            m.how.pop(role, None)
+        else:
+            for r in [r for r, n in m.joints.items() if n == name and r != role]:
+                if override.get(r) != name:      # a joint holds one role
+                    m.joints.pop(r)
+                    m.how.pop(r, None)
+            m.joints[role] = name
+            m.how[role] = "mapping file"
+    given = {r for r, n in override.items() if n is not None}
+    if all(r in given for r in REQUIRED):
+        m.kind, m.title = "mapping file", f"from the {source} (every required joint given)"
+        m.how = {r: "mapping file" if r in given else h for r, h in m.how.items()}
+        m.notes = [f"no fingers mapped on the {'left' if s == 'l' else 'right'} arm: "
+                   "fingers are left at rest" for s in "lr"
+                   if not any(r.startswith(f"{s}_") and r[2:-1] in
+                              ("thumb", "index", "middle", "ring", "pinky") for r in m.joints)]
+    else:
+        m.notes.append(f"{source} applied to {len(override)} joints "
+                       f"({len(given)} mapped, {len(override) - len(given)} set to null)")
 
 
 def read_mapping_file(path, names) -> dict:
@@ -184,10 +212,37 @@ def _require(bvh: B.Bvh, m: Mapping) -> None:
     missing = m.missing()
     if missing:
         why = "; ".join(m.notes) if m.notes else ""
-        raise FormatError(f"cannot map this skeleton onto ours: no joint for "
-                          f"{', '.join(missing)}" + (f" ({why})" if why else "")
-                          + "; give a mapping file (signretarget info FILE --write-mapping M.json, "
-                          "edit, then --mapping M.json)", bvh.path, bvh.joints[0].line or None)
+        raise MappingError(f"cannot map this skeleton onto ours: no joint for "
+                           f"{', '.join(missing)}" + (f" ({why})" if why else "")
+                           + "; give a mapping file (signretarget info FILE --write-mapping M.json "
+                           "writes one with every joint found and null for these: fill them in, "
+                           "then --mapping M.json)", bvh.path, bvh.joints[0].line or None,
+                           mapping=m)
+
+
+class MappingError(FormatError):
+    """The skeleton lacks a required role; ``mapping`` is what was found (for a template)."""
+
+    def __init__(self, message, path=None, line=None, mapping=None):
+        super().__init__(message, path, line)
+        self.mapping = mapping
+
+
+def mapping_template(bvh: B.Bvh, units=None, mapping=None) -> dict:
+    """The mapping file ``info --write-mapping`` writes: every role with the joint found,
+    ``null`` where none was (``missing`` lists the required ones to fill in)."""
+    try:
+        sk = import_skeleton(bvh, units, mapping)
+        m = sk.mapping
+    except MappingError as e:
+        m = e.mapping
+    d = m.to_dict()
+    miss = m.missing()
+    if miss:
+        d["missing"] = miss
+        d["about"] = ("fill in the joints listed in 'missing' (a joint name of the BVH file "
+                      "for each), then pass this file with --mapping")
+    return d
 
 
 def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> ImportSkeleton:
@@ -203,12 +258,25 @@ def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> Impor
     override = mapping
     if mapping is not None and not isinstance(mapping, dict):
         override = read_mapping_file(mapping, bvh.names)
-    m = detect_mapping(bvh, override)
+    m = detect_mapping(bvh)
+    if override:
+        apply_override(bvh, m, override, "mapping file" if isinstance(mapping, dict)
+                       else f"mapping file {Path(mapping).name}")
     if side is not None:
         m.notes.append(f"mapping file {side.name} next to the BVH applied")
     _require(bvh, m)
     where = {n: i for i, n in enumerate(bvh.names)}
     idx = {r: where[n] for r, n in m.joints.items()}
+    rest_source = "the zero pose (every channel 0)"
+    why_not = zero_pose_problem(bvh, idx)
+    if why_not is not None:
+        if bvh.n_frames:
+            bvh, t0, _ = rest_from_motion(bvh, idx)
+            rest_source = (f"frame {t0} of the motion (upright, elbows bent, turned to face a file "
+                           f"axis): the zero pose is not a rest pose ({why_not})")
+        else:
+            rest_source = f"the zero pose, though it is not a rest pose ({why_not}; no motion to take one from)"
+        m.notes.append(f"rest pose taken from {rest_source}")
     raw = bvh.rest_positions()
     up = raw[idx["skullbase"]] - raw[idx["HumanoidRoot"]]
     left = raw[idx["l_shoulder"]] - raw[idx["r_shoulder"]]
@@ -216,7 +284,7 @@ def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> Impor
     rest_f = raw @ axes.C.T
     _, ends = bvh.rest_end_sites()
     unit, scale, src, why = resolve_units(bvh, units, rest_f, ends @ axes.C.T, idx["HumanoidRoot"])
-    return ImportSkeleton(bvh, m, idx, axes, unit, scale, src, why, rest_f * scale)
+    return ImportSkeleton(bvh, m, idx, axes, unit, scale, src, why, rest_f * scale, rest_source)
 
 
 def mapping_report(sk: ImportSkeleton) -> dict:
@@ -265,4 +333,5 @@ def _ancestors(bvh, i):
 
 
 __all__ = ["ImportSkeleton", "import_skeleton", "detect_mapping", "read_mapping_file",
+           "apply_override", "mapping_template", "MappingError",
            "mapping_report", "claims_project", "REQUIRED"]
