@@ -25,6 +25,38 @@ def tip_point(joint: str):
     return None
 
 
+def hand_tips(sk, s) -> dict:
+    """What a hand without mapped fingers has at its fingertips (rest, metres, our axes,
+    from the wrist): ``{"finger": (vector, name), "thumb": (vector, name)}`` -- the End
+    Sites and tip joints below the wrist (CMU's ``LeftHandIndex1``/``LThumb`` stubs, an
+    Xsens wrist's own End Site, ``LeftHand_End``); the thumb's is the farthest under a
+    joint named thumb, the finger's the farthest of the others.  Empty when none."""
+    w = sk.idx.get(f"{s}_wrist")
+    if w is None:
+        return {}
+    bvh = sk.bvh
+    out = {}
+    todo = [(w, False)]
+    while todo:
+        j, thumb = todo.pop()
+        nm = bvh.names[j]
+        thumb = thumb or "thumb" in nm.lower()
+        kids = bvh.children(j)
+        e = bvh.joints[j].end_site
+        pts = []
+        if e is not None:
+            pts.append(sk.rest[j] + sk.to_ours(e))
+        elif not kids and j != w:
+            pts.append(sk.rest[j])
+        for p in pts:
+            v = p - sk.rest[w]
+            key = "thumb" if thumb else "finger"
+            if np.linalg.norm(v) > 1e-9 and (key not in out or np.linalg.norm(v) > np.linalg.norm(out[key][0])):
+                out[key] = (v, nm)
+        todo += [(k, thumb) for k in kids]
+    return out
+
+
 def min_rotation(u, d):
     """Rotations (..., 3, 3) taking unit vectors ``u`` onto unit vectors ``d`` by the shortest arc."""
     u, d = normalize(u), normalize(d)
@@ -127,7 +159,10 @@ def alignments(ch: Character, sk) -> dict:
         if name.endswith("_wrist") and all(f"{name[0]}_{d}1" in idx for d in ("middle", "index", "pinky")):
             A[name] = hand_alignment(ch, sk, name[0])
             continue
-        if child is not None and child in idx:
+        if name.endswith("_wrist") and child not in idx and "finger" in hand_tips(sk, name[0]):
+            ours = cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]]    # a hand without fingers:
+            theirs = hand_tips(sk, name[0])["finger"][0]             # towards its fingertip
+        elif child is not None and child in idx:
             ours = cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]]
             theirs = pos[idx[child]] - pos[idx[name]]
         else:

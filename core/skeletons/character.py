@@ -9,6 +9,8 @@ file's torso, shoulders, arm lengths, fingers and fingertips, and eye joints
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from ..formats.bvh import reader as B
@@ -16,7 +18,7 @@ from ..errors import FormatError
 from ..model.character import POINT_INDEX, Character
 from ..model.character_builder import FINGER_Z, Measures, build_character
 from ..model.skeleton import DIGITS, JOINT_INDEX
-from .align import hand_alignment
+from .align import alignments, hand_alignment, hand_tips
 
 
 #: build_character places the skull base 1.62/1.86 of the head height below the vertex
@@ -92,6 +94,12 @@ def third_party_character(sk, nm) -> Character:
         meas = measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
     except FormatError as e:
         raise FormatError(e.message, bvh.path, bvh.joints[0].line or None) from None
+    tips = {s: hand_tips(sk, s) for s in "lr" if not m.has_fingers(s)}
+    if meas.hand is None:
+        lens = [float(np.linalg.norm(t["finger"][0])) for t in tips.values() if "finger" in t]
+        lens = [x for x in lens if HAND_RANGE[0] * meas.stature <= x <= HAND_RANGE[1] * meas.stature]
+        if lens:
+            meas = replace(meas, hand=float(np.mean(lens)))
     ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
     off = ch.offsets
     J = JOINT_INDEX
@@ -109,6 +117,8 @@ def third_party_character(sk, nm) -> Character:
     for s in "lr":
         if m.has_fingers(s):
             overlay_fingers(ch, sk, s)
+    for s, t in tips.items():
+        place_tips(ch, sk, s, t)
     place_eyes(ch, sk)
     place_chin(ch, sk)
     refresh_measures(ch)
@@ -153,6 +163,36 @@ def place_chin(ch: Character, sk) -> None:
     if tip is None or np.linalg.norm(tip) < MIN_JAW:
         return
     ch.point_offset[POINT_INDEX["menton_pt"]] = sk.rest[j] + tip - sk.rest[sk.idx["skullbase"]]
+
+
+#: a fingerless hand's fingertip End Site sets the hand length when it lies within this
+#: fraction of the stature from the wrist (the template's hand is 0.108)
+HAND_RANGE = (0.04, 0.16)
+
+
+def place_tips(ch: Character, sk, s, tips: dict) -> None:
+    """A hand without finger joints: the file's fingertip points (stub fingers' End
+    Sites, a wrist's End Site at the fingertip) become the character's -- the index tip
+    for a chain named index (CMU's ``LeftHandIndex1``), else the middle tip; the thumb
+    tip for a thumb chain -- each with its pad, turned into our rest pose by the hand's
+    alignment.  The other points stay the template's, scaled to the hand."""
+    if not tips:
+        return
+    A = alignments(ch, sk)[f"{s}_wrist"]
+    cr = ch.rest_joint_positions()
+    wrist = cr[JOINT_INDEX[f"{s}_wrist"]]
+    stature = ch.measures.get("defining", {}).get("stature") or 1.7
+    for key, (v, name) in tips.items():
+        if not HAND_RANGE[0] * 0.5 * stature <= np.linalg.norm(v) <= HAND_RANGE[1] * stature:
+            continue
+        k = 1 if key == "thumb" else (2 if "index" in name.lower() else 3)
+        d = DIGITS[k - 1]
+        tip = POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]
+        pad = POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]
+        want = wrist + A.T @ v - cr[JOINT_INDEX[f"{s}_{d}3"]]
+        delta = want - ch.point_offset[tip]
+        ch.point_offset[tip] = want
+        ch.point_offset[pad] = ch.point_offset[pad] + delta
 
 
 def overlay_fingers(ch: Character, sk, s) -> None:

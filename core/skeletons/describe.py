@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from ..formats.bvh import reader as B
 from ..model.skeleton import DIGITS
+from .align import hand_tips
 from .axes import stature
 from .model import claims_project, import_skeleton, mapping_report
 from .rest import rest_pose
@@ -20,7 +21,14 @@ def point_sources(sk) -> dict:
             out[f"{side} fingertips"] = f"End Sites (or tip joints) after {', '.join(tips)}"
             out[f"{side} knuckles and pads"] = "the finger bones' rest offsets and the fingertips"
         else:
-            out[f"{side} hand"] = "template scaled to the hand length (no finger joints)"
+            tips = hand_tips(sk, s)
+            if tips:
+                which = ", ".join(f"{nm} ({'thumb' if k == 'thumb' else ('index' if 'index' in nm.lower() else 'middle')} tip)"
+                                  for k, (_, nm) in sorted(tips.items()))
+                out[f"{side} fingertips"] = f"the file's fingertip points: end of {which}"
+                out[f"{side} hand"] = "template scaled to the hand length (wrist to the fingertip point)"
+            else:
+                out[f"{side} hand"] = "template scaled to the hand length (no finger joints)"
     if "head_top" in idx:
         out["head top"] = f"joint {names[idx['head_top']]}"
     else:

@@ -16,7 +16,7 @@ is such a pose, from the mapped joints:
 :func:`rest_from_motion` then takes a **characterisation frame** of the motion:
 among the frames standing nearly as upright as the most upright one (hips-to-head
 within 15 deg; the clip's up is the median hips-to-head direction snapped to a
-file axis), the one whose elbows are bent most (up to 60 deg: a bent rest elbow
+file axis), the one whose elbows are bent most (up to 25 deg: a bent rest elbow
 tells the upper arm's twist), turned about that up so that the body faces the
 nearest file axis.  Its world joint rotations
 ``Q_j`` become the rest: the returned skeleton has offsets and End Sites
@@ -83,7 +83,7 @@ def zero_pose_problem(bvh: B.Bvh, idx: dict) -> str | None:
     if np.linalg.norm(left) > 1e-9 and abs(left @ up) / np.linalg.norm(left) > COLLINEAR_COS:
         return ("collinear bones: the shoulder line runs along the hips-to-head direction "
                 f"({np.degrees(np.arccos(min(1.0, abs(left @ up) / np.linalg.norm(left)))):.0f} "
-                "deg apart)")
+                "deg from it)")
     feet = _legs(bvh, idx)
     if feet:
         low = min(float((P[f] - hips) @ up) for f in feet)
@@ -115,11 +115,13 @@ def _about(axis, angle):
 
 #: frames whose hips-to-head lies within this of the most upright one are candidates
 UPRIGHT_DEG = 15.0
+#: a rest elbow bent this much tells the twist; more is not preferred (the most upright wins)
+ELBOW_DEG = 25.0
 
 
 def _characterisation_frame(X, cos_up, idx) -> int:
     """Of the frames standing within :data:`UPRIGHT_DEG` of the most upright one, the one
-    whose less bent elbow is bent most: a bent rest elbow tells the upper arm's twist
+    whose less bent elbow is bent most (up to :data:`ELBOW_DEG`, then the most upright): a bent rest elbow tells the upper arm's twist
     (:mod:`.align`), a straight one does not."""
     best = float(np.degrees(np.arccos(np.clip(cos_up.max(), -1.0, 1.0))))
     ang = np.degrees(np.arccos(np.clip(cos_up, -1.0, 1.0)))
@@ -130,7 +132,7 @@ def _characterisation_frame(X, cos_up, idx) -> int:
         b = _unit(X[ok, idx[f"{s}_wrist"]] - X[ok, idx[f"{s}_elbow"]])
         bends.append(np.degrees(np.arccos(np.clip(np.sum(a * b, axis=1), -1.0, 1.0))))
     bend = np.minimum(*bends)
-    return int(ok[int(np.argmax(np.minimum(bend, 60.0) - 0.01 * ang[ok]))])
+    return int(ok[int(np.argmax(np.minimum(bend, ELBOW_DEG) - 0.01 * ang[ok]))])
 
 
 def rest_from_motion(bvh: B.Bvh, idx: dict) -> tuple:
