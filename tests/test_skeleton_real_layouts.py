@@ -1,0 +1,283 @@
+"""Real BVH layouts (issue 22): mapping, rest from the motion, fingertips, mapping templates.
+
+Part 1 runs in the default suite: generators (``tests/real_layouts.py``) reproduce the
+layouts that may not be redistributed exactly from ``tests/data/real_bvh/layout_facts``
+(LaFAN1, MocapNET's MakeHuman "CMU + face + hands", the MakeHuman default rig, CMU on
+lower-case Daz-friendly names), and each is judged against its own forward kinematics
+read by bvhio.  Part 2 runs on the real files when they are there (``real_data_dir()``:
+``$SIGNRETARGET_REAL_DATA`` or ``../shared/data``) and skips otherwise.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from conftest import real_data_dir
+from core.errors import FormatError
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import character_from_bvh, clip_from_bvh
+from core.model.character import POINT_INDEX
+from core.skeletons.model import detect_mapping, import_skeleton
+from real_layouts import LAYOUTS, facts, judge, write_layout
+
+#: the expected name table, up axis and walk of each generated layout
+EXPECT = {"lafan1": ("lafan1", 1, 50.0), "mocapnet": ("makehuman", 1, 50.0),
+          "makehuman": ("makehuman", 2, 0.5), "daz_cmu": ("daz", 1, 50.0)}
+#: the MakeHuman default rig repeats every offset in six position channels a joint: read
+#: as the other tools read them (the channels replace the offset: issue 22 item 2, done
+#: on another branch) its bones are the file's; added to the offsets they come out
+#: doubled and the arms are aimed at the wrong points
+NEEDS_ITEM2 = {"makehuman"}
+
+
+def _adds_position_channels() -> bool:
+    j = [B.BvhJoint("r", -1, np.zeros(3), ("Xrotation",)),
+         B.BvhJoint("c", 0, np.array([1.0, 0.0, 0.0]), ("Xposition",))]
+    b = B.Bvh(j, np.array([[0.0, 1.0]]), 0.1)
+    return float(b.world().positions[0, 1, 0]) > 1.5
+
+
+@pytest.fixture(scope="module")
+def layouts(tmp_path_factory):
+    d = tmp_path_factory.mktemp("real_layouts")
+    out = {}
+    for name, (kind, up, walk) in EXPECT.items():
+        p = write_layout(name, d / f"{name}.bvh", n=40, walk=walk, up=up)
+        out[name] = (p, judge(p))
+    return out
+
+
+def test_generated_layouts_are_the_facts_exactly(tmp_path):
+    for name in LAYOUTS:
+        f = facts(name)
+        b = B.read_bvh(write_layout(name, tmp_path / f"{name}.bvh", n=5))
+        assert b.names == [j["name"] for j in f["joints"]]
+        for j, fj in zip(b.joints, f["joints"]):
+            assert (b.joints[j.parent].name if j.parent >= 0 else None) == fj["parent"]
+            assert np.allclose(j.offset, fj["offset"]) and list(j.channels) == fj["channels"]
+            assert (j.end_site is None) == (fj["end_site"] is None)
+        assert np.allclose(b.frames[0], f["first_frames"][0], atol=1e-5)
+        assert b.frame_time == pytest.approx(f["frame_time"])
+
+
+@pytest.mark.parametrize("name", list(EXPECT))
+def test_layout_reads_with_no_option_and_its_table(layouts, name):
+    p, got = layouts[name]
+    assert got["skeleton"] == EXPECT[name][0]
+
+
+def test_lafan1_zero_pose_is_not_taken_as_the_rest(layouts):
+    p, got = layouts["lafan1"]
+    assert got["rest_from"].startswith("frame ")
+    assert "zero pose is not a rest pose" in got["rest_from"]
+    sk = import_skeleton(B.read_bvh(p))
+    assert sk.axes.up == "+Y" and sk.axes.snapped
+    # and legs: the stature is a person's, not "2.58 m, no legs"
+    ch = character_from_bvh(p)
+    assert 1.4 < ch.measures["defining"]["stature"] < 2.0
+
+
+@pytest.mark.parametrize("name", list(EXPECT))
+def test_layout_stands_upright_like_its_source(layouts, name):
+    _, got = layouts[name]
+    assert abs(got["upright"] - got["source_upright"]) < 10.0, got
+    if name != "makehuman":         # its first frame leans 35 deg (a real frame)
+        assert got["upright"] < 15.0
+
+
+@pytest.mark.parametrize("name", list(EXPECT))
+def test_layout_arms_point_where_the_source_s_do(layouts, name):
+    if name in NEEDS_ITEM2 and _adds_position_channels():
+        pytest.xfail("position channels are added to the offsets here (issue 22 item 2)")
+    _, got = layouts[name]
+    for seg, (mean, worst) in got["arms"].items():
+        assert mean < 10.0, (seg, got["arms"])
+        assert worst < 15.0, (seg, got["arms"])
+
+
+def test_mocapnet_fingers_bend_with_the_source(layouts):
+    """index to little finger (the generator bends the thumb about an axis that is not
+    its flexion axis, so the thumb is not judged here)."""
+    _, got = layouts["mocapnet"]
+    corr = {k: v for k, v in got["finger_corr"].items() if not k.endswith("thumb")}
+    assert len(corr) == 8
+    assert min(corr.values()) >= 0.9, corr
+
+
+@pytest.mark.parametrize("name", [n for n in EXPECT if n != "makehuman"])
+def test_layout_keeps_root_motion_and_turning(layouts, name):
+    _, got = layouts[name]
+    assert got["turn"][0] == pytest.approx(got["turn"][1], abs=1.0)
+    assert abs(got["turn"][1]) == pytest.approx(40.0, abs=1.0)
+    assert got["walk"][0] == pytest.approx(got["walk"][1], rel=0.02)
+    assert got["walk"][1] > 0.3
+
+
+# ---- item 4: the structural fallback on real trees ------------------------------------
+def test_feet_with_five_toe_chains_are_not_hands(tmp_path):
+    """The MocapNET rig with every name replaced: found from the tree alone, hands are
+    the hands (its feet have five toe chains each: before, 'found 4 joints with five
+    finger chains, not two')."""
+    b = B.read_bvh(write_layout("mocapnet", tmp_path / "m.bvh", n=2))
+    real = list(b.names)
+    for i, j in enumerate(b.joints):
+        j.name = f"n{i}"
+    m = detect_mapping(b)
+    assert m.kind == "structure"
+    got = {r: real[int(v[1:])] for r, v in m.joints.items()}
+    assert (got["l_wrist"], got["r_wrist"], got["skullbase"]) == ("lhand", "rhand", "head")
+    assert (got["l_elbow"], got["l_shoulder"]) == ("lelbow", "lshoulder")
+    assert got["l_thumb3"] == "finger1-3.l" and got["l_index1"] == "finger2-1.l"
+    assert got["r_pinky3"] == "finger5-3.r"
+
+
+def test_hands_without_fingers_are_accepted_from_the_tree(tmp_path):
+    b = B.read_bvh(write_layout("daz_cmu", tmp_path / "d.bvh", n=2))
+    real = list(b.names)
+    for i, j in enumerate(b.joints):
+        j.name = f"n{i}"
+    m = detect_mapping(b)
+    got = {r: real[int(v[1:])] for r, v in m.joints.items()}
+    assert (got["l_shoulder"], got["l_elbow"], got["l_wrist"]) == ("lshoulder", "lelbow", "lhand")
+    assert got["skullbase"] == "head" and got["HumanoidRoot"] == "hip"
+
+
+# ---- item 7: fingertips from the file's stubs ------------------------------------------
+def test_stub_fingers_become_the_fingertip_points(tmp_path):
+    """CMU on Daz names: ``lefthandindex1`` and ``lthumb`` stubs end where the character's
+    index and thumb tips are, relative to the wrist, on every frame (the stubs do not
+    move in this motion)."""
+    p = write_layout("daz_cmu", tmp_path / "d.bvh", n=20, swing=0.0, turn=30.0)
+    clip, ch, rep = clip_from_bvh(p)
+    sk = import_skeleton(B.read_bvh(p))
+    from core.model.kinematics import forward
+    from core.model.skeleton import JOINT_INDEX
+    W = sk.world()
+    pose = forward(ch, clip.dof)
+    Rr = W.rotations[:, sk.idx["HumanoidRoot"]]
+    ends = list(W.end_joint)
+    for s, side in (("l", "left"), ("r", "right")):
+        for stub, k in ((f"{side}handindex1", 2), (f"{s}thumb", 1)):
+            e = ends.index(sk.bvh.names.index(stub))
+            src = np.einsum("nba,nb->na", Rr, W.end_positions[:, e] - W.positions[:, sk.idx[f"{s}_wrist"]])
+            ours = (pose.points[:, POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]
+                    - pose.positions[:, JOINT_INDEX[f"{s}_wrist"]])
+            assert np.linalg.norm(src - ours, axis=1).max() < 0.01, (stub, float(np.linalg.norm(src - ours, axis=1).max()))
+    # the hand is as long as the file's hand (wrist to the stub's end), not a template's
+    lens = []
+    for s, side in (("l", "left"), ("r", "right")):
+        j = sk.bvh.names.index(f"{side}handindex1")
+        lens.append(np.linalg.norm(sk.rest[j] + sk.to_ours(sk.bvh.joints[j].end_site)
+                                   - sk.rest[sk.idx[f"{s}_wrist"]]))
+    assert ch.measures["defining"]["hand"] == pytest.approx(float(np.mean(lens)), abs=1e-4)
+
+
+# ---- item 5: --write-mapping always writes -----------------------------------------------
+def _headless_tree(path):
+    """Arms on the chest, the neck and head on a lower spine joint: the tree alone finds
+    no head."""
+    def joint(name, off, body=(), end=None):
+        out = [f"JOINT {name}", "{", "OFFSET {} {} {}".format(*off), "CHANNELS 3 Zrotation Xrotation Yrotation"]
+        out += list(body)
+        if end is not None:
+            out += ["End Site", "{", "OFFSET {} {} {}".format(*end), "}"]
+        return out + ["}"]
+
+    def arm(s, sx):
+        return joint(f"a{s}1", (sx * 15, 5, 0), joint(f"a{s}2", (sx * 28, 0, 0),
+                                                      joint(f"a{s}3", (sx * 25, 0, 0), (), (sx * 18, 0, 0))))
+    chest = joint("c2", (0, 25, 0), arm("l", 1) + arm("r", -1))
+    neck = joint("k1", (0, 30, -5), joint("k2", (0, 20, 0), (), (0, 20, 0)))
+    lines = ["HIERARCHY", "ROOT h0", "{", "OFFSET 0 100 0",
+             "CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation"]
+    lines += joint("c1", (0, 10, 0), chest + neck)
+    lines += ["}", "MOTION", "Frames: 2", "Frame Time: 0.04"]
+    n = 3 + 3 * sum(1 for ln in lines if ln.startswith("CHANNELS"))
+    lines += [" ".join(["0"] * n)] * 2
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_write_mapping_on_a_refused_file_writes_a_template_that_reads_once_filled(tmp_path):
+    from core.cli.cmd_info import describe
+    from core.cli import main
+    p = _headless_tree(tmp_path / "headless.bvh")
+    with pytest.raises(FormatError) as e:
+        clip_from_bvh(p)
+    assert "skullbase" in str(e.value) and "--write-mapping" in str(e.value)
+    out = tmp_path / "m.json"
+    assert main(["info", str(p), "--write-mapping", str(out)]) == 2     # refused, but written
+    doc = json.loads(out.read_text())
+    assert doc["missing"] == ["skullbase"]
+    assert doc["joints"]["skullbase"] is None
+    assert (doc["joints"]["l_wrist"], doc["joints"]["r_shoulder"]) == ("al3", "ar1")
+    doc["joints"]["skullbase"] = "k2"
+    doc["joints"]["vc7"] = "k1"
+    out.write_text(json.dumps(doc))
+    d = describe(p, mapping=str(out))
+    assert d["skeleton"] == "mapping file"
+    assert {v["found_by"] for v in d["mapped"].values()} == {"mapping file"}
+    assert not any("tree" in n for n in d["notes"])
+    clip, ch, rep = clip_from_bvh(p, mapping=str(out))
+    assert clip.n_frames == 2
+
+
+def test_write_mapping_template_of_a_readable_file_reads_back_the_same(tmp_path):
+    from core.cli.cmd_info import describe
+    p = write_layout("lafan1", tmp_path / "l.bvh", n=5)
+    out = tmp_path / "m.json"
+    d0 = describe(p, write_mapping=str(out))
+    d1 = describe(p, mapping=str(out))
+    assert {r: v["joint"] for r, v in d1["mapped"].items()} == {r: v["joint"] for r, v in d0["mapped"].items()}
+    assert d1["skeleton"] == "mapping file"
+
+
+# ---- part 2: the real files --------------------------------------------------------------
+REAL = real_data_dir()
+MANIFEST = json.loads((__import__("pathlib").Path(__file__).parent / "data" / "real_bvh"
+                       / "manifest.json").read_text(encoding="utf-8"))["files"]
+#: files whose result is not judged on arms, and why (measured, see docs/bvh.md)
+ARMS_NOT_JUDGED = {
+    "deep_motion_editing/demo_video_1_raw.bvh": "network output whose hips rotate 90 deg "
+    "against the spine: the chest leaves its limits",
+    "rgbdacquisition/makehuman.bvh": "needs position channels replacing offsets (item 2)",
+}
+
+
+def _real(entry):
+    if REAL is None:
+        return None
+    p = REAL / "real_bvh" / entry["file"]
+    if p.exists():
+        return p
+    q = entry.get("private_copy")
+    return __import__("pathlib").Path(q) if q and __import__("pathlib").Path(q).exists() else None
+
+
+@pytest.mark.parametrize("entry", MANIFEST, ids=[e["file"] for e in MANIFEST])
+def test_real_file_reads_or_is_refused_naming_what_is_missing(entry, tmp_path):
+    p = _real(entry)
+    if p is None:
+        pytest.skip("real BVH files not here (set SIGNRETARGET_REAL_DATA)")
+    try:
+        b = B.read_bvh(p)
+    except FormatError as e:
+        pytest.skip(f"the reader refuses it (not the mapping's part): {e}")
+    try:
+        clip_from_bvh(b)
+    except FormatError as e:
+        assert "no joint for" in str(e)
+        from core.cli import main
+        out = tmp_path / "m.json"
+        assert main(["info", str(p), "--write-mapping", str(out)]) == 2
+        doc = json.loads(out.read_text())
+        assert doc["missing"] and all(doc["joints"][r] is None for r in doc["missing"])
+        return
+    got = judge(p, wide=True)
+    assert abs(got["upright"] - got["source_upright"]) < 10.0 or entry["file"] in ARMS_NOT_JUDGED, got
+    if entry["file"] not in ARMS_NOT_JUDGED:
+        means = [m for m, _ in got["arms"].values()]
+        assert max(means) < 15.0, got["arms"]
