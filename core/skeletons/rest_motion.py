@@ -33,8 +33,6 @@ from dataclasses import replace
 
 import numpy as np
 
-from ..formats.bvh import reader as B
-
 COLLINEAR_COS = 0.7
 MOTION_DEG = 45.0
 AXES = np.eye(3)
@@ -71,7 +69,7 @@ def _legs(bvh, idx) -> list:
     return [j for j in out if j not in anc_chest]
 
 
-def zero_pose_problem(bvh: B.Bvh, idx: dict) -> str | None:
+def zero_pose_problem(bvh, idx: dict) -> str | None:
     """Why the zero pose is not a rest pose (one line), or None when it is one."""
     P = bvh.rest_positions()
     hips, head = P[idx["HumanoidRoot"]], P[idx["skullbase"]]
@@ -135,7 +133,7 @@ def _characterisation_frame(X, cos_up, idx) -> int:
     return int(ok[int(np.argmax(np.minimum(bend, ELBOW_DEG) - 0.01 * ang[ok]))])
 
 
-def rest_from_motion(bvh: B.Bvh, idx: dict) -> tuple:
+def rest_from_motion(bvh, idx: dict) -> tuple:
     """(the skeleton re-based on a characterisation frame of its motion, that frame,
     the file's up axis found from the motion); see the module docstring."""
     W = bvh.world()
@@ -167,9 +165,9 @@ def rest_from_motion(bvh: B.Bvh, idx: dict) -> tuple:
     orig_world = bvh.world
     QT = np.swapaxes(Q, -1, -2)
 
-    def world(scale: float = 1.0) -> B.BvhPose:
+    def world(scale: float = 1.0):
         w = orig_world(scale)
-        return B.BvhPose(w.rotations @ QT, w.positions, w.end_positions, w.end_joint)
+        return type(w)(w.rotations @ QT, w.positions, w.end_positions, w.end_joint)
 
     out.world = world
     out.rest_frame = t0
