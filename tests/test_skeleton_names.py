@@ -188,7 +188,7 @@ def test_structure_alone_maps_the_real_mixamo_file_like_its_names():
     path = THIRD_PARTY_BVH / "test_freebvh.bvh"
     if not path.exists():
         pytest.skip("third-party BVH not available")
-    named = detect_mapping(B.read_bvh(path))     # names, and the upper chest as vl1
+    named, _ = by_names(B.read_bvh(path).names)
     b = B.read_bvh(path)
     real = list(b.names)
     for i, j in enumerate(b.joints):

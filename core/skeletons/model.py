@@ -114,16 +114,14 @@ def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
             best = max(tried, key=lambda t: t[1])
             m.notes.insert(0, f"no name table applies (closest: {best[0]}, lacking "
                               f"{', '.join(best[2])}); mapped from the tree")
-    chest = chest_pivot(bvh, m.joints)
-    if chest is None and "vl1" not in m.joints:
-        up = upper_chest(bvh, m.joints)
-        chest = bvh.names[up] if up is not None else None
-    if chest is not None and m.joints.get("vl1") != chest \
-            and chest not in {n for r, n in m.joints.items() if r != "vl1"}:
-        if "vl1" in m.joints:
-            m.known.setdefault(m.joints["vl1"], "spine")
-        m.joints["vl1"] = chest
-        m.how["vl1"] = "structure (the spine joint nearest our chest pivot, 64 % up to the shoulders)"
+    if "vl1" not in m.joints:       # a table that does not name the chest: from the tree
+        chest = chest_pivot(bvh, m.joints)
+        if chest is None:
+            up = upper_chest(bvh, m.joints)
+            chest = bvh.names[up] if up is not None else None
+        if chest is not None and chest not in m.joints.values():
+            m.joints["vl1"] = chest
+            m.how["vl1"] = "structure (the spine joint nearest our chest pivot, 64 % up to the shoulders)"
     tree = Tree(bvh)
     where = {n: i for i, n in enumerate(bvh.names)}
     for s in "lr":
