@@ -281,3 +281,24 @@ def test_real_file_reads_or_is_refused_naming_what_is_missing(entry, tmp_path):
     if entry["file"] not in ARMS_NOT_JUDGED:
         means = [m for m, _ in got["arms"].values()]
         assert max(means) < 15.0, got["arms"]
+
+
+def test_written_on_a_lafan1_rig_the_motion_reads_back_and_the_legs_stand(tmp_path):
+    """A rig whose rest comes from its motion: the clip written on it reads back to the
+    same DOF, and its unmapped joints (the legs) keep the rig's own pose, not the zero
+    pose along +X."""
+    from core.model.kinematics import forward
+    from core.skeletons.rig import bvh_on_rig
+    p = write_layout("lafan1", tmp_path / "rig.bvh", n=12)
+    clip, ch, _ = clip_from_bvh(p)
+    out, _ = bvh_on_rig(clip, ch, p)
+    B.write_bvh(tmp_path / "out.bvh", out)
+    back, _, _ = clip_from_bvh(tmp_path / "out.bvh", character=ch)
+    assert np.abs(forward(ch, back.dof).positions - forward(ch, clip.dof).positions).max() < 1e-6
+    src, res = B.read_bvh(p).world(), B.read_bvh(tmp_path / "out.bvh").world()
+    names = B.read_bvh(p).names
+    h = names.index("Hips")
+    for leg in ("LeftFoot", "RightToe"):
+        i = names.index(leg)
+        d = (res.positions[:, i] - res.positions[:, h]) - (src.positions[:, i] - src.positions[:, h])
+        assert np.abs(d).max() < 1e-6, leg

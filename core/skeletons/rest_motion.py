@@ -171,4 +171,5 @@ def rest_from_motion(bvh, idx: dict) -> tuple:
 
     out.world = world
     out.rest_frame = t0
+    out.rest_rotations = Q          # file-axes world rotations of the re-based rest
     return out, t0, up

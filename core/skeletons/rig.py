@@ -81,12 +81,16 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
                      f"position channels: the root translation (up to "
                      f"{np.linalg.norm(t, axis=1).max():.3f} m) is not written")
     raw = bvh.rest_positions()
+    Q = getattr(sk.bvh, "rest_rotations", None)    # rest taken from the motion (rest_motion)
     W = [None] * len(bvh.joints)
+    Wr = [None] * len(bvh.joints)                   # relative to that rest
     P = [None] * len(bvh.joints)
     cols = []
     for i, j in enumerate(bvh.joints):
         Wp = W[j.parent] if j.parent >= 0 else np.broadcast_to(np.eye(3), (n, 3, 3))
-        W[i] = C.T @ Wours[i] @ C if Wours[i] is not None else Wp
+        Wrp = Wr[j.parent] if j.parent >= 0 else np.broadcast_to(np.eye(3), (n, 3, 3))
+        Wr[i] = C.T @ Wours[i] @ C if Wours[i] is not None else Wrp
+        W[i] = Wr[i] if Q is None else Wr[i] @ Q[i]
         L = np.swapaxes(Wp, 1, 2) @ W[i]
         block = []
         if any(c in B.POSITION_CHANNELS for c in j.channels):
