@@ -302,3 +302,55 @@ def test_written_on_a_lafan1_rig_the_motion_reads_back_and_the_legs_stand(tmp_pa
         i = names.index(leg)
         d = (res.positions[:, i] - res.positions[:, h]) - (src.positions[:, i] - src.positions[:, h])
         assert np.abs(d).max() < 1e-6, leg
+
+
+#: the Daz-friendly CMU layout renamed into other conventions' names (left side given;
+#: the right side mirrors it): hips, lower back, abdomen, chest, neck, neck1, head,
+#: collar, upper arm, forearm, hand -> the table that must apply
+RENAMES = {
+    "max_biped": ("Bip01 Pelvis", "Bip01 Spine", "Bip01 Spine1", "Bip01 Spine2", "Bip01 Neck",
+                  None, "Bip01 Head", "Bip01 {S} Clavicle", "Bip01 {S} UpperArm",
+                  "Bip01 {S} Forearm", "Bip01 {S} Hand", {"l": "L", "r": "R"}),
+    "max_left_style": ("Pelvis", "Spine", "Spine1", "Spine2", "Neck", None, "Head",
+                       "{S}_Clavicle", "{S}_UpperArm", "{S}_Forearm", "{S}_Hand",
+                       {"l": "Left", "r": "Right"}),
+    "blender": ("Hips", "Spine", "Spine.001", "Chest", "Neck", None, "Head", "Shoulder.{S}",
+                "Upperarm.{S}", "Forearm.{S}", "Hand.{S} 1", {"l": "L", "r": "R"}),
+    "bandai_namco": ("Hips", "Spine", None, "Chest", "Neck", None, "Head", "Shoulder_{S}",
+                     "UpperArm_{S}", "LowerArm_{S}", "Hand_{S}", {"l": "L", "r": "R"}),
+    "daz_genesis": ("hip", "abdomenLower", "abdomenUpper", "chestUpper", "neckLower", "neckUpper",
+                    "head", "{S}Collar", "{S}ShldrBend", "{S}ForearmBend", "{S}Hand", {"l": "l", "r": "r"}),
+    "biovision": ("Hips", "Spine", "Chest", "Chest1", "Neck", "Neck1", "Head", "{S}Collar",
+                  "{S}UpArm", "{S}LowArm", "{S}Hand", {"l": "Left", "r": "Right"}),
+    "hanim2": ("humanoid_root", "vl5", "vl1", "vt1", "vc7", "vc4", "skullbase",
+               "{S}_sternoclavicular", "{S}_shoulder", "{S}_elbow", "{S}_radiocarpal",
+               {"l": "l", "r": "r"}),
+}
+TABLE_OF = {"max_left_style": "max_biped", "daz_genesis": "daz", "hanim2": "hanim"}
+
+
+@pytest.mark.parametrize("conv", list(RENAMES))
+def test_name_tables_of_real_conventions(tmp_path, conv):
+    src = ("hip", "lowerback", "abdomen", "chest", "neck", "neck1", "head", "{s}collar",
+           "{s}shoulder", "{s}elbow", "{s}hand")
+    *names, sides = RENAMES[conv]
+    ren = {}
+    for a, b in zip(src, names):
+        if b is None:
+            continue
+        if "{s}" in a:
+            for s in "lr":
+                ren[a.format(s=s)] = b.format(S=sides[s])
+        else:
+            ren[a] = b
+    b = B.read_bvh(write_layout("daz_cmu", tmp_path / "d.bvh", n=3))
+    for i, j in enumerate(b.joints):
+        j.name = ren.get(j.name, f"x{i}")
+    m = detect_mapping(b)
+    assert m.kind == TABLE_OF.get(conv, conv), (m.kind, m.notes)
+    for role, key in (("HumanoidRoot", "hip"), ("skullbase", "head"), ("l_shoulder", "lshoulder"),
+                      ("l_elbow", "lelbow"), ("l_wrist", "lhand"), ("r_wrist", "rhand")):
+        assert m.joints[role] == ren[key], (role, m.joints.get(role))
+    assert m.joints["vl1"] in {ren.get("abdomen"), ren.get("chest")}
+    clip, ch, rep = clip_from_bvh(b)
+    assert clip.n_frames == 3
