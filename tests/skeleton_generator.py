@@ -56,6 +56,7 @@ class Spec:
     order: str = "ZYX"
     root_order: str = "ZYX"
     all6: bool = False
+    root_displacement: bool = False   # root channels: displacement from its OFFSET (add)
     prefix: str = ""
 
 
@@ -286,9 +287,10 @@ def _frames(bd, spec, G, Y, rest):
         rot = np.degrees(euler_from_matrix(L, order))
         chans = tuple(f"{a}rotation" for a in order)
         block = [rot]
-        if pos_ch:
+        if pos_ch:   # position channels replace the OFFSET (as Blender and bvhio read them)
             chans = ("Xposition", "Yposition", "Zposition") + chans
-            block = [local_t - off_f, rot]
+            disp = par < 0 and spec.root_displacement
+            block = [local_t - off_f if disp else local_t, rot]
         end = None if ends[i] is None else (C.T @ ends[i]) * k
         joints.append(B.BvhJoint(name, par, off_f, chans, end))
         cols.append(np.concatenate(block, axis=1))

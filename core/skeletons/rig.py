@@ -13,7 +13,9 @@ rotations are written in each joint's own channel order.  Root motion goes
 into the hips' position channels (scaled to the rig's unit) and the hips'
 rotation (when the hips have no position channels, the nearest joint above
 them that has some, such as a ground bone, carries the translation); a rig
-with none cannot hold the translation, and the notes say so.
+with none cannot hold the translation, and the notes say so.  The root is
+written in the rig's own convention (:func:`root_convention`), so the result
+stands on the ground at the rig's own hips height in Blender and bvhio.
 """
 
 from __future__ import annotations
@@ -58,6 +60,73 @@ def _rotation_channels(joint, L, notes):
     return np.degrees(e[:, :len(rot)])
 
 
+#: a pose "stands" when its lowest point is within this fraction of the stature of the
+#: ground and the hips are at least :data:`HIPS_ABOVE_FEET` of the stature above it
+GROUND_TOLERANCE = 0.1
+HIPS_ABOVE_FEET = 0.3
+
+
+def _lowest_and_hips(w, C, scale, hips):
+    """(lowest point height, hips height), metres, our axes, of frame 0 of a world pose."""
+    up = C[1] * scale                      # height of a file point p = (C p)[1] * scale
+    pts = np.concatenate([w.positions[0], w.end_positions[0]]) if w.end_positions.size \
+        else w.positions[0]
+    return float((pts @ up).min()), float(w.positions[0, hips] @ up)
+
+
+def root_convention(bvh, sk) -> dict:
+    """How the rig keeps its root position, and the hips height its result is written at.
+
+    Returns a dict: ``convention`` (``"absolute"``: the channels hold the hips position,
+    read as Blender and bvhio do, replacing the OFFSET -- e.g. Axis Neuron ``0 93 0`` in
+    OFFSET and channels, Unity with OFFSET 0 and 1.04 m in the channel; ``"ground bone"``:
+    the same, on a joint above the hips; ``"displacement"``: the OFFSET holds the height
+    and the channels a displacement from it -- only when the rig's frame 0 stands that way
+    and not the other; ``"none"``: nothing above the hips has position channels),
+    ``mover`` (the joint index carrying the translation, or None), ``hips_height_m``
+    (the height the result's hips start at: the rig's rest pose with its lowest point on
+    the ground -- the legs are written at rest, so the feet stand on the floor -- or,
+    for a rig without legs at rest, its frame 0 where that stands), ``from`` (which),
+    ``rest_hips_m`` and ``frame0_hips_m`` (the frame-0 hips height where frame 0 stands
+    in the convention found, else None).
+    """
+    hips = sk.idx["HumanoidRoot"]
+    mover = _translation_joint(bvh, hips)
+    C, scale = sk.axes.C, sk.scale
+    rest_y = sk.rest[:, 1]
+    tips = [float(sk.rest[b, 1] + sk.tip(b)[1]) for b, j in enumerate(bvh.joints)
+            if j.end_site is not None]
+    low_rest = min([float(rest_y.min())] + tips)
+    stature = max(float(rest_y.max()) - low_rest, 1e-9)
+    rest_h = float(rest_y[hips] - low_rest)
+    legs = rest_h >= HIPS_ABOVE_FEET * stature       # the rest pose stands on its legs
+    out = {"convention": "none", "mover": mover, "hips_height_m": rest_h,
+           "from": "the rig's rest pose, feet on the ground", "rest_hips_m": rest_h,
+           "frame0_hips_m": None}
+    if mover is None:
+        return out
+    out["convention"] = "absolute" if mover == hips else "ground bone"
+    if bvh.n_frames == 0:
+        return out
+
+    def stands(w):
+        low, hy = _lowest_and_hips(w, C, scale, hips)
+        return abs(low) <= GROUND_TOLERANCE * stature and hy - low >= HIPS_ABOVE_FEET * stature, hy
+
+    one = B.Bvh(bvh.joints, bvh.frames[:1], bvh.frame_time)
+    ok, hy = stands(one.world())
+    if not ok:
+        ok2, hy2 = stands(one.world(add=(mover,)))
+        if ok2:
+            ok, hy = True, hy2
+            out["convention"] = "displacement"
+    if ok:
+        out["frame0_hips_m"] = hy
+        if not legs:     # no legs at rest to stand on: the rig's own frame 0
+            out.update(hips_height_m=hy, **{"from": "the rig's frame 0"})
+    return out
+
+
 def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
     """(:class:`~core.formats.bvh.reader.Bvh` of ``clip`` on the rig's own skeleton, notes).
 
@@ -67,7 +136,18 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
     character : the character the clip is on, built from the rig
     rig : path of the rig's BVH file, or its :class:`~core.formats.bvh.reader.Bvh`
     units, mapping : as for import (the rig's unit, a mapping file or dict)
+
+    The root is written in the rig's own convention (:func:`root_convention`): the hips
+    start at the rig's own height, on the ground, and move by the clip's root
+    translation; position channels of other joints hold their OFFSETs (the rig's bone
+    lengths, as Blender and bvhio read them).
     """
+    out, notes, _ = bvh_on_rig_ex(clip, character, rig, units, mapping)
+    return out, notes
+
+
+def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None) -> tuple:
+    """:func:`bvh_on_rig` and the :func:`root_convention` it wrote the root in."""
     bvh = rig if isinstance(rig, B.Bvh) else B.read_bvh(rig)
     sk = import_skeleton(bvh, units, mapping)
     notes = []
@@ -75,41 +155,45 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
     C, n = sk.axes.C, clip.n_frames
     _, t = root_transform(clip.root, n)
     hips = sk.idx["HumanoidRoot"]
-    mover = _translation_joint(bvh, hips)
+    conv = root_convention(bvh, sk)
+    mover = conv["mover"]
     if mover is None and np.abs(t).max() > 1e-9:
         notes.append(f"neither the rig's hips {bvh.names[hips]!r} nor a joint above them have "
                      f"position channels: the root translation (up to "
                      f"{np.linalg.norm(t, axis=1).max():.3f} m) is not written")
     raw = bvh.rest_positions()
+    # the hips' world position, file units: the rest's, at the convention's height, moved
+    start = sk.to_ours(raw[hips])
+    start[1] = conv["hips_height_m"]
+    hips_world = (start + t) @ C / sk.scale          # (n, 3) file units
     W = [None] * len(bvh.joints)
     P = [None] * len(bvh.joints)
     cols = []
     for i, j in enumerate(bvh.joints):
         Wp = W[j.parent] if j.parent >= 0 else np.broadcast_to(np.eye(3), (n, 3, 3))
+        Pp = P[j.parent] if j.parent >= 0 else np.zeros((n, 3))
         W[i] = C.T @ Wours[i] @ C if Wours[i] is not None else Wp
         L = np.swapaxes(Wp, 1, 2) @ W[i]
-        block = []
+        loc = np.broadcast_to(j.offset, (n, 3)).copy()     # local translation
+        if i == mover:      # joints between the mover and the hips keep their rest
+            world = hips_world + (raw[i] - raw[hips])
+            loc = np.einsum("nba,nb->na", Wp, world - Pp)
+        block = None
         if any(c in B.POSITION_CHANNELS for c in j.channels):
-            want = np.broadcast_to(j.offset, (n, 3)).copy()
-            if i != mover and _holds_offset(bvh, i):
-                want = want + j.offset     # the rig repeats its offsets in the channels
-            if i == mover:                 # moves the hips by the root translation
-                Pp = P[j.parent] if j.parent >= 0 else np.zeros((n, 3))
-                world = raw[i] + (t @ C) / sk.scale
-                want = np.einsum("nba,nb->na", Wp, world - Pp)
-            block.append(want - j.offset)
-        P[i] = ((P[j.parent] + np.einsum("nab,b->na", Wp, j.offset)) if j.parent >= 0
-                else np.broadcast_to(j.offset, (n, 3)))
-        if block:
-            P[i] = P[i] + np.einsum("nab,nb->na", Wp, block[0])
+            block = loc - j.offset if (i == mover and conv["convention"] == "displacement") \
+                else loc
+            for c, ax in B.POSITION_CHANNELS.items():   # components without a channel
+                if c not in j.channels:                 # keep the OFFSET's
+                    loc[:, ax] = j.offset[ax]
+        P[i] = Pp + np.einsum("nab,nb->na", Wp, loc) if j.parent >= 0 else loc
         rvals = _rotation_channels(j, L, notes)
-        cols.append(_order_columns(j, block[0] if block else None, rvals))
+        cols.append(_order_columns(j, block, rvals))
     out = B.Bvh(joints=[B.BvhJoint(j.name, j.parent, j.offset.copy(), j.channels,
                                    None if j.end_site is None else j.end_site.copy())
                         for j in bvh.joints],
                 frames=np.concatenate(cols, axis=1) if cols else np.zeros((n, 0)),
                 frame_time=1.0 / clip.fps)
-    return out, notes
+    return out, notes, conv
 
 
 def _translation_joint(bvh, hips):
@@ -121,17 +205,6 @@ def _translation_joint(bvh, hips):
             return i
         i = bvh.joints[i].parent
     return None
-
-
-def _holds_offset(bvh, i) -> bool:
-    """Whether a non-root joint's position channels repeat its offset in the rig's own first
-    frame (Axis Neuron style, for readers that replace the offset by the channels) rather
-    than hold zero (readers that add them); the output follows the rig."""
-    if bvh.n_frames == 0:
-        return False
-    v = np.array([bvh.channel(i, c)[0] for c in ("Xposition", "Yposition", "Zposition")])
-    off = bvh.joints[i].offset
-    return bool(np.linalg.norm(off) > 1e-9 and np.linalg.norm(v - off) < np.linalg.norm(v))
 
 
 def _order_columns(joint, pos, rot) -> np.ndarray:

@@ -14,10 +14,13 @@ Conventions (see ``docs/bvh.md``):
   says which unit that is (given, declared by our header, or inferred from
   the rest-pose height) and the metre scale;
 * angles are degrees in the file and in ``Bvh.frames``;
-* local transform of a joint = ``T(offset) T(position channels) R``, where
+* local transform of a joint = ``T(t) R``, where ``t`` is its OFFSET with the
+  components it has position channels for REPLACED by them (as Blender, bvhio
+  and MotionBuilder read them: per-frame bone lengths), and
   ``R`` is the product of the rotation channels in the order listed
   (intrinsic), ``R = R_c1(a1) R_c2(a2) R_c3(a3)``; column vectors, the rest
-  pose (all channels zero) has every joint frame aligned with the world;
+  pose (the OFFSETs, every rotation zero) has every joint frame aligned with
+  the world;
 * joint names may contain ``:`` and spaces; channel order can differ per joint.
 
 Parse errors raise :class:`core.errors.FormatError` naming the file and line.
@@ -202,8 +205,19 @@ class Bvh:
             out[:, i] = R
         return out
 
-    def local_translations(self) -> np.ndarray:
-        """Local translation ``offset + position channels`` of every joint, (N, J, 3)."""
+    def has_positions(self, joint: int) -> bool:
+        """Whether a joint has any position channel."""
+        return any(c in POSITION_CHANNELS for c in self.joints[joint].channels)
+
+    def local_translations(self, add: tuple = ()) -> np.ndarray:
+        """Local translation of every joint, (N, J, 3), as Blender, bvhio and MotionBuilder
+        read it: a joint's position channels REPLACE the matching components of its
+        OFFSET (per-frame bone lengths); joints without them keep the OFFSET.
+
+        ``add``: joint indices read the other way, OFFSET + channels (a rig whose root
+        OFFSET holds the height and whose channels are a displacement from it, see
+        :func:`core.skeletons.rig.root_convention`).
+        """
         n = self.n_frames
         out = np.empty((n, len(self.joints), 3))
         cols = self.columns()
@@ -212,17 +226,42 @@ class Bvh:
             for k, ch in enumerate(j.channels):
                 ax = POSITION_CHANNELS.get(ch)
                 if ax is not None:
-                    out[:, i, ax] += self.frames[:, cols[i] + k]
+                    if i in add:
+                        out[:, i, ax] += self.frames[:, cols[i] + k]
+                    else:
+                        out[:, i, ax] = self.frames[:, cols[i] + k]
         return out
 
-    def world(self, scale: float = 1.0) -> BvhPose:
+    def bone_lengths(self) -> np.ndarray:
+        """Per-frame length of every joint's bone (its local translation), (N, J), file units."""
+        return np.linalg.norm(self.local_translations(), axis=2)
+
+    def stretching_bones(self, limit: float = 0.05) -> list:
+        """[(joint name, smallest length, largest length)] of the bones whose length varies
+        over the clip by more than ``limit`` of their median (position channels on non-root
+        joints: stretchy bones); file units."""
+        out = []
+        if self.n_frames == 0:
+            return out
+        L = self.bone_lengths()
+        for i, j in enumerate(self.joints):
+            if j.parent < 0 or not self.has_positions(i):
+                continue
+            med = float(np.median(L[:, i]))
+            lo, hi = float(L[:, i].min()), float(L[:, i].max())
+            if hi - lo > limit * max(med, 1e-9) and hi > 1e-9:
+                out.append((j.name, lo, hi))
+        return out
+
+    def world(self, scale: float = 1.0, add: tuple = ()) -> BvhPose:
         """Vectorised world FK of the raw skeleton for all frames.
 
         Positions (joints and end sites) are multiplied by ``scale`` (use
-        :func:`resolve_units` to get metres).
+        :func:`resolve_units` to get metres); position channels replace the offsets
+        (``add``: see :meth:`local_translations`).
         """
         local = self.local_rotations()
-        trans = self.local_translations() * scale
+        trans = self.local_translations(add) * scale
         n, J = local.shape[:2]
         rot = np.empty_like(local)
         pos = np.empty((n, J, 3))

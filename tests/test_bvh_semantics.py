@@ -1,0 +1,246 @@
+"""BVH read/write semantics as the other tools have them (issue 22, items 2 and 3).
+
+* Position channels on any joint REPLACE its OFFSET (Blender, bvhio, MotionBuilder):
+  our forward kinematics is compared with bvhio's on a generated six-channel file with
+  stretching bones, on the generator's six-channel layout and on every real file.
+* A clip written on a user's rig stands on the ground at the rig's own hips height,
+  read back by bvhio: synthetic layouts (absolute channels with the OFFSET repeated, OFFSET
+  0 with absolute channels, a displacement from the OFFSET, a ground bone, a frame 0 at
+  the origin) and every real rig the mapping accepts.
+"""
+
+import dataclasses
+from pathlib import Path
+
+import bvhio
+import numpy as np
+import pytest
+
+from conftest import real_data_dir
+from core.formats.bvh import reader as B
+from core.formats.bvh.convert import character_from_bvh
+from core.errors import FormatError
+from core.model.characters import get_character
+from core.model.root import carry_root
+from core.retarget import retarget
+from core.skeletons.model import import_skeleton
+from core.skeletons.rig import bvh_on_rig_ex, root_convention
+from skeleton_generator import SPECS, build
+
+SPEC = {s.name: s for s in SPECS}
+SIX = ("Xposition", "Yposition", "Zposition", "Zrotation", "Xrotation", "Yrotation")
+
+
+def bvhio_positions(path, frames=None):
+    """(joint names, world joint positions (F, J, 3)) as bvhio reads the file."""
+    h = bvhio.readAsHierarchy(str(path))
+    layout = h.layout()
+    if frames is None:
+        frames = range(B.read_bvh(path).n_frames)
+    out = []
+    for f in frames:
+        h.loadPose(f)
+        out.append([tuple(j.PositionWorld) for j, _, _ in layout])
+    return [j.Name for j, _, _ in layout], np.array(out)
+
+
+def _six_channel_file(path):
+    """Every joint with six channels, bone lengths changing over the clip (stretchy)."""
+    n = 12
+    s = np.linspace(0.0, 1.0, n)
+    joints = [B.BvhJoint("Hips", -1, np.array([0.0, 90.0, 0.0]), SIX),
+              B.BvhJoint("Spine", 0, np.array([0.0, 10.0, 0.0]), SIX),
+              B.BvhJoint("Head", 1, np.array([0.0, 40.0, 2.0]), SIX, np.array([0, 15.0, 0])),
+              B.BvhJoint("Arm", 1, np.array([15.0, 35.0, 0.0]), SIX),
+              B.BvhJoint("Hand", 3, np.array([30.0, 0.0, 0.0]), SIX, np.array([8.0, 0, 0]))]
+    cols = []
+    for i, j in enumerate(joints):
+        pos = np.tile(j.offset, (n, 1)) * (1.0 + 0.3 * s[:, None] * (i % 2))  # Spine, Arm stretch
+        if i == 0:
+            pos = pos + np.stack([20 * s, 3 * np.sin(6 * s), 10 * s], axis=1)
+        rot = np.stack([25 * np.sin(3 * s + i), 40 * s - 10 * i, 15 * np.cos(2 * s)], axis=1)
+        cols += [pos, rot]
+    bvh = B.Bvh(joints=joints, frames=np.concatenate(cols, axis=1), frame_time=1 / 30)
+    B.write_bvh(path, bvh)
+    return B.read_bvh(path)
+
+
+def _compare_with_bvhio(path, frames=None, rel=2e-5):
+    ours = B.read_bvh(path)
+    names, theirs = bvhio_positions(path, frames)
+    w = ours.world().positions
+    if frames is not None:
+        w = w[list(frames)]
+    idx = [ours.names.index(nm) for nm in names]
+    scale = max(1.0, float(np.abs(theirs).max()))
+    err = float(np.abs(w[:, idx] - theirs).max())
+    assert err <= rel * scale + 1e-6, f"{path}: {err:.6g} file units from bvhio"
+    return err
+
+
+def test_position_channels_replace_the_offset_as_bvhio_reads_them(tmp_path):
+    bvh = _six_channel_file(tmp_path / "six.bvh")
+    _compare_with_bvhio(tmp_path / "six.bvh")
+    # the old reading (OFFSET + channels) is far from it: the comparison can fail
+    names, theirs = bvhio_positions(tmp_path / "six.bvh")
+    added = bvh.world(add=tuple(range(len(bvh.joints)))).positions
+    assert np.abs(added[:, [bvh.names.index(n) for n in names]] - theirs).max() > 10.0
+    # per-frame bone lengths, and the stretching bones reported
+    L = bvh.bone_lengths()
+    assert L[0, 1] == pytest.approx(10.0) and L[-1, 1] == pytest.approx(13.0)
+    stretch = {name for name, _, _ in bvh.stretching_bones()}
+    assert stretch == {"Spine", "Arm"}
+
+
+def test_the_generators_six_channel_layout_reads_as_bvhio_reads_it(tmp_path, lib):
+    spec = next(s for s in SPECS if s.all6)
+    c = lib.load("NOSE")
+    bvh, _, _ = build(spec, get_character("Joe"), c.dof[:20])
+    B.write_bvh(tmp_path / "all6.bvh", bvh, digits=10)
+    _compare_with_bvhio(tmp_path / "all6.bvh")
+    assert B.read_bvh(tmp_path / "all6.bvh").stretching_bones() == []
+
+
+def _real_files():
+    d = real_data_dir()
+    if d is None:
+        return []
+    return sorted((d / "real_bvh").glob("*/*.bvh"))
+
+
+REAL = _real_files()
+REAL_IDS = [f"{p.parent.name}/{p.name}" for p in REAL]
+
+
+@pytest.mark.skipif(not REAL, reason="real BVH files absent (set SIGNRETARGET_REAL_DATA)")
+@pytest.mark.parametrize("path", REAL, ids=REAL_IDS)
+def test_real_files_read_as_bvhio_reads_them(path):
+    try:
+        bvhio.readAsHierarchy(str(path))
+    except Exception as e:      # bvhio refuses a few layouts (a JOINT as root)
+        pytest.skip(f"bvhio cannot read it: {e}")
+    n = B.read_bvh(path).n_frames
+    _compare_with_bvhio(path, sorted({0, n // 3, n // 2, n - 1}))
+
+
+# ---- the root on the user's rig --------------------------------------------------------
+@pytest.fixture(scope="module")
+def src(lib):
+    c = lib.load("NOSE")
+    n = 18
+    s = np.linspace(0.0, 1.0, n)
+    root = np.zeros((n, 6))
+    root[:, 0], root[:, 2], root[:, 4] = 0.2 * s, 0.4 * s, np.radians(60.0) * s
+    return c.copy(dof=c.dof[12:12 + n], root=root)
+
+
+def _strip_positions(bvh, name):
+    """The rig with the position channels of joint ``name`` removed (their frame-0 values
+    kept in its OFFSET)."""
+    i = bvh.index(name)
+    cols, keep = bvh.columns(), []
+    joints = []
+    for k, j in enumerate(bvh.joints):
+        ch = j.channels
+        off = j.offset.copy()
+        if k == i:
+            for c, ax in B.POSITION_CHANNELS.items():
+                if c in ch:
+                    off[ax] = bvh.channel(k, c)[0]
+            ch = tuple(c for c in ch if c not in B.POSITION_CHANNELS)
+        keep += [cols[k] + m for m, c in enumerate(j.channels) if c in ch]
+        joints.append(B.BvhJoint(j.name, j.parent, off, ch, j.end_site))
+    return B.Bvh(joints=joints, frames=bvh.frames[:, keep], frame_time=bvh.frame_time)
+
+
+def _synthetic_rigs(tmp_path):
+    """name -> (rig path, expected convention)."""
+    out = {}
+    zero = np.zeros((1, 70))
+    for name, who in (("neuron", "Jali"), ("mixamo", "Lisa"), ("unreal", "Susan"),
+                      ("xsens", "Lili"), ("vrm", "Joe")):
+        spec = SPEC[name]
+        bvh, _, _ = build(spec, get_character(who), zero)
+        p = tmp_path / f"{name}.bvh"            # OFFSET and channels both hold the hips
+        B.write_bvh(p, bvh, digits=10)
+        out[name] = (p, "absolute")
+        if name == "neuron":                     # Unity: OFFSET 0, the height in the channel
+            b0 = B.read_bvh(p)
+            b0.joints[0].offset = np.zeros(3)
+            B.write_bvh(tmp_path / "unity.bvh", b0, digits=10)
+            out["unity-style"] = (tmp_path / "unity.bvh", "absolute")
+            b1 = B.read_bvh(p)                   # a frame 0 at the origin, OFFSET 0
+            b1.joints[0].offset = np.zeros(3)
+            b1.frames[:, :3] = 0.0
+            B.write_bvh(tmp_path / "origin.bvh", b1, digits=10)
+            out["origin"] = (tmp_path / "origin.bvh", "absolute")
+        if name == "mixamo":                     # OFFSET holds the height, channels move
+            bd, _, _ = build(dataclasses.replace(spec, root_displacement=True),
+                             get_character(who), zero)
+            B.write_bvh(tmp_path / "disp.bvh", bd, digits=10)
+            out["displacement"] = (tmp_path / "disp.bvh", "displacement")
+        if name == "unreal":                     # the pelvis rides on the ground bone
+            g = _strip_positions(B.read_bvh(p), "pelvis")
+            B.write_bvh(tmp_path / "ground.bvh", g, digits=10)
+            out["ground-bone"] = (tmp_path / "ground.bvh", "ground bone")
+    return out
+
+
+def stand_report(out_path, rig_path, conv):
+    """(hips height at frame 0 as bvhio reads the output, lowest point per frame), metres.
+
+    Heights on the rig's up axis; the lowest point counts End Sites (our FK, which agrees
+    with bvhio on the joints, see above).  A displacement rig is read as its convention
+    says (OFFSET + channels)."""
+    rig = B.read_bvh(rig_path)
+    sk = import_skeleton(rig)
+    up = sk.axes.C[1] * sk.scale
+    out = B.read_bvh(out_path)
+    hips = sk.idx["HumanoidRoot"]
+    add = (conv["mover"],) if conv["convention"] == "displacement" else ()
+    w = out.world(add=add)
+    if not add:
+        names, theirs = bvhio_positions(out_path, [0])
+        hips_y = float(theirs[0, names.index(rig.names[hips])] @ up)
+    else:
+        hips_y = float(w.positions[0, hips] @ up)
+    pts = np.concatenate([w.positions, w.end_positions], axis=1)
+    return hips_y, (pts @ up).min(axis=1)
+
+
+def _write_on(rig_path, src, tmp_path):
+    target = character_from_bvh(rig_path)
+    res = retarget(src, get_character("Joe"), target)
+    carry_root(res.clip, src, get_character("Joe"), target)
+    out_bvh, notes, conv = bvh_on_rig_ex(res.clip, target, rig_path)
+    out = tmp_path / f"{Path(rig_path).stem}_out.bvh"
+    B.write_bvh(out, out_bvh)
+    return out, conv
+
+
+def test_the_root_on_synthetic_rigs_stands_at_the_rigs_height(src, tmp_path):
+    for name, (rig, want) in _synthetic_rigs(tmp_path).items():
+        b = B.read_bvh(rig)
+        conv = root_convention(b, import_skeleton(b))
+        assert conv["convention"] == want, (name, conv)
+        out, conv = _write_on(rig, src, tmp_path)
+        hips_y, low = stand_report(out, rig, conv)
+        assert abs(hips_y - conv["rest_hips_m"]) < 0.02, (name, hips_y, conv)
+        assert np.abs(low).max() < 0.03, (name, low.min(), low.max())
+
+
+@pytest.mark.skipif(not REAL, reason="real BVH files absent (set SIGNRETARGET_REAL_DATA)")
+@pytest.mark.parametrize("path", REAL, ids=REAL_IDS)
+def test_the_root_on_real_rigs_stands_at_the_rigs_height(path, src, tmp_path):
+    try:
+        b = B.read_bvh(path)
+        sk = import_skeleton(b)
+    except FormatError as e:
+        pytest.skip(f"not a rig we read yet: {e.message}")
+    conv = root_convention(b, sk)
+    out, conv = _write_on(path, src, tmp_path)
+    hips_y, low = stand_report(out, path, conv)
+    assert abs(hips_y - conv["hips_height_m"]) < 0.02
+    assert np.abs(low).max() < 0.03, (low.min(), low.max())
+    if conv["frame0_hips_m"] is not None:   # and near the take's own frame 0
+        assert abs(hips_y - conv["frame0_hips_m"]) < 0.1
