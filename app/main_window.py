@@ -97,6 +97,8 @@ class MainWindow(QMainWindow):
         lay.setSpacing(0)
         lay.addWidget(self.viewport, 1)
         lay.addWidget(self.timeline)
+        from .plausibility_banner import install_plausibility_banner   # issue 22: warnings
+        self.plausibility_banner = install_plausibility_banner(self, lay)
         self.setCentralWidget(central)
         self.browser = LibraryBrowser(self)
         self.diagnostics = DiagnosticsPanel(self)

@@ -130,7 +130,7 @@ def test_missing_file_is_a_format_error(tmp_path):
 
 
 # ---- units --------------------------------------------------------------------
-@pytest.mark.parametrize("unit", sorted(B.UNITS))
+@pytest.mark.parametrize("unit", sorted(set(B.UNITS) - {"cmu"}))   # cmu: CMU layouts only
 @pytest.mark.parametrize("name", ["Joe", "YuXin", "Jali"])
 def test_unit_is_inferred_from_the_skeleton_size(name, unit):
     ch = get_character(name)

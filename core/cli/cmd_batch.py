@@ -26,6 +26,9 @@ def register(sub):
                    help="paper (default) or direct (copy joint angles)")
     p.add_argument("--force", action="store_true", help="redo clips already written")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--strict", action="store_true",
+                   help="a failed plausibility check (a BVH target, or a clip imported with "
+                        "warnings or whose root jumps) is an error (exit 2), not a warning")
     p.set_defaults(func=run)
 
 
@@ -34,6 +37,30 @@ def _bar(done, total, message, t0):
     k = int(width * done / total) if total else width
     rate = done / max(time.perf_counter() - t0, 1e-9)
     return f"\r[{'#' * k}{'.' * (width - k)}] {done}/{total} clips {rate:5.1f}/s {message[:40]:40s}"
+
+
+def _warnings(library, targets) -> list:
+    """[(path, message)]: plausibility of the BVH targets (core.formats.bvh.plausibility),
+    the warnings the library's clips were imported with, and jumps of their root."""
+    from .. import formats
+    from ..model.library import load_library
+    from ..model.plausibility import check_jumps
+    from ..model.root import root_transform
+    out = []
+    for t in targets:
+        f = formats.rig_format(t)
+        if f is not None and f.name == "bvh":
+            from ..formats.bvh.plausibility import check_file
+            out += [(t, x.message) for x in check_file(t)]
+    lib = load_library(library)
+    for e, c in lib.clips():
+        where = lib.clip_path(e)
+        out += [(where, w) for w in (c.provenance.get("warnings") or [])
+                if isinstance(w, str)]
+        if c.root is not None and not c.provenance.get("warnings"):
+            out += [(where, x.message) for x in check_jumps(root_transform(c.root, c.n_frames)[1],
+                                                           c.fps, "the root")]
+    return out
 
 
 def run(args):
@@ -45,6 +72,15 @@ def run(args):
     if not targets:
         raise ValueError("--targets names no character")
     settings = RetargetSettings(method=args.method)
+    warnings = _warnings(args.library, targets)
+    if warnings and args.strict:
+        from ..errors import FormatError
+        path, first = warnings[0]
+        raise FormatError(f"implausible: {first}" + (f" (and {len(warnings) - 1} more)"
+                                                     if len(warnings) > 1 else "")
+                          + " [--strict]", path)
+    for path, w in warnings:
+        print(f"warning: {path}: {w}", file=sys.stderr)
     t0 = time.perf_counter()
     gen = run_batch(args.library, targets, args.output, source=args.source, settings=settings,
                     workers=args.workers, scheduler=args.scheduler, resume=not args.force)

@@ -17,15 +17,26 @@ def register(sub):
                                    "forward axes, the unit, the rest pose (T, A, arms down; "
                                    "palms) and where the sensitive points come from.")
     p.add_argument("file", metavar="FILE")
-    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
-                   help="length unit of a BVH file (default: inferred from the skeleton size)")
+    p.add_argument("--units", type=unit, default="auto", metavar="UNIT",
+                   help="length unit of a BVH file: m, cm, mm, inch, cmu (the CMU database's "
+                        "1/0.45 inch) or metres per unit (default: inferred from the skeleton "
+                        "size; CMU-layout files in cmu)")
     p.add_argument("--mapping", metavar="FILE.json",
                    help="BVH: a mapping file (our joint -> the file's joint, or null) that "
                         "overrides any part of the automatic mapping")
     p.add_argument("--write-mapping", metavar="OUT.json",
                    help="BVH: write the mapping found (with --mapping applied) as a mapping "
                         "file to edit and pass back with --mapping")
+    p.add_argument("--strict", action="store_true",
+                   help="BVH: a failed plausibility check (stature, unit, upright, arms on the "
+                        "shoulders, jumps, stretching bones) is an error (exit 2), not a warning")
     p.set_defaults(func=run)
+
+
+def unit(text):
+    """--units: auto, m, cm, mm, inch, cmu (1/0.45 inch) or metres per unit."""
+    from ..formats.bvh.reader import units_value
+    return units_value(text)
 
 
 def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
@@ -71,6 +82,8 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
     out = b.describe(units=units)
     skel, sk = describe_skeleton(b, units, mapping)
     out.update(skel)
+    from ..formats.bvh.plausibility import check_bvh
+    out["warnings"] = [f.message for f in check_bvh(b, sk, units)]
     if write_mapping:
         doc = sk.mapping.to_dict() if sk is not None else identity_mapping()
         try:
@@ -82,6 +95,14 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
 
 
 def run(args):
+    import sys
     info = describe(args.file, args.units, args.mapping, args.write_mapping)
+    warnings = info.get("warnings") or []
+    if warnings and args.strict:
+        raise FormatError(f"implausible: {warnings[0]}"
+                          + (f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else "")
+                          + " [--strict]", args.file)
     print(json.dumps(info, indent=1, ensure_ascii=False))
+    for w in warnings:
+        print(f"warning: {args.file}: {w}", file=sys.stderr)
     return 0

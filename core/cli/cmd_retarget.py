@@ -32,8 +32,9 @@ def register(sub):
     p.add_argument("--report", metavar="FILE.json", help="write per-frame diagnostics as JSON")
     p.add_argument("--independent", action="store_true",
                    help="solve every frame independently, as the paper (no temporal coherence)")
-    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
-                   help="length unit of BVH input (default: inferred)")
+    p.add_argument("--units", type=unit, default="auto", metavar="UNIT",
+                   help="length unit of BVH input and target: m, cm, mm, inch, cmu (1/0.45 "
+                        "inch) or metres per unit (default: inferred)")
     p.add_argument("--mapping", metavar="FILE.json",
                    help="mapping file for a third-party BVH input (see signretarget info "
                         "--write-mapping)")
@@ -41,7 +42,16 @@ def register(sub):
                    help="BVH output: 'rig' writes on the target BVH's own skeleton (its names, "
                         "tree, offsets, channel orders, unit, rest pose; the default when "
                         "--target is a .bvh file), 'project' on our 40-joint skeleton")
+    p.add_argument("--strict", action="store_true",
+                   help="BVH: a failed plausibility check (stature, unit, upright, arms on the "
+                        "shoulders, jumps, stretching bones) is an error (exit 2), not a warning")
     p.set_defaults(func=run)
+
+
+def unit(text):
+    """--units: auto, m, cm, mm, inch, cmu (1/0.45 inch) or metres per unit."""
+    from ..formats.bvh.reader import units_value
+    return units_value(text)
 
 
 def _json_safe(x):
@@ -91,8 +101,17 @@ def summary(result) -> dict:
 def run(args):
     from ..retarget import RetargetSettings, retarget
     from ..io.atomic import write_json_atomic
-    clip, own, _ = formats.load_motion(args.input, args.units, args.mapping)
+    clip, own, rep = formats.load_motion(args.input, args.units, args.mapping)
     units = None if args.units == "auto" else args.units
+    warnings = [(args.input, w["message"]) for w in ((rep or {}).get("warnings") or [])]
+    warnings += _target_warnings(args.target, units)
+    if warnings and args.strict:
+        path, first = warnings[0]
+        raise FormatError(f"implausible: {first}" + (f" (and {len(warnings) - 1} more)"
+                                                     if len(warnings) > 1 else "")
+                          + " [--strict]", path)
+    for path, w in warnings:
+        print(f"warning: {path}: {w}", file=sys.stderr)
     source = (formats.load_character(args.source, units) if args.source
               else (own or formats.load_character(clip.character or "Joe")))
     target = formats.load_character(args.target, units)
@@ -122,9 +141,34 @@ def run(args):
         parts.append(f"  root motion kept, scaled by the hip heights ({target.name} / {source.name})")
     if rig is not None:
         parts.append(f"  written on the skeleton of {args.target}")
+        conv = _rig_root(rig, units)
+        if conv:
+            parts.append(f"  root: {conv}")
     parts += [f"  note: {n}" for n in notes]
     print("\n".join(parts), file=sys.stdout)
     return 0
+
+
+def _target_warnings(target, units) -> list:
+    """[(path, message)] of the plausibility checks of a BVH target (a rig)."""
+    f = formats.rig_format(target)
+    if f is None or f.name != "bvh":
+        return []
+    from ..formats.bvh.plausibility import check_file
+    return [(target, f.message) for f in check_file(target, units)]
+
+
+def _rig_root(rig, units) -> str:
+    """How the root was written on the rig (core.skeletons.rig.root_convention)."""
+    from ..formats.bvh.reader import read_bvh
+    from ..skeletons.model import import_skeleton
+    from ..skeletons.rig import root_convention
+    b = read_bvh(rig)
+    c = root_convention(b, import_skeleton(b, units))
+    if c["mover"] is None:
+        return ""
+    return (f"{c['convention']} in the position channels of {b.names[c['mover']]!r}, hips "
+            f"starting {c['hips_height_m']:.3f} m above the ground ({c['from']})")
 
 
 def _rig(args, out):

@@ -100,8 +100,17 @@ def hampel(x: np.ndarray, half_window: int = 3, n_sigmas: float = 3.0,
 
 
 def despike(clip: Clip, half_window: int = 3, n_sigmas: float = 3.0) -> Clip:
-    """Remove spikes per DOF with a Hampel filter (:func:`hampel`)."""
+    """Remove spikes per DOF with a Hampel filter (:func:`hampel`); first, root positions
+    no body can reach (:func:`core.model.plausibility.jump_frames`: runs of garbage frames
+    longer than the Hampel window can hold) are re-interpolated from the frames around."""
     _require_finite(clip, "despiking")
+    if clip.root is not None and clip.n_frames > 2:
+        from ..model.plausibility import jump_frames
+        bad = jump_frames(clip.root[:, :3], clip.fps)
+        good = np.setdiff1d(np.arange(clip.n_frames), bad)
+        if bad.size and good.size:
+            clip = clip.copy()
+            clip.root[bad] = interp_root(good, clip.root[good], bad)
     return _apply(clip, lambda x: hampel(x, half_window, n_sigmas))
 
 

@@ -83,11 +83,5 @@ def resolve_units(bvh: B.Bvh, units, rest, ends, root) -> tuple:
     if units not in (None, "auto") or (bvh.header or {}).get("units") in B.UNITS:
         return B.resolve_units(bvh, units)
     h, how = stature(rest, ends, root)
-    lo = 0.0
-    for upper, unit in B.UNIT_RULE:
-        if h < upper:
-            return unit, B.UNITS[unit], "inferred", (
-                f"estimated height {h:.4g} ({how}) lies in [{lo:g}, {upper:g}), read as "
-                f"{B.UNIT_WORDS[unit]} ({h * B.UNITS[unit]:.3g} m)")
-        lo = upper
-    raise AssertionError("unreachable")
+    unit, why = B.infer_from_height(h, how, bvh.names)
+    return unit, B.UNITS[unit], "inferred", why

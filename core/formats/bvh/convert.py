@@ -301,6 +301,8 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     report["position_error_m"] = _position_error(ch, dof, idx, W, W.rotations[:, h], W.positions[:, h])
     report_progress(progress, 0.95)
     report["root_motion"] = root_summary(root)
+    from .plausibility import check_bvh     # issue 22: never silent (core.formats.bvh.plausibility)
+    report["warnings"] = [f.to_dict() for f in check_bvh(bvh, sk, units, world=W)]
     clip = _make_clip(bvh, ch, dof, root, report, gloss)
     return clip, ch, report
 
@@ -336,6 +338,8 @@ def _make_clip(bvh, ch, dof, root, report, gloss) -> Clip:
             "units": report["units"], "units_source": report["units_source"],
             "max_dropped_deg": report["max_dropped_deg"],
             "max_clamped_deg": report["max_clamped_deg"]}
+    if report.get("warnings"):
+        prov["warnings"] = [w["message"] for w in report["warnings"]]
     return Clip(dof=dof, fps=fps,
                 gloss=str(gloss if gloss is not None else hdr.get("gloss", Path(bvh.path).stem)),
                 meaning=str(hdr.get("meaning", "")),

@@ -45,9 +45,78 @@ from ...model.transforms import matrix_from_axis_index
 ROTATION_CHANNELS = {"Xrotation": 0, "Yrotation": 1, "Zrotation": 2}
 POSITION_CHANNELS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 
-#: metres per file unit
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
-UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches"}
+#: metres per file unit; ``cmu``: the CMU motion-capture database's unit (its ASF files
+#: say ``length 0.45``: 1 unit = 1/0.45 inch = 5.644 cm), kept by its BVH conversions
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "cmu": 0.0254 / 0.45}
+UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches",
+              "cmu": "CMU units (1/0.45 inch = 5.644 cm)"}
+
+#: joint names only the CMU database's skeleton has (its BVH conversions: cgspeed,
+#: amc2bvh, Daz-friendly): with them an inch-sized figure is read in :data:`UNITS` ``cmu``
+CMU_NAMES = ("lhipjoint", "rhipjoint", "lowerback", "lfingers", "rfingers", "lthumb", "rthumb",
+             "leftfingerbase", "rightfingerbase")
+
+#: an adult read in the inferred unit outside this range (metres) is implausible: the
+#: reason says so and :mod:`core.formats.bvh.plausibility` warns
+PLAUSIBLE_ADULT_M = (1.0, 2.3)
+
+
+def units_value(text) -> str:
+    """``--units`` argument: ``auto``, a unit name of :data:`UNITS`, or a factor (metres per
+    file unit, a positive number); raises ValueError otherwise (argparse's ``type``)."""
+    t = str(text).strip()
+    if t == "auto" or t in UNITS:
+        return t
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"unknown unit {t!r}") from None
+    if not (math.isfinite(v) and 0 < v <= 1000):
+        raise ValueError(f"unit factor {t!r} must be a positive number of metres per unit")
+    return t
+
+
+def unit_scale(units) -> float:
+    """Metres per file unit of a unit name or factor (see :func:`units_value`)."""
+    if units in UNITS:
+        return UNITS[units]
+    try:
+        v = float(units)
+    except (TypeError, ValueError):
+        raise FormatError(f"unknown unit {units!r} (choose from {', '.join(UNITS)} or give "
+                          f"metres per unit as a number)") from None
+    if not (math.isfinite(v) and v > 0):
+        raise FormatError(f"unit factor {units!r} must be a positive number of metres per unit")
+    return v
+
+
+def is_cmu_layout(names) -> bool:
+    """Whether the joint names are the CMU database's (see :data:`CMU_NAMES`)."""
+    low = {n.lower().split(":")[-1] for n in names}
+    return sum(n in low for n in CMU_NAMES) >= 2
+
+
+def infer_from_height(h: float, how: str, names=()) -> tuple:
+    """(unit, reason) for an estimated stature ``h`` in file units, following
+    :data:`UNIT_RULE`; a CMU-layout figure of inch size is read in CMU units; a figure
+    whose size is implausible for an adult (:data:`PLAUSIBLE_ADULT_M`) says so."""
+    lo = 0.0
+    for upper, unit in UNIT_RULE:
+        if h < upper:
+            rng = f"[{lo:g}, {upper:g})"
+            why = (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
+                   f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
+            if unit == "inch" and is_cmu_layout(names):
+                unit = "cmu"
+                why += (f"; the joint names are the CMU database's, whose unit is 1/0.45 inch: "
+                        f"read as {UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
+            m = h * UNITS[unit]
+            if not PLAUSIBLE_ADULT_M[0] <= m <= PLAUSIBLE_ADULT_M[1]:
+                why += (f"; implausible for an adult ({m:.2f} m): check the unit and give "
+                        f"--units (a name or metres per unit)")
+            return unit, why
+        lo = upper
+    raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}")
 
 #: Unit inference from the estimated stature H in file units (see
 #: :meth:`Bvh.stature`): the first row with ``H < upper`` wins.  People are
@@ -330,17 +399,12 @@ class Bvh:
 
 # ---- units ------------------------------------------------------------------
 def infer_units(bvh: Bvh) -> tuple:
-    """(unit, reason) from the estimated stature, following :data:`UNIT_RULE`."""
+    """(unit, reason) from the estimated stature (:func:`infer_from_height`)."""
     h, how = bvh.stature()
-    lo = 0.0
-    for upper, unit in UNIT_RULE:
-        if h < upper:
-            rng = f"[{lo:g}, {upper:g})"
-            return unit, (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
-                          f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
-        lo = upper
-    raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}",
-                      bvh.path or None)
+    try:
+        return infer_from_height(h, how, bvh.names)
+    except FormatError as e:
+        raise FormatError(e.message, bvh.path or None) from None
 
 
 def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
@@ -350,9 +414,9 @@ def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
     header declares it) or ``"inferred"`` (:func:`infer_units`).
     """
     if units not in (None, "auto"):
-        if units not in UNITS:
-            raise FormatError(f"unknown unit {units!r} (choose from {', '.join(UNITS)})")
-        return units, UNITS[units], "given", f"set by the user to {UNIT_WORDS[units]}"
+        scale = unit_scale(units)
+        words = UNIT_WORDS.get(units, f"{scale:g} m per unit")
+        return units, scale, "given", f"set by the user to {words}"
     hu = (bvh.header or {}).get("units")
     if hu in UNITS:
         return hu, UNITS[hu], "header", f"declared as {UNIT_WORDS[hu]} in the signretarget header"
