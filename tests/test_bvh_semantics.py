@@ -189,8 +189,9 @@ def _synthetic_rigs(tmp_path):
 def stand_report(out_path, rig_path, conv):
     """(hips height at frame 0 as bvhio reads the output, lowest point per frame), metres.
 
-    Heights on the rig's up axis; the lowest point counts End Sites (our FK, which agrees
-    with bvhio on the joints, see above).  A displacement rig is read as its convention
+    Heights on the rig's up axis; the lowest point is over the hips and the joints below
+    them (a ground bone is no foot) and counts End Sites (our FK, which agrees with bvhio
+    on the joints, see above).  A displacement rig is read as its convention
     says (OFFSET + channels)."""
     rig = B.read_bvh(rig_path)
     sk = import_skeleton(rig)
@@ -204,8 +205,18 @@ def stand_report(out_path, rig_path, conv):
         hips_y = float(theirs[0, names.index(rig.names[hips])] @ up)
     else:
         hips_y = float(w.positions[0, hips] @ up)
-    pts = np.concatenate([w.positions, w.end_positions], axis=1)
+    body = [hips] + [i for i in range(len(rig.joints)) if _below(rig, i, hips)]
+    ends = [e for e, j in enumerate(w.end_joint) if j in body]
+    pts = np.concatenate([w.positions[:, body], w.end_positions[:, ends]], axis=1)
     return hips_y, (pts @ up).min(axis=1)
+
+
+def _below(bvh, i, top):
+    while i >= 0:
+        i = bvh.joints[i].parent
+        if i == top:
+            return True
+    return False
 
 
 def _write_on(rig_path, src, tmp_path):

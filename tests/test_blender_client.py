@@ -1,0 +1,102 @@
+"""Blender as a real client of what we write on a user's rig (issue 22): every rig output
+is imported by Blender's own BVH importer (``blender -b --python tests/blender_stand.py``)
+and stands on the ground: the lowest foot/toe point of every frame within 3 cm of the
+floor, the hips at the rig's own height within 2 cm.  Synthetic layouts always; every real
+rig when the real data is there (``SIGNRETARGET_REAL_DATA``).  Slow (Blender starts once,
+about 10-40 s); skipped without /usr/bin/blender."""
+
+import json
+import shutil
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import real_data_dir
+from core.errors import FormatError
+from core.formats.bvh import reader as B
+from core.formats.bvh.plausibility import check_file
+from core.skeletons.model import import_skeleton
+from core.skeletons.rig import root_convention
+from test_bvh_semantics import _synthetic_rigs, _write_on
+
+BLENDER = shutil.which("blender") or "/usr/bin/blender"
+SCRIPT = Path(__file__).with_name("blender_stand.py")
+pytestmark = [pytest.mark.slow,
+              pytest.mark.skipif(not Path(BLENDER).exists(), reason="Blender is not installed")]
+
+
+@pytest.fixture(scope="module")
+def src(lib):
+    c = lib.load("NOSE")
+    n = 18
+    s = np.linspace(0.0, 1.0, n)
+    root = np.zeros((n, 6))
+    root[:, 0], root[:, 2], root[:, 4] = 0.2 * s, 0.4 * s, np.radians(60.0) * s
+    return c.copy(dof=c.dof[12:12 + n], root=root)
+
+
+def _axes(sk):
+    up = sk.axes.up.replace("+", "")
+    forward = {"Y": "-Z", "-Y": "Z", "Z": "Y", "-Z": "-Y", "X": "-Z", "-X": "Z"}[up]
+    return up, forward
+
+
+def blender_measure(jobs, tmp_path) -> list:
+    """Blender's reading of each job (see tests/blender_stand.py)."""
+    jp, op = tmp_path / "jobs.json", tmp_path / "blender_out.json"
+    jp.write_text(json.dumps(jobs))
+    r = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", str(SCRIPT), "--",
+                        str(jp), str(op)], capture_output=True, text=True, timeout=600)
+    assert op.exists(), r.stdout[-2000:] + r.stderr[-2000:]
+    return json.loads(op.read_text())
+
+
+def _job(out, rig):
+    b = B.read_bvh(rig)
+    sk = import_skeleton(b)
+    up, fwd = _axes(sk)
+    conv = root_convention(b, sk)
+    return ({"path": str(out), "scale": sk.scale, "up": up, "forward": fwd,
+             "hips": b.names[sk.idx["HumanoidRoot"]]}, conv)
+
+
+def _rigs(tmp_path):
+    rigs = {name: p for name, (p, _) in _synthetic_rigs(tmp_path).items()}
+    d = real_data_dir()
+    for p in sorted((d / "real_bvh").glob("*/*.bvh")) if d else []:
+        try:
+            import_skeleton(B.read_bvh(p))
+        except FormatError:
+            continue
+        rigs[f"{p.parent.name}/{p.name}"] = p
+    return rigs
+
+
+def test_every_rig_output_stands_on_the_ground_in_blender(src, tmp_path):
+    jobs, convs, names = [], [], []
+    rigs = _rigs(tmp_path)
+    for name, rig in rigs.items():
+        out, _ = _write_on(rig, src, tmp_path / name.replace("/", "_"))
+        job, conv = _job(out, rig)
+        jobs.append(job)
+        convs.append(conv)
+        names.append(name)
+    got = blender_measure(jobs, tmp_path)
+    lines, bad = [], []
+    for name, conv, g in zip(names, convs, got):
+        assert "error" not in g, (name, g.get("error"))
+        low, hips = np.array(g["lowest"]), np.array(g["hips"])
+        err = hips[0] - conv["hips_height_m"]
+        lines.append(f"{name}: {conv['convention']}, hips {hips[0]:.3f} m (rig {conv['hips_height_m']:.3f}, "
+                     f"error {err * 100:+.1f} cm), lowest point {low.min() * 100:+.1f}..{low.max() * 100:+.1f} cm")
+        if conv["convention"] == "displacement":
+            continue      # written as the rig keeps it: Blender replaces, the rig's tool adds
+        if "upright" in {f.check for f in check_file(rigs[name])}:
+            lines[-1] += " [rig read lying: issue 22 item 1, not judged]"
+            continue
+        if abs(err) > 0.02 or np.abs(low).max() > 0.03:
+            bad.append(lines[-1])
+    print("\n".join(lines))
+    assert not bad, "\n".join(bad)
