@@ -255,3 +255,16 @@ def test_the_root_on_real_rigs_stands_at_the_rigs_height(path, src, tmp_path):
     assert np.abs(low).max() < 0.03, (low.min(), low.max())
     if conv["frame0_hips_m"] is not None:   # and near the take's own frame 0
         assert abs(hips_y - conv["frame0_hips_m"]) < 0.1
+
+
+def test_info_says_how_a_rig_keeps_its_root(tmp_path, capsys):
+    import json
+    from core.cli import main
+    rigs = _synthetic_rigs(tmp_path)
+    for name, want in (("unity-style", "absolute"), ("displacement", "displacement"),
+                       ("ground-bone", "ground bone")):
+        capsys.readouterr()
+        assert main(["info", str(rigs[name][0])]) == 0
+        info = json.loads(capsys.readouterr().out)
+        assert info["root_convention"]["convention"] == want, name
+        assert info["root_convention"]["hips_height_m"] > 0.5

@@ -84,6 +84,13 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
     out.update(skel)
     from ..formats.bvh.plausibility import check_bvh
     out["warnings"] = [f.message for f in check_bvh(b, sk, units)]
+    if sk is not None:    # how a result written on this file as a rig keeps its root
+        from ..skeletons.rig import root_convention
+        c = root_convention(b, sk)
+        out["root_convention"] = {
+            "convention": c["convention"],
+            "joint": None if c["mover"] is None else b.names[c["mover"]],
+            "hips_height_m": round(c["hips_height_m"], 4), "from": c["from"]}
     if write_mapping:
         doc = sk.mapping.to_dict() if sk is not None else identity_mapping()
         try:

@@ -33,7 +33,8 @@ def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, uni
         when the rig is its target); None retargets ``clip`` here
     settings : :class:`core.retarget.RetargetSettings` (``method="direct"`` copies the
         joint angles instead of retargeting)
-    units : the rig's unit (``m``, ``cm``, ``mm``, ``inch``; None: inferred)
+    units : the rig's unit (``m``, ``cm``, ``mm``, ``inch``, ``cmu`` or metres per unit;
+        None: inferred)
     """
     from ..skeletons.rig import write_on_rig
     out = with_extension(path, BVH)
