@@ -4,7 +4,6 @@ real files that are good; ``info``, ``retarget`` and ``batch`` warn, ``--strict`
 exit 2; ``clean --despike`` repairs jumps; units by plausibility (CMU found, factors)."""
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,7 +12,7 @@ from conftest import THIRD_PARTY_BVH, real_data_dir
 from core.cli import main
 from core.formats.bvh import reader as B
 from core.formats.bvh.convert import clip_from_bvh
-from core.formats.bvh.plausibility import check_bvh, check_file
+from core.formats.bvh.plausibility import check_file
 from core.model.characters import get_character
 from core.model.clip import load_clip
 from core.model.library import write_library
