@@ -5,7 +5,8 @@ metres on Blender's up axis (Z).
 
 JOBS.json: [{"path": ..., "scale": metres per file unit, "up": "Y" | "-Y" | "Z" | ...,
 "forward": ..., "hips": joint name}]; the lowest point is taken over the hips and the bones
-below them (a ground bone above the hips is not a foot).  Debian's Blender 3.4 on Python 3.11 opens BVH files
+below them (a ground bone above the hips is not a foot); ``"no_tail"``: bones whose End
+Site has zero length (Blender gives them an invented tail, not a point of the file).  Debian's Blender 3.4 on Python 3.11 opens BVH files
 with mode "rU", which Python 3.11 refuses: the mode is patched here, in this Blender
 session only (never in the product)."""
 
@@ -39,7 +40,7 @@ def measure(job):
     first, last = (int(act.frame_range[0]), int(act.frame_range[1])) if act else (1, 1)
     hips_bone = arm.pose.bones[job["hips"]]
     body = [b for b in arm.pose.bones if b == hips_bone or hips_bone in b.parent_recursive]
-    leaves = [b for b in body if not b.children]
+    leaves = [b for b in body if not b.children and b.name not in set(job.get("no_tail", ()))]
     low, hips = [], []
     for f in range(first, last + 1):
         scene.frame_set(f)

@@ -58,8 +58,9 @@ def _job(out, rig):
     sk = import_skeleton(b)
     up, fwd = _axes(sk)
     conv = root_convention(b, sk)
+    no_tail = [j.name for j in b.joints if j.end_site is not None and not np.any(j.end_site)]
     return ({"path": str(out), "scale": sk.scale, "up": up, "forward": fwd,
-             "hips": b.names[sk.idx["HumanoidRoot"]]}, conv)
+             "hips": b.names[sk.idx["HumanoidRoot"]], "no_tail": no_tail}, conv)
 
 
 def _rigs(tmp_path):
