@@ -57,6 +57,9 @@ def jump_frames(X: np.ndarray, fps: float, max_speed: float = MAX_SPEED,
     if n < 2:
         return np.zeros(0, dtype=np.int64)
     ok = np.all(np.isfinite(X), axis=1)
+    if ok.all() and np.all(np.linalg.norm(np.diff(X, axis=0), axis=1)
+                           <= max_speed / fps + slack):
+        return np.zeros(0, dtype=np.int64)           # the common case, without the walk
     med = np.median(X[ok], axis=0) if ok.any() else np.zeros(3)
     d = np.where(ok, np.linalg.norm(np.where(ok[:, None], X, 0.0) - med, axis=1), np.inf)
     start = int(np.argmin(d))
