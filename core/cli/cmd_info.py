@@ -17,8 +17,10 @@ def register(sub):
                                    "forward axes, the unit, the rest pose (T, A, arms down; "
                                    "palms) and where the sensitive points come from.")
     p.add_argument("file", metavar="FILE")
-    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
-                   help="length unit of a BVH file (default: inferred from the skeleton size)")
+    p.add_argument("--units", type=unit, default="auto", metavar="UNIT",
+                   help="length unit of a BVH file: m, cm, mm, inch, cmu (the CMU database's "
+                        "1/0.45 inch) or metres per unit (default: inferred from the skeleton "
+                        "size; CMU-layout files in cmu)")
     p.add_argument("--mapping", metavar="FILE.json",
                    help="BVH: a mapping file (our joint -> the file's joint, or null) that "
                         "overrides any part of the automatic mapping")
@@ -26,7 +28,16 @@ def register(sub):
                    help="BVH: write the mapping found (with --mapping applied) as a mapping "
                         "file to edit and pass back with --mapping; always written, also when "
                         "the file is refused (null for every joint not found)")
+    p.add_argument("--strict", action="store_true",
+                   help="BVH: a failed plausibility check (stature, unit, upright, arms on the "
+                        "shoulders, jumps, stretching bones) is an error (exit 2), not a warning")
     p.set_defaults(func=run)
+
+
+def unit(text):
+    """--units: auto, m, cm, mm, inch, cmu (1/0.45 inch) or metres per unit."""
+    from ..formats.bvh.reader import units_value
+    return units_value(text)
 
 
 def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
@@ -79,6 +90,15 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
         raise FormatError(e.message + f"; template written to {write_mapping}",
                           e.path, e.line) from None
     out.update(skel)
+    from ..formats.bvh.plausibility import check_bvh
+    out["warnings"] = [f.message for f in check_bvh(b, sk, units)]
+    if sk is not None:    # how a result written on this file as a rig keeps its root
+        from ..skeletons.rig import root_convention
+        c = root_convention(b, sk)
+        out["root_convention"] = {
+            "convention": c["convention"],
+            "joint": None if c["mover"] is None else b.names[c["mover"]],
+            "hips_height_m": round(c["hips_height_m"], 4), "from": c["from"]}
     if write_mapping:
         _write(write_mapping, mapping_template(b, units, mapping) if sk is not None
                else identity_mapping())
@@ -95,6 +115,14 @@ def _write(path, doc) -> None:
 
 
 def run(args):
+    import sys
     info = describe(args.file, args.units, args.mapping, args.write_mapping)
+    warnings = info.get("warnings") or []
+    if warnings and args.strict:
+        raise FormatError(f"implausible: {warnings[0]}"
+                          + (f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else "")
+                          + " [--strict]", args.file)
     print(json.dumps(info, indent=1, ensure_ascii=False))
+    for w in warnings:
+        print(f"warning: {args.file}: {w}", file=sys.stderr)
     return 0
