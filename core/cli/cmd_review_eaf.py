@@ -68,17 +68,23 @@ def run_import(args):
     from ..review.reviews import load_reviews
     lib = load_library(args.library) if args.library else bundled_library()
     store = load_reviews(lib.folder)
+    # everything is read, checked and merged in memory; reviews.json is written (atomically)
+    # only when the merged reviews validate against the schema its reader uses
     reviews, problems = import_reviews(args.input)
     known = {g.lower() for g in lib.glosses()}
-    changed = 0
+    changes = []
     for r in reviews:
         if r.gloss.lower() not in known:
             problems.append(f"{args.input}: word {r.gloss!r} is not in library {lib.folder}; skipped")
             continue
         if store.get(r.gloss, r.target) != r:
-            changed += 1
-            print(f"{r.gloss} on {r.target}: {store.get(r.gloss, r.target).status} -> {r.status} ({r.reviewer})")
+            changes.append(f"{r.gloss} on {r.target}: {store.get(r.gloss, r.target).status} -> {r.status} "
+                           f"({r.reviewer})")
             store.set(r, stamp=False)
+    store.check()
+    changed = len(changes)
+    for line in changes:
+        print(line)
     for line in problems:
         print(f"review-import-eaf: {line}", file=sys.stderr)
     if not args.dry_run and changed:

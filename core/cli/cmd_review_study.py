@@ -44,20 +44,72 @@ def _split(s):
     return [x.strip() for x in s.split(",") if x.strip()]
 
 
+def _stage(path, data: bytes):
+    """``data`` in a new temporary sibling of ``path`` (fsynced), to be renamed over it on success."""
+    import os
+    import tempfile
+    from pathlib import Path
+    from ..io.atomic import WriteError, clean_leftovers, temp_prefix, write_all
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        clean_leftovers(path)
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), dir=path.parent)
+    except OSError as e:
+        raise WriteError(path, e, "study file") from None
+    try:
+        try:
+            umask = os.umask(0)
+            os.umask(umask)
+            os.chmod(tmp, (os.stat(path).st_mode if path.exists() else 0o666 & ~umask) & 0o777)
+            write_all(fd, data, path, "study file")
+            os.fsync(fd)
+        except OSError as e:
+            raise e if isinstance(e, WriteError) else WriteError(path, e, "study file") from None
+        finally:
+            os.close(fd)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return tmp
+
+
 def run_new(args):
-    from ..io.atomic import write_json_atomic
+    import os
+    from pathlib import Path
+    from ..errors import SignRetargetError
+    from ..io.atomic import WriteError
     from ..model.library import bundled_library, load_library
     from ..review.session import Session
-    from ..review.study import Study, make_study
+    from ..review.study import Study, check_targets, make_study
     if args.spec:
         study = Study.load(args.spec)
     else:
         lib = load_library(args.library) if args.library else bundled_library()
         study = make_study(lib, _split(args.targets), _split(args.conditions), args.words, args.n,
                            _split(args.classes), args.seed, args.name, args.library or "")
+    # outputs are staged and committed only when the whole command succeeds: a failed command
+    # leaves an existing --save-spec file (and -o) as they were
+    staged = None
     if args.save_spec:
-        write_json_atomic(args.save_spec, study.to_dict())
-    s = Session.create(args.output, study, args.reviewer)
+        if Path(args.save_spec).resolve() == Path(args.output).resolve():
+            raise SignRetargetError(f"{args.save_spec}: --save-spec and -o name the same file")
+        check_targets(study.targets, args.save_spec, "study file")
+        text = json.dumps(study.to_dict(), indent=1, ensure_ascii=False, allow_nan=False) + "\n"
+        staged = _stage(args.save_spec, text.encode("utf-8"))
+    try:
+        s = Session.create(args.output, study, args.reviewer)
+    except BaseException:
+        if staged:
+            os.unlink(staged)
+        raise
+    if staged:
+        try:
+            os.replace(staged, args.save_spec)
+        except OSError as e:
+            os.unlink(staged)
+            os.unlink(s.path)   # the session this command made: nothing is left of a failed command
+            raise WriteError(args.save_spec, e, "study file") from None
     print(f"{s.path}: {s.total} trials for {s.reviewer} ({len(study.words)} words x "
           f"{len(study.targets)} targets, conditions {', '.join(study.conditions)}; study {study.id})")
     return 0

@@ -25,6 +25,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from ..errors import SignRetargetError
+
 TMP_TAG, OLD_TAG = "sr-tmp", "sr-old"
 _STARTED = time.time()   # this process's start, as far as the project can tell
 _LEFTOVER = re.compile(r"^\.(?P<name>.+)\.sr-(?:tmp|old)-(?P<pid>\d+)-[A-Za-z0-9_]+$")
@@ -93,6 +95,43 @@ def _fsync_dir(folder) -> None:
         pass
 
 
+class WriteError(SignRetargetError, OSError):
+    """A write that did not complete -- a short write, a full disk, a file over the size
+    limit (``EFBIG``), a failed fsync -- naming the file.
+
+    Both a :class:`core.errors.SignRetargetError` (the command line exits 2 with
+    ``str(err)``, one line) and an :class:`OSError` (``errno``, ``strerror``,
+    ``filename`` set; code that catches OSError around a save keeps working).
+    """
+
+    def __init__(self, path, err: OSError | None = None, what: str = "file"):
+        code = (err.errno if err is not None else None) or errno.EIO
+        why = (err.strerror if err is not None else None) or (str(err) if err is not None else "") \
+            or "short write: not every byte reached the file (is the disk full?)"
+        OSError.__init__(self, code, why, str(path))
+        self.what = what
+
+    def __str__(self) -> str:
+        text = f"{self.filename}: could not write the {self.what}: {self.strerror}"
+        return text.replace("\n", " ").encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+def write_all(fd: int, data: bytes, path, what: str = "file") -> None:
+    """Write every byte of ``data`` to the open file ``fd``, looping over short writes;
+    a write that makes no progress or fails raises :class:`WriteError` naming ``path``."""
+    view = memoryview(data)
+    while view:
+        try:
+            n = os.write(fd, view)
+        except InterruptedError:
+            continue
+        except OSError as e:
+            raise WriteError(path, e, what) from None
+        if n <= 0:
+            raise WriteError(path, None, what)
+        view = view[n:]
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old or the new file, never half.
 
@@ -112,10 +151,12 @@ def write_bytes_atomic(path, data: bytes) -> None:
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
+        with os.fdopen(fd, "wb", buffering=0) as f:
+            try:
+                write_all(f.fileno(), data, path)
+                os.fsync(f.fileno())
+            except OSError as e:   # a full disk, EFBIG: name the file (WriteError is an OSError)
+                raise e if isinstance(e, WriteError) else WriteError(path, e) from None
         os.replace(tmp, path)
     except BaseException:
         try:

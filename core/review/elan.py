@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import csv
 import io
+import re
+from dataclasses import dataclass
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -176,42 +178,322 @@ def export_reviews(path, items, series: bool = True, media=()) -> Path:
     return _save(eaf, path)
 
 
-def _by_span(eaf, tier: str) -> dict:
-    if tier not in eaf.tiers:
-        return {}
-    return {(s, e): v for s, e, v, *_ in eaf.get_ref_annotation_data_for_tier(tier)}
+# ---- import: a bounded, validating EAF reader -------------------------------------------
+#: an .eaf larger than this is refused before it is parsed
+MAX_EAF_BYTES = 64 * 1024 * 1024
+#: elements nested deeper than this are refused while parsing (EAF needs 5)
+MAX_EAF_DEPTH = 16
+#: at most this many elements in one file
+MAX_EAF_ELEMENTS = 2_000_000
+#: the longest chain of REF_ANNOTATIONs followed to its time-aligned annotation
+MAX_REF_DEPTH = 32
+#: the largest TIME_VALUE accepted, ms (about 24.8 days)
+MAX_TIME_MS = 2 ** 31 - 1
+#: EAF versions this reader accepts (those pympi reads and ELAN writes; elan-eaf.md)
+EAF_VERSIONS = ("2.7", "2.8", "3.0")
+WHAT_EAF = "ELAN file"
+#: required attributes of the EAF elements this reader checks (EAFv2.8/3.0 xsd, elan-eaf.md)
+REQUIRED = {
+    "ANNOTATION_DOCUMENT": ("AUTHOR", "DATE", "VERSION"),
+    "MEDIA_DESCRIPTOR": ("MEDIA_URL", "MIME_TYPE"),
+    "LINKED_FILE_DESCRIPTOR": ("LINK_URL", "MIME_TYPE"),
+    "TIME_SLOT": ("TIME_SLOT_ID",),
+    "TIER": ("TIER_ID", "LINGUISTIC_TYPE_REF"),
+    "ALIGNABLE_ANNOTATION": ("ANNOTATION_ID", "TIME_SLOT_REF1", "TIME_SLOT_REF2"),
+    "REF_ANNOTATION": ("ANNOTATION_ID", "ANNOTATION_REF"),
+    "LINGUISTIC_TYPE": ("LINGUISTIC_TYPE_ID",),
+    "CONSTRAINT": ("STEREOTYPE",),
+    "CONTROLLED_VOCABULARY": ("CV_ID",),
+    "LANGUAGE": ("LANG_ID",),
+    "LOCALE": ("LANGUAGE_CODE",),
+}
+_UINT = re.compile(r"[0-9]{1,10}")
+
+
+class _Node:
+    __slots__ = ("tag", "attrib", "children", "text", "line")
+
+    def __init__(self, tag, attrib, line):
+        self.tag, self.attrib, self.children, self.text, self.line = tag, attrib, [], [], line
+
+
+def _parse_xml(data: bytes, path) -> _Node:
+    """The element tree of ``data``, parsed by expat with no DTD, no entity declarations and
+    no external entities; depth and element count bounded while parsing."""
+    from xml.parsers import expat
+
+    def refuse(problem):
+        raise FormatError(f"{WHAT_EAF}: {problem}", path, p.CurrentLineNumber or None)
+
+    stack, count, root = [], [0], []
+
+    def start(tag, attrib):
+        count[0] += 1
+        if count[0] > MAX_EAF_ELEMENTS:
+            refuse(f"more than {MAX_EAF_ELEMENTS} elements")
+        if len(stack) >= MAX_EAF_DEPTH:
+            refuse(f"<{tag}>: elements nested deeper than {MAX_EAF_DEPTH} levels")
+        n = _Node(tag, attrib, p.CurrentLineNumber)
+        (stack[-1].children if stack else root).append(n)
+        stack.append(n)
+
+    def end(_tag):
+        stack.pop()
+
+    def text(t):
+        if stack:
+            stack[-1].text.append(t)
+
+    def doctype(*_a):
+        refuse("a DOCTYPE (DTD) is not allowed in an ELAN file")
+
+    def entity(*_a):
+        refuse("entity declarations are not allowed in an ELAN file")
+
+    def external(*_a):
+        refuse("external entities are not allowed in an ELAN file")
+
+    p = expat.ParserCreate()
+    p.SetParamEntityParsing(expat.XML_PARAM_ENTITY_PARSING_NEVER)
+    p.StartElementHandler, p.EndElementHandler, p.CharacterDataHandler = start, end, text
+    p.StartDoctypeDeclHandler, p.EntityDeclHandler, p.ExternalEntityRefHandler = doctype, entity, external
+    p.UnparsedEntityDeclHandler = entity
+    try:
+        p.Parse(data, True)
+    except expat.ExpatError as e:
+        raise FormatError(f"not an ELAN file: invalid XML ({expat.ErrorString(e.code)}, column "
+                          f"{e.offset + 1})", path, e.lineno) from None
+    except (ValueError, LookupError, UnicodeError) as e:   # an encoding expat or Python cannot take
+        raise FormatError(f"not an ELAN file: invalid XML ({e})", path) from None
+    if not root:
+        raise FormatError("not an ELAN file: no root element", path)
+    return root[0]
+
+
+@dataclass
+class _Ann:
+    id: str
+    tier: str
+    value: str
+    line: int
+    slots: tuple = ()     # (TIME_SLOT_REF1, TIME_SLOT_REF2) of an ALIGNABLE_ANNOTATION
+    ref: str = ""        # ANNOTATION_REF of a REF_ANNOTATION
+    prev: str = ""       # its PREVIOUS_ANNOTATION
+
+
+@dataclass
+class EafDocument:
+    """What the import needs of an .eaf, every reference checked.
+
+    ``times``: time slot id -> ms or None (unaligned); ``tiers``: tier id ->
+    list of annotation ids in file order; ``annotations``: id -> :class:`_Ann`;
+    ``root``: annotation id -> the id of the time-aligned annotation its
+    REF_ANNOTATION chain ends at (itself for a time-aligned one).
+    """
+
+    path: str
+    version: str
+    times: dict
+    tiers: dict
+    annotations: dict
+    root: dict
+
+    def span(self, aid: str) -> tuple:
+        a = self.annotations[self.root[aid]]
+        return self.times[a.slots[0]], self.times[a.slots[1]]
+
+
+def _check_attrs(n: _Node, path) -> None:
+    for k in REQUIRED.get(n.tag, ()):
+        if k not in n.attrib:
+            raise FormatError(f"{WHAT_EAF}: <{n.tag}>: missing the attribute {k}", path, n.line)
+
+
+def _value(n: _Node, path) -> str:
+    vals = [c for c in n.children if c.tag == "ANNOTATION_VALUE"]
+    if len(vals) != 1:
+        raise FormatError(f"{WHAT_EAF}: <{n.tag} ANNOTATION_ID={n.attrib.get('ANNOTATION_ID', '')[:40]!r}>"
+                          f": needs exactly one ANNOTATION_VALUE, found {len(vals)}",
+                          path, n.line)
+    return "".join(vals[0].text)
+
+
+def read_eaf(path) -> EafDocument:
+    """Read and check an .eaf file for :func:`import_reviews`.
+
+    Bounded (:data:`MAX_EAF_BYTES` before parsing, :data:`MAX_EAF_DEPTH`,
+    :data:`MAX_EAF_ELEMENTS` while parsing); no DTD, entity declaration or
+    external entity; the version one of :data:`EAF_VERSIONS`; every required
+    attribute present, ids unique, every time slot, tier, linguistic type and
+    annotation a file refers to present, time values whole numbers in
+    0..:data:`MAX_TIME_MS`, REF_ANNOTATION chains acyclic and at most
+    :data:`MAX_REF_DEPTH` long.
+
+    Raises
+    ------
+    FormatError
+        one line naming the file, the element and its line.
+    """
+    from .. import io
+    path = Path(path)
+    data = io.read_bytes(path, WHAT_EAF, MAX_EAF_BYTES)
+    doc = _parse_xml(data, path)
+
+    def bad(n, problem):
+        raise FormatError(f"{WHAT_EAF}: <{n.tag}>: {problem}", path, n.line)
+
+    if doc.tag != "ANNOTATION_DOCUMENT":
+        raise FormatError(f"not an ELAN file: the root element is <{doc.tag[:40]}>, not "
+                          "<ANNOTATION_DOCUMENT>", path, doc.line)
+    _check_attrs(doc, path)
+    for k in ("VERSION", "FORMAT"):
+        v = doc.attrib.get(k)
+        if v is not None and v not in EAF_VERSIONS:
+            bad(doc, f"{k} {v[:20]!r} is not a supported ELAN format version "
+                     f"({', '.join(EAF_VERSIONS)})")
+    times, tiers, tier_nodes, anns, types = {}, {}, {}, {}, set()
+    for n in doc.children:
+        _check_attrs(n, path)
+        for c in n.children:
+            _check_attrs(c, path)
+        if n.tag == "TIME_ORDER":
+            for ts in n.children:
+                if ts.tag != "TIME_SLOT":
+                    continue
+                tid = ts.attrib["TIME_SLOT_ID"]
+                if tid in times:
+                    bad(ts, f"time slot id {tid[:40]!r} is used twice")
+                v = ts.attrib.get("TIME_VALUE")
+                if v is not None and (not _UINT.fullmatch(v) or int(v) > MAX_TIME_MS):
+                    bad(ts, f"TIME_VALUE {v[:20]!r} of {tid[:40]!r} is not a whole number of ms in "
+                            f"0..{MAX_TIME_MS}")
+                times[tid] = None if v is None else int(v)
+        elif n.tag == "LINGUISTIC_TYPE":
+            types.add(n.attrib["LINGUISTIC_TYPE_ID"])
+        elif n.tag == "TIER":
+            tid = n.attrib["TIER_ID"]
+            if tid in tiers:
+                bad(n, f"tier id {tid[:40]!r} is used twice")
+            tiers[tid], tier_nodes[tid] = [], n
+            for a in n.children:
+                if a.tag != "ANNOTATION":
+                    continue
+                kids = [k for k in a.children if k.tag in ("ALIGNABLE_ANNOTATION", "REF_ANNOTATION")]
+                if len(kids) != 1:
+                    bad(a, "needs exactly one ALIGNABLE_ANNOTATION or REF_ANNOTATION, "
+                           f"found {len(kids)}")
+                k = kids[0]
+                _check_attrs(k, path)
+                aid = k.attrib["ANNOTATION_ID"]
+                if aid in anns:
+                    bad(k, f"annotation id {aid[:40]!r} is used twice")
+                if k.tag == "ALIGNABLE_ANNOTATION":
+                    anns[aid] = _Ann(aid, tid, _value(k, path), k.line,
+                                     slots=(k.attrib["TIME_SLOT_REF1"], k.attrib["TIME_SLOT_REF2"]))
+                else:
+                    anns[aid] = _Ann(aid, tid, _value(k, path), k.line, ref=k.attrib["ANNOTATION_REF"],
+                                     prev=k.attrib.get("PREVIOUS_ANNOTATION", ""))
+                tiers[tid].append(aid)
+    # references
+    for tid, n in tier_nodes.items():
+        if n.attrib["LINGUISTIC_TYPE_REF"] not in types:
+            bad(n, f"tier {tid[:40]!r} names the linguistic type {n.attrib['LINGUISTIC_TYPE_REF'][:40]!r}, "
+                   "which the file does not define")
+        parent = n.attrib.get("PARENT_REF")
+        if parent is not None and parent not in tiers:
+            bad(n, f"tier {tid[:40]!r} names the parent tier {parent[:40]!r}, which the file does not hold")
+
+    def ann_bad(a, problem):
+        kind = "REF_ANNOTATION" if a.ref else "ALIGNABLE_ANNOTATION"
+        raise FormatError(f"{WHAT_EAF}: <{kind} ANNOTATION_ID={a.id[:40]!r}>: {problem}",
+                          path, a.line)
+
+    for a in anns.values():
+        if a.ref:
+            if a.ref not in anns:
+                ann_bad(a, f"ANNOTATION_REF {a.ref[:40]!r} names no annotation of the file")
+            if a.prev and a.prev not in anns:
+                ann_bad(a, f"PREVIOUS_ANNOTATION {a.prev[:40]!r} names no annotation of the file")
+        else:
+            for s in a.slots:
+                if s not in times:
+                    ann_bad(a, f"time slot {s[:40]!r} is not in the TIME_ORDER")
+            t0, t1 = times[a.slots[0]], times[a.slots[1]]
+            if t0 is not None and t1 is not None and t1 < t0:
+                ann_bad(a, f"ends ({t1} ms) before it starts ({t0} ms)")
+    root, depth = {}, {}
+    for a in anns.values():
+        chain, seen, cur = [], set(), a
+        while cur.ref and cur.id not in root:
+            chain.append(cur.id)
+            seen.add(cur.id)
+            if len(chain) > MAX_REF_DEPTH:
+                ann_bad(a, f"its chain of ANNOTATION_REFs is longer than {MAX_REF_DEPTH}")
+            cur = anns[cur.ref]
+            if cur.id in seen:
+                ann_bad(a, f"its ANNOTATION_REFs form a cycle (through {cur.id[:40]!r})")
+        if cur.id not in root:   # a time-aligned annotation
+            root[cur.id], depth[cur.id] = cur.id, 0
+        for k, i in enumerate(reversed(chain), 1):
+            root[i], depth[i] = root[cur.id], depth[cur.id] + k
+            if depth[i] > MAX_REF_DEPTH:
+                ann_bad(anns[i], f"its chain of ANNOTATION_REFs is longer than {MAX_REF_DEPTH}")
+    return EafDocument(str(path), doc.attrib["VERSION"], times, tiers, anns, root)
 
 
 def import_reviews(path) -> tuple:
     """Word reviews in an ``.eaf`` file made by :func:`export_reviews` (and edited in ELAN).
 
-    Returns ``(reviews, problems)``: a list of WordReview and one line per
-    annotation that could not be used (an unknown status or aspect).  A review
-    whose ``date@`` annotation is empty is dated now.
+    The file is read and checked by :func:`read_eaf` (a fault is a one-line
+    :class:`~core.errors.FormatError` and nothing is returned).  Returns
+    ``(reviews, problems)``: a list of WordReview and one line per annotation
+    that could not be used (an unknown status or aspect, a rating not attached
+    to a gloss, a gloss without a word or a target).  A review whose ``date@``
+    annotation is empty is dated now.  Every review returned is valid for
+    ``reviews.json`` (:data:`core.review.reviews.SCHEMA`).
     """
-    from pympi import Elan
-    path = Path(path)
-    try:
-        eaf = Elan.Eaf(str(path), suppress_version_warning=True)
-    except Exception as e:  # noqa: BLE001 -- pympi raises anything from xml.etree on bad input
-        raise FormatError(f"not an ELAN file: {type(e).__name__}: {e}", path) from None
+    eaf = read_eaf(path)
     if "gloss" not in eaf.tiers:
         raise FormatError("no 'gloss' tier: not a SignRetarget review export", path)
-    glosses = {(s, e): v for s, e, v, *_ in eaf.get_annotation_data_for_tier("gloss")}
-    targets = _by_span(eaf, "target")
+    glosses = {aid: eaf.annotations[aid].value.strip() for aid in eaf.tiers["gloss"]
+               if not eaf.annotations[aid].ref}
+    for aid in glosses:
+        a = eaf.annotations[aid]
+        for s in a.slots:
+            if eaf.times[s] is None:
+                raise FormatError(f"{WHAT_EAF}: <ALIGNABLE_ANNOTATION ANNOTATION_ID={aid[:40]!r}>"
+                                  f": gloss time slot {s[:40]!r} has no TIME_VALUE",
+                                  path, a.line)
+
+    def by_gloss(tier):
+        out = {}
+        for aid in eaf.tiers.get(tier, ()):
+            out.setdefault(eaf.root[aid], eaf.annotations[aid].value)
+        return out
+
+    targets = by_gloss("target")
     reviews, problems = [], []
-    for tier in sorted(t for t in eaf.get_tier_names() if t.startswith("status@")):
+    for tier in sorted(t for t in eaf.tiers if t.startswith("status@")):
         who = tier.split("@", 1)[1]
-        aspects, notes, dates = (_by_span(eaf, f"{k}@{who}") for k in ("aspects", "note", "date"))
-        for span, status in sorted(_by_span(eaf, tier).items()):
-            gloss, target = glosses.get(span, ""), targets.get(span, "")
+        aspects, notes, dates = (by_gloss(f"{k}@{who}") for k in ("aspects", "note", "date"))
+        for aid in eaf.tiers[tier]:
+            a, g = eaf.annotations[aid], eaf.root[aid]
+            where = f"{path}:{a.line}: {tier} annotation {aid[:40]!r}"
+            if g not in glosses:
+                problems.append(f"{where}: not attached to an annotation of the gloss tier; skipped")
+                continue
+            gloss, target = glosses[g], targets.get(g, "").strip()
+            if not gloss or not target:
+                problems.append(f"{where}: its gloss has no " + ("word" if not gloss else "target")
+                                + "; skipped")
+                continue
             try:
-                reviews.append(WordReview(gloss=gloss, target=target, status=status.strip(), reviewer=who,
-                                          date=dates.get(span, "").strip() or now_iso(),
-                                          note=notes.get(span, ""),
-                                          aspects=tuple(aspects.get(span, "").replace(",", " ").split())))
+                reviews.append(WordReview(gloss=gloss, target=target, status=a.value.strip(), reviewer=who,
+                                          date=dates.get(g, "").strip() or now_iso(),
+                                          note=notes.get(g, ""),
+                                          aspects=tuple(aspects.get(g, "").replace(",", " ").split())))
             except ValueError as e:
-                problems.append(f"{path}: {tier} at {span[0]} ms ({gloss} on {target}): {e}")
+                problems.append(f"{path}: {tier} at {eaf.span(g)[0]} ms ({gloss} on {target}): {e}")
     return reviews, problems
 
 

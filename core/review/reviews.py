@@ -28,6 +28,7 @@ through :mod:`core.io` with :data:`SCHEMA`, any fault a one-line
 from __future__ import annotations
 
 import hashlib
+import os
 import re
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -41,6 +42,7 @@ from ..model.clip import now_iso
 FORMAT = "signretarget-reviews"
 VERSION = 1
 FILE = "reviews.json"
+WHAT = "reviews file"
 STATUSES = ("unreviewed", "approved", "needs-work")
 ASPECTS = ("contact", "handshape", "orientation", "location", "movement", "non-manual")
 
@@ -171,11 +173,23 @@ class ReviewStore:
     def to_dict(self) -> dict:
         return {"format": FORMAT, "version": VERSION, "reviews": [r.to_dict() for r in self.all()]}
 
+    def check(self) -> dict:
+        """The document :meth:`save` writes, validated against :data:`SCHEMA` (FormatError naming
+        :attr:`path` when it could not be read back)."""
+        return io.check(self.to_dict(), SCHEMA, self.path, WHAT)
+
     def save(self) -> Path:
-        """Write ``reviews.json`` atomically (its folder made when missing); returns its path."""
+        """Write ``reviews.json`` atomically (its folder made when missing); returns its path.
+
+        The document is validated against :data:`SCHEMA` -- the schema
+        :func:`load_reviews` reads with -- before anything is written: a store
+        that could not be read back raises :class:`core.errors.FormatError` and
+        the file on disk stays as it was.
+        """
         path = self.path
+        doc = self.check()
         path.parent.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(path, self.to_dict())
+        write_json_atomic(path, doc)
         return path
 
 
@@ -186,10 +200,14 @@ def load_reviews(folder) -> ReviewStore:
     folder = Path(folder)
     if folder.is_file():
         folder = folder.parent
-    path = next((p for p in (reviews_file(folder), folder / FILE) if p.exists()), None)
+    path = next((p for p in (reviews_file(folder), folder / FILE) if os.path.lexists(p)), None)
     if path is None:
         return ReviewStore(folder)
-    d = io.load_json(path, "reviews file", schema=SCHEMA)
+    # contained like library.json: a reviews.json that is (or links to) something outside the
+    # library's folder -- or outside the user's reviews folder -- is refused, never followed
+    base = path.parent
+    io.contained_file(FILE, base, [base], path, WHAT)
+    d = io.load_json(path, WHAT, schema=SCHEMA)
     store = ReviewStore(folder)
     for r in d["reviews"]:
         store.set(WordReview.from_dict(r), stamp=False)

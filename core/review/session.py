@@ -28,12 +28,14 @@ from pathlib import Path
 from .. import io
 from ..model.clip import now_iso
 from ..errors import FormatError, SignRetargetError
+from ..io.atomic import WriteError, write_all
 from ..version import software
-from .study import CONDITIONS, SCHEMA as STUDY_SCHEMA, Study, Trial
+from .study import CONDITIONS, SCHEMA as STUDY_SCHEMA, Study, Trial, check_targets
 
 FORMAT = "signretarget-review-session"
 VERSION = 1
 EXTENSION = ".review.jsonl"
+WHAT = "session file"
 ANSWERS = ("recognised", "not-recognised", "unsure")
 _TEXT = {"type": "string"}
 HEADER_SCHEMA = {
@@ -168,6 +170,7 @@ def read_events(path) -> tuple:
             try:
                 io.check(obj, HEADER_SCHEMA, what="header")
                 Study.from_dict(obj["study"])
+                check_targets(obj["study"]["targets"], path, "session header", "study.")
                 header = obj
             except (FormatError, SignRetargetError) as e:
                 rec.lost.append((ln, size, f"unreadable session header ({e})"))
@@ -194,22 +197,36 @@ def read_events(path) -> tuple:
 
 
 def _append(path: Path, obj: dict) -> None:
-    """Append one JSON line with a single write, then flush and fsync."""
+    """Append one JSON line, every byte checked, then fsync.
+
+    A short write, a full disk, a file over the size limit (``EFBIG``) or a
+    failed fsync raises :class:`core.io.atomic.WriteError` naming the file (an
+    OSError and a SignRetargetError), after cutting the file back to its length
+    before the write, so no partial line is left behind.
+    """
     line = (json.dumps(obj, ensure_ascii=False, allow_nan=False) + "\n").encode("utf-8")
-    fd = os.open(path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
     try:
-        if os.fstat(fd).st_size and not _ends_with_newline(path):
-            line = b"\n" + line   # a cut-short last line stays on its own line, reported on read
-        os.write(fd, line)
-        os.fsync(fd)
+        fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as e:
+        raise WriteError(path, e, WHAT) from None
+    try:
+        try:
+            size = os.fstat(fd).st_size
+            if size and os.pread(fd, 1, size - 1) != b"\n":
+                line = b"\n" + line   # a cut-short last line stays on its own line, reported on read
+        except OSError as e:
+            raise WriteError(path, e, WHAT) from None
+        try:
+            write_all(fd, line, path, WHAT)
+            os.fsync(fd)
+        except OSError as e:
+            try:
+                os.ftruncate(fd, size)   # no partial line stays behind
+            except OSError:
+                pass
+            raise e if isinstance(e, WriteError) else WriteError(path, e, WHAT) from None
     finally:
         os.close(fd)
-
-
-def _ends_with_newline(path: Path) -> bool:
-    with open(path, "rb") as f:
-        f.seek(-1, os.SEEK_END)
-        return f.read(1) == b"\n"
 
 
 class Session:
@@ -244,8 +261,18 @@ class Session:
                   "reviewer": reviewer, "study": study.to_dict(),
                   "order": [t.id for t in study.order(reviewer)], "created": now_iso(),
                   "software": software()}
+        check_targets(study.targets, path, "study")   # what this file names must be readable back
         path.parent.mkdir(parents=True, exist_ok=True)
-        _append(path, header)
+        existed = os.path.lexists(path)
+        try:
+            _append(path, header)
+        except WriteError:
+            if not existed:   # the (now empty) file this call made
+                try:
+                    os.unlink(path)
+                except OSError:
+                    pass
+            raise
         return cls(path, header, [], Recovery(str(path)))
 
     @classmethod
@@ -282,7 +309,13 @@ class Session:
 
     def answer(self, trial: Trial, answer: str, typed: str = "", comment: str = "",
                replays: int = 0, response_s: float = 0.0) -> Answer:
-        """Record an answer: appended, flushed and fsynced before this returns."""
+        """Record an answer: appended and fsynced before this returns.
+
+        Raises :class:`core.io.atomic.WriteError` (an OSError naming the file)
+        when the answer could not be written completely -- a full disk, a file
+        size limit, a failed fsync; the answer is then not recorded (the file is
+        cut back to where it was) and the trial stays unanswered.
+        """
         if trial.id in self.answers:
             raise SignRetargetError(f"trial {trial.id} is already answered in this session")
         a = Answer(trial=trial, answer=answer, reviewer=self.reviewer, typed=typed.strip(),

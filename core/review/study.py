@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import random
 from dataclasses import asdict, dataclass, field
+from pathlib import Path
 
 from ..model.clip import CONTACT_CLASSES, now_iso
 from ..errors import SignRetargetError
@@ -120,7 +122,9 @@ class Study:
     def load(cls, path) -> "Study":
         """A study file (``--save-spec``), read and checked through :mod:`core.io`."""
         from .. import io
-        return cls.from_dict(io.load_json(path, "study file", schema=SCHEMA))
+        study = cls.from_dict(io.load_json(path, "study file", schema=SCHEMA))
+        check_targets(study.targets, path, "study file")
+        return study
 
     @classmethod
     def from_dict(cls, d) -> "Study":
@@ -129,6 +133,39 @@ class Study:
                    library=str(d.get("library", "")), source=str(d.get("source", "Joe")),
                    selection=dict(d.get("selection") or {"mode": "all"}), name=str(d.get("name", "")),
                    created=str(d.get("created", "")))
+
+
+#: file names that make a study's target a character file rather than a bundled name
+TARGET_SUFFIXES = (".character.json", ".bvh")
+
+
+def check_targets(targets, path, what: str = "study file", prefix: str = "") -> None:
+    """Check the target characters a study file (a spec, a session header) names.
+
+    A target is a bundled character's name, or a character file
+    (``*.character.json``, ``*.bvh``) named relative to the file and inside its
+    folder -- contained like library entries (:func:`core.io.contained_file`):
+    no absolute path, no ``..``, symlinks followed and kept inside, a regular
+    file that exists.  Anything else raises a one-line FormatError naming
+    ``path`` and the field (``targets[k]``); nothing is opened.
+    """
+    from .. import io
+    from ..model.characters import bundled_names
+    names = {n.lower() for n in bundled_names()}
+    base = Path(path).parent
+    for k, t in enumerate(targets):
+        t = str(t)
+        if t.lower() in names:
+            continue
+        where = f"{prefix}targets[{k}]"
+        shown = repr(t[:80])
+        if os.path.isabs(t) or ".." in Path(t).parts or t.startswith("~"):
+            io.fail(path, what, where, f"{shown} points outside the folder of the file (a target is a "
+                                       "bundled character or a character file beside it)")
+        if not t.lower().endswith(TARGET_SUFFIXES):
+            io.fail(path, what, where, f"no bundled character named {shown} (bundled: "
+                                       f"{', '.join(sorted(bundled_names()))}) and not a character file")
+        io.contained_file(t, base, [base], path, what, where, must_exist=True)
 
 
 def spread_words(trials: list) -> list:
