@@ -122,7 +122,14 @@ class Study:
     def load(cls, path) -> "Study":
         """A study file (``--save-spec``), read and checked through :mod:`core.io`."""
         from .. import io
-        study = cls.from_dict(io.load_json(path, "study file", schema=SCHEMA))
+        from ..errors import FormatError
+        d = io.load_json(path, "study file", schema=SCHEMA)
+        try:
+            study = cls.from_dict(d)
+        except FormatError:
+            raise
+        except SignRetargetError as e:   # no words, no targets: the file's fault, one line naming it
+            raise FormatError(f"study file: {e}", path) from None
         check_targets(study.targets, path, "study file")
         return study
 
