@@ -229,10 +229,17 @@ def mutate_json_text(text: str, rnd: random.Random) -> bytes:
 
 def mutate_session(data: bytes, rnd: random.Random) -> bytes:
     lines = data.split(b"\n")
-    kind = rnd.choice(("bytes", "line", "line", "drop", "dup"))
+    kind = rnd.choice(("bytes", "line", "line", "drop", "dup", "target"))
     k = rnd.randrange(len(lines) - 1) if len(lines) > 1 else 0
     if kind == "bytes":
         return mutate_bytes(data, rnd)
+    if kind == "target":   # the header names a character file (the study's targets are paths then)
+        header = json.loads(lines[0])
+        header["study"]["targets"][rnd.randrange(2)] = rnd.choice(
+            ["/etc/passwd", "../outside/X.character.json", "mine.character.json", "/dev/zero", "", "Lisa",
+             "sub/../../x.bvh", "~/x.character.json"])
+        lines[0] = json.dumps(header).encode()
+        return b"\n".join(lines)
     if kind == "drop":
         del lines[k]
     elif kind == "dup":

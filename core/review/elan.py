@@ -17,6 +17,16 @@ The key-pair distance of each relation (hands, right hand-head, left hand-head;
 cm, per frame of the clip shown) goes to ``<name>_distances.csv`` (header as a
 ``#`` comment, time in seconds), linked as a secondary file together with a
 track configuration ``<name>_tsconf.xml`` for ELAN's time series viewer.
+
+Import (:func:`import_reviews`) does not use pympi's reader: :func:`read_eaf`
+parses with expat under limits (size before parsing, depth and element count
+while parsing; no DTD, no entity declarations, no external entities) and checks
+what the import relies on -- the EAF version, every required attribute, unique
+ids, every reference (time slots, tiers, linguistic types, annotations), times
+as whole milliseconds in range, REF_ANNOTATION chains without cycles and at
+most :data:`MAX_REF_DEPTH` long.  A fault is one
+:class:`~core.errors.FormatError` line naming the file, the element and its
+line; the reviews it returns are valid for ``reviews.json``.
 """
 
 from __future__ import annotations
@@ -184,7 +194,7 @@ MAX_EAF_BYTES = 64 * 1024 * 1024
 #: elements nested deeper than this are refused while parsing (EAF needs 5)
 MAX_EAF_DEPTH = 16
 #: at most this many elements in one file
-MAX_EAF_ELEMENTS = 2_000_000
+MAX_EAF_ELEMENTS = 1_000_000
 #: the longest chain of REF_ANNOTATIONs followed to its time-aligned annotation
 MAX_REF_DEPTH = 32
 #: the largest TIME_VALUE accepted, ms (about 24.8 days)
