@@ -10,9 +10,12 @@ blind order); every further line is one event:
   study, so each line stands on its own;
 * ``{"kind": "pause", "at": ...}`` and ``{"kind": "resume", "at": ...}``.
 
-Each line is written with one ``write`` of the whole line, flushed and
-fsynced before :meth:`Session.answer` returns, so a crash loses at most the
-answer being written.  Reading never fails on damage: every complete line that
+Each line is written whole -- every byte counted, a short write retried, and
+fsynced before :meth:`Session.answer` returns -- so a crash loses at most the
+answer being written; a write that cannot complete (a full disk, a file size
+limit) raises :class:`core.io.atomic.WriteError` naming the file and leaves no
+partial line.  What a header names (its study's targets) is checked with
+:func:`core.review.study.check_targets`.  Reading never fails on damage: every complete line that
 parses is kept, the rest is reported in :class:`Recovery` (line, bytes, why).
 """
 
