@@ -162,9 +162,14 @@ def test_a_missing_required_attribute_is_refused_naming_the_element(exported, tm
     _refused(exported, tmp_path, bad, element, attr)
 
 
-@pytest.mark.parametrize("what", ["ANNOTATION_REF", "TIME_SLOT_REF2", "PARENT_REF"])
+@pytest.mark.parametrize("what", ["ANNOTATION_REF", "empty ANNOTATION_REF", "TIME_SLOT_REF2", "PARENT_REF"])
 def test_a_reference_to_a_missing_id_is_refused(exported, tmp_path, what):
     text = exported[3]
+    if what == "empty ANNOTATION_REF":   # found by the 10,000-input fuzz run (IndexError)
+        aid, ref = _first_ref(text, "target")
+        bad = text.replace(f'ANNOTATION_ID="{aid}" ANNOTATION_REF="{ref}"', f'ANNOTATION_ID="{aid}" ANNOTATION_REF=""')
+        _refused(exported, tmp_path, bad, "REF_ANNOTATION", "ANNOTATION_REF")
+        return
     if what == "ANNOTATION_REF":
         aid, ref = _first_ref(text, "target")
         bad = text.replace(f'ANNOTATION_ID="{aid}" ANNOTATION_REF="{ref}"', f'ANNOTATION_ID="{aid}" ANNOTATION_REF="nope"')

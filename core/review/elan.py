@@ -287,8 +287,8 @@ class _Ann:
     value: str
     line: int
     slots: tuple = ()     # (TIME_SLOT_REF1, TIME_SLOT_REF2) of an ALIGNABLE_ANNOTATION
-    ref: str = ""        # ANNOTATION_REF of a REF_ANNOTATION
-    prev: str = ""       # its PREVIOUS_ANNOTATION
+    ref: str | None = None   # ANNOTATION_REF of a REF_ANNOTATION (None: time-aligned)
+    prev: str | None = None  # its PREVIOUS_ANNOTATION
 
 
 @dataclass
@@ -402,7 +402,7 @@ def read_eaf(path) -> EafDocument:
                                      slots=(k.attrib["TIME_SLOT_REF1"], k.attrib["TIME_SLOT_REF2"]))
                 else:
                     anns[aid] = _Ann(aid, tid, _value(k, path), k.line, ref=k.attrib["ANNOTATION_REF"],
-                                     prev=k.attrib.get("PREVIOUS_ANNOTATION", ""))
+                                     prev=k.attrib.get("PREVIOUS_ANNOTATION"))
                 tiers[tid].append(aid)
     # references
     for tid, n in tier_nodes.items():
@@ -414,15 +414,15 @@ def read_eaf(path) -> EafDocument:
             bad(n, f"tier {tid[:40]!r} names the parent tier {parent[:40]!r}, which the file does not hold")
 
     def ann_bad(a, problem):
-        kind = "REF_ANNOTATION" if a.ref else "ALIGNABLE_ANNOTATION"
+        kind = "REF_ANNOTATION" if a.ref is not None else "ALIGNABLE_ANNOTATION"
         raise FormatError(f"{WHAT_EAF}: <{kind} ANNOTATION_ID={a.id[:40]!r}>: {problem}",
                           path, a.line)
 
     for a in anns.values():
-        if a.ref:
+        if a.ref is not None:
             if a.ref not in anns:
                 ann_bad(a, f"ANNOTATION_REF {a.ref[:40]!r} names no annotation of the file")
-            if a.prev and a.prev not in anns:
+            if a.prev is not None and a.prev not in anns:
                 ann_bad(a, f"PREVIOUS_ANNOTATION {a.prev[:40]!r} names no annotation of the file")
         else:
             for s in a.slots:
@@ -434,7 +434,7 @@ def read_eaf(path) -> EafDocument:
     root, depth = {}, {}
     for a in anns.values():
         chain, seen, cur = [], set(), a
-        while cur.ref and cur.id not in root:
+        while cur.ref is not None and cur.id not in root:
             chain.append(cur.id)
             seen.add(cur.id)
             if len(chain) > MAX_REF_DEPTH:
@@ -466,7 +466,7 @@ def import_reviews(path) -> tuple:
     if "gloss" not in eaf.tiers:
         raise FormatError("no 'gloss' tier: not a SignRetarget review export", path)
     glosses = {aid: eaf.annotations[aid].value.strip() for aid in eaf.tiers["gloss"]
-               if not eaf.annotations[aid].ref}
+               if eaf.annotations[aid].ref is None}
     for aid in glosses:
         a = eaf.annotations[aid]
         for s in a.slots:
