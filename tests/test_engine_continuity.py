@@ -13,7 +13,7 @@ from core.model.clip import Clip
 from core.model.library import bundled_library
 from core.retarget import RetargetSettings, retarget
 from core.retarget.armik import ArmChain
-from core.retarget.bench import _peak_world_acc
+from tools.bench_engine import _peak_world_acc
 from core.retarget.continuity import MERGE_GAP, half_widths, joint_acc, smooth_target, windows
 from core.retarget.incremental import edited_frames, retarget_update
 
@@ -71,7 +71,7 @@ def _guard_excess(tgt, Ps, q, side):
     """(N,) the arm IK guards' measure of pose q (N, 70) of ``tgt``: how far its guarded hand
     points lie deeper in the head, plus how far they or the forearm samples lie deeper
     in the chest, than the source pose Ps's (+ SLACK), metres."""
-    from core.evaluation.volumes import torso_box
+    from core.model.volumes import torso_box
     from core.model.character import head_ellipsoid
     from core.model.kinematics import forward
     from core.model.skeleton import JOINT_INDEX

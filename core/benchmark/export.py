@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import write_json_atomic, write_text_atomic
-from ..io.bvh_character import write_clip_bvh
+from ..formats.bvh.convert import write_clip_bvh
 from ..model.character import POINT_NAMES
 from ..model.characters import get_character
 from ..model.clip import Clip
@@ -28,7 +28,8 @@ from ..model.kinematics import forward
 from ..model.library import slug
 from ..retarget import direct
 from ..evaluation.contacts import CONTACT, KINDS, contact_pairs
-from ..evaluation.evaluate import DEFAULT_TARGETS, PENETRATION_MM
+from ..evaluation.evaluate import DEFAULT_TARGETS
+from ..evaluation.summary import PENETRATION_MM
 from ..evaluation.metrics import DEFAULT_INFLUENCE
 from ..evaluation.recognizer import REJECT, STEP
 
@@ -74,7 +75,7 @@ def metric_definitions() -> dict:
         "jitter": "peak acceleration of wrists and fingertips, m/s^2; peak arm joint acceleration, rad/s^2",
         "recognition": {"method": "nearest word by DTW over contact, shape and orientation features, "
                                   "rejected above the reject cost", "reject": REJECT, "step": STEP},
-        "code": "core/evaluation (contacts.py, metrics.py, volumes.py, recognizer.py), core/benchmark/score.py",
+        "code": "core/evaluation (contacts.py, metrics.py, recognizer.py), core/model/volumes.py, core/benchmark/score.py",
     }
 
 
