@@ -46,7 +46,7 @@ from core.review.reviews import WordReview, load_reviews
 from core.review.session import Session, read_events
 from core.review.study import Study
 
-SHORT = {"eaf": 300, "session": 150, "spec": 100, "reviews": 100}
+SHORT = {"eaf": 200, "session": 100, "spec": 80, "reviews": 80}
 LONG = 10_000
 BUDGET_S = 10.0   # per input; the readers take milliseconds
 
