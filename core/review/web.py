@@ -53,7 +53,7 @@ from ..io.atomic import make_temp_folder, replace_folder, write_bytes_atomic, wr
 from ..io.resources import resources_dir
 from ..version import software
 from .session import ANSWERS, EXTENSION, FORMAT as SESSION_FORMAT, VERSION as SESSION_VERSION, Answer, Session
-from .study import SCHEMA as STUDY_SCHEMA, Study
+from .study import SCHEMA as STUDY_SCHEMA, Study, check_targets
 
 PAGE_FORMAT = "signretarget-web-study"
 ANSWERS_FORMAT = "signretarget-web-answers"
@@ -423,6 +423,9 @@ def import_answers(paths, study: Study, key: dict, out_dir) -> list:
                               "give one file per reviewer", p)
         by_reviewer[reviewer] = str(p)
         target = out_dir / session_name(study, reviewer)
+        # the session file names the study's targets: contained beside it, or the app
+        # could not read it back (the header check of core.review.session)
+        check_targets(study.targets, target, "study")
         data = session_bytes(study, reviewer, answers, doc, Path(p).name)
         state = "written"
         if target.exists():
