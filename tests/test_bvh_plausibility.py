@@ -165,12 +165,27 @@ def test_the_cmu_unit_is_known_and_found_for_cmu_layouts(motion, tmp_path):
 
 
 def test_upright_fires_on_a_figure_lying_on_its_side(motion, tmp_path):
+    """A take that lies on the floor in every frame and turns there (a full turn about the
+    vertical while lying, 88 deg from up): no frame of it and no one up axis stands it up,
+    so the rest taken from the motion cannot either (a take lying the same way in every
+    frame is read as a file whose zero pose is not its rest: it stands then, see
+    :mod:`core.skeletons.rest_motion`)."""
+    from scipy.spatial.transform import Rotation
+    from core.skeletons.model import import_skeleton
     dof, root = motion
+    n = root.shape[0]
     lying = root.copy()
-    lying[:, 3] = np.radians(88.0)                     # about X: the body lies down
+    yaw = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    lying[:, 3:] = (Rotation.from_euler("y", yaw[:, None])
+                    * Rotation.from_euler("x", np.radians(88.0))).as_rotvec()
     bvh, _, _ = build(SPEC["neuron"], get_character("Jali"), dof, lying)
-    _, found = _checks(bvh, tmp_path, "lying.bvh")
+    p, found = _checks(bvh, tmp_path, "lying.bvh")
     assert found == {"upright"}
+    sk = import_skeleton(B.read_bvh(p))              # the figure really lies: as read,
+    W = sk.world()                                   # hips->head is far from up throughout
+    v = W.positions[:, sk.idx["skullbase"]] - W.positions[:, sk.idx["HumanoidRoot"]]
+    tilt = np.degrees(np.arccos(v[:, 1] / np.linalg.norm(v, axis=1)))
+    assert tilt.min() > 60.0, tilt.min()
 
 
 def test_shoulders_fire_when_the_arms_are_off_the_shoulders(motion, tmp_path):
@@ -209,13 +224,12 @@ def test_batch_warns_and_strict_refuses(motion, tmp_path):
 
 
 # ---- real files ------------------------------------------------------------------------
-#: real files whose import is implausible today, with what is wrong (issue 22, item 1 and
-#: non-humanoids): the checks must fire there
+#: real files whose import is implausible today, with what is wrong (non-humanoids): the
+#: checks must fire there.  Bandai-Namco's three takes (zero pose along +X) and
+#: pybvh/bvh_test3 (the take lies along +Z of its zero pose) were here while their rest was
+#: the zero pose; read with the rest taken from the motion they stand (hips->head from up:
+#: median 7.7 (a bow), 6.6, 3.4 and 3.4 deg), and no check may fire on them
 KNOWN_BAD = {
-    "bandai_namco_1/dataset-1_bow_normal_001.bvh": "upright",        # zero pose along +X
-    "bandai_namco_1/dataset-1_byebye_normal_001.bvh": "upright",
-    "bandai_namco_2/dataset-2_raise-up-both-hands_active_001.bvh": "upright",
-    "pybvh/bvh_test3.bvh": "upright",           # the take lies along +Z in the file's own axes
     "bvh_anim/test_simple.bvh": "stature",      # toy 2-joint file
     "fairmotion/sinusoidal.bvh": "stature",     # toy 4-joint chain
 }

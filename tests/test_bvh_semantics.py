@@ -253,8 +253,38 @@ def test_the_root_on_real_rigs_stands_at_the_rigs_height(path, src, tmp_path):
     hips_y, low = stand_report(out, path, conv)
     assert abs(hips_y - conv["hips_height_m"]) < 0.02
     assert np.abs(low).max() < 0.03, (low.min(), low.max())
-    if conv["frame0_hips_m"] is not None:   # and near the take's own frame 0
+    # and near the take's own frame 0, where frame 0 stands on straight legs as the rest
+    # does (the result's legs are the rest's: bvhio/example's frame 0 crouches, knees
+    # bent 52 deg, hips 11 cm below its rest's)
+    if conv["frame0_hips_m"] is not None and _frame0_legs_straight(b, sk):
         assert abs(hips_y - conv["frame0_hips_m"]) < 0.1
+
+
+def _frame0_leg_spans(bvh, sk) -> list:
+    """Per leg (hips child -> its lowest child -> that one's lowest child: hip to ankle),
+    its span at frame 0 over its span at rest (1: straight as at rest; 0.9: a knee bent
+    about 50 deg, a crouch)."""
+    hips = sk.idx["HumanoidRoot"]
+    rest = bvh.rest_positions()
+    X = bvh.world().positions[0]
+    up = sk.axes.C[1]
+    out = []
+    for c in bvh.children(hips):
+        chain = [c]
+        while len(chain) < 3 and bvh.children(chain[-1]):
+            chain.append(min(bvh.children(chain[-1]), key=lambda k: rest[k] @ up))
+        if len(chain) < 3 or (rest[chain[-1]] - rest[hips]) @ up >= 0:
+            continue                                   # not a leg: spine, tail
+        out.append(np.linalg.norm(X[chain[2]] - X[chain[0]])
+                   / np.linalg.norm(rest[chain[2]] - rest[chain[0]]))
+    return out
+
+
+def _frame0_legs_straight(bvh, sk, ratio=0.93):
+    """Whether frame 0 stands on a leg about as straight as the rest's (a knee bent less
+    than about 43 deg): its hips height is then the rest's, give or take."""
+    spans = _frame0_leg_spans(bvh, sk)
+    return not spans or max(spans) >= ratio
 
 
 def test_info_says_how_a_rig_keeps_its_root(tmp_path, capsys):

@@ -66,11 +66,25 @@ GROUND_TOLERANCE = 0.1
 HIPS_ABOVE_FEET = 0.3
 
 
-def _lowest_and_hips(w, C, scale, hips):
-    """(lowest point height, hips height), metres, our axes, of frame 0 of a world pose."""
+def _body(bvh, hips) -> list:
+    """The hips and the joints below them: the body that stands on the floor (a ground
+    bone or reference joint above the hips is no foot)."""
+    out = []
+    for i in range(len(bvh.joints)):
+        k = i
+        while k >= 0 and k != hips:
+            k = bvh.joints[k].parent
+        if k == hips:
+            out.append(i)
+    return out
+
+
+def _lowest_and_hips(w, C, scale, hips, body):
+    """(lowest point height over ``body`` and its End Sites, hips height), metres, our
+    axes, of frame 0 of a world pose."""
     up = C[1] * scale                      # height of a file point p = (C p)[1] * scale
-    pts = np.concatenate([w.positions[0], w.end_positions[0]]) if w.end_positions.size \
-        else w.positions[0]
+    ends = [e for e, j in enumerate(w.end_joint) if j in body]
+    pts = np.concatenate([w.positions[0, body], w.end_positions[0, ends]])
     return float((pts @ up).min()), float(w.positions[0, hips] @ up)
 
 
@@ -94,9 +108,10 @@ def root_convention(bvh, sk) -> dict:
     mover = _translation_joint(bvh, hips)
     C, scale = sk.axes.C, sk.scale
     rest_y = sk.rest[:, 1]
-    tips = [float(sk.rest[b, 1] + sk.tip(b)[1]) for b, j in enumerate(bvh.joints)
-            if j.end_site is not None]
-    low_rest = min([float(rest_y.min())] + tips)
+    body = _body(bvh, hips)            # the lowest point is the body's, not a ground bone's
+    tips = [float(sk.rest[b, 1] + sk.tip(b)[1]) for b in body
+            if bvh.joints[b].end_site is not None]
+    low_rest = min([float(rest_y[body].min())] + tips)
     stature = max(float(rest_y.max()) - low_rest, 1e-9)
     rest_h = float(rest_y[hips] - low_rest)
     legs = rest_h >= HIPS_ABOVE_FEET * stature       # the rest pose stands on its legs
@@ -110,7 +125,7 @@ def root_convention(bvh, sk) -> dict:
         return out
 
     def stands(w):
-        low, hy = _lowest_and_hips(w, C, scale, hips)
+        low, hy = _lowest_and_hips(w, C, scale, hips, body)
         return abs(low) <= GROUND_TOLERANCE * stature and hy - low >= HIPS_ABOVE_FEET * stature, hy
 
     one = B.Bvh(bvh.joints, bvh.frames[:1], bvh.frame_time)
@@ -161,8 +176,12 @@ def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None) -> tuple:
         notes.append(f"neither the rig's hips {bvh.names[hips]!r} nor a joint above them have "
                      f"position channels: the root translation (up to "
                      f"{np.linalg.norm(t, axis=1).max():.3f} m) is not written")
-    raw = bvh.rest_positions()
     Q = getattr(sk.bvh, "rest_rotations", None)    # rest taken from the motion (rest_motion)
+    # the rest the mapping's alignments were taken in: the zero pose, or the motion's
+    # frame (re-based offsets, file axes; bones as that frame's channels have them)
+    raw = sk.bvh.rest_positions()
+    base = np.array([j.offset for j in bvh.joints], float) if Q is None \
+        else bvh.local_translations()[sk.bvh.rest_frame]
     # the hips' world position, file units: the rest's, at the convention's height, moved
     start = sk.to_ours(raw[hips])
     start[1] = conv["hips_height_m"]
@@ -178,7 +197,7 @@ def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None) -> tuple:
         Wr[i] = C.T @ Wours[i] @ C if Wours[i] is not None else Wrp
         W[i] = Wr[i] if Q is None else Wr[i] @ Q[i]
         L = np.swapaxes(Wp, 1, 2) @ W[i]
-        loc = np.broadcast_to(j.offset, (n, 3)).copy()     # local translation
+        loc = np.broadcast_to(base[i], (n, 3)).copy()      # local translation
         if i == mover:      # joints between the mover and the hips keep their rest
             world = hips_world + (raw[i] - raw[hips])
             loc = np.einsum("nba,nb->na", Wp, world - Pp)
