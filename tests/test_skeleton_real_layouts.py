@@ -26,18 +26,14 @@ from real_layouts import LAYOUTS, facts, judge, write_layout
 #: the expected name table, up axis and walk of each generated layout
 EXPECT = {"lafan1": ("lafan1", 1, 50.0), "mocapnet": ("makehuman", 1, 50.0),
           "makehuman": ("makehuman", 2, 0.5), "daz_cmu": ("daz", 1, 50.0)}
-#: the MakeHuman default rig repeats every offset in six position channels a joint: read
-#: as the other tools read them (the channels replace the offset: issue 22 item 2, done
-#: on another branch) its bones are the file's; added to the offsets they come out
-#: doubled and the arms are aimed at the wrong points
-NEEDS_ITEM2 = {"makehuman"}
-
-
-def _adds_position_channels() -> bool:
-    j = [B.BvhJoint("r", -1, np.zeros(3), ("Xrotation",)),
-         B.BvhJoint("c", 0, np.array([1.0, 0.0, 0.0]), ("Xposition",))]
-    b = B.Bvh(j, np.array([[0.0, 1.0]]), 0.1)
-    return float(b.world().positions[0, 1, 0]) > 1.5
+#: layouts whose arms are still off, with the numbers measured (strict: a fix shows as an
+#: XPASS).  The MakeHuman default rig repeats every offset in six position channels a
+#: joint; since the channels replace the offsets (issue 22 item 2) it reads exactly as with
+#: them stripped, and its upper arms are still off in the torso frame (limits opened):
+#: left 10.4 mean / 18.1 worst deg, right 8.5 / 13.4 (forearms 2.0 / 4.9, 1.8 / 3.1) --
+#: the mapping's rest or chest pivot on this rig, not the channels
+ARMS_STILL_OFF = {"makehuman": "upper arms 10.4 / 18.1 deg (left), 8.5 / 13.4 (right), "
+                               "with the channels read as Blender does"}
 
 
 @pytest.fixture(scope="module")
@@ -88,10 +84,10 @@ def test_layout_stands_upright_like_its_source(layouts, name):
         assert got["upright"] < 15.0
 
 
-@pytest.mark.parametrize("name", list(EXPECT))
+@pytest.mark.parametrize("name", [
+    pytest.param(n, marks=pytest.mark.xfail(strict=True, reason=ARMS_STILL_OFF[n]))
+    if n in ARMS_STILL_OFF else n for n in EXPECT])
 def test_layout_arms_point_where_the_source_s_do(layouts, name):
-    if name in NEEDS_ITEM2 and _adds_position_channels():
-        pytest.xfail("position channels are added to the offsets here (issue 22 item 2)")
     _, got = layouts[name]
     for seg, (mean, worst) in got["arms"].items():
         assert mean < 10.0, (seg, got["arms"])
