@@ -178,9 +178,16 @@ class SkinnedBody:
             return
         if self._pose is not None:
             skin.pose(*self._pose)
-        skin.actor.SetVisibility(True)
+        skin.actor.SetVisibility(self.shown.actor.GetVisibility())
         self.shown.actor.SetVisibility(False)
         self.shown = skin
+
+    def set_visible(self, visible: bool) -> None:
+        """Show or hide the body: only the skin shown now is ever drawn (the other stays
+        hidden, unposed: showing it too draws a second, collapsed body)."""
+        self.shown.actor.SetVisibility(bool(visible))
+        other = self.light if self.shown is self.full else self.full
+        other.actor.SetVisibility(False)
 
 
 def _body_actor(mesh) -> vtkActor:
@@ -327,6 +334,10 @@ class CharacterActor:
     def set_detailed(self, detailed: bool) -> None:
         """Draw the full body (paused, stepped) or the light one (playing)."""
         self.body.set_detailed(detailed)
+
+    def set_body_visible(self, visible: bool) -> None:
+        """Show or hide the body (the skin drawn now; the other one stays hidden)."""
+        self.body.set_visible(visible)
 
     def set_markers_visible(self, visible: bool) -> None:
         self.markers.SetVisibility(bool(visible))

@@ -167,3 +167,44 @@ def test_the_stimulus_is_drawn_on_the_native_view_or_the_qopengl_fallback(qtbot,
     _h, answers, _e, _rec = read_events(session.path)
     assert [a.answer for a in answers] == ["recognised"]
     w.close()
+
+
+def _drawn(img) -> np.ndarray:
+    from app.viewport import BACKGROUND
+    return np.abs(img.astype(float) - np.array(BACKGROUND) * 255).sum(axis=2) > 30
+
+
+def test_the_trial_draws_one_body_never_the_hidden_one(window, qtbot):
+    """Issue 24.1: the trial view draws the one posed body (one head), never also the light
+    skin kept hidden for playback (drawn unposed, it stacked a second face in a grey hood):
+    a real render of the pane equals a render of the full skin alone, after the trial starts
+    and after a pause and continue."""
+    view = window.view
+    body = view.actor.body
+    frame = view.n_frames() // 2
+
+    def shot():
+        view.stop()
+        view.show_frame(frame)
+        return view.grab_image()
+
+    def alone():
+        for a in view.actor.actors:
+            a.SetVisibility(a is body.full.actor)
+        return view.grab_image()
+
+    for step in ("start", "pause and continue"):
+        if step != "start":
+            qtbot.keyClick(window, Qt.Key_P)
+            assert window.paused and not _drawn(view.grab_image()).any()     # blank while paused
+            qtbot.keyClick(window, Qt.Key_P)
+            assert not window.paused
+        img = shot()
+        visible = [a for a in view.actor.actors if a.GetVisibility()]
+        assert visible == [body.full.actor], f"{step}: {len(visible)} body actors drawn"
+        drawn = _drawn(img)
+        assert 0.02 < drawn.mean() < 0.6, drawn.mean()        # a character, not a blank pane
+        ref = alone()
+        extra = drawn & ~_drawn(ref)                          # pixels no part of the one body explains
+        assert extra.sum() == 0 and np.abs(img.astype(int) - ref.astype(int)).max() <= 2, \
+            f"{step}: {extra.sum()} pixels of a second body"

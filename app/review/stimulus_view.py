@@ -82,8 +82,7 @@ class StimulusView(QWidget):
     def set_blank(self, blank: bool) -> None:
         """Hide the character (pause, between trials) or show it again."""
         if self.actor is not None:
-            for a in self.actor.actors:
-                a.SetVisibility(not blank)
+            self.actor.set_body_visible(not blank)    # one body: never the hidden light skin too
         self.render()
 
     def n_frames(self) -> int:
