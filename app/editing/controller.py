@@ -98,6 +98,7 @@ class EditingController(QObject):
         self._panels()
         self._update_actions()
         self.session.clip_opened.connect(self._clip_opened)
+        self.session.result_changed.connect(lambda *_: self._update_actions())   # Save retargeted
 
     # ---- menus ---------------------------------------------------------------
     def _build_actions(self) -> dict:
