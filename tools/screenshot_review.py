@@ -1,8 +1,8 @@
 """Screenshots of the review tools for ``docs/review.md``:
 ``python -m tools.screenshot_review [FOLDER]`` (default ``docs``).
 
-Writes ``review-trial.png`` (the blind trial window on a trial of a 10-word
-study on Lisa and Jali, at the sign's closest hand-head contact),
+Writes ``review-trial.png`` (the blind trial window on the first trial of a
+10-word sample on Lisa, mid-sign),
 ``review-panel.png`` (the main window with the Review panel) and
 ``review-results.png`` (the results dialog).  The results are of two *scripted*
 reviewers (answers drawn at random with seed 1, 90 % recognised after
@@ -65,8 +65,10 @@ def main(argv=None) -> int:
     lib = write_library(tmp / "lib", [c for _, c in bundled_library().clips()], name="Standard signs")
     study = make_study(lib, ["Lisa", "Jali"], ("direct", "retargeted"), "sample", 10, seed=5,
                        library_path=str(lib.folder))
-    # the trial window, mid-sign
-    s = Session.create(tmp / "demo.review.jsonl", study, "anna")
+    # the trial window, mid-sign: a sample of 10 words on Lisa (issue 24.1: one body, one head)
+    trials = make_study(lib, ["Lisa"], ("direct", "retargeted"), "sample", 10, seed=11,
+                        library_path=str(lib.folder))
+    s = Session.create(tmp / "demo.review.jsonl", trials, "anna")
     t = TrialWindow(s, lib)
     t.resize(720, 760)
     t.show()
