@@ -171,5 +171,5 @@ def test_clean_cli_file_and_errors(tmp_path, capsys):
     assert main(["clean", str(tmp_path / "in.sgclip"), "-o", str(tmp_path / "x.sgclip"),
                  "--trim", "oops"]) == 2
     assert main(["clean", str(tmp_path / "in.sgclip"), "-o", str(tmp_path / "r.sgclip"),
-                 "--resample", "60", "--trim", "0:9"]) == 0
+                 "--resample", "60", "--trim", "1:10"]) == 0   # frames 1..10, numbered as in the app
     assert load_clip(tmp_path / "r.sgclip").n_frames == 19

@@ -74,7 +74,7 @@ def test_recipe_summary_counts_and_bad_parameters(win, qtbot):
     assert not panel.apply_b.isEnabled() and not panel.apply()
     panel.sg_window.setValue(9)
     ready(panel, qtbot)
-    panel.set_step("trim", start=5, end=40)
+    panel.set_step("trim", start=6, end=41)                       # frame numbers 6..41 = indices 5..40
     panel.set_step("resample", fps=60.0)
     r = ready(panel, qtbot)
     assert r.after.fps == 60.0 and r.after.n_frames == 71

@@ -27,9 +27,10 @@ def win(editing_window, qtbot, tmp_path, open_file):
 
 
 def widget_pos(ed, frame, deg):
-    """Widget coordinates (of the plot's viewport) of a point (frame, degrees)."""
+    """Widget coordinates (of the plot's viewport) of a point (frame index from 0, degrees):
+    the plot's x axis is the frame number, from 1 as the timeline."""
     import pyqtgraph as pg
-    sp = ed.vb.mapViewToScene(pg.Point(float(frame), float(deg)))
+    sp = ed.vb.mapViewToScene(pg.Point(float(frame + 1), float(deg)))
     return ed.plot.mapFromScene(sp)
 
 
@@ -58,7 +59,7 @@ def test_drag_a_key_is_one_undo_step_and_clamps(win, qtbot):
     ed = win.editing.curves
     ed.show_dof(EL)
     ed.plot.setYRange(-20, 200, padding=0)
-    ed.plot.setXRange(0, 29, padding=0)
+    ed.plot.setXRange(1, 30, padding=0)
     QTest.qWait(50)
     doc = win.editing.doc
     before = doc.clip.dof[:, EL].copy()
@@ -79,11 +80,11 @@ def test_drag_a_key_is_one_undo_step_and_clamps(win, qtbot):
 def test_click_seeks_and_range_buttons(win, qtbot):
     ed = win.editing.curves
     ed.show_dof(EL)
-    ed.plot.setXRange(0, 29, padding=0)
+    ed.plot.setXRange(1, 30, padding=0)
     ed.plot.setYRange(-20, 200, padding=0)
     QTest.qWait(50)
     QTest.mouseClick(ed.plot.viewport(), Qt.LeftButton, Qt.NoModifier, widget_pos(ed, 12, 170))
-    assert win.timeline.frame == 12 and ed.frame_line.value() == 12
+    assert win.timeline.frame == 12 and ed.frame_line.value() == 13    # frame number 13 = index 12
     doc = win.editing.doc
     ed.set_range(4, 8)
     ed.method.setCurrentText("linear")
@@ -111,3 +112,39 @@ def test_click_seeks_and_range_buttons(win, qtbot):
     for _ in range(5):
         win.actions_by_name["undo"].trigger()
     assert doc.stack.index == 0 and doc.clip.n_frames == 30 and not win.isWindowModified()
+
+
+def test_one_frame_numbering_and_the_key_under_the_frame_line_drags(win, qtbot):
+    """Issue 24.4: the curve editor counts frames from 1 as the timeline (the red line at the
+    timeline's frame number), no range is selected until one is dragged (not a zero-width
+    line at frame 0), a drag off the keys selects a range from the pressed frame, and the key
+    under the current frame is dragged, not the frame line."""
+    ed = win.editing.curves
+    ed.show_dof(EL)
+    ed.plot.setXRange(1, 30, padding=0)
+    ed.plot.setYRange(-20, 200, padding=0)
+    win.timeline.set_frame(19)
+    QTest.qWait(50)
+    shown = int(win.timeline.label.text().split()[1].split("/")[0])
+    assert shown == 20 and ed.frame_line.value() == shown
+    assert not ed.has_range() and not ed.region.isVisible() and ed.range_label.text() == "no range"
+    assert ed.selected_range() == (19, 19)                 # the buttons act on the current frame
+    doc = win.editing.doc
+    before = doc.clip.dof[:, EL].copy()
+    y = np.degrees(before[19])
+    drag(ed.plot, widget_pos(ed, 19, y), widget_pos(ed, 19, y + 30))
+    after = doc.clip.dof[:, EL]
+    assert np.degrees(after[19] - before[19]) == pytest.approx(30, abs=3)   # the key moved
+    assert win.timeline.frame == 19 and ed.frame_line.value() == 20          # the line did not
+    assert doc.stack.index == 1
+    y = max((-10.0, 60.0, 120.0), key=lambda v: np.abs(np.degrees(after[3:11]) - v).min())
+    drag(ed.plot, widget_pos(ed, 4, y), widget_pos(ed, 9, y))               # off the keys (and legend)
+    assert ed.has_range() and ed.selected_range() == (4, 9)
+    assert ed.range_label.text() == "frames 5-10"
+    assert doc.stack.index == 1                                              # no edit
+    win.editing.pins.a.setCurrentIndex(0)
+    win.editing.pins.b.setCurrentIndex(1)
+    assert win.editing.pins.pin_points()
+    table = win.editing.pins.table
+    assert (table.item(0, 3).text(), table.item(0, 4).text()) == ("5", "10")
+    assert (doc.clip.pins[0].start, doc.clip.pins[0].end) == (4, 9)

@@ -25,13 +25,13 @@ def test_pin_current_pair_edit_remove_and_bars(win, qtbot):
     assert ed.pins.pin_current_pair()
     pin = ed.doc.clip.pins[0]
     assert (pin.start, pin.end) == (15, 25) and pin.a.startswith("r_")
-    assert ed.pins.table.rowCount() == 1 and ed.pins.table.item(0, 3).text() == "15"
+    assert ed.pins.table.rowCount() == 1 and ed.pins.table.item(0, 3).text() == "16"   # numbered from 1
     (x0, x1), = ed.pin_bars.spans()
     assert 0 < x0 < x1 < ed.pin_bars.width()
-    ed.pins.table.item(0, 4).setText("30")                         # typed in the table
+    ed.pins.table.item(0, 4).setText("31")               # typed in the table: frame number 31
     assert ed.doc.clip.pins[0].end == 30 and ed.doc.stack.index == 2
     ed.pins.table.item(0, 4).setText("999")                        # past the clip: refused
-    assert ed.doc.clip.pins[0].end == 30 and ed.pins.table.item(0, 4).text() == "30"
+    assert ed.doc.clip.pins[0].end == 30 and ed.pins.table.item(0, 4).text() == "31"
     ed.pins.a.setCurrentIndex(POINT_INDEX["l_palm_centre_pt"])
     ed.pins.b.setCurrentIndex(POINT_INDEX["r_palm_centre_pt"])
     assert ed.pins.pin_points() and len(ed.doc.clip.pins) == 2

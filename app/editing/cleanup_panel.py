@@ -30,6 +30,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QDoubleSpinBox, QFormLayout
 from core.editing import ApplyFilter, EditError
 from core.editing.cleanup import preview, recipe_fn
 from core.editing.filters import FilterError, Recipe
+from core.model.frames import index, number
 from core.model.skeleton import DOF_INDEX, DOF_NAMES
 
 from .curve_editor import angle_plot
@@ -72,8 +73,8 @@ class CleanupPanel(QWidget):
     def _build(self) -> None:
         form = QFormLayout()
         self.steps = {}
-        self.trim_a = QSpinBox(self, objectName="trimStart", maximum=0)
-        self.trim_b = QSpinBox(self, objectName="trimEnd", maximum=0)
+        self.trim_a = QSpinBox(self, objectName="trimStart", minimum=1, maximum=1)   # frame numbers
+        self.trim_b = QSpinBox(self, objectName="trimEnd", minimum=1, maximum=1)     # from 1
         self.cutoff = QDoubleSpinBox(self, objectName="lowpassHz", minimum=0.1, maximum=14.9,
                                      value=6.0, singleStep=0.5, decimals=1, suffix=" Hz")
         self.sg_window = QSpinBox(self, objectName="savgolWindow", minimum=3, maximum=301, value=7,
@@ -153,7 +154,7 @@ class CleanupPanel(QWidget):
     def recipe(self) -> Recipe:
         """The recipe the ticked steps and their parameters make."""
         on = {k: b.isChecked() for k, b in self.steps.items()}
-        return Recipe(trim=(self.trim_a.value(), self.trim_b.value()) if on["trim"] else None,
+        return Recipe(trim=(index(self.trim_a.value()), index(self.trim_b.value())) if on["trim"] else None,
                       fill_gaps=on["fill_gaps"], despike=on["despike"],
                       lowpass_hz=self.cutoff.value() if on["lowpass"] else None,
                       savgol=(self.sg_window.value(), self.sg_order.value()) if on["savgol"] else None,
@@ -161,7 +162,8 @@ class CleanupPanel(QWidget):
 
     def set_step(self, key: str, on: bool = True, **params) -> None:
         """Tick step ``key`` (trim, fill_gaps, despike, lowpass, savgol, resample) with its
-        parameters: ``start``/``end``, ``hz``, ``window``/``order``, ``fps``."""
+        parameters: ``start``/``end`` (frame numbers from 1, as shown), ``hz``,
+        ``window``/``order``, ``fps``."""
         widgets = {"start": self.trim_a, "end": self.trim_b, "hz": self.cutoff,
                    "window": self.sg_window, "order": self.sg_order, "fps": self.fps}
         for name, v in params.items():
@@ -178,12 +180,12 @@ class CleanupPanel(QWidget):
     def _fit_ranges(self) -> None:
         """Trim range and cut-off bounds to the clip (whole clip after a length change)."""
         d = self.doc
-        if d is None or self.trim_b.maximum() == d.clip.n_frames - 1:
+        if d is None or self.trim_b.maximum() == number(d.clip.n_frames - 1):
             return
         n = d.clip.n_frames
-        for box, v in ((self.trim_a, 0), (self.trim_b, n - 1)):
+        for box, v in ((self.trim_a, number(0)), (self.trim_b, number(n - 1))):
             box.blockSignals(True)
-            box.setMaximum(n - 1)
+            box.setMaximum(number(n - 1))
             box.setValue(v)
             box.blockSignals(False)
         self.cutoff.setMaximum(max(0.1, d.clip.fps / 2.0 - 0.1))
@@ -264,9 +266,9 @@ class CleanupPanel(QWidget):
         d, r, i = self.doc, self.result, self.preview_dof()
         if d is None:
             return
-        self.before_curve.setData(np.arange(d.clip.n_frames), np.degrees(d.clip.dof[:, i]))
+        self.before_curve.setData(np.arange(d.clip.n_frames) + number(0), np.degrees(d.clip.dof[:, i]))
         if r is not None:
-            self.after_curve.setData(r.after_x, np.degrees(r.after.dof[:, i]))
+            self.after_curve.setData(np.asarray(r.after_x) + number(0), np.degrees(r.after.dof[:, i]))
         else:
             self.after_curve.setData([], [])
         lo, hi = np.degrees(d.limits[i])

@@ -3,10 +3,13 @@ pasted, mirrored, retimed and interpolated -- each interaction one core command.
 
 Left, the DOF tree grouped by body / side / joint (tick a DOF to plot it; the
 selected one is the *current* curve, drawn with its keys and its joint-limit
-band).  Right, a pyqtgraph plot in degrees over frames with the timeline's
-frame as a vertical line: a click seeks there; dragging a key of the current
-curve moves it (all keys of the selected range move together) as one undo
-step; the shaded region selects a frame range for the buttons.
+band).  Right, a pyqtgraph plot in degrees over frame numbers (from 1, as the
+timeline) with the timeline's frame as a vertical line: a click seeks there
+(the line can be dragged too, except where a key lies under it: the key takes the
+mouse); dragging a key of the current curve moves it (all keys of the selected
+range move together) as one undo step; dragging elsewhere selects a frame range
+for the buttons (shaded; none until one is dragged, the buttons then act on the
+current frame); the middle button pans, the right one zooms.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from PySide6.QtWidgets import (QComboBox, QDoubleSpinBox, QHBoxLayout, QLabel, Q
 
 from core.editing import (DeleteKeys, EditError, Interpolate, Mirror, Paste, ScaleTiming, SetKeys,
                           copy_range)
+from core.model.frames import index, number, span_text
 from core.model.skeleton import DIGITS, DOFS, JOINT_DOFS
 
 PICK_PX = 12          # how close (pixels) a press must be to a key to grab it
@@ -70,9 +74,34 @@ class _KeyViewBox(pg.ViewBox):
         super().mouseClickEvent(ev)
 
     def mouseDragEvent(self, ev, axis=None):
-        if ev.button() == Qt.LeftButton and self.editor.drag(ev, self):
+        if ev.button() == Qt.LeftButton and axis is None and (self.editor.drag(ev, self)
+                                                              or self.editor.drag_range(ev, self)):
             return
         super().mouseDragEvent(ev, axis)
+
+
+class _FrameLine(pg.InfiniteLine):
+    """The current-frame line: dragged to scrub, except where a key of the current curve
+    lies under the mouse (the key is dragged then, not the line)."""
+
+    def __init__(self, editor):
+        super().__init__(number(0), angle=90, movable=True, pen=pg.mkPen(200, 40, 40, width=2))
+        self.editor = editor
+
+    def _on_key(self, scene_pos) -> bool:
+        return self.editor.key_near(scene_pos, self.editor.vb) is not None
+
+    def hoverEvent(self, ev):
+        if not ev.isExit() and self._on_key(ev.scenePos()):
+            self.setMouseHover(False)        # no drag claimed: the view box gets it
+            return
+        super().hoverEvent(ev)
+
+    def mouseDragEvent(self, ev):
+        if ev.isStart() and self._on_key(ev.buttonDownScenePos()):
+            ev.ignore()
+            return
+        super().mouseDragEvent(ev)
 
 
 class CurveEditor(QWidget):
@@ -87,8 +116,11 @@ class CurveEditor(QWidget):
         self.current: int | None = None
         self.clipboard = None
         self._drag = None
+        self._range_from = None          # the frame index a range drag started at
+        self._has_range = False          # a range is selected (the region shown)
         self._drags = itertools.count()
         self._build()
+        controller.documentChanged.connect(self.clear_range)
         controller.documentChanged.connect(self.refresh)
         controller.edited.connect(lambda _cmd: self.refresh())
 
@@ -110,10 +142,11 @@ class CurveEditor(QWidget):
         self.vb = _KeyViewBox(self)
         self.plot, self.band = angle_plot(self, "curvePlot", view_box=self.vb)
         self.band.hide()
-        self.region = pg.LinearRegionItem(values=(0, 0), brush=pg.mkBrush(80, 120, 220, 40))
+        self.region = pg.LinearRegionItem(values=(number(0), number(0)), brush=pg.mkBrush(80, 120, 220, 40))
         self.region.setZValue(-10)
+        self.region.hide()               # no range until one is selected
         self.plot.addItem(self.region)
-        self.frame_line = pg.InfiniteLine(0, angle=90, movable=True, pen=pg.mkPen(200, 40, 40, width=2))
+        self.frame_line = _FrameLine(self)
         self.frame_line.sigDragged.connect(lambda ln: self.seek(ln.value()))
         self.plot.addItem(self.frame_line)
         split = QSplitter(self)
@@ -131,7 +164,7 @@ class CurveEditor(QWidget):
 
     def _right(self):
         w = QWidget(self)
-        self.range_label = QLabel("range -", w)
+        self.range_label = QLabel("no range", w)
         self.method = QComboBox(w, objectName="interpMethod")
         self.method.addItems(["linear", "cubic"])
         self.factor = QDoubleSpinBox(w, objectName="timingFactor", minimum=0.1, maximum=10.0,
@@ -172,20 +205,40 @@ class CurveEditor(QWidget):
     def frame(self) -> int:
         return int(self.c.w.timeline.frame)
 
+    def has_range(self) -> bool:
+        """Whether a frame range is selected."""
+        return self._has_range
+
     def selected_range(self) -> tuple:
-        """The selected frames (start, end), inclusive, inside the clip."""
+        """The selected frames (start, end) as indices from 0, inclusive, inside the clip
+        (the current frame alone when no range is selected)."""
         n = self.doc.clip.n_frames
-        a, b = self.region.getRegion()
-        a, b = int(round(min(a, b))), int(round(max(a, b)))
+        if not self._has_range:
+            f = min(max(self.frame(), 0), n - 1)
+            return f, f
+        a, b = (index(round(v)) for v in self.region.getRegion())
+        a, b = min(a, b), max(a, b)
         return max(0, min(a, n - 1)), max(0, min(b, n - 1))
 
     def set_range(self, a: int, b: int) -> None:
-        self.region.setRegion((a, b))
+        """Select frames ``a..b`` (indices from 0; shown as frame numbers from 1)."""
+        self.region.setRegion((number(a), number(b)))
+        self._has_range = True
+        self.region.show()
+        self._update_range_label()
+
+    def clear_range(self) -> None:
+        """No range selected (a new document)."""
+        self._has_range = False
+        self.region.hide()
+        self._update_range_label()
 
     def _update_range_label(self):
-        if self.doc is not None:
+        if self.doc is None or not self._has_range:
+            self.range_label.setText("no range")
+        else:
             a, b = self.selected_range()
-            self.range_label.setText(f"range {a}-{b}")
+            self.range_label.setText(f"frames {span_text(a, b)}")
 
     def show_dof(self, i: int, current: bool = True) -> None:
         """Plot DOF ``i`` (tick it in the tree); ``current``: make it the edited curve."""
@@ -236,7 +289,7 @@ class CurveEditor(QWidget):
         d = self.doc
         if d is None:
             return
-        x = np.arange(d.clip.n_frames)
+        x = np.arange(d.clip.n_frames) + number(0)          # frame numbers from 1
         for i, item in self.plotted.items():
             y = np.degrees(d.clip.dof[:, i])
             cur = i == self.current
@@ -250,20 +303,22 @@ class CurveEditor(QWidget):
                                                              self.current])))
         else:
             self.band.hide()
-        self.frame_line.setValue(self.frame())
-        self.region.setBounds((0, max(d.clip.n_frames - 1, 0)))
+        self.frame_line.setValue(number(self.frame()))
+        self.region.setBounds((number(0), number(max(d.clip.n_frames - 1, 0))))
         self._update_range_label()
 
     def set_frame(self, i: int) -> None:
-        self.frame_line.setValue(i)
+        """The timeline shows frame index ``i`` (drawn at frame number ``i + 1``)."""
+        self.frame_line.setValue(number(i))
         if self.doc is not None and self.current is not None:
             self.value.setValue(float(np.degrees(self.doc.clip.dof[min(i, self.doc.clip.n_frames - 1),
                                                                    self.current])))
 
     # ---- interactions (one core command each) ----------------------------------------
     def seek(self, x: float) -> None:
+        """Seek to the frame drawn at ``x`` (a frame number from 1)."""
         if self.doc is not None:
-            f = int(round(min(max(x, 0), self.doc.clip.n_frames - 1)))
+            f = min(max(index(round(x)), 0), self.doc.clip.n_frames - 1)
             self.seekRequested.emit(f)
 
     def _push(self, make):
@@ -284,7 +339,7 @@ class CurveEditor(QWidget):
         if self.doc is None or self.current is None:
             return None
         y = np.degrees(self.doc.clip.dof[:, self.current])
-        pts = [vb.mapViewToScene(pg.Point(float(f), float(v))) for f, v in enumerate(y)]
+        pts = [vb.mapViewToScene(pg.Point(float(number(f)), float(v))) for f, v in enumerate(y)]
         d = [np.hypot(p.x() - scene_pos.x(), p.y() - scene_pos.y()) for p in pts]
         k = int(np.argmin(d))
         return k if d[k] <= PICK_PX else None
@@ -312,6 +367,24 @@ class CurveEditor(QWidget):
             self.doc.stack.end_merge()
         return True
 
+    def drag_range(self, ev, vb) -> bool:
+        """Select a frame range by dragging over the plot (not on a key): it starts at the
+        frame pressed and follows the mouse."""
+        if self.doc is None:
+            return False
+        n = self.doc.clip.n_frames
+        at = lambda p: min(max(index(round(vb.mapSceneToView(p).x())), 0), n - 1)   # noqa: E731
+        if ev.isStart():
+            self._range_from = at(ev.buttonDownScenePos())
+        if self._range_from is None:
+            return False
+        ev.accept()
+        a, b = self._range_from, at(ev.scenePos())
+        self.set_range(min(a, b), max(a, b))
+        if ev.isFinish():
+            self._range_from = None
+        return True
+
     def set_key_value(self, value_deg: float | None = None) -> None:
         """Key the current DOF at the current frame to the typed value (degrees)."""
         if self.current is None:
@@ -333,7 +406,7 @@ class CurveEditor(QWidget):
         if self.doc is not None:
             a, b = self.selected_range()
             self.clipboard = copy_range(self.doc, a, b, self._cols())
-            self.c.w.statusBar().showMessage(f"Copied frames {a}-{b}", 4000)
+            self.c.w.statusBar().showMessage(f"Copied frames {span_text(a, b)}", 4000)
 
     def paste(self) -> None:
         if self.clipboard is not None:

@@ -1,6 +1,7 @@
 """The contact-pins panel and the pin bars drawn over the timeline.
 
-A pin "right index fingertip on chin, frames 12-30" is made from the current
+A pin "right index fingertip on chin, frames 12-30" (frame numbers from 1, as on the
+timeline: the table shows and takes them so) is made from the current
 frame's key pair (*Pin current pair*, over the selected curve range or a few
 frames around the current one) or from two points picked in the lists; the
 table edits a pin's frames and weight (each change one EditPin command).
@@ -17,6 +18,7 @@ from core.model.character import POINT_NAMES, point_label
 from core.model.clip import ContactPin
 from core.editing import AddPin, EditError, EditPin, RemovePin
 from core.editing.pins import pin_from_frame
+from core.model.frames import index, number
 
 COLUMNS = ("name", "point a", "point b", "start", "end", "weight")
 AROUND = 5     # frames either side of the current one for a pin without a selected range
@@ -113,7 +115,7 @@ class PinsPanel(QWidget):
         self._filling = True
         self.table.setRowCount(len(pins))
         for r, p in enumerate(pins):
-            for col, v in enumerate((p.name, p.a, p.b, p.start, p.end, p.weight)):
+            for col, v in enumerate((p.name, p.a, p.b, number(p.start), number(p.end), p.weight)):
                 it = QTableWidgetItem(str(v))
                 if col in (1, 2):
                     it.setFlags(it.flags() & ~Qt.ItemIsEditable)
@@ -129,7 +131,7 @@ class PinsPanel(QWidget):
         old = self.c.doc.clip.pins[r]
         cell = lambda k: self.table.item(r, k).text()   # noqa: E731
         try:
-            new = ContactPin(old.a, old.b, int(cell(3)), int(cell(4)), float(cell(5)), cell(0))
+            new = ContactPin(old.a, old.b, index(cell(3)), index(cell(4)), float(cell(5)), cell(0))
         except ValueError:
             self.c.w.statusBar().showMessage("start and end are frames, weight a number", 6000)
             self.refresh()

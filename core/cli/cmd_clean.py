@@ -33,7 +33,8 @@ def register(sub):
     p.add_argument("--resample", metavar="FPS", type=float,
                    help="resample to FPS frames per second (joint rotations slerped)")
     p.add_argument("--trim", metavar="A:B",
-                   help="keep frames A to B (inclusive, 0-based; negative counts from the end)")
+                   help="keep frames A to B (frame numbers from 1 as in the app, inclusive; "
+                        "negative counts from the end, -1 the last frame)")
     p.add_argument("--character", metavar="NAME|FILE",
                    help="character whose joint limits clamp the result (default: the clip's)")
     p.set_defaults(func=run)
@@ -47,9 +48,18 @@ def _pair(text, what, kind, sep):
         raise FormatError(f"{what} must be two numbers separated by {sep!r}, got {text!r}") from None
 
 
+def _trim(text):
+    """``--trim A:B`` (frame numbers from 1) as the recipe's frame indices (from 0)."""
+    from ..model.frames import parse_range
+    try:
+        return parse_range(text)
+    except ValueError as e:
+        raise FormatError(f"--trim: {e}") from None
+
+
 def recipe_from_args(args):
     from ..editing.filters import DEFAULT_RECIPE, Recipe
-    r = Recipe(trim=_pair(args.trim, "--trim", int, ":") if args.trim else None,
+    r = Recipe(trim=_trim(args.trim) if args.trim else None,
                fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
                savgol=_pair(args.savgol, "--savgol", int, ",") if args.savgol else None,
                resample_fps=args.resample)

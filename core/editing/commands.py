@@ -38,7 +38,7 @@ def _frames(doc, frames) -> np.ndarray:
     f = np.atleast_1d(np.asarray(frames, dtype=np.int64))
     n = doc.clip.n_frames
     if f.size == 0 or f.min() < 0 or f.max() >= n:
-        raise EditError(f"frames must lie in 0..{n - 1}")
+        raise EditError(f"frames must lie in 1..{n}")
     return f
 
 
@@ -46,7 +46,7 @@ def _range(doc, start, end) -> tuple:
     n = doc.clip.n_frames
     s, e = int(start), int(end)
     if not 0 <= s <= e < n:
-        raise EditError(f"frame range {s}..{e} is not inside 0..{n - 1}")
+        raise EditError(f"frames {s + 1}..{e + 1} are not inside the clip's frames 1..{n}")
     return s, e
 
 
@@ -166,7 +166,7 @@ class Paste(_Patch):
     def __init__(self, doc, at, block: Block):
         n = min(block.n_frames, doc.clip.n_frames - int(at))
         if n <= 0 or at < 0:
-            raise EditError(f"cannot paste at frame {at}: the clip has {doc.clip.n_frames} frames")
+            raise EditError(f"cannot paste at frame {at + 1}: the clip has {doc.clip.n_frames} frames")
         super().__init__(doc, np.arange(at, at + n), block.cols, block.values[:n], "Paste")
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from scipy.signal import butter, filtfilt, savgol_filter
 
 from ..model.clip import Clip, ContactPin
+from ..model.frames import number
 from ..errors import SignRetargetError
 from .rotations import interp_dof, interp_root
 
@@ -175,12 +176,18 @@ def resample(clip: Clip, fps: float) -> Clip:
     return out
 
 
+def _number(i: int) -> int:
+    """A frame index as the user reads it (from 1; a negative one counts from the end)."""
+    return number(i) if i >= 0 else i
+
+
 def trim(clip: Clip, start: int, end: int) -> Clip:
     """Frames ``start..end`` (inclusive, 0-based; negative counts from the end)."""
     n = clip.n_frames
     s, e = (start + n if start < 0 else start), (end + n if end < 0 else end)
     if not 0 <= s <= e < n:
-        raise FilterError(f"trim range {start}:{end} is not inside the clip's frames 0..{n - 1}")
+        raise FilterError(f"trim frames {_number(start)}:{_number(end)} are not inside the clip's "
+                          f"frames 1..{n}")
     out = clip.copy()
     out.dof = clip.dof[s:e + 1].copy()
     out.root = None if clip.root is None else clip.root[s:e + 1].copy()
@@ -211,7 +218,7 @@ class Recipe:
         """The steps as human-readable strings, in the order they run."""
         out = []
         if self.trim:
-            out.append(f"trim {self.trim[0]}:{self.trim[1]}")
+            out.append(f"trim {_number(self.trim[0])}:{_number(self.trim[1])}")
         if self.fill_gaps:
             out.append("fill gaps")
         if self.despike:

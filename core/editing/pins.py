@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ..model.character import point_label
+from ..model.frames import number
 from ..model.clip import ContactPin
 from .commands import EditError
 
@@ -24,7 +25,8 @@ def pin_from_frame(info: dict, start: int, end: int, weight: float = 1.0) -> Con
     """A pin on the strongest key pair of a frame, over frames ``start..end``."""
     pairs = frame_key_pairs(info)
     if not pairs:
-        raise EditError(f"frame {info.get('frame', '?')} has no key pair to pin")
+        f = info.get("frame")
+        raise EditError(f"frame {number(f) if isinstance(f, int) else '?'} has no key pair to pin")
     a, b = pairs[0]
     return ContactPin(a=a, b=b, start=int(start), end=int(end), weight=float(weight),
                       name=f"{point_label(a)} on {point_label(b)}")
