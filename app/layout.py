@@ -1,16 +1,22 @@
 """Window layout: fit the screen, the default dock arrangement, the View menu's panels.
 
 The window opens within the available geometry of its screen (never larger
-than it, at most :data:`DEFAULT_SIZE`), and a saved geometry that no longer
-fits (another monitor, another scale) is shrunk back onto the screen.  Every
+than it, at most :data:`DEFAULT_SIZE`), and a saved geometry or dock layout that no
+longer fits (another monitor, another scale) is shrunk back onto the screen.  Every
 dock -- also those other modules add later -- is listed in *View > Panels*,
 and *View > Reset layout* brings all docks back to their default places.
+
+The window stays on a 1280x720 screen with every panel open (issue 24.2): each
+dock's content sits in a scroll area (:func:`contain_docks`), so a panel wider or
+taller than its share scrolls instead of growing the window (a dock's minimum size
+is what Qt grows the window to), and whenever a dock is shown, moved or floated back
+:func:`keep_on_screen` brings the window back inside the screen.
 """
 
 from __future__ import annotations
 
-from PySide6.QtCore import QRect, Qt
-from PySide6.QtWidgets import QDockWidget
+from PySide6.QtCore import QRect, Qt, QTimer
+from PySide6.QtWidgets import QDockWidget, QFrame, QScrollArea
 
 DEFAULT_SIZE = (1500, 900)   # logical pixels, when the screen is larger
 SCREEN_SHARE = 0.95          # of the available geometry, when the screen is smaller
@@ -53,6 +59,48 @@ def fit_to_screen(window, avail: QRect | None = None, keep_size: bool = False) -
     size_docks(window)
 
 
+def fits(window, avail: QRect | None = None) -> bool:
+    """Whether the window's frame lies inside ``avail`` (default: its screen's available
+    geometry)."""
+    avail = avail or available_geometry(window)
+    return avail.contains(window.frameGeometry().adjusted(1, 1, -1, -1))
+
+
+def keep_on_screen(window, avail: QRect | None = None) -> None:
+    """Bring the window back inside the screen when a dock (or a restored layout) made it
+    larger than the screen or moved it off: shrunk and moved, the docks given their shares."""
+    if window.isFullScreen() or window.isMaximized() or fits(window, avail):
+        return
+    fit_to_screen(window, avail, keep_size=True)
+
+
+class DockScroll(QScrollArea):
+    """A dock's content in a frameless scroll area: the dock's minimum size is the scroll
+    area's (small), not the panel's, so showing the panel never widens the window."""
+
+    def __init__(self, content, dock):
+        super().__init__(dock)
+        self.setObjectName(dock.objectName() + "Scroll")
+        self.setFrameShape(QFrame.NoFrame)
+        self.setWidgetResizable(True)
+        self.setWidget(content)
+
+
+def contain_docks(window) -> None:
+    """Put every dock's content in a :class:`DockScroll` (once) and keep the window on the
+    screen whenever a dock is shown or docked somewhere else."""
+    for d in docks(window):
+        content = d.widget()
+        if content is None or isinstance(content, DockScroll):
+            continue
+        d.setWidget(DockScroll(content, d))
+        d.setProperty("defaultArea", int(window.dockWidgetArea(d).value))   # where it was made
+        later = lambda *_: QTimer.singleShot(0, lambda: keep_on_screen(window))   # noqa: E731
+        d.visibilityChanged.connect(lambda visible, f=later: visible and f())
+        d.dockLocationChanged.connect(later)
+        d.topLevelChanged.connect(later)
+
+
 def size_docks(window) -> None:
     """Give the side and bottom docks their default share of the window."""
     left = [d for d in docks(window) if window.dockWidgetArea(d) == Qt.LeftDockWidgetArea and d.isVisible()]
@@ -70,18 +118,31 @@ def docks(window) -> list[QDockWidget]:
 
 def reset_layout(window) -> None:
     """Every dock docked and shown at its default place: library and capture tabbed on
-    the left, diagnostics at the bottom; docks added by other modules keep their area."""
+    the left, diagnostics and the editing panels tabbed at the bottom; docks added by other
+    modules go back to the area they were made in (tabbed with the others there), and the
+    window stays on the screen."""
+    contain_docks(window)
+    home = {Qt.LeftDockWidgetArea: window.library_dock, Qt.BottomDockWidgetArea: window.diagnostics_dock}
     for d in docks(window):
         d.setFloating(False)
         d.show()
-    window.addDockWidget(Qt.LeftDockWidgetArea, window.library_dock)
-    window.addDockWidget(Qt.BottomDockWidgetArea, window.diagnostics_dock)
-    if window.capture_dock is not None:
-        window.addDockWidget(Qt.LeftDockWidgetArea, window.capture_dock)
-        window.tabifyDockWidget(window.library_dock, window.capture_dock)
+    for area, d in home.items():               # the first of each area, then the others tabbed on it
+        window.addDockWidget(area, d)
+    for d in docks(window):
+        if d in home.values():
+            continue
+        area = d.property("defaultArea")
+        area = Qt.DockWidgetArea(area) if area is not None else window.dockWidgetArea(d)
+        window.addDockWidget(area, d)
+        first = home.setdefault(area, d)
+        if first is not d:
+            window.tabifyDockWidget(first, d)
     window.library_dock.raise_()
+    window.diagnostics_dock.raise_()
     window.toolbar.show()
+    contain_docks(window)
     size_docks(window)
+    keep_on_screen(window)
 
 
 def install_view_menu(window, view_menu) -> None:

@@ -12,12 +12,14 @@ from . import layout, settings
 
 def restore(w, s) -> None:
     """Restore ``w`` (a MainWindow) from the settings ``s``."""
+    layout.contain_docks(w)          # panels scroll in their docks: none widens the window
     geo = s.value("window/geometry")
     restored = isinstance(geo, QByteArray) and w.restoreGeometry(geo)
     layout.fit_to_screen(w, keep_size=restored)
     state = s.value("window/state")
     if isinstance(state, QByteArray):
         w.restoreState(state)
+        layout.keep_on_screen(w)     # a layout saved on a larger screen
     w.diagnostics.set_vertical(w.dockWidgetArea(w.diagnostics_dock)
                                in (Qt.LeftDockWidgetArea, Qt.RightDockWidgetArea))
     names = bundled_names()

@@ -133,6 +133,7 @@ class CleanupPanel(QWidget):
 
     def _plot(self):
         self.plot, self.band = angle_plot(self, "cleanupPlot")
+        self.plot.setMinimumSize(240, 110)     # never a sliver: the dock scrolls instead (issue 24.2)
         self.before_curve = self.plot.plot([], [], pen=BEFORE_PEN, name="before")
         self.after_curve = self.plot.plot([], [], pen=AFTER_PEN, name="after")
         return self.plot
