@@ -34,6 +34,7 @@ class PaneTitle:
     def __init__(self, renderer, color):
         self.renderer = renderer
         self.text = ""
+        self._fitted = None          # (text, pane size) the drawn title was fitted for
         self.actor = vtkTextActor()
         self.actor.SetInput(" ")
         prop = self.actor.GetTextProperty()
@@ -55,7 +56,9 @@ class PaneTitle:
     def fit(self) -> None:
         """Draw the title at :data:`FONT_PX`, or smaller, or cut short, to fit the pane
         (call again when the pane's size changes)."""
-        room = WIDTH * self.renderer.GetSize()[0]
+        size = tuple(self.renderer.GetSize())
+        self._fitted = (self.text, size)
+        room = WIDTH * size[0]
         prop = self.actor.GetTextProperty()
         prop.SetFontSize(FONT_PX)
         self.actor.SetInput(self.text or " ")
@@ -67,6 +70,13 @@ class PaneTitle:
         if width > room:   # still too long at the smallest size: keep what fits, and "..."
             keep = max(int(len(self.text) * room / width) - 3, 1)
             self.actor.SetInput(self.text[:keep].rstrip() + "...")
+
+    def refit(self) -> None:
+        """Fit again if the pane's size changed since the last fit (called before each
+        render: the render window learns its size after Qt's resize event, so a title
+        fitted at the first show was cut short to "Standard:..." for good)."""
+        if self._fitted != (self.text, tuple(self.renderer.GetSize())):
+            self.fit()
 
     def _width(self) -> float:
         box = [0.0] * 4

@@ -28,7 +28,7 @@ from core.model.root import apply_root, root_transform
 
 from .character_actor import CharacterActor
 from .native_view import make_interactor
-from .pane_title import PaneTitle, least_half_height
+from .pane_title import BAND_PX, PaneTitle, least_half_height
 
 ROLES = ("source", "direct", "retargeted")
 SHIRTS = {"source": (0.35, 0.45, 0.65), "direct": (0.72, 0.45, 0.30), "retargeted": (0.30, 0.58, 0.40)}
@@ -61,6 +61,11 @@ HAND_IDX = {s: np.array([i for i, n in enumerate(POINT_NAMES)
 SIGNING_SPACE_Y = -0.42   # m below the shoulders: a hand lower than this hangs, it does not sign
 DEFAULT_CAMERA = "three_quarter"  # from the signer's right front: depth of hand-head contacts shows
 VIEW_ANGLE = 30.0  # degrees, vertical
+
+
+def _signing(points: np.ndarray) -> bool:
+    """Whether a hand of ``points`` (drawn coordinates) is in the signing space."""
+    return any(points[idx][:, 1].mean() > SIGNING_SPACE_Y for idx in HAND_IDX.values())
 
 
 def signing_hands(points: np.ndarray) -> np.ndarray:
@@ -418,7 +423,12 @@ class Viewport(QWidget):
             return np.zeros((1, 3))
         if self.follow == "face":
             return np.concatenate([a.points[HEAD_IDX] for a in actors])
-        return np.concatenate([signing_hands(a.points) for a in actors])
+        pts = [signing_hands(a.points) for a in actors]
+        if self.follow == "contact" and not any(_signing(a.points) for a in actors):
+            # no contact and no hand signing (a BVH file's rest or walk): the heads stay in
+            # the picture with the hands, not cut off above a close-up of hanging hands
+            pts += [a.points[HEAD_IDX] for a in actors]
+        return np.concatenate(pts)
 
     def visible_roles(self) -> tuple:
         return ("source", "retargeted") if self.two_panes else ROLES
@@ -438,6 +448,7 @@ class Viewport(QWidget):
         cols = 2 if self.two_panes else 3
         w, h = max(self.plotter.width() / cols, 1), max(self.plotter.height(), 1)
         half_h = radius * max(1.0, h / w)
+        half_h /= 1.0 - 2.0 * BAND_PX / max(h, 4.0 * BAND_PX)    # the region below the titles' band
         # the sphere of ``radius`` fits the narrower of the two view angles
         dist = half_h / np.sin(np.radians(VIEW_ANGLE / 2))
         if smooth:
@@ -514,6 +525,8 @@ class Viewport(QWidget):
         self._holding = False
         t0 = time.perf_counter()
         self._clip_range()
+        for t in self.titles:
+            t.refit()                 # the pane may have been resized since the title was fitted
         self.plotter.render()
         self._last_render = time.perf_counter()
         self._render_cost_ms = 1000.0 * (self._last_render - t0)

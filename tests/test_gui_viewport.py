@@ -126,3 +126,35 @@ def test_shortcuts_drive_the_timeline(window, qtbot, open_word):
     assert window.timeline.playing
     qtbot.keyClick(target, Qt.Key_Space)
     assert not window.timeline.playing
+
+
+def test_the_standard_pane_title_is_whole_at_the_first_show(make_window, qtbot):
+    """Issue 24.7: the title was fitted while the render window still had its size before the
+    show, and stayed cut short ("Standard:...") in a pane wide enough for it."""
+    w = make_window()
+    ren = w.viewport.plotter.renderers[0]
+    qtbot.waitUntil(lambda: ren.GetSize()[0] > 150, timeout=20000)
+    w.viewport.render_now()
+    title = w.viewport.titles[0]
+    assert title.text == "Standard: Joe"
+    assert title.actor.GetInput() == "Standard: Joe", title.actor.GetInput()
+
+
+def test_follow_contact_keeps_the_heads_of_a_clip_without_signing(make_window, qtbot):
+    """Issue 24.7: with Follow contact on and no contact nor signing hand (a BVH file's
+    hanging arms), the view framed the hanging hands and cut the heads off; the heads stay
+    in every pane, below the titles."""
+    from conftest import sweep_clip
+    from test_gui_pane_titles import title_clearance
+    from app.viewport import _signing
+    w = make_window()
+    w.resize(1280, 720)
+    clip = sweep_clip(12, gloss="REST")
+    clip.dof[:] = 0.0                                   # the rest pose: arms hanging
+    w.set_clip(clip)
+    w.viewport.set_follow("contact")
+    w.timeline.set_frame(5)
+    qtbot.wait(50)
+    assert not any(_signing(a.points) for a in w.viewport.actors.values() if a is not None)
+    clear = title_clearance(w)
+    assert min(clear) > 0, clear
