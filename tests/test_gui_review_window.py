@@ -100,6 +100,7 @@ def test_word_exported_to_elan_with_its_three_pane_video(window, qtbot, tmp_path
     import pympi
     open_word(window, "EYE")
     qtbot.waitUntil(lambda: window.review.panel.gloss == "EYE" and not window.runner.running, timeout=20000)
+    window.review.panel.reviewer.setText("ben")       # a review is stored with its reviewer's id
     window.review.set_status("needs-work")
     timer = window.review.export_word_video(tmp_path / "eye.eaf")
     qtbot.waitUntil(lambda: not timer.isActive(), timeout=60000)
@@ -111,5 +112,5 @@ def test_word_exported_to_elan_with_its_three_pane_video(window, qtbot, tmp_path
     eaf = pympi.Elan.Eaf(str(tmp_path / "eye.eaf"))
     media = eaf.get_linked_files()
     assert media[0]["MIME_TYPE"] == "video/mp4" and media[0]["RELATIVE_MEDIA_URL"] == "./eye.mp4"
-    assert [v for *_x, v, _p in eaf.get_ref_annotation_data_for_tier("status@unknown")] == ["needs-work"]
+    assert [v for *_x, v, _p in eaf.get_ref_annotation_data_for_tier("status@ben")] == ["needs-work"]
     assert not list(tmp_path.glob(".*part*"))

@@ -15,6 +15,7 @@ from superqt.utils import create_worker
 from core.model.reviews import STATUSES
 from core.review.session import EXTENSION, Session
 
+from .. import settings
 from .panel import WordReviewPanel
 
 STATUS_COLOURS = {"approved": "#2e7d32", "needs-work": "#c62828"}
@@ -33,6 +34,13 @@ ACTIONS = [
     ("review_export_study_eaf", "Export s&tudy to ELAN...", None, "export_study_dialog"),
     ("review_import_eaf", "&Import word reviews from ELAN...", None, "import_dialog"),
 ]
+
+
+def with_eaf(path) -> str:
+    """``path`` with the ``.eaf`` suffix added when it is missing (ELAN's dialog lists only
+    ``*.eaf``: a file written without it would be hidden there)."""
+    path = str(path)
+    return path if path.lower().endswith(".eaf") else path + ".eaf"
 
 
 def install_review(window) -> "ReviewController":
@@ -169,8 +177,21 @@ class ReviewController(QObject):
             return self.open_trials(d.session)
         return None
 
+    def study_folder(self) -> str:
+        """Where the session files of the studies are: the folder of the last session file
+        made, opened or picked (the study dialog's default), else the open library's."""
+        folder = settings.value("review/folder", "", str)
+        if not folder and self.session.library is not None:
+            folder = str(self.session.library.folder)
+        return folder
+
+    def _remember_folder(self, paths) -> None:
+        from pathlib import Path
+        if paths:
+            settings.settings().setValue("review/folder", str(Path(paths[0]).parent))
+
     def resume_dialog(self):
-        p, _ = QFileDialog.getOpenFileName(self.window, "Resume a study session", "",
+        p, _ = QFileDialog.getOpenFileName(self.window, "Resume a study session", self.study_folder(),
                                            f"Review sessions (*{EXTENSION});;All files (*)")
         return self.resume(p) if p else None
 
@@ -195,6 +216,7 @@ class ReviewController(QObject):
         except Exception as e:  # noqa: BLE001
             self.window.error(e)
             return None
+        self._remember_folder([session.path])     # the study's folder: where the results are picked
         t = TrialWindow(session, lib)
         t.failed.connect(self.window.error)
         t.destroyed.connect(lambda _=None, t=t: self.trial_windows.remove(t) if t in self.trial_windows else None)
@@ -211,9 +233,10 @@ class ReviewController(QObject):
         return None
 
     def results_dialog(self):
-        paths, _ = QFileDialog.getOpenFileNames(self.window, "Session files of one study", "",
+        paths, _ = QFileDialog.getOpenFileNames(self.window, "Session files of one study", self.study_folder(),
                                                 f"Review sessions (*{EXTENSION});;All files (*)")
         if paths:
+            self._remember_folder(paths)
             self.results(paths)
 
     def results(self, paths):
@@ -231,7 +254,7 @@ class ReviewController(QObject):
     def export_reviews_dialog(self):
         p, _ = QFileDialog.getSaveFileName(self.window, "Export word reviews to ELAN", "", "ELAN (*.eaf)")
         if p:
-            self.export_reviews(p)
+            self.export_reviews(with_eaf(p))
 
     def export_reviews(self, path):
         from core.review.elan import export_reviews, review_items
@@ -242,18 +265,24 @@ class ReviewController(QObject):
                   "Exporting the word reviews...")
 
     def export_study_dialog(self):
-        paths, _ = QFileDialog.getOpenFileNames(self.window, "Session files of one study", "",
+        paths, _ = QFileDialog.getOpenFileNames(self.window, "Session files of one study", self.study_folder(),
                                                 f"Review sessions (*{EXTENSION})")
         if not paths:
             return
-        p, _ = QFileDialog.getSaveFileName(self.window, "Export the study to ELAN", "", "ELAN (*.eaf)")
+        self._remember_folder(paths)
+        from pathlib import Path
+        p, _ = QFileDialog.getSaveFileName(self.window, "Export the study to ELAN",
+                                           str(Path(paths[0]).parent / "study.eaf"), "ELAN (*.eaf)")
         if p:
             self.export_study(paths, p)
 
     def export_study(self, sessions, path):
+        """The study of the session files ``sessions`` as one ELAN file ``path`` (``.eaf``
+        added when missing)."""
         from core.review.elan import export_study
         from core.review.merge import merge_sessions
         from core.review.stimuli import prepare, study_library
+        path = with_eaf(path)
 
         def job():
             m = merge_sessions(sessions)
@@ -269,7 +298,7 @@ class ReviewController(QObject):
                                            f"{self.panel.gloss.lower()}-{self.session.target.name.lower()}.eaf",
                                            "ELAN (*.eaf)")
         if p:
-            self.export_word_video(p)
+            self.export_word_video(with_eaf(p))
 
     def export_word_video(self, path):
         """The open word on the current target: its three panes as ``<path stem>.mp4`` (rendered
@@ -355,10 +384,17 @@ class ReviewController(QObject):
 
     # ---- long work off the GUI thread -----------------------------------------------------------
     def _job(self, fn, args, done, message, kwargs=None):
-        self.window.statusBar().showMessage(message)
+        """``fn(*args)`` in a worker, then ``done(result)``; ``message`` is in the status bar
+        while it runs and leaves it when the job ends (done or failed)."""
+        bar = self.window.statusBar()
+        bar.showMessage(message)
+
+        def over():
+            if bar.currentMessage() == message:
+                bar.clearMessage()
         w = create_worker(fn, *args, _start_thread=False, _ignore_errors=True, **(kwargs or {}))
-        w.returned.connect(done)
-        w.errored.connect(self.window.error)
+        w.returned.connect(lambda r: (over(), done(r)))
+        w.errored.connect(lambda e: (over(), self.window.error(e)))
         w.finished.connect(lambda w=w: self.jobs.remove(w) if w in self.jobs else None)
         self.jobs.append(w)
         w.start()

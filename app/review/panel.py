@@ -5,7 +5,8 @@ in the user's data folder for the bundled or a read-only one)
 (:class:`core.model.reviews.ReviewStore`, atomic save): choosing a status or
 an aspect saves; the note saves with *Save note* (Ctrl+Return in the note) and
 before another word or target is shown.  The reviewer id is kept in the
-settings.
+settings; a review saved while no id is entered first asks for it (a review is never
+stored as by "unknown"; cancelling stores nothing).
 """
 
 from __future__ import annotations
@@ -14,8 +15,9 @@ from dataclasses import replace
 
 from PySide6.QtCore import Qt, Signal
 from PySide6.QtGui import QKeySequence, QShortcut
-from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGridLayout, QLabel,
-                               QLineEdit, QPlainTextEdit, QPushButton, QRadioButton, QVBoxLayout, QWidget)
+from PySide6.QtWidgets import (QButtonGroup, QCheckBox, QComboBox, QFormLayout, QGridLayout, QInputDialog,
+                               QLabel, QLineEdit, QPlainTextEdit, QPushButton, QRadioButton, QVBoxLayout,
+                               QWidget)
 
 from core.model.reviews import ASPECTS, STATUSES, WordReview, load_reviews
 
@@ -47,7 +49,7 @@ class WordReviewPanel(QWidget):
         for k, s in enumerate(STATUSES):
             b = QRadioButton(STATUS_TEXT[s], self, objectName=f"status_{s}")
             self.status_group.addButton(b, k)
-            status_box.addWidget(b, 0, k)
+            status_box.addWidget(b, k // 2, k % 2)     # two a row: the dock stays narrow (issue 24.2)
         self.status_group.idClicked.connect(lambda _k: self.save())
         self.aspects = {}
         aspect_box = QGridLayout()
@@ -168,6 +170,11 @@ class WordReviewPanel(QWidget):
         old = self.current_stored()
         if old is not None and replace(r, reviewer=old.reviewer) == replace(old, date="", carried_from=""):
             return   # nothing changed
+        if not r.reviewer:
+            if not self.ask_reviewer():
+                self._show()          # back to what is stored: nothing saved without an id
+                return
+            r = replace(r, reviewer=self.reviewer.text().strip())
         try:
             r = self.store.set(r)
             self.store.save()
@@ -176,6 +183,19 @@ class WordReviewPanel(QWidget):
             return
         self.stamp.setText(self._stamp_text(r))
         self.changed.emit(r)
+
+    def ask_reviewer(self) -> bool:
+        """Ask for the reviewer id (a review needs one); True once one is entered."""
+        dlg = QInputDialog(self)
+        dlg.setObjectName("reviewerIdDialog")
+        dlg.setWindowTitle("Reviewer id")
+        dlg.setLabelText("Your reviewer id (e.g. your initials), stored with every review:")
+        dlg.setTextValue(self.reviewer.text().strip())
+        if not dlg.exec() or not dlg.textValue().strip():
+            return False
+        self.reviewer.setText(dlg.textValue().strip())
+        settings.settings().setValue("review/reviewer", self.reviewer.text())
+        return True
 
     def _set_enabled(self, on: bool) -> None:
         for w in [self.on, self.note, self.save_button, *self.aspects.values(), *self.status_group.buttons()]:

@@ -9,7 +9,7 @@ from PySide6.QtWidgets import (QDialog, QDialogButtonBox, QFileDialog, QLabel, Q
                                QTableWidgetItem, QVBoxLayout)
 
 from core.io.atomic import write_text_atomic
-from core.review.report import bars_svg, csv_text, html_report
+from core.review.report import bars_svg, counted, csv_text, html_report
 from core.review.stats import CONDITION_ROWS
 
 
@@ -55,9 +55,11 @@ class ReportDialog(QDialog):
         self.plot.setPixmap(svg_pixmap(bars_svg(result)))
         ag = result["agreement"]
         kappa = f"{ag['kappa']:.3f}" if ag["kappa"] is not None else f"n/a ({ag['note']})"
-        self.info = QLabel(f"{result['answers']} answers from {len(result['reviewers'])} reviewers "
-                           f"({', '.join(result['reviewers'])}). Fleiss' kappa {kappa} over {ag['subjects']} "
-                           "trials. 95% Wilson intervals.", self, objectName="resultInfo")
+        self.info = QLabel(f"{counted(result['answers'], 'answer')} from "
+                           f"{counted(len(result['reviewers']), 'reviewer')} "
+                           f"({', '.join(result['reviewers'])}). Fleiss' kappa {kappa} over "
+                           f"{counted(ag['subjects'], 'trial')}. 95% Wilson intervals.", self,
+                           objectName="resultInfo")
         self.info.setWordWrap(True)
         self.problems = QLabel("<br>".join(result["problems"]) or "No problems reading the sessions.", self,
                                objectName="resultProblems")

@@ -10,6 +10,7 @@ from PySide6.QtWidgets import (QCheckBox, QComboBox, QDialog, QDialogButtonBox, 
 from core.model.characters import bundled_names
 from core.model.clip import CONTACT_CLASSES
 from core.errors import SignRetargetError
+from core.review.report import counted
 from core.review.session import EXTENSION, Session
 from core.review.study import CONDITIONS, make_study
 
@@ -108,8 +109,8 @@ class StudyDialog(QDialog):
             folder = Path(settings.value("review/folder", str(Path.home()), str))
             self.path.setText(str(folder / f"study-{st.id}-{who}{EXTENSION}"))
             self.path.setProperty("auto", True)
-        self.summary.setText(f"{len(st.trials())} trials: {len(st.words)} words on "
-                             f"{len(st.targets)} targets; study {st.id}")
+        self.summary.setText(f"{counted(len(st.trials()), 'trial')}: {counted(len(st.words), 'word')} on "
+                             f"{counted(len(st.targets), 'target')}; study {st.id}")
 
     def accept(self):
         try:

@@ -16,6 +16,11 @@ CSV_FIELDS = ("scope", "target", "condition", "word", "n", "recognised", "unsure
               "ci_low", "ci_high", "recognizer_rate")
 
 
+def counted(n: int, noun: str, plural: str | None = None) -> str:
+    """``"1 target"``, ``"2 targets"``: a count with its noun in the right number."""
+    return f"{n} {noun if n == 1 else (plural or noun + 's')}"
+
+
 def _e(s) -> str:
     return html.escape(str(s), quote=True)
 
@@ -129,9 +134,9 @@ def html_report(result: dict) -> str:
                 f"[{_pct(std['ci_low'])}, {_pct(std['ci_high'])}] of {std['n']} answers.</p>" if std else "")
     return (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(s['name'])}</title>"
             f"<style>{STYLE}</style></head><body><h1>{_e(s['name'])}</h1>"
-            f"<p>Study {_e(s['id'])}: {len(s['words'])} words, targets {_e(', '.join(s['targets']))}, "
+            f"<p>Study {_e(s['id'])}: {counted(len(s['words']), 'word')}, targets {_e(', '.join(s['targets']))}, "
             f"conditions {_e(', '.join(s['conditions']))}, seed {s['seed']}. "
-            f"{result['answers']} answers from {len(result['reviewers'])} reviewers "
+            f"{counted(result['answers'], 'answer')} from {counted(len(result['reviewers']), 'reviewer')} "
             f"({_e(', '.join(result['reviewers']))}).</p>"
             f"<h2>Recognition before and after retargeting (the paper's Table 2)</h2>{_table2_html(result)}"
             f"<p>95% Wilson score intervals. A trial counts as recognised when the answer is "
