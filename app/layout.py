@@ -9,13 +9,13 @@ and *View > Reset layout* brings all docks back to their default places.
 The window stays on a 1280x720 screen with every panel open (issue 24.2): each
 dock's content sits in a scroll area (:func:`contain_docks`), so a panel wider or
 taller than its share scrolls instead of growing the window (a dock's minimum size
-is what Qt grows the window to), and whenever a dock is shown, moved or floated back
+is what Qt grows the window to); after a restored layout and *Reset layout*
 :func:`keep_on_screen` brings the window back inside the screen.
 """
 
 from __future__ import annotations
 
-from PySide6.QtCore import QRect, Qt, QTimer
+from PySide6.QtCore import QRect, Qt
 from PySide6.QtWidgets import QDockWidget, QFrame, QScrollArea
 
 DEFAULT_SIZE = (1500, 900)   # logical pixels, when the screen is larger
@@ -28,6 +28,9 @@ def available_geometry(window) -> QRect:
     """The available geometry (logical pixels, without panels and taskbars) of the window's
     screen; a rectangle of :data:`DEFAULT_SIZE` when there is no screen."""
     from PySide6.QtGui import QGuiApplication
+    forced = getattr(window, "_layout_screen", None)
+    if forced is not None:
+        return QRect(forced)
     screen = window.screen() or QGuiApplication.primaryScreen()
     return screen.availableGeometry() if screen is not None else QRect(0, 0, *DEFAULT_SIZE)
 
@@ -37,7 +40,11 @@ def fit_to_screen(window, avail: QRect | None = None, keep_size: bool = False) -
 
     ``keep_size``: keep the current size where it fits (a restored geometry);
     else use :data:`DEFAULT_SIZE`, shrunk to :data:`SCREEN_SHARE` of a smaller screen.
+    An ``avail`` given is the window's screen from then on (:func:`keep_on_screen` keeps the
+    window inside it: scripts and tests that stand for another screen).
     """
+    if avail is not None:
+        window._layout_screen = QRect(avail)
     avail = avail or available_geometry(window)
     frame_w = max(window.frameGeometry().width() - window.width(), 0)
     frame_h = max(window.frameGeometry().height() - window.height(), 0)
@@ -87,18 +94,14 @@ class DockScroll(QScrollArea):
 
 
 def contain_docks(window) -> None:
-    """Put every dock's content in a :class:`DockScroll` (once) and keep the window on the
-    screen whenever a dock is shown or docked somewhere else."""
+    """Put every dock's content in a :class:`DockScroll` (once): showing, tabbing or docking
+    a panel then never grows the window past the screen."""
     for d in docks(window):
         content = d.widget()
         if content is None or isinstance(content, DockScroll):
             continue
         d.setWidget(DockScroll(content, d))
         d.setProperty("defaultArea", int(window.dockWidgetArea(d).value))   # where it was made
-        later = lambda *_: QTimer.singleShot(0, lambda: keep_on_screen(window))   # noqa: E731
-        d.visibilityChanged.connect(lambda visible, f=later: visible and f())
-        d.dockLocationChanged.connect(later)
-        d.topLevelChanged.connect(later)
 
 
 def size_docks(window) -> None:

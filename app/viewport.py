@@ -525,8 +525,9 @@ class Viewport(QWidget):
         self._holding = False
         t0 = time.perf_counter()
         self._clip_range()
-        for t in self.titles:
-            t.refit()                 # the pane may have been resized since the title was fitted
+        if not self.closed:           # fitting measures text in the render window
+            for t in self.titles:
+                t.refit()             # the pane may have been resized since the title was fitted
         self.plotter.render()
         self._last_render = time.perf_counter()
         self._render_cost_ms = 1000.0 * (self._last_render - t0)
