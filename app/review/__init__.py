@@ -12,6 +12,7 @@ from PySide6.QtGui import QAction, QBrush, QColor, QKeySequence
 from PySide6.QtWidgets import QComboBox, QDockWidget, QFileDialog, QMessageBox
 from superqt.utils import create_worker
 
+from core.errors import SignRetargetError
 from core.model.reviews import STATUSES
 from core.review.session import EXTENSION, Session
 
@@ -374,7 +375,7 @@ class ReviewController(QObject):
             store.set(r, stamp=False)
         try:
             store.save()
-        except OSError as e:
+        except (OSError, SignRetargetError) as e:    # reviews.json is left as it was
             self.window.error(e)
             return 0
         self.refresh_word()

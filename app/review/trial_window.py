@@ -192,7 +192,7 @@ class TrialWindow(QWidget):
             a = self.session.answer(self.trial, kind, typed=self.word.text(), comment=self.comment.text(),
                                     replays=self.replays, response_s=spent)
         except OSError as e:
-            self.message.setText(f"The answer could not be saved ({e.strerror or e}); it was not recorded. "
+            self.message.setText(f"The answer could not be saved ({e}); it was not recorded. "
                                  "Fix the problem and answer again.")
             return
         self.answered.emit(a)
@@ -202,8 +202,12 @@ class TrialWindow(QWidget):
         """Pause (the pane goes blank, answers are off) or continue with the same trial from its start."""
         if self.trial is None:
             return
+        try:
+            self.session.mark("resume" if self.paused else "pause")
+        except OSError as e:        # a full disk, a file-size limit: the session file is as it was
+            self.message.setText(f"The pause could not be saved ({e}). Fix the problem and try again.")
+            return
         self.paused = not self.paused
-        self.session.mark("pause" if self.paused else "resume")
         if self.paused:
             self._spent_ms += self._clock.elapsed()
             self.view.stop()
