@@ -1,6 +1,7 @@
 """core.editing.save: clip files, library entries (index updated), new words, retargeted, BVH."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -80,3 +81,56 @@ def test_retargeted_and_bvh(tmp_path, joe):
     assert b.name == "sweep.bvh"
     back, _ch, _rep = clip_from_bvh(b)
     assert np.abs(back.dof - doc.clip.dof).max() < 1e-6
+
+
+def test_a_bundled_word_is_never_overwritten(lib):
+    """Issue 24 item 3: Save of an edited bundled word refuses the installed library (the
+    file and the index stay byte for byte); the document says it needs the user's own copy,
+    which is a new name in the user's data folder and saves there."""
+    from core.editing.save import ProtectedTarget, needs_own_copy, own_copy_path
+    from core.io.userdata import edits_dir
+    clip = lib.load("EYE")
+    orig = {p: p.read_bytes() for p in (lib.clip_path(lib.entry("EYE")), lib.folder / "library.json")}
+    doc = open_document(clip, library=str(lib.folder))
+    doc.stack.push(SetKeys(doc, [2], [EL], [1.0]))
+    try:
+        assert needs_own_copy(doc)
+        with pytest.raises(ProtectedTarget, match="installed"):
+            save_clip(doc)
+        with pytest.raises(ProtectedTarget):
+            save_clip(doc, lib.folder / "eye-new")
+        with pytest.raises(ProtectedTarget):
+            save_to_library(doc, lib.folder, gloss="EYE 2")
+        with pytest.raises(ProtectedTarget):
+            save_retargeted(doc.clip, lib.folder / "eye.Lisa")
+        own = own_copy_path(doc)
+        assert own.parent == edits_dir() and own.name == "eye-edited.sgclip"
+        assert save_clip(doc, own) == own and not doc.modified
+        assert load_clip(own).dof[2, EL] == pytest.approx(1.0)
+        assert not needs_own_copy(doc)                      # the next Save goes to the copy
+        assert own_copy_path(doc).name != own.name          # and a new copy never overwrites it
+    finally:
+        for p, b in orig.items():
+            changed = p.read_bytes() != b
+            p.write_bytes(b)
+            assert not changed, f"{p} was written"
+
+
+def test_a_read_only_library_is_never_written(small_library, tmp_path):
+    from core.editing.save import ProtectedTarget, needs_own_copy
+    lib = small_library
+    doc = open_document(lib.load("EYE"), library=str(lib.folder))
+    doc.stack.push(SetKeys(doc, [2], [EL], [1.0]))
+    before = {p.name: p.read_bytes() for p in lib.folder.iterdir()}
+    os.chmod(lib.folder / "eye.sgclip", 0o444)
+    os.chmod(lib.folder, 0o555)
+    try:
+        assert needs_own_copy(doc)
+        with pytest.raises(ProtectedTarget, match="read-only"):
+            save_clip(doc)
+        with pytest.raises(ProtectedTarget, match="read-only"):
+            save_to_library(doc, lib.folder, gloss="EYE 2")
+    finally:
+        os.chmod(lib.folder, 0o755)
+        os.chmod(lib.folder / "eye.sgclip", 0o644)
+    assert {p.name: p.read_bytes() for p in lib.folder.iterdir()} == before

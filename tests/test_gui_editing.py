@@ -1,6 +1,8 @@
 """Editing in the window (pytest-qt under Xvfb, the real engine and files): Edit > Undo/Redo,
 the modified marker, Save / Save As / library save / retargeted / BVH, "Save changes?"."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from PySide6.QtWidgets import QMessageBox
@@ -141,3 +143,51 @@ def test_an_edit_just_before_closing_does_not_reach_the_closed_viewport(qtbot, t
     assert w.viewport.title("retargeted") == "Lisa: updating..."
     qtbot.wait(100)
     w.deleteLater()
+
+
+def test_a_bundled_word_saves_to_the_users_folder(win, qtbot, open_word, monkeypatch):
+    """Issue 24 item 3: Edit EYE of the bundled library, Ctrl+S and Save As: the dialog
+    opens in the user's data folder with a new name (one Enter saves there), Save to library
+    as new word does not add to the bundled library; the installed files stay as they were."""
+    from PySide6.QtWidgets import QFileDialog
+    from core.io.resources import library_dir
+    from core.io.userdata import edits_dir
+    from core.model.library import bundled_library
+    installed = {p: p.read_bytes() for p in library_dir().iterdir() if p.is_file()}
+    asked = []
+
+    def enter(parent, caption, start, *a, **k):   # the dialog as one Enter answers it
+        asked.append(start)
+        return start, ""
+    monkeypatch.setattr(QFileDialog, "getSaveFileName", enter)
+    try:
+        win.set_library(bundled_library())
+        open_word(win, "EYE")
+        ed = win.editing
+        ed.push(SetKeys(ed.doc, [2], [EL], [1.0]))
+        win.actions_by_name["save"].trigger()                         # Ctrl+S
+        assert len(asked) == 1
+        first = Path(asked[0])
+        assert first.parent == edits_dir() and first.name == "eye-edited.sgclip"
+        assert not win.isWindowModified() and ed.doc.path == str(first)
+        assert load_clip(first).dof[2, EL] == pytest.approx(1.0)
+        ed.push(SetKeys(ed.doc, [3], [EL], [0.7]))
+        win.actions_by_name["save"].trigger()                         # now the user's copy
+        assert len(asked) == 1 and load_clip(first).dof[3, EL] == pytest.approx(0.7)
+        open_word(win, "EYE")
+        ed.push(SetKeys(ed.doc, [2], [EL], [0.3]))
+        assert ed.save_as()                                            # Save As: a new name there
+        second = Path(asked[-1])
+        assert second.parent == edits_dir() and second != first
+        assert load_clip(first).dof[2, EL] == pytest.approx(1.0)      # the first copy is kept
+        ed.push(SetKeys(ed.doc, [2], [EL], [0.4]))
+        assert ed.save_as_word("EYE B") and len(asked) == 3           # redirected to Save As
+        assert "EYE B" not in bundled_library().glosses()
+    finally:
+        changed = [p.name for p, b in installed.items() if p.read_bytes() != b]
+        for p, b in installed.items():
+            p.write_bytes(b)
+        extra = [p.name for p in library_dir().iterdir() if p.is_file() and p not in installed]
+        for n in extra:
+            (library_dir() / n).unlink()
+    assert not changed and not extra, (changed, extra)

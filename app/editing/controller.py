@@ -23,8 +23,9 @@ from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMessageBox
 
 from core.editing import open_document, recovery
-from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
-                               save_to_library)
+from core.editing.save import (export_bvh, needs_own_copy, own_copy_path, retargeted_name,
+                               save_clip, save_retargeted, save_to_library)
+from core.io.userdata import edits_dir, protected_reason
 from core.model.library import load_library
 from core.retarget import direct
 from core.session import RESULT_INCREMENTAL
@@ -295,19 +296,38 @@ class EditingController(QObject):
 
     # ---- saving ----------------------------------------------------------------------
     def save(self) -> bool:
-        """Save where the document came from (Save As when it has no file)."""
+        """Save where the document came from (Save As when it has no file).  A bundled or
+        read-only word is never written: Save As opens in the user's data folder instead,
+        with a new name."""
         if self.doc is None:
             return False
+        if needs_own_copy(self.doc):
+            self.w.statusBar().showMessage(
+                f"{self.doc.title} is a bundled or read-only word, which is never overwritten: "
+                "save your copy", 8000)
+            return self.save_as()
         if not self.doc.path:
             return self.save_as()
         return self._saving(lambda: save_clip(self.doc))
+
+    def save_start(self) -> str:
+        """Where Save As starts: the document's file, or for a bundled or read-only word a
+        new name in the user's data folder (created here, so that the dialog opens in it)."""
+        d = self.doc
+        if needs_own_copy(d):
+            start = own_copy_path(d)
+            try:
+                start.parent.mkdir(parents=True, exist_ok=True)
+            except OSError:
+                pass
+            return str(start)
+        return d.path or (d.title + ".sgclip")
 
     def save_as(self, path=None) -> bool:
         if self.doc is None:
             return False
         if path is None:
-            start = self.doc.path or (self.doc.title + ".sgclip")
-            path, _ = QFileDialog.getSaveFileName(self.w, "Save clip as", start,
+            path, _ = QFileDialog.getSaveFileName(self.w, "Save clip as", self.save_start(),
                                                   "Clips (*.sgclip);;All files (*)")
             if not path:
                 return False
@@ -320,6 +340,11 @@ class EditingController(QObject):
         if self.session.library is None:
             self.w.error_message("Open a library first (File > Open library).")
             return False
+        why = protected_reason(self.session.library.folder / "library.json")
+        if why:
+            self.w.statusBar().showMessage(
+                f"No word is added to this library ({why}): save your copy", 8000)
+            return self.save_as()
         if gloss is None:
             gloss, ok = QInputDialog.getText(self.w, "Save as new word", "Gloss of the new word:",
                                              text=self.doc.clip.gloss + " 2")
@@ -350,6 +375,8 @@ class EditingController(QObject):
         if path is None:
             start = str(Path(self.doc.path).with_name(retargeted_name(self.doc, t.name))) \
                 if self.doc.path else retargeted_name(self.doc, t.name)
+            if protected_reason(start):
+                start = str(edits_dir() / Path(start).name)
             path, _ = QFileDialog.getSaveFileName(self.w, "Save retargeted version", start,
                                                   "Clips (*.sgclip)")
             if not path:
