@@ -109,3 +109,53 @@ def test_sigkill_then_recover(tmp_path):
                            np.degrees(np.delete(clip.dof, [5, 6, 7, 20], axis=0)), atol=1e-6)
     finally:
         again.kill()
+
+
+def test_start_with_a_damaged_recovery_folder(editing_window, qtbot, tmp_path, caplog):
+    """Issue 27 item 2: a FIFO named x.json, a recovery whose time is text, one whose pid
+    is huge and one whose extra point's offset is "xy" beside a good recovery: the folder
+    is read off the GUI thread, the offer names the good one and says that 3 files were
+    skipped (each in the log), Recover restores it; nothing raises."""
+    import logging
+    from PySide6.QtCore import QTimer
+    from PySide6.QtWidgets import QApplication, QMessageBox
+    from core.editing import SetKeys, open_document, recovery
+    w = editing_window
+    folder = tmp_path / "recovery"
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    doc = open_document(sweep_clip(12, gloss="GOODONE"))
+    doc.stack.push(SetKeys(doc, [4], [dof(EL)], [1.1]))
+    good = recovery.write(doc, folder, "good")
+    meta = json.loads(good.meta_path.read_text())
+    meta["pid"] = dead.pid
+    good.meta_path.write_text(json.dumps(meta))
+    for name, change in (("text_time", {"time": "abc"}), ("huge_pid", {"pid": 10 ** 30}),
+                         ("xy", {"extra_points": {"tip": {"joint": "r_wrist", "offset": "xy"}}})):
+        (folder / f"{name}.sgclip").write_bytes(good.clip_path.read_bytes())
+        (folder / f"{name}.json").write_text(json.dumps({**meta, **change}))
+    os.mkfifo(folder / "x.json")
+    seen = []
+
+    def press():                 # the offer is a modal box: press Recover once it is open
+        for b in QApplication.topLevelWidgets():
+            if isinstance(b, QMessageBox) and b.objectName() == "recoveryBox" and b.isVisible():
+                seen.append(b.text())
+                next(x for x in b.buttons() if x.text() == "Recover").click()
+                return
+        QTimer.singleShot(20, press)
+    with caplog.at_level(logging.WARNING, logger="signretarget"):
+        with qtbot.waitSignal(w.editing.recoveryScanned, timeout=60000) as got, \
+                qtbot.waitSignal(w.editing.recoveryDone, timeout=60000) as done:
+            QTimer.singleShot(20, press)
+            w.editing.offer_recovery()
+            assert w.editing.doc is None      # not yet: a thread reads the folder
+    scan = got.args[0]
+    assert [r.id for r in scan.found] == ["good"]
+    assert sorted(Path(line.split(":")[0]).name for line in scan.skipped) == \
+        ["huge_pid.json", "text_time.json", "x.json", "xy.json"], scan.skipped
+    assert sum("recovery skipped" in r.getMessage() for r in caplog.records) == 4
+    assert len(seen) == 1 and "GOODONE" in seen[0] and "4 damaged recovery files were skipped" in seen[0]
+    assert done.args == [True]
+    assert w.editing.doc.title == "GOODONE" and w.editing.doc.modified
+    assert not (folder / "good.json").exists()       # restored: its files are gone

@@ -15,10 +15,12 @@ step.
 
 from __future__ import annotations
 
+import logging
 import os
+import threading
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMessageBox
 
@@ -55,6 +57,38 @@ ACTIONS = [
 ]
 
 
+log = logging.getLogger("signretarget")
+
+
+class Background(QObject):
+    """Runs a function in a daemon thread and calls ``callback(result)`` on the GUI thread
+    (the result is the exception when it raised); nothing arrives once this is deleted."""
+
+    _done = Signal(object, object)
+
+    def __init__(self, parent):
+        super().__init__(parent)
+        self._done.connect(self._deliver, Qt.QueuedConnection)
+
+    def run(self, fn, callback, name: str = "background") -> threading.Thread:
+        def work():
+            try:
+                r = fn()
+            except BaseException as e:   # noqa: BLE001 -- handed to the callback
+                r = e
+            try:
+                self._done.emit(callback, r)
+            except RuntimeError:         # the window (and this object) went meanwhile
+                pass
+        t = threading.Thread(target=work, daemon=True, name=name)
+        t.start()
+        return t
+
+    @Slot(object, object)
+    def _deliver(self, callback, result) -> None:
+        callback(result)
+
+
 def recovery_dir() -> Path:
     """Where autosaves go: ``$SIGNRETARGET_RECOVERY_DIR`` or the app data folder's ``recovery``."""
     env = os.environ.get(recovery.ENV)
@@ -75,6 +109,10 @@ class EditingController(QObject):
     documentChanged = Signal()
     edited = Signal(object)
     retargeted = Signal(object)
+    #: the recovery folder was read at start (the :class:`core.editing.recovery.Scan`)
+    recoveryScanned = Signal(object)
+    #: a recovery was restored (True) or could not be (False)
+    recoveryDone = Signal(bool)
 
     def __init__(self, window):
         super().__init__(window)
@@ -83,6 +121,7 @@ class EditingController(QObject):
         self._incoming = None
         self._discard_agreed = False   # Discard answered for a word still being read
         self._rid = recovery.new_id()
+        self._background = Background(self)
         self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
         self._autosave.timeout.connect(self.autosave_now)
         self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
@@ -483,15 +522,32 @@ class EditingController(QObject):
             (recovery_dir() / (self._rid + ext)).unlink(missing_ok=True)
         self._rid = recovery.new_id()
 
-    def offer_recovery(self) -> bool:
-        """At start: offer to recover what a crashed session left; True if recovered."""
-        found = recovery.pending(recovery_dir())
-        if not found:
-            return False
-        names = ", ".join(r.title for r in found[:5]) + (" ..." if len(found) > 5 else "")
-        box = QMessageBox(QMessageBox.Question, "Recover unsaved work?",
-                          f"SignRetarget did not close normally. Unsaved edits of {names} "
-                          "can be recovered.", parent=self.w)
+    def offer_recovery(self) -> None:
+        """At start: read the recovery folder in a thread (a damaged file, a FIFO or a
+        slow disk never holds the window), then offer what a crashed session left."""
+        folder = recovery_dir()
+        self._background.run(lambda: recovery.scan(folder), self._scanned, "recovery-scan")
+
+    def _scanned(self, found) -> None:
+        if isinstance(found, BaseException):    # scan does not raise; said, never a crash
+            log.warning("recovery folder %s could not be read: %s", recovery_dir(), found)
+            found = recovery.Scan()
+        for line in found.skipped:
+            log.warning("recovery skipped: %s", line)
+        self.recoveryScanned.emit(found)
+        if found.found:
+            self._offer(found)
+
+    def _offer(self, scan) -> None:
+        found = scan.found
+        names = ", ".join(r.title[:80] for r in found[:5]) + (" ..." if len(found) > 5 else "")
+        text = (f"SignRetarget did not close normally. Unsaved edits of {names} "
+                "can be recovered.")
+        if scan.skipped:
+            n = len(scan.skipped)
+            text += (f"\n\n{n} damaged recovery file{'s were' if n > 1 else ' was'} skipped "
+                     "(details in the log).")
+        box = QMessageBox(QMessageBox.Question, "Recover unsaved work?", text, parent=self.w)
         box.setObjectName("recoveryBox")
         rec_b = box.addButton("Recover", QMessageBox.AcceptRole)
         dis_b = box.addButton("Discard", QMessageBox.DestructiveRole)
@@ -500,17 +556,33 @@ class EditingController(QObject):
         if box.clickedButton() is dis_b:
             for r in found:
                 recovery.discard(r)
-            return False
+            return
         if box.clickedButton() is not rec_b:
-            return False
-        return self.recover(found[0])
+            return
+        rec = found[0]
+        self._background.run(lambda: recovery.restore(rec), lambda doc: self._restored(rec, doc),
+                             "recovery-restore")
+
+    def _restored(self, rec, doc) -> None:
+        """The recovery read off the GUI thread: the document (or why not)."""
+        ok = False
+        if isinstance(doc, BaseException):
+            self.w.error(doc)
+        else:
+            ok = self._apply_recovered(rec, doc)
+        self.recoveryDone.emit(ok)
 
     def recover(self, rec) -> bool:
+        """Restore ``rec`` now (the checks run first: a bad file is an error shown, the
+        document untouched)."""
         try:
             doc = recovery.restore(rec)
         except Exception as e:
             self.w.error(e)
             return False
+        return self._apply_recovered(rec, doc)
+
+    def _apply_recovered(self, rec, doc) -> bool:
         if not self.confirm_discard():
             return False
         self._incoming = doc
