@@ -42,7 +42,6 @@ from .target_picker import TargetPicker
 from .timeline import Timeline
 from .viewport import Viewport
 from .word_controller import WordController
-from .worker_priority import lower_this_thread
 
 log = logging.getLogger("signretarget")
 #: how often a busy worker thread hands the GIL over (Python's default is 5 ms): the GUI
@@ -243,15 +242,6 @@ class MainWindow(QMainWindow):
         super().closeEvent(event)
 
 
-def _warm_up_kernel() -> None:
-    """Compile the arm-IK kernel (or load it from its disk cache) at background priority;
-    nothing to do when the numpy reference is selected."""
-    lower_this_thread()
-    from core.retarget import kernel   # imports numba: off the GUI thread
-    if kernel.backend() == "numba":
-        kernel.warm_up()
-
-
 def run(argv=None) -> int:
     """Create the application, show the main window (opening ``argv[0]`` if given), run."""
     argv = list(argv or [])
@@ -259,8 +249,9 @@ def run(argv=None) -> int:
     app.setOrganizationName(settings.ORGANISATION)
     app.setApplicationName(settings.APPLICATION)
     install_excepthook()
-    threading.Thread(target=_warm_up_kernel, daemon=True, name="compile-kernel").start()
     w = MainWindow()
+    from .retarget_controller import KernelWarmUp   # the kernels: numpy until compiled
+    w.kernel_warm_up = KernelWarmUp(w)
     w.show()
     if argv:
         QTimer.singleShot(50, lambda: w.open_path(argv[0]))

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QTimer
-from PySide6.QtWidgets import QStyle
+from PySide6.QtCore import QObject, Qt, QTimer, Signal, Slot
+from PySide6.QtWidgets import QLabel, QStyle
 from superqt.utils import create_worker
 
 from core.model.characters import bundled_names, get_character
@@ -26,6 +26,51 @@ from .progress import advance
 
 ENGINE_MISSING = "Retargeting engine not available yet: showing the direct copy only."
 DIAGNOSTICS_PLAYING_MS = 250   # while playing, the diagnostics follow the frame this often
+
+
+KERNEL_COMPILING = ("Preparing the fast engine (first start only, a few minutes): "
+                    "retargeting with the reference engine meanwhile, same results")
+KERNEL_READY = "Fast engine ready ({:.0f} s)"
+KERNEL_FAILED = "The fast engine could not be prepared ({}): the reference engine goes on"
+
+
+class KernelWarmUp(QObject):
+    """The compiled kernels at start (:func:`core.retarget.warmup.prepare`): with a cold
+    cache the numpy path retargets at once while the kernels compile in a child process;
+    a label in the status bar (``kernelStatus``) says so until they are in use."""
+
+    changed = Signal(str, object)
+
+    def __init__(self, window, command=None, cold=None):
+        super().__init__(window)
+        self.w = window
+        self.label = QLabel(KERNEL_COMPILING, objectName="kernelStatus")
+        self.label.hide()
+        window.statusBar().addPermanentWidget(self.label)
+        self.changed.connect(self._show, Qt.QueuedConnection)
+        from core.retarget import warmup
+        self.warm = warmup.prepare(report=lambda state, detail: self.changed.emit(state, detail),
+                                   command=command, cold=cold)
+        window.destroyed.connect(lambda *_: self.warm.stop())
+        from PySide6.QtWidgets import QApplication
+        app = QApplication.instance()
+        if app is not None:
+            app.aboutToQuit.connect(self.warm.stop)    # no compiling child outlives the app
+
+    @Slot(str, object)
+    def _show(self, state, detail) -> None:
+        if state == "compiling":
+            self.label.setText(KERNEL_COMPILING)
+            self.label.show()
+            return
+        self.label.hide()
+        if state == "ready":
+            self.w.statusBar().showMessage(KERNEL_READY.format(float(detail or 0)), 8000)
+        elif state == "failed":
+            self.w.statusBar().showMessage(KERNEL_FAILED.format(detail), 15000)
+
+    def stop(self) -> None:
+        self.warm.stop()
 
 
 class RetargetController(QObject):
