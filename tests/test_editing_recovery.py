@@ -171,7 +171,8 @@ def _mutate(meta, rng):
         elif op == 2:
             m["extra_points"] = {"p": {"joint": POOL[int(rng.integers(len(POOL)))],
                                        "offset": POOL[int(rng.integers(len(POOL)))]}}
-            m["character"]["extra_points"] = []
+            if isinstance(m.get("character"), dict):
+                m["character"]["extra_points"] = []
         else:
             parent[at[-1]] = copy.deepcopy(POOL[int(rng.integers(len(POOL)))])
     data = json.dumps(m).encode()
