@@ -34,9 +34,10 @@ def test_lowpass_preview_apply_undo(win, qtbot):
     original = ed.doc.clip.dof.copy()
     win.panels_menu.aboutToShow.emit()                            # View > Panels lists it
     assert "Cleanup" in [a.text() for a in win.panels_menu.actions()]
+    panel.keep.setChecked(False)       # the low-pass alone (the contact hold: its own test)
     panel.set_step("lowpass", hz=3.0)
     r = ready(panel, qtbot)
-    assert r.recipe == Recipe(lowpass_hz=3.0)
+    assert r.recipe == Recipe(lowpass_hz=3.0, keep_contacts=False)
     i = DOF_INDEX["r_elbow_flexion"]
     (bx, by), (ax, ay) = panel.curves(i)
     assert np.allclose(by, np.degrees(original[:, i]))            # before: the document
@@ -90,3 +91,20 @@ def test_preview_follows_the_curve_editor(win, qtbot):
     ed = win.editing
     ed.curves.show_dof(dof("r_wrist_flexion"))
     assert ed.cleanup.preview_dof() == dof("r_wrist_flexion")
+
+
+def test_keep_the_contacts_is_on_and_can_be_turned_off(win, qtbot):
+    """Issue 24: the summary gives the contact distances before and after; the hold is on
+    by default and keeps them; unticked, the low-pass moves them apart."""
+    panel = win.editing.cleanup
+    assert panel.keep.isChecked()
+    panel.set_step("fill_gaps")
+    panel.set_step("lowpass", hz=6.0)
+    kept = ready(panel, qtbot)
+    assert kept.recipe.keep_contacts and kept.contacts.rows > 0
+    assert kept.contacts.after_max_cm == pytest.approx(kept.contacts.before_max_cm, abs=0.05)
+    assert "contacts on" in panel.summary.text() and "(kept)" in panel.summary.text()
+    panel.keep.setChecked(False)
+    loose = ready(panel, qtbot)
+    assert not loose.recipe.keep_contacts and "(kept)" not in panel.summary.text()
+    assert loose.contacts.after_max_cm > kept.contacts.after_max_cm + 0.1

@@ -6,7 +6,9 @@ resample (fps) -- each ticked on with its parameters; the DOF whose curves are
 previewed (it follows the curve editor's current DOF; *Largest change* jumps
 to the DOF the recipe changes most) and *Apply*.  In the middle, a summary of
 what changes (:class:`core.editing.cleanup.CleanupPreview`: gap frames filled,
-samples despiked, samples clamped, the joints with the largest RMS change).
+samples despiked, samples clamped, the joints with the largest RMS change, the contact
+distances before and after on the frames that have contacts).  *Keep the contacts* (on
+by default) holds the source's contacts through the smoothing (:mod:`core.editing.contacts`).
 Right, the preview (pyqtgraph): the selected DOF before (grey) and after (blue), in
 degrees over the clip's frames, with the joint-limit band.
 
@@ -97,6 +99,12 @@ class CleanupPanel(QWidget):
                     wdg.valueChanged.connect(self._param_changed(key))
             line.addStretch(1)
             form.addRow(box, line)
+        self.keep = QCheckBox("Keep the contacts", self, objectName="keepContacts", checked=True)
+        self.keep.setToolTip("On the frames where a hand touches the other hand or the head, the "
+                             "joints between the two points keep their values through the "
+                             "low-pass and Savitzky-Golay (ramping over 0.1 s)")
+        self.keep.toggled.connect(self._changed)
+        form.addRow(self.keep)
         self.dof = QComboBox(self, objectName="previewDof")
         self.dof.addItems(DOF_NAMES)
         self.dof.setCurrentIndex(DOF_INDEX["r_elbow_flexion"])
@@ -157,7 +165,8 @@ class CleanupPanel(QWidget):
                       fill_gaps=on["fill_gaps"], despike=on["despike"],
                       lowpass_hz=self.cutoff.value() if on["lowpass"] else None,
                       savgol=(self.sg_window.value(), self.sg_order.value()) if on["savgol"] else None,
-                      resample_fps=self.fps.value() if on["resample"] else None)
+                      resample_fps=self.fps.value() if on["resample"] else None,
+                      keep_contacts=self.keep.isChecked())
 
     def set_step(self, key: str, on: bool = True, **params) -> None:
         """Tick step ``key`` (trim, fill_gaps, despike, lowpass, savgol, resample) with its
@@ -212,7 +221,7 @@ class CleanupPanel(QWidget):
         d = self.doc
         if d is None:
             return
-        job = (self._gen, d.clip.copy(), d.limits.copy(), self.recipe())
+        job = (self._gen, d.clip.copy(), d.limits.copy(), self.recipe(), d.character.copy())
         if self._busy:
             self._pending = job
             return
@@ -222,9 +231,9 @@ class CleanupPanel(QWidget):
         self._busy = True
         threading.Thread(target=self._work, args=job, daemon=True, name="cleanup-preview").start()
 
-    def _work(self, gen, clip, limits, recipe) -> None:
+    def _work(self, gen, clip, limits, recipe, character) -> None:
         try:
-            result, error = preview(clip, limits, recipe), ""
+            result, error = preview(clip, limits, recipe, character), ""
             result.changed   # noqa: B018 - compared here, not on the GUI thread (long clips)
         except (FilterError, EditError, ValueError) as e:
             result, error = None, str(e)
@@ -292,7 +301,7 @@ class CleanupPanel(QWidget):
             return False
         text = "Clean up: " + ", ".join(r.recipe.steps())
         try:
-            self.c.push(ApplyFilter(self.doc, recipe_fn(r.recipe), text))
+            self.c.push(ApplyFilter(self.doc, recipe_fn(r.recipe, self.doc.character.copy()), text))
         except (EditError, FilterError) as e:
             self.c.w.statusBar().showMessage(str(e), 6000)
             return False

@@ -34,6 +34,11 @@ def register(sub):
                    help="resample to FPS frames per second (joint rotations slerped)")
     p.add_argument("--trim", metavar="A:B",
                    help="keep frames A to B (inclusive, 0-based; negative counts from the end)")
+    p.add_argument("--no-keep-contacts", dest="keep_contacts", action="store_false",
+                   help="let the smoothing move the source's contacts (by default, on the frames "
+                        "where a hand touches the other hand or the head, the joints between the "
+                        "two points keep their values from before the low-pass/Savitzky-Golay, "
+                        "ramping over 0.1 s; the summary gives the contact distances before and after)")
     p.add_argument("--character", metavar="NAME|FILE",
                    help="character whose joint limits clamp the result (default: the clip's)")
     p.set_defaults(func=run)
@@ -52,21 +57,25 @@ def recipe_from_args(args):
     r = Recipe(trim=_pair(args.trim, "--trim", int, ":") if args.trim else None,
                fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
                savgol=_pair(args.savgol, "--savgol", int, ",") if args.savgol else None,
-               resample_fps=args.resample)
-    return r if r.steps() else DEFAULT_RECIPE
+               resample_fps=args.resample, keep_contacts=getattr(args, "keep_contacts", True))
+    if not r.steps():
+        from dataclasses import replace
+        r = replace(DEFAULT_RECIPE, keep_contacts=r.keep_contacts)
+    return r
 
 
-def _limits(spec, clip):
+def _character(spec, clip):
     from ..model.characters import STANDARD, get_character
-    return get_character(spec or clip.character or STANDARD).limits
+    return get_character(spec or clip.character or STANDARD)
 
 
 def _clean(clip, character, recipe, path):
     """The recipe tried on ``clip``: a :class:`core.editing.cleanup.CleanupPreview`."""
     from ..editing.cleanup import preview
     from ..editing.filters import FilterError
+    ch = _character(character, clip)
     try:
-        return preview(clip, _limits(character, clip), recipe)
+        return preview(clip, ch.limits, recipe, ch)
     except FilterError as e:
         raise FormatError(str(e), path) from None
 

@@ -5,7 +5,11 @@ counts what each did -- the gap frames filled, the samples despiked, the
 samples clamped to the joint limits -- and compares the result with the input
 at the input's frame times (after a trim, over the kept frames; after a
 resample, the result interpolated back onto them).  The Cleanup panel shows
-it before *Apply*; ``ApplyFilter(doc, recipe_fn(recipe))`` makes the change.
+it before *Apply*; ``ApplyFilter(doc, recipe_fn(recipe, character))`` makes the change.
+
+Given the character, it also compares the source's contact distances before and after
+on the frames that have contacts (:class:`.contacts.ContactChange`), and the recipe keeps
+those contacts through the smoothing unless ``recipe.keep_contacts`` is off.
 """
 
 from __future__ import annotations
@@ -52,6 +56,7 @@ class CleanupPreview:
     clamped: int = 0
     joint_rms_deg: dict = field(default_factory=dict)
     max_change: tuple = (0.0, "", 0)
+    contacts: object = None          # ContactChange, when a character was given
 
     @cached_property
     def changed(self) -> bool:
@@ -75,13 +80,18 @@ class CleanupPreview:
             out.append(f"largest change: {deg:.2f} deg ({name}, frame {frame})")
         else:
             out.append("no joint angle changes")
+        if self.contacts is not None:
+            kept = (" (kept)" if self.recipe.keep_contacts and self.recipe.smooths()
+                    and self.contacts.rows else "")
+            out.append(self.contacts.line() + kept)
         return out
 
 
-def recipe_fn(recipe: Recipe):
-    """``fn(clip, limits) -> Clip`` running ``recipe`` (for :class:`~.commands.ApplyFilter`)."""
+def recipe_fn(recipe: Recipe, character=None):
+    """``fn(clip, limits) -> Clip`` running ``recipe`` (for :class:`~.commands.ApplyFilter`);
+    with ``character``, keeping the source's contacts as the recipe says."""
     from .filters import clean
-    return lambda clip, limits: clean(clip, limits, recipe)
+    return lambda clip, limits: clean(clip, limits, recipe, character)
 
 
 def _changed(a: np.ndarray, b: np.ndarray) -> int:
@@ -89,14 +99,16 @@ def _changed(a: np.ndarray, b: np.ndarray) -> int:
     return int(np.count_nonzero((a != b) & ~(np.isnan(a) & np.isnan(b))))
 
 
-def preview(clip: Clip, limits: np.ndarray, recipe: Recipe) -> CleanupPreview:
-    """Run ``recipe`` on ``clip`` stage by stage and summarise the change.
+def preview(clip: Clip, limits: np.ndarray, recipe: Recipe, character=None) -> CleanupPreview:
+    """Run ``recipe`` on ``clip`` stage by stage and summarise the change; with
+    ``character`` the source's contacts are kept (``recipe.keep_contacts``) and their
+    distances compared.
 
     Raises :class:`~.filters.FilterError` (one line) when a parameter cannot
     work on this clip.  ``clip`` is not modified.
     """
     out, counts = clip, {"gaps_filled": 0, "spikes_removed": 0}
-    for name, fn in recipe_stages(recipe):
+    for name, fn in recipe_stages(recipe, character):
         if name == "fill_gaps":
             counts["gaps_filled"] = int(gap_frames(out).size)
         nxt = fn(out)
@@ -108,7 +120,20 @@ def preview(clip: Clip, limits: np.ndarray, recipe: Recipe) -> CleanupPreview:
     start = _trim_start(clip, recipe)
     after_x = start + np.arange(done.n_frames) * (clip.fps / done.fps)
     rms, worst = _compare(clip, done, after_x, start)
-    return CleanupPreview(clip, done, recipe, after_x, joint_rms_deg=rms, max_change=worst, **counts)
+    contacts = None
+    if character is not None:
+        from .contacts import compare
+        contacts = compare(_measured(clip, recipe, limits), done, after_x, character)
+    return CleanupPreview(clip, done, recipe, after_x, joint_rms_deg=rms, max_change=worst,
+                          contacts=contacts, **counts)
+
+
+def _measured(clip: Clip, recipe: Recipe, limits: np.ndarray) -> Clip:
+    """The input as its contacts are measured: gaps filled when the recipe fills them (a
+    dropped sample has no distance) and clamped to the joint limits, as every result is
+    (so the comparison shows what the filters do, not the clamping)."""
+    from .filters import clamp, fill_gaps
+    return clamp(fill_gaps(clip) if recipe.fill_gaps else clip, limits)
 
 
 def _trim_start(clip: Clip, recipe: Recipe) -> int:

@@ -206,6 +206,14 @@ class Recipe:
     lowpass_hz: float | None = None
     savgol: tuple | None = None        # (window, order)
     resample_fps: float | None = None
+    #: the source's contacts held through the smoothing (:mod:`.contacts`; needs the
+    #: character: :func:`clean` and :func:`recipe_stages` are given one)
+    keep_contacts: bool = True
+
+    def smooths(self) -> bool:
+        """Whether a step smooths the motion (low-pass, Savitzky-Golay): what the contact
+        hold is for."""
+        return bool(self.lowpass_hz or self.savgol)
 
     def steps(self) -> list:
         """The steps as human-readable strings, in the order they run."""
@@ -229,20 +237,46 @@ class Recipe:
 DEFAULT_RECIPE = Recipe(fill_gaps=True, despike=True, lowpass_hz=6.0)
 
 
-def recipe_stages(recipe: Recipe) -> list:
+def recipe_stages(recipe: Recipe, character=None) -> list:
     """The steps of ``recipe`` as ``(name, fn(clip) -> Clip)`` in the order they run
-    (names: trim, fill_gaps, despike, lowpass, savgol, resample)."""
+    (names: trim, fill_gaps, despike, lowpass, savgol, resample).  With ``character`` and
+    ``recipe.keep_contacts``, ``contacts`` (after the gap filling: the source's contacts
+    found), ``reference`` (before the smoothing: the values to hold) and ``hold`` (after
+    it: the contacts' DOF chains put back on their frames, :mod:`.contacts`) are added."""
     r, out = recipe, []
+    held = character is not None and r.keep_contacts and r.smooths()
+    kept = {}
+
+    def find(c):               # the contacts of the input (gaps filled): what is held
+        from .contacts import contact_rows
+        kept["rows"] = contact_rows(c, character)
+        return c
+
+    def mark(c):               # the values held: the clip as it is before the smoothing
+        kept["clip"] = c
+        return c
+
+    def hold(c):
+        from .contacts import hold as put_back, hold_weights
+        w = hold_weights(c.n_frames, kept["rows"], character, c.fps)
+        return put_back(kept["clip"], c, w)
+
     if r.trim:
         out.append(("trim", lambda c: trim(c, *r.trim)))
     if r.fill_gaps:
         out.append(("fill_gaps", fill_gaps))
+    if held:
+        out.append(("contacts", find))
     if r.despike:
         out.append(("despike", despike))
+    if held:
+        out.append(("reference", mark))
     if r.lowpass_hz:
         out.append(("lowpass", lambda c: lowpass(c, r.lowpass_hz)))
     if r.savgol:
         out.append(("savgol", lambda c: savgol(c, *r.savgol)))
+    if held:
+        out.append(("hold", hold))
     if r.resample_fps:
         out.append(("resample", lambda c: resample(c, r.resample_fps)))
     return out
@@ -255,9 +289,10 @@ def finish(clip: Clip, out: Clip, limits: np.ndarray, recipe: Recipe) -> Clip:
     return out
 
 
-def clean(clip: Clip, limits: np.ndarray, recipe: Recipe = DEFAULT_RECIPE) -> Clip:
-    """Run ``recipe`` on ``clip`` and clamp the result to ``limits`` (radians)."""
+def clean(clip: Clip, limits: np.ndarray, recipe: Recipe = DEFAULT_RECIPE, character=None) -> Clip:
+    """Run ``recipe`` on ``clip`` and clamp the result to ``limits`` (radians); with
+    ``character``, the source's contacts are kept (``recipe.keep_contacts``)."""
     out = clip
-    for _name, fn in recipe_stages(recipe):
+    for _name, fn in recipe_stages(recipe, character):
         out = fn(out)
     return finish(clip, out, limits, recipe)
