@@ -75,7 +75,7 @@ def test_set_and_nudge_clamp_to_limits_merge_and_undo_bit_for_bit(doc):
     for _ in range(200):                               # far past the upper limit
         doc.stack.push(nudge_dof(doc, 5, col, np.radians(1.0), merge_id="nudge"))
     assert doc.clip.dof[5, col] == hi
-    assert doc.stack.index == 1 and doc.stack.undo_text() == "Rotate r_elbow"
+    assert doc.stack.index == 1 and doc.stack.undo_text() == "Set right elbow flexion"   # human names (issue 24)
     doc.stack.push(set_dof(doc, 5, col, -5.0))          # a typed value below the limit
     assert doc.clip.dof[5, col] == lo
     others = np.delete(np.arange(N_DOF), col)

@@ -10,7 +10,7 @@ from PySide6.QtTest import QTest
 from PySide6.QtWidgets import QApplication
 
 from app.editing import pose_pick
-from core.model.character import POINT_INDEX, POINT_NAMES
+from core.model.character import POINT_INDEX, POINT_NAMES, point_label
 from core.model.kinematics import forward
 from core.model.skeleton import JOINT_INDEX, JOINT_NAMES, dof
 
@@ -117,7 +117,7 @@ def test_typed_value_is_keyed_and_clamped(win):
     assert (spin.minimum(), spin.maximum()) == (0.0, 150.0)
     spin.setValue(42.0)
     assert win.editing.doc.clip.dof[FRAME, EL] == pytest.approx(np.radians(42.0))
-    assert win.editing.doc.stack.undo_text() == "Rotate r_elbow"
+    assert win.editing.doc.stack.undo_text() == "Set right elbow flexion"
 
 
 def test_drag_on_the_forearm_rotates_the_elbow_as_one_undo_step(win):
@@ -142,7 +142,7 @@ def test_fingertip_drag_moves_the_hand_by_ik_and_ctrl_z_undoes(win, qtbot):
     start = pose_now(win).points[0, TIP]
     drag(plotter, a, a + QPoint(40, 20))
     end = pose_now(win).points[0, TIP]
-    assert doc.stack.index == 1 and doc.stack.undo_text().startswith("Drag r_carpal_distal_phalanx_2_tip")
+    assert doc.stack.index == 1 and doc.stack.undo_text().startswith("Drag right index fingertip")
     # the fingertip followed the mouse in the view plane: 40 px right, 20 px down on screen
     pts = pose_now(win).points[0]
     sx, sy = pose_pick.qt_xy(vp, pose_pick.to_drawn(vp, pts, start))
@@ -179,7 +179,7 @@ def test_pick_on_body_places_the_selected_sensitive_point(win):
     e, w = P.positions[0, JOINT_INDEX["r_elbow"]], P.positions[0, JOINT_INDEX["r_wrist"]]
     t = np.clip(np.dot(placed - e, w - e) / np.dot(w - e, w - e), 0, 1)
     assert 0.01 < np.linalg.norm(e + t * (w - e) - placed) < 0.06   # on the forearm's surface
-    assert doc.stack.undo_text() == f"Pick {name} on the body"
+    assert doc.stack.undo_text() == f"Pick {point_label(name)} on the body"
     row = POINT_NAMES.index(name)
     assert ed.table.item(row, 2).text() == "r_elbow"            # the table shows it
     assert win.viewport.actors["source"].character is doc.character   # redrawn with the moved point
@@ -265,7 +265,7 @@ def test_reset_joint_puts_the_opened_values_back(win):
     pm.panel.reset.click()
     assert np.array_equal(doc.clip.dof[:, EL], q0[:, EL])
     assert not np.array_equal(doc.clip.dof, q0)                  # the shoulder keeps its edit
-    assert win.actions_by_name["undo"].text() == "&Undo Reset r_elbow"
+    assert win.actions_by_name["undo"].text() == "&Undo Reset right elbow"
 
 
 def test_pose_bench_measures_each_stage(qtbot, tmp_path, monkeypatch):

@@ -13,6 +13,7 @@ from PySide6.QtGui import QColor, QPainter
 from PySide6.QtWidgets import (QComboBox, QHBoxLayout, QPushButton, QStyle, QStyleOptionSlider,
                                QTableWidget, QTableWidgetItem, QVBoxLayout, QWidget)
 
+from core.editing.names import point_name
 from core.model.character import POINT_NAMES, point_label
 from core.model.clip import ContactPin
 from core.editing import AddPin, EditError, EditPin, RemovePin
@@ -114,10 +115,10 @@ class PinsPanel(QWidget):
         self.table.setRowCount(len(pins))
         for r, p in enumerate(pins):
             for col, v in enumerate((p.name, p.a, p.b, p.start, p.end, p.weight)):
-                it = QTableWidgetItem(str(v))
+                it = QTableWidgetItem(point_name(v) if col in (1, 2) else str(v))
                 if col in (1, 2):
                     it.setFlags(it.flags() & ~Qt.ItemIsEditable)
-                    it.setToolTip(point_label(v))
+                    it.setToolTip(v)
                 self.table.setItem(r, col, it)
         self._filling = False
         self.c.pin_bars.update()

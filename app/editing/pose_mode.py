@@ -251,8 +251,9 @@ class PoseMode(QObject):
         f, cols = self.frame(), JOINT_DOFS[self.joint]
 
         def make():
+            from core.editing.names import joint_name
             cmd = key_pose(doc, f, cols, self.original[f, cols], self.radius)
-            cmd.text = f"Reset {self.joint}"
+            cmd.text = f"Reset {joint_name(self.joint)}"
             return cmd
         self._push(make)
 

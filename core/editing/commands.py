@@ -393,6 +393,8 @@ class SetPoint(Command):
         if name not in POINT_INDEX:
             raise EditError(f"unknown sensitive point {name!r}")
         self.k = POINT_INDEX[name]
+        from .names import point_name
+        self.text = f"Move {point_name(name)}"
         self.new = (_joint(joint), _offset(offset))
         ch = doc.character
         self.old = (int(ch.point_joint[self.k]), ch.point_offset[self.k].copy())

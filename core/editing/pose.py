@@ -26,6 +26,7 @@ from ..model.character import POINT_INDEX, hand_points_mask
 from ..model.kinematics import forward
 from ..model.skeleton import DIGITS, DOFS, JOINT_DOFS, JOINT_INDEX, JOINT_NAMES, PARENT, arm_dofs
 from .commands import EditError, SetKeys, SetPoint
+from .names import dof_name, point_name as human_point
 
 #: the point an IK drag of the wrist moves (on the wrist joint, 15 mm palm-ward on Joe)
 WRIST_POINT = "palmar_wrist_pt"
@@ -180,7 +181,7 @@ def set_dof(doc, frame: int, col: int, value: float, merge_id=None, radius: int 
     if not np.isfinite(value):
         raise EditError(f"a joint angle must be a finite number, got {value!r}")
     cmd = key_pose(doc, frame, [c], [float(value)], radius, base, merge_id)
-    cmd.text = f"Rotate {DOFS[c].joint}"
+    cmd.text = f"Set {dof_name(c)}"
     return cmd
 
 
@@ -225,7 +226,7 @@ def drag_point(doc, frame: int, side: str, point_name: str, target_xyz, merge_id
     q, ok = reach(doc.character, doc.clip.dof[f], side, name, target)
     cols = [i for i in arm_dofs(side) if DOFS[i].name[2:] in ARM_DOF_NAMES]
     cmd = key_pose(doc, f, cols, q[cols], radius, base, merge_id)
-    cmd.text = f"Drag {name}"
+    cmd.text = f"Drag {human_point(name)}"
     q[cols] = cmd.new[list(cmd.f).index(f)]
     got = forward(doc.character, q[None]).points[0, POINT_INDEX[name]]
     cmd.error = float(np.linalg.norm(got - target))
@@ -241,5 +242,5 @@ def pick_point(doc, frame: int, name: str, point, part: str | None = None, merge
     f = _frame(doc, frame)
     hit = pick_on_body(doc.character, doc.clip.dof[f], point, part)
     cmd = SetPoint(doc, name, hit.joint, hit.offset, merge_id=merge_id)
-    cmd.text = f"Pick {name} on the body"
+    cmd.text = f"Pick {human_point(name)} on the body"
     return cmd
