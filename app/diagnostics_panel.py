@@ -64,6 +64,9 @@ class DiagnosticsPanel(QWidget):
         add = self._adder(self.summary_tree)
         add(None, "Frames", str(s["frames"]))
         add(None, "Frames with relations", str(s["frames_with_relations"]))
+        pins = getattr(result.clip, "pins", None) or []
+        if pins:
+            add(None, "Contact pins", str(len(pins)))
         for side in dm.SIDES.values():
             if side in s:
                 top = add(None, side.capitalize(), "")
@@ -102,6 +105,7 @@ class DiagnosticsPanel(QWidget):
         pts = self._frame_points(i)
         for r in rels:
             self._add_relation(add, top, r, i, pts)
+        self._add_pins(add, i, pts)
         for row in dm.side_rows(info):
             it = add(None, row["side"].capitalize(), "")
             add(it, "G", _f(row["G"]))
@@ -132,6 +136,23 @@ class DiagnosticsPanel(QWidget):
             add(it, "Secondary pair", _pair_text(r["secondary"]))
             for role, d in dist["secondary"].items():
                 add(it, self._distance_row("d2", role), _cm(d))
+
+    def _add_pins(self, add, i, pts) -> None:
+        """The clip's contact pins on frame ``i``: the pair in human names, the frames (from
+        1, as the timeline), the weight and the pair's distance on each pane this frame."""
+        from core.editing.names import point_name
+        pins = [p for p in (getattr(self.result.clip, "pins", None) or []) if p.start <= i <= p.end]
+        if not pins:
+            return
+        top = add(None, "Pins", str(len(pins)))
+        for p in pins:
+            it = add(top, p.name or f"{point_name(p.a)} on {point_name(p.b)}",
+                     f"frames {p.start + 1}-{p.end + 1}, weight {_f(p.weight, '{:.2f}')}")
+            add(it, "Pair", f"{point_name(p.a)} - {point_name(p.b)}")
+            for role, P in pts.items():
+                d = dm.pair_distance(P, p.a, p.b)
+                if d is not None:
+                    add(it, f"distance on {self.names.get(role, role)}, this frame", _cm(d))
 
     def _distance_row(self, d: str, role: str) -> str:
         return f"{d} on {self.names.get(role, role)}, this frame"

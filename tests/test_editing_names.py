@@ -56,3 +56,12 @@ def test_the_pin_table_shows_human_names(editing_window, qtbot, tmp_path, open_f
     assert t.item(0, 1).toolTip() == "r_carpal_distal_phalanx_2_tip"
     assert "_" not in t.item(0, 2).text()
     assert w.actions_by_name["undo"].text() == "&Undo Add pin"
+    # pins appear in the diagnostics, in human names, on the frames they cover
+    qtbot.waitUntil(lambda: w.result is not None and len(w.result.clip.pins) == 1
+                    and not w.runner.running, timeout=90000)
+    w.diagnostics.set_frame(6)
+    text = w.diagnostics.frame_text()
+    assert "Pins" in text and "right index fingertip - right eye" in text
+    assert "frames 5-10" in text                        # from 1, as the timeline counts
+    w.diagnostics.set_frame(15)
+    assert "Pins" not in w.diagnostics.frame_text()
