@@ -414,8 +414,12 @@ class EditingController(QObject):
         if path is None:
             start = str(Path(self.doc.path).with_name(retargeted_name(self.doc, t.name))) \
                 if self.doc.path else retargeted_name(self.doc, t.name)
-            if protected_reason(start):
+            if protected_reason(start):    # never beside a bundled word: in the user's folder
                 start = str(edits_dir() / Path(start).name)
+                try:
+                    edits_dir().mkdir(parents=True, exist_ok=True)
+                except OSError:
+                    pass
             path, _ = QFileDialog.getSaveFileName(self.w, "Save retargeted version", start,
                                                   "Clips (*.sgclip)")
             if not path:
