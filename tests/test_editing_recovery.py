@@ -1,14 +1,20 @@
 """core.editing.recovery: write, list (only dead writers), restore as a modified document, discard."""
 
+import copy
 import json
+import os
 import subprocess
 import sys
+import threading
+from pathlib import Path
 
 import numpy as np
+import pytest
 
 from conftest import sweep_clip
 from core.model.clip import ContactPin
 from core.editing import AddPin, SetKeys, SetPoint, open_document, recovery
+from core.errors import SignRetargetError
 from core.model.skeleton import dof
 
 EL = dof("r_elbow_flexion")
@@ -51,14 +57,6 @@ def test_write_pending_restore_discard(tmp_path):
 
 
 # ---- damaged recovery folders (issue 27 item 2) ------------------------------------------------
-import copy
-import os
-import threading
-from pathlib import Path
-
-import pytest
-
-from core.errors import SignRetargetError
 
 
 def _good(folder, gloss="GOOD", pid=None):
