@@ -31,7 +31,8 @@ from pathlib import Path
 from . import kernel_base
 
 #: compiles (or loads) every kernel and exits: run by :func:`prepare` in a child process
-COMPILE_CODE = "from core.retarget import kernel; kernel.warm_up()"
+COMPILE_CODE = ("import os\ntry:\n    os.nice({nice})\nexcept (AttributeError, OSError):\n    pass\n"
+                "from core.retarget import kernel\nkernel.warm_up()\n")
 #: the child's niceness (it competes with the app for the CPU only when the app is idle)
 NICE = 10
 
@@ -64,7 +65,7 @@ def compile_command() -> list[str] | None:
     run it (a frozen app: the kernels are compiled in a thread instead)."""
     if getattr(sys, "frozen", False):
         return None
-    return [sys.executable, "-c", COMPILE_CODE]
+    return [sys.executable, "-c", COMPILE_CODE.format(nice=NICE)]
 
 
 def _child_env() -> dict:
@@ -73,13 +74,6 @@ def _child_env() -> dict:
     env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
     env["SIGNRETARGET_KERNEL"] = "numba"
     return env
-
-
-def _lower_priority() -> None:     # in the child, before it runs
-    try:
-        os.nice(NICE)
-    except (AttributeError, OSError):
-        pass
 
 
 class WarmUp:
@@ -108,8 +102,7 @@ class WarmUp:
             cmd = self.command if self.command is not None else compile_command()
             if cmd:
                 self._proc = subprocess.Popen(cmd, env=_child_env(), stdin=subprocess.DEVNULL,
-                                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                              preexec_fn=_lower_priority if os.name == "posix" else None)
+                                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
                 _out, err = self._proc.communicate()
                 if self._proc.returncode != 0:   # load (compile) here instead: still in the background
                     tail = (err or b"").decode("utf-8", "replace").strip().splitlines()[-1:]
