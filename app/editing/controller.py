@@ -15,16 +15,19 @@ step.
 
 from __future__ import annotations
 
+import logging
 import os
+import threading
 from pathlib import Path
 
-from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal
+from PySide6.QtCore import QObject, QStandardPaths, Qt, QTimer, Signal, Slot
 from PySide6.QtGui import QAction, QKeySequence
 from PySide6.QtWidgets import QDockWidget, QFileDialog, QInputDialog, QMenu, QMessageBox
 
 from core.editing import open_document, recovery
-from core.editing.save import (export_bvh, retargeted_name, save_clip, save_retargeted,
-                               save_to_library)
+from core.editing.save import (export_bvh, needs_own_copy, own_copy_path, retargeted_name,
+                               save_clip, save_retargeted, save_to_library)
+from core.io.userdata import edits_dir, protected_reason
 from core.model.library import load_library
 from core.retarget import direct
 from core.session import RESULT_INCREMENTAL
@@ -54,6 +57,38 @@ ACTIONS = [
 ]
 
 
+log = logging.getLogger("signretarget")
+
+
+class Background(QObject):
+    """Runs a function in a daemon thread and calls ``callback(result)`` on the GUI thread
+    (the result is the exception when it raised); nothing arrives once this is deleted."""
+
+    _done = Signal(object, object)
+
+    def __init__(self, parent):
+        super().__init__(parent)
+        self._done.connect(self._deliver, Qt.QueuedConnection)
+
+    def run(self, fn, callback, name: str = "background") -> threading.Thread:
+        def work():
+            try:
+                r = fn()
+            except BaseException as e:   # noqa: BLE001 -- handed to the callback
+                r = e
+            try:
+                self._done.emit(callback, r)
+            except RuntimeError:         # the window (and this object) went meanwhile
+                pass
+        t = threading.Thread(target=work, daemon=True, name=name)
+        t.start()
+        return t
+
+    @Slot(object, object)
+    def _deliver(self, callback, result) -> None:
+        callback(result)
+
+
 def recovery_dir() -> Path:
     """Where autosaves go: ``$SIGNRETARGET_RECOVERY_DIR`` or the app data folder's ``recovery``."""
     env = os.environ.get(recovery.ENV)
@@ -74,6 +109,10 @@ class EditingController(QObject):
     documentChanged = Signal()
     edited = Signal(object)
     retargeted = Signal(object)
+    #: the recovery folder was read at start (the :class:`core.editing.recovery.Scan`)
+    recoveryScanned = Signal(object)
+    #: a recovery was restored (True) or could not be (False)
+    recoveryDone = Signal(bool)
 
     def __init__(self, window):
         super().__init__(window)
@@ -82,6 +121,7 @@ class EditingController(QObject):
         self._incoming = None
         self._discard_agreed = False   # Discard answered for a word still being read
         self._rid = recovery.new_id()
+        self._background = Background(self)
         self._autosave = QTimer(self, singleShot=True, interval=AUTOSAVE_MS)
         self._autosave.timeout.connect(self.autosave_now)
         self._retarget = QTimer(self, singleShot=True, interval=RETARGET_AFTER_MS)
@@ -296,19 +336,38 @@ class EditingController(QObject):
 
     # ---- saving ----------------------------------------------------------------------
     def save(self) -> bool:
-        """Save where the document came from (Save As when it has no file)."""
+        """Save where the document came from (Save As when it has no file).  A bundled or
+        read-only word is never written: Save As opens in the user's data folder instead,
+        with a new name."""
         if self.doc is None:
             return False
+        if needs_own_copy(self.doc):
+            self.w.statusBar().showMessage(
+                f"{self.doc.title} is a bundled or read-only word, which is never overwritten: "
+                "save your copy", 8000)
+            return self.save_as()
         if not self.doc.path:
             return self.save_as()
         return self._saving(lambda: save_clip(self.doc))
+
+    def save_start(self) -> str:
+        """Where Save As starts: the document's file, or for a bundled or read-only word a
+        new name in the user's data folder (created here, so that the dialog opens in it)."""
+        d = self.doc
+        if needs_own_copy(d):
+            start = own_copy_path(d)
+            try:
+                start.parent.mkdir(parents=True, exist_ok=True)
+            except OSError:
+                pass
+            return str(start)
+        return d.path or (d.title + ".sgclip")
 
     def save_as(self, path=None) -> bool:
         if self.doc is None:
             return False
         if path is None:
-            start = self.doc.path or (self.doc.title + ".sgclip")
-            path, _ = QFileDialog.getSaveFileName(self.w, "Save clip as", start,
+            path, _ = QFileDialog.getSaveFileName(self.w, "Save clip as", self.save_start(),
                                                   "Clips (*.sgclip);;All files (*)")
             if not path:
                 return False
@@ -321,6 +380,11 @@ class EditingController(QObject):
         if self.session.library is None:
             self.w.error_message("Open a library first (File > Open library).")
             return False
+        why = protected_reason(self.session.library.folder / "library.json")
+        if why:
+            self.w.statusBar().showMessage(
+                f"No word is added to this library ({why}): save your copy", 8000)
+            return self.save_as()
         if gloss is None:
             gloss, ok = QInputDialog.getText(self.w, "Save as new word", "Gloss of the new word:",
                                              text=self.doc.clip.gloss + " 2")
@@ -351,6 +415,12 @@ class EditingController(QObject):
         if path is None:
             start = str(Path(self.doc.path).with_name(retargeted_name(self.doc, t.name))) \
                 if self.doc.path else retargeted_name(self.doc, t.name)
+            if protected_reason(start):    # never beside a bundled word: in the user's folder
+                start = str(edits_dir() / Path(start).name)
+                try:
+                    edits_dir().mkdir(parents=True, exist_ok=True)
+                except OSError:
+                    pass
             path, _ = QFileDialog.getSaveFileName(self.w, "Save retargeted version", start,
                                                   "Clips (*.sgclip)")
             if not path:
@@ -457,15 +527,32 @@ class EditingController(QObject):
             (recovery_dir() / (self._rid + ext)).unlink(missing_ok=True)
         self._rid = recovery.new_id()
 
-    def offer_recovery(self) -> bool:
-        """At start: offer to recover what a crashed session left; True if recovered."""
-        found = recovery.pending(recovery_dir())
-        if not found:
-            return False
-        names = ", ".join(r.title for r in found[:5]) + (" ..." if len(found) > 5 else "")
-        box = QMessageBox(QMessageBox.Question, "Recover unsaved work?",
-                          f"SignRetarget did not close normally. Unsaved edits of {names} "
-                          "can be recovered.", parent=self.w)
+    def offer_recovery(self) -> None:
+        """At start: read the recovery folder in a thread (a damaged file, a FIFO or a
+        slow disk never holds the window), then offer what a crashed session left."""
+        folder = recovery_dir()
+        self._background.run(lambda: recovery.scan(folder), self._scanned, "recovery-scan")
+
+    def _scanned(self, found) -> None:
+        if isinstance(found, BaseException):    # scan does not raise; said, never a crash
+            log.warning("recovery folder %s could not be read: %s", recovery_dir(), found)
+            found = recovery.Scan()
+        for line in found.skipped:
+            log.warning("recovery skipped: %s", line)
+        self.recoveryScanned.emit(found)
+        if found.found:
+            self._offer(found)
+
+    def _offer(self, scan) -> None:
+        found = scan.found
+        names = ", ".join(r.title[:80] for r in found[:5]) + (" ..." if len(found) > 5 else "")
+        text = (f"SignRetarget did not close normally. Unsaved edits of {names} "
+                "can be recovered.")
+        if scan.skipped:
+            n = len(scan.skipped)
+            text += (f"\n\n{n} damaged recovery file{'s were' if n > 1 else ' was'} skipped "
+                     "(details in the log).")
+        box = QMessageBox(QMessageBox.Question, "Recover unsaved work?", text, parent=self.w)
         box.setObjectName("recoveryBox")
         rec_b = box.addButton("Recover", QMessageBox.AcceptRole)
         dis_b = box.addButton("Discard", QMessageBox.DestructiveRole)
@@ -474,17 +561,33 @@ class EditingController(QObject):
         if box.clickedButton() is dis_b:
             for r in found:
                 recovery.discard(r)
-            return False
+            return
         if box.clickedButton() is not rec_b:
-            return False
-        return self.recover(found[0])
+            return
+        rec = found[0]
+        self._background.run(lambda: recovery.restore(rec), lambda doc: self._restored(rec, doc),
+                             "recovery-restore")
+
+    def _restored(self, rec, doc) -> None:
+        """The recovery read off the GUI thread: the document (or why not)."""
+        ok = False
+        if isinstance(doc, BaseException):
+            self.w.error(doc)
+        else:
+            ok = self._apply_recovered(rec, doc)
+        self.recoveryDone.emit(ok)
 
     def recover(self, rec) -> bool:
+        """Restore ``rec`` now (the checks run first: a bad file is an error shown, the
+        document untouched)."""
         try:
             doc = recovery.restore(rec)
         except Exception as e:
             self.w.error(e)
             return False
+        return self._apply_recovered(rec, doc)
+
+    def _apply_recovered(self, rec, doc) -> bool:
         if not self.confirm_discard():
             return False
         self._incoming = doc
