@@ -66,13 +66,36 @@ def regular_file(path, what: str, max_bytes: int):
         raise
 
 
+#: after the size ``fstat`` gave, a file that still grows is read in steps of this
+GROW_STEP = 1024 * 1024
+
+
+def _read_bounded(f, max_bytes: int) -> bytes:
+    """At most ``max_bytes + 1`` bytes of ``f``; allocates in proportion to the file
+    (its size from ``fstat``, then :data:`GROW_STEP` at a time if it grew), never to
+    the limit."""
+    size = os.fstat(f.fileno()).st_size
+    chunks, total = [], 0
+    want = min(size, max_bytes) + 1
+    while total <= max_bytes:
+        b = f.read(min(want, max_bytes + 1 - total))
+        if not b:
+            break
+        chunks.append(b)
+        total += len(b)
+        want = GROW_STEP
+    return chunks[0] if len(chunks) == 1 else b"".join(chunks)
+
+
 def read_bytes(path, what: str, max_bytes: int = MAX_JSON_BYTES) -> bytes:
     """The bytes of a regular file of at most ``max_bytes``; see :func:`regular_file`."""
     with regular_file(path, what, max_bytes) as f:
         try:
-            data = f.read(max_bytes + 1)
+            data = _read_bounded(f, max_bytes)
         except OSError as e:
             raise FormatError(f"cannot read {what}: {e.strerror or e}", path) from None
+        except MemoryError:
+            raise FormatError(f"cannot read {what}: not enough memory", path) from None
     if len(data) > max_bytes:   # it grew while we read
         raise FormatError(f"{what} is too large (over {max_bytes} bytes)", path)
     return data
