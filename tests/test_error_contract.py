@@ -50,3 +50,80 @@ def test_read_bytes_limits_and_growth(tmp_path):
         read_bytes(p, "file", 999)
     p.write_bytes(b"")
     assert read_bytes(p, "file", 10) == b""
+
+
+# ---- b. 25.3: no hangs -----------------------------------------------------------------------
+MOCAPBANK = Path("/work/shared/data/third_party_bvh/test_mocapbank.bvh")
+if not MOCAPBANK.exists():
+    MOCAPBANK = ROOT / "tests" / "data" / "real_bvh" / "bvhtools" / "test_mocapbank.bvh"
+
+
+def deep_chain_bvh(src: Path, n: int, under: str) -> str:
+    """``src`` with a chain of ``n`` nested channel-less joints under joint ``under``."""
+    import re
+    out, inside, done = [], False, False
+    for line in src.read_text().splitlines():
+        out.append(line)
+        if not done and re.match(rf"\s*(ROOT|JOINT)\s+{under}\s*$", line):
+            inside = True
+        if inside and not done and line.strip().startswith("CHANNELS"):
+            for k in range(n):
+                out += [f"JOINT deep{k}", "{", "OFFSET 0 0.1 0", "CHANNELS 0"]
+            out += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * n
+            done = True
+    assert done
+    return "\n".join(out) + "\n"
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+@pytest.mark.parametrize("under", ["Hips", "Head"])
+def test_five_thousand_nested_joints_describe_quickly(tmp_path, under):
+    """A ~390 KB BVH with 5,000 nested JOINTs: info used to take minutes (a subtree search
+    per unused joint, each child lookup a scan of all joints)."""
+    import time
+    from core.cli.cmd_info import describe
+    p = tmp_path / "deep.bvh"
+    p.write_text(deep_chain_bvh(MOCAPBANK, 5000, under))
+    t = time.perf_counter()
+    d = describe(str(p))
+    took = time.perf_counter() - t
+    assert d["joints"] == 5000 + 19
+    assert took < 20, f"info took {took:.1f} s"
+    why = d["theirs_unused"]
+    if under == "Head":   # below the mapped head: nothing mapped below
+        assert why["deep0"].endswith("not used (no mapped joint below it)")
+
+
+def _why_by_search(bvh, idx):
+    """The definition: breadth-first search below, any mapped joint above."""
+    mapped_of = {v: k for k, v in idx.items()}
+    out = {}
+    for i in range(len(bvh.joints)):
+        todo, below = list(bvh.children(i)), None
+        while todo:
+            j = todo.pop(0)
+            if j in mapped_of:
+                below = mapped_of[j]
+                break
+            todo += bvh.children(j)
+        p, above = bvh.joints[i].parent, False
+        while p >= 0:
+            above = above or p in mapped_of
+            p = bvh.joints[p].parent
+        out[i] = (below, above)
+    return out
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+def test_linear_mapping_report_agrees_with_the_search(tmp_path):
+    from core.formats.bvh.reader import parse_bvh
+    from core.skeletons.model import _mapped_around
+    text = deep_chain_bvh(MOCAPBANK, 30, "Chest")
+    bvh = parse_bvh(text, "x.bvh")
+    names = bvh.names
+    for picks in ([1, 5, 9], [names.index("deep10"), names.index("Head")], [0], []):
+        idx = {f"r{k}": i for k, i in enumerate(picks)}
+        below, above = _mapped_around(bvh, idx)
+        ref = _why_by_search(bvh, idx)
+        assert [(below[i], above[i]) for i in range(len(names))] == [ref[i] for i in
+                                                                     range(len(names))]

@@ -151,8 +151,9 @@ class NameIndex:
     def __init__(self, names):
         self.names = list(names)
         self.by_key = {}
+        self.keys = [keys(n) for n in self.names]   # computed once, not once per table
         for i, n in enumerate(self.names):
-            for rank, k in enumerate(keys(n)):
+            for rank, k in enumerate(self.keys[i]):
                 self.by_key.setdefault(k, []).append((rank, i))
         for v in self.by_key.values():
             v.sort()
@@ -180,7 +181,7 @@ def match(table: Table, index: NameIndex) -> tuple:
     for i, n in enumerate(index.names):
         if i in used:
             continue
-        cat = next((table.known[k] for k in keys(n) if k in table.known), None)
+        cat = next((table.known[k] for k in index.keys[i] if k in table.known), None)
         if cat is not None:
             known[i] = cat
     return found, known, len(used) + len(known)

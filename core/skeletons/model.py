@@ -220,38 +220,54 @@ def mapping_report(sk: ImportSkeleton) -> dict:
             ours[r] = ("no DOF: stays at rest" if r == "vc7" else
                        "the file has no such joint: stays at rest")
     theirs = {}
+    below, above = _mapped_around(bvh, sk.idx)
     for i, n in enumerate(bvh.names):
         if i in used:
             continue
-        theirs[n] = _why_unused(sk, i)
+        theirs[n] = _why_unused(sk, n, below[i], above[i])
     return {"convention": m.kind, "title": m.title, "mapped": mapped,
             "ours_unmapped": ours, "theirs_unused": theirs, "notes": list(m.notes)}
 
 
-def _why_unused(sk: ImportSkeleton, i: int) -> str:
-    bvh = sk.bvh
-    what = sk.mapping.known.get(bvh.names[i])
-    mapped_of = {v: k for k, v in sk.idx.items()}
-    below = None
-    todo = list(bvh.children(i))
-    while todo:
-        j = todo.pop(0)
-        if j in mapped_of:
-            below = mapped_of[j]
-            break
-        todo += bvh.children(j)
-    above = any(a in mapped_of for a in _ancestors(bvh, i))
+def _mapped_around(bvh, idx: dict) -> tuple:
+    """For every joint: (our name of the nearest mapped joint below it -- fewest steps
+    down, then first in the file, as a breadth-first search finds it -- or None) and
+    (whether a joint above it is mapped).  Linear in the number of joints (issue 25.3:
+    a search per joint made a 5,000-deep chain take minutes)."""
+    mapped_of = {v: k for k, v in idx.items()}
+    n = len(bvh.joints)
+    parent = [j.parent for j in bvh.joints]
+    kids = [[] for _ in range(n)]
+    for i, p in enumerate(parent):
+        if 0 <= p < n:
+            kids[p].append(i)
+    order, todo = [], [i for i in range(n) if not (0 <= parent[i] < n)]
+    while todo:   # parents before children, whatever the listing
+        i = todo.pop()
+        order.append(i)
+        todo.extend(kids[i])
+    best = [None] * n   # (steps, index) of the nearest mapped descendant
+    for i in reversed(order):
+        for c in kids[i]:
+            cand = (1, c) if c in mapped_of else (
+                None if best[c] is None else (best[c][0] + 1, best[c][1]))
+            if cand is not None and (best[i] is None or cand < best[i]):
+                best[i] = cand
+    above = [False] * n
+    for i in order:
+        p = parent[i]
+        if 0 <= p < n:
+            above[i] = p in mapped_of or above[p]
+    below = [None if b is None else mapped_of[b[1]] for b in best]
+    return below, above
+
+
+def _why_unused(sk: ImportSkeleton, name: str, below, above: bool) -> str:
+    what = sk.mapping.known.get(name)
     lead = f"{what}: " if what else ""
     if below is not None and above:
         return f"{lead}between mapped joints, its rotation composes into the next one, {below}"
     return f"{lead}not used (no mapped joint below it)"
-
-
-def _ancestors(bvh, i):
-    p = bvh.joints[i].parent
-    while p >= 0:
-        yield p
-        p = bvh.joints[p].parent
 
 
 __all__ = ["ImportSkeleton", "import_skeleton", "detect_mapping", "read_mapping_file",

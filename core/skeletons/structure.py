@@ -42,7 +42,10 @@ class Tree:
     def __init__(self, bvh):
         self.bvh = bvh
         self.pos = bvh.rest_positions()
-        self.kids = [bvh.children(i) for i in range(len(bvh.joints))]
+        self.kids = [[] for _ in bvh.joints]   # one pass, not a search per joint
+        for i, j in enumerate(bvh.joints):
+            if 0 <= j.parent < len(self.kids):
+                self.kids[j.parent].append(i)
 
     def parent(self, i):
         return self.bvh.joints[i].parent
