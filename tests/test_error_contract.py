@@ -127,3 +127,53 @@ def test_linear_mapping_report_agrees_with_the_search(tmp_path):
         ref = _why_by_search(bvh, idx)
         assert [(below[i], above[i]) for i in range(len(names))] == [ref[i] for i in
                                                                      range(len(names))]
+
+
+# ---- c. 25.5 / 27.12: every error names the file, every BVH error its line -------------------
+@pytest.fixture(scope="module")
+def project_bvh(tmp_path_factory):
+    """A project-skeleton BVH written by convert (our joints, our rest pose)."""
+    from core.cli import main
+    out = tmp_path_factory.mktemp("proj") / "proj.bvh"
+    assert main(["convert", str(ROOT / "resources" / "library" / "almost.sgclip"), str(out)]) == 0
+    return out
+
+
+def _edit_offset(text: str, joint: str, new: str) -> tuple:
+    lines = text.splitlines()
+    k = next(i for i, l in enumerate(lines) if l.strip() == f"JOINT {joint}")
+    o = next(i for i in range(k, len(lines)) if lines[i].strip().startswith("OFFSET"))
+    lines[o] = lines[o].split("OFFSET")[0] + "OFFSET " + new
+    return "\n".join(lines) + "\n", k + 1
+
+
+@pytest.mark.parametrize("joint, offset, words, at_joint", [
+    ("r_elbow", "0.05 -0.3 0", "must point straight down", True),
+    ("l_elbow", "0 0 0", "cannot build a character from this skeleton", False),   # the root's
+])
+def test_character_checks_of_a_bvh_name_file_and_line(tmp_path, project_bvh, joint, offset, words,
+                                                      at_joint):
+    from core.errors import FormatError
+    from core.formats.bvh.convert import character_from_bvh, clip_from_bvh
+    text, line = _edit_offset(project_bvh.read_text(), joint, offset)
+    if not at_joint:
+        line = 2   # ROOT
+    p = tmp_path / "bent.bvh"
+    p.write_text(text)
+    for load in (character_from_bvh, clip_from_bvh):
+        with pytest.raises(FormatError, match=words) as e:
+            load(p)
+        assert e.value.path == str(p)
+        assert e.value.line == line, str(e.value)
+        assert str(e.value).startswith(f"{p}:{line}: ")
+
+
+def test_merge_without_a_header_names_the_files(tmp_path):
+    from core.errors import FormatError
+    from core.review.merge import merge_sessions
+    a, b = tmp_path / "a.review.jsonl", tmp_path / "b.review.jsonl"
+    a.write_text('{"kind": "answer"}\n')
+    b.write_text("not json\n")
+    with pytest.raises(FormatError, match="no session file has a readable header") as e:
+        merge_sessions([a, b])
+    assert str(a) in str(e.value) and str(b) in str(e.value)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from ..errors import SignRetargetError
+from ..errors import FormatError, SignRetargetError
 from .session import read_events
 from .study import Study
 
@@ -55,7 +55,8 @@ def merge_sessions(paths) -> Merged:
             study = study or s
         answers += [(a, str(p)) for a in ans]
     if study is None:
-        raise SignRetargetError("no session file has a readable header: the study is unknown")
+        raise FormatError("no session file has a readable header: the study is unknown",
+                          ", ".join(files) or None)
     ids = set(by_id) | {a.study for a, _ in answers if a.study}
     if len(ids) > 1:
         names = "; ".join(f"{i} ({by_id[i][1]})" if i in by_id else i for i in sorted(ids))

@@ -65,6 +65,22 @@ def _check_measures(named: dict) -> None:
                               f"measures {v:.4g} m at rest")
 
 
+def at_bvh_line(e: FormatError, bvh, idx=None) -> FormatError:
+    """``e`` (a check of the character built from ``bvh``) as an error naming the BVH file
+    and a line: the line of the joint the message names (``joints.<ours>...``, through
+    ``idx``, our joint -> the file's joint index), else of the root (issue 25.5)."""
+    import re
+    m = re.search(r"joints\.([A-Za-z0-9_]+)", e.message)
+    j = None
+    if m:
+        j = (idx or {}).get(m.group(1))
+        if j is None and m.group(1) in bvh.names:
+            j = bvh.names.index(m.group(1))
+    line = (bvh.joints[j].line if j is not None else 0) or (
+        bvh.joints[0].line if bvh.joints else 0) or None
+    return FormatError(e.message, bvh.path or e.path, line)
+
+
 def head_top_height(sk):
     """Rest height (m) of the head top: the mapping's head-top joint, else the head's
     End Site (or only child), else 0.15 m above the head joint."""
@@ -91,7 +107,7 @@ def third_party_character(sk, nm) -> Character:
     try:
         meas = measures(pos, idx, tip, top, pos[hips, 1], floor, legs)
     except FormatError as e:
-        raise FormatError(e.message, bvh.path, bvh.joints[0].line or None) from None
+        raise at_bvh_line(e, bvh, idx) from None
     ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
     off = ch.offsets
     J = JOINT_INDEX
@@ -113,7 +129,10 @@ def third_party_character(sk, nm) -> Character:
     place_chin(ch, sk)
     refresh_measures(ch)
     ch.source = str(bvh.path)
-    ch.validate(bvh.path)
+    try:
+        ch.validate(bvh.path)
+    except FormatError as e:
+        raise at_bvh_line(e, bvh, idx) from None
     return ch
 
 

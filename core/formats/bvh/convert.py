@@ -33,7 +33,8 @@ from ...io.progress import part, report as report_progress
 from ...model.kinematics import forward
 from ...model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
 from ...skeletons.align import tip_point
-from ...skeletons.character import measures, refresh_measures, third_party_character
+from ...skeletons.character import (at_bvh_line, measures, refresh_measures,
+                                   third_party_character)
 from ...skeletons.model import claims_project, import_skeleton
 from ...model.root import root_from_world, root_summary, root_transform
 from ...skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
@@ -201,7 +202,10 @@ def _project_character(bvh, scale, nm):
 
     head = tip("skullbase")
     top = rest[JOINT_INDEX["skullbase"], 1] + (head[1] if head is not None else 0.15)
-    meas = measures(rest, idx, tip, top, 0.0, 0.0, True)
+    try:
+        meas = measures(rest, idx, tip, top, 0.0, 0.0, True)
+    except FormatError as e:
+        raise at_bvh_line(e, bvh) from None
     ch = build_character(nm, meas, description=f"built from the project-skeleton BVH {bvh.path}")
     ch.offsets = offsets
     for j, n in enumerate(JOINT_NAMES):
@@ -212,7 +216,10 @@ def _project_character(bvh, scale, nm):
             ch.point_joint[POINT_INDEX[pt]] = j
     refresh_measures(ch)
     ch.source = str(bvh.path)
-    ch.validate(bvh.path)
+    try:
+        ch.validate(bvh.path)
+    except FormatError as e:
+        raise at_bvh_line(e, bvh) from None
     return ch
 
 
