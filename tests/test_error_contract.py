@@ -177,3 +177,49 @@ def test_merge_without_a_header_names_the_files(tmp_path):
     with pytest.raises(FormatError, match="no session file has a readable header") as e:
         merge_sessions([a, b])
     assert str(a) in str(e.value) and str(b) in str(e.value)
+
+
+# ---- d. 27.1: mapping files: strict schema, version and format -------------------------------
+BAD_MAPPINGS = [
+    ({"joints": {"l_wrist": ["a", "b"]}}, "joints.l_wrist: must be the name of a joint"),
+    ({"joints": {"l_wrist": {"x": 1}}}, "joints.l_wrist: must be the name of a joint"),
+    ({"joints": {"l_wrist": 3}}, "joints.l_wrist: must be the name of a joint"),
+    ({"format": "signretarget-mapping", "version": 99, "joints": {}}, "version: unsupported"),
+    ({"format": "other-program", "version": 1, "joints": {}}, "format: not a mapping file"),
+    ({"joints": ["Hips"]}, "joints: must be an object"),
+    (["joints"], "a mapping file is a JSON object"),
+]
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+@pytest.mark.parametrize("doc, words", BAD_MAPPINGS)
+def test_bad_mapping_files_are_one_line_exit_2(tmp_path, capsys, doc, words):
+    import json
+    from core.cli import main
+    bvh = tmp_path / "m.bvh"
+    bvh.write_bytes(MOCAPBANK.read_bytes())
+    m = tmp_path / "bad.json"
+    m.write_text(json.dumps(doc))
+    out = tmp_path / "o.sgclip"
+    for cmd in (["info", str(bvh), "--mapping", str(m)],
+                ["convert", str(bvh), str(out), "--mapping", str(m)],
+                ["retarget", str(bvh), "--target", "Lisa", "-o", str(out), "--mapping", str(m)]):
+        assert main(cmd) == 2, cmd
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and str(m) in err and words in err, err
+        assert not out.exists()
+    side = tmp_path / "m.mapping.json"    # the same as a side file next to the BVH
+    side.write_text(json.dumps(doc))
+    assert main(["info", str(bvh)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(side) in err and words in err, err
+
+
+def test_documented_mapping_files_still_read(tmp_path):
+    from core.skeletons.model import read_mapping_file
+    p = tmp_path / "m.json"
+    p.write_text('{"joints": {"vl1": "j1", "l_index1": null}}')
+    assert read_mapping_file(p, ["j1"]) == {"vl1": "j1", "l_index1": None}
+    p.write_text('{"format": "signretarget-mapping", "version": 1, "convention": "x", '
+                 '"joints": {"vl1": "j1"}}')
+    assert read_mapping_file(p, ["j1"]) == {"vl1": "j1"}

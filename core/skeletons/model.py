@@ -136,11 +136,9 @@ def detect_mapping(bvh: B.Bvh, override: dict | None = None) -> Mapping:
 
 def read_mapping_file(path, names) -> dict:
     """Role -> BVH joint name (or None) from a mapping file; one-line errors."""
-    from ..model.clip import read_json
-    d = read_json(path, "mapping file")
-    if not isinstance(d, dict) or not isinstance(d.get("joints"), dict):
-        raise FormatError("a mapping file is a JSON object with a 'joints' object "
-                          f"(format {MAPPING_FORMAT!r})", path)
+    from .. import io
+    # types, format and version (schema core/io/schemas/mapping.schema.json; issue 27.1)
+    d = io.load_json(path, "mapping file", schema="mapping")
     have = set(names)
     out = {}
     for role, name in d["joints"].items():
