@@ -223,3 +223,83 @@ def test_documented_mapping_files_still_read(tmp_path):
     p.write_text('{"format": "signretarget-mapping", "version": 1, "convention": "x", '
                  '"joints": {"vl1": "j1"}}')
     assert read_mapping_file(p, ["j1"]) == {"vl1": "j1"}
+
+
+# ---- e. 25.4 / 27.10: consistency between files ----------------------------------------------
+def _copy_library(tmp_path, n=3):
+    import json
+    import shutil
+    src = ROOT / "resources" / "library"
+    d = json.loads((src / "library.json").read_text())
+    d["entries"] = d["entries"][:n]
+    lib = tmp_path / "L"
+    lib.mkdir()
+    for e in d["entries"]:
+        shutil.copy(src / e["file"], lib / e["file"])
+    return lib, d
+
+
+def test_library_index_that_disagrees_with_its_clips_is_repaired_with_a_note(tmp_path, capsys):
+    import json
+    from core.cli import main
+    from core.model.library import load_library
+    from core.model.clip import load_clip
+    lib, d = _copy_library(tmp_path)
+    truth = [load_clip(lib / e["file"]) for e in d["entries"]]
+    d["entries"][0]["frames"] = 999
+    d["entries"][1]["fps"] = 7.5
+    d["entries"][2]["gloss"] = "WRONG"
+    (lib / "library.json").write_text(json.dumps(d))
+    L = load_library(lib)
+    for e, c in zip(L.entries, truth):
+        assert (e.gloss, e.frames, e.fps) == (c.gloss, c.n_frames, c.fps)
+    assert len(L.notes) == 3
+    assert "frames 999 ->" in L.notes[0] and "fps 7.5 ->" in L.notes[1]
+    assert "gloss 'WRONG' ->" in L.notes[2]
+    assert main(["info", str(lib)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["repaired"]) == 3
+
+
+def test_consistent_library_has_no_notes():
+    from core.model.library import bundled_library
+    assert bundled_library().notes == []
+
+
+def test_clip_whose_n_frames_differs_from_its_frames_is_refused(tmp_path, capsys):
+    import json
+    from core.cli import main
+    src = json.loads((ROOT / "resources" / "library" / "almost.sgclip").read_text())
+    src["n_frames"] = len(src["frames"]) + 5
+    p = tmp_path / "x.sgclip"
+    p.write_text(json.dumps(src))
+    assert main(["info", str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(p) in err and "n_frames" in err
+
+
+@pytest.mark.parametrize("edit, words", [
+    (lambda b: b["palm"].update(width=0), "body.palm.width"),
+    (lambda b: b.__setitem__("palm", {}), "body.palm"),
+    (lambda b: b["torso"].update(depth=-0.1), "body.torso.depth"),
+    (lambda b: b.__setitem__("neck_radius", 0), "body.neck_radius"),
+])
+def test_character_with_body_sizes_not_positive_is_refused(tmp_path, capsys, edit, words):
+    import json
+    from core.cli import main
+    d = json.loads((ROOT / "resources" / "characters" / "Lisa.character.json").read_text())
+    edit(d["body"])
+    p = tmp_path / "bad.character.json"
+    p.write_text(json.dumps(d))
+    assert main(["info", str(p)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(p) in err and words in err, err
+
+
+def test_character_validate_refuses_a_flat_palm_built_in_memory():
+    from core.errors import FormatError
+    from core.model.characters import get_character
+    ch = get_character("Lisa").copy()
+    ch.body["palm"]["thickness"] = 0.0
+    with pytest.raises(FormatError, match="body.palm.thickness must be a positive length"):
+        ch.validate("x")

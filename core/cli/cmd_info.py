@@ -41,7 +41,8 @@ def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
         return {"kind": "library", "path": str(lib.folder), "name": lib.name,
                 "character": lib.character, "words": len(lib.entries),
                 "contact_classes": sorted({e.contact_class for e in lib.entries}),
-                "provenance": lib.provenance}
+                "provenance": lib.provenance,
+                **({"repaired": list(lib.notes)} if lib.notes else {})}
     if fmt is not None and fmt.name == "bvh":
         return _describe_bvh(p, None if units == "auto" else units, mapping, write_mapping)
     if mapping or write_mapping:

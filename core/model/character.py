@@ -262,6 +262,10 @@ class Character:
         for k in ("head", "palm"):
             if k not in self.body:
                 raise FormatError(f"character file is missing the field body.{k!r}", path)
+        for where, v in _body_sizes(self.body):   # issue 25.4: no palm of no positive size
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise FormatError(f"body.{where} must be a positive length in metres, got {v!r}",
+                                  path)
 
     def save(self, path) -> None:
         write_json_atomic(path, self.to_dict())
@@ -272,6 +276,22 @@ class Character:
         for k, v in changes.items():
             setattr(c, k, v)
         return c
+
+
+def _body_sizes(body: dict):
+    """(field path, value) of every size of the body volumes that must be positive."""
+    head = body.get("head") or {}
+    for k, r in enumerate(head.get("radii", ()) if isinstance(head, dict) else ()):
+        yield f"head.radii[{k}]", r
+    for k in ("neck_radius", "upper_arm_radius", "forearm_radius", "wrist_radius"):
+        if k in body:
+            yield k, body[k]
+    for group in ("torso", "finger_radius", "distal_length"):
+        for k, v in (body.get(group) or {}).items():
+            yield f"{group}.{k}", v
+    palm = body.get("palm") or {}
+    for k in ("length", "width", "thickness"):
+        yield f"palm.{k}", palm.get(k)
 
 
 def _extra_points(path, items) -> list:

@@ -142,6 +142,9 @@ class Clip:
         if arr.shape[1] != len(names):
             io.fail(path, WHAT, "frames", f"each frame must hold {len(names)} values "
                                           f"(one per DOF name), not {arr.shape[1]}")
+        if "n_frames" in d and d["n_frames"] != arr.shape[0]:   # issue 27.10
+            io.fail(path, WHAT, "n_frames", f"says {d['n_frames']} frames but the file holds "
+                                            f"{arr.shape[0]}")
         dof = np.zeros((arr.shape[0], N_DOF))
         for c, n in enumerate(names):
             dof[:, DOF_INDEX[n]] = np.radians(arr[:, c])

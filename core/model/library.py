@@ -14,6 +14,7 @@ batch never leaves a half-written library, nor a moment without one.
 
 from __future__ import annotations
 
+import math
 import os
 import re
 import shutil
@@ -23,7 +24,7 @@ from pathlib import Path
 from .. import io
 from ..io.progress import EVERY, report
 from ..io.atomic import clean_leftovers, make_temp_folder, replace_folder, write_json_atomic
-from .clip import EXTENSION, Clip, load_clip
+from .clip import EXTENSION, MAX_CLIP_BYTES, Clip, load_clip
 from ..errors import FormatError
 from ..version import software
 
@@ -56,6 +57,8 @@ class Library:
     character: str = "Joe"
     entries: list = field(default_factory=list)
     provenance: dict = field(default_factory=dict)
+    #: one line per entry whose index disagreed with its clip and was repaired from it
+    notes: list = field(default_factory=list)
 
     def __len__(self):
         return len(self.entries)
@@ -76,7 +79,11 @@ class Library:
 
     def load(self, gloss_or_entry) -> Clip:
         e = gloss_or_entry if isinstance(gloss_or_entry, Entry) else self.entry(gloss_or_entry)
-        return load_clip(self.clip_path(e))
+        clip = load_clip(self.clip_path(e))
+        note = _agree(e, clip.gloss, clip.n_frames, clip.fps)   # the clip changed since
+        if note:
+            self.notes.append(note)
+        return clip
 
     def clips(self):
         for e in self.entries:
@@ -122,9 +129,53 @@ def load_library(folder, progress=None) -> Library:
         entries.append(Entry(gloss=e["gloss"], meaning=e.get("meaning", ""),
                              contact_class=e.get("contact_class", "none"), file=e["file"],
                              frames=e.get("frames", 0), fps=float(e.get("fps", 30.0))))
+    notes = []
+    for e, given in zip(entries, d["entries"]):   # issue 25.4: the index never shows
+        note = _check_entry(folder, e)             # numbers its clips do not have
+        if note and "frames" in given and "fps" in given:
+            notes.append(note)
     return Library(folder=folder, name=d.get("name", folder.name),
                    character=d.get("character", "Joe"), entries=entries,
-                   provenance=dict(d.get("provenance") or {}))
+                   provenance=dict(d.get("provenance") or {}), notes=notes)
+
+
+def _clip_summary(path: Path):
+    """(gloss, frames, fps) of a clip file, read quickly (plain JSON, no validation), or
+    None when it cannot be read that way (the full load reports why, naming the file)."""
+    import json
+    try:
+        if not path.is_file():
+            return None
+        d = json.loads(io.read_bytes(path, "clip file", MAX_CLIP_BYTES))
+        frames, fps, gloss = d["frames"], d["fps"], d.get("gloss", "")
+    except Exception:   # noqa: BLE001 -- any defect is reported by load_clip later
+        return None
+    if not (isinstance(frames, list) and type(fps) in (int, float) and isinstance(gloss, str)):
+        return None
+    return gloss, len(frames), float(fps)
+
+
+def _agree(e: Entry, gloss: str, frames: int, fps: float) -> str | None:
+    """Repair ``e`` from its clip's values; a one-line note of what differed, or None."""
+    diff = []
+    if e.gloss != gloss and gloss:
+        diff.append(f"gloss {e.gloss!r} -> {gloss!r}")
+        e.gloss = gloss
+    if e.frames != frames:
+        diff.append(f"frames {e.frames} -> {frames}")
+        e.frames = frames
+    if not math.isclose(e.fps, fps, rel_tol=1e-9, abs_tol=1e-9):
+        diff.append(f"fps {e.fps:g} -> {fps:g}")
+        e.fps = fps
+    if not diff:
+        return None
+    return (f"{e.file}: the library index disagreed with the clip; shown from the clip: "
+            + ", ".join(diff))
+
+
+def _check_entry(folder: Path, e: Entry) -> str | None:
+    got = _clip_summary(folder / e.file)
+    return None if got is None else _agree(e, *got)
 
 
 def write_library(folder, clips, name="", character="Joe", provenance=None,
