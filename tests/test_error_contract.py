@@ -14,11 +14,11 @@ ROOT = Path(__file__).resolve().parents[1]
 TINY = Path(__file__).parent / "data" / "tiny.bvh"
 
 
-def _py(code: str, timeout: float = 120, **kw):
+def _py(code: str, timeout: float = 120, cwd=None, **kw):
     env = dict(os.environ, PYTHONPATH=str(ROOT), OPENBLAS_NUM_THREADS="1",
                NUMBA_NUM_THREADS="1")
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True,
-                          text=True, timeout=timeout, env=env, cwd=ROOT, **kw)
+                          text=True, timeout=timeout, env=env, cwd=cwd or ROOT, **kw)
 
 
 # ---- a. 27.11: reading allocates in proportion to the file ---------------------------------
@@ -303,3 +303,95 @@ def test_character_validate_refuses_a_flat_palm_built_in_memory():
     ch.body["palm"]["thickness"] = 0.0
     with pytest.raises(FormatError, match="body.palm.thickness must be a positive length"):
         ch.validate("x")
+
+
+# ---- f. 27.8: outputs that are not plain files; writes that fail name the file ---------------
+def _write_mapping(tmp_path, out, *extra):
+    from core.cli import main
+    return main([*extra, "info", str(TINY_HUMANOID(tmp_path)), "--write-mapping", str(out)])
+
+
+def TINY_HUMANOID(tmp_path):
+    p = tmp_path / "in.bvh"
+    if not p.exists():
+        p.write_bytes(MOCAPBANK.read_bytes())
+    return p
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+def test_output_that_is_a_symlink_is_refused_unless_followed(tmp_path, capsys):
+    target = tmp_path / "real.json"
+    target.write_text("old")
+    link = tmp_path / "link.json"
+    link.symlink_to(target)
+    assert _write_mapping(tmp_path, link) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and str(link) in err and "symbolic link" in err
+    assert link.is_symlink() and target.read_text() == "old"
+    assert _write_mapping(tmp_path, link, "--follow-links") == 0
+    assert link.is_symlink() and target.read_text().startswith("{")
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+def test_output_that_is_a_fifo_folder_or_device_is_refused(tmp_path, capsys):
+    import stat
+    fifo = tmp_path / "f.json"
+    os.mkfifo(fifo)
+    folder = tmp_path / "d.json"
+    folder.mkdir()
+    outs = [fifo, folder]
+    if os.geteuid() == 0:   # a private copy of /dev/null: the device must stay a device
+        dev = tmp_path / "null.json"
+        os.mknod(dev, 0o666 | stat.S_IFCHR, os.makedev(1, 3))
+        outs.append(dev)
+    for out in outs:
+        before = os.lstat(out).st_mode
+        assert _write_mapping(tmp_path, out) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and str(out) in err and "not replacing it" in err
+        assert os.lstat(out).st_mode == before
+    assert not [p for p in tmp_path.iterdir() if ".sr-tmp-" in p.name]
+
+
+def test_atomic_write_refuses_non_regular_outputs(tmp_path):
+    from core.io.atomic import OutputRefused, follow_links, write_bytes_atomic
+    (tmp_path / "d").mkdir()
+    with pytest.raises(OutputRefused, match="is a folder"):
+        write_bytes_atomic(tmp_path / "d", b"x")
+    (tmp_path / "t").write_bytes(b"old")
+    (tmp_path / "l").symlink_to(tmp_path / "t")
+    with pytest.raises(OutputRefused, match="symbolic link"):
+        write_bytes_atomic(tmp_path / "l", b"new")
+    follow_links(True)
+    try:
+        write_bytes_atomic(tmp_path / "l", b"new")
+    finally:
+        follow_links(False)
+    assert (tmp_path / "l").is_symlink() and (tmp_path / "t").read_bytes() == b"new"
+    write_bytes_atomic(tmp_path / "plain", b"ok")   # absent and regular files are fine
+    write_bytes_atomic(tmp_path / "plain", b"ok2")
+    assert (tmp_path / "plain").read_bytes() == b"ok2"
+
+
+LIB = ROOT / "resources" / "library"
+
+
+@pytest.mark.parametrize("cmd, named", [
+    (["retarget", str(LIB / "almost.sgclip"), "--target", "Lisa", "-o", "r.sgclip"], "r.sgclip"),
+    (["clean", str(LIB / "almost.sgclip"), "-o", "c.sgclip"], "c.sgclip"),
+    (["review-export-eaf", "--library", str(LIB), "--all", "--words", "ALMOST", "x.eaf"], "x"),
+    (["batch", str(LIB), "--targets", "Lisa", "-o", "bo", "--workers", "1", "--quiet"], "bo/"),
+])
+def test_a_full_disk_is_an_error_naming_the_file(tmp_path, cmd, named):
+    """Under a 2 KiB file-size limit (EFBIG, as on a full disk) every writer fails with one
+    line naming the file it was writing, and no traceback."""
+    r = _py(f"""
+        import resource, sys
+        from core.cli import main
+        resource.setrlimit(resource.RLIMIT_FSIZE, (2048, 2048))
+        sys.exit(main({cmd!r}))
+    """, timeout=300, cwd=tmp_path)
+    assert r.returncode == 2, r.stderr[-1000:]
+    err = r.stderr.strip().splitlines()
+    assert len(err) == 1 and "Traceback" not in r.stderr
+    assert named in err[0] and ("File too large" in err[0]), err[0]

@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     p.add_argument("--debug", action="store_true",
                    help="show the Python traceback when a command fails (for bug reports)")
+    p.add_argument("--follow-links", action="store_true",
+                   help="an output path that is a symbolic link is written through to its "
+                        "target (default: refused)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     from . import __path__ as here
     for m in sorted(pkgutil.iter_modules(here), key=lambda m: m.name):
@@ -51,6 +54,9 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
+    from ..io.atomic import follow_links
+    follow_links("--follow-links" in argv)
+    argv = [a for a in argv if a != "--follow-links"]
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):

@@ -7,6 +7,13 @@ open) of the same target: :func:`clean_leftovers` removes such entries whose
 process is gone, or that belong to this process id but are older than this
 process.  Nothing else is ever deleted: a user's own ``.<name>.old`` stays.
 
+Outputs are plain files: a path that exists and is a device, FIFO, socket,
+folder or symbolic link is refused (:class:`OutputRefused`, one line naming it)
+before anything is written -- a link is followed (its target replaced, the link
+kept) only after :func:`follow_links` (``signretarget --follow-links``).  A write
+that fails (full disk, ``File too large`` under ``ulimit -f``) raises ``OSError``
+naming the file, and leaves the previous file as it was.
+
 Folders are replaced with :func:`replace_folder`: the new folder is built
 beside the old one and the two are exchanged in one atomic step
 (``renameat2(RENAME_EXCHANGE)``, Linux 3.15+ on ext4, xfs, btrfs, tmpfs), so a
@@ -21,9 +28,12 @@ import json
 import os
 import re
 import shutil
+import stat
 import tempfile
 import time
 from pathlib import Path
+
+from ..errors import FormatError
 
 TMP_TAG, OLD_TAG = "sr-tmp", "sr-old"
 _STARTED = time.time()   # this process's start, as far as the project can tell
@@ -93,16 +103,69 @@ def _fsync_dir(folder) -> None:
         pass
 
 
+class OutputRefused(FormatError):
+    """An output path that exists and is not a plain file (or is a link not to follow)."""
+
+
+_FOLLOW = {"links": False}
+
+
+def follow_links(on: bool = True) -> None:
+    """Let outputs that are symbolic links be written through (their target replaced)."""
+    _FOLLOW["links"] = bool(on)
+
+
+def output_path(path, folder: bool = False) -> Path:
+    """``path`` checked as an output: absent or a regular file (a folder with ``folder``);
+    a symbolic link is refused unless :func:`follow_links` is on, then its target is
+    returned (checked the same way).  Raises :class:`OutputRefused` naming the path."""
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except (OSError, ValueError) as e:
+        raise OutputRefused(f"cannot write here ({getattr(e, 'strerror', None) or e})",
+                            path) from None
+    if stat.S_ISLNK(st.st_mode):
+        if not _FOLLOW["links"]:
+            raise OutputRefused("is a symbolic link; not replacing it (signretarget "
+                                "--follow-links writes to its target)", path)
+        target = Path(os.path.realpath(path))
+        if target == path or os.path.islink(target):
+            raise OutputRefused("is a symbolic link that cannot be followed", path)
+        return output_path(target, folder)
+    if folder and stat.S_ISDIR(st.st_mode):
+        return path
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(st.st_mode) else
+                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise OutputRefused(f"exists and is {kind}; not replacing it", path)
+    return path
+
+
+def _named(e: OSError, path) -> OSError:
+    """``e`` naming ``path`` (the output, not its temporary sibling)."""
+    return OSError(e.errno, e.strerror or str(e), str(path))
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old or the new file, never half.
 
     A failure at any point leaves the previous file untouched; leftovers of
-    earlier killed saves of the same file are removed first.
+    earlier killed saves of the same file are removed first.  ``path`` must be
+    absent or a regular file (see :func:`output_path`); a failed write (full
+    disk, file size limit) raises ``OSError`` naming ``path``.
     """
-    path = Path(path)
+    path = output_path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
-    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix="", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix="", dir=path.parent)
+    except OSError as e:
+        raise _named(e, path) from None
     try:
         # mkstemp makes the file private; give it the mode a plain open() would
         try:
@@ -113,15 +176,20 @@ def write_bytes_atomic(path, data: bytes) -> None:
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
         with os.fdopen(fd, "wb") as f:
-            f.write(data)
+            if f.write(data) != len(data):   # a buffered file loops; never a silent short write
+                raise OSError(errno.EIO, "short write", str(path))
             f.flush()
             os.fsync(f.fileno())
+        if os.stat(tmp).st_size != len(data):
+            raise OSError(errno.EIO, "short write (the file is shorter than written)", str(path))
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(e, OSError) and not isinstance(e, FormatError):
+            raise _named(e, path) from None
         raise
     _fsync_dir(path.parent)
 
@@ -137,7 +205,7 @@ def write_json_atomic(path, obj, indent=1) -> None:
 
 def make_temp_folder(path) -> Path:
     """A new empty temporary sibling folder of ``path`` (recognisable, see the module doc)."""
-    path = Path(path)
+    path = output_path(path, folder=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
     return Path(tempfile.mkdtemp(prefix=temp_prefix(path), dir=path.parent))
