@@ -395,3 +395,71 @@ def test_a_full_disk_is_an_error_naming_the_file(tmp_path, cmd, named):
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in r.stderr
     assert named in err[0] and ("File too large" in err[0]), err[0]
+
+
+# ---- g. 27.9 / 27.3: a failed command writes nothing -----------------------------------------
+def test_staged_outputs_appear_only_when_the_block_succeeds(tmp_path):
+    from core.io.atomic import staged, write_bytes_atomic
+    a, b = tmp_path / "a.txt", tmp_path / "new" / "deep" / "b.txt"
+    a.write_bytes(b"old")
+    with pytest.raises(RuntimeError):
+        with staged():
+            write_bytes_atomic(a, b"new")
+            write_bytes_atomic(b, b"x")
+            assert a.read_bytes() == b"old" and not b.exists()
+            raise RuntimeError("later step fails")
+    assert a.read_bytes() == b"old" and not (tmp_path / "new").exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt"]
+    with staged():
+        write_bytes_atomic(a, b"one")
+        write_bytes_atomic(a, b"two")      # written twice: the last wins
+        write_bytes_atomic(b, b"x")
+    assert a.read_bytes() == b"two" and b.read_bytes() == b"x"
+    assert not [p for p in tmp_path.rglob("*") if ".sr-tmp-" in p.name]
+
+
+@pytest.mark.skipif(not MOCAPBANK.exists(), reason="needs the MocapBank sample")
+def test_failed_convert_keeps_the_existing_character_file(tmp_path, capsys):
+    from core.cli import main
+    char = tmp_path / "o.character.json"
+    char.write_text("old")
+    out = tmp_path / "o.sgclip"
+    os.mkfifo(out)   # refused when the clip is written, after the character was
+    assert main(["convert", str(MOCAPBANK), str(out), "--save-character", str(char)]) == 2
+    assert "not replacing it" in capsys.readouterr().err
+    assert char.read_text() == "old"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["o.character.json", "o.sgclip"]
+
+
+def test_failed_benchmark_export_leaves_no_folder(tmp_path, capsys):
+    from core.cli import main
+    out = tmp_path / "bx"
+    assert main(["benchmark", "export", str(out), "--targets", "Lisa,Nobody", "--quiet"]) == 2
+    capsys.readouterr()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_benchmark_export_on_a_full_disk_leaves_no_folder(tmp_path):
+    r = _py("""
+        import resource, sys
+        from core.cli import main
+        resource.setrlimit(resource.RLIMIT_FSIZE, (8192, 8192))
+        sys.exit(main(["benchmark", "export", "bx", "--targets", "Lisa", "--quiet",
+                       "--no-baselines"]))
+    """, timeout=300, cwd=tmp_path)
+    assert r.returncode == 2 and "bx/" in r.stderr and ".sr-tmp-" not in r.stderr, r.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_batch_with_a_truncated_reviews_file_writes_nothing(tmp_path, capsys):
+    from core.cli import main
+    lib, d = _copy_library(tmp_path, n=2)
+    import json
+    (lib / "library.json").write_text(json.dumps(d))
+    (lib / "reviews.json").write_text('{"format": "signretarget-reviews", "reviews": [')
+    out = tmp_path / "out"
+    assert main(["batch", str(lib), "--targets", "Lisa", "-o", str(out), "--workers", "1",
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "reviews.json" in err
+    assert not out.exists()

@@ -29,6 +29,7 @@ def run_batch(library, targets, out_dir, source="Joe", settings=None, workers=No
     settings = settings or RetargetSettings()
     source = get_character(source)
     targets = [get_character(t) for t in targets]
+    check_inputs(library, targets, out_dir)
     tasks, total, done = plan(library, source, targets, out_dir, settings, chunk, resume)
     yield done, total, f"{done} of {total} clips already written" if done else "starting"
     stopped = False
@@ -46,6 +47,28 @@ def run_batch(library, targets, out_dir, source="Joe", settings=None, workers=No
                 written.append(folder)
         yield done, total, f"wrote {len(written)} libraries"
     return written
+
+
+def check_inputs(library, targets, out_dir) -> None:
+    """Everything a batch reads, checked before it writes anything (issue 27.3): every
+    clip file present and a regular file, the source library's reviews (carried to the
+    outputs) and those of existing output folders readable, the output folders usable."""
+    from ..errors import FormatError
+    from ..io.atomic import output_path
+    from ..model.reviews import load_reviews
+    from .tasks import output_folder
+    for e in library.entries:
+        p = library.clip_path(e)
+        if not p.is_file():
+            raise FormatError(f"the library index names {e.file!r}, which is missing", p)
+    load_reviews(library.folder)
+    output_path(out_dir, folder=True)
+    for target in targets:
+        out = output_path(output_folder(out_dir, library, target), folder=True)
+        if out.exists():
+            if not out.is_dir():
+                raise FormatError("exists and is not a folder; not replacing it", out)
+            load_reviews(out)
 
 
 def _label(task):

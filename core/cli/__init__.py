@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .. import formats  # noqa: F401  (installs the format registry behind get_character)
 from ..errors import SignRetargetError
+from ..io.atomic import staged
 
 PROG = "signretarget"
 
@@ -63,7 +64,15 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        if args.command in UNSTAGED:
+            return int(args.func(args) or 0)
+        with staged():   # outputs appear together, and only when the command succeeds
+            status = int(args.func(args) or 0)
+            if status != 0:
+                raise _Failed(status)
+        return status
+    except _Failed as f:
+        return f.status
     except KeyboardInterrupt:
         _say(f"{PROG}: interrupted")
         return 130
@@ -76,6 +85,20 @@ def main(argv=None) -> int:
         status, line = classify(e, _inputs(args))
         _say(f"{PROG}: error: {line}")
         return status
+
+
+#: commands whose outputs are written as they go (a batch resumes from the clips it wrote;
+#: a capture keeps what was recorded); every other command stages its outputs
+#: (:func:`core.io.atomic.staged`) and commits them only when it succeeds
+UNSTAGED = {"batch", "capture", "emulate"}
+
+
+class _Failed(Exception):
+    """A command returned a failure status: its staged outputs are dropped."""
+
+    def __init__(self, status: int):
+        super().__init__(status)
+        self.status = status
 
 
 #: exceptions that mean "this input cannot be used" rather than "the program is wrong"

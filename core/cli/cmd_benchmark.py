@@ -7,6 +7,7 @@ feature; not the speed measurements of ``signretarget bench`` / ``bench-capture`
 
 from __future__ import annotations
 
+import shutil
 import sys
 
 
@@ -49,11 +50,46 @@ def run_export(args):
     from ..benchmark.export import export
     from ..evaluation.evaluate import DEFAULT_TARGETS
     from .cmd_evaluate import pick_library
+    from pathlib import Path
+    from ..io.atomic import make_temp_folder, output_path, replace_folder
+    from ..model.characters import get_character
     lib = pick_library(args.library, args.large)
     targets = [t.strip() for t in args.targets.split(",") if t.strip()] if args.targets else list(DEFAULT_TARGETS)
-    m = export(args.dir, lib, targets, baselines=not args.no_baselines, progress=_progress(args))
+    for t in [lib.character] + targets:   # every input checked before anything is written
+        get_character(t)
+    out = output_path(args.dir, folder=True)
+    if not out.exists():   # built beside, put in place whole (issue 27.9: no partial tree)
+        tmp = make_temp_folder(out)
+        try:
+            m = export(tmp, lib, targets, baselines=not args.no_baselines,
+                       progress=_progress(args))
+            replace_folder(tmp, out)
+        except BaseException:
+            shutil.rmtree(tmp, ignore_errors=True)
+            raise
+    else:   # into an existing folder: the files are staged (core.cli), new sub-folders removed
+        before = {p for p in Path(out).iterdir()}
+        try:
+            m = export(out, lib, targets, baselines=not args.no_baselines,
+                       progress=_progress(args))
+        except BaseException:
+            for p in sorted(set(Path(out).iterdir()) - before, reverse=True):
+                if p.is_dir() and not p.is_symlink():
+                    _remove_empty(p)
+            raise
     print(f"wrote {len(m['words'])} words for {', '.join(m['targets'])} to {args.dir}")
     return 0
+
+
+def _remove_empty(folder) -> None:
+    """Remove ``folder`` and its sub-folders where they hold no files."""
+    import os
+    for d, _subs, files in os.walk(folder, topdown=False):
+        if not files:
+            try:
+                os.rmdir(d)
+            except OSError:
+                pass
 
 
 def run_score(args):

@@ -22,6 +22,8 @@ complete folder is at the path at every instant; the old one is then removed.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import ctypes
 import errno
 import json
@@ -146,9 +148,113 @@ def output_path(path, folder: bool = False) -> Path:
     return path
 
 
+def final_name(path) -> Path:
+    """``path`` as the user will see it: a folder being built (``.<name>.sr-tmp-...``)
+    shown under its final name."""
+    parts = []
+    for part in Path(path).parts:
+        m = _LEFTOVER.match(part)
+        parts.append(m.group("name") if m else part)
+    return Path(*parts) if parts else Path(path)
+
+
 def _named(e: OSError, path) -> OSError:
     """``e`` naming ``path`` (the output, not its temporary sibling)."""
-    return OSError(e.errno, e.strerror or str(e), str(path))
+    return OSError(e.errno, e.strerror or str(e), str(final_name(path)))
+
+
+# ---- staging: a command's outputs appear together, only when it succeeds ---------------------
+class Stage:
+    """Outputs written while a :func:`staged` block runs: each is complete and fsynced
+    beside its target, and put in place only when the whole block succeeds."""
+
+    def __init__(self):
+        self.files = {}     # final path -> temporary sibling, in the order written
+        self.folders = []   # (temporary folder, final folder)
+        self.made = []      # folders created for staged outputs (removed on abort if empty)
+
+    def parent(self, path: Path) -> None:
+        missing = []
+        p = path.parent
+        while not p.exists() and p != p.parent:
+            missing.append(p)
+            p = p.parent
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.made += reversed(missing)
+
+    def add_file(self, tmp, path: Path) -> None:
+        old = self.files.pop(path, None)
+        if old is not None:   # written twice: the last one wins
+            _unlink(old)
+        self.files[path] = Path(tmp)
+
+    def commit(self) -> None:
+        for path, tmp in list(self.files.items()):
+            output_path(path)    # still a plain file (or absent)?
+            os.replace(tmp, path)
+            del self.files[path]
+            _fsync_dir(path.parent)
+        for tmp, folder in self.folders:
+            _replace_folder_now(tmp, folder)
+        self.folders = []
+
+    def abort(self) -> None:
+        for tmp in self.files.values():
+            _unlink(tmp)
+        for tmp, _ in self.folders:
+            shutil.rmtree(tmp, ignore_errors=True)
+        for d in reversed(self.made):
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        self.files, self.folders, self.made = {}, [], []
+
+
+_STAGE = contextvars.ContextVar("signretarget_stage", default=None)
+
+
+@contextlib.contextmanager
+def staged():
+    """Stage every atomic write in the block (:func:`write_bytes_atomic`,
+    :func:`replace_folder`); commit them all when it ends normally, drop them all
+    (and the folders made for them) when it raises.  Nested blocks join the outer one.
+
+    Example::
+
+        with staged():
+            clip.save(out)            # not at ``out`` yet
+            character.save(char_out)
+        # both in place now; had anything raised, neither would be
+    """
+    if _STAGE.get() is not None:
+        yield _STAGE.get()
+        return
+    st = Stage()
+    token = _STAGE.set(st)
+    try:
+        yield st
+        _STAGE.reset(token)
+        token = None
+        st.commit()
+    except BaseException:
+        st.abort()
+        raise
+    finally:
+        if token is not None:
+            _STAGE.reset(token)
+
+
+def _unlink(p) -> None:
+    try:
+        os.unlink(p)
+    except OSError:
+        pass
+
+
+def _in_temp_folder(path: Path) -> bool:
+    """True inside a folder being built (a recognisable temporary sibling): private."""
+    return any(_LEFTOVER.match(part) for part in path.parent.parts)
 
 
 def write_bytes_atomic(path, data: bytes) -> None:
@@ -160,7 +266,11 @@ def write_bytes_atomic(path, data: bytes) -> None:
     disk, file size limit) raises ``OSError`` naming ``path``.
     """
     path = output_path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    stage = None if _in_temp_folder(path) else _STAGE.get()
+    if stage is not None:
+        stage.parent(path)
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
     try:
         fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix="", dir=path.parent)
@@ -182,6 +292,9 @@ def write_bytes_atomic(path, data: bytes) -> None:
             os.fsync(f.fileno())
         if os.stat(tmp).st_size != len(data):
             raise OSError(errno.EIO, "short write (the file is shorter than written)", str(path))
+        if stage is not None:
+            stage.add_file(tmp, path)
+            return
         os.replace(tmp, path)
     except BaseException as e:
         try:
@@ -240,6 +353,14 @@ def replace_folder(tmp, folder) -> None:
     the next save.
     """
     tmp, folder = Path(tmp), Path(folder)
+    stage = None if _in_temp_folder(folder) else _STAGE.get()
+    if stage is not None:
+        stage.folders.append((tmp, folder))
+        return
+    _replace_folder_now(tmp, folder)
+
+
+def _replace_folder_now(tmp: Path, folder: Path) -> None:
     if not folder.exists():
         os.rename(tmp, folder)
     else:
