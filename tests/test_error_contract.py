@@ -463,3 +463,57 @@ def test_batch_with_a_truncated_reviews_file_writes_nothing(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "reviews.json" in err
     assert not out.exists()
+
+
+# ---- h. 27.6 / 27.7: numeric options with ranges; batch resources ----------------------------
+def _cli_exit(argv, capsys):
+    from core.cli import main
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = e.code
+    return rc, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("opt, value", [("--lowpass", "0"), ("--lowpass", "-3"),
+                                        ("--lowpass", "nan"), ("--resample", "0"),
+                                        ("--resample", "1e-9"), ("--resample", "inf"),
+                                        ("--savgol", "4,2"), ("--trim", "a:b")])
+def test_clean_refuses_numeric_options_out_of_range(tmp_path, capsys, opt, value):
+    out = tmp_path / "c.sgclip"
+    rc, err = _cli_exit(["clean", str(LIB / "almost.sgclip"), "-o", str(out), opt, value], capsys)
+    assert rc == 2 and f"argument {opt}:" in err and value in err, err
+    assert "Traceback" not in err and not out.exists()
+
+
+def test_clean_trim_takes_negative_frames_either_way(tmp_path, capsys):
+    from core.model.clip import load_clip
+    a, b = tmp_path / "a.sgclip", tmp_path / "b.sgclip"
+    assert _cli_exit(["clean", str(LIB / "almost.sgclip"), "-o", str(a), "--trim", "-3:-1"],
+                     capsys)[0] == 0
+    assert _cli_exit(["clean", str(LIB / "almost.sgclip"), "-o", str(b), "--trim=-3:-1"],
+                     capsys)[0] == 0
+    assert load_clip(a).n_frames == load_clip(b).n_frames == 3
+
+
+def test_batch_workers_are_capped_by_tasks_and_cores(capsys):
+    from core.batch.runner import worker_count
+    cores = os.cpu_count() or 1
+    assert worker_count(32, 2) == min(2, cores)
+    assert worker_count(None, 1000) == cores
+    assert worker_count(1, 5) == 1 and worker_count(4, 0) == 1
+    rc, err = _cli_exit(["batch", str(LIB), "--targets", "Lisa", "-o", "x", "--workers", "0"],
+                        capsys)
+    assert rc == 2 and "argument --workers" in err
+
+
+def test_batch_unreachable_scheduler_is_a_quick_exit_2(tmp_path, capsys):
+    import time
+    pytest.importorskip("distributed")
+    out = tmp_path / "out"
+    t = time.perf_counter()
+    rc, err = _cli_exit(["batch", str(LIB), "--targets", "Lisa", "-o", str(out), "--quiet",
+                         "--scheduler", "tcp://127.0.0.1:1", "--connect-timeout", "1"], capsys)
+    assert rc == 2 and "cannot reach the Dask scheduler" in err, err
+    assert time.perf_counter() - t < 20
+    assert not out.exists()

@@ -13,15 +13,20 @@ from ..model.library import load_library
 from .tasks import CHUNK, plan, run_task, write_index
 
 
+#: seconds to wait for a Dask scheduler before giving up (``batch --connect-timeout``)
+CONNECT_TIMEOUT = 5.0
+
+
 def run_batch(library, targets, out_dir, source="Joe", settings=None, workers=None,
-              scheduler=None, should_stop=None, resume=True, chunk=CHUNK):
+              scheduler=None, should_stop=None, resume=True, chunk=CHUNK,
+              connect_timeout=CONNECT_TIMEOUT):
     """Retarget every clip of ``library`` (a Library or folder) to each target.
 
     Generator: yields ``(done, total, message)`` in clips (already written clips
     count as done) and returns the list of output library folders completed.
     ``workers``: processes (default all cores; 1 runs in this process);
     ``scheduler``: a Dask scheduler address (or a ``distributed.Client``) to run
-    the tasks on instead.  ``should_stop()`` is polled as tasks finish: pending
+    the tasks on instead, reached within ``connect_timeout`` seconds.  ``should_stop()`` is polled as tasks finish: pending
     tasks are cancelled, finished clips stay and a re-run (``resume``) skips them.
     """
     from ..retarget import RetargetSettings
@@ -33,7 +38,7 @@ def run_batch(library, targets, out_dir, source="Joe", settings=None, workers=No
     tasks, total, done = plan(library, source, targets, out_dir, settings, chunk, resume)
     yield done, total, f"{done} of {total} clips already written" if done else "starting"
     stopped = False
-    for n, message in _execute(tasks, workers, scheduler, should_stop):
+    for n, message in _execute(tasks, workers, scheduler, should_stop, connect_timeout):
         if n < 0:
             stopped = True
             break
@@ -75,12 +80,19 @@ def _label(task):
     return f"{len(task.files)} clips -> {task.target.name}"
 
 
-def _execute(tasks, workers, scheduler, should_stop):
+def worker_count(workers, n_tasks: int) -> int:
+    """Processes to start: as asked (default all cores), never more than the tasks or
+    the cores (issue 27.7: 32 workers for 2 tasks forked 32 processes)."""
+    cores = os.cpu_count() or 1
+    return max(1, min(workers or cores, cores, n_tasks))
+
+
+def _execute(tasks, workers, scheduler, should_stop, connect_timeout=CONNECT_TIMEOUT):
     """Run the tasks; yields (clips finished, message), or (-1, "") once stopped."""
     if scheduler is not None:
-        yield from _on_dask(tasks, scheduler, should_stop)
+        yield from _on_dask(tasks, scheduler, should_stop, connect_timeout)
         return
-    workers = workers or os.cpu_count() or 1
+    workers = worker_count(workers, len(tasks))
     if workers <= 1 or len(tasks) <= 1:
         for t in tasks:
             if should_stop is not None and should_stop():
@@ -141,9 +153,19 @@ def pool_context():
     return multiprocessing.get_context("spawn")
 
 
-def _on_dask(tasks, scheduler, should_stop):
+def _on_dask(tasks, scheduler, should_stop, connect_timeout=CONNECT_TIMEOUT):
     from distributed import Client, as_completed
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    from ..errors import SignRetargetError
+    if isinstance(scheduler, Client):
+        client = scheduler
+    else:
+        try:
+            client = Client(scheduler, timeout=connect_timeout)
+        except (OSError, TimeoutError, ValueError) as e:
+            raise SignRetargetError(f"cannot reach the Dask scheduler {scheduler!r} within "
+                                    f"{connect_timeout:g} s ({type(e).__name__}: "
+                                    f"{str(e).splitlines()[0] if str(e) else 'no answer'})"
+                                    ) from None
     try:
         futures = [client.submit(run_task, t, pure=False) for t in tasks]
         label = {f.key: t for f, t in zip(futures, tasks)}

@@ -5,6 +5,8 @@ from __future__ import annotations
 import sys
 import time
 
+from .options import number
+
 
 def register(sub):
     p = sub.add_parser(
@@ -18,10 +20,14 @@ def register(sub):
                    help="target characters: bundled names or character files")
     p.add_argument("-o", "--output", required=True, metavar="DIR", help="output folder")
     p.add_argument("--source", default="Joe", metavar="NAME|FILE", help="source character (default Joe)")
-    p.add_argument("--workers", type=int, metavar="N",
-                   help="worker processes (default: all cores; 1: in this process)")
+    p.add_argument("--workers", type=number(1, integer=True), metavar="N",
+                   help="worker processes (default: all cores; 1: in this process); never more "
+                        "than the tasks or the cores")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run the tasks on the Dask cluster of this scheduler (tcp://host:8786)")
+    p.add_argument("--connect-timeout", metavar="S", default=5.0,
+                   type=number(0, 3600, lo_open=True, unit="s"),
+                   help="seconds to wait for the scheduler (default 5)")
     p.add_argument("--method", choices=["paper", "direct"], default="paper",
                    help="paper (default) or direct (copy joint angles)")
     p.add_argument("--force", action="store_true", help="redo clips already written")
@@ -47,7 +53,8 @@ def run(args):
     settings = RetargetSettings(method=args.method)
     t0 = time.perf_counter()
     gen = run_batch(args.library, targets, args.output, source=args.source, settings=settings,
-                    workers=args.workers, scheduler=args.scheduler, resume=not args.force)
+                    workers=args.workers, scheduler=args.scheduler, resume=not args.force,
+                    connect_timeout=args.connect_timeout)
     while True:
         try:
             done, total, message = next(gen)

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FormatError
+from .options import allow_negative_values, number
 
 STEPS = ("lowpass", "savgol", "despike", "fill_gaps", "resample", "trim")
 
@@ -21,22 +22,52 @@ def register(sub):
     p.add_argument("input", metavar="IN", help="clip file (.sgclip) or library folder")
     p.add_argument("-o", "--output", metavar="OUT", required=True,
                    help="output clip file (.sgclip added when missing) or library folder")
-    p.add_argument("--lowpass", metavar="HZ", type=float,
+    p.add_argument("--lowpass", metavar="HZ", type=number(0, MAX_HZ, lo_open=True, unit="Hz"),
                    help="zero-phase Butterworth low-pass (order 4, run forward and back) at HZ")
-    p.add_argument("--savgol", metavar="W,ORDER",
+    p.add_argument("--savgol", metavar="W,ORDER", type=_savgol,
                    help="Savitzky-Golay smoothing over W frames (odd) with a polynomial of ORDER")
     p.add_argument("--despike", action="store_true",
                    help="remove spikes (Hampel filter: 7 frames, 3 robust sigmas)")
     p.add_argument("--fill-gaps", action="store_true",
                    help="re-interpolate dropped samples (non-finite values, frames listed as dropped, "
                         "runs of up to 4 repeated frames) on joint rotations")
-    p.add_argument("--resample", metavar="FPS", type=float,
+    p.add_argument("--resample", metavar="FPS", type=number(MIN_FPS, MAX_FPS, unit="fps"),
                    help="resample to FPS frames per second (joint rotations slerped)")
-    p.add_argument("--trim", metavar="A:B",
+    p.add_argument("--trim", metavar="A:B", type=_trim,
                    help="keep frames A to B (inclusive, 0-based; negative counts from the end)")
+    allow_negative_values(p, r"^-[0-9]+:-?[0-9]+$")
     p.add_argument("--character", metavar="NAME|FILE",
                    help="character whose joint limits clamp the result (default: the clip's)")
     p.set_defaults(func=run)
+
+
+#: ranges of the numeric options: a low-pass above 0 Hz (and at most this), a frame rate
+#: the clip format can hold with at least one frame a second
+MAX_HZ = 10000.0
+MIN_FPS, MAX_FPS = 1.0, 100000.0
+
+
+def _trim(text):
+    import argparse
+    try:
+        a, b = text.split(":")
+        return int(a), int(b)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be A:B, two whole numbers (frames), got "
+                                         f"{text!r}") from None
+
+
+def _savgol(text):
+    import argparse
+    try:
+        w, order = (int(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be W,ORDER, two whole numbers, got "
+                                         f"{text!r}") from None
+    if w < 3 or w % 2 == 0 or not 0 <= order < w:
+        raise argparse.ArgumentTypeError(f"needs an odd window W of at least 3 frames and "
+                                         f"0 <= ORDER < W, got {text!r}")
+    return w, order
 
 
 def _pair(text, what, kind, sep):
@@ -49,11 +80,14 @@ def _pair(text, what, kind, sep):
 
 def recipe_from_args(args):
     from ..editing.filters import DEFAULT_RECIPE, Recipe
-    r = Recipe(trim=_pair(args.trim, "--trim", int, ":") if args.trim else None,
+    def pair(v, what, kind, sep):   # parsed by argparse, or given as text by a caller
+        return v if isinstance(v, tuple) or v is None else _pair(v, what, kind, sep)
+    named = (args.trim is not None or args.fill_gaps or args.despike or args.lowpass is not None
+             or args.savgol is not None or args.resample is not None)
+    r = Recipe(trim=pair(args.trim, "--trim", int, ":"),
                fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
-               savgol=_pair(args.savgol, "--savgol", int, ",") if args.savgol else None,
-               resample_fps=args.resample)
-    return r if r.steps() else DEFAULT_RECIPE
+               savgol=pair(args.savgol, "--savgol", int, ","), resample_fps=args.resample)
+    return r if named else DEFAULT_RECIPE
 
 
 def _limits(spec, clip):
