@@ -36,6 +36,31 @@ from core.io.resources import characters_dir, library_dir
 
 SHORT, LONG = 60, 10_000
 TINY = Path(__file__).parent / "data" / "tiny.bvh"
+#: seconds one input may take in any reader (issue 25.3: no hangs); generous for a slow CI
+HANG_S = 30
+
+
+class Hang(BaseException):
+    """An input kept a reader busy past :data:`HANG_S` (BaseException: no reader catches it)."""
+
+
+@contextlib.contextmanager
+def budget(seconds=HANG_S):
+    """Fail the input that takes longer than ``seconds`` (SIGALRM; main thread only)."""
+    import signal
+    if not hasattr(signal, "SIGALRM"):
+        yield
+        return
+
+    def hang(*_):
+        raise Hang(f"input took more than {seconds} s")
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
 
 
 def _settings(n):
@@ -170,8 +195,23 @@ def seed(name):
         SEEDS[name] = {"clip": (library_dir() / "eye.sgclip").read_bytes(),
                        "character": (characters_dir() / "Joe.character.json").read_bytes(),
                        "library": (library_dir() / "library.json").read_bytes(),
-                       "bvh": TINY.read_bytes()}[name]
+                       "bvh": TINY.read_bytes(),
+                       "mapping": json.dumps(_mapping_seed()).encode(),
+                       "bvh_project": _project_bvh_seed()}[name]
     return SEEDS[name]
+
+
+def _project_bvh_seed() -> bytes:
+    """A project-skeleton BVH (our joints, humanoid): the import's checks get exercised."""
+    from core.formats.bvh.convert import bvh_from_clip
+    from core.model.characters import get_character
+    clip = load_clip(library_dir() / "eye.sgclip")
+    return B.format_bvh(bvh_from_clip(clip, get_character("Joe"), "m", True), 5).encode()
+
+
+def _mapping_seed():
+    from core.skeletons.model import identity_mapping
+    return identity_mapping()
 
 
 def check_clip(work, how):
@@ -180,6 +220,8 @@ def check_clip(work, how):
     c = loads_or_format_error(load_clip, p)
     if c is not None:
         finite(c.dof, c.root, c.fps, c.provenance, c.extra, [pin.weight for pin in c.pins])
+        n = json.loads(p.read_bytes()).get("n_frames")   # issue 27.10
+        assert n is None or n == c.n_frames
         c.save(work / "back.sgclip")
 
 
@@ -189,6 +231,8 @@ def check_character(work, how):
     c = loads_or_format_error(load_character, p)
     if c is not None:
         finite(c.offsets, c.limits, c.point_offset, c.body, c.measures)
+        palm = c.body["palm"]   # issue 25.4: body sizes are positive
+        assert all(palm[k] > 0 for k in ("length", "width", "thickness"))
         c.key_measures()
         c.save(work / "back.character.json")
 
@@ -207,6 +251,19 @@ def check_library(work, how):
             c = loads_or_format_error(got.load, e)
             if c is not None:
                 finite(c.dof)
+                # issue 25.4: the index never shows numbers its clip does not have
+                assert (e.frames, e.fps) == (c.n_frames, c.fps), (e, c.n_frames, c.fps)
+                assert not c.gloss or e.gloss == c.gloss
+
+
+def check_mapping(work, how):
+    from core.model.skeleton import JOINT_NAMES
+    from core.skeletons.model import read_mapping_file
+    p = work / "f.mapping.json"
+    p.write_bytes(make_input(seed("mapping"), how))
+    got = loads_or_format_error(read_mapping_file, p, list(JOINT_NAMES))
+    if got is not None:
+        assert all(isinstance(k, str) and (v is None or v in JOINT_NAMES) for k, v in got.items())
 
 
 def check_bvh(work, ops):
@@ -221,6 +278,19 @@ def check_bvh(work, ops):
         finite(b.frames, [j.offset for j in b.joints], b.frame_time)
         loads_or_format_error(b.describe)
         B.parse_bvh(B.format_bvh(b))
+
+
+def check_bvh_import(work, ops):
+    """A humanoid BVH through the whole import: every error names the file and its line."""
+    from core.formats.bvh.convert import clip_from_bvh
+    p = work / "g.bvh"
+    p.write_bytes(mutate(seed("bvh_project"), ops))
+    try:
+        clip, _ch, _report = clip_from_bvh(p)
+    except FormatError as e:
+        assert e.path == str(p) and e.line and "\n" not in str(e), str(e)
+        return
+    finite(clip.dof, clip.root, clip.fps)
 
 
 def _glove_stream(rng, ts):
@@ -260,11 +330,17 @@ def check_cli(work, kind, how):
     if kind == "bvh":
         cmds.append(["convert", str(p), str(work / "cli" / "o.sgclip")])
     for cmd in cmds:
+        out = work / "cli" / "o.sgclip"
+        if out.exists():
+            out.unlink()
         err = _io.StringIO()
         with contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
             rc = main(cmd)
         assert rc in (0, 2), (cmd, err.getvalue())
         assert "Traceback" not in err.getvalue() and err.getvalue().count("\n") <= 1, err.getvalue()
+        if rc == 2:   # refused: nothing written (issue 27.9)
+            assert not out.exists(), (cmd, err.getvalue())
+            assert not [q for q in (work / "cli").iterdir() if ".sr-tmp-" in q.name]
 
 
 bvh_ops = st.lists(mutation, min_size=1, max_size=4)
@@ -276,25 +352,29 @@ serial_args = dict(ops=st.lists(mutation, min_size=0, max_size=4), seed_=st.inte
 @_settings(SHORT)
 @given(how=json_input)
 def test_clip_loader(work, how):
-    check_clip(work, how)
+    with budget():
+        check_clip(work, how)
 
 
 @_settings(SHORT)
 @given(how=json_input)
 def test_character_loader(work, how):
-    check_character(work, how)
+    with budget():
+        check_character(work, how)
 
 
 @_settings(SHORT)
 @given(how=json_input)
 def test_library_loader(work, how):
-    check_library(work, how)
+    with budget():
+        check_library(work, how)
 
 
 @_settings(SHORT)
 @given(ops=bvh_ops)
 def test_bvh_loader(work, ops):
-    check_bvh(work, ops)
+    with budget():
+        check_bvh(work, ops)
 
 
 @_settings(SHORT)
@@ -310,7 +390,37 @@ def test_serial_parsers(ops, seed_, chunks):
 def test_cli_never_shows_a_traceback(work, kind, how):
     if kind == "bvh" and how[0] == "json":
         how = ("bytes", [("flip", 0, 0)])
-    check_cli(work, kind, how)
+    with budget():
+        check_cli(work, kind, how)
+
+
+@_settings(SHORT)
+@given(ops=bvh_ops)
+def test_bvh_import(work, ops):
+    with budget():
+        check_bvh_import(work, ops)
+
+
+@_settings(SHORT)
+@given(how=json_input)
+def test_mapping_reader(work, how):
+    with budget():
+        check_mapping(work, how)
+
+
+def test_deep_bvh_within_the_budget(work):
+    """5,000 nested joints (issue 25.3): read and described within the hang budget."""
+    lines = ["HIERARCHY", "ROOT r", "{", "OFFSET 0 0 0", "CHANNELS 3 Xposition Yposition Zposition"]
+    for k in range(5000):
+        lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 0"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * 5001
+    lines += ["MOTION", "Frames: 1", "Frame Time: 0.04", "0 0 0"]
+    p = work / "deep.bvh"
+    p.write_text("\n".join(lines) + "\n")
+    err = _io.StringIO()
+    with budget(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
+        assert main(["info", str(p)]) in (0, 2)
+        assert main(["convert", str(p), str(work / "deep.sgclip")]) in (0, 2)
 
 
 # ---- long runs: pytest -m fuzz ---------------------------------------------------------------------
@@ -318,28 +428,32 @@ def test_cli_never_shows_a_traceback(work, kind, how):
 @_settings(LONG)
 @given(how=json_input)
 def test_fuzz_clip_loader(work, how):
-    check_clip(work, how)
+    with budget():
+        check_clip(work, how)
 
 
 @pytest.mark.fuzz
 @_settings(LONG)
 @given(how=json_input)
 def test_fuzz_character_loader(work, how):
-    check_character(work, how)
+    with budget():
+        check_character(work, how)
 
 
 @pytest.mark.fuzz
 @_settings(LONG)
 @given(how=json_input)
 def test_fuzz_library_loader(work, how):
-    check_library(work, how)
+    with budget():
+        check_library(work, how)
 
 
 @pytest.mark.fuzz
 @_settings(LONG)
 @given(ops=bvh_ops)
 def test_fuzz_bvh_loader(work, ops):
-    check_bvh(work, ops)
+    with budget():
+        check_bvh(work, ops)
 
 
 @pytest.mark.fuzz
@@ -357,4 +471,21 @@ def test_fuzz_serial_parsers(ops, seed_, chunks):
 def test_fuzz_cli_never_shows_a_traceback(work, kind, how):
     if kind == "bvh" and how[0] == "json":
         how = ("bytes", [("flip", 0, 0)])
-    check_cli(work, kind, how)
+    with budget():
+        check_cli(work, kind, how)
+
+
+@pytest.mark.fuzz
+@_settings(LONG)
+@given(how=json_input)
+def test_fuzz_mapping_reader(work, how):
+    with budget():
+        check_mapping(work, how)
+
+
+@pytest.mark.fuzz
+@_settings(LONG)
+@given(ops=bvh_ops)
+def test_fuzz_bvh_import(work, ops):
+    with budget():
+        check_bvh_import(work, ops)
