@@ -517,3 +517,20 @@ def test_batch_unreachable_scheduler_is_a_quick_exit_2(tmp_path, capsys):
     assert rc == 2 and "cannot reach the Dask scheduler" in err, err
     assert time.perf_counter() - t < 20
     assert not out.exists()
+
+
+def test_joints_times_frames_is_bounded(tmp_path):
+    """A joint-frame bound: many channel-less joints cannot multiply a long take in memory."""
+    from core.errors import FormatError
+    from core.formats.bvh import reader as B
+    lines = ["HIERARCHY", "ROOT r", "{", "OFFSET 0 0 0", "CHANNELS 1 Xposition"]
+    for k in range(2000):
+        lines += [f"JOINT j{k}", "{", "OFFSET 0 1 0", "CHANNELS 0"]
+    lines += ["End Site", "{", "OFFSET 0 1 0", "}"] + ["}"] * 2001
+    n = B.MAX_JOINT_FRAMES // 2000 + 10
+    lines += ["MOTION", f"Frames: {n}", "Frame Time: 0.01"] + ["0"] * n
+    p = tmp_path / "long.bvh"
+    p.write_text("\n".join(lines) + "\n")
+    with pytest.raises(FormatError, match="too much motion") as e:
+        B.read_bvh(p)
+    assert e.value.path == str(p) and e.value.line

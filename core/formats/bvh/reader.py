@@ -63,6 +63,9 @@ HEADER_TAG = "signretarget"
 #: Limits of what the reader accepts (see docs/bvh.md and docs/formats.md)
 MAX_BVH_BYTES = 1024 * 1024 * 1024   # refused before reading
 MAX_JOINTS = 10_000
+#: joints x frames read at most: the world pose of every joint and frame is held in memory
+#: (about 200 bytes each), so 10,000 channel-less joints must not multiply a long take
+MAX_JOINT_FRAMES = 20_000_000
 MAX_VALUE = 1e7                       # |OFFSET| and |channel value|, file units or degrees
 MIN_FRAME_TIME, MAX_FRAME_TIME = 1e-5, 3600.0   # seconds (100 kHz .. 1 frame an hour)
 
@@ -565,6 +568,10 @@ def parse_bvh(text: str, path=None, progress=None) -> Bvh:
     if toks != ["MOTION"]:
         raise lines.error(f"expected MOTION, got {' '.join(toks)!r}", ln)
     n_frames, ft = _motion_header(lines)
+    have = min(n_frames, lines.left())
+    if len(joints) * have > MAX_JOINT_FRAMES:
+        raise lines.error(f"too much motion to read: {len(joints)} joints x {have} frames is over "
+                          f"{MAX_JOINT_FRAMES:,} joint-frames")
     frames, first = _motion(lines, joints, n_frames, progress)
     try:
         ln, toks = lines.next("end of file")
