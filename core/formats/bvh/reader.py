@@ -304,7 +304,7 @@ def infer_units(bvh: Bvh) -> tuple:
                           f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
         lo = upper
     raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}",
-                      bvh.path or None)
+                      bvh.path or None, (bvh.joints[0].line if bvh.joints else 0) or None)
 
 
 def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
