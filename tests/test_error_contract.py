@@ -395,6 +395,8 @@ def test_a_full_disk_is_an_error_naming_the_file(tmp_path, cmd, named):
     err = r.stderr.strip().splitlines()
     assert len(err) == 1 and "Traceback" not in r.stderr
     assert named in err[0] and ("File too large" in err[0]), err[0]
+    if cmd[0] != "batch":   # staged: nothing of a failed command is left (a batch resumes)
+        assert list(tmp_path.iterdir()) == [], list(tmp_path.iterdir())
 
 
 # ---- g. 27.9 / 27.3: a failed command writes nothing -----------------------------------------
