@@ -17,15 +17,27 @@ def register(sub):
                                    "forward axes, the unit, the rest pose (T, A, arms down; "
                                    "palms) and where the sensitive points come from.")
     p.add_argument("file", metavar="FILE")
-    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
-                   help="length unit of a BVH file (default: inferred from the skeleton size)")
+    p.add_argument("--units", type=unit, default="auto", metavar="UNIT",
+                   help="length unit of a BVH file: m, cm, mm, inch, cmu (the CMU database's "
+                        "1/0.45 inch) or metres per unit (default: inferred from the skeleton "
+                        "size; CMU-layout files in cmu)")
     p.add_argument("--mapping", metavar="FILE.json",
                    help="BVH: a mapping file (our joint -> the file's joint, or null) that "
                         "overrides any part of the automatic mapping")
     p.add_argument("--write-mapping", metavar="OUT.json",
                    help="BVH: write the mapping found (with --mapping applied) as a mapping "
-                        "file to edit and pass back with --mapping")
+                        "file to edit and pass back with --mapping; always written, also when "
+                        "the file is refused (null for every joint not found)")
+    p.add_argument("--strict", action="store_true",
+                   help="BVH: a failed plausibility check (stature, unit, upright, arms on the "
+                        "shoulders, jumps, stretching bones) is an error (exit 2), not a warning")
     p.set_defaults(func=run)
+
+
+def unit(text):
+    """--units: auto, m, cm, mm, inch, cmu (1/0.45 inch) or metres per unit."""
+    from ..formats.bvh.reader import units_value
+    return units_value(text)
 
 
 def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
@@ -64,25 +76,54 @@ def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
 
 
 def _describe_bvh(p, units, mapping, write_mapping) -> dict:
-    from ..io.atomic import write_json_atomic
     from ..formats.bvh.reader import read_bvh
     from ..skeletons.describe import describe_skeleton
-    from ..skeletons.model import identity_mapping
+    from ..skeletons.model import MappingError, identity_mapping, mapping_template
     b = read_bvh(p)
     out = b.describe(units=units)
-    skel, sk = describe_skeleton(b, units, mapping)
+    try:
+        skel, sk = describe_skeleton(b, units, mapping)
+    except MappingError as e:
+        if not write_mapping:
+            raise
+        # refused: the template still lists everything found, null for the rest
+        _write(write_mapping, mapping_template(b, units, mapping))
+        raise FormatError(e.message + f"; template written to {write_mapping}",
+                          e.path, e.line) from None
     out.update(skel)
+    from ..formats.bvh.plausibility import check_bvh
+    out["warnings"] = [f.message for f in check_bvh(b, sk, units)]
+    if sk is not None:    # how a result written on this file as a rig keeps its root
+        from ..skeletons.rig import root_convention
+        c = root_convention(b, sk)
+        out["root_convention"] = {
+            "convention": c["convention"],
+            "joint": None if c["mover"] is None else b.names[c["mover"]],
+            "hips_height_m": round(c["hips_height_m"], 4), "from": c["from"]}
     if write_mapping:
-        doc = sk.mapping.to_dict() if sk is not None else identity_mapping()
-        try:
-            write_json_atomic(write_mapping, doc)
-        except OSError as e:
-            raise FormatError(f"cannot write: {e.strerror or e}", write_mapping) from None
+        _write(write_mapping, mapping_template(b, units, mapping) if sk is not None
+               else identity_mapping())
         out["mapping_written"] = str(write_mapping)
     return out
 
 
+def _write(path, doc) -> None:
+    from ..io.atomic import write_json_atomic
+    try:
+        write_json_atomic(path, doc)
+    except OSError as e:
+        raise FormatError(f"cannot write: {e.strerror or e}", path) from None
+
+
 def run(args):
+    import sys
     info = describe(args.file, args.units, args.mapping, args.write_mapping)
+    warnings = info.get("warnings") or []
+    if warnings and args.strict:
+        raise FormatError(f"implausible: {warnings[0]}"
+                          + (f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else "")
+                          + " [--strict]", args.file)
     print(json.dumps(info, indent=1, ensure_ascii=False))
+    for w in warnings:
+        print(f"warning: {args.file}: {w}", file=sys.stderr)
     return 0

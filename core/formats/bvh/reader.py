@@ -14,10 +14,13 @@ Conventions (see ``docs/bvh.md``):
   says which unit that is (given, declared by our header, or inferred from
   the rest-pose height) and the metre scale;
 * angles are degrees in the file and in ``Bvh.frames``;
-* local transform of a joint = ``T(offset) T(position channels) R``, where
+* local transform of a joint = ``T(t) R``, where ``t`` is its OFFSET with the
+  components it has position channels for REPLACED by them (as Blender, bvhio
+  and MotionBuilder read them: per-frame bone lengths), and
   ``R`` is the product of the rotation channels in the order listed
   (intrinsic), ``R = R_c1(a1) R_c2(a2) R_c3(a3)``; column vectors, the rest
-  pose (all channels zero) has every joint frame aligned with the world;
+  pose (the OFFSETs, every rotation zero) has every joint frame aligned with
+  the world;
 * joint names may contain ``:`` and spaces; channel order can differ per joint.
 
 Parse errors raise :class:`core.errors.FormatError` naming the file and line.
@@ -42,9 +45,78 @@ from ...model.transforms import matrix_from_axis_index
 ROTATION_CHANNELS = {"Xrotation": 0, "Yrotation": 1, "Zrotation": 2}
 POSITION_CHANNELS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 
-#: metres per file unit
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254}
-UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches"}
+#: metres per file unit; ``cmu``: the CMU motion-capture database's unit (its ASF files
+#: say ``length 0.45``: 1 unit = 1/0.45 inch = 5.644 cm), kept by its BVH conversions
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "inch": 0.0254, "cmu": 0.0254 / 0.45}
+UNIT_WORDS = {"m": "metres", "cm": "centimetres", "mm": "millimetres", "inch": "inches",
+              "cmu": "CMU units (1/0.45 inch = 5.644 cm)"}
+
+#: joint names only the CMU database's skeleton has (its BVH conversions: cgspeed,
+#: amc2bvh, Daz-friendly): with them an inch-sized figure is read in :data:`UNITS` ``cmu``
+CMU_NAMES = ("lhipjoint", "rhipjoint", "lowerback", "lfingers", "rfingers", "lthumb", "rthumb",
+             "leftfingerbase", "rightfingerbase")
+
+#: an adult read in the inferred unit outside this range (metres) is implausible: the
+#: reason says so and :mod:`core.formats.bvh.plausibility` warns
+PLAUSIBLE_ADULT_M = (1.0, 2.3)
+
+
+def units_value(text) -> str:
+    """``--units`` argument: ``auto``, a unit name of :data:`UNITS`, or a factor (metres per
+    file unit, a positive number); raises ValueError otherwise (argparse's ``type``)."""
+    t = str(text).strip()
+    if t == "auto" or t in UNITS:
+        return t
+    try:
+        v = float(t)
+    except ValueError:
+        raise ValueError(f"unknown unit {t!r}") from None
+    if not (math.isfinite(v) and 0 < v <= 1000):
+        raise ValueError(f"unit factor {t!r} must be a positive number of metres per unit")
+    return t
+
+
+def unit_scale(units) -> float:
+    """Metres per file unit of a unit name or factor (see :func:`units_value`)."""
+    if units in UNITS:
+        return UNITS[units]
+    try:
+        v = float(units)
+    except (TypeError, ValueError):
+        raise FormatError(f"unknown unit {units!r} (choose from {', '.join(UNITS)} or give "
+                          f"metres per unit as a number)") from None
+    if not (math.isfinite(v) and v > 0):
+        raise FormatError(f"unit factor {units!r} must be a positive number of metres per unit")
+    return v
+
+
+def is_cmu_layout(names) -> bool:
+    """Whether the joint names are the CMU database's (see :data:`CMU_NAMES`)."""
+    low = {n.lower().split(":")[-1] for n in names}
+    return sum(n in low for n in CMU_NAMES) >= 2
+
+
+def infer_from_height(h: float, how: str, names=()) -> tuple:
+    """(unit, reason) for an estimated stature ``h`` in file units, following
+    :data:`UNIT_RULE`; a CMU-layout figure of inch size is read in CMU units; a figure
+    whose size is implausible for an adult (:data:`PLAUSIBLE_ADULT_M`) says so."""
+    lo = 0.0
+    for upper, unit in UNIT_RULE:
+        if h < upper:
+            rng = f"[{lo:g}, {upper:g})"
+            why = (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
+                   f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
+            if unit == "inch" and is_cmu_layout(names):
+                unit = "cmu"
+                why += (f"; the joint names are the CMU database's, whose unit is 1/0.45 inch: "
+                        f"read as {UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
+            m = h * UNITS[unit]
+            if not PLAUSIBLE_ADULT_M[0] <= m <= PLAUSIBLE_ADULT_M[1]:
+                why += (f"; implausible for an adult ({m:.2f} m): check the unit and give "
+                        f"--units (a name or metres per unit)")
+            return unit, why
+        lo = upper
+    raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}")
 
 #: Unit inference from the estimated stature H in file units (see
 #: :meth:`Bvh.stature`): the first row with ``H < upper`` wins.  People are
@@ -205,8 +277,19 @@ class Bvh:
             out[:, i] = R
         return out
 
-    def local_translations(self) -> np.ndarray:
-        """Local translation ``offset + position channels`` of every joint, (N, J, 3)."""
+    def has_positions(self, joint: int) -> bool:
+        """Whether a joint has any position channel."""
+        return any(c in POSITION_CHANNELS for c in self.joints[joint].channels)
+
+    def local_translations(self, add: tuple = ()) -> np.ndarray:
+        """Local translation of every joint, (N, J, 3), as Blender, bvhio and MotionBuilder
+        read it: a joint's position channels REPLACE the matching components of its
+        OFFSET (per-frame bone lengths); joints without them keep the OFFSET.
+
+        ``add``: joint indices read the other way, OFFSET + channels (a rig whose root
+        OFFSET holds the height and whose channels are a displacement from it, see
+        :func:`core.skeletons.rig.root_convention`).
+        """
         n = self.n_frames
         out = np.empty((n, len(self.joints), 3))
         cols = self.columns()
@@ -215,17 +298,42 @@ class Bvh:
             for k, ch in enumerate(j.channels):
                 ax = POSITION_CHANNELS.get(ch)
                 if ax is not None:
-                    out[:, i, ax] += self.frames[:, cols[i] + k]
+                    if i in add:
+                        out[:, i, ax] += self.frames[:, cols[i] + k]
+                    else:
+                        out[:, i, ax] = self.frames[:, cols[i] + k]
         return out
 
-    def world(self, scale: float = 1.0) -> BvhPose:
+    def bone_lengths(self) -> np.ndarray:
+        """Per-frame length of every joint's bone (its local translation), (N, J), file units."""
+        return np.linalg.norm(self.local_translations(), axis=2)
+
+    def stretching_bones(self, limit: float = 0.05) -> list:
+        """[(joint name, smallest length, largest length)] of the bones whose length varies
+        over the clip by more than ``limit`` of their median (position channels on non-root
+        joints: stretchy bones); file units."""
+        out = []
+        if self.n_frames == 0:
+            return out
+        L = self.bone_lengths()
+        for i, j in enumerate(self.joints):
+            if j.parent < 0 or not self.has_positions(i):
+                continue
+            med = float(np.median(L[:, i]))
+            lo, hi = float(L[:, i].min()), float(L[:, i].max())
+            if hi - lo > limit * max(med, 1e-9) and hi > 1e-9:
+                out.append((j.name, lo, hi))
+        return out
+
+    def world(self, scale: float = 1.0, add: tuple = ()) -> BvhPose:
         """Vectorised world FK of the raw skeleton for all frames.
 
         Positions (joints and end sites) are multiplied by ``scale`` (use
-        :func:`resolve_units` to get metres).
+        :func:`resolve_units` to get metres); position channels replace the offsets
+        (``add``: see :meth:`local_translations`).
         """
         local = self.local_rotations()
-        trans = self.local_translations() * scale
+        trans = self.local_translations(add) * scale
         n, J = local.shape[:2]
         rot = np.empty_like(local)
         pos = np.empty((n, J, 3))
@@ -294,17 +402,13 @@ class Bvh:
 
 # ---- units ------------------------------------------------------------------
 def infer_units(bvh: Bvh) -> tuple:
-    """(unit, reason) from the estimated stature, following :data:`UNIT_RULE`."""
+    """(unit, reason) from the estimated stature (:func:`infer_from_height`)."""
     h, how = bvh.stature()
-    lo = 0.0
-    for upper, unit in UNIT_RULE:
-        if h < upper:
-            rng = f"[{lo:g}, {upper:g})"
-            return unit, (f"estimated height {h:.4g} ({how}) lies in {rng}, read as "
-                          f"{UNIT_WORDS[unit]} ({h * UNITS[unit]:.3g} m)")
-        lo = upper
-    raise FormatError(f"cannot infer the length unit: the estimated height is {h!r}",
-                      bvh.path or None, (bvh.joints[0].line if bvh.joints else 0) or None)
+    try:
+        return infer_from_height(h, how, bvh.names)
+    except FormatError as e:
+        raise FormatError(e.message, bvh.path or None,
+                          (bvh.joints[0].line if bvh.joints else 0) or None) from None
 
 
 def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
@@ -314,9 +418,9 @@ def resolve_units(bvh: Bvh, units: str | None = None) -> tuple:
     header declares it) or ``"inferred"`` (:func:`infer_units`).
     """
     if units not in (None, "auto"):
-        if units not in UNITS:
-            raise FormatError(f"unknown unit {units!r} (choose from {', '.join(UNITS)})")
-        return units, UNITS[units], "given", f"set by the user to {UNIT_WORDS[units]}"
+        scale = unit_scale(units)
+        words = UNIT_WORDS.get(units, f"{scale:g} m per unit")
+        return units, scale, "given", f"set by the user to {words}"
     hu = (bvh.header or {}).get("units")
     if hu in UNITS:
         return hu, UNITS[hu], "header", f"declared as {UNIT_WORDS[hu]} in the signretarget header"
