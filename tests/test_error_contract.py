@@ -482,9 +482,10 @@ def _cli_exit(argv, capsys):
                                         ("--resample", "1e-9"), ("--resample", "inf"),
                                         ("--savgol", "4,2"), ("--trim", "a:b")])
 def test_clean_refuses_numeric_options_out_of_range(tmp_path, capsys, opt, value):
+    """Ranges: argparse types (exit 2, naming the option) or, for pairs, one line exit 2."""
     out = tmp_path / "c.sgclip"
     rc, err = _cli_exit(["clean", str(LIB / "almost.sgclip"), "-o", str(out), opt, value], capsys)
-    assert rc == 2 and f"argument {opt}:" in err and value in err, err
+    assert rc == 2 and opt in err and value in err, err   # argparse's usage, or one line
     assert "Traceback" not in err and not out.exists()
 
 

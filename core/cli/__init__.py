@@ -23,21 +23,8 @@ from ..io.atomic import staged
 PROG = "signretarget"
 
 
-class UsageError(Exception):
-    """A bad command line (unknown option, a value out of range): said in one line."""
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse, with a bad command line as one line naming the option (``signretarget
-    clean: error: argument --lowpass: must be more than 0 Hz ...``) and exit status 2
-    returned by :func:`main` rather than raised; ``--help`` and ``--version`` still exit."""
-
-    def error(self, message):
-        raise UsageError(f"{self.prog}: error: {message} (see {self.prog} --help)")
-
-
 def build_parser() -> argparse.ArgumentParser:
-    p = Parser(
+    p = argparse.ArgumentParser(
         prog=PROG,
         description="Retarget sign language motion between characters while preserving "
                     "hand-to-head and hand-to-hand contacts (Ge et al., WSCG 2005). "
@@ -72,11 +59,7 @@ def main(argv=None) -> int:
     follow_links("--follow-links" in argv)
     argv = [a for a in argv if a != "--follow-links"]
     parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except UsageError as e:
-        _say(str(e))
-        return 2
+    args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2

@@ -24,7 +24,7 @@ def register(sub):
                    help="output clip file (.sgclip added when missing) or library folder")
     p.add_argument("--lowpass", metavar="HZ", type=number(0, MAX_HZ, lo_open=True, unit="Hz"),
                    help="zero-phase Butterworth low-pass (order 4, run forward and back) at HZ")
-    p.add_argument("--savgol", metavar="W,ORDER", type=_savgol,
+    p.add_argument("--savgol", metavar="W,ORDER",
                    help="Savitzky-Golay smoothing over W frames (odd) with a polynomial of ORDER")
     p.add_argument("--despike", action="store_true",
                    help="remove spikes (Hampel filter: 7 frames, 3 robust sigmas)")
@@ -33,7 +33,7 @@ def register(sub):
                         "runs of up to 4 repeated frames) on joint rotations")
     p.add_argument("--resample", metavar="FPS", type=number(MIN_FPS, MAX_FPS, unit="fps"),
                    help="resample to FPS frames per second (joint rotations slerped)")
-    p.add_argument("--trim", metavar="A:B", type=_trim,
+    p.add_argument("--trim", metavar="A:B",
                    help="keep frames A to B (inclusive, 0-based; negative counts from the end)")
     allow_negative_values(p, r"^-[0-9]+:-?[0-9]+$")
     p.add_argument("--character", metavar="NAME|FILE",
@@ -47,26 +47,11 @@ MAX_HZ = 10000.0
 MIN_FPS, MAX_FPS = 1.0, 100000.0
 
 
-def _trim(text):
-    import argparse
-    try:
-        a, b = text.split(":")
-        return int(a), int(b)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be A:B, two whole numbers (frames), got "
-                                         f"{text!r}") from None
-
-
 def _savgol(text):
-    import argparse
-    try:
-        w, order = (int(v) for v in text.split(","))
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be W,ORDER, two whole numbers, got "
-                                         f"{text!r}") from None
+    w, order = _pair(text, "--savgol", int, ",")
     if w < 3 or w % 2 == 0 or not 0 <= order < w:
-        raise argparse.ArgumentTypeError(f"needs an odd window W of at least 3 frames and "
-                                         f"0 <= ORDER < W, got {text!r}")
+        raise FormatError(f"--savgol needs an odd window W of at least 3 frames and "
+                          f"0 <= ORDER < W, got {text!r}")
     return w, order
 
 
@@ -80,13 +65,12 @@ def _pair(text, what, kind, sep):
 
 def recipe_from_args(args):
     from ..editing.filters import DEFAULT_RECIPE, Recipe
-    def pair(v, what, kind, sep):   # parsed by argparse, or given as text by a caller
-        return v if isinstance(v, tuple) or v is None else _pair(v, what, kind, sep)
     named = (args.trim is not None or args.fill_gaps or args.despike or args.lowpass is not None
              or args.savgol is not None or args.resample is not None)
-    r = Recipe(trim=pair(args.trim, "--trim", int, ":"),
+    r = Recipe(trim=_pair(args.trim, "--trim", int, ":") if args.trim is not None else None,
                fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
-               savgol=pair(args.savgol, "--savgol", int, ","), resample_fps=args.resample)
+               savgol=_savgol(args.savgol) if args.savgol is not None else None,
+               resample_fps=args.resample)
     return r if named else DEFAULT_RECIPE
 
 
