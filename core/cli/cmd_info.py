@@ -86,8 +86,11 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
     except MappingError as e:
         if not write_mapping:
             raise
-        # refused: the template still lists everything found, null for the rest
-        _write(write_mapping, mapping_template(b, units, mapping))
+        # refused: the template still lists everything found, null for the rest; written
+        # although the command fails (it is what the user fills in), so not staged
+        from ..io.atomic import unstaged
+        with unstaged():
+            _write(write_mapping, mapping_template(b, units, mapping))
         raise FormatError(e.message + f"; template written to {write_mapping}",
                           e.path, e.line) from None
     out.update(skel)

@@ -245,6 +245,18 @@ def staged():
             _STAGE.reset(token)
 
 
+@contextlib.contextmanager
+def unstaged():
+    """Write through at once inside a :func:`staged` block: for an output a failing
+    command means to leave (``info --write-mapping`` on a refused file writes the
+    template to fill in)."""
+    token = _STAGE.set(None)
+    try:
+        yield
+    finally:
+        _STAGE.reset(token)
+
+
 def _unlink(p) -> None:
     try:
         os.unlink(p)
