@@ -84,11 +84,11 @@ def test_five_thousand_nested_joints_describe_quickly(tmp_path, under):
     from core.cli.cmd_info import describe
     p = tmp_path / "deep.bvh"
     p.write_text(deep_chain_bvh(MOCAPBANK, 5000, under))
-    t = time.perf_counter()
+    t = time.process_time()   # CPU time: a busy shared machine does not make it fail
     d = describe(str(p))
-    took = time.perf_counter() - t
+    took = time.process_time() - t
     assert d["joints"] == 5000 + 19
-    assert took < 20, f"info took {took:.1f} s"
+    assert took < 20, f"info took {took:.1f} s of CPU"
     why = d["theirs_unused"]
     if under == "Head":   # below the mapped head: nothing mapped below
         assert why["deep0"].endswith("not used (no mapped joint below it)")
