@@ -18,6 +18,7 @@ from pathlib import Path
 
 from .. import formats  # noqa: F401  (installs the format registry behind get_character)
 from ..errors import SignRetargetError
+from ..io.atomic import staged
 
 PROG = "signretarget"
 
@@ -32,6 +33,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     p.add_argument("--debug", action="store_true",
                    help="show the Python traceback when a command fails (for bug reports)")
+    p.add_argument("--follow-links", action="store_true",
+                   help="an output path that is a symbolic link is written through to its "
+                        "target (default: refused)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     from . import __path__ as here
     for m in sorted(pkgutil.iter_modules(here), key=lambda m: m.name):
@@ -51,13 +55,24 @@ def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     debug = "--debug" in argv
     argv = [a for a in argv if a != "--debug"]
+    from ..io.atomic import follow_links
+    follow_links("--follow-links" in argv)
+    argv = [a for a in argv if a != "--follow-links"]
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
     try:
-        return int(args.func(args) or 0)
+        if args.command in UNSTAGED:
+            return int(args.func(args) or 0)
+        with staged():   # outputs appear together, and only when the command succeeds
+            status = int(args.func(args) or 0)
+            if status != 0:
+                raise _Failed(status)
+        return status
+    except _Failed as f:
+        return f.status
     except KeyboardInterrupt:
         _say(f"{PROG}: interrupted")
         return 130
@@ -70,6 +85,20 @@ def main(argv=None) -> int:
         status, line = classify(e, _inputs(args))
         _say(f"{PROG}: error: {line}")
         return status
+
+
+#: commands whose outputs are written as they go (a batch resumes from the clips it wrote;
+#: a capture keeps what was recorded); every other command stages its outputs
+#: (:func:`core.io.atomic.staged`) and commits them only when it succeeds
+UNSTAGED = {"batch", "capture", "emulate"}
+
+
+class _Failed(Exception):
+    """A command returned a failure status: its staged outputs are dropped."""
+
+    def __init__(self, status: int):
+        super().__init__(status)
+        self.status = status
 
 
 #: exceptions that mean "this input cannot be used" rather than "the program is wrong"

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..errors import FormatError
+from .options import allow_negative_values, number
 
 STEPS = ("lowpass", "savgol", "despike", "fill_gaps", "resample", "trim")
 
@@ -21,7 +22,7 @@ def register(sub):
     p.add_argument("input", metavar="IN", help="clip file (.sgclip) or library folder")
     p.add_argument("-o", "--output", metavar="OUT", required=True,
                    help="output clip file (.sgclip added when missing) or library folder")
-    p.add_argument("--lowpass", metavar="HZ", type=float,
+    p.add_argument("--lowpass", metavar="HZ", type=number(0, MAX_HZ, lo_open=True, unit="Hz"),
                    help="zero-phase Butterworth low-pass (order 4, run forward and back) at HZ")
     p.add_argument("--savgol", metavar="W,ORDER",
                    help="Savitzky-Golay smoothing over W frames (odd) with a polynomial of ORDER")
@@ -30,11 +31,12 @@ def register(sub):
     p.add_argument("--fill-gaps", action="store_true",
                    help="re-interpolate dropped samples (non-finite values, frames listed as dropped, "
                         "runs of up to 4 repeated frames) on joint rotations")
-    p.add_argument("--resample", metavar="FPS", type=float,
+    p.add_argument("--resample", metavar="FPS", type=number(MIN_FPS, MAX_FPS, unit="fps"),
                    help="resample to FPS frames per second (joint rotations slerped)")
     p.add_argument("--trim", metavar="A:B",
                    help="keep frames A to B (frame numbers from 1 as in the app, inclusive; "
                         "negative counts from the end, -1 the last frame)")
+    allow_negative_values(p, r"^-[0-9]+:-?[0-9]+$")
     p.add_argument("--no-keep-contacts", dest="keep_contacts", action="store_false",
                    help="let the smoothing move the source's contacts (by default, on the frames "
                         "where a hand touches the other hand or the head, the joints between the "
@@ -43,6 +45,20 @@ def register(sub):
     p.add_argument("--character", metavar="NAME|FILE",
                    help="character whose joint limits clamp the result (default: the clip's)")
     p.set_defaults(func=run)
+
+
+#: ranges of the numeric options: a low-pass above 0 Hz (and at most this), a frame rate
+#: the clip format can hold with at least one frame a second
+MAX_HZ = 10000.0
+MIN_FPS, MAX_FPS = 1.0, 100000.0
+
+
+def _savgol(text):
+    w, order = _pair(text, "--savgol", int, ",")
+    if w < 3 or w % 2 == 0 or not 0 <= order < w:
+        raise FormatError(f"--savgol needs an odd window W of at least 3 frames and "
+                          f"0 <= ORDER < W, got {text!r}")
+    return w, order
 
 
 def _pair(text, what, kind, sep):
@@ -64,13 +80,16 @@ def _trim(text):
 
 def recipe_from_args(args):
     from ..editing.filters import DEFAULT_RECIPE, Recipe
-    r = Recipe(trim=_trim(args.trim) if args.trim else None,
+    named = (args.trim is not None or args.fill_gaps or args.despike or args.lowpass is not None
+             or args.savgol is not None or args.resample is not None)
+    keep = getattr(args, "keep_contacts", True)
+    r = Recipe(trim=_trim(args.trim) if args.trim is not None else None,
                fill_gaps=args.fill_gaps, despike=args.despike, lowpass_hz=args.lowpass,
-               savgol=_pair(args.savgol, "--savgol", int, ",") if args.savgol else None,
-               resample_fps=args.resample, keep_contacts=getattr(args, "keep_contacts", True))
-    if not r.steps():
+               savgol=_savgol(args.savgol) if args.savgol is not None else None,
+               resample_fps=args.resample, keep_contacts=keep)
+    if not named:
         from dataclasses import replace
-        r = replace(DEFAULT_RECIPE, keep_contacts=r.keep_contacts)
+        r = replace(DEFAULT_RECIPE, keep_contacts=keep)
     return r
 
 

@@ -53,7 +53,8 @@ def describe(path, units="auto", mapping=None, write_mapping=None) -> dict:
         return {"kind": "library", "path": str(lib.folder), "name": lib.name,
                 "character": lib.character, "words": len(lib.entries),
                 "contact_classes": sorted({e.contact_class for e in lib.entries}),
-                "provenance": lib.provenance}
+                "provenance": lib.provenance,
+                **({"repaired": list(lib.notes)} if lib.notes else {})}
     if fmt is not None and fmt.name == "bvh":
         return _describe_bvh(p, None if units == "auto" else units, mapping, write_mapping)
     if mapping or write_mapping:
@@ -85,8 +86,11 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
     except MappingError as e:
         if not write_mapping:
             raise
-        # refused: the template still lists everything found, null for the rest
-        _write(write_mapping, mapping_template(b, units, mapping))
+        # refused: the template still lists everything found, null for the rest; written
+        # although the command fails (it is what the user fills in), so not staged
+        from ..io.atomic import unstaged
+        with unstaged():
+            _write(write_mapping, mapping_template(b, units, mapping))
         raise FormatError(e.message + f"; template written to {write_mapping}",
                           e.path, e.line) from None
     out.update(skel)

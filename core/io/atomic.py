@@ -7,6 +7,13 @@ open) of the same target: :func:`clean_leftovers` removes such entries whose
 process is gone, or that belong to this process id but are older than this
 process.  Nothing else is ever deleted: a user's own ``.<name>.old`` stays.
 
+Outputs are plain files: a path that exists and is a device, FIFO, socket,
+folder or symbolic link is refused (:class:`OutputRefused`, one line naming it)
+before anything is written -- a link is followed (its target replaced, the link
+kept) only after :func:`follow_links` (``signretarget --follow-links``).  A write
+that fails (full disk, ``File too large`` under ``ulimit -f``) raises ``OSError``
+naming the file, and leaves the previous file as it was.
+
 Folders are replaced with :func:`replace_folder`: the new folder is built
 beside the old one and the two are exchanged in one atomic step
 (``renameat2(RENAME_EXCHANGE)``, Linux 3.15+ on ext4, xfs, btrfs, tmpfs), so a
@@ -15,17 +22,20 @@ complete folder is at the path at every instant; the old one is then removed.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import ctypes
 import errno
 import json
 import os
 import re
 import shutil
+import stat
 import tempfile
 import time
 from pathlib import Path
 
-from ..errors import SignRetargetError
+from ..errors import FormatError, SignRetargetError
 
 TMP_TAG, OLD_TAG = "sr-tmp", "sr-old"
 _STARTED = time.time()   # this process's start, as far as the project can tell
@@ -132,16 +142,189 @@ def write_all(fd: int, data: bytes, path, what: str = "file") -> None:
         view = view[n:]
 
 
+class OutputRefused(FormatError):
+    """An output path that exists and is not a plain file (or is a link not to follow)."""
+
+
+_FOLLOW = {"links": False}
+
+
+def follow_links(on: bool = True) -> None:
+    """Let outputs that are symbolic links be written through (their target replaced)."""
+    _FOLLOW["links"] = bool(on)
+
+
+def output_path(path, folder: bool = False) -> Path:
+    """``path`` checked as an output: absent or a regular file (a folder with ``folder``);
+    a symbolic link is refused unless :func:`follow_links` is on, then its target is
+    returned (checked the same way).  Raises :class:`OutputRefused` naming the path."""
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return path
+    except (OSError, ValueError) as e:
+        raise OutputRefused(f"cannot write here ({getattr(e, 'strerror', None) or e})",
+                            path) from None
+    if stat.S_ISLNK(st.st_mode):
+        if not _FOLLOW["links"]:
+            raise OutputRefused("is a symbolic link; not replacing it (signretarget "
+                                "--follow-links writes to its target)", path)
+        target = Path(os.path.realpath(path))
+        if target == path or os.path.islink(target):
+            raise OutputRefused("is a symbolic link that cannot be followed", path)
+        return output_path(target, folder)
+    if folder and stat.S_ISDIR(st.st_mode):
+        return path
+    if not stat.S_ISREG(st.st_mode):
+        kind = ("a folder" if stat.S_ISDIR(st.st_mode) else
+                "a FIFO" if stat.S_ISFIFO(st.st_mode) else
+                "a device" if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
+                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
+        raise OutputRefused(f"exists and is {kind}; not replacing it", path)
+    return path
+
+
+def final_name(path) -> Path:
+    """``path`` as the user will see it: a folder being built (``.<name>.sr-tmp-...``)
+    shown under its final name."""
+    parts = []
+    for part in Path(path).parts:
+        m = _LEFTOVER.match(part)
+        parts.append(m.group("name") if m else part)
+    return Path(*parts) if parts else Path(path)
+
+
+def _named(e: OSError, path) -> OSError:
+    """``e`` naming ``path`` (the output, not its temporary sibling)."""
+    return OSError(e.errno, e.strerror or str(e), str(final_name(path)))
+
+
+# ---- staging: a command's outputs appear together, only when it succeeds ---------------------
+class Stage:
+    """Outputs written while a :func:`staged` block runs: each is complete and fsynced
+    beside its target, and put in place only when the whole block succeeds."""
+
+    def __init__(self):
+        self.files = {}     # final path -> temporary sibling, in the order written
+        self.folders = []   # (temporary folder, final folder)
+        self.made = []      # folders created for staged outputs (removed on abort if empty)
+
+    def parent(self, path: Path) -> None:
+        missing = []
+        p = path.parent
+        while not p.exists() and p != p.parent:
+            missing.append(p)
+            p = p.parent
+        path.parent.mkdir(parents=True, exist_ok=True)
+        self.made += reversed(missing)
+
+    def add_file(self, tmp, path: Path) -> None:
+        old = self.files.pop(path, None)
+        if old is not None:   # written twice: the last one wins
+            _unlink(old)
+        self.files[path] = Path(tmp)
+
+    def commit(self) -> None:
+        for path, tmp in list(self.files.items()):
+            output_path(path)    # still a plain file (or absent)?
+            os.replace(tmp, path)
+            del self.files[path]
+            _fsync_dir(path.parent)
+        for tmp, folder in self.folders:
+            _replace_folder_now(tmp, folder)
+        self.folders = []
+
+    def abort(self) -> None:
+        for tmp in self.files.values():
+            _unlink(tmp)
+        for tmp, _ in self.folders:
+            shutil.rmtree(tmp, ignore_errors=True)
+        for d in reversed(self.made):
+            try:
+                d.rmdir()
+            except OSError:
+                pass
+        self.files, self.folders, self.made = {}, [], []
+
+
+_STAGE = contextvars.ContextVar("signretarget_stage", default=None)
+
+
+@contextlib.contextmanager
+def staged():
+    """Stage every atomic write in the block (:func:`write_bytes_atomic`,
+    :func:`replace_folder`); commit them all when it ends normally, drop them all
+    (and the folders made for them) when it raises.  Nested blocks join the outer one.
+
+    Example::
+
+        with staged():
+            clip.save(out)            # not at ``out`` yet
+            character.save(char_out)
+        # both in place now; had anything raised, neither would be
+    """
+    if _STAGE.get() is not None:
+        yield _STAGE.get()
+        return
+    st = Stage()
+    token = _STAGE.set(st)
+    try:
+        yield st
+        _STAGE.reset(token)
+        token = None
+        st.commit()
+    except BaseException:
+        st.abort()
+        raise
+    finally:
+        if token is not None:
+            _STAGE.reset(token)
+
+
+@contextlib.contextmanager
+def unstaged():
+    """Write through at once inside a :func:`staged` block: for an output a failing
+    command means to leave (``info --write-mapping`` on a refused file writes the
+    template to fill in)."""
+    token = _STAGE.set(None)
+    try:
+        yield
+    finally:
+        _STAGE.reset(token)
+
+
+def _unlink(p) -> None:
+    try:
+        os.unlink(p)
+    except OSError:
+        pass
+
+
+def _in_temp_folder(path: Path) -> bool:
+    """True inside a folder being built (a recognisable temporary sibling): private."""
+    return any(_LEFTOVER.match(part) for part in path.parent.parts)
+
+
 def write_bytes_atomic(path, data: bytes) -> None:
     """Write ``data`` to ``path`` so that readers see the old or the new file, never half.
 
     A failure at any point leaves the previous file untouched; leftovers of
-    earlier killed saves of the same file are removed first.
+    earlier killed saves of the same file are removed first.  ``path`` must be
+    absent or a regular file (see :func:`output_path`); a failed write (full
+    disk, file size limit) raises ``OSError`` naming ``path``.
     """
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    path = output_path(path)
+    stage = None if _in_temp_folder(path) else _STAGE.get()
+    if stage is not None:
+        stage.parent(path)
+    else:
+        path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
-    fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix="", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=temp_prefix(path), suffix="", dir=path.parent)
+    except OSError as e:
+        raise _named(e, path) from None
     try:
         # mkstemp makes the file private; give it the mode a plain open() would
         try:
@@ -153,16 +336,23 @@ def write_bytes_atomic(path, data: bytes) -> None:
         os.chmod(tmp, mode)
         with os.fdopen(fd, "wb", buffering=0) as f:
             try:
-                write_all(f.fileno(), data, path)
+                write_all(f.fileno(), data, final_name(path))
                 os.fsync(f.fileno())
             except OSError as e:   # a full disk, EFBIG: name the file (WriteError is an OSError)
-                raise e if isinstance(e, WriteError) else WriteError(path, e) from None
+                raise e if isinstance(e, WriteError) else WriteError(final_name(path), e) from None
+        if os.stat(tmp).st_size != len(data):
+            raise WriteError(final_name(path), None)
+        if stage is not None:
+            stage.add_file(tmp, path)
+            return
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as e:
         try:
             os.unlink(tmp)
         except FileNotFoundError:
             pass
+        if isinstance(e, OSError) and not isinstance(e, (FormatError, WriteError)):
+            raise _named(e, path) from None
         raise
     _fsync_dir(path.parent)
 
@@ -178,7 +368,7 @@ def write_json_atomic(path, obj, indent=1) -> None:
 
 def make_temp_folder(path) -> Path:
     """A new empty temporary sibling folder of ``path`` (recognisable, see the module doc)."""
-    path = Path(path)
+    path = output_path(path, folder=True)
     path.parent.mkdir(parents=True, exist_ok=True)
     clean_leftovers(path)
     return Path(tempfile.mkdtemp(prefix=temp_prefix(path), dir=path.parent))
@@ -213,6 +403,14 @@ def replace_folder(tmp, folder) -> None:
     the next save.
     """
     tmp, folder = Path(tmp), Path(folder)
+    stage = None if _in_temp_folder(folder) else _STAGE.get()
+    if stage is not None:
+        stage.folders.append((tmp, folder))
+        return
+    _replace_folder_now(tmp, folder)
+
+
+def _replace_folder_now(tmp: Path, folder: Path) -> None:
     if not folder.exists():
         os.rename(tmp, folder)
     else:
