@@ -42,7 +42,7 @@ import pytest
 from core.cli import main
 from core.errors import FormatError
 from core.model.characters import bundled_names
-from core.review.reviews import WordReview, load_reviews
+from core.model.reviews import WordReview, load_reviews
 from core.review.session import Session, read_events
 from core.review.study import Study
 

@@ -25,7 +25,7 @@ from core.cli import main
 from core.errors import FormatError, SignRetargetError
 from core.review import elan
 from core.review.elan import export_reviews, import_reviews, review_items
-from core.review.reviews import WordReview, load_reviews
+from core.model.reviews import WordReview, load_reviews
 from core.review.session import Session, read_events
 from core.review.study import Study
 

@@ -1,6 +1,6 @@
 """Expert review: word approval in the library, blind recognition studies, ELAN interchange.
 
-* :mod:`core.model.reviews` (library data; ``core.review.reviews`` is its old name) -- per word and per target review status (``reviews.json`` beside a
+* :mod:`core.model.reviews` (library data) -- per word and per target review status (``reviews.json`` beside a
   user's library; for the bundled or a read-only library in the user's data
   folder, see :func:`core.model.reviews.reviews_file`), carried into batch-retargeted libraries;
 * :mod:`.study` -- a study spec and its trials in a seeded, blind order;

@@ -460,7 +460,7 @@ def import_reviews(path) -> tuple:
     that could not be used (an unknown status or aspect, a rating not attached
     to a gloss, a gloss without a word or a target).  A review whose ``date@``
     annotation is empty is dated now.  Every review returned is valid for
-    ``reviews.json`` (:data:`core.review.reviews.SCHEMA`).
+    ``reviews.json`` (:data:`core.model.reviews.SCHEMA`).
     """
     eaf = read_eaf(path)
     if "gloss" not in eaf.tiers:
