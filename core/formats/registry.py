@@ -27,6 +27,7 @@ PRODUCT = (
     "core.formats.bvh.format",
     "core.formats.character",
     "core.formats.library",
+    "core.formats.gltf.format",
 )
 
 #: how many bytes of a file its format is sniffed from

@@ -1,0 +1,147 @@
+"""The sensitive points on an avatar's real surface.
+
+Each body part's triangles (those whose three vertices are weighted mostly to the part's
+bones) are turned into the character's rest pose (the rig's rest alignment, as for the
+bones); then
+
+* head: the nose tip is the most forward head vertex near the midline, the head top the
+  highest; eyes come from the VRM eye bones (placed by the import) or, like the forehead,
+  ears, mouth, chin and cheeks, from a ray from the head's centre through the template
+  point to the outermost surface it meets;
+* hands: the fingertips are the farthest vertices along each distal bone (the import's End
+  Sites); pads and knuckles are the outermost surface on a ray from the bone's axis towards
+  the palm (pads) or the back of the hand (knuckles).
+
+A point whose ray meets no surface keeps its template position; ``ch.body["surface"]``
+lists what was placed from the mesh.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...model.character import POINT_INDEX
+from ...model.skeleton import DIGITS, JOINT_INDEX
+from .convert import OWN_WEIGHT, descendants
+
+HEAD_RAY_POINTS = ("glabella_pt", "l_tragion_pt", "r_tragion_pt", "stomion_pt", "menton_pt",
+                   "l_cheek_pt", "r_cheek_pt", "l_eye_pt", "r_eye_pt")
+#: "near the midline": within this fraction of the head's width
+MIDLINE = 0.12
+
+
+def _triangles(av, node_set) -> np.ndarray:
+    """(T, 3, 3) rest triangles (world, file axes) whose vertices the nodes own."""
+    where = {n: k for k, n in enumerate(av.joints)}
+    ks = [where[n] for n in node_set if n in where]
+    out = []
+    for m in av.meshes:
+        w = np.zeros(len(m.vertices))
+        for k in ks:
+            w += np.where(m.joints == k, m.weights, 0.0).sum(1)
+        own = w >= OWN_WEIGHT
+        t = m.triangles[own[m.triangles].all(1)]
+        if len(t):
+            out.append(m.vertices[t])
+    return np.concatenate(out) if out else np.zeros((0, 3, 3))
+
+
+def ray_hits(o, d, tri) -> np.ndarray:
+    """Distances t > 0 along the ray o + t d (d unit) to the triangles it meets (Moller-Trumbore)."""
+    if not len(tri):
+        return np.zeros(0)
+    e1 = tri[:, 1] - tri[:, 0]
+    e2 = tri[:, 2] - tri[:, 0]
+    p = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, p)
+    ok = np.abs(det) > 1e-14
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = o - tri[:, 0]
+    u = np.einsum("ij,ij->i", s, p) * inv
+    q = np.cross(s, e1)
+    v = (q @ d) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    hit = ok & (u >= -1e-9) & (v >= -1e-9) & (u + v <= 1 + 1e-9) & (t > 1e-9)
+    return t[hit]
+
+
+def _outer(o, d, tri):
+    d = d / np.linalg.norm(d)
+    t = ray_hits(o, d, tri)
+    return None if not len(t) else o + d * float(t.max())
+
+
+def place_on_surface(ch, av, rig, sk) -> None:
+    """Move ``ch``'s head and hand points onto the avatar's mesh (see module docstring)."""
+    if not av.meshes:
+        return
+    from ...skeletons.align import alignments
+    A = alignments(ch, sk)
+    C = sk.axes.C
+    cr = ch.rest_joint_positions()
+    placed = []
+
+    def part(role, nodes):
+        """Triangles of ``nodes`` in the character's rest pose, relative to ``role``'s joint
+        (the point offset frame)."""
+        tri = _triangles(av, nodes) @ C.T * sk.scale
+        b = sk.idx[role]
+        return (tri - sk.rest[b]) @ A.get(role, np.eye(3))   # A^T applied to row vectors
+
+    def set_point(name, joint, off):
+        k = POINT_INDEX[name]
+        ch.point_joint[k] = JOINT_INDEX[joint]
+        ch.point_offset[k] = off
+        placed.append(name)
+
+    # ---- head -----------------------------------------------------------------
+    hb = sk.idx["skullbase"]
+    head = part("skullbase", descendants(av, rig.nodes[hb]))
+    if len(head):
+        V = head.reshape(-1, 3)
+        width = float(np.ptp(V[:, 0])) or 1e-3
+        mid = np.abs(V[:, 0] - np.median(V[:, 0])) <= MIDLINE * width
+        if mid.any():
+            face = V[mid]
+            set_point("pronasale_pt", "skullbase", face[np.argmax(face[:, 2])])
+            top = face[np.argmax(face[:, 1])]
+            set_point("skull_vertex_pt", "skullbase", top)
+        centre = (V.min(0) + V.max(0)) / 2
+        have_eyes = "l_eye" in sk.idx and "r_eye" in sk.idx
+        for name in HEAD_RAY_POINTS:
+            if have_eyes and name in ("l_eye_pt", "r_eye_pt"):
+                continue
+            k = POINT_INDEX[name]
+            if ch.point_joint[k] != JOINT_INDEX["skullbase"]:
+                continue
+            p = ch.point_offset[k]
+            hit = _outer(centre, p - centre, head) if np.linalg.norm(p - centre) > 1e-9 else None
+            if hit is not None:
+                set_point(name, "skullbase", hit)
+    # ---- hands ----------------------------------------------------------------
+    for s in "lr":
+        sx = 1.0 if s == "l" else -1.0
+        palmar = np.array([-sx, 0.0, 0.0])
+        for k, d in enumerate(DIGITS, start=1):
+            j3 = f"{s}_{d}3"
+            j1 = f"{s}_{d}1"
+            if j3 not in sk.idx:
+                continue
+            tri = part(j3, descendants(av, rig.nodes[sk.idx[j3]]))
+            tip_name = f"{s}_carpal_distal_phalanx_{k}_tip"
+            tip = ch.point_offset[POINT_INDEX[tip_name]]
+            if ch.point_joint[POINT_INDEX[tip_name]] == JOINT_INDEX[j3] and len(tri):
+                pad_dir = np.array([-0.6 * sx, 0.0, -0.8]) if d == "thumb" else palmar
+                hit = _outer(0.55 * tip, pad_dir, tri)
+                if hit is not None:
+                    set_point(f"{s}_distal_phalanx_{k}_pad_pt", j3, hit)
+            if d != "thumb" and j1 in sk.idx:
+                wrist = f"{s}_wrist"
+                nodes = [rig.nodes[sk.idx[j1]], rig.nodes[sk.idx[wrist]]]
+                tri = part(wrist, nodes)
+                o = ch.offsets[JOINT_INDEX[j1]]
+                hit = _outer(o, -palmar, tri)
+                if hit is not None:
+                    set_point(f"{s}_metacarpal_phalanx_{k}_pt", wrist, hit)
+    ch.body["surface"] = sorted(placed)
+    del cr
