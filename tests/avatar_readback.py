@@ -24,7 +24,8 @@ def _q(q):
 
 def animated_world(path, animation=0):
     """(node names, world matrices (F, nodes, 4, 4)) of ``path``'s animation's keys."""
-    g = G.GLTF2().load(str(path))
+    g = (G.GLTF2().load_json(str(path)) if str(path).lower().endswith(".gltf")
+         else G.GLTF2().load_binary(str(path)))
     blob = g.binary_blob()
     N = len(g.nodes)
     an = g.animations[animation]

@@ -27,6 +27,17 @@ if not THIRD_PARTY_BVH.is_dir():
     THIRD_PARTY_BVH = Path("/work/shared/data/third_party_bvh")
 
 
+def real_data_dir():
+    """The real third-party data folder (holding real_bvh/ and real_avatars/):
+    ``$SIGNRETARGET_REAL_DATA``, else ``../shared/data/`` beside the checkout; None when
+    absent (the tests that need it skip)."""
+    env = os.environ.get("SIGNRETARGET_REAL_DATA")
+    for cand in ([Path(env)] if env else []) + [Path(__file__).resolve().parents[2] / "shared" / "data"]:
+        if (cand / "real_bvh").is_dir() or (cand / "real_avatars").is_dir():
+            return cand
+    return None
+
+
 @pytest.fixture(scope="session", autouse=True)
 def _engine_compiled():
     """Compile the engine's numba kernels once, before the first test (a second or two when

@@ -231,9 +231,13 @@ def _head_node(av, mapping, joints, nodes):
 
 def import_rig(rig: Rig):
     """The :class:`~core.skeletons.model.ImportSkeleton` of a rig (metres)."""
-    from ...skeletons.model import import_skeleton
+    from ...skeletons.model import import_skeleton, read_mapping_file, side_mapping
+    mapping = dict(rig.mapping or {})
+    side = side_mapping(rig.avatar.path)          # AVATAR.mapping.json beside the avatar
     try:
-        return import_skeleton(rig.bvh, "m", rig.mapping if rig.mapping else None)
+        if side is not None:
+            mapping.update(read_mapping_file(side, rig.bvh.names))
+        return import_skeleton(rig.bvh, "m", mapping or None)
     except FormatError as e:
         raise FormatError(f"not a humanoid avatar: {e.message}", rig.avatar.path) from None
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 import base64
 import json
 import struct
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -92,6 +93,10 @@ class Avatar:
                 p = self.parent[p]
             out[k] = where.get(p, -1)
         return out
+
+
+def _size(n: int) -> str:
+    return f"{n / 2**20:.0f} MB" if n >= 2**20 else f"{n} bytes"
 
 
 def _err(msg, path):
@@ -170,7 +175,9 @@ def _document(path: Path, data: bytes):
     if not ver.startswith("2"):
         raise _err(f"glTF version {ver!r} (only 2.0 is read)", path)
     try:
-        doc = GLTF2.from_dict(raw)
+        with warnings.catch_warnings():    # dataclasses_json warns on optional fields
+            warnings.simplefilter("ignore")
+            doc = GLTF2.from_dict(raw)
     except Exception as e:  # noqa: BLE001 - pygltflib raises assorted types on bad JSON
         raise _err(f"glTF JSON does not follow the schema ({type(e).__name__})", path) from None
     return doc, raw, bin_
@@ -228,7 +235,8 @@ def _buffers(path: Path, raw: dict, bin_) -> list:
             with open(target, "rb") as fh:
                 data = fh.read(n)
         if len(data) < n:
-            raise _err(f"buffer {k} claims {n} bytes, {len(data)} are there (truncated?)", path)
+            raise _err(f"buffer {k} claims {_size(n)}, the file holds {_size(len(data))} "
+                       "(truncated, or a false claim)", path)
         out.append(data[:n])
     return out
 

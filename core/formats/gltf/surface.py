@@ -100,13 +100,23 @@ def place_on_surface(ch, av, rig, sk) -> None:
     if len(head):
         V = head.reshape(-1, 3)
         width = float(np.ptp(V[:, 0])) or 1e-3
-        mid = np.abs(V[:, 0] - np.median(V[:, 0])) <= MIDLINE * width
-        if mid.any():
-            face = V[mid]
-            set_point("pronasale_pt", "skullbase", face[np.argmax(face[:, 2])])
-            top = face[np.argmax(face[:, 1])]
-            set_point("skull_vertex_pt", "skullbase", top)
         centre = (V.min(0) + V.max(0)) / 2
+        mid = np.abs(V[:, 0] - centre[0]) <= MIDLINE * width
+        face = V[mid]
+        for name, axis in (("pronasale_pt", 2), ("skull_vertex_pt", 1)):
+            # the most forward (highest) vertex near the midline, or where the ray from the
+            # centre meets the surface when that is farther (a coarse mesh has no vertex there)
+            cands = [face[np.argmax(face[:, axis])]] if len(face) else []
+            o = centre.copy()
+            if axis == 2:
+                o[1] = ch.point_offset[POINT_INDEX[name]][1]
+            d = np.zeros(3)
+            d[axis] = 1.0
+            hit = _outer(o, d, head)
+            if hit is not None:
+                cands.append(hit)
+            if cands:
+                set_point(name, "skullbase", max(cands, key=lambda v: v[axis]))
         have_eyes = "l_eye" in sk.idx and "r_eye" in sk.idx
         for name in HEAD_RAY_POINTS:
             if have_eyes and name in ("l_eye_pt", "r_eye_pt"):

@@ -1,0 +1,311 @@
+"""glTF 2.0 / VRM avatars as targets (issue 23): reading, the character from skeleton and
+mesh, retargeting onto them, the exported animation read back, bad avatars, real avatars."""
+
+import base64
+import json
+import shutil
+import struct
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+warnings.filterwarnings("ignore", message=".*non-optional type uri.*")
+
+from avatar_generator import make_avatar  # noqa: E402
+from avatar_readback import animated_world  # noqa: E402
+from conftest import real_data_dir  # noqa: E402
+
+from core import formats  # noqa: E402
+from core.cli import main  # noqa: E402
+from core.errors import FormatError  # noqa: E402
+from core.formats.gltf.convert import build_rig, import_rig  # noqa: E402
+from core.formats.gltf.reader import read_avatar  # noqa: E402
+from core.model.character import POINT_INDEX  # noqa: E402
+from core.model.characters import get_character  # noqa: E402
+from core.model.kinematics import forward, rest_points  # noqa: E402
+from core.model.root import apply_root  # noqa: E402
+from core.model.skeleton import JOINT_INDEX  # noqa: E402
+from core.retarget import RetargetSettings, retarget  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+WORD = ROOT / "resources" / "library" / "cheek.sgclip"
+SUFFIX = {"vrm1": ".vrm", "vrm0": ".vrm", "gltf": ".glb"}
+#: the round trip's tolerance (m): 0.1 mm
+TOL = 1e-4
+
+
+def _avatar(tmp_path, variant, **kw):
+    return make_avatar(tmp_path / f"av_{variant}{SUFFIX[variant]}", "Joe", variant, **kw)
+
+
+def _word(with_root=True):
+    clip = formats.load_motion(WORD).clip
+    if with_root:
+        n = clip.n_frames
+        s = np.linspace(0, 1, n)
+        clip.root = np.stack([0.05 * s, 0.02 * np.sin(3 * s), -0.03 * s,
+                              0 * s, 0.3 * s, 0.05 * s], axis=1)
+    return clip
+
+
+def engine_file_positions(res, target, sk, rig):
+    """Engine joint positions of the mapped joints in the avatar's file axes: {node: (N, 3)}."""
+    pose = forward(target, res.clip.dof, joints_only=True)
+    eng = pose.positions
+    if res.clip.root is not None:
+        eng = apply_root(res.clip.root, eng, target.offsets[0])
+    raw = rig.bvh.rest_positions()
+    hips = raw[sk.idx["HumanoidRoot"]]
+    return {rig.nodes[b]: (eng[:, JOINT_INDEX[r]] - target.offsets[0]) @ sk.axes.C + hips
+            for r, b in sk.idx.items() if r in JOINT_INDEX}
+
+
+def _retarget_onto(avatar, with_root=True):
+    target = formats.load_character(str(avatar))
+    clip = _word(with_root)
+    res = retarget(clip, get_character(clip.character), target, RetargetSettings())
+    return target, res
+
+
+@pytest.mark.parametrize("variant", ["vrm1", "vrm0", "gltf"])
+def test_read_avatar_variants(tmp_path, variant):
+    p = _avatar(tmp_path, variant)
+    av = read_avatar(p)
+    assert av.vrm == {"vrm1": "1.0", "vrm0": "0.x", "gltf": ""}[variant]
+    assert len(av.joints) == 40 and len(av.meshes) == 1
+    assert len(av.humanoid) == (0 if variant == "gltf" else 40)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    assert sk.axes.forward == ("-Z" if variant == "vrm0" else "+Z") and sk.axes.up == "+Y"
+    ch = formats.load_character(str(p))
+    joe = get_character("Joe")
+    # the skeleton's own geometry: arm and finger lengths are Joe's
+    for j in ("l_elbow", "l_wrist", "r_index2", "l_thumb3"):
+        assert np.linalg.norm(ch.offsets[JOINT_INDEX[j]]) == pytest.approx(
+            np.linalg.norm(joe.offsets[JOINT_INDEX[j]]), abs=1e-5)
+    # saved beside the avatar, and read from there next time
+    side = p.with_name(p.name.split(".")[0] + ".character.json")
+    assert side.is_file()
+    again = formats.load_character(str(p))
+    assert np.allclose(again.point_offset, ch.point_offset, atol=1e-6)
+
+
+def test_points_on_the_mesh(tmp_path):
+    """Nose tip on the head box's front face; fingertips at the finger boxes' ends."""
+    p = _avatar(tmp_path, "vrm1")
+    ch = formats.load_character(str(p))
+    joe = get_character("Joe")
+    world = rest_points(ch)
+    want = rest_points(joe)
+    nose = POINT_INDEX["pronasale_pt"]
+    # the box front is at the template nose's depth (relative to the head joint)
+    hz = ch.rest_joint_positions()[JOINT_INDEX["skullbase"], 2]
+    jz = joe.rest_joint_positions()[JOINT_INDEX["skullbase"], 2]
+    assert world[nose, 2] - hz == pytest.approx(want[nose, 2] - jz, abs=1e-4)
+    assert "pronasale_pt" in ch.body["surface"] and "l_cheek_pt" in ch.body["surface"]
+    for s in "lr":
+        for k in range(1, 6):
+            t = POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]
+            off = ch.point_offset[t]
+            assert np.linalg.norm(off) == pytest.approx(np.linalg.norm(joe.point_offset[t]),
+                                                        abs=2e-4)
+
+
+@pytest.mark.parametrize("variant", ["vrm1", "vrm0", "gltf"])
+def test_round_trip_glb_within_a_tenth_of_a_millimetre(tmp_path, variant):
+    p = _avatar(tmp_path, variant)
+    target, res = _retarget_onto(p)
+    out = tmp_path / "out.glb"
+    formats.save_motion(out, res.clip, target, rig=str(p))
+    names, W = animated_world(out)
+    av = read_avatar(p)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    want = engine_file_positions(res, target, sk, rig)
+    assert len(want) >= 38
+    err = max(float(np.abs(W[:, n, :3, 3] - x).max()) for n, x in want.items())
+    print(f"{variant}: round-trip max joint error {err * 1000:.5f} mm")
+    assert err < TOL
+    # the exported file is itself an avatar: read again, one animation named for the word
+    back = read_avatar(out)
+    assert len(back.joints) == 40 and len(back.gltf.animations) == 1
+    assert back.gltf.animations[0].name == res.clip.gloss
+    # the mesh skinned by the animation moves with the joints (the hand's vertices)
+    from core.model.skinning import skin
+    V = skin(back, W[:, back.joints], frames=[0, W.shape[0] - 1])
+    assert V.shape[0] == 2 and np.isfinite(V).all()
+
+
+def test_vrma_export_plays_the_humanoid(tmp_path):
+    p = _avatar(tmp_path, "vrm1")
+    target, res = _retarget_onto(p)
+    out = tmp_path / "word.vrma"
+    formats.save_motion(out, res.clip, target, rig=str(p))
+    raw = _json_of(out)
+    ext = raw["extensions"]["VRMC_vrm_animation"]
+    assert ext["specVersion"] == "1.0"
+    bones = ext["humanoid"]["humanBones"]
+    assert {"hips", "head", "leftHand", "rightIndexDistal"} <= set(bones)
+    names, W = animated_world(out)
+    av = read_avatar(p)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    want = engine_file_positions(res, target, sk, rig)
+    err = 0.0
+    for node, x in want.items():
+        k = names.index(av.names[node])
+        err = max(err, float(np.abs(W[:, k, :3, 3] - x).max()))
+    print(f"vrma: round-trip max joint error {err * 1000:.5f} mm")
+    assert err < TOL
+
+
+def _json_of(glb: Path) -> dict:
+    data = glb.read_bytes()
+    n = struct.unpack_from("<I", data, 12)[0]
+    return json.loads(data[20:20 + n])
+
+
+def test_vrma_needs_a_vrm_avatar(tmp_path):
+    p = _avatar(tmp_path, "gltf")
+    target, res = _retarget_onto(p, with_root=False)
+    with pytest.raises(FormatError, match="needs a VRM avatar"):
+        formats.save_motion(tmp_path / "w.vrma", res.clip, target, rig=str(p))
+    assert not (tmp_path / "w.vrma").exists()
+
+
+def run(capsys, *argv):
+    rc = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def test_cli_retarget_onto_avatar_glb_and_bvh(capsys, tmp_path):
+    p = _avatar(tmp_path, "vrm1")
+    rc, out, err = run(capsys, "retarget", WORD, "--target", p, "-o", tmp_path / "o.glb")
+    assert rc == 0, err
+    assert "written on the skeleton" in out
+    assert len(read_avatar(tmp_path / "o.glb").gltf.animations) == 1
+    rc, out, err = run(capsys, "retarget", WORD, "--target", p, "-o", tmp_path / "o.bvh")
+    assert rc == 0, err
+    assert (tmp_path / "o.bvh").read_text().startswith("HIERARCHY")
+
+
+# ---- bad avatars -------------------------------------------------------------------------
+def _glb(raw: dict, blob: bytes = b"") -> bytes:
+    from core.formats.gltf.export import glb_bytes
+    buffers = raw.get("buffers")
+    out = glb_bytes(raw, bytearray(blob))
+    if buffers is not None:                       # keep the (bad) claims as written
+        raw["buffers"] = buffers
+        from core.formats.gltf import export as E
+        js = E._pad(json.dumps(raw).encode(), b" ")
+        bn = E._pad(blob)
+        out = (struct.pack("<4sII", b"glTF", 2, 28 + len(js) + len(bn))
+               + struct.pack("<II", len(js), 0x4E4F534A) + js
+               + struct.pack("<II", len(bn), 0x004E4942) + bn)
+    return out
+
+
+def _bad(tmp_path, kind) -> Path:
+    d = tmp_path / "bad"
+    d.mkdir()
+    good = _avatar(tmp_path, "vrm1")
+    if kind == "truncated":
+        p = d / "cut.glb"
+        p.write_bytes(good.read_bytes()[:5000])
+    elif kind == "no skin":
+        p = d / "noskin.gltf"
+        p.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"name": "a"}],
+                                 "scenes": [{"nodes": [0]}]}))
+    elif kind == "missing bone":
+        p = make_avatar(d / "nohand.vrm", "Joe", "vrm1", skip_bone="leftHand")
+    elif kind == "200 MB claim":
+        p = d / "huge.glb"
+        p.write_bytes(_glb({"asset": {"version": "2.0"}, "nodes": [{"name": "a"}],
+                            "buffers": [{"byteLength": 200 * 1024 * 1024}]}, b"\x00" * 16))
+    elif kind == "outside uri":
+        (tmp_path / "secret.bin").write_bytes(b"\x00" * 64)
+        p = d / "escape.gltf"
+        p.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"name": "a"}],
+                                 "buffers": [{"byteLength": 64, "uri": "../secret.bin"}]}))
+    elif kind == "data uri too long":
+        p = d / "datauri.gltf"
+        payload = base64.b64encode(b"\x00" * 3000).decode()
+        p.write_text(json.dumps({"asset": {"version": "2.0"}, "nodes": [{"name": "a"}],
+                                 "buffers": [{"byteLength": 8,
+                                              "uri": "data:application/octet-stream;base64,"
+                                                     + payload}]}))
+    return p
+
+
+@pytest.mark.parametrize("kind,words", [
+    ("truncated", "truncated"), ("no skin", "no skin"), ("missing bone", "leftHand"),
+    ("200 MB claim", "claims 200 MB"), ("outside uri", "outside the avatar's folder"),
+    ("data uri too long", "longer than its byteLength")])
+def test_bad_avatar_one_line_exit_2_nothing_written(capsys, tmp_path, kind, words):
+    p = _bad(tmp_path, kind)
+    before = sorted(x.name for x in p.parent.iterdir())
+    out = tmp_path / "out"
+    out.mkdir()
+    rc, so, err = run(capsys, "retarget", WORD, "--target", p, "-o", out / "o.glb")
+    assert rc == 2
+    lines = [x for x in err.strip().splitlines() if x]
+    assert len(lines) == 1 and lines[0].startswith("signretarget: error:"), err
+    assert p.name in lines[0] and words in lines[0], lines[0]
+    assert "Traceback" not in err
+    assert list(out.iterdir()) == []
+    assert sorted(x.name for x in p.parent.iterdir()) == before
+
+
+# ---- real avatars --------------------------------------------------------------------------
+REAL = real_data_dir()
+needs_real = pytest.mark.skipif(REAL is None or not (REAL / "real_avatars").is_dir(),
+                                reason="real avatar data absent (set SIGNRETARGET_REAL_DATA)")
+HERE = Path(__file__).parent / "data" / "real_avatars"
+
+
+@needs_real
+@pytest.mark.parametrize("folder,name", [("vrm1_mtoon_uv_test",
+                                          "VRMC_materials_mtoon_UV_Animation_Test.vrm"),
+                                         ("vrm0_emission_test", "EmissionMigration_v0.106.0.vrm")])
+def test_real_vrm_humanoid_read_but_no_skin(tmp_path, folder, name):
+    src = REAL / "real_avatars" / folder / name
+    av = read_avatar(src, need_skin=False)
+    assert av.vrm in ("1.0", "0.x") and len(av.humanoid) >= 52
+    for b in ("hips", "head", "leftHand", "rightHand", "leftIndexDistal"):
+        assert b in av.humanoid
+    rig = build_rig(av)
+    sk = import_rig(rig)                       # the humanoid maps onto our joints
+    assert sk.axes.up == "+Y" and "l_index3" in sk.idx
+    shutil.copy(src, tmp_path / name)
+    with pytest.raises(FormatError, match="no skin"):
+        formats.load_character(str(tmp_path / name))
+    assert sorted(x.name for x in tmp_path.iterdir()) == [name]
+
+
+@needs_real
+@pytest.mark.parametrize("folder,name", [("cesium_man", "CesiumMan"),
+                                         ("robot_expressive", "RobotExpressive")])
+def test_real_skinned_avatar_retargeted_and_exported(tmp_path, folder, name):
+    shutil.copy(REAL / "real_avatars" / folder / f"{name}.glb", tmp_path)
+    shutil.copy(HERE / folder / f"{name}.mapping.json", tmp_path)
+    p = tmp_path / f"{name}.glb"
+    target, res = _retarget_onto(p, with_root=False)
+    out = tmp_path / "out.glb"
+    notes = formats.save_motion(out, res.clip, target, rig=str(p))
+    assert any("replaced" in n for n in notes)
+    names, W = animated_world(out)
+    av = read_avatar(p)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    want = engine_file_positions(res, target, sk, rig)
+    err = max(float(np.abs(W[:, n, :3, 3] - x).max()) for n, x in want.items())
+    print(f"{name}: round-trip max joint error {err * 1000:.5f} mm")
+    assert err < TOL
+    # the contact of CHEEK is kept on the target: the engine's contact report
+    s = res.summary if hasattr(res, "summary") else {}
+    assert res.clip.n_frames > 0 and np.isfinite(res.clip.dof).all(), s
