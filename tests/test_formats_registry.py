@@ -95,6 +95,10 @@ def _samples(tmp_path) -> dict:
     out["character"] = (c, lambda got: assert_allclose(formats.load_character(got).offsets,
                                                        get_character("Joe").offsets))
     out["library"] = (library_dir(), lambda got: formats.load_library(got).entries[0].gloss)
+    from avatar_generator import make_avatar    # a skinned avatar of Joe (tests/avatar_generator.py)
+    g = make_avatar(tmp_path / "joe.glb", "Joe", "gltf")
+    out["gltf"] = (g, lambda got: assert_allclose(formats.load_character(got).upper_arm(),
+                                                  get_character("Joe").upper_arm(), atol=1e-5))
     return out
 
 
