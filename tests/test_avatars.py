@@ -309,3 +309,19 @@ def test_real_skinned_avatar_retargeted_and_exported(tmp_path, folder, name):
     # the contact of CHEEK is kept on the target: the engine's contact report
     s = res.summary if hasattr(res, "summary") else {}
     assert res.clip.n_frames > 0 and np.isfinite(res.clip.dof).all(), s
+
+
+def test_batch_onto_a_vrm_avatar_writes_one_glb_and_vrma_per_word(capsys, tmp_path, small_library):
+    p = _avatar(tmp_path, "vrm1")
+    out = tmp_path / "batch"
+    rc, so, err = run(capsys, "batch", small_library.folder, "--targets", p, "-o", out, "--workers", "1",
+                      "--quiet")
+    assert rc == 0, err
+    folders = [d for d in out.iterdir() if d.is_dir()]
+    assert len(folders) == 1
+    clips = sorted(folders[0].glob("*.sgclip"))
+    glbs = sorted(folders[0].glob("*.glb"))
+    vrmas = sorted(folders[0].glob("*.vrma"))
+    assert len(clips) == 4 and len(glbs) == 4 and len(vrmas) == 4
+    assert "8 animation files on the avatar" in so
+    assert len(read_avatar(glbs[0]).gltf.animations) == 1

@@ -60,4 +60,20 @@ def run(args):
         print(file=sys.stderr)
     for folder in written:
         print(folder)
+    _avatar_words(args, targets)
     return 0
+
+
+def _avatar_words(args, targets):
+    """Each avatar target (.glb/.gltf/.vrm) also gets every word as WORD.glb (and .vrma)."""
+    from .. import formats
+    from ..batch.tasks import output_folder
+    from ..model.library import load_library
+    for t in targets:
+        f = formats.find_format(t, "load_character")
+        if f is None or f.name != "gltf":
+            continue
+        from ..formats.gltf.export import export_words
+        ch = formats.load_character(t)
+        out = export_words(output_folder(args.output, load_library(args.library), ch), ch, t)
+        print(f"{len(out)} animation files on the avatar {t}")

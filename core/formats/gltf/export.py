@@ -235,3 +235,22 @@ def write_vrma(path, clip, character, avatar) -> list:
                                                        if nd in new), translate=hips)]
     write_bytes_atomic(path, glb_bytes(raw, w.blob))
     return []
+
+
+def export_words(folder, character, avatar) -> list:
+    """Beside every clip (``*.sgclip``) of a retargeted library ``folder``, the word on the
+    avatar: ``WORD.glb`` (and ``WORD.vrma`` for a VRM avatar).  Returns the paths written."""
+    from ...model.clip import load_clip
+    av = read_avatar(avatar)
+    out = []
+    for clip_path in sorted(Path(folder).glob("*.sgclip")):
+        clip = load_clip(clip_path)
+        stem = clip_path.name[: -len(".sgclip")]
+        g = clip_path.with_name(stem + ".glb")
+        write_glb(g, clip, character, avatar)
+        out.append(g)
+        if av.vrm:
+            v = clip_path.with_name(stem + ".vrma")
+            write_vrma(v, clip, character, avatar)
+            out.append(v)
+    return out
