@@ -325,3 +325,55 @@ def test_batch_onto_a_vrm_avatar_writes_one_glb_and_vrma_per_word(capsys, tmp_pa
     assert len(clips) == 4 and len(glbs) == 4 and len(vrmas) == 4
     assert "8 animation files on the avatar" in so
     assert len(read_avatar(glbs[0]).gltf.animations) == 1
+
+
+# ---- contacts and penetration on the mesh --------------------------------------------------
+def test_fingertip_one_centimetre_inside_the_cheek_is_found(tmp_path):
+    from core.evaluation.mesh_penetration import AvatarBody, signed_depth, summary
+    from core.model.clip import Clip
+    p = _avatar(tmp_path, "vrm1")
+    ch = formats.load_character(str(p))
+    body = AvatarBody(str(p), ch)
+    rest = Clip(dof=np.zeros((3, 70)), fps=30.0, gloss="REST")
+    X = body.hand_points(rest)                       # (3, 44, 3), file axes
+    # the cheek point on the mesh, in the same frame (the head's surface at rest)
+    k = POINT_INDEX["r_cheek_pt"]
+    pose = forward(ch, rest.dof)
+    cheek = (pose.points[0, k] - ch.offsets[0]) @ body.sk.axes.C + \
+        body.rig.bvh.rest_positions()[body.sk.idx["HumanoidRoot"]]
+    V, J, W, T = body.parts["head"]
+    tri = V[T]
+    assert abs(signed_depth(cheek[None], tri)[0]) < 1e-6      # on the surface
+    # inward: towards the head's centre, 1 cm from the nearest face
+    centre = (V.min(0) + V.max(0)) / 2
+    n = cheek - centre
+    axis = int(np.argmax(np.abs(n) / (V.max(0) - V.min(0))))
+    inward = np.zeros(3)
+    inward[axis] = -np.sign(n[axis])
+    tip = 33 - 11 + 1                                # the right index fingertip among the 44
+    planted = cheek + 0.01 * inward
+    for a in range(3):            # nearer no other face of the box head than 1 cm (the cheek's corner)
+        if a != axis:
+            planted[a] = np.clip(planted[a], V[:, a].min() + 0.011, V[:, a].max() - 0.011)
+    X[1, tip] = planted
+    d = body.depths(rest, points=X)
+    assert d["head"][1, tip] == pytest.approx(0.01, abs=1e-6)
+    assert d["head"][0].max() < 0 and d["head"][2].max() < 0   # the others are outside
+    s = summary(d)
+    assert s["head"]["frames_over"] == 1 and s["head"]["max_depth_mm"] == pytest.approx(10.0, abs=1e-3)
+
+
+def test_evaluate_on_an_avatar_reports_mesh_penetration(capsys, tmp_path, small_library):
+    p = _avatar(tmp_path, "vrm1")
+    js = tmp_path / "r.json"
+    rc, so, err = run(capsys, "evaluate", "--library", small_library.folder, "--targets", p,
+                      "--json", js, "--workers", "1", "--quiet")
+    assert rc == 0, err
+    assert "contact F1 after, all" in so
+    assert "head mesh penetration > 5 mm: frames before" in so
+    r = json.loads(js.read_text())
+    mp = r["mesh_penetration"][0]
+    assert len(mp["words"]) == 4
+    for when in ("before", "after"):
+        assert set(mp["total"][when]) == {"head", "torso"}
+    print(so)

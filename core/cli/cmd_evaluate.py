@@ -125,6 +125,28 @@ def _scale(library, ns, target, progress) -> list:
     return rows
 
 
+def _mesh_penetration(lib, targets, result, progress) -> None:
+    """Avatar targets (.glb/.gltf/.vrm): hand points inside the avatar's own head and torso
+    mesh, direct copy and retargeted (core/evaluation/mesh_penetration.py); printed and
+    added to the result as ``mesh_penetration``."""
+    from .. import formats
+    avatars = [t for t in targets if (formats.find_format(t, "load_character") or
+                                      formats.Format("", "")).name == "gltf"]
+    if not avatars:
+        return
+    from ..evaluation.mesh_penetration import mesh_penetration
+    rows = []
+    for t in avatars:
+        r = mesh_penetration(lib, t, progress=progress)
+        rows.append(r)
+        for part in ("head", "torso"):
+            b, a = r["total"]["before"][part], r["total"]["after"][part]
+            print(f"{r['name']}: {part} mesh penetration > {r['threshold_mm']:g} mm: frames "
+                  f"before {b['frames_over']}, after {a['frames_over']}; deepest before "
+                  f"{b['max_depth_mm']:.1f} mm, after {a['max_depth_mm']:.1f} mm")
+    result["mesh_penetration"] = rows
+
+
 def timing_line(timing) -> str:
     """One line: wall and CPU time of the evaluation and the CPU seconds of its stages."""
     stages = sorted(timing["stages_cpu_s"].items(), key=lambda kv: -kv[1])
@@ -162,6 +184,7 @@ def run(args):
     result = evaluate_library(lib, targets, progress=progress, workers=workers)
     print(table(result))
     print(timing_line(result["timing"]))
+    _mesh_penetration(lib, targets, result, progress)
     if sizes:
         result["recognizer_scale"] = _scale(lib, sizes, targets[0], progress)
     frames = None
