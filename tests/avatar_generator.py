@@ -156,7 +156,10 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
             width = max(0.25 * L, 0.012 * unit) if "_" in j and any(d in j for d in DIGITS) else 0.3 * L
             if j in ("HumanoidRoot", "vl1"):
                 width = 0.3 * unit
-            v, t = _box(P[i], b, width, 0.6 * width if j in ("HumanoidRoot", "vl1") else None)
+            if j in ("HumanoidRoot", "vl1"):     # the box's first axis is z here: 0.3 m wide in x
+                v, t = _box(P[i], b, 0.6 * width, width)
+            else:
+                v, t = _box(P[i], b, width)
         w = np.zeros((len(v), 4))
         jj = np.zeros((len(v), 4), dtype=np.uint16)
         jj[:, 0] = i

@@ -377,3 +377,22 @@ def test_evaluate_on_an_avatar_reports_mesh_penetration(capsys, tmp_path, small_
     for when in ("before", "after"):
         assert set(mp["total"][when]) == {"head", "torso"}
     print(so)
+
+
+def test_body_volumes_fitted_to_the_mesh(tmp_path):
+    """The generated avatar's head box and torso boxes give the head ellipsoid and the torso."""
+    p = _avatar(tmp_path, "vrm0")
+    ch = formats.load_character(str(p))
+    av = read_avatar(p)
+    assert ch.body["volumes_from_mesh"] == ["head", "torso"]
+    # the head box (the generator's): its half extents are the radii, in our axes
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    head = [m.vertices for m in av.meshes][0]
+    k = av.joints.index(rig.nodes[sk.idx["skullbase"]])
+    own = av.meshes[0].joints[:, 0] == k
+    ext = np.ptp(head[own] @ sk.axes.C.T, axis=0) / 2
+    assert np.allclose(ch.body["head"]["radii"], ext, atol=1e-6)
+    assert ch.body["torso"]["width"] == pytest.approx(0.3, abs=1e-6)
+    assert 0.18 - 1e-6 <= ch.body["torso"]["depth"] <= 0.22   # 0.18 m boxes, the spine's lean
+    ch.validate()

@@ -154,4 +154,39 @@ def place_on_surface(ch, av, rig, sk) -> None:
                 if hit is not None:
                     set_point(f"{s}_metacarpal_phalanx_{k}_pt", wrist, hit)
     ch.body["surface"] = sorted(placed)
+    fit_volumes(ch, av, rig, sk, part)
     del cr
+
+
+#: fewest vertices a part needs for its volume to be fitted
+MIN_VOLUME_VERTICES = 8
+
+
+def fit_volumes(ch, av, rig, sk, part) -> None:
+    """The engine's body volumes (:mod:`core.model.volumes`) fitted to the mesh: the head
+    ellipsoid's centre and radii from the head's extent (skull-base frame), the torso's
+    width and depth from the spine bones' triangles (not the arms, neck or head)."""
+    fitted = []
+    node = {r: rig.nodes[b] for r, b in sk.idx.items() if rig.nodes[b] >= 0}
+    head = part("skullbase", descendants(av, node["skullbase"]))
+    if head.size >= 3 * MIN_VOLUME_VERTICES:
+        V = head.reshape(-1, 3)
+        lo, hi = V.min(0), V.max(0)
+        ch.body["head"] = {"centre": [round(float(v), 6) for v in (lo + hi) / 2],
+                           "radii": [round(float(v), 6) for v in (hi - lo) / 2]}
+        fitted.append("head")
+    if "vl1" in node:
+        stop = set()
+        for r in ("l_shoulder", "r_shoulder", "vc7", "skullbase"):
+            if r in node:
+                stop |= set(descendants(av, node[r]))
+        nodes = (set(descendants(av, node["vl1"])) - stop) | {node["HumanoidRoot"]}
+        torso = part("vl1", nodes)
+        if torso.size >= 3 * MIN_VOLUME_VERTICES:
+            V = torso.reshape(-1, 3)
+            t = dict(ch.body.get("torso", {}))
+            t["width"] = round(float(np.ptp(V[:, 0])), 6)
+            t["depth"] = round(float(np.ptp(V[:, 2])), 6)
+            ch.body["torso"] = t
+            fitted.append("torso")
+    ch.body["volumes_from_mesh"] = fitted
