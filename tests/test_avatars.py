@@ -396,3 +396,39 @@ def test_body_volumes_fitted_to_the_mesh(tmp_path):
     assert ch.body["torso"]["width"] == pytest.approx(0.3, abs=1e-6)
     assert 0.18 - 1e-6 <= ch.body["torso"]["depth"] <= 0.22   # 0.18 m boxes, the spine's lean
     ch.validate()
+
+
+# ---- a real client: Blender's glTF importer -------------------------------------------------
+BLENDER = shutil.which("blender")
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(BLENDER is None, reason="blender is not installed")
+def test_blender_imports_the_glb_with_the_same_hand_positions(tmp_path):
+    import os
+    import subprocess
+    p = _avatar(tmp_path, "vrm1")
+    target, res = _retarget_onto(p)
+    out = tmp_path / "word.glb"
+    formats.save_motion(out, res.clip, target, rig=str(p))
+    av = read_avatar(p)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    want = engine_file_positions(res, target, sk, rig)
+    bones = {"rightIndexDistal": "r_index3", "leftHand": "l_wrist", "rightHand": "r_wrist"}
+    js = tmp_path / "blender.json"
+    env = dict(os.environ, SIGNRETARGET_NUMPY_DIR=str(Path(np.__file__).parents[1]))
+    script = Path(__file__).parent / "blender" / "gltf_hand_positions.py"
+    r = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", str(script), "--", str(out),
+                        str(js), str(res.clip.fps), ",".join(bones)], env=env,
+                       capture_output=True, text=True, timeout=300)
+    assert js.is_file(), r.stdout[-2000:] + r.stderr[-2000:]
+    got = json.loads(js.read_text())
+    assert len(got["frames"]) == res.clip.n_frames
+    err = 0.0
+    for f, row in enumerate(got["frames"]):
+        for b, role in bones.items():
+            node = rig.nodes[sk.idx[role]]
+            err = max(err, float(np.abs(np.array(row[b]) - want[node][f]).max()))
+    print(f"Blender: max hand joint difference {err * 1000:.4f} mm")
+    assert err < TOL
