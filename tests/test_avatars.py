@@ -432,3 +432,26 @@ def test_blender_imports_the_glb_with_the_same_hand_positions(tmp_path):
             err = max(err, float(np.abs(np.array(row[b]) - want[node][f]).max()))
     print(f"Blender: max hand joint difference {err * 1000:.4f} mm")
     assert err < TOL
+
+
+def test_bvh_on_the_avatars_own_skeleton(capsys, tmp_path):
+    from core.formats.bvh.reader import read_bvh
+    p = _avatar(tmp_path, "vrm0")
+    rc, out, err = run(capsys, "retarget", WORD, "--target", p, "-o", tmp_path / "o.bvh")
+    assert rc == 0, err and "written on the skeleton" in out
+    b = read_bvh(tmp_path / "o.bvh")
+    av = read_avatar(p)
+    assert b.names == [av.names[n] for n in av.joints]           # the avatar's own joints
+    target = formats.load_character(str(p))
+    clip = _word(with_root=False)
+    res = retarget(clip, get_character(clip.character), target, RetargetSettings())
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    want = engine_file_positions(res, target, sk, rig)
+    w = b.world()
+    err = max(float(np.abs(w.positions[:, b.names.index(av.names[n])] - x).max())
+              for n, x in want.items())
+    assert err < TOL
+    rc, out, err = run(capsys, "retarget", WORD, "--target", p, "-o", tmp_path / "p.bvh",
+                       "--layout", "project")
+    assert rc == 0 and read_bvh(tmp_path / "p.bvh").names[0] == "HumanoidRoot"

@@ -104,7 +104,11 @@ def run(args):
     if getattr(target, "source", "") != "bundled" and Path(args.target).is_file():
         res.clip.character = str(Path(args.target).resolve())   # a file: get_character rebuilds it
     rig = _rig(args, out)
-    notes = formats.save_motion(out, res.clip, target, rig=rig, units=units if rig else None)
+    if rig is None and _on_avatar_skeleton(args, out):      # a BVH on an avatar's own skeleton
+        from ..formats.gltf.export import write_bvh_on_avatar
+        rig, notes = args.target, write_bvh_on_avatar(out, res.clip, target, args.target)
+    else:
+        notes = formats.save_motion(out, res.clip, target, rig=rig, units=units if rig else None)
     if args.report:
         write_json_atomic(args.report, report_dict(res), indent=None)
     s = summary(res)
@@ -134,3 +138,12 @@ def _rig(args, out):
     if layout == "rig" and not rig:
         raise FormatError("--layout rig needs a .bvh --target (the rig to write on)", args.target)
     return args.target if layout == "rig" and formats.find_format(out, "save_motion") is rig else None
+
+
+def _on_avatar_skeleton(args, out) -> bool:
+    """A .bvh output onto an avatar target (.glb/.gltf/.vrm) is written on the avatar's own
+    skeleton (its node names and rest pose) unless --layout project."""
+    rig = formats.rig_format(args.target)
+    return (rig is not None and rig.name == "gltf" and (args.layout or "rig") == "rig"
+            and formats.find_format(out, "save_motion") is not None
+            and formats.find_format(out, "save_motion").name == "bvh")

@@ -186,8 +186,12 @@ def build_rig(av: Avatar) -> Rig:
         if pts is not None:
             up = _up(av, joints, nodes, head)
             top = hp + up * max(float(((pts - hp) @ up).max()), 0.02)
-            joints.append(B.BvhJoint(HEAD_TOP, at[head], top - hp, _ROT))
-            nodes.append(-1)
+            k = at[head] + 1                    # the head's first child: depth-first order kept
+            for j in joints:
+                if j.parent >= k:
+                    j.parent += 1
+            joints.insert(k, B.BvhJoint(HEAD_TOP, at[head], top - hp, _ROT))
+            nodes.insert(k, -1)
             mapping = dict(mapping or {})
             mapping["head_top"] = HEAD_TOP
     nch = sum(len(j.channels) for j in joints)

@@ -254,3 +254,34 @@ def export_words(folder, character, avatar) -> list:
             write_vrma(v, clip, character, avatar)
             out.append(v)
     return out
+
+
+def write_bvh_on_avatar(path, clip, character, avatar) -> list:
+    """``clip`` as BVH on the avatar's own skeleton (its node names, tree and rest pose,
+    metres, the file's axes), atomically, through :func:`core.skeletons.rig.bvh_on_rig`."""
+    from ...skeletons.rig import bvh_on_rig
+    from ..bvh import reader as B
+    from .convert import HEAD_TOP
+    av = read_avatar(avatar)
+    rig = build_rig(av)
+    sk = import_rig(rig)
+    mapping = {r: rig.bvh.names[b] for r, b in sk.idx.items()}
+    bvh, notes = bvh_on_rig(clip, character, rig.bvh, units="m", mapping=mapping)
+    bad = [j.name for j in bvh.joints if not j.name or any(c.isspace() for c in j.name)]
+    for j in bvh.joints:                    # BVH names are one word
+        j.name = "_".join(j.name.split()) or "joint"
+    if bad:
+        notes.append(f"{len(bad)} joint names with spaces written with underscores")
+    k = next((i for i, j in enumerate(bvh.joints) if j.name == HEAD_TOP), None)
+    if k is not None and not bvh.children(k) and len(bvh.children(bvh.joints[k].parent)) == 1:
+        # the head-top marker alone below the head: the head's End Site
+        col = bvh.columns()[k]
+        keep = np.r_[0:col, col + len(bvh.joints[k].channels):bvh.frames.shape[1]]
+        bvh.joints[bvh.joints[k].parent].end_site = bvh.joints[k].offset.copy()
+        for j in bvh.joints[k + 1:]:
+            if j.parent > k:
+                j.parent -= 1
+        del bvh.joints[k]
+        bvh.frames = bvh.frames[:, keep]
+    B.write_bvh(path, bvh)
+    return notes

@@ -37,7 +37,9 @@ def _load_character(path, units=None):
     side = beside(p)
     try:
         if side.is_file() and p.is_file() and side.stat().st_mtime >= p.stat().st_mtime:
-            return load_file(side)
+            ch = load_file(side)
+            ch.source = str(p)        # the avatar it was built from (motion is written on it)
+            return ch
     except OSError:
         pass
     ch = character_from_avatar(p)
@@ -45,7 +47,8 @@ def _load_character(path, units=None):
         ch.save(side)
     except OSError:
         pass                      # a read-only folder: the character is still built
-    return ch
+    # as the file holds it (rounded), so the first use and every later one retarget alike
+    return type(ch).from_dict(ch.to_dict(), p)
 
 
 def _avatar_of(rig, character):
