@@ -518,8 +518,21 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
     """Every skinned primitive in the rest pose (world space)."""
     out, total = [], 0
     G = world[joints]
+    parent = np.full(len(world), -1)
+    for i, n in enumerate(raw.get("nodes") or []):
+        for c in n.get("children") or []:
+            parent[c] = i
+    where = {j: k for k, j in enumerate(joints)}
     for ni, n in enumerate(raw.get("nodes") or []):
-        if "mesh" not in n or "skin" not in n:
+        if "mesh" not in n:
+            continue
+        if "skin" not in n:
+            # a rigid part (a robot's head, a prop): moves with its nearest joint ancestor
+            a = ni
+            while a >= 0 and a not in where:
+                a = parent[a]
+            if a >= 0:
+                out += _rigid(p, raw, acc, world[ni], where[a], n["mesh"])
             continue
         skin = n["skin"]
         if not isinstance(skin, int) or not 0 <= skin < len(skin_maps):
@@ -561,4 +574,32 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
                 raise _err(f"mesh {n['mesh']}: an index is out of range", p)
             out.append(Mesh(rest, glob[j], w, tri, _color(raw, prim.get("material")),
                             str(meshes[n["mesh"]].get("name") or f"mesh{n['mesh']}")))
+    return out
+
+
+def _rigid(p, raw, acc, M, joint, mesh) -> list:
+    """The primitives of an unskinned ``mesh`` under a joint, weighted wholly to it."""
+    meshes = raw.get("meshes") or []
+    if not isinstance(mesh, int) or not 0 <= mesh < len(meshes):
+        raise _err(f"a node names mesh {mesh!r}, which does not exist", p)
+    out = []
+    for prim in meshes[mesh].get("primitives") or []:
+        at = prim.get("attributes") or {}
+        if "POSITION" not in at or prim.get("mode", 4) != 4:
+            continue
+        v = acc(at["POSITION"])
+        if len(v) > MAX_VERTICES:
+            raise _err(f"more than {MAX_VERTICES} vertices", p)
+        rest = v @ M[:3, :3].T + M[:3, 3]
+        tri = (acc(prim["indices"]).reshape(-1).astype(np.int64) if "indices" in prim
+               else np.arange(len(v)))
+        tri = tri[: len(tri) // 3 * 3].reshape(-1, 3)
+        if tri.size and (tri.min() < 0 or tri.max() >= len(v)):
+            raise _err(f"mesh {mesh}: an index is out of range", p)
+        J = np.zeros((len(v), 4), dtype=np.int64)
+        J[:, 0] = joint
+        W = np.zeros((len(v), 4))
+        W[:, 0] = 1.0
+        out.append(Mesh(rest, J, W, tri, _color(raw, prim.get("material")),
+                        str(meshes[mesh].get("name") or f"mesh{mesh}")))
     return out
