@@ -288,13 +288,21 @@ def test_real_vrm_humanoid_read_but_no_skin(tmp_path, folder, name):
 
 
 @needs_real
-@pytest.mark.parametrize("folder,name", [("cesium_man", "CesiumMan"),
-                                         ("robot_expressive", "RobotExpressive")])
-def test_real_skinned_avatar_retargeted_and_exported(tmp_path, folder, name):
+@pytest.mark.parametrize("folder,name,word", [("cesium_man", "CesiumMan", "chin"),
+                                              ("robot_expressive", "RobotExpressive", "cheek")])
+def test_real_skinned_avatar_retargeted_and_exported(tmp_path, folder, name, word):
+    from core.cli.cmd_retarget import summary as retarget_summary
     shutil.copy(REAL / "real_avatars" / folder / f"{name}.glb", tmp_path)
     shutil.copy(HERE / folder / f"{name}.mapping.json", tmp_path)
     p = tmp_path / f"{name}.glb"
-    target, res = _retarget_onto(p, with_root=False)
+    target = formats.load_character(str(p))
+    assert {"pronasale_pt", "l_cheek_pt", "skull_vertex_pt"} <= set(target.body["surface"])
+    clip = formats.load_motion(ROOT / "resources" / "library" / f"{word}.sgclip").clip
+    res = retarget(clip, get_character(clip.character), target, RetargetSettings())
+    # the word's contact is kept on the avatar's own (mesh-placed) points
+    s = retarget_summary(res)
+    solved = [s[k] for k in "lr" if k in s and s[k]["solved_frames"]]
+    assert solved and max(v["max_key_error_mm"] for v in solved) < 1.0, s
     out = tmp_path / "out.glb"
     notes = formats.save_motion(out, res.clip, target, rig=str(p))
     assert any("replaced" in n for n in notes)
@@ -306,9 +314,6 @@ def test_real_skinned_avatar_retargeted_and_exported(tmp_path, folder, name):
     err = max(float(np.abs(W[:, n, :3, 3] - x).max()) for n, x in want.items())
     print(f"{name}: round-trip max joint error {err * 1000:.5f} mm")
     assert err < TOL
-    # the contact of CHEEK is kept on the target: the engine's contact report
-    s = res.summary if hasattr(res, "summary") else {}
-    assert res.clip.n_frames > 0 and np.isfinite(res.clip.dof).all(), s
 
 
 def test_batch_onto_a_vrm_avatar_writes_one_glb_and_vrma_per_word(capsys, tmp_path, small_library):
