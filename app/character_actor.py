@@ -271,7 +271,8 @@ class CharacterActor:
         self.offset = anchor(character)
         plotter.subplot(0, column)
         self.renderer = plotter.renderer
-        self.body = SkinnedBody(prepared_body(character), shirt)
+        from .skinned_actor import avatar_body      # an avatar (glTF/VRM) is drawn skinned
+        self.body = avatar_body(character, shirt) or SkinnedBody(prepared_body(character), shirt)
         self.actors = self.body.actors
         for a in self.actors:
             self.renderer.AddActor(a)

@@ -1,4 +1,4 @@
-"""Target picker: a bundled character, a character file or a BVH skeleton."""
+"""Target picker: a bundled character, a character file (or a glTF/VRM avatar) or a BVH skeleton."""
 
 from __future__ import annotations
 
@@ -46,7 +46,8 @@ class TargetPicker(QComboBox):
     def _on_activated(self, k):
         data = self.itemData(k)
         if data in (FILE_ITEM, BVH_ITEM):
-            filt = ("Character files (*.character.json *.json)" if data == FILE_ITEM
+            filt = ("Character files and avatars (*.character.json *.json *.glb *.gltf *.vrm)"
+                    if data == FILE_ITEM
                     else "BVH skeletons (*.bvh)")
             path, _ = QFileDialog.getOpenFileName(self, data.rstrip("."), "", filt)
             self.setCurrentIndex(self._last)
