@@ -22,7 +22,7 @@ from vtkmodules.util.numpy_support import vtk_to_numpy
 from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from core.model.skeleton import JOINT_INDEX
-from core.model.skinning import blend
+from core.model.skinning import Skinner
 
 AVATAR_SUFFIXES = (".glb", ".gltf", ".vrm")
 
@@ -77,6 +77,7 @@ class AvatarBody:
         self.ranges = [(int(j), int(np.searchsorted(dom, j)), int(np.searchsorted(dom, j, "right")))
                        for j in np.unique(dom)]
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
+        self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b))
         self.actor = _actor(self.mesh)
         self.shown = self
 
@@ -111,7 +112,7 @@ class AvatarBody:
     def pose(self, rotations: np.ndarray, positions: np.ndarray) -> None:
         """Skin the mesh for one frame: ``rotations`` (40, 3, 3), ``positions`` (40, 3)."""
         D = self.joint_deltas(rotations, positions)
-        self._xyz[:] = blend(self.V, self.J, self.W, D[None])[0]
+        self._xyz[:] = self.skinner.pose(D)
         self.mesh.GetPoints().Modified()
 
     def set_detailed(self, detailed: bool) -> None:
