@@ -460,3 +460,42 @@ def test_bvh_on_the_avatars_own_skeleton(capsys, tmp_path):
     rc, out, err = run(capsys, "retarget", WORD, "--target", p, "-o", tmp_path / "p.bvh",
                        "--layout", "project")
     assert rc == 0 and read_bvh(tmp_path / "p.bvh").names[0] == "HumanoidRoot"
+
+
+def test_damaged_avatars_give_one_line_never_a_crash(tmp_path):
+    """Fields of a good avatar's JSON replaced by wrong values, or the file cut anywhere:
+    either it still reads or it is one FormatError line naming the file."""
+    import random
+    from core.formats.gltf.convert import character_from_avatar
+    from core.formats.gltf.export import glb_bytes
+    good = _avatar(tmp_path, "vrm1").read_bytes()
+    n = struct.unpack_from("<I", good, 12)[0]
+    doc, blob = json.loads(good[20:20 + n]), good[28 + n:]
+
+    def leaves(o, pre=()):
+        if isinstance(o, dict):
+            for k, v in o.items():
+                yield from leaves(v, pre + (k,))
+        elif isinstance(o, list):
+            for i, v in enumerate(o):
+                yield from leaves(v, pre + (i,))
+        else:
+            yield pre
+
+    where = [p for p in leaves(doc) if p[0] != "buffers"]
+    values = [None, -1, 0, 10 ** 12, "x", [], {}, 1.5, True, [1, 2], 2 ** 31]
+    rng = random.Random(23)
+    q = tmp_path / "damaged.vrm"
+    for _ in range(150):
+        d = json.loads(json.dumps(doc))
+        for _ in range(rng.randint(1, 3)):
+            o, pth = d, rng.choice(where)
+            for k in pth[:-1]:
+                o = o[k]
+            o[pth[-1]] = rng.choice(values)
+        q.write_bytes(glb_bytes(d, bytearray(blob)) if rng.random() < 0.8
+                      else good[: rng.randint(0, len(good))])
+        try:
+            character_from_avatar(q)
+        except FormatError as e:
+            assert "\n" not in str(e) and q.name in str(e)

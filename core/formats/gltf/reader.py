@@ -103,6 +103,18 @@ def _err(msg, path):
     return FormatError(msg, path)
 
 
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _uint(d: dict, key: str, default, path, what: str) -> int:
+    """A non-negative integer field (``default`` when absent), else one line."""
+    v = d.get(key, default)
+    if not _is_int(v) or v < 0:
+        raise _err(f"{what}: {key} is {v!r}, not a non-negative integer", path)
+    return v
+
+
 def _read_file(path: Path) -> bytes:
     try:
         if not path.is_file():
@@ -252,8 +264,11 @@ class _Access:
         if not isinstance(k, int) or not 0 <= k < len(acc):
             raise _err(f"accessor {k!r} does not exist", self.path)
         a = acc[k]
+        if not isinstance(a, dict):
+            raise _err(f"accessor {k} is not an object", self.path)
         ct, tp, count = a.get("componentType"), a.get("type"), a.get("count")
-        if ct not in _COMPONENTS or tp not in _TYPES or not isinstance(count, int) or count < 0:
+        if (not _is_int(ct) or ct not in _COMPONENTS or not isinstance(tp, str)
+                or tp not in _TYPES or not _is_int(count) or count < 0):
             raise _err(f"accessor {k} has a bad componentType/type/count", self.path)
         if count > MAX_VERTICES * 4:
             raise _err(f"accessor {k} claims {count} elements", self.path)
@@ -264,18 +279,21 @@ class _Access:
         else:
             views = self.raw.get("bufferViews") or []
             v = a["bufferView"]
-            if not isinstance(v, int) or not 0 <= v < len(views):
+            if not _is_int(v) or not 0 <= v < len(views) or not isinstance(views[v], dict):
                 raise _err(f"accessor {k}: bufferView {v!r} does not exist", self.path)
             bv = views[v]
             b = bv.get("buffer")
-            if not isinstance(b, int) or not 0 <= b < len(self.buffers):
+            if not _is_int(b) or not 0 <= b < len(self.buffers):
                 raise _err(f"bufferView {v}: buffer {b!r} does not exist", self.path)
             buf = self.buffers[b]
-            start = int(bv.get("byteOffset", 0)) + int(a.get("byteOffset", 0))
+            what = f"bufferView {v}"
+            start = (_uint(bv, "byteOffset", 0, self.path, what)
+                     + _uint(a, "byteOffset", 0, self.path, f"accessor {k}"))
             elem = dt.itemsize * width
-            stride = int(bv.get("byteStride") or elem)
+            stride = _uint(bv, "byteStride", 0, self.path, what) or elem
             need = start + (count - 1) * stride + elem if count else start
-            vend = int(bv.get("byteOffset", 0)) + int(bv.get("byteLength", 0))
+            vend = (_uint(bv, "byteOffset", 0, self.path, what)
+                    + _uint(bv, "byteLength", 0, self.path, what))
             if need > min(len(buf), vend) or stride < elem:
                 raise _err(f"accessor {k} reads past the end of its buffer view", self.path)
             if count == 0:
@@ -373,8 +391,11 @@ def _node_tree(path, raw) -> tuple:
     for i, n in enumerate(nodes):
         if not isinstance(n, dict):
             raise _err(f"node {i} is not an object", path)
-        for c in n.get("children") or []:
-            if not isinstance(c, int) or not 0 <= c < N or parent[c] >= 0 or c == i:
+        kids = n.get("children") or []
+        if not isinstance(kids, list):
+            raise _err(f"node {i}: children is not a list", path)
+        for c in kids:
+            if not _is_int(c) or not 0 <= c < N or parent[c] >= 0 or c == i:
                 raise _err(f"node {i} has a bad child {c!r} (not a tree)", path)
             parent[c] = i
         try:
@@ -461,6 +482,18 @@ def read_document(path) -> tuple:
 
 
 def read_avatar(path, need_skin: bool = True) -> Avatar:
+    """:func:`_read_avatar`; anything malformed that slipped past the checks is still one
+    line naming the file."""
+    try:
+        return _read_avatar(path, need_skin)
+    except FormatError:
+        raise
+    except (TypeError, ValueError, IndexError, KeyError, AttributeError, OverflowError,
+            np.linalg.LinAlgError) as e:
+        raise _err(f"malformed glTF file ({type(e).__name__}: {str(e)[:80]})", path) from None
+
+
+def _read_avatar(path, need_skin: bool = True) -> Avatar:
     """The :class:`Avatar` in a ``.glb``/``.gltf``/``.vrm`` file (see module docstring).
 
     ``need_skin``: a file without a skin is refused (one line); else its humanoid bones
