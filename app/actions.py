@@ -17,6 +17,8 @@ from PySide6.QtWidgets import QLabel, QStyle
 ACTIONS = [
     ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, lambda w: w.open_file_dialog, False),
     ("open_library", "&File", "Open &library...", "Ctrl+L", lambda w: w.open_library_dialog, False),
+    ("open_avatar", "&File", "Open &avatar as target...", None, lambda w: w.target_picker.choose_avatar,
+     False),
     ("recent", "&File", None, None, None, False),
     ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", lambda w: w.export_png_dialog, False),
     ("png_caption", "&File", "&Caption on exported images", None, None, True),
@@ -68,6 +70,7 @@ ICONS = {"open": QStyle.SP_DialogOpenButton, "open_library": QStyle.SP_DirOpenIc
 TIPS = {
     "open": "Open a clip (.sgclip) or a BVH file; a BVH plays on its own skeleton",
     "open_library": "Open a sign library folder (library.json and its clips)",
+    "open_avatar": "Retarget onto your own avatar (.glb, .gltf or .vrm), drawn skinned in the panes",
     "export_png": "Save the viewport as word-target-frame.png, with a caption if File > Caption is on",
     "batch": "Retarget every word of the library to chosen targets and write one library per target",
     "retarget": "Retarget the clip onto the target again (the direct copy shows at once)",

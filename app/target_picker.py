@@ -43,6 +43,13 @@ class TargetPicker(QComboBox):
         self.setCurrentIndex(k)
         self._last = k
 
+    def choose_avatar(self) -> None:
+        """File > Open avatar as target: a .glb / .gltf / .vrm file, emitted as the target."""
+        path, _ = QFileDialog.getOpenFileName(self, "Open avatar as target", "",
+                                              "Avatars (*.glb *.gltf *.vrm)")
+        if path:
+            self.targetChosen.emit(path)
+
     def _on_activated(self, k):
         data = self.itemData(k)
         if data in (FILE_ITEM, BVH_ITEM):

@@ -68,3 +68,16 @@ def test_a_capsule_character_is_drawn_as_before(tmp_path):
         assert isinstance(CharacterActor(plotter, get_character("Lisa"), 0).body, SkinnedBody)
     finally:
         plotter.close()
+
+
+def test_file_open_avatar_makes_it_the_target_drawn_skinned(make_window, qtbot, tmp_path, monkeypatch):
+    from PySide6.QtWidgets import QFileDialog
+    from app.skinned_actor import AvatarBody
+    p = make_avatar(tmp_path / "me.vrm", "Susan", "vrm1")
+    monkeypatch.setattr(QFileDialog, "getOpenFileName", staticmethod(lambda *a, **k: (str(p), "")))
+    w = make_window()
+    w.actions_by_name["open_avatar"].trigger()
+    qtbot.waitUntil(lambda: w.target_picker.current_spec() == str(p), timeout=60000)
+    for role in ("direct", "retargeted"):
+        assert isinstance(w.viewport.actors[role].body, AvatarBody)
+    assert w.viewport.actors["retargeted"].character.name == "me"
