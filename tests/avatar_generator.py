@@ -101,10 +101,33 @@ def _head_box(pts, top, base):
     return np.array(c, float), np.array(tri)
 
 
-def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_bone=None):
+def subdivide(v, t, n):
+    """Every triangle of (v, t) split into n * n (midpoint grid), vertices shared per triangle."""
+    if n <= 1:
+        return v, t
+    verts, tris = [], []
+    for a, b, c in t:
+        base = len(verts)
+        idx = {}
+        for i in range(n + 1):
+            for j in range(n + 1 - i):
+                idx[i, j] = len(verts) - base
+                verts.append(v[a] + (v[b] - v[a]) * i / n + (v[c] - v[a]) * j / n)
+        for i in range(n):
+            for j in range(n - i):
+                tris.append((base + idx[i, j], base + idx[i + 1, j], base + idx[i, j + 1]))
+                if i + j < n - 1:
+                    tris.append((base + idx[i + 1, j], base + idx[i + 1, j + 1], base + idx[i, j + 1]))
+    return np.array(verts), np.array(tris)
+
+
+def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_bone=None,
+                detail=1):
     """Write a skinned avatar of a bundled ``character`` to ``path``; returns the path.
 
-    ``skip_bone``: a VRM humanoid bone left out of the humanoid (a bad-avatar case)."""
+    ``skip_bone``: a VRM humanoid bone left out of the humanoid (a bad-avatar case);
+    ``detail``: every triangle split into detail**2 (a dense mesh for benchmarks; the
+    far-end blending applies to the original corners only)."""
     rng = np.random.default_rng(seed)
     ch = get_character(character)
     pos = ch.rest_joint_positions()
@@ -160,13 +183,15 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
                 v, t = _box(P[i], b, 0.6 * width, width)
             else:
                 v, t = _box(P[i], b, width)
+        n_corner = len(v)
+        v, t = subdivide(v, t, detail)
         w = np.zeros((len(v), 4))
         jj = np.zeros((len(v), 4), dtype=np.uint16)
         jj[:, 0] = i
         w[:, 0] = 1.0
-        if blend and child is not None and j != "skullbase":
-            jj[4:, 1] = child
-            w[4:, 0], w[4:, 1] = 0.7, 0.3
+        if blend and child is not None and j != "skullbase" and detail <= 1:
+            jj[4:n_corner, 1] = child
+            w[4:n_corner, 0], w[4:n_corner, 1] = 0.7, 0.3
         verts.append(v)
         tris.append(t + n0)
         jw.append(jj)

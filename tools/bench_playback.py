@@ -190,6 +190,24 @@ def playback_fps(qapp, w, seconds):
             "skipped": sum(d - 1 for d in steps if d > 1)}
 
 
+def avatar_fps(qapp, w, avatar, seconds) -> dict:
+    """The frame rates of :func:`sync_fps` and :func:`playback_fps` with ``avatar`` as the
+    target (both target panes draw its mesh skinned), then the target set back."""
+    before = w.target_picker.current_spec()
+    w.target_picker.targetChosen.emit(avatar)
+    _wait(qapp, lambda: w.target_picker.current_spec() == avatar and not w.runner.running, 120)
+    body = w.viewport.actors["retargeted"].body
+    tris = body.mesh.n_cells if hasattr(body, "skinner") else None
+    fps, pose_ms, cpu_ms = sync_fps(qapp, w, seconds)
+    play = playback_fps(qapp, w, seconds)
+    w.set_target(before)
+    _wait(qapp, lambda: not w.runner.running, 60)
+    return {"file": os.path.basename(avatar), "triangles": tris,
+            "playback_frames_per_s_three_panes": play["rate"], "clip_fps": play["clip_fps"],
+            "viewport_fps_three_panes": fps, "pose_update_ms_three_panes": pose_ms,
+            "cpu_ms_per_rendered_frame": cpu_ms, "frames_skipped_playing": play["skipped"]}
+
+
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
     """Longest GUI stall while a batch retarget runs (with the timeline playing or not)."""
     from core.model.characters import get_character
@@ -226,6 +244,9 @@ def main(argv=None) -> int:
     ap.add_argument("--widget", choices=("native", "qopengl"), default="native",
                     help="viewport widget: VTK in a native window (the default), or pyvistaqt's "
                          "QOpenGLWidget composed by Qt (the earlier design, as a peer)")
+    ap.add_argument("--avatar", metavar="FILE",
+                    help="also measure the frame rates with this avatar (.glb/.gltf/.vrm) as the "
+                         "target, drawn skinned, in the same run as the capsule figures")
     ap.add_argument("--peer", metavar="DIR",
                     help="first run this benchmark of the checkout DIR (e.g. the code before a "
                          "change) in a subprocess, then report both and the ratios of CPU per frame")
@@ -250,6 +271,7 @@ def main(argv=None) -> int:
     cold_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), opened)
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
     play = playback_fps(qapp, w, args.seconds)
+    avatar = avatar_fps(qapp, w, args.avatar, args.seconds) if args.avatar else None
     idle = batch_stall(qapp, w, lib, tmp, args.targets, False)
     playing = batch_stall(qapp, w, lib, tmp, args.targets, True)
     bvh = _bvh_file(tmp)
@@ -283,6 +305,8 @@ def main(argv=None) -> int:
         "machine": platform.platform(),
         "load_average": list(os.getloadavg()),
     }
+    if avatar is not None:
+        out["avatar"] = avatar
     w.close()
     if peer is not None:
         out["peer"] = peer
