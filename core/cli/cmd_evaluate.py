@@ -144,6 +144,9 @@ def _mesh_penetration(lib, targets, result, progress) -> None:
             print(f"{r['name']}: {part} mesh penetration > {r['threshold_mm']:g} mm: frames "
                   f"before {b['frames_over']}, after {a['frames_over']}; deepest before "
                   f"{b['max_depth_mm']:.1f} mm, after {a['max_depth_mm']:.1f} mm")
+        if r["failed_words"]:
+            print(f"{r['name']}: mesh penetration not measured for "
+                  f"{', '.join(r['failed_words'])} (the retargeting failed)")
     result["mesh_penetration"] = rows
 
 

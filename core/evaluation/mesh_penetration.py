@@ -191,7 +191,13 @@ def mesh_penetration(library, avatar, source=None, progress=None) -> dict:
         if progress:
             progress(f"mesh penetration: {clip.gloss} on {ch.name}")
         row = {"gloss": clip.gloss}
-        for when, c in (("before", direct(clip, ch)), ("after", retarget(clip, src, ch).clip)):
+        try:
+            after = retarget(clip, src, ch).clip
+        except Exception as e:  # noqa: BLE001 - one word the engine fails on is reported, not fatal
+            row["error"] = f"{type(e).__name__}: {str(e)[:160]}"
+            words.append(row)
+            continue
+        for when, c in (("before", direct(clip, ch)), ("after", after)):
             s = summary(body.depths(c))
             row[when] = s
             for p, v in s.items():
@@ -199,6 +205,7 @@ def mesh_penetration(library, avatar, source=None, progress=None) -> dict:
                 tot[when][p][1] = max(tot[when][p][1], v["max_depth_mm"])
         words.append(row)
     return {"avatar": str(avatar), "name": ch.name, "threshold_mm": DEPTH_THRESHOLD * 1000,
+            "failed_words": [w["gloss"] for w in words if "error" in w],
             "total": {w: {p: {"frames_over": v[0], "max_depth_mm": v[1]} for p, v in d.items()}
                       for w, d in tot.items()},
             "words": words}
