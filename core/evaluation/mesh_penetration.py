@@ -181,7 +181,7 @@ def summary(depths: dict, threshold: float = DEPTH_THRESHOLD) -> dict:
 def mesh_penetration(library, avatar, source=None, progress=None) -> dict:
     """Every word of ``library`` on the avatar, direct copy (before) and retargeted (after):
     penetrating frames and the deepest hand point in the avatar's head and torso mesh."""
-    from ..model.characters import get_character
+    from ..formats import load_character as get_character   # the registry reads avatars
     from ..retarget import direct, retarget
     ch = get_character(str(avatar))
     body = AvatarBody(str(avatar), ch)
