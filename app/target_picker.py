@@ -1,4 +1,4 @@
-"""Target picker: a bundled character, a character file or a BVH skeleton."""
+"""Target picker: a bundled character, a character file (or a glTF/VRM avatar) or a BVH skeleton."""
 
 from __future__ import annotations
 
@@ -43,10 +43,18 @@ class TargetPicker(QComboBox):
         self.setCurrentIndex(k)
         self._last = k
 
+    def choose_avatar(self) -> None:
+        """File > Open avatar as target: a .glb / .gltf / .vrm file, emitted as the target."""
+        path, _ = QFileDialog.getOpenFileName(self, "Open avatar as target", "",
+                                              "Avatars (*.glb *.gltf *.vrm)")
+        if path:
+            self.targetChosen.emit(path)
+
     def _on_activated(self, k):
         data = self.itemData(k)
         if data in (FILE_ITEM, BVH_ITEM):
-            filt = ("Character files (*.character.json *.json)" if data == FILE_ITEM
+            filt = ("Character files and avatars (*.character.json *.json *.glb *.gltf *.vrm)"
+                    if data == FILE_ITEM
                     else "BVH skeletons (*.bvh)")
             path, _ = QFileDialog.getOpenFileName(self, data.rstrip("."), "", filt)
             self.setCurrentIndex(self._last)

@@ -28,13 +28,13 @@ if not THIRD_PARTY_BVH.is_dir():
 
 
 def real_data_dir():
-    """The folder holding the real third-party data (``real_bvh/``, ``real_avatars/``):
+    """The real third-party data folder (holding real_bvh/ and real_avatars/):
     ``$SIGNRETARGET_REAL_DATA``, else ``../shared/data/`` beside the checkout; None when
-    neither holds ``real_bvh/`` (tests that need it then skip with a reason)."""
+    absent (the tests that need it skip)."""
     env = os.environ.get("SIGNRETARGET_REAL_DATA")
-    for d in ([Path(env)] if env else []) + [Path(__file__).resolve().parents[2] / "shared" / "data"]:
-        if (d / "real_bvh").is_dir():
-            return d
+    for cand in ([Path(env)] if env else []) + [Path(__file__).resolve().parents[2] / "shared" / "data"]:
+        if (cand / "real_bvh").is_dir() or (cand / "real_avatars").is_dir():
+            return cand
     return None
 
 
