@@ -145,7 +145,8 @@ def run(args):
         parts.append(f"  root motion kept, scaled by the hip heights ({target.name} / {source.name})")
     if rig is not None:
         parts.append(f"  written on the skeleton of {args.target}")
-        conv = _rig_root(rig, units)
+        rf = formats.rig_format(rig)
+        conv = _rig_root(rig, units) if rf is not None and rf.name == "bvh" else ""
         if conv:
             parts.append(f"  root: {conv}")
     parts += [f"  note: {n}" for n in notes]

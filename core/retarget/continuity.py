@@ -207,7 +207,7 @@ def _rounds(job, side, q, var, wins, V, F):
     rows = np.concatenate([np.arange(a, b + 1) for a, b in wins])
     iV, iF = np.searchsorted(rows, V), np.searchsorted(rows, F)
     x, qn = job.arm_x[side][V], q.copy()
-    G = terms = np.zeros((0, 1))
+    G, terms = np.zeros((0, 1)), np.zeros((0, 1, 3))    # V empty: no rows of G or of its 3 terms
     for k in range(ROUNDS):
         T = np.concatenate([smooth_target(qn, q, var, seg, a, b) for a, b in wins])
         qn[F, WRIST] = np.clip(T[iF, WRIST], chain.lo[WRIST], chain.hi[WRIST])

@@ -118,6 +118,9 @@ def root_convention(bvh, sk) -> dict:
     out = {"convention": "none", "mover": mover, "hips_height_m": rest_h,
            "from": "the rig's rest pose, feet on the ground", "rest_hips_m": rest_h,
            "frame0_hips_m": None}
+    if not legs:    # nothing to stand on (an avatar without legs): the rest as the file places it
+        out.update(hips_height_m=float(rest_y[hips]), rest_hips_m=float(rest_y[hips]),
+                   **{"from": "the rig's rest pose as placed in the file (no legs to stand on)"})
     if mover is None:
         return out
     out["convention"] = "absolute" if mover == hips else "ground bone"
