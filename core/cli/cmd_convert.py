@@ -19,8 +19,9 @@ def register(sub):
         epilog=f"formats: {formats.help_text('save_motion', '; ')}.")
     p.add_argument("input", metavar="IN", help="input file (.sgclip or .bvh)")
     p.add_argument("output", metavar="OUT", help="output file (.sgclip or .bvh)")
-    p.add_argument("--units", choices=["auto", "m", "cm", "mm", "inch"], default="auto",
-                   help="length unit of the BVH side: for a BVH input it overrides the unit "
+    p.add_argument("--units", type=unit, default="auto", metavar="UNIT",
+                   help="length unit of the BVH side (m, cm, mm, inch, cmu = 1/0.45 inch, or "
+                        "metres per unit): for a BVH input it overrides the unit "
                         "inferred from the skeleton size; for a BVH output it is the unit "
                         "written (default m)")
     p.add_argument("--character", metavar="NAME|FILE",
@@ -71,6 +72,12 @@ def _rig(layout, charref, default):
     if layout == "project" or (layout is None and not is_bvh):
         return None
     return charref if is_bvh else default
+
+
+def unit(text):
+    """--units: auto, m, cm, mm, inch, cmu (1/0.45 inch) or metres per unit."""
+    from ..formats.bvh.reader import units_value
+    return units_value(text)
 
 
 def _write_rig(dst, clip, ch, rig, units) -> int:
