@@ -79,14 +79,8 @@ def run(args):
         raise ValueError("--targets names no character")
     settings = RetargetSettings(method=args.method)
     warnings = _warnings(args.library, targets)
-    if warnings and args.strict:
-        from ..errors import FormatError
-        path, first = warnings[0]
-        raise FormatError(f"implausible: {first}" + (f" (and {len(warnings) - 1} more)"
-                                                     if len(warnings) > 1 else "")
-                          + " [--strict]", path)
-    for path, w in warnings:
-        print(f"warning: {path}: {w}", file=sys.stderr)
+    from .options import strict_or_warn
+    strict_or_warn(warnings, args.strict)
     t0 = time.perf_counter()
     gen = run_batch(args.library, targets, args.output, source=args.source, settings=settings,
                     workers=args.workers, scheduler=args.scheduler, resume=not args.force,

@@ -119,14 +119,11 @@ def _write(path, doc) -> None:
 
 
 def run(args):
-    import sys
     info = describe(args.file, args.units, args.mapping, args.write_mapping)
-    warnings = info.get("warnings") or []
-    if warnings and args.strict:
-        raise FormatError(f"implausible: {warnings[0]}"
-                          + (f" (and {len(warnings) - 1} more)" if len(warnings) > 1 else "")
-                          + " [--strict]", args.file)
+    from .options import strict_or_warn
+    warnings = [(args.file, w) for w in info.get("warnings") or []]
+    if args.strict:
+        strict_or_warn(warnings, True)
     print(json.dumps(info, indent=1, ensure_ascii=False))
-    for w in warnings:
-        print(f"warning: {args.file}: {w}", file=sys.stderr)
+    strict_or_warn(warnings, False)
     return 0

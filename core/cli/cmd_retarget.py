@@ -105,13 +105,8 @@ def run(args):
     units = None if args.units == "auto" else args.units
     warnings = [(args.input, w["message"]) for w in ((rep or {}).get("warnings") or [])]
     warnings += _target_warnings(args.target, units)
-    if warnings and args.strict:
-        path, first = warnings[0]
-        raise FormatError(f"implausible: {first}" + (f" (and {len(warnings) - 1} more)"
-                                                     if len(warnings) > 1 else "")
-                          + " [--strict]", path)
-    for path, w in warnings:
-        print(f"warning: {path}: {w}", file=sys.stderr)
+    from .options import strict_or_warn
+    strict_or_warn(warnings, args.strict)
     source = (formats.load_character(args.source, units) if args.source
               else (own or formats.load_character(clip.character or "Joe")))
     target = formats.load_character(args.target, units)

@@ -45,3 +45,18 @@ def allow_negative_values(parser: argparse.ArgumentParser, pattern: str) -> None
     if hasattr(parser, "_negative_number_matcher"):
         old = parser._negative_number_matcher.pattern
         parser._negative_number_matcher = re.compile(f"(?:{old})|(?:{pattern})")
+
+
+def strict_or_warn(warnings, strict: bool) -> None:
+    """The plausibility warnings ``[(path, message)]`` of a command's inputs: with
+    ``--strict`` the first is an error naming its file (and how many more there are),
+    else each is one ``warning: PATH: message`` line on stderr."""
+    import sys
+    from ..errors import FormatError
+    if warnings and strict:
+        path, first = warnings[0]
+        raise FormatError(f"implausible: {first}" + (f" (and {len(warnings) - 1} more)"
+                                                     if len(warnings) > 1 else "")
+                          + " [--strict]", path)
+    for path, w in warnings:
+        print(f"warning: {path}: {w}", file=sys.stderr)
