@@ -350,3 +350,80 @@ def test_name_tables_of_real_conventions(tmp_path, conv):
     assert m.joints["vl1"] in {ren.get("abdomen"), ren.get("chest")}
     clip, ch, rep = clip_from_bvh(b)
     assert clip.n_frames == 3
+
+
+# ---- the hips' rotation when every child of the hips sits on them (CMU, from video) ------
+def _cmu_free_hips(path, turn: float, n: int = 12):
+    """A CMU-style tree whose ``Hips`` have only zero-length children (``LHipJoint``,
+    ``RHipJoint``, ``LowerBack``), the hips turned ``turn`` deg about X on every frame and
+    those three children turned back (as deep_motion_editing's ``demo_video_1_raw``
+    does, about 90 deg): the body stands upright and waves its left arm."""
+    def joint(name, off, body=(), end=None):
+        out = [f"JOINT {name}", "{", "OFFSET {} {} {}".format(*off),
+               "CHANNELS 3 Zrotation Yrotation Xrotation"]
+        out += list(body)
+        if end is not None:
+            out += ["End Site", "{", "OFFSET {} {} {}".format(*end), "}"]
+        return out + ["}"]
+
+    def leg(s, sx):
+        return joint(f"{s[0]}HipJoint", (0, 0, 0), joint(f"{s}UpLeg", (sx * 1.4, -1.8, 0.8), joint(
+            f"{s}Leg", (sx * 0.3, -7.0, 0), joint(f"{s}Foot", (0, -7.2, 0), (), (0, -0.5, 2.3)))))
+
+    def arm(s, sx):
+        return joint(f"{s}Shoulder", (sx * 0.5, 1.8, 0.2), joint(f"{s}Arm", (sx * 3.0, 0, 0), joint(
+            f"{s}ForeArm", (sx * 5.0, 0, 0), joint(f"{s}Hand", (sx * 3.4, 0, 0), (), (sx * 1.5, 0, 0)))))
+    spine = joint("LowerBack", (0, 0, 0), joint("Spine", (0, 2.0, -0.2), joint(
+        "Spine1", (0, 2.0, 0), joint("Neck", (0, 1.7, 0.1), joint("Head", (0, 1.6, 0.1), (), (0, 3.3, 0.3)))
+        + arm("Left", 1) + arm("Right", -1))))
+    lines = ["HIERARCHY", "ROOT Hips", "{", "OFFSET 0 0 0",
+             "CHANNELS 6 Xposition Yposition Zposition Zrotation Yrotation Xrotation"]
+    lines += leg("Left", 1) + leg("Right", -1) + spine + ["}", "MOTION", f"Frames: {n}",
+                                                          "Frame Time: 0.033333"]
+    names = [ln.split()[1] for ln in lines if ln.startswith(("JOINT", "ROOT"))]
+    for f in range(n):
+        vals = {nm: [0.0, 0.0, 0.0] for nm in names}
+        vals["Hips"][2] = turn
+        for nm in ("LHipJoint", "RHipJoint", "LowerBack"):
+            vals[nm][2] = -turn
+        vals["LeftArm"][0] = -70.0 + 40.0 * np.sin(f / 3.0)      # arm down, then waving
+        vals["RightArm"][0] = 70.0
+        row = [f * 0.2, 16.5, 0.0] + vals["Hips"]
+        row += [v for nm in names[1:] for v in vals[nm]]
+        lines.append(" ".join(f"{v:.6f}" for v in row))
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def test_hips_turned_against_their_zero_length_children_still_stand(tmp_path):
+    """demo_video_1_raw (issue 22): the pelvis rotation comes from the hip joints and the
+    spine when the hips' own lies far from them; before, the root took the hips' 90 deg,
+    the chest could not turn back within its limits and the figure leaned about 60 deg."""
+    p = _cmu_free_hips(tmp_path / "free.bvh", 90.0)
+    sk = import_skeleton(B.read_bvh(p))
+    assert any("hips' own rotation lies 90 deg" in n for n in sk.mapping.notes), sk.mapping.notes
+    got = judge(p, wide=False)
+    assert got["source_upright"] < 1.0
+    assert got["upright"] < 5.0, got
+    for seg, (mean, worst) in got["arms"].items():
+        assert worst < 10.0, (seg, got["arms"])
+    # the hips' world rotation now carries the pelvis: the legs and the spine start
+    # where that rotation puts the rest's, on every frame
+    W = sk.world()
+    h = sk.idx["HumanoidRoot"]
+    for nm in ("LeftUpLeg", "RightUpLeg", "Spine"):
+        i = sk.bvh.names.index(nm)
+        want = np.einsum("nab,b->na", W.rotations[:, h], sk.rest[i] - sk.rest[h])
+        assert np.abs(W.positions[:, i] - W.positions[:, h] - want).max() < 1e-9
+
+
+def test_hips_turned_a_little_against_zero_length_children_keep_their_rotation(tmp_path):
+    """Ordinary CMU files turn LHipJoint and LowerBack a few degrees: the hips' own
+    rotation stays the pelvis's, exactly."""
+    p = _cmu_free_hips(tmp_path / "small.bvh", 8.0)
+    b = B.read_bvh(p)
+    sk = import_skeleton(b)
+    assert not any("hips' own rotation" in n for n in sk.mapping.notes)
+    h = sk.idx["HumanoidRoot"]
+    C = sk.axes.C
+    assert np.array_equal(sk.world().rotations[:, h], C @ b.world(sk.scale).rotations[:, h] @ C.T)

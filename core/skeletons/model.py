@@ -21,7 +21,8 @@ from ..errors import FormatError
 from ..model.skeleton import JOINT_INDEX, JOINT_NAMES, PARENT
 from .axes import Axes, detect_axes, resolve_units
 from .conventions import REQUIRED, ROLES, Mapping, by_names
-from .rest_motion import rest_from_motion, zero_pose_problem
+from .rest_motion import (hips_rotation_problem, pelvis_from_geometry, rest_from_motion,
+                          zero_pose_problem)
 from .structure import Tree, by_structure, fingers_below, chest_pivot, upper_chest
 
 MAPPING_FORMAT = "signretarget-mapping"
@@ -273,6 +274,10 @@ def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> Impor
         else:
             rest_source = f"the zero pose, though it is not a rest pose ({why_not}; no motion to take one from)"
         m.notes.append(f"rest pose taken from {rest_source}")
+    pelvis = hips_rotation_problem(bvh, idx)
+    if pelvis is not None:
+        bvh = pelvis_from_geometry(bvh, idx, pelvis[1])
+        m.notes.append(pelvis[0])
     raw = bvh.rest_positions()
     up = raw[idx["skullbase"]] - raw[idx["HumanoidRoot"]]
     left = raw[idx["l_shoulder"]] - raw[idx["r_shoulder"]]

@@ -173,3 +173,90 @@ def rest_from_motion(bvh, idx: dict) -> tuple:
     out.rest_frame = t0
     out.rest_rotations = Q          # file-axes world rotations of the re-based rest
     return out, t0, up
+
+
+# ---- the hips' rotation when the hips place nothing themselves ---------------------------
+#: the hips' own rotation is the pelvis's unless it lies more than this from the rotation
+#: of the pelvis's geometry (median over the frames)
+PELVIS_DEG = 30.0
+
+
+def _pelvis_points(bvh, hips: int, P) -> list:
+    """The first joints below the hips at a distance from them (the legs' hip joints and
+    the spine), walking through zero-length joints (CMU's ``LHipJoint``, ``LowerBack``)."""
+    size = float(np.ptp(P, axis=0).max()) or 1.0
+    out, todo = [], list(bvh.children(hips))
+    while todo:
+        c = todo.pop(0)
+        if np.linalg.norm(P[c] - P[hips]) < 1e-3 * size:
+            todo += bvh.children(c)
+        else:
+            out.append(c)
+    return out
+
+
+def _fit_rotations(A, B):
+    """(N, 3, 3) rotations best turning the rest vectors ``A`` (K, 3) onto each frame's
+    ``B`` (N, K, 3) (Kabsch, proper rotations)."""
+    M = np.einsum("npi,pj->nij", B, A)
+    U, _, Vt = np.linalg.svd(M)
+    D = np.ones((len(M), 3))
+    D[:, 2] = np.sign(np.linalg.det(U @ Vt))
+    return (U * D[:, None, :]) @ Vt
+
+
+def hips_rotation_problem(bvh, idx: dict):
+    """(why the hips' own rotation is not the pelvis's, the pelvis rotations (N, 3, 3) in
+    the file's axes), or None when it is.
+
+    Only when the hips place nothing themselves -- every child of theirs sits on them (zero
+    offset), so their rotation moves no point of the body except through joints that
+    rotate again -- can that rotation be anything: a network's output from video
+    (deep_motion_editing's ``demo_video_1_raw``) turns CMU's ``Hips`` 90 deg and its
+    zero-length ``LHipJoint``, ``RHipJoint`` and ``LowerBack`` back.  The pelvis then is the
+    rotation that best carries the rest's hip joints and lowest spine joint onto each
+    frame's (:func:`_pelvis_points`), taken when the hips' own lies more than
+    :data:`PELVIS_DEG` from it (the zero-length joints of ordinary CMU files turn a few
+    degrees: those files keep their hips' rotation exactly)."""
+    hips = idx["HumanoidRoot"]
+    if not bvh.n_frames:
+        return None
+    P = bvh.rest_positions()
+    kids = bvh.children(hips)
+    size = float(np.ptp(P, axis=0).max()) or 1.0
+    if not kids or any(np.linalg.norm(P[c] - P[hips]) >= 1e-3 * size for c in kids):
+        return None
+    pts = _pelvis_points(bvh, hips, P)
+    A = P[pts] - P[hips]
+    if len(pts) < 2 or np.linalg.matrix_rank(A, tol=1e-6 * size) < 2:
+        return None
+    W = bvh.world()
+    R = _fit_rotations(A, W.positions[:, pts] - W.positions[:, hips][:, None])
+    rel = np.swapaxes(W.rotations[:, hips], 1, 2) @ R
+    ang = np.degrees(np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1) / 2, -1, 1)))
+    med = float(np.median(ang))
+    if med <= PELVIS_DEG:
+        return None
+    names = ", ".join(bvh.names[i] for i in pts)
+    return (f"the hips' own rotation lies {med:.0f} deg (median over the frames) from the "
+            f"pelvis's ({names}, reached through zero-length joints): the pelvis rotation "
+            "is taken from them"), R
+
+
+def pelvis_from_geometry(bvh, idx: dict, R) -> object:
+    """The skeleton whose hips' world rotation on every frame is ``R`` (file axes, from
+    :func:`hips_rotation_problem`); every other joint's rotation, and every position, as
+    the file has them."""
+    out = copy.copy(bvh)
+    hips = idx["HumanoidRoot"]
+    orig_world = bvh.world
+
+    def world(scale: float = 1.0, **kw):
+        w = orig_world(scale, **kw)
+        rot = w.rotations.copy()
+        rot[:, hips] = R
+        return type(w)(rot, w.positions, w.end_positions, w.end_joint)
+
+    out.world = world
+    out.pelvis_rotations = R
+    return out
