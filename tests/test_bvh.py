@@ -69,6 +69,74 @@ def test_crlf_tabs_comments_and_colons_are_accepted(tmp_path):
     assert b.names[1] == "ns:child" and b.header is None
 
 
+def _tiny_as_a_tool_wrote_it():
+    """tiny.bvh with its root written as ``JOINT`` and its End Sites as leaf joints
+    ``JOINT Site`` with ``CHANNELS 0`` (as alinen/bvh-python's t-pose.bvh is written)."""
+    text = TINY.read_text().replace("ROOT root", "JOINT root")
+    return text.replace("End Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n",
+                        "JOINT Site\n\t\t{\n\t\t\tOFFSET 0 5 0\n\t\t\tCHANNELS 0\n")\
+               .replace("End Site\n\t\t{\n\t\t\tOFFSET 0 0 2\n",
+                        "JOINT Site\n\t\t{\n\t\t\tOFFSET 0 0 2\n\t\t\tCHANNELS 0\n")
+
+
+def test_a_root_written_as_joint_and_site_joints_read_as_blender_reads_them(tmp_path, capsys):
+    p = tmp_path / "tool.bvh"
+    text = _tiny_as_a_tool_wrote_it()
+    assert "ROOT" not in text and text.count("JOINT Site") == 2 and "End Site" not in text
+    p.write_text(text)
+    b, t = B.read_bvh(p), B.read_bvh(TINY)
+    assert b.names == t.names and [j.parent for j in b.joints] == [j.parent for j in t.joints]
+    assert_allclose(b.world().positions, t.world().positions, atol=1e-12)
+    assert list(b.world().end_joint) == [1, 2]
+    assert_allclose(b.world().end_positions, t.world().end_positions, atol=1e-12)
+    assert any("root is written as 'JOINT root'" in n for n in b.notes), b.notes
+    assert any("2 leaf joints 'JOINT Site'" in n and "End Sites" in n for n in b.notes), b.notes
+    assert t.notes == []
+    # two Site leaves under one joint are not its End Site: they stay joints, and one name
+    # twice is refused as before
+    two = "JOINT Site\n\t\t{\n\t\t\tOFFSET 0 0 2\n\t\t\tCHANNELS 0\n\t\t}\n\t\t"
+    twice = text.replace("\t\tJOINT Site\n\t\t{\n\t\t\tOFFSET 0 0 2\n", "\t\t" + two + "JOINT Site\n\t\t{\n\t\t\tOFFSET 0 0 2\n")
+    assert twice.count("JOINT Site") == 3
+    (tmp_path / "twice.bvh").write_text(twice)
+    with pytest.raises(FormatError, match="used twice"):
+        B.read_bvh(tmp_path / "twice.bvh")
+    # a joint other than JOINT or ROOT at the root is still refused
+    (tmp_path / "bad.bvh").write_text(TINY.read_text().replace("ROOT root", "BONE root"))
+    with pytest.raises(FormatError, match="expected ROOT"):
+        B.read_bvh(tmp_path / "bad.bvh")
+
+
+def _real_tpose():
+    from conftest import real_data_dir
+    d = real_data_dir()
+    p = None if d is None else d / "real_bvh" / "alinen_bvh_python" / "t-pose.bvh"
+    return p if p is not None and p.exists() else None
+
+
+@pytest.mark.skipif(_real_tpose() is None, reason="real BVH files absent (set SIGNRETARGET_REAL_DATA)")
+def test_the_real_alinen_t_pose_with_a_joint_as_root_reads(capsys):
+    """alinen/bvh-python's t-pose.bvh: the Mixamo Beta rig written with ``JOINT Beta:Hips``
+    as its root and 13 ``JOINT Site`` leaves; Blender reads it (bvhio refuses it)."""
+    p = _real_tpose()
+    b = B.read_bvh(p)
+    assert b.names[0] == "Beta:Hips" and "Site" not in b.names
+    assert len(b.joints) == 53 and sum(j.end_site is not None for j in b.joints) == 13
+    assert main(["info", str(p)]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["skeleton"] == "mixamo" and d["units"] == "cm" and d["axes"]["up"] == "+Y"
+    assert d["rest_pose"]["summary"].startswith("T-pose") and d["warnings"] == []
+    assert any("read as ROOT" in n for n in d["notes"])
+    assert any("read as End Sites" in n for n in d["notes"])
+    assert 1.7 < d["height_m"] < 1.9
+    # the same rig as the Mixamo take beside it (samba_dancing.bvh, ROOT and End Sites)
+    q = p.parent / "samba_dancing.bvh"
+    if q.exists():
+        s = B.read_bvh(q)
+        assert s.names == b.names
+        assert_allclose(b.rest_positions() - b.rest_positions()[0],
+                        s.rest_positions() - s.rest_positions()[0], atol=0.05)
+
+
 # ---- bad input: FormatError with file and line --------------------------------
 def _mutate(lines, i, new):
     out = list(lines)

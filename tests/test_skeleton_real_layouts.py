@@ -237,8 +237,6 @@ MANIFEST = json.loads((__import__("pathlib").Path(__file__).parent / "data" / "r
                        / "manifest.json").read_text(encoding="utf-8"))["files"]
 #: files whose result is not judged on arms, and why (measured, see docs/bvh.md)
 ARMS_NOT_JUDGED = {
-    "deep_motion_editing/demo_video_1_raw.bvh": "network output whose hips rotate 90 deg "
-    "against the spine: the chest leaves its limits",
     "rgbdacquisition/makehuman.bvh": "needs position channels replacing offsets (item 2)",
 }
 
@@ -272,6 +270,10 @@ def test_real_file_reads_or_is_refused_naming_what_is_missing(entry, tmp_path):
         doc = json.loads(out.read_text())
         assert doc["missing"] and all(doc["joints"][r] is None for r in doc["missing"])
         return
+    if b.notes:     # bvhio refuses a root written as JOINT: judged on the file written
+        # back with ROOT and End Sites, which is what the reader made of it (notes)
+        p = tmp_path / "as_read.bvh"
+        B.write_bvh(p, b)
     got = judge(p, wide=True)
     assert abs(got["upright"] - got["source_upright"]) < 10.0 or entry["file"] in ARMS_NOT_JUDGED, got
     if entry["file"] not in ARMS_NOT_JUDGED:

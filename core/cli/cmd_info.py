@@ -94,6 +94,8 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
         raise FormatError(e.message + f"; template written to {write_mapping}",
                           e.path, e.line) from None
     out.update(skel)
+    if b.notes:                 # what the reader read otherwise than written
+        out["notes"] = list(b.notes) + list(out.get("notes", []))
     from ..formats.bvh.plausibility import check_bvh
     out["warnings"] = [f.message for f in check_bvh(b, sk, units)]
     if sk is not None:    # how a result written on this file as a rig keeps its root

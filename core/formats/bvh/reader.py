@@ -31,7 +31,7 @@ from __future__ import annotations
 import json
 import math
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -206,6 +206,9 @@ class Bvh:
     header: dict | None = None
     path: str = ""
     motion_line: int = 0   # line number of the first frame
+    #: what the reader read otherwise than written (a root written as JOINT, ...), one
+    #: line each; ``info`` prints them
+    notes: list = field(default_factory=list)
 
     # ---- structure ---------------------------------------------------------
     @property
@@ -657,9 +660,15 @@ def parse_bvh(text: str, path=None, progress=None) -> Bvh:
         raise lines.error(f"not a BVH file: expected HIERARCHY, got {toks[0]!r}", ln)
     header = _header(lines, ln)
     ln, toks = lines.next("ROOT")
-    if toks[0] != "ROOT" or len(toks) < 2:
+    notes = []
+    if toks[0] == "JOINT" and len(toks) >= 2:
+        # alinen/bvh-python's t-pose.bvh; Blender's importer reads ROOT and JOINT alike
+        notes.append(f"line {ln}: the root is written as 'JOINT {' '.join(toks[1:])}', read "
+                     "as ROOT (as Blender does)")
+    elif toks[0] != "ROOT" or len(toks) < 2:
         raise lines.error(f"expected ROOT and a joint name, got {' '.join(toks)!r}", ln)
     joints = _parse_hierarchy(lines, " ".join(toks[1:]), ln)
+    joints = _site_joints_as_end_sites(joints, notes)
     seen = {}
     for j in joints:
         if j.name in seen:
@@ -684,7 +693,36 @@ def parse_bvh(text: str, path=None, progress=None) -> Bvh:
     else:
         raise lines.error(f"Frames mismatch: more motion lines than 'Frames: {n_frames}'", ln)
     return Bvh(joints=joints, frames=frames, frame_time=ft, header=header,
-               path=str(path or ""), motion_line=first)
+               path=str(path or ""), motion_line=first, notes=notes)
+
+
+def _site_joints_as_end_sites(joints: list, notes: list) -> list:
+    """Leaf joints named ``Site`` without channels, each the only one under its parent
+    and the parent without an End Site, become the parent's End Site: what the writer
+    meant by ``JOINT Site { OFFSET ..  CHANNELS 0 }`` (alinen/bvh-python's t-pose.bvh,
+    13 of them; they hold no motion).  Anything else stays a joint."""
+    kids = {}
+    for i, j in enumerate(joints):
+        kids.setdefault(j.parent, []).append(i)
+    site = [i for i, j in enumerate(joints)
+            if j.name == "Site" and j.parent >= 0 and not j.channels and i not in kids
+            and j.end_site is None and joints[j.parent].end_site is None
+            and sum(joints[k].name == "Site" for k in kids[j.parent]) == 1]
+    if not site:
+        return joints
+    drop = set(site)
+    new_index, out = {}, []
+    for i, j in enumerate(joints):
+        if i in drop:
+            out[new_index[j.parent]].end_site = j.offset.copy()
+            continue
+        new_index[i] = len(out)
+        j.parent = new_index[j.parent] if j.parent >= 0 else -1
+        out.append(j)
+    lines = ", ".join(str(joints[i].line) for i in site[:3]) + (", ..." if len(site) > 3 else "")
+    notes.append(f"{len(site)} leaf joint{'s' if len(site) > 1 else ''} 'JOINT Site' without "
+                 f"channels (line {lines}) read as End Site{'s' if len(site) > 1 else ''}")
+    return out
 
 
 def _column_name(joints, k):
