@@ -87,6 +87,42 @@ def test_jumps_fire_and_clean_despike_repairs_them(motion, tmp_path):
     assert np.abs(t[3:8] - ramp).max() < 0.05
 
 
+def test_convert_warns_and_strict_refuses_writing_nothing(motion, tmp_path, capsys):
+    """convert prints the plausibility warnings info, retarget and batch print, of a BVH
+    input and of a BVH character (a rig); --strict makes them an error: exit 2, nothing
+    written."""
+    bvh = _rig(motion, "vrm")
+    col = bvh.columns()[0] + bvh.joints[0].channels.index("Xposition")
+    bvh.frames[3:8, col] += np.array([1, -1, 1, -1, 1]) * 1460.0 / B.UNITS[SPEC["vrm"].unit]
+    p, found = _checks(bvh, tmp_path, "jumps.bvh")
+    assert found == {"jumps"}
+    out = tmp_path / "out.sgclip"
+    capsys.readouterr()
+    assert main(["convert", str(p), str(out)]) == 0
+    err = capsys.readouterr().err
+    lines = [ln for ln in err.splitlines() if ln.startswith("warning: ")]
+    assert len(lines) == 1 and lines[0].startswith(f"warning: {p}: ") and "jump" in lines[0], err
+    assert out.exists()
+    for dst in (tmp_path / "strict.sgclip", tmp_path / "strict.bvh"):
+        assert main(["convert", str(p), str(dst), "--strict"]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith("signretarget: error: ") and str(p) in err and "[--strict]" in err
+        assert "\n" not in err and not dst.exists()
+    # clip -> BVH on that file as the rig: the rig's warnings, and --strict refuses
+    rig_out = tmp_path / "on_rig.bvh"
+    assert main(["convert", str(out), str(rig_out), "--character", str(p)]) == 0
+    assert f"warning: {p}: " in capsys.readouterr().err and rig_out.exists()
+    rig_out2 = tmp_path / "on_rig2.bvh"
+    assert main(["convert", str(out), str(rig_out2), "--character", str(p), "--strict"]) == 2
+    assert not rig_out2.exists()
+    # a plausible file: no warning, --strict passes
+    good, found = _checks(_rig(motion, "vrm"), tmp_path, "good.bvh")
+    assert found == set()
+    capsys.readouterr()
+    assert main(["convert", str(good), str(tmp_path / "good.sgclip"), "--strict"]) == 0
+    assert "warning:" not in capsys.readouterr().err
+
+
 def test_jump_frames_follow_a_fast_but_possible_body():
     fps = 60.0
     x = np.zeros((120, 3))

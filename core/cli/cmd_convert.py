@@ -40,6 +40,10 @@ def register(sub):
                         "input (the default when the character is a .bvh file), the input's own "
                         "skeleton for a BVH input; 'project' on our 40-joint skeleton (the "
                         "default otherwise)")
+    p.add_argument("--strict", action="store_true",
+                   help="BVH: a failed plausibility check of the BVH input or rig (stature, unit, "
+                        "upright, arms on the shoulders, jumps, stretching bones) is an error "
+                        "(exit 2, nothing written), not a warning")
     p.add_argument("--no-header", action="store_true",
                    help="clip -> BVH: omit the one-line signretarget comment on the "
                         "HIERARCHY line (gloss, meaning, character, fps, unit)")
@@ -89,7 +93,17 @@ def _write_rig(dst, clip, ch, rig, units) -> int:
     return 0
 
 
+def _rig_warnings(charref, units) -> list:
+    """[(path, message)] of the plausibility checks of a character that is a BVH file."""
+    if not isinstance(charref, str) or formats.rig_format(charref) is None \
+            or formats.rig_format(charref).name != "bvh":
+        return []
+    from ..formats.bvh.plausibility import check_file
+    return [(charref, f.message) for f in check_file(charref, units)]
+
+
 def run(args):
+    from .options import strict_or_warn
     get_character = formats.load_character
     src, dst = Path(args.input), Path(args.output)
     kin, kout = _kind(src), _kind(dst)
@@ -102,6 +116,8 @@ def run(args):
         raise FormatError("--save-character needs a BVH input", src)
     if kin == "clip":
         clip = formats.load_motion(src).clip
+        # the plausibility warnings of a BVH character (a rig), as retarget gives a target's
+        strict_or_warn(_rig_warnings(args.character or clip.character, units), args.strict)
         ch = get_character(args.character or clip.character)
         out_units = units or "m"
         if args.character:
@@ -115,6 +131,11 @@ def run(args):
               f"lengths in {out_units} ({'--units' if units else 'default'})")
         return 0
     clip, ch, rep = formats.load_motion(src, units=units, mapping=args.mapping)
+    # the input's plausibility warnings, as info, retarget and batch give them (issue 22):
+    # with --strict an error before anything is written
+    strict_or_warn([(str(src), w["message"]) for w in ((rep or {}).get("warnings") or [])]
+                   + (_rig_warnings(args.character, units) if args.character else []),
+                   args.strict)
     if ch is None:   # a motion file that names its character (not a BVH take)
         ch = get_character(clip.character)
     if args.character:
