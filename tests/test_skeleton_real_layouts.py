@@ -30,8 +30,17 @@ EXPECT = {"lafan1": ("lafan1", 1, 50.0), "mocapnet": ("makehuman", 1, 50.0),
 #: XPASS).  The MakeHuman default rig repeats every offset in six position channels a
 #: joint; since the channels replace the offsets (issue 22 item 2) it reads exactly as with
 #: them stripped, and its upper arms are still off in the torso frame (limits opened):
-#: left 10.4 mean / 18.1 worst deg, right 8.5 / 13.4 (forearms 2.0 / 4.9, 1.8 / 3.1) --
-#: the mapping's rest or chest pivot on this rig, not the channels
+#: left 10.4 mean / 18.1 worst deg, right 8.5 / 13.4 (forearms 2.0 / 4.9, 1.8 / 3.1).
+#: Cause (measured): our shoulder, fixed on our one chest joint, lies 1.2 / 1.05 cm (mean,
+#: left / right) from the file's, which rides on a five-joint spine and a two-joint girdle
+#: (clavicle.L, shoulder01.L: 1.9 units, 77 % of the upper arm; the generator swings
+#: shoulder01 like an arm joint, 15 deg); the upper arm is aimed at the file's elbow
+#: *position*, so on a 6.2 cm upper arm (the take reads as inches: a 0.42 m figure) that
+#: displacement is the 10 deg (correlation 0.98 over the frames).  Aimed along the file's
+#: shoulder-to-elbow direction instead, the same take is 1.5 / 3 and 1.2 / 3 deg -- a choice
+#: of the arm solve (core/skeletons/solve.py: positions keep the hands where the file's
+#: are), not of the mapping, rest or channels; freezing the spine or the girdle alone
+#: leaves 5-9 deg
 ARMS_STILL_OFF = {"makehuman": "upper arms 10.4 / 18.1 deg (left), 8.5 / 13.4 (right), "
                                "with the channels read as Blender does"}
 
