@@ -24,6 +24,13 @@ nearest file axis.  Its world joint rotations
 ``W_j Q_jᵀ`` on every frame, world positions unchanged, so everything
 downstream (axes, unit, rest-pose alignment, character, solve) reads it like any
 other file, and the root motion keeps the real up and heading.
+
+:func:`hips_rotation_problem` and :func:`pelvis_from_geometry`: when every child of the
+hips sits on them (zero offset: CMU's ``LHipJoint``, ``RHipJoint``, ``LowerBack``) the
+hips' own rotation places nothing and can be anything (a network's output from video
+turns it 90 deg and those children back); the pelvis rotation is then fitted to the hip
+joints and the lowest spine joint, when the hips' own lies more than
+:data:`PELVIS_DEG` from that fit.
 """
 
 from __future__ import annotations
