@@ -204,9 +204,13 @@ def write_vrma(path, clip, character, avatar) -> list:
     T, Q, S = local_trs(av, nodes, G)
     keep = [int(x) for x in nodes]
     new = {nd: k for k, nd in enumerate(keep)}
+    # the VRMA's rest pose is the VRM T-pose, facing +Z (VRMC_vrm_animation 1.0, VRM 1.0
+    # tpose.md): a VRM 0.x avatar faces -Z, so its animation is turned 180 degrees about Y
+    # (the players turn it back for a VRM 0.x model: three-vrm negates x and z)
+    turn = np.diag([-1.0, 1.0, -1.0, 1.0]) if av.vrm == "0.x" else np.eye(4)
     out_nodes = []
     for nd in keep:
-        L = av.local[nd] if int(av.parent[nd]) in new else av.world[nd]
+        L = av.local[nd] if int(av.parent[nd]) in new else turn @ av.world[nd]
         A = L[:3, :3]
         s = np.linalg.norm(A, axis=0)
         q = matrix_to_quat(A / s)
@@ -221,13 +225,15 @@ def write_vrma(path, clip, character, avatar) -> list:
            "extensions": {"VRMC_vrm_animation": {"specVersion": "1.0",
                                                  "humanoid": {"humanBones": human}}},
            "nodes": out_nodes, "scenes": [{"nodes": roots}], "scene": 0}
-    # root joints not under the new roots' parents: their world matrix is their local
+    # the roots of the kept nodes: their world matrix is their local (turned as the rest)
     for k, nd in enumerate(keep):
-        if int(av.parent[nd]) not in new and int(av.parent[nd]) >= 0:
-            Gp = av.world[int(av.parent[nd])]
-            T[:, k] = (G[:, k, :3, 3])
-            Q[:, k] = matrix_to_quat(G[:, k, :3, :3] / np.linalg.norm(G[:, k, :3, :3], axis=-2)[:, None, :])
-            del Gp
+        if int(av.parent[nd]) not in new:
+            Gk = turn @ G[:, k]
+            T[:, k] = Gk[:, :3, 3]
+            Q[:, k] = matrix_to_quat(Gk[:, :3, :3] / np.linalg.norm(Gk[:, :3, :3], axis=-2)[:, None, :])
+            for f in range(1, len(Q)):      # one hemisphere from frame to frame
+                if Q[f, k] @ Q[f - 1, k] < 0:
+                    Q[f, k] = -Q[f, k]
     w = _Writer(raw, bytearray())
     hips = new[av.humanoid["hips"]]
     raw["animations"] = [_animation(w, clip.gloss, clip.fps, list(range(len(keep))),
