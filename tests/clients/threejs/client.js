@@ -15,27 +15,31 @@ function xyz(obj) {
   return [v.x, v.y, v.z];
 }
 
-// every skinned primitive in the file's order (mesh index, primitive index), as our reader
-function skinnedMeshes(gltf) {
+// every mesh primitive, skinned or rigid, keyed "NODE/PRIMITIVE" (glTF indices)
+function meshPrimitives(gltf) {
   const out = [];
   gltf.scene.traverse((o) => {
-    if (!o.isSkinnedMesh) return;
+    if (!o.isMesh) return;
     const a = gltf.parser.associations.get(o) || {};
-    out.push({ o, key: [a.meshes ?? 1e9, a.primitives ?? 0] });
+    let node = a.nodes;
+    if (node === undefined && o.parent) node = (gltf.parser.associations.get(o.parent) || {}).nodes;
+    if (node === undefined || a.primitives === undefined) return;
+    out.push({ o, key: `${node}/${a.primitives}` });
   });
-  out.sort((p, q) => p.key[0] - q.key[0] || p.key[1] - q.key[1]);
-  return out.map((p) => p.o);
+  return out;
 }
 
-function vertices(meshes) {
-  const rows = [];
-  for (const m of meshes) {
-    const n = m.geometry.attributes.position.count;
+function vertices(prims) {
+  const rows = {};
+  for (const { o, key } of prims) {
+    const n = o.geometry.attributes.position.count;
+    const r = [];
     for (let i = 0; i < n; i++) {
-      m.getVertexPosition(i, v);        // morphs and skinning (bones' matrixWorld), mesh space
-      v.applyMatrix4(m.matrixWorld);
-      rows.push([v.x, v.y, v.z]);
+      o.getVertexPosition(i, v);        // morphs and skinning (bones' matrixWorld), mesh space
+      v.applyMatrix4(o.matrixWorld);
+      r.push([v.x, v.y, v.z]);
     }
+    rows[key] = r;
   }
   return rows;
 }
@@ -64,7 +68,7 @@ window.measureGlb = async ({ url, times, nodes, vertexTimes = [] }) => {
   const clip = gltf.animations[0];
   const mixer = new THREE.AnimationMixer(gltf.scene);
   const at = play(mixer, clip);
-  const meshes = skinnedMeshes(gltf);
+  const meshes = meshPrimitives(gltf);
   const frames = [];
   const verts = [];
   for (const t of times) {
@@ -87,7 +91,7 @@ window.measureVrma = async ({ vrm: vrmUrl, vrma, times, bones, vertexTimes = [] 
   const clip = createVRMAnimationClip(anim, vrm);
   const mixer = new THREE.AnimationMixer(vrm.scene);
   const at = play(mixer, clip);
-  const meshes = skinnedMeshes(gltf);
+  const meshes = meshPrimitives(gltf);
   const raw = [];
   const normalized = [];
   const verts = [];
