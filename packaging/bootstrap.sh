@@ -40,4 +40,27 @@ if [ ! -f "$STAMP" ] || [ "$(cat "$STAMP")" != "$HASH" ]; then
     "$VENV/bin/python" -m pip install -q -e "$REPO[$EXTRA]"
     echo "$HASH" > "$STAMP"
 fi
+if [ "$EXTRA" = "test" ]; then
+    # the three.js client's node_modules, pinned by its package-lock.json; again only when the
+    # lock changes.  Offline or without npm: a warning, and the three.js tests skip saying so.
+    CLIENT="$REPO/tests/clients/threejs"
+    LOCK_HASH="$(sha256sum "$CLIENT/package-lock.json" | cut -c1-16)"
+    if [ "$(cat "$CLIENT/node_modules/.signretarget-lock" 2>/dev/null)" != "$LOCK_HASH" ]; then
+        if ! command -v npm >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1; then
+            SUDO=""; [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+            echo "[signretarget] installing system packages: nodejs npm"
+            { $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install \
+                  -y -qq --no-install-recommends nodejs npm; } >/dev/null 2>&1 || true
+        fi
+        if ! command -v npm >/dev/null 2>&1; then
+            echo "[signretarget] warning: npm not found; the three.js client tests will skip" >&2
+        elif (cd "$CLIENT" && npm ci --no-audit --no-fund --loglevel=error --fetch-retries=1 \
+                  --fetch-timeout=30000 >/dev/null 2>&1); then
+            echo "$LOCK_HASH" > "$CLIENT/node_modules/.signretarget-lock"
+        else
+            echo "[signretarget] warning: npm ci failed in tests/clients/threejs (offline? run it" \
+                 "there to see why); the three.js client tests will skip" >&2
+        fi
+    fi
+fi
 export QT_API=pyside6
