@@ -349,9 +349,11 @@ def _vrma_in_three_vrm(page, name, avatar, res, target, out):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("variant", ["vrm1", "vrm0"])
-def test_vrma_plays_through_three_vrm_on_the_avatar_with_our_positions(page, tmp_path, variant):
-    p = _with_legs(make_avatar(tmp_path / f"tv_{variant}.vrm", "Joe", variant), variant)
+@pytest.mark.parametrize("variant,extra", [("vrm1", ""), ("vrm0", ""), ("vrm1", "eyes+helper"),
+                                           ("vrm0", "eyes+helper")])
+def test_vrma_plays_through_three_vrm_on_the_avatar_with_our_positions(page, tmp_path, variant, extra):
+    p = _with_legs(make_avatar(tmp_path / f"tv_{variant}.vrm", "Joe", variant), variant,
+                   eyes=bool(extra), between="rightHand" if extra else None)
     target, res = _retarget_onto(p)
     out = tmp_path / f"tv_{variant}_word.vrma"
     formats.save_motion(out, res.clip, target, rig=str(p))
@@ -362,17 +364,20 @@ def test_vrma_plays_through_three_vrm_on_the_avatar_with_our_positions(page, tmp
     assert verr < TOL_VRMA and tip_err < TOL_VRMA and ours_err < TOL_VRMA
 
 
-def _with_legs(path, variant):
+def _with_legs(path, variant, eyes=False, between=None):
     """The generated VRM with the legs VRM requires (hips > upper leg > lower leg > foot, no
     mesh) and, for VRM 1.0, the meta's required authors and licence: our skeleton is the upper
-    body, and three-vrm refuses a humanoid without legs or a meta without a licence."""
+    body, and three-vrm refuses a humanoid without legs or a meta without a licence.
+    ``eyes``: leftEye/rightEye bones under the head, as VRoid's; ``between``: a humanoid bone
+    name whose parent link gets a non-humanoid node with its own rest rotation in between
+    (a twist or helper node, as rigs from Blender or Maya have)."""
     import pygltflib as G
+    from core.formats.gltf.reader import matrix_to_quat
     av = read_avatar(path)
     g = G.GLTF2().load_binary(str(path))
     hips = av.humanoid["hips"]
     Rh = av.world[hips, :3, :3]
     left_x = np.sign(av.world[av.humanoid["leftUpperArm"], 0, 3] - av.world[hips, 0, 3])
-    from core.formats.gltf.reader import matrix_to_quat
     q_inv = [float(x) for x in matrix_to_quat(Rh.T)]
     bones = {}
     for side, sx in (("left", left_x), ("right", -left_x)):
@@ -384,6 +389,31 @@ def _with_legs(path, variant):
         g.nodes.append(G.Node(name=f"{side}Foot", translation=[0.0, -0.4, 0.0]))
         g.nodes[hips].children = list(g.nodes[hips].children or []) + [up]
         bones.update({f"{side}UpperLeg": up, f"{side}LowerLeg": up + 1, f"{side}Foot": up + 2})
+    if eyes:
+        head = av.humanoid["head"]
+        Rw = av.world[head, :3, :3]
+        fwd = 1.0 if variant == "vrm1" else -1.0
+        for side, sx in (("left", left_x), ("right", -left_x)):
+            off = Rw.T @ np.array([0.032 * sx, 0.06, 0.08 * fwd])
+            g.nodes.append(G.Node(name=f"{side}Eye", translation=[float(x) for x in off],
+                                  rotation=[float(x) for x in matrix_to_quat(Rw.T)]))
+            g.nodes[head].children = list(g.nodes[head].children or []) + [len(g.nodes) - 1]
+            bones[f"{side}Eye"] = len(g.nodes) - 1
+    if between:
+        child = av.humanoid[between]
+        par = int(av.parent[child])
+        Lc = av.local[child]
+        Lx = np.eye(4)
+        a = np.radians(35.0)
+        Lx[:3, :3] = [[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]]
+        Lx[:3, 3] = 0.5 * Lc[:3, 3]
+        Ln = np.linalg.inv(Lx) @ Lc
+        x = len(g.nodes)
+        g.nodes.append(G.Node(name=f"{between}Helper", translation=[float(v) for v in Lx[:3, 3]],
+                              rotation=[float(v) for v in matrix_to_quat(Lx[:3, :3])], children=[child]))
+        g.nodes[par].children = [x if c == child else c for c in g.nodes[par].children]
+        g.nodes[child].translation = [float(v) for v in Ln[:3, 3]]
+        g.nodes[child].rotation = [float(v) for v in matrix_to_quat(Ln[:3, :3])]
     if variant == "vrm1":
         hb = g.extensions["VRMC_vrm"]["humanoid"]["humanBones"]
         hb.update({b: {"node": n} for b, n in bones.items()})
@@ -396,18 +426,22 @@ def _with_legs(path, variant):
 
 
 @pytest.mark.parametrize("variant", ["vrm1", "vrm0"])
-def test_vrma_rest_pose_faces_plus_z_for_both_vrm_versions(tmp_path, variant):
+def test_vrma_holds_the_humanoid_facing_plus_z_without_the_eyes(tmp_path, variant):
     """VRMC_vrm_animation: the humanoid's rest pose is the VRM T-pose, facing +Z (the model's
-    left hand at +X), whatever the avatar's VRM version; players turn it back for a VRM 0.x
-    model (three-vrm negates x and z), so the VRMA read in its own axes is the engine's motion
-    turned 180 degrees about Y for VRM 0.x and as it is for VRM 1.0."""
-    from avatar_readback import animated_world
-    p = make_avatar(tmp_path / f"r_{variant}.vrm", "Joe", variant)
+    left hand at +X), whatever the avatar's VRM version (players turn it back for a VRM 0.x
+    model: three-vrm negates x and z); the eyes are not humanoid bones of the animation; each
+    bone's rotation is read under its humanoid parent's rest (three-vrm), so the file holds
+    the humanoid bones only, a helper node of the avatar between two of them folded in.
+    Played as a plain node hierarchy, the file is the engine's motion (turned for VRM 0.x)."""
+    from avatar_readback import _q, animated_world
+    p = _with_legs(make_avatar(tmp_path / f"r_{variant}.vrm", "Joe", variant), variant,
+                   eyes=True, between="rightHand")
     target, res = _retarget_onto(p)
     out = tmp_path / "w.vrma"
     formats.save_motion(out, res.clip, target, rig=str(p))
     names, W = animated_world(out)
     av = read_avatar(p)
+    assert "leftEye" in av.humanoid and "rightHandHelper" in av.names
     rig = build_rig(av)
     sk = import_rig(rig)
     want = engine_file_positions(res, target, sk, rig)
@@ -415,14 +449,17 @@ def test_vrma_rest_pose_faces_plus_z_for_both_vrm_versions(tmp_path, variant):
     err = max(float(np.abs(W[:, names.index(av.names[nd]), :3, 3] - x @ turn.T).max())
               for nd, x in want.items())
     assert err < 1e-4
-    # the rest pose (no animation): the left hand on +X of the hips
     import pygltflib as G
     g = G.GLTF2().load_binary(str(out))
     hb = g.extensions["VRMC_vrm_animation"]["humanoid"]["humanBones"]
+    assert not {"leftEye", "rightEye"} & set(hb)
+    assert sorted(v["node"] for v in hb.values()) == list(range(len(g.nodes)))
+    assert {c.target.path for c in g.animations[0].channels
+            if c.target.node != hb["hips"]["node"]} == {"rotation"}
+    # the rest pose (no animation): the left hand on +X of the hips
     parent = {c: i for i, nd in enumerate(g.nodes) for c in (nd.children or [])}
 
     def world_t(i):
-        from avatar_readback import _q
         M = np.eye(4)
         while i is not None:
             L = np.eye(4)

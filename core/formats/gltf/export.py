@@ -192,8 +192,20 @@ def write_glb(path, clip, character, avatar) -> list:
     return notes
 
 
+#: humanoid bones VRMC_vrm_animation leaves out (the eyes are its lookAt's)
+VRMA_NO_BONES = ("leftEye", "rightEye")
+
+
 def write_vrma(path, clip, character, avatar) -> list:
-    """``clip`` as a VRM Animation (``VRMC_vrm_animation`` 1.0) on a VRM avatar's humanoid."""
+    """``clip`` as a VRM Animation (``VRMC_vrm_animation`` 1.0) on a VRM avatar's humanoid.
+
+    The file holds the humanoid bones only (the eyes left to lookAt, as the specification
+    asks), each under its nearest humanoid ancestor, with rotations and translations (no
+    scales) from the world matrices: a player that maps each bone's local rotation through
+    the humanoid parent's rest (three-vrm, UniVRM) then plays what a node hierarchy would,
+    whatever non-humanoid nodes the avatar has between its bones.  The rest pose is the
+    avatar's, facing +Z as the VRM T-pose (a VRM 0.x avatar, facing -Z, turned 180 degrees
+    about Y: its players turn it back)."""
     _check(clip, character, avatar)
     av = read_avatar(avatar)
     if not av.vrm:
@@ -201,44 +213,57 @@ def write_vrma(path, clip, character, avatar) -> list:
     rig = build_rig(av)
     sk = import_rig(rig)
     nodes, G = node_matrices(clip, character, av, rig, sk)
-    T, Q, S = local_trs(av, nodes, G)
-    keep = [int(x) for x in nodes]
+    where = {int(nd): k for k, nd in enumerate(nodes)}
+    bones = {int(nd) for b, nd in av.humanoid.items() if b not in VRMA_NO_BONES and int(nd) in where}
+    keep = [int(nd) for nd in nodes if int(nd) in bones]       # depth-first: parents first
     new = {nd: k for k, nd in enumerate(keep)}
-    # the VRMA's rest pose is the VRM T-pose, facing +Z (VRMC_vrm_animation 1.0, VRM 1.0
-    # tpose.md): a VRM 0.x avatar faces -Z, so its animation is turned 180 degrees about Y
-    # (the players turn it back for a VRM 0.x model: three-vrm negates x and z)
+
+    def up(nd):
+        p = int(av.parent[nd])
+        while p >= 0 and p not in new:
+            p = int(av.parent[p])
+        return p
+
     turn = np.diag([-1.0, 1.0, -1.0, 1.0]) if av.vrm == "0.x" else np.eye(4)
+
+    def frames(M):                        # world matrices -> (rotations, positions), turned
+        M = turn @ M
+        A = M[..., :3, :3]
+        return A / np.linalg.norm(A, axis=-2)[..., None, :], M[..., :3, 3]
+
+    Rr, tr = frames(av.world[keep])
+    Ra, ta = frames(G[:, [where[nd] for nd in keep]])
+    n, K = G.shape[0], len(keep)
+    T, R = np.empty((n, K, 3)), np.empty((n, K, 3, 3))
     out_nodes = []
-    for nd in keep:
-        L = av.local[nd] if int(av.parent[nd]) in new else turn @ av.world[nd]
-        A = L[:3, :3]
-        s = np.linalg.norm(A, axis=0)
-        q = matrix_to_quat(A / s)
-        out_nodes.append({"name": av.names[nd], "translation": [float(x) for x in L[:3, 3]],
-                          "rotation": [float(x) for x in q],
-                          "children": [new[int(c)] for c in np.nonzero(av.parent == nd)[0]
-                                       if int(c) in new]})
-    roots = [new[nd] for nd in keep if int(av.parent[nd]) not in new]
-    human = {b: {"node": new[nd]} for b, nd in av.humanoid.items() if nd in new}
+    for k, nd in enumerate(keep):
+        p = up(nd)
+        if p < 0:
+            rR, rt, T[:, k], R[:, k] = Rr[k], tr[k], ta[:, k], Ra[:, k]
+        else:
+            j = new[p]
+            rR, rt = Rr[j].T @ Rr[k], Rr[j].T @ (tr[k] - tr[j])
+            R[:, k] = np.swapaxes(Ra[:, j], -1, -2) @ Ra[:, k]
+            T[:, k] = np.einsum("nba,nb->na", Ra[:, j], ta[:, k] - ta[:, j])
+        out_nodes.append({"name": av.names[nd], "translation": [float(x) for x in rt],
+                          "rotation": [float(x) for x in matrix_to_quat(rR)],
+                          "children": [new[c] for c in keep if up(c) == nd]})
+    Q = matrix_to_quat(R)
+    for k in range(K):                     # one hemisphere from frame to frame
+        for f in range(1, n):
+            if Q[f, k] @ Q[f - 1, k] < 0:
+                Q[f, k] = -Q[f, k]
+    roots = [new[nd] for nd in keep if up(nd) < 0]
+    human = {b: {"node": new[int(nd)]} for b, nd in av.humanoid.items() if int(nd) in new}
     raw = {"asset": {"version": "2.0", "generator": "SignRetarget"},
            "extensionsUsed": ["VRMC_vrm_animation"],
            "extensions": {"VRMC_vrm_animation": {"specVersion": "1.0",
                                                  "humanoid": {"humanBones": human}}},
            "nodes": out_nodes, "scenes": [{"nodes": roots}], "scene": 0}
-    # the roots of the kept nodes: their world matrix is their local (turned as the rest)
-    for k, nd in enumerate(keep):
-        if int(av.parent[nd]) not in new:
-            Gk = turn @ G[:, k]
-            T[:, k] = Gk[:, :3, 3]
-            Q[:, k] = matrix_to_quat(Gk[:, :3, :3] / np.linalg.norm(Gk[:, :3, :3], axis=-2)[:, None, :])
-            for f in range(1, len(Q)):      # one hemisphere from frame to frame
-                if Q[f, k] @ Q[f - 1, k] < 0:
-                    Q[f, k] = -Q[f, k]
     w = _Writer(raw, bytearray())
-    hips = new[av.humanoid["hips"]]
-    raw["animations"] = [_animation(w, clip.gloss, clip.fps, list(range(len(keep))),
-                                    T, Q, S, which=set(new[nd] for nd in av.humanoid.values()
-                                                       if nd in new), translate=hips)]
+    raw["animations"] = [_animation(w, clip.gloss, clip.fps, list(range(K)), T, Q,
+                                    np.ones((n, K, 3)), which=set(range(K)),
+                                    translate=new[int(av.humanoid["hips"])])]
     write_bytes_atomic(path, glb_bytes(raw, w.blob))
     return []
 
