@@ -263,9 +263,11 @@ def _glb_in_threejs(page, name, avatar, res, target, out):
     vframes = sorted({0, n // 3, n // 2, (2 * n) // 3, n - 1})
     nodes = [int(x) for x in want]
     (url,) = _serve(files, out)
+    del pg.errors[:]
     got = pg.evaluate("job => window.measureGlb(job)",
                       {"url": url, "times": times, "nodes": nodes,
                        "vertexTimes": [times[f] for f in vframes]})
+    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # three-vrm warns on spec deviations
     assert got["clip"] == res.clip.gloss and got["duration"] == pytest.approx((n - 1) / fps, abs=1e-5)
     assert len(got["frames"]) == n
     pos = {nd: [row[k] for row in got["frames"]] for k, nd in enumerate(nodes)}
@@ -285,7 +287,6 @@ def test_glb_plays_in_threejs_with_our_joint_and_fingertip_positions(page, tmp_p
     worst, hand, verr, tip_err, ours_err = _glb_in_threejs(page, variant, p, res, target, out)
     assert worst < TOL_GLB and max(hand.values()) < TOL_GLB
     assert verr < TOL_GLB and tip_err < TOL_GLB and ours_err < TOL_GLB
-    assert not page[0].errors, page[0].errors
 
 
 REAL = real_data_dir()
@@ -333,10 +334,12 @@ def _vrma_in_three_vrm(page, name, avatar, res, target, out):
     bone_of = {nd: b for b, nd in av.humanoid.items()}
     nodes = [nd for nd in want if nd in bone_of]
     vrm_url, vrma_url = _serve(files, avatar, out)
+    del pg.errors[:]
     got = pg.evaluate("job => window.measureVrma(job)",
                       {"vrm": vrm_url, "vrma": vrma_url, "times": times,
                        "bones": [bone_of[nd] for nd in nodes],
                        "vertexTimes": [times[f] for f in vframes]})
+    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # three-vrm warns on spec deviations
     assert len(got["raw"]) == n
     res_ = {}
     for which in ("raw", "normalized"):
@@ -471,3 +474,19 @@ def test_vrma_holds_the_humanoid_facing_plus_z_without_the_eyes(tmp_path, varian
 
     hips, left = world_t(hb["hips"]["node"]), world_t(hb["leftHand"]["node"])
     assert left[0] - hips[0] > 0.1
+
+
+@pytest.mark.slow
+def test_the_command_lines_glb_and_vrma_play_in_threejs(page, tmp_path, capsys):
+    """``signretarget retarget WORD --target AVATAR -o out.glb`` / ``-o out.vrma``, as a user
+    runs it, played in three.js and three-vrm: the engine's positions for the same word."""
+    from core.cli import main
+    from test_avatars import WORD
+    p = _with_legs(make_avatar(tmp_path / "cli.vrm", "Joe", "vrm1"), "vrm1", eyes=True)
+    for out in (tmp_path / "cli_word.glb", tmp_path / "cli_word.vrma"):
+        assert main(["retarget", str(WORD), "--target", str(p), "-o", str(out)]) == 0, capsys.readouterr().err
+    target, res = _retarget_onto(p, with_root=False)
+    worst, hand, verr, tip_err, _ = _glb_in_threejs(page, "CLI", p, res, target, tmp_path / "cli_word.glb")
+    assert worst < TOL_GLB and max(hand.values()) < TOL_GLB and verr < TOL_GLB and tip_err < TOL_GLB
+    r, verr, tip_err, _ = _vrma_in_three_vrm(page, "CLI", p, res, target, tmp_path / "cli_word.vrma")
+    assert max(r["raw"][0], r["normalized"][0]) < TOL_VRMA and verr < TOL_VRMA and tip_err < TOL_VRMA
