@@ -8,8 +8,11 @@ positions and the skinned vertices at every frame time; they must equal the engi
 The folder is served by a local ``http.server`` (ES modules do not load from file://).  The
 browser tests are slow and skipped, with the reason, without Playwright, Chromium or the
 client's node_modules (``npm ci`` in tests/clients/threejs, which ``packaging/bootstrap.sh
-test`` runs); what they found in the exporter (a VRM 0.x avatar's .vrma facing -Z, where
-VRMC_vrm_animation's rest pose is the VRM T-pose facing +Z) is also checked without them."""
+test`` runs).  What they found in the .vrma exporter is also checked without them: a VRM
+0.x avatar's animation faced -Z (VRMC_vrm_animation's rest pose is the VRM T-pose, facing
++Z), the eyes were written as humanoid bones (the specification leaves them to lookAt), and
+a helper node between two humanoid bones was kept, which three-vrm's mapping (each bone's
+rotation under its humanoid parent's rest) ignores."""
 
 import functools
 import http.server
@@ -72,6 +75,10 @@ class _Handler(http.server.SimpleHTTPRequestHandler):
         if clean.startswith("/files/"):
             return str(self.files / Path(clean[len("/files/"):]).name)
         return super().translate_path(path)
+
+    def end_headers(self):
+        self.send_header("Cache-Control", "no-store")     # a file of the same name is new
+        super().end_headers()
 
     def log_message(self, *args):
         pass
@@ -267,7 +274,7 @@ def _glb_in_threejs(page, name, avatar, res, target, out):
     got = pg.evaluate("job => window.measureGlb(job)",
                       {"url": url, "times": times, "nodes": nodes,
                        "vertexTimes": [times[f] for f in vframes]})
-    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # three-vrm warns on spec deviations
+    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # errors and warnings
     assert got["clip"] == res.clip.gloss and got["duration"] == pytest.approx((n - 1) / fps, abs=1e-5)
     assert len(got["frames"]) == n
     pos = {nd: [row[k] for row in got["frames"]] for k, nd in enumerate(nodes)}
@@ -339,7 +346,7 @@ def _vrma_in_three_vrm(page, name, avatar, res, target, out):
                       {"vrm": vrm_url, "vrma": vrma_url, "times": times,
                        "bones": [bone_of[nd] for nd in nodes],
                        "vertexTimes": [times[f] for f in vframes]})
-    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # three-vrm warns on spec deviations
+    assert not pg.errors, f"{name}: the page reported {pg.errors}"   # errors and warnings
     assert len(got["raw"]) == n
     res_ = {}
     for which in ("raw", "normalized"):
@@ -355,10 +362,11 @@ def _vrma_in_three_vrm(page, name, avatar, res, target, out):
 @pytest.mark.parametrize("variant,extra", [("vrm1", ""), ("vrm0", ""), ("vrm1", "eyes+helper"),
                                            ("vrm0", "eyes+helper")])
 def test_vrma_plays_through_three_vrm_on_the_avatar_with_our_positions(page, tmp_path, variant, extra):
-    p = _with_legs(make_avatar(tmp_path / f"tv_{variant}.vrm", "Joe", variant), variant,
+    stem = f"tv_{variant}{'_' + extra.replace('+', '_') if extra else ''}"
+    p = _with_legs(make_avatar(tmp_path / f"{stem}.vrm", "Joe", variant), variant,
                    eyes=bool(extra), between="rightHand" if extra else None)
     target, res = _retarget_onto(p)
-    out = tmp_path / f"tv_{variant}_word.vrma"
+    out = tmp_path / f"{stem}_word.vrma"
     formats.save_motion(out, res.clip, target, rig=str(p))
     r, verr, tip_err, ours_err = _vrma_in_three_vrm(page, variant, p, res, target, out)
     for which in ("raw", "normalized"):
