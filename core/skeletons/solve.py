@@ -15,7 +15,7 @@ from ..model.character import Character
 from ..model.skeleton import DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
 from ..model.transforms import (euler_from_matrix, matrix_from_axis_angle, matrix_from_axis_index,
                           normalize, quaternion_from_matrix)
-from .align import alignments, min_rotation
+from .align import BONE_CHILD, alignments, min_rotation
 
 AXIS_NAMES = "XYZ"
 
@@ -32,10 +32,45 @@ def local_from_dof(joint: str, dof: np.ndarray) -> np.ndarray:
     return R
 
 
-def decompose(L: np.ndarray, joint: str) -> tuple:
+def _into_limits(vals: np.ndarray, limits: np.ndarray) -> np.ndarray:
+    """Each value or its 2 pi equivalent, whichever lies nearer to its limits (the same
+    rotation; values inside their limits are kept as they are)."""
+    def outside(v):
+        return np.maximum(limits[:, 0] - v, 0.0) + np.maximum(v - limits[:, 1], 0.0)
+    out = vals
+    for k in (-1.0, 1.0):
+        alt = vals + k * 2.0 * np.pi
+        out = np.where(outside(alt) < outside(out) - 1e-12, alt, out)
+    return out
+
+
+def _clamped_error(L, joint, vals, limits, bone) -> np.ndarray:
+    """(N,) how far the DOF ``vals``, clamped to ``limits``, leave the rotations L: the
+    angle of the residual rotation, plus twice the angle the bone (``bone``: the joint's
+    child offset direction, None: none) turns between them -- the bone's direction
+    matters most, it carries every joint below."""
+    dof = np.zeros((L.shape[0], N_DOF))
+    for c, (i, _, _) in enumerate(JOINT_AXES[joint]):
+        dof[:, i] = np.clip(vals[:, c], limits[c, 0], limits[c, 1])
+    R = local_from_dof(joint, dof)
+    err = rotation_angle(np.swapaxes(R, 1, 2) @ L)
+    if bone is not None:
+        cos = np.clip(np.sum((R @ bone) * (L @ bone), axis=1), -1.0, 1.0)
+        err = err + 2.0 * np.arccos(cos)
+    return err
+
+
+def decompose(L: np.ndarray, joint: str, limits: np.ndarray | None = None, bone=None) -> tuple:
     """Best DOF values (radians, per DOF of ``joint``) for local rotations L (N, 3, 3).
 
-    Three DOF: exact intrinsic Euler decomposition in our axis order.  Two DOF:
+    Three DOF: exact intrinsic Euler decomposition in our axis order.  With ``limits``
+    ((n, 2) radians, the joint's DOF in order), of the two Euler solutions ``(a, b, c)``
+    and ``(a + pi, pi - b, c + pi)`` of the same rotation (each angle or its 2 pi
+    equivalent, whichever is nearer to its limits) the one that, clamped, stays nearer
+    to L (:func:`_clamped_error`, ``bone`` its child bone's direction); the first where
+    it lies inside its limits.  Near a locked middle axis (a shoulder abducted about 90
+    deg) the first can put flexion and rotation half a turn outside their limits, which
+    clamping turned into a flipped arm (samba_dancing: 170 deg off).  Two DOF:
     Euler with the missing axis last, which is dropped.  One DOF: the twist
     about the DOF axis (closest rotation about it).  Returns (values (N, n),
     dropped angle per frame (N,), radians).
@@ -53,6 +88,15 @@ def decompose(L: np.ndarray, joint: str) -> tuple:
         order += [k for k in range(3) if k not in order]
         e = euler_from_matrix(L, "".join(AXIS_NAMES[k] for k in order))
         vals = np.stack([e[:, c] / axes[c][2] for c in range(len(axes))], axis=1)
+        if len(axes) == 3 and limits is not None:
+            e2 = np.stack([e[:, 0] + np.pi, np.pi - e[:, 1], e[:, 2] + np.pi], axis=1)
+            e2 = (e2 + np.pi) % (2 * np.pi) - np.pi
+            v2 = np.stack([e2[:, c] / axes[c][2] for c in range(3)], axis=1)
+            v1, v2 = _into_limits(vals, limits), _into_limits(v2, limits)
+            inside = ((v1 >= limits[:, 0]) & (v1 <= limits[:, 1])).all(axis=1)
+            e1 = _clamped_error(L, joint, v1, limits, bone)
+            pick = ~inside & (_clamped_error(L, joint, v2, limits, bone) < e1 - 1e-6)
+            vals = np.where(pick[:, None], v2, np.where(inside[:, None], vals, v1))
     if len(axes) == 3:
         return vals, np.zeros(n)
     dof = np.zeros((n, N_DOF))
@@ -102,7 +146,10 @@ class Solver:
         j = JOINT_INDEX[joint]
         if target is not None and JOINT_AXES[joint]:
             L = np.swapaxes(self.G[:, PARENT[j]], 1, 2) @ target
-            vals, dropped = decompose(L, joint)
+            lim = self.ch.limits[[i for i, _, _ in JOINT_AXES[joint]]]
+            child = BONE_CHILD.get(joint)
+            bone = normalize(self.ch.offsets[JOINT_INDEX[child]]) if child else None
+            vals, dropped = decompose(L, joint, lim, bone)
             self.set(joint, vals, dropped)
         self.place(joint)
 
