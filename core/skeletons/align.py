@@ -25,6 +25,20 @@ def tip_point(joint: str):
     return None
 
 
+#: a file's tip nearer to the wrist than this fraction of our rest tip of that digit is a
+#: stub, not a fingertip (see :func:`core.skeletons.character.place_tips`)
+STUB = 0.75
+
+
+def fingerless_tip(ch: Character, s, name: str) -> np.ndarray:
+    """Our rest fingertip (from the wrist, our axes) that a fingerless hand's finger tip
+    named ``name`` stands for: the index tip for a chain named index, else the middle tip."""
+    k = 2 if "index" in name.lower() else 3
+    cr = ch.rest_joint_positions()
+    d3 = cr[JOINT_INDEX[f"{s}_{DIGITS[k - 1]}3"]]
+    return d3 + ch.point_offset[POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]] - cr[JOINT_INDEX[f"{s}_wrist"]]
+
+
 def hand_tips(sk, s) -> dict:
     """What a hand without mapped fingers has at its fingertips (rest, metres, our axes,
     from the wrist): ``{"finger": (vector, name), "thumb": (vector, name)}`` -- the End
@@ -161,7 +175,10 @@ def alignments(ch: Character, sk) -> dict:
             continue
         if name.endswith("_wrist") and child not in idx and "finger" in hand_tips(sk, name[0]):
             ours = cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]]    # a hand without fingers:
-            theirs = hand_tips(sk, name[0])["finger"][0]             # towards its fingertip
+            theirs, tname = hand_tips(sk, name[0])["finger"]         # towards its fingertip
+            tip = fingerless_tip(ch, name[0], tname)
+            if np.linalg.norm(theirs) >= STUB * np.linalg.norm(tip):
+                ours = tip      # a fingertip (Xsens' wrist End Site): our fingertip points at it
         elif child is not None and child in idx:
             ours = cr[JOINT_INDEX[child]] - cr[JOINT_INDEX[name]]
             theirs = pos[idx[child]] - pos[idx[name]]

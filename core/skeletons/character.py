@@ -18,7 +18,7 @@ from ..errors import FormatError
 from ..model.character import POINT_INDEX, Character
 from ..model.character_builder import FINGER_Z, Measures, build_character
 from ..model.skeleton import DIGITS, JOINT_INDEX
-from .align import alignments, hand_alignment, hand_tips
+from .align import STUB, alignments, hand_alignment, hand_tips
 
 
 #: build_character places the skull base 1.62/1.86 of the head height below the vertex
@@ -113,10 +113,11 @@ def third_party_character(sk, nm) -> Character:
     tips = {s: hand_tips(sk, s) for s in "lr" if not m.has_fingers(s)}
     if meas.hand is None:
         lens = [float(np.linalg.norm(t["finger"][0])) for t in tips.values() if "finger" in t]
-        lens = [x for x in lens if HAND_RANGE[0] * meas.stature <= x <= HAND_RANGE[1] * meas.stature]
+        lens = [x for x in lens if STUB * HAND * meas.stature <= x <= HAND_RANGE[1] * meas.stature]
         if lens:
             meas = replace(meas, hand=float(np.mean(lens)))
-    ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}")
+    ch = build_character(nm, meas, description=f"built from the {m.kind}-style BVH {bvh.path}",
+                         limit_overrides=FILE_LIMITS)
     off = ch.offsets
     J = JOINT_INDEX
     piv = idx["vl1"]
@@ -184,9 +185,27 @@ def place_chin(ch: Character, sk) -> None:
     ch.point_offset[POINT_INDEX["menton_pt"]] = sk.rest[j] + tip - sk.rest[sk.idx["skullbase"]]
 
 
+#: limits of a character read from a motion file, over the template's: the shoulder
+#: abducts to the anatomy's 180 deg (AAOS; shared/reference/kinematics-and-anatomy.md),
+#: not 90.  Our shoulder's Euler decomposition gives abduction within +-90 deg, so an arm
+#: raised sideways above the horizontal comes out as flexion and rotation near +-180;
+#: clamped, that was a flipped arm (samba_dancing: 170 deg off).  With this limit
+#: :func:`core.skeletons.solve.decompose` can take the other solution, abduction above 90
+#: (samba: 32.1 / 170 -> 6.9 / 19 deg).  The bundled characters keep their files' 90.
+FILE_LIMITS = {f"{s}_shoulder_abduction": (-40.0, 180.0) for s in "lr"}
+
 #: a fingerless hand's fingertip End Site sets the hand length when it lies within this
 #: fraction of the stature from the wrist (the template's hand is 0.108)
 HAND_RANGE = (0.04, 0.16)
+#: the template's hand, statures (Winter)
+HAND = 0.108
+# A file's tip nearer to the wrist than ``STUB`` (0.75) of the template's (scaled) tip of
+# that digit is a stub, not a fingertip: CMU's ``LFingers``/``LeftHandIndex1`` ends at
+# the knuckles (1.29 CMU units, 7.3 cm, 0.04 statures) and its ``LThumb`` at 4.7 cm.
+# Taken as fingertips they made a 7 cm hand whose tips sat at the knuckles, so a source
+# touching its chin with a fingertip showed no contact (generated CMU-stub takes of the
+# library: 7 of 60 contacts kept); such a stub gives the hand's direction (its
+# alignment) and the hand stays the template's, scaled from the stature.
 
 
 def place_tips(ch: Character, sk, s, tips: dict) -> None:
@@ -194,7 +213,9 @@ def place_tips(ch: Character, sk, s, tips: dict) -> None:
     Sites, a wrist's End Site at the fingertip) become the character's -- the index tip
     for a chain named index (CMU's ``LeftHandIndex1``), else the middle tip; the thumb
     tip for a thumb chain -- each with its pad, turned into our rest pose by the hand's
-    alignment.  The other points stay the template's, scaled to the hand."""
+    alignment.  A stub that ends short of the finger it stands for (under ``STUB`` of
+    the template's tip: CMU's, at the knuckles) is not a fingertip and moves nothing.
+    The other points stay the template's, scaled to the hand."""
     if not tips:
         return
     A = alignments(ch, sk)[f"{s}_wrist"]
@@ -208,6 +229,9 @@ def place_tips(ch: Character, sk, s, tips: dict) -> None:
         d = DIGITS[k - 1]
         tip = POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]
         pad = POINT_INDEX[f"{s}_distal_phalanx_{k}_pad_pt"]
+        template = cr[JOINT_INDEX[f"{s}_{d}3"]] + ch.point_offset[tip] - wrist
+        if np.linalg.norm(v) < STUB * np.linalg.norm(template):
+            continue            # a stub (CMU's ends at the knuckles): not a fingertip
         want = wrist + A.T @ v - cr[JOINT_INDEX[f"{s}_{d}3"]]
         delta = want - ch.point_offset[tip]
         ch.point_offset[tip] = want
