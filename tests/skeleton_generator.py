@@ -58,6 +58,8 @@ class Spec:
     all6: bool = False
     root_displacement: bool = False   # root channels: displacement from its OFFSET (add)
     prefix: str = ""
+    hand_end: str = "knuckle"       # fingerless hand's End Site: at the middle knuckle or "tip"
+    stubs: tuple | None = None      # CMU stub fingers: (finger base, index, thumb) names
 
 
 def _axes(spec) -> np.ndarray:
@@ -185,10 +187,38 @@ def _arm(bd, spec, chest, s):
                    (el, _lerp(y(el), y(wr), 0.6)) if kind == "leaf" else None)
         if kind == "chain":
             par = t
-    hand = bd.add(ha_n, par, wr, el, y(wr),
-                  None if spec.finger else (wr, y(f"{s}_middle1")))
+    end = None
+    if not spec.finger and not spec.stubs:
+        end = (wr, bd.P0[POINT_INDEX[f"{s}_carpal_distal_phalanx_3_tip"]] if spec.hand_end == "tip"
+               else y(f"{s}_middle1"))
+    hand = bd.add(ha_n, par, wr, el, y(wr), end)
     if spec.finger:
         _fingers(bd, spec, hand, s, S)
+    elif spec.stubs:
+        _stubs(bd, spec, hand, s, S)
+
+
+#: CMU's stub fingers (cgspeed ``LeftFingerBase`` at the wrist, ``LeftHandIndex1``/``LFingers``
+#: 0.72 and its End Site 0.58 CMU units further, ``LThumb`` at the wrist with an End Site 0.83
+#: units long at 45 deg): as fractions of the forearm (3.48 units on 01_01)
+CMU_STUB = (0.715 / 3.48, 0.577 / 3.48, 0.828 / 3.48)
+
+
+def _stubs(bd, spec, hand, s, S):
+    """Stub fingers rigid with the hand, in CMU's proportions: towards the middle knuckle
+    (index stub) and the thumb tip (thumb stub)."""
+    y = bd.y
+    wr = y(f"{s}_wrist")
+    fore = np.linalg.norm(wr - y(f"{s}_elbow"))
+    base_n, index_n, thumb_n = (n.format(S=S, s=S[:1].upper()) for n in spec.stubs)
+    d = y(f"{s}_middle1") - wr
+    d = d / np.linalg.norm(d)
+    t = bd.P0[POINT_INDEX[f"{s}_carpal_distal_phalanx_1_tip"]] - wr
+    t = t / np.linalg.norm(t)
+    a, b, c = (f * fore for f in CMU_STUB)
+    base = bd.add(base_n, hand, f"{s}_wrist", f"{s}_wrist", wr)
+    bd.add(index_n, base, f"{s}_wrist", f"{s}_wrist", wr + a * d, (f"{s}_wrist", wr + (a + b) * d))
+    bd.add(thumb_n, hand, f"{s}_wrist", f"{s}_wrist", wr, (f"{s}_wrist", wr + c * t))
 
 
 def _fingers(bd, spec, hand, s, S):

@@ -142,10 +142,15 @@ def test_hands_without_fingers_are_accepted_from_the_tree(tmp_path):
 
 
 # ---- item 7: fingertips from the file's stubs ------------------------------------------
-def test_stub_fingers_become_the_fingertip_points(tmp_path):
-    """CMU on Daz names: ``lefthandindex1`` and ``lthumb`` stubs end where the character's
-    index and thumb tips are, relative to the wrist, on every frame (the stubs do not
-    move in this motion)."""
+def test_stub_fingers_give_the_hand_s_direction_not_its_length(tmp_path):
+    """CMU on Daz names: the ``lefthandindex1`` stub ends at the knuckles (0.53 of the
+    template's wrist-to-index-tip distance), so it is a stub, not a fingertip: the hand
+    points along it (our index tip within 5 deg of the stub's direction from the wrist, on
+    every frame) and keeps the template's length from the stature (0.108 H), not the 5.5 cm
+    wrist-to-stub-end of this file.  (Issue 22 item 7 first put the tips at the stubs'
+    ends: a hand of 0.057 statures, its fingertips at the knuckles, and a source touching
+    with a fingertip showed no contact -- 7 of 60 contacts kept on generated CMU-stub takes
+    of the library, 45 of 60 now: ``tests/test_skeleton_stub_contacts.py``.)"""
     p = write_layout("daz_cmu", tmp_path / "d.bvh", n=20, swing=0.0, turn=30.0)
     clip, ch, rep = clip_from_bvh(p)
     sk = import_skeleton(B.read_bvh(p))
@@ -156,19 +161,15 @@ def test_stub_fingers_become_the_fingertip_points(tmp_path):
     Rr = W.rotations[:, sk.idx["HumanoidRoot"]]
     ends = list(W.end_joint)
     for s, side in (("l", "left"), ("r", "right")):
-        for stub, k in ((f"{side}handindex1", 2), (f"{s}thumb", 1)):
-            e = ends.index(sk.bvh.names.index(stub))
-            src = np.einsum("nba,nb->na", Rr, W.end_positions[:, e] - W.positions[:, sk.idx[f"{s}_wrist"]])
-            ours = (pose.points[:, POINT_INDEX[f"{s}_carpal_distal_phalanx_{k}_tip"]]
-                    - pose.positions[:, JOINT_INDEX[f"{s}_wrist"]])
-            assert np.linalg.norm(src - ours, axis=1).max() < 0.01, (stub, float(np.linalg.norm(src - ours, axis=1).max()))
-    # the hand is as long as the file's hand (wrist to the stub's end), not a template's
-    lens = []
-    for s, side in (("l", "left"), ("r", "right")):
-        j = sk.bvh.names.index(f"{side}handindex1")
-        lens.append(np.linalg.norm(sk.rest[j] + sk.to_ours(sk.bvh.joints[j].end_site)
-                                   - sk.rest[sk.idx[f"{s}_wrist"]]))
-    assert ch.measures["defining"]["hand"] == pytest.approx(float(np.mean(lens)), abs=1e-4)
+        e = ends.index(sk.bvh.names.index(f"{side}handindex1"))
+        src = np.einsum("nba,nb->na", Rr, W.end_positions[:, e] - W.positions[:, sk.idx[f"{s}_wrist"]])
+        ours = (pose.points[:, POINT_INDEX[f"{s}_carpal_distal_phalanx_2_tip"]]
+                - pose.positions[:, JOINT_INDEX[f"{s}_wrist"]])
+        cos = np.sum(src * ours, 1) / np.linalg.norm(src, axis=1) / np.linalg.norm(ours, axis=1)
+        assert np.degrees(np.arccos(np.clip(cos, -1, 1))).max() < 5.0
+        assert (np.linalg.norm(ours, axis=1) > 1.5 * np.linalg.norm(src, axis=1)).all()
+    d = ch.measures["defining"]
+    assert d["hand"] == pytest.approx(0.108 * d["stature"], rel=0.01)
 
 
 # ---- item 5: --write-mapping always writes -----------------------------------------------
