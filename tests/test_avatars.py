@@ -17,6 +17,7 @@ warnings.filterwarnings("ignore", message=".*non-optional type uri.*")
 
 from avatar_generator import make_avatar  # noqa: E402
 from avatar_readback import animated_world  # noqa: E402
+from blender.runner import needs_blender, run_blender  # noqa: E402
 from conftest import real_data_dir  # noqa: E402
 
 from core import formats  # noqa: E402
@@ -404,14 +405,9 @@ def test_body_volumes_fitted_to_the_mesh(tmp_path):
 
 
 # ---- a real client: Blender's glTF importer -------------------------------------------------
-BLENDER = shutil.which("blender")
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(BLENDER is None, reason="blender is not installed")
+@needs_blender
 def test_blender_imports_the_glb_with_the_same_hand_positions(tmp_path):
-    import os
-    import subprocess
     p = _avatar(tmp_path, "vrm1")
     target, res = _retarget_onto(p)
     out = tmp_path / "word.glb"
@@ -422,13 +418,8 @@ def test_blender_imports_the_glb_with_the_same_hand_positions(tmp_path):
     want = engine_file_positions(res, target, sk, rig)
     bones = {"rightIndexDistal": "r_index3", "leftHand": "l_wrist", "rightHand": "r_wrist"}
     js = tmp_path / "blender.json"
-    env = dict(os.environ, SIGNRETARGET_NUMPY_DIR=str(Path(np.__file__).parents[1]))
     script = Path(__file__).parent / "blender" / "gltf_hand_positions.py"
-    r = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", str(script), "--", str(out),
-                        str(js), str(res.clip.fps), ",".join(bones)], env=env,
-                       capture_output=True, text=True, timeout=300)
-    assert js.is_file(), r.stdout[-2000:] + r.stderr[-2000:]
-    got = json.loads(js.read_text())
+    got = run_blender(script, [out, js, res.clip.fps, ",".join(bones)], js, timeout=300)
     assert len(got["frames"]) == res.clip.n_frames
     err = 0.0
     for f, row in enumerate(got["frames"]):

@@ -6,8 +6,6 @@ rig when the real data is there (``SIGNRETARGET_REAL_DATA``).  Slow (Blender sta
 about 10-40 s); skipped without /usr/bin/blender."""
 
 import json
-import shutil
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -19,22 +17,12 @@ from core.formats.bvh import reader as B
 from core.formats.bvh.plausibility import check_file
 from core.skeletons.model import import_skeleton
 from core.skeletons.rig import root_convention
+from blender.runner import needs_blender, run_blender
 from test_bvh_semantics import _synthetic_rigs, _write_on
+from test_bvh_semantics import src  # noqa: F401 -- the fixture: the same clip on every rig
 
-BLENDER = shutil.which("blender") or "/usr/bin/blender"
 SCRIPT = Path(__file__).with_name("blender_stand.py")
-pytestmark = [pytest.mark.slow,
-              pytest.mark.skipif(not Path(BLENDER).exists(), reason="Blender is not installed")]
-
-
-@pytest.fixture(scope="module")
-def src(lib):
-    c = lib.load("NOSE")
-    n = 18
-    s = np.linspace(0.0, 1.0, n)
-    root = np.zeros((n, 6))
-    root[:, 0], root[:, 2], root[:, 4] = 0.2 * s, 0.4 * s, np.radians(60.0) * s
-    return c.copy(dof=c.dof[12:12 + n], root=root)
+pytestmark = [pytest.mark.slow, needs_blender]
 
 
 def _axes(sk):
@@ -47,10 +35,7 @@ def blender_measure(jobs, tmp_path) -> list:
     """Blender's reading of each job (see tests/blender_stand.py)."""
     jp, op = tmp_path / "jobs.json", tmp_path / "blender_out.json"
     jp.write_text(json.dumps(jobs))
-    r = subprocess.run([BLENDER, "-b", "--factory-startup", "--python", str(SCRIPT), "--",
-                        str(jp), str(op)], capture_output=True, text=True, timeout=600)
-    assert op.exists(), r.stdout[-2000:] + r.stderr[-2000:]
-    return json.loads(op.read_text())
+    return run_blender(SCRIPT, [jp, op], op)
 
 
 def _job(out, rig):
