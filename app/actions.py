@@ -15,14 +15,14 @@ from PySide6.QtWidgets import QLabel, QStyle
 
 #: name -> (menu, text, shortcut, slot (a function of the window, or None), checkable)
 ACTIONS = [
-    ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, lambda w: w.open_file_dialog, False),
-    ("open_library", "&File", "Open &library...", "Ctrl+L", lambda w: w.open_library_dialog, False),
+    ("open", "&File", "&Open clip or BVH...", QKeySequence.Open, lambda w: w.files.open_file_dialog, False),
+    ("open_library", "&File", "Open &library...", "Ctrl+L", lambda w: w.files.open_library_dialog, False),
     ("open_avatar", "&File", "Open &avatar as target...", None, lambda w: w.target_picker.choose_avatar,
      False),
     ("recent", "&File", None, None, None, False),
-    ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", lambda w: w.export_png_dialog, False),
+    ("export_png", "&File", "&Export viewport as PNG...", "Ctrl+E", lambda w: w.files.export_png_dialog, False),
     ("png_caption", "&File", "&Caption on exported images", None, None, True),
-    ("batch", "&File", "&Batch retarget library...", "Ctrl+B", lambda w: w.open_batch_dialog, False),
+    ("batch", "&File", "&Batch retarget library...", "Ctrl+B", lambda w: w.files.open_batch_dialog, False),
     ("quit", "&File", "&Quit", QKeySequence.Quit, lambda w: w.close, False),
     ("play", "&Playback", "&Play / pause", "Space", lambda w: w.timeline.toggle, False),
     ("next", "&Playback", "&Next frame", "Right", lambda w: partial(w.timeline.step, 1), False),
@@ -47,8 +47,8 @@ ACTIONS = [
     ("two_panes", "&View", "&Two panes (hide direct copy)", "T", lambda w: w.viewport.set_two_panes, True),
     ("markers", "&View", "Sensitive-point &markers", "M", lambda w: w.viewport.set_markers_visible, True),
     ("root_motion", "&View", "R&oot motion", "W", lambda w: w.viewport.set_root_motion, True),
-    ("retarget", "&Retarget", "&Retarget current clip", "F5", lambda w: w.start_retarget, False),
-    ("cancel", "&Retarget", "&Cancel retargeting", "Escape", lambda w: w.cancel_retarget, False),
+    ("retarget", "&Retarget", "&Retarget current clip", "F5", lambda w: w.retargeting.start_retarget, False),
+    ("cancel", "&Retarget", "&Cancel retargeting", "Escape", lambda w: w.retargeting.cancel_retarget, False),
     ("shortcuts", "&Help", "&Keyboard shortcuts", "F1", lambda w: w.show_shortcuts, False),
     ("about", "&Help", "&About SignRetarget", None, lambda w: w.show_about, False),
 ]
@@ -104,7 +104,7 @@ def build(window) -> dict[str, QAction]:
         menus[menu] = m
         if name == "recent":
             window.recent_menu = m.addMenu("Open &recent")
-            window.recent_menu.aboutToShow.connect(window.fill_recent_menu)
+            window.recent_menu.aboutToShow.connect(window.files.fill_recent_menu)
             continue
         a = QAction(text, window)
         a.setObjectName(f"action_{name}")

@@ -126,15 +126,15 @@ class MainWindow(QMainWindow):
         self.progress.hide()
         self.statusBar().addPermanentWidget(self.progress)
         self.open_progress = OpenProgress(self)
-        self.open_progress.cancelled.connect(self.cancel_open)
+        self.open_progress.cancelled.connect(self.word_control.cancel_open)
         self.statusBar().addPermanentWidget(self.open_progress)
         self.actions_by_name["cancel"].setEnabled(False)
 
         self.viewport.set_character("source", self.session.source)
         self.viewport.set_title("source", f"Standard: {self.session.source.name}")
         self.retargeting.connect_frames()
-        self.browser.entryActivated.connect(self.open_entry)
-        self.target_picker.targetChosen.connect(self.choose_target)
+        self.browser.entryActivated.connect(self.word_control.open_entry)
+        self.target_picker.targetChosen.connect(self.retargeting.choose_target)
         self.timeline.loop_box.toggled.connect(self.actions_by_name["loop"].setChecked)
 
         self.setAcceptDrops(True)     # a clip, BVH file or library folder dropped opens
@@ -183,31 +183,16 @@ class MainWindow(QMainWindow):
         """Open the last library used, else the bundled one."""
         self.word_control.open_bundled_library(ENGINE_MISSING)
 
+    # the window's public names that tests, benchmarks and screenshot scripts still call;
+    # everything else calls the controllers (word_control, files, retargeting, live)
     set_library = _forward("word_control", "set_library", "Open a library (or None, with a hint).")
-    open_entry = _forward("word_control", "open_entry", "Open a word of the library.")
     opening = _forward("word_control", "opening", "The word or file being read, or \"\".")
-    cancel_open = _forward("word_control", "cancel_open")
     set_clip = _forward("word_control", "set_clip", "Show a clip; False if the user kept the edits.")
     open_path = _forward("files", "open_path", "Open a clip, BVH file or library folder.")
-    open_file_dialog = _forward("files", "open_file_dialog")
-    open_library_dialog = _forward("files", "open_library_dialog")
-    fill_recent_menu = _forward("files", "fill_recent_menu")
-    export_png_dialog = _forward("files", "export_png_dialog")
-    export_png = _forward("files", "export_png", "Save the viewport as PNG.")
-    caption = _forward("files", "caption")
     open_batch_dialog = _forward("files", "open_batch_dialog")
-    open_batch_result = _forward("files", "open_batch_result")
-    dragEnterEvent = _forward("files", "drag_enter")
-    dropEvent = _forward("files", "drop")
-    choose_target = _forward("retargeting", "choose_target")
     set_target = _forward("retargeting", "set_target", "Use a target character (name or file).")
-    start_retarget = _forward("retargeting", "start_retarget")
-    cancel_retarget = _forward("retargeting", "cancel_retarget")
-    show_frame = _forward("retargeting", "show_frame")
-    _on_retarget_error = _forward("retargeting", "on_error")
-    show_live_pose = _forward("live", "show_pose")
-    show_live_retargeted = _forward("live", "show_retargeted")
-    open_take = _forward("live", "open_take")
+    dragEnterEvent = _forward("files", "drag_enter")     # Qt's event handlers
+    dropEvent = _forward("files", "drop")
 
     def show_about(self):
         help.show_about(self)

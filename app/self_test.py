@@ -82,7 +82,7 @@ def _render(qapp, w, frame: int, png: Path) -> str:
     from .export_png import save_png
     w.timeline.set_frame(frame)
     qapp.processEvents()
-    save_png(w.viewport.grab_image(), png, w.caption())
+    save_png(w.viewport.grab_image(), png, w.files.caption())
     img = QImage(str(png))
     if img.isNull():
         raise SelfTestError(f"the viewport was not saved as a PNG ({png})")

@@ -71,7 +71,7 @@ def test_a_pin_on_a_user_point_is_retargeted_and_shown(win, qtbot):
     assert rel and rel[0]["key"] == ["r_carpal_distal_phalanx_2_tip", "mole"]
     assert win.result.diagnostics["pin_warnings"] == []
     win.timeline.set_frame(20)                       # the panes and diagnostics show the frame
-    win.show_frame(20)
+    win.retargeting.show_frame(20)
     qtbot.wait(50)
 
 

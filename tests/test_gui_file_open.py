@@ -272,7 +272,7 @@ def test_a_recent_file_opens_in_a_worker(make_window, qtbot, gates, long_bvh, op
     sweep_clip(8, gloss="OTHER").save(long_bvh.parent / "other.sgclip")
     open_file(w, long_bvh.parent / "other.sgclip")
     gate = gates()
-    w.fill_recent_menu()
+    w.files.fill_recent_menu()
     entry = next(a for a in w.recent_menu.actions() if a.text() == str(long_bvh))
     entry.trigger()
     assert w.opening() == "long.bvh" and gate.held.wait(HOLD_S) and w.clip.gloss == "OTHER"

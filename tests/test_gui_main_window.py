@@ -50,7 +50,7 @@ def test_open_clip_adds_to_recent_files_and_retargets(make_window, qtbot, tmp_pa
     qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
     assert w.result is not None and w.result.clip.n_frames == 20
     assert w.diagnostics.status.text() == "Retargeted."
-    w.fill_recent_menu()
+    w.files.fill_recent_menu()
     assert [a.text() for a in w.recent_menu.actions()] == [str(path)]
 
 
@@ -95,10 +95,10 @@ def test_engine_failure_falls_back_to_the_direct_copy(make_window, qtbot):
     w = make_window()
     w.set_clip(sweep_clip(10))
     qtbot.waitUntil(lambda: not w.runner.running, timeout=20000)
-    w._on_retarget_error(ImportError("No module named 'core.retarget.pipeline'"))
+    w.retargeting.on_error(ImportError("No module named 'core.retarget.pipeline'"))
     assert w.diagnostics.status.text() == ENGINE_MISSING
     assert open_error_boxes() == []
-    w._on_retarget_error(RuntimeError("solver exploded"))
+    w.retargeting.on_error(RuntimeError("solver exploded"))
     assert open_error_boxes()[-1].text() == "RuntimeError: solver exploded"
 
 
@@ -138,7 +138,7 @@ def test_retarget_can_be_cancelled(make_window, qtbot):
     w = make_window()
     w.set_clip(sweep_clip(300))
     if w.runner.running:
-        w.cancel_retarget()
+        w.retargeting.cancel_retarget()
         assert not w.runner.running and "cancelled" in w.viewport.title("retargeted")
     assert np.allclose(w.viewport.poses["retargeted"].points, w.viewport.poses["direct"].points)
 

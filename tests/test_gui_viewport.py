@@ -89,7 +89,7 @@ def test_camera_presets_change_the_view_and_export_png(window, tmp_path, open_wo
     pos = np.array(window.viewport.plotter.renderers[0].camera.position)
     assert pos[2] > 0.5 and pos[1] > 0  # in front, above the shoulders (head height)
     out = tmp_path / "view.png"
-    window.export_png(out)
+    window.files.export_png(out)
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 

@@ -54,7 +54,7 @@ def test_clap_frame_1_diagnostics_are_the_distances_of_that_frame(make_window, q
 def test_library_selection_follows_the_open_word(make_window, qtbot, small_library):
     w = make_window()
     w.set_library(small_library)
-    w.open_entry(small_library.entries[2])
+    w.word_control.open_entry(small_library.entries[2])
     qtbot.waitUntil(lambda: w.clip is not None and w.clip.gloss == small_library.entries[2].gloss,
                     timeout=20000)
     assert w.browser.tree.currentItem().text(0) == small_library.entries[2].gloss
@@ -150,7 +150,7 @@ def test_a_batch_library_says_it_is_retargeted_and_on_which_character(make_windo
         except StopIteration as stop:
             written = stop.value
     w = make_window()
-    w.open_batch_result(written[0])
+    w.files.open_batch_result(written[0])
     qtbot.waitUntil(lambda: w.clip is not None, timeout=30000)      # the library, then its first word
     assert "on Susan, retargeted from Joe" in w.browser.title.text()
     assert w.source.name == "Susan"
@@ -165,11 +165,11 @@ def test_png_export_is_named_word_target_frame_with_a_caption(make_window, qtbot
     open_retargeted(w, qtbot, small_library, "EYE")
     w.timeline.set_frame(6)
     assert default_name(w.clip.gloss, w.target.name, w.timeline.frame) == "eye-lisa-007.png"
-    caption = w.caption()
+    caption = w.files.caption()
     assert "EYE" in caption and "Joe -> Lisa" in caption and "frame 7/12" in caption
     plain, captioned = tmp_path / "plain.png", tmp_path / "captioned"
-    w.export_png(plain, caption=False)
-    w.export_png(captioned, caption=True)
+    w.files.export_png(plain, caption=False)
+    w.files.export_png(captioned, caption=True)
     a, b = QImage(str(plain)), QImage(str(captioned) + ".png")
     assert a.width() == b.width() and b.height() > a.height() + 10
 

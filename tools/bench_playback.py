@@ -264,11 +264,11 @@ def main(argv=None) -> int:
     _wait(qapp, lambda: w.prewarmed(), 30.0)
     def opened():   # the word asked for is open and retargeted
         return not w.opening() and not w.runner.running
-    open_ms, open_s = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), opened)
+    open_ms, open_s = timed_stall(qapp, w, lambda: w.word_control.open_entry(lib.entries[0]), opened)
     target_ms, target_s = timed_stall(qapp, w, lambda: w.set_target("Susan"), lambda: not w.runner.running)
-    word2_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[min(1, len(lib) - 1)]), opened)
+    word2_ms, _ = timed_stall(qapp, w, lambda: w.word_control.open_entry(lib.entries[min(1, len(lib) - 1)]), opened)
     w.words.set_library(None)          # no read-ahead: the word is read in the opening worker
-    cold_ms, _ = timed_stall(qapp, w, lambda: w.open_entry(lib.entries[0]), opened)
+    cold_ms, _ = timed_stall(qapp, w, lambda: w.word_control.open_entry(lib.entries[0]), opened)
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, args.seconds)
     play = playback_fps(qapp, w, args.seconds)
     avatar = avatar_fps(qapp, w, args.avatar, args.seconds) if args.avatar else None
