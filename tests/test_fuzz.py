@@ -346,66 +346,55 @@ def check_cli(work, kind, how):
 bvh_ops = st.lists(mutation, min_size=1, max_size=4)
 serial_args = dict(ops=st.lists(mutation, min_size=0, max_size=4), seed_=st.integers(0, 2**16),
                    chunks=st.lists(st.integers(0, 10**6), max_size=6))
+cli_args = dict(kind=st.sampled_from(["clip", "character", "bvh"]),
+                how=st.one_of(st.tuples(st.just("bytes"), st.lists(mutation, min_size=1, max_size=3)),
+                              st.tuples(st.just("json"), json_edit)))
 
 
-# ---- short runs (default) -----------------------------------------------------------------------
-@_settings(SHORT)
-@given(how=json_input)
-def test_clip_loader(work, how):
-    with budget():
-        check_clip(work, how)
+def fuzz(n, check, hang=True, **strategies):
+    """``check`` on ``n`` inputs drawn from ``strategies``, each within the hang budget."""
+    @_settings(n)
+    @given(**strategies)
+    def run(**inputs):
+        with budget() if hang else contextlib.nullcontext():
+            check(**inputs)
+    run()
 
 
-@_settings(SHORT)
-@given(how=json_input)
-def test_character_loader(work, how):
-    with budget():
-        check_character(work, how)
+def runs(short, long):
+    """A short run in the default test run, a long one under ``pytest -m fuzz``."""
+    return pytest.mark.parametrize("n", [pytest.param(short, id="short"),
+                                         pytest.param(long, id="long", marks=pytest.mark.fuzz)])
 
 
-@_settings(SHORT)
-@given(how=json_input)
-def test_library_loader(work, how):
-    with budget():
-        check_library(work, how)
-
-
-@_settings(SHORT)
-@given(ops=bvh_ops)
-def test_bvh_loader(work, ops):
-    with budget():
-        check_bvh(work, ops)
-
-
-@_settings(SHORT)
-@given(**serial_args)
-def test_serial_parsers(ops, seed_, chunks):
-    check_serial(ops, seed_, chunks)
-
-
-@_settings(20)
-@given(kind=st.sampled_from(["clip", "character", "bvh"]),
-       how=st.one_of(st.tuples(st.just("bytes"), st.lists(mutation, min_size=1, max_size=3)),
-                     st.tuples(st.just("json"), json_edit)))
-def test_cli_never_shows_a_traceback(work, kind, how):
+def _cli(work, kind, how):
     if kind == "bvh" and how[0] == "json":
         how = ("bytes", [("flip", 0, 0)])
-    with budget():
-        check_cli(work, kind, how)
+    check_cli(work, kind, how)
 
 
-@_settings(SHORT)
-@given(ops=bvh_ops)
-def test_bvh_import(work, ops):
-    with budget():
-        check_bvh_import(work, ops)
+# ---- the targets ----------------------------------------------------------------------------
+@runs(SHORT, LONG)
+@pytest.mark.parametrize("check", [check_clip, check_character, check_library, check_mapping],
+                         ids=["clip", "character", "library", "mapping"])
+def test_json_loaders(work, check, n):
+    fuzz(n, lambda how: check(work, how), how=json_input)
 
 
-@_settings(SHORT)
-@given(how=json_input)
-def test_mapping_reader(work, how):
-    with budget():
-        check_mapping(work, how)
+@runs(SHORT, LONG)
+@pytest.mark.parametrize("check", [check_bvh, check_bvh_import], ids=["reader", "import"])
+def test_bvh(work, check, n):
+    fuzz(n, lambda ops: check(work, ops), ops=bvh_ops)
+
+
+@runs(SHORT, LONG)
+def test_serial_parsers(n):
+    fuzz(n, check_serial, hang=False, **serial_args)
+
+
+@runs(20, 1000)
+def test_cli_never_shows_a_traceback(work, n):
+    fuzz(n, lambda kind, how: _cli(work, kind, how), **cli_args)
 
 
 def test_deep_bvh_within_the_budget(work):
@@ -421,71 +410,3 @@ def test_deep_bvh_within_the_budget(work):
     with budget(), contextlib.redirect_stderr(err), contextlib.redirect_stdout(_io.StringIO()):
         assert main(["info", str(p)]) in (0, 2)
         assert main(["convert", str(p), str(work / "deep.sgclip")]) in (0, 2)
-
-
-# ---- long runs: pytest -m fuzz ---------------------------------------------------------------------
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(how=json_input)
-def test_fuzz_clip_loader(work, how):
-    with budget():
-        check_clip(work, how)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(how=json_input)
-def test_fuzz_character_loader(work, how):
-    with budget():
-        check_character(work, how)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(how=json_input)
-def test_fuzz_library_loader(work, how):
-    with budget():
-        check_library(work, how)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(ops=bvh_ops)
-def test_fuzz_bvh_loader(work, ops):
-    with budget():
-        check_bvh(work, ops)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(**serial_args)
-def test_fuzz_serial_parsers(ops, seed_, chunks):
-    check_serial(ops, seed_, chunks)
-
-
-@pytest.mark.fuzz
-@_settings(1000)
-@given(kind=st.sampled_from(["clip", "character", "bvh"]),
-       how=st.one_of(st.tuples(st.just("bytes"), st.lists(mutation, min_size=1, max_size=3)),
-                     st.tuples(st.just("json"), json_edit)))
-def test_fuzz_cli_never_shows_a_traceback(work, kind, how):
-    if kind == "bvh" and how[0] == "json":
-        how = ("bytes", [("flip", 0, 0)])
-    with budget():
-        check_cli(work, kind, how)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(how=json_input)
-def test_fuzz_mapping_reader(work, how):
-    with budget():
-        check_mapping(work, how)
-
-
-@pytest.mark.fuzz
-@_settings(LONG)
-@given(ops=bvh_ops)
-def test_fuzz_bvh_import(work, ops):
-    with budget():
-        check_bvh_import(work, ops)
