@@ -147,6 +147,7 @@ def test_rebuild_of_a_sample_matches_the_committed_files(tmp_path):
         assert (tmp_path / "again" / name).read_bytes() == (tmp_path / "lib" / name).read_bytes(), name
 
 
+@pytest.mark.scale
 @pytest.mark.slow
 def test_full_rebuild_matches_the_committed_files(tmp_path):
     build_large.build(tmp_path / "lib")
