@@ -5,9 +5,14 @@ One box per bone (rigid weights, the far end's ring blended with the child bone 
 character's rest pose with random (seeded) local frames, so the reader's handling of rest
 rotations is exercised.  Variants: ``"vrm1"`` (VRMC_vrm, faces +Z), ``"vrm0"`` (VRM 0.x,
 faces -Z) and ``"gltf"`` (Mixamo-style names, under an ``Armature`` node scaled 0.01 with
-the joints in centimetres, no VRM extension)."""
+the joints in centimetres, no VRM extension).  ``texture=True`` adds a base colour
+texture (:data:`TEXTURE_TOP` above the neck, :data:`TEXTURE_BOTTOM` below, on a white
+base colour factor) with its ``TEXCOORD_0``."""
 
 from __future__ import annotations
+
+import struct
+import zlib
 
 import numpy as np
 import pygltflib as G
@@ -69,7 +74,8 @@ def _quat(R):
 
 
 def _box(a, b, width, depth=None):
-    """8 vertices and 12 triangles of a box from a to b (cross-section width x depth)."""
+    """8 vertices and 12 triangles of a box from a to b (cross-section width x depth),
+    wound counter-clockwise seen from outside (glTF's front faces)."""
     u = b - a
     L = np.linalg.norm(u)
     u = u / L
@@ -84,7 +90,7 @@ def _box(a, b, width, depth=None):
     for k in range(4):
         k2 = (k + 1) % 4
         tri += [(k, 4 + k, 4 + k2), (k, 4 + k2, k2)]
-    return np.array(verts), np.array(tri)
+    return np.array(verts), np.array(tri)[:, ::-1]
 
 
 def _head_box(pts, top, base):
@@ -121,8 +127,34 @@ def subdivide(v, t, n):
     return np.array(verts), np.array(tris)
 
 
+#: the textured avatar's colours (``make_avatar(..., texture=True)``): the image's top half,
+#: mapped onto the vertices above the neck, and its bottom half, mapped onto the others
+TEXTURE_TOP = (230, 30, 30)
+TEXTURE_BOTTOM = (30, 60, 230)
+
+
+def png_bytes(rgb: np.ndarray) -> bytes:
+    """An (H, W, 3) uint8 image as PNG bytes (8-bit RGB, no filter)."""
+    h, w, _ = rgb.shape
+    rows = b"".join(b"\x00" + np.ascontiguousarray(rgb[y], np.uint8).tobytes() for y in range(h))
+
+    def chunk(kind, data):
+        return (struct.pack(">I", len(data)) + kind + data
+                + struct.pack(">I", zlib.crc32(kind + data) & 0xFFFFFFFF))
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0))
+            + chunk(b"IDAT", zlib.compress(rows)) + chunk(b"IEND", b""))
+
+
+def two_tone_texture(size: int = 16) -> np.ndarray:
+    """(size, size, 3): :data:`TEXTURE_TOP` in the top rows (glTF v < 0.5), :data:`TEXTURE_BOTTOM` below."""
+    img = np.empty((size, size, 3), np.uint8)
+    img[: size // 2] = TEXTURE_TOP
+    img[size // 2:] = TEXTURE_BOTTOM
+    return img
+
+
 def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_bone=None,
-                detail=1):
+                detail=1, texture=False):
     """Write a skinned avatar of a bundled ``character`` to ``path``; returns the path.
 
     ``skip_bone``: a VRM humanoid bone left out of the humanoid (a bad-avatar case);
@@ -159,9 +191,7 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
             tp = PT[POINT_INDEX["skull_vertex_pt"]]
             v, t = _head_box(pts * unit, tp @ flip * 0 + (pts[POINT_INDEX["skull_vertex_pt"]] * unit),
                              pos[i] * unit)
-            v = v @ flip.T
-            if variant == "vrm0":
-                t = t[:, ::-1]
+            v = v @ flip.T          # a half turn (VRM 0.x faces -Z): the winding stays outward
             child = None
         else:
             tipn = tip_point(j)
@@ -213,6 +243,11 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
     Vb = (V * S).astype(np.float32)
     IB = np.stack(ibm)
     blobs = [Vb.tobytes(), J.tobytes(), W.tobytes(), T.tobytes(), IB.tobytes()]
+    if texture:     # v = 0.25 (the image's top half) above the neck, 0.75 below
+        neck = P[JOINT_NAMES.index("vc7"), 1]
+        UV = np.column_stack([np.full(len(V), 0.5), np.where(V[:, 1] > neck, 0.25, 0.75)])
+        png = png_bytes(two_tone_texture())
+        blobs += [UV.astype(np.float32).tobytes(), png + b"\x00" * (-len(png) % 4)]
     offs = np.cumsum([0] + [len(b) for b in blobs])
     blob = b"".join(blobs)
     views = [G.BufferView(buffer=0, byteOffset=int(o), byteLength=len(b))
@@ -223,8 +258,19 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
             G.Accessor(bufferView=2, componentType=G.FLOAT, count=len(W), type=G.VEC4),
             G.Accessor(bufferView=3, componentType=G.UNSIGNED_INT, count=T.size, type=G.SCALAR),
             G.Accessor(bufferView=4, componentType=G.FLOAT, count=len(IB), type=G.MAT4)]
-    prim = G.Primitive(attributes=G.Attributes(POSITION=0, JOINTS_0=1, WEIGHTS_0=2), indices=3,
-                       material=0)
+    attributes = G.Attributes(POSITION=0, JOINTS_0=1, WEIGHTS_0=2)
+    pbr = G.PbrMetallicRoughness(baseColorFactor=[0.9, 0.7, 0.6, 1.0])
+    extra = {}
+    if texture:
+        accs.append(G.Accessor(bufferView=5, componentType=G.FLOAT, count=len(V), type=G.VEC2))
+        views[6].byteLength = len(png)
+        attributes.TEXCOORD_0 = 5
+        pbr = G.PbrMetallicRoughness(baseColorFactor=[1.0, 1.0, 1.0, 1.0],
+                                     baseColorTexture=G.TextureInfo(index=0))
+        extra = {"images": [G.Image(bufferView=6, mimeType="image/png")],
+                 "samplers": [G.Sampler(magFilter=9728, minFilter=9728)],
+                 "textures": [G.Texture(source=0, sampler=0)]}
+    prim = G.Primitive(attributes=attributes, indices=3, material=0)
     joint_nodes = [k + off for k in range(len(JOINT_NAMES))]
     mesh_node = len(nodes) + off
     if variant == "gltf":
@@ -234,9 +280,9 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
                 scene=0, scenes=[G.Scene(nodes=[0, mesh_node])], nodes=nodes,
                 meshes=[G.Mesh(name="body", primitives=[prim])],
                 skins=[G.Skin(joints=joint_nodes, inverseBindMatrices=4, skeleton=joint_nodes[0])],
-                materials=[G.Material(name="skin", pbrMetallicRoughness=G.PbrMetallicRoughness(
-                    baseColorFactor=[0.9, 0.7, 0.6, 1.0]))],
-                accessors=accs, bufferViews=views, buffers=[G.Buffer(byteLength=len(blob))])
+                materials=[G.Material(name="skin", pbrMetallicRoughness=pbr)],
+                accessors=accs, bufferViews=views, buffers=[G.Buffer(byteLength=len(blob))],
+                **extra)
     if variant in ("vrm1", "vrm0"):
         bones = {names[i]: joint_nodes[i] for i in range(len(JOINT_NAMES))}
         bones.pop(skip_bone, None)

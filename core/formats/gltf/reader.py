@@ -64,6 +64,10 @@ class Mesh:
     triangles: np.ndarray      # (T, 3)
     color: tuple = (0.8, 0.8, 0.8, 1.0)
     name: str = ""
+    uv: np.ndarray | None = None   # (V, 2) the base colour texture's coordinates (glTF: v down)
+    texture: int = -1              # the base colour texture's image index, -1: none
+    image: bytes = b""             # that image's encoded bytes (PNG/JPEG), b"" if unreadable
+    double_sided: bool = False     # the material's doubleSided (glTF: back faces culled if not)
 
 
 @dataclass
@@ -547,9 +551,82 @@ def _color(raw, mat) -> tuple:
     return (0.8, 0.8, 0.8, 1.0)
 
 
+def _material(p, raw, acc, prim, images: dict) -> dict:
+    """The ``Mesh`` fields of a primitive's material: base colour, base colour texture
+    (image index, encoded bytes, ``TEXCOORD_n``) and doubleSided.  A texture that cannot be
+    read is left out (the base colour is drawn): it only matters for drawing."""
+    mat = prim.get("material")
+    out = {"color": _color(raw, mat)}
+    mats = raw.get("materials") or []
+    if not (_is_int(mat) and 0 <= mat < len(mats) and isinstance(mats[mat], dict)):
+        return out
+    m = mats[mat]
+    out["double_sided"] = m.get("doubleSided") is True
+    tex = (m.get("pbrMetallicRoughness") or {}).get("baseColorTexture")
+    if not isinstance(tex, dict):
+        return out
+    texs, imgs = raw.get("textures") or [], raw.get("images") or []
+    t, coord = tex.get("index"), tex.get("texCoord", 0)
+    if not (_is_int(t) and 0 <= t < len(texs) and isinstance(texs[t], dict) and _is_int(coord)):
+        return out
+    src = texs[t].get("source")
+    at = prim.get("attributes") or {}
+    if not (_is_int(src) and 0 <= src < len(imgs)) or f"TEXCOORD_{coord}" not in at:
+        return out
+    if src not in images:
+        images[src] = _image_bytes(p, raw, acc.buffers, imgs[src])
+    if not images[src]:
+        return out
+    try:
+        uv = acc(at[f"TEXCOORD_{coord}"]).astype(float)
+    except FormatError:
+        return out
+    if uv.ndim != 2 or uv.shape[1] != 2:
+        return out
+    out.update(uv=uv, texture=src, image=images[src])
+    return out
+
+
+def _image_bytes(p, raw, buffers, img) -> bytes:
+    """The encoded bytes of a glTF image (buffer view, base64 ``data:`` URI or a file inside
+    the avatar's folder), b"" when it cannot be read within the limits."""
+    if not isinstance(img, dict):
+        return b""
+    if "bufferView" in img:
+        views, v = raw.get("bufferViews") or [], img["bufferView"]
+        if not (_is_int(v) and 0 <= v < len(views) and isinstance(views[v], dict)):
+            return b""
+        bv = views[v]
+        b, o, n = bv.get("buffer"), bv.get("byteOffset", 0), bv.get("byteLength")
+        if not (_is_int(b) and 0 <= b < len(buffers) and _is_int(o) and _is_int(n)
+                and o >= 0 and n > 0 and o + n <= len(buffers[b])):
+            return b""
+        return bytes(buffers[b][o:o + n])
+    uri = img.get("uri")
+    if not isinstance(uri, str):
+        return b""
+    if uri.startswith("data:"):
+        head, _, payload = uri.partition(",")
+        if not head.endswith(";base64") or len(payload) > 4 * MAX_BUFFER_BYTES // 3:
+            return b""
+        try:
+            return base64.b64decode(payload, validate=True)
+        except ValueError:
+            return b""
+    from urllib.parse import unquote
+    ref = unquote(uri)
+    if "://" in ref or ref.startswith(("/", "\\")) or (len(ref) > 1 and ref[1] == ":"):
+        return b""
+    folder = p.resolve().parent
+    target = (folder / ref).resolve()
+    if not inside(target, folder) or not target.is_file() or target.stat().st_size > MAX_BUFFER_BYTES:
+        return b""
+    return target.read_bytes()
+
+
 def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
     """Every skinned primitive in the rest pose (world space)."""
-    out, total = [], 0
+    out, total, images = [], 0, {}
     G = world[joints]
     parent = np.full(len(world), -1)
     for i, n in enumerate(raw.get("nodes") or []):
@@ -565,7 +642,7 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
             while a >= 0 and a not in where:
                 a = parent[a]
             if a >= 0:
-                out += _rigid(p, raw, acc, world[ni], where[a], n["mesh"])
+                out += _rigid(p, raw, acc, world[ni], where[a], n["mesh"], images)
             continue
         skin = n["skin"]
         if not isinstance(skin, int) or not 0 <= skin < len(skin_maps):
@@ -605,12 +682,20 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
             tri = tri[: len(tri) // 3 * 3].reshape(-1, 3)
             if tri.size and (tri.min() < 0 or tri.max() >= len(v)):
                 raise _err(f"mesh {n['mesh']}: an index is out of range", p)
-            out.append(Mesh(rest, glob[j], w, tri, _color(raw, prim.get("material")),
-                            str(meshes[n["mesh"]].get("name") or f"mesh{n['mesh']}")))
+            out.append(Mesh(rest, glob[j], w, tri,
+                            name=str(meshes[n["mesh"]].get("name") or f"mesh{n['mesh']}"),
+                            **_uv_checked(_material(p, raw, acc, prim, images), len(v))))
     return out
 
 
-def _rigid(p, raw, acc, M, joint, mesh) -> list:
+def _uv_checked(fields: dict, n: int) -> dict:
+    """``fields`` without the texture when its coordinates do not match the ``n`` vertices."""
+    if fields.get("uv") is not None and len(fields["uv"]) != n:
+        fields = {k: v for k, v in fields.items() if k not in ("uv", "texture", "image")}
+    return fields
+
+
+def _rigid(p, raw, acc, M, joint, mesh, images=None) -> list:
     """The primitives of an unskinned ``mesh`` under a joint, weighted wholly to it."""
     meshes = raw.get("meshes") or []
     if not isinstance(mesh, int) or not 0 <= mesh < len(meshes):
@@ -633,6 +718,7 @@ def _rigid(p, raw, acc, M, joint, mesh) -> list:
         J[:, 0] = joint
         W = np.zeros((len(v), 4))
         W[:, 0] = 1.0
-        out.append(Mesh(rest, J, W, tri, _color(raw, prim.get("material")),
-                        str(meshes[mesh].get("name") or f"mesh{mesh}")))
+        out.append(Mesh(rest, J, W, tri, name=str(meshes[mesh].get("name") or f"mesh{mesh}"),
+                        **_uv_checked(_material(p, raw, acc, prim, {} if images is None else images),
+                                      len(v))))
     return out
