@@ -81,3 +81,134 @@ def test_file_open_avatar_makes_it_the_target_drawn_skinned(make_window, qtbot, 
     for role in ("direct", "retargeted"):
         assert isinstance(w.viewport.actors[role].body, AvatarBody)
     assert w.viewport.actors["retargeted"].character.name == "me"
+
+
+def _front_render(body, size=(300, 450)):
+    """``body``'s actors rendered off-screen from the front (+Z, our axes): the image
+    (H, W, 3) and a function giving the pixel (row, column) of a drawn point."""
+    plotter = pv.Plotter(off_screen=True, window_size=size)
+    for a in body.actors:
+        plotter.renderer.AddActor(a)
+    plotter.view_xy()
+    plotter.reset_camera()
+    img = plotter.screenshot(None, return_img=True)
+    ren = plotter.renderer
+
+    def pixel(p):
+        ren.SetWorldPoint(*p, 1.0)
+        ren.WorldToDisplay()
+        x, y, _ = ren.GetDisplayPoint()
+        return int(round(size[1] - 1 - y)), int(round(x))
+    return img, pixel, plotter
+
+
+def test_a_textured_avatar_draws_its_base_colour_texture(tmp_path):
+    """The texture's colours are drawn where its coordinates put them (top half of the
+    image on the head, bottom half on the body: v is flipped the glTF way), not the base
+    colour factor; without the texture the same pixels are the base colour."""
+    from avatar_generator import TEXTURE_BOTTOM, TEXTURE_TOP
+    from app.skinned_actor import AvatarBody
+    plain = make_avatar(tmp_path / "plain.vrm", "Lisa", "vrm1")
+    textured = make_avatar(tmp_path / "tex.vrm", "Lisa", "vrm1", texture=True)
+    m = read_avatar(textured).meshes[0]
+    assert m.texture == 0 and m.image[:4] == b"\x89PNG" and m.uv.shape == (len(m.vertices), 2)
+    colours = {}
+    for name, path in (("plain", plain), ("textured", textured)):
+        body = AvatarBody(get_character(str(path)), str(path))
+        assert body.textured == (name == "textured")
+        if name == "textured":
+            assert body.actor.GetTexture() is not None
+            assert body.mesh.GetPointData().GetTCoords() is not None
+        img, pixel, plotter = _front_render(body)
+        try:
+            # points on the mid-line (our axes: Y up, +Z front); from the front, the pixel
+            # of each shows the surface in front of it: the head, and the chest
+            V = np.asarray(body.mesh.points)
+            root = body.rest[body.hips]
+            head = np.array([0.0, V[:, 1].max() - 0.1, 0.0])
+            chest = np.array([0.0, root[1] + 0.3, 0.0])
+            got = {}
+            for part, p in (("head", head), ("chest", chest)):
+                r, c = pixel(p)
+                got[part] = img[r - 2:r + 3, c - 2:c + 3].reshape(-1, 3).mean(axis=0)
+            colours[name] = got
+        finally:
+            plotter.close()
+    top, bottom = np.array(TEXTURE_TOP, float), np.array(TEXTURE_BOTTOM, float)
+
+    def hue(c):
+        return c / max(c.sum(), 1.0)
+    tex = colours["textured"]
+    # lit (a headlight), so compare the colour's proportions, not its brightness
+    assert np.abs(hue(tex["head"]) - hue(top)).max() < 0.08, tex
+    assert np.abs(hue(tex["chest"]) - hue(bottom)).max() < 0.08, tex
+    base = hue(np.array([0.9, 0.7, 0.6]))                 # the plain avatar's base colour factor
+    for part in ("head", "chest"):
+        assert np.abs(hue(colours["plain"][part]) - base).max() < 0.05, colours["plain"]
+        assert np.abs(hue(tex[part]) - base).max() > 0.2
+
+
+def test_posing_updates_the_mapper_input_in_place(tmp_path):
+    """A frame moves the points in the one VTK array the mapper draws (no new polydata,
+    points, array, colours or texture coordinates), and marks it modified."""
+    from app.character_actor import CharacterActor
+    p = make_avatar(tmp_path / "a.vrm", "Lisa", "vrm1", texture=True)
+    target = get_character(str(p))
+    clip = formats.load_motion(WORD).clip
+    res = retarget(clip, get_character(clip.character), target, RetargetSettings())
+    pose = forward(target, res.clip.dof)
+    plotter = pv.Plotter(off_screen=True)
+    try:
+        actor = CharacterActor(plotter, target, 0)
+        body = actor.body
+        mapper = body.actor.GetMapper()
+
+        def ids():
+            poly = mapper.GetInput()
+            pd = poly.GetPointData()
+            return (poly.GetAddressAsString("vtkObject"),
+                    poly.GetPoints().GetAddressAsString("vtkObject"),
+                    poly.GetPoints().GetData().GetAddressAsString("vtkObject"),
+                    pd.GetArray("rgb").GetAddressAsString("vtkObject"),
+                    pd.GetTCoords().GetAddressAsString("vtkObject"),
+                    poly.GetPolys().GetAddressAsString("vtkObject"))
+        actor.set_pose(pose.rotations[0], pose.positions[0], pose.points[0])
+        plotter.render()
+        before, first = ids(), np.array(body._xyz)
+        t0 = mapper.GetInput().GetPoints().GetMTime()
+        polys_t = mapper.GetInput().GetPolys().GetMTime()
+        f = res.clip.n_frames // 2
+        actor.set_pose(pose.rotations[f], pose.positions[f], pose.points[f])
+        plotter.render()
+        assert ids() == before
+        assert mapper.GetInput().GetPoints().GetMTime() > t0          # the upload is asked for
+        assert mapper.GetInput().GetPolys().GetMTime() == polys_t     # the triangles are not
+        drawn = np.asarray(mapper.GetInput().GetPoints().GetData())
+        assert np.shares_memory(drawn, body._xyz) or np.array_equal(drawn, body._xyz)
+        assert np.abs(drawn - first).max() > 0.01                     # it moved
+    finally:
+        plotter.close()
+
+
+def test_back_faces_are_culled_unless_the_material_is_double_sided(tmp_path):
+    """glTF's rule: a single-sided material's back faces are not drawn (and the closed
+    generated avatar looks the same either way); doubleSided keeps them."""
+    import pygltflib
+    from app.skinned_actor import AvatarBody
+    p = make_avatar(tmp_path / "a.vrm", "Lisa", "vrm1")
+    body = AvatarBody(get_character(str(p)), str(p))
+    assert all(a.GetProperty().GetBackfaceCulling() for a in body.actors)
+    img, _, plotter = _front_render(body)
+    plotter.close()
+    for a in body.actors:
+        a.GetProperty().BackfaceCullingOff()
+    img2, _, plotter = _front_render(body)
+    plotter.close()
+    assert (img != 255).any() and np.abs(img.astype(int) - img2).max() <= 8
+    g = pygltflib.GLTF2().load_binary(str(p))
+    g.materials[0].doubleSided = True
+    q = tmp_path / "two.vrm"
+    g.save_binary(str(q))
+    assert read_avatar(q).meshes[0].double_sided
+    body2 = AvatarBody(get_character(str(q)), str(q))
+    assert not any(a.GetProperty().GetBackfaceCulling() for a in body2.actors)
