@@ -212,3 +212,29 @@ def test_back_faces_are_culled_unless_the_material_is_double_sided(tmp_path):
     assert read_avatar(q).meshes[0].double_sided
     body2 = AvatarBody(get_character(str(q)), str(q))
     assert not any(a.GetProperty().GetBackfaceCulling() for a in body2.actors)
+
+
+def test_real_cesium_man_is_drawn_with_its_texture(tmp_path):
+    """CesiumMan (a real glTF sample, white base colour factor times a texture): drawn
+    textured, and its drawn colours are the texture's (many hues), not a flat white."""
+    import shutil
+    from conftest import real_data_dir
+    from app.skinned_actor import AvatarBody
+    real = real_data_dir()
+    src = None if real is None else real / "real_avatars" / "cesium_man" / "CesiumMan.glb"
+    if src is None or not src.is_file():
+        pytest.skip("real avatar data absent (set SIGNRETARGET_REAL_DATA)")
+    shutil.copy(src, tmp_path)
+    shutil.copy(Path(__file__).parent / "data" / "real_avatars" / "cesium_man" / "CesiumMan.mapping.json",
+                tmp_path)
+    p = tmp_path / "CesiumMan.glb"
+    body = AvatarBody(get_character(str(p)), str(p))
+    assert body.textured and body.actor.GetTexture() is not None and body.culled
+    img, _, plotter = _front_render(body)
+    plotter.close()
+    drawn = img[(img != 255).any(axis=2)].astype(int)
+    assert len(drawn) > 1000
+    # the texture's blue and green bands: pixels whose blue or green channel clearly leads
+    blue = (drawn[:, 2] > drawn[:, 0] + 40).mean()
+    green = (drawn[:, 1] > drawn[:, 0] + 40).mean()
+    assert blue > 0.05 and green > 0.05, (blue, green)

@@ -1,7 +1,7 @@
 """Playback benchmark (not a test): frame rate, GUI stalls and start-up time of the window.
 
 ``python -m tools.bench_playback [--json FILE] [--seconds S] [--words N] [--targets M]
-[--widget native|qopengl] [--peer DIR]``
+[--widget native|qopengl] [--avatar FILE] [--peer DIR]``
 
 1. Window up: seconds from creating the window to its first rendered frame.
 2. The longest stall of the GUI thread (a 5 ms ``QTimer`` heartbeat records the
@@ -13,6 +13,9 @@
    distinct frames drawn per second while the timeline plays the clip at 1x.
 4. The longest GUI stall while a batch retarget runs in the background, with the
    window idle and while the timeline plays.
+   With ``--avatar FILE`` the same frame rates with that avatar (.glb/.gltf/.vrm) as the
+   target, drawn skinned in the direct and retargeted panes, and their ratios to the
+   capsule figures' of the same run (``avatar_to_capsules``).
 5. The longest GUI stall opening a BVH file with File > Open (the largest third-party
    one, else the demo clip written as BVH), until it is retargeted
    (``longest_gui_stall_ms_open_bvh``; long files: :mod:`tools.bench_open`).
@@ -197,15 +200,20 @@ def avatar_fps(qapp, w, avatar, seconds) -> dict:
     w.target_picker.targetChosen.emit(avatar)
     _wait(qapp, lambda: w.target_picker.current_spec() == avatar and not w.runner.running, 120)
     body = w.viewport.actors["retargeted"].body
-    tris = body.mesh.n_cells if hasattr(body, "skinner") else None
+    skinned = hasattr(body, "skinner")
+    tris = body.mesh.n_cells if skinned else None
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, seconds)
     play = playback_fps(qapp, w, seconds)
+    load = list(os.getloadavg())
     w.set_target(before)
     _wait(qapp, lambda: not w.runner.running, 60)
     return {"file": os.path.basename(avatar), "triangles": tris,
+            "textured": bool(getattr(body, "textured", False)),
+            "back_faces_culled": bool(getattr(body, "culled", False)),
             "playback_frames_per_s_three_panes": play["rate"], "clip_fps": play["clip_fps"],
             "viewport_fps_three_panes": fps, "pose_update_ms_three_panes": pose_ms,
-            "cpu_ms_per_rendered_frame": cpu_ms, "frames_skipped_playing": play["skipped"]}
+            "cpu_ms_per_rendered_frame": cpu_ms, "cpu_ms_per_shown_frame_playing": play["cpu_ms"],
+            "frames_skipped_playing": play["skipped"], "load_average": load}
 
 
 def batch_stall(qapp, w, lib, tmp, targets, play: bool):
@@ -307,6 +315,12 @@ def main(argv=None) -> int:
     }
     if avatar is not None:
         out["avatar"] = avatar
+        # the avatar's figures over the capsule figures' of the same run (minutes apart at most)
+        out["avatar_to_capsules"] = {
+            "playback_frames_per_s": _ratio(avatar["playback_frames_per_s_three_panes"], play["rate"]),
+            "viewport_fps": _ratio(avatar["viewport_fps_three_panes"], fps),
+            "cpu_ms_per_rendered_frame": _ratio(avatar["cpu_ms_per_rendered_frame"], cpu_ms),
+            "cpu_ms_per_shown_frame_playing": _ratio(avatar["cpu_ms_per_shown_frame_playing"], play["cpu_ms"])}
     w.close()
     if peer is not None:
         out["peer"] = peer
@@ -317,6 +331,10 @@ def main(argv=None) -> int:
         with open(args.json, "w", encoding="utf-8") as f:
             json.dump(out, f, indent=2)
     return 0
+
+
+def _ratio(a, b):
+    return round(a / b, 2) if b else None
 
 
 #: CPU times per frame compared with the peer (this run / the peer's)
