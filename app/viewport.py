@@ -139,6 +139,29 @@ def zoom_toward(renderer, x: int, y: int, factor: float) -> None:
     cam.Dolly(factor)
 
 
+def one_clear(render_window, panes, background):
+    """Clear the whole window once per frame instead of once per pane: a renderer over the
+    whole window, drawn first, with nothing in it but the panes' ``background`` (colour and
+    depth cleared), and the panes' own clearing off.  In llvmpipe a clear of part of the
+    window (a pane's, scissored) is drawn pixel by pixel, a clear of all of it is not: three
+    pane clears cost about 4.5 ms of CPU a frame in a 1182x589 viewport, one whole clear
+    next to nothing.  The panes do not overlap, so the picture is the same.  Returns the
+    background renderer (not interactive: mouse events still find the panes)."""
+    from vtkmodules.vtkRenderingCore import vtkRenderer
+    bg = vtkRenderer()
+    bg.SetViewport(0.0, 0.0, 1.0, 1.0)
+    bg.SetBackground(*background)
+    bg.SetInteractive(False)
+    panes = list(panes)
+    for r in panes:                 # the collection renders in order: the background first
+        render_window.RemoveRenderer(r)
+    render_window.AddRenderer(bg)
+    for r in panes:
+        render_window.AddRenderer(r)
+        r.SetErase(False)
+    return bg
+
+
 class Viewport(QWidget):
     """Three (or two) linked panes of characters; ``set_frame`` moves them all."""
 
@@ -162,6 +185,7 @@ class Viewport(QWidget):
             self.plotter.add_light(pv.Light(light_type="headlight", intensity=0.95), only_active=True)
             self.titles.append(PaneTitle(self.plotter.renderer, (0.1, 0.1, 0.15)))
         self.plotter.link_views()
+        self._background = one_clear(self.plotter.render_window, self.plotter.renderers, BACKGROUND)
         self.actors: dict[str, CharacterActor | None] = dict.fromkeys(ROLES)
         self.poses: dict = dict.fromkeys(ROLES)       # as drawn (with root motion when shown)
         self._placed: dict = dict.fromkeys(ROLES)     # (pose, frame) each actor shows now

@@ -59,7 +59,12 @@ def test_viewport_is_one_native_render_window_with_three_panes(make_window, qtbo
     plotter = w.viewport.plotter
     assert isinstance(plotter, NativeInteractor)
     rw = plotter.render_window
-    assert rw.GetRenderers().GetNumberOfItems() == 3
+    # the three panes, after the one renderer that clears the whole window for them
+    # (app.viewport.one_clear: one clear instead of three scissored ones)
+    assert rw.GetRenderers().GetNumberOfItems() == 4
+    assert rw.GetRenderers().GetItemAsObject(0) is w.viewport._background
+    assert [rw.GetRenderers().GetItemAsObject(k) for k in (1, 2, 3)] == list(plotter.renderers)
+    assert not any(r.GetErase() for r in plotter.renderers)
     assert rw.GetMultiSamples() <= 1 and not rw.GetLineSmoothing() and not rw.GetPolygonSmoothing()
     assert all(not r.GetUseDepthPeeling() for r in plotter.renderers)
     w.set_clip(sweep_clip(12))
@@ -67,6 +72,27 @@ def test_viewport_is_one_native_render_window_with_three_panes(make_window, qtbo
     # the screenshot of the whole window shows the characters (Qt alone cannot read a
     # native OpenGL window: grab_window paints the render in)
     assert viewport_pixels(w) > 0.05 * w.viewport.plotter.width() * w.viewport.plotter.height()
+
+
+def test_one_whole_window_clear_draws_what_three_pane_clears_draw(make_window, qtbot):
+    """The background renderer's one clear gives the picture each pane's own clear gave,
+    with three panes and with two."""
+    w = make_window()
+    w.set_clip(sweep_clip(12))
+    w.viewport.set_frame(5)
+    vp = w.viewport
+    for two in (False, True):
+        vp.set_two_panes(two)
+        one = vp.grab_image().astype(int)
+        vp._background.SetDraw(False)
+        for r in vp.plotter.renderers:
+            r.SetErase(True)
+        three = vp.grab_image().astype(int)
+        vp._background.SetDraw(True)
+        for r in vp.plotter.renderers:
+            r.SetErase(False)
+        assert (np.abs(one - np.array(BACKGROUND) * 255).max(axis=2) > 30).mean() > 0.02  # figures drawn
+        assert np.abs(one - three).max() <= 2, two
 
 
 def test_playback_timer_waits_for_the_next_frame(make_window, qtbot):
