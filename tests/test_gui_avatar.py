@@ -238,3 +238,21 @@ def test_real_cesium_man_is_drawn_with_its_texture(tmp_path):
     blue = (drawn[:, 2] > drawn[:, 0] + 40).mean()
     green = (drawn[:, 1] > drawn[:, 0] + 40).mean()
     assert blue > 0.05 and green > 0.05, (blue, green)
+
+
+def test_wound_outward_tells_an_inside_out_mesh():
+    """Culling needs front faces outward: an inside-out part (its triangles reversed) is
+    found, whether the part's vertices are welded or not."""
+    from avatar_generator import _box, subdivide
+    from app.skinned_actor import wound_outward
+    parts = []
+    for k in range(3):
+        v, t = _box(np.array([0.3 * k, 0.0, 0.0]), np.array([0.3 * k, 0.4, 0.1]), 0.1)
+        parts.append(subdivide(v, t, 3))                      # not welded: one patch per face
+    V = np.concatenate([v for v, _ in parts])
+    base = np.cumsum([0] + [len(v) for v, _ in parts])
+    T = [t + b for (_, t), b in zip(parts, base)]
+    label = np.concatenate([np.full(len(v), k) for k, (v, _) in enumerate(parts)])
+    assert wound_outward(V, np.concatenate(T), label)
+    T[1] = T[1][:, ::-1]                                      # one part inside out
+    assert not wound_outward(V, np.concatenate(T), label)
