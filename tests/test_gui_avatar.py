@@ -256,3 +256,41 @@ def test_wound_outward_tells_an_inside_out_mesh():
     assert wound_outward(V, np.concatenate(T), label)
     T[1] = T[1][:, ::-1]                                      # one part inside out
     assert not wound_outward(V, np.concatenate(T), label)
+
+
+def test_a_textured_and_an_untextured_part_share_one_skinned_set_of_points(tmp_path):
+    """Two primitives, one textured and one with a plain material: one actor each (the
+    texture on one only), both drawing the one set of points that a frame moves."""
+    import copy
+    import pygltflib
+    from app.character_actor import CharacterActor
+    p = make_avatar(tmp_path / "a.vrm", "Lisa", "vrm1", texture=True)
+    g = pygltflib.GLTF2().load_binary(str(p))
+    plain = copy.deepcopy(g.meshes[0].primitives[0])
+    plain.material = 1
+    plain.attributes.TEXCOORD_0 = None
+    g.meshes[0].primitives.append(plain)
+    g.materials.append(pygltflib.Material(name="plain", pbrMetallicRoughness=pygltflib.PbrMetallicRoughness(
+        baseColorFactor=[0.2, 0.8, 0.2, 1.0])))
+    q = tmp_path / "two.vrm"
+    g.save_binary(str(q))
+    target = get_character(str(q))
+    plotter = pv.Plotter(off_screen=True)
+    try:
+        actor = CharacterActor(plotter, target, 0)
+        body = actor.body
+        assert len(body.actors) == 2 and len(read_avatar(q).meshes) == 2
+        assert [a.GetTexture() is not None for a in body.actors].count(True) == 1
+        inputs = [a.GetMapper().GetInput() for a in body.actors]
+        assert len({x.GetPoints().GetAddressAsString("vtkObject") for x in inputs}) == 1
+        assert sum(x.GetNumberOfCells() for x in inputs) == body.mesh.n_cells
+        clip = formats.load_motion(WORD).clip
+        res = retarget(clip, get_character(clip.character), target, RetargetSettings())
+        pose = forward(target, res.clip.dof)
+        t0 = [x.GetMTime() for x in inputs]
+        f = res.clip.n_frames // 2
+        actor.set_pose(pose.rotations[f], pose.positions[f], pose.points[f])
+        assert all(x.GetMTime() > t for x, t in zip(inputs, t0))
+        plotter.render()
+    finally:
+        plotter.close()
