@@ -270,3 +270,83 @@ def refresh_measures(ch: Character) -> None:
     """Recompute the key measures after the offsets changed (the defining ones stay)."""
     d = dict(ch.measures.get("defining", {}))
     ch.measures = {"defining": d, "key": ch.key_measures()}
+
+
+#: how far beyond the file's own extreme a widened limit lies, degrees
+MOTION_MARGIN = 2.0
+#: motion within this of a limit counts as inside it (rounding), degrees
+BEYOND = 0.01
+#: how many of the widened DOF the note names (the largest widenings)
+NOTE_DOF = 4
+
+
+def motion_limits(sk, ch: Character, margin: float = MOTION_MARGIN) -> tuple:
+    """Joint limits (70, 2) radians covering the file's own motion, and the widened DOF.
+
+    The file's frames solved onto ``ch`` without clamping (each 3-DOF joint's Euler branch
+    still chosen by ``ch``'s anatomical limits, :func:`core.skeletons.solve.decompose`);
+    per DOF the union of ``ch``'s limits and the range the motion takes, ``margin``
+    degrees beyond it, capped at one full turn (a DOF's mathematical range) about the
+    anatomical range's centre.  The performer made those poses: clamping the source to
+    the limits of the character it is read onto only loses the file's motion
+    (``docs/bvh.md``, *Joint limits from the file's motion*).  Returns (limits,
+    [(dof name, old (lo, hi), new (lo, hi)) in degrees, largest widening first]).
+    """
+    from ..model.skeleton import DOFS
+    from .solve import solve_third_party
+    lim = ch.limits.copy()
+    if sk.bvh.n_frames == 0:
+        return lim, []
+    raw = solve_third_party(sk, ch, sk.world(), {}, clamp=False).raw
+    if not np.all(np.isfinite(raw)):
+        return lim, []      # the import itself refuses such a file, with its message
+    m, tol = np.radians(margin), np.radians(BEYOND)
+    below = raw.min(axis=0) < lim[:, 0] - tol
+    above = raw.max(axis=0) > lim[:, 1] + tol
+    inside = ~below & ~above
+    lo = np.where(below, raw.min(axis=0) - m, lim[:, 0])
+    hi = np.where(above, raw.max(axis=0) + m, lim[:, 1])
+    turn = hi - lo > 2.0 * np.pi
+    c = lim.mean(axis=1)
+    lo, hi = np.where(turn, c - np.pi, lo), np.where(turn, c + np.pi, hi)
+    new = np.stack([lo, hi], axis=1)
+    widened = []
+    for i in np.flatnonzero(~inside):
+        old, got = np.degrees(lim[i]), np.degrees(new[i])
+        widened.append((DOFS[i].name, tuple(old), tuple(got),
+                        max(old[0] - got[0], got[1] - old[1])))
+    widened.sort(key=lambda w: -w[3])
+    return new, [w[:3] for w in widened]
+
+
+def limits_note(widened: list) -> str | None:
+    """``info``'s short note on the widened limits (the largest few), None if none."""
+    if not widened:
+        return None
+
+    def bound(old, new):
+        parts = []
+        if new[0] < old[0] - 1e-9:
+            parts.append(f"{new[0]:.0f}°")
+        if new[1] > old[1] + 1e-9:
+            parts.append(f"{new[1]:.0f}°")
+        return " and ".join(parts)
+    shown = ", ".join(f"{nm} to {bound(o, n)}" for nm, o, n in widened[:NOTE_DOF])
+    more = f", {len(widened) - NOTE_DOF} more" if len(widened) > NOTE_DOF else ""
+    return (f"joint limits widened to the file's motion on {len(widened)} DOF: "
+            f"{shown}{more}")
+
+
+def file_character(sk, nm) -> tuple:
+    """The character of a motion file (a BVH skeleton with its frames): the one of
+    :func:`third_party_character`, its joint limits widened to the file's own motion
+    (:func:`motion_limits`).  Returns (character, note or None).  A character built from
+    a skeleton with no motion of its own (an avatar) keeps the limits of
+    :func:`third_party_character`; the bundled characters are never changed."""
+    ch = third_party_character(sk, nm)
+    lim, widened = motion_limits(sk, ch)
+    note = limits_note(widened)
+    if note:
+        ch.limits = lim
+        ch.description = f"{ch.description}; {note}"
+    return ch, note

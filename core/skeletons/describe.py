@@ -53,6 +53,12 @@ def describe_skeleton(bvh: B.Bvh, units=None, mapping=None) -> dict:
     rep = mapping_report(sk)
     _, ends = sk.bvh.rest_end_sites()
     h, how = stature(sk.rest, sk.to_ours(ends), sk.idx["HumanoidRoot"])
+    from ..errors import FormatError
+    from .character import file_character      # the character's limits cover the file's motion
+    try:
+        _, limits = file_character(sk, "bvh")
+    except FormatError:                         # the import says why, with its own message
+        limits = None
     return {
         "skeleton": sk.kind,
         "convention": rep["title"],
@@ -65,6 +71,6 @@ def describe_skeleton(bvh: B.Bvh, units=None, mapping=None) -> dict:
         "mapped": rep["mapped"],
         "ours_unmapped": rep["ours_unmapped"],
         "theirs_unused": rep["theirs_unused"],
-        "notes": rep["notes"],
+        "notes": rep["notes"] + ([limits] if limits else []),
         "sensitive_points": point_sources(sk),
     }, sk

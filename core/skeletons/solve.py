@@ -18,6 +18,9 @@ from ..model.transforms import (euler_from_matrix, matrix_from_axis_angle, matri
 from .align import BONE_CHILD, alignments, min_rotation
 
 AXIS_NAMES = "XYZ"
+#: a forearm behind the elbow's flexion plane and within this of the upper arm's line is
+#: read as an elbow hyperextended, radians (:func:`solve_arm`)
+HYPEREXTENSION = np.radians(30.0)
 
 #: (dof index, principal axis 0/1/2, sign) per joint, in application order
 JOINT_AXES = {j: [(i, int(np.argmax(np.abs(d.axis))), float(np.sign(d.axis[int(np.argmax(np.abs(d.axis)))])))
@@ -96,7 +99,9 @@ def decompose(L: np.ndarray, joint: str, limits: np.ndarray | None = None, bone=
             inside = ((v1 >= limits[:, 0]) & (v1 <= limits[:, 1])).all(axis=1)
             e1 = _clamped_error(L, joint, v1, limits, bone)
             pick = ~inside & (_clamped_error(L, joint, v2, limits, bone) < e1 - 1e-6)
-            vals = np.where(pick[:, None], v2, np.where(inside[:, None], vals, v1))
+            # inside: v1 (its 2 pi equivalent inside the limits, e.g. 181 deg of a limit
+            # widened to 182 where the Euler angle came out as -179)
+            vals = np.where(pick[:, None], v2, v1)
     if len(axes) == 3:
         return vals, np.zeros(n)
     dof = np.zeros((n, N_DOF))
@@ -114,8 +119,11 @@ def rotation_angle(R) -> np.ndarray:
 class Solver:
     """Sequential per-joint solve, parents first, with clamping and bookkeeping."""
 
-    def __init__(self, character: Character, n: int):
+    def __init__(self, character: Character, n: int, clamp: bool = True):
         self.ch = character
+        #: False: the DOF are the solved values, unclamped (the branch of a 3-DOF joint is
+        #: still chosen by the character's limits, :func:`decompose`)
+        self.clamp = clamp
         self.dof = np.zeros((n, N_DOF))
         self.G = np.empty((n, len(JOINT_NAMES), 3, 3))
         self.Y = np.empty((n, len(JOINT_NAMES), 3))
@@ -125,7 +133,8 @@ class Solver:
     def set(self, joint: str, vals: np.ndarray, dropped=None) -> None:
         for c, (i, _, _) in enumerate(JOINT_AXES[joint]):
             self.raw[:, i] = vals[:, c]
-            self.dof[:, i] = np.clip(vals[:, c], self.ch.limits[i, 0], self.ch.limits[i, 1])
+            self.dof[:, i] = (np.clip(vals[:, c], self.ch.limits[i, 0], self.ch.limits[i, 1])
+                              if self.clamp else vals[:, c])
         if dropped is not None:
             self.dropped[joint] = np.maximum(self.dropped.get(joint, 0.0), dropped)
 
@@ -180,6 +189,13 @@ def solve_arm(sol: Solver, s: str, T_sh, T_w, X_elb, X_wr) -> None:
     n_bend = np.cross(a_flex, e_fore)
     n_perp = normalize(n_bend - (n_bend @ e_up) * e_up)
     psi = np.arctan2(np.cross(n_perp, f_perp) @ e_up, f_perp @ n_perp)
+    # a forearm slightly behind the plane is an elbow straightened past 0 (HYPEREXTENSION
+    # at most), read as such: the upper arm keeps the file's twist instead of turning half
+    # a turn to bend the elbow the other way (clamped at the anatomical 0 on a character
+    # whose limits do not cover it)
+    bend = np.arccos(np.clip(fl @ e_up, -1.0, 1.0))
+    hyper = (np.abs(psi) > np.pi / 2) & (bend <= HYPEREXTENSION)
+    psi = np.where(hyper, psi - np.pi * np.sign(psi), psi)
     w = np.clip((np.linalg.norm(f_perp, axis=1) - 0.05) / 0.15, 0.0, 1.0)
     Gsh = G0 @ matrix_from_axis_angle(e_up, w * psi)
     sol.solve_generic(f"{s}_shoulder", Gsh)
@@ -189,7 +205,7 @@ def solve_arm(sol: Solver, s: str, T_sh, T_w, X_elb, X_wr) -> None:
     fp = fl - np.outer(fl @ a_flex, a_flex)
     theta = np.arctan2(np.cross(e_fore, fp) @ a_flex, fp @ e_fore)
     out_of_plane = np.arcsin(np.clip(np.abs(fl @ a_flex), 0.0, 1.0))
-    th_c = np.clip(theta, ch.limits[i_fl, 0], ch.limits[i_fl, 1])
+    th_c = np.clip(theta, ch.limits[i_fl, 0], ch.limits[i_fl, 1]) if sol.clamp else theta
     Gfl = Gsh @ matrix_from_axis_index(k_fl, s_fl * th_c)
     M = np.swapaxes(Gfl, 1, 2) @ T_w
     (_, k_wf, _), (_, k_dv, _) = JOINT_AXES[f"{s}_wrist"]
@@ -222,10 +238,11 @@ def chest_fit(ch: Character, X: np.ndarray, idx: dict) -> np.ndarray:
     return np.swapaxes(Vt, 1, 2) @ D @ np.swapaxes(U, 1, 2)
 
 
-def solve_third_party(sk, ch, W, report) -> "Solver":
-    """Our DOF from the world rotations and positions of the mapped joints (hips frame)."""
+def solve_third_party(sk, ch, W, report, clamp: bool = True) -> "Solver":
+    """Our DOF from the world rotations and positions of the mapped joints (hips frame);
+    ``clamp=False``: not clamped to ``ch``'s limits (which still choose the Euler branch)."""
     idx, bvh = sk.idx, sk.bvh
-    sol = Solver(ch, bvh.n_frames)
+    sol = Solver(ch, bvh.n_frames, clamp)
     hips = idx["HumanoidRoot"]
     Rr, Xr = W.rotations[:, hips], W.positions[:, hips]
     RrT = np.swapaxes(Rr, 1, 2)

@@ -33,8 +33,7 @@ from ...io.progress import part, report as report_progress
 from ...model.kinematics import forward
 from ...model.skeleton import DIGITS, DOFS, JOINT_INDEX, JOINT_NAMES, N_DOF, PARENT
 from ...skeletons.align import tip_point
-from ...skeletons.character import (at_bvh_line, measures, refresh_measures,
-                                   third_party_character)
+from ...skeletons.character import at_bvh_line, file_character, measures, refresh_measures
 from ...skeletons.model import claims_project, import_skeleton
 from ...model.root import root_from_world, root_summary, root_transform
 from ...skeletons.solve import AXIS_NAMES, JOINT_AXES, Solver, decompose, solve_third_party
@@ -167,7 +166,10 @@ def character_from_bvh(src, units: str | None = None, name: str | None = None,
     :func:`build_character` turns them into a character with template
     sensitive points; then the offsets of the torso, shoulders, arm segments
     and (when present) fingers and fingertips are replaced by the BVH's own,
-    turned into our rest pose.  To change sensitive points, save the
+    turned into our rest pose.  Its joint limits are the anatomical ones widened to
+    the file's own motion where that goes beyond them
+    (:func:`core.skeletons.character.file_character`): the file, source or target
+    rig, reads as its performer moved.  To change sensitive points, save the
     character (``signretarget convert ... --save-character F``), edit the JSON
     file and use it with ``--character F``.
     """
@@ -175,7 +177,7 @@ def character_from_bvh(src, units: str | None = None, name: str | None = None,
     nm = name or (Path(bvh.path).stem if bvh.path else "bvh")
     if sk is None:
         return _project_character(bvh, scale, nm)
-    return third_party_character(sk, nm)
+    return file_character(sk, nm)[0]
 
 
 def _project_character(bvh, scale, nm):
@@ -282,8 +284,13 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     bvh, sk, unit, scale, usrc, why = _open(src, units, mapping, part(progress, 0.0, 0.3))
     if bvh.n_frames == 0:
         raise FormatError("BVH file has no frames", bvh.path, bvh.motion_line or None)
-    ch = character or (character_from_bvh(bvh, unit) if sk is None
-                       else third_party_character(sk, Path(bvh.path).stem if bvh.path else "bvh"))
+    note = None
+    if character is not None:
+        ch = character
+    elif sk is None:
+        ch = character_from_bvh(bvh, unit)
+    else:
+        ch, note = file_character(sk, Path(bvh.path).stem if bvh.path else "bvh")
     report = {"file": bvh.path, "skeleton": sk.kind if sk else "project", "units": unit,
               "units_source": usrc, "units_reason": why, "frames": bvh.n_frames}
     report_progress(progress, 0.3)
@@ -296,6 +303,8 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     else:
         idx = sk.idx
         sol = solve_third_party(sk, ch, W, report)
+        if note:
+            report["notes"].append(note)
         hips = idx["HumanoidRoot"]
         root = root_from_world(W.rotations[:, hips], W.positions[:, hips])
     report_progress(progress, 0.65)
