@@ -114,7 +114,7 @@ SAMBA = _REAL / "real_bvh" / "alinen_bvh_python" / "samba_dancing.bvh" if _REAL 
 def test_samba_arms_with_the_limits():
     """The real samba take onto the character built from it, limits on: 32.1 / 170 deg
     mean / max (worst arm segment) before, 6.9 / 19.4 after (5.8 / 12 with the limits
-    opened)."""
+    opened); 5.8 / 12 with the file character's limits widened to its motion."""
     from real_layouts import judge
     got = judge(SAMBA, wide=False)
     assert max(v[0] for v in got["arms"].values()) < 9.0, got["arms"]
