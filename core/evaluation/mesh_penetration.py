@@ -103,15 +103,20 @@ class AvatarBody:
                 stop |= set(descendants(av, node[r]))
         torso = set(descendants(av, spine_top)) - stop if spine_top is not None else set()
         torso.add(node["HumanoidRoot"])
-        self.parts = {"head": self._part(head), "torso": self._part(torso)}
+        parts = {"head": self._part(head), "torso": self._part(torso)}
+        #: per part (vertices, joints, weights, triangles), None where it has no triangle
+        self.parts = {k: None if p is None else p[:4] for k, p in parts.items()}
+        #: per part its vertices' per-influence rest positions (the glTF skinning's bind)
+        self.bound = {k: None if p is None else p[4] for k, p in parts.items()}
 
     def _part(self, nodes):
-        """(vertices, joints, weights, triangles) of the triangles the nodes own."""
+        """(vertices, joints, weights, triangles, bound) of the triangles the nodes own
+        (``bound``: :attr:`core.formats.gltf.reader.Mesh.bound`, the glTF skinning's)."""
         from ..formats.gltf.convert import OWN_WEIGHT
         av = self.av
         where = {n: k for k, n in enumerate(av.joints)}
         ks = [where[n] for n in nodes if n in where]
-        V, J, W, T, base = [], [], [], [], 0
+        V, J, W, T, U, base = [], [], [], [], [], 0
         for m in av.meshes:
             w = np.zeros(len(m.vertices))
             for k in ks:
@@ -126,11 +131,14 @@ class AvatarBody:
             V.append(m.vertices[used])
             J.append(m.joints[used])
             W.append(m.weights[used])
+            U.append(m.bound[used] if getattr(m, "bound", None) is not None
+                     else np.repeat(m.vertices[used][:, None], m.joints.shape[1], axis=1))
             T.append(remap[t])
             base += len(used)
         if not V:
             return None
-        return np.concatenate(V), np.concatenate(J), np.concatenate(W), np.concatenate(T)
+        return (np.concatenate(V), np.concatenate(J), np.concatenate(W), np.concatenate(T),
+                np.concatenate(U))
 
     def joint_world(self, clip) -> np.ndarray:
         """(N, J, 4, 4) world matrices of the skin's joints for ``clip``."""
@@ -162,7 +170,7 @@ class AvatarBody:
                 out[name] = np.full(X.shape[:2], -np.inf)
                 continue
             V, J, W, T = part
-            posed = blend(V, J, W, D)                      # (N, V, 3)
+            posed = blend(V, J, W, D, self.bound[name])    # (N, V, 3)
             out[name] = np.stack([signed_depth(X[f], posed[f][T]) for f in range(len(X))])
         return out
 

@@ -1,15 +1,29 @@
 """Linear blend skinning, vectorised with numpy.
 
-``v_f = sum_k w_k D_{j_k}(f) v_rest`` with ``D_j(f) = G_j(f) G_j(rest)^-1``: the rest
-vertices (world) moved by each joint's world matrix relative to its rest matrix.  Works on
-any object with ``meshes`` (``vertices``, ``joints``, ``weights``) and ``world``/``joints``
-(rest world matrices of the nodes, node index per skin joint), such as a
+The glTF skinning ``v_f = sum_k w_k G_k(f) IBM_k v_bind`` (the bind-space vertex, each
+influence's joint world matrix ``G_k(f)`` and inverse bind matrix ``IBM_k``) written on the
+rest pose: with ``D_k(f) = G_k(f) G_k(rest)^-1`` (:func:`deltas`) and ``u_k = G_k(rest)
+IBM_k v_bind``, where influence k alone puts the vertex in the rest pose,
+``v_f = sum_k w_k D_k(f) u_k``.  The rest vertex is ``v_rest = sum_k w_k u_k``; where the bind
+pose is the rest pose (``G_k(rest) IBM_k`` the same for a vertex's influences) every
+``u_k`` is ``v_rest`` and the blend is ``(sum_k w_k D_k(f)) v_rest``, one blended 3x4 matrix
+per vertex.  Elsewhere (an avatar whose hands are bound in another pose than its rest) the
+rest is ``u_k = v_rest + d_k``, and ``sum_k w_k R_k(f) d_k`` (``R_k`` the linear part of
+``D_k``) is added: one more sparse product per frame, over the influences whose ``d_k`` is
+not zero.  Works on any object with ``meshes`` (``vertices``, ``joints``, ``weights`` and,
+optionally, ``bound``: the ``u_k``, (V, 4, 3)) and ``world``/``joints`` (rest world
+matrices of the nodes, node index per skin joint), such as a
 :class:`core.formats.gltf.reader.Avatar`.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+#: influences whose rest position is within this fraction of the mesh's extent of the
+#: blended rest vertex are taken as equal to it (float32 inverse bind matrices of a mesh
+#: bound in its rest pose differ by rounding, about 1e-7 of it)
+BIND_TOL = 1e-6
 
 
 def deltas(rest_world, world) -> np.ndarray:
@@ -20,9 +34,16 @@ def deltas(rest_world, world) -> np.ndarray:
 class Skinner:
     """Rest ``vertices`` (V, 3) with ``joints``/``weights`` (V, 4) skinned again and again:
     the weights as a sparse (V, J) matrix, so a frame is one sparse product giving every
-    vertex's blended 3x4 matrix, then one matrix-vector product per vertex."""
+    vertex's blended 3x4 matrix, then one matrix-vector product per vertex.
 
-    def __init__(self, vertices, joints, weights, n_joints=None):
+    ``bound`` (V, 4, 3), optional: per influence, where its joint alone puts the vertex in
+    the rest pose (``G_k(rest) IBM_k v_bind``, in the same axes as ``vertices``, as
+    :attr:`core.formats.gltf.reader.Mesh.bound`); None: the bind pose is the rest pose.
+    Where it differs from the vertex, a second sparse product per frame adds
+    ``sum_k w_k R_k (u_k - v)`` (see the module docstring), so the result is the glTF
+    skinning."""
+
+    def __init__(self, vertices, joints, weights, n_joints=None, bound=None):
         from scipy import sparse
         self.V = np.asarray(vertices, float)
         joints = np.asarray(joints, dtype=np.int64)
@@ -31,29 +52,46 @@ class Skinner:
         K = int(n_joints if n_joints is not None else (joints.max() + 1 if joints.size else 1))
         rows = np.repeat(np.arange(n), joints.shape[1])
         self.S = sparse.csr_matrix((weights.ravel(), (rows, joints.ravel())), shape=(n, K))
+        self.B = None
+        if bound is not None and n:
+            d = np.asarray(bound, float) - self.V[:, None, :]            # (V, 4, 3)
+            extent = float(np.ptp(self.V, axis=0).max()) if n > 1 else 0.0
+            tol = BIND_TOL * max(extent, float(np.abs(self.V).max()), 1e-12)
+            vi, qi = np.nonzero((np.abs(d).max(axis=2) > tol) & (weights != 0))
+            if len(vi):
+                # correction_v = sum_(k, j) (w_k d_kj) R_k[:, j]: columns 3 k + j
+                vals = weights[vi, qi, None] * d[vi, qi]                 # (n', 3)
+                cols = joints[vi, qi, None] * 3 + np.arange(3)
+                self.B = sparse.csr_matrix((vals.ravel(), (np.repeat(vi, 3), cols.ravel())),
+                                           shape=(n, 3 * K))
 
     def pose(self, D) -> np.ndarray:
         """(V, 3) for one frame's joint deltas ``D`` (J, 4, 4)."""
         D = np.asarray(D)
         M = np.asarray(self.S @ D[: self.S.shape[1], :3, :].reshape(-1, 12)).reshape(-1, 3, 4)
-        return np.einsum("vij,vj->vi", M[..., :3], self.V) + M[..., 3]
+        out = np.einsum("vij,vj->vi", M[..., :3], self.V) + M[..., 3]
+        if self.B is not None:
+            out += self.B @ D[: self.S.shape[1], :3, :3].transpose(0, 2, 1).reshape(-1, 3)
+        return out
 
 
-def blend(vertices, joints, weights, D) -> np.ndarray:
+def blend(vertices, joints, weights, D, bound=None) -> np.ndarray:
     """(F, V, 3) skinned positions: rest ``vertices`` (V, 3), ``joints``/``weights`` (V, 4),
-    per-frame joint deltas ``D`` (F, J, 4, 4)."""
+    per-frame joint deltas ``D`` (F, J, 4, 4); ``bound`` as for :class:`Skinner`."""
     D = np.asarray(D)
-    sk = Skinner(vertices, joints, weights, D.shape[1])
+    sk = Skinner(vertices, joints, weights, D.shape[1], bound)
     return np.stack([sk.pose(d) for d in D]) if len(D) else np.zeros((0, len(sk.V), 3))
 
 
 def skin(avatar, world, frames=None) -> np.ndarray:
     """All meshes of ``avatar`` skinned by the joints' world matrices ``world``
     (F, J, 4, 4) (J: ``avatar.joints``' order): (F', V, 3), the meshes' vertices
-    concatenated; ``frames``: which frames (default all)."""
+    concatenated; ``frames``: which frames (default all).  The glTF skinning
+    ``sum_k w_k G_k IBM_k v_bind`` of each mesh, whatever its bind pose."""
     W = np.asarray(world)
     if frames is not None:
         W = W[list(frames)]
     D = deltas(avatar.world[avatar.joints], W)
-    parts = [blend(m.vertices, m.joints, m.weights, D) for m in avatar.meshes]
+    parts = [blend(m.vertices, m.joints, m.weights, D, getattr(m, "bound", None))
+             for m in avatar.meshes]
     return np.concatenate(parts, axis=1) if parts else np.zeros((W.shape[0], 0, 3))

@@ -11,7 +11,10 @@ Every problem is one :class:`~core.errors.FormatError` line naming the file.
 
 The rest pose is the node tree's own (the pose the skin is authored in); the mesh is put
 in it by linear blend skinning (``v = sum_j w_j G_j IBM_j v_bind``), so skeleton and surface
-agree whatever the inverse bind matrices' scale (FBX2GLTF-style centimetre rigs).
+agree whatever the inverse bind matrices' scale (FBX2GLTF-style centimetre rigs).  Each
+mesh also keeps, per vertex influence, ``G_j IBM_j v_bind`` (:attr:`Mesh.bound`): where the
+bind pose is not the rest pose (RobotExpressive's hands) they differ, and skinning them
+(:mod:`core.model.skinning`) is the glTF skinning of any pose.
 """
 
 from __future__ import annotations
@@ -64,6 +67,11 @@ class Mesh:
     triangles: np.ndarray      # (T, 3)
     color: tuple = (0.8, 0.8, 0.8, 1.0)
     name: str = ""
+    #: (V, 4, 3) per influence, where its joint alone puts the vertex in the rest pose
+    #: (``G_k(rest) IBM_k v_bind``; ``vertices`` is their weighted sum): each is the vertex
+    #: itself where the bind pose is the rest pose; :mod:`core.model.skinning` skins with
+    #: them (the glTF skinning whatever the bind pose); None: all are ``vertices``
+    bound: np.ndarray | None = None
 
 
 @dataclass
@@ -596,8 +604,9 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
             ws = w.sum(1, keepdims=True)
             w = np.where(ws > 1e-9, w / np.where(ws > 1e-9, ws, 1), [[1, 0, 0, 0]])
             vh = np.concatenate([v, np.ones((len(v), 1))], 1)
-            M = np.einsum("vk,vkab->vab", w, SK[j])
-            rest = np.einsum("vab,vb->va", M, vh)[:, :3]
+            # per influence k: G_k IBM_k v_bind, the rest pose's vertex as k alone puts it
+            bound = np.einsum("vkab,vb->vka", SK[j][..., :3, :], vh)
+            rest = np.einsum("vk,vka->va", w, bound)
             if "indices" in prim:
                 tri = acc(prim["indices"]).reshape(-1).astype(np.int64)
             else:
@@ -606,7 +615,7 @@ def _meshes(p, raw, acc, world, joints, skin_maps) -> list:
             if tri.size and (tri.min() < 0 or tri.max() >= len(v)):
                 raise _err(f"mesh {n['mesh']}: an index is out of range", p)
             out.append(Mesh(rest, glob[j], w, tri, _color(raw, prim.get("material")),
-                            str(meshes[n["mesh"]].get("name") or f"mesh{n['mesh']}")))
+                            str(meshes[n["mesh"]].get("name") or f"mesh{n['mesh']}"), bound))
     return out
 
 
@@ -634,5 +643,6 @@ def _rigid(p, raw, acc, M, joint, mesh) -> list:
         W = np.zeros((len(v), 4))
         W[:, 0] = 1.0
         out.append(Mesh(rest, J, W, tri, _color(raw, prim.get("material")),
-                        str(meshes[mesh].get("name") or f"mesh{mesh}")))
+                        str(meshes[mesh].get("name") or f"mesh{mesh}"),
+                        np.repeat(rest[:, None], 4, axis=1)))
     return out
