@@ -122,12 +122,17 @@ def subdivide(v, t, n):
 
 
 def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_bone=None,
-                detail=1):
+                detail=1, bind_turn=None):
     """Write a skinned avatar of a bundled ``character`` to ``path``; returns the path.
 
     ``skip_bone``: a VRM humanoid bone left out of the humanoid (a bad-avatar case);
     ``detail``: every triangle split into detail**2 (a dense mesh for benchmarks; the
-    far-end blending applies to the original corners only)."""
+    far-end blending applies to the original corners only); ``bind_turn``: {our joint
+    name: degrees}: the mesh is bound in another pose than the nodes' rest, that joint's
+    subtree turned by that angle about the file's z axis through the joint (in the dict's
+    order): the inverse bind matrices are that pose's, each box's vertices authored in it
+    (moved with its bone), so at the rest pose a box blended across a turned joint is bent
+    (the glTF skinning of the rest pose, as RobotExpressive's hands)."""
     rng = np.random.default_rng(seed)
     ch = get_character(character)
     pos = ch.rest_joint_positions()
@@ -203,14 +208,30 @@ def make_avatar(path, character="Joe", variant="vrm1", seed=0, blend=True, skip_
     W = np.concatenate(ww).astype(np.float32)
     # world matrices of the joints (file units, then the armature's scale)
     S = 0.01 if variant == "gltf" else 1.0
+    turn = np.tile(np.eye(4), (len(JOINT_NAMES), 1, 1))     # bind pose = turn @ rest (m)
+    for jn, deg in (bind_turn or {}).items():
+        j = JOINT_NAMES.index(jn)
+        c, s_ = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+        Tz = np.eye(4)
+        Tz[:3, :3] = [[c, -s_, 0], [s_, c, 0], [0, 0, 1]]
+        Tz[:3, 3] = P[j] * S - Tz[:3, :3] @ (P[j] * S)
+        for i in range(len(JOINT_NAMES)):
+            a = i
+            while a >= 0 and a != j:
+                a = PARENT[a]
+            if a == j:
+                turn[i] = Tz @ turn[i]
     ibm = []
     for i in range(len(JOINT_NAMES)):
         M = np.eye(4)
         M[:3, :3] = Rw[i] * S
         M[:3, 3] = P[i] * S
-        ibm.append(np.linalg.inv(M).T.astype(np.float32))    # column-major
+        ibm.append(np.linalg.inv(turn[i] @ M).T.astype(np.float32))    # column-major
     # the mesh's bind-space vertices: world / S (bind space of the scaled armature = world)
     Vb = (V * S).astype(np.float32)
+    if bind_turn:                        # authored in the bind pose: moved with its bone
+        Tb = turn[J[:, 0].astype(np.int64)]
+        Vb = (np.einsum("vab,vb->va", Tb[:, :3, :3], Vb) + Tb[:, :3, 3]).astype(np.float32)
     IB = np.stack(ibm)
     blobs = [Vb.tobytes(), J.tobytes(), W.tobytes(), T.tobytes(), IB.tobytes()]
     offs = np.cumsum([0] + [len(b) for b in blobs])

@@ -322,14 +322,12 @@ def test_real_avatar_glb_plays_in_threejs_with_our_positions(page, tmp_path, fol
     worst, hand, verr, tip_err, ours_err = _glb_in_threejs(page, name, p, res, target, out)
     assert worst < TOL_GLB and max(hand.values()) < TOL_GLB
     assert verr < TOL_GLB and tip_err < TOL_GLB
-    if _bind_is_rest(read_avatar(p)):
-        assert ours_err < TOL_GLB
-    else:
-        # core.model.skinning blends the joints' rest-relative deltas on the blended rest
-        # vertex, which is the glTF skinning only where the bind pose is the nodes' rest:
-        # RobotExpressive's hands are bound elsewhere (9.4 mm at blended hand vertices)
-        print(f"{name}: bind pose is not the rest pose; core.model.skinning is "
-              f"{ours_err * 1000:.2f} mm from the glTF skinning three.js does")
+    # core.model.skinning is the glTF skinning whatever the bind pose: RobotExpressive's
+    # hands are bound in another pose than the nodes' rest (the rest-relative blend on the
+    # blended rest vertex was 9.4 mm from three.js at blended hand vertices)
+    print(f"{name}: bind pose {'is' if _bind_is_rest(read_avatar(p)) else 'is not'} the rest "
+          f"pose; core.model.skinning is {ours_err * 1000:.5f} mm from three.js's skinning")
+    assert ours_err < TOL_GLB
 
 
 def _vrma_in_three_vrm(page, name, avatar, res, target, out):
