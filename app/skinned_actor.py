@@ -62,11 +62,14 @@ class AvatarBody:
             while a >= 0 and a not in self.role:
                 a = self.parent[a]
             follows[b] = JOINT_INDEX[self.role[a]] if a >= 0 else 0
-        V, J, W, T, rgb, UV, group, base = [], [], [], [], [], [], [], 0
+        V, J, W, T, rgb, UV, group, bound, base = [], [], [], [], [], [], [], [], 0
         textures = {}                # image index -> encoded bytes, of the textured meshes
         self.double_sided = False
         for m in av.meshes:
             V.append((m.vertices - hips_raw) @ C.T * sk.scale + off0)
+            # each influence's own rest position (the glTF skinning when bind != rest)
+            ub = m.bound if m.bound is not None else np.repeat(m.vertices[:, None], 4, axis=1)
+            bound.append((ub - hips_raw) @ C.T * sk.scale + off0)
             J.append(m.joints)
             W.append(m.weights)
             T.append(m.triangles + base)
@@ -78,7 +81,8 @@ class AvatarBody:
             group.append(np.full(len(m.triangles), m.texture if textured else -1))
             self.double_sided |= bool(m.double_sided)
             base += len(m.vertices)
-        V, J, W, T, rgb, UV, group = (np.concatenate(x) for x in (V, J, W, T, rgb, UV, group))
+        V, J, W, T, rgb, UV, group, bound = (np.concatenate(x)
+                                             for x in (V, J, W, T, rgb, UV, group, bound))
         if np.linalg.det(C) * sk.scale < 0:         # a mirroring change of axes: keep CCW fronts
             T = T[:, ::-1]
         dom = follows[self.skin_b[J[np.arange(len(J)), np.argmax(W, axis=1)]]]
@@ -101,7 +105,7 @@ class AvatarBody:
         self.ranges = [(int(j), int(np.searchsorted(dom, j)), int(np.searchsorted(dom, j, "right")))
                        for j in np.unique(dom)]
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
-        self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b))
+        self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b), bound=bound[order])
         self._prepare_deltas()
         keys = list(dict.fromkeys(group.tolist()))
         if len(keys) == 1:
