@@ -21,6 +21,7 @@ the one set of points (one skinning, every actor's input moved by the same ``Mod
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -32,6 +33,14 @@ from core.model.skeleton import JOINT_INDEX
 from core.model.skinning import Skinner
 
 AVATAR_SUFFIXES = (".glb", ".gltf", ".vrm")
+#: avatars of more triangles than this get a lighter mesh drawn while playing
+LIGHT_ABOVE = 12_000
+#: the light mesh's share of the triangles asked of the decimation (per texture)
+LIGHT_SHARE = 1.0 / 3.0
+#: triangles whose corners' weights differ by more than this are kept as they are
+LIGHT_WEIGHT_STEP = 0.02
+#: largest distance of the decimated rest surface from the full one (metres)
+LIGHT_ERROR = 0.001
 
 
 class AvatarBody:
@@ -121,10 +130,25 @@ class AvatarBody:
         self.actor = self.part_actors[0]
         self.textured = bool(textures) and any(a.GetTexture() is not None for a in self.part_actors)
         self.shown = self
+        self.light = None
+        self.light_seconds = 0.0
+        if len(T) > LIGHT_ABOVE:
+            t0 = time.perf_counter()
+            self.light = _LightMesh(self, T, group)
+            self.light_seconds = time.perf_counter() - t0
+        self._detailed = True
+        self._D = None                            # the last frame's joint deltas
 
     @property
     def actors(self) -> list:
-        return list(self.part_actors)
+        """Every actor to add to the pane: the full mesh's, then the light mesh's (hidden
+        until :meth:`set_detailed` ``(False)``)."""
+        return list(self.part_actors) + (list(self.light.part_actors) if self.light else [])
+
+    @property
+    def drawn_actors(self) -> list:
+        """The actors drawn now: the light mesh's while playing, else the full mesh's."""
+        return self.light.part_actors if self.light and not self._detailed else self.part_actors
 
     def _prepare_deltas(self) -> None:
         """What :meth:`joint_deltas` needs per frame, worked out once: per rig joint the
@@ -170,13 +194,209 @@ class AvatarBody:
         return D[self.skin_b]
 
     def pose(self, rotations: np.ndarray, positions: np.ndarray) -> None:
-        """Skin the mesh for one frame: ``rotations`` (40, 3, 3), ``positions`` (40, 3)."""
-        D = self.joint_deltas(rotations, positions)
+        """Skin the mesh drawn now for one frame: ``rotations`` (40, 3, 3), ``positions``
+        (40, 3); the other one is skinned when it is shown (:meth:`set_detailed`)."""
+        self._D = self.joint_deltas(rotations, positions)
+        self._skin_shown()
+
+    def _skin_shown(self) -> None:
+        if self.light is not None and not self._detailed:
+            self.light.pose(self._D)
+        else:
+            self._xyz[:] = self.skinner.pose(self._D)
+            self.mesh.GetPoints().Modified()
+
+    def set_detailed(self, detailed: bool) -> None:
+        """Draw the full mesh (``True``: paused, stepped, screenshots, picking) or, for an
+        avatar of more than :data:`LIGHT_ABOVE` triangles, the light one (playing), posed
+        at once as the last :meth:`pose`.  A small avatar keeps its one mesh."""
+        detailed = bool(detailed)
+        if self.light is None or detailed == self._detailed:
+            return
+        before = self.drawn_actors
+        visible = any(a.GetVisibility() for a in before)
+        self._detailed = detailed
+        if self._D is not None:
+            self._skin_shown()
+        for a in self.drawn_actors:
+            a.SetVisibility(visible)
+        for a in before:
+            a.SetVisibility(False)
+
+    def set_visible(self, visible: bool) -> None:
+        """Show or hide the body (the mesh drawn now; the other one stays hidden)."""
+        for a in self.actors:
+            a.SetVisibility(False)
+        for a in self.drawn_actors:
+            a.SetVisibility(bool(visible))
+
+
+class _LightMesh:
+    """The avatar's lighter mesh, drawn while playing: the full rest mesh with coincident
+    vertices of equal attributes welded, each texture's triangles decimated
+    (``vtkDecimatePro``, topology and boundaries kept, so seams and open edges stay where
+    they are) to about :data:`LIGHT_SHARE` of them.  Decimation only removes vertices, so
+    every light vertex is a full one: its skinning weights, colour and texture
+    coordinates are that vertex's (carried through the filter as its index), and the
+    light mesh is skinned by its own :class:`Skinner` with the same joint deltas.  One
+    actor per texture on one set of points, culled as the full mesh's."""
+
+    def __init__(self, body: "AvatarBody", T, group):
+        rgb = np.asarray(body.mesh.point_data["rgb"])
+        uv = np.asarray(body.mesh.point_data["uv"]) if "uv" in body.mesh.point_data else None
+        ids, T, group, self.pinned = _light_topology(body.V, body.J, body.W, rgb, uv, T, group)
+        self.ids = ids                            # light vertex k is the full mesh's ids[k]
+        self.triangles = T
+        faces = np.hstack([np.full((len(T), 1), 3), T]).ravel()
+        self.mesh = pv.PolyData(body.V[ids].copy(), faces)
+        self.mesh.point_data["rgb"] = rgb[ids]
+        if uv is not None:
+            self.mesh.point_data["uv"] = uv[ids]
+            self.mesh.point_data.active_texture_coordinates_name = "uv"
+        self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
+        self.skinner = Skinner(body.V[ids], body.J[ids], body.W[ids], len(body.skin_b))
+        texture_of = {k: a.GetTexture() for (k, _), a in zip(body.parts, body.part_actors)}
+        keys = list(dict.fromkeys(group.tolist()))
+        self.part_actors = []
+        for k in keys:
+            a, b = np.searchsorted(group, k), np.searchsorted(group, k, "right")
+            if len(keys) == 1:
+                part = self.mesh
+            else:
+                part = pv.PolyData()
+                part.SetPoints(self.mesh.GetPoints())
+                part.GetPointData().ShallowCopy(self.mesh.GetPointData())
+                part.faces = faces[4 * a:4 * b]
+            actor = _actor(part, None, body.culled)
+            if texture_of.get(k) is not None:
+                actor.SetTexture(texture_of[k])   # the full mesh's texture object, shared
+            actor.SetVisibility(False)
+            self.part_actors.append(actor)
+        self.actor = self.part_actors[0]
+
+    @property
+    def n_triangles(self) -> int:
+        return len(self.triangles)
+
+    def pose(self, D) -> None:
         self._xyz[:] = self.skinner.pose(D)
         self.mesh.GetPoints().Modified()
 
-    def set_detailed(self, detailed: bool) -> None:
-        """One mesh, whether playing or not."""
+
+def _light_topology(V, J, W, rgb, uv, T, group):
+    """The light mesh of :class:`_LightMesh` (the full mesh's rest vertices ``V``, skin
+    ``J``/``W``, colours, texture coordinates or None, triangles ``T`` and their texture
+    ``group``): (the full vertices kept, in order; the triangles on them; their texture;
+    how many triangles were pinned).  Worked out once per mesh (memoised on its content:
+    the direct and retargeted panes share it)."""
+    import hashlib
+    h = hashlib.sha1()
+    for x in (V, J, W, rgb, uv, T, group, np.array([LIGHT_SHARE, LIGHT_WEIGHT_STEP, LIGHT_ERROR])):
+        if x is not None:
+            h.update(np.ascontiguousarray(x).tobytes())
+    key = h.hexdigest()
+    if key in _LIGHT_CACHE:
+        return _LIGHT_CACHE[key]
+    # weld: one vertex per (position, joints, weights, colour, uv); triangles renumbered
+    same = [np.round(V, 9), J.astype(float), np.round(W, 9), rgb.astype(float)]
+    if uv is not None:
+        same.append(np.round(uv, 9))
+    _, first, weld = np.unique(np.hstack(same), axis=0, return_index=True, return_inverse=True)
+    weld = weld.ravel()
+    Tw = first[weld[T]]                       # triangles on the first of each welded set
+    # a triangle across which the weights change by more than LIGHT_WEIGHT_STEP bends
+    # when skinned: it gets vertices of its own (all on a boundary, so all kept)
+    pinned = _weight_step(J, W, T) > LIGHT_WEIGHT_STEP
+    # vtkDecimatePro's error bound is local: a full vertex left farther than LIGHT_ERROR
+    # from the light rest surface gets its triangles pinned too, and the mesh is done again
+    for attempt in range(5):
+        ids, Tl, gl = _decimated(V, T, Tw, group, pinned)
+        far = _distance(V, ids, Tl) > LIGHT_ERROR
+        if not far.any() or attempt == 4:
+            break
+        pinned = pinned | far[T].any(axis=1)
+    out = ids, Tl, gl, int(pinned.sum())
+    while len(_LIGHT_CACHE) >= 4:
+        _LIGHT_CACHE.pop(next(iter(_LIGHT_CACHE)))
+    _LIGHT_CACHE[key] = out
+    return out
+
+
+_LIGHT_CACHE: dict = {}
+
+
+def _decimated(V, T, Tw, group, pinned):
+    """One decimation of :func:`_light_topology`: the full mesh's triangles ``T``, welded
+    ``Tw``, their texture ``group``, the triangles ``pinned`` (kept whole, on vertices of
+    their own)."""
+    work = np.arange(len(V))                  # decimated vertex -> full vertex
+    if pinned.any():
+        n = 3 * int(pinned.sum())
+        work = np.concatenate([work, T[pinned].ravel()])
+        Tw = Tw.copy()
+        Tw[pinned] = len(V) + np.arange(n).reshape(-1, 3)
+    kept, tris, groups = [], [], []
+    for k in dict.fromkeys(group.tolist()):
+        a, b = np.searchsorted(group, k), np.searchsorted(group, k, "right")
+        ids, t = _decimate(V[work], Tw[a:b], 1.0 - LIGHT_SHARE, LIGHT_ERROR)
+        kept.append(work[ids])
+        tris.append(work[ids[t]])
+        groups.append(np.full(len(t), k))
+    ids = np.unique(np.concatenate(kept))     # full vertex indices, in drawing order
+    inv = np.full(len(V), -1, dtype=np.int64)
+    inv[ids] = np.arange(len(ids))
+    return ids, inv[np.concatenate(tris)], np.concatenate(groups)
+
+
+def _distance(V, ids, T) -> np.ndarray:
+    """Distance of every vertex of ``V`` from the surface of the triangles ``T`` on
+    ``V[ids]``."""
+    surface = pv.PolyData(V[ids].copy(), np.hstack([np.full((len(T), 1), 3), T]).ravel())
+    d = pv.PolyData(np.asarray(V, float).copy()).compute_implicit_distance(surface)
+    return np.abs(np.asarray(d["implicit_distance"]))
+
+
+def _weight_step(J, W, T) -> np.ndarray:
+    """Per triangle: the largest change of any joint's weight between two of its corners."""
+    K = int(J.max()) + 1 if J.size else 1
+    dense = np.zeros((len(J), K))
+    np.add.at(dense, (np.repeat(np.arange(len(J)), J.shape[1]), J.ravel()), W.ravel())
+    step = np.zeros(len(T))
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        step = np.maximum(step, np.abs(dense[T[:, a]] - dense[T[:, b]]).max(axis=1))
+    return step
+
+
+def _decimate(V, T, reduction: float, error: float):
+    """``vtkDecimatePro`` of the triangles ``T`` (indices into ``V``), topology and
+    boundary vertices kept, no splitting: (the kept vertices' indices into ``V``, the
+    triangles as indices into those)."""
+    from vtkmodules.util.numpy_support import numpy_to_vtk
+    from vtkmodules.vtkFiltersCore import vtkDecimatePro
+    used = np.unique(T)
+    local = np.searchsorted(used, T)
+    poly = pv.PolyData(V[used].copy(), np.hstack([np.full((len(T), 1), 3), local]).ravel())
+    vid = numpy_to_vtk(used.astype(np.int64), deep=True)
+    vid.SetName("vid")
+    poly.GetPointData().AddArray(vid)
+    dec = vtkDecimatePro()
+    dec.SetInputData(poly)
+    dec.SetTargetReduction(float(reduction))
+    dec.PreserveTopologyOn()
+    dec.SplittingOff()
+    dec.BoundaryVertexDeletionOff()
+    dec.SetErrorIsAbsolute(True)
+    dec.SetAbsoluteError(float(error))          # metres off the rest surface, at most
+    dec.AccumulateErrorOn()                     # summed over the removals around a vertex
+    dec.Update()
+    out = pv.wrap(dec.GetOutput())
+    ids = np.asarray(out.point_data["vid"], dtype=np.int64)
+    tri = np.asarray(out.faces).reshape(-1, 4)[:, 1:] if out.n_cells else np.zeros((0, 3), int)
+    # only vertices are removed (their positions are the full mesh's): check it
+    if len(ids) and np.abs(np.asarray(out.points) - V[ids]).max() > 1e-6:
+        raise ValueError("decimation moved vertices")
+    keep = np.unique(tri)
+    return ids[keep], np.searchsorted(keep, tri)
 
 
 def _actor(mesh, texture=None, cull: bool = True) -> vtkActor:

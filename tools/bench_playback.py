@@ -15,7 +15,9 @@
    window idle and while the timeline plays.
    With ``--avatar FILE`` the same frame rates with that avatar (.glb/.gltf/.vrm) as the
    target, drawn skinned in the direct and retargeted panes, and their ratios to the
-   capsule figures' of the same run (``avatar_to_capsules``).
+   capsule figures' of the same run (``avatar_to_capsules``); ``triangles`` is the full
+   mesh (drawn paused and in the synchronous frame rate), ``triangles_playing`` the
+   lighter one drawn while the timeline plays (None: the avatar has one mesh).
 5. The longest GUI stall opening a BVH file with File > Open (the largest third-party
    one, else the demo clip written as BVH), until it is retargeted
    (``longest_gui_stall_ms_open_bvh``; long files: :mod:`tools.bench_open`).
@@ -202,12 +204,14 @@ def avatar_fps(qapp, w, avatar, seconds) -> dict:
     body = w.viewport.actors["retargeted"].body
     skinned = hasattr(body, "skinner")
     tris = body.mesh.n_cells if skinned else None
+    light = getattr(body, "light", None)          # the lighter mesh drawn while playing
+    light_tris = light.n_triangles if light is not None else None
     fps, pose_ms, cpu_ms = sync_fps(qapp, w, seconds)
     play = playback_fps(qapp, w, seconds)
     load = list(os.getloadavg())
     w.set_target(before)
     _wait(qapp, lambda: not w.runner.running, 60)
-    return {"file": os.path.basename(avatar), "triangles": tris,
+    return {"file": os.path.basename(avatar), "triangles": tris, "triangles_playing": light_tris,
             "textured": bool(getattr(body, "textured", False)),
             "back_faces_culled": bool(getattr(body, "culled", False)),
             "playback_frames_per_s_three_panes": play["rate"], "clip_fps": play["clip_fps"],
