@@ -17,6 +17,11 @@ the material is ``doubleSided`` (glTF's rule; in llvmpipe it takes about a quart
 mesh's render time off).  Triangles of one texture are drawn by one actor; an avatar with
 several textures (or textured and untextured parts) gets one actor per texture, all on
 the one set of points (one skinning, every actor's input moved by the same ``Modified``).
+
+An avatar of more than :data:`LIGHT_ABOVE` triangles also gets a lighter mesh
+(:class:`_LightMesh`, about a third of the triangles, on a subset of the full vertices)
+drawn while playing (:meth:`AvatarBody.set_detailed`); only the mesh drawn is skinned.
+``mesh``, ``actor``, ``ranges`` and ``_xyz`` are always the full mesh's (picking, tinting).
 """
 
 from __future__ import annotations

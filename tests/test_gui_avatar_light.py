@@ -215,3 +215,31 @@ def test_the_texture_is_drawn_while_playing(avatars):
             assert np.abs(hue(got) - hue(np.array(want, float))).max() < 0.08, (part, got)
     finally:
         plotter.close()
+
+
+def test_the_window_plays_the_light_mesh_and_pauses_on_the_full_one(make_window, qtbot, avatars):
+    """In the window: the timeline playing draws the light mesh in both avatar panes; the
+    pause draws the full one at the frame shown."""
+    from app.skinned_actor import AvatarBody
+    spec = str(avatars["plain"])
+    w = make_window()
+    w.set_clip(formats.load_motion(WORD).clip)
+    w.set_target(spec)
+    qtbot.waitUntil(lambda: w.target_picker.current_spec() == spec and not w.runner.running,
+                    timeout=60000)
+    bodies = [w.viewport.actors[r].body for r in ("direct", "retargeted")]
+    assert all(isinstance(b, AvatarBody) and b.light is not None for b in bodies)
+    w.timeline.play()
+    qtbot.waitUntil(lambda: w.timeline.frame >= 3, timeout=20000)
+    assert w.viewport.playing
+    for b in bodies:
+        assert _visible(b.light.part_actors) == [True] and _visible(b.part_actors) == [False]
+    w.timeline.pause()
+    qtbot.waitUntil(lambda: not w.viewport.playing, timeout=5000)
+    f = w.timeline.frame
+    actor = w.viewport.actors["retargeted"]
+    body = actor.body
+    assert _visible(body.part_actors) == [True] and _visible(body.light.part_actors) == [False]
+    pose = w.viewport.poses["retargeted"]
+    want = body.skinner.pose(body.joint_deltas(pose.rotations[f], pose.positions[f] - actor.offset))
+    np.testing.assert_allclose(body._xyz, want, atol=1e-6)
