@@ -119,7 +119,8 @@ class AvatarBody:
         self.ranges = [(int(j), int(np.searchsorted(dom, j)), int(np.searchsorted(dom, j, "right")))
                        for j in np.unique(dom)]
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
-        self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b), bound=bound[order])
+        self.bound = bound[order]                 # each influence's rest position (Skinner)
+        self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b), bound=self.bound)
         self._prepare_deltas()
         keys = list(dict.fromkeys(group.tolist()))
         if len(keys) == 1:
@@ -263,7 +264,8 @@ class _LightMesh:
             self.mesh.point_data["uv"] = uv[ids]
             self.mesh.point_data.active_texture_coordinates_name = "uv"
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
-        self.skinner = Skinner(body.V[ids], body.J[ids], body.W[ids], len(body.skin_b))
+        self.skinner = Skinner(body.V[ids], body.J[ids], body.W[ids], len(body.skin_b),
+                               bound=body.bound[ids])
         texture_of = {k: a.GetTexture() for (k, _), a in zip(body.parts, body.part_actors)}
         keys = list(dict.fromkeys(group.tolist()))
         self.part_actors = []

@@ -31,7 +31,12 @@ def avatars(tmp_path_factory):
     plain = make_avatar(d / "lisa8.vrm", "Lisa", "vrm1", detail=8)
     textured = make_avatar(d / "lisa8t.vrm", "Lisa", "vrm1", detail=8, texture=True)
     blended = _blend_weights(plain, d / "lisa8b.vrm", 0.08)
-    return {"plain": plain, "textured": textured, "blended": blended}
+    # blended, and bound in another pose than its rest (spine and right forearm turned): each
+    # influence has its own rest position (core.model.skinning)
+    bound = _blend_weights(make_avatar(d / "lisa8bt.vrm", "Lisa", "vrm1", detail=8,
+                                       bind_turn={"vl1": 20.0, "r_elbow": 30.0}),
+                           d / "lisa8bound.vrm", 0.08)
+    return {"plain": plain, "textured": textured, "blended": blended, "bound": bound}
 
 
 def _blend_weights(src, dst, reach):
@@ -161,7 +166,7 @@ def _largest_distance(a_pts, b_pts, b_faces) -> float:
     return float(np.abs(d).max())
 
 
-@pytest.mark.parametrize("which", ["plain", "blended"])
+@pytest.mark.parametrize("which", ["plain", "blended", "bound"])
 def test_the_light_mesh_follows_the_full_one(avatars, which):
     """Over the word's frames the light skinned mesh stays within BOUND of the full skinned
     surface, both ways: its vertices (full vertices, skinned with the same weights) on the
