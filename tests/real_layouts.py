@@ -199,10 +199,21 @@ def judge(path, wide: bool = True, n_frames: int = 25) -> dict:
     for _, c in fingers:
         for nm in c:
             want[nm] = nm
+    # a wrist the import added at a forearm's End Site (no hand joint: core.skeletons.nohand)
+    # is no joint of bvhio's: that End Site as the reader's FK has it (its forearm's
+    # position is bvhio's, to 1e-6)
+    raw = read_bvh(path)
+    ends = {nm: raw.joints[sk.bvh.joints[raw_i].parent] for nm, raw_i in
+            ((nm, sk.bvh.names.index(nm)) for nm in want.values() if nm not in lay)}
+    Wraw = raw.world() if ends else None
     S = {r: [] for r in want}
     for f in frames:
         root.loadPose(f)
         for r, nm in want.items():
+            if nm in ends:
+                e = int(np.flatnonzero(Wraw.end_joint == raw.index(ends[nm].name))[0])
+                S[r].append(list(Wraw.end_positions[f, e]))
+                continue
             p = lay[nm].PositionWorld
             S[r].append([p.x, p.y, p.z])
     S = {r: np.array(v) for r, v in S.items()}

@@ -60,6 +60,7 @@ class Spec:
     prefix: str = ""
     hand_end: str = "knuckle"       # fingerless hand's End Site: at the middle knuckle or "tip"
     stubs: tuple | None = None      # CMU stub fingers: (finger base, index, thumb) names
+    hand: bool = True               # False: the arm ends at the forearm, its End Site at the wrist
 
 
 def _axes(spec) -> np.ndarray:
@@ -179,6 +180,9 @@ def _arm(bd, spec, chest, s):
                    (sh, _lerp(y(sh), y(el), 0.6)) if kind == "leaf" else None)
         if kind == "chain":
             par = t
+    if not spec.hand:       # no hand joint (bvhTools' test3.bvh): the End Site is the wrist
+        bd.add(fo_n, par, el, sh, y(el), (el, y(wr)))
+        return
     fore = bd.add(fo_n, par, el, sh, y(el))
     par = fore
     if spec.twist:

@@ -6,6 +6,7 @@ from __future__ import annotations
 from ..formats.bvh import reader as B
 from ..model.skeleton import DIGITS
 from .align import hand_tips
+from .nohand import is_added_wrist
 from .axes import stature
 from .model import claims_project, import_skeleton, mapping_report
 from .rest import rest_pose
@@ -27,6 +28,9 @@ def point_sources(sk) -> dict:
                                   for k, (_, nm) in sorted(tips.items()))
                 out[f"{side} fingertips"] = f"the file's fingertip points: end of {which}"
                 out[f"{side} hand"] = "template scaled to the hand length (wrist to the fingertip point)"
+            elif is_added_wrist(sk.bvh, idx[f"{s}_wrist"]):
+                out[f"{side} hand"] = ("template scaled by the stature (no hand joint: the "
+                                       "hand follows the forearm, fingers at rest)")
             else:
                 out[f"{side} hand"] = "template scaled to the hand length (no finger joints)"
     if "head_top" in idx:

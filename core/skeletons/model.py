@@ -23,6 +23,7 @@ from .axes import Axes, detect_axes, resolve_units
 from .conventions import REQUIRED, ROLES, Mapping, by_names
 from .rest_motion import (hips_rotation_problem, pelvis_from_geometry, rest_from_motion,
                           zero_pose_problem)
+from .nohand import forearm_ends, is_added_wrist, note as no_hand_note, with_wrists
 from .structure import Tree, by_structure, fingers_below, chest_pivot, upper_chest
 
 MAPPING_FORMAT = "signretarget-mapping"
@@ -242,6 +243,22 @@ def mapping_template(bvh: B.Bvh, units=None, mapping=None) -> dict:
     return d
 
 
+def _add_wrists(bvh: B.Bvh, m: Mapping) -> B.Bvh:
+    """``bvh`` with a wrist joint at the End Site of each mapped forearm that ends its arm
+    (no hand joint, :mod:`.nohand`), mapped as the wrist; ``m`` updated (its note says
+    so).  ``bvh`` as it is when no arm ends at the forearm."""
+    ends = forearm_ends(bvh, m.joints)
+    if not ends or any(r not in m.joints for r in REQUIRED if not r.endswith("_wrist")):
+        return bvh      # no body to add them to (mocapnet/axis.bvh: an axis gizmo, no head)
+    bvh, added = with_wrists(bvh, ends)
+    for s, nm in added.items():
+        m.joints[f"{s}_wrist"] = nm
+        m.how[f"{s}_wrist"] = "structure (the forearm's End Site: no hand joint)"
+    m.notes = [n for n in m.notes if "whose End Site is as long as a forearm" not in n]
+    m.notes.append(no_hand_note(added))
+    return bvh
+
+
 def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> ImportSkeleton:
     """The :class:`ImportSkeleton` of a third-party (non-project) BVH.
 
@@ -253,12 +270,19 @@ def import_skeleton(bvh: B.Bvh, units: str | None = None, mapping=None) -> Impor
     if side is not None:
         mapping = side
     override = mapping
+    m = detect_mapping(bvh)
+    bvh = _add_wrists(bvh, m)        # arms that end at the forearm (.nohand)
     if mapping is not None and not isinstance(mapping, dict):
         override = read_mapping_file(mapping, bvh.names)
-    m = detect_mapping(bvh)
     if override:
         apply_override(bvh, m, override, "mapping file" if isinstance(mapping, dict)
                        else f"mapping file {Path(mapping).name}")
+        bvh = _add_wrists(bvh, m)    # a forearm the mapping file gives as the elbow
+        where = {n: i for i, n in enumerate(bvh.names)}
+        added = [s for s in "lr" if m.joints.get(f"{s}_wrist") in where
+                 and is_added_wrist(bvh, where[m.joints[f"{s}_wrist"]])]
+        if added and no_hand_note(added) not in m.notes:
+            m.notes.append(no_hand_note(added))
     if side is not None:
         m.notes.append(f"mapping file {side.name} next to the BVH applied")
     _require(bvh, m)

@@ -14,7 +14,10 @@ some files -- LaFAN1, Bandai-Namco -- lay all along one axis), in this order:
   joint with three or more non-leaf children (fingers), or whose branches all
   reach less than :data:`WRIST_REACH` of the bone before it (stub fingers), or a
   leaf; wrist, elbow and shoulder are the last three distinct joints, a fourth
-  one is the clavicle (so hands without fingers are accepted);
+  one is the clavicle (so hands without fingers are accepted); a chain whose last
+  joint is a leaf with an End Site as long as a forearm has no hand joint: that
+  joint is the elbow, the one before it the shoulder (the import adds the wrist at
+  the End Site, :mod:`.nohand`);
 * head: the chest's other child that reaches farthest; along it the head is
   where the chain fans out (a face) or its last joint, unless that is a stub
   (no End Site, or one shorter than a quarter of the bone before it: then it is
@@ -37,6 +40,7 @@ import numpy as np
 
 from .conventions import Mapping
 from .names import side_of
+from .nohand import FOREARM_TIP, is_forearm_end  # noqa: F401 (FOREARM_TIP: re-exported)
 
 DIGITS = ("thumb", "index", "middle", "ring", "pinky")
 CHEST_FRACTION = 0.64
@@ -208,9 +212,6 @@ def _arm_roots(tree: Tree, chest: int):
 #: a branching joint of the arm chain is the wrist unless its largest branch reaches at
 #: least this fraction of the last bone before it (then the branch goes on: twist bones)
 WRIST_REACH = 0.6
-#: a leaf at the end of an arm whose End Site is at least this fraction of its own bone
-#: is a forearm (the chain has no hand joint), not a hand
-FOREARM_TIP = 0.85
 
 
 def _arm_chain(tree: Tree, root: int) -> list:
@@ -358,12 +359,13 @@ def by_structure(bvh) -> Mapping:
     arms = [(p[-1], p) for _, p in arms]
     sides = _sides(tree, arms, hips, head)
     for (h, path), s in zip(arms, sides):
-        e = tree.bvh.joints[h].end_site
-        if (not tree.kids[h] and e is not None and len(path) >= 2
-                and np.linalg.norm(e) >= FOREARM_TIP * np.linalg.norm(tree.bvh.joints[h].offset)):
+        if len(path) >= 2 and is_forearm_end(tree.bvh, h, tree.kids):
+            # no hand joint: shoulder and elbow here, the wrist is added at the forearm's
+            # End Site on import (core.skeletons.nohand)
             notes.append(f"the {'left' if s == 'l' else 'right'} arm chain ends at "
                          f"{tree.bvh.names[h]}, whose End Site is as long as a forearm: "
                          "no hand joint")
+            joints[f"{s}_elbow"], joints[f"{s}_shoulder"] = path[-1], path[-2]
             continue
         if len(path) < 3:
             notes.append(f"the {'left' if s == 'l' else 'right'} arm chain has fewer than three joints")
