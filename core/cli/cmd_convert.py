@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from .. import formats
 from ..errors import FormatError
+from .options import add_root_convention
 
 
 def register(sub):
@@ -40,6 +42,7 @@ def register(sub):
                         "input (the default when the character is a .bvh file), the input's own "
                         "skeleton for a BVH input; 'project' on our 40-joint skeleton (the "
                         "default otherwise)")
+    add_root_convention(p)
     p.add_argument("--strict", action="store_true",
                    help="BVH: a failed plausibility check of the BVH input or rig (stature, unit, "
                         "upright, arms on the shoulders, jumps, stretching bones) is an error "
@@ -84,10 +87,15 @@ def unit(text):
     return units_value(text)
 
 
-def _write_rig(dst, clip, ch, rig, units) -> int:
+def _write_rig(dst, clip, ch, rig, units, choice="auto") -> int:
+    from .options import rig_root_warning, save_on_rig
     notes = []
-    _write(dst, lambda: notes.extend(formats.save_motion(dst, clip, ch, rig=rig, units=units)))
+    _write(dst, lambda: notes.extend(save_on_rig(dst, clip, ch, rig, units, choice)))
     print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on the skeleton of {rig}")
+    if formats.rig_format(rig).name == "bvh":
+        w = rig_root_warning(rig, units, choice)
+        if w:
+            print(f"warning: {rig}: {w}", file=sys.stderr)
     for n in notes:
         print(f"note: {n}")
     return 0
@@ -124,7 +132,7 @@ def run(args):
             clip = clip.copy(character=_reference(args.character, ch))
         rig = _rig(args.layout, args.character or clip.character, None)
         if rig is not None:
-            return _write_rig(dst, clip, ch, rig, units)
+            return _write_rig(dst, clip, ch, rig, units, args.root_convention)
         _write(dst, lambda: formats.save_motion(dst, clip, ch, units=out_units,
                                                 header=not args.no_header))
         print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
@@ -162,7 +170,7 @@ def run(args):
         if kout == "clip":
             _write(dst, lambda: formats.save_motion(dst, clip, ch))
         elif args.layout == "rig":
-            _write_rig(dst, clip, ch, src, units)
+            _write_rig(dst, clip, ch, src, units, args.root_convention)
         else:
             _write(dst, lambda: formats.save_motion(dst, clip, ch, units=units or "m",
                                                     header=not args.no_header))

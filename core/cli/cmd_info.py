@@ -105,6 +105,10 @@ def _describe_bvh(p, units, mapping, write_mapping) -> dict:
             "convention": c["convention"],
             "joint": None if c["mover"] is None else b.names[c["mover"]],
             "hips_height_m": round(c["hips_height_m"], 4), "from": c["from"]}
+        from ..skeletons.rig import displacement_warning
+        w = displacement_warning(b, sk, c)
+        if w:
+            out["root_convention"]["warning"] = w
     if write_mapping:
         _write(write_mapping, mapping_template(b, units, mapping) if sk is not None
                else identity_mapping())
@@ -128,4 +132,8 @@ def run(args):
         strict_or_warn(warnings, True)
     print(json.dumps(info, indent=1, ensure_ascii=False))
     strict_or_warn(warnings, False)
+    rc = info.get("root_convention") or {}
+    if rc.get("warning"):       # not a plausibility failure: never an error with --strict
+        import sys
+        print(f"warning: {args.file}: {rc['warning']}", file=sys.stderr)
     return 0

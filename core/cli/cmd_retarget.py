@@ -10,6 +10,7 @@ import numpy as np
 
 from .. import formats
 from ..errors import FormatError
+from .options import add_root_convention
 
 
 def register(sub):
@@ -42,6 +43,7 @@ def register(sub):
                    help="BVH output: 'rig' writes on the target BVH's own skeleton (its names, "
                         "tree, offsets, channel orders, unit, rest pose; the default when "
                         "--target is a .bvh file), 'project' on our 40-joint skeleton")
+    add_root_convention(p)
     p.add_argument("--strict", action="store_true",
                    help="BVH: a failed plausibility check (stature, unit, upright, arms on the "
                         "shoulders, jumps, stretching bones) is an error (exit 2), not a warning")
@@ -105,7 +107,7 @@ def run(args):
     units = None if args.units == "auto" else args.units
     warnings = [(args.input, w["message"]) for w in ((rep or {}).get("warnings") or [])]
     warnings += _target_warnings(args.target, units)
-    from .options import strict_or_warn
+    from .options import rig_root_warning, save_on_rig, strict_or_warn
     strict_or_warn(warnings, args.strict)
     source = (formats.load_character(args.source, units) if args.source
               else (own or formats.load_character(clip.character or "Joe")))
@@ -113,6 +115,11 @@ def run(args):
     out = Path(args.output)
     if out.suffix.lower() not in formats.suffixes("save_motion"):
         raise FormatError(f"output must end in {' or '.join(formats.suffixes('save_motion'))}", out)
+    if args.root_convention != "auto":          # before the solve: nothing to write it on
+        rf = formats.rig_format(args.target)
+        if rf is None or rf.name != "bvh" or _rig(args, out) is None:
+            raise FormatError(f"--root-convention {args.root_convention} needs a BVH rig to "
+                              "write on (--target RIG.bvh and a .bvh output)", out)
     settings = RetargetSettings(method=args.method, smooth=not args.independent)
     res = retarget(clip, source, target, settings)   # keeps clip.root, scaled (core.model.root)
     if getattr(target, "source", "") != "bundled" and Path(args.target).is_file():
@@ -121,8 +128,10 @@ def run(args):
     if rig is None and _on_avatar_skeleton(args, out):      # a BVH on an avatar's own skeleton
         from ..formats.gltf.export import write_bvh_on_avatar
         rig, notes = args.target, write_bvh_on_avatar(out, res.clip, target, args.target)
+    elif rig is not None:
+        notes = save_on_rig(out, res.clip, target, rig, units, args.root_convention)
     else:
-        notes = formats.save_motion(out, res.clip, target, rig=rig, units=units if rig else None)
+        notes = formats.save_motion(out, res.clip, target)
     if args.report:
         write_json_atomic(args.report, report_dict(res), indent=None)
     s = summary(res)
@@ -141,11 +150,16 @@ def run(args):
     if rig is not None:
         parts.append(f"  written on the skeleton of {args.target}")
         rf = formats.rig_format(rig)
-        conv = _rig_root(rig, units) if rf is not None and rf.name == "bvh" else ""
+        bvh_rig = rf is not None and rf.name == "bvh"
+        conv = _rig_root(rig, units, args.root_convention) if bvh_rig else ""
         if conv:
             parts.append(f"  root: {conv}")
     parts += [f"  note: {n}" for n in notes]
     print("\n".join(parts), file=sys.stdout)
+    if rig is not None and bvh_rig:
+        w = rig_root_warning(rig, units, args.root_convention)
+        if w:
+            print(f"warning: {rig}: {w}", file=sys.stderr)
     return 0
 
 
@@ -158,13 +172,14 @@ def _target_warnings(target, units) -> list:
     return [(target, f.message) for f in check_file(target, units)]
 
 
-def _rig_root(rig, units) -> str:
-    """How the root was written on the rig (core.skeletons.rig.root_convention)."""
+def _rig_root(rig, units, choice="auto") -> str:
+    """How the root was written on the rig (core.skeletons.rig.root_convention, or the
+    --root-convention chosen)."""
     from ..formats.bvh.reader import read_bvh
     from ..skeletons.model import import_skeleton
-    from ..skeletons.rig import root_convention
+    from ..skeletons.rig import choose_convention, root_convention
     b = read_bvh(rig)
-    c = root_convention(b, import_skeleton(b, units))
+    c = choose_convention(b, root_convention(b, import_skeleton(b, units)), choice, rig)
     if c["mover"] is None:
         return ""
     return (f"{c['convention']} in the position channels of {b.names[c['mover']]!r}, hips "

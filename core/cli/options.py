@@ -60,3 +60,44 @@ def strict_or_warn(warnings, strict: bool) -> None:
                           + " [--strict]", path)
     for path, w in warnings:
         print(f"warning: {path}: {w}", file=sys.stderr)
+
+
+def add_root_convention(p: argparse.ArgumentParser) -> None:
+    """``--root-convention``: how the root is written on a BVH rig (retarget, convert)."""
+    from ..skeletons.rig import ROOT_CONVENTIONS
+    p.add_argument("--root-convention", choices=ROOT_CONVENTIONS, default="auto",
+                   help="BVH output on a rig: how the hips' position is written. 'auto' "
+                        "(default): as the rig keeps it (see signretarget info RIG.bvh); "
+                        "'absolute': the absolute position in the channels, replacing the "
+                        "OFFSET (stands in Blender, bvhio, MotionBuilder); 'displacement': a "
+                        "displacement from the OFFSET (tools that add the two); 'ground': on "
+                        "the rig's ground bone")
+
+
+def rig_root_warning(path, units=None, choice="auto") -> str | None:
+    """The one-line warning of a BVH rig that keeps its height in OFFSET (a displacement
+    rig, which Blender and bvhio show too low), unless ``choice`` names a convention."""
+    if choice not in (None, "auto"):
+        return None
+    from ..formats.bvh.reader import read_bvh
+    from ..skeletons.model import import_skeleton
+    from ..skeletons.rig import displacement_warning, root_convention
+    b = read_bvh(path)
+    sk = import_skeleton(b, units)
+    return displacement_warning(b, sk, root_convention(b, sk))
+
+
+def save_on_rig(path, clip, character, rig, units=None, choice="auto") -> list:
+    """Write ``clip`` on the rig ``rig`` (its own skeleton) to ``path``, the root in the
+    ``--root-convention`` ``choice`` (a BVH rig; any other rig takes only ``auto``);
+    returns the writer's notes."""
+    from .. import formats
+    from ..errors import FormatError
+    f = formats.rig_format(rig)
+    if f is not None and f.name == "bvh":
+        from ..skeletons.rig import write_on_rig
+        return write_on_rig(path, clip, character, rig, None if units == "auto" else units,
+                            root_convention=choice or "auto")
+    if choice not in (None, "auto"):
+        raise FormatError(f"--root-convention {choice} applies to a BVH rig only", rig)
+    return formats.save_motion(path, clip, character, rig=rig, units=units)

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import FormatError
 from ..formats.bvh import reader as B
 from ..model.kinematics import forward
 from ..model.skeleton import JOINT_INDEX
@@ -102,7 +103,7 @@ def root_convention(bvh, sk) -> dict:
     the ground -- the legs are written at rest, so the feet stand on the floor -- or,
     for a rig without legs at rest, its frame 0 where that stands), ``from`` (which),
     ``rest_hips_m`` and ``frame0_hips_m`` (the frame-0 hips height where frame 0 stands
-    in the convention found, else None).
+    in the convention found, else None), ``hips`` (the hips' joint index).
     """
     hips = sk.idx["HumanoidRoot"]
     mover = _translation_joint(bvh, hips)
@@ -115,7 +116,7 @@ def root_convention(bvh, sk) -> dict:
     stature = max(float(rest_y.max()) - low_rest, 1e-9)
     rest_h = float(rest_y[hips] - low_rest)
     legs = rest_h >= HIPS_ABOVE_FEET * stature       # the rest pose stands on its legs
-    out = {"convention": "none", "mover": mover, "hips_height_m": rest_h,
+    out = {"convention": "none", "mover": mover, "hips": hips, "hips_height_m": rest_h,
            "from": "the rig's rest pose, feet on the ground", "rest_hips_m": rest_h,
            "frame0_hips_m": None}
     if not legs:    # nothing to stand on (an avatar without legs): the rest as the file places it
@@ -123,6 +124,7 @@ def root_convention(bvh, sk) -> dict:
                    **{"from": "the rig's rest pose as placed in the file (no legs to stand on)"})
     if mover is None:
         return out
+    out["hips"] = hips
     out["convention"] = "absolute" if mover == hips else "ground bone"
     if bvh.n_frames == 0:
         return out
@@ -145,7 +147,60 @@ def root_convention(bvh, sk) -> dict:
     return out
 
 
-def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
+_root_convention = root_convention     # bvh_on_rig's parameter of that name shadows it
+
+#: ``--root-convention`` choices: ``auto`` the rig's own (:func:`root_convention`), else
+#: the convention the root is written in whatever the rig's take uses
+ROOT_CONVENTIONS = ("auto", "absolute", "displacement", "ground")
+
+
+def choose_convention(bvh, conv, choice="auto", path=None) -> dict:
+    """``conv`` (:func:`root_convention`) with the convention ``choice`` written in:
+    ``auto`` the rig's own; ``absolute`` the hips' absolute position in the channels,
+    replacing the OFFSET (Blender, bvhio and MotionBuilder show it standing; on a rig
+    whose translation rides on a ground bone that is the ground bone's channels);
+    ``displacement`` a displacement from the mover's OFFSET (a reader that adds the two);
+    ``ground`` the ground bone's channels (a rig with one).  A
+    :class:`~core.errors.FormatError` naming ``path`` (the rig) where it cannot hold it."""
+    if choice in (None, "auto"):
+        return conv
+    if choice not in ROOT_CONVENTIONS:
+        raise FormatError(f"root convention must be one of {', '.join(ROOT_CONVENTIONS)}, "
+                          f"got {choice!r}", path)
+    mover = conv["mover"]
+    if mover is None:
+        raise FormatError(f"--root-convention {choice}: the rig has no position channels on "
+                          "the hips or above them, so it holds no root position", path)
+    hips = conv["hips"]
+    if choice == "ground" and mover == hips:
+        raise FormatError("--root-convention ground: the rig has no ground bone (no joint "
+                          f"above the hips {bvh.names[hips]!r} has position channels)", path)
+    out = dict(conv)
+    out["convention"] = {"displacement": "displacement", "ground": "ground bone",
+                         "absolute": "absolute" if mover == hips else "ground bone"}[choice]
+    out["chosen"] = choice
+    return out
+
+
+def offset_height_m(bvh, sk, conv) -> float:
+    """The height of the mover's OFFSET, metres on the rig's up axis: how much lower than
+    a reader that adds OFFSET and channels, Blender and bvhio show a displacement rig."""
+    if conv["mover"] is None:
+        return 0.0
+    return float(sk.axes.C[1] @ bvh.joints[conv["mover"]].offset * sk.scale)
+
+
+def displacement_warning(bvh, sk, conv) -> str | None:
+    """The one-line warning for a rig that keeps its height in OFFSET, else None."""
+    if conv["convention"] != "displacement" or conv.get("chosen"):
+        return None
+    return (f"this rig keeps its height in OFFSET, Blender and bvhio show its own take "
+            f"{offset_height_m(bvh, sk, conv):.2f} m low; --root-convention absolute writes "
+            f"it so it stands there")
+
+
+def bvh_on_rig(clip, character, rig, units=None, mapping=None,
+               root_convention="auto") -> tuple:
     """(:class:`~core.formats.bvh.reader.Bvh` of ``clip`` on the rig's own skeleton, notes).
 
     Parameters
@@ -158,14 +213,17 @@ def bvh_on_rig(clip, character, rig, units=None, mapping=None) -> tuple:
     The root is written in the rig's own convention (:func:`root_convention`): the hips
     start at the rig's own height, on the ground, and move by the clip's root
     translation; position channels of other joints hold their OFFSETs (the rig's bone
-    lengths, as Blender and bvhio read them).
+    lengths, as Blender and bvhio read them).  ``root_convention`` (``auto``, ``absolute``,
+    ``displacement``, ``ground``) overrides the rig's own (:func:`choose_convention`).
     """
-    out, notes, _ = bvh_on_rig_ex(clip, character, rig, units, mapping)
+    out, notes, _ = bvh_on_rig_ex(clip, character, rig, units, mapping, root_convention)
     return out, notes
 
 
-def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None) -> tuple:
-    """:func:`bvh_on_rig` and the :func:`root_convention` it wrote the root in."""
+def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None,
+                  root_convention="auto") -> tuple:
+    """:func:`bvh_on_rig` and the :func:`root_convention` it wrote the root in
+    (``root_convention``: one of :data:`ROOT_CONVENTIONS`, see :func:`choose_convention`)."""
     bvh = rig if isinstance(rig, B.Bvh) else B.read_bvh(rig)
     sk = import_skeleton(bvh, units, mapping)
     notes = []
@@ -173,7 +231,8 @@ def bvh_on_rig_ex(clip, character, rig, units=None, mapping=None) -> tuple:
     C, n = sk.axes.C, clip.n_frames
     _, t = root_transform(clip.root, n)
     hips = sk.idx["HumanoidRoot"]
-    conv = root_convention(bvh, sk)
+    conv = choose_convention(bvh, _root_convention(bvh, sk), root_convention,
+                             None if isinstance(rig, B.Bvh) else rig)
     mover = conv["mover"]
     if mover is None and np.abs(t).max() > 1e-9:
         notes.append(f"neither the rig's hips {bvh.names[hips]!r} nor a joint above them have "
@@ -245,8 +304,10 @@ def _order_columns(joint, pos, rot) -> np.ndarray:
     return np.stack(out, axis=1) if out else np.zeros((rot.shape[0], 0))
 
 
-def write_on_rig(path, clip, character, rig, units=None, mapping=None) -> list:
-    """Write ``clip`` on the rig's skeleton to ``path`` (atomically); returns the notes."""
-    out, notes = bvh_on_rig(clip, character, rig, units, mapping)
+def write_on_rig(path, clip, character, rig, units=None, mapping=None,
+                 root_convention="auto") -> list:
+    """Write ``clip`` on the rig's skeleton to ``path`` (atomically); returns the notes.
+    ``root_convention``: as for :func:`bvh_on_rig`."""
+    out, notes = bvh_on_rig(clip, character, rig, units, mapping, root_convention)
     B.write_bvh(path, out)
     return notes
