@@ -219,12 +219,14 @@ def _below(bvh, i, top):
     return False
 
 
-def _write_on(rig_path, src, tmp_path):
+def _write_on(rig_path, src, tmp_path, root_convention="auto"):
     target = character_from_bvh(rig_path)
     res = retarget(src, get_character("Joe"), target)
     carry_root(res.clip, src, get_character("Joe"), target)
-    out_bvh, notes, conv = bvh_on_rig_ex(res.clip, target, rig_path)
-    out = tmp_path / f"{Path(rig_path).stem}_out.bvh"
+    out_bvh, notes, conv = bvh_on_rig_ex(res.clip, target, rig_path,
+                                         root_convention=root_convention)
+    suffix = "" if root_convention == "auto" else f"_{root_convention}"
+    out = tmp_path / f"{Path(rig_path).stem}_out{suffix}.bvh"
     B.write_bvh(out, out_bvh)
     return out, conv
 
@@ -298,3 +300,107 @@ def test_info_says_how_a_rig_keeps_its_root(tmp_path, capsys):
         info = json.loads(capsys.readouterr().out)
         assert info["root_convention"]["convention"] == want, name
         assert info["root_convention"]["hips_height_m"] > 0.5
+
+
+# ---- --root-convention: a displacement rig written so that Blender and bvhio see it stand ----
+def _assert_absolute_stands(rig, src, tmp_path):
+    """``rig`` (a displacement rig) written with ``absolute``: the hips where bvhio reads
+    them are at the rig's own height within 2 cm and the lowest point on the floor (3 cm);
+    written ``auto`` (the rig's way) bvhio shows the hips the OFFSET's height lower."""
+    b = B.read_bvh(rig)
+    sk = import_skeleton(b)
+    assert root_convention(b, sk)["convention"] == "displacement"
+    out, conv = _write_on(rig, src, tmp_path, "absolute")
+    assert conv["convention"] == "absolute" and conv["mover"] == sk.idx["HumanoidRoot"]
+    hips_y, low = stand_report(out, rig, conv)       # no OFFSET added: bvhio's reading
+    assert abs(hips_y - conv["hips_height_m"]) < 0.02, (hips_y, conv)
+    assert np.abs(low).max() < 0.03, (low.min(), low.max())
+    names, theirs = bvhio_positions(out, [0])
+    up = sk.axes.C[1] * sk.scale
+    assert abs(float(theirs[0, names.index(b.names[conv["mover"]])] @ up) - hips_y) < 1e-3
+    # the rig's own way, read as bvhio reads it: the offset's height too low
+    plain, _ = _write_on(rig, src, tmp_path)
+    names, theirs = bvhio_positions(plain, [0])
+    sunk = float(theirs[0, names.index(b.names[conv["mover"]])] @ up)
+    off = float(up @ b.joints[conv["mover"]].offset)
+    assert off > 0.3 and abs((hips_y - sunk) - off) < 0.02, (hips_y, sunk, off)
+    # the motion is the same: only the root's position columns differ, by the OFFSET
+    A, Bf = B.read_bvh(plain), B.read_bvh(out)
+    col = A.columns()[conv["mover"]]
+    pos = [col + m for m, c in enumerate(A.joints[conv["mover"]].channels)
+           if c in B.POSITION_CHANNELS]
+    rest = [k for k in range(A.frames.shape[1]) if k not in pos]
+    assert np.allclose(A.frames[:, rest], Bf.frames[:, rest], atol=1e-6)
+    axes = [B.POSITION_CHANNELS[c] for c in A.joints[conv["mover"]].channels
+            if c in B.POSITION_CHANNELS]
+    assert np.allclose(Bf.frames[:, pos] - A.frames[:, pos],
+                       b.joints[conv["mover"]].offset[axes], atol=1e-5)
+
+
+def test_root_convention_absolute_makes_a_displacement_rig_stand_in_bvhio(src, tmp_path):
+    rig, want = _synthetic_rigs(tmp_path)["displacement"]
+    _assert_absolute_stands(rig, src, tmp_path)
+
+
+TEST3 = next((p for p in REAL if p.parent.name == "bvhtools" and p.name == "test3.bvh"), None)
+
+
+@pytest.mark.skipif(TEST3 is None, reason="real bvhtools/test3.bvh absent (set SIGNRETARGET_REAL_DATA)")
+def test_root_convention_absolute_makes_the_real_test3_stand_in_bvhio(src, tmp_path):
+    _assert_absolute_stands(TEST3, src, tmp_path)
+
+
+def test_root_convention_choices_the_rig_cannot_hold_are_refused(src, tmp_path):
+    from core.skeletons.rig import bvh_on_rig
+    rigs = _synthetic_rigs(tmp_path)
+    rig = rigs["unity-style"][0]
+    target = character_from_bvh(rig)
+    clip = src
+    with pytest.raises(FormatError, match="no ground bone") as e:
+        bvh_on_rig(clip, target, rig, root_convention="ground")
+    assert str(rig) in str(e.value)
+    with pytest.raises(FormatError, match="root convention must be one of"):
+        bvh_on_rig(clip, target, rig, root_convention="floating")
+    # the ground bone rig: 'ground' and 'absolute' are its own way; 'displacement' adds
+    # the ground bone's OFFSET back
+    g = rigs["ground-bone"][0]
+    tg = character_from_bvh(g)
+    a, _, ca = bvh_on_rig_ex(clip, tg, g, root_convention="ground")
+    b, _, cb = bvh_on_rig_ex(clip, tg, g)
+    assert ca["convention"] == cb["convention"] == "ground bone"
+    assert np.allclose(a.frames, b.frames)
+
+
+def test_info_and_retarget_warn_about_a_displacement_rig(src, tmp_path, capsys):
+    import json
+    from core.cli import main
+    from core.io.resources import library_dir
+    rigs = _synthetic_rigs(tmp_path)
+    rig = rigs["displacement"][0]
+    b = B.read_bvh(rig)
+    sk = import_skeleton(b)
+    off = float(sk.axes.C[1] @ b.joints[sk.idx["HumanoidRoot"]].offset * sk.scale)
+    want = (f"warning: {rig}: this rig keeps its height in OFFSET, Blender and bvhio show its "
+            f"own take {off:.2f} m low; --root-convention absolute writes it so it stands there")
+    capsys.readouterr()
+    assert main(["info", str(rig)]) == 0
+    got = capsys.readouterr()
+    assert [ln for ln in got.err.splitlines() if "OFFSET" in ln] == [want]
+    assert json.loads(got.out)["root_convention"]["warning"] in want
+    word = str(library_dir() / "chin.sgclip")
+    assert main(["retarget", word, "--target", str(rig), "-o", str(tmp_path / "w.bvh")]) == 0
+    got = capsys.readouterr()
+    assert [ln for ln in got.err.splitlines() if "OFFSET" in ln] == [want]
+    assert "root: displacement in the position channels" in got.out
+    assert main(["retarget", word, "--target", str(rig), "-o", str(tmp_path / "a.bvh"),
+                 "--root-convention", "absolute"]) == 0
+    got = capsys.readouterr()
+    assert "OFFSET" not in got.err and "root: absolute in the position channels" in got.out
+    # a rig that is not displacement: no warning
+    assert main(["info", str(rigs["unity-style"][0])]) == 0
+    assert "OFFSET" not in capsys.readouterr().err
+    # nothing to write the choice on: exit 2 before the solve, naming the output
+    assert main(["retarget", word, "--target", "Lisa", "-o", str(tmp_path / "l.bvh"),
+                 "--root-convention", "absolute"]) == 2
+    assert "needs a BVH rig" in capsys.readouterr().err
+    assert not (tmp_path / "l.bvh").exists()
