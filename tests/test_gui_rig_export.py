@@ -90,3 +90,63 @@ def test_export_on_the_target_rig_reuses_only_a_result_of_the_word_as_it_is(win,
     el = dof("r_elbow_flexion")
     ed.push(SetKeys(ed.doc, [3], [el], [[ed.doc.clip.dof[3, el] - 0.3]]))
     assert ed.rig_export._motion(RIG, True) is None                 # stale: made before the edit
+
+
+def test_a_displacement_rig_asks_how_to_write_the_root(win, qtbot, tmp_path):
+    """A rig that keeps its height in OFFSET gets the warning and the root's choice
+    (default: the rig's own way); 'absolute' writes what the CLI's --root-convention
+    absolute writes, the hips at the rig's height as bvhio reads them."""
+    from app.editing import rig_export as mod
+    from test_bvh_semantics import _synthetic_rigs, bvhio_positions
+    from core.skeletons.model import import_skeleton
+    from core.skeletons.rig import root_convention
+    disp = _synthetic_rigs(tmp_path)["displacement"][0]
+    asked, answer = [], {}
+
+    class Dialogs:
+        @staticmethod
+        def getItem(parent, title, label, items, current, editable):
+            asked.append((label, list(items), current))
+            pick = answer.get(label.split("\n")[-1], items[current])
+            return (pick, pick is not None)
+
+        @staticmethod
+        def getOpenFileName(*a):
+            return str(disp), ""
+
+        @staticmethod
+        def getSaveFileName(*a):
+            return str(tmp_path / "asked.bvh"), ""
+
+    with pytest.MonkeyPatch.context() as mp:   # not the window's own patches
+        mp.setattr(mod, "QInputDialog", Dialogs)
+        mp.setattr(mod, "QFileDialog", Dialogs)
+        rx = win.editing.rig_export
+        assert rx.ask_root(RIG) == "auto" and asked == []      # a Mixamo rig: nothing to ask
+        answer["Root position:"] = mod.ROOT_CHOICES[1][0]
+        assert rx.ask_root(disp) == "absolute"
+        label, items, current = asked[-1]
+        assert label.startswith("This rig keeps its height in OFFSET, Blender and bvhio show its "
+                                "own take 0.") and "m low." in label
+        assert current == 0 and items == [c for c, _ in mod.ROOT_CHOICES]   # default: auto
+        answer["Root position:"] = None                          # cancelled: no export
+        assert rx.ask_root(disp) is None
+        started = []
+        mp.setattr(rx, "start", lambda *a, **k: started.append((a, k)) or True)
+        answer["Root position:"] = mod.ROOT_CHOICES[1][0]
+        assert rx.ask()
+        assert started == [((str(disp), str(tmp_path / "asked.bvh")),
+                            {"retarget": True, "root_convention": "absolute"})]
+    with qtbot.waitSignal(rx.exported, timeout=120000) as sig:
+        assert rx.start(disp, tmp_path / "abs.bvh", root_convention="absolute")
+    path = sig.args[0]
+    assert main(["retarget", str(library_dir() / "chin.sgclip"), "--target", str(disp),
+                 "-o", str(tmp_path / "cli.bvh"), "--root-convention", "absolute"]) == 0
+    assert np.allclose(B.read_bvh(path).frames, B.read_bvh(tmp_path / "cli.bvh").frames,
+                       atol=1e-4)
+    b = B.read_bvh(disp)
+    sk = import_skeleton(b)
+    conv = root_convention(b, sk)
+    names, theirs = bvhio_positions(path, [0])
+    hips = float(theirs[0, names.index(b.names[conv["mover"]])] @ (sk.axes.C[1] * sk.scale))
+    assert abs(hips - conv["hips_height_m"]) < 0.02, (hips, conv["hips_height_m"])

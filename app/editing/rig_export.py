@@ -7,7 +7,10 @@ rig is the window's current target and its retargeting is done, that result is
 written as it is.  The last rig is remembered between runs (the next dialog
 starts on it).  The retargeting and the write run in a worker thread with a
 progress dialog whose *Cancel* stops it; the notes of the writer (channels the
-rig lacks, a root translation it cannot hold) are shown afterwards.
+rig lacks, a root translation it cannot hold) are shown afterwards.  A rig that keeps
+its height in OFFSET (a displacement rig, which Blender and bvhio show too low) gets one
+more question, defaulting to the rig's own way: how the root is written
+(``--root-convention``).
 """
 
 from __future__ import annotations
@@ -29,6 +32,19 @@ from ..batch_job import engine_available
 #: the settings key of the last rig exported on (the next dialog starts there)
 RIG_KEY = "export/rig"
 CHOICES = ("retargeted onto the rig", "direct copy of the joint angles")
+#: the root's choices for a displacement rig: (label, --root-convention)
+ROOT_CHOICES = (("auto: as the rig keeps it (height in OFFSET)", "auto"),
+                ("absolute: stands in Blender, bvhio, MotionBuilder", "absolute"))
+
+
+def rig_root_warning(rig) -> str | None:
+    """The warning of a rig that keeps its height in OFFSET, else None (also for a rig
+    that cannot be read: the export then fails with its own one-line message)."""
+    from core.skeletons.rig import rig_displacement_warning
+    try:
+        return rig_displacement_warning(rig)
+    except Exception:       # noqa: BLE001 -- the export reports it
+        return None
 
 
 class RigExport(QObject):
@@ -66,9 +82,25 @@ class RigExport(QObject):
         how, ok = QInputDialog.getItem(w, "Export on rig", "Motion:", list(CHOICES), 0, False)
         if not ok:
             return False
+        root = self.ask_root(rig)
+        if root is None:
+            return False
         out, _ = QFileDialog.getSaveFileName(w, "Export on rig", f"{d.title}.{Path(rig).stem}.bvh",
                                              "BVH (*.bvh)")
-        return bool(out) and self.start(rig, out, retarget=how == CHOICES[0])
+        return bool(out) and self.start(rig, out, retarget=how == CHOICES[0], root_convention=root)
+
+    def ask_root(self, rig) -> str | None:
+        """The root convention to write ``rig`` in: ``auto`` without asking unless the rig
+        is a displacement rig, which gets the warning and the choice (default ``auto``);
+        None when that question is cancelled."""
+        warning = rig_root_warning(rig)
+        if warning is None:
+            return "auto"
+        text = warning.split(";")[0]
+        label, ok = QInputDialog.getItem(
+            self.c.w, "Export on rig", f"{text[0].upper()}{text[1:]}.\nRoot position:",
+            [c for c, _ in ROOT_CHOICES], 0, False)
+        return dict(ROOT_CHOICES).get(label, "auto") if ok else None
 
     def _motion(self, rig, retarget):
         """The window's retargeted result when the rig is its target and the result was
@@ -83,8 +115,9 @@ class RigExport(QObject):
             return None
         return r.clip if same_file(w.target_picker.current_spec(), rig) else None
 
-    def start(self, rig, path, retarget: bool = True) -> bool:
-        """Export the open word on ``rig`` (BVH path) to ``path`` in a worker thread."""
+    def start(self, rig, path, retarget: bool = True, root_convention: str = "auto") -> bool:
+        """Export the open word on ``rig`` (BVH path) to ``path`` in a worker thread
+        (``root_convention``: as ``--root-convention``)."""
         d, w = self.c.doc, self.c.w
         if d is None:
             return False
@@ -94,7 +127,8 @@ class RigExport(QObject):
         method = "paper" if retarget and engine_available() else "direct"
         gen = export_on_rig_steps(d.clip.copy(), d.character, str(rig), path,
                                   motion=self._motion(rig, retarget),
-                                  settings=RetargetSettings(method=method))
+                                  settings=RetargetSettings(method=method),
+                                  root_convention=root_convention)
         wk = create_worker(lambda: (yield from gen), _ignore_errors=True, _start_thread=False)
         self.dialog = QProgressDialog(f"Exporting {d.title} on {Path(rig).name}...", "Cancel", 0, 1000, w)
         self.dialog.setObjectName("rigExportProgress")

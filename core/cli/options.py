@@ -79,12 +79,8 @@ def rig_root_warning(path, units=None, choice="auto") -> str | None:
     rig, which Blender and bvhio show too low), unless ``choice`` names a convention."""
     if choice not in (None, "auto"):
         return None
-    from ..formats.bvh.reader import read_bvh
-    from ..skeletons.model import import_skeleton
-    from ..skeletons.rig import displacement_warning, root_convention
-    b = read_bvh(path)
-    sk = import_skeleton(b, units)
-    return displacement_warning(b, sk, root_convention(b, sk))
+    from ..skeletons.rig import rig_displacement_warning
+    return rig_displacement_warning(path, None if units == "auto" else units)
 
 
 def save_on_rig(path, clip, character, rig, units=None, choice="auto") -> list:

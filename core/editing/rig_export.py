@@ -20,7 +20,8 @@ def rig_character(rig, units=None):
     return formats.load_character(rig, units)
 
 
-def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, units=None):
+def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, units=None,
+                        root_convention="auto"):
     """Generator: yields (done, total) while retargeting; returns (path written, notes).
 
     Parameters
@@ -35,6 +36,9 @@ def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, uni
         joint angles instead of retargeting)
     units : the rig's unit (``m``, ``cm``, ``mm``, ``inch``, ``cmu`` or metres per unit;
         None: inferred)
+    root_convention : how the hips' position is written (``auto``: the rig's own;
+        ``absolute``, ``displacement``, ``ground``: see
+        :func:`core.skeletons.rig.choose_convention`), as ``--root-convention``
     """
     from ..skeletons.rig import write_on_rig
     out = with_extension(path, BVH)
@@ -43,7 +47,7 @@ def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, uni
         from ..retarget import RetargetSettings, retarget_steps
         result = yield from retarget_steps(clip, source, target, settings or RetargetSettings())
         motion = result.clip
-    notes = write_on_rig(out, motion, target, rig, units)
+    notes = write_on_rig(out, motion, target, rig, units, root_convention=root_convention)
     return out, notes
 
 

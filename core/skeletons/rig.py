@@ -199,6 +199,13 @@ def displacement_warning(bvh, sk, conv) -> str | None:
             f"it so it stands there")
 
 
+def rig_displacement_warning(path, units=None, mapping=None) -> str | None:
+    """:func:`displacement_warning` of the rig BVH file ``path`` (read here)."""
+    bvh = B.read_bvh(path)
+    sk = import_skeleton(bvh, units, mapping)
+    return displacement_warning(bvh, sk, root_convention(bvh, sk))
+
+
 def bvh_on_rig(clip, character, rig, units=None, mapping=None,
                root_convention="auto") -> tuple:
     """(:class:`~core.formats.bvh.reader.Bvh` of ``clip`` on the rig's own skeleton, notes).
