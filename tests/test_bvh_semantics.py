@@ -404,3 +404,18 @@ def test_info_and_retarget_warn_about_a_displacement_rig(src, tmp_path, capsys):
                  "--root-convention", "absolute"]) == 2
     assert "needs a BVH rig" in capsys.readouterr().err
     assert not (tmp_path / "l.bvh").exists()
+    # convert: on the rig the choice is taken, elsewhere refused
+    assert main(["convert", str(rig), str(tmp_path / "c.bvh"), "--layout", "rig",
+                 "--root-convention", "absolute"]) == 0
+    assert "OFFSET" not in capsys.readouterr().err
+    c = B.read_bvh(tmp_path / "c.bvh")
+    assert abs(float(up_of(sk) @ c.frames[0, :3]) - off) < 0.02
+    assert main(["convert", str(rig), str(tmp_path / "p.bvh"), "--layout", "project",
+                 "--root-convention", "absolute"]) == 2
+    assert "needs a BVH output on a rig" in capsys.readouterr().err
+    assert not (tmp_path / "p.bvh").exists()
+
+
+def up_of(sk):
+    """The rig's up axis in file units scaled to metres."""
+    return sk.axes.C[1] * sk.scale

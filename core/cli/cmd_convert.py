@@ -101,6 +101,13 @@ def _write_rig(dst, clip, ch, rig, units, choice="auto") -> int:
     return 0
 
 
+def _no_rig_convention(args, dst) -> None:
+    """--root-convention given where nothing is written on a rig: exit 2."""
+    if args.root_convention != "auto":
+        raise FormatError(f"--root-convention {args.root_convention} needs a BVH output on a "
+                          "rig (--layout rig)", dst)
+
+
 def _rig_warnings(charref, units) -> list:
     """[(path, message)] of the plausibility checks of a character that is a BVH file."""
     if not isinstance(charref, str) or formats.rig_format(charref) is None \
@@ -133,6 +140,7 @@ def run(args):
         rig = _rig(args.layout, args.character or clip.character, None)
         if rig is not None:
             return _write_rig(dst, clip, ch, rig, units, args.root_convention)
+        _no_rig_convention(args, dst)
         _write(dst, lambda: formats.save_motion(dst, clip, ch, units=out_units,
                                                 header=not args.no_header))
         print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on {ch.name}, "
@@ -162,6 +170,8 @@ def run(args):
                 r = rep["root_motion"]
                 print(f"root motion kept: up to {r['max_translation_m']:.3f} m and "
                       f"{r['max_rotation_deg']:.1f} deg")
+    if kout == "clip" or args.layout != "rig":
+        _no_rig_convention(args, dst)
     cp = Path(args.save_character) if args.save_character else None
     new_cp = cp is not None and not cp.exists()
     if cp is not None:
