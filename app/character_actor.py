@@ -15,6 +15,7 @@ import hashlib
 import json
 import threading
 from collections import OrderedDict
+from pathlib import Path
 
 import numpy as np
 import pyvista as pv
@@ -95,10 +96,18 @@ def prepared_body(character) -> PreparedBody:
 
 
 def load_prepared(spec):
-    """The character ``spec`` (name or file) with its body prepared; raises FormatError."""
+    """The character ``spec`` (name or file) with its body prepared (an avatar's too:
+    :func:`app.skinned_actor.prepared_avatar`); raises FormatError."""
     from core.model.characters import get_character
     character = get_character(spec)
     prepared_body(character)
+    src = str(getattr(character, "source", "") or "")
+    from .skinned_actor import AVATAR_SUFFIXES, prepared_avatar
+    if src.lower().endswith(AVATAR_SUFFIXES) and Path(src).is_file():
+        try:                     # the avatar's mesh and light mesh, off the GUI thread
+            prepared_avatar(character, src)
+        except Exception:  # noqa: BLE001 - drawn as the capsule figure (avatar_body)
+            pass
     return character
 
 

@@ -22,11 +22,19 @@ An avatar of more than :data:`LIGHT_ABOVE` triangles also gets a lighter mesh
 (:class:`_LightMesh`, about a third of the triangles, on a subset of the full vertices)
 drawn while playing (:meth:`AvatarBody.set_detailed`); only the mesh drawn is skinned.
 ``mesh``, ``actor``, ``ranges`` and ``_xyz`` are always the full mesh's (picking, tinting).
+
+What is numbers only -- reading the file, the skin in our axes, the vertex order, the
+decoded textures, the :class:`Skinner` and the light mesh's topology -- is an
+:class:`AvatarPrep` (:func:`prepared_avatar`, memoised, thread-safe), made in the worker
+that loads the target (:func:`app.character_actor.load_prepared`); on the GUI thread an
+:class:`AvatarBody` only makes the pane's VTK meshes, textures and actors of it.
 """
 
 from __future__ import annotations
 
+import threading
 import time
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -48,13 +56,22 @@ LIGHT_WEIGHT_STEP = 0.02
 LIGHT_ERROR = 0.001
 
 
-class AvatarBody:
-    """One avatar's mesh in one pane (see module docstring)."""
+class AvatarPrep:
+    """Everything of one avatar's drawn mesh that is numbers only, worked out once per
+    (avatar file, character) by :func:`prepared_avatar`: the rig in our axes, the vertices
+    ordered by the joint they follow with their skin, colours and texture coordinates, the
+    triangles grouped by texture, the decoded texture images, the :class:`Skinner`, the
+    winding check and the light mesh's topology (:func:`_light_topology`).  No VTK object
+    of it is ever rendered, so it is made off the GUI thread (the target's loading worker,
+    :func:`app.character_actor.load_prepared`); the panes' :class:`AvatarBody` objects share
+    it and only make their VTK meshes and actors of it."""
 
     def __init__(self, character, avatar_path):
         from core.formats.gltf.convert import build_rig, import_rig
         from core.formats.gltf.reader import read_avatar
         from core.skeletons.align import alignments
+        t0 = time.perf_counter()
+        self.thread = threading.get_ident()      # the thread that prepared it
         av = read_avatar(avatar_path)
         rig = build_rig(av)
         sk = import_rig(rig)
@@ -108,46 +125,110 @@ class AvatarBody:
         # triangles grouped by texture (cells of one actor contiguous in the mesh)
         tri_order = np.argsort(group, kind="stable")
         T, group = inv[T[tri_order]], group[tri_order]
-        faces = np.hstack([np.full((len(T), 1), 3), T]).ravel()
-        self.mesh = pv.PolyData(self.V.copy(), faces)
-        self.mesh.point_data["rgb"] = rgb[order]
-        if textures:
-            # glTF puts v = 0 at the image's top row, VTK t = 0 at its bottom row
-            self.mesh.point_data["uv"] = np.column_stack([UV[order, 0], 1.0 - UV[order, 1]])
-            self.mesh.point_data.active_texture_coordinates_name = "uv"
+        self.T, self.group = T, group
+        self.faces = np.hstack([np.full((len(T), 1), 3), T]).ravel()
+        self.rgb = rgb[order]
+        # glTF puts v = 0 at the image's top row, VTK t = 0 at its bottom row
+        self.uv = np.column_stack([UV[order, 0], 1.0 - UV[order, 1]]) if textures else None
         dom = dom[order]
         self.ranges = [(int(j), int(np.searchsorted(dom, j)), int(np.searchsorted(dom, j, "right")))
                        for j in np.unique(dom)]
-        self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
         self.bound = bound[order]                 # each influence's rest position (Skinner)
         self.skinner = Skinner(self.V, self.J, self.W, len(self.skin_b), bound=self.bound)
+        self.keys = list(dict.fromkeys(group.tolist()))      # the textures, in drawing order
+        self.images = {k: _decoded(data) for k, data in textures.items()}
+        self.culled = not self.double_sided and wound_outward(self.V, T, dom)
+        self.light = None                         # (ids, triangles, group, pinned), Skinner
+        self.light_skinner = None
+        self.light_seconds = 0.0
+        if len(T) > LIGHT_ABOVE:
+            t1 = time.perf_counter()
+            self.light = _light_topology(self.V, self.J, self.W, self.rgb, self.uv, T, group)
+            ids = self.light[0]
+            self.light_skinner = Skinner(self.V[ids], self.J[ids], self.W[ids], len(self.skin_b),
+                                         bound=self.bound[ids])
+            self.light_seconds = time.perf_counter() - t1
+        self.seconds = time.perf_counter() - t0
+
+
+def _avatar_key(character, avatar_path) -> str:
+    """What an :class:`AvatarPrep` depends on: the file (path, size, modification time)
+    and the character's content (the rest pose it is put on, the alignments)."""
+    import hashlib
+    import json
+    st = Path(avatar_path).stat()
+    h = hashlib.sha1(json.dumps([str(Path(avatar_path).resolve()), st.st_size, st.st_mtime_ns,
+                                 character.name]).encode())
+    for a in (character.offsets, character.point_offset, character.point_joint):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
+def prepared_avatar(character, avatar_path) -> AvatarPrep:
+    """The :class:`AvatarPrep` of ``avatar_path`` on ``character``, memoised (the last
+    :data:`_PREP_SIZE`); thread-safe, meant for the worker that loads the target: the GUI
+    thread then only makes the panes' VTK objects (:class:`AvatarBody`).  Raises what
+    reading the file raises."""
+    key = _avatar_key(character, avatar_path)
+    with _PREP_LOCK:
+        if key in _PREP_CACHE:
+            _PREP_CACHE.move_to_end(key)
+            return _PREP_CACHE[key]
+    prep = AvatarPrep(character, avatar_path)     # outside the lock: the slow part
+    with _PREP_LOCK:
+        _PREP_CACHE[key] = prep
+        while len(_PREP_CACHE) > _PREP_SIZE:
+            _PREP_CACHE.popitem(last=False)
+    return prep
+
+
+_PREP_CACHE: OrderedDict = OrderedDict()
+_PREP_LOCK = threading.Lock()
+_PREP_SIZE = 4
+
+
+class AvatarBody:
+    """One avatar's mesh in one pane (see module docstring): the VTK meshes and actors of
+    its :class:`AvatarPrep` (made in the target's loading worker; here when not yet)."""
+
+    def __init__(self, character, avatar_path):
+        t0 = time.perf_counter()
+        p = self.prep = prepared_avatar(character, avatar_path)
+        self.A, self.rest, self.parent, self.hips, self.role = p.A, p.rest, p.parent, p.hips, p.role
+        self.skin_b, self.order, self.ranges = p.skin_b, p.order, p.ranges
+        self.V, self.J, self.W = p.V, p.J, p.W
+        self.bound = p.bound                      # each influence's rest position (Skinner)
+        self.skinner = p.skinner                  # no state of its own: shared by the panes
+        self.double_sided, self.culled = p.double_sided, p.culled
+        faces = p.faces
+        self.mesh = pv.PolyData(self.V.copy(), faces)
+        self.mesh.point_data["rgb"] = p.rgb
+        if p.uv is not None:
+            self.mesh.point_data["uv"] = p.uv
+            self.mesh.point_data.active_texture_coordinates_name = "uv"
+        self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
         self._prepare_deltas()
-        keys = list(dict.fromkeys(group.tolist()))
-        if len(keys) == 1:
-            self.parts = [(keys[0], self.mesh)]
+        if len(p.keys) == 1:
+            self.parts = [(p.keys[0], self.mesh)]
         else:                                     # one polydata per texture, points shared
             self.parts = []
-            for k in keys:
-                a, b = np.searchsorted(group, k), np.searchsorted(group, k, "right")
+            for k in p.keys:
+                a, b = np.searchsorted(p.group, k), np.searchsorted(p.group, k, "right")
                 part = pv.PolyData()
                 part.SetPoints(self.mesh.GetPoints())
                 part.GetPointData().ShallowCopy(self.mesh.GetPointData())
                 part.faces = faces[4 * a:4 * b]
                 self.parts.append((k, part))
-        self.culled = not self.double_sided and wound_outward(self.V, T, dom)
-        self.part_actors = [_actor(mesh, _texture(textures.get(k)), self.culled)
+        self.part_actors = [_actor(mesh, _texture_of(p.images.get(k)), self.culled)
                             for k, mesh in self.parts]
         self.actor = self.part_actors[0]
-        self.textured = bool(textures) and any(a.GetTexture() is not None for a in self.part_actors)
+        self.textured = bool(p.images) and any(a.GetTexture() is not None for a in self.part_actors)
         self.shown = self
-        self.light = None
-        self.light_seconds = 0.0
-        if len(T) > LIGHT_ABOVE:
-            t0 = time.perf_counter()
-            self.light = _LightMesh(self, T, group)
-            self.light_seconds = time.perf_counter() - t0
+        self.light = _LightMesh(self) if p.light is not None else None
+        self.light_seconds = p.light_seconds
         self._detailed = True
         self._D = None                            # the last frame's joint deltas
+        self.build_seconds = time.perf_counter() - t0     # on this (the GUI) thread
 
     @property
     def actors(self) -> list:
@@ -251,10 +332,10 @@ class _LightMesh:
     light mesh is skinned by its own :class:`Skinner` with the same joint deltas.  One
     actor per texture on one set of points, culled as the full mesh's."""
 
-    def __init__(self, body: "AvatarBody", T, group):
-        rgb = np.asarray(body.mesh.point_data["rgb"])
-        uv = np.asarray(body.mesh.point_data["uv"]) if "uv" in body.mesh.point_data else None
-        ids, T, group, self.pinned = _light_topology(body.V, body.J, body.W, rgb, uv, T, group)
+    def __init__(self, body: "AvatarBody"):
+        p = body.prep
+        rgb, uv = p.rgb, p.uv
+        ids, T, group, self.pinned = p.light
         self.ids = ids                            # light vertex k is the full mesh's ids[k]
         self.triangles = T
         faces = np.hstack([np.full((len(T), 1), 3), T]).ravel()
@@ -264,8 +345,7 @@ class _LightMesh:
             self.mesh.point_data["uv"] = uv[ids]
             self.mesh.point_data.active_texture_coordinates_name = "uv"
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
-        self.skinner = Skinner(body.V[ids], body.J[ids], body.W[ids], len(body.skin_b),
-                               bound=body.bound[ids])
+        self.skinner = p.light_skinner
         texture_of = {k: a.GetTexture() for (k, _), a in zip(body.parts, body.part_actors)}
         keys = list(dict.fromkeys(group.tolist()))
         self.part_actors = []
@@ -299,15 +379,17 @@ def _light_topology(V, J, W, rgb, uv, T, group):
     ``J``/``W``, colours, texture coordinates or None, triangles ``T`` and their texture
     ``group``): (the full vertices kept, in order; the triangles on them; their texture;
     how many triangles were pinned).  Worked out once per mesh (memoised on its content:
-    the direct and retargeted panes share it)."""
+    the same avatar copied elsewhere shares it); thread-safe, run in the target's loading
+    worker (:func:`prepared_avatar`)."""
     import hashlib
     h = hashlib.sha1()
     for x in (V, J, W, rgb, uv, T, group, np.array([LIGHT_SHARE, LIGHT_WEIGHT_STEP, LIGHT_ERROR])):
         if x is not None:
             h.update(np.ascontiguousarray(x).tobytes())
     key = h.hexdigest()
-    if key in _LIGHT_CACHE:
-        return _LIGHT_CACHE[key]
+    with _PREP_LOCK:
+        if key in _LIGHT_CACHE:
+            return _LIGHT_CACHE[key]
     # weld: one vertex per (position, joints, weights, colour, uv); triangles renumbered
     same = [np.round(V, 9), J.astype(float), np.round(W, 9), rgb.astype(float)]
     if uv is not None:
@@ -327,9 +409,10 @@ def _light_topology(V, J, W, rgb, uv, T, group):
             break
         pinned = pinned | far[T].any(axis=1)
     out = ids, Tl, gl, int(pinned.sum())
-    while len(_LIGHT_CACHE) >= 4:
-        _LIGHT_CACHE.pop(next(iter(_LIGHT_CACHE)))
-    _LIGHT_CACHE[key] = out
+    with _PREP_LOCK:
+        while len(_LIGHT_CACHE) >= 4:
+            _LIGHT_CACHE.pop(next(iter(_LIGHT_CACHE)))
+        _LIGHT_CACHE[key] = out
     return out
 
 
@@ -362,9 +445,23 @@ def _decimated(V, T, Tw, group, pinned):
 def _distance(V, ids, T) -> np.ndarray:
     """Distance of every vertex of ``V`` from the surface of the triangles ``T`` on
     ``V[ids]``."""
+    from vtkmodules.vtkCommonCore import vtkDoubleArray
+    from vtkmodules.vtkFiltersCore import vtkImplicitPolyDataDistance
     surface = pv.PolyData(V[ids].copy(), np.hstack([np.full((len(T), 1), 3), T]).ravel())
-    d = pv.PolyData(np.asarray(V, float).copy()).compute_implicit_distance(surface)
-    return np.abs(np.asarray(d["implicit_distance"]))
+    f = vtkImplicitPolyDataDistance()
+    f.SetInput(surface)
+    P = np.asarray(V, float)
+    out = np.empty(len(P))
+    # FunctionValue holds the GIL: a few thousand points a call, so that the GUI thread
+    # runs between the calls while a worker does this (160 ms at once for 21,600 vertices)
+    for a in range(0, len(P), _DISTANCE_CHUNK):
+        d = vtkDoubleArray()
+        f.FunctionValue(pv.convert_array(np.ascontiguousarray(P[a:a + _DISTANCE_CHUNK])), d)
+        out[a:a + _DISTANCE_CHUNK] = pv.convert_array(d)
+    return np.abs(out)
+
+
+_DISTANCE_CHUNK = 1024
 
 
 def _weight_step(J, W, T) -> np.ndarray:
@@ -451,19 +548,25 @@ def wound_outward(V, T, part, share: float = 0.02) -> bool:
     return bool(total > 0 and -vol[vol < 0].sum() < share * total)
 
 
-def _texture(data: bytes | None):
-    """A VTK texture of encoded image bytes (PNG/JPEG, decoded with Pillow), None when
-    there are none or they cannot be decoded (the base colour is drawn)."""
+def _decoded(data: bytes | None):
+    """Encoded image bytes (PNG/JPEG) decoded with Pillow: (H, W, 3 or 4) uint8, None when
+    there are none or they cannot be decoded (the base colour is drawn).  Thread-safe."""
     if not data:
         return None
     try:
         import io
         from PIL import Image
         with Image.open(io.BytesIO(data)) as im:
-            img = np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB"))
+            return np.ascontiguousarray(np.asarray(im.convert("RGBA" if "A" in im.getbands() else "RGB")))
     except Exception:  # noqa: BLE001 - a broken image: the base colour alone
         return None
-    tex = pv.Texture(np.ascontiguousarray(img))   # pyvista puts the array's first row at t = 1
+
+
+def _texture_of(img):
+    """A VTK texture of a decoded image (:func:`_decoded`), None for None."""
+    if img is None:
+        return None
+    tex = pv.Texture(img)               # pyvista puts the array's first row at t = 1
     tex.SetInterpolate(True)
     tex.SetRepeat(True)                 # glTF's default wrap
     return tex
