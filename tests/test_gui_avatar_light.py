@@ -248,3 +248,60 @@ def test_the_window_plays_the_light_mesh_and_pauses_on_the_full_one(make_window,
     pose = w.viewport.poses["retargeted"]
     want = body.skinner.pose(body.joint_deltas(pose.rotations[f], pose.positions[f] - actor.offset))
     np.testing.assert_allclose(body._xyz, want, atol=1e-6)
+
+
+def test_choosing_a_large_avatar_prepares_its_meshes_off_the_gui_thread(make_window, qtbot, tmp_path):
+    """Choosing a 30,720-triangle avatar as the target: its mesh preparation and light mesh
+    (reading, skin, order, textures, decimation) run in the target's loading worker, once
+    for both panes; the GUI thread only makes the VTK meshes and actors.  The longest
+    stall of the GUI thread meanwhile (a 5 ms heartbeat, :mod:`tools.bench_playback`) is
+    compared with the preparation of another avatar of that size (Susan: its own light
+    mesh) done on the GUI thread in the same test (what the window did before): well
+    under half of it."""
+    import threading
+    import time
+    from app.skinned_actor import AvatarBody, AvatarPrep
+    from tools.bench_playback import Heartbeat
+    p = make_avatar(tmp_path / "chosen.vrm", "Lisa", "vrm1", detail=8)
+    q = make_avatar(tmp_path / "peer.vrm", "Susan", "vrm1", detail=8)   # its own light mesh
+    t0 = time.perf_counter()
+    AvatarPrep(get_character(str(q)), str(q))                      # the peer, on this thread
+    peer_ms = (time.perf_counter() - t0) * 1000.0
+    w = make_window()
+    beat = Heartbeat()
+    beat.start()
+    w.target_picker.targetChosen.emit(str(p))
+    qtbot.waitUntil(lambda: w.target_picker.current_spec() == str(p), timeout=60000)
+    qtbot.wait(300)                                                # the renders that follow
+    beat.stop()
+    bodies = [w.viewport.actors[r].body for r in ("direct", "retargeted")]
+    assert all(isinstance(b, AvatarBody) and b.light is not None for b in bodies)
+    assert bodies[0].mesh.n_cells == 30720 and bodies[0].prep is bodies[1].prep
+    prep = bodies[0].prep
+    assert prep.thread != threading.main_thread().ident            # made in the loading worker
+    assert bodies[0].light.skinner is prep.light_skinner
+    # the GUI side of a pane: a small part of the preparation it no longer does
+    assert max(b.build_seconds for b in bodies) < 0.5 * prep.seconds, \
+        ([b.build_seconds for b in bodies], prep.seconds)
+    assert beat.ticks > 0 and beat.worst < 0.5 * peer_ms, (beat.worst, peer_ms)
+
+
+def test_a_later_avatar_choice_wins_over_one_still_preparing(make_window, qtbot, tmp_path):
+    """A large avatar chosen, then at once a small one: the small one is the target in both
+    panes; the large one's load, ending later, is dropped."""
+    from app.skinned_actor import AvatarBody
+    big = make_avatar(tmp_path / "big.vrm", "Lisa", "vrm1", detail=8)
+    small = make_avatar(tmp_path / "small.vrm", "Lisa", "vrm1", detail=4)
+    w = make_window()
+    w.target_picker.targetChosen.emit(str(big))
+    worker = w._loading_target
+    ended = []
+    worker.finished.connect(lambda: ended.append(True))
+    w.target_picker.targetChosen.emit(str(small))                  # the later choice
+    qtbot.waitUntil(lambda: bool(ended) and w.target_picker.current_spec() == str(small),
+                    timeout=60000)
+    qtbot.wait(50)                                                 # the dropped result delivered
+    assert w.target_picker.current_spec() == str(small) and w.target.name == "small"
+    for r in ("direct", "retargeted"):
+        body = w.viewport.actors[r].body
+        assert isinstance(body, AvatarBody) and body.mesh.n_cells == 7680 and body.light is None
