@@ -202,9 +202,9 @@ class AvatarBody:
         self.double_sided, self.culled = p.double_sided, p.culled
         faces = p.faces
         self.mesh = pv.PolyData(self.V.copy(), faces)
-        self.mesh.point_data["rgb"] = p.rgb
+        self.mesh.point_data["rgb"] = p.rgb.copy()     # the pane's own: pose picking tints it
         if p.uv is not None:
-            self.mesh.point_data["uv"] = p.uv
+            self.mesh.point_data["uv"] = p.uv.copy()
             self.mesh.point_data.active_texture_coordinates_name = "uv"
         self._xyz = vtk_to_numpy(self.mesh.GetPoints().GetData())
         self._prepare_deltas()

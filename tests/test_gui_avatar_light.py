@@ -280,6 +280,11 @@ def test_choosing_a_large_avatar_prepares_its_meshes_off_the_gui_thread(make_win
     prep = bodies[0].prep
     assert prep.thread != threading.main_thread().ident            # made in the loading worker
     assert bodies[0].light.skinner is prep.light_skinner
+    # the colours stay each pane's own (pose picking tints one pane's mesh in place)
+    first = np.asarray(bodies[1].mesh.point_data["rgb"]).copy()
+    bodies[0].mesh.point_data["rgb"][:10] = (255, 0, 0)
+    assert np.array_equal(np.asarray(bodies[1].mesh.point_data["rgb"]), first)
+    assert np.array_equal(prep.rgb[:10], first[:10])
     # the GUI side of a pane: a small part of the preparation it no longer does
     assert max(b.build_seconds for b in bodies) < 0.5 * prep.seconds, \
         ([b.build_seconds for b in bodies], prep.seconds)
