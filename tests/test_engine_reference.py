@@ -42,7 +42,7 @@ def test_output_equals_the_reference(ref, target):
 
 def test_blocks_give_the_same_result_as_one_pass(ref):
     """retarget_batch in blocks of a few clips equals one pass over all of them."""
-    from core.retarget.api import _run
+    from core.io.progress import run_to_end as _run
     from core.retarget.pipeline import clip_blocks, retarget_batch_steps
     _, clips = ref
     clips = clips[:8]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..io.progress import run_to_end
 from .save import BVH, with_extension
 
 
@@ -53,12 +54,7 @@ def export_on_rig_steps(clip, source, rig, path, motion=None, settings=None, uni
 
 def export_on_rig(clip, source, rig, path, **kw) -> tuple:
     """:func:`export_on_rig_steps` run to the end: (path written, notes)."""
-    gen = export_on_rig_steps(clip, source, rig, path, **kw)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return run_to_end(export_on_rig_steps(clip, source, rig, path, **kw))
 
 
 def same_file(a, b) -> bool:

@@ -6,6 +6,9 @@ takes an optional ``progress`` callable, called now and then with the fraction d
 (a float from 0 to 1, never decreasing).  Whatever it raises propagates out of the
 reader, which keeps nothing: raising :class:`core.errors.Cancelled` there is how a
 caller (a GUI worker) cancels a read.
+
+Long jobs are also written as step generators (they yield their progress and return
+their result); :func:`run_to_end` runs one without a caller in between.
 """
 
 from __future__ import annotations
@@ -26,3 +29,12 @@ def report(progress, fraction: float) -> None:
     """Call ``progress(fraction)`` if there is a ``progress``."""
     if progress is not None:
         progress(fraction)
+
+
+def run_to_end(steps):
+    """Run the step generator ``steps`` to its end and return what it returns."""
+    while True:
+        try:
+            next(steps)
+        except StopIteration as stop:
+            return stop.value

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from ..io.progress import run_to_end
 from ..model.root import carry_root
 from . import pipeline
 from .result import RetargetResult, RetargetSettings, direct
@@ -19,18 +20,10 @@ def retarget_steps(clip, source, target, settings: RetargetSettings | None = Non
     return res
 
 
-def _run(gen):
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
-
-
 def retarget(clip, source, target, settings: RetargetSettings | None = None, sequence=None) -> RetargetResult:
     """Retarget one clip from ``source`` to ``target`` (names, files or Characters);
     ``sequence``: the stages to run (default :data:`.sequence.STAGES`)."""
-    return _run(retarget_steps(clip, source, target, settings, sequence))
+    return run_to_end(retarget_steps(clip, source, target, settings, sequence))
 
 
 def retarget_batch_steps(clips, source, target, settings: RetargetSettings | None = None):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ..model.characters import get_character
 from ..errors import SignRetargetError
+from ..io.progress import run_to_end
 from ..model.library import bundled_library, load_library
 from ..retarget import direct
 
@@ -51,9 +52,4 @@ def prepare_steps(library, study):
 
 def prepare(library, study) -> dict:
     """:func:`prepare_steps` run to the end."""
-    gen = prepare_steps(library, study)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return run_to_end(prepare_steps(library, study))

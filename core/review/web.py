@@ -50,6 +50,7 @@ from pathlib import Path
 from .. import io
 from ..errors import FormatError, SignRetargetError
 from ..io.atomic import make_temp_folder, replace_folder, write_bytes_atomic, write_json_atomic
+from ..io.progress import run_to_end
 from ..io.resources import resources_dir
 from ..version import software
 from .session import ANSWERS, EXTENSION, FORMAT as SESSION_FORMAT, VERSION as SESSION_VERSION, Answer, Session
@@ -262,12 +263,7 @@ def export_steps(study: Study, out, reviewers, key_file, library=None, size=SIZE
 
 def export(study, out, reviewers, key_file, **kw) -> dict:
     """:func:`export_steps` run to the end."""
-    gen = export_steps(study, out, reviewers, key_file, **kw)
-    while True:
-        try:
-            next(gen)
-        except StopIteration as stop:
-            return stop.value
+    return run_to_end(export_steps(study, out, reviewers, key_file, **kw))
 
 
 def subprocess_renderer(jobs, folder, size, fps):
