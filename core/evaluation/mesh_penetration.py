@@ -112,16 +112,10 @@ class AvatarBody:
     def _part(self, nodes):
         """(vertices, joints, weights, triangles, bound) of the triangles the nodes own
         (``bound``: :attr:`core.formats.gltf.reader.Mesh.bound`, the glTF skinning's)."""
-        from ..formats.gltf.convert import OWN_WEIGHT
+        from ..formats.gltf.convert import owned
         av = self.av
-        where = {n: k for k, n in enumerate(av.joints)}
-        ks = [where[n] for n in nodes if n in where]
         V, J, W, T, U, base = [], [], [], [], [], 0
-        for m in av.meshes:
-            w = np.zeros(len(m.vertices))
-            for k in ks:
-                w += np.where(m.joints == k, m.weights, 0.0).sum(1)
-            own = w >= OWN_WEIGHT
+        for m, own in zip(av.meshes, owned(av, nodes)):
             t = m.triangles[own[m.triangles].all(1)]
             if not len(t):
                 continue

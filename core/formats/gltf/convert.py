@@ -95,16 +95,23 @@ def _skeleton_nodes(av: Avatar) -> list:
     return order
 
 
-def _owned(av: Avatar, joint_nodes) -> np.ndarray:
-    """Rest vertices (world) weighted mostly to any of ``joint_nodes``."""
+def owned(av: Avatar, joint_nodes) -> list:
+    """Per mesh of ``av``, which of its vertices are weighted mostly (:data:`OWN_WEIGHT`)
+    to any of ``joint_nodes`` (node indices): a boolean mask each."""
     where = {n: k for k, n in enumerate(av.joints)}
     ks = [where[n] for n in joint_nodes if n in where]
-    pts = []
+    masks = []
     for m in av.meshes:
         w = np.zeros(len(m.vertices))
         for k in ks:
             w += np.where(m.joints == k, m.weights, 0.0).sum(1)
-        pts.append(m.vertices[w >= OWN_WEIGHT])
+        masks.append(w >= OWN_WEIGHT)
+    return masks
+
+
+def _owned(av: Avatar, joint_nodes) -> np.ndarray:
+    """Rest vertices (world) weighted mostly to any of ``joint_nodes``."""
+    pts = [m.vertices[own] for m, own in zip(av.meshes, owned(av, joint_nodes))]
     return np.concatenate(pts) if pts else np.zeros((0, 3))
 
 

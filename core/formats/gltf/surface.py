@@ -22,7 +22,7 @@ import numpy as np
 
 from ...model.character import POINT_INDEX
 from ...model.skeleton import DIGITS, JOINT_INDEX
-from .convert import OWN_WEIGHT, descendants
+from .convert import descendants, owned
 
 HEAD_RAY_POINTS = ("glabella_pt", "l_tragion_pt", "r_tragion_pt", "stomion_pt", "menton_pt",
                    "l_cheek_pt", "r_cheek_pt", "l_eye_pt", "r_eye_pt")
@@ -32,14 +32,8 @@ MIDLINE = 0.12
 
 def _triangles(av, node_set) -> np.ndarray:
     """(T, 3, 3) rest triangles (world, file axes) whose vertices the nodes own."""
-    where = {n: k for k, n in enumerate(av.joints)}
-    ks = [where[n] for n in node_set if n in where]
     out = []
-    for m in av.meshes:
-        w = np.zeros(len(m.vertices))
-        for k in ks:
-            w += np.where(m.joints == k, m.weights, 0.0).sum(1)
-        own = w >= OWN_WEIGHT
+    for m, own in zip(av.meshes, owned(av, node_set)):
         t = m.triangles[own[m.triangles].all(1)]
         if len(t):
             out.append(m.vertices[t])
