@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pyvista as pv
+from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
 
 from core.model.character import POINT_INDEX
 from core.model.kinematics import rest_points
@@ -291,3 +292,17 @@ def _digit(add, chain, pad, r, thumb, name, skin, n):
     add(f"{name}3", oriented_ellipsoid(centre, axes, (0.8 * r_end, 0.3 * r_end, 0.34 * np.linalg.norm(seg)),
                                          n(7, 6)),
         NAIL)
+
+
+def rgb_actor(mesh) -> vtkActor:
+    """An actor of ``mesh`` coloured directly by its ``rgb`` point array (uint8 colours);
+    the caller sets its shading."""
+    mapper = vtkPolyDataMapper()
+    mapper.SetInputData(mesh)
+    mapper.SetScalarModeToUsePointFieldData()
+    mapper.SelectColorArray("rgb")
+    mapper.SetColorModeToDirectScalars()
+    mapper.ScalarVisibilityOn()
+    actor = vtkActor()
+    actor.SetMapper(mapper)
+    return actor

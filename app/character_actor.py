@@ -28,7 +28,7 @@ from core.model.skeleton import JOINT_INDEX
 
 from vtkmodules.util.numpy_support import vtk_to_numpy
 
-from .body_mesh import PLAYING_DETAIL, body_parts, merge
+from .body_mesh import PLAYING_DETAIL, body_parts, merge, rgb_actor
 
 MARKER_COLOUR_RGB = (0.863, 0.078, 0.235)   # crimson
 PAIR_COLOURS = {"key": (1.0, 0.85, 0.0), "secondary": (0.1, 0.8, 0.95)}
@@ -201,14 +201,7 @@ class SkinnedBody:
 
 def _body_actor(mesh) -> vtkActor:
     """A smooth-shaded actor coloured by the mesh's ``rgb`` point array."""
-    mapper = vtkPolyDataMapper()
-    mapper.SetInputData(mesh)
-    mapper.SetScalarModeToUsePointFieldData()
-    mapper.SelectColorArray("rgb")
-    mapper.SetColorModeToDirectScalars()
-    mapper.ScalarVisibilityOn()
-    actor = vtkActor()
-    actor.SetMapper(mapper)
+    actor = rgb_actor(mesh)
     prop = actor.GetProperty()
     prop.SetInterpolationToPhong()
     prop.SetSpecular(0.15)

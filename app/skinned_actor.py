@@ -40,10 +40,12 @@ from pathlib import Path
 import numpy as np
 import pyvista as pv
 from vtkmodules.util.numpy_support import vtk_to_numpy
-from vtkmodules.vtkRenderingCore import vtkActor, vtkPolyDataMapper
+from vtkmodules.vtkRenderingCore import vtkActor
 
 from core.model.skeleton import JOINT_INDEX
 from core.model.skinning import Skinner
+
+from .body_mesh import rgb_actor
 
 AVATAR_SUFFIXES = (".glb", ".gltf", ".vrm")
 #: avatars of more triangles than this get a lighter mesh drawn while playing
@@ -510,14 +512,7 @@ def _decimate(V, T, reduction: float, error: float):
 def _actor(mesh, texture=None, cull: bool = True) -> vtkActor:
     """Flat-shaded, coloured by the ``rgb`` point array (the base colour factor), times
     ``texture`` when given; back faces culled when ``cull``."""
-    mapper = vtkPolyDataMapper()
-    mapper.SetInputData(mesh)
-    mapper.SetScalarModeToUsePointFieldData()
-    mapper.SelectColorArray("rgb")
-    mapper.SetColorModeToDirectScalars()
-    mapper.ScalarVisibilityOn()
-    actor = vtkActor()
-    actor.SetMapper(mapper)
+    actor = rgb_actor(mesh)
     prop = actor.GetProperty()
     prop.SetInterpolationToFlat()
     prop.SetBackfaceCulling(bool(cull))
