@@ -280,7 +280,7 @@ BEYOND = 0.01
 NOTE_DOF = 4
 
 
-def motion_limits(sk, ch: Character, margin: float = MOTION_MARGIN) -> tuple:
+def motion_limits(sk, ch: Character, margin: float = MOTION_MARGIN, world=None) -> tuple:
     """Joint limits (70, 2) radians covering the file's own motion, and the widened DOF.
 
     The file's frames solved onto ``ch`` without clamping (each 3-DOF joint's Euler branch
@@ -291,13 +291,15 @@ def motion_limits(sk, ch: Character, margin: float = MOTION_MARGIN) -> tuple:
     the limits of the character it is read onto only loses the file's motion
     (``docs/bvh.md``, *Joint limits from the file's motion*).  Returns (limits,
     [(dof name, old (lo, hi), new (lo, hi)) in degrees, largest widening first]).
+    ``world``: the file's ``sk.world()`` when the caller has it already.
     """
     from ..model.skeleton import DOFS
     from .solve import solve_third_party
     lim = ch.limits.copy()
     if sk.bvh.n_frames == 0:
         return lim, []
-    raw = solve_third_party(sk, ch, sk.world(), {}, clamp=False).raw
+    raw = solve_third_party(sk, ch, sk.world() if world is None else world, {},
+                            clamp=False).raw
     if not np.all(np.isfinite(raw)):
         return lim, []      # the import itself refuses such a file, with its message
     m, tol = np.radians(margin), np.radians(BEYOND)
@@ -337,14 +339,15 @@ def limits_note(widened: list) -> str | None:
             f"{shown}{more}")
 
 
-def file_character(sk, nm) -> tuple:
+def file_character(sk, nm, world=None) -> tuple:
     """The character of a motion file (a BVH skeleton with its frames): the one of
     :func:`third_party_character`, its joint limits widened to the file's own motion
     (:func:`motion_limits`).  Returns (character, note or None).  A character built from
     a skeleton with no motion of its own (an avatar) keeps the limits of
-    :func:`third_party_character`; the bundled characters are never changed."""
+    :func:`third_party_character`; the bundled characters are never changed.  ``world``:
+    the file's ``sk.world()`` when the caller has it already."""
     ch = third_party_character(sk, nm)
-    lim, widened = motion_limits(sk, ch)
+    lim, widened = motion_limits(sk, ch, world=world)
     note = limits_note(widened)
     if note:
         ch.limits = lim

@@ -284,18 +284,18 @@ def clip_from_bvh(src, units: str | None = None, character: Character | None = N
     bvh, sk, unit, scale, usrc, why = _open(src, units, mapping, part(progress, 0.0, 0.3))
     if bvh.n_frames == 0:
         raise FormatError("BVH file has no frames", bvh.path, bvh.motion_line or None)
-    note = None
-    if character is not None:
-        ch = character
-    elif sk is None:
-        ch = character_from_bvh(bvh, unit)
-    else:
-        ch, note = file_character(sk, Path(bvh.path).stem if bvh.path else "bvh")
     report = {"file": bvh.path, "skeleton": sk.kind if sk else "project", "units": unit,
               "units_source": usrc, "units_reason": why, "frames": bvh.n_frames}
     report_progress(progress, 0.3)
     W = bvh.world(scale) if sk is None else sk.world()
     report_progress(progress, 0.45)
+    note = None
+    if character is not None:
+        ch = character
+    elif sk is None:
+        ch = character_from_bvh(bvh, unit)
+    else:      # the file's own forward kinematics, computed once for both solves
+        ch, note = file_character(sk, Path(bvh.path).stem if bvh.path else "bvh", world=W)
     if sk is None:
         idx = {n: bvh.index(n) for n in JOINT_NAMES}
         sol = _solve_project(bvh, ch, report)
