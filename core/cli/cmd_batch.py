@@ -52,12 +52,10 @@ def _warnings(library, targets) -> list:
     from ..model.library import load_library
     from ..model.plausibility import check_jumps
     from ..model.root import root_transform
+    from .options import bvh_rig_warnings
     out = []
     for t in targets:
-        f = formats.rig_format(t)
-        if f is not None and f.name == "bvh":
-            from ..formats.bvh.plausibility import check_file
-            out += [(t, x.message) for x in check_file(t)]
+        out += bvh_rig_warnings(t)
     lib = load_library(library)
     for e, c in lib.clips():
         where = lib.clip_path(e)

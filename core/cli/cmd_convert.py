@@ -88,11 +88,11 @@ def unit(text):
 
 
 def _write_rig(dst, clip, ch, rig, units, choice="auto") -> int:
-    from .options import rig_root_warning, save_on_rig
+    from .options import is_bvh_rig, rig_root_warning, save_on_rig
     notes = []
     _write(dst, lambda: notes.extend(save_on_rig(dst, clip, ch, rig, units, choice)))
     print(f"wrote {dst}: {clip.n_frames} frames at {clip.fps:g} fps on the skeleton of {rig}")
-    if formats.rig_format(rig).name == "bvh":
+    if is_bvh_rig(rig):
         w = rig_root_warning(rig, units, choice)
         if w:
             print(f"warning: {rig}: {w}", file=sys.stderr)
@@ -108,17 +108,8 @@ def _no_rig_convention(args, dst) -> None:
                           "rig (--layout rig)", dst)
 
 
-def _rig_warnings(charref, units) -> list:
-    """[(path, message)] of the plausibility checks of a character that is a BVH file."""
-    if not isinstance(charref, str) or formats.rig_format(charref) is None \
-            or formats.rig_format(charref).name != "bvh":
-        return []
-    from ..formats.bvh.plausibility import check_file
-    return [(charref, f.message) for f in check_file(charref, units)]
-
-
 def run(args):
-    from .options import strict_or_warn
+    from .options import bvh_rig_warnings, strict_or_warn
     get_character = formats.load_character
     src, dst = Path(args.input), Path(args.output)
     kin, kout = _kind(src), _kind(dst)
@@ -132,7 +123,7 @@ def run(args):
     if kin == "clip":
         clip = formats.load_motion(src).clip
         # the plausibility warnings of a BVH character (a rig), as retarget gives a target's
-        strict_or_warn(_rig_warnings(args.character or clip.character, units), args.strict)
+        strict_or_warn(bvh_rig_warnings(args.character or clip.character, units), args.strict)
         ch = get_character(args.character or clip.character)
         out_units = units or "m"
         if args.character:
@@ -150,7 +141,7 @@ def run(args):
     # the input's plausibility warnings, as info, retarget and batch give them (issue 22):
     # with --strict an error before anything is written
     strict_or_warn([(str(src), w["message"]) for w in ((rep or {}).get("warnings") or [])]
-                   + (_rig_warnings(args.character, units) if args.character else []),
+                   + (bvh_rig_warnings(args.character, units) if args.character else []),
                    args.strict)
     if ch is None:   # a motion file that names its character (not a BVH take)
         ch = get_character(clip.character)

@@ -106,8 +106,8 @@ def run(args):
     clip, own, rep = formats.load_motion(args.input, args.units, args.mapping)
     units = None if args.units == "auto" else args.units
     warnings = [(args.input, w["message"]) for w in ((rep or {}).get("warnings") or [])]
-    warnings += _target_warnings(args.target, units)
-    from .options import rig_root_warning, save_on_rig, strict_or_warn
+    from .options import bvh_rig_warnings, is_bvh_rig, save_on_rig, strict_or_warn
+    warnings += bvh_rig_warnings(args.target, units)
     strict_or_warn(warnings, args.strict)
     source = (formats.load_character(args.source, units) if args.source
               else (own or formats.load_character(clip.character or "Joe")))
@@ -116,8 +116,7 @@ def run(args):
     if out.suffix.lower() not in formats.suffixes("save_motion"):
         raise FormatError(f"output must end in {' or '.join(formats.suffixes('save_motion'))}", out)
     if args.root_convention != "auto":          # before the solve: nothing to write it on
-        rf = formats.rig_format(args.target)
-        if rf is None or rf.name != "bvh" or _rig(args, out) is None:
+        if not is_bvh_rig(args.target) or _rig(args, out) is None:
             raise FormatError(f"--root-convention {args.root_convention} needs a BVH rig to "
                               "write on (--target RIG.bvh and a .bvh output)", out)
     settings = RetargetSettings(method=args.method, smooth=not args.independent)
@@ -147,43 +146,35 @@ def run(args):
         parts.append(f"  {s['invalid_input_frames']} input frames held NaN/inf and were replaced")
     if clip.root is not None:
         parts.append(f"  root motion kept, scaled by the hip heights ({target.name} / {source.name})")
+    warning = None
     if rig is not None:
         parts.append(f"  written on the skeleton of {args.target}")
-        rf = formats.rig_format(rig)
-        bvh_rig = rf is not None and rf.name == "bvh"
-        conv = _rig_root(rig, units, args.root_convention) if bvh_rig else ""
-        if conv:
-            parts.append(f"  root: {conv}")
+        if is_bvh_rig(rig):
+            conv, warning = _rig_root(rig, units, args.root_convention)
+            if conv:
+                parts.append(f"  root: {conv}")
     parts += [f"  note: {n}" for n in notes]
     print("\n".join(parts), file=sys.stdout)
-    if rig is not None and bvh_rig:
-        w = rig_root_warning(rig, units, args.root_convention)
-        if w:
-            print(f"warning: {rig}: {w}", file=sys.stderr)
+    if warning:
+        print(f"warning: {rig}: {warning}", file=sys.stderr)
     return 0
 
 
-def _target_warnings(target, units) -> list:
-    """[(path, message)] of the plausibility checks of a BVH target (a rig)."""
-    f = formats.rig_format(target)
-    if f is None or f.name != "bvh":
-        return []
-    from ..formats.bvh.plausibility import check_file
-    return [(target, f.message) for f in check_file(target, units)]
-
-
-def _rig_root(rig, units, choice="auto") -> str:
-    """How the root was written on the rig (core.skeletons.rig.root_convention, or the
-    --root-convention chosen)."""
+def _rig_root(rig, units, choice="auto") -> tuple:
+    """(How the root was written on the rig (core.skeletons.rig.root_convention, or the
+    --root-convention chosen), or ""; the displacement rig's warning or None), from one
+    reading of the rig."""
     from ..formats.bvh.reader import read_bvh
     from ..skeletons.model import import_skeleton
-    from ..skeletons.rig import choose_convention, root_convention
+    from ..skeletons.rig import choose_convention, displacement_warning, root_convention
     b = read_bvh(rig)
-    c = choose_convention(b, root_convention(b, import_skeleton(b, units)), choice, rig)
+    sk = import_skeleton(b, units)
+    c = choose_convention(b, root_convention(b, sk), choice, rig)
+    warning = displacement_warning(b, sk, c)
     if c["mover"] is None:
-        return ""
+        return "", warning
     return (f"{c['convention']} in the position channels of {b.names[c['mover']]!r}, hips "
-            f"starting {c['hips_height_m']:.3f} m above the ground ({c['from']})")
+            f"starting {c['hips_height_m']:.3f} m above the ground ({c['from']})"), warning
 
 
 def _rig(args, out):

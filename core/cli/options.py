@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import re
 
 
@@ -74,6 +75,25 @@ def add_root_convention(p: argparse.ArgumentParser) -> None:
                         "the rig's ground bone")
 
 
+def is_bvh_rig(ref) -> bool:
+    """Whether the character reference ``ref`` (a name, a path, a Character) is a BVH file
+    that results can be written on as a rig."""
+    from .. import formats
+    if not isinstance(ref, (str, os.PathLike)):
+        return False
+    f = formats.rig_format(ref)
+    return f is not None and f.name == "bvh"
+
+
+def bvh_rig_warnings(ref, units=None) -> list:
+    """[(path, message)] of the plausibility checks of a character that is a BVH file
+    (a target or a rig; :mod:`core.formats.bvh.plausibility`), [] for any other."""
+    if not is_bvh_rig(ref):
+        return []
+    from ..formats.bvh.plausibility import check_file
+    return [(ref, f.message) for f in check_file(ref, units)]
+
+
 def rig_root_warning(path, units=None, choice="auto") -> str | None:
     """The one-line warning of a BVH rig that keeps its height in OFFSET (a displacement
     rig, which Blender and bvhio show too low), unless ``choice`` names a convention."""
@@ -89,8 +109,7 @@ def save_on_rig(path, clip, character, rig, units=None, choice="auto") -> list:
     returns the writer's notes."""
     from .. import formats
     from ..errors import FormatError
-    f = formats.rig_format(rig)
-    if f is not None and f.name == "bvh":
+    if is_bvh_rig(rig):
         from ..skeletons.rig import write_on_rig
         return write_on_rig(path, clip, character, rig, None if units == "auto" else units,
                             root_convention=choice or "auto")
