@@ -380,18 +380,9 @@ def _light_topology(V, J, W, rgb, uv, T, group):
     """The light mesh of :class:`_LightMesh` (the full mesh's rest vertices ``V``, skin
     ``J``/``W``, colours, texture coordinates or None, triangles ``T`` and their texture
     ``group``): (the full vertices kept, in order; the triangles on them; their texture;
-    how many triangles were pinned).  Worked out once per mesh (memoised on its content:
-    the same avatar copied elsewhere shares it); thread-safe, run in the target's loading
-    worker (:func:`prepared_avatar`)."""
-    import hashlib
-    h = hashlib.sha1()
-    for x in (V, J, W, rgb, uv, T, group, np.array([LIGHT_SHARE, LIGHT_WEIGHT_STEP, LIGHT_ERROR])):
-        if x is not None:
-            h.update(np.ascontiguousarray(x).tobytes())
-    key = h.hexdigest()
-    with _PREP_LOCK:
-        if key in _LIGHT_CACHE:
-            return _LIGHT_CACHE[key]
+    how many triangles were pinned).  Worked out once per avatar, as a part of its
+    :class:`AvatarPrep` (memoised by :func:`prepared_avatar`), in the target's loading
+    worker."""
     # weld: one vertex per (position, joints, weights, colour, uv); triangles renumbered
     same = [np.round(V, 9), J.astype(float), np.round(W, 9), rgb.astype(float)]
     if uv is not None:
@@ -410,15 +401,8 @@ def _light_topology(V, J, W, rgb, uv, T, group):
         if not far.any() or attempt == 4:
             break
         pinned = pinned | far[T].any(axis=1)
-    out = ids, Tl, gl, int(pinned.sum())
-    with _PREP_LOCK:
-        while len(_LIGHT_CACHE) >= 4:
-            _LIGHT_CACHE.pop(next(iter(_LIGHT_CACHE)))
-        _LIGHT_CACHE[key] = out
-    return out
+    return ids, Tl, gl, int(pinned.sum())
 
-
-_LIGHT_CACHE: dict = {}
 
 
 def _decimated(V, T, Tw, group, pinned):
