@@ -23,7 +23,7 @@ def main(argv=None) -> int:
     avatar = argv[0]
     out = argv[1] if len(argv) > 1 else "docs/avatar.png"
     word = argv[2] if len(argv) > 2 else "CHEEK"
-    from tools.screenshot_editing import scripted_app, spin
+    from tools.screenshot_editing import save_png, scripted_app, spin
     from tools.screenshot_window import show_closest_contact
     qapp = scripted_app("screenshot")
     from app.main_window import MainWindow
@@ -42,11 +42,7 @@ def main(argv=None) -> int:
     w.actions_by_name["markers"].setChecked(True)
     w.viewport.set_camera("face")
     spin(qapp, 0.3)
-    w.viewport.render_now()
-    qapp.processEvents()
-    from app.native_view import grab_window
-    ok = grab_window(w).save(out)
-    print(("saved " if ok else "could not save ") + out)
+    ok = save_png(qapp, w, out)
     w.close()
     return 0 if ok else 1
 

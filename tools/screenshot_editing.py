@@ -28,6 +28,17 @@ def spin(qapp, seconds):
         time.sleep(0.01)
 
 
+def save_png(qapp, w, out) -> bool:
+    """Render the window ``w``'s 3D views now and save the window to ``out`` (PNG),
+    printing "saved OUT" or "could not save OUT"; whether it was saved."""
+    w.viewport.render_now()
+    qapp.processEvents()
+    from app.native_view import grab_window   # Qt alone cannot read the native 3D view
+    ok = grab_window(w).save(out)
+    print(("saved " if ok else "could not save ") + out)
+    return ok
+
+
 def scripted_app(name: str):
     """The QApplication of a scripted picture or benchmark, its settings and recovery
     files in temporary folders (the user's own are never touched)."""
@@ -81,11 +92,7 @@ def main(argv=None) -> int:
     wait_retargeted(qapp, w)
     w.timeline.set_frame(20)
     spin(qapp, 0.3)
-    w.viewport.render_now()
-    qapp.processEvents()
-    from app.native_view import grab_window   # Qt alone cannot read the native 3D view
-    ok = grab_window(w).save(out)
-    print(("saved " if ok else "could not save ") + out)
+    ok = save_png(qapp, w, out)
     ed.doc.stack.set_clean()
     w.close()
     return 0 if ok else 1

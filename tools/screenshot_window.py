@@ -44,6 +44,7 @@ def main(argv=None) -> int:
     from app.demo_clip import demo_clip
     from app.main_window import MainWindow
     from app.word_open import wait_opened
+    from tools.screenshot_editing import save_png
     w = MainWindow(load_bundled=True)
     w.resize(1600, 1000)
     w.show()
@@ -60,11 +61,7 @@ def main(argv=None) -> int:
     for _ in range(10):
         qapp.processEvents()
         time.sleep(0.02)
-    w.viewport.render_now()
-    qapp.processEvents()
-    from app.native_view import grab_window
-    ok = grab_window(w).save(out)
-    print(("saved " if ok else "could not save ") + out)
+    ok = save_png(qapp, w, out)
     w.close()
     return 0 if ok else 1
 
